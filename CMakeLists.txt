@@ -1,0 +1,47 @@
+cmake_minimum_required(VERSION 3.25)
+project(dot3 VERSION 0.1.0 LANGUAGES CXX)
+
+option(DOT3_WERROR "Treat compiler warnings as errors" OFF)
+set(DOT3_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")
+option(DOT3_BUILD_TESTS "Build the test suite" ON)
+option(DOT3_BUILD_BENCHMARKS "Build the Google Benchmark targets" ON)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+# Warnings and sanitizers, applied to dot3's own targets through this interface library.
+add_library(dot3_options INTERFACE)
+target_compile_options(dot3_options INTERFACE -Wall -Wextra -Wshadow)
+if(DOT3_WERROR)
+  target_compile_options(dot3_options INTERFACE -Werror)
+endif()
+if(DOT3_SANITIZE)
+  target_compile_options(dot3_options INTERFACE -fsanitize=${DOT3_SANITIZE} -fno-omit-frame-pointer
+                                                -fno-sanitize-recover=all)
+  target_link_options(dot3_options INTERFACE -fsanitize=${DOT3_SANITIZE})
+endif()
+
+find_package(Threads REQUIRED)
+find_package(Boost 1.74 REQUIRED)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(TinyGLTF REQUIRED)
+find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+find_package(PkgConfig REQUIRED)
+# OpenImageIO's CMake config on Debian 12 demands its tool binaries and OpenCV headers: use
+# pkg-config instead.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
+
+add_subdirectory(renderer)
+add_subdirectory(server)
+add_subdirectory(client)
+
+if(DOT3_BUILD_TESTS)
+  enable_testing()
+  add_subdirectory(tests)
+endif()
+if(DOT3_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()

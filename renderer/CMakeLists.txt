@@ -1,0 +1,17 @@
+# libdot3: the renderer library. Public API in include/dot3; everything in src/ is private, and
+# GL/EGL code lives in src/gl alone.
+add_library(dot3 STATIC
+  src/result.cpp
+  src/process.cpp
+  src/image.cpp
+  src/basis.cpp
+  src/basis_mikktspace.cpp
+  src/gl/gl.cpp
+  src/gl/egl.cpp
+  src/gl/render_context.cpp
+)
+target_include_directories(dot3 PUBLIC include PRIVATE src)
+target_link_libraries(dot3
+  PUBLIC dot3_options
+  PRIVATE OpenGL::OpenGL OpenGL::EGL PkgConfig::OIIO TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
+          Threads::Threads)

@@ -1,0 +1,37 @@
+#pragma once
+// 8-bit RGBA images and their PNG encoding.
+
+#include "dot3/result.hpp"
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace dot3 {
+
+/// An 8-bit RGBA image, rows top to bottom, 4 bytes a pixel, no padding.
+struct Image {
+    int width = 0;
+    int height = 0;
+    std::vector<std::uint8_t> rgba; ///< width * height * 4 bytes
+
+    /// Pointer to pixel (x, y); x < width, y < height (asserted by the caller).
+    const std::uint8_t *at(int x, int y) const { return rgba.data() + (std::size_t(y) * width + x) * 4; }
+};
+
+/// Encodes an image as PNG (8-bit RGBA). Deterministic: the same image gives the same bytes.
+Result<std::vector<std::uint8_t>> encode_png(const Image &image);
+
+/// Limits checked from an image's header before any pixel is decoded.
+struct ImageLimits {
+    int max_side = 8192;                       ///< pixels, either side
+    std::int64_t max_pixels = 64ll << 20;      ///< width * height
+};
+
+/// Decodes a PNG or JPEG (recognised by its first bytes, never by trying every reader) from
+/// memory into 8-bit RGBA: grey, grey + alpha and RGB are expanded (alpha 255), 16-bit is
+/// rounded to 8. Errors: unsupported_format (neither PNG nor JPEG), too_large (over limits,
+/// from the header), malformed (a corrupt or truncated file).
+Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimits &limits = {});
+
+} // namespace dot3

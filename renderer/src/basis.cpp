@@ -1,0 +1,319 @@
+// Texture-space bases: validation, per-triangle facts and NVIDIA's seed method.
+// NVIDIA, Sim Dietrich, "Texture Space Bump Maps" (shared/reference/texture-space-bump-maps.txt).
+
+#include "dot3/basis.hpp"
+
+#include "basis_internal.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+namespace dot3 {
+
+namespace basis_detail {
+
+Vec3 fallback_tangent(Vec3 n) {
+    // Any axis not close to n, made perpendicular to it.
+    const Vec3 axis = std::fabs(n.x) < 0.9f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
+    Vec3 t;
+    if (!orthonormalize(axis, n, t)) {
+        t = {1, 0, 0};
+    }
+    return t;
+}
+
+bool orthonormalize(Vec3 t, Vec3 n, Vec3 &out) {
+    const Vec3 p = t - dot(n, t) * n;
+    const float len = length(p);
+    if (!(len > 1e-20f) || !std::isfinite(len)) {
+        return false;
+    }
+    out = (1.0f / len) * p;
+    return true;
+}
+
+} // namespace basis_detail
+
+using namespace basis_detail;
+
+namespace {
+
+constexpr float kDegenerateRatio = 1e-6f;
+
+Status prepare(const BasisInput &in, Prepared &m) {
+    if (in.positions.size() % 3 != 0 || in.indices.size() % 3 != 0) {
+        return Error{ErrorCode::invalid_argument, "positions must hold 3 floats a vertex and indices 3 a triangle"};
+    }
+    const std::size_t n = in.positions.size() / 3;
+    if (in.uvs.empty()) {
+        return Error{ErrorCode::unusable, "uv_missing: texture-space bases need UVs"};
+    }
+    if (in.uvs.size() != n * 2) {
+        return Error{ErrorCode::invalid_argument, "uvs must hold 2 floats for each of the " + std::to_string(n) + " vertices"};
+    }
+    if (!in.normals.empty() && in.normals.size() != n * 3) {
+        return Error{ErrorCode::invalid_argument, "normals must hold 3 floats for each of the " + std::to_string(n) + " vertices"};
+    }
+    for (std::size_t i = 0; i < in.indices.size(); ++i) {
+        if (in.indices[i] >= n) {
+            return Error{ErrorCode::unusable, "index_out_of_range: indices[" + std::to_string(i) + "] = " +
+                                                  std::to_string(in.indices[i]) + " but there are " +
+                                                  std::to_string(n) + " vertices"};
+        }
+    }
+    if (!in.normals.empty()) {
+        m.positions = in.positions;
+        m.uvs = in.uvs;
+        m.indices = in.indices;
+        m.normals.resize(n * 3);
+        for (std::size_t v = 0; v < n; ++v) {
+            Vec3 nv = load3(&in.normals[v * 3]);
+            const float len = length(nv);
+            nv = len > 0 && std::isfinite(len) ? (1.0f / len) * nv : Vec3{0, 0, 1};
+            m.normals[v * 3] = nv.x;
+            m.normals[v * 3 + 1] = nv.y;
+            m.normals[v * 3 + 2] = nv.z;
+        }
+        return Ok{};
+    }
+    // No normals: flat normals from the geometry, so every corner is its own vertex (glTF spec:
+    // any provided tangents are then ignored, which compute_basis never reads anyway).
+    m.flat = true;
+    const std::size_t corners = in.indices.size();
+    m.own_positions.resize(corners * 3);
+    m.own_uvs.resize(corners * 2);
+    m.own_indices.resize(corners);
+    m.source_vertex.resize(corners);
+    m.normals.resize(corners * 3);
+    for (std::size_t c = 0; c < corners; ++c) {
+        const std::uint32_t v = in.indices[c];
+        std::copy_n(&in.positions[v * 3], 3, &m.own_positions[c * 3]);
+        std::copy_n(&in.uvs[v * 2], 2, &m.own_uvs[c * 2]);
+        m.own_indices[c] = std::uint32_t(c);
+        m.source_vertex[c] = v;
+    }
+    for (std::size_t t = 0; t < corners / 3; ++t) {
+        const Vec3 p0 = load3(&m.own_positions[t * 9]);
+        const Vec3 face = cross(load3(&m.own_positions[t * 9 + 3]) - p0, load3(&m.own_positions[t * 9 + 6]) - p0);
+        const float len = length(face);
+        const Vec3 nf = len > 0 && std::isfinite(len) ? (1.0f / len) * face : Vec3{0, 0, 1};
+        for (int c = 0; c < 3; ++c) {
+            m.normals[t * 9 + c * 3] = nf.x;
+            m.normals[t * 9 + c * 3 + 1] = nf.y;
+            m.normals[t * 9 + c * 3 + 2] = nf.z;
+        }
+    }
+    m.positions = m.own_positions;
+    m.uvs = m.own_uvs;
+    m.indices = m.own_indices;
+    return Ok{};
+}
+
+// The deck's plane equations, solved in closed form: with edges e1 = p1 - p0, e2 = p2 - p0 and
+// texture deltas (ds, dt), S = dP/ds = (e1 dt2 - e2 dt1) / det and T = dP/dt = (e2 ds1 - e1 ds2)
+// / det, det = ds1 dt2 - ds2 dt1 the UV determinant they share. t is the deck's bottom-up texture
+// axis, t = 1 - v for glTF's top-down v. S x T = (e1 x e2) / det, so it opposes the face normal
+// exactly when det < 0: the handedness is sign(det), against the face oriented by the normals.
+struct Gradients {
+    Vec3 s, t;
+    float det;
+    Vec3 face; // e1 x e2, oriented toward the reference normal
+};
+
+inline Gradients gradients(Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const float *uv1, const float *uv2,
+                           const Vec3 *reference) {
+    const Vec3 e1 = p1 - p0, e2 = p2 - p0;
+    const float ds1 = uv1[0] - uv0[0], ds2 = uv2[0] - uv0[0];
+    const float dt1 = uv0[1] - uv1[1], dt2 = uv0[1] - uv2[1]; // t = 1 - v
+    Gradients g;
+    g.det = ds1 * dt2 - ds2 * dt1;
+    const float inv = g.det != 0 ? 1.0f / g.det : 0.0f;
+    g.s = inv * (dt2 * e1 - dt1 * e2);
+    g.t = inv * (ds1 * e2 - ds2 * e1);
+    g.face = cross(e1, e2);
+    if (reference != nullptr && dot(g.face, *reference) < 0) {
+        // The winding runs against the normals: the face normal is the normals' side, and
+        // S x T = (e1 x e2) / det opposes it exactly when det > 0.
+        g.face = -g.face;
+        g.det = -g.det;
+    }
+    return g;
+}
+
+inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const float *uv1,
+                       const float *uv2, TriangleFacts &f) {
+    const Vec3 e1 = p1 - p0, e2 = p2 - p0, e3 = p2 - p1;
+    const float area2 = length(g.face);
+    const float longest = std::max({dot(e1, e1), dot(e2, e2), dot(e3, e3)});
+    f.geometric_area = 0.5f * area2;
+    f.geometry_degenerate = !(area2 > kDegenerateRatio * longest) || !std::isfinite(area2);
+    const float du1 = uv1[0] - uv0[0], dv1 = uv1[1] - uv0[1];
+    const float du2 = uv2[0] - uv0[0], dv2 = uv2[1] - uv0[1];
+    const float du3 = uv2[0] - uv1[0], dv3 = uv2[1] - uv1[1];
+    const float uv_longest = std::max({du1 * du1 + dv1 * dv1, du2 * du2 + dv2 * dv2, du3 * du3 + dv3 * dv3});
+    f.uv_area = 0.5f * std::fabs(g.det);
+    f.uv_degenerate = !(std::fabs(g.det) > kDegenerateRatio * uv_longest) || !std::isfinite(g.det);
+    if (f.geometry_degenerate || f.uv_degenerate || !finite(g.s) || !finite(g.t)) {
+        f.handedness = 0;
+        f.stretch = 0;
+        f.skew_degrees = 0;
+        return;
+    }
+    f.handedness = g.det > 0 ? 1 : -1;
+    const float ls = length(g.s), lt = length(g.t);
+    f.stretch = ls / lt;
+    const float c = std::clamp(dot(g.s, g.t) / (ls * lt), -1.0f, 1.0f);
+    f.skew_degrees = std::acos(c) * (180.0f / 3.14159265358979f);
+}
+
+// Seed method: per vertex, sum S and T over the faces that share it, split by handedness so a
+// mirror seam does not cancel them (the deck's sum would), normalize; the tangent is the summed
+// S made perpendicular to the vertex normal, w the handedness of the vertex's side.
+void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
+    const std::size_t nv = m.vertex_count();
+    const std::size_t nt = m.indices.size() / 3;
+    const float *pos = m.positions.data();
+    const float *uv = m.uvs.data();
+    const float *nrm = m.normals.data();
+    const std::uint32_t *idx = m.indices.data();
+
+    struct Face {
+        Vec3 s, t;
+    };
+    std::vector<Face> faces(nt);
+    std::vector<std::uint8_t> sides(nv, 0); // bit 0: a +1 face uses it, bit 1: a -1 face does
+    for (std::size_t t = 0; t < nt; ++t) {
+        const std::uint32_t i0 = idx[t * 3], i1 = idx[t * 3 + 1], i2 = idx[t * 3 + 2];
+        const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
+        const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
+        const Gradients g = gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
+        TriangleFacts &f = out.triangles[t];
+        fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, f);
+        faces[t] = {g.s, g.t};
+        const std::uint8_t bit = f.handedness > 0 ? 1 : f.handedness < 0 ? 2 : 0;
+        sides[i0] |= bit;
+        sides[i1] |= bit;
+        sides[i2] |= bit;
+    }
+    // Vertices used from both sides get a second copy for their mirrored faces.
+    std::vector<std::uint32_t> mirrored_copy(nv, 0);
+    std::size_t total = nv;
+    for (std::size_t v = 0; v < nv; ++v) {
+        if (sides[v] == 3) {
+            mirrored_copy[v] = std::uint32_t(total++);
+        }
+    }
+    struct Sum {
+        Vec3 s, t;
+        float mag_s = 0, mag_t = 0;
+        std::uint32_t count = 0;
+    };
+    std::vector<Sum> sums(total);
+    out.indices.assign(m.indices.begin(), m.indices.end());
+    for (std::size_t t = 0; t < nt; ++t) {
+        const int h = out.triangles[t].handedness;
+        if (h == 0) {
+            continue; // degenerate: contributes nothing
+        }
+        const Face &f = faces[t];
+        const float ls = options.anisotropic ? length(f.s) : 0, lt = options.anisotropic ? length(f.t) : 0;
+        for (int c = 0; c < 3; ++c) {
+            const std::uint32_t v = idx[t * 3 + c];
+            const std::uint32_t o = (h < 0 && sides[v] == 3) ? mirrored_copy[v] : v;
+            out.indices[t * 3 + c] = o;
+            Sum &sum = sums[o];
+            sum.s += f.s;
+            sum.t += f.t;
+            sum.mag_s += ls;
+            sum.mag_t += lt;
+            ++sum.count;
+        }
+    }
+    out.source_vertex.resize(total);
+    out.normals.resize(total * 3);
+    out.tangents.resize(total * 4);
+    if (options.anisotropic) {
+        out.magnitudes.resize(total * 2);
+    }
+    for (std::size_t v = 0; v < nv; ++v) {
+        out.source_vertex[v] = std::uint32_t(v);
+        if (sides[v] == 3) {
+            out.source_vertex[mirrored_copy[v]] = std::uint32_t(v);
+        }
+    }
+    for (std::size_t o = 0; o < total; ++o) {
+        const std::uint32_t v = out.source_vertex[o];
+        const float w = (o >= nv || sides[v] == 2) ? -1.0f : 1.0f;
+        const Vec3 n = load3(nrm + v * 3);
+        const Sum &sum = sums[o];
+        Vec3 tangent;
+        if (sum.count == 0 || !orthonormalize(sum.s, n, tangent)) {
+            tangent = fallback_tangent(n);
+            ++out.fallback_vertices;
+        }
+        out.normals[o * 3] = n.x;
+        out.normals[o * 3 + 1] = n.y;
+        out.normals[o * 3 + 2] = n.z;
+        out.tangents[o * 4] = tangent.x;
+        out.tangents[o * 4 + 1] = tangent.y;
+        out.tangents[o * 4 + 2] = tangent.z;
+        out.tangents[o * 4 + 3] = w;
+        if (options.anisotropic) {
+            const float k = sum.count > 0 ? 1.0f / float(sum.count) : 0.0f;
+            out.magnitudes[o * 2] = sum.count > 0 ? sum.mag_s * k : 1.0f;
+            out.magnitudes[o * 2 + 1] = sum.count > 0 ? sum.mag_t * k : 1.0f;
+        }
+    }
+    out.split_vertices = total - nv;
+}
+
+} // namespace
+
+TriangleFacts triangle_facts(const float *p0, const float *p1, const float *p2, const float *uv0, const float *uv1,
+                             const float *uv2, const float *reference_normal) {
+    const Vec3 a = load3(p0), b = load3(p1), c = load3(p2);
+    Vec3 ref;
+    if (reference_normal != nullptr) {
+        ref = load3(reference_normal);
+    }
+    const Gradients g = gradients(a, b, c, uv0, uv1, uv2, reference_normal != nullptr ? &ref : nullptr);
+    TriangleFacts f;
+    fill_facts(g, a, b, c, uv0, uv1, uv2, f);
+    return f;
+}
+
+Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options) {
+    Prepared m;
+    if (auto s = prepare(input, m); !s) {
+        return s.error();
+    }
+    Basis out;
+    out.flat_normals = m.flat;
+    out.triangles.resize(m.indices.size() / 3);
+    if (options.method == BasisMethod::seed) {
+        seed(m, options, out);
+    } else {
+        // Facts are the same whatever the method: lint reads them.
+        const float *pos = m.positions.data();
+        const float *uv = m.uvs.data();
+        const float *nrm = m.normals.data();
+        for (std::size_t t = 0; t < out.triangles.size(); ++t) {
+            const std::uint32_t i0 = m.indices[t * 3], i1 = m.indices[t * 3 + 1], i2 = m.indices[t * 3 + 2];
+            const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
+            const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
+            const Gradients g = gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
+            fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, out.triangles[t]);
+        }
+        mikktspace(m, out);
+    }
+    if (m.flat) {
+        // Map the expanded corners back to the caller's vertices.
+        for (auto &v : out.source_vertex) {
+            v = m.source_vertex[v];
+        }
+    }
+    return out;
+}
+
+} // namespace dot3

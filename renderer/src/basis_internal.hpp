@@ -1,0 +1,35 @@
+#pragma once
+// Shared pieces of the basis methods (private).
+
+#include "dot3/basis.hpp"
+#include "vec3.hpp"
+
+#include <cstdint>
+#include <vector>
+
+namespace dot3::basis_detail {
+
+/// The mesh a method works on: normals present and unit, indices validated.
+struct Prepared {
+    std::span<const float> positions;
+    std::span<const float> uvs;
+    std::span<const std::uint32_t> indices;
+    std::vector<float> normals; ///< 3 a vertex, unit
+    // When no normals were given the mesh is expanded to one vertex per corner:
+    std::vector<float> own_positions, own_uvs;
+    std::vector<std::uint32_t> own_indices, source_vertex;
+    bool flat = false;
+    std::size_t vertex_count() const { return positions.size() / 3; }
+};
+
+/// A unit tangent perpendicular to n, for vertices with no valid contribution.
+Vec3 fallback_tangent(Vec3 n);
+
+/// Gram-Schmidt: the part of t perpendicular to unit n, normalized; false if nothing is left.
+bool orthonormalize(Vec3 t, Vec3 n, Vec3 &out);
+
+/// MikkTSpace: writes the basis's tangents and vertex mapping (its indices hold the input mesh's
+/// triangles over output vertices).
+void mikktspace(const Prepared &mesh, Basis &out);
+
+} // namespace dot3::basis_detail

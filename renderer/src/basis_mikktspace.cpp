@@ -1,0 +1,440 @@
+// MikkTSpace, written from the published algorithm: Morten S. Mikkelsen, "Simulation of Wrinkled
+// Surfaces Revisited" (2008), and the behaviour documented in the reference implementation
+// (mikktspace.h): vertices welded by value, per-triangle first-order derivatives with their
+// magnitudes and an orientation flag, vertex groups grown over shared edges among triangles of
+// one orientation, derivatives projected onto each vertex's normal plane and weighted by the
+// corner angle. The output matches the reference per corner; results do not depend on how the
+// input is indexed, because vertices are welded by value first.
+//
+// Texture coordinates enter as (s, t) = (u, 1 - v): MikkTSpace's orientation flag is then +1
+// exactly for glTF's standard mapping.
+
+#include "basis_internal.hpp"
+
+#include <algorithm>
+#include <cfloat>
+#include <cmath>
+#include <cstring>
+#include <unordered_map>
+
+namespace dot3::basis_detail {
+
+namespace {
+
+inline bool not_zero(float f) { return std::fabs(f) > FLT_MIN; }
+inline bool not_zero(Vec3 v) { return not_zero(v.x) || not_zero(v.y) || not_zero(v.z); }
+inline Vec3 normalized_if_nonzero(Vec3 v) { return not_zero(v) ? (1.0f / length(v)) * v : v; }
+
+// Triangle flags.
+constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
+constexpr std::uint8_t kGroupWithAny = 2;     // zero UV area (or zero derivative): joins any group
+
+struct TriInfo {
+    int neighbor[3] = {-1, -1, -1}; // across edge i (corner i to corner i+1)
+    int group[3] = {-1, -1, -1};    // group of corner i
+    Vec3 os, ot;                    // unit derivatives, signed by orientation
+    std::uint8_t flags = kGroupWithAny;
+};
+
+struct Group {
+    std::uint32_t vertex; // welded vertex the group is around
+    bool orient;
+    std::uint32_t offset = 0, count = 0; // faces in group_faces
+};
+
+struct Space {
+    Vec3 os{1, 0, 0}, ot{0, 1, 0};
+    bool orient = false;
+    bool assigned = false;
+};
+
+// Welds vertices by exact value of position, normal and (s, t), as the reference does: its
+// output is the same however the mesh was indexed. Returns, per input vertex, its representative.
+std::vector<std::uint32_t> weld(const Prepared &m) {
+    const std::size_t n = m.vertex_count();
+    struct Key {
+        float f[8];
+    };
+    const auto key_of = [&](std::size_t v) {
+        Key k;
+        std::memcpy(k.f, &m.positions[v * 3], 12);
+        std::memcpy(k.f + 3, &m.normals[v * 3], 12);
+        std::memcpy(k.f + 6, &m.uvs[v * 2], 8);
+        for (float &x : k.f) {
+            x += 0.0f; // -0 and +0 compare equal in the reference: give them the same bits
+        }
+        return k;
+    };
+    // Open addressing over vertex ids, sized to a power of two at least twice n.
+    std::size_t cap = 16;
+    while (cap < n * 2) {
+        cap <<= 1;
+    }
+    std::vector<std::uint32_t> table(cap, UINT32_MAX);
+    std::vector<Key> keys(n);
+    std::vector<std::uint32_t> rep(n);
+    for (std::size_t v = 0; v < n; ++v) {
+        keys[v] = key_of(v);
+        std::uint64_t h = 1469598103934665603ull;
+        for (float x : keys[v].f) {
+            std::uint32_t bits;
+            std::memcpy(&bits, &x, 4);
+            h = (h ^ bits) * 1099511628211ull;
+        }
+        h ^= h >> 29;
+        std::size_t slot = std::size_t(h) & (cap - 1);
+        for (;;) {
+            const std::uint32_t other = table[slot];
+            if (other == UINT32_MAX) {
+                table[slot] = std::uint32_t(v);
+                rep[v] = std::uint32_t(v);
+                break;
+            }
+            if (std::memcmp(keys[other].f, keys[v].f, sizeof(Key)) == 0) {
+                rep[v] = other;
+                break;
+            }
+            slot = (slot + 1) & (cap - 1);
+        }
+    }
+    return rep;
+}
+
+} // namespace
+
+void mikktspace(const Prepared &m, Basis &out) {
+    const std::size_t nv = m.vertex_count();
+    const std::size_t nt_all = m.indices.size() / 3;
+    const std::vector<std::uint32_t> rep = weld(m);
+    const auto pos = [&](std::uint32_t v) { return load3(&m.positions[v * 3]); };
+    const auto nrm = [&](std::uint32_t v) { return load3(&m.normals[v * 3]); };
+    const auto st = [&](std::uint32_t v) { return std::pair<float, float>{m.uvs[v * 2], 1.0f - m.uvs[v * 2 + 1]}; };
+
+    // Degenerate triangles (two corners on one welded vertex, or at one position) take no part in
+    // the groups; the good ones keep their order, as in the reference.
+    std::vector<std::uint32_t> tri;   // welded corner vertices of good triangles, 3 each
+    std::vector<std::uint32_t> good;  // original triangle of each good triangle
+    std::vector<std::uint32_t> degenerate;
+    tri.reserve(nt_all * 3);
+    good.reserve(nt_all);
+    for (std::size_t t = 0; t < nt_all; ++t) {
+        const std::uint32_t a = rep[m.indices[t * 3]], b = rep[m.indices[t * 3 + 1]], c = rep[m.indices[t * 3 + 2]];
+        const Vec3 pa = pos(a), pb = pos(b), pc = pos(c);
+        const auto same = [](Vec3 x, Vec3 y) { return x.x == y.x && x.y == y.y && x.z == y.z; };
+        if (a == b || a == c || b == c || same(pa, pb) || same(pa, pc) || same(pb, pc)) {
+            degenerate.push_back(std::uint32_t(t));
+            continue;
+        }
+        good.push_back(std::uint32_t(t));
+        tri.push_back(a);
+        tri.push_back(b);
+        tri.push_back(c);
+    }
+    const std::size_t nt = good.size();
+    std::vector<TriInfo> info(nt);
+
+    // First-order derivatives per triangle.
+    for (std::size_t f = 0; f < nt; ++f) {
+        const std::uint32_t i0 = tri[f * 3], i1 = tri[f * 3 + 1], i2 = tri[f * 3 + 2];
+        const Vec3 v1 = pos(i0), v2 = pos(i1), v3 = pos(i2);
+        const auto [s1, t1] = st(i0);
+        const auto [s2, t2] = st(i1);
+        const auto [s3, t3] = st(i2);
+        const float t21x = s2 - s1, t21y = t2 - t1, t31x = s3 - s1, t31y = t3 - t1;
+        const Vec3 d1 = v2 - v1, d2 = v3 - v1;
+        const float signed_area = t21x * t31y - t21y * t31x;
+        const Vec3 os = t31y * d1 - t21y * d2;
+        const Vec3 ot = -t31x * d1 + t21x * d2;
+        TriInfo &ti = info[f];
+        if (signed_area > 0) {
+            ti.flags |= kOrientPreserving;
+        }
+        if (not_zero(signed_area)) {
+            const float abs_area = std::fabs(signed_area);
+            const float len_os = length(os), len_ot = length(ot);
+            const float sign = (ti.flags & kOrientPreserving) ? 1.0f : -1.0f;
+            if (not_zero(len_os)) {
+                ti.os = (sign / len_os) * os;
+            }
+            if (not_zero(len_ot)) {
+                ti.ot = (sign / len_ot) * ot;
+            }
+            // The derivatives' magnitudes |Os| / area and |Ot| / area must both be non-zero.
+            if (not_zero(len_os / abs_area) && not_zero(len_ot / abs_area)) {
+                ti.flags &= std::uint8_t(~kGroupWithAny);
+            }
+        }
+    }
+
+    // Neighbours across shared edges with opposite direction. Edges are bucketed by their lower
+    // vertex in face order, so within a bucket the pairing follows the reference's sort by
+    // (lower, upper, face): first unpaired match wins on non-manifold edges.
+    {
+        std::vector<std::uint32_t> start(nv + 1, 0);
+        for (std::size_t e = 0; e < nt * 3; ++e) {
+            const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
+            ++start[std::min(a, b) + 1];
+        }
+        for (std::size_t v = 0; v < nv; ++v) {
+            start[v + 1] += start[v];
+        }
+        std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+        std::vector<std::uint32_t> edges(nt * 3);
+        for (std::size_t e = 0; e < nt * 3; ++e) {
+            const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
+            edges[fill[std::min(a, b)]++] = std::uint32_t(e);
+        }
+        for (std::size_t v = 0; v < nv; ++v) {
+            for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
+                const std::uint32_t ea = edges[i];
+                const std::uint32_t fa = ea / 3, ca = ea % 3;
+                if (info[fa].neighbor[ca] != -1) {
+                    continue;
+                }
+                const std::uint32_t a0 = tri[ea], a1 = tri[ca == 2 ? ea - 2 : ea + 1];
+                for (std::uint32_t j = i + 1; j < start[v + 1]; ++j) {
+                    const std::uint32_t eb = edges[j];
+                    const std::uint32_t fb = eb / 3, cb = eb % 3;
+                    const std::uint32_t b0 = tri[eb], b1 = tri[cb == 2 ? eb - 2 : eb + 1];
+                    if (b0 == a1 && b1 == a0 && info[fb].neighbor[cb] == -1) {
+                        info[fa].neighbor[ca] = int(fb);
+                        info[fb].neighbor[cb] = int(fa);
+                        break;
+                    }
+                }
+            }
+        }
+    }
+
+    // Groups: around each vertex, the fan of triangles reachable over shared edges that agree in
+    // orientation. A zero-area triangle takes the orientation of the first group that reaches it
+    // (the reference's one order dependency, reproduced by visiting in the same depth-first order).
+    std::vector<Group> groups;
+    std::vector<std::uint32_t> group_faces;
+    groups.reserve(nt * 3 / 2 + 1);
+    group_faces.reserve(nt * 3);
+    std::vector<std::uint32_t> stack;
+    const auto corner_of = [&](std::uint32_t f, std::uint32_t vertex) {
+        return tri[f * 3] == vertex ? 0 : tri[f * 3 + 1] == vertex ? 1 : 2;
+    };
+    const auto grow = [&](int gi, std::uint32_t first) {
+        Group &g = groups[std::size_t(gi)];
+        stack.clear();
+        stack.push_back(first);
+        while (!stack.empty()) {
+            const std::uint32_t f = stack.back();
+            stack.pop_back();
+            TriInfo &ti = info[f];
+            const int c = corner_of(f, g.vertex);
+            if (ti.group[c] != -1) {
+                continue; // already in this group, or in another
+            }
+            if ((ti.flags & kGroupWithAny) && ti.group[0] == -1 && ti.group[1] == -1 && ti.group[2] == -1) {
+                ti.flags = std::uint8_t((ti.flags & ~kOrientPreserving) | (g.orient ? kOrientPreserving : 0));
+            }
+            if (bool(ti.flags & kOrientPreserving) != g.orient) {
+                continue;
+            }
+            group_faces.push_back(f);
+            ++g.count;
+            ti.group[c] = gi;
+            const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
+            // Depth first, left before right, as the reference's recursion.
+            if (right >= 0) {
+                stack.push_back(std::uint32_t(right));
+            }
+            if (left >= 0) {
+                stack.push_back(std::uint32_t(left));
+            }
+        }
+    };
+    for (std::size_t f = 0; f < nt; ++f) {
+        for (int c = 0; c < 3; ++c) {
+            TriInfo &ti = info[f];
+            if ((ti.flags & kGroupWithAny) || ti.group[c] != -1) {
+                continue;
+            }
+            const int gi = int(groups.size());
+            groups.push_back(Group{tri[f * 3 + std::size_t(c)], bool(ti.flags & kOrientPreserving),
+                                   std::uint32_t(group_faces.size()), 0});
+            Group &g = groups.back();
+            ti.group[c] = gi;
+            group_faces.push_back(std::uint32_t(f));
+            ++g.count;
+            const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
+            if (left >= 0) {
+                grow(gi, std::uint32_t(left));
+            }
+            if (right >= 0) {
+                grow(gi, std::uint32_t(right));
+            }
+        }
+    }
+
+    // Tangent spaces per group: each face's derivatives projected onto the vertex's normal plane
+    // and weighted by the corner angle. Faces whose projected derivatives point exactly opposite
+    // form separate subgroups (the reference's 180 degree threshold: cos > -1).
+    std::vector<Space> spaces(nt * 3);
+    std::vector<std::uint32_t> members;
+    std::vector<std::vector<std::uint32_t>> subgroups;
+    std::vector<Space> subgroup_space;
+    std::vector<Vec3> proj_s, proj_t;
+    constexpr float kThresholdCos = -1.0f;
+    for (const Group &g : groups) {
+        const Vec3 n = nrm(g.vertex);
+        const std::uint32_t *faces = group_faces.data() + g.offset;
+        proj_s.resize(g.count);
+        proj_t.resize(g.count);
+        for (std::uint32_t i = 0; i < g.count; ++i) {
+            const TriInfo &ti = info[faces[i]];
+            proj_s[i] = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
+            proj_t[i] = normalized_if_nonzero(ti.ot - dot(n, ti.ot) * n);
+        }
+        subgroups.clear();
+        subgroup_space.clear();
+        for (std::uint32_t i = 0; i < g.count; ++i) {
+            const std::uint32_t f = faces[i];
+            members.clear();
+            for (std::uint32_t j = 0; j < g.count; ++j) {
+                const std::uint32_t t = faces[j];
+                const bool any = ((info[f].flags | info[t].flags) & kGroupWithAny) != 0;
+                if (any || f == t ||
+                    (dot(proj_s[i], proj_s[j]) > kThresholdCos && dot(proj_t[i], proj_t[j]) > kThresholdCos)) {
+                    members.push_back(t);
+                }
+            }
+            std::sort(members.begin(), members.end());
+            std::size_t l = 0;
+            while (l < subgroups.size() && subgroups[l] != members) {
+                ++l;
+            }
+            if (l == subgroups.size()) {
+                // Evaluate the subgroup's space.
+                Space s;
+                Vec3 sum_s, sum_t;
+                for (std::uint32_t t : members) {
+                    const TriInfo &ti = info[t];
+                    if (ti.flags & kGroupWithAny) {
+                        continue;
+                    }
+                    const int c = corner_of(t, g.vertex);
+                    const Vec3 os = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
+                    const Vec3 ot = normalized_if_nonzero(ti.ot - dot(n, ti.ot) * n);
+                    const Vec3 p0 = pos(tri[t * 3 + std::size_t(c > 0 ? c - 1 : 2)]);
+                    const Vec3 p1 = pos(tri[t * 3 + std::size_t(c)]);
+                    const Vec3 p2 = pos(tri[t * 3 + std::size_t(c < 2 ? c + 1 : 0)]);
+                    Vec3 e1 = p0 - p1, e2 = p2 - p1;
+                    e1 = normalized_if_nonzero(e1 - dot(n, e1) * n);
+                    e2 = normalized_if_nonzero(e2 - dot(n, e2) * n);
+                    const float angle = std::acos(std::clamp(dot(e1, e2), -1.0f, 1.0f));
+                    sum_s += angle * os;
+                    sum_t += angle * ot;
+                }
+                s.os = normalized_if_nonzero(sum_s);
+                s.ot = normalized_if_nonzero(sum_t);
+                subgroups.push_back(members);
+                subgroup_space.push_back(s);
+            }
+            Space &out_space = spaces[f * 3 + std::size_t(corner_of(f, g.vertex))];
+            out_space = subgroup_space[l];
+            out_space.orient = g.orient;
+            out_space.assigned = true;
+        }
+    }
+
+    // Per original corner: good triangles take their group's space; a degenerate triangle's
+    // corner takes that of the first good corner on the same welded vertex.
+    std::vector<Space> corner(nt_all * 3);
+    for (std::size_t f = 0; f < nt; ++f) {
+        for (int c = 0; c < 3; ++c) {
+            corner[good[f] * 3 + std::size_t(c)] = spaces[f * 3 + std::size_t(c)];
+        }
+    }
+    if (!degenerate.empty()) {
+        std::vector<std::uint32_t> first(nv, UINT32_MAX);
+        for (std::size_t e = nt * 3; e-- > 0;) {
+            first[tri[e]] = std::uint32_t(e);
+        }
+        for (std::uint32_t t : degenerate) {
+            for (int c = 0; c < 3; ++c) {
+                const std::uint32_t w = rep[m.indices[t * 3 + std::size_t(c)]];
+                if (first[w] != UINT32_MAX) {
+                    corner[t * 3 + std::size_t(c)] = spaces[first[w]];
+                }
+            }
+        }
+    }
+
+    // Corners become output vertices: corners of one input vertex with equal frames share it,
+    // others are appended as copies.
+    out.source_vertex.resize(nv);
+    out.tangents.assign(nv * 4, 0.0f);
+    out.normals.resize(nv * 3);
+    out.indices.resize(nt_all * 3);
+    std::vector<std::uint32_t> next_copy(nv, UINT32_MAX);
+    std::vector<std::uint8_t> used(nv, 0);
+    std::vector<std::uint8_t> fell_back(nv, 0);
+    for (std::size_t v = 0; v < nv; ++v) {
+        out.source_vertex[v] = std::uint32_t(v);
+    }
+    for (std::size_t k = 0; k < nt_all * 3; ++k) {
+        const std::uint32_t v = m.indices[k];
+        const Space &s = corner[k];
+        const Vec3 n = nrm(v);
+        Vec3 t = s.os;
+        float w = s.orient ? 1.0f : -1.0f;
+        const bool fallback = !s.assigned || !not_zero(t) || !finite(t);
+        if (fallback) {
+            // The reference leaves such corners at its default (1, 0, 0); dot3 gives them a frame
+            // from the normal instead, and counts them.
+            t = fallback_tangent(n);
+            w = 1.0f;
+        }
+        std::uint32_t o = v;
+        if (used[v]) {
+            for (;;) {
+                const float *have = &out.tangents[std::size_t(o) * 4];
+                if (have[0] == t.x && have[1] == t.y && have[2] == t.z && have[3] == w) {
+                    break;
+                }
+                if (next_copy[o] == UINT32_MAX) {
+                    const std::uint32_t copy = std::uint32_t(out.source_vertex.size());
+                    out.source_vertex.push_back(v);
+                    out.tangents.resize(out.tangents.size() + 4);
+                    next_copy.push_back(UINT32_MAX);
+                    fell_back.push_back(0);
+                    next_copy[o] = copy;
+                    o = copy;
+                    float *dst = &out.tangents[std::size_t(o) * 4];
+                    dst[0] = t.x, dst[1] = t.y, dst[2] = t.z, dst[3] = w;
+                    break;
+                }
+                o = next_copy[o];
+            }
+        } else {
+            used[v] = 1;
+            float *dst = &out.tangents[std::size_t(v) * 4];
+            dst[0] = t.x, dst[1] = t.y, dst[2] = t.z, dst[3] = w;
+        }
+        out.indices[k] = o;
+        fell_back[o] = fallback ? 1 : fell_back[o];
+    }
+    out.fallback_vertices = std::size_t(std::count(fell_back.begin(), fell_back.end(), 1));
+    const std::size_t total = out.source_vertex.size();
+    out.normals.resize(total * 3);
+    for (std::size_t o = 0; o < total; ++o) {
+        std::memcpy(&out.normals[o * 3], &m.normals[std::size_t(out.source_vertex[o]) * 3], 12);
+    }
+    // Input vertices no triangle uses get a frame from their normal (not counted: nothing is
+    // drawn with them).
+    for (std::size_t v = 0; v < nv; ++v) {
+        if (!used[v]) {
+            const Vec3 t = fallback_tangent(nrm(std::uint32_t(v)));
+            float *dst = &out.tangents[v * 4];
+            dst[0] = t.x, dst[1] = t.y, dst[2] = t.z, dst[3] = 1.0f;
+        }
+    }
+    out.split_vertices = total - nv;
+}
+
+} // namespace dot3::basis_detail

@@ -1,0 +1,21 @@
+#pragma once
+// RenderContext's private state, shared by the sources in renderer/src/gl.
+
+#include "dot3/render_context.hpp"
+#include "gl/egl.hpp"
+#include "gl/gl.hpp"
+
+namespace dot3 {
+
+struct RenderContext::Impl {
+    egl::Display display;
+    EGLContext context = EGL_NO_CONTEXT;
+    ContextInfo info;
+
+    GLuint pattern_program = 0; ///< the self-test triangle's program, made on first use
+    GLuint empty_vao = 0;       ///< core profile needs a bound VAO even for attribute-less draws
+
+    ~Impl();
+};
+
+} // namespace dot3

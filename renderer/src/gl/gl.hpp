@@ -1,0 +1,20 @@
+#pragma once
+// The only way renderer sources reach OpenGL: core-profile prototypes, exported by GLVND's
+// libOpenGL, plus small helpers. Nothing outside renderer/src/gl includes this.
+
+#define GL_GLEXT_PROTOTYPES 1
+#include <GL/glcorearb.h>
+
+#include "dot3/result.hpp"
+
+#include <string>
+
+namespace dot3::gl {
+
+/// Returns gl_failed naming `what` and the GL error if glGetError reports one (draining it).
+Status check(const char *what);
+
+/// Compiles and links a program from GLSL sources; gl_failed carries the info log.
+Result<GLuint> make_program(const std::string &vertex_source, const std::string &fragment_source);
+
+} // namespace dot3::gl

@@ -1,0 +1,138 @@
+#include "dot3/image.hpp"
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <cstring>
+#include <string>
+
+namespace dot3 {
+
+namespace {
+
+constexpr std::uint8_t kPngMagic[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1a, '\n'};
+constexpr std::uint8_t kJpegMagic[3] = {0xff, 0xd8, 0xff};
+
+const char *sniff(std::span<const std::uint8_t> b) {
+    if (b.size() >= sizeof kPngMagic && std::memcmp(b.data(), kPngMagic, sizeof kPngMagic) == 0) {
+        return "png";
+    }
+    if (b.size() >= sizeof kJpegMagic && std::memcmp(b.data(), kJpegMagic, sizeof kJpegMagic) == 0) {
+        return "jpeg";
+    }
+    return nullptr;
+}
+
+// PNG's IHDR holds width and height at fixed offsets: read them ourselves so a hostile header
+// is refused before any decoder allocates for it.
+bool png_header_size(std::span<const std::uint8_t> b, std::uint32_t &w, std::uint32_t &h) {
+    if (b.size() < 24 || std::memcmp(b.data() + 12, "IHDR", 4) != 0) {
+        return false;
+    }
+    const auto be32 = [&](std::size_t o) {
+        return std::uint32_t(b[o]) << 24 | std::uint32_t(b[o + 1]) << 16 | std::uint32_t(b[o + 2]) << 8 |
+               std::uint32_t(b[o + 3]);
+    };
+    w = be32(16);
+    h = be32(20);
+    return true;
+}
+
+Status check_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
+    if (w <= 0 || h <= 0) {
+        return Error{ErrorCode::malformed, "the image header gives a zero size"};
+    }
+    if (w > limits.max_side || h > limits.max_side || w * h > limits.max_pixels) {
+        return Error{ErrorCode::too_large, "image of " + std::to_string(w) + " x " + std::to_string(h) +
+                                               " is over the limit of " + std::to_string(limits.max_side) +
+                                               " per side and " + std::to_string(limits.max_pixels) +
+                                               " pixels"};
+    }
+    return Ok{};
+}
+
+} // namespace
+
+Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
+    if (image.width <= 0 || image.height <= 0 ||
+        image.rgba.size() != std::size_t(image.width) * image.height * 4) {
+        return Error{ErrorCode::invalid_argument, "encode_png: image size and pixel data disagree"};
+    }
+    std::vector<unsigned char> out;
+    out.reserve(image.rgba.size() / 2);
+    OIIO::Filesystem::IOVecOutput proxy(out);
+    auto writer = OIIO::ImageOutput::create("png");
+    if (!writer) {
+        return Error{ErrorCode::internal, "OpenImageIO has no PNG writer"};
+    }
+    OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
+    // Measured (README, "PNG encoding"): zlib level 1 with the SUB filter encodes about 5x faster
+    // than the defaults at nearly the same size.
+    spec.attribute("png:compressionLevel", 1);
+    spec.attribute("png:filter", 0x10 /* PNG_FILTER_SUB */);
+    spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+    if (!writer->open("out.png", spec) ||
+        !writer->write_image(OIIO::TypeDesc::UINT8, image.rgba.data()) || !writer->close()) {
+        return Error{ErrorCode::internal, "PNG encoding failed: " + writer->geterror()};
+    }
+    return std::vector<std::uint8_t>(out.begin(), out.end());
+}
+
+Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
+    const char *format = sniff(bytes);
+    if (format == nullptr) {
+        return Error{ErrorCode::unsupported_format, "the image is neither PNG nor JPEG"};
+    }
+    if (std::strcmp(format, "png") == 0) {
+        std::uint32_t w = 0, h = 0;
+        if (!png_header_size(bytes, w, h)) {
+            return Error{ErrorCode::malformed, "the PNG has no IHDR header"};
+        }
+        if (auto s = check_limits(w, h, limits); !s) {
+            return s.error();
+        }
+    }
+    OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
+    // The reader is named explicitly: never let OpenImageIO try every reader on untrusted bytes.
+    auto reader = OIIO::ImageInput::create(format, false, nullptr, &proxy);
+    if (!reader) {
+        return Error{ErrorCode::internal, std::string("OpenImageIO has no ") + format + " reader"};
+    }
+    OIIO::ImageSpec config;
+    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
+    if (!reader->open(std::string("in.") + format, config)) {
+        return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
+    }
+    const OIIO::ImageSpec &spec = reader->spec();
+    if (auto s = check_limits(spec.width, spec.height, limits); !s) {
+        return s.error();
+    }
+    const int channels = spec.nchannels;
+    if (channels < 1 || channels > 4 || spec.depth != 1) {
+        return Error{ErrorCode::unsupported_format,
+                     "images must be grey, grey + alpha, RGB or RGBA, not " + std::to_string(channels) + " channels"};
+    }
+    std::vector<std::uint8_t> raw(std::size_t(spec.width) * spec.height * channels);
+    if (!reader->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, raw.data())) {
+        return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
+    }
+    reader->close();
+    Image image;
+    image.width = spec.width;
+    image.height = spec.height;
+    image.rgba.resize(std::size_t(spec.width) * spec.height * 4);
+    const std::size_t n = std::size_t(spec.width) * spec.height;
+    for (std::size_t i = 0; i < n; ++i) {
+        const std::uint8_t *s = raw.data() + i * channels;
+        std::uint8_t *d = image.rgba.data() + i * 4;
+        switch (channels) {
+        case 1: d[0] = d[1] = d[2] = s[0]; d[3] = 255; break;
+        case 2: d[0] = d[1] = d[2] = s[0]; d[3] = s[1]; break;
+        case 3: d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; d[3] = 255; break;
+        default: std::memcpy(d, s, 4); break;
+        }
+    }
+    return image;
+}
+
+} // namespace dot3

@@ -1,0 +1,36 @@
+# dot3's Debian 12 packages: the one list that scripts/build, scripts/test, scripts/run and
+# docker/Dockerfile install from. Sourced, not run.
+#
+# DOT3_BUILD_PACKAGES: what compiling and linking needs.
+# DOT3_RUNTIME_PACKAGES: what dot3d and dot3 need at run time (the Docker image's last stage).
+# DOT3_TEST_PACKAGES: what the test suite needs beyond the build.
+
+DOT3_BUILD_PACKAGES=(
+  g++ cmake make pkg-config
+  libboost-dev nlohmann-json3-dev libtinygltf-dev libopenimageio-dev
+  libegl-dev libgl-dev libglvnd-dev
+  libgtest-dev libbenchmark-dev
+)
+DOT3_RUNTIME_PACKAGES=(
+  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2 libopenimageio2.4 curl
+)
+DOT3_TEST_PACKAGES=(
+  curl python3 nodejs npm clang libclang-rt-14-dev
+)
+
+# dot3_install PACKAGE...: installs the packages that are not installed yet. Runs apt-get update
+# only when something must be installed; as root directly, otherwise through sudo.
+dot3_install() {
+  local missing=() p
+  for p in "$@"; do
+    if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q '^install ok installed'; then
+      missing+=("$p")
+    fi
+  done
+  [ ${#missing[@]} -eq 0 ] && return 0
+  local sudo=()
+  [ "$(id -u)" -ne 0 ] && sudo=(sudo)
+  echo "dot3: installing missing packages: ${missing[*]}"
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get update -q
+  "${sudo[@]}" env DEBIAN_FRONTEND=noninteractive apt-get install -y -q --no-install-recommends "${missing[@]}"
+}

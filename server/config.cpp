@@ -1,0 +1,202 @@
+#include "config.hpp"
+
+#include <charconv>
+#include <cstdlib>
+#include <fstream>
+#include <functional>
+#include <sstream>
+
+namespace dot3::server {
+
+namespace {
+
+struct Option {
+    const char *flag;   // without the leading "--"
+    const char *env;
+    const char *value;  // metavariable for --help
+    const char *help;
+    std::function<Status(Config &, const std::string &)> set;
+};
+
+Status parse_int(const std::string &text, long long lo, long long hi, long long &out, const char *flag) {
+    long long v = 0;
+    const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), v);
+    if (ec != std::errc() || end != text.data() + text.size() || v < lo || v > hi) {
+        return Error{ErrorCode::invalid_argument, std::string("--") + flag + " must be an integer from " +
+                                                      std::to_string(lo) + " to " + std::to_string(hi) +
+                                                      ", not '" + text + "'"};
+    }
+    out = v;
+    return Ok{};
+}
+
+template <typename T> auto integer(T Config::*field, long long lo, long long hi, const char *flag) {
+    return [=](Config &c, const std::string &v) -> Status {
+        long long n = 0;
+        if (auto s = parse_int(v, lo, hi, n, flag); !s) {
+            return s;
+        }
+        c.*field = static_cast<T>(n);
+        return Ok{};
+    };
+}
+
+auto millis(std::chrono::milliseconds Config::*field, const char *flag) {
+    return [=](Config &c, const std::string &v) -> Status {
+        long long n = 0;
+        if (auto s = parse_int(v, 1, 3600000, n, flag); !s) {
+            return s;
+        }
+        c.*field = std::chrono::milliseconds(n);
+        return Ok{};
+    };
+}
+
+const std::vector<Option> &options() {
+    static const std::vector<Option> table = {
+        {"listen", "DOT3_LISTEN", "HOST:PORT", "address to listen on (default 127.0.0.1:8080)",
+         [](Config &c, const std::string &v) -> Status {
+             const auto colon = v.rfind(':');
+             if (colon == std::string::npos || colon == 0) {
+                 return Error{ErrorCode::invalid_argument, "--listen must be HOST:PORT, not '" + v + "'"};
+             }
+             long long port = 0;
+             if (auto s = parse_int(v.substr(colon + 1), 0, 65535, port, "listen (port)"); !s) {
+                 return s;
+             }
+             std::string host = v.substr(0, colon);
+             if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+                 host = host.substr(1, host.size() - 2);
+             }
+             c.host = host;
+             c.port = static_cast<unsigned short>(port);
+             return Ok{};
+         }},
+        {"workers", "DOT3_WORKERS", "N", "render workers, each with its own EGL context (default 1)",
+         integer(&Config::workers, 1, 64, "workers")},
+        {"queue", "DOT3_QUEUE", "N", "render jobs that may wait for a worker; past it, 429 (default 16)",
+         integer(&Config::queue, 0, 100000, "queue")},
+        {"io-threads", "DOT3_IO_THREADS", "N", "threads serving HTTP connections (default 1)",
+         integer(&Config::io_threads, 1, 64, "io-threads")},
+        {"body-limit", "DOT3_BODY_LIMIT", "BYTES", "largest request body; larger gets 413 (default 67108864)",
+         integer(&Config::body_limit, 1024, 1ll << 34, "body-limit")},
+        {"header-limit", "DOT3_HEADER_LIMIT", "BYTES", "largest request header; larger gets 431 (default 8192)",
+         integer(&Config::header_limit, 512, 1 << 20, "header-limit")},
+        {"request-timeout", "DOT3_REQUEST_TIMEOUT_MS", "MS",
+         "time to read a request or write a response; slower clients get 408 (default 10000)",
+         millis(&Config::request_timeout, "request-timeout")},
+        {"idle-timeout", "DOT3_IDLE_TIMEOUT_MS", "MS", "keep-alive wait for the next request (default 30000)",
+         millis(&Config::idle_timeout, "idle-timeout")},
+        {"drain-timeout", "DOT3_DRAIN_TIMEOUT_MS", "MS",
+         "on SIGTERM/SIGINT, time allowed to finish in-flight and queued work (default 20000)",
+         millis(&Config::drain_timeout, "drain-timeout")},
+        {"render-deadline", "DOT3_RENDER_DEADLINE_MS", "MS",
+         "a render not finished by then gets 503 (default 30000)", millis(&Config::render_deadline, "render-deadline")},
+        {"max-connections", "DOT3_MAX_CONNECTIONS", "N", "open connections at most; more are closed (default 256)",
+         integer(&Config::max_connections, 1, 100000, "max-connections")},
+        {"token-file", "DOT3_TOKEN_FILE", "FILE",
+         "file holding a bearer token that /v1/* requires (DOT3_TOKEN gives the token directly)",
+         [](Config &c, const std::string &v) -> Status {
+             c.token_file = v;
+             return Ok{};
+         }},
+    };
+    return table;
+}
+
+std::string trim(std::string s) {
+    const auto is_space = [](char ch) { return ch == ' ' || ch == '\n' || ch == '\r' || ch == '\t'; };
+    while (!s.empty() && is_space(s.back())) {
+        s.pop_back();
+    }
+    std::size_t i = 0;
+    while (i < s.size() && is_space(s[i])) {
+        ++i;
+    }
+    return s.substr(i);
+}
+
+} // namespace
+
+Result<ParsedConfig> parse_config(const std::vector<std::string> &args) {
+    ParsedConfig parsed;
+    Config &c = parsed.config;
+    for (const Option &o : options()) {
+        if (const char *v = std::getenv(o.env); v != nullptr && *v != '\0') {
+            if (auto s = o.set(c, v); !s) {
+                return Error{ErrorCode::invalid_argument, std::string(o.env) + ": " + s.error().message};
+            }
+        }
+    }
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        const std::string &a = args[i];
+        if (a == "--help" || a == "-h") {
+            parsed.help_requested = true;
+            return parsed;
+        }
+        if (a.rfind("--", 0) != 0) {
+            return Error{ErrorCode::invalid_argument, "unexpected argument '" + a + "' (see dot3d --help)"};
+        }
+        std::string name = a.substr(2), value;
+        bool has_value = false;
+        if (const auto eq = name.find('='); eq != std::string::npos) {
+            value = name.substr(eq + 1);
+            name = name.substr(0, eq);
+            has_value = true;
+        }
+        const Option *option = nullptr;
+        for (const Option &o : options()) {
+            if (name == o.flag) {
+                option = &o;
+            }
+        }
+        if (option == nullptr) {
+            return Error{ErrorCode::invalid_argument, "unknown flag '--" + name + "' (see dot3d --help)"};
+        }
+        if (!has_value) {
+            if (i + 1 >= args.size()) {
+                return Error{ErrorCode::invalid_argument, "--" + name + " needs a value"};
+            }
+            value = args[++i];
+        }
+        if (auto s = option->set(c, value); !s) {
+            return s.error();
+        }
+    }
+    if (const char *t = std::getenv("DOT3_TOKEN"); t != nullptr && *t != '\0') {
+        c.token = trim(t);
+    }
+    if (!c.token_file.empty()) {
+        std::ifstream in(c.token_file, std::ios::binary);
+        if (!in) {
+            return Error{ErrorCode::invalid_argument, "cannot read --token-file '" + c.token_file + "'"};
+        }
+        std::stringstream ss;
+        ss << in.rdbuf();
+        c.token = trim(ss.str());
+        if (c.token.empty()) {
+            return Error{ErrorCode::invalid_argument, "--token-file '" + c.token_file + "' is empty"};
+        }
+    }
+    return parsed;
+}
+
+std::string config_help() {
+    std::ostringstream out;
+    out << "dot3d: the dot3 rendering service (HTTP).\n\n"
+           "Usage: dot3d [FLAGS]\n\n"
+           "Every flag may also be given as its environment variable; flags win.\n\n";
+    for (const Option &o : options()) {
+        std::string left = std::string("  --") + o.flag + " " + o.value;
+        out << left << std::string(left.size() < 28 ? 28 - left.size() : 1, ' ') << o.help << "\n"
+            << std::string(28, ' ') << "env " << o.env << "\n";
+    }
+    out << "  DOT3_TOKEN                bearer token for /v1/* (instead of --token-file)\n"
+           "  DOT3_EGL_PLATFORM         auto | device | surfaceless (default auto: a GPU first)\n"
+           "  DOT3_EGL_DEVICE           index of the EGL device to render on\n"
+           "  DOT3_MALLOC_TUNING        0 to keep glibc malloc's defaults\n\n"
+           "Example:\n  dot3d --listen 127.0.0.1:8080 --workers 1 --queue 16\n";
+    return out.str();
+}
+
+} // namespace dot3::server

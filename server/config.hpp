@@ -1,0 +1,41 @@
+#pragma once
+// dot3d's configuration: every setting is a flag and a DOT3_* environment variable.
+
+#include "dot3/result.hpp"
+
+#include <chrono>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace dot3::server {
+
+struct Config {
+    std::string host = "127.0.0.1";
+    unsigned short port = 8080;
+    int workers = 1;       ///< render workers, each owning one EGL context
+    int queue = 16;        ///< jobs waiting for a worker before requests get 429
+    int io_threads = 1;    ///< threads running the HTTP sessions
+    std::size_t body_limit = 64u << 20;     ///< bytes; larger bodies get 413
+    std::size_t header_limit = 8u << 10;    ///< bytes; larger headers get 431
+    std::chrono::milliseconds request_timeout{10000}; ///< to read a request or write a response
+    std::chrono::milliseconds idle_timeout{30000};    ///< keep-alive wait for the next request
+    std::chrono::milliseconds drain_timeout{20000};   ///< on SIGTERM, time to finish queued work
+    std::chrono::milliseconds render_deadline{30000}; ///< a render not done by then gets 503
+    int max_connections = 256;
+    std::string token_file;  ///< bearer token file for /v1/* (DOT3_TOKEN gives the token itself)
+    std::string token;       ///< the token, loaded from token_file or DOT3_TOKEN
+};
+
+/// Parses flags (argv) over environment variables over defaults. `--help` sets help_requested.
+/// Errors are invalid_argument with a message naming the flag.
+struct ParsedConfig {
+    Config config;
+    bool help_requested = false;
+};
+Result<ParsedConfig> parse_config(const std::vector<std::string> &args);
+
+/// dot3d --help text, listing every flag with its environment variable and default.
+std::string config_help();
+
+} // namespace dot3::server

@@ -1,0 +1,36 @@
+#pragma once
+// The socket side of dot3d, shaped like Boost.Beast's advanced server example: a listener that
+// accepts connections and one http_session per connection, each on its own strand.
+
+#include "service.hpp"
+
+#include <boost/asio/io_context.hpp>
+
+#include <atomic>
+#include <memory>
+
+namespace dot3::server {
+
+/// Accepts connections on config.host:config.port and serves them with `service`.
+class HttpServer {
+  public:
+    HttpServer(boost::asio::io_context &ioc, Service &service);
+    ~HttpServer();
+
+    /// Binds and starts accepting; invalid_argument (or io_failed) when the address cannot be used.
+    Status start();
+    /// The port actually bound (useful with port 0).
+    unsigned short port() const;
+    /// Stops accepting new connections; open ones carry on.
+    void stop_accepting();
+    /// Connections open right now, and requests read but not yet answered.
+    int connections() const;
+    int requests_in_progress() const;
+
+    struct State;
+
+  private:
+    std::shared_ptr<State> state_;
+};
+
+} // namespace dot3::server

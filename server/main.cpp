@@ -1,0 +1,88 @@
+// dot3d: the dot3 rendering service.
+
+#include "config.hpp"
+#include "http_server.hpp"
+#include "service.hpp"
+
+#include "dot3/process.hpp"
+
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/signal_set.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <iostream>
+#include <nlohmann/json.hpp>
+#include <thread>
+#include <vector>
+
+namespace {
+
+void log_line(const nlohmann::json &fields) { std::cerr << fields.dump() << std::endl; }
+
+} // namespace
+
+int main(int argc, char **argv) {
+    dot3::configure_process_allocator();
+    std::signal(SIGPIPE, SIG_IGN);
+    using namespace dot3::server;
+
+    auto parsed = parse_config(std::vector<std::string>(argv + 1, argv + argc));
+    if (!parsed) {
+        std::cerr << "dot3d: " << parsed.error().message << "\n";
+        return 2;
+    }
+    if (parsed->help_requested) {
+        std::cout << config_help();
+        return 0;
+    }
+    const Config config = parsed->config;
+
+    boost::asio::io_context ioc{config.io_threads};
+    Service service(config);
+    HttpServer server(ioc, service);
+    if (auto s = server.start(); !s) {
+        std::cerr << "dot3d: " << s.error().message << "\n";
+        return 2;
+    }
+    log_line({{"event", "listening"}, {"host", config.host}, {"port", server.port()},
+              {"workers", config.workers}, {"queue", config.queue}});
+
+    // Graceful shutdown: stop accepting, answer new requests 503, let the workers finish what is
+    // running and queued (up to the drain deadline), let the answers be written, then stop.
+    std::thread drainer;
+    boost::asio::signal_set signals(ioc, SIGINT, SIGTERM);
+    signals.async_wait([&](const boost::system::error_code &ec, int signal_number) {
+        if (ec) {
+            return;
+        }
+        log_line({{"event", "shutting_down"}, {"signal", signal_number}});
+        service.begin_shutdown();
+        server.stop_accepting();
+        drainer = std::thread([&] {
+            const auto deadline = std::chrono::steady_clock::now() + config.drain_timeout;
+            service.pool().shutdown(deadline);
+            // Answers handed to sessions still have to be written.
+            const auto write_deadline = std::chrono::steady_clock::now() + config.request_timeout;
+            while (server.requests_in_progress() > 0 && std::chrono::steady_clock::now() < write_deadline) {
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            }
+            std::this_thread::sleep_for(std::chrono::milliseconds(50));
+            ioc.stop();
+        });
+    });
+
+    std::vector<std::thread> io_threads;
+    for (int i = 1; i < config.io_threads; ++i) {
+        io_threads.emplace_back([&] { ioc.run(); });
+    }
+    ioc.run();
+    for (auto &t : io_threads) {
+        t.join();
+    }
+    if (drainer.joinable()) {
+        drainer.join();
+    }
+    log_line({{"event", "stopped"}});
+    return 0;
+}

@@ -1,0 +1,22 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+add_library(dot3_test_support STATIC support/http_client.cpp)
+target_include_directories(dot3_test_support PUBLIC support)
+target_link_libraries(dot3_test_support PUBLIC dot3_options Boost::headers Threads::Threads)
+target_compile_definitions(dot3_test_support PRIVATE DOT3D_BIN="$<TARGET_FILE:dot3d>")
+
+# One executable per module; each test case becomes its own CTest test.
+function(dot3_test name)
+  add_executable(${name} ${ARGN})
+  target_link_libraries(${name} PRIVATE dot3 dot3_test_support GTest::gtest_main nlohmann_json::nlohmann_json)
+  target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+  target_compile_definitions(${name} PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                             DOT3_BIN="$<TARGET_FILE:dot3_cli>"
+                                             DOT3D_BIN="$<TARGET_FILE:dot3d>")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+endfunction()
+
+dot3_test(render_context_test renderer/render_context_test.cpp)
+dot3_test(health_test server/health_test.cpp)
+add_dependencies(health_test dot3d)
