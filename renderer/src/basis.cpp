@@ -233,6 +233,7 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
     out.source_vertex.resize(total);
     out.normals.resize(total * 3);
     out.tangents.resize(total * 4);
+    out.fallback.assign(total, 0);
     if (options.anisotropic) {
         out.magnitudes.resize(total * 2);
     }
@@ -250,6 +251,7 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
         Vec3 tangent;
         if (sum.count == 0 || !orthonormalize(sum.s, n, tangent)) {
             tangent = fallback_tangent(n);
+            out.fallback[o] = 1;
             ++out.fallback_vertices;
         }
         out.normals[o * 3] = n.x;

@@ -420,6 +420,7 @@ void mikktspace(const Prepared &m, Basis &out) {
         fell_back[o] = fallback ? 1 : fell_back[o];
     }
     out.fallback_vertices = std::size_t(std::count(fell_back.begin(), fell_back.end(), 1));
+    out.fallback = std::move(fell_back);
     const std::size_t total = out.source_vertex.size();
     out.normals.resize(total * 3);
     for (std::size_t o = 0; o < total; ++o) {

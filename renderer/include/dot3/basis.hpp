@@ -64,6 +64,7 @@ struct Basis {
     std::vector<float> tangents;              ///< 4 a vertex: unit xyz, w = +1 or -1
     std::vector<float> magnitudes;            ///< 2 a vertex: mean |S|, |T| (anisotropic seed only)
     std::vector<TriangleFacts> triangles;     ///< one per input triangle
+    std::vector<std::uint8_t> fallback;       ///< per vertex: 1 if its frame came from the normal
     std::size_t fallback_vertices = 0; ///< vertices with no valid contribution: frame from the normal
     std::size_t split_vertices = 0;    ///< output vertices appended by splitting
     bool flat_normals = false;         ///< no normals were given: flat ones were made

@@ -1,0 +1,165 @@
+// dot3's MikkTSpace against the reference (npm `mikktspace`, a WASM build of a faithful port),
+// per corner: p99 <= 0.1 degrees and max <= 1 degree of angle, identical w. Corners where the
+// reference has no frame of its own (it writes its default (1,0,0), w -1) are where dot3 builds a
+// frame from the normal instead; the test checks that this is the only place they differ.
+
+#include "dot3/basis.hpp"
+
+#include "meshes.hpp"
+#include "oracle.hpp"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <random>
+
+namespace {
+
+using dot3::test::TestMesh;
+
+struct Agreement {
+    std::size_t corners = 0, compared = 0, sign_mismatches = 0, reference_default = 0;
+    double p99 = 0, max = 0;
+};
+
+Agreement compare(const TestMesh &m) {
+    Agreement a;
+    std::string error;
+    const std::vector<float> ref = dot3::test::reference_mikktspace(m, error);
+    EXPECT_TRUE(error.empty()) << error;
+    if (ref.empty()) {
+        return a;
+    }
+    dot3::BasisOptions o;
+    o.method = dot3::BasisMethod::mikktspace;
+    auto r = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+    EXPECT_TRUE(r);
+    if (!r) {
+        return a;
+    }
+    const dot3::Basis &b = *r;
+    std::vector<double> angles;
+    a.corners = m.indices.size();
+    for (std::size_t k = 0; k < m.indices.size(); ++k) {
+        const std::uint32_t v = b.indices[k];
+        const float *mine = &b.tangents[v * 4];
+        const float *theirs = &ref[k * 4];
+        if (b.fallback[v]) {
+            // Only where the reference has no frame of its own.
+            EXPECT_TRUE(theirs[0] == 1 && theirs[1] == 0 && theirs[2] == 0) << "corner " << k;
+            ++a.reference_default;
+            continue;
+        }
+        if (mine[3] != theirs[3]) {
+            ++a.sign_mismatches;
+        }
+        // atan2(|a x b|, a . b) in double: acos of a float dot product near 1 cannot resolve
+        // angles below about 0.02 degrees.
+        const double ax = mine[0], ay = mine[1], az = mine[2];
+        const double bx = theirs[0], by = theirs[1], bz = theirs[2];
+        const double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
+        angles.push_back(std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz) * 180.0 /
+                         M_PI);
+    }
+    a.compared = angles.size();
+    if (!angles.empty()) {
+        std::sort(angles.begin(), angles.end());
+        a.p99 = angles[std::min(angles.size() - 1, std::size_t(std::ceil(angles.size() * 0.99)) - 1)];
+        a.max = angles.back();
+    }
+    return a;
+}
+
+void expect_agreement(const TestMesh &m, const char *name) {
+    const Agreement a = compare(m);
+    SCOPED_TRACE(name);
+    EXPECT_GT(a.compared, 0u);
+    EXPECT_EQ(a.sign_mismatches, 0u);
+    EXPECT_LE(a.p99, 0.1) << name;
+    EXPECT_LE(a.max, 1.0) << name;
+    std::printf("%-28s corners %6zu compared %6zu reference-default %3zu p99 %.5f max %.5f deg\n", name,
+                a.corners, a.compared, a.reference_default, a.p99, a.max);
+}
+
+TestMesh soup(const TestMesh &m) {
+    TestMesh s;
+    for (std::uint32_t i : m.indices) {
+        s.positions.insert(s.positions.end(), &m.positions[i * 3], &m.positions[i * 3 + 3]);
+        s.normals.insert(s.normals.end(), &m.normals[i * 3], &m.normals[i * 3 + 3]);
+        s.uvs.insert(s.uvs.end(), &m.uvs[i * 2], &m.uvs[i * 2 + 2]);
+        s.indices.push_back(std::uint32_t(s.indices.size()));
+    }
+    return s;
+}
+
+TEST(MikktspaceOracle, Plane) { expect_agreement(dot3::test::plane(8), "plane"); }
+
+TEST(MikktspaceOracle, Sphere) { expect_agreement(dot3::test::sphere(32, 16), "sphere"); }
+
+TEST(MikktspaceOracle, Torus) { expect_agreement(dot3::test::torus(40, 20), "torus"); }
+
+TEST(MikktspaceOracle, Cylinder) { expect_agreement(dot3::test::cylinder(24, 4), "cylinder"); }
+
+TEST(MikktspaceOracle, MirroredHalvesWithSharedSeam) {
+    expect_agreement(dot3::test::plane(8, [](float x, float y, float &u, float &v) {
+                         u = std::fabs(x);
+                         v = (1 - y) / 2;
+                     }),
+                     "mirror seam (shared)");
+}
+
+TEST(MikktspaceOracle, MirroredSphereHalves) {
+    TestMesh m = dot3::test::sphere(32, 16);
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+        m.uvs[v * 2] = std::fabs(m.uvs[v * 2] - 0.5f) * 2; // u mirrored about the middle
+    }
+    expect_agreement(m, "mirrored sphere halves");
+}
+
+TEST(MikktspaceOracle, DegenerateAndZeroUvAreaTriangles) {
+    TestMesh m = dot3::test::plane(6);
+    std::mt19937 rng(7);
+    std::uniform_int_distribution<std::size_t> pick(0, m.vertex_count() - 1);
+    // Zero-UV-area triangles on existing vertices' positions (sharing their welded vertices
+    // would need equal UVs too): give some vertices the UV of a neighbour.
+    for (int i = 0; i < 5; ++i) {
+        const std::size_t v = pick(rng);
+        if (v + 1 < m.vertex_count()) {
+            m.uvs[v * 2] = m.uvs[(v + 1) * 2];
+            m.uvs[v * 2 + 1] = m.uvs[(v + 1) * 2 + 1];
+        }
+    }
+    // Degenerate triangles that reuse good vertices, and one that stands alone.
+    for (int i = 0; i < 6; ++i) {
+        const std::uint32_t a = std::uint32_t(pick(rng)), b = std::uint32_t(pick(rng));
+        m.indices.insert(m.indices.end(), {a, a, b});
+    }
+    expect_agreement(m, "degenerate + zero uv area");
+}
+
+TEST(MikktspaceOracle, RandomRotationsAndScales) {
+    std::mt19937 rng(42);
+    std::uniform_real_distribution<float> u(-1, 1), s(0.2f, 3.0f), a(0, 6.283f);
+    for (int i = 0; i < 4; ++i) {
+        TestMesh m = i % 2 ? dot3::test::torus(24, 12) : dot3::test::sphere(24, 12, 2);
+        dot3::test::transform(m, u(rng), u(rng), u(rng) + 0.01f, a(rng), s(rng), s(rng), s(rng));
+        expect_agreement(m, i % 2 ? "torus rotated+scaled" : "sphere rotated+scaled");
+    }
+}
+
+TEST(MikktspaceOracle, JitteredUvs) {
+    TestMesh m = dot3::test::plane(16);
+    std::mt19937 rng(3);
+    std::uniform_real_distribution<float> j(-0.01f, 0.01f);
+    for (auto &x : m.uvs) {
+        x += j(rng);
+    }
+    expect_agreement(m, "jittered uvs");
+}
+
+TEST(MikktspaceOracle, UnindexedInputGivesTheSameAnswer) {
+    expect_agreement(soup(dot3::test::torus(16, 8)), "torus as a triangle soup");
+}
+
+} // namespace
