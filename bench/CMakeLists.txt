@@ -1,1 +1,14 @@
+# Benchmarks: Google Benchmark targets and side-by-side comparisons. Not run by the test suite.
 find_package(benchmark REQUIRED)
+
+add_library(dot3_bench_support STATIC ${PROJECT_SOURCE_DIR}/tests/support/meshes.cpp
+                                      ${PROJECT_SOURCE_DIR}/tests/support/oracle.cpp)
+target_include_directories(dot3_bench_support PUBLIC ${PROJECT_SOURCE_DIR}/tests/support)
+target_compile_definitions(dot3_bench_support PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(dot3_bench_support PUBLIC dot3_options)
+
+add_executable(basis_bench basis_bench.cpp)
+target_link_libraries(basis_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark)
+
+add_executable(basis_reference_ratio basis_reference_ratio.cpp)
+target_link_libraries(basis_reference_ratio PRIVATE dot3 dot3_bench_support)

@@ -12,7 +12,7 @@ DOT3_BUILD_PACKAGES=(
   libgtest-dev libbenchmark-dev
 )
 DOT3_RUNTIME_PACKAGES=(
-  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2 libopenimageio2.4 curl
+  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libopenimageio2.4 curl
 )
 DOT3_TEST_PACKAGES=(
   curl python3 nodejs npm clang libclang-rt-14-dev

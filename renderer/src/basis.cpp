@@ -4,6 +4,7 @@
 #include "dot3/basis.hpp"
 
 #include "basis_internal.hpp"
+#include "huge_buffer.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -40,6 +41,14 @@ using namespace basis_detail;
 namespace {
 
 constexpr float kDegenerateRatio = 1e-6f;
+
+// acos to within 7e-5 radians (0.004 degrees): Abramowitz & Stegun 4.4.45. Lint reads the angle
+// between S and T of every triangle; libm's acosf was a third of the seed method's time.
+inline float approx_acos(float x) {
+    const float ax = std::fabs(x);
+    const float r = std::sqrt(1.0f - ax) * (1.5707288f + ax * (-0.2121144f + ax * (0.0742610f - 0.0187293f * ax)));
+    return x >= 0 ? r : 3.14159265358979f - r;
+}
 
 Status prepare(const BasisInput &in, Prepared &m) {
     if (in.positions.size() % 3 != 0 || in.indices.size() % 3 != 0) {
@@ -164,7 +173,7 @@ inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const floa
     const float ls = length(g.s), lt = length(g.t);
     f.stretch = ls / lt;
     const float c = std::clamp(dot(g.s, g.t) / (ls * lt), -1.0f, 1.0f);
-    f.skew_degrees = std::acos(c) * (180.0f / 3.14159265358979f);
+    f.skew_degrees = approx_acos(c) * (180.0f / 3.14159265358979f);
 }
 
 // Seed method: per vertex, sum S and T over the faces that share it, split by handedness so a

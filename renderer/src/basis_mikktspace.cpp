@@ -10,6 +10,7 @@
 // exactly for glTF's standard mapping.
 
 #include "basis_internal.hpp"
+#include "huge_buffer.hpp"
 
 #include <algorithm>
 #include <cfloat>
@@ -43,14 +44,14 @@ struct Group {
 };
 
 struct Space {
-    Vec3 os{1, 0, 0}, ot{0, 1, 0};
+    Vec3 os{1, 0, 0};
     bool orient = false;
     bool assigned = false;
 };
 
 // Welds vertices by exact value of position, normal and (s, t), as the reference does: its
 // output is the same however the mesh was indexed. Returns, per input vertex, its representative.
-std::vector<std::uint32_t> weld(const Prepared &m) {
+HugeVector<std::uint32_t> weld(const Prepared &m) {
     const std::size_t n = m.vertex_count();
     struct Key {
         float f[8];
@@ -70,9 +71,9 @@ std::vector<std::uint32_t> weld(const Prepared &m) {
     while (cap < n * 2) {
         cap <<= 1;
     }
-    std::vector<std::uint32_t> table(cap, UINT32_MAX);
-    std::vector<Key> keys(n);
-    std::vector<std::uint32_t> rep(n);
+    HugeVector<std::uint32_t> table(cap, UINT32_MAX);
+    HugeVector<Key> keys(n);
+    HugeVector<std::uint32_t> rep(n);
     for (std::size_t v = 0; v < n; ++v) {
         keys[v] = key_of(v);
         std::uint64_t h = 1469598103934665603ull;
@@ -105,15 +106,15 @@ std::vector<std::uint32_t> weld(const Prepared &m) {
 void mikktspace(const Prepared &m, Basis &out) {
     const std::size_t nv = m.vertex_count();
     const std::size_t nt_all = m.indices.size() / 3;
-    const std::vector<std::uint32_t> rep = weld(m);
+    const HugeVector<std::uint32_t> rep = weld(m);
     const auto pos = [&](std::uint32_t v) { return load3(&m.positions[v * 3]); };
     const auto nrm = [&](std::uint32_t v) { return load3(&m.normals[v * 3]); };
     const auto st = [&](std::uint32_t v) { return std::pair<float, float>{m.uvs[v * 2], 1.0f - m.uvs[v * 2 + 1]}; };
 
     // Degenerate triangles (two corners on one welded vertex, or at one position) take no part in
     // the groups; the good ones keep their order, as in the reference.
-    std::vector<std::uint32_t> tri;   // welded corner vertices of good triangles, 3 each
-    std::vector<std::uint32_t> good;  // original triangle of each good triangle
+    HugeVector<std::uint32_t> tri;   // welded corner vertices of good triangles, 3 each
+    HugeVector<std::uint32_t> good;  // original triangle of each good triangle
     std::vector<std::uint32_t> degenerate;
     tri.reserve(nt_all * 3);
     good.reserve(nt_all);
@@ -131,7 +132,7 @@ void mikktspace(const Prepared &m, Basis &out) {
         tri.push_back(c);
     }
     const std::size_t nt = good.size();
-    std::vector<TriInfo> info(nt);
+    HugeVector<TriInfo> info(nt);
 
     // First-order derivatives per triangle.
     for (std::size_t f = 0; f < nt; ++f) {
@@ -170,7 +171,7 @@ void mikktspace(const Prepared &m, Basis &out) {
     // vertex in face order, so within a bucket the pairing follows the reference's sort by
     // (lower, upper, face): first unpaired match wins on non-manifold edges.
     {
-        std::vector<std::uint32_t> start(nv + 1, 0);
+        HugeVector<std::uint32_t> start(nv + 1, 0);
         for (std::size_t e = 0; e < nt * 3; ++e) {
             const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
             ++start[std::min(a, b) + 1];
@@ -178,8 +179,8 @@ void mikktspace(const Prepared &m, Basis &out) {
         for (std::size_t v = 0; v < nv; ++v) {
             start[v + 1] += start[v];
         }
-        std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-        std::vector<std::uint32_t> edges(nt * 3);
+        HugeVector<std::uint32_t> fill(start.begin(), start.end() - 1);
+        HugeVector<std::uint32_t> edges(nt * 3);
         for (std::size_t e = 0; e < nt * 3; ++e) {
             const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
             edges[fill[std::min(a, b)]++] = std::uint32_t(e);
@@ -209,8 +210,8 @@ void mikktspace(const Prepared &m, Basis &out) {
     // Groups: around each vertex, the fan of triangles reachable over shared edges that agree in
     // orientation. A zero-area triangle takes the orientation of the first group that reaches it
     // (the reference's one order dependency, reproduced by visiting in the same depth-first order).
-    std::vector<Group> groups;
-    std::vector<std::uint32_t> group_faces;
+    HugeVector<Group> groups;
+    HugeVector<std::uint32_t> group_faces;
     groups.reserve(nt * 3 / 2 + 1);
     group_faces.reserve(nt * 3);
     std::vector<std::uint32_t> stack;
@@ -272,94 +273,115 @@ void mikktspace(const Prepared &m, Basis &out) {
     }
 
     // Tangent spaces per group: each face's derivatives projected onto the vertex's normal plane
-    // and weighted by the corner angle. Faces whose projected derivatives point exactly opposite
-    // form separate subgroups (the reference's 180 degree threshold: cos > -1).
-    std::vector<Space> spaces(nt * 3);
-    std::vector<std::uint32_t> members;
-    std::vector<std::vector<std::uint32_t>> subgroups;
-    std::vector<Space> subgroup_space;
+    // and weighted by the corner angle. The reference splits a group into subgroups of faces whose
+    // projected derivatives are not exactly opposite (its 180 degree threshold: cos > -1); faces
+    // are summed in ascending order, as the reference sorts them.
+    HugeVector<Space> corner(nt_all * 3);
+    std::vector<std::uint32_t> members, sorted;
+    std::vector<std::uint32_t> subgroup_faces;   // all subgroups of the group, back to back
+    std::vector<std::uint32_t> subgroup_offset;  // start of each subgroup in subgroup_faces
+    std::vector<Vec3> subgroup_os;
     std::vector<Vec3> proj_s, proj_t;
     constexpr float kThresholdCos = -1.0f;
+    const auto evaluate = [&](const std::uint32_t *faces, std::size_t count, std::uint32_t vertex, Vec3 n) {
+        Vec3 sum;
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::uint32_t t = faces[i];
+            const TriInfo &ti = info[t];
+            if (ti.flags & kGroupWithAny) {
+                continue; // only valid triangles contribute
+            }
+            const int c = corner_of(t, vertex);
+            const Vec3 os = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
+            const Vec3 p0 = pos(tri[t * 3 + std::size_t(c > 0 ? c - 1 : 2)]);
+            const Vec3 p1 = pos(tri[t * 3 + std::size_t(c)]);
+            const Vec3 p2 = pos(tri[t * 3 + std::size_t(c < 2 ? c + 1 : 0)]);
+            Vec3 e1 = p0 - p1, e2 = p2 - p1;
+            e1 = normalized_if_nonzero(e1 - dot(n, e1) * n);
+            e2 = normalized_if_nonzero(e2 - dot(n, e2) * n);
+            sum += std::acos(std::clamp(dot(e1, e2), -1.0f, 1.0f)) * os;
+        }
+        return normalized_if_nonzero(sum);
+    };
+    const auto write = [&](std::uint32_t f, std::uint32_t vertex, Vec3 os, bool orient) {
+        Space &out_space = corner[good[f] * 3 + std::size_t(corner_of(f, vertex))];
+        out_space.os = os;
+        out_space.orient = orient;
+        out_space.assigned = true;
+    };
     for (const Group &g : groups) {
         const Vec3 n = nrm(g.vertex);
-        const std::uint32_t *faces = group_faces.data() + g.offset;
-        proj_s.resize(g.count);
-        proj_t.resize(g.count);
-        for (std::uint32_t i = 0; i < g.count; ++i) {
-            const TriInfo &ti = info[faces[i]];
+        sorted.assign(group_faces.begin() + g.offset, group_faces.begin() + g.offset + g.count);
+        std::sort(sorted.begin(), sorted.end());
+        const std::size_t k = sorted.size();
+        proj_s.resize(k);
+        proj_t.resize(k);
+        Vec3 mean_s, mean_t;
+        for (std::size_t i = 0; i < k; ++i) {
+            const TriInfo &ti = info[sorted[i]];
             proj_s[i] = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
             proj_t[i] = normalized_if_nonzero(ti.ot - dot(n, ti.ot) * n);
+            mean_s += proj_s[i];
+            mean_t += proj_t[i];
         }
-        subgroups.clear();
-        subgroup_space.clear();
-        for (std::uint32_t i = 0; i < g.count; ++i) {
-            const std::uint32_t f = faces[i];
+        // Fast path: when every projected derivative lies within 89 degrees of the mean, no two
+        // can be opposite, so the whole group is one subgroup (true of nearly every group).
+        bool one_subgroup = true;
+        const float ls = length(mean_s), lt = length(mean_t);
+        for (std::size_t i = 0; i < k && one_subgroup; ++i) {
+            one_subgroup = dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
+        }
+        if (one_subgroup) {
+            const Vec3 os = evaluate(sorted.data(), k, g.vertex, n);
+            for (std::uint32_t f : sorted) {
+                write(f, g.vertex, os, g.orient);
+            }
+            continue;
+        }
+        subgroup_faces.clear();
+        subgroup_offset.clear();
+        subgroup_os.clear();
+        for (std::size_t i = 0; i < k; ++i) {
+            const std::uint32_t f = sorted[i];
             members.clear();
-            for (std::uint32_t j = 0; j < g.count; ++j) {
-                const std::uint32_t t = faces[j];
+            for (std::size_t j = 0; j < k; ++j) {
+                const std::uint32_t t = sorted[j];
                 const bool any = ((info[f].flags | info[t].flags) & kGroupWithAny) != 0;
                 if (any || f == t ||
                     (dot(proj_s[i], proj_s[j]) > kThresholdCos && dot(proj_t[i], proj_t[j]) > kThresholdCos)) {
-                    members.push_back(t);
+                    members.push_back(t); // ascending, as sorted is
                 }
             }
-            std::sort(members.begin(), members.end());
             std::size_t l = 0;
-            while (l < subgroups.size() && subgroups[l] != members) {
-                ++l;
-            }
-            if (l == subgroups.size()) {
-                // Evaluate the subgroup's space.
-                Space s;
-                Vec3 sum_s, sum_t;
-                for (std::uint32_t t : members) {
-                    const TriInfo &ti = info[t];
-                    if (ti.flags & kGroupWithAny) {
-                        continue;
-                    }
-                    const int c = corner_of(t, g.vertex);
-                    const Vec3 os = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
-                    const Vec3 ot = normalized_if_nonzero(ti.ot - dot(n, ti.ot) * n);
-                    const Vec3 p0 = pos(tri[t * 3 + std::size_t(c > 0 ? c - 1 : 2)]);
-                    const Vec3 p1 = pos(tri[t * 3 + std::size_t(c)]);
-                    const Vec3 p2 = pos(tri[t * 3 + std::size_t(c < 2 ? c + 1 : 0)]);
-                    Vec3 e1 = p0 - p1, e2 = p2 - p1;
-                    e1 = normalized_if_nonzero(e1 - dot(n, e1) * n);
-                    e2 = normalized_if_nonzero(e2 - dot(n, e2) * n);
-                    const float angle = std::acos(std::clamp(dot(e1, e2), -1.0f, 1.0f));
-                    sum_s += angle * os;
-                    sum_t += angle * ot;
+            for (; l < subgroup_offset.size(); ++l) {
+                const std::size_t begin = subgroup_offset[l];
+                const std::size_t end = l + 1 < subgroup_offset.size() ? subgroup_offset[l + 1] : subgroup_faces.size();
+                if (end - begin == members.size() &&
+                    std::equal(members.begin(), members.end(), subgroup_faces.begin() + std::ptrdiff_t(begin))) {
+                    break;
                 }
-                s.os = normalized_if_nonzero(sum_s);
-                s.ot = normalized_if_nonzero(sum_t);
-                subgroups.push_back(members);
-                subgroup_space.push_back(s);
             }
-            Space &out_space = spaces[f * 3 + std::size_t(corner_of(f, g.vertex))];
-            out_space = subgroup_space[l];
-            out_space.orient = g.orient;
-            out_space.assigned = true;
+            if (l == subgroup_offset.size()) {
+                subgroup_offset.push_back(std::uint32_t(subgroup_faces.size()));
+                subgroup_faces.insert(subgroup_faces.end(), members.begin(), members.end());
+                subgroup_os.push_back(evaluate(members.data(), members.size(), g.vertex, n));
+            }
+            write(f, g.vertex, subgroup_os[l], g.orient);
         }
     }
 
-    // Per original corner: good triangles take their group's space; a degenerate triangle's
-    // corner takes that of the first good corner on the same welded vertex.
-    std::vector<Space> corner(nt_all * 3);
-    for (std::size_t f = 0; f < nt; ++f) {
-        for (int c = 0; c < 3; ++c) {
-            corner[good[f] * 3 + std::size_t(c)] = spaces[f * 3 + std::size_t(c)];
-        }
-    }
+    // A degenerate triangle's corner takes the space of the first good corner on the same
+    // welded vertex.
     if (!degenerate.empty()) {
-        std::vector<std::uint32_t> first(nv, UINT32_MAX);
+        HugeVector<std::uint32_t> first(nv, UINT32_MAX);
         for (std::size_t e = nt * 3; e-- > 0;) {
-            first[tri[e]] = std::uint32_t(e);
+            first[tri[e]] = good[e / 3] * 3 + std::uint32_t(e % 3);
         }
         for (std::uint32_t t : degenerate) {
             for (int c = 0; c < 3; ++c) {
                 const std::uint32_t w = rep[m.indices[t * 3 + std::size_t(c)]];
                 if (first[w] != UINT32_MAX) {
-                    corner[t * 3 + std::size_t(c)] = spaces[first[w]];
+                    corner[t * 3 + std::size_t(c)] = corner[first[w]];
                 }
             }
         }
@@ -371,8 +393,8 @@ void mikktspace(const Prepared &m, Basis &out) {
     out.tangents.assign(nv * 4, 0.0f);
     out.normals.resize(nv * 3);
     out.indices.resize(nt_all * 3);
-    std::vector<std::uint32_t> next_copy(nv, UINT32_MAX);
-    std::vector<std::uint8_t> used(nv, 0);
+    HugeVector<std::uint32_t> next_copy(nv, UINT32_MAX);
+    HugeVector<std::uint8_t> used(nv, 0);
     std::vector<std::uint8_t> fell_back(nv, 0);
     for (std::size_t v = 0; v < nv; ++v) {
         out.source_vertex[v] = std::uint32_t(v);

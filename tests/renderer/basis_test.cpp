@@ -58,7 +58,7 @@ TEST_P(BothMethods, StandardGltfMappingIsPlusXWithPositiveW) {
     for (const auto &f : b.triangles) {
         EXPECT_EQ(f.handedness, 1);
         EXPECT_NEAR(f.stretch, 1.0f, kEps);
-        EXPECT_NEAR(f.skew_degrees, 90.0f, 1e-3f);
+        EXPECT_NEAR(f.skew_degrees, 90.0f, 5e-3f);
         EXPECT_FALSE(f.uv_degenerate);
         EXPECT_FALSE(f.geometry_degenerate);
     }
@@ -205,7 +205,7 @@ TEST(Basis, SeedSkewedMappingReportsTheAngle) {
         expect_tangent(b, v, 1, 0, 0, 1);
     }
     for (const auto &f : b.triangles) {
-        EXPECT_NEAR(f.skew_degrees, 135.0f, 1e-3f);
+        EXPECT_NEAR(f.skew_degrees, 135.0f, 5e-3f);
         EXPECT_NEAR(f.stretch, 1.0f / std::sqrt(2.0f), 1e-5f);
     }
 }
@@ -282,7 +282,7 @@ TEST(Basis, TriangleFactsOfASingleTriangle) {
     EXPECT_NEAR(f.geometric_area, 1.0f, kEps);
     EXPECT_NEAR(f.uv_area, 0.5f, kEps);
     EXPECT_NEAR(f.stretch, 2.0f, kEps); // |S| = 2, |T| = 1
-    EXPECT_NEAR(f.skew_degrees, 90.0f, 1e-3f);
+    EXPECT_NEAR(f.skew_degrees, 90.0f, 5e-3f);
     // Seen from behind (normal -Z) the same mapping is mirrored.
     const float back[3] = {0, 0, -1};
     EXPECT_EQ(dot3::triangle_facts(p, p + 3, p + 6, uv, uv + 2, uv + 4, back).handedness, -1);

@@ -50,7 +50,7 @@ struct TriangleFacts {
     float geometric_area = 0;         ///< in position units squared
     float uv_area = 0;                ///< in UV units squared (unsigned)
     float stretch = 1;  ///< |S| / |T|: 1 for an isotropic mapping (0 when degenerate)
-    float skew_degrees = 90; ///< angle between S and T: 90 for an orthogonal mapping
+    float skew_degrees = 90; ///< angle between S and T (to 0.004 degrees): 90 when orthogonal
 };
 
 /// Per-vertex bases over a possibly re-indexed copy of the mesh. When normals were given, output

@@ -1,0 +1,60 @@
+#pragma once
+// An allocator for the large scratch arrays of the CPU geometry code. Blocks of 2 MiB or more are
+// mapped directly and marked for transparent huge pages (MADV_HUGEPAGE): on these virtual
+// machines a first touch of a 4 KiB page costs microseconds, and a 1M-triangle basis touches a few
+// hundred megabytes of fresh scratch memory, so huge pages cut its page faults 512-fold.
+
+#include <sys/mman.h>
+
+#include <cstddef>
+#include <cstdint>
+#include <new>
+#include <vector>
+
+namespace dot3 {
+
+template <typename T> struct HugeAllocator {
+    using value_type = T;
+    static constexpr std::size_t kHuge = std::size_t(2) << 20;
+
+    HugeAllocator() = default;
+    template <typename U> HugeAllocator(const HugeAllocator<U> &) noexcept {}
+
+    T *allocate(std::size_t n) {
+        const std::size_t bytes = n * sizeof(T);
+        if (bytes < kHuge) {
+            return static_cast<T *>(::operator new(bytes));
+        }
+        const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
+        // Map 2 MiB more than needed and trim, so the block starts on a huge-page boundary.
+        void *p = mmap(nullptr, rounded + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (p == MAP_FAILED) {
+            throw std::bad_alloc();
+        }
+        char *base = static_cast<char *>(p);
+        char *aligned = reinterpret_cast<char *>((reinterpret_cast<std::uintptr_t>(base) + kHuge - 1) & ~(kHuge - 1));
+        if (aligned > base) {
+            munmap(base, std::size_t(aligned - base));
+        }
+        const std::size_t tail = std::size_t(base + rounded + kHuge - (aligned + rounded));
+        if (tail > 0) {
+            munmap(aligned + rounded, tail);
+        }
+        madvise(aligned, rounded, MADV_HUGEPAGE);
+        return reinterpret_cast<T *>(aligned);
+    }
+    void deallocate(T *p, std::size_t n) noexcept {
+        const std::size_t bytes = n * sizeof(T);
+        if (bytes < kHuge) {
+            ::operator delete(p);
+        } else {
+            munmap(p, (bytes + kHuge - 1) / kHuge * kHuge);
+        }
+    }
+    template <typename U> bool operator==(const HugeAllocator<U> &) const noexcept { return true; }
+};
+
+/// A std::vector whose large buffers get transparent huge pages.
+template <typename T> using HugeVector = std::vector<T, HugeAllocator<T>>;
+
+} // namespace dot3
