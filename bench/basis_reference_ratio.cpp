@@ -8,6 +8,8 @@
 #include "meshes.hpp"
 #include "oracle.hpp"
 
+#include "dot3/process.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cstdio>
@@ -15,6 +17,7 @@
 #include <vector>
 
 int main(int argc, char **argv) {
+    dot3::configure_process_allocator();
     const int triangles = argc > 1 ? std::atoi(argv[1]) : 100000;
     int segments = 1;
     while (segments * (segments / 2) * 2 < triangles) {

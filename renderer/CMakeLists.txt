@@ -6,6 +6,10 @@ add_library(dot3 STATIC
   src/image.cpp
   src/basis.cpp
   src/basis_mikktspace.cpp
+  src/json_shape.cpp
+  src/gltf_model.cpp
+  src/gltf_scene.cpp
+  src/scene_document.cpp
   src/gl/gl.cpp
   src/gl/egl.cpp
   src/gl/render_context.cpp

@@ -1,9 +1,10 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(dot3_test_support STATIC support/http_client.cpp support/meshes.cpp support/oracle.cpp)
+add_library(dot3_test_support STATIC support/http_client.cpp support/meshes.cpp support/oracle.cpp
+                                     support/gltf_builder.cpp)
 target_include_directories(dot3_test_support PUBLIC support)
-target_link_libraries(dot3_test_support PUBLIC dot3_options Boost::headers Threads::Threads)
+target_link_libraries(dot3_test_support PUBLIC dot3 dot3_options Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(dot3_test_support PRIVATE DOT3D_BIN="$<TARGET_FILE:dot3d>"
                                                     DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
@@ -23,3 +24,4 @@ dot3_test(health_test server/health_test.cpp)
 add_dependencies(health_test dot3d)
 dot3_test(basis_test renderer/basis_test.cpp)
 dot3_test(mikktspace_oracle_test renderer/mikktspace_oracle_test.cpp)
+dot3_test(scene_input_test renderer/scene_input_test.cpp)

@@ -61,7 +61,7 @@ Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
     std::vector<unsigned char> out;
     out.reserve(image.rgba.size() / 2);
     OIIO::Filesystem::IOVecOutput proxy(out);
-    auto writer = OIIO::ImageOutput::create("png");
+    auto writer = OIIO::ImageOutput::create("png", &proxy);
     if (!writer) {
         return Error{ErrorCode::internal, "OpenImageIO has no PNG writer"};
     }
@@ -70,7 +70,6 @@ Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
     // than the defaults at nearly the same size.
     spec.attribute("png:compressionLevel", 1);
     spec.attribute("png:filter", 0x10 /* PNG_FILTER_SUB */);
-    spec.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
     if (!writer->open("out.png", spec) ||
         !writer->write_image(OIIO::TypeDesc::UINT8, image.rgba.data()) || !writer->close()) {
         return Error{ErrorCode::internal, "PNG encoding failed: " + writer->geterror()};
@@ -98,9 +97,8 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
     if (!reader) {
         return Error{ErrorCode::internal, std::string("OpenImageIO has no ") + format + " reader"};
     }
-    OIIO::ImageSpec config;
-    config.attribute("oiio:ioproxy", OIIO::TypeDesc::PTR, &proxy);
-    if (!reader->open(std::string("in.") + format, config)) {
+    OIIO::ImageSpec spec_in;
+    if (!reader->set_ioproxy(&proxy) || !reader->open(std::string("in.") + format, spec_in)) {
         return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
     }
     const OIIO::ImageSpec &spec = reader->spec();

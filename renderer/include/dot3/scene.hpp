@@ -1,0 +1,126 @@
+#pragma once
+// The scene model every input format loads into, and the loaders: glTF 2.0 / GLB and dot3's
+// JSON scene document (CONTRACT.md). Input is untrusted: every loader validates sizes, depths,
+// ranges and URIs before anything reads them, and no URI ever reaches the filesystem.
+
+#include "dot3/image.hpp"
+#include "dot3/result.hpp"
+
+#include <array>
+#include <cstdint>
+#include <map>
+#include <optional>
+#include <span>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace dot3 {
+
+using Vec3f = std::array<float, 3>;
+
+/// A texture reference of a material, with KHR_texture_transform applied as uv' = T R S uv.
+struct TextureRef {
+    int texture = -1;  ///< index into Scene::textures, -1 for none
+    int texcoord = 0;  ///< which UV set (TEXCOORD_n)
+    std::array<float, 2> offset{0, 0};
+    float rotation = 0; ///< radians, counter-clockwise in UV space as glTF defines it
+    std::array<float, 2> scale{1, 1};
+    bool has_transform() const { return offset[0] != 0 || offset[1] != 0 || rotation != 0 || scale[0] != 1 || scale[1] != 1; }
+};
+
+enum class AlphaMode { opaque, mask, blend };
+
+/// Shading parameters (CONTRACT.md's "dot3" equation). Colours are linear.
+struct Material {
+    std::array<float, 4> base_color{1, 1, 1, 1};
+    TextureRef base_color_texture;  ///< sRGB-encoded decal
+    TextureRef normal_texture;      ///< tangent-space normal map, linear
+    float normal_scale = 1;         ///< scales the map's x and y, as glTF does
+    bool normal_y_down = false;     ///< DirectX-style map: green flipped
+    Vec3f specular{0.5f, 0.5f, 0.5f};
+    float shininess = 32;
+    TextureRef gloss_texture;       ///< gloss map, linear, read from red (or 1 - green of glTF's metallicRoughness)
+    bool gloss_from_roughness = false;
+    bool double_sided = false;
+    AlphaMode alpha_mode = AlphaMode::opaque;
+    float alpha_cutoff = 0.5f;
+};
+
+/// A decoded texture: 8-bit RGBA, top row first.
+struct Texture {
+    Image image;
+    std::string name;
+};
+
+/// One triangle list, already in world space (node transforms applied; a mirroring transform
+/// reverses the winding so front faces stay counter-clockwise).
+struct Primitive {
+    std::vector<float> positions;              ///< 3 a vertex
+    std::vector<float> normals;                ///< 3 a vertex, or empty
+    std::vector<float> tangents;               ///< 4 a vertex, or empty (glTF TANGENT)
+    std::vector<std::vector<float>> uvs;       ///< UV sets, 2 floats a vertex each
+    std::vector<std::uint32_t> indices;        ///< 3 a triangle
+    int material = -1;                         ///< index into Scene::materials, -1: default
+    int mesh = 0;                              ///< glTF mesh index (0 for a scene document mesh)
+    int primitive = 0;                         ///< index within the mesh
+    std::string name;
+    std::size_t vertex_count() const { return positions.size() / 3; }
+};
+
+struct Light {
+    enum class Type { directional, point };
+    Type type = Type::directional;
+    Vec3f direction{0, 0, -1};  ///< the way the light travels (world space)
+    Vec3f position{0, 0, 0};
+    Vec3f color{1, 1, 1};
+    float intensity = 1;
+    Vec3f attenuation{1, 0, 0}; ///< constant, linear, quadratic (point lights)
+};
+
+/// A camera from the asset (glTF) or the request.
+struct Camera {
+    bool orthographic = false;
+    float yfov_degrees = 45;
+    float xmag = 1, ymag = 1;  ///< orthographic half-extents
+    std::optional<Vec3f> position, target;
+    Vec3f up{0, 1, 0};
+    float yaw = 0, pitch = 0;  ///< degrees, orbiting the model's centre
+};
+
+struct Scene {
+    std::vector<Primitive> primitives;
+    std::vector<Material> materials;
+    std::vector<Texture> textures;
+    std::vector<Light> lights;           ///< from KHR_lights_punctual
+    std::optional<Camera> camera;        ///< the first glTF camera in the scene, if any
+    std::vector<std::string> notes;      ///< things skipped, e.g. "meshes[2].primitives[0]: points skipped"
+};
+
+/// Limits applied before allocation (defaults from the scene-input contract).
+struct LoadLimits {
+    std::size_t max_bytes = 64u << 20;         ///< a whole model or document
+    int max_json_depth = 64;                   ///< nesting of objects and arrays
+    std::size_t max_string = 64u << 20;        ///< one JSON string
+    std::size_t max_array = 30u << 20;         ///< elements of one JSON array
+    std::size_t max_vertices = 10u << 20;      ///< per primitive
+    std::size_t max_indices = 30u << 20;       ///< per primitive
+    std::size_t max_total_vertices = 20u << 20;
+    ImageLimits image;                         ///< per image
+    std::size_t max_decoded_image_bytes = 512u << 20; ///< all images of a request
+};
+
+/// Files that arrive with a model (multipart parts, or the files beside a .gltf), by URI.
+using FileMap = std::map<std::string, std::vector<std::uint8_t>, std::less<>>;
+
+/// Loads a GLB or a glTF JSON (told apart by the GLB magic). External URIs are looked up in
+/// `files` (after percent-decoding); a URI that is absolute, has a scheme other than data:, or
+/// climbs out with "..", is forbidden_uri naming it. Errors name the object, e.g. "accessors[3]".
+Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files = {},
+                        const LoadLimits &limits = {});
+
+/// Checks a JSON text's nesting depth and string and array sizes with a SAX pass, before any
+/// parser builds a tree of it. malformed on a syntax error, too_large past a limit.
+Status check_json_shape(std::string_view json, const LoadLimits &limits);
+
+} // namespace dot3

@@ -1,0 +1,579 @@
+// glTF 2.0 / GLB through tinygltf, with dot3's own checks first: GLB framing, JSON shape (depth,
+// sizes), URIs, buffer and buffer-view ranges; file callbacks that serve only the files supplied
+// with the request; images kept as bytes, never decoded by tinygltf.
+
+#include "gltf_model.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace dot3::gltf {
+
+namespace {
+
+constexpr std::uint32_t kGlbMagic = 0x46546C67;    // "glTF"
+constexpr std::uint32_t kChunkJson = 0x4E4F534A;   // "JSON"
+constexpr std::uint32_t kChunkBin = 0x004E4942;    // "BIN\0"
+
+std::uint32_t le32(const std::uint8_t *p) { return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24; }
+
+std::string percent_decode(std::string_view s) {
+    std::string out;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+            std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
+            out += char(std::stoi(std::string(s.substr(i + 1, 2)), nullptr, 16));
+            i += 2;
+        } else {
+            out += s[i];
+        }
+    }
+    return out;
+}
+
+// Where a URI may point: a data: URI, or a relative reference to a file supplied with the model.
+// Returns the file's key in `files` (empty for data:), or an error naming `what`.
+Result<std::string> check_uri(const std::string &uri, const FileMap &files, const std::string &what) {
+    if (uri.rfind("data:", 0) == 0) {
+        return std::string();
+    }
+    const std::string decoded = percent_decode(uri);
+    const auto forbidden = [&](const std::string &why) {
+        return Error{ErrorCode::forbidden_uri, what + ": URI '" + uri + "' " + why};
+    };
+    if (decoded.empty()) {
+        return forbidden("is empty");
+    }
+    if (decoded.front() == '/' || decoded.front() == '\\' || (decoded.size() > 1 && decoded[1] == ':')) {
+        return forbidden("is an absolute path");
+    }
+    const auto colon = decoded.find(':');
+    const auto slash = decoded.find('/');
+    if (colon != std::string::npos && (slash == std::string::npos || colon < slash)) {
+        return forbidden("has a scheme other than data: (dot3 reads no network or file URIs)");
+    }
+    std::size_t start = 0;
+    while (start <= decoded.size()) {
+        std::size_t end = decoded.find_first_of("/\\", start);
+        if (end == std::string::npos) {
+            end = decoded.size();
+        }
+        if (decoded.compare(start, end - start, "..") == 0) {
+            return forbidden("climbs out of the model's folder with '..'");
+        }
+        start = end + 1;
+    }
+    if (decoded.find('\0') != std::string::npos) {
+        return forbidden("holds a NUL byte");
+    }
+    std::string key = decoded;
+    while (key.rfind("./", 0) == 0) {
+        key = key.substr(2);
+    }
+    if (files.find(key) == files.end()) {
+        return Error{ErrorCode::missing_file, what + ": the file '" + decoded + "' it names was not supplied"};
+    }
+    return key;
+}
+
+// Bytes a data: URI holds, from its length alone (base64, or the raw remainder).
+std::uint64_t data_uri_size(const std::string &uri) {
+    const auto comma = uri.find(',');
+    if (comma == std::string::npos) {
+        return 0;
+    }
+    const std::uint64_t n = uri.size() - comma - 1;
+    const std::string_view header(uri.data(), comma);
+    if (header.size() >= 7 && header.substr(header.size() - 7) == ";base64") {
+        std::uint64_t padding = 0;
+        for (std::size_t i = uri.size(); i > comma + 1 && uri[i - 1] == '='; --i) {
+            ++padding;
+        }
+        return n / 4 * 3 - std::min<std::uint64_t>(padding, 2);
+    }
+    return n;
+}
+
+bool is_uint(const nlohmann::json &j) { return j.is_number_unsigned() || (j.is_number_integer() && j.get<std::int64_t>() >= 0); }
+
+std::uint64_t get_u64(const nlohmann::json &o, const char *key, std::uint64_t fallback) {
+    auto it = o.find(key);
+    return it != o.end() && is_uint(*it) ? it->get<std::uint64_t>() : fallback;
+}
+
+// The checks tinygltf does not make, on the raw JSON, before tinygltf sees it.
+Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin, const FileMap &files,
+                   const LoadLimits &limits) {
+    if (!root.is_object()) {
+        return Error{ErrorCode::malformed, "the glTF JSON is not an object"};
+    }
+    static const char *kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform", "KHR_lights_punctual",
+                                       "KHR_materials_emissive_strength"};
+    if (auto it = root.find("extensionsRequired"); it != root.end() && it->is_array()) {
+        for (const auto &e : *it) {
+            const std::string name = e.is_string() ? e.get<std::string>() : "?";
+            bool ok = false;
+            for (const char *s : kSupported) {
+                ok = ok || name == s;
+            }
+            if (!ok) {
+                return Error{ErrorCode::unusable, "extensionsRequired names '" + name + "', which dot3 cannot honour"};
+            }
+        }
+    }
+    std::vector<std::uint64_t> buffer_sizes;
+    if (auto it = root.find("buffers"); it != root.end()) {
+        if (!it->is_array()) {
+            return Error{ErrorCode::malformed, "buffers is not an array"};
+        }
+        for (std::size_t i = 0; i < it->size(); ++i) {
+            const auto &b = (*it)[i];
+            const std::string what = "buffers[" + std::to_string(i) + "]";
+            if (!b.is_object() || !b.contains("byteLength") || !is_uint(b["byteLength"])) {
+                return Error{ErrorCode::malformed, what + ": byteLength is missing or not an unsigned integer"};
+            }
+            const std::uint64_t length = b["byteLength"].get<std::uint64_t>();
+            if (length > limits.max_bytes) {
+                return Error{ErrorCode::too_large, what + ": byteLength " + std::to_string(length) + " is over the limit"};
+            }
+            std::uint64_t available = 0;
+            if (auto u = b.find("uri"); u != b.end()) {
+                if (!u->is_string()) {
+                    return Error{ErrorCode::malformed, what + ".uri is not a string"};
+                }
+                auto key = check_uri(u->get<std::string>(), files, what);
+                if (!key) {
+                    return key.error();
+                }
+                available = key->empty() ? data_uri_size(u->get<std::string>()) : files.find(*key)->second.size();
+            } else if (i == 0 && has_bin) {
+                available = bin_size;
+            } else {
+                return Error{ErrorCode::malformed, what + " has no uri and is not the GLB's BIN chunk"};
+            }
+            if (length > available) {
+                return Error{ErrorCode::malformed, what + ": byteLength " + std::to_string(length) + " is more than the " +
+                                                       std::to_string(available) + " bytes its data holds"};
+            }
+            buffer_sizes.push_back(length);
+        }
+    }
+    if (auto it = root.find("bufferViews"); it != root.end()) {
+        if (!it->is_array()) {
+            return Error{ErrorCode::malformed, "bufferViews is not an array"};
+        }
+        for (std::size_t i = 0; i < it->size(); ++i) {
+            const auto &v = (*it)[i];
+            const std::string what = "bufferViews[" + std::to_string(i) + "]";
+            if (!v.is_object() || !v.contains("buffer") || !is_uint(v["buffer"]) || !v.contains("byteLength") ||
+                !is_uint(v["byteLength"])) {
+                return Error{ErrorCode::malformed, what + ": buffer and byteLength must be unsigned integers"};
+            }
+            const std::uint64_t buffer = v["buffer"].get<std::uint64_t>();
+            if (buffer >= buffer_sizes.size()) {
+                return Error{ErrorCode::unusable, what + ": buffer " + std::to_string(buffer) + " does not exist"};
+            }
+            const std::uint64_t offset = get_u64(v, "byteOffset", 0), length = v["byteLength"].get<std::uint64_t>();
+            if (v.contains("byteOffset") && !is_uint(v["byteOffset"])) {
+                return Error{ErrorCode::malformed, what + ": byteOffset is not an unsigned integer"};
+            }
+            if (offset > buffer_sizes[buffer] || length > buffer_sizes[buffer] - offset) {
+                return Error{ErrorCode::unusable, what + ": bytes " + std::to_string(offset) + ".." +
+                                                      std::to_string(offset + length) + " lie outside buffers[" +
+                                                      std::to_string(buffer) + "] (" +
+                                                      std::to_string(buffer_sizes[buffer]) + " bytes)"};
+            }
+            if (auto s = v.find("byteStride"); s != v.end()) {
+                if (!is_uint(*s) || s->get<std::uint64_t>() < 4 || s->get<std::uint64_t>() > 252 ||
+                    s->get<std::uint64_t>() % 4 != 0) {
+                    return Error{ErrorCode::unusable, what + ": byteStride must be a multiple of 4 from 4 to 252"};
+                }
+            }
+        }
+    }
+    if (auto it = root.find("images"); it != root.end() && it->is_array()) {
+        const std::size_t views = root.contains("bufferViews") ? root["bufferViews"].size() : 0;
+        for (std::size_t i = 0; i < it->size(); ++i) {
+            const auto &im = (*it)[i];
+            const std::string what = "images[" + std::to_string(i) + "]";
+            if (!im.is_object()) {
+                return Error{ErrorCode::malformed, what + " is not an object"};
+            }
+            if (auto u = im.find("uri"); u != im.end()) {
+                if (!u->is_string()) {
+                    return Error{ErrorCode::malformed, what + ".uri is not a string"};
+                }
+                if (auto key = check_uri(u->get<std::string>(), files, what); !key) {
+                    return key.error();
+                }
+            } else if (auto bv = im.find("bufferView"); bv != im.end()) {
+                if (!is_uint(*bv) || bv->get<std::uint64_t>() >= views) {
+                    return Error{ErrorCode::unusable, what + ": bufferView does not exist"};
+                }
+            }
+        }
+    }
+    return Ok{};
+}
+
+struct Callbacks {
+    const FileMap *files;
+    std::map<int, std::vector<unsigned char>> *images;
+};
+
+const std::vector<std::uint8_t> *find_file(const std::string &path, void *user) {
+    const auto *c = static_cast<Callbacks *>(user);
+    std::string key = path;
+    while (key.rfind("./", 0) == 0) {
+        key = key.substr(2);
+    }
+    auto it = c->files->find(key);
+    return it == c->files->end() ? nullptr : &it->second;
+}
+
+bool file_exists(const std::string &path, void *user) { return find_file(path, user) != nullptr; }
+std::string expand_path(const std::string &path, void *) { return path; }
+bool read_whole_file(std::vector<unsigned char> *out, std::string *err, const std::string &path, void *user) {
+    const auto *f = find_file(path, user);
+    if (f == nullptr) {
+        if (err) {
+            *err += "file not supplied: " + path + "\n";
+        }
+        return false;
+    }
+    out->assign(f->begin(), f->end());
+    return true;
+}
+bool write_whole_file(std::string *err, const std::string &, const std::vector<unsigned char> &, void *) {
+    if (err) {
+        *err += "dot3 writes no files\n";
+    }
+    return false;
+}
+
+// Keeps an image's encoded bytes; decoding happens later, with limits, by dot3.
+bool keep_image(tinygltf::Image *, const int index, std::string *, std::string *, int, int,
+                const unsigned char *bytes, int size, void *user) {
+    auto *c = static_cast<Callbacks *>(user);
+    if (bytes != nullptr && size > 0) {
+        (*c->images)[index].assign(bytes, bytes + size);
+    }
+    return true;
+}
+
+std::size_t component_size(int type) {
+    switch (type) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return 1;
+    case TINYGLTF_COMPONENT_TYPE_SHORT:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: return 2;
+    case TINYGLTF_COMPONENT_TYPE_INT:
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT:
+    case TINYGLTF_COMPONENT_TYPE_FLOAT: return 4;
+    default: return 0;
+    }
+}
+
+double read_component(const unsigned char *p, int type, bool normalized) {
+    switch (type) {
+    case TINYGLTF_COMPONENT_TYPE_BYTE: {
+        const auto v = std::int8_t(p[0]);
+        return normalized ? std::max(v / 127.0, -1.0) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE: return normalized ? p[0] / 255.0 : p[0];
+    case TINYGLTF_COMPONENT_TYPE_SHORT: {
+        std::int16_t v;
+        std::memcpy(&v, p, 2);
+        return normalized ? std::max(v / 32767.0, -1.0) : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT: {
+        std::uint16_t v;
+        std::memcpy(&v, p, 2);
+        return normalized ? v / 65535.0 : v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT: {
+        std::uint32_t v;
+        std::memcpy(&v, p, 4);
+        return v;
+    }
+    case TINYGLTF_COMPONENT_TYPE_INT: {
+        std::int32_t v;
+        std::memcpy(&v, p, 4);
+        return v;
+    }
+    default: {
+        float v;
+        std::memcpy(&v, p, 4);
+        return v;
+    }
+    }
+}
+
+// Checks that `count` elements of `element` bytes at `stride` from `offset` in bufferViews[view]
+// lie inside the view and its buffer; returns a pointer to the first.
+Result<const unsigned char *> view_range(const tinygltf::Model &m, int view, std::uint64_t offset, std::uint64_t count,
+                                         std::uint64_t element, std::uint64_t stride, const std::string &what) {
+    if (view < 0 || std::size_t(view) >= m.bufferViews.size()) {
+        return Error{ErrorCode::unusable, what + ": bufferView " + std::to_string(view) + " does not exist"};
+    }
+    const auto &v = m.bufferViews[std::size_t(view)];
+    if (v.buffer < 0 || std::size_t(v.buffer) >= m.buffers.size()) {
+        return Error{ErrorCode::unusable, what + ": its buffer does not exist"};
+    }
+    const auto &b = m.buffers[std::size_t(v.buffer)];
+    const std::uint64_t view_offset = v.byteOffset, view_length = v.byteLength;
+    if (view_offset > b.data.size() || view_length > b.data.size() - view_offset) {
+        return Error{ErrorCode::unusable, what + ": its bufferView lies outside its buffer"};
+    }
+    if (count == 0) {
+        return b.data.data() + view_offset;
+    }
+    // offset + (count - 1) * stride + element <= view length, without overflow.
+    if (offset > view_length || element > view_length - offset ||
+        (count - 1) > (view_length - offset - element) / std::max<std::uint64_t>(stride, 1)) {
+        return Error{ErrorCode::unusable, what + ": " + std::to_string(count) + " elements from byte " +
+                                              std::to_string(offset) + " (stride " + std::to_string(stride) +
+                                              ") overrun bufferViews[" + std::to_string(view) + "] (" +
+                                              std::to_string(view_length) + " bytes)"};
+    }
+    return b.data.data() + view_offset + offset;
+}
+
+} // namespace
+
+Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits, LoadedModel &out) {
+    if (bytes.size() > limits.max_bytes) {
+        return Error{ErrorCode::too_large, "the model is " + std::to_string(bytes.size()) + " bytes, over the limit of " +
+                                               std::to_string(limits.max_bytes)};
+    }
+    std::string_view json;
+    std::uint64_t bin_size = 0;
+    bool has_bin = false;
+    if (bytes.size() >= 4 && le32(bytes.data()) == kGlbMagic) {
+        out.binary = true;
+        if (bytes.size() < 20) {
+            return Error{ErrorCode::malformed, "the GLB is truncated: no room for its header and JSON chunk"};
+        }
+        const std::uint32_t version = le32(bytes.data() + 4), length = le32(bytes.data() + 8);
+        if (version != 2) {
+            return Error{ErrorCode::unsupported_format, "GLB version " + std::to_string(version) + " is not 2"};
+        }
+        if (length != bytes.size()) {
+            return Error{ErrorCode::malformed, "the GLB header says " + std::to_string(length) + " bytes but " +
+                                                   std::to_string(bytes.size()) + " arrived"};
+        }
+        const std::uint64_t json_length = le32(bytes.data() + 12);
+        if (le32(bytes.data() + 16) != kChunkJson || json_length > bytes.size() - 20) {
+            return Error{ErrorCode::malformed, "the GLB's first chunk is not a JSON chunk inside the file"};
+        }
+        json = std::string_view(reinterpret_cast<const char *>(bytes.data() + 20), json_length);
+        const std::uint64_t next = 20 + ((json_length + 3) & ~std::uint64_t(3));
+        if (next + 8 <= bytes.size()) {
+            const std::uint64_t chunk = le32(bytes.data() + next);
+            if (le32(bytes.data() + next + 4) == kChunkBin) {
+                if (chunk > bytes.size() - next - 8) {
+                    return Error{ErrorCode::malformed, "the GLB's BIN chunk runs past the end of the file"};
+                }
+                has_bin = true;
+                bin_size = chunk;
+            }
+        }
+    } else {
+        json = std::string_view(reinterpret_cast<const char *>(bytes.data()), bytes.size());
+    }
+    if (auto s = check_json_shape(json, limits); !s) {
+        return s;
+    }
+    nlohmann::json root = nlohmann::json::parse(json, nullptr, false);
+    if (root.is_discarded()) {
+        return Error{ErrorCode::malformed, "the glTF JSON does not parse"};
+    }
+    if (auto s = prevalidate(root, bin_size, has_bin, files, limits); !s) {
+        return s;
+    }
+
+    tinygltf::TinyGLTF loader;
+    Callbacks callbacks{&files, &out.image_bytes};
+    tinygltf::FsCallbacks fs{&file_exists, &expand_path, &read_whole_file, &write_whole_file, &callbacks};
+    loader.SetFsCallbacks(fs);
+    loader.SetImageLoader(&keep_image, &callbacks);
+    std::string err, warn;
+    const bool ok = out.binary ? loader.LoadBinaryFromMemory(&out.model, &err, &warn, bytes.data(),
+                                                            static_cast<unsigned int>(bytes.size()), "")
+                               : loader.LoadASCIIFromString(&out.model, &err, &warn, json.data(),
+                                                            static_cast<unsigned int>(json.size()), "");
+    if (!ok) {
+        while (!err.empty() && err.back() == '\n') {
+            err.pop_back();
+        }
+        return Error{ErrorCode::malformed, "the glTF is invalid: " + err};
+    }
+    return Ok{};
+}
+
+Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int components, const LoadLimits &limits,
+                                       const std::string &what) {
+    const std::string name = "accessors[" + std::to_string(index) + "] (" + what + ")";
+    if (index < 0 || std::size_t(index) >= m.accessors.size()) {
+        return Error{ErrorCode::unusable, what + ": accessor " + std::to_string(index) + " does not exist"};
+    }
+    const auto &a = m.accessors[std::size_t(index)];
+    const int n = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
+    if (n != components) {
+        return Error{ErrorCode::unusable, name + ": has " + std::to_string(n) + " components, " + std::to_string(components) +
+                                              " expected"};
+    }
+    const std::size_t csize = component_size(a.componentType);
+    if (csize == 0) {
+        return Error{ErrorCode::unusable, name + ": unknown componentType " + std::to_string(a.componentType)};
+    }
+    if (a.count > limits.max_vertices) {
+        return Error{ErrorCode::too_large, name + ": count " + std::to_string(a.count) + " is over the limit of " +
+                                               std::to_string(limits.max_vertices)};
+    }
+    std::vector<float> out(a.count * std::size_t(components), 0.0f);
+    const std::uint64_t element = csize * std::uint64_t(components);
+    if (a.bufferView >= 0) {
+        if (std::size_t(a.bufferView) >= m.bufferViews.size()) {
+            return Error{ErrorCode::unusable, name + ": bufferView does not exist"};
+        }
+        const auto &v = m.bufferViews[std::size_t(a.bufferView)];
+        const std::uint64_t stride = v.byteStride > 0 ? std::uint64_t(v.byteStride) : element;
+        if (stride < element) {
+            return Error{ErrorCode::unusable, name + ": byteStride " + std::to_string(stride) + " is less than an element"};
+        }
+        auto base = view_range(m, a.bufferView, a.byteOffset, a.count, element, stride, name);
+        if (!base) {
+            return base.error();
+        }
+        for (std::size_t i = 0; i < a.count; ++i) {
+            const unsigned char *p = *base + i * stride;
+            for (int c = 0; c < components; ++c) {
+                out[i * std::size_t(components) + std::size_t(c)] =
+                    float(read_component(p + std::size_t(c) * csize, a.componentType, a.normalized));
+            }
+        }
+    }
+    if (a.sparse.isSparse) {
+        const auto &sp = a.sparse;
+        if (sp.count < 0 || std::size_t(sp.count) > a.count) {
+            return Error{ErrorCode::unusable, name + ": sparse count is more than the accessor's"};
+        }
+        const std::size_t isize = component_size(sp.indices.componentType);
+        if (isize == 0 || sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
+            return Error{ErrorCode::unusable, name + ": sparse indices have a bad componentType"};
+        }
+        auto ib = view_range(m, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset), std::uint64_t(sp.count), isize,
+                             isize, name + " sparse indices");
+        if (!ib) {
+            return ib.error();
+        }
+        auto vb = view_range(m, sp.values.bufferView, std::uint64_t(sp.values.byteOffset), std::uint64_t(sp.count), element,
+                             element, name + " sparse values");
+        if (!vb) {
+            return vb.error();
+        }
+        for (int i = 0; i < sp.count; ++i) {
+            const auto at = std::uint64_t(read_component(*ib + std::size_t(i) * isize, sp.indices.componentType, false));
+            if (at >= a.count) {
+                return Error{ErrorCode::unusable, name + ": sparse index " + std::to_string(at) + " is out of range"};
+            }
+            for (int c = 0; c < components; ++c) {
+                out[at * std::size_t(components) + std::size_t(c)] = float(read_component(
+                    *vb + std::size_t(i) * element + std::size_t(c) * csize, a.componentType, a.normalized));
+            }
+        }
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (!std::isfinite(out[i])) {
+            return Error{ErrorCode::unusable, "nonfinite: " + name + " element " + std::to_string(i / std::size_t(components)) +
+                                                  " is NaN or infinite"};
+        }
+    }
+    return out;
+}
+
+Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int index, std::size_t vertex_count,
+                                                const LoadLimits &limits) {
+    const std::string name = "accessors[" + std::to_string(index) + "] (indices)";
+    if (index < 0 || std::size_t(index) >= m.accessors.size()) {
+        return Error{ErrorCode::unusable, "indices: accessor " + std::to_string(index) + " does not exist"};
+    }
+    const auto &a = m.accessors[std::size_t(index)];
+    if (a.type != TINYGLTF_TYPE_SCALAR || (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+                                           a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+                                           a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)) {
+        return Error{ErrorCode::unusable, name + ": indices must be unsigned byte, short or int scalars"};
+    }
+    if (a.count > limits.max_indices) {
+        return Error{ErrorCode::too_large, name + ": count " + std::to_string(a.count) + " is over the limit of " +
+                                               std::to_string(limits.max_indices)};
+    }
+    LoadLimits wide = limits;
+    wide.max_vertices = limits.max_indices;
+    // Read through the float path would lose precision past 2^24: read integers directly.
+    const std::size_t csize = component_size(a.componentType);
+    std::vector<std::uint32_t> out(a.count, 0);
+    if (a.bufferView >= 0) {
+        if (std::size_t(a.bufferView) >= m.bufferViews.size()) {
+            return Error{ErrorCode::unusable, name + ": bufferView does not exist"};
+        }
+        const auto &v = m.bufferViews[std::size_t(a.bufferView)];
+        const std::uint64_t stride = v.byteStride > 0 ? std::uint64_t(v.byteStride) : csize;
+        auto base = view_range(m, a.bufferView, a.byteOffset, a.count, csize, stride, name);
+        if (!base) {
+            return base.error();
+        }
+        for (std::size_t i = 0; i < a.count; ++i) {
+            out[i] = std::uint32_t(read_component(*base + i * stride, a.componentType, false));
+        }
+    }
+    if (a.sparse.isSparse) {
+        auto dense = read_floats(m, index, 1, wide, "indices");
+        if (!dense) {
+            return dense.error();
+        }
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            out[i] = std::uint32_t((*dense)[i]);
+        }
+    }
+    for (std::size_t i = 0; i < out.size(); ++i) {
+        if (out[i] >= vertex_count) {
+            return Error{ErrorCode::unusable, "index_out_of_range: " + name + " element " + std::to_string(i) + " is " +
+                                                  std::to_string(out[i]) + " but there are " +
+                                                  std::to_string(vertex_count) + " vertices"};
+        }
+    }
+    return out;
+}
+
+bool to_triangles(int mode, std::vector<std::uint32_t> &idx) {
+    if (mode == TINYGLTF_MODE_TRIANGLES || mode == -1) {
+        idx.resize(idx.size() / 3 * 3);
+        return true;
+    }
+    std::vector<std::uint32_t> out;
+    if (mode == TINYGLTF_MODE_TRIANGLE_STRIP) {
+        for (std::size_t i = 2; i < idx.size(); ++i) {
+            // Every other triangle of a strip is wound the other way: swap to keep them all CCW.
+            if (i % 2 == 0) {
+                out.insert(out.end(), {idx[i - 2], idx[i - 1], idx[i]});
+            } else {
+                out.insert(out.end(), {idx[i - 1], idx[i - 2], idx[i]});
+            }
+        }
+    } else if (mode == TINYGLTF_MODE_TRIANGLE_FAN) {
+        for (std::size_t i = 2; i < idx.size(); ++i) {
+            out.insert(out.end(), {idx[0], idx[i - 1], idx[i]});
+        }
+    } else {
+        return false;
+    }
+    idx = std::move(out);
+    return true;
+}
+
+} // namespace dot3::gltf

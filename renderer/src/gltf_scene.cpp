@@ -1,0 +1,365 @@
+// glTF model -> dot3::Scene: nodes walked without recursion (the graph must be a forest),
+// transforms baked into world space, materials mapped onto the DOT3 shading model, referenced
+// images decoded by dot3 with limits.
+
+#include "dot3/scene.hpp"
+
+#include "gltf_model.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <cstring>
+
+namespace dot3 {
+
+namespace {
+
+using Mat4 = std::array<double, 16>; // column-major, as glTF
+
+Mat4 identity() { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; }
+
+Mat4 multiply(const Mat4 &a, const Mat4 &b) {
+    Mat4 r{};
+    for (int c = 0; c < 4; ++c) {
+        for (int rr = 0; rr < 4; ++rr) {
+            double s = 0;
+            for (int k = 0; k < 4; ++k) {
+                s += a[k * 4 + rr] * b[c * 4 + k];
+            }
+            r[c * 4 + rr] = s;
+        }
+    }
+    return r;
+}
+
+Mat4 local_matrix(const tinygltf::Node &n) {
+    if (n.matrix.size() == 16) {
+        Mat4 m;
+        for (int i = 0; i < 16; ++i) {
+            m[std::size_t(i)] = n.matrix[std::size_t(i)];
+        }
+        return m;
+    }
+    const double tx = n.translation.size() == 3 ? n.translation[0] : 0, ty = n.translation.size() == 3 ? n.translation[1] : 0,
+                 tz = n.translation.size() == 3 ? n.translation[2] : 0;
+    double qx = 0, qy = 0, qz = 0, qw = 1;
+    if (n.rotation.size() == 4) {
+        qx = n.rotation[0], qy = n.rotation[1], qz = n.rotation[2], qw = n.rotation[3];
+    }
+    const double sx = n.scale.size() == 3 ? n.scale[0] : 1, sy = n.scale.size() == 3 ? n.scale[1] : 1,
+                 sz = n.scale.size() == 3 ? n.scale[2] : 1;
+    const double xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz, yz = qy * qz, wx = qw * qx,
+                 wy = qw * qy, wz = qw * qz;
+    return {sx * (1 - 2 * (yy + zz)), sx * 2 * (xy + wz), sx * 2 * (xz - wy), 0,
+            sy * 2 * (xy - wz), sy * (1 - 2 * (xx + zz)), sy * 2 * (yz + wx), 0,
+            sz * 2 * (xz + wy), sz * 2 * (yz - wx), sz * (1 - 2 * (xx + yy)), 0,
+            tx, ty, tz, 1};
+}
+
+double det3(const Mat4 &m) {
+    return m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
+}
+
+// Inverse transpose of the upper 3x3 (for normals), up to a positive scale: the cofactor matrix.
+std::array<double, 9> normal_matrix(const Mat4 &m) {
+    const double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], i = m[10];
+    const double s = det3(m) < 0 ? -1 : 1;
+    // cofactors, laid out so that n' = C n (row-major 3x3)
+    return {s * (e * i - f * h), s * (f * g - d * i), s * (d * h - e * g),
+            s * (c * h - b * i), s * (a * i - c * g), s * (b * g - a * h),
+            s * (b * f - c * e), s * (c * d - a * f), s * (a * e - b * d)};
+}
+
+TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord, const tinygltf::ExtensionMap &ext) {
+    TextureRef r;
+    if (index < 0 || std::size_t(index) >= model.textures.size()) {
+        return r;
+    }
+    r.texture = index;
+    r.texcoord = texcoord;
+    if (auto it = ext.find("KHR_texture_transform"); it != ext.end() && it->second.IsObject()) {
+        const auto &t = it->second;
+        if (t.Has("offset") && t.Get("offset").ArrayLen() == 2) {
+            r.offset = {float(t.Get("offset").Get(0).GetNumberAsDouble()), float(t.Get("offset").Get(1).GetNumberAsDouble())};
+        }
+        if (t.Has("rotation")) {
+            r.rotation = float(t.Get("rotation").GetNumberAsDouble());
+        }
+        if (t.Has("scale") && t.Get("scale").ArrayLen() == 2) {
+            r.scale = {float(t.Get("scale").Get(0).GetNumberAsDouble()), float(t.Get("scale").Get(1).GetNumberAsDouble())};
+        }
+        if (t.Has("texCoord")) {
+            r.texcoord = t.Get("texCoord").GetNumberAsInt();
+        }
+    }
+    return r;
+}
+
+Material convert_material(const tinygltf::Model &model, const tinygltf::Material &m) {
+    Material out;
+    const auto &pbr = m.pbrMetallicRoughness;
+    for (int i = 0; i < 4 && std::size_t(i) < pbr.baseColorFactor.size(); ++i) {
+        out.base_color[std::size_t(i)] = float(pbr.baseColorFactor[std::size_t(i)]);
+    }
+    out.base_color_texture = texture_ref(model, pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
+                                         pbr.baseColorTexture.extensions);
+    out.normal_texture = texture_ref(model, m.normalTexture.index, m.normalTexture.texCoord, m.normalTexture.extensions);
+    out.normal_scale = float(m.normalTexture.scale);
+    // Metallic-roughness onto Blinn-Phong: specular colour = mix(0.04, base colour, metallic);
+    // shininess from roughness (alpha = roughness^2, n = 2 / alpha^2 - 2, Walter et al. 2007);
+    // the metallicRoughness texture's green channel gives a per-pixel gloss of 1 - roughness.
+    const float metallic = float(pbr.metallicFactor), roughness = std::clamp(float(pbr.roughnessFactor), 0.03f, 1.0f);
+    for (int i = 0; i < 3; ++i) {
+        out.specular[std::size_t(i)] = 0.04f * (1 - metallic) + out.base_color[std::size_t(i)] * metallic;
+    }
+    const float alpha = roughness * roughness;
+    out.shininess = std::clamp(2.0f / (alpha * alpha) - 2.0f, 1.0f, 2048.0f);
+    out.gloss_texture = texture_ref(model, pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
+                                    pbr.metallicRoughnessTexture.extensions);
+    out.gloss_from_roughness = out.gloss_texture.texture >= 0;
+    out.double_sided = m.doubleSided;
+    out.alpha_mode = m.alphaMode == "MASK" ? AlphaMode::mask : m.alphaMode == "BLEND" ? AlphaMode::blend : AlphaMode::opaque;
+    out.alpha_cutoff = float(m.alphaCutoff);
+    return out;
+}
+
+} // namespace
+
+Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits) {
+    gltf::LoadedModel loaded;
+    if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
+        return s.error();
+    }
+    const tinygltf::Model &model = loaded.model;
+    Scene scene;
+    for (const auto &m : model.materials) {
+        scene.materials.push_back(convert_material(model, m));
+    }
+
+    // Decode the images that textures use, bounded from their headers first.
+    std::size_t decoded_bytes = 0;
+    scene.textures.resize(model.textures.size());
+    for (std::size_t t = 0; t < model.textures.size(); ++t) {
+        const int source = model.textures[t].source;
+        if (source < 0 || std::size_t(source) >= model.images.size()) {
+            continue;
+        }
+        auto it = loaded.image_bytes.find(source);
+        if (it == loaded.image_bytes.end()) {
+            return Error{ErrorCode::missing_file, "images[" + std::to_string(source) + "] has no data"};
+        }
+        auto image = decode_image(it->second, limits.image);
+        if (!image) {
+            return Error{image.error().code, "images[" + std::to_string(source) + "]: " + image.error().message};
+        }
+        decoded_bytes += image->rgba.size();
+        if (decoded_bytes > limits.max_decoded_image_bytes) {
+            return Error{ErrorCode::too_large, "the model's images decode to more than " +
+                                                   std::to_string(limits.max_decoded_image_bytes) + " bytes"};
+        }
+        scene.textures[t].image = std::move(image.value());
+        scene.textures[t].name = model.images[std::size_t(source)].name;
+    }
+
+    // Walk the scene's node forest without recursion; a node reached twice is a cycle or a node
+    // with two parents, both invalid glTF.
+    const int scene_index = model.defaultScene >= 0 ? model.defaultScene : 0;
+    std::vector<int> roots;
+    if (std::size_t(scene_index) < model.scenes.size()) {
+        roots = model.scenes[std::size_t(scene_index)].nodes;
+    } else {
+        for (std::size_t i = 0; i < model.nodes.size(); ++i) {
+            roots.push_back(int(i)); // no scene: every node as a root (only meshes matter)
+        }
+    }
+    std::vector<std::uint8_t> seen(model.nodes.size(), 0);
+    std::vector<std::pair<int, Mat4>> stack;
+    for (auto it = roots.rbegin(); it != roots.rend(); ++it) {
+        stack.emplace_back(*it, identity());
+    }
+    std::size_t total_vertices = 0;
+    while (!stack.empty()) {
+        auto [node_index, parent] = stack.back();
+        stack.pop_back();
+        if (node_index < 0 || std::size_t(node_index) >= model.nodes.size()) {
+            return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "] does not exist"};
+        }
+        if (seen[std::size_t(node_index)]) {
+            if (!model.scenes.empty()) {
+                return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) +
+                                                      "] is reached twice: the node graph has a cycle or a node with two parents"};
+            }
+            continue;
+        }
+        seen[std::size_t(node_index)] = 1;
+        const tinygltf::Node &node = model.nodes[std::size_t(node_index)];
+        const Mat4 world = multiply(parent, local_matrix(node));
+        for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) {
+            stack.emplace_back(*c, world);
+        }
+        if (auto e = node.extensions.find("KHR_lights_punctual"); e != node.extensions.end() && e->second.Has("light")) {
+            const int li = e->second.Get("light").GetNumberAsInt();
+            if (li >= 0 && std::size_t(li) < model.lights.size()) {
+                const auto &l = model.lights[std::size_t(li)];
+                Light light;
+                light.type = l.type == "directional" ? Light::Type::directional : Light::Type::point;
+                if (l.type == "spot") {
+                    scene.notes.push_back("nodes[" + std::to_string(node_index) + "]: spot light rendered as a point light");
+                }
+                for (int i = 0; i < 3 && std::size_t(i) < l.color.size(); ++i) {
+                    light.color[std::size_t(i)] = float(l.color[std::size_t(i)]);
+                }
+                light.intensity = float(l.intensity);
+                const double dx = -world[8], dy = -world[9], dz = -world[10];
+                const double dl = std::sqrt(dx * dx + dy * dy + dz * dz);
+                if (dl > 0) {
+                    light.direction = {float(dx / dl), float(dy / dl), float(dz / dl)};
+                }
+                light.position = {float(world[12]), float(world[13]), float(world[14])};
+                light.attenuation = {0, 0, 1}; // glTF punctual lights fall off with the inverse square
+                scene.lights.push_back(light);
+            }
+        }
+        if (node.camera >= 0 && std::size_t(node.camera) < model.cameras.size() && !scene.camera) {
+            const auto &c = model.cameras[std::size_t(node.camera)];
+            Camera cam;
+            cam.orthographic = c.type == "orthographic";
+            cam.yfov_degrees = float(c.perspective.yfov * 180.0 / M_PI);
+            cam.xmag = float(c.orthographic.xmag);
+            cam.ymag = float(c.orthographic.ymag);
+            cam.position = Vec3f{float(world[12]), float(world[13]), float(world[14])};
+            cam.target = Vec3f{float(world[12] - world[8]), float(world[13] - world[9]), float(world[14] - world[10])};
+            cam.up = {float(world[4]), float(world[5]), float(world[6])};
+            scene.camera = cam;
+        }
+        if (node.mesh < 0) {
+            continue;
+        }
+        if (std::size_t(node.mesh) >= model.meshes.size()) {
+            return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "].mesh does not exist"};
+        }
+        const auto &mesh = model.meshes[std::size_t(node.mesh)];
+        const bool mirror = det3(world) < 0;
+        const auto nmat = normal_matrix(world);
+        for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+            const auto &p = mesh.primitives[pi];
+            const std::string where = "meshes[" + std::to_string(node.mesh) + "].primitives[" + std::to_string(pi) + "]";
+            if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+                p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+                scene.notes.push_back(where + ": points and lines are skipped");
+                continue;
+            }
+            auto pos_it = p.attributes.find("POSITION");
+            if (pos_it == p.attributes.end()) {
+                scene.notes.push_back(where + ": no POSITION, skipped");
+                continue;
+            }
+            Primitive out;
+            out.mesh = node.mesh;
+            out.primitive = int(pi);
+            out.name = mesh.name;
+            out.material = p.material >= 0 && std::size_t(p.material) < scene.materials.size() ? p.material : -1;
+            auto positions = gltf::read_floats(model, pos_it->second, 3, limits, where + " POSITION");
+            if (!positions) {
+                return positions.error();
+            }
+            out.positions = std::move(positions.value());
+            const std::size_t n = out.vertex_count();
+            total_vertices += n;
+            if (total_vertices > limits.max_total_vertices) {
+                return Error{ErrorCode::too_large, "the model has more than " + std::to_string(limits.max_total_vertices) +
+                                                       " vertices"};
+            }
+            const auto read_attribute = [&](const char *name, int components, std::vector<float> &dst) -> Status {
+                auto it = p.attributes.find(name);
+                if (it == p.attributes.end()) {
+                    return Ok{};
+                }
+                auto r = gltf::read_floats(model, it->second, components, limits, where + " " + name);
+                if (!r) {
+                    return r.error();
+                }
+                if (r->size() != n * std::size_t(components)) {
+                    return Error{ErrorCode::unusable, where + ": " + name + " has a different count from POSITION"};
+                }
+                dst = std::move(r.value());
+                return Ok{};
+            };
+            if (auto s = read_attribute("NORMAL", 3, out.normals); !s) {
+                return s.error();
+            }
+            if (!out.normals.empty()) {
+                if (auto s = read_attribute("TANGENT", 4, out.tangents); !s) {
+                    return s.error();
+                }
+            } // glTF: without NORMAL, TANGENT is ignored (flat normals are made)
+            for (int set = 0; set < 4; ++set) {
+                std::vector<float> uv;
+                const std::string name = "TEXCOORD_" + std::to_string(set);
+                if (p.attributes.find(name) == p.attributes.end()) {
+                    break;
+                }
+                if (auto s = read_attribute(name.c_str(), 2, uv); !s) {
+                    return s.error();
+                }
+                out.uvs.push_back(std::move(uv));
+            }
+            if (p.indices >= 0) {
+                auto idx = gltf::read_indices(model, p.indices, n, limits);
+                if (!idx) {
+                    return idx.error();
+                }
+                out.indices = std::move(idx.value());
+            } else {
+                out.indices.resize(n);
+                for (std::size_t i = 0; i < n; ++i) {
+                    out.indices[i] = std::uint32_t(i);
+                }
+            }
+            gltf::to_triangles(p.mode, out.indices);
+            // World space.
+            for (std::size_t v = 0; v < n; ++v) {
+                float *q = &out.positions[v * 3];
+                const double x = q[0], y = q[1], z = q[2];
+                q[0] = float(world[0] * x + world[4] * y + world[8] * z + world[12]);
+                q[1] = float(world[1] * x + world[5] * y + world[9] * z + world[13]);
+                q[2] = float(world[2] * x + world[6] * y + world[10] * z + world[14]);
+            }
+            for (std::size_t v = 0; v < out.normals.size() / 3; ++v) {
+                float *q = &out.normals[v * 3];
+                const double x = q[0], y = q[1], z = q[2];
+                double r[3] = {nmat[0] * x + nmat[1] * y + nmat[2] * z, nmat[3] * x + nmat[4] * y + nmat[5] * z,
+                               nmat[6] * x + nmat[7] * y + nmat[8] * z};
+                const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+                for (int i = 0; i < 3; ++i) {
+                    q[i] = l > 0 ? float(r[i] / l) : q[i];
+                }
+            }
+            for (std::size_t v = 0; v < out.tangents.size() / 4; ++v) {
+                float *q = &out.tangents[v * 4];
+                const double x = q[0], y = q[1], z = q[2];
+                double r[3] = {world[0] * x + world[4] * y + world[8] * z, world[1] * x + world[5] * y + world[9] * z,
+                               world[2] * x + world[6] * y + world[10] * z};
+                const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+                for (int i = 0; i < 3; ++i) {
+                    q[i] = l > 0 ? float(r[i] / l) : q[i];
+                }
+                // A mirroring transform flips the bitangent's side: B' = cross(N', T') * w' must
+                // stay the transformed B.
+                if (mirror) {
+                    q[3] = -q[3];
+                }
+            }
+            if (mirror) {
+                for (std::size_t t = 0; t + 2 < out.indices.size(); t += 3) {
+                    std::swap(out.indices[t + 1], out.indices[t + 2]);
+                }
+            }
+            scene.primitives.push_back(std::move(out));
+        }
+    }
+    return scene;
+}
+
+} // namespace dot3

@@ -1,0 +1,448 @@
+// Scene input: one test per class of hostile input (exact error codes), and the format features.
+
+#include "dot3/render.hpp"
+#include "dot3/scene.hpp"
+
+#include "gltf_builder.hpp"
+#include "meshes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+namespace {
+
+using dot3::ErrorCode;
+using dot3::test::asset_from_mesh;
+using dot3::test::GltfAsset;
+using nlohmann::json;
+
+std::vector<std::uint8_t> bytes_of(const std::string &s) { return {s.begin(), s.end()}; }
+
+GltfAsset quad() { return asset_from_mesh(dot3::test::plane(1)); }
+
+void expect_error(const dot3::Result<dot3::Scene> &r, ErrorCode code, const std::string &mention) {
+    ASSERT_FALSE(r) << "loaded although it should not";
+    EXPECT_EQ(r.error().code, code) << r.error().message;
+    EXPECT_NE(r.error().message.find(mention), std::string::npos) << r.error().message;
+}
+
+// --- URIs ---------------------------------------------------------------------------------------
+
+class ForbiddenUri : public ::testing::TestWithParam<const char *> {};
+INSTANTIATE_TEST_SUITE_P(SceneInput, ForbiddenUri,
+                         ::testing::Values("/etc/passwd", "../../etc/passwd", "sub/../../secret.bin", "file:///etc/passwd",
+                                           "http://127.0.0.1/x.bin", "https://example.com/x.bin", "%2e%2e/escape.bin",
+                                           "C:\\windows\\x.bin"));
+
+TEST_P(ForbiddenUri, BufferUriIsRefusedByName) {
+    GltfAsset a = quad();
+    a.finish();
+    a.json["buffers"][0]["uri"] = GetParam();
+    expect_error(dot3::load_gltf(bytes_of(a.json.dump())), ErrorCode::forbidden_uri, "buffers[0]");
+}
+
+TEST_P(ForbiddenUri, ImageUriIsRefusedByName) {
+    GltfAsset a = quad();
+    a.finish();
+    a.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + dot3::test::base64(a.bin);
+    a.json["images"] = {{{"uri", GetParam()}}};
+    expect_error(dot3::load_gltf(bytes_of(a.json.dump())), ErrorCode::forbidden_uri, "images[0]");
+}
+
+TEST(SceneInput, MissingExternalFileIsNamed) {
+    GltfAsset a = quad();
+    a.finish();
+    a.json["buffers"][0]["uri"] = "mesh.bin";
+    expect_error(dot3::load_gltf(bytes_of(a.json.dump())), ErrorCode::missing_file, "mesh.bin");
+}
+
+TEST(SceneInput, ExternalFilesComeFromTheSuppliedSetWithPercentDecoding) {
+    GltfAsset a = quad();
+    a.finish();
+    a.json["buffers"][0]["uri"] = "my%20mesh.bin";
+    dot3::FileMap files{{"my mesh.bin", a.bin}};
+    auto r = dot3::load_gltf(bytes_of(a.json.dump()), files);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->primitives.size(), 1u);
+}
+
+// --- ranges -------------------------------------------------------------------------------------
+
+TEST(SceneInput, BufferViewPastItsBuffer) {
+    GltfAsset a = quad();
+    a.finish();
+    a.json["bufferViews"][0]["byteLength"] = a.bin.size() + 4;
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "bufferViews[0]");
+}
+
+TEST(SceneInput, HugeByteOffset) {
+    GltfAsset a = quad();
+    a.json["accessors"][0]["byteOffset"] = std::uint64_t(1) << 40;
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_FALSE(r);
+    EXPECT_TRUE(r.error().code == ErrorCode::unusable || r.error().code == ErrorCode::malformed) << r.error().message;
+}
+
+TEST(SceneInput, HugeBufferViewOffset) {
+    GltfAsset a = quad();
+    a.finish();
+    a.json["bufferViews"][1]["byteOffset"] = std::uint64_t(1) << 62;
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "bufferViews[1]");
+}
+
+TEST(SceneInput, AccessorCountThatOverflows) {
+    GltfAsset a = quad();
+    a.json["accessors"][1]["count"] = std::uint64_t(1) << 61;
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_FALSE(r);
+    EXPECT_TRUE(r.error().code == ErrorCode::too_large || r.error().code == ErrorCode::unusable ||
+                r.error().code == ErrorCode::malformed)
+        << r.error().message;
+}
+
+TEST(SceneInput, AccessorOverrunsItsView) {
+    GltfAsset a = quad();
+    a.json["accessors"][0]["count"] = 5; // 4 vertices in the view
+    a.json["accessors"][1]["count"] = 5;
+    a.json["accessors"][2]["count"] = 5;
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "accessors[0]");
+}
+
+TEST(SceneInput, IndexOutOfRange) {
+    dot3::test::TestMesh m = dot3::test::plane(1);
+    m.indices[2] = 17;
+    GltfAsset a = asset_from_mesh(m);
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "index_out_of_range");
+}
+
+TEST(SceneInput, CyclicNodes) {
+    GltfAsset a = quad();
+    a.json["nodes"] = {{{"mesh", 0}, {"children", {1}}}, {{"children", {0}}}};
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "cycle");
+}
+
+TEST(SceneInput, DeepExtrasAreRefusedBeforeParsing) {
+    GltfAsset a = quad();
+    a.finish();
+    std::string text = a.json.dump();
+    text.pop_back(); // reopen the root object
+    text += ",\"extras\":" + std::string(30000, '[') + std::string(30000, ']') + "}";
+    auto r = dot3::load_gltf(dot3::test::make_glb(text, a.bin));
+    expect_error(r, ErrorCode::too_large, "nesting");
+}
+
+TEST(SceneInput, DeepSceneDocumentIsRefused) {
+    const std::string doc = "{\"mesh\":" + std::string(100000, '[') + std::string(100000, ']') + "}";
+    auto r = dot3::parse_scene_document(doc);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::too_large);
+}
+
+TEST(SceneInput, PngHeaderClaimingHugeSizeIsRefusedBeforeDecoding) {
+    std::vector<std::uint8_t> png = dot3::test::solid_png(4, 4, 1, 2, 3);
+    // IHDR width and height at bytes 16..23 (the CRC no longer matches: never read that far).
+    const std::uint32_t big = 100000;
+    for (int i = 0; i < 4; ++i) {
+        png[16 + i] = std::uint8_t(big >> (24 - 8 * i));
+        png[20 + i] = std::uint8_t(big >> (24 - 8 * i));
+    }
+    auto r = dot3::decode_image(png);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::too_large);
+    GltfAsset a = quad();
+    a.json["materials"] = {{{"normalTexture", {{"index", a.add_texture(png)}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::too_large, "images[0]");
+}
+
+TEST(SceneInput, NotAnImageIsUnsupported) {
+    const std::vector<std::uint8_t> gif = {'G', 'I', 'F', '8', '9', 'a', 0, 0};
+    auto r = dot3::decode_image(gif);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::unsupported_format);
+}
+
+TEST(SceneInput, TruncatedGlb) {
+    std::vector<std::uint8_t> glb = quad().glb();
+    glb.resize(glb.size() / 2);
+    expect_error(dot3::load_gltf(glb), ErrorCode::malformed, "GLB");
+}
+
+TEST(SceneInput, GlbWhoseLengthFieldLies) {
+    std::vector<std::uint8_t> glb = quad().glb();
+    glb[8] = std::uint8_t(glb[8] + 4);
+    expect_error(dot3::load_gltf(glb), ErrorCode::malformed, "GLB header says");
+}
+
+TEST(SceneInput, GlbChunkLengthPastTheEnd) {
+    std::vector<std::uint8_t> glb = quad().glb();
+    glb[12] = 0xff;
+    glb[13] = 0xff;
+    expect_error(dot3::load_gltf(glb), ErrorCode::malformed, "JSON chunk");
+}
+
+TEST(SceneInput, NanPositionsAreNonfinite) {
+    dot3::test::TestMesh m = dot3::test::plane(1);
+    m.positions[4] = std::numeric_limits<float>::quiet_NaN();
+    GltfAsset a = asset_from_mesh(m);
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "nonfinite");
+    m.positions[4] = std::numeric_limits<float>::infinity();
+    GltfAsset b = asset_from_mesh(m);
+    expect_error(dot3::load_gltf(b.glb()), ErrorCode::unusable, "nonfinite");
+}
+
+TEST(SceneInput, UnsupportedRequiredExtension) {
+    GltfAsset a = quad();
+    a.json["extensionsRequired"] = {"KHR_draco_mesh_compression"};
+    a.json["extensionsUsed"] = {"KHR_draco_mesh_compression"};
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "KHR_draco_mesh_compression");
+}
+
+TEST(SceneInput, NotJsonAtAll) {
+    expect_error(dot3::load_gltf(bytes_of("{\"asset\": ")), ErrorCode::malformed, "JSON");
+}
+
+// --- the scene document -------------------------------------------------------------------------
+
+const char *kTriangle = R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "normals": [0,0,1, 0,0,1, 0,0,1],
+                                     "uvs": [0,1, 1,1, 0,0]}})";
+
+TEST(SceneDocument, MinimalMeshParses) {
+    auto r = dot3::parse_scene_document(kTriangle);
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->scene.primitives.size(), 1u);
+    EXPECT_EQ(r->scene.primitives[0].indices, (std::vector<std::uint32_t>{0, 1, 2}));
+    EXPECT_EQ(r->options.width, 512);
+    EXPECT_EQ(r->options.msaa, 4);
+}
+
+struct BadDocument {
+    const char *json;
+    ErrorCode code;
+    const char *path;
+};
+
+class SceneDocumentErrors : public ::testing::TestWithParam<BadDocument> {};
+INSTANTIATE_TEST_SUITE_P(
+    SceneDocument, SceneDocumentErrors,
+    ::testing::Values(
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "colour": 1})", ErrorCode::invalid_scene, "$.colour"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "uv": []}})", ErrorCode::invalid_scene, "$.mesh.uv"},
+        BadDocument{R"({"mesh": {"positions": "lots"}})", ErrorCode::invalid_scene, "$.mesh.positions"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"width": "big"}})", ErrorCode::invalid_scene,
+                    "$.output.width"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"width": 5000}})", ErrorCode::invalid_scene,
+                    "$.output.width"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"msaa": 3}})", ErrorCode::invalid_scene,
+                    "$.output.msaa"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "material": {"normal_y": "sideways"}})",
+                    ErrorCode::invalid_scene, "$.material.normal_y"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "lights": [{"type": "spot"}]})",
+                    ErrorCode::invalid_scene, "$.lights[0].type"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "camera": {"pitch": 100}})", ErrorCode::invalid_scene,
+                    "$.camera.pitch"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,7]}})", ErrorCode::unusable,
+                    "index_out_of_range"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1e999,0,0, 0,1,0]}})", ErrorCode::malformed, "JSON"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "basis": {"method": "magic"}})", ErrorCode::invalid_scene,
+                    "$.basis.method"},
+        BadDocument{R"({"textures": {}})", ErrorCode::invalid_scene, "needs a mesh or a gltf"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "textures": {"normal": "data:image/png;base64,AAAA"}})",
+                    ErrorCode::unsupported_format, "$.textures.normal"},
+        BadDocument{R"([1, 2)", ErrorCode::malformed, "JSON"}));
+
+TEST_P(SceneDocumentErrors, NamesThePath) {
+    auto r = dot3::parse_scene_document(GetParam().json);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, GetParam().code) << r.error().message;
+    EXPECT_NE(r.error().message.find(GetParam().path), std::string::npos) << r.error().message;
+}
+
+TEST(SceneDocument, GltfAsDataUriAndInlineObject) {
+    GltfAsset a = quad();
+    const std::string glb_b64 = dot3::test::base64(a.glb());
+    auto r = dot3::parse_scene_document("{\"gltf\": \"data:model/gltf-binary;base64," + glb_b64 + "\"}");
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(r->scene.primitives.size(), 1u);
+    json inline_doc = {{"gltf", json::parse(quad().gltf_with_data_uri())}, {"output", {{"width", 64}}}};
+    auto r2 = dot3::parse_scene_document(inline_doc.dump());
+    ASSERT_TRUE(r2) << r2.error().message;
+    EXPECT_EQ(r2->options.width, 64);
+}
+
+TEST(SceneDocument, OverridesShareTheQueryParameterRules) {
+    dot3::RenderOptions o;
+    std::map<std::string, std::string, std::less<>> p = {{"size", "256"},      {"yaw", "30"},          {"view", "handedness"},
+                                                          {"light", "0,0,-2"}, {"background", "ff0000"}, {"msaa", "1"}};
+    ASSERT_TRUE(dot3::apply_overrides(o, p));
+    EXPECT_EQ(o.width, 256);
+    EXPECT_EQ(o.height, 256);
+    EXPECT_EQ(o.view, dot3::View::handedness);
+    ASSERT_EQ(o.lights.size(), 1u);
+    EXPECT_FLOAT_EQ(o.lights[0].direction[2], -1.0f);
+    EXPECT_FLOAT_EQ(o.background[0], 1.0f);
+    EXPECT_FLOAT_EQ(o.background[3], 1.0f);
+    std::map<std::string, std::string, std::less<>> bad = {{"msaa", "3"}};
+    auto s = dot3::apply_overrides(o, bad);
+    ASSERT_FALSE(s);
+    EXPECT_EQ(s.error().code, ErrorCode::invalid_argument);
+    std::map<std::string, std::string, std::less<>> unknown = {{"zoom", "2"}};
+    EXPECT_FALSE(dot3::apply_overrides(o, unknown));
+}
+
+// --- format features ----------------------------------------------------------------------------
+
+TEST(SceneInput, GlbAndDataUriGltfLoadTheSame) {
+    GltfAsset a = asset_from_mesh(dot3::test::sphere(8, 4));
+    auto glb = dot3::load_gltf(a.glb());
+    auto text = dot3::load_gltf(bytes_of(a.gltf_with_data_uri()));
+    ASSERT_TRUE(glb) << glb.error().message;
+    ASSERT_TRUE(text) << text.error().message;
+    EXPECT_EQ(glb->primitives[0].positions, text->primitives[0].positions);
+    EXPECT_EQ(glb->primitives[0].indices, text->primitives[0].indices);
+}
+
+TEST(SceneInput, InterleavedNormalizedQuantizedAndSparse) {
+    // POSITION as float, NORMAL as normalized bytes, TEXCOORD_0 as normalized unsigned shorts
+    // (KHR_mesh_quantization), interleaved in one view with byteStride 20.
+    GltfAsset a;
+    a.json = {{"asset", {{"version", "2.0"}}}, {"extensionsUsed", {"KHR_mesh_quantization"}},
+              {"extensionsRequired", {"KHR_mesh_quantization"}}, {"nodes", {{{"mesh", 0}}}},
+              {"scenes", {{{"nodes", {0}}}}}, {"accessors", json::array()}, {"bufferViews", json::array()}};
+    struct Vertex {
+        float p[3];
+        std::int8_t n[4];
+        std::uint16_t uv[2];
+        std::uint16_t pad[2];
+    };
+    static_assert(sizeof(Vertex) == 24);
+    Vertex v[3] = {{{0, 0, 0}, {0, 0, 127, 0}, {0, 65535}, {0, 0}},
+                   {{1, 0, 0}, {0, 0, 127, 0}, {65535, 65535}, {0, 0}},
+                   {{0, 1, 0}, {0, 0, 127, 0}, {0, 0}, {0, 0}}};
+    const int view = a.add_view(v, sizeof v, 24);
+    a.json["accessors"] = {
+        {{"bufferView", view}, {"byteOffset", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
+         {"min", {0, 0, 0}}, {"max", {1, 1, 0}}},
+        {{"bufferView", view}, {"byteOffset", 12}, {"componentType", 5120}, {"normalized", true}, {"count", 3}, {"type", "VEC3"}},
+        {{"bufferView", view}, {"byteOffset", 16}, {"componentType", 5123}, {"normalized", true}, {"count", 3}, {"type", "VEC2"}}};
+    // Sparse: move vertex 2 to (0, 2, 0).
+    const std::uint8_t sparse_index[4] = {2, 0, 0, 0};
+    const float sparse_value[3] = {0, 2, 0};
+    const int iv = a.add_view(sparse_index, 4);
+    const int vv = a.add_view(sparse_value, 12);
+    a.json["accessors"][0]["sparse"] = {{"count", 1},
+                                        {"indices", {{"bufferView", iv}, {"componentType", 5121}}},
+                                        {"values", {{"bufferView", vv}}}};
+    json attributes = {{"POSITION", 0}, {"NORMAL", 1}, {"TEXCOORD_0", 2}};
+    json primitive = {{"attributes", attributes}};
+    a.json["meshes"] = json::array({{{"primitives", json::array({primitive})}}});
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    const auto &p = r->primitives[0];
+    EXPECT_FLOAT_EQ(p.positions[3], 1.0f);
+    EXPECT_FLOAT_EQ(p.positions[7], 2.0f); // sparse
+    EXPECT_FLOAT_EQ(p.normals[2], 1.0f);  // 127 / 127
+    ASSERT_EQ(p.uvs.size(), 1u);
+    EXPECT_FLOAT_EQ(p.uvs[0][1], 1.0f);   // 65535 / 65535
+    EXPECT_EQ(p.indices, (std::vector<std::uint32_t>{0, 1, 2}));
+}
+
+TEST(SceneInput, NodeTransformsAndMirroringFlipWinding) {
+    GltfAsset a = quad();
+    // Node 0: a parent translating by +5 in x; node 1: the mesh, mirrored in x.
+    a.json["nodes"] = {{{"translation", {5, 0, 0}}, {"children", {1}}}, {{"mesh", 0}, {"scale", {-1, 1, 1}}}};
+    a.json["scenes"] = {{{"nodes", {0}}}};
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    const auto &p = r->primitives[0];
+    const auto orig = dot3::test::plane(1);
+    EXPECT_FLOAT_EQ(p.positions[0], 5 - orig.positions[0]);
+    // The winding was reversed so the triangle still faces its normal.
+    const auto &i = p.indices;
+    const float *a0 = &p.positions[i[0] * 3], *a1 = &p.positions[i[1] * 3], *a2 = &p.positions[i[2] * 3];
+    const float cz = (a1[0] - a0[0]) * (a2[1] - a0[1]) - (a1[1] - a0[1]) * (a2[0] - a0[0]);
+    EXPECT_GT(cz * p.normals[2], 0.0f);
+}
+
+TEST(SceneInput, StripsAndFansBecomeTrianglesPointsAreSkipped) {
+    GltfAsset a = quad();
+    json prim = a.json["meshes"][0]["primitives"][0];
+    prim.erase("indices");
+    json strip = prim, fan = prim, points = prim;
+    strip["mode"] = 5;
+    fan["mode"] = 6;
+    points["mode"] = 0;
+    a.json["meshes"][0]["primitives"] = {strip, fan, points};
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->primitives.size(), 2u);
+    EXPECT_EQ(r->primitives[0].indices.size(), 6u); // 4 vertices as a strip: 2 triangles
+    EXPECT_EQ(r->primitives[1].indices, (std::vector<std::uint32_t>{0, 1, 2, 0, 2, 3}));
+    ASSERT_EQ(r->notes.size(), 1u);
+    EXPECT_NE(r->notes[0].find("points and lines"), std::string::npos);
+}
+
+TEST(SceneInput, MaterialsLightsCameraAndTextureTransform) {
+    GltfAsset a = asset_from_mesh(dot3::test::plane(1));
+    const int tex = a.add_texture(dot3::test::solid_png(4, 4, 128, 128, 255));
+    a.json["extensionsUsed"] = {"KHR_texture_transform", "KHR_lights_punctual"};
+    a.json["materials"] = {{{"normalTexture",
+                             {{"index", tex}, {"scale", 0.5}, {"texCoord", 0},
+                              {"extensions", {{"KHR_texture_transform", {{"rotation", 1.5707963}}}}}}},
+                            {"pbrMetallicRoughness", {{"baseColorFactor", {0.5, 0.25, 1, 1}}, {"metallicFactor", 0.0},
+                                                      {"roughnessFactor", 0.5}}},
+                            {"doubleSided", true},
+                            {"alphaMode", "MASK"}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.json["extensions"] = {{"KHR_lights_punctual", {{"lights", {{{"type", "directional"}, {"intensity", 3}}}}}}};
+    a.json["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.5}, {"znear", 0.1}}}}};
+    a.json["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}, {"rotation", {-0.7071068, 0, 0, 0.7071068}}});
+    a.json["nodes"].push_back({{"camera", 0}, {"translation", {0, 0, 4}}});
+    a.json["scenes"][0]["nodes"] = {0, 1, 2};
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->materials.size(), 1u);
+    const auto &m = r->materials[0];
+    EXPECT_EQ(m.normal_texture.texture, 0);
+    EXPECT_FLOAT_EQ(m.normal_scale, 0.5f);
+    EXPECT_NEAR(m.normal_texture.rotation, 1.5707963f, 1e-6f);
+    EXPECT_TRUE(m.double_sided);
+    EXPECT_EQ(m.alpha_mode, dot3::AlphaMode::mask);
+    EXPECT_FLOAT_EQ(m.base_color[1], 0.25f);
+    EXPECT_NEAR(m.specular[0], 0.04f, 1e-6f);
+    EXPECT_NEAR(m.shininess, 2 / (0.25f * 0.25f) - 2, 1e-3f); // alpha = roughness^2 = 0.25
+    ASSERT_EQ(r->textures.size(), 1u);
+    EXPECT_EQ(r->textures[0].image.width, 4);
+    ASSERT_EQ(r->lights.size(), 1u);
+    EXPECT_FLOAT_EQ(r->lights[0].intensity, 3.0f);
+    // -Z rotated -90 degrees about X points down: the light travels along -Y.
+    EXPECT_NEAR(r->lights[0].direction[1], -1.0f, 1e-5f);
+    ASSERT_TRUE(r->camera.has_value());
+    EXPECT_NEAR(r->camera->yfov_degrees, 0.5f * 180 / float(M_PI), 1e-3f);
+    EXPECT_FLOAT_EQ((*r->camera->position)[2], 4.0f);
+}
+
+TEST(SceneInput, SeveralUvSets) {
+    GltfAsset a = quad();
+    std::vector<float> uv1 = {0, 0, 0.5f, 0, 0, 0.5f, 0.5f, 0.5f};
+    a.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] = a.add_accessor(uv1, "VEC2", 2);
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    ASSERT_EQ(r->primitives[0].uvs.size(), 2u);
+    EXPECT_EQ(r->primitives[0].uvs[1], uv1);
+}
+
+TEST(SceneInput, NoNormalsMeansTangentsAreIgnored) {
+    dot3::test::TestMesh m = dot3::test::plane(1);
+    m.normals.clear();
+    GltfAsset a = asset_from_mesh(m, true);
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_TRUE(r->primitives[0].normals.empty());
+    EXPECT_TRUE(r->primitives[0].tangents.empty());
+}
+
+} // namespace
