@@ -1,53 +1,22 @@
-// dot3: the command-line client (render, tangents, lint, diff, batch).
+// dot3: the command-line client (render, tangents, lint, diff, batch, info).
+
+#include "commands.hpp"
 
 #include "dot3/process.hpp"
-#include "dot3/render_context.hpp"
 
 #include <cstring>
 #include <iostream>
 #include <string>
-
-namespace {
-
-constexpr const char *kUsage = R"(dot3: render, fix and check bump-mapped 3D assets.
-
-Usage:
-  dot3 info                 print the render context dot3 gets (EGL platform, GL renderer)
-  dot3 --help               this text
-
-Exit codes: 0 ok, 1 a check failed, 2 bad usage or input, 3 server or network failure.
-)";
-
-int info() {
-    auto context = dot3::RenderContext::create(dot3::ContextOptions::from_environment());
-    if (!context) {
-        std::cerr << "dot3: " << dot3::to_string(context.error().code) << ": " << context.error().message << "\n";
-        return 3;
-    }
-    const auto &i = context.value()->info();
-    std::cout << "platform: " << i.platform << "\n"
-              << "device:   " << i.device << "\n"
-              << "vendor:   " << i.vendor << "\n"
-              << "renderer: " << i.renderer << "\n"
-              << "version:  " << i.version << "\n"
-              << "samples:  " << i.max_samples << "\n";
-    auto s = context.value()->self_test();
-    std::cout << "self-test: " << (s ? "ok" : s.error().message) << "\n";
-    return s ? 0 : 3;
-}
-
-} // namespace
+#include <vector>
 
 int main(int argc, char **argv) {
     dot3::configure_process_allocator();
-    if (argc < 2 || std::strcmp(argv[1], "--help") == 0 || std::strcmp(argv[1], "-h") == 0) {
-        std::cout << kUsage;
-        return argc < 2 ? 2 : 0;
+    std::vector<std::string> args(argv + 1, argv + argc);
+    if (args.empty() || args[0] == "--help" || args[0] == "-h" || args[0] == "help") {
+        std::cout << dot3::client::usage();
+        return args.empty() ? 2 : 0;
     }
-    const std::string command = argv[1];
-    if (command == "info") {
-        return info();
-    }
-    std::cerr << "dot3: unknown command '" << command << "' (see dot3 --help)\n";
-    return 2;
+    const std::string command = args[0];
+    args.erase(args.begin());
+    return dot3::client::run_command(command, args);
 }

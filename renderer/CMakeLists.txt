@@ -10,6 +10,11 @@ add_library(dot3 STATIC
   src/gltf_model.cpp
   src/gltf_scene.cpp
   src/scene_document.cpp
+  src/prepare.cpp
+  src/lint.cpp
+  src/tangents.cpp
+  src/mipmap.cpp
+  src/gl/scene_renderer.cpp
   src/gl/gl.cpp
   src/gl/egl.cpp
   src/gl/render_context.cpp

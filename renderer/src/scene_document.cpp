@@ -337,7 +337,46 @@ Result<std::vector<std::uint8_t>> decode_data_uri(std::string_view uri) {
     return out;
 }
 
+namespace {
+Result<SceneDocument> parse_document(std::string_view text, const FileMap &files, const LoadLimits &limits,
+                                     const std::span<const std::uint8_t> *model);
+} // namespace
+
 Result<SceneDocument> parse_scene_document(std::string_view text, const FileMap &files, const LoadLimits &limits) {
+    return parse_document(text, files, limits, nullptr);
+}
+
+Result<SceneDocument> parse_scene_document_for_model(std::string_view text, std::span<const std::uint8_t> model,
+                                                     const FileMap &files, const LoadLimits &limits) {
+    return parse_document(text, files, limits, &model);
+}
+
+Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits) {
+    Result<SceneDocument> doc = Error{ErrorCode::internal, ""};
+    if (input.kind == JobInput::Kind::scene_document) {
+        if (input.scene) {
+            return Error{ErrorCode::invalid_argument, "a scene document cannot come with another scene document"};
+        }
+        doc = parse_scene_document(std::string_view(reinterpret_cast<const char *>(input.body.data()), input.body.size()),
+                                   input.files, limits);
+    } else if (input.scene) {
+        doc = parse_scene_document_for_model(*input.scene, input.body, input.files, limits);
+    } else {
+        doc = parse_scene_document_for_model("{}", input.body, input.files, limits);
+    }
+    if (!doc) {
+        return doc;
+    }
+    if (auto s = apply_overrides(doc->options, input.params); !s) {
+        return s.error();
+    }
+    return doc;
+}
+
+namespace {
+
+Result<SceneDocument> parse_document(std::string_view text, const FileMap &files, const LoadLimits &limits,
+                                     const std::span<const std::uint8_t> *model) {
     if (auto s = check_json_shape(text, limits); !s) {
         return s.error();
     }
@@ -352,10 +391,14 @@ Result<SceneDocument> parse_scene_document(std::string_view text, const FileMap 
     SceneDocument doc;
     Scene &scene = doc.scene;
     RenderOptions &o = doc.options;
-    if (j.contains("mesh") == j.contains("gltf")) {
+    if (model != nullptr) {
+        if (j.contains("mesh") || j.contains("gltf")) {
+            return bad(j.contains("mesh") ? "$.mesh" : "$.gltf", "the model came separately: leave it out of the document");
+        }
+    } else if (j.contains("mesh") == j.contains("gltf")) {
         return bad("$", j.contains("mesh") ? "give mesh or gltf, not both" : "needs a mesh or a gltf");
     }
-    if (j.contains("mesh")) {
+    if (model == nullptr && j.contains("mesh")) {
         const json &m = j["mesh"];
         if (auto s = only_keys(m, "$.mesh", {"positions", "normals", "uvs", "tangents", "indices"}); !s) {
             return s.error();
@@ -424,9 +467,11 @@ Result<SceneDocument> parse_scene_document(std::string_view text, const FileMap 
         scene.primitives.push_back(std::move(p));
         scene.materials.push_back(Material{});
     } else {
-        const json &g = j["gltf"];
         std::vector<std::uint8_t> bytes;
-        if (g.is_string()) {
+        const json g = model != nullptr ? json() : j["gltf"];
+        if (model != nullptr) {
+            bytes.assign(model->begin(), model->end());
+        } else if (g.is_string()) {
             DOT3_TRY(b, decode_data_uri(g.get<std::string>()));
             bytes = std::move(b.value());
         } else if (g.is_object()) {
@@ -530,8 +575,6 @@ Result<SceneDocument> parse_scene_document(std::string_view text, const FileMap 
     }
     return doc;
 }
-
-namespace {
 
 Result<std::vector<float>> parse_list(std::string_view text, std::size_t count, const std::string &name) {
     std::vector<float> out;

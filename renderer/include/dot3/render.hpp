@@ -7,6 +7,7 @@
 #include "dot3/scene.hpp"
 
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -44,6 +45,25 @@ struct SceneDocument {
 Result<SceneDocument> parse_scene_document(std::string_view json, const FileMap &files = {},
                                            const LoadLimits &limits = {});
 
+/// The same for a document that comes apart from its model (a multipart `scene` part, the CLI's
+/// --scene): the document must then have neither `mesh` nor `gltf`; `model` is a GLB or glTF.
+Result<SceneDocument> parse_scene_document_for_model(std::string_view json, std::span<const std::uint8_t> model,
+                                                     const FileMap &files = {}, const LoadLimits &limits = {});
+
+/// What a render, tangents or lint request carries, however it arrived (HTTP body, multipart,
+/// CLI files): the server and the CLI build the same JobInput, so their results are identical.
+struct JobInput {
+    enum class Kind { scene_document, glb, gltf_json };
+    Kind kind = Kind::scene_document;
+    std::vector<std::uint8_t> body;               ///< the document or the model
+    std::optional<std::string> scene;             ///< a separate scene document (multipart, --scene)
+    FileMap files;                                ///< files the glTF names
+    std::map<std::string, std::string, std::less<>> params; ///< overrides (query / flags)
+};
+
+/// Loads a job: the scene and the options with the overrides applied.
+Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits = {});
+
 /// Default options for a bare model (GLB or glTF without a document).
 RenderOptions default_options();
 
@@ -57,5 +77,34 @@ Result<std::vector<std::uint8_t>> decode_data_uri(std::string_view uri);
 
 /// The stable name of a view, e.g. "handedness".
 std::string_view to_string(View view);
+
+} // namespace dot3
+
+namespace dot3 {
+
+/// Time spent in each stage of a render, in milliseconds (for metrics and benchmarks).
+struct RenderStats {
+    double prepare_ms = 0;  ///< bases, vertex arrays, camera (CPU)
+    double upload_ms = 0;   ///< buffers, textures and mip chains
+    double draw_ms = 0;     ///< draw, resolve and read back
+    std::size_t triangles = 0;
+    std::size_t fallback_vertices = 0; ///< vertices whose frame came from the normal alone
+    std::vector<std::string> notes;    ///< e.g. "basis provided requested but no TANGENT: mikktspace used"
+};
+
+/// Renders a scene with the context (on the context's thread). Errors: unusable (a normal map
+/// without UVs: "uv_missing"), invalid_argument (options out of range), gl_failed.
+Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options,
+                     RenderStats *stats = nullptr);
+
+/// Colours of the handedness view (raw RGB, not sRGB-encoded): w = +1 and w = -1.
+inline constexpr std::uint8_t kHandednessPositive[3] = {64, 160, 255};
+inline constexpr std::uint8_t kHandednessNegative[3] = {255, 96, 32};
+/// Colours of the lint view: a clean triangle, then one colour per finding (highest first).
+inline constexpr std::uint8_t kLintClean[3] = {128, 128, 128};
+inline constexpr std::uint8_t kLintDegenerate[3] = {255, 0, 255};   ///< zero geometric or UV area
+inline constexpr std::uint8_t kLintMirrored[3] = {255, 96, 32};     ///< w = -1
+inline constexpr std::uint8_t kLintStretched[3] = {255, 224, 0};    ///< |S| / |T| past the threshold
+inline constexpr std::uint8_t kLintSkewed[3] = {0, 224, 224};       ///< S and T far from orthogonal
 
 } // namespace dot3

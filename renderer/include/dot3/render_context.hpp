@@ -11,6 +11,10 @@
 
 namespace dot3 {
 
+struct Scene;
+struct RenderOptions;
+struct RenderStats;
+
 /// Which EGL platform to open.
 enum class EglPlatform {
     /// EGL_EXT_platform_device with a hardware device if there is one, else Mesa surfaceless,
@@ -72,6 +76,7 @@ class RenderContext {
     struct Impl;
 
   private:
+    friend Result<Image> render(RenderContext &, const Scene &, const RenderOptions &, RenderStats *);
     explicit RenderContext(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };

@@ -5,6 +5,9 @@
 #include "gl/egl.hpp"
 #include "gl/gl.hpp"
 
+#include <map>
+#include <string>
+
 namespace dot3 {
 
 struct RenderContext::Impl {
@@ -14,6 +17,7 @@ struct RenderContext::Impl {
 
     GLuint pattern_program = 0; ///< the self-test triangle's program, made on first use
     GLuint empty_vao = 0;       ///< core profile needs a bound VAO even for attribute-less draws
+    std::map<std::string, GLuint> programs; ///< scene programs by their #define set
 
     ~Impl();
 };

@@ -86,6 +86,9 @@ RenderContext::Impl::~Impl() {
         if (empty_vao != 0) {
             glDeleteVertexArrays(1, &empty_vao);
         }
+        for (auto &[key, program] : programs) {
+            glDeleteProgram(program);
+        }
         eglMakeCurrent(display.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(display.display, context);
         eglReleaseThread();

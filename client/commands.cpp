@@ -1,0 +1,672 @@
+#include "commands.hpp"
+
+#include "http_client.hpp"
+#include "inputs.hpp"
+
+#include "dot3/image.hpp"
+#include "dot3/lint.hpp"
+#include "dot3/render.hpp"
+#include "dot3/render_context.hpp"
+#include "dot3/tangents.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <algorithm>
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <mutex>
+#include <set>
+#include <sstream>
+#include <thread>
+#include <unistd.h>
+
+namespace dot3::client {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+struct Args {
+    std::map<std::string, std::string> values;
+    std::vector<std::string> positional;
+    bool help = false;
+};
+
+// Flags that take a value; anything else starting with '-' is an error.
+Result<Args> parse_args(const std::vector<std::string> &args, const std::set<std::string> &value_flags) {
+    Args out;
+    for (std::size_t i = 0; i < args.size(); ++i) {
+        std::string a = args[i];
+        if (a == "--help" || a == "-h") {
+            out.help = true;
+            continue;
+        }
+        if (a.size() > 1 && a[0] == '-') {
+            std::string value;
+            bool inline_value = false;
+            if (auto eq = a.find('='); eq != std::string::npos && a.rfind("--", 0) == 0) {
+                value = a.substr(eq + 1);
+                a = a.substr(0, eq);
+                inline_value = true;
+            }
+            if (!value_flags.count(a)) {
+                return Error{ErrorCode::invalid_argument, "unknown option '" + a + "'"};
+            }
+            if (!inline_value) {
+                if (i + 1 >= args.size()) {
+                    return Error{ErrorCode::invalid_argument, a + " needs a value"};
+                }
+                value = args[++i];
+            }
+            out.values[a] = value;
+        } else {
+            out.positional.push_back(a);
+        }
+    }
+    return out;
+}
+
+int fail(const Error &e, int code = kExitUsage) {
+    std::cerr << "dot3: " << e.message << "\n";
+    return code;
+}
+
+int exit_for(const Error &e) {
+    return e.code == ErrorCode::egl_unavailable || e.code == ErrorCode::egl_failed || e.code == ErrorCode::io_failed
+               ? kExitServer
+               : kExitUsage;
+}
+
+const std::set<std::string> kRenderFlags = {"-o", "--size", "--width", "--height", "--yaw", "--pitch", "--fov", "--camera",
+                                            "--light", "--view", "--basis", "--background", "--msaa", "--scene",
+                                            "--server", "--animation", "--time", "--frames", "--columns"};
+
+// Render flags become the same parameters as the HTTP query.
+Status render_params(const Args &a, JobInput &job) {
+    for (const char *flag : {"--animation", "--time", "--frames", "--columns"}) {
+        if (a.values.count(flag)) {
+            return Error{ErrorCode::invalid_argument,
+                         std::string(flag) + ": animated rendering is not available in this version of dot3"};
+        }
+    }
+    for (const auto &[flag, value] : a.values) {
+        if (flag == "-o" || flag == "--scene" || flag == "--server") {
+            continue;
+        }
+        job.params[flag.substr(2)] = value;
+    }
+    return Ok{};
+}
+
+std::string server_of(const Args &a) {
+    if (auto it = a.values.find("--server"); it != a.values.end()) {
+        return it->second;
+    }
+    const char *env = std::getenv("DOT3_SERVER");
+    return env != nullptr ? env : "";
+}
+
+// Renders a job in-process: the same library calls as dot3d's render worker.
+Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context, const JobInput &job) {
+    auto doc = load_job(job);
+    if (!doc) {
+        return doc.error();
+    }
+    auto image = render(context, doc->scene, doc->options);
+    if (!image) {
+        return image.error();
+    }
+    return encode_png(*image);
+}
+
+Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, const JobInput &job) {
+    auto reply = post_job(server, "/v1/render", job);
+    if (!reply) {
+        return reply.error();
+    }
+    if (reply->status != 200) {
+        auto j = nlohmann::json::parse(reply->body, nullptr, false);
+        std::string message = reply->body;
+        if (!j.is_discarded() && j.contains("error")) {
+            message = j["error"].value("code", "") + ": " + j["error"].value("message", "");
+        }
+        const ErrorCode code = reply->status >= 500 ? ErrorCode::io_failed : ErrorCode::invalid_argument;
+        return Error{code, "dot3d answered " + std::to_string(reply->status) + ": " + message};
+    }
+    return std::vector<std::uint8_t>(reply->body.begin(), reply->body.end());
+}
+
+Result<std::unique_ptr<RenderContext>> make_context() { return RenderContext::create(ContextOptions::from_environment()); }
+
+constexpr const char *kRenderHelp = R"(dot3 render INPUT [-o OUT.png] [options]
+
+Renders a .glb, a .gltf (with its files beside it) or a scene .json to a PNG, in-process, or
+through dot3d with --server URL (or DOT3_SERVER); the bytes are the same either way.
+
+  -o OUT.png             output (default: INPUT's name with .png)
+  --size N               square output, N x N (1..4096); or --width W --height H
+  --yaw D --pitch D      orbit the camera about the model's centre (degrees)
+  --fov D                vertical field of view (degrees)
+  --camera PX,PY,PZ,TX,TY,TZ   an exact look-at camera
+  --light X,Y,Z          one directional light travelling along X,Y,Z
+  --view V               shaded | normal | tangent | bitangent | handedness | uv | lint
+  --basis M              auto | provided | mikktspace | seed
+  --background HEX       RRGGBB or RRGGBBAA (sRGB); default transparent
+  --msaa N               1, 2 or 4 (default 4)
+  --scene FILE.json      a scene document (lights, material, camera...) for a .glb/.gltf
+  --server URL           render on dot3d at URL, retrying 429/503 as Retry-After says
+
+Examples:
+  dot3 render helmet.glb -o helmet.png --size 256 --yaw 30
+  dot3 render scene.json --view handedness -o seams.png
+  dot3 render helmet.glb --server http://127.0.0.1:8080 -o thumb.png
+)";
+
+int cmd_render(const std::vector<std::string> &raw) {
+    auto a = parse_args(raw, kRenderFlags);
+    if (!a) {
+        return fail(a.error());
+    }
+    if (a->help) {
+        std::cout << kRenderHelp;
+        return kExitOk;
+    }
+    if (a->positional.size() != 1) {
+        return fail({ErrorCode::invalid_argument, "render takes one INPUT (see dot3 render --help)"});
+    }
+    const std::string input = a->positional[0];
+    auto job = read_input(input, a->values.count("--scene") ? a->values.at("--scene") : "");
+    if (!job) {
+        return fail(job.error());
+    }
+    if (auto s = render_params(*a, *job); !s) {
+        return fail(s.error());
+    }
+    const std::string out = a->values.count("-o") ? a->values.at("-o") : fs::path(input).replace_extension(".png").string();
+    const std::string server = server_of(*a);
+    Result<std::vector<std::uint8_t>> png = Error{ErrorCode::internal, ""};
+    if (!server.empty()) {
+        png = render_via_server(server, *job);
+    } else {
+        auto context = make_context();
+        if (!context) {
+            return fail(context.error(), kExitServer);
+        }
+        png = render_in_process(**context, *job);
+    }
+    if (!png) {
+        return fail(png.error(), exit_for(png.error()));
+    }
+    if (auto s = write_file(out, *png); !s) {
+        return fail(s.error());
+    }
+    return kExitOk;
+}
+
+constexpr const char *kTangentsHelp = R"(dot3 tangents INPUT -o OUT.glb [--basis mikktspace|seed] [--server URL]
+
+Writes the asset as GLB with TANGENT on every primitive that has UVs (computed with --basis,
+default mikktspace), everything else unchanged. Vertices are split only where a mirror seam or
+MikkTSpace needs two frames at one vertex.
+
+Example:
+  dot3 tangents model.gltf -o model-tangents.glb
+)";
+
+int cmd_tangents(const std::vector<std::string> &raw) {
+    auto a = parse_args(raw, {"-o", "--basis", "--server"});
+    if (!a) {
+        return fail(a.error());
+    }
+    if (a->help) {
+        std::cout << kTangentsHelp;
+        return kExitOk;
+    }
+    if (a->positional.size() != 1 || !a->values.count("-o")) {
+        return fail({ErrorCode::invalid_argument, "tangents takes one INPUT and -o OUT.glb (see dot3 tangents --help)"});
+    }
+    auto job = read_input(a->positional[0], "");
+    if (!job) {
+        return fail(job.error());
+    }
+    if (job->kind == JobInput::Kind::scene_document) {
+        return fail({ErrorCode::invalid_argument, "tangents needs a .glb or .gltf"});
+    }
+    const std::string basis = a->values.count("--basis") ? a->values.at("--basis") : "mikktspace";
+    if (basis != "mikktspace" && basis != "seed") {
+        return fail({ErrorCode::invalid_argument, "--basis must be mikktspace or seed"});
+    }
+    const std::string server = server_of(*a);
+    std::vector<std::uint8_t> glb;
+    if (!server.empty()) {
+        job->params["basis"] = basis;
+        auto reply = post_job(server, "/v1/tangents", *job);
+        if (!reply) {
+            return fail(reply.error(), kExitServer);
+        }
+        if (reply->status != 200) {
+            std::cerr << "dot3: dot3d answered " << reply->status << ": " << reply->body << "\n";
+            return reply->status >= 500 ? kExitServer : kExitUsage;
+        }
+        glb.assign(reply->body.begin(), reply->body.end());
+    } else {
+        auto r = add_tangents(job->body, job->files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace);
+        if (!r) {
+            return fail(r.error());
+        }
+        glb = std::move(r.value());
+    }
+    if (auto s = write_file(a->values.at("-o"), glb); !s) {
+        return fail(s.error());
+    }
+    return kExitOk;
+}
+
+std::string xml_escape(const std::string &s) {
+    std::string out;
+    for (char c : s) {
+        switch (c) {
+        case '&': out += "&amp;"; break;
+        case '<': out += "&lt;"; break;
+        case '>': out += "&gt;"; break;
+        case '"': out += "&quot;"; break;
+        default: out += c;
+        }
+    }
+    return out;
+}
+
+constexpr const char *kLintCodes[] = {"uv_mirrored",     "uv_degenerate",   "geometry_degenerate", "uv_stretched",
+                                      "uv_skewed",       "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
+                                      "uv_missing",      "normal_missing",  "nonfinite",           "index_out_of_range"};
+
+constexpr const char *kLintHelp = R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
+
+Checks assets against the authoring rules of texture-space bump mapping: mirrored, degenerate,
+stretched and skewed UV mappings, missing or invalid tangents and normals, non-finite values and
+indices out of range. Exit 1 when a finding is at or above --fail-on (default error).
+
+  --format text|json|junit   text (default), the JSON report of POST /v1/lint, or JUnit XML
+                             (one testcase per asset and check) for CI systems
+  -o FILE                    write the report there instead of standard output
+  --fail-on LEVEL            error | warning | never
+
+Thresholds: uv_stretched past |S|/|T| of 2 (or 1/2), uv_skewed past 30 degrees from
+perpendicular, tangent_invalid past 0.01 from unit length.
+
+Example:
+  dot3 lint assets/*.glb --format junit -o lint.xml --fail-on warning
+)";
+
+int cmd_lint(const std::vector<std::string> &raw) {
+    auto a = parse_args(raw, {"--format", "-o", "--fail-on"});
+    if (!a) {
+        return fail(a.error());
+    }
+    if (a->help) {
+        std::cout << kLintHelp;
+        return kExitOk;
+    }
+    const std::string format = a->values.count("--format") ? a->values.at("--format") : "text";
+    const std::string fail_on = a->values.count("--fail-on") ? a->values.at("--fail-on") : "error";
+    if (format != "text" && format != "json" && format != "junit") {
+        return fail({ErrorCode::invalid_argument, "--format must be text, json or junit"});
+    }
+    if (fail_on != "error" && fail_on != "warning" && fail_on != "never") {
+        return fail({ErrorCode::invalid_argument, "--fail-on must be error, warning or never"});
+    }
+    if (a->positional.empty()) {
+        return fail({ErrorCode::invalid_argument, "lint takes one or more INPUT files (see dot3 lint --help)"});
+    }
+    bool failed = false;
+    std::ostringstream out;
+    nlohmann::json json_reports = nlohmann::json::array();
+    std::ostringstream junit;
+    std::size_t tests = 0, failures = 0;
+    for (const std::string &input : a->positional) {
+        LintReport report;
+        auto job = read_input(input, "");
+        if (!job) {
+            return fail(job.error());
+        }
+        auto doc = load_job(*job);
+        report = doc ? lint_scene(doc->scene) : lint_load_error(doc.error());
+        for (const auto &i : report.issues) {
+            if ((fail_on == "error" && i.severity == Severity::error) ||
+                (fail_on == "warning" && i.severity != Severity::info)) {
+                failed = true;
+            }
+        }
+        if (format == "text") {
+            out << input << ": " << (report.ok() ? "ok" : "FAILED") << " (" << report.errors << " errors, "
+                << report.warnings << " warnings, " << report.infos << " infos)\n";
+            for (const auto &i : report.issues) {
+                out << "  " << to_string(i.severity) << " " << i.code;
+                if (i.mesh >= 0) {
+                    out << " mesh " << i.mesh << " primitive " << i.primitive;
+                }
+                out << " (" << i.count << "): " << i.message;
+                if (!i.triangles.empty()) {
+                    out << " [triangles";
+                    for (auto t : i.triangles) {
+                        out << " " << t;
+                    }
+                    out << (i.count > i.triangles.size() ? " ...]" : "]");
+                }
+                out << "\n";
+            }
+        } else if (format == "json") {
+            auto j = nlohmann::json::parse(lint_json(report));
+            j["asset"] = input;
+            json_reports.push_back(j);
+        } else {
+            junit << "  <testsuite name=\"" << xml_escape(input) << "\" tests=\"" << std::size(kLintCodes) << "\">\n";
+            std::vector<std::string> codes(std::begin(kLintCodes), std::end(kLintCodes));
+            for (const auto &i : report.issues) {
+                if (std::find(codes.begin(), codes.end(), i.code) == codes.end()) {
+                    codes.push_back(i.code);
+                }
+            }
+            for (const auto &code : codes) {
+                ++tests;
+                junit << "    <testcase classname=\"" << xml_escape(input) << "\" name=\"" << code << "\"";
+                std::string failures_xml;
+                for (const auto &i : report.issues) {
+                    if (i.code != code) {
+                        continue;
+                    }
+                    const bool counts = (fail_on == "error" && i.severity == Severity::error) ||
+                                        (fail_on == "warning" && i.severity != Severity::info);
+                    std::string text = std::string(to_string(i.severity)) + ": " + i.message + " (" +
+                                       std::to_string(i.count) + " in mesh " + std::to_string(i.mesh) + " primitive " +
+                                       std::to_string(i.primitive) + ")";
+                    if (counts) {
+                        failures_xml += "      <failure type=\"" + code + "\" message=\"" + xml_escape(text) + "\"/>\n";
+                    } else {
+                        failures_xml += "      <system-out>" + xml_escape(text) + "</system-out>\n";
+                    }
+                }
+                if (failures_xml.find("<failure") != std::string::npos) {
+                    ++failures;
+                }
+                junit << (failures_xml.empty() ? "/>\n" : ">\n" + failures_xml + "    </testcase>\n");
+            }
+            junit << "  </testsuite>\n";
+        }
+    }
+    std::string text;
+    if (format == "text") {
+        text = out.str();
+    } else if (format == "json") {
+        text = (json_reports.size() == 1 ? json_reports[0] : json_reports).dump(2) + "\n";
+    } else {
+        text = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"dot3 lint\" tests=\"" + std::to_string(tests) +
+               "\" failures=\"" + std::to_string(failures) + "\">\n" + junit.str() + "</testsuites>\n";
+    }
+    if (a->values.count("-o")) {
+        if (auto s = write_file(a->values.at("-o"), std::vector<std::uint8_t>(text.begin(), text.end())); !s) {
+            return fail(s.error());
+        }
+    } else {
+        std::cout << text;
+    }
+    return failed ? kExitCheckFailed : kExitOk;
+}
+
+constexpr const char *kDiffHelp = R"(dot3 diff A.png B.png [--max-rmse X] [--threshold T] [-o HEATMAP.png]
+
+Compares two PNGs of the same size: RMSE and the largest difference over all channels (in 8-bit
+levels, 0..255), PSNR, and the share of pixels whose largest channel difference is over
+--threshold (default 8). Exit 1 when the RMSE is over --max-rmse (default 2.0) or the sizes differ.
+-o writes a heat map: black where equal, through red to yellow where most different.
+
+Example:
+  dot3 diff golden/helmet.png out/helmet.png --max-rmse 1.5 -o diff.png
+)";
+
+int cmd_diff(const std::vector<std::string> &raw) {
+    auto a = parse_args(raw, {"--max-rmse", "--threshold", "-o"});
+    if (!a) {
+        return fail(a.error());
+    }
+    if (a->help) {
+        std::cout << kDiffHelp;
+        return kExitOk;
+    }
+    if (a->positional.size() != 2) {
+        return fail({ErrorCode::invalid_argument, "diff takes two PNG files (see dot3 diff --help)"});
+    }
+    const auto number = [&](const char *flag, double fallback) -> Result<double> {
+        if (!a->values.count(flag)) {
+            return fallback;
+        }
+        char *end = nullptr;
+        const double v = std::strtod(a->values.at(flag).c_str(), &end);
+        if (end == a->values.at(flag).c_str() || *end != '\0' || !(v >= 0)) {
+            return Error{ErrorCode::invalid_argument, std::string(flag) + " must be a non-negative number"};
+        }
+        return v;
+    };
+    auto max_rmse = number("--max-rmse", 2.0);
+    auto threshold = number("--threshold", 8.0);
+    if (!max_rmse || !threshold) {
+        return fail(!max_rmse ? max_rmse.error() : threshold.error());
+    }
+    Image images[2];
+    for (int i = 0; i < 2; ++i) {
+        auto bytes = read_file(a->positional[std::size_t(i)]);
+        if (!bytes) {
+            return fail(bytes.error());
+        }
+        auto image = decode_image(*bytes);
+        if (!image) {
+            return fail({image.error().code, a->positional[std::size_t(i)] + ": " + image.error().message});
+        }
+        images[i] = std::move(image.value());
+    }
+    if (images[0].width != images[1].width || images[0].height != images[1].height) {
+        std::cout << "size differs: " << images[0].width << "x" << images[0].height << " vs " << images[1].width << "x"
+                  << images[1].height << "\n";
+        return kExitCheckFailed;
+    }
+    const std::size_t pixels = std::size_t(images[0].width) * images[0].height;
+    double sum = 0;
+    int largest = 0;
+    std::size_t over = 0;
+    Image heat;
+    heat.width = images[0].width;
+    heat.height = images[0].height;
+    heat.rgba.resize(pixels * 4);
+    for (std::size_t p = 0; p < pixels; ++p) {
+        int pixel_max = 0;
+        for (int c = 0; c < 4; ++c) {
+            const int d = std::abs(int(images[0].rgba[p * 4 + std::size_t(c)]) - int(images[1].rgba[p * 4 + std::size_t(c)]));
+            sum += double(d) * d;
+            pixel_max = std::max(pixel_max, d);
+        }
+        largest = std::max(largest, pixel_max);
+        if (pixel_max > *threshold) {
+            ++over;
+        }
+        // Heat: black -> red -> yellow with the largest channel difference (scaled so 64 is full).
+        const float t = std::min(1.0f, float(pixel_max) / 64.0f);
+        heat.rgba[p * 4] = std::uint8_t(std::min(255.0f, t * 2 * 255));
+        heat.rgba[p * 4 + 1] = std::uint8_t(std::max(0.0f, t * 2 - 1) * 255);
+        heat.rgba[p * 4 + 2] = 0;
+        heat.rgba[p * 4 + 3] = 255;
+    }
+    const double rmse = std::sqrt(sum / double(pixels * 4));
+    const double psnr = rmse > 0 ? 20 * std::log10(255.0 / rmse) : INFINITY;
+    std::printf("rmse %.4f  psnr %s dB  max %d  over-threshold %.4f%% (threshold %g)\n", rmse,
+                std::isinf(psnr) ? "inf" : std::to_string(psnr).c_str(), largest, 100.0 * double(over) / double(pixels),
+                *threshold);
+    if (a->values.count("-o")) {
+        auto png = encode_png(heat);
+        if (!png || !write_file(a->values.at("-o"), *png)) {
+            return fail({ErrorCode::io_failed, "cannot write " + a->values.at("-o")});
+        }
+    }
+    return rmse > *max_rmse ? kExitCheckFailed : kExitOk;
+}
+
+constexpr const char *kBatchHelp = R"(dot3 batch DIR --out DIR [-j N] [render options]
+
+Renders every .glb, .gltf and .json in DIR (not recursive) to OUT/NAME.png with N workers
+(default 1), in-process or with --server URL. Shows a progress bar on a terminal; prints a
+summary (rendered, failed, time). Exit 1 if any asset failed.
+
+Example:
+  dot3 batch assets --out thumbs -j 2 --size 256
+)";
+
+int cmd_batch(const std::vector<std::string> &raw) {
+    std::set<std::string> flags = kRenderFlags;
+    flags.insert({"--out", "-j"});
+    flags.erase("-o");
+    flags.erase("--scene");
+    auto a = parse_args(raw, flags);
+    if (!a) {
+        return fail(a.error());
+    }
+    if (a->help) {
+        std::cout << kBatchHelp;
+        return kExitOk;
+    }
+    if (a->positional.size() != 1 || !a->values.count("--out")) {
+        return fail({ErrorCode::invalid_argument, "batch takes DIR and --out DIR (see dot3 batch --help)"});
+    }
+    int workers = 1;
+    if (a->values.count("-j")) {
+        workers = std::atoi(a->values.at("-j").c_str());
+        if (workers < 1 || workers > 64) {
+            return fail({ErrorCode::invalid_argument, "-j must be 1..64"});
+        }
+    }
+    std::vector<fs::path> inputs;
+    std::error_code ec;
+    for (const auto &entry : fs::directory_iterator(a->positional[0], ec)) {
+        std::string ext = entry.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+        if (entry.is_regular_file() && (ext == ".glb" || ext == ".gltf" || ext == ".json")) {
+            inputs.push_back(entry.path());
+        }
+    }
+    if (ec) {
+        return fail({ErrorCode::io_failed, "cannot read folder '" + a->positional[0] + "': " + ec.message()});
+    }
+    std::sort(inputs.begin(), inputs.end());
+    const fs::path out_dir = a->values.at("--out");
+    fs::create_directories(out_dir, ec);
+    const std::string server = server_of(*a);
+    const bool tty = isatty(2) != 0;
+    std::atomic<std::size_t> next{0}, done{0}, failed{0};
+    std::mutex print;
+    const auto t0 = std::chrono::steady_clock::now();
+    auto worker = [&] {
+        std::unique_ptr<RenderContext> context;
+        if (server.empty()) {
+            auto c = make_context();
+            if (c) {
+                context = std::move(c.value());
+            }
+        }
+        for (std::size_t i; (i = next.fetch_add(1)) < inputs.size();) {
+            const fs::path &in = inputs[i];
+            Result<std::vector<std::uint8_t>> png = Error{ErrorCode::egl_unavailable, "no render context"};
+            auto job = read_input(in.string(), "");
+            if (!job) {
+                png = job.error();
+            } else if (auto s = render_params(*a, *job); !s) {
+                png = s.error();
+            } else if (!server.empty()) {
+                png = render_via_server(server, *job);
+            } else if (context) {
+                png = render_in_process(*context, *job);
+            }
+            if (png) {
+                if (auto s = write_file((out_dir / in.filename()).replace_extension(".png").string(), *png); !s) {
+                    png = s.error();
+                }
+            }
+            std::lock_guard lock(print);
+            ++done;
+            if (!png) {
+                ++failed;
+                std::cerr << (tty ? "\r\033[K" : "") << "dot3: " << in.filename().string() << ": " << png.error().message << "\n";
+            }
+            if (tty) {
+                const std::size_t width = 30, filled = width * done / std::max<std::size_t>(inputs.size(), 1);
+                std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done << "/"
+                          << inputs.size() << std::flush;
+            }
+        }
+    };
+    std::vector<std::thread> threads;
+    for (int i = 0; i < workers; ++i) {
+        threads.emplace_back(worker);
+    }
+    for (auto &t : threads) {
+        t.join();
+    }
+    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    if (tty) {
+        std::cerr << "\n";
+    }
+    std::printf("rendered %zu, failed %zu, %.2f s\n", done.load() - failed.load(), failed.load(), seconds);
+    return failed.load() > 0 ? kExitCheckFailed : kExitOk;
+}
+
+int cmd_info() {
+    auto context = make_context();
+    if (!context) {
+        return fail(context.error(), kExitServer);
+    }
+    const auto &i = context.value()->info();
+    std::cout << "platform: " << i.platform << "\n"
+              << "device:   " << i.device << "\n"
+              << "vendor:   " << i.vendor << "\n"
+              << "renderer: " << i.renderer << "\n"
+              << "version:  " << i.version << "\n"
+              << "samples:  " << i.max_samples << "\n";
+    auto s = context.value()->self_test();
+    std::cout << "self-test: " << (s ? "ok" : s.error().message) << "\n";
+    return s ? kExitOk : kExitServer;
+}
+
+} // namespace
+
+std::string usage() {
+    return R"(dot3: render, fix and check bump-mapped 3D assets.
+
+Usage:
+  dot3 render INPUT [-o OUT.png] [options]        render a .glb, .gltf or scene .json to PNG
+  dot3 tangents INPUT -o OUT.glb [--basis M]      write the asset with TANGENT added
+  dot3 lint INPUT... [--format text|json|junit]   check assets against the authoring rules
+  dot3 diff A.png B.png [--max-rmse X] [-o HEAT]  compare two renders
+  dot3 batch DIR --out DIR [-j N]                 render every asset in a folder
+  dot3 info                                       the render context dot3 gets here
+
+`dot3 COMMAND --help` shows each command's options and examples. With --server URL (or
+DOT3_SERVER) render, tangents and batch run on dot3d instead of in-process.
+
+Exit codes: 0 ok, 1 a check failed, 2 bad usage or input, 3 server or network failure.
+)";
+}
+
+int run_command(const std::string &command, const std::vector<std::string> &args) {
+    if (command == "render") return cmd_render(args);
+    if (command == "tangents") return cmd_tangents(args);
+    if (command == "lint") return cmd_lint(args);
+    if (command == "diff") return cmd_diff(args);
+    if (command == "batch") return cmd_batch(args);
+    if (command == "info") return cmd_info();
+    std::cerr << "dot3: unknown command '" << command << "' (see dot3 --help)\n";
+    return kExitUsage;
+}
+
+} // namespace dot3::client

@@ -1,0 +1,331 @@
+// dot3::render: uploads a prepared scene, draws it with the DOT3 shaders into a multisampled
+// framebuffer, resolves and reads back.
+
+#include "dot3/render.hpp"
+
+#include "gl/context_impl.hpp"
+#include "gl/shaders.hpp"
+#include "mipmap.hpp"
+#include "prepare.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <map>
+
+namespace dot3 {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+
+int view_id(View v) {
+    switch (v) {
+    case View::shaded: return 0;
+    case View::normal: return 1;
+    case View::tangent: return 2;
+    case View::bitangent: return 3;
+    case View::handedness: return 4;
+    case View::uv: return 5;
+    case View::lint: return 6;
+    }
+    return 0;
+}
+
+Result<GLuint> program_for(RenderContext::Impl &ctx, const std::string &defines) {
+    if (auto it = ctx.programs.find(defines); it != ctx.programs.end()) {
+        return it->second;
+    }
+    const std::string header = "#version 330 core\n" + defines;
+    auto p = gl::make_program(header + gl::kSceneVertex, header + gl::kSceneFragment);
+    if (!p) {
+        return p.error();
+    }
+    ctx.programs.emplace(defines, *p);
+    return *p;
+}
+
+// GL objects of one render, deleted on every path out.
+struct Resources {
+    std::vector<GLuint> buffers, vertex_arrays, textures, framebuffers, renderbuffers;
+    ~Resources() {
+        if (!buffers.empty()) glDeleteBuffers(GLsizei(buffers.size()), buffers.data());
+        if (!vertex_arrays.empty()) glDeleteVertexArrays(GLsizei(vertex_arrays.size()), vertex_arrays.data());
+        if (!textures.empty()) glDeleteTextures(GLsizei(textures.size()), textures.data());
+        if (!framebuffers.empty()) glDeleteFramebuffers(GLsizei(framebuffers.size()), framebuffers.data());
+        if (!renderbuffers.empty()) glDeleteRenderbuffers(GLsizei(renderbuffers.size()), renderbuffers.data());
+    }
+    GLuint buffer() { GLuint b; glGenBuffers(1, &b); buffers.push_back(b); return b; }
+    GLuint vertex_array() { GLuint b; glGenVertexArrays(1, &b); vertex_arrays.push_back(b); return b; }
+    GLuint texture() { GLuint b; glGenTextures(1, &b); textures.push_back(b); return b; }
+    GLuint framebuffer() { GLuint b; glGenFramebuffers(1, &b); framebuffers.push_back(b); return b; }
+    GLuint renderbuffer() { GLuint b; glGenRenderbuffers(1, &b); renderbuffers.push_back(b); return b; }
+};
+
+GLuint upload_texture(Resources &res, const Image &image, bool srgb) {
+    const GLuint t = res.texture();
+    glBindTexture(GL_TEXTURE_2D, t);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    const GLenum format = srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8;
+    glTexImage2D(GL_TEXTURE_2D, 0, GLint(format), image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
+    const auto levels = detail::build_mip_chain(image, srgb);
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+        glTexImage2D(GL_TEXTURE_2D, GLint(i + 1), GLint(format), levels[i].width, levels[i].height, 0, GL_RGBA,
+                     GL_UNSIGNED_BYTE, levels[i].rgba.data());
+    }
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, GLint(levels.size()));
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_REPEAT);
+    return t;
+}
+
+void set_color(GLint location, const std::uint8_t *c) {
+    glUniform3f(location, c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f);
+}
+
+} // namespace
+
+Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options, RenderStats *stats) {
+    RenderStats local;
+    RenderStats &st = stats ? *stats : local;
+    auto t0 = Clock::now();
+    if (options.msaa != 1 && options.msaa != 2 && options.msaa != 4) {
+        return Error{ErrorCode::invalid_argument, "msaa must be 1, 2 or 4"};
+    }
+    auto prepared = detail::prepare(scene, options, &st);
+    if (!prepared) {
+        return prepared.error();
+    }
+    st.prepare_ms = ms_since(t0);
+    t0 = Clock::now();
+
+    RenderContext::Impl &ctx = *context.impl_;
+    Resources res;
+    const int w = options.width, h = options.height;
+    const bool shaded = options.view == View::shaded;
+    const int samples = std::min(options.msaa, std::max(1, ctx.info.max_samples));
+    const GLenum color_format = shaded ? GL_SRGB8_ALPHA8 : GL_RGBA8;
+
+    // Targets: multisampled colour + depth, resolved into a single-sample colour buffer.
+    const GLuint resolve_fbo = res.framebuffer(), resolve_color = res.renderbuffer();
+    glBindRenderbuffer(GL_RENDERBUFFER, resolve_color);
+    glRenderbufferStorage(GL_RENDERBUFFER, color_format, w, h);
+    glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, resolve_color);
+    GLuint draw_fbo = resolve_fbo;
+    const GLuint depth = res.renderbuffer();
+    if (samples > 1) {
+        draw_fbo = res.framebuffer();
+        const GLuint color = res.renderbuffer();
+        glBindRenderbuffer(GL_RENDERBUFFER, color);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, color_format, w, h);
+        glBindRenderbuffer(GL_RENDERBUFFER, depth);
+        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
+        glBindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
+    } else {
+        glBindRenderbuffer(GL_RENDERBUFFER, depth);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+    }
+    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
+    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+        return Error{ErrorCode::gl_failed, "the render framebuffer is incomplete"};
+    }
+
+    // Textures used by the materials, each uploaded once (colour ones as sRGB).
+    std::map<std::pair<int, bool>, GLuint> uploaded;
+    const auto texture_of = [&](int index, bool srgb) -> GLuint {
+        if (index < 0 || std::size_t(index) >= scene.textures.size() || scene.textures[std::size_t(index)].image.width == 0) {
+            return 0;
+        }
+        auto key = std::make_pair(index, srgb);
+        if (auto it = uploaded.find(key); it != uploaded.end()) {
+            return it->second;
+        }
+        const GLuint t = upload_texture(res, scene.textures[std::size_t(index)].image, srgb);
+        uploaded.emplace(key, t);
+        return t;
+    };
+
+    struct Draw {
+        GLuint vao, lint_texture;
+        GLsizei count;
+        const Material *material;
+        GLuint normal_map, base_map, gloss_map;
+    };
+    std::vector<Draw> draws;
+    for (const auto &p : prepared->primitives) {
+        Draw d{};
+        d.vao = res.vertex_array();
+        glBindVertexArray(d.vao);
+        const GLuint vbo = res.buffer(), ebo = res.buffer();
+        glBindBuffer(GL_ARRAY_BUFFER, vbo);
+        glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.vertices.size() * sizeof(float)), p.vertices.data(), GL_STATIC_DRAW);
+        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+        glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(), GL_STATIC_DRAW);
+        const GLsizei stride = detail::kVertexFloats * sizeof(float);
+        const int sizes[6] = {3, 3, 4, 2, 2, 2};
+        std::size_t offset = 0;
+        for (GLuint a = 0; a < 6; ++a) {
+            glEnableVertexAttribArray(a);
+            glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void *>(offset * sizeof(float)));
+            offset += std::size_t(sizes[a]);
+        }
+        d.count = GLsizei(p.indices.size());
+        d.material = p.material;
+        if (options.view == View::lint) {
+            const GLuint tbo = res.buffer();
+            glBindBuffer(GL_TEXTURE_BUFFER, tbo);
+            glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(p.lint.size(), 1)), p.lint.data(), GL_STATIC_DRAW);
+            d.lint_texture = res.texture();
+            glBindTexture(GL_TEXTURE_BUFFER, d.lint_texture);
+            glTexBuffer(GL_TEXTURE_BUFFER, GL_R8UI, tbo);
+        }
+        const Material &m = *p.material;
+        d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
+        d.base_map = texture_of(m.base_color_texture.texture, true);
+        d.gloss_map = texture_of(m.gloss_texture.texture, false);
+        draws.push_back(d);
+    }
+    if (auto s = gl::check("uploading the scene"); !s) {
+        return s.error();
+    }
+    st.upload_ms = ms_since(t0);
+    t0 = Clock::now();
+
+    glBindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
+    glViewport(0, 0, w, h);
+    if (shaded) {
+        glEnable(GL_FRAMEBUFFER_SRGB);
+        glClearColor(options.background[0], options.background[1], options.background[2], options.background[3]);
+    } else {
+        glDisable(GL_FRAMEBUFFER_SRGB);
+        glClearColor(0, 0, 0, 0);
+    }
+    glClearDepth(1.0);
+    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+    glEnable(GL_DEPTH_TEST);
+    glDepthFunc(GL_LESS);
+    if (samples > 1) {
+        glEnable(GL_MULTISAMPLE);
+    }
+    const auto &lights = prepared->lights;
+    const int light_count = std::max<int>(1, int(lights.size()));
+    // Opaque and masked first, then blended with depth writes off.
+    for (int pass = 0; pass < 2; ++pass) {
+        for (const Draw &d : draws) {
+            const Material &m = *d.material;
+            const bool blend = m.alpha_mode == AlphaMode::blend && shaded;
+            if (blend != (pass == 1)) {
+                continue;
+            }
+            std::string defines = "#define LIGHTS " + std::to_string(light_count) + "\n#define VIEW " +
+                                  std::to_string(view_id(options.view)) + "\n";
+            if (d.normal_map) defines += "#define HAS_NORMAL_MAP 1\n";
+            if (d.base_map) defines += "#define HAS_BASE_MAP 1\n";
+            if (d.gloss_map) defines += "#define HAS_GLOSS_MAP 1\n";
+            if (m.gloss_from_roughness) defines += "#define GLOSS_FROM_ROUGHNESS 1\n";
+            if (m.alpha_mode == AlphaMode::mask) defines += "#define ALPHA_MASK 1\n";
+            auto program = program_for(ctx, defines);
+            if (!program) {
+                return program.error();
+            }
+            const GLuint prog = *program;
+            glUseProgram(prog);
+            const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
+            glUniformMatrix4fv(loc("u_view_projection"), 1, GL_FALSE, prepared->view_projection.data());
+            glUniform3fv(loc("u_eye"), 1, prepared->eye.data());
+            std::vector<float> light(std::size_t(light_count) * 4, 0), color(std::size_t(light_count) * 4, 0),
+                position(std::size_t(light_count) * 3, 0), attenuation(std::size_t(light_count) * 3, 0);
+            for (std::size_t i = 0; i < lights.size(); ++i) {
+                const Light &l = lights[i];
+                const bool point = l.type == Light::Type::point;
+                for (int k = 0; k < 3; ++k) {
+                    light[i * 4 + std::size_t(k)] = point ? l.position[std::size_t(k)] : l.direction[std::size_t(k)];
+                    color[i * 4 + std::size_t(k)] = l.color[std::size_t(k)] * l.intensity;
+                    position[i * 3 + std::size_t(k)] = l.position[std::size_t(k)];
+                    attenuation[i * 3 + std::size_t(k)] = l.attenuation[std::size_t(k)];
+                }
+                light[i * 4 + 3] = point ? 1.0f : 0.0f;
+                color[i * 4 + 3] = point ? 1.0f : 0.0f;
+            }
+            if (lights.empty()) {
+                light[2] = -1; // a dark placeholder light
+            }
+            glUniform4fv(loc("u_light"), light_count, light.data());
+            glUniform4fv(loc("u_light_color"), light_count, color.data());
+            glUniform3fv(loc("u_light_position"), light_count, position.data());
+            glUniform3fv(loc("u_attenuation"), light_count, attenuation.data());
+            glUniform3fv(loc("u_ambient"), 1, prepared->ambient.data());
+            glUniform4fv(loc("u_base_color"), 1, m.base_color.data());
+            glUniform3fv(loc("u_specular"), 1, m.specular.data());
+            glUniform1f(loc("u_shininess"), std::max(m.shininess, 0.0f));
+            glUniform1f(loc("u_normal_scale"), m.normal_scale);
+            glUniform1f(loc("u_normal_y"), m.normal_y_down ? -1.0f : 1.0f);
+            glUniform1f(loc("u_alpha_cutoff"), m.alpha_cutoff);
+            glUniform1i(loc("u_double_sided"), m.double_sided ? 1 : 0);
+            const std::uint8_t *lint_colors[5] = {kLintClean, kLintDegenerate, kLintMirrored, kLintStretched, kLintSkewed};
+            for (int i = 0; i < 5; ++i) {
+                set_color(loc(("u_lint_colors[" + std::to_string(i) + "]").c_str()), lint_colors[i]);
+            }
+            set_color(loc("u_handedness_colors[0]"), kHandednessPositive);
+            set_color(loc("u_handedness_colors[1]"), kHandednessNegative);
+            const GLuint units[4] = {d.normal_map, d.base_map, d.gloss_map, d.lint_texture};
+            const char *names[4] = {"u_normal_map", "u_base_map", "u_gloss_map", "u_lint"};
+            for (int u = 0; u < 4; ++u) {
+                glActiveTexture(GLenum(GL_TEXTURE0 + u));
+                glBindTexture(u == 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
+                glUniform1i(loc(names[u]), u);
+            }
+            if (m.double_sided) {
+                glDisable(GL_CULL_FACE);
+            } else {
+                glEnable(GL_CULL_FACE);
+                glCullFace(GL_BACK);
+                glFrontFace(GL_CCW);
+            }
+            if (blend) {
+                glEnable(GL_BLEND);
+                glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+                glDepthMask(GL_FALSE);
+            } else {
+                glDisable(GL_BLEND);
+                glDepthMask(GL_TRUE);
+            }
+            glBindVertexArray(d.vao);
+            glDrawElements(GL_TRIANGLES, d.count, GL_UNSIGNED_INT, nullptr);
+        }
+    }
+    glDepthMask(GL_TRUE);
+    glDisable(GL_BLEND);
+    glActiveTexture(GL_TEXTURE0);
+    if (samples > 1) {
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
+        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
+        glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+    }
+    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
+    Image image;
+    image.width = w;
+    image.height = h;
+    image.rgba.resize(std::size_t(w) * h * 4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
+    glDisable(GL_FRAMEBUFFER_SRGB);
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glBindVertexArray(0);
+    if (auto s = gl::check("drawing the scene"); !s) {
+        return s.error();
+    }
+    const std::size_t row = std::size_t(w) * 4;
+    for (int y = 0; y < h / 2; ++y) {
+        std::swap_ranges(image.rgba.begin() + std::ptrdiff_t(y * row), image.rgba.begin() + std::ptrdiff_t((y + 1) * row),
+                         image.rgba.begin() + std::ptrdiff_t((h - 1 - y) * row));
+    }
+    st.draw_ms = ms_since(t0);
+    return image;
+}
+
+} // namespace dot3

@@ -1,0 +1,200 @@
+#include "dot3/lint.hpp"
+
+#include "dot3/basis.hpp"
+
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <map>
+
+namespace dot3 {
+
+std::string_view to_string(Severity s) {
+    switch (s) {
+    case Severity::info: return "info";
+    case Severity::warning: return "warning";
+    case Severity::error: return "error";
+    }
+    return "info";
+}
+
+namespace {
+
+struct Finding {
+    const char *code;
+    Severity severity;
+    const char *message;
+};
+
+constexpr Finding kMirrored{"uv_mirrored", Severity::warning,
+                            "the texture is mirrored on these triangles (applied backwards): their tangent w is -1"};
+constexpr Finding kUvDegenerate{"uv_degenerate", Severity::warning,
+                                "these triangles have zero UV area: the normal map cannot orient them"};
+constexpr Finding kGeometryDegenerate{"geometry_degenerate", Severity::warning, "these triangles have zero area"};
+constexpr Finding kStretched{"uv_stretched", Severity::warning,
+                             "the texture is stretched much more along one axis than the other"};
+constexpr Finding kSkewed{"uv_skewed", Severity::warning, "the texture's u and v axes are far from perpendicular"};
+
+void add(LintReport &r, const Finding &f, int mesh, int primitive, const std::vector<std::size_t> &tris,
+         std::size_t max_listed, const std::string &detail = "") {
+    if (tris.empty()) {
+        return;
+    }
+    LintIssue i;
+    i.code = f.code;
+    i.severity = f.severity;
+    i.mesh = mesh;
+    i.primitive = primitive;
+    i.count = tris.size();
+    i.triangles.assign(tris.begin(), tris.begin() + std::ptrdiff_t(std::min(tris.size(), max_listed)));
+    i.message = std::string(f.message) + detail;
+    r.issues.push_back(std::move(i));
+}
+
+void add_simple(LintReport &r, const char *code, Severity s, int mesh, int primitive, std::size_t count,
+                std::string message) {
+    LintIssue i;
+    i.code = code;
+    i.severity = s;
+    i.mesh = mesh;
+    i.primitive = primitive;
+    i.count = count;
+    i.message = std::move(message);
+    r.issues.push_back(std::move(i));
+}
+
+void tally(LintReport &r) {
+    r.errors = r.warnings = r.infos = 0;
+    for (const auto &i : r.issues) {
+        (i.severity == Severity::error ? r.errors : i.severity == Severity::warning ? r.warnings : r.infos)++;
+    }
+}
+
+} // namespace
+
+LintReport lint_scene(const Scene &scene, const LintThresholds &th) {
+    LintReport r;
+    static const Material kDefault;
+    for (const auto &p : scene.primitives) {
+        const Material &m = p.material >= 0 && std::size_t(p.material) < scene.materials.size()
+                                ? scene.materials[std::size_t(p.material)]
+                                : kDefault;
+        const int set = m.normal_texture.texture >= 0 ? m.normal_texture.texcoord : 0;
+        const bool has_uvs = std::size_t(set) < p.uvs.size();
+        if (m.normal_texture.texture >= 0 && !has_uvs) {
+            add_simple(r, "uv_missing", Severity::error, p.mesh, p.primitive, p.indices.size() / 3,
+                       "the material has a normal map but the primitive has no TEXCOORD_" + std::to_string(set));
+        }
+        if (p.normals.empty()) {
+            add_simple(r, "normal_missing", Severity::warning, p.mesh, p.primitive, p.vertex_count(),
+                       "no NORMAL: flat normals are used (and any TANGENT is ignored, as glTF requires)");
+        }
+        if (has_uvs && m.normal_texture.texture >= 0 && p.tangents.empty() && !p.normals.empty()) {
+            add_simple(r, "tangent_missing", Severity::info, p.mesh, p.primitive, p.vertex_count(),
+                       "no TANGENT: dot3 computes MikkTSpace tangents, as glTF specifies");
+        }
+        if (!p.tangents.empty()) {
+            std::size_t bad = 0;
+            for (std::size_t v = 0; v < p.tangents.size() / 4; ++v) {
+                const float *t = &p.tangents[v * 4];
+                const float len = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
+                if (!std::isfinite(len) || std::fabs(len - 1) > th.tangent_tolerance || (t[3] != 1 && t[3] != -1)) {
+                    ++bad;
+                }
+            }
+            if (bad > 0) {
+                add_simple(r, "tangent_invalid", Severity::error, p.mesh, p.primitive, bad,
+                           std::to_string(bad) + " TANGENT values are not unit length with w = +1 or -1");
+            }
+            std::vector<std::size_t> mixed;
+            for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+                const float w0 = p.tangents[p.indices[t] * 4 + 3], w1 = p.tangents[p.indices[t + 1] * 4 + 3],
+                            w2 = p.tangents[p.indices[t + 2] * 4 + 3];
+                if ((w0 < 0) != (w1 < 0) || (w0 < 0) != (w2 < 0)) {
+                    mixed.push_back(t / 3);
+                }
+            }
+            add(r, {"tangent_w_inconsistent", Severity::warning,
+                    "these triangles mix tangent w = +1 and -1 at their corners, so their bitangent flips inside them"},
+                p.mesh, p.primitive, mixed, th.max_listed);
+        }
+        if (!has_uvs) {
+            continue;
+        }
+        std::vector<std::size_t> mirrored, uv_degenerate, geometry_degenerate, stretched, skewed;
+        const auto &uv = p.uvs[std::size_t(set)];
+        for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+            const std::uint32_t a = p.indices[t], b = p.indices[t + 1], c = p.indices[t + 2];
+            float reference[3] = {0, 0, 0};
+            if (!p.normals.empty()) {
+                for (int k = 0; k < 3; ++k) {
+                    reference[k] = p.normals[a * 3 + std::size_t(k)] + p.normals[b * 3 + std::size_t(k)] + p.normals[c * 3 + std::size_t(k)];
+                }
+            }
+            const TriangleFacts f = triangle_facts(&p.positions[a * 3], &p.positions[b * 3], &p.positions[c * 3], &uv[a * 2],
+                                                   &uv[b * 2], &uv[c * 2], p.normals.empty() ? nullptr : reference);
+            const std::size_t tri = t / 3;
+            if (f.geometry_degenerate) {
+                geometry_degenerate.push_back(tri);
+                continue;
+            }
+            if (f.uv_degenerate) {
+                uv_degenerate.push_back(tri);
+                continue;
+            }
+            if (f.handedness < 0) {
+                mirrored.push_back(tri);
+            }
+            if (f.stretch > th.stretch || f.stretch < 1 / th.stretch) {
+                stretched.push_back(tri);
+            }
+            if (std::fabs(f.skew_degrees - 90) > th.skew_degrees) {
+                skewed.push_back(tri);
+            }
+        }
+        add(r, kMirrored, p.mesh, p.primitive, mirrored, th.max_listed);
+        add(r, kUvDegenerate, p.mesh, p.primitive, uv_degenerate, th.max_listed);
+        add(r, kGeometryDegenerate, p.mesh, p.primitive, geometry_degenerate, th.max_listed);
+        char detail[96];
+        std::snprintf(detail, sizeof detail, " (|S|/|T| beyond %.3g)", double(th.stretch));
+        add(r, kStretched, p.mesh, p.primitive, stretched, th.max_listed, detail);
+        std::snprintf(detail, sizeof detail, " (more than %.3g degrees from perpendicular)", double(th.skew_degrees));
+        add(r, kSkewed, p.mesh, p.primitive, skewed, th.max_listed, detail);
+    }
+    tally(r);
+    return r;
+}
+
+LintReport lint_load_error(const Error &e) {
+    LintReport r;
+    std::string code = "invalid";
+    for (const char *known : {"nonfinite", "index_out_of_range", "uv_missing"}) {
+        if (e.message.find(std::string(known) + ":") != std::string::npos) {
+            code = known;
+        }
+    }
+    add_simple(r, code == "invalid" ? "invalid" : code.c_str(), Severity::error, -1, -1, 1, e.message);
+    r.issues.back().code = code;
+    tally(r);
+    return r;
+}
+
+std::string lint_json(const LintReport &r) {
+    nlohmann::json issues = nlohmann::json::array();
+    for (const auto &i : r.issues) {
+        issues.push_back({{"code", i.code},
+                          {"severity", to_string(i.severity)},
+                          {"mesh", i.mesh},
+                          {"primitive", i.primitive},
+                          {"count", i.count},
+                          {"triangles", i.triangles},
+                          {"message", i.message}});
+    }
+    nlohmann::json j = {{"ok", r.ok()},
+                        {"summary", {{"errors", r.errors}, {"warnings", r.warnings}, {"infos", r.infos}}},
+                        {"issues", issues}};
+    return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+}
+
+} // namespace dot3

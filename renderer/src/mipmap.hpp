@@ -1,0 +1,14 @@
+#pragma once
+// Mip chains built on the CPU: glGenerateMipmap costs 80-180 ms per 1024^2 texture on llvmpipe.
+
+#include "dot3/image.hpp"
+
+#include <vector>
+
+namespace dot3::detail {
+
+/// Levels 1.. of a mip chain (level 0 is the image itself), each a 2x2 box filter of the one
+/// above (odd sizes clamp at the edge). Colour textures (srgb) are averaged in linear light.
+std::vector<Image> build_mip_chain(const Image &image, bool srgb);
+
+} // namespace dot3::detail

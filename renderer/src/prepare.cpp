@@ -1,0 +1,332 @@
+#include "prepare.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
+namespace dot3::detail {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+Vec3f sub(Vec3f a, Vec3f b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
+Vec3f crossf(Vec3f a, Vec3f b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
+float dotf(Vec3f a, Vec3f b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+Vec3f normalizef(Vec3f a) {
+    const float l = std::sqrt(dotf(a, a));
+    return l > 0 ? Vec3f{a[0] / l, a[1] / l, a[2] / l} : Vec3f{0, 0, 1};
+}
+
+Mat4 multiply(const Mat4 &a, const Mat4 &b) {
+    Mat4 r{};
+    for (int c = 0; c < 4; ++c) {
+        for (int rr = 0; rr < 4; ++rr) {
+            float s = 0;
+            for (int k = 0; k < 4; ++k) {
+                s += a[std::size_t(k * 4 + rr)] * b[std::size_t(c * 4 + k)];
+            }
+            r[std::size_t(c * 4 + rr)] = s;
+        }
+    }
+    return r;
+}
+
+Mat4 look_at(Vec3f eye, Vec3f target, Vec3f up) {
+    const Vec3f f = normalizef(sub(target, eye));
+    Vec3f s = crossf(f, up);
+    if (dotf(s, s) < 1e-12f) {
+        s = crossf(f, std::fabs(f[1]) < 0.9f ? Vec3f{0, 1, 0} : Vec3f{0, 0, 1});
+    }
+    s = normalizef(s);
+    const Vec3f u = crossf(s, f);
+    return {s[0], u[0], -f[0], 0, s[1], u[1], -f[1], 0, s[2], u[2], -f[2], 0,
+            -dotf(s, eye), -dotf(u, eye), dotf(f, eye), 1};
+}
+
+Mat4 perspective(float fovy, float aspect, float near, float far) {
+    const float f = 1.0f / std::tan(fovy / 2);
+    return {f / aspect, 0, 0, 0, 0, f, 0, 0, 0, 0, (far + near) / (near - far), -1, 0, 0, 2 * far * near / (near - far), 0};
+}
+
+Mat4 orthographic(float half_w, float half_h, float near, float far) {
+    return {1 / half_w, 0, 0, 0, 0, 1 / half_h, 0, 0, 0, 0, -2 / (far - near), 0, 0, 0, -(far + near) / (far - near), 1};
+}
+
+// KHR_texture_transform: uv' = T * R * S * uv, R rotating counter-clockwise in UV space.
+std::array<float, 2> transform_uv(const TextureRef &t, float u, float v) {
+    const float su = u * t.scale[0], sv = v * t.scale[1];
+    const float c = std::cos(t.rotation), s = std::sin(t.rotation);
+    return {c * su + s * sv + t.offset[0], -s * su + c * sv + t.offset[1]};
+}
+
+} // namespace
+
+std::uint8_t lint_class(const TriangleFacts &f) {
+    if (f.geometry_degenerate || f.uv_degenerate) {
+        return 1;
+    }
+    if (f.handedness < 0) {
+        return 2;
+    }
+    if (f.stretch > 2.0f || f.stretch < 0.5f) {
+        return 3;
+    }
+    if (std::fabs(f.skew_degrees - 90.0f) > 30.0f) {
+        return 4;
+    }
+    return 0;
+}
+
+Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, RenderStats *stats) {
+    if (o.width < 1 || o.width > 4096 || o.height < 1 || o.height > 4096) {
+        return Error{ErrorCode::invalid_argument, "width and height must be 1..4096"};
+    }
+    PreparedScene out;
+    static const Material kDefaultMaterial;
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+    Vec3f hi{-lo[0], -lo[1], -lo[2]};
+    for (std::size_t pi = 0; pi < scene.primitives.size(); ++pi) {
+        const Primitive &p = scene.primitives[pi];
+        const std::string where = "meshes[" + std::to_string(p.mesh) + "].primitives[" + std::to_string(p.primitive) + "]";
+        const Material &m = p.material >= 0 && std::size_t(p.material) < scene.materials.size()
+                                ? scene.materials[std::size_t(p.material)]
+                                : kDefaultMaterial;
+        const std::size_t n = p.vertex_count();
+        if (n == 0 || p.indices.empty()) {
+            continue;
+        }
+        const bool wants_normal_map = m.normal_texture.texture >= 0;
+        const int normal_set = m.normal_texture.texcoord;
+        const int material_set = m.base_color_texture.texture >= 0 ? m.base_color_texture.texcoord : m.gloss_texture.texcoord;
+        const bool has_normal_uvs = normal_set >= 0 && std::size_t(normal_set) < p.uvs.size();
+        if (wants_normal_map && !has_normal_uvs) {
+            return Error{ErrorCode::unusable, "uv_missing: " + where + " has a normal map but no TEXCOORD_" +
+                                                  std::to_string(normal_set)};
+        }
+        // Normal-map UVs with the texture transform applied: the basis follows them, so a rotated
+        // texture turns the basis too.
+        std::vector<float> uvn;
+        if (has_normal_uvs) {
+            uvn = p.uvs[std::size_t(normal_set)];
+            if (m.normal_texture.has_transform()) {
+                for (std::size_t v = 0; v < n; ++v) {
+                    const auto t = transform_uv(m.normal_texture, uvn[v * 2], uvn[v * 2 + 1]);
+                    uvn[v * 2] = t[0];
+                    uvn[v * 2 + 1] = t[1];
+                }
+            }
+        }
+        PreparedPrimitive pp;
+        pp.material = &m;
+        pp.has_uvs = has_normal_uvs;
+        // Bases: provided TANGENT, or computed.
+        Basis basis;
+        const bool provided = !p.tangents.empty() && !p.normals.empty() &&
+                              (o.basis == BasisChoice::automatic || o.basis == BasisChoice::provided);
+        if (o.basis == BasisChoice::provided && p.tangents.empty() && stats) {
+            stats->notes.push_back(where + ": basis 'provided' but no TANGENT: mikktspace used");
+        }
+        if (has_normal_uvs && !provided) {
+            BasisOptions bo;
+            bo.method = o.basis == BasisChoice::seed ? BasisMethod::seed : BasisMethod::mikktspace;
+            bo.anisotropic = o.anisotropic && bo.method == BasisMethod::seed;
+            auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, bo);
+            if (!b) {
+                return Error{b.error().code, where + ": " + b.error().message};
+            }
+            basis = std::move(b.value());
+        } else {
+            // Provided tangents, or no UVs at all: keep the vertices; frames from TANGENT or from
+            // the normal. Facts still come from the UVs when there are some.
+            std::vector<float> empty_uvs;
+            if (has_normal_uvs) {
+                auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, {});
+                if (!b) {
+                    return Error{b.error().code, where + ": " + b.error().message};
+                }
+                basis.triangles = std::move(b->triangles);
+            } else {
+                basis.triangles.assign(p.indices.size() / 3, TriangleFacts{});
+            }
+            if (p.normals.empty()) {
+                // Flat normals: one vertex a corner.
+                for (std::size_t c = 0; c < p.indices.size(); ++c) {
+                    basis.source_vertex.push_back(p.indices[c]);
+                    basis.indices.push_back(std::uint32_t(c));
+                }
+                for (std::size_t t = 0; t < p.indices.size() / 3; ++t) {
+                    const float *a = &p.positions[p.indices[t * 3] * 3], *b = &p.positions[p.indices[t * 3 + 1] * 3],
+                                *c = &p.positions[p.indices[t * 3 + 2] * 3];
+                    const Vec3f nf = normalizef(crossf(Vec3f{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
+                                                       Vec3f{c[0] - a[0], c[1] - a[1], c[2] - a[2]}));
+                    for (int k = 0; k < 3; ++k) {
+                        basis.normals.insert(basis.normals.end(), nf.begin(), nf.end());
+                    }
+                }
+                basis.flat_normals = true;
+            } else {
+                for (std::size_t v = 0; v < n; ++v) {
+                    basis.source_vertex.push_back(std::uint32_t(v));
+                }
+                basis.indices = p.indices;
+                basis.normals = p.normals;
+            }
+            const std::size_t total = basis.source_vertex.size();
+            basis.tangents.resize(total * 4);
+            for (std::size_t v = 0; v < total; ++v) {
+                const Vec3f nv = normalizef({basis.normals[v * 3], basis.normals[v * 3 + 1], basis.normals[v * 3 + 2]});
+                Vec3f t{};
+                float w = 1;
+                bool ok = false;
+                if (provided) {
+                    const float *pt = &p.tangents[basis.source_vertex[v] * 4];
+                    const Vec3f raw{pt[0], pt[1], pt[2]};
+                    const Vec3f ortho = sub(raw, Vec3f{nv[0] * dotf(nv, raw), nv[1] * dotf(nv, raw), nv[2] * dotf(nv, raw)});
+                    if (dotf(ortho, ortho) > 1e-12f) {
+                        t = normalizef(ortho);
+                        w = pt[3] < 0 ? -1.0f : 1.0f;
+                        ok = true;
+                    }
+                }
+                if (!ok) {
+                    const Vec3f axis = std::fabs(nv[0]) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+                    t = normalizef(sub(axis, Vec3f{nv[0] * dotf(nv, axis), nv[1] * dotf(nv, axis), nv[2] * dotf(nv, axis)}));
+                    ++basis.fallback_vertices;
+                }
+                basis.tangents[v * 4] = t[0];
+                basis.tangents[v * 4 + 1] = t[1];
+                basis.tangents[v * 4 + 2] = t[2];
+                basis.tangents[v * 4 + 3] = w;
+            }
+            if (!has_normal_uvs) {
+                basis.fallback_vertices = 0; // no normal map: the frame is never used for shading
+            }
+        }
+        if (stats) {
+            stats->fallback_vertices += basis.fallback_vertices;
+            stats->triangles += basis.indices.size() / 3;
+        }
+        const std::size_t total = basis.source_vertex.size();
+        const bool has_material_uvs = material_set >= 0 && std::size_t(material_set) < p.uvs.size();
+        const TextureRef &mref = m.base_color_texture.texture >= 0 ? m.base_color_texture : m.gloss_texture;
+        pp.vertices.resize(total * kVertexFloats);
+        for (std::size_t v = 0; v < total; ++v) {
+            const std::uint32_t s = basis.source_vertex[v];
+            float *dst = &pp.vertices[v * kVertexFloats];
+            std::copy_n(&p.positions[s * 3], 3, dst);
+            std::copy_n(&basis.normals[v * 3], 3, dst + 3);
+            std::copy_n(&basis.tangents[v * 4], 4, dst + 6);
+            if (has_normal_uvs) {
+                dst[10] = uvn[s * 2];
+                dst[11] = uvn[s * 2 + 1];
+            }
+            if (has_material_uvs) {
+                const auto t = transform_uv(mref, p.uvs[std::size_t(material_set)][s * 2],
+                                            p.uvs[std::size_t(material_set)][s * 2 + 1]);
+                dst[12] = t[0];
+                dst[13] = t[1];
+            }
+            // Anisotropic seed: the deck's rescale by the mean gradient magnitudes, normalized by
+            // their geometric mean so only the anisotropy matters, not the texture's scale.
+            float ms = 1, mt = 1;
+            if (!basis.magnitudes.empty()) {
+                const float a = basis.magnitudes[v * 2], b = basis.magnitudes[v * 2 + 1];
+                const float g = std::sqrt(a * b);
+                if (g > 0 && std::isfinite(g)) {
+                    ms = a / g;
+                    mt = b / g;
+                }
+            }
+            dst[14] = ms;
+            dst[15] = mt;
+            for (int k = 0; k < 3; ++k) {
+                lo[std::size_t(k)] = std::min(lo[std::size_t(k)], dst[k]);
+                hi[std::size_t(k)] = std::max(hi[std::size_t(k)], dst[k]);
+            }
+        }
+        pp.indices = std::move(basis.indices);
+        pp.lint.resize(basis.triangles.size());
+        for (std::size_t t = 0; t < basis.triangles.size(); ++t) {
+            pp.lint[t] = has_normal_uvs ? lint_class(basis.triangles[t]) : 0;
+        }
+        out.primitives.push_back(std::move(pp));
+    }
+    if (out.primitives.empty()) {
+        return Error{ErrorCode::unusable, "the scene has no triangles to draw"};
+    }
+
+    // Camera: the model framed to fit its bounding sphere, or the exact camera given.
+    // The bounding box's centre, and the sphere about it that holds every vertex (tighter than
+    // the box's half diagonal, so a sphere fills the frame).
+    const Vec3f centre{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+    float radius2 = 0;
+    for (const auto &pp : out.primitives) {
+        for (std::size_t v = 0; v < pp.vertices.size(); v += kVertexFloats) {
+            const Vec3f d{pp.vertices[v] - centre[0], pp.vertices[v + 1] - centre[1], pp.vertices[v + 2] - centre[2]};
+            radius2 = std::max(radius2, dotf(d, d));
+        }
+    }
+    // A margin of 8% so silhouettes do not touch the edges.
+    const float radius = std::max(std::sqrt(radius2), 1e-6f) * 1.08f;
+    const Camera cam = o.camera_given || !scene.camera ? o.camera : *scene.camera;
+    const float aspect = float(o.width) / float(o.height);
+    const float fovy = std::clamp(cam.yfov_degrees, 1.0f, 179.0f) * kPi / 180;
+    Vec3f eye, target = centre, up = cam.up;
+    float distance;
+    if (cam.position) {
+        eye = *cam.position;
+        target = cam.target ? *cam.target : centre;
+        distance = std::sqrt(dotf(sub(centre, eye), sub(centre, eye)));
+    } else {
+        // Fit the sphere in the narrower of the two fields of view.
+        const float fov_fit = std::min(fovy, 2 * std::atan(std::tan(fovy / 2) * aspect));
+        distance = cam.orthographic ? radius * 3 : radius / std::sin(fov_fit / 2);
+        const float yaw = cam.yaw * kPi / 180, pitch = cam.pitch * kPi / 180;
+        eye = {centre[0] + distance * std::cos(pitch) * std::sin(yaw), centre[1] + distance * std::sin(pitch),
+               centre[2] + distance * std::cos(pitch) * std::cos(yaw)};
+        up = {0, 1, 0};
+        if (std::fabs(std::cos(pitch)) < 1e-4f) {
+            up = {-std::sin(yaw) * (pitch > 0 ? 1.0f : -1.0f), 0, -std::cos(yaw) * (pitch > 0 ? 1.0f : -1.0f)};
+        }
+    }
+    const float near = std::max({distance - radius * 1.05f, distance * 1e-3f, 1e-4f});
+    const float far = distance + radius * 1.05f;
+    const Mat4 view = look_at(eye, target, up);
+    Mat4 projection;
+    if (cam.orthographic) {
+        const float half_h = cam.position ? cam.ymag : radius * (aspect < 1 ? 1 / aspect : 1);
+        projection = orthographic(half_h * aspect, half_h, near, far);
+    } else {
+        projection = perspective(fovy, aspect, near, far);
+    }
+    out.view_projection = multiply(projection, view);
+    out.eye = eye;
+
+    // Lights: the request's, else the asset's, else a key light over the camera's left shoulder.
+    if (o.lights_given) {
+        out.lights = o.lights;
+    } else if (!scene.lights.empty()) {
+        out.lights = scene.lights;
+    } else {
+        Light key;
+        const Vec3f f = normalizef(sub(target, eye));
+        const Vec3f s = normalizef(crossf(f, up));
+        const Vec3f u = crossf(s, f);
+        // Travelling right, down and forward in the camera's frame.
+        key.direction = normalizef({0.35f * s[0] - 0.45f * u[0] + f[0], 0.35f * s[1] - 0.45f * u[1] + f[1],
+                                    0.35f * s[2] - 0.45f * u[2] + f[2]});
+        out.lights = {key};
+    }
+    if (out.lights.size() > 8) {
+        if (stats) {
+            stats->notes.push_back("only the first 8 lights are used");
+        }
+        out.lights.resize(8);
+    }
+    out.ambient = o.ambient;
+    out.anisotropic = o.anisotropic;
+    return out;
+}
+
+} // namespace dot3::detail

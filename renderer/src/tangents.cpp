@@ -1,0 +1,219 @@
+#include "dot3/tangents.hpp"
+
+#include "gltf_model.hpp"
+
+#include <cstring>
+#include <sstream>
+
+namespace dot3 {
+
+namespace {
+
+// All buffers merged into one (GLB holds one BIN chunk), keeping every view's bytes.
+void merge_buffers(tinygltf::Model &m) {
+    std::vector<unsigned char> merged;
+    std::vector<std::size_t> base(m.buffers.size());
+    for (std::size_t b = 0; b < m.buffers.size(); ++b) {
+        while (merged.size() % 4 != 0) {
+            merged.push_back(0);
+        }
+        base[b] = merged.size();
+        merged.insert(merged.end(), m.buffers[b].data.begin(), m.buffers[b].data.end());
+    }
+    for (auto &v : m.bufferViews) {
+        v.byteOffset += base[std::size_t(v.buffer)];
+        v.buffer = 0;
+    }
+    tinygltf::Buffer one;
+    one.data = std::move(merged);
+    m.buffers.clear();
+    m.buffers.push_back(std::move(one));
+}
+
+int append_view(tinygltf::Model &m, const void *data, std::size_t bytes, int target) {
+    auto &buf = m.buffers[0].data;
+    while (buf.size() % 4 != 0) {
+        buf.push_back(0);
+    }
+    tinygltf::BufferView v;
+    v.buffer = 0;
+    v.byteOffset = buf.size();
+    v.byteLength = bytes;
+    v.target = target;
+    buf.resize(buf.size() + bytes);
+    std::memcpy(buf.data() + v.byteOffset, data, bytes);
+    m.bufferViews.push_back(v);
+    return int(m.bufferViews.size()) - 1;
+}
+
+int append_floats(tinygltf::Model &m, const std::vector<float> &data, int components, bool min_max = false) {
+    const int view = append_view(m, data.data(), data.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
+    tinygltf::Accessor a;
+    a.bufferView = view;
+    a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
+    a.count = data.size() / std::size_t(components);
+    a.type = components == 2 ? TINYGLTF_TYPE_VEC2 : components == 3 ? TINYGLTF_TYPE_VEC3 : components == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_SCALAR;
+    if (min_max && a.count > 0) {
+        a.minValues.assign(std::size_t(components), 1e300);
+        a.maxValues.assign(std::size_t(components), -1e300);
+        for (std::size_t i = 0; i < data.size(); ++i) {
+            const std::size_t c = i % std::size_t(components);
+            a.minValues[c] = std::min(a.minValues[c], double(data[i]));
+            a.maxValues[c] = std::max(a.maxValues[c], double(data[i]));
+        }
+    }
+    m.accessors.push_back(a);
+    return int(m.accessors.size()) - 1;
+}
+
+int components_of(const tinygltf::Accessor &a) { return tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type)); }
+
+} // namespace
+
+Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes, const FileMap &files, BasisMethod method,
+                                               const LoadLimits &limits) {
+    gltf::LoadedModel loaded;
+    if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
+        return s.error();
+    }
+    tinygltf::Model &m = loaded.model;
+    merge_buffers(m);
+    // Images travel as the bytes they came in, in buffer views.
+    for (std::size_t i = 0; i < m.images.size(); ++i) {
+        auto &image = m.images[i];
+        if (image.bufferView >= 0) {
+            continue;
+        }
+        auto it = loaded.image_bytes.find(int(i));
+        if (it == loaded.image_bytes.end()) {
+            return Error{ErrorCode::missing_file, "images[" + std::to_string(i) + "] has no data"};
+        }
+        const bool png = it->second.size() > 4 && it->second[1] == 'P';
+        image.bufferView = append_view(m, it->second.data(), it->second.size(), 0);
+        image.mimeType = png ? "image/png" : "image/jpeg";
+        image.uri.clear();
+        image.image.clear();
+        image.width = image.height = -1;
+    }
+    for (std::size_t mi = 0; mi < m.meshes.size(); ++mi) {
+        for (std::size_t pi = 0; pi < m.meshes[mi].primitives.size(); ++pi) {
+            tinygltf::Primitive &p = m.meshes[mi].primitives[pi];
+            const std::string where = "meshes[" + std::to_string(mi) + "].primitives[" + std::to_string(pi) + "]";
+            if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
+                p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+                continue;
+            }
+            int set = 0;
+            if (p.material >= 0 && std::size_t(p.material) < m.materials.size() &&
+                m.materials[std::size_t(p.material)].normalTexture.index >= 0) {
+                set = m.materials[std::size_t(p.material)].normalTexture.texCoord;
+            }
+            const std::string uv_name = "TEXCOORD_" + std::to_string(set);
+            if (!p.attributes.count("POSITION") || !p.attributes.count(uv_name)) {
+                continue;
+            }
+            auto positions = gltf::read_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION");
+            if (!positions) {
+                return positions.error();
+            }
+            const std::size_t n = positions->size() / 3;
+            auto uvs = gltf::read_floats(m, p.attributes.at(uv_name), 2, limits, where + " " + uv_name);
+            if (!uvs) {
+                return uvs.error();
+            }
+            std::vector<float> normals;
+            if (p.attributes.count("NORMAL")) {
+                auto r = gltf::read_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL");
+                if (!r) {
+                    return r.error();
+                }
+                normals = std::move(r.value());
+            }
+            std::vector<std::uint32_t> indices;
+            if (p.indices >= 0) {
+                auto r = gltf::read_indices(m, p.indices, n, limits);
+                if (!r) {
+                    return r.error();
+                }
+                indices = std::move(r.value());
+            } else {
+                for (std::size_t i = 0; i < n; ++i) {
+                    indices.push_back(std::uint32_t(i));
+                }
+            }
+            const bool converted = p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
+            gltf::to_triangles(p.mode, indices);
+            if (uvs->size() != n * 2 || (!normals.empty() && normals.size() != n * 3)) {
+                return Error{ErrorCode::unusable, where + ": attributes differ in count"};
+            }
+            BasisOptions o;
+            o.method = method;
+            auto basis = compute_basis({*positions, normals, *uvs, indices}, o);
+            if (!basis) {
+                return Error{basis.error().code, where + ": " + basis.error().message};
+            }
+            const bool identity = basis->source_vertex.size() == n && !basis->flat_normals;
+            if (!identity) {
+                // Re-index every attribute (and morph target) through source_vertex.
+                const auto remap = [&](int accessor, const std::string &what) -> Result<int> {
+                    const int comps = components_of(m.accessors[std::size_t(accessor)]);
+                    auto data = gltf::read_floats(m, accessor, comps, limits, what);
+                    if (!data) {
+                        return data.error();
+                    }
+                    std::vector<float> out(basis->source_vertex.size() * std::size_t(comps));
+                    for (std::size_t v = 0; v < basis->source_vertex.size(); ++v) {
+                        std::memcpy(&out[v * std::size_t(comps)], &(*data)[basis->source_vertex[v] * std::size_t(comps)],
+                                    std::size_t(comps) * 4);
+                    }
+                    return append_floats(m, out, comps, what.find("POSITION") != std::string::npos);
+                };
+                for (auto &[name, accessor] : p.attributes) {
+                    if (name == "TANGENT") {
+                        continue;
+                    }
+                    auto r = remap(accessor, where + " " + name);
+                    if (!r) {
+                        return r.error();
+                    }
+                    accessor = *r;
+                }
+                for (std::size_t t = 0; t < p.targets.size(); ++t) {
+                    for (auto &[name, accessor] : p.targets[t]) {
+                        auto r = remap(accessor, where + " targets[" + std::to_string(t) + "] " + name);
+                        if (!r) {
+                            return r.error();
+                        }
+                        accessor = *r;
+                    }
+                }
+            }
+            if (!identity || converted || p.indices < 0) {
+                const int view = append_view(m, basis->indices.data(), basis->indices.size() * 4,
+                                             TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+                tinygltf::Accessor a;
+                a.bufferView = view;
+                a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+                a.count = basis->indices.size();
+                a.type = TINYGLTF_TYPE_SCALAR;
+                m.accessors.push_back(a);
+                p.indices = int(m.accessors.size()) - 1;
+                p.mode = TINYGLTF_MODE_TRIANGLES;
+            }
+            if (basis->flat_normals) {
+                p.attributes["NORMAL"] = append_floats(m, basis->normals, 3);
+            }
+            p.attributes["TANGENT"] = append_floats(m, basis->tangents, 4);
+        }
+    }
+    m.buffers[0].uri.clear();
+    tinygltf::TinyGLTF writer;
+    std::ostringstream out;
+    if (!writer.WriteGltfSceneToStream(&m, out, false, true)) {
+        return Error{ErrorCode::internal, "writing the GLB failed"};
+    }
+    const std::string s = out.str();
+    return std::vector<std::uint8_t>(s.begin(), s.end());
+}
+
+} // namespace dot3
