@@ -1,0 +1,425 @@
+// The DOT3 renderer on the real EGL context (Mesa llvmpipe on CI), checked against analytic
+// values, invariances, the debug views' documented colours and reference images.
+
+#include "dot3/render.hpp"
+
+#include "meshes.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <memory>
+
+namespace {
+
+using dot3::Image;
+using dot3::Light;
+using dot3::RenderOptions;
+using dot3::Scene;
+using dot3::test::TestMesh;
+
+constexpr float kPi = 3.14159265358979f;
+
+dot3::RenderContext &context() {
+    static std::unique_ptr<dot3::RenderContext> c = [] {
+        auto r = dot3::RenderContext::create(dot3::ContextOptions::from_environment());
+        if (!r) {
+            ADD_FAILURE() << r.error().message;
+            std::abort();
+        }
+        return std::move(r.value());
+    }();
+    return *c;
+}
+
+int srgb8(float linear) {
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    const float s = c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
+    return int(std::lround(s * 255));
+}
+
+dot3::Texture solid_texture(std::uint8_t r, std::uint8_t g, std::uint8_t b, int size = 8) {
+    dot3::Texture t;
+    t.image.width = t.image.height = size;
+    for (int i = 0; i < size * size; ++i) {
+        t.image.rgba.insert(t.image.rgba.end(), {r, g, b, 255});
+    }
+    return t;
+}
+
+Scene scene_of(const TestMesh &m, dot3::Material material = {}) {
+    Scene s;
+    dot3::Primitive p;
+    p.positions = m.positions;
+    p.normals = m.normals;
+    p.uvs = {m.uvs};
+    p.indices = m.indices;
+    p.material = 0;
+    s.primitives.push_back(std::move(p));
+    s.materials.push_back(material);
+    return s;
+}
+
+dot3::Material matte(float albedo) {
+    dot3::Material m;
+    m.base_color = {albedo, albedo, albedo, 1};
+    m.specular = {0, 0, 0};
+    return m;
+}
+
+RenderOptions options(int size = 64) {
+    RenderOptions o;
+    o.width = o.height = size;
+    o.ambient = {0, 0, 0};
+    o.background = {0, 0, 0, 0};
+    return o;
+}
+
+Light directional(float x, float y, float z, float intensity = 1) {
+    Light l;
+    const float len = std::sqrt(x * x + y * y + z * z);
+    l.direction = {x / len, y / len, z / len};
+    l.intensity = intensity;
+    return l;
+}
+
+Image draw(const Scene &s, const RenderOptions &o) {
+    auto r = dot3::render(context(), s, o);
+    EXPECT_TRUE(r) << (r ? "" : r.error().message);
+    return r ? std::move(r.value()) : Image{};
+}
+
+const std::uint8_t *centre(const Image &i) { return i.at(i.width / 2, i.height / 2); }
+
+TEST(Render, FlatSurfaceGivesAlbedoTimesCosine) {
+    Scene s = scene_of(dot3::test::plane(4), matte(0.5f));
+    s.textures.push_back(solid_texture(128, 128, 255));
+    s.materials[0].normal_texture.texture = 0;
+    for (float degrees : {0.0f, 30.0f, 60.0f, 75.0f}) {
+        const float t = degrees * kPi / 180;
+        RenderOptions o = options();
+        o.lights = {directional(-std::sin(t), 0, -std::cos(t))};
+        o.lights_given = true;
+        const Image image = draw(s, o);
+        ASSERT_EQ(image.width, 64);
+        // The map's (128,128,255) is n = (0.0039, 0.0039, 1): albedo * n.L to within 2/255.
+        const float n[3] = {128 / 127.5f - 1, 128 / 127.5f - 1, 1};
+        const float len = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+        const float ndl = (n[0] * std::sin(t) + n[2] * std::cos(t)) / len;
+        const int want = srgb8(0.5f * ndl);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(centre(image)[c], want, 2) << degrees << " degrees, channel " << c;
+        }
+        EXPECT_EQ(centre(image)[3], 255);
+    }
+}
+
+TEST(Render, TransparentBackgroundHasZeroAlpha) {
+    Scene s = scene_of(dot3::test::plane(1), matte(0.5f));
+    const Image image = draw(s, options());
+    EXPECT_EQ(image.at(0, 0)[3], 0);
+    EXPECT_EQ(centre(image)[3], 255);
+    RenderOptions o = options();
+    o.background = {1, 0, 0, 1};
+    const Image red = draw(s, o);
+    EXPECT_EQ(red.at(0, 0)[0], 255);
+    EXPECT_EQ(red.at(0, 0)[3], 255);
+}
+
+TEST(Render, TiltedTexelOnRotatedUvsLeansTheRightWay) {
+    // The texel leans toward +u (n = (0.5, 0, 0.87)); u runs down the plane, so the world normal
+    // leans toward -Y: in the normal view green is below the middle and red stays in the middle.
+    TestMesh m = dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+        u = (1 - y) / 2;
+        v = (1 - x) / 2;
+    });
+    Scene s = scene_of(m, matte(0.5f));
+    s.textures.push_back(solid_texture(std::uint8_t(0.5f * 127.5f + 127.5f), 128, std::uint8_t(0.866f * 127.5f + 127.5f)));
+    s.materials[0].normal_texture.texture = 0;
+    RenderOptions o = options();
+    o.view = dot3::View::normal;
+    const Image image = draw(s, o);
+    EXPECT_NEAR(centre(image)[0], 128, 3);
+    EXPECT_NEAR(centre(image)[1], std::lround((-0.5f * 0.5f + 0.5f) * 255), 3);
+    // And shaded: a light from below is brighter than the same light from above.
+    RenderOptions below = options(), above = options();
+    below.lights = {directional(0, 0.7f, -0.7f)};
+    above.lights = {directional(0, -0.7f, -0.7f)};
+    below.lights_given = above.lights_given = true;
+    EXPECT_GT(centre(draw(s, below))[0], centre(draw(s, above))[0] + 40);
+}
+
+TEST(Render, MirroredUvsKeepGreenPointingImageUp) {
+    // Green up (n = (0, 0.5, 0.87)) means toward decreasing v, which is world +Y here whether or
+    // not u is mirrored.
+    for (bool mirrored : {false, true}) {
+        TestMesh m = dot3::test::plane(2, [&](float x, float, float &u, float &) { u = mirrored ? (1 - x) / 2 : (1 + x) / 2; });
+        Scene s = scene_of(m, matte(0.5f));
+        s.textures.push_back(solid_texture(128, std::uint8_t(0.5f * 127.5f + 127.5f), std::uint8_t(0.866f * 127.5f + 127.5f)));
+        s.materials[0].normal_texture.texture = 0;
+        RenderOptions o = options();
+        o.view = dot3::View::normal;
+        const Image image = draw(s, o);
+        EXPECT_NEAR(centre(image)[0], 128, 3) << "mirrored " << mirrored;
+        EXPECT_NEAR(centre(image)[1], std::lround((0.5f * 0.5f + 0.5f) * 255), 3) << "mirrored " << mirrored;
+    }
+}
+
+TEST(Render, NormalYDownEqualsTheGreenFlippedMap) {
+    TestMesh m = dot3::test::sphere(24, 12);
+    Scene a = scene_of(m, matte(0.6f)), b = scene_of(m, matte(0.6f));
+    dot3::Texture map = solid_texture(0, 0, 0, 16), flipped = map;
+    // A smooth map: mip rounding of g and 255 - g differ by one level, which sharp noise would
+    // turn into visible differences.
+    for (int i = 0; i < 16 * 16; ++i) {
+        const int x = i % 16, y = i / 16;
+        map.image.rgba[std::size_t(i) * 4] = std::uint8_t(128 + 60 * std::sin(x * kPi / 8));
+        map.image.rgba[std::size_t(i) * 4 + 1] = std::uint8_t(128 + 60 * std::sin(y * kPi / 8 + 0.5f));
+        map.image.rgba[std::size_t(i) * 4 + 2] = 220;
+    }
+    flipped.image.rgba = map.image.rgba;
+    for (int i = 0; i < 16 * 16; ++i) {
+        flipped.image.rgba[std::size_t(i) * 4 + 1] = std::uint8_t(255 - map.image.rgba[std::size_t(i) * 4 + 1]);
+    }
+    a.textures.push_back(map);
+    a.materials[0].normal_texture.texture = 0;
+    a.materials[0].normal_y_down = true;
+    b.textures.push_back(flipped);
+    b.materials[0].normal_texture.texture = 0;
+    const Image ia = draw(a, options()), ib = draw(b, options());
+    ASSERT_EQ(ia.rgba.size(), ib.rgba.size());
+    int worst = 0;
+    for (std::size_t i = 0; i < ia.rgba.size(); ++i) {
+        worst = std::max(worst, std::abs(int(ia.rgba[i]) - int(ib.rgba[i])));
+    }
+    EXPECT_LE(worst, 3); // 255 - g and the shader's -y differ by mip rounding alone
+}
+
+TEST(Render, SpecularPeakUnderHeadOnLight) {
+    dot3::Material m = matte(0.2f);
+    m.specular = {0.5f, 0.5f, 0.5f};
+    m.shininess = 32;
+    Scene s = scene_of(dot3::test::plane(8), m);
+    RenderOptions o = options(65);
+    o.lights = {directional(0, 0, -1)};
+    o.lights_given = true;
+    const Image image = draw(s, o);
+    // Centre: N.L = N.H = 1, so 0.2 + 0.5.
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(centre(image)[c], srgb8(0.7f), 2);
+    }
+    // Off-centre the highlight falls off: dimmer, but still at least the diffuse part.
+    const std::uint8_t *side = image.at(image.width / 2 + 12, image.height / 2);
+    EXPECT_LT(side[0], centre(image)[0] - 3);
+    EXPECT_GE(side[0], srgb8(0.2f * 0.9f) - 2);
+}
+
+TEST(Render, InverseSquarePointLight) {
+    for (float d : {1.5f, 3.0f}) {
+        Scene s = scene_of(dot3::test::plane(16), matte(0.5f));
+        RenderOptions o = options(65);
+        Light l;
+        l.type = Light::Type::point;
+        l.position = {0, 0, d};
+        l.attenuation = {0, 0, 1};
+        l.intensity = 2;
+        o.lights = {l};
+        o.lights_given = true;
+        const Image image = draw(s, o);
+        for (int c = 0; c < 3; ++c) {
+            EXPECT_NEAR(centre(image)[c], srgb8(0.5f * 2 / (d * d)), 2) << "distance " << d;
+        }
+    }
+}
+
+TEST(Render, DecalIsDecodedFromSrgb) {
+    dot3::Material m = matte(1.0f);
+    m.base_color_texture.texture = 0;
+    Scene s = scene_of(dot3::test::plane(2), m);
+    s.textures.push_back(solid_texture(200, 100, 50));
+    RenderOptions o = options();
+    o.lights = {directional(0, 0, -1)};
+    o.lights_given = true;
+    const Image image = draw(s, o);
+    // Head-on white light on albedo 1: the decal comes back as it went in.
+    EXPECT_NEAR(centre(image)[0], 200, 2);
+    EXPECT_NEAR(centre(image)[1], 100, 2);
+    EXPECT_NEAR(centre(image)[2], 50, 2);
+}
+
+TEST(Render, RotatingModelAndLightsTogetherGivesTheSameImage) {
+    const TestMesh m = dot3::test::sphere(48, 24);
+    Scene s = scene_of(m, matte(0.6f));
+    dot3::Texture bumps = solid_texture(0, 0, 0, 32);
+    for (int y = 0; y < 32; ++y) {
+        for (int x = 0; x < 32; ++x) {
+            std::uint8_t *p = bumps.image.rgba.data() + (y * 32 + x) * 4;
+            p[0] = std::uint8_t(128 + 90 * std::sin(x * kPi / 4));
+            p[1] = std::uint8_t(128 + 90 * std::cos(y * kPi / 4));
+            p[2] = 200;
+        }
+    }
+    s.textures.push_back(bumps);
+    s.materials[0].normal_texture.texture = 0;
+    s.materials[0].specular = {0.3f, 0.3f, 0.3f};
+    RenderOptions a = options(96);
+    a.lights = {directional(0.4f, -0.3f, -1)};
+    a.lights_given = true;
+    // Rotate everything 90 degrees about +Y: x' = z, z' = -x (positions, normals, light), and the
+    // camera orbits with it (yaw +90).
+    TestMesh r = m;
+    for (std::size_t v = 0; v < r.vertex_count(); ++v) {
+        for (auto *arr : {&r.positions, &r.normals}) {
+            const float x = (*arr)[v * 3], z = (*arr)[v * 3 + 2];
+            (*arr)[v * 3] = z;
+            (*arr)[v * 3 + 2] = -x;
+        }
+    }
+    Scene sr = scene_of(r, s.materials[0]);
+    sr.textures = s.textures;
+    RenderOptions b = a;
+    b.lights = {directional(-1, -0.3f, -0.4f)};
+    b.camera.yaw = 90;
+    b.camera_given = true;
+    const Image ia = draw(s, a), ib = draw(sr, b);
+    double sum = 0;
+    for (std::size_t i = 0; i < ia.rgba.size(); ++i) {
+        const double d = double(ia.rgba[i]) - double(ib.rgba[i]);
+        sum += d * d;
+    }
+    const double rmse = std::sqrt(sum / double(ia.rgba.size()));
+    EXPECT_LT(rmse, 1.5) << "RMSE in 8-bit levels";
+}
+
+TEST(Render, DebugViewsGiveTheirDocumentedColours) {
+    const TestMesh seam = dot3::test::plane(4, [](float x, float y, float &u, float &v) {
+        u = std::fabs(x) / 2;
+        v = (1 - y) / 2;
+    });
+    Scene s = scene_of(seam, matte(0.5f));
+    RenderOptions o = options(64);
+    const int left = 20, right = 44, mid = 32;
+    o.view = dot3::View::handedness;
+    Image h = draw(s, o);
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(h.at(left, mid)[c], dot3::kHandednessNegative[c]);
+        EXPECT_EQ(h.at(right, mid)[c], dot3::kHandednessPositive[c]);
+    }
+    o.view = dot3::View::lint;
+    Image l = draw(s, o);
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_EQ(l.at(left, mid)[c], dot3::kLintMirrored[c]);
+        EXPECT_EQ(l.at(right, mid)[c], dot3::kLintClean[c]);
+    }
+    EXPECT_EQ(l.at(0, 0)[3], 0); // alpha stays 0 where nothing was drawn
+    Scene flat = scene_of(dot3::test::plane(2), matte(0.5f));
+    o.view = dot3::View::tangent;
+    Image t = draw(flat, o);
+    EXPECT_NEAR(t.at(mid, mid)[0], 255, 1);
+    EXPECT_NEAR(t.at(mid, mid)[1], 128, 1);
+    EXPECT_NEAR(t.at(mid, mid)[2], 128, 1);
+    o.view = dot3::View::bitangent;
+    Image b = draw(flat, o);
+    EXPECT_NEAR(b.at(mid, mid)[0], 128, 1);
+    EXPECT_NEAR(b.at(mid, mid)[1], 255, 1); // toward decreasing v: world +Y
+    o.view = dot3::View::normal;
+    Image n = draw(flat, o);
+    EXPECT_NEAR(n.at(mid, mid)[2], 255, 1);
+    o.view = dot3::View::uv;
+    o.msaa = 1;
+    Image uv = draw(flat, o);
+    // Pixel (16, 16) is near uv (0.25, 0.25)... red = fract(u), green = fract(v).
+    const std::uint8_t *q = uv.at(16, 48); // lower left quarter: u small, v large
+    EXPECT_LT(q[0], 128);
+    EXPECT_GT(q[1], 128);
+}
+
+// Reference images: regenerated only on purpose, with DOT3_UPDATE_REFERENCES=1.
+void compare_reference(const Image &image, const std::string &name, double max_rmse) {
+    const std::string path = std::string(DOT3_SOURCE_DIR) + "/tests/reference/" + name + ".png";
+    if (std::getenv("DOT3_UPDATE_REFERENCES")) {
+        auto png = dot3::encode_png(image);
+        std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char *>(png->data()), std::streamsize(png->size()));
+        return;
+    }
+    std::ifstream in(path, std::ios::binary);
+    ASSERT_TRUE(in) << "missing reference " << path << " (run with DOT3_UPDATE_REFERENCES=1)";
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto ref = dot3::decode_image(bytes);
+    ASSERT_TRUE(ref) << ref.error().message;
+    ASSERT_EQ(ref->width, image.width);
+    ASSERT_EQ(ref->height, image.height);
+    double sum = 0;
+    for (std::size_t i = 0; i < image.rgba.size(); ++i) {
+        const double d = double(image.rgba[i]) - double(ref->rgba[i]);
+        sum += d * d;
+    }
+    EXPECT_LE(std::sqrt(sum / double(image.rgba.size())), max_rmse) << name;
+}
+
+Scene bumpy_sphere() {
+    Scene s = scene_of(dot3::test::sphere(64, 32), matte(0.7f));
+    s.materials[0].specular = {0.4f, 0.4f, 0.4f};
+    s.materials[0].shininess = 48;
+    dot3::Texture bumps = solid_texture(0, 0, 0, 64);
+    for (int y = 0; y < 64; ++y) {
+        for (int x = 0; x < 64; ++x) {
+            const float cx = float(x % 16) - 7.5f, cy = float(y % 16) - 7.5f, r = 6;
+            float n[3] = {0, 0, 1};
+            if (cx * cx + cy * cy < r * r) {
+                n[0] = cx / r;
+                n[1] = -cy / r;
+                n[2] = std::sqrt(std::max(0.0f, 1 - n[0] * n[0] - n[1] * n[1]));
+            }
+            std::uint8_t *p = bumps.image.rgba.data() + (y * 64 + x) * 4;
+            for (int c = 0; c < 3; ++c) {
+                p[c] = std::uint8_t(std::lround(n[c] * 127.5f + 127.5f));
+            }
+        }
+    }
+    s.textures.push_back(bumps);
+    s.materials[0].normal_texture.texture = 0;
+    for (auto &uv : s.primitives[0].uvs[0]) {
+        uv *= 4;
+    }
+    return s;
+}
+
+TEST(Render, ReferenceBumpySphereShaded) {
+    RenderOptions o = options(128);
+    o.ambient = {0.03f, 0.03f, 0.03f};
+    o.background = {0.05f, 0.05f, 0.08f, 1};
+    o.camera.yaw = 30;
+    o.camera.pitch = 15;
+    o.camera_given = true;
+    compare_reference(draw(bumpy_sphere(), o), "bumpy_sphere_shaded", 1.0);
+}
+
+TEST(Render, ReferenceBumpySphereNormalView) {
+    RenderOptions o = options(128);
+    o.view = dot3::View::normal;
+    compare_reference(draw(bumpy_sphere(), o), "bumpy_sphere_normal", 1.0);
+}
+
+TEST(Render, SameInputGivesTheSameBytes) {
+    RenderOptions o = options(96);
+    auto a = dot3::encode_png(draw(bumpy_sphere(), o));
+    auto b = dot3::encode_png(draw(bumpy_sphere(), o));
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(*a, *b);
+}
+
+TEST(Render, NormalMapWithoutUvsIsUvMissing) {
+    Scene s = scene_of(dot3::test::plane(1), matte(0.5f));
+    s.primitives[0].uvs.clear();
+    s.textures.push_back(solid_texture(128, 128, 255));
+    s.materials[0].normal_texture.texture = 0;
+    auto r = dot3::render(context(), s, options());
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, dot3::ErrorCode::unusable);
+    EXPECT_NE(r.error().message.find("uv_missing"), std::string::npos);
+}
+
+} // namespace
