@@ -1,7 +1,11 @@
 # dot3d: the HTTP service. dot3d_lib holds everything but main() so tests can link it.
 add_library(dot3d_lib STATIC
+  body.cpp
   config.cpp
   errors.cpp
+  job_store.cpp
+  metrics.cpp
+  openapi.cpp
   http_server.cpp
   render_pool.cpp
   service.cpp

@@ -94,6 +94,10 @@ const std::vector<Option> &options() {
          "a render not finished by then gets 503 (default 30000)", millis(&Config::render_deadline, "render-deadline")},
         {"max-connections", "DOT3_MAX_CONNECTIONS", "N", "open connections at most; more are closed (default 256)",
          integer(&Config::max_connections, 1, 100000, "max-connections")},
+        {"job-keep", "DOT3_JOB_KEEP_SECONDS", "SECONDS", "finished async jobs are kept this long (default 600)",
+         integer(&Config::job_keep_seconds, 1, 86400 * 7, "job-keep")},
+        {"max-jobs", "DOT3_MAX_JOBS", "N", "async jobs held at most; oldest finished dropped first (default 1000)",
+         integer(&Config::max_jobs, 1, 1000000, "max-jobs")},
         {"token-file", "DOT3_TOKEN_FILE", "FILE",
          "file holding a bearer token that /v1/* requires (DOT3_TOKEN gives the token directly)",
          [](Config &c, const std::string &v) -> Status {

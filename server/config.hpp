@@ -23,6 +23,8 @@ struct Config {
     std::chrono::milliseconds drain_timeout{20000};   ///< on SIGTERM, time to finish queued work
     std::chrono::milliseconds render_deadline{30000}; ///< a render not done by then gets 503
     int max_connections = 256;
+    int job_keep_seconds = 600; ///< finished async jobs are kept this long
+    int max_jobs = 1000;        ///< async jobs held at most (oldest finished dropped first)
     std::string token_file;  ///< bearer token file for /v1/* (DOT3_TOKEN gives the token itself)
     std::string token;       ///< the token, loaded from token_file or DOT3_TOKEN
 };

@@ -1,32 +1,119 @@
 #include "service.hpp"
 
+#include "body.hpp"
+
+#include "dot3/lint.hpp"
+#include "dot3/tangents.hpp"
+
 #include <nlohmann/json.hpp>
 
+#include <chrono>
+#include <cstdio>
+#include <ctime>
+#include <iostream>
+#include <random>
 #include <string_view>
 
 namespace dot3::server {
 
 namespace {
 
-Response json_response(const Request &request, http::status status, const nlohmann::json &body) {
-    Response res{status, request.version()};
+using Clock = std::chrono::steady_clock;
+
+Response json_response(unsigned version, bool keep_alive, http::status status, const nlohmann::json &body) {
+    Response res{status, version};
     res.set(http::field::content_type, "application/json");
     res.set(http::field::cache_control, "no-store");
     res.body() = body.dump() + "\n";
-    res.keep_alive(request.keep_alive());
+    res.keep_alive(keep_alive);
     res.prepare_payload();
     return res;
 }
 
-std::string_view path_of(const Request &request) {
-    std::string_view target(request.target().data(), request.target().size());
+std::string_view path_of(const Request &r) {
+    std::string_view target(r.target().data(), r.target().size());
     return target.substr(0, target.find('?'));
+}
+
+std::string_view query_of(const Request &r) {
+    std::string_view target(r.target().data(), r.target().size());
+    const auto q = target.find('?');
+    return q == std::string_view::npos ? std::string_view() : target.substr(q + 1);
+}
+
+std::string make_request_id() {
+    static thread_local std::mt19937_64 rng{std::random_device{}()};
+    char id[17];
+    std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(rng()));
+    return id;
+}
+
+// FNV-1a over everything that decides a response: route, body, parameters, parts.
+std::string etag_of(std::string_view route, const JobInput &job) {
+    std::uint64_t h = 1469598103934665603ull;
+    const auto mix = [&](std::string_view s) {
+        for (unsigned char c : s) {
+            h = (h ^ c) * 1099511628211ull;
+        }
+        h = (h ^ 0xff) * 1099511628211ull; // separator
+    };
+    mix(route);
+    mix(std::string_view(reinterpret_cast<const char *>(job.body.data()), job.body.size()));
+    mix(std::to_string(int(job.kind)));
+    for (const auto &[k, v] : job.params) {
+        mix(k);
+        mix(v);
+    }
+    mix(job.scene ? *job.scene : std::string("\x01none"));
+    for (const auto &[name, data] : job.files) {
+        mix(name);
+        mix(std::string_view(reinterpret_cast<const char *>(data.data()), data.size()));
+    }
+    char out[24];
+    std::snprintf(out, sizeof out, "\"%016llx\"", static_cast<unsigned long long>(h));
+    return out;
+}
+
+bool constant_time_equal(std::string_view a, std::string_view b) {
+    // Compare every byte whatever the first difference, so timing does not reveal the token.
+    unsigned char diff = a.size() == b.size() ? 0 : 1;
+    for (std::size_t i = 0; i < a.size(); ++i) {
+        diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
+    }
+    return diff == 0;
+}
+
+std::string timestamp() {
+    const auto now = std::chrono::system_clock::now();
+    const std::time_t t = std::chrono::system_clock::to_time_t(now);
+    const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+    std::tm tm{};
+    gmtime_r(&t, &tm);
+    char buf[96];
+    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
+                  tm.tm_hour, tm.tm_min, tm.tm_sec, int(ms));
+    return buf;
+}
+
+// The metrics label of a path: job ids collapse into one route.
+std::string route_label(std::string_view path) {
+    if (path.rfind("/v1/jobs/", 0) == 0) {
+        return path.size() > 7 && path.substr(path.size() - 7) == "/result" ? "/v1/jobs/{id}/result" : "/v1/jobs/{id}";
+    }
+    static const char *known[] = {"/healthz", "/readyz", "/metrics", "/openapi.json", "/v1/render", "/v1/tangents", "/v1/lint", "/v1/jobs", "/"};
+    for (const char *k : known) {
+        if (path == k) {
+            return k;
+        }
+    }
+    return "other";
 }
 
 } // namespace
 
 Service::Service(const Config &config)
-    : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()) {}
+    : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
+      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs)) {}
 
 Response Service::readyz(const Request &request) {
     if (shutting_down()) {
@@ -37,32 +124,363 @@ Response Service::readyz(const Request &request) {
         return error_response(http::status::service_unavailable, "not_ready", pool_.not_ready_reason(),
                               request.version(), request.keep_alive());
     }
-    return json_response(request, http::status::ok, {{"status", "ready"}, {"renderer", pool_.renderer()}});
+    return json_response(request.version(), request.keep_alive(), http::status::ok,
+                         {{"status", "ready"}, {"renderer", pool_.renderer()}});
+}
+
+bool Service::authorized(const Request &request) const {
+    if (config_.token.empty()) {
+        return true;
+    }
+    auto it = request.find(http::field::authorization);
+    if (it == request.end()) {
+        return false;
+    }
+    const std::string_view value(it->value().data(), it->value().size());
+    constexpr std::string_view kBearer = "Bearer ";
+    if (value.size() < kBearer.size() || value.substr(0, kBearer.size()) != kBearer) {
+        return false;
+    }
+    return constant_time_equal(value.substr(kBearer.size()), config_.token);
 }
 
 void Service::handle(Request request, Responder respond) {
+    const auto start = Clock::now();
+    std::string request_id;
+    if (auto it = request.find("X-Request-Id"); it != request.end() && !it->value().empty() && it->value().size() <= 128) {
+        request_id = std::string(it->value());
+    } else {
+        request_id = make_request_id();
+    }
+    const std::string method(request.method_string());
+    const std::string path(path_of(request));
+    const std::string label = route_label(path);
+    // Every answer goes out through here: request id, metrics and one JSON log line.
+    Responder finish = [this, respond = std::move(respond), start, request_id, method, path, label](Response res) {
+        res.set("X-Request-Id", request_id);
+        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+        metrics_.request(label, res.result_int(), seconds);
+        nlohmann::json line = {{"ts", timestamp()},         {"request_id", request_id}, {"method", method},
+                               {"path", path},              {"status", res.result_int()},
+                               {"duration_ms", seconds * 1000}, {"bytes", res.body().size()}};
+        std::cerr << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n" << std::flush;
+        respond(std::move(res));
+    };
+    route(request, finish);
+}
+
+void Service::route(const Request &request, Responder &respond) {
     const std::string_view path = path_of(request);
-    const bool get = request.method() == http::verb::get || request.method() == http::verb::head;
-    if (path == "/healthz") {
-        if (!get) {
-            respond(error_response(http::status::method_not_allowed, "method_not_allowed", "use GET",
-                                   request.version(), request.keep_alive()));
-            return;
+    const unsigned version = request.version();
+    const bool keep_alive = request.keep_alive();
+    const auto method = request.method();
+    const auto error = [&](http::status s, const char *code, const std::string &message) {
+        respond(error_response(s, code, message, version, keep_alive));
+    };
+    const auto need = [&](http::verb verb) {
+        if (method == verb || (verb == http::verb::get && method == http::verb::head)) {
+            return true;
         }
-        respond(json_response(request, http::status::ok, {{"status", "ok"}}));
+        Response res = error_response(http::status::method_not_allowed, "method_not_allowed",
+                                      "use " + std::string(http::to_string(verb)) + " for " + std::string(path), version,
+                                      keep_alive);
+        res.set(http::field::allow, std::string(http::to_string(verb)));
+        respond(std::move(res));
+        return false;
+    };
+    if (path == "/healthz") {
+        if (need(http::verb::get)) {
+            respond(json_response(version, keep_alive, http::status::ok, {{"status", "ok"}}));
+        }
         return;
     }
     if (path == "/readyz") {
-        if (!get) {
-            respond(error_response(http::status::method_not_allowed, "method_not_allowed", "use GET",
-                                   request.version(), request.keep_alive()));
-            return;
+        if (need(http::verb::get)) {
+            respond(readyz(request));
         }
-        respond(readyz(request));
         return;
     }
-    respond(error_response(http::status::not_found, "not_found",
-                           "no such endpoint: " + std::string(path), request.version(), request.keep_alive()));
+    if (path == "/metrics") {
+        if (need(http::verb::get)) {
+            Response res{http::status::ok, version};
+            res.set(http::field::content_type, "text/plain; version=0.0.4");
+            res.body() = metrics_.text(pool_.queued(), pool_.in_flight(), jobs_.size());
+            res.keep_alive(keep_alive);
+            res.prepare_payload();
+            respond(std::move(res));
+        }
+        return;
+    }
+    if (path == "/openapi.json") {
+        if (need(http::verb::get)) {
+            Response res{http::status::ok, version};
+            res.set(http::field::content_type, "application/json");
+            res.body() = openapi_json();
+            res.keep_alive(keep_alive);
+            res.prepare_payload();
+            respond(std::move(res));
+        }
+        return;
+    }
+    if (path.rfind("/v1/", 0) != 0) {
+        error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
+        return;
+    }
+    if (!authorized(request)) {
+        Response res = error_response(http::status::unauthorized, "unauthorized", "a valid bearer token is required",
+                                      version, keep_alive);
+        res.set(http::field::www_authenticate, "Bearer realm=\"dot3\"");
+        respond(std::move(res));
+        return;
+    }
+    if (shutting_down()) {
+        error(http::status::service_unavailable, "shutting_down", "dot3d is shutting down");
+        return;
+    }
+    if (path.rfind("/v1/jobs/", 0) == 0) {
+        std::string id(path.substr(9));
+        const bool result = id.size() > 7 && id.substr(id.size() - 7) == "/result";
+        if (result) {
+            id = id.substr(0, id.size() - 7);
+        }
+        auto job = jobs_.get(id);
+        if (!job) {
+            error(http::status::not_found, "job_not_found", "no job '" + id + "' (finished jobs are kept for a while only)");
+            return;
+        }
+        if (method == http::verb::delete_ && !result) {
+            jobs_.cancel(id);
+            respond(json_response(version, keep_alive, http::status::ok, {{"id", id}, {"status", "cancelled"}}));
+            return;
+        }
+        if (!need(http::verb::get)) {
+            return;
+        }
+        if (!result) {
+            nlohmann::json body = {{"id", id}, {"status", job->status}};
+            if (job->status == "failed") {
+                body["error"] = {{"code", job->error_code}, {"message", job->error_message}, {"status", job->error_status}};
+            }
+            if (job->status == "done") {
+                body["result"] = "/v1/jobs/" + id + "/result";
+            }
+            respond(json_response(version, keep_alive, http::status::ok, body));
+            return;
+        }
+        if (job->status == "failed") {
+            error(http::status(job->error_status), job->error_code.c_str(), job->error_message);
+        } else if (job->status != "done") {
+            error(http::status::conflict, "job_not_done", "job '" + id + "' is " + job->status);
+        } else {
+            Response res{http::status::ok, version};
+            res.set(http::field::content_type, "image/png");
+            res.body() = job->result;
+            res.keep_alive(keep_alive);
+            res.prepare_payload();
+            respond(std::move(res));
+        }
+        return;
+    }
+    const bool render_route = path == "/v1/render", jobs_route = path == "/v1/jobs";
+    if (!render_route && !jobs_route && path != "/v1/tangents" && path != "/v1/lint") {
+        error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
+        return;
+    }
+    if (!need(http::verb::post)) {
+        return;
+    }
+    auto params = parse_query(query_of(request));
+    if (!params) {
+        respond(error_response(params.error(), version, keep_alive));
+        return;
+    }
+    std::string content_type;
+    if (auto it = request.find(http::field::content_type); it != request.end()) {
+        content_type = std::string(it->value());
+    }
+    auto job = decode_body(content_type, request.body());
+    if (!job) {
+        respond(error_response(job.error(), version, keep_alive));
+        return;
+    }
+    job->params = std::move(params.value());
+    if (path == "/v1/tangents") {
+        // Only basis applies: mikktspace (default) or seed.
+        for (const auto &[k, v] : job->params) {
+            if (k != "basis") {
+                error(http::status::bad_request, "invalid_argument", "/v1/tangents takes only the basis parameter");
+                return;
+            }
+        }
+    }
+    if (jobs_route) {
+        submit_async(std::move(job.value()), request, respond);
+        return;
+    }
+    const std::string etag = etag_of(path, *job);
+    if (auto it = request.find(http::field::if_none_match); it != request.end() && it->value() == etag) {
+        Response res{http::status::not_modified, version};
+        res.set(http::field::etag, etag);
+        res.keep_alive(keep_alive);
+        res.prepare_payload();
+        respond(std::move(res));
+        return;
+    }
+    submit(render_route ? Work::render : path == "/v1/lint" ? Work::lint : Work::tangents, std::move(job.value()), request,
+           respond, etag);
+}
+
+Response Service::run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
+                      const std::string &etag) {
+    auto t0 = Clock::now();
+    const auto seconds = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
+    Response res{http::status::ok, version};
+    res.keep_alive(keep_alive);
+    if (work == Work::tangents) {
+        std::string basis = "mikktspace";
+        if (auto it = job.params.find("basis"); it != job.params.end()) {
+            basis = it->second;
+        }
+        if (basis != "mikktspace" && basis != "seed") {
+            return error_response(http::status::bad_request, "invalid_argument", "basis must be mikktspace or seed", version,
+                                  keep_alive);
+        }
+        if (job.kind == JobInput::Kind::scene_document) {
+            return error_response(http::status::unsupported_media_type, "unsupported_format",
+                                  "/v1/tangents takes a GLB or glTF model", version, keep_alive);
+        }
+        auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace);
+        metrics_.stage("basis", seconds(t0));
+        if (!glb) {
+            return error_response(glb.error(), version, keep_alive);
+        }
+        res.set(http::field::content_type, "model/gltf-binary");
+        res.body().assign(glb->begin(), glb->end());
+    } else {
+        auto doc = load_job(job);
+        metrics_.stage("decode", seconds(t0));
+        if (work == Work::lint) {
+            const LintReport report = doc ? lint_scene(doc->scene) : lint_load_error(doc.error());
+            if (!doc && doc.error().code != ErrorCode::unusable) {
+                return error_response(doc.error(), version, keep_alive);
+            }
+            res.set(http::field::content_type, "application/json");
+            res.body() = lint_json(report) + "\n";
+        } else {
+            if (!doc) {
+                return error_response(doc.error(), version, keep_alive);
+            }
+            RenderStats stats;
+            auto image = render(context, doc->scene, doc->options, &stats);
+            metrics_.stage("basis", stats.prepare_ms / 1000);
+            metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
+            if (!image) {
+                return error_response(image.error(), version, keep_alive);
+            }
+            t0 = Clock::now();
+            auto png = encode_png(*image);
+            metrics_.stage("encode", seconds(t0));
+            if (!png) {
+                return error_response(png.error(), version, keep_alive);
+            }
+            res.set(http::field::content_type, "image/png");
+            res.body().assign(png->begin(), png->end());
+        }
+    }
+    if (!etag.empty()) {
+        res.set(http::field::etag, etag);
+    }
+    res.prepare_payload();
+    return res;
+}
+
+void Service::submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag) {
+    const unsigned version = request.version();
+    const bool keep_alive = request.keep_alive();
+    const auto deadline = Clock::now() + config_.render_deadline;
+    auto shared_job = std::make_shared<JobInput>(std::move(job));
+    auto shared_respond = std::make_shared<Responder>(respond);
+    const auto result = pool_.submit(
+        [this, work, shared_job, shared_respond, version, keep_alive, etag, deadline](RenderContext *context) {
+            if (context == nullptr) {
+                (*shared_respond)(error_response(http::status::service_unavailable, "render_deadline",
+                                                 "the job waited past its deadline (or dot3d is shutting down)", version,
+                                                 keep_alive));
+                return;
+            }
+            Response res;
+            try {
+                res = run(work, *shared_job, *context, version, keep_alive, etag);
+            } catch (const std::exception &e) {
+                res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
+            }
+            if (Clock::now() > deadline) {
+                res = error_response(http::status::service_unavailable, "render_deadline", "the render ran past its deadline",
+                                     version, keep_alive);
+            }
+            (*shared_respond)(std::move(res));
+        },
+        deadline);
+    if (result == RenderPool::Submit::queue_full) {
+        Response res = error_response(http::status::too_many_requests, "queue_full",
+                                      "all render workers are busy and the queue is full; retry later", version, keep_alive);
+        res.set(http::field::retry_after, "1");
+        respond(std::move(res));
+    } else if (result != RenderPool::Submit::accepted) {
+        respond(error_response(http::status::service_unavailable,
+                               result == RenderPool::Submit::shutting_down ? "shutting_down" : "not_ready",
+                               result == RenderPool::Submit::shutting_down ? "dot3d is shutting down" : pool_.not_ready_reason(),
+                               version, keep_alive));
+    }
+}
+
+void Service::submit_async(JobInput job, const Request &request, Responder &respond) {
+    const unsigned version = request.version();
+    const bool keep_alive = request.keep_alive();
+    const std::string id = jobs_.create();
+    auto shared_job = std::make_shared<JobInput>(std::move(job));
+    const auto result = pool_.submit(
+        [this, id, shared_job, version, keep_alive](RenderContext *context) {
+            if (!jobs_.start(id)) {
+                return; // cancelled while queued
+            }
+            if (context == nullptr) {
+                jobs_.fail(id, 503, "render_deadline", "the job waited past its deadline (or dot3d is shutting down)");
+                return;
+            }
+            Response res;
+            try {
+                res = run(Work::render, *shared_job, *context, version, keep_alive, "");
+            } catch (const std::exception &e) {
+                res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
+            }
+            if (res.result() == http::status::ok) {
+                jobs_.finish(id, std::move(res.body()));
+            } else {
+                auto body = nlohmann::json::parse(res.body(), nullptr, false);
+                const bool has = !body.is_discarded() && body.contains("error");
+                jobs_.fail(id, res.result_int(), has ? body["error"].value("code", "internal") : "internal",
+                           has ? body["error"].value("message", "") : res.body());
+            }
+        },
+        Clock::time_point::max());
+    if (result != RenderPool::Submit::accepted) {
+        jobs_.cancel(id);
+        jobs_.cancel(id);
+        Response res = result == RenderPool::Submit::queue_full
+                           ? error_response(http::status::too_many_requests, "queue_full",
+                                            "the queue is full; retry later", version, keep_alive)
+                           : error_response(http::status::service_unavailable, "not_ready", "dot3d cannot take jobs now",
+                                            version, keep_alive);
+        if (result == RenderPool::Submit::queue_full) {
+            res.set(http::field::retry_after, "1");
+        }
+        respond(std::move(res));
+        return;
+    }
+    Response res = json_response(version, keep_alive, http::status::accepted, {{"id", id}, {"status", "queued"}});
+    res.set(http::field::location, "/v1/jobs/" + id);
+    respond(std::move(res));
 }
 
 } // namespace dot3::server

@@ -1,10 +1,14 @@
 #pragma once
-// The request logic of dot3d: turns a request into a response, handing renders to the pool.
+// The request logic of dot3d: turns a request into a response, handing work to the render pool.
 // Independent of the socket code, so every route is one plain function.
 
 #include "config.hpp"
 #include "errors.hpp"
+#include "job_store.hpp"
+#include "metrics.hpp"
 #include "render_pool.hpp"
+
+#include "dot3/render.hpp"
 
 #include <atomic>
 #include <functional>
@@ -29,11 +33,24 @@ class Service {
     const Config &config() const { return config_; }
 
   private:
+    enum class Work { render, tangents, lint };
+    void route(const Request &request, Responder &respond);
+    void submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag);
+    void submit_async(JobInput job, const Request &request, Responder &respond);
+    /// Runs a job on a worker; returns the response (or an error response).
+    Response run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
+                 const std::string &etag);
     Response readyz(const Request &request);
+    bool authorized(const Request &request) const;
 
     Config config_;
     RenderPool pool_;
+    Metrics metrics_;
+    JobStore jobs_;
     std::atomic<bool> shutting_down_{false};
 };
+
+/// The OpenAPI 3 document served at /openapi.json.
+const std::string &openapi_json();
 
 } // namespace dot3::server

@@ -1,0 +1,191 @@
+#include "body.hpp"
+
+#include <algorithm>
+#include <cctype>
+
+namespace dot3::server {
+
+namespace {
+
+std::string percent_decode(std::string_view s) {
+    std::string out;
+    for (std::size_t i = 0; i < s.size(); ++i) {
+        if (s[i] == '+') {
+            out += ' ';
+        } else if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
+                   std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
+            out += char(std::stoi(std::string(s.substr(i + 1, 2)), nullptr, 16));
+            i += 2;
+        } else {
+            out += s[i];
+        }
+    }
+    return out;
+}
+
+std::string lower(std::string_view s) {
+    std::string out(s);
+    std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return out;
+}
+
+std::string trim(std::string_view s) {
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+    return std::string(s);
+}
+
+// A header parameter such as boundary=... or name="..." (case-insensitive name).
+std::string header_param(std::string_view header, std::string_view name) {
+    const std::string h = lower(header);
+    const std::string key = lower(name) + "=";
+    std::size_t at = 0;
+    while ((at = h.find(key, at)) != std::string::npos) {
+        if (at == 0 || h[at - 1] == ';' || h[at - 1] == ' ') {
+            break;
+        }
+        at += key.size();
+    }
+    if (at == std::string::npos) {
+        return "";
+    }
+    std::string_view v = header.substr(at + key.size());
+    if (!v.empty() && v.front() == '"') {
+        v.remove_prefix(1);
+        return std::string(v.substr(0, v.find('"')));
+    }
+    return trim(v.substr(0, v.find(';')));
+}
+
+constexpr std::uint8_t kGlbMagic[4] = {'g', 'l', 'T', 'F'};
+
+} // namespace
+
+Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query) {
+    static const char *kAllowed[] = {"width", "height", "size",  "yaw",      "pitch",      "fov",       "light",
+                                     "view",  "basis",  "background", "msaa", "camera", "animation", "time",
+                                     "frames", "columns"};
+    std::map<std::string, std::string, std::less<>> out;
+    std::size_t start = 0;
+    while (start < query.size()) {
+        std::size_t end = query.find('&', start);
+        if (end == std::string_view::npos) {
+            end = query.size();
+        }
+        const std::string_view item = query.substr(start, end - start);
+        start = end + 1;
+        if (item.empty()) {
+            continue;
+        }
+        const auto eq = item.find('=');
+        const std::string key = percent_decode(item.substr(0, eq));
+        const std::string value = eq == std::string_view::npos ? "" : percent_decode(item.substr(eq + 1));
+        if (std::find_if(std::begin(kAllowed), std::end(kAllowed), [&](const char *a) { return key == a; }) ==
+            std::end(kAllowed)) {
+            return Error{ErrorCode::invalid_argument, "unknown query parameter '" + key + "'"};
+        }
+        if (key == "animation" || key == "time" || key == "frames" || key == "columns") {
+            return Error{ErrorCode::invalid_argument,
+                         "'" + key + "': animated rendering is not available in this version of dot3d"};
+        }
+        out[key] = value;
+    }
+    return out;
+}
+
+Result<JobInput> decode_body(std::string_view content_type_header, std::string body) {
+    const std::string content_type = lower(trim(content_type_header.substr(0, content_type_header.find(';'))));
+    JobInput job;
+    if (content_type == "application/json") {
+        job.kind = JobInput::Kind::scene_document;
+        job.body.assign(body.begin(), body.end());
+        return job;
+    }
+    if (content_type == "model/gltf-binary") {
+        job.kind = JobInput::Kind::glb;
+        job.body.assign(body.begin(), body.end());
+        return job;
+    }
+    if (content_type == "model/gltf+json") {
+        job.kind = JobInput::Kind::gltf_json;
+        job.body.assign(body.begin(), body.end());
+        return job;
+    }
+    if (content_type != "multipart/form-data") {
+        return Error{ErrorCode::unsupported_format,
+                     "Content-Type must be application/json, model/gltf-binary, model/gltf+json or multipart/form-data, not '" +
+                         std::string(content_type_header) + "'"};
+    }
+    const std::string boundary = header_param(content_type_header, "boundary");
+    if (boundary.empty() || boundary.size() > 200) {
+        return Error{ErrorCode::malformed, "multipart/form-data needs a boundary"};
+    }
+    const std::string delimiter = "--" + boundary;
+    std::size_t at = body.find(delimiter);
+    bool have_model = false;
+    while (at != std::string::npos) {
+        at += delimiter.size();
+        if (body.compare(at, 2, "--") == 0) {
+            break; // the closing delimiter
+        }
+        if (body.compare(at, 2, "\r\n") != 0) {
+            return Error{ErrorCode::malformed, "multipart: a delimiter is not followed by CRLF"};
+        }
+        at += 2;
+        const std::size_t headers_end = body.find("\r\n\r\n", at);
+        if (headers_end == std::string::npos) {
+            return Error{ErrorCode::malformed, "multipart: a part has no end of headers"};
+        }
+        std::string name, filename, type;
+        std::string_view headers(body.data() + at, headers_end - at);
+        while (!headers.empty()) {
+            const auto eol = headers.find("\r\n");
+            const std::string_view line = headers.substr(0, eol);
+            headers = eol == std::string_view::npos ? std::string_view() : headers.substr(eol + 2);
+            const auto colon = line.find(':');
+            if (colon == std::string_view::npos) {
+                continue;
+            }
+            const std::string key = lower(trim(line.substr(0, colon)));
+            const std::string_view value = line.substr(colon + 1);
+            if (key == "content-disposition") {
+                name = header_param(value, "name");
+                filename = header_param(value, "filename");
+            } else if (key == "content-type") {
+                type = lower(trim(value));
+            }
+        }
+        const std::size_t data_start = headers_end + 4;
+        const std::size_t next = body.find("\r\n" + delimiter, data_start);
+        if (next == std::string::npos) {
+            return Error{ErrorCode::malformed, "multipart: the body ends inside a part"};
+        }
+        std::string data = body.substr(data_start, next - data_start);
+        at = next + 2;
+        if (name == "scene") {
+            job.scene = std::move(data);
+        } else if (name == "model") {
+            have_model = true;
+            const bool glb = data.size() >= 4 && std::equal(kGlbMagic, kGlbMagic + 4, data.begin());
+            job.kind = glb ? JobInput::Kind::glb : JobInput::Kind::gltf_json;
+            job.body.assign(data.begin(), data.end());
+        } else if (!filename.empty()) {
+            job.files[filename].assign(data.begin(), data.end());
+        } else {
+            return Error{ErrorCode::malformed, "multipart: part '" + name + "' is neither scene, model nor a named file"};
+        }
+    }
+    if (!have_model) {
+        if (job.scene) {
+            // A scene document alone, as a part.
+            job.kind = JobInput::Kind::scene_document;
+            job.body.assign(job.scene->begin(), job.scene->end());
+            job.scene.reset();
+            return job;
+        }
+        return Error{ErrorCode::malformed, "multipart: no model part"};
+    }
+    return job;
+}
+
+} // namespace dot3::server

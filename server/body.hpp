@@ -1,0 +1,20 @@
+#pragma once
+// Request bodies and query strings into dot3's JobInput: JSON scene documents, GLB, glTF with
+// data: URIs, and multipart/form-data with a scene part, a model part and the model's files.
+
+#include "dot3/render.hpp"
+
+#include <map>
+#include <string>
+#include <string_view>
+
+namespace dot3::server {
+
+/// Parses a query string ("a=1&b=2", percent-decoded). Parameters other than the render
+/// overrides (CONTRACT.md) are invalid_argument naming them.
+Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query);
+
+/// Builds the job from the Content-Type and body. unsupported_format (415) for other types.
+Result<JobInput> decode_body(std::string_view content_type, std::string body);
+
+} // namespace dot3::server

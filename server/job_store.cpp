@@ -1,0 +1,109 @@
+#include "job_store.hpp"
+
+#include <random>
+
+namespace dot3::server {
+
+std::string JobStore::create() {
+    static thread_local std::mt19937_64 rng{std::random_device{}()};
+    char id[33];
+    std::snprintf(id, sizeof id, "%016llx%016llx", static_cast<unsigned long long>(rng()), static_cast<unsigned long long>(rng()));
+    std::lock_guard lock(mutex_);
+    expire_locked();
+    JobRecord r;
+    r.id = id;
+    jobs_[r.id] = r;
+    return r.id;
+}
+
+bool JobStore::start(const std::string &id) {
+    std::lock_guard lock(mutex_);
+    auto it = jobs_.find(id);
+    if (it == jobs_.end() || it->second.status != "queued") {
+        return false;
+    }
+    it->second.status = "running";
+    return true;
+}
+
+void JobStore::finish(const std::string &id, std::string png) {
+    std::lock_guard lock(mutex_);
+    auto it = jobs_.find(id);
+    if (it == jobs_.end() || it->second.status == "cancelled") {
+        return;
+    }
+    it->second.status = "done";
+    it->second.result = std::move(png);
+    it->second.finished = std::chrono::steady_clock::now();
+}
+
+void JobStore::fail(const std::string &id, int status, std::string code, std::string message) {
+    std::lock_guard lock(mutex_);
+    auto it = jobs_.find(id);
+    if (it == jobs_.end() || it->second.status == "cancelled") {
+        return;
+    }
+    it->second.status = "failed";
+    it->second.error_status = status;
+    it->second.error_code = std::move(code);
+    it->second.error_message = std::move(message);
+    it->second.finished = std::chrono::steady_clock::now();
+}
+
+bool JobStore::cancel(const std::string &id) {
+    std::lock_guard lock(mutex_);
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) {
+        return false;
+    }
+    if (it->second.status == "queued" || it->second.status == "running") {
+        it->second.status = "cancelled";
+        it->second.finished = std::chrono::steady_clock::now();
+    } else {
+        jobs_.erase(it);
+    }
+    return true;
+}
+
+std::optional<JobRecord> JobStore::get(const std::string &id) {
+    std::lock_guard lock(mutex_);
+    expire_locked();
+    auto it = jobs_.find(id);
+    if (it == jobs_.end()) {
+        return std::nullopt;
+    }
+    return it->second;
+}
+
+int JobStore::size() {
+    std::lock_guard lock(mutex_);
+    return int(jobs_.size());
+}
+
+void JobStore::expire_locked() {
+    const auto now = std::chrono::steady_clock::now();
+    for (auto it = jobs_.begin(); it != jobs_.end();) {
+        const bool finished = it->second.status != "queued" && it->second.status != "running";
+        if (finished && now - it->second.finished > keep_) {
+            it = jobs_.erase(it);
+        } else {
+            ++it;
+        }
+    }
+    // Over the count bound: drop the oldest finished jobs first.
+    while (jobs_.size() > max_jobs_) {
+        auto oldest = jobs_.end();
+        for (auto it = jobs_.begin(); it != jobs_.end(); ++it) {
+            const bool finished = it->second.status != "queued" && it->second.status != "running";
+            if (finished && (oldest == jobs_.end() || it->second.finished < oldest->second.finished)) {
+                oldest = it;
+            }
+        }
+        if (oldest == jobs_.end()) {
+            break;
+        }
+        jobs_.erase(oldest);
+    }
+}
+
+} // namespace dot3::server

@@ -1,0 +1,46 @@
+#pragma once
+// Async jobs (POST /v1/jobs) held in this process: status, result, bounded in time and count.
+
+#include <chrono>
+#include <map>
+#include <mutex>
+#include <optional>
+#include <string>
+#include <vector>
+
+namespace dot3::server {
+
+struct JobRecord {
+    std::string id;
+    std::string status = "queued"; ///< queued, running, done, failed, cancelled
+    std::string error_code, error_message;
+    int error_status = 0;
+    std::string result;            ///< PNG bytes once done
+    std::chrono::steady_clock::time_point finished;
+};
+
+class JobStore {
+  public:
+    JobStore(std::chrono::seconds keep, std::size_t max_jobs) : keep_(keep), max_jobs_(max_jobs) {}
+
+    /// A new queued job; its id is 128 random bits in hex.
+    std::string create();
+    /// Moves a queued job to running; false if it was cancelled (or is unknown).
+    bool start(const std::string &id);
+    void finish(const std::string &id, std::string png);
+    void fail(const std::string &id, int status, std::string code, std::string message);
+    /// Cancels a queued or running job (its result is dropped), or deletes a finished one.
+    /// Returns false when the id is unknown.
+    bool cancel(const std::string &id);
+    std::optional<JobRecord> get(const std::string &id);
+    int size();
+
+  private:
+    void expire_locked();
+    std::chrono::seconds keep_;
+    std::size_t max_jobs_;
+    std::mutex mutex_;
+    std::map<std::string, JobRecord> jobs_;
+};
+
+} // namespace dot3::server

@@ -1,0 +1,164 @@
+// The OpenAPI 3 document of dot3d, served at /openapi.json. tests/server/api_test.cpp checks that
+// it lists exactly the routes the server answers.
+
+#include "service.hpp"
+
+#include <nlohmann/json.hpp>
+
+namespace dot3::server {
+
+namespace {
+
+nlohmann::json error_ref(const char *description) {
+    return {{"description", description},
+            {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Error"}}}}}}}};
+}
+
+nlohmann::json model_body() {
+    return {{"required", true},
+            {"content",
+             {{"application/json", {{"schema", {{"$ref", "#/components/schemas/SceneDocument"}}}}},
+              {"model/gltf-binary", {{"schema", {{"type", "string"}, {"format", "binary"}}}}},
+              {"model/gltf+json", {{"schema", {{"type", "object"}}}}},
+              {"multipart/form-data",
+               {{"schema",
+                 {{"type", "object"},
+                  {"properties",
+                   {{"scene", {{"type", "string"}, {"description", "the scene document without mesh or gltf"}}},
+                    {"model", {{"type", "string"}, {"format", "binary"}}},
+                    {"file", {{"type", "string"}, {"format", "binary"},
+                              {"description", "one part per file the glTF names, matched by filename"}}}}}}}}}}}};
+}
+
+nlohmann::json render_parameters() {
+    nlohmann::json params = nlohmann::json::array();
+    const std::pair<const char *, const char *> list[] = {
+        {"width", "output width, 1..4096"},
+        {"height", "output height, 1..4096"},
+        {"size", "width and height at once"},
+        {"yaw", "camera orbit about +Y, degrees"},
+        {"pitch", "camera elevation, degrees (-90..90)"},
+        {"fov", "vertical field of view, degrees"},
+        {"light", "one directional light's travel direction x,y,z"},
+        {"view", "shaded | normal | tangent | bitangent | handedness | uv | lint"},
+        {"basis", "auto | provided | mikktspace | seed"},
+        {"background", "hex RRGGBB or RRGGBBAA (sRGB)"},
+        {"msaa", "1, 2 or 4"},
+        {"camera", "exact look-at camera px,py,pz,tx,ty,tz"}};
+    for (const auto &[name, description] : list) {
+        params.push_back({{"name", name}, {"in", "query"}, {"required", false}, {"description", description},
+                          {"schema", {{"type", "string"}}}});
+    }
+    return params;
+}
+
+nlohmann::json build() {
+    const auto errors = [](nlohmann::json responses) {
+        responses["400"] = error_ref("malformed request or invalid parameter");
+        responses["401"] = error_ref("bearer token required (when auth is on)");
+        responses["413"] = error_ref("body or model over a limit");
+        responses["415"] = error_ref("unsupported media type or image format");
+        responses["422"] = error_ref("well-formed but unusable (index out of range, normal map without UVs, forbidden URI)");
+        responses["429"] = error_ref("queue full; see Retry-After");
+        responses["503"] = error_ref("not ready, shutting down, or render deadline passed");
+        return responses;
+    };
+    nlohmann::json png = {{"description", "the rendered image"},
+                          {"headers", {{"ETag", {{"schema", {{"type", "string"}}}}}}},
+                          {"content", {{"image/png", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}};
+    nlohmann::json doc;
+    doc["openapi"] = "3.0.3";
+    doc["info"] = {{"title", "dot3d"},
+                   {"version", "1"},
+                   {"description", "Renders bump-mapped 3D assets (texture-space DOT3 bump mapping) to PNG."}};
+    doc["components"]["securitySchemes"]["bearer"] = {{"type", "http"}, {"scheme", "bearer"}};
+    doc["components"]["schemas"]["Error"] = {
+        {"type", "object"},
+        {"properties",
+         {{"error",
+           {{"type", "object"},
+            {"properties", {{"code", {{"type", "string"}}}, {"message", {{"type", "string"}}}, {"details", {}}}},
+            {"required", {"code", "message"}}}}}},
+        {"required", {"error"}}};
+    doc["components"]["schemas"]["SceneDocument"] = {
+        {"type", "object"},
+        {"description", "CONTRACT.md's scene document: mesh or gltf, textures, material, lights, ambient, camera, basis, output"},
+        {"additionalProperties", false},
+        {"properties",
+         {{"mesh", {{"type", "object"}}}, {"gltf", {}}, {"textures", {{"type", "object"}}}, {"material", {{"type", "object"}}},
+          {"lights", {{"type", "array"}}}, {"ambient", {{"type", "array"}}}, {"camera", {{"type", "object"}}},
+          {"basis", {{"type", "object"}}}, {"output", {{"type", "object"}}}}}};
+    doc["components"]["schemas"]["LintReport"] = {
+        {"type", "object"},
+        {"properties",
+         {{"ok", {{"type", "boolean"}}},
+          {"summary", {{"type", "object"}}},
+          {"issues", {{"type", "array"}, {"items", {{"type", "object"}}}}}}}};
+    doc["components"]["schemas"]["Job"] = {
+        {"type", "object"},
+        {"properties",
+         {{"id", {{"type", "string"}}},
+          {"status", {{"type", "string"}, {"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
+          {"error", {{"$ref", "#/components/schemas/Error"}}},
+          {"result", {{"type", "string"}}}}}};
+    auto &paths = doc["paths"];
+    paths["/v1/render"]["post"] = {{"summary", "Render a model or scene document to PNG"},
+                                   {"security", {{{"bearer", nlohmann::json::array()}}}},
+                                   {"parameters", render_parameters()},
+                                   {"requestBody", model_body()},
+                                   {"responses", errors({{"200", png}, {"304", {{"description", "If-None-Match matched"}}}})}};
+    paths["/v1/tangents"]["post"] = {
+        {"summary", "The asset as GLB with TANGENT on every primitive with UVs"},
+        {"security", {{{"bearer", nlohmann::json::array()}}}},
+        {"parameters", {{{"name", "basis"}, {"in", "query"}, {"schema", {{"type", "string"}, {"enum", {"mikktspace", "seed"}}}}}}},
+        {"requestBody", model_body()},
+        {"responses",
+         errors({{"200", {{"description", "GLB"}, {"content", {{"model/gltf-binary", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}}}})}};
+    paths["/v1/lint"]["post"] = {
+        {"summary", "Lint report of the asset's texture mapping and tangents"},
+        {"security", {{{"bearer", nlohmann::json::array()}}}},
+        {"requestBody", model_body()},
+        {"responses",
+         errors({{"200", {{"description", "report"}, {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/LintReport"}}}}}}}}}})}};
+    paths["/v1/jobs"]["post"] = {
+        {"summary", "Queue an asynchronous render"},
+        {"security", {{{"bearer", nlohmann::json::array()}}}},
+        {"parameters", render_parameters()},
+        {"requestBody", model_body()},
+        {"responses",
+         errors({{"202", {{"description", "queued"}, {"headers", {{"Location", {{"schema", {{"type", "string"}}}}}}},
+                          {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}})}};
+    const nlohmann::json id_param = {{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
+    paths["/v1/jobs/{id}"]["get"] = {
+        {"summary", "A job's status"},
+        {"security", {{{"bearer", nlohmann::json::array()}}}},
+        {"parameters", id_param},
+        {"responses", {{"200", {{"description", "status"}, {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}},
+                       {"404", error_ref("no such job (or expired)")}}}};
+    paths["/v1/jobs/{id}"]["delete"] = {{"summary", "Cancel a job, or delete a finished one"},
+                                        {"security", {{{"bearer", nlohmann::json::array()}}}},
+                                        {"parameters", id_param},
+                                        {"responses", {{"200", {{"description", "cancelled"}}}, {"404", error_ref("no such job")}}}};
+    paths["/v1/jobs/{id}/result"]["get"] = {
+        {"summary", "A finished job's PNG"},
+        {"security", {{{"bearer", nlohmann::json::array()}}}},
+        {"parameters", id_param},
+        {"responses", {{"200", png}, {"404", error_ref("no such job")}, {"409", error_ref("not done yet")}}}};
+    paths["/healthz"]["get"] = {{"summary", "Alive"}, {"responses", {{"200", {{"description", "ok"}}}}}};
+    paths["/readyz"]["get"] = {{"summary", "A render context works"},
+                               {"responses", {{"200", {{"description", "ready"}}}, {"503", error_ref("not ready or shutting down")}}}};
+    paths["/metrics"]["get"] = {{"summary", "Prometheus metrics"},
+                                {"responses", {{"200", {{"description", "text exposition format"},
+                                                        {"content", {{"text/plain", {{"schema", {{"type", "string"}}}}}}}}}}}};
+    paths["/openapi.json"]["get"] = {{"summary", "This document"}, {"responses", {{"200", {{"description", "OpenAPI 3"}}}}}};
+    return doc;
+}
+
+} // namespace
+
+const std::string &openapi_json() {
+    static const std::string text = build().dump(2) + "\n";
+    return text;
+}
+
+} // namespace dot3::server
