@@ -37,7 +37,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
           buffer_(state_->service.config().header_limit + 64 * 1024) {
         state_->connections.fetch_add(1);
     }
-    ~HttpSession() { state_->connections.fetch_sub(1); }
+    ~HttpSession() {
+        if (answering_) {
+            state_->requests.fetch_sub(1);
+        }
+        state_->connections.fetch_sub(1);
+    }
 
     void run() {
         asio::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
@@ -101,7 +106,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         auto self = shared_from_this();
         auto respond = [self](Response response) {
             asio::post(self->stream_.get_executor(), [self, r = std::move(response)]() mutable {
-                self->state_->requests.fetch_sub(1);
+                self->answering_ = true; // counted as in progress until the write completes
                 self->write(std::move(r));
             });
         };
@@ -131,6 +136,10 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     void on_write(bool close_after, beast::error_code ec, std::size_t) {
         timer_.cancel();
         response_.reset();
+        if (answering_) {
+            answering_ = false;
+            state_->requests.fetch_sub(1);
+        }
         if (ec || close_after) {
             return close();
         }
@@ -151,6 +160,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     std::shared_ptr<Response> response_;
     bool first_ = true;
     bool timed_out_ = false;
+    bool answering_ = false;
 };
 
 void do_accept(std::shared_ptr<HttpServer::State> state) {

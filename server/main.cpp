@@ -7,6 +7,7 @@
 #include "dot3/process.hpp"
 
 #include <boost/asio/io_context.hpp>
+#include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/signal_set.hpp>
 
 #include <csignal>
@@ -39,6 +40,9 @@ int main(int argc, char **argv) {
     const Config config = parsed->config;
 
     boost::asio::io_context ioc{config.io_threads};
+    // Sessions waiting for a worker's answer have no pending I/O: without this guard, run() would
+    // return once the acceptor closes at shutdown, and answers posted after that would be lost.
+    auto work_guard = boost::asio::make_work_guard(ioc);
     Service service(config);
     HttpServer server(ioc, service);
     if (auto s = server.start(); !s) {

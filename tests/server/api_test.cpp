@@ -1,0 +1,465 @@
+// dot3d's API over real HTTP on loopback: every endpoint and kind of body, errors, ETag, auth,
+// overload, slow clients, shutdown, and byte-identity with the in-process CLI.
+
+#include "http_client.hpp"
+
+#include "dot3/image.hpp"
+
+#include "gltf_builder.hpp"
+#include "meshes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <boost/asio/connect.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/read.hpp>
+#include <boost/asio/write.hpp>
+
+#include <csignal>
+#include <cstdio>
+#include <fstream>
+#include <thread>
+
+namespace {
+
+using dot3::test::http_request;
+using dot3::test::HttpResult;
+using dot3::test::ServerProcess;
+using nlohmann::json;
+
+// A small normal-mapped scene document.
+std::string scene_document(int size = 64) {
+    const auto m = dot3::test::sphere(16, 8);
+    json doc = {{"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"uvs", m.uvs}, {"indices", m.indices}}},
+                {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(dot3::test::solid_png(8, 8, 150, 128, 240))}}},
+                {"output", {{"width", size}, {"height", size}}}};
+    return doc.dump();
+}
+
+dot3::test::GltfAsset textured_asset() {
+    auto a = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8));
+    const int tex = a.add_texture(dot3::test::solid_png(8, 8, 128, 160, 230));
+    a.json["materials"] = {{{"normalTexture", {{"index", tex}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    return a;
+}
+
+std::string as_string(const std::vector<std::uint8_t> &v) { return {v.begin(), v.end()}; }
+
+void expect_png(const HttpResult &r, int w, int h) {
+    ASSERT_EQ(r.status, 200) << r.body.substr(0, 300) << r.error;
+    EXPECT_EQ(r.headers.at("content-type"), "image/png");
+    auto image = dot3::decode_image(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
+    ASSERT_TRUE(image) << image.error().message;
+    EXPECT_EQ(image->width, w);
+    EXPECT_EQ(image->height, h);
+}
+
+std::string error_code(const HttpResult &r) {
+    auto j = json::parse(r.body, nullptr, false);
+    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)" : j["error"]["code"].get<std::string>();
+}
+
+class Api : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() {
+        server_ = new ServerProcess({"--queue", "64"});
+        ASSERT_TRUE(server_->started()) << server_->log();
+        ASSERT_TRUE(server_->wait_ready()) << server_->log();
+    }
+    static void TearDownTestSuite() {
+        delete server_;
+        server_ = nullptr;
+    }
+    unsigned short port() const { return server_->port(); }
+    static ServerProcess *server_;
+};
+ServerProcess *Api::server_ = nullptr;
+
+TEST_F(Api, RenderSceneDocument) {
+    expect_png(http_request(port(), "POST", "/v1/render", scene_document(), "application/json"), 64, 64);
+}
+
+TEST_F(Api, RenderGlbWithQueryParameters) {
+    auto glb = textured_asset().glb();
+    auto r = http_request(port(), "POST", "/v1/render?size=96&yaw=30&pitch=10&view=handedness&background=102030",
+                          as_string(glb), "model/gltf-binary");
+    expect_png(r, 96, 96);
+    auto r2 = http_request(port(), "POST", "/v1/render?width=80&height=40&msaa=1&fov=30&light=0,0,-1&basis=seed",
+                           as_string(glb), "model/gltf-binary");
+    expect_png(r2, 80, 40);
+}
+
+TEST_F(Api, RenderGltfWithDataUris) {
+    expect_png(http_request(port(), "POST", "/v1/render?size=48", textured_asset().gltf_with_data_uri(), "model/gltf+json"), 48, 48);
+}
+
+TEST_F(Api, RenderMultipartGltfWithItsFiles) {
+    auto a = textured_asset();
+    a.finish();
+    json j = a.json;
+    j["buffers"][0]["uri"] = "mesh%20data.bin";
+    const std::string boundary = "XyZ123";
+    std::string body = "--" + boundary + "\r\nContent-Disposition: form-data; name=\"scene\"\r\nContent-Type: application/json\r\n\r\n" +
+                       std::string(R"({"output": {"width": 40, "height": 30}, "material": {"shininess": 8}})") + "\r\n";
+    body += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"model\"; filename=\"m.gltf\"\r\nContent-Type: model/gltf+json\r\n\r\n" +
+            j.dump() + "\r\n";
+    body += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"file\"; filename=\"mesh data.bin\"\r\n\r\n" +
+            as_string(a.bin) + "\r\n--" + boundary + "--\r\n";
+    expect_png(http_request(port(), "POST", "/v1/render", body, "multipart/form-data; boundary=" + boundary), 40, 30);
+    // Without the file part the missing file is named.
+    std::string missing = body.substr(0, body.find("--" + boundary + "\r\nContent-Disposition: form-data; name=\"file\"")) + "--" +
+                          boundary + "--\r\n";
+    auto r = http_request(port(), "POST", "/v1/render", missing, "multipart/form-data; boundary=" + boundary);
+    EXPECT_EQ(r.status, 422);
+    EXPECT_EQ(error_code(r), "missing_file");
+}
+
+TEST_F(Api, TangentsReturnsGlbWithTangents) {
+    auto r = http_request(port(), "POST", "/v1/tangents", as_string(textured_asset().glb()), "model/gltf-binary");
+    ASSERT_EQ(r.status, 200) << r.body;
+    EXPECT_EQ(r.headers["content-type"], "model/gltf-binary");
+    ASSERT_GT(r.body.size(), 20u);
+    EXPECT_EQ(r.body.substr(0, 4), "glTF");
+    EXPECT_NE(r.body.find("\"TANGENT\""), std::string::npos);
+    auto seed = http_request(port(), "POST", "/v1/tangents?basis=seed", as_string(textured_asset().glb()), "model/gltf-binary");
+    EXPECT_EQ(seed.status, 200);
+    auto bad = http_request(port(), "POST", "/v1/tangents?size=4", as_string(textured_asset().glb()), "model/gltf-binary");
+    EXPECT_EQ(bad.status, 400);
+}
+
+TEST_F(Api, LintReturnsTheReport) {
+    dot3::test::TestMesh m = dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+        u = std::fabs(x);
+        v = (1 - y) / 2;
+    });
+    auto r = http_request(port(), "POST", "/v1/lint", as_string(dot3::test::asset_from_mesh(m).glb()), "model/gltf-binary");
+    ASSERT_EQ(r.status, 200) << r.body;
+    auto j = json::parse(r.body);
+    EXPECT_TRUE(j["ok"].get<bool>());
+    bool mirrored = false;
+    for (const auto &i : j["issues"]) {
+        mirrored = mirrored || i["code"] == "uv_mirrored";
+    }
+    EXPECT_TRUE(mirrored) << r.body;
+    EXPECT_EQ(j["summary"]["errors"], 0);
+}
+
+TEST_F(Api, AsyncJobLifecycle) {
+    auto r = http_request(port(), "POST", "/v1/jobs?size=32", scene_document(), "application/json");
+    ASSERT_EQ(r.status, 202) << r.body;
+    auto j = json::parse(r.body);
+    const std::string id = j["id"];
+    EXPECT_EQ(r.headers["location"], "/v1/jobs/" + id);
+    std::string status;
+    for (int i = 0; i < 400 && status != "done" && status != "failed"; ++i) {
+        status = json::parse(http_request(port(), "GET", "/v1/jobs/" + id).body)["status"];
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(status, "done");
+    expect_png(http_request(port(), "GET", "/v1/jobs/" + id + "/result"), 32, 32);
+    EXPECT_EQ(http_request(port(), "DELETE", "/v1/jobs/" + id).status, 200);
+    EXPECT_EQ(http_request(port(), "GET", "/v1/jobs/" + id).status, 404);
+    EXPECT_EQ(http_request(port(), "GET", "/v1/jobs/nope").status, 404);
+    // A failing job reports its error.
+    auto bad = http_request(port(), "POST", "/v1/jobs", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,9]}})",
+                            "application/json");
+    ASSERT_EQ(bad.status, 202);
+    const std::string bad_id = json::parse(bad.body)["id"];
+    json st;
+    for (int i = 0; i < 400; ++i) {
+        st = json::parse(http_request(port(), "GET", "/v1/jobs/" + bad_id).body);
+        if (st["status"] == "failed") break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    EXPECT_EQ(st["status"], "failed");
+    EXPECT_EQ(st["error"]["code"], "unusable");
+}
+
+TEST_F(Api, EtagAndIfNoneMatch) {
+    const std::string doc = scene_document(32);
+    auto a = http_request(port(), "POST", "/v1/render", doc, "application/json");
+    ASSERT_EQ(a.status, 200);
+    const std::string etag = a.headers["etag"];
+    ASSERT_FALSE(etag.empty());
+    auto b = http_request(port(), "POST", "/v1/render", doc, "application/json", {{"If-None-Match", etag}});
+    EXPECT_EQ(b.status, 304);
+    EXPECT_TRUE(b.body.empty());
+    auto c = http_request(port(), "POST", "/v1/render?yaw=10", doc, "application/json", {{"If-None-Match", etag}});
+    EXPECT_EQ(c.status, 200);
+    EXPECT_NE(c.headers["etag"], etag);
+}
+
+TEST_F(Api, RequestIdIsEchoedOrMade) {
+    auto a = http_request(port(), "GET", "/healthz", "", "", {{"X-Request-Id", "abc-123"}});
+    EXPECT_EQ(a.headers["x-request-id"], "abc-123");
+    auto b = http_request(port(), "GET", "/healthz");
+    EXPECT_EQ(b.headers["x-request-id"].size(), 16u);
+}
+
+TEST_F(Api, MetricsAreExposed) {
+    http_request(port(), "POST", "/v1/render", scene_document(16), "application/json");
+    auto r = http_request(port(), "GET", "/metrics");
+    ASSERT_EQ(r.status, 200);
+    EXPECT_NE(r.body.find("dot3_requests_total{route=\"/v1/render\",status=\"200\"}"), std::string::npos);
+    EXPECT_NE(r.body.find("dot3_request_duration_seconds_bucket{route=\"/v1/render\""), std::string::npos);
+    for (const char *stage : {"decode", "basis", "render", "encode"}) {
+        EXPECT_NE(r.body.find(std::string("dot3_stage_duration_seconds_count{stage=\"") + stage + "\"}"), std::string::npos) << stage;
+    }
+    EXPECT_NE(r.body.find("dot3_queue_depth "), std::string::npos);
+    EXPECT_NE(r.body.find("dot3_in_flight "), std::string::npos);
+}
+
+TEST_F(Api, OpenApiListsExactlyTheRoutes) {
+    auto r = http_request(port(), "GET", "/openapi.json");
+    ASSERT_EQ(r.status, 200);
+    auto doc = json::parse(r.body);
+    EXPECT_EQ(doc["openapi"].get<std::string>().substr(0, 2), "3.");
+    std::set<std::string> documented;
+    for (const auto &[path, item] : doc["paths"].items()) {
+        for (const auto &[method, op] : item.items()) {
+            documented.insert(method + " " + path);
+        }
+    }
+    const std::set<std::string> served = {"post /v1/render",        "post /v1/tangents", "post /v1/lint",   "post /v1/jobs",
+                                          "get /v1/jobs/{id}",      "delete /v1/jobs/{id}", "get /v1/jobs/{id}/result",
+                                          "get /healthz",           "get /readyz",       "get /metrics",    "get /openapi.json"};
+    EXPECT_EQ(documented, served);
+    // And every documented route answers something other than 404 for its method.
+    for (const auto &route : served) {
+        const auto space = route.find(' ');
+        std::string method = route.substr(0, space), path = route.substr(space + 1);
+        std::transform(method.begin(), method.end(), method.begin(), ::toupper);
+        const bool job = path.find("{id}") != std::string::npos;
+        if (job) {
+            continue; // ids are checked in AsyncJobLifecycle
+        }
+        auto res = http_request(port(), method, path, method == "POST" ? scene_document(8) : "", method == "POST" ? "application/json" : "");
+        EXPECT_NE(res.status, 404) << route;
+        EXPECT_NE(res.status, 405) << route;
+    }
+}
+
+struct Hostile {
+    const char *name;
+    std::string body;
+    const char *content_type;
+    int status;
+    const char *code;
+};
+
+std::vector<Hostile> hostile_inputs() {
+    std::vector<Hostile> out;
+    auto quad = [] { return dot3::test::asset_from_mesh(dot3::test::plane(1)); };
+    for (const char *uri : {"/etc/passwd", "../../etc/passwd", "file:///etc/passwd", "http://127.0.0.1:1/x.bin"}) {
+        auto a = quad();
+        a.finish();
+        a.json["buffers"][0]["uri"] = uri;
+        out.push_back({uri, a.json.dump(), "model/gltf+json", 422, "forbidden_uri"});
+    }
+    {
+        auto a = quad();
+        a.finish();
+        a.json["bufferViews"][0]["byteLength"] = a.bin.size() + 4;
+        out.push_back({"view past buffer", as_string(a.glb()), "model/gltf-binary", 422, "unusable"});
+    }
+    {
+        dot3::test::TestMesh m = dot3::test::plane(1);
+        m.indices[1] = 1000;
+        out.push_back({"index out of range", as_string(dot3::test::asset_from_mesh(m).glb()), "model/gltf-binary", 422, "unusable"});
+    }
+    {
+        auto a = quad();
+        a.json["nodes"] = {{{"mesh", 0}, {"children", {1}}}, {{"children", {0}}}};
+        out.push_back({"cyclic nodes", as_string(a.glb()), "model/gltf-binary", 422, "unusable"});
+    }
+    {
+        auto glb = quad().glb();
+        glb.resize(glb.size() - 7);
+        out.push_back({"truncated glb", as_string(glb), "model/gltf-binary", 400, "malformed"});
+    }
+    out.push_back({"deep document", "{\"mesh\":" + std::string(100000, '[') + std::string(100000, ']') + "}", "application/json",
+                   413, "too_large"});
+    out.push_back({"unknown key", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "shiny": true})", "application/json", 400,
+                   "invalid_scene"});
+    out.push_back({"wrong type", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"msaa": "four"}})",
+                   "application/json", 400, "invalid_scene"});
+    out.push_back({"not json", "{{{", "application/json", 400, "malformed"});
+    out.push_back({"text/plain", "hello", "text/plain", 415, "unsupported_format"});
+    {
+        std::vector<std::uint8_t> png = dot3::test::solid_png(4, 4, 1, 2, 3);
+        for (int i = 0; i < 4; ++i) {
+            png[16 + i] = std::uint8_t(100000u >> (24 - 8 * i));
+            png[20 + i] = std::uint8_t(100000u >> (24 - 8 * i));
+        }
+        json doc = {{"mesh", {{"positions", {0, 0, 0, 1, 0, 0, 0, 1, 0}}, {"uvs", {0, 0, 1, 0, 0, 1}}}},
+                    {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(png)}}}};
+        out.push_back({"huge png header", doc.dump(), "application/json", 413, "too_large"});
+    }
+    out.push_back({"normal map without uvs",
+                   json({{"mesh", {{"positions", {0, 0, 0, 1, 0, 0, 0, 1, 0}}}},
+                         {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(dot3::test::solid_png(2, 2, 128, 128, 255))}}}})
+                       .dump(),
+                   "application/json", 422, "unusable"});
+    return out;
+}
+
+TEST_F(Api, HostileInputsGetTheir4xxAndTheServerStaysHealthy) {
+    for (const Hostile &h : hostile_inputs()) {
+        auto r = http_request(port(), "POST", "/v1/render", h.body, h.content_type);
+        EXPECT_EQ(r.status, h.status) << h.name << ": " << r.body.substr(0, 200) << r.error;
+        EXPECT_EQ(error_code(r), h.code) << h.name;
+        EXPECT_EQ(r.headers["content-type"], "application/json") << h.name;
+    }
+    EXPECT_EQ(http_request(port(), "GET", "/readyz").status, 200);
+    expect_png(http_request(port(), "POST", "/v1/render", scene_document(16), "application/json"), 16, 16);
+}
+
+TEST_F(Api, UnknownRoutesAndMethods) {
+    EXPECT_EQ(http_request(port(), "GET", "/v1/render").status, 405);
+    EXPECT_EQ(http_request(port(), "GET", "/v1/nothing").status, 404);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frames=4", scene_document(8), "application/json").status, 400);
+}
+
+TEST_F(Api, SixteenParallelRendersAreAllCorrectAndIdenticalToTheCli) {
+    const std::string doc = scene_document(64);
+    // The CLI's in-process render of the same document.
+    char path[] = "/tmp/dot3-api-XXXXXX";
+    close(mkstemp(path));
+    const std::string json_path = std::string(path) + ".json", png_path = std::string(path) + ".png";
+    std::ofstream(json_path) << doc;
+    ASSERT_EQ(std::system((std::string(DOT3_BIN) + " render " + json_path + " -o " + png_path).c_str()), 0);
+    std::ifstream in(png_path, std::ios::binary);
+    const std::string cli((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<HttpResult> results(16);
+    std::vector<std::thread> threads;
+    for (int i = 0; i < 16; ++i) {
+        threads.emplace_back([&, i] { results[std::size_t(i)] = http_request(port(), "POST", "/v1/render", doc, "application/json"); });
+    }
+    for (auto &t : threads) {
+        t.join();
+    }
+    for (const auto &r : results) {
+        ASSERT_EQ(r.status, 200) << r.body << r.error;
+        EXPECT_EQ(r.body, cli);
+    }
+    std::remove(json_path.c_str());
+    std::remove(png_path.c_str());
+    std::remove(path);
+}
+
+TEST(ApiLimits, QueueOverflowIs429WithRetryAfter) {
+    ServerProcess server({"--queue", "0", "--workers", "1"});
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    const std::string big = scene_document(1024);
+    std::vector<HttpResult> results(6);
+    std::vector<std::thread> threads;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        threads.emplace_back([&, i] { results[i] = http_request(server.port(), "POST", "/v1/render", big, "application/json"); });
+    }
+    for (auto &t : threads) {
+        t.join();
+    }
+    int ok = 0, limited = 0;
+    for (const auto &r : results) {
+        if (r.status == 200) ++ok;
+        if (r.status == 429) {
+            ++limited;
+            EXPECT_EQ(r.headers.at("retry-after"), "1");
+            EXPECT_EQ(error_code(r), "queue_full");
+        }
+    }
+    EXPECT_GE(ok, 1);
+    EXPECT_GE(limited, 1);
+    EXPECT_EQ(ok + limited, 6);
+}
+
+TEST(ApiLimits, BodyAndHeaderLimits) {
+    ServerProcess server({"--body-limit", "100000"});
+    ASSERT_TRUE(server.started()) << server.log();
+    auto r = http_request(server.port(), "POST", "/v1/render", std::string(200000, ' '), "application/json");
+    EXPECT_EQ(r.status, 413);
+    auto h = http_request(server.port(), "GET", "/healthz", "", "", {{"X-Big", std::string(10000, 'a')}});
+    EXPECT_EQ(h.status, 431);
+    EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);
+}
+
+TEST(ApiLimits, SlowClientIsCutOffWhileOthersAreServed) {
+    ServerProcess server({"--request-timeout", "800"});
+    ASSERT_TRUE(server.started()) << server.log();
+    namespace asio = boost::asio;
+    asio::io_context ioc;
+    asio::ip::tcp::socket slow(ioc);
+    slow.connect({asio::ip::make_address("127.0.0.1"), server.port()});
+    asio::write(slow, asio::buffer(std::string("POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{")));
+    const auto t0 = std::chrono::steady_clock::now();
+    // Others are served meanwhile.
+    EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);
+    std::string reply(4096, '\0');
+    boost::system::error_code ec;
+    const std::size_t n = slow.read_some(asio::buffer(reply), ec);
+    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    reply.resize(n);
+    EXPECT_NE(reply.find("408"), std::string::npos) << reply;
+    EXPECT_LT(waited, 5.0);
+    // And the connection is closed after it.
+    std::string rest(16, '\0');
+    slow.read_some(asio::buffer(rest), ec);
+    EXPECT_TRUE(ec == asio::error::eof || ec == asio::error::connection_reset) << ec.message();
+}
+
+TEST(ApiLimits, SigtermDuringRendersCompletesThem) {
+    ServerProcess server({"--queue", "16"});
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    const std::string doc = scene_document(512);
+    std::vector<HttpResult> results(4);
+    std::vector<std::thread> threads;
+    for (std::size_t i = 0; i < results.size(); ++i) {
+        threads.emplace_back([&, i] { results[i] = http_request(server.port(), "POST", "/v1/render", doc, "application/json"); });
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(150));
+    server.signal(SIGTERM);
+    for (auto &t : threads) {
+        t.join();
+    }
+    for (const auto &r : results) {
+        // Accepted before the signal: rendered. Arrived after: a clean 503, never lost.
+        EXPECT_TRUE(r.status == 200 || r.status == 503) << r.status << " " << r.error;
+        EXPECT_TRUE(r.error.empty() || r.status != 0) << r.error;
+    }
+    int ok = 0;
+    for (const auto &r : results) ok += r.status == 200;
+    EXPECT_GE(ok, 1);
+    EXPECT_EQ(server.wait_exit(), 0) << server.log();
+    if (HasFailure()) {
+        std::printf("%s\n", server.log().c_str());
+    }
+}
+
+TEST(ApiAuth, TokenRequiredOnV1WhenSet) {
+    ServerProcess server({}, {"DOT3_TOKEN=s3cret"});
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    const std::string doc = scene_document(16);
+    auto none = http_request(server.port(), "POST", "/v1/render", doc, "application/json");
+    EXPECT_EQ(none.status, 401);
+    EXPECT_EQ(error_code(none), "unauthorized");
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/render", doc, "application/json", {{"Authorization", "Bearer wrong"}}).status, 401);
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/render", doc, "application/json", {{"Authorization", "Bearer s3cret"}}).status, 200);
+    EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);
+    EXPECT_EQ(http_request(server.port(), "GET", "/readyz").status, 200);
+}
+
+TEST(ApiAuth, TokenFileWorksToo) {
+    char path[] = "/tmp/dot3-token-XXXXXX";
+    const int fd = mkstemp(path);
+    write(fd, "from-file\n", 10);
+    close(fd);
+    ServerProcess server({"--token-file", path});
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/lint", scene_document(8), "application/json").status, 401);
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/lint", scene_document(8), "application/json", {{"Authorization", "Bearer from-file"}}).status, 200);
+    std::remove(path);
+}
+
+} // namespace
