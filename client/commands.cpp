@@ -95,7 +95,7 @@ Status render_params(const Args &a, JobInput &job) {
         }
     }
     for (const auto &[flag, value] : a.values) {
-        if (flag == "-o" || flag == "--scene" || flag == "--server") {
+        if (flag == "-o" || flag == "--scene" || flag == "--server" || flag == "--out" || flag == "-j") {
             continue;
         }
         job.params[flag.substr(2)] = value;

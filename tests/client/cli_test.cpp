@@ -1,0 +1,306 @@
+// The dot3 CLI end to end: every command and exit code, in-process and through dot3d.
+
+#include "http_client.hpp"
+
+#include "dot3/image.hpp"
+
+#include "gltf_builder.hpp"
+#include "meshes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/core.hpp>
+#include <boost/beast/http.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <sys/wait.h>
+#include <thread>
+
+namespace {
+
+namespace fs = std::filesystem;
+using nlohmann::json;
+
+struct CliRun {
+    int code = -1;
+    std::string out; // stdout and stderr together
+};
+
+CliRun dot3(const std::string &args) {
+    CliRun r;
+    const std::string command = std::string(DOT3_BIN) + " " + args + " 2>&1";
+    if (FILE *p = popen(command.c_str(), "r")) {
+        char buf[4096];
+        while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
+            r.out.append(buf, n);
+        }
+        const int status = pclose(p);
+        r.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    }
+    return r;
+}
+
+class Cli : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        dir_ = fs::temp_directory_path() / ("dot3-cli-" + std::to_string(::getpid()) + "-" +
+                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        fs::create_directories(dir_);
+    }
+    void TearDown() override { fs::remove_all(dir_); }
+    std::string path(const std::string &name) const { return (dir_ / name).string(); }
+    void write(const std::string &name, const std::vector<std::uint8_t> &bytes) {
+        std::ofstream(path(name), std::ios::binary).write(reinterpret_cast<const char *>(bytes.data()), std::streamsize(bytes.size()));
+    }
+    void write(const std::string &name, const std::string &text) { std::ofstream(path(name)) << text; }
+    std::vector<std::uint8_t> read(const std::string &name) {
+        std::ifstream in(path(name), std::ios::binary);
+        return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    }
+    fs::path dir_;
+};
+
+dot3::test::GltfAsset clean_asset() {
+    auto a = dot3::test::asset_from_mesh(dot3::test::plane(3));
+    const int tex = a.add_texture(dot3::test::solid_png(4, 4, 128, 128, 255));
+    a.json["materials"] = {{{"normalTexture", {{"index", tex}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    return a;
+}
+
+dot3::test::GltfAsset mirrored_asset() {
+    auto a = dot3::test::asset_from_mesh(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+        u = std::fabs(x);
+        v = (1 - y) / 2;
+    }));
+    return a;
+}
+
+TEST_F(Cli, HelpAndUnknownCommands) {
+    EXPECT_EQ(dot3("--help").code, 0);
+    EXPECT_EQ(dot3("").code, 2);
+    EXPECT_EQ(dot3("frobnicate").code, 2);
+    for (const char *c : {"render", "tangents", "lint", "diff", "batch"}) {
+        const CliRun r = dot3(std::string(c) + " --help");
+        EXPECT_EQ(r.code, 0) << c;
+        EXPECT_NE(r.out.find("Example"), std::string::npos) << c;
+    }
+}
+
+TEST_F(Cli, RenderGlbGltfAndSceneDocument) {
+    write("a.glb", clean_asset().glb());
+    CliRun r = dot3("render " + path("a.glb") + " -o " + path("a.png") + " --size 48 --yaw 20 --view normal");
+    ASSERT_EQ(r.code, 0) << r.out;
+    auto image = dot3::decode_image(read("a.png"));
+    ASSERT_TRUE(image);
+    EXPECT_EQ(image->width, 48);
+    // A .gltf with its buffer beside it; default output name.
+    auto g = clean_asset();
+    g.finish();
+    json j = g.json;
+    j["buffers"][0]["uri"] = "my%20buffer.bin";
+    write("b.gltf", j.dump());
+    write("my buffer.bin", g.bin);
+    r = dot3("render " + path("b.gltf") + " --width 30 --height 20");
+    ASSERT_EQ(r.code, 0) << r.out;
+    image = dot3::decode_image(read("b.png"));
+    ASSERT_TRUE(image);
+    EXPECT_EQ(image->height, 20);
+    // A scene document, and --scene with a model.
+    write("s.json", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "uvs": [0,1, 1,1, 0,0]}, "output": {"width": 16, "height": 16}})");
+    EXPECT_EQ(dot3("render " + path("s.json")).code, 0);
+    write("opts.json", R"({"output": {"width": 24, "height": 24}, "lights": [{"direction": [0, 0, -1]}]})");
+    ASSERT_EQ(dot3("render " + path("a.glb") + " --scene " + path("opts.json") + " -o " + path("c.png")).code, 0);
+    EXPECT_EQ(dot3::decode_image(read("c.png"))->width, 24);
+}
+
+TEST_F(Cli, BadInputIsExit2WithOneLine) {
+    write("bad.json", R"({"mesh": {"positions": [0,0,0]}, "nope": 1})");
+    CliRun r = dot3("render " + path("bad.json"));
+    EXPECT_EQ(r.code, 2);
+    EXPECT_NE(r.out.find("$.nope"), std::string::npos) << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 1) << r.out;
+    EXPECT_EQ(dot3("render " + path("missing.glb")).code, 2);
+    EXPECT_EQ(dot3("render " + path("bad.json") + " --msaa 3").code, 2);
+    EXPECT_EQ(dot3("render " + path("bad.json") + " --frames 4").code, 2);
+    EXPECT_EQ(dot3("render").code, 2);
+}
+
+TEST_F(Cli, TangentsWritesAGlb) {
+    write("m.glb", mirrored_asset().glb());
+    ASSERT_EQ(dot3("tangents " + path("m.glb") + " -o " + path("t.glb")).code, 0);
+    auto bytes = read("t.glb");
+    ASSERT_GT(bytes.size(), 12u);
+    EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + 4), "glTF");
+    EXPECT_EQ(dot3("tangents " + path("m.glb") + " -o " + path("t2.glb") + " --basis seed").code, 0);
+    EXPECT_EQ(dot3("tangents " + path("m.glb")).code, 2);
+    EXPECT_EQ(dot3("tangents " + path("m.glb") + " -o x.glb --basis magic").code, 2);
+}
+
+TEST_F(Cli, LintCleanMirroredAndBroken) {
+    write("clean.glb", clean_asset().glb());
+    write("mirrored.glb", mirrored_asset().glb());
+    dot3::test::TestMesh m = dot3::test::plane(1);
+    m.indices[0] = 50;
+    write("broken.glb", dot3::test::asset_from_mesh(m).glb());
+    CliRun clean = dot3("lint " + path("clean.glb") + " --format json --fail-on warning");
+    ASSERT_EQ(clean.code, 0) << clean.out;
+    auto j = json::parse(clean.out);
+    EXPECT_EQ(j["summary"]["warnings"], 0);
+    EXPECT_EQ(j["summary"]["errors"], 0);
+    // Mirrored: a warning; fails only with --fail-on warning.
+    EXPECT_EQ(dot3("lint " + path("mirrored.glb")).code, 0);
+    CliRun mirrored = dot3("lint " + path("mirrored.glb") + " --fail-on warning");
+    EXPECT_EQ(mirrored.code, 1);
+    EXPECT_NE(mirrored.out.find("uv_mirrored"), std::string::npos) << mirrored.out;
+    EXPECT_EQ(dot3("lint " + path("mirrored.glb") + " --fail-on never").code, 0);
+    // Broken: an error.
+    CliRun broken = dot3("lint " + path("broken.glb"));
+    EXPECT_EQ(broken.code, 1);
+    EXPECT_NE(broken.out.find("index_out_of_range"), std::string::npos) << broken.out;
+    EXPECT_EQ(dot3("lint " + path("clean.glb") + " --format yaml").code, 2);
+}
+
+TEST_F(Cli, LintJunitStructure) {
+    write("clean.glb", clean_asset().glb());
+    write("mirrored.glb", mirrored_asset().glb());
+    ASSERT_EQ(dot3("lint " + path("clean.glb") + " " + path("mirrored.glb") + " --format junit --fail-on warning -o " +
+                   path("lint.xml")).code,
+              1);
+    const auto xml = read("lint.xml");
+    const std::string text(xml.begin(), xml.end());
+    EXPECT_EQ(text.rfind("<?xml", 0), 0u);
+    EXPECT_NE(text.find("<testsuites name=\"dot3 lint\" tests=\"24\" failures=\"1\">"), std::string::npos) << text;
+    const auto count = [&](const std::string &s) {
+        std::size_t n = 0;
+        for (std::size_t at = 0; (at = text.find(s, at)) != std::string::npos; at += s.size()) ++n;
+        return n;
+    };
+    EXPECT_EQ(count("<testsuite "), 2u);
+    EXPECT_EQ(count("<testcase "), 24u); // 12 checks for each asset
+    EXPECT_EQ(count("<failure "), 1u);
+    EXPECT_NE(text.find("<failure type=\"uv_mirrored\" message=\"warning: the texture is mirrored"), std::string::npos);
+}
+
+dot3::Image gradient(int shift) {
+    dot3::Image i;
+    i.width = i.height = 16;
+    for (int y = 0; y < 16; ++y) {
+        for (int x = 0; x < 16; ++x) {
+            i.rgba.insert(i.rgba.end(), {std::uint8_t(std::clamp(x * 16 + shift, 0, 255)), std::uint8_t(y * 16), 100, 255});
+        }
+    }
+    return i;
+}
+
+TEST_F(Cli, DiffEqualSlightlyAndVeryDifferent) {
+    write("a.png", *dot3::encode_png(gradient(0)));
+    write("b.png", *dot3::encode_png(gradient(1)));
+    write("c.png", *dot3::encode_png(gradient(90)));
+    CliRun same = dot3("diff " + path("a.png") + " " + path("a.png"));
+    EXPECT_EQ(same.code, 0);
+    EXPECT_NE(same.out.find("rmse 0.0000"), std::string::npos) << same.out;
+    EXPECT_EQ(dot3("diff " + path("a.png") + " " + path("b.png")).code, 0);
+    CliRun far = dot3("diff " + path("a.png") + " " + path("c.png") + " -o " + path("heat.png"));
+    EXPECT_EQ(far.code, 1) << far.out;
+    auto heat = dot3::decode_image(read("heat.png"));
+    ASSERT_TRUE(heat);
+    EXPECT_GT(heat->at(0, 0)[0], 200); // the largest difference is on the left
+    EXPECT_EQ(dot3("diff " + path("a.png") + " " + path("c.png") + " --max-rmse 100").code, 0);
+    dot3::Image small = gradient(0);
+    small.width = 8;
+    small.rgba.resize(8 * 16 * 4);
+    write("small.png", *dot3::encode_png(small));
+    EXPECT_EQ(dot3("diff " + path("a.png") + " " + path("small.png")).code, 1);
+    EXPECT_EQ(dot3("diff " + path("a.png")).code, 2);
+}
+
+TEST_F(Cli, BatchWithOneBrokenAsset) {
+    fs::create_directories(dir_ / "in");
+    write("in/one.glb", clean_asset().glb());
+    write("in/two.glb", mirrored_asset().glb());
+    write("in/broken.json", "{not json");
+    CliRun r = dot3("batch " + path("in") + " --out " + path("out") + " -j 2 --size 32");
+    EXPECT_EQ(r.code, 1) << r.out;
+    EXPECT_NE(r.out.find("rendered 2, failed 1"), std::string::npos) << r.out;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "one.png"));
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "two.png"));
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "broken.png"));
+}
+
+TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
+    dot3::test::ServerProcess server;
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    write("a.glb", clean_asset().glb());
+    const std::string url = "http://127.0.0.1:" + std::to_string(server.port());
+    ASSERT_EQ(dot3("render " + path("a.glb") + " -o " + path("local.png") + " --size 64 --yaw 15").code, 0);
+    CliRun remote = dot3("render " + path("a.glb") + " -o " + path("remote.png") + " --size 64 --yaw 15 --server " + url);
+    ASSERT_EQ(remote.code, 0) << remote.out;
+    EXPECT_EQ(read("local.png"), read("remote.png"));
+    // A glTF with its files goes as multipart.
+    auto g = clean_asset();
+    g.finish();
+    json j = g.json;
+    j["buffers"][0]["uri"] = "b.bin";
+    write("g.gltf", j.dump());
+    write("b.bin", g.bin);
+    ASSERT_EQ(dot3("render " + path("g.gltf") + " -o " + path("g1.png") + " --size 40").code, 0);
+    ASSERT_EQ(dot3("render " + path("g.gltf") + " -o " + path("g2.png") + " --size 40 --server " + url).code, 0);
+    EXPECT_EQ(read("g1.png"), read("g2.png"));
+    ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t1.glb")).code, 0);
+    ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t2.glb") + " --server " + url).code, 0);
+    EXPECT_EQ(read("t1.glb"), read("t2.glb"));
+}
+
+TEST_F(Cli, NetworkFailureIsExit3) {
+    write("a.glb", clean_asset().glb());
+    const unsigned short port = dot3::test::free_port(); // nothing listens there
+    CliRun r = dot3("render " + path("a.glb") + " --server http://127.0.0.1:" + std::to_string(port));
+    EXPECT_EQ(r.code, 3) << r.out;
+    EXPECT_NE(r.out.find("cannot reach dot3d"), std::string::npos) << r.out;
+}
+
+TEST_F(Cli, RetriesWhenTheServerAnswers429First) {
+    // A loopback server that answers 429 (Retry-After: 0) twice, then a PNG.
+    namespace asio = boost::asio;
+    namespace http = boost::beast::http;
+    asio::io_context ioc;
+    asio::ip::tcp::acceptor acceptor(ioc, {asio::ip::make_address("127.0.0.1"), 0});
+    const unsigned short port = acceptor.local_endpoint().port();
+    const auto png = *dot3::encode_png(gradient(5));
+    int requests = 0;
+    std::thread fake([&] {
+        for (int i = 0; i < 3; ++i) {
+            asio::ip::tcp::socket s(ioc);
+            acceptor.accept(s);
+            boost::beast::flat_buffer buffer;
+            http::request<http::string_body> req;
+            http::read(s, buffer, req);
+            ++requests;
+            http::response<http::string_body> res{i < 2 ? http::status::too_many_requests : http::status::ok, 11};
+            if (i < 2) {
+                res.set(http::field::retry_after, "0");
+                res.set(http::field::content_type, "application/json");
+                res.body() = R"({"error":{"code":"queue_full","message":"busy"}})";
+            } else {
+                res.set(http::field::content_type, "image/png");
+                res.body() = std::string(png.begin(), png.end());
+            }
+            res.prepare_payload();
+            http::write(s, res);
+        }
+    });
+    write("a.glb", clean_asset().glb());
+    CliRun r = dot3("render " + path("a.glb") + " -o " + path("r.png") + " --server http://127.0.0.1:" + std::to_string(port));
+    fake.join();
+    EXPECT_EQ(r.code, 0) << r.out;
+    EXPECT_EQ(requests, 3);
+    EXPECT_EQ(read("r.png"), png);
+}
+
+} // namespace

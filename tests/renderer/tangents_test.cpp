@@ -1,0 +1,121 @@
+// dot3 tangents: TANGENT added, everything else unchanged, and the Khronos glTF-Validator
+// (npm gltf-validator) finds no error in the result.
+
+#include "dot3/scene.hpp"
+#include "dot3/tangents.hpp"
+
+#include "gltf_builder.hpp"
+#include "meshes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <unistd.h>
+
+namespace {
+
+using nlohmann::json;
+
+json validate(const std::vector<std::uint8_t> &glb) {
+    char path[] = "/tmp/dot3-validate-XXXXXX";
+    const int fd = mkstemp(path);
+    (void)!write(fd, glb.data(), glb.size());
+    close(fd);
+    const std::string command = std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/validate_gltf.js " + path;
+    std::string out;
+    if (FILE *p = popen(command.c_str(), "r")) {
+        char buf[4096];
+        while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
+            out.append(buf, n);
+        }
+        pclose(p);
+    }
+    std::remove(path);
+    return json::parse(out, nullptr, false);
+}
+
+dot3::test::GltfAsset mirrored_asset() {
+    // A mirror seam with shared vertices (needs splitting), a normal texture and a material.
+    auto a = dot3::test::asset_from_mesh(dot3::test::plane(4, [](float x, float y, float &u, float &v) {
+        u = std::fabs(x);
+        v = (1 - y) / 2;
+    }));
+    const int tex = a.add_texture(dot3::test::solid_png(4, 4, 128, 128, 255));
+    a.json["materials"] = {{{"normalTexture", {{"index", tex}}}, {"name", "keep me"}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.json["meshes"][0]["name"] = "seam";
+    return a;
+}
+
+TEST(Tangents, AddsTangentsAndPassesTheValidator) {
+    for (dot3::BasisMethod method : {dot3::BasisMethod::mikktspace, dot3::BasisMethod::seed}) {
+        auto input = mirrored_asset();
+        auto r = dot3::add_tangents(input.glb(), {}, method);
+        ASSERT_TRUE(r) << r.error().message;
+        const json report = validate(*r);
+        ASSERT_FALSE(report.is_discarded()) << "validator did not run";
+        EXPECT_EQ(report["numErrors"], 0) << report.dump(2);
+        // Loads back with tangents and everything else in place.
+        auto scene = dot3::load_gltf(*r);
+        ASSERT_TRUE(scene) << scene.error().message;
+        ASSERT_EQ(scene->primitives.size(), 1u);
+        const auto &p = scene->primitives[0];
+        ASSERT_EQ(p.tangents.size(), p.vertex_count() * 4);
+        EXPECT_EQ(p.vertex_count(), 25u + 5u); // the 5 seam vertices are split
+        EXPECT_EQ(p.name, "seam");
+        ASSERT_EQ(scene->materials.size(), 1u);
+        EXPECT_EQ(scene->materials[0].normal_texture.texture, 0);
+        EXPECT_EQ(scene->textures[0].image.width, 4);
+        for (std::size_t t = 0; t < p.indices.size() / 3; ++t) {
+            float cx = 0;
+            for (int c = 0; c < 3; ++c) {
+                cx += p.positions[p.indices[t * 3 + std::size_t(c)] * 3];
+            }
+            for (int c = 0; c < 3; ++c) {
+                EXPECT_EQ(p.tangents[p.indices[t * 3 + std::size_t(c)] * 4 + 3], cx > 0 ? 1.0f : -1.0f);
+            }
+        }
+    }
+}
+
+TEST(Tangents, UnsplitMeshKeepsItsVerticesAndGltfWithFiles) {
+    auto a = dot3::test::asset_from_mesh(dot3::test::sphere(12, 6));
+    a.finish();
+    json j = a.json;
+    j["buffers"][0]["uri"] = "sphere.bin";
+    const std::string text = j.dump();
+    dot3::FileMap files{{"sphere.bin", a.bin}};
+    auto r = dot3::add_tangents(std::vector<std::uint8_t>(text.begin(), text.end()), files);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(validate(*r)["numErrors"], 0);
+    auto scene = dot3::load_gltf(*r);
+    ASSERT_TRUE(scene) << scene.error().message;
+    EXPECT_FALSE(scene->primitives[0].tangents.empty());
+}
+
+TEST(Tangents, NoNormalsGetsFlatNormalsWithItsTangents) {
+    dot3::test::TestMesh m = dot3::test::plane(2);
+    m.normals.clear();
+    auto r = dot3::add_tangents(dot3::test::asset_from_mesh(m).glb());
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_EQ(validate(*r)["numErrors"], 0);
+    auto scene = dot3::load_gltf(*r);
+    ASSERT_TRUE(scene);
+    EXPECT_FALSE(scene->primitives[0].normals.empty());
+    EXPECT_FALSE(scene->primitives[0].tangents.empty());
+}
+
+TEST(Tangents, HostileInputIsRefused) {
+    auto a = dot3::test::asset_from_mesh(dot3::test::plane(1));
+    a.finish();
+    a.json["buffers"][0]["uri"] = "../secret.bin";
+    const std::string text = a.json.dump();
+    auto r = dot3::add_tangents(std::vector<std::uint8_t>(text.begin(), text.end()));
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, dot3::ErrorCode::forbidden_uri);
+}
+
+} // namespace
