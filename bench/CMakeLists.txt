@@ -12,3 +12,7 @@ target_link_libraries(basis_bench PRIVATE dot3 dot3_bench_support benchmark::ben
 
 add_executable(basis_reference_ratio basis_reference_ratio.cpp)
 target_link_libraries(basis_reference_ratio PRIVATE dot3 dot3_bench_support)
+
+add_executable(render_bench render_bench.cpp)
+target_include_directories(render_bench PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+target_link_libraries(render_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark)

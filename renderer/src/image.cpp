@@ -1,5 +1,7 @@
 #include "dot3/image.hpp"
 
+#include "png_settings.hpp"
+
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
@@ -54,6 +56,12 @@ Status check_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
 } // namespace
 
 Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
+    // Measured (README, "Speed"): zlib level 1 with the SUB filter encodes about 5x faster than
+    // the defaults at nearly the same size.
+    return detail::encode_png_with(image, 1, 0x10 /* PNG_FILTER_SUB */);
+}
+
+Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, int level, int filter) {
     if (image.width <= 0 || image.height <= 0 ||
         image.rgba.size() != std::size_t(image.width) * image.height * 4) {
         return Error{ErrorCode::invalid_argument, "encode_png: image size and pixel data disagree"};
@@ -66,10 +74,12 @@ Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
         return Error{ErrorCode::internal, "OpenImageIO has no PNG writer"};
     }
     OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-    // Measured (README, "PNG encoding"): zlib level 1 with the SUB filter encodes about 5x faster
-    // than the defaults at nearly the same size.
-    spec.attribute("png:compressionLevel", 1);
-    spec.attribute("png:filter", 0x10 /* PNG_FILTER_SUB */);
+    if (level >= 0) {
+        spec.attribute("png:compressionLevel", level);
+    }
+    if (filter != 0) {
+        spec.attribute("png:filter", filter);
+    }
     if (!writer->open("out.png", spec) ||
         !writer->write_image(OIIO::TypeDesc::UINT8, image.rgba.data()) || !writer->close()) {
         return Error{ErrorCode::internal, "PNG encoding failed: " + writer->geterror()};

@@ -1,0 +1,11 @@
+#pragma once
+// Private: PNG encoding with explicit zlib settings, for the benchmark that chose encode_png's.
+
+#include "dot3/image.hpp"
+
+namespace dot3::detail {
+
+/// level: zlib 0..9 (-1: OpenImageIO's default); filter: PNG filter mask (0: library default).
+Result<std::vector<std::uint8_t>> encode_png_with(const Image &image, int level, int filter);
+
+} // namespace dot3::detail
