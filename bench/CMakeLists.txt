@@ -16,3 +16,6 @@ target_link_libraries(basis_reference_ratio PRIVATE dot3 dot3_bench_support)
 add_executable(render_bench render_bench.cpp)
 target_include_directories(render_bench PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
 target_link_libraries(render_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark)
+
+add_executable(http_load http_load.cpp ${PROJECT_SOURCE_DIR}/tests/support/gltf_builder.cpp)
+target_link_libraries(http_load PRIVATE dot3 dot3_bench_support Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
