@@ -16,6 +16,7 @@ DOT3_RUNTIME_PACKAGES=(
 )
 DOT3_TEST_PACKAGES=(
   curl python3 nodejs npm clang libclang-rt-14-dev
+  assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
 )
 
 # dot3_install PACKAGE...: installs the packages that are not installed yet. Runs apt-get update

@@ -1,0 +1,209 @@
+// Real-world glTF files that dot3 did not write: the Khronos samples and broken cases that
+// Debian's assimp-testmodels package ships (scripts/test installs it).
+
+#include "dot3/basis.hpp"
+#include "dot3/render.hpp"
+#include "dot3/scene.hpp"
+#include "dot3/tangents.hpp"
+
+#include "meshes.hpp"
+#include "oracle.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kRoot = "/usr/share/assimp/models/glTF2";
+
+std::vector<std::uint8_t> read(const fs::path &p) {
+    std::ifstream in(p, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+// A glTF with the files it names from its folder, as the CLI gathers them.
+dot3::Result<dot3::Scene> load(const fs::path &p) {
+    const auto bytes = read(p);
+    dot3::FileMap files;
+    for (const auto &entry : fs::directory_iterator(p.parent_path())) {
+        if (entry.is_regular_file() && entry.path() != p) {
+            files.emplace(entry.path().filename().string(), read(entry.path()));
+        }
+    }
+    return dot3::load_gltf(bytes, files);
+}
+
+class RealAssets : public ::testing::Test {
+  protected:
+    void SetUp() override {
+        ASSERT_TRUE(fs::exists(kRoot)) << kRoot << " is missing: scripts/test installs assimp-testmodels";
+    }
+};
+
+TEST_F(RealAssets, SamplesLoad) {
+    const char *samples[] = {"BoxTextured-glTF/BoxTextured.gltf",
+                             "BoxTextured-glTF-Binary/BoxTextured.glb",
+                             "BoxTextured-glTF-Embedded/BoxTextured.gltf",
+                             "2CylinderEngine-glTF-Binary/2CylinderEngine.glb",
+                             "BoxTexcoords-glTF/boxTexcoords.gltf",
+                             "textureTransform/TextureTransformTest.gltf",
+                             "cameras/Cameras.gltf",
+                             "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf",
+                             "simple_skin/simple_skin.gltf"};
+    for (const char *s : samples) {
+        auto r = load(kRoot / s);
+        ASSERT_TRUE(r) << s << ": " << r.error().message;
+        EXPECT_FALSE(r->primitives.empty()) << s;
+    }
+    auto engine = load(kRoot / "2CylinderEngine-glTF-Binary/2CylinderEngine.glb");
+    std::size_t triangles = 0;
+    for (const auto &p : engine->primitives) {
+        triangles += p.indices.size() / 3;
+    }
+    EXPECT_GT(triangles, 100000u);
+    auto cameras = load(kRoot / "cameras/Cameras.gltf");
+    EXPECT_TRUE(cameras->camera.has_value());
+}
+
+TEST_F(RealAssets, PrimitiveModesFromTheAssetGenerator) {
+    int loaded = 0;
+    for (const auto &entry : fs::directory_iterator(kRoot / "glTF-Asset-Generator/Mesh_PrimitiveMode")) {
+        if (entry.path().extension() != ".gltf") {
+            continue;
+        }
+        auto r = load(entry.path());
+        ASSERT_TRUE(r) << entry.path() << ": " << r.error().message;
+        ++loaded;
+        // Points and lines are skipped with a note; triangles, strips and fans become triangles.
+        for (const auto &p : r->primitives) {
+            EXPECT_EQ(p.indices.size() % 3, 0u);
+        }
+        if (r->primitives.empty()) {
+            EXPECT_FALSE(r->notes.empty()) << entry.path();
+        }
+    }
+    EXPECT_GE(loaded, 10);
+}
+
+TEST_F(RealAssets, BrokenSamplesGetTypedErrors) {
+    struct Case {
+        const char *path;
+        dot3::ErrorCode code;
+        const char *mention;
+    };
+    const Case cases[] = {
+        {"IndexOutOfRange/IndexOutOfRange.gltf", dot3::ErrorCode::unusable, "index_out_of_range"},
+        {"IndexOutOfRange/AllIndicesOutOfRange.gltf", dot3::ErrorCode::unusable, "index_out_of_range"},
+        {"RecursiveNodes/RecursiveNodes.gltf", dot3::ErrorCode::unusable, "reached twice"},
+        {"BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", dot3::ErrorCode::unusable, "nonfinite"},
+        {"draco/2CylinderEngine.gltf", dot3::ErrorCode::unusable, "KHR_draco_mesh_compression"},
+    };
+    for (const Case &c : cases) {
+        auto r = load(kRoot / c.path);
+        ASSERT_FALSE(r) << c.path;
+        EXPECT_EQ(r.error().code, c.code) << c.path << ": " << r.error().message;
+        EXPECT_NE(r.error().message.find(c.mention), std::string::npos) << c.path << ": " << r.error().message;
+    }
+    // The .bin the glTF names is not beside it.
+    const auto bytes = read(kRoot / "MissingBin/BoxTextured.gltf");
+    auto missing = dot3::load_gltf(bytes, {});
+    ASSERT_FALSE(missing);
+    EXPECT_EQ(missing.error().code, dot3::ErrorCode::missing_file);
+    // Schema failures and wrong types are refused, never crash.
+    for (const char *p : {"SchemaFailures/sceneWrongType.gltf", "wrongTypes/badArray.gltf", "wrongTypes/badNumber.gltf",
+                          "TestNoRootNode/NoScene.gltf"}) {
+        auto r = load(kRoot / p);
+        if (!r) {
+            EXPECT_NE(r.error().code, dot3::ErrorCode::internal) << p;
+        }
+    }
+}
+
+TEST_F(RealAssets, MikktspaceAgreesWithTheReferenceOnRealMeshes) {
+    for (const char *s : {"BoxTextured-glTF-Binary/BoxTextured.glb", "ClearCoat-glTF/ClearCoatTest.gltf"}) {
+        auto scene = load(kRoot / s);
+        ASSERT_TRUE(scene) << s << ": " << scene.error().message;
+        std::vector<double> angles;
+        std::size_t sign_mismatches = 0;
+        for (const auto &p : scene->primitives) {
+            if (p.uvs.empty() || p.normals.empty()) {
+                continue;
+            }
+            dot3::test::TestMesh m;
+            m.positions = p.positions;
+            m.normals = p.normals;
+            m.uvs = p.uvs[0];
+            m.indices = p.indices;
+            for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+                float *n = &m.normals[v * 3];
+                const float l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+                for (int k = 0; k < 3; ++k) n[k] /= l; // the reference takes normals as given: give unit ones
+            }
+            std::string error;
+            const auto ref = dot3::test::reference_mikktspace(m, error);
+            ASSERT_TRUE(error.empty()) << error;
+            auto b = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, {});
+            ASSERT_TRUE(b);
+            for (std::size_t k = 0; k < m.indices.size(); ++k) {
+                const std::uint32_t v = b->indices[k];
+                if (b->fallback[v]) {
+                    continue;
+                }
+                const float *a = &b->tangents[v * 4], *r = &ref[k * 4];
+                sign_mismatches += a[3] != r[3];
+                const double cx = double(a[1]) * r[2] - double(a[2]) * r[1], cy = double(a[2]) * r[0] - double(a[0]) * r[2],
+                             cz = double(a[0]) * r[1] - double(a[1]) * r[0];
+                const double d = double(a[0]) * r[0] + double(a[1]) * r[1] + double(a[2]) * r[2];
+                angles.push_back(std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), d) * 180 / M_PI);
+            }
+        }
+        ASSERT_FALSE(angles.empty()) << s;
+        std::sort(angles.begin(), angles.end());
+        const double p99 = angles[std::size_t(double(angles.size()) * 0.99)];
+        std::printf("%-50s corners %7zu p99 %.5f max %.5f deg\n", s, angles.size(), p99, angles.back());
+        EXPECT_EQ(sign_mismatches, 0u) << s;
+        EXPECT_LE(p99, 0.1) << s;
+        EXPECT_LE(angles.back(), 1.0) << s;
+    }
+}
+
+TEST_F(RealAssets, RenderAndTangentsOnRealAssets) {
+    auto context = dot3::RenderContext::create();
+    ASSERT_TRUE(context) << context.error().message;
+    for (const char *s : {"BoxTextured-glTF-Binary/BoxTextured.glb", "2CylinderEngine-glTF-Binary/2CylinderEngine.glb"}) {
+        auto scene = load(kRoot / s);
+        ASSERT_TRUE(scene);
+        dot3::RenderOptions o;
+        o.width = o.height = 128;
+        o.camera.yaw = 30;
+        o.camera.pitch = 20;
+        o.camera_given = true;
+        auto image = dot3::render(**context, *scene, o);
+        ASSERT_TRUE(image) << s << ": " << image.error().message;
+        // The framed model covers a good part of the frame, and not all of it.
+        std::size_t covered = 0;
+        for (std::size_t i = 3; i < image->rgba.size(); i += 4) {
+            covered += image->rgba[i] > 0;
+        }
+        const double share = double(covered) / (128.0 * 128.0);
+        EXPECT_GT(share, 0.15) << s;
+        EXPECT_LT(share, 0.95) << s;
+        auto glb = dot3::add_tangents(read(kRoot / s));
+        ASSERT_TRUE(glb) << s << ": " << glb.error().message;
+        auto again = dot3::load_gltf(*glb);
+        ASSERT_TRUE(again) << again.error().message;
+        for (const auto &p : again->primitives) {
+            if (!p.uvs.empty()) {
+                EXPECT_EQ(p.tangents.size(), p.vertex_count() * 4) << s;
+            }
+        }
+    }
+}
+
+} // namespace
