@@ -37,3 +37,9 @@ dot3_test(real_assets_test renderer/real_assets_test.cpp)
 add_test(NAME AssetCi.ExampleRepositoryEndToEnd
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/client/asset_ci_test.sh $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(AssetCi.ExampleRepositoryEndToEnd PROPERTIES TIMEOUT 300)
+
+# The README's curl examples, run against a real dot3d.
+add_test(NAME Readme.CurlExamplesAnswer2xx
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/readme_examples_test.sh $<TARGET_FILE:dot3d>
+                 $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
+set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300)
