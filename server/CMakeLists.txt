@@ -8,6 +8,7 @@ add_library(dot3d_lib STATIC
   openapi.cpp
   http_server.cpp
   render_pool.cpp
+  scene_cache.cpp
   service.cpp
 )
 target_include_directories(dot3d_lib PUBLIC .)

@@ -98,6 +98,9 @@ const std::vector<Option> &options() {
          integer(&Config::job_keep_seconds, 1, 86400 * 7, "job-keep")},
         {"max-jobs", "DOT3_MAX_JOBS", "N", "async jobs held at most; oldest finished dropped first (default 1000)",
          integer(&Config::max_jobs, 1, 1000000, "max-jobs")},
+        {"scene-cache-mb", "DOT3_SCENE_CACHE_MB", "MB",
+         "memory for loaded scenes and their bases kept between requests for one asset; 0 disables (default 256)",
+         integer(&Config::scene_cache_mb, 0, 1 << 20, "scene-cache-mb")},
         {"token-file", "DOT3_TOKEN_FILE", "FILE",
          "file holding a bearer token that /v1/* requires (DOT3_TOKEN gives the token directly)",
          [](Config &c, const std::string &v) -> Status {

@@ -25,6 +25,7 @@ struct Config {
     int max_connections = 256;
     int job_keep_seconds = 600; ///< finished async jobs are kept this long
     int max_jobs = 1000;        ///< async jobs held at most (oldest finished dropped first)
+    int scene_cache_mb = 256;   ///< loaded scenes and geometry kept between requests (0: none)
     std::string token_file;  ///< bearer token file for /v1/* (DOT3_TOKEN gives the token itself)
     std::string token;       ///< the token, loaded from token_file or DOT3_TOKEN
 };

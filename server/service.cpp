@@ -48,9 +48,9 @@ std::string make_request_id() {
     return id;
 }
 
-// FNV-1a over everything that decides a response: route, body, parameters, parts.
+// A hash of everything that decides a response: route, body, parts, parameters.
 std::string etag_of(std::string_view route, const JobInput &job) {
-    std::uint64_t h = 1469598103934665603ull;
+    std::uint64_t h = job_hash(job);
     const auto mix = [&](std::string_view s) {
         for (unsigned char c : s) {
             h = (h ^ c) * 1099511628211ull;
@@ -58,16 +58,9 @@ std::string etag_of(std::string_view route, const JobInput &job) {
         h = (h ^ 0xff) * 1099511628211ull; // separator
     };
     mix(route);
-    mix(std::string_view(reinterpret_cast<const char *>(job.body.data()), job.body.size()));
-    mix(std::to_string(int(job.kind)));
     for (const auto &[k, v] : job.params) {
         mix(k);
         mix(v);
-    }
-    mix(job.scene ? *job.scene : std::string("\x01none"));
-    for (const auto &[name, data] : job.files) {
-        mix(name);
-        mix(std::string_view(reinterpret_cast<const char *>(data.data()), data.size()));
     }
     char out[24];
     std::snprintf(out, sizeof out, "\"%016llx\"", static_cast<unsigned long long>(h));
@@ -113,7 +106,8 @@ std::string route_label(std::string_view path) {
 
 Service::Service(const Config &config)
     : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
-      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs)) {}
+      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs)),
+      scenes_(32, std::size_t(config.scene_cache_mb) << 20) {}
 
 Response Service::readyz(const Request &request) {
     if (shutting_down()) {
@@ -357,22 +351,32 @@ Response Service::run(Work work, const JobInput &job, RenderContext &context, un
         res.set(http::field::content_type, "model/gltf-binary");
         res.body().assign(glb->begin(), glb->end());
     } else {
-        auto doc = load_job(job);
+        auto entry = scenes_.scene(job);
         metrics_.stage("decode", seconds(t0));
         if (work == Work::lint) {
-            const LintReport report = doc ? lint_scene(doc->scene) : lint_load_error(doc.error());
-            if (!doc && doc.error().code != ErrorCode::unusable) {
-                return error_response(doc.error(), version, keep_alive);
+            const LintReport report = entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
+            if (!entry && entry.error().code != ErrorCode::unusable) {
+                return error_response(entry.error(), version, keep_alive);
             }
             res.set(http::field::content_type, "application/json");
             res.body() = lint_json(report) + "\n";
         } else {
-            if (!doc) {
-                return error_response(doc.error(), version, keep_alive);
+            if (!entry) {
+                return error_response(entry.error(), version, keep_alive);
+            }
+            const SceneDocument &doc = (*entry)->document;
+            RenderOptions options = doc.options;
+            if (auto s = apply_overrides(options, job.params); !s) {
+                return error_response(s.error(), version, keep_alive);
+            }
+            t0 = Clock::now();
+            auto geometry = scenes_.geometry(**entry, options.basis, options.anisotropic);
+            metrics_.stage("basis", seconds(t0));
+            if (!geometry) {
+                return error_response(geometry.error(), version, keep_alive);
             }
             RenderStats stats;
-            auto image = render(context, doc->scene, doc->options, &stats);
-            metrics_.stage("basis", stats.prepare_ms / 1000);
+            auto image = render(context, doc.scene, options, &stats, geometry->get());
             metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
             if (!image) {
                 return error_response(image.error(), version, keep_alive);

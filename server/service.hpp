@@ -7,6 +7,7 @@
 #include "job_store.hpp"
 #include "metrics.hpp"
 #include "render_pool.hpp"
+#include "scene_cache.hpp"
 
 #include "dot3/render.hpp"
 
@@ -47,6 +48,7 @@ class Service {
     RenderPool pool_;
     Metrics metrics_;
     JobStore jobs_;
+    SceneCache scenes_;
     std::atomic<bool> shutting_down_{false};
 };
 

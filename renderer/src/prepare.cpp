@@ -78,11 +78,30 @@ std::uint8_t lint_class(const TriangleFacts &f) {
     return 0;
 }
 
-Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, RenderStats *stats) {
-    if (o.width < 1 || o.width > 4096 || o.height < 1 || o.height > 4096) {
-        return Error{ErrorCode::invalid_argument, "width and height must be 1..4096"};
+} // namespace dot3::detail
+
+namespace dot3 {
+
+std::size_t PreparedGeometry::bytes() const {
+    std::size_t n = sizeof(*this);
+    for (const auto &p : primitives) {
+        n += p.vertices.size() * 4 + p.indices.size() * 4 + p.lint.size();
     }
-    PreparedScene out;
+    return n;
+}
+
+std::size_t geometry_bytes(const PreparedGeometry &geometry) { return geometry.bytes(); }
+
+Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis_choice,
+                                                                 bool anisotropic, RenderStats *stats) {
+    using namespace detail;
+    RenderOptions o;
+    o.basis = basis_choice;
+    o.anisotropic = anisotropic;
+    auto geometry = std::make_shared<PreparedGeometry>();
+    PreparedGeometry &out = *geometry;
+    RenderStats local;
+    RenderStats *st = &local;
     static const Material kDefaultMaterial;
     Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
     Vec3f hi{-lo[0], -lo[1], -lo[2]};
@@ -124,8 +143,8 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         Basis basis;
         const bool provided = !p.tangents.empty() && !p.normals.empty() &&
                               (o.basis == BasisChoice::automatic || o.basis == BasisChoice::provided);
-        if (o.basis == BasisChoice::provided && p.tangents.empty() && stats) {
-            stats->notes.push_back(where + ": basis 'provided' but no TANGENT: mikktspace used");
+        if (o.basis == BasisChoice::provided && p.tangents.empty()) {
+            st->notes.push_back(where + ": basis 'provided' but no TANGENT: mikktspace used");
         }
         if (has_normal_uvs && !provided) {
             BasisOptions bo;
@@ -203,10 +222,8 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
                 basis.fallback_vertices = 0; // no normal map: the frame is never used for shading
             }
         }
-        if (stats) {
-            stats->fallback_vertices += basis.fallback_vertices;
-            stats->triangles += basis.indices.size() / 3;
-        }
+        st->fallback_vertices += basis.fallback_vertices;
+        st->triangles += basis.indices.size() / 3;
         const std::size_t total = basis.source_vertex.size();
         const bool has_material_uvs = material_set >= 0 && std::size_t(material_set) < p.uvs.size();
         const TextureRef &mref = m.base_color_texture.texture >= 0 ? m.base_color_texture : m.gloss_texture;
@@ -256,7 +273,6 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         return Error{ErrorCode::unusable, "the scene has no triangles to draw"};
     }
 
-    // Camera: the model framed to fit its bounding sphere, or the exact camera given.
     // The bounding box's centre, and the sphere about it that holds every vertex (tighter than
     // the box's half diagonal, so a sphere fills the frame).
     const Vec3f centre{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
@@ -267,8 +283,45 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
             radius2 = std::max(radius2, dotf(d, d));
         }
     }
+    out.centre = centre;
     // A margin of 8% so silhouettes do not touch the edges.
-    const float radius = std::max(std::sqrt(radius2), 1e-6f) * 1.08f;
+    out.radius = std::max(std::sqrt(radius2), 1e-6f) * 1.08f;
+    out.triangles = st->triangles;
+    out.fallback_vertices = st->fallback_vertices;
+    out.notes = st->notes;
+    if (stats) {
+        stats->triangles += out.triangles;
+        stats->fallback_vertices += out.fallback_vertices;
+        stats->notes.insert(stats->notes.end(), out.notes.begin(), out.notes.end());
+    }
+    return std::shared_ptr<const PreparedGeometry>(std::move(geometry));
+}
+
+} // namespace dot3
+
+namespace dot3::detail {
+
+Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, RenderStats *stats,
+                              const PreparedGeometry *geometry) {
+    if (o.width < 1 || o.width > 4096 || o.height < 1 || o.height > 4096) {
+        return Error{ErrorCode::invalid_argument, "width and height must be 1..4096"};
+    }
+    PreparedScene out;
+    if (geometry == nullptr) {
+        auto g = prepare_geometry(scene, o.basis, o.anisotropic, stats);
+        if (!g) {
+            return g.error();
+        }
+        out.owned = std::move(g.value());
+        geometry = out.owned.get();
+    } else if (stats) {
+        stats->triangles += geometry->triangles;
+        stats->fallback_vertices += geometry->fallback_vertices;
+    }
+    out.geometry = geometry;
+    const Vec3f centre = geometry->centre;
+    const float radius = geometry->radius;
+    // Camera: the model framed to fit its bounding sphere, or the exact camera given.
     const Camera cam = o.camera_given || !scene.camera ? o.camera : *scene.camera;
     const float aspect = float(o.width) / float(o.height);
     const float fovy = std::clamp(cam.yfov_degrees, 1.0f, 179.0f) * kPi / 180;

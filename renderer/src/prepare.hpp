@@ -4,6 +4,7 @@
 #include "dot3/render.hpp"
 
 #include <array>
+#include <memory>
 #include <vector>
 
 namespace dot3::detail {
@@ -22,8 +23,25 @@ struct PreparedPrimitive {
     bool has_uvs = false;
 };
 
+} // namespace dot3::detail
+
+namespace dot3 {
+/// Bases, vertex arrays and bounds of a scene for one basis choice (see render.hpp).
+struct PreparedGeometry {
+    std::vector<detail::PreparedPrimitive> primitives;
+    Vec3f centre{};
+    float radius = 1;       ///< bounding sphere about centre, with the framing margin
+    std::size_t triangles = 0, fallback_vertices = 0;
+    std::vector<std::string> notes;
+    std::size_t bytes() const;
+};
+} // namespace dot3
+
+namespace dot3::detail {
+
 struct PreparedScene {
-    std::vector<PreparedPrimitive> primitives;
+    std::shared_ptr<const PreparedGeometry> owned;  ///< set when prepare() computed it
+    const PreparedGeometry *geometry = nullptr;
     Mat4 view_projection{};
     Vec3f eye{};
     std::vector<Light> lights;            ///< world space, at most 8
@@ -31,8 +49,9 @@ struct PreparedScene {
     bool anisotropic = false;
 };
 
-/// Builds everything the GPU needs. Errors as render().
-Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &options, RenderStats *stats);
+/// Builds everything the GPU needs, reusing `geometry` when given. Errors as render().
+Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &options, RenderStats *stats,
+                              const PreparedGeometry *geometry);
 
 /// Lint finding shown for a triangle by the lint view: 0 none, 1 degenerate, 2 mirrored,
 /// 3 stretched, 4 skewed.

@@ -352,6 +352,17 @@ Result<SceneDocument> parse_scene_document_for_model(std::string_view text, std:
 }
 
 Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits) {
+    auto doc = load_job_scene(input, limits);
+    if (!doc) {
+        return doc;
+    }
+    if (auto s = apply_overrides(doc->options, input.params); !s) {
+        return s.error();
+    }
+    return doc;
+}
+
+Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &limits) {
     Result<SceneDocument> doc = Error{ErrorCode::internal, ""};
     if (input.kind == JobInput::Kind::scene_document) {
         if (input.scene) {
@@ -363,12 +374,6 @@ Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits) 
         doc = parse_scene_document_for_model(*input.scene, input.body, input.files, limits);
     } else {
         doc = parse_scene_document_for_model("{}", input.body, input.files, limits);
-    }
-    if (!doc) {
-        return doc;
-    }
-    if (auto s = apply_overrides(doc->options, input.params); !s) {
-        return s.error();
     }
     return doc;
 }

@@ -437,6 +437,27 @@ TEST(ApiLimits, SigtermDuringRendersCompletesThem) {
     }
 }
 
+TEST(ApiCache, CachedScenesGiveTheSameBytesAsUncached) {
+    ServerProcess cached, uncached({"--scene-cache-mb", "0"});
+    ASSERT_TRUE(cached.started() && cached.wait_ready() && uncached.started() && uncached.wait_ready());
+    const std::string glb = as_string(textured_asset().glb());
+    std::vector<std::string> first;
+    for (const char *q : {"/v1/render?size=64&yaw=0", "/v1/render?size=64&yaw=40", "/v1/render?size=48&basis=seed",
+                          "/v1/render?size=64&yaw=0", "/v1/render?size=64&view=tangent"}) {
+        auto a = http_request(cached.port(), "POST", q, glb, "model/gltf-binary");
+        auto b = http_request(uncached.port(), "POST", q, glb, "model/gltf-binary");
+        ASSERT_EQ(a.status, 200) << a.body;
+        ASSERT_EQ(b.status, 200) << b.body;
+        EXPECT_EQ(a.body, b.body) << q;
+        first.push_back(a.body);
+    }
+    EXPECT_EQ(first[0], first[3]);
+    EXPECT_NE(first[0], first[1]);
+    // Lint through the cache too.
+    auto l = http_request(cached.port(), "POST", "/v1/lint", glb, "model/gltf-binary");
+    EXPECT_EQ(l.status, 200);
+}
+
 TEST(ApiAuth, TokenRequiredOnV1WhenSet) {
     ServerProcess server({}, {"DOT3_TOKEN=s3cret"});
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();

@@ -7,6 +7,7 @@
 #include "dot3/scene.hpp"
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -64,6 +65,10 @@ struct JobInput {
 /// Loads a job: the scene and the options with the overrides applied.
 Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits = {});
 
+/// The same without applying input.params: what stays equal between requests for one asset
+/// (a server caches it and applies each request's overrides to a copy of the options).
+Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &limits = {});
+
 /// Default options for a bare model (GLB or glTF without a document).
 RenderOptions default_options();
 
@@ -92,10 +97,21 @@ struct RenderStats {
     std::vector<std::string> notes;    ///< e.g. "basis provided requested but no TANGENT: mikktspace used"
 };
 
-/// Renders a scene with the context (on the context's thread). Errors: unusable (a normal map
-/// without UVs: "uv_missing"), invalid_argument (options out of range), gl_failed.
+/// Bases, vertex arrays and bounds of a scene for one basis choice: the expensive CPU half of a
+/// render, which depends on nothing else, so renders of the same scene with other cameras,
+/// lights, sizes or views can share it. Refers to the scene's materials: keep the scene alive.
+struct PreparedGeometry;
+Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis, bool anisotropic,
+                                                                 RenderStats *stats = nullptr);
+/// Memory a prepared geometry holds, in bytes (for cache bounds).
+std::size_t geometry_bytes(const PreparedGeometry &geometry);
+
+/// Renders a scene with the context (on the context's thread), reusing `geometry` (prepared from
+/// this scene with options.basis and options.anisotropic) when given: the image is the same
+/// either way. Errors: unusable (a normal map without UVs: "uv_missing"), invalid_argument
+/// (options out of range), gl_failed.
 Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options,
-                     RenderStats *stats = nullptr);
+                     RenderStats *stats = nullptr, const PreparedGeometry *geometry = nullptr);
 
 /// Colours of the handedness view (raw RGB, not sRGB-encoded): w = +1 and w = -1.
 inline constexpr std::uint8_t kHandednessPositive[3] = {64, 160, 255};

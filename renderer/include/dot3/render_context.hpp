@@ -14,6 +14,7 @@ namespace dot3 {
 struct Scene;
 struct RenderOptions;
 struct RenderStats;
+struct PreparedGeometry;
 
 /// Which EGL platform to open.
 enum class EglPlatform {
@@ -76,7 +77,8 @@ class RenderContext {
     struct Impl;
 
   private:
-    friend Result<Image> render(RenderContext &, const Scene &, const RenderOptions &, RenderStats *);
+    friend Result<Image> render(RenderContext &, const Scene &, const RenderOptions &, RenderStats *,
+                                const PreparedGeometry *);
     explicit RenderContext(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };

@@ -87,14 +87,15 @@ void set_color(GLint location, const std::uint8_t *c) {
 
 } // namespace
 
-Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options, RenderStats *stats) {
+Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options, RenderStats *stats,
+                     const PreparedGeometry *geometry) {
     RenderStats local;
     RenderStats &st = stats ? *stats : local;
     auto t0 = Clock::now();
     if (options.msaa != 1 && options.msaa != 2 && options.msaa != 4) {
         return Error{ErrorCode::invalid_argument, "msaa must be 1, 2 or 4"};
     }
-    auto prepared = detail::prepare(scene, options, &st);
+    auto prepared = detail::prepare(scene, options, &st, geometry);
     if (!prepared) {
         return prepared.error();
     }
@@ -156,7 +157,7 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
         GLuint normal_map, base_map, gloss_map;
     };
     std::vector<Draw> draws;
-    for (const auto &p : prepared->primitives) {
+    for (const auto &p : prepared->geometry->primitives) {
         Draw d{};
         d.vao = res.vertex_array();
         glBindVertexArray(d.vao);
