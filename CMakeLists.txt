@@ -19,8 +19,10 @@ if(DOT3_WERROR)
   target_compile_options(dot3_options INTERFACE -Werror)
 endif()
 if(DOT3_SANITIZE)
+  # GCC's -Wmaybe-uninitialized reports false positives in instrumented code (seen in
+  # Boost.Beast's parser under ASan at -O2); the plain build keeps the warning.
   target_compile_options(dot3_options INTERFACE -fsanitize=${DOT3_SANITIZE} -fno-omit-frame-pointer
-                                                -fno-sanitize-recover=all)
+                                                -fno-sanitize-recover=all -Wno-maybe-uninitialized)
   target_link_options(dot3_options INTERFACE -fsanitize=${DOT3_SANITIZE})
 endif()
 
