@@ -23,6 +23,7 @@
 #include <set>
 #include <sstream>
 #include <thread>
+#include <tuple>
 #include <unistd.h>
 
 namespace dot3::client {
@@ -286,6 +287,7 @@ constexpr const char *kLintCodes[] = {"uv_mirrored",     "uv_degenerate",   "geo
                                       "uv_missing",      "normal_missing",  "nonfinite",           "index_out_of_range"};
 
 constexpr const char *kLintHelp = R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
+          [--max-stretch X] [--max-skew DEGREES]
 
 Checks assets against the authoring rules of texture-space bump mapping: mirrored, degenerate,
 stretched and skewed UV mappings, missing or invalid tangents and normals, non-finite values and
@@ -296,15 +298,17 @@ indices out of range. Exit 1 when a finding is at or above --fail-on (default er
   -o FILE                    write the report there instead of standard output
   --fail-on LEVEL            error | warning | never
 
-Thresholds: uv_stretched past |S|/|T| of 2 (or 1/2), uv_skewed past 30 degrees from
-perpendicular, tangent_invalid past 0.01 from unit length.
+  --max-stretch X            uv_stretched past |S|/|T| of X or 1/X (default 2)
+  --max-skew DEGREES         uv_skewed past this many degrees from perpendicular (default 30)
+
+tangent_invalid is reported past 0.01 from unit length.
 
 Example:
   dot3 lint assets/*.glb --format junit -o lint.xml --fail-on warning
 )";
 
 int cmd_lint(const std::vector<std::string> &raw) {
-    auto a = parse_args(raw, {"--format", "-o", "--fail-on"});
+    auto a = parse_args(raw, {"--format", "-o", "--fail-on", "--max-stretch", "--max-skew"});
     if (!a) {
         return fail(a.error());
     }
@@ -323,6 +327,19 @@ int cmd_lint(const std::vector<std::string> &raw) {
     if (a->positional.empty()) {
         return fail({ErrorCode::invalid_argument, "lint takes one or more INPUT files (see dot3 lint --help)"});
     }
+    LintThresholds thresholds;
+    for (const auto &[flag, field, lo, hi] : {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
+                                              std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f}}) {
+        if (auto it = a->values.find(flag); it != a->values.end()) {
+            char *end = nullptr;
+            const float v = std::strtof(it->second.c_str(), &end);
+            if (end == it->second.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
+                return fail({ErrorCode::invalid_argument, std::string(flag) + " must be a number from " +
+                                                              std::to_string(int(lo)) + " to " + std::to_string(int(hi))});
+            }
+            *field = v;
+        }
+    }
     bool failed = false;
     std::ostringstream out;
     nlohmann::json json_reports = nlohmann::json::array();
@@ -335,7 +352,7 @@ int cmd_lint(const std::vector<std::string> &raw) {
             return fail(job.error());
         }
         auto doc = load_job(*job);
-        report = doc ? lint_scene(doc->scene) : lint_load_error(doc.error());
+        report = doc ? lint_scene(doc->scene, thresholds) : lint_load_error(doc.error());
         for (const auto &i : report.issues) {
             if ((fail_on == "error" && i.severity == Severity::error) ||
                 (fail_on == "warning" && i.severity != Severity::info)) {

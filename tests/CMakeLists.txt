@@ -43,3 +43,4 @@ add_test(NAME Readme.CurlExamplesAnswer2xx
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/readme_examples_test.sh $<TARGET_FILE:dot3d>
                  $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300)
+dot3_test(lint_test renderer/lint_test.cpp)

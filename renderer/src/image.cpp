@@ -40,6 +40,51 @@ bool png_header_size(std::span<const std::uint8_t> b, std::uint32_t &w, std::uin
     return true;
 }
 
+// Walks a JPEG's marker segments without decoding: the frame size from the first SOFn, and the
+// number of scans (SOS markers). A progressive JPEG with thousands of scans makes the decoder
+// redo the whole image for each: a cheap way to burn a server's CPU, so dot3 refuses it.
+constexpr int kMaxJpegScans = 64;
+bool jpeg_header(std::span<const std::uint8_t> b, std::uint32_t &w, std::uint32_t &h, int &scans) {
+    w = h = 0;
+    scans = 0;
+    std::size_t i = 2; // after SOI
+    while (i + 4 <= b.size()) {
+        if (b[i] != 0xff) {
+            return false;
+        }
+        const std::uint8_t marker = b[i + 1];
+        if (marker == 0xff) {
+            ++i; // fill byte
+            continue;
+        }
+        if (marker == 0xd9) {
+            break; // EOI
+        }
+        if (marker == 0x01 || (marker >= 0xd0 && marker <= 0xd7)) {
+            i += 2;
+            continue;
+        }
+        const std::size_t length = std::size_t(b[i + 2]) << 8 | b[i + 3];
+        if (length < 2 || i + 2 + length > b.size()) {
+            return false;
+        }
+        const bool sof = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
+        if (sof && w == 0 && length >= 7) {
+            h = std::uint32_t(b[i + 5]) << 8 | b[i + 6];
+            w = std::uint32_t(b[i + 7]) << 8 | b[i + 8];
+        }
+        i += 2 + length;
+        if (marker == 0xda) {
+            ++scans;
+            // Entropy-coded data runs to the next marker that is not a stuffed 0xff00 or RSTn.
+            while (i + 1 < b.size() && !(b[i] == 0xff && b[i + 1] != 0x00 && !(b[i + 1] >= 0xd0 && b[i + 1] <= 0xd7))) {
+                ++i;
+            }
+        }
+    }
+    return w > 0 && h > 0;
+}
+
 Status check_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
     if (w <= 0 || h <= 0) {
         return Error{ErrorCode::malformed, "the image header gives a zero size"};
@@ -100,6 +145,19 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
         if (auto s = check_limits(w, h, limits); !s) {
             return s.error();
         }
+    } else {
+        std::uint32_t w = 0, h = 0;
+        int scans = 0;
+        if (!jpeg_header(bytes, w, h, scans)) {
+            return Error{ErrorCode::malformed, "the JPEG's marker segments are corrupt or it has no frame header"};
+        }
+        if (auto s = check_limits(w, h, limits); !s) {
+            return s.error();
+        }
+        if (scans > kMaxJpegScans) {
+            return Error{ErrorCode::too_large, "the JPEG has " + std::to_string(scans) + " scans, over the limit of " +
+                                                   std::to_string(kMaxJpegScans)};
+        }
     }
     OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
     // The reader is named explicitly: never let OpenImageIO try every reader on untrusted bytes.
@@ -107,8 +165,11 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
     if (!reader) {
         return Error{ErrorCode::internal, std::string("OpenImageIO has no ") + format + " reader"};
     }
-    OIIO::ImageSpec spec_in;
-    if (!reader->set_ioproxy(&proxy) || !reader->open(std::string("in.") + format, spec_in)) {
+    OIIO::ImageSpec opened, config;
+    // Keep colour and alpha as stored: OpenImageIO would otherwise premultiply (associate) alpha,
+    // changing every texel whose alpha is below 1 (decals with alpha, maps with a mask in alpha).
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    if (!reader->set_ioproxy(&proxy) || !reader->open(std::string("in.") + format, opened, config)) {
         return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
     }
     const OIIO::ImageSpec &spec = reader->spec();

@@ -164,6 +164,8 @@ TEST_F(Cli, LintCleanMirroredAndBroken) {
     EXPECT_EQ(broken.code, 1);
     EXPECT_NE(broken.out.find("index_out_of_range"), std::string::npos) << broken.out;
     EXPECT_EQ(dot3("lint " + path("clean.glb") + " --format yaml").code, 2);
+    EXPECT_EQ(dot3("lint " + path("clean.glb") + " --max-stretch 0.5").code, 2);
+    EXPECT_EQ(dot3("lint " + path("clean.glb") + " --max-stretch 3 --max-skew 10 --fail-on warning").code, 0);
 }
 
 TEST_F(Cli, LintJunitStructure) {

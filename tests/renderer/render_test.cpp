@@ -349,14 +349,19 @@ void compare_reference(const Image &image, const std::string &name, double max_r
     std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     auto ref = dot3::decode_image(bytes);
     ASSERT_TRUE(ref) << ref.error().message;
-    ASSERT_EQ(ref->width, image.width);
-    ASSERT_EQ(ref->height, image.height);
+    // Compare as PNGs: the framebuffer holds premultiplied alpha at silhouette edges, the PNG
+    // (straight alpha) un-premultiplied values.
+    auto own = dot3::decode_image(*dot3::encode_png(image));
+    ASSERT_TRUE(own);
+    const Image &mine = *own;
+    ASSERT_EQ(ref->width, mine.width);
+    ASSERT_EQ(ref->height, mine.height);
     double sum = 0;
-    for (std::size_t i = 0; i < image.rgba.size(); ++i) {
-        const double d = double(image.rgba[i]) - double(ref->rgba[i]);
+    for (std::size_t i = 0; i < mine.rgba.size(); ++i) {
+        const double d = double(mine.rgba[i]) - double(ref->rgba[i]);
         sum += d * d;
     }
-    EXPECT_LE(std::sqrt(sum / double(image.rgba.size())), max_rmse) << name;
+    EXPECT_LE(std::sqrt(sum / double(mine.rgba.size())), max_rmse) << name;
 }
 
 Scene bumpy_sphere() {

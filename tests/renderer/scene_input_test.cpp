@@ -446,3 +446,93 @@ TEST(SceneInput, NoNormalsMeansTangentsAreIgnored) {
 }
 
 } // namespace
+
+namespace {
+
+// A JPEG of w x h encoded by OpenImageIO (through dot3's PNG path there is no JPEG writer, so
+// the test writes the markers of a minimal file by hand when it needs a hostile one).
+std::vector<std::uint8_t> jpeg_markers(std::uint16_t w, std::uint16_t h, int scans) {
+    std::vector<std::uint8_t> j = {0xff, 0xd8};
+    // SOF2 (progressive), 8-bit, h x w, 1 component.
+    j.insert(j.end(), {0xff, 0xc2, 0x00, 0x0b, 0x08, std::uint8_t(h >> 8), std::uint8_t(h), std::uint8_t(w >> 8),
+                       std::uint8_t(w), 0x01, 0x01, 0x11, 0x00});
+    for (int s = 0; s < scans; ++s) {
+        j.insert(j.end(), {0xff, 0xda, 0x00, 0x08, 0x01, 0x01, 0x00, 0x00, 0x3f, 0x00, 0x12, 0x34});
+    }
+    j.insert(j.end(), {0xff, 0xd9});
+    return j;
+}
+
+TEST(SceneInput, JpegWithAbsurdScanCountIsRefusedBeforeDecoding) {
+    auto r = dot3::decode_image(jpeg_markers(16, 16, 5000));
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::too_large);
+    EXPECT_NE(r.error().message.find("5000 scans"), std::string::npos) << r.error().message;
+}
+
+TEST(SceneInput, JpegHeaderClaimingHugeSizeIsRefused) {
+    auto r = dot3::decode_image(jpeg_markers(60000, 60000, 1));
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::too_large);
+}
+
+TEST(SceneInput, CorruptJpegIsMalformed) {
+    std::vector<std::uint8_t> j = {0xff, 0xd8, 0xff, 0xc0, 0xff, 0xff};
+    auto r = dot3::decode_image(j);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, ErrorCode::malformed);
+}
+
+} // namespace
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+namespace {
+
+std::vector<std::uint8_t> oiio_png(int channels, OIIO::TypeDesc type, const void *pixels, int w, int h) {
+    std::vector<unsigned char> out;
+    OIIO::Filesystem::IOVecOutput proxy(out);
+    auto writer = OIIO::ImageOutput::create("png", &proxy);
+    OIIO::ImageSpec spec(w, h, channels, type);
+    spec.attribute("oiio:UnassociatedAlpha", 1); // the pixels are straight alpha: write them as they are
+    writer->open("x.png", spec);
+    writer->write_image(type, pixels);
+    writer->close();
+    return {out.begin(), out.end()};
+}
+
+TEST(SceneInput, GreyGreyAlphaAndSixteenBitPngsDecode) {
+    const std::uint8_t grey[4] = {0, 85, 170, 255};
+    auto g = dot3::decode_image(oiio_png(1, OIIO::TypeDesc::UINT8, grey, 2, 2));
+    ASSERT_TRUE(g) << g.error().message;
+    EXPECT_EQ(g->at(1, 0)[0], 85);
+    EXPECT_EQ(g->at(1, 0)[2], 85);
+    EXPECT_EQ(g->at(1, 0)[3], 255);
+    const std::uint8_t ga[8] = {10, 20, 30, 40, 50, 60, 70, 80};
+    auto a = dot3::decode_image(oiio_png(2, OIIO::TypeDesc::UINT8, ga, 2, 2));
+    ASSERT_TRUE(a) << a.error().message;
+    EXPECT_EQ(a->at(0, 0)[1], 10);
+    EXPECT_EQ(a->at(0, 0)[3], 20);
+    const std::uint16_t rgb16[12] = {0, 65535, 32896, 0, 0, 0, 65535, 65535, 65535, 257, 514, 771};
+    auto s = dot3::decode_image(oiio_png(3, OIIO::TypeDesc::UINT16, rgb16, 2, 2));
+    ASSERT_TRUE(s) << s.error().message;
+    EXPECT_EQ(s->at(0, 0)[1], 255);
+    EXPECT_EQ(s->at(0, 0)[2], 128);
+    EXPECT_EQ(s->at(1, 1)[2], 3);
+}
+
+TEST(SceneInput, RealJpegDecodes) {
+    const std::string path = "/usr/share/assimp/models/LWO/LWO2/MappingModes/earthSpherical.jpg";
+    std::ifstream in(path, std::ios::binary);
+    if (!in) {
+        GTEST_SKIP() << path << " is not installed (scripts/test installs assimp-testmodels)";
+    }
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    auto r = dot3::decode_image(bytes);
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_GT(r->width, 16);
+    EXPECT_GT(r->height, 16);
+}
+
+} // namespace
