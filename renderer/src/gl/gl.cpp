@@ -1,5 +1,6 @@
 #include "gl/gl.hpp"
 
+#include <algorithm>
 #include <string>
 #include <vector>
 
@@ -39,6 +40,21 @@ Result<GLuint> compile(GLenum stage, const std::string &source) {
 }
 
 } // namespace
+
+Image read_pixels(int width, int height) {
+    Image image;
+    image.width = width;
+    image.height = height;
+    image.rgba.resize(std::size_t(width) * height * 4);
+    glPixelStorei(GL_PACK_ALIGNMENT, 1);
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
+    const std::size_t row = std::size_t(width) * 4;
+    for (int y = 0; y < height / 2; ++y) {
+        std::swap_ranges(image.rgba.begin() + std::ptrdiff_t(y * row), image.rgba.begin() + std::ptrdiff_t((y + 1) * row),
+                         image.rgba.begin() + std::ptrdiff_t((height - 1 - y) * row));
+    }
+    return image;
+}
 
 Status check(const char *what) {
     GLenum first = glGetError();

@@ -5,6 +5,7 @@
 #define GL_GLEXT_PROTOTYPES 1
 #include <GL/glcorearb.h>
 
+#include "dot3/image.hpp"
 #include "dot3/result.hpp"
 
 #include <string>
@@ -13,6 +14,10 @@ namespace dot3::gl {
 
 /// Returns gl_failed naming `what` and the GL error if glGetError reports one (draining it).
 Status check(const char *what);
+
+/// Reads the bound read framebuffer's w x h RGBA8 pixels into an Image, rows top to bottom
+/// (GL's run bottom to top).
+Image read_pixels(int width, int height);
 
 /// Compiles and links a program from GLSL sources; gl_failed carries the info log.
 Result<GLuint> make_program(const std::string &vertex_source, const std::string &fragment_source);

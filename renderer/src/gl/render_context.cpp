@@ -177,19 +177,7 @@ Result<Image> RenderContext::render_test_pattern(int width, int height) {
                     c[2] / 255.0f, c[3] / 255.0f);
         glBindVertexArray(s.empty_vao);
         glDrawArrays(GL_TRIANGLES, 0, 3);
-        Image image;
-        image.width = width;
-        image.height = height;
-        image.rgba.resize(std::size_t(width) * height * 4);
-        glPixelStorei(GL_PACK_ALIGNMENT, 1);
-        glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
-        // GL's rows run bottom to top; Image's top to bottom.
-        const std::size_t row = std::size_t(width) * 4;
-        for (int y = 0; y < height / 2; ++y) {
-            std::swap_ranges(image.rgba.begin() + std::ptrdiff_t(y * row),
-                             image.rgba.begin() + std::ptrdiff_t((y + 1) * row),
-                             image.rgba.begin() + std::ptrdiff_t((height - 1 - y) * row));
-        }
+        Image image = gl::read_pixels(width, height);
         if (auto st = gl::check("drawing the test pattern"); !st) {
             out = st.error();
         } else {

@@ -308,22 +308,12 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
         glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
     }
     glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
-    Image image;
-    image.width = w;
-    image.height = h;
-    image.rgba.resize(std::size_t(w) * h * 4);
-    glPixelStorei(GL_PACK_ALIGNMENT, 1);
-    glReadPixels(0, 0, w, h, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
+    Image image = gl::read_pixels(w, h);
     glDisable(GL_FRAMEBUFFER_SRGB);
     glBindFramebuffer(GL_FRAMEBUFFER, 0);
     glBindVertexArray(0);
     if (auto s = gl::check("drawing the scene"); !s) {
         return s.error();
-    }
-    const std::size_t row = std::size_t(w) * 4;
-    for (int y = 0; y < h / 2; ++y) {
-        std::swap_ranges(image.rgba.begin() + std::ptrdiff_t(y * row), image.rgba.begin() + std::ptrdiff_t((y + 1) * row),
-                         image.rgba.begin() + std::ptrdiff_t((h - 1 - y) * row));
     }
     st.draw_ms = ms_since(t0);
     return image;
