@@ -96,10 +96,27 @@ int main(int argc, char **argv) {
     std::printf("asset: %zu-byte GLB, 100k triangles, 1024^2 normal map\n", glb.size());
 
     // In-process, the same job (loader, bases, render, encode), median of 9 warm runs.
-    std::map<int, double> in_process;
+    std::map<int, double> in_process, in_process_cached;
     {
         auto context = dot3::RenderContext::create().value();
         for (int size : {256, 512}) {
+            // As dot3d's scene cache does: the scene loaded and the geometry prepared once.
+            dot3::JobInput once;
+            once.kind = dot3::JobInput::Kind::glb;
+            once.body = glb;
+            once.params = {{"size", std::to_string(size)}};
+            auto cached_doc = dot3::load_job(once);
+            auto geometry = dot3::prepare_geometry(cached_doc->scene, cached_doc->options.basis, false).value();
+            std::vector<double> c;
+            for (int i = 0; i < 10; ++i) {
+                const auto t0 = Clock::now();
+                auto image = dot3::render(*context, cached_doc->scene, cached_doc->options, nullptr, geometry.get());
+                auto png = dot3::encode_png(*image);
+                if (i > 0) {
+                    c.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+                }
+            }
+            in_process_cached[size] = percentile(c, 0.5);
             std::vector<double> t;
             for (int i = 0; i < 10; ++i) {
                 dot3::JobInput job;
@@ -128,7 +145,7 @@ int main(int argc, char **argv) {
         _exit(127);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-    std::printf("\n| size | concurrency | thumbnails/s | p50 ms | p99 ms | in-process ms | HTTP overhead (p50 at c=1) |\n");
+    std::printf("\n| size | concurrency | thumbnails/s | p50 ms | p99 ms | in-process ms (uncached / cached) | HTTP overhead (p50 at c=1 - cached) |\n");
     std::printf("| --- | --- | --- | --- | --- | --- | --- |\n");
     for (int size : {256, 512}) {
         const std::string target = "/v1/render?size=" + std::to_string(size);
@@ -154,9 +171,10 @@ int main(int argc, char **argv) {
             }
             const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
             const double p50 = percentile(latencies, 0.5);
-            std::printf("| %d | %d | %.1f | %.1f | %.1f | %.1f | %s |\n", size, concurrency, per_point / seconds, p50,
-                        percentile(latencies, 0.99), in_process[size],
-                        concurrency == 1 ? (std::to_string(int(std::lround(p50 - in_process[size]))) + " ms").c_str() : "");
+            std::printf("| %d | %d | %.1f | %.1f | %.1f | %.1f / %.1f | %s |\n", size, concurrency, per_point / seconds, p50,
+                        percentile(latencies, 0.99), in_process[size], in_process_cached[size],
+                        concurrency == 1 ? (std::to_string(int(std::lround(p50 - in_process_cached[size]))) + " ms").c_str()
+                                         : "");
         }
     }
     kill(server, SIGTERM);
