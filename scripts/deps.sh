@@ -15,9 +15,19 @@ DOT3_RUNTIME_PACKAGES=(
   libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libopenimageio2.4 curl
 )
 DOT3_TEST_PACKAGES=(
-  curl python3 nodejs npm clang libclang-rt-14-dev
+  curl python3 clang libclang-rt-14-dev
   assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
 )
+
+# Node.js and npm run the test suite's reference tools. Many machines have them from elsewhere
+# (NodeSource's nodejs bundles npm and conflicts with Debian's npm package): install Debian's only
+# when the commands are missing.
+dot3_install_node() {
+  if command -v node >/dev/null 2>&1 && command -v npm >/dev/null 2>&1; then
+    return 0
+  fi
+  dot3_install nodejs npm
+}
 
 # dot3_install PACKAGE...: installs the packages that are not installed yet. Runs apt-get update
 # only when something must be installed; as root directly, otherwise through sudo.
