@@ -102,15 +102,18 @@ TEST(Lint, DegenerateStretchedAndSkewedMappings) {
     // Custom thresholds: the stretched mapping passes when the limit is 10.
     dot3::LintThresholds lenient;
     lenient.stretch = 10;
-    EXPECT_EQ(find(dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
-                  u = x * 4;
-                  v = -y / 2;
-              })), lenient), "uv_stretched"), nullptr);
+    const auto lenient_report = dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+                                                      u = x * 4;
+                                                      v = -y / 2;
+                                                  })),
+                                                  lenient);
+    EXPECT_EQ(find(lenient_report, "uv_stretched"), nullptr);
 }
 
 TEST(Lint, TangentChecks) {
     dot3::Scene missing = scene_of(dot3::test::plane(1));
-    const auto *m = find(dot3::lint_scene(missing), "tangent_missing");
+    const auto missing_report = dot3::lint_scene(missing); // find() points into it: keep it alive
+    const auto *m = find(missing_report, "tangent_missing");
     ASSERT_NE(m, nullptr);
     EXPECT_EQ(m->severity, Severity::info);
 
@@ -128,7 +131,8 @@ TEST(Lint, TangentChecks) {
     dot3::Scene mixed = scene_of(dot3::test::plane(1));
     with_tangents(mixed);
     mixed.primitives[0].tangents[3] = -1; // vertex 0's w
-    const auto *w = find(dot3::lint_scene(mixed), "tangent_w_inconsistent");
+    const auto mixed_report = dot3::lint_scene(mixed);
+    const auto *w = find(mixed_report, "tangent_w_inconsistent");
     ASSERT_NE(w, nullptr);
     EXPECT_EQ(w->count, 1u); // one triangle uses vertex 0
 }
@@ -142,7 +146,8 @@ TEST(Lint, MissingUvsAndNormals) {
     EXPECT_EQ(u->severity, Severity::error);
     dot3::test::TestMesh n = dot3::test::plane(1);
     n.normals.clear();
-    const auto *nm = find(dot3::lint_scene(scene_of(n)), "normal_missing");
+    const auto normal_report = dot3::lint_scene(scene_of(n));
+    const auto *nm = find(normal_report, "normal_missing");
     ASSERT_NE(nm, nullptr);
     EXPECT_EQ(nm->severity, Severity::warning);
 }
