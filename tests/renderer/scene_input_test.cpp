@@ -525,9 +525,7 @@ TEST(SceneInput, GreyGreyAlphaAndSixteenBitPngsDecode) {
 TEST(SceneInput, RealJpegDecodes) {
     const std::string path = "/usr/share/assimp/models/LWO/LWO2/MappingModes/earthSpherical.jpg";
     std::ifstream in(path, std::ios::binary);
-    if (!in) {
-        GTEST_SKIP() << path << " is not installed (scripts/test installs assimp-testmodels)";
-    }
+    ASSERT_TRUE(in) << path << " is missing: scripts/test installs assimp-testmodels";
     std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     auto r = dot3::decode_image(bytes);
     ASSERT_TRUE(r) << r.error().message;

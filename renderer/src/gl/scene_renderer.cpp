@@ -253,7 +253,9 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
                 color[i * 4 + 3] = point ? 1.0f : 0.0f;
             }
             if (lights.empty()) {
-                light[2] = -1; // a dark placeholder light
+                // "lights": [] means ambient only: one black light keeps the shader's arrays
+                // non-empty (its colour is zero, so it adds nothing).
+                light[2] = -1;
             }
             glUniform4fv(loc("u_light"), light_count, light.data());
             glUniform4fv(loc("u_light_color"), light_count, color.data());
