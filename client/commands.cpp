@@ -85,16 +85,10 @@ int exit_for(const Error &e) {
 
 const std::set<std::string> kRenderFlags = {"-o", "--size", "--width", "--height", "--yaw", "--pitch", "--fov", "--camera",
                                             "--light", "--view", "--basis", "--background", "--msaa", "--scene",
-                                            "--server", "--animation", "--time", "--frames", "--columns"};
+                                            "--server", "--animation", "--time", "--frames", "--columns", "--animate"};
 
 // Render flags become the same parameters as the HTTP query.
 Status render_params(const Args &a, JobInput &job) {
-    for (const char *flag : {"--animation", "--time", "--frames", "--columns"}) {
-        if (a.values.count(flag)) {
-            return Error{ErrorCode::invalid_argument,
-                         std::string(flag) + ": animated rendering is not available in this version of dot3"};
-        }
-    }
     for (const auto &[flag, value] : a.values) {
         if (flag == "-o" || flag == "--scene" || flag == "--server" || flag == "--out" || flag == "-j") {
             continue;

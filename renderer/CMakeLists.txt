@@ -11,6 +11,7 @@ add_library(dot3 STATIC
   src/gltf_scene.cpp
   src/scene_document.cpp
   src/prepare.cpp
+  src/animation.cpp
   src/lint.cpp
   src/tangents.cpp
   src/mipmap.cpp

@@ -64,7 +64,7 @@ constexpr std::uint8_t kGlbMagic[4] = {'g', 'l', 'T', 'F'};
 Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query) {
     static const char *kAllowed[] = {"width", "height", "size",  "yaw",      "pitch",      "fov",       "light",
                                      "view",  "basis",  "background", "msaa", "camera", "animation", "time",
-                                     "frames", "columns"};
+                                     "frames", "columns", "animate"};
     std::map<std::string, std::string, std::less<>> out;
     std::size_t start = 0;
     while (start < query.size()) {
@@ -83,10 +83,6 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
         if (std::find_if(std::begin(kAllowed), std::end(kAllowed), [&](const char *a) { return key == a; }) ==
             std::end(kAllowed)) {
             return Error{ErrorCode::invalid_argument, "unknown query parameter '" + key + "'"};
-        }
-        if (key == "animation" || key == "time" || key == "frames" || key == "columns") {
-            return Error{ErrorCode::invalid_argument,
-                         "'" + key + "': animated rendering is not available in this version of dot3d"};
         }
         out[key] = value;
     }

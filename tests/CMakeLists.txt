@@ -32,6 +32,7 @@ dot3_test(tangents_test renderer/tangents_test.cpp)
 dot3_test(cli_test client/cli_test.cpp)
 add_dependencies(cli_test dot3d dot3_cli)
 dot3_test(real_assets_test renderer/real_assets_test.cpp)
+dot3_test(animation_test renderer/animation_test.cpp)
 
 # The example asset repository's CI recipe, end to end with the real CLI.
 add_test(NAME AssetCi.ExampleRepositoryEndToEnd

@@ -10,12 +10,13 @@
 #include <array>
 #include <cmath>
 #include <cstring>
+#include <limits>
 
 namespace dot3 {
 
 namespace {
 
-using Mat4 = std::array<double, 16>; // column-major, as glTF
+using Mat4 = Mat4d;
 
 Mat4 identity() { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; }
 
@@ -124,6 +125,308 @@ Material convert_material(const tinygltf::Model &model, const tinygltf::Material
     return out;
 }
 
+// Directions (3 floats each) through a matrix's linear part, or its cofactor for normals; lengths
+// change with the matrix, as a delta's must.
+void transform_directions(const Mat4 &m, std::vector<float> &v, bool normals) {
+    const auto c = normal_matrix(m);
+    for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
+        const double x = v[i], y = v[i + 1], z = v[i + 2];
+        if (normals) {
+            v[i] = float(c[0] * x + c[1] * y + c[2] * z);
+            v[i + 1] = float(c[3] * x + c[4] * y + c[5] * z);
+            v[i + 2] = float(c[6] * x + c[7] * y + c[8] * z);
+        } else {
+            v[i] = float(m[0] * x + m[4] * y + m[8] * z);
+            v[i + 1] = float(m[1] * x + m[5] * y + m[9] * z);
+            v[i + 2] = float(m[2] * x + m[6] * y + m[10] * z);
+        }
+    }
+}
+
+// JOINTS_n/WEIGHTS_n (the four largest of up to eight influences, weights summing to one), morph
+// targets and their default weights.
+Status read_deformation(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
+                        const tinygltf::Primitive &p, const std::string &where, const LoadLimits &limits,
+                        const std::vector<Skin> &skins, Primitive &out) {
+    const std::size_t n = out.vertex_count();
+    out.node = node_index;
+    if (node.skin >= 0 && p.attributes.count("JOINTS_0") && p.attributes.count("WEIGHTS_0")) {
+        const std::size_t joint_count = skins[std::size_t(node.skin)].joints.size();
+        std::vector<float> joints[2], weights[2];
+        for (int set = 0; set < 2; ++set) {
+            const std::string js = "JOINTS_" + std::to_string(set), ws = "WEIGHTS_" + std::to_string(set);
+            if (!p.attributes.count(js) || !p.attributes.count(ws)) {
+                break;
+            }
+            const int ja = p.attributes.at(js), wa = p.attributes.at(ws);
+            if (ja >= 0 && std::size_t(ja) < model.accessors.size() &&
+                (model.accessors[std::size_t(ja)].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                 model.accessors[std::size_t(ja)].normalized)) {
+                return Error{ErrorCode::unusable, where + ": " + js + " must be unsigned bytes or shorts"};
+            }
+            auto j = gltf::read_floats(model, ja, 4, limits, where + " " + js);
+            if (!j) return j.error();
+            auto w = gltf::read_floats(model, wa, 4, limits, where + " " + ws);
+            if (!w) return w.error();
+            if (j->size() != n * 4 || w->size() != n * 4) {
+                return Error{ErrorCode::unusable, where + ": " + js + " or " + ws + " has a different count from POSITION"};
+            }
+            joints[set] = std::move(j.value());
+            weights[set] = std::move(w.value());
+        }
+        out.skin = node.skin;
+        out.joints.resize(n * 4);
+        out.weights.resize(n * 4);
+        for (std::size_t v = 0; v < n; ++v) {
+            std::array<std::pair<float, float>, 8> influences{}; // weight, joint
+            int count = 0;
+            for (int set = 0; set < 2; ++set) {
+                for (int k = 0; k < 4 && !joints[set].empty(); ++k) {
+                    const float j = joints[set][v * 4 + std::size_t(k)], w = weights[set][v * 4 + std::size_t(k)];
+                    if (w > 0 && std::size_t(j) >= joint_count) {
+                        return Error{ErrorCode::unusable,
+                                     "index_out_of_range: " + where + ": JOINTS_" + std::to_string(set) + " names joint " +
+                                         std::to_string(std::size_t(j)) + " of a skin with " + std::to_string(joint_count)};
+                    }
+                    influences[std::size_t(count++)] = {std::max(w, 0.0f), std::size_t(j) < joint_count ? j : 0.0f};
+                }
+            }
+            std::partial_sort(influences.begin(), influences.begin() + 4, influences.begin() + count,
+                              [](auto a, auto b) { return a.first > b.first; });
+            float sum = 0;
+            for (int k = 0; k < 4; ++k) sum += influences[std::size_t(k)].first;
+            for (int k = 0; k < 4; ++k) {
+                out.joints[v * 4 + std::size_t(k)] = influences[std::size_t(k)].second;
+                out.weights[v * 4 + std::size_t(k)] = sum > 0 ? influences[std::size_t(k)].first / sum : (k == 0 ? 1.0f : 0.0f);
+            }
+        }
+    }
+    if (p.targets.size() > 64) {
+        return Error{ErrorCode::too_large, where + ": more than 64 morph targets"};
+    }
+    if (p.targets.size() * n > limits.max_total_vertices) {
+        return Error{ErrorCode::too_large, where + ": morph targets hold more than " +
+                                               std::to_string(limits.max_total_vertices) + " vertices"};
+    }
+    for (std::size_t ti = 0; ti < p.targets.size(); ++ti) {
+        MorphTarget target;
+        const std::string tw = where + ".targets[" + std::to_string(ti) + "]";
+        const std::pair<const char *, std::vector<float> *> attrs[3] = {
+            {"POSITION", &target.positions}, {"NORMAL", &target.normals}, {"TANGENT", &target.tangents}};
+        for (const auto &[name, dst] : attrs) {
+            auto it = p.targets[ti].find(name);
+            if (it == p.targets[ti].end()) {
+                continue;
+            }
+            auto r = gltf::read_floats(model, it->second, 3, limits, tw + " " + name);
+            if (!r) return r.error();
+            if (r->size() != n * 3) {
+                return Error{ErrorCode::unusable, tw + ": " + name + " has a different count from POSITION"};
+            }
+            *dst = std::move(r.value());
+        }
+        out.targets.push_back(std::move(target));
+    }
+    const auto &mesh = model.meshes[std::size_t(node.mesh)];
+    const auto &defaults = !node.weights.empty() ? node.weights : mesh.weights;
+    out.morph_weights.assign(out.targets.size(), 0.0f);
+    for (std::size_t i = 0; i < out.targets.size() && i < defaults.size(); ++i) {
+        out.morph_weights[i] = float(defaults[i]);
+    }
+    return Ok{};
+}
+
+bool has_rig(const tinygltf::Model &model) {
+    if (!model.skins.empty() || !model.animations.empty()) {
+        return true;
+    }
+    for (const auto &mesh : model.meshes) {
+        for (const auto &p : mesh.primitives) {
+            if (!p.targets.empty()) {
+                return true;
+            }
+        }
+    }
+    return false;
+}
+
+// Morph targets a node's mesh has (the most over its primitives; glTF requires them equal).
+std::size_t target_count(const tinygltf::Model &model, int node) {
+    const int mesh = model.nodes[std::size_t(node)].mesh;
+    std::size_t n = 0;
+    if (mesh >= 0 && std::size_t(mesh) < model.meshes.size()) {
+        for (const auto &p : model.meshes[std::size_t(mesh)].primitives) {
+            n = std::max(n, p.targets.size());
+        }
+    }
+    return n;
+}
+
+// Nodes, skins and animations, validated: every index in range, keyframe times finite and
+// increasing, value counts matching the times.
+Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig) {
+    rig.nodes.resize(model.nodes.size());
+    for (std::size_t i = 0; i < model.nodes.size(); ++i) {
+        const auto &n = model.nodes[i];
+        Node &out = rig.nodes[i];
+        out.name = n.name;
+        if (n.matrix.size() == 16) {
+            Mat4d m;
+            std::copy(n.matrix.begin(), n.matrix.end(), m.begin());
+            out.matrix = m;
+        }
+        if (n.translation.size() == 3) std::copy(n.translation.begin(), n.translation.end(), out.translation.begin());
+        if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), out.rotation.begin());
+        if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), out.scale.begin());
+    }
+    for (std::size_t i = 0; i < model.nodes.size(); ++i) {
+        for (int c : model.nodes[i].children) {
+            if (c < 0 || std::size_t(c) >= model.nodes.size()) {
+                return Error{ErrorCode::unusable, "nodes[" + std::to_string(i) + "].children names a node that does not exist"};
+            }
+            if (rig.nodes[std::size_t(c)].parent >= 0 || std::size_t(c) == i) {
+                return Error{ErrorCode::unusable, "nodes[" + std::to_string(c) + "] has two parents"};
+            }
+            rig.nodes[std::size_t(c)].parent = int(i);
+        }
+    }
+    // Parent chains must end (no cycles): walk each with a step bound.
+    for (std::size_t i = 0; i < rig.nodes.size(); ++i) {
+        std::size_t steps = 0;
+        for (int p = rig.nodes[i].parent; p >= 0; p = rig.nodes[std::size_t(p)].parent) {
+            if (++steps > rig.nodes.size()) {
+                return Error{ErrorCode::unusable, "nodes[" + std::to_string(i) + "]: the node graph has a cycle"};
+            }
+        }
+    }
+    for (std::size_t si = 0; si < model.skins.size(); ++si) {
+        const auto &sk = model.skins[si];
+        const std::string where = "skins[" + std::to_string(si) + "]";
+        Skin out;
+        if (sk.joints.empty()) {
+            return Error{ErrorCode::unusable, where + " has no joints"};
+        }
+        if (sk.joints.size() > 65536) {
+            return Error{ErrorCode::too_large, where + " has more than 65536 joints"};
+        }
+        for (int j : sk.joints) {
+            if (j < 0 || std::size_t(j) >= model.nodes.size()) {
+                return Error{ErrorCode::unusable, where + ".joints names a node that does not exist"};
+            }
+            out.joints.push_back(j);
+        }
+        out.inverse_bind_matrices.assign(sk.joints.size(), identity());
+        if (sk.inverseBindMatrices >= 0) {
+            auto m = gltf::read_floats(model, sk.inverseBindMatrices, 16, limits, where + " inverseBindMatrices");
+            if (!m) {
+                return m.error();
+            }
+            if (m->size() < sk.joints.size() * 16) {
+                return Error{ErrorCode::unusable, where + ": fewer inverseBindMatrices than joints"};
+            }
+            for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+                std::copy_n(m->begin() + std::ptrdiff_t(j * 16), 16, out.inverse_bind_matrices[j].begin());
+            }
+        }
+        rig.skins.push_back(std::move(out));
+    }
+    for (std::size_t ai = 0; ai < model.animations.size(); ++ai) {
+        const auto &an = model.animations[ai];
+        const std::string where = "animations[" + std::to_string(ai) + "]";
+        Animation out;
+        out.name = an.name;
+        out.start = std::numeric_limits<float>::max();
+        out.end = -out.start;
+        std::vector<int> widths(an.samplers.size(), 0);         // floats a value
+        std::vector<int> element_widths(an.samplers.size(), 0); // components of the output accessor
+        for (std::size_t ci = 0; ci < an.channels.size(); ++ci) {
+            const auto &ch = an.channels[ci];
+            const std::string cw = where + ".channels[" + std::to_string(ci) + "]";
+            if (ch.target_node < 0) {
+                continue; // glTF allows channels without a node (extensions may target others)
+            }
+            if (std::size_t(ch.target_node) >= model.nodes.size()) {
+                return Error{ErrorCode::unusable, cw + ": target node does not exist"};
+            }
+            if (ch.sampler < 0 || std::size_t(ch.sampler) >= an.samplers.size()) {
+                return Error{ErrorCode::unusable, cw + ": sampler does not exist"};
+            }
+            AnimationChannel c;
+            c.sampler = ch.sampler;
+            c.node = ch.target_node;
+            int width = 0;
+            if (ch.target_path == "translation") {
+                c.path = AnimationChannel::Path::translation, width = 3;
+            } else if (ch.target_path == "rotation") {
+                c.path = AnimationChannel::Path::rotation, width = 4;
+            } else if (ch.target_path == "scale") {
+                c.path = AnimationChannel::Path::scale, width = 3;
+            } else if (ch.target_path == "weights") {
+                c.path = AnimationChannel::Path::weights, width = int(target_count(model, ch.target_node));
+                if (width == 0) {
+                    return Error{ErrorCode::unusable, cw + ": animates weights of a node without morph targets"};
+                }
+            } else {
+                continue; // "pointer" and other extension paths: not animated here
+            }
+            if (widths[std::size_t(c.sampler)] != 0 && widths[std::size_t(c.sampler)] != width) {
+                return Error{ErrorCode::unusable, cw + ": its sampler is shared by channels of different widths"};
+            }
+            widths[std::size_t(c.sampler)] = width;
+            element_widths[std::size_t(c.sampler)] = c.path == AnimationChannel::Path::weights ? 1 : width;
+            out.channels.push_back(c);
+        }
+        for (std::size_t si = 0; si < an.samplers.size(); ++si) {
+            const auto &sm = an.samplers[si];
+            const std::string sw = where + ".samplers[" + std::to_string(si) + "]";
+            AnimationSampler s;
+            s.interpolation = sm.interpolation == "STEP"          ? AnimationSampler::Interpolation::step
+                              : sm.interpolation == "CUBICSPLINE" ? AnimationSampler::Interpolation::cubic_spline
+                                                                  : AnimationSampler::Interpolation::linear;
+            s.width = std::max(widths[si], 1);
+            if (widths[si] == 0) {
+                out.samplers.push_back(std::move(s)); // used by no channel dot3 plays
+                continue;
+            }
+            auto times = gltf::read_floats(model, sm.input, 1, limits, sw + " input");
+            if (!times) {
+                return times.error();
+            }
+            s.times = std::move(times.value());
+            if (s.times.empty()) {
+                return Error{ErrorCode::unusable, sw + ": no keyframes"};
+            }
+            for (std::size_t k = 1; k < s.times.size(); ++k) {
+                if (!(s.times[k] > s.times[k - 1])) {
+                    return Error{ErrorCode::unusable, sw + ": keyframe times are not increasing"};
+                }
+            }
+            const int accessor_width = element_widths[si] == 0 ? 1 : element_widths[si];
+            auto values = gltf::read_floats(model, sm.output, accessor_width, limits, sw + " output");
+            if (!values) {
+                return values.error();
+            }
+            s.values = std::move(values.value());
+            const std::size_t per_key = std::size_t(s.width) *
+                                        (s.interpolation == AnimationSampler::Interpolation::cubic_spline ? 3 : 1);
+            if (widths[si] != 0 && s.values.size() != s.times.size() * per_key) {
+                return Error{ErrorCode::unusable, sw + ": output has " + std::to_string(s.values.size()) +
+                                                      " values, " + std::to_string(s.times.size() * per_key) + " expected"};
+            }
+            if (widths[si] != 0) {
+                out.start = std::min(out.start, s.times.front());
+                out.end = std::max(out.end, s.times.back());
+            }
+            out.samplers.push_back(std::move(s));
+        }
+        if (out.start > out.end) {
+            out.start = out.end = 0;
+        }
+        rig.animations.push_back(std::move(out));
+    }
+    return Ok{};
+}
+
 } // namespace
 
 Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits) {
@@ -160,6 +463,13 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
         }
         scene.textures[t].image = std::move(image.value());
         scene.textures[t].name = model.images[std::size_t(source)].name;
+    }
+
+    if (has_rig(model)) {
+        scene.rig.emplace();
+        if (auto s = load_rig(model, limits, *scene.rig); !s) {
+            return s.error();
+        }
     }
 
     // Walk the scene's node forest without recursion; a node reached twice is a cycle or a node
@@ -240,8 +550,14 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
             return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "].mesh does not exist"};
         }
         const auto &mesh = model.meshes[std::size_t(node.mesh)];
-        const bool mirror = det3(world) < 0;
-        const auto nmat = normal_matrix(world);
+        // A skinned mesh ignores its node's transform: its joints place it (glTF 2.0, 3.7.3).
+        const bool skinned = scene.rig && node.skin >= 0;
+        if (skinned && std::size_t(node.skin) >= scene.rig->skins.size()) {
+            return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "].skin does not exist"};
+        }
+        const Mat4d bake = skinned ? identity() : world;
+        const bool mirror = det3(bake) < 0;
+        const auto nmat = normal_matrix(bake);
         for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
             const auto &p = mesh.primitives[pi];
             const std::string where = "meshes[" + std::to_string(node.mesh) + "].primitives[" + std::to_string(pi) + "]";
@@ -318,13 +634,24 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
                 }
             }
             gltf::to_triangles(p.mode, out.indices);
+            if (scene.rig) {
+                if (auto st = read_deformation(model, node, node_index, p, where, limits, scene.rig->skins, out); !st) {
+                    return st.error();
+                }
+                // Deltas into the same space as the attributes.
+                for (auto &target : out.targets) {
+                    transform_directions(bake, target.positions, false);
+                    transform_directions(bake, target.normals, true);
+                    transform_directions(bake, target.tangents, false);
+                }
+            }
             // World space.
             for (std::size_t v = 0; v < n; ++v) {
                 float *q = &out.positions[v * 3];
                 const double x = q[0], y = q[1], z = q[2];
-                q[0] = float(world[0] * x + world[4] * y + world[8] * z + world[12]);
-                q[1] = float(world[1] * x + world[5] * y + world[9] * z + world[13]);
-                q[2] = float(world[2] * x + world[6] * y + world[10] * z + world[14]);
+                q[0] = float(bake[0] * x + bake[4] * y + bake[8] * z + bake[12]);
+                q[1] = float(bake[1] * x + bake[5] * y + bake[9] * z + bake[13]);
+                q[2] = float(bake[2] * x + bake[6] * y + bake[10] * z + bake[14]);
             }
             for (std::size_t v = 0; v < out.normals.size() / 3; ++v) {
                 float *q = &out.normals[v * 3];
@@ -339,8 +666,8 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
             for (std::size_t v = 0; v < out.tangents.size() / 4; ++v) {
                 float *q = &out.tangents[v * 4];
                 const double x = q[0], y = q[1], z = q[2];
-                double r[3] = {world[0] * x + world[4] * y + world[8] * z, world[1] * x + world[5] * y + world[9] * z,
-                               world[2] * x + world[6] * y + world[10] * z};
+                double r[3] = {bake[0] * x + bake[4] * y + bake[8] * z, bake[1] * x + bake[5] * y + bake[9] * z,
+                               bake[2] * x + bake[6] * y + bake[10] * z};
                 const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
                 for (int i = 0; i < 3; ++i) {
                     q[i] = l > 0 ? float(r[i] / l) : q[i];

@@ -4,6 +4,9 @@
 #include <cmath>
 #include <limits>
 
+#include "dot3/animation.hpp"
+#include <chrono>
+
 namespace dot3::detail {
 
 namespace {
@@ -85,15 +88,30 @@ namespace dot3 {
 std::size_t PreparedGeometry::bytes() const {
     std::size_t n = sizeof(*this);
     for (const auto &p : primitives) {
-        n += p.vertices.size() * 4 + p.indices.size() * 4 + p.lint.size();
+        n += p.vertices.size() * 4 + p.indices.size() * 4 + p.lint.size() + p.skin.size() * 4 + p.morph.size() * 4;
     }
     return n;
 }
 
 std::size_t geometry_bytes(const PreparedGeometry &geometry) { return geometry.bytes(); }
 
+namespace detail {
+void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &source_vertex, const std::vector<float> &uvn,
+                     bool anisotropic, PreparedPrimitive &pp);
+Result<std::shared_ptr<const PreparedGeometry>> build_geometry(const Scene &scene, const std::vector<Primitive> &primitives,
+                                                               BasisChoice basis_choice, bool anisotropic,
+                                                               RenderStats *stats, bool with_deformation);
+} // namespace detail
+
 Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis_choice,
                                                                  bool anisotropic, RenderStats *stats) {
+    return detail::build_geometry(scene, scene.primitives, basis_choice, anisotropic, stats, scene.rig.has_value());
+}
+
+Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Scene &scene,
+                                                                       const std::vector<Primitive> &primitives,
+                                                                       BasisChoice basis_choice, bool anisotropic,
+                                                                       RenderStats *stats, bool with_deformation) {
     using namespace detail;
     RenderOptions o;
     o.basis = basis_choice;
@@ -105,8 +123,9 @@ Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &sc
     static const Material kDefaultMaterial;
     Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
     Vec3f hi{-lo[0], -lo[1], -lo[2]};
-    for (std::size_t pi = 0; pi < scene.primitives.size(); ++pi) {
-        const Primitive &p = scene.primitives[pi];
+    out.deformable = with_deformation;
+    for (std::size_t pi = 0; pi < primitives.size(); ++pi) {
+        const Primitive &p = primitives[pi];
         const std::string where = "meshes[" + std::to_string(p.mesh) + "].primitives[" + std::to_string(p.primitive) + "]";
         const Material &m = p.material >= 0 && std::size_t(p.material) < scene.materials.size()
                                 ? scene.materials[std::size_t(p.material)]
@@ -139,6 +158,7 @@ Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &sc
         PreparedPrimitive pp;
         pp.material = &m;
         pp.has_uvs = has_normal_uvs;
+        pp.source = pi;
         // Bases: provided TANGENT, or computed.
         Basis basis;
         const bool provided = !p.tangents.empty() && !p.normals.empty() &&
@@ -263,6 +283,9 @@ Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &sc
             }
         }
         pp.indices = std::move(basis.indices);
+        if (with_deformation) {
+            add_deformation(p, basis.source_vertex, uvn, o.anisotropic && o.basis == BasisChoice::seed, pp);
+        }
         pp.lint.resize(basis.triangles.size());
         for (std::size_t t = 0; t < basis.triangles.size(); ++t) {
             pp.lint[t] = has_normal_uvs ? lint_class(basis.triangles[t]) : 0;
@@ -301,6 +324,293 @@ Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &sc
 
 namespace dot3::detail {
 
+namespace {
+
+// Seed frames of a primitive on a prepared vertex layout (expanded vertices, `source` naming the
+// primitive's vertex each came from), with the positions and normals moved by `target` (or not):
+// per vertex the summed, orthonormalized texture gradient S and the mean gradient magnitudes.
+struct LayoutFrames {
+    std::vector<float> tangents;    // 3 a vertex
+    std::vector<float> magnitudes;  // 2 a vertex (|S|, |T| normalized by their geometric mean)
+};
+LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> &source, const std::vector<std::uint32_t> &indices,
+                           const std::vector<float> &uvn, const MorphTarget *target, const std::vector<float> &normals) {
+    const std::size_t nv = source.size();
+    std::vector<Vec3f> sum_s(nv, Vec3f{0, 0, 0});
+    std::vector<float> len_s(nv, 0), len_t(nv, 0), count(nv, 0);
+    const auto position = [&](std::uint32_t v) {
+        const std::uint32_t s = source[v];
+        Vec3f q{p.positions[s * 3], p.positions[s * 3 + 1], p.positions[s * 3 + 2]};
+        if (target && !target->positions.empty()) {
+            for (int k = 0; k < 3; ++k) q[std::size_t(k)] += target->positions[s * 3 + std::size_t(k)];
+        }
+        return q;
+    };
+    for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
+        const std::uint32_t a = indices[t], b = indices[t + 1], c = indices[t + 2];
+        const Vec3f pa = position(a), e1 = sub(position(b), pa), e2 = sub(position(c), pa);
+        const float *ua = &uvn[source[a] * 2], *ub = &uvn[source[b] * 2], *uc = &uvn[source[c] * 2];
+        const float du1 = ub[0] - ua[0], dv1 = ub[1] - ua[1], du2 = uc[0] - ua[0], dv2 = uc[1] - ua[1];
+        const float det = du1 * dv2 - du2 * dv1;
+        if (!(std::fabs(det) > 1e-20f)) {
+            continue;
+        }
+        const float r = 1 / det;
+        const Vec3f S{(dv2 * e1[0] - dv1 * e2[0]) * r, (dv2 * e1[1] - dv1 * e2[1]) * r, (dv2 * e1[2] - dv1 * e2[2]) * r};
+        const Vec3f T{(du1 * e2[0] - du2 * e1[0]) * r, (du1 * e2[1] - du2 * e1[1]) * r, (du1 * e2[2] - du2 * e1[2]) * r};
+        const Vec3f sn = normalizef(S);
+        const float ls = std::sqrt(dotf(S, S)), lt = std::sqrt(dotf(T, T));
+        for (std::uint32_t v : {a, b, c}) {
+            for (int k = 0; k < 3; ++k) sum_s[v][std::size_t(k)] += sn[std::size_t(k)];
+            len_s[v] += ls;
+            len_t[v] += lt;
+            count[v] += 1;
+        }
+    }
+    LayoutFrames out;
+    out.tangents.resize(nv * 3);
+    out.magnitudes.resize(nv * 2, 1.0f);
+    for (std::size_t v = 0; v < nv; ++v) {
+        Vec3f n{normals[v * 3], normals[v * 3 + 1], normals[v * 3 + 2]};
+        if (target && !target->normals.empty()) {
+            for (int k = 0; k < 3; ++k) n[std::size_t(k)] += target->normals[source[v] * 3 + std::size_t(k)];
+        }
+        n = normalizef(n);
+        const Vec3f sv = sum_s[v];
+        const Vec3f ortho = sub(sv, Vec3f{n[0] * dotf(n, sv), n[1] * dotf(n, sv), n[2] * dotf(n, sv)});
+        const Vec3f t = dotf(ortho, ortho) > 1e-20f ? normalizef(ortho) : Vec3f{0, 0, 0};
+        std::copy(t.begin(), t.end(), &out.tangents[v * 3]);
+        if (count[v] > 0) {
+            const float a = len_s[v] / count[v], b = len_t[v] / count[v], g = std::sqrt(a * b);
+            if (g > 0 && std::isfinite(g)) {
+                out.magnitudes[v * 2] = a / g;
+                out.magnitudes[v * 2 + 1] = b / g;
+            }
+        }
+    }
+    return out;
+}
+
+} // namespace
+
+void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &source, const std::vector<float> &uvn,
+                     bool anisotropic, PreparedPrimitive &pp) {
+    const std::size_t nv = source.size();
+    if (!p.joints.empty() && p.weights.size() == p.joints.size()) {
+        pp.skin.resize(nv * 8);
+        for (std::size_t v = 0; v < nv; ++v) {
+            std::copy_n(&p.joints[source[v] * 4], 4, &pp.skin[v * 8]);
+            std::copy_n(&p.weights[source[v] * 4], 4, &pp.skin[v * 8 + 4]);
+        }
+    }
+    pp.targets = p.targets.size();
+    if (pp.targets == 0) {
+        return;
+    }
+    pp.morph.assign(pp.targets * nv * 12, 0.0f);
+    std::vector<float> normals(nv * 3);
+    for (std::size_t v = 0; v < nv; ++v) {
+        std::copy_n(&pp.vertices[v * kVertexFloats + 3], 3, &normals[v * 3]);
+    }
+    const bool has_uvs = !uvn.empty();
+    LayoutFrames rest;
+    if (has_uvs) {
+        rest = layout_frames(p, source, pp.indices, uvn, nullptr, normals);
+    }
+    for (std::size_t ti = 0; ti < pp.targets; ++ti) {
+        const MorphTarget &target = p.targets[ti];
+        // The deck's keyframed bases: each target's own frame, as a delta from the rest frame,
+        // where the asset gives no TANGENT deltas.
+        LayoutFrames moved;
+        const bool compute = has_uvs && (target.tangents.empty() || anisotropic) && !target.positions.empty();
+        if (compute) {
+            moved = layout_frames(p, source, pp.indices, uvn, &target, normals);
+        }
+        for (std::size_t v = 0; v < nv; ++v) {
+            const std::uint32_t s = source[v];
+            float *d = &pp.morph[(ti * nv + v) * 12];
+            if (!target.positions.empty()) std::copy_n(&target.positions[s * 3], 3, d);
+            if (!target.normals.empty() && !p.normals.empty()) std::copy_n(&target.normals[s * 3], 3, d + 4);
+            if (!target.tangents.empty()) {
+                std::copy_n(&target.tangents[s * 3], 3, d + 8);
+            } else if (compute) {
+                const float *a = &rest.tangents[v * 3], *b = &moved.tangents[v * 3];
+                const bool both = (a[0] != 0 || a[1] != 0 || a[2] != 0) && (b[0] != 0 || b[1] != 0 || b[2] != 0);
+                for (int k = 0; k < 3; ++k) d[8 + k] = both ? b[k] - a[k] : 0.0f;
+            }
+            if (compute && anisotropic) {
+                d[3] = moved.magnitudes[v * 2] - rest.magnitudes[v * 2];
+                d[7] = moved.magnitudes[v * 2 + 1] - rest.magnitudes[v * 2 + 1];
+            }
+        }
+    }
+}
+
+} // namespace dot3::detail
+
+namespace dot3::detail {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+struct Sphere {
+    Vec3f lo, hi, centre;
+    float radius;
+};
+
+Sphere sphere_of(const std::vector<const std::vector<float> *> &positions) {
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+    Vec3f hi{-lo[0], -lo[1], -lo[2]};
+    for (const auto *ps : positions) {
+        for (std::size_t v = 0; v + 2 < ps->size(); v += 3) {
+            for (int k = 0; k < 3; ++k) {
+                lo[std::size_t(k)] = std::min(lo[std::size_t(k)], (*ps)[v + std::size_t(k)]);
+                hi[std::size_t(k)] = std::max(hi[std::size_t(k)], (*ps)[v + std::size_t(k)]);
+            }
+        }
+    }
+    const Vec3f c{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+    float r2 = 0;
+    for (const auto *ps : positions) {
+        for (std::size_t v = 0; v + 2 < ps->size(); v += 3) {
+            const Vec3f d{(*ps)[v] - c[0], (*ps)[v + 1] - c[1], (*ps)[v + 2] - c[2]};
+            r2 = std::max(r2, dotf(d, d));
+        }
+    }
+    return {lo, hi, c, std::sqrt(r2)};
+}
+
+} // namespace
+
+Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGeometry &geometry, PreparedScene &out,
+                    RenderStats *stats) {
+    const int count = std::max(o.frames, 1);
+    out.columns = o.frames > 0 ? (o.columns > 0 ? std::min(o.columns, count)
+                                                : int(std::ceil(std::sqrt(double(count)) - 1e-9)))
+                               : 1;
+    out.rows = (count + out.columns - 1) / out.columns;
+    if (long(o.width) * out.columns > 4096 || long(o.height) * out.rows > 4096) {
+        return Error{ErrorCode::invalid_argument,
+                     "the frame sheet would be " + std::to_string(o.width * out.columns) + "x" +
+                         std::to_string(o.height * out.rows) + " pixels; at most 4096 a side (lower the size or the columns)"};
+    }
+    if (!scene.rig) {
+        // A static asset: every frame is its one pose.
+        out.frames.assign(std::size_t(count), Frame{nullptr, &geometry, {}});
+        out.centre = geometry.centre;
+        out.radius = geometry.radius;
+        if (stats && (o.time || o.animation)) {
+            stats->notes.push_back("the asset has no animation: its static pose is rendered");
+        }
+        return Ok{};
+    }
+    const auto t0 = Clock::now();
+    const Rig &rig = *scene.rig;
+    int animation = -1;
+    if (!rig.animations.empty() && (o.animation || o.time || o.frames > 0)) {
+        if (o.animation) {
+            auto a = find_animation(rig, *o.animation);
+            if (!a) return a.error();
+            animation = *a;
+        } else {
+            animation = 0;
+        }
+    } else if (stats && (o.animation || o.time)) {
+        stats->notes.push_back("the asset has no animation: its rest pose is rendered");
+    }
+    std::vector<float> times;
+    if (animation >= 0) {
+        const Animation &a = rig.animations[std::size_t(animation)];
+        times = o.frames > 0 ? frame_times(a, o.frames) : std::vector<float>{o.time.value_or(a.start)};
+    } else {
+        times.assign(std::size_t(count), 0.0f);
+    }
+    const Pose rest = evaluate_pose(rig, -1, 0);
+    const bool recompute = o.animate == RenderOptions::Animate::recompute;
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+    Vec3f hi{-lo[0], -lo[1], -lo[2]};
+    std::vector<Sphere> spheres;
+    double recompute_ms = 0;
+    for (float t : times) {
+        const Pose pose = animation >= 0 ? evaluate_pose(rig, animation, t) : rest;
+        std::vector<PrimitivePose> poses;
+        poses.reserve(scene.primitives.size());
+        for (const Primitive &p : scene.primitives) {
+            poses.push_back(primitive_pose(rig, pose, rest, p));
+        }
+        Frame frame;
+        Sphere sphere{};
+        if (recompute) {
+            // The "obvious approach": deform on the CPU and compute the bases again.
+            const auto r0 = Clock::now();
+            std::vector<Primitive> deformed;
+            deformed.reserve(scene.primitives.size());
+            for (std::size_t i = 0; i < scene.primitives.size(); ++i) {
+                deformed.push_back(deform(scene.primitives[i], poses[i]));
+            }
+            auto g = build_geometry(scene, deformed, o.basis, o.anisotropic, nullptr, false);
+            if (!g) return g.error();
+            frame.owned = std::move(g.value());
+            frame.geometry = frame.owned.get();
+            std::vector<const std::vector<float> *> ps;
+            for (const auto &d : deformed) ps.push_back(&d.positions);
+            sphere = sphere_of(ps);
+            recompute_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
+        } else {
+            frame.geometry = &geometry;
+            std::vector<std::vector<float>> posed(geometry.primitives.size());
+            std::vector<const std::vector<float> *> ps;
+            for (std::size_t i = 0; i < geometry.primitives.size(); ++i) {
+                const PreparedPrimitive &pp = geometry.primitives[i];
+                const PrimitivePose &pr = poses[pp.source];
+                FramePrimitive fp;
+                fp.skinned = pr.skinned;
+                for (const auto &m : pr.matrices) fp.matrices.insert(fp.matrices.end(), m.begin(), m.end());
+                // The largest weights (a vertex shader sums at most kMaxActiveTargets targets).
+                std::vector<int> order;
+                for (std::size_t k = 0; k < pr.morph_weights.size() && k < pp.targets; ++k) {
+                    if (pr.morph_weights[k] != 0) order.push_back(int(k));
+                }
+                std::sort(order.begin(), order.end(), [&](int a, int b) {
+                    return std::fabs(pr.morph_weights[std::size_t(a)]) > std::fabs(pr.morph_weights[std::size_t(b)]);
+                });
+                fp.morph_count = int(std::min<std::size_t>(order.size(), kMaxActiveTargets));
+                for (int k = 0; k < fp.morph_count; ++k) {
+                    fp.morph_index[std::size_t(k)] = order[std::size_t(k)];
+                    fp.morph_weight[std::size_t(k)] = pr.morph_weights[std::size_t(order[std::size_t(k)])];
+                }
+                frame.primitives.push_back(std::move(fp));
+                deform_positions(scene.primitives[pp.source], pr, posed[i]);
+                ps.push_back(&posed[i]);
+            }
+            sphere = sphere_of(ps);
+        }
+        for (int k = 0; k < 3; ++k) {
+            lo[std::size_t(k)] = std::min(lo[std::size_t(k)], sphere.lo[std::size_t(k)]);
+            hi[std::size_t(k)] = std::max(hi[std::size_t(k)], sphere.hi[std::size_t(k)]);
+        }
+        spheres.push_back(sphere);
+        out.frames.push_back(std::move(frame));
+    }
+    // One camera for the whole sheet: the sphere about the union's box centre that holds every
+    // frame's sphere (for one frame, exactly the static framing).
+    const Vec3f c{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+    float r = 0;
+    for (const Sphere &sp : spheres) {
+        const Vec3f d = sub(sp.centre, c);
+        r = std::max(r, spheres.size() == 1 ? sp.radius : std::sqrt(dotf(d, d)) + sp.radius);
+    }
+    out.centre = spheres.size() == 1 ? spheres[0].centre : c;
+    out.radius = std::max(r, 1e-6f) * 1.08f;
+    if (stats) {
+        stats->pose_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count() - recompute_ms;
+        stats->recompute_ms += recompute_ms;
+        stats->frames = times.size();
+    }
+    return Ok{};
+}
+
 Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, RenderStats *stats,
                               const PreparedGeometry *geometry) {
     if (o.width < 1 || o.width > 4096 || o.height < 1 || o.height > 4096) {
@@ -319,8 +629,11 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         stats->fallback_vertices += geometry->fallback_vertices;
     }
     out.geometry = geometry;
-    const Vec3f centre = geometry->centre;
-    const float radius = geometry->radius;
+    if (auto st = build_frames(scene, o, *geometry, out, stats); !st) {
+        return st.error();
+    }
+    const Vec3f centre = out.centre;
+    const float radius = out.radius;
     // Camera: the model framed to fit its bounding sphere, or the exact camera given.
     const Camera cam = o.camera_given || !scene.camera ? o.camera : *scene.camera;
     const float aspect = float(o.width) / float(o.height);

@@ -21,6 +21,24 @@ struct PreparedPrimitive {
     std::vector<std::uint8_t> lint;       ///< per triangle: 0 clean, else 1 + index into lint colours
     const Material *material = nullptr;
     bool has_uvs = false;
+    std::size_t source = 0;               ///< index into the scene's primitives
+    // Deformation (a rigged scene, animate=skin): per vertex joints 4 + weights 4, and per target
+    // and vertex 3 RGBA texels: (dP, dS magnitude), (dN, dT magnitude), (dT, 0).
+    std::vector<float> skin;
+    std::vector<float> morph;
+    std::size_t targets = 0;
+    std::size_t vertex_count() const { return vertices.size() / kVertexFloats; }
+};
+
+/// One frame's deformation of one prepared primitive: the bone matrices (16 floats each; one for
+/// an unskinned primitive) and the largest morph weights.
+inline constexpr int kMaxActiveTargets = 8;
+struct FramePrimitive {
+    std::vector<float> matrices;
+    bool skinned = false;
+    int morph_count = 0;
+    std::array<int, kMaxActiveTargets> morph_index{};
+    std::array<float, kMaxActiveTargets> morph_weight{};
 };
 
 } // namespace dot3::detail
@@ -33,15 +51,28 @@ struct PreparedGeometry {
     float radius = 1;       ///< bounding sphere about centre, with the framing margin
     std::size_t triangles = 0, fallback_vertices = 0;
     std::vector<std::string> notes;
+    bool deformable = false; ///< carries skin and morph data for the vertex shader
     std::size_t bytes() const;
 };
 } // namespace dot3
 
 namespace dot3::detail {
 
+/// One frame of a render (a frame sheet has several): the geometry it draws (its own where the
+/// bases were recomputed, else the shared one) and its deformation (empty: static).
+struct Frame {
+    std::shared_ptr<const PreparedGeometry> owned;
+    const PreparedGeometry *geometry = nullptr;
+    std::vector<FramePrimitive> primitives; ///< one per geometry primitive, or empty
+};
+
 struct PreparedScene {
     std::shared_ptr<const PreparedGeometry> owned;  ///< set when prepare() computed it
     const PreparedGeometry *geometry = nullptr;
+    std::vector<Frame> frames;                      ///< at least one
+    int columns = 1, rows = 1;
+    Vec3f centre{};                                 ///< the framed sphere, over every frame
+    float radius = 1;
     Mat4 view_projection{};
     Vec3f eye{};
     std::vector<Light> lights;            ///< world space, at most 8
@@ -52,6 +83,14 @@ struct PreparedScene {
 /// Builds everything the GPU needs, reusing `geometry` when given. Errors as render().
 Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &options, RenderStats *stats,
                               const PreparedGeometry *geometry);
+
+/// The frames of a render: poses at the requested times (a rigged scene), one camera for all.
+Status build_frames(const Scene &scene, const RenderOptions &options, const PreparedGeometry &geometry,
+                    PreparedScene &out, RenderStats *stats);
+
+Result<std::shared_ptr<const PreparedGeometry>> build_geometry(const Scene &scene, const std::vector<Primitive> &primitives,
+                                                               BasisChoice basis, bool anisotropic, RenderStats *stats,
+                                                               bool with_deformation);
 
 /// Lint finding shown for a triangle by the lint view: 0 none, 1 degenerate, 2 mirrored,
 /// 3 stretched, 4 skewed.

@@ -389,7 +389,8 @@ Result<SceneDocument> parse_document(std::string_view text, const FileMap &files
     if (j.is_discarded()) {
         return Error{ErrorCode::malformed, "the scene document is not valid JSON"};
     }
-    if (auto s = only_keys(j, "$", {"mesh", "gltf", "textures", "material", "lights", "ambient", "camera", "basis", "output"});
+    if (auto s = only_keys(j, "$", {"mesh", "gltf", "textures", "material", "lights", "ambient", "camera", "basis", "output",
+                                  "animation", "time", "frames", "columns"});
         !s) {
         return s.error();
     }
@@ -556,7 +557,7 @@ Result<SceneDocument> parse_document(std::string_view text, const FileMap &files
     }
     if (j.contains("basis")) {
         const json &b = j["basis"];
-        if (auto s = only_keys(b, "$.basis", {"method", "anisotropic"}); !s) {
+        if (auto s = only_keys(b, "$.basis", {"method", "anisotropic", "animate"}); !s) {
             return s.error();
         }
         if (b.contains("method")) {
@@ -572,6 +573,32 @@ Result<SceneDocument> parse_document(std::string_view text, const FileMap &files
             }
             o.anisotropic = b["anisotropic"].get<bool>();
         }
+        if (b.contains("animate")) {
+            DOT3_TRY(v, string(b["animate"], "$.basis.animate", {"skin", "recompute"}));
+            o.animate = *v == "skin" ? RenderOptions::Animate::skin : RenderOptions::Animate::recompute;
+        }
+    }
+    if (j.contains("animation")) {
+        const json &a = j["animation"];
+        if (a.is_number_unsigned()) {
+            o.animation = std::to_string(a.get<std::uint64_t>());
+        } else if (a.is_string() && !a.get<std::string>().empty()) {
+            o.animation = a.get<std::string>();
+        } else {
+            return bad("$.animation", "must be an animation's index or name");
+        }
+    }
+    if (j.contains("time")) {
+        DOT3_TRY(v, number(j["time"], "$.time", -1e6, 1e6));
+        o.time = float(*v);
+    }
+    if (j.contains("frames")) {
+        DOT3_TRY(v, integer(j["frames"], "$.frames", 1, 256));
+        o.frames = int(*v);
+    }
+    if (j.contains("columns")) {
+        DOT3_TRY(v, integer(j["columns"], "$.columns", 1, 256));
+        o.columns = int(*v);
     }
     if (j.contains("output")) {
         if (auto s = parse_output(j["output"], o); !s) {
@@ -690,6 +717,23 @@ Status apply_overrides(RenderOptions &o, const std::map<std::string, std::string
             o.camera.position = Vec3f{(*v)[0], (*v)[1], (*v)[2]};
             o.camera.target = Vec3f{(*v)[3], (*v)[4], (*v)[5]};
             o.camera_given = true;
+        } else if (key == "animation") {
+            if (value.empty()) return Error{ErrorCode::invalid_argument, "animation must be an index or a name"};
+            o.animation = value;
+        } else if (key == "time") {
+            auto v = parse_number(value, -1e6f, 1e6f, "time");
+            if (!v) return v.error();
+            o.time = *v;
+        } else if (key == "frames" || key == "columns") {
+            auto v = parse_number(value, 1, 256, key);
+            if (!v || *v != std::floor(*v)) {
+                return Error{ErrorCode::invalid_argument, key + " must be an integer from 1 to 256"};
+            }
+            (key == "frames" ? o.frames : o.columns) = int(*v);
+        } else if (key == "animate") {
+            if (value == "skin") o.animate = RenderOptions::Animate::skin;
+            else if (value == "recompute") o.animate = RenderOptions::Animate::recompute;
+            else return Error{ErrorCode::invalid_argument, "animate must be skin or recompute"};
         } else {
             return Error{ErrorCode::invalid_argument, "unknown parameter '" + key + "'"};
         }

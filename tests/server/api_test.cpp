@@ -319,7 +319,8 @@ TEST_F(Api, HostileInputsGetTheir4xxAndTheServerStaysHealthy) {
 TEST_F(Api, UnknownRoutesAndMethods) {
     EXPECT_EQ(http_request(port(), "GET", "/v1/render").status, 405);
     EXPECT_EQ(http_request(port(), "GET", "/v1/nothing").status, 404);
-    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frames=4", scene_document(8), "application/json").status, 400);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frame=4", scene_document(8), "application/json").status, 400);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frames=0", scene_document(8), "application/json").status, 400);
 }
 
 TEST_F(Api, SixteenParallelRendersAreAllCorrectAndIdenticalToTheCli) {

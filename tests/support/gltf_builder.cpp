@@ -2,6 +2,8 @@
 
 #include "dot3/image.hpp"
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 
 namespace dot3::test {
@@ -147,6 +149,62 @@ std::vector<std::uint8_t> solid_png(int w, int h, std::uint8_t r, std::uint8_t g
         image.rgba.insert(image.rgba.end(), {r, g, b, a});
     }
     return dot3::encode_png(image).value();
+}
+
+std::vector<std::uint8_t> striped_normal_png(int size, int stripes) {
+    dot3::Image image;
+    image.width = image.height = size;
+    for (int y = 0; y < size; ++y) {
+        for (int x = 0; x < size; ++x) {
+            const bool left = (x * stripes * 2 / size) % 2 == 0;
+            // n = (+-0.5, 0, 0.866) encoded as n * 0.5 + 0.5.
+            image.rgba.insert(image.rgba.end(), {std::uint8_t(left ? 191 : 64), 128, 238, 255});
+        }
+    }
+    return dot3::encode_png(image).value();
+}
+
+GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned, float blend, bool all_on_tip) {
+    const TestMesh m = cylinder(segments, rings);
+    GltfAsset a = asset_from_mesh(m);
+    const int normal = a.add_texture(striped_normal_png());
+    a.json["materials"] = {{{"normalTexture", {{"index", normal}}},
+                            {"pbrMetallicRoughness", {{"baseColorFactor", {0.8, 0.8, 0.8, 1}}, {"metallicFactor", 0}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    if (!skinned) {
+        return a;
+    }
+    std::vector<std::uint16_t> joints;
+    std::vector<float> weights;
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+        const float y = m.positions[v * 3 + 1];
+        const float tip = all_on_tip ? 1.0f : std::clamp((y + blend / 2) / blend, 0.0f, 1.0f);
+        joints.insert(joints.end(), {0, 1, 0, 0});
+        weights.insert(weights.end(), {1 - tip, tip, 0, 0});
+    }
+    const int jview = a.add_view(joints.data(), joints.size() * 2);
+    a.json["accessors"].push_back(
+        {{"bufferView", jview}, {"componentType", 5123}, {"count", m.vertex_count()}, {"type", "VEC4"}});
+    a.json["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = int(a.json["accessors"].size()) - 1;
+    a.json["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"] = a.add_accessor(weights, "VEC4", 4);
+    // Inverse bind matrices: the joints' bind-pose world transforms are translations.
+    const std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1,
+                                    1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    const int ibm_accessor = a.add_accessor(ibm, "MAT4", 16);
+    a.json["skins"] = {{{"joints", {1, 2}}, {"inverseBindMatrices", ibm_accessor}, {"skeleton", 1}}};
+    a.json["nodes"][0]["skin"] = 0;
+    a.json["nodes"].push_back({{"name", "root"}, {"translation", {0, -1, 0}}, {"children", {2}}});
+    a.json["nodes"].push_back({{"name", "tip"}, {"translation", {0, 1, 0}}});
+    a.json["scenes"][0]["nodes"] = {0, 1};
+    const float half = degrees * 3.14159265358979f / 360.0f;
+    const int input = a.add_accessor({0.0f, 1.0f}, "SCALAR", 1);
+    a.json["accessors"][std::size_t(input)]["min"] = {0.0};
+    a.json["accessors"][std::size_t(input)]["max"] = {1.0};
+    const int output = a.add_accessor({0, 0, 0, 1, 0, 0, std::sin(half), std::cos(half)}, "VEC4", 4);
+    a.json["animations"] = {{{"name", "bend"},
+                             {"samplers", {{{"input", input}, {"output", output}, {"interpolation", "LINEAR"}}}},
+                             {"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "rotation"}}}}}}}};
+    return a;
 }
 
 } // namespace dot3::test

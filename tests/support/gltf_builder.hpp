@@ -32,6 +32,19 @@ struct GltfAsset {
 /// One mesh, one node, one primitive with POSITION, NORMAL, TEXCOORD_0 (and TANGENT if asked).
 GltfAsset asset_from_mesh(const TestMesh &mesh, bool tangents = false);
 
+/// A PNG normal map of bumps: stripes across u tilting the normal alternately toward +u and -u
+/// (`stripes` of each), so normal mapping shows and the tangent's direction matters.
+std::vector<std::uint8_t> striped_normal_png(int size = 64, int stripes = 8);
+
+/// The bending cylinder of the animation tests: cylinder(segments, rings) (radius 1, y from -1 to
+/// 1), normal-mapped, skinned to two joints: node 1 "root" at y = -1 and its child node 2 "tip"
+/// at y = 0. Vertices below y = -blend/2 follow the root alone, above +blend/2 the tip alone,
+/// blended linearly between. Animation 0 "bend" turns the tip about +Z from 0 at t = 0 to
+/// `degrees` at t = 1 s (LINEAR). skinned = false: the same mesh and material with no skin and
+/// no animation (the static reference); all_on_tip: every vertex follows the tip (a rigid turn).
+GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned = true, float blend = 0.5f,
+                           bool all_on_tip = false);
+
 /// GLB container from JSON text and a BIN chunk.
 std::vector<std::uint8_t> make_glb(const std::string &json, const std::vector<std::uint8_t> &bin);
 

@@ -32,6 +32,14 @@ struct RenderOptions {
     Vec3f ambient{0.03f, 0.03f, 0.03f};
     BasisChoice basis = BasisChoice::automatic;
     bool anisotropic = false;
+    // Animation (assets with skins, morph targets or animations; a static asset ignores them and
+    // renders its one pose).
+    enum class Animate { skin, recompute };
+    Animate animate = Animate::skin;          ///< basis.animate: skin the rest bases, or recompute per frame
+    std::optional<std::string> animation;     ///< index or name; default the first
+    std::optional<float> time;                ///< seconds; none (and no frames): the rest pose
+    int frames = 0;                           ///< > 0: a frame sheet of this many frames (1..256)
+    int columns = 0;                          ///< the sheet's columns; 0: ceil(sqrt(frames))
 };
 
 /// A parsed scene document: the scene (from `mesh` or `gltf`, with `textures` and `material`
@@ -74,7 +82,8 @@ RenderOptions default_options();
 
 /// Applies request overrides (the HTTP query parameters and CLI flags): width, height, size,
 /// yaw, pitch, fov, light (x,y,z direction), view, basis, background (RRGGBB or RRGGBBAA hex),
-/// msaa, camera (px,py,pz,tx,ty,tz). Unknown names are invalid_argument.
+/// msaa, camera (px,py,pz,tx,ty,tz), animation (index or name), time (seconds), frames, columns,
+/// animate (skin | recompute). Unknown names are invalid_argument.
 Status apply_overrides(RenderOptions &options, const std::map<std::string, std::string, std::less<>> &params);
 
 /// Decodes a data: URI (base64 or plain); malformed if it is not one.
@@ -94,6 +103,9 @@ struct RenderStats {
     double draw_ms = 0;     ///< draw, resolve and read back
     std::size_t triangles = 0;
     std::size_t fallback_vertices = 0; ///< vertices whose frame came from the normal alone
+    std::size_t frames = 1;            ///< frames drawn (a frame sheet draws several)
+    double pose_ms = 0;                ///< animation: poses, bone matrices, framing (CPU; in prepare_ms)
+    double recompute_ms = 0;           ///< animate=recompute: deforming and re-basing every frame
     std::vector<std::string> notes;    ///< e.g. "basis provided requested but no TANGENT: mikktspace used"
 };
 

@@ -53,6 +53,62 @@ struct Texture {
     std::string name;
 };
 
+/// A morph target's deltas, in the same space as its primitive's attributes (3 floats a vertex
+/// each, or empty where the target does not move that attribute).
+struct MorphTarget {
+    std::vector<float> positions, normals, tangents;
+};
+
+using Mat4d = std::array<double, 16>; ///< column-major, as glTF
+
+/// A node of the glTF node forest: its rest transform (TRS, or a matrix that animation cannot
+/// target) and its parent.
+struct Node {
+    std::array<double, 3> translation{0, 0, 0};
+    std::array<double, 4> rotation{0, 0, 0, 1}; ///< unit quaternion x, y, z, w
+    std::array<double, 3> scale{1, 1, 1};
+    std::optional<Mat4d> matrix;
+    int parent = -1;
+    std::string name;
+};
+
+struct Skin {
+    std::vector<int> joints;                  ///< node indices
+    std::vector<Mat4d> inverse_bind_matrices; ///< one a joint (identity where the asset has none)
+};
+
+/// A glTF animation sampler: keyframe times and values (for CUBICSPLINE, in-tangent, value,
+/// out-tangent per key), `width` floats a value (3 translation/scale, 4 rotation, targets weights).
+struct AnimationSampler {
+    enum class Interpolation { linear, step, cubic_spline };
+    Interpolation interpolation = Interpolation::linear;
+    std::vector<float> times;
+    std::vector<float> values;
+    int width = 1;
+};
+
+struct AnimationChannel {
+    enum class Path { translation, rotation, scale, weights };
+    int sampler = 0;
+    int node = 0;
+    Path path = Path::translation;
+};
+
+struct Animation {
+    std::string name;
+    std::vector<AnimationSampler> samplers;
+    std::vector<AnimationChannel> channels;
+    float start = 0, end = 0; ///< seconds: the first and last keyframe over all samplers
+};
+
+/// What moves: the node forest, skins and animations of a glTF that has skins, morph targets or
+/// animations (a scene without any has no Rig and renders exactly as before).
+struct Rig {
+    std::vector<Node> nodes;
+    std::vector<Skin> skins;
+    std::vector<Animation> animations;
+};
+
 /// One triangle list, already in world space (node transforms applied; a mirroring transform
 /// reverses the winding so front faces stay counter-clockwise).
 struct Primitive {
@@ -65,6 +121,15 @@ struct Primitive {
     int mesh = 0;                              ///< glTF mesh index (0 for a scene document mesh)
     int primitive = 0;                         ///< index within the mesh
     std::string name;
+    // Animation (set only when the scene has a Rig). A skinned primitive keeps its attributes in
+    // the mesh's own space (glTF ignores a skinned mesh node's transform); any other primitive is
+    // baked with its node's rest world matrix, and moves by world(t) * inverse(rest world).
+    int node = -1;                             ///< index into Rig::nodes
+    int skin = -1;                             ///< index into Rig::skins, -1: not skinned
+    std::vector<float> joints;                 ///< 4 a vertex (JOINTS_0, indices into the skin's joints)
+    std::vector<float> weights;                ///< 4 a vertex (WEIGHTS_0, summing to 1)
+    std::vector<MorphTarget> targets;
+    std::vector<float> morph_weights;          ///< the default weights (node's, else mesh's), one a target
     std::size_t vertex_count() const { return positions.size() / 3; }
 };
 
@@ -95,6 +160,7 @@ struct Scene {
     std::vector<Light> lights;           ///< from KHR_lights_punctual
     std::optional<Camera> camera;        ///< the first glTF camera in the scene, if any
     std::vector<std::string> notes;      ///< things skipped, e.g. "meshes[2].primitives[0]: points skipped"
+    std::optional<Rig> rig;              ///< skins, morph targets, animations (glTF only)
 };
 
 /// Limits applied before allocation (defaults from the scene-input contract).

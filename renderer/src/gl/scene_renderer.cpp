@@ -104,7 +104,8 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
 
     RenderContext::Impl &ctx = *context.impl_;
     Resources res;
-    const int w = options.width, h = options.height;
+    const int cell_w = options.width, cell_h = options.height;
+    const int w = cell_w * prepared->columns, h = cell_h * prepared->rows;
     const bool shaded = options.view == View::shaded;
     const int samples = std::min(options.msaa, std::max(1, ctx.info.max_samples));
     const GLenum color_format = shaded ? GL_SRGB8_ALPHA8 : GL_RGBA8;
@@ -151,47 +152,92 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     };
 
     struct Draw {
-        GLuint vao, lint_texture;
-        GLsizei count;
-        const Material *material;
-        GLuint normal_map, base_map, gloss_map;
+        GLuint vao = 0, lint_texture = 0, morph_texture = 0, joint_buffer = 0, joint_texture = 0;
+        GLsizei count = 0, vertex_count = 0;
+        const Material *material = nullptr;
+        GLuint normal_map = 0, base_map = 0, gloss_map = 0;
     };
-    std::vector<Draw> draws;
-    for (const auto &p : prepared->geometry->primitives) {
-        Draw d{};
-        d.vao = res.vertex_array();
-        glBindVertexArray(d.vao);
-        const GLuint vbo = res.buffer(), ebo = res.buffer();
-        glBindBuffer(GL_ARRAY_BUFFER, vbo);
-        glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.vertices.size() * sizeof(float)), p.vertices.data(), GL_STATIC_DRAW);
-        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-        glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(), GL_STATIC_DRAW);
-        const GLsizei stride = detail::kVertexFloats * sizeof(float);
-        const int sizes[6] = {3, 3, 4, 2, 2, 2};
-        std::size_t offset = 0;
-        for (GLuint a = 0; a < 6; ++a) {
-            glEnableVertexAttribArray(a);
-            glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void *>(offset * sizeof(float)));
-            offset += std::size_t(sizes[a]);
+    GLint max_texels = 0;
+    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels);
+    const auto texture_buffer = [&](Resources &r, const void *data, std::size_t bytes, GLenum format, GLuint *buffer) {
+        const GLuint tbo = r.buffer();
+        glBindBuffer(GL_TEXTURE_BUFFER, tbo);
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(bytes, 16)), data, GL_STATIC_DRAW);
+        const GLuint t = r.texture();
+        glBindTexture(GL_TEXTURE_BUFFER, t);
+        glTexBuffer(GL_TEXTURE_BUFFER, format, tbo);
+        if (buffer) *buffer = tbo;
+        return t;
+    };
+    // Uploads a geometry's primitives (once, or once a frame where the bases were recomputed).
+    const auto upload = [&](Resources &r, const PreparedGeometry &g) -> Result<std::vector<Draw>> {
+        std::vector<Draw> draws;
+        for (const auto &p : g.primitives) {
+            Draw d{};
+            d.vao = r.vertex_array();
+            glBindVertexArray(d.vao);
+            const GLuint vbo = r.buffer(), ebo = r.buffer();
+            glBindBuffer(GL_ARRAY_BUFFER, vbo);
+            glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.vertices.size() * sizeof(float)), p.vertices.data(), GL_STATIC_DRAW);
+            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+            glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(), GL_STATIC_DRAW);
+            const GLsizei stride = detail::kVertexFloats * sizeof(float);
+            const int sizes[6] = {3, 3, 4, 2, 2, 2};
+            std::size_t offset = 0;
+            for (GLuint a = 0; a < 6; ++a) {
+                glEnableVertexAttribArray(a);
+                glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void *>(offset * sizeof(float)));
+                offset += std::size_t(sizes[a]);
+            }
+            d.count = GLsizei(p.indices.size());
+            d.vertex_count = GLsizei(p.vertex_count());
+            d.material = p.material;
+            if (g.deformable) {
+                if (!p.skin.empty()) {
+                    const GLuint sbo = r.buffer();
+                    glBindBuffer(GL_ARRAY_BUFFER, sbo);
+                    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.skin.size() * sizeof(float)), p.skin.data(), GL_STATIC_DRAW);
+                    for (GLuint a = 6; a < 8; ++a) {
+                        glEnableVertexAttribArray(a);
+                        glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
+                                              reinterpret_cast<const void *>(std::size_t(a - 6) * 4 * sizeof(float)));
+                    }
+                } else {
+                    glVertexAttrib4f(6, 0, 0, 0, 0);
+                    glVertexAttrib4f(7, 1, 0, 0, 0);
+                }
+                if (p.morph.size() / 4 > std::size_t(max_texels)) {
+                    return Error{ErrorCode::too_large, "the morph targets need " + std::to_string(p.morph.size() / 4) +
+                                                           " texels; this GL allows " + std::to_string(max_texels)};
+                }
+                d.morph_texture = texture_buffer(r, p.morph.data(), p.morph.size() * sizeof(float), GL_RGBA32F, nullptr);
+                d.joint_texture = texture_buffer(r, nullptr, 64, GL_RGBA32F, &d.joint_buffer);
+            }
+            if (options.view == View::lint) {
+                d.lint_texture = texture_buffer(r, p.lint.data(), p.lint.size(), GL_R8UI, nullptr);
+            }
+            const Material &m = *p.material;
+            d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
+            d.base_map = texture_of(m.base_color_texture.texture, true);
+            d.gloss_map = texture_of(m.gloss_texture.texture, false);
+            draws.push_back(d);
         }
-        d.count = GLsizei(p.indices.size());
-        d.material = p.material;
-        if (options.view == View::lint) {
-            const GLuint tbo = res.buffer();
-            glBindBuffer(GL_TEXTURE_BUFFER, tbo);
-            glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(p.lint.size(), 1)), p.lint.data(), GL_STATIC_DRAW);
-            d.lint_texture = res.texture();
-            glBindTexture(GL_TEXTURE_BUFFER, d.lint_texture);
-            glTexBuffer(GL_TEXTURE_BUFFER, GL_R8UI, tbo);
+        if (auto s = gl::check("uploading the scene"); !s) {
+            return s.error();
         }
-        const Material &m = *p.material;
-        d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
-        d.base_map = texture_of(m.base_color_texture.texture, true);
-        d.gloss_map = texture_of(m.gloss_texture.texture, false);
-        draws.push_back(d);
+        return draws;
+    };
+    std::vector<Draw> shared_draws;
+    const PreparedGeometry *shared_geometry = nullptr;
+    for (const auto &f : prepared->frames) {
+        if (!f.owned) {
+            shared_geometry = f.geometry;
+        }
     }
-    if (auto s = gl::check("uploading the scene"); !s) {
-        return s.error();
+    if (shared_geometry) {
+        auto d = upload(res, *shared_geometry);
+        if (!d) return d.error();
+        shared_draws = std::move(d.value());
     }
     st.upload_ms = ms_since(t0);
     t0 = Clock::now();
@@ -214,9 +260,31 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     }
     const auto &lights = prepared->lights;
     const int light_count = std::max<int>(1, int(lights.size()));
+    for (std::size_t fi = 0; fi < prepared->frames.size(); ++fi) {
+    const detail::Frame &frame = prepared->frames[fi];
+    // Frames row by row from the top left (the image is read back top row first).
+    const int column = int(fi) % prepared->columns, row = int(fi) / prepared->columns;
+    glViewport(column * cell_w, (prepared->rows - 1 - row) * cell_h, cell_w, cell_h);
+    Resources frame_res;
+    std::vector<Draw> own_draws;
+    if (frame.owned) {
+        const auto u0 = Clock::now();
+        auto d = upload(frame_res, *frame.geometry);
+        if (!d) return d.error();
+        own_draws = std::move(d.value());
+        st.upload_ms += ms_since(u0);
+    }
+    std::vector<Draw> &draws = frame.owned ? own_draws : shared_draws;
+    const bool deform = frame.geometry->deformable && !frame.primitives.empty();
+    for (std::size_t di = 0; di < draws.size() && deform; ++di) {
+        const auto &fp = frame.primitives[di];
+        glBindBuffer(GL_TEXTURE_BUFFER, draws[di].joint_buffer);
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(fp.matrices.size() * sizeof(float)), fp.matrices.data(), GL_STREAM_DRAW);
+    }
     // Opaque and masked first, then blended with depth writes off.
     for (int pass = 0; pass < 2; ++pass) {
-        for (const Draw &d : draws) {
+        for (std::size_t di = 0; di < draws.size(); ++di) {
+            const Draw &d = draws[di];
             const Material &m = *d.material;
             const bool blend = m.alpha_mode == AlphaMode::blend && shaded;
             if (blend != (pass == 1)) {
@@ -229,6 +297,7 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
             if (d.gloss_map) defines += "#define HAS_GLOSS_MAP 1\n";
             if (m.gloss_from_roughness) defines += "#define GLOSS_FROM_ROUGHNESS 1\n";
             if (m.alpha_mode == AlphaMode::mask) defines += "#define ALPHA_MASK 1\n";
+            if (deform) defines += "#define DEFORM 1\n";
             auto program = program_for(ctx, defines);
             if (!program) {
                 return program.error();
@@ -275,12 +344,20 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
             }
             set_color(loc("u_handedness_colors[0]"), kHandednessPositive);
             set_color(loc("u_handedness_colors[1]"), kHandednessNegative);
-            const GLuint units[4] = {d.normal_map, d.base_map, d.gloss_map, d.lint_texture};
-            const char *names[4] = {"u_normal_map", "u_base_map", "u_gloss_map", "u_lint"};
-            for (int u = 0; u < 4; ++u) {
+            const GLuint units[6] = {d.normal_map, d.base_map, d.gloss_map, d.lint_texture, d.joint_texture, d.morph_texture};
+            const char *names[6] = {"u_normal_map", "u_base_map", "u_gloss_map", "u_lint", "u_joint_matrices", "u_morph"};
+            for (int u = 0; u < 6; ++u) {
                 glActiveTexture(GLenum(GL_TEXTURE0 + u));
-                glBindTexture(u == 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
+                glBindTexture(u >= 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
                 glUniform1i(loc(names[u]), u);
+            }
+            if (deform) {
+                const auto &fp = frame.primitives[di];
+                glUniform1i(loc("u_skinned"), fp.skinned ? 1 : 0);
+                glUniform1i(loc("u_vertex_count"), d.vertex_count);
+                glUniform1i(loc("u_morph_count"), fp.morph_count);
+                glUniform1iv(loc("u_morph_index"), detail::kMaxActiveTargets, fp.morph_index.data());
+                glUniform1fv(loc("u_morph_weight"), detail::kMaxActiveTargets, fp.morph_weight.data());
             }
             if (m.double_sided) {
                 glDisable(GL_CULL_FACE);
@@ -301,6 +378,8 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
             glDrawElements(GL_TRIANGLES, d.count, GL_UNSIGNED_INT, nullptr);
         }
     }
+    } // GL defers deleting this frame's buffers until its draws are done
+    glViewport(0, 0, w, h);
     glDepthMask(GL_TRUE);
     glDisable(GL_BLEND);
     glActiveTexture(GL_TEXTURE0);

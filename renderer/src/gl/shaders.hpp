@@ -3,7 +3,15 @@
 // into the texture-space basis (T, B = cross(N, T) * w, N) "with a vertex program"; per pixel they
 // are renormalized (the deck's cube-map normalization) and dotted with the normal map.
 // Variants are compiled per #define set: LIGHTS, VIEW, HAS_NORMAL_MAP, HAS_BASE_MAP,
-// HAS_GLOSS_MAP, GLOSS_FROM_ROUGHNESS, ALPHA_MASK.
+// HAS_GLOSS_MAP, GLOSS_FROM_ROUGHNESS, ALPHA_MASK, DEFORM.
+//
+// DEFORM (the deck's animated bases): morph targets add their deltas to position, N, T and the
+// anisotropic magnitudes (T lerped, then normalized; the magnitudes lerped: "lerp, normalize,
+// rescale by the lerped length"); then the bone matrices blended by the weights move the
+// position and T (which lie along the surface) by the matrix and N by its cofactor, the inverse
+// transpose up to scale, so non-uniform scale keeps N perpendicular; B is rebuilt as
+// cross(N, T) * w, the deck's cheaper option. A stretched mapping's magnitudes scale with the
+// lengths the matrix gives T and B.
 
 namespace dot3::gl {
 
@@ -14,6 +22,24 @@ layout(location = 2) in vec4 a_tangent;
 layout(location = 3) in vec2 a_uv_normal;
 layout(location = 4) in vec2 a_uv_material;
 layout(location = 5) in vec2 a_aniso;
+
+#ifdef DEFORM
+layout(location = 6) in vec4 a_joints;
+layout(location = 7) in vec4 a_weights;
+uniform samplerBuffer u_joint_matrices; // 4 texels (columns) a matrix
+uniform samplerBuffer u_morph;          // 3 texels a vertex a target
+uniform bool u_skinned;
+uniform int u_vertex_count;
+uniform int u_morph_count;
+uniform int u_morph_index[8];
+uniform float u_morph_weight[8];
+
+mat4 joint_matrix(float j) {
+    int b = int(j + 0.5) * 4;
+    return mat4(texelFetch(u_joint_matrices, b), texelFetch(u_joint_matrices, b + 1),
+                texelFetch(u_joint_matrices, b + 2), texelFetch(u_joint_matrices, b + 3));
+}
+#endif
 
 uniform mat4 u_view_projection;
 uniform vec3 u_eye;
@@ -33,20 +59,53 @@ out float v_w;
 #endif
 
 void main() {
+    vec3 position = a_position;
+    vec2 aniso = a_aniso;
+#ifdef DEFORM
+    vec3 normal = a_normal;
+    vec3 tangent = a_tangent.xyz;
+    for (int i = 0; i < u_morph_count; ++i) {
+        int b = (u_morph_index[i] * u_vertex_count + gl_VertexID) * 3;
+        vec4 d0 = texelFetch(u_morph, b), d1 = texelFetch(u_morph, b + 1), d2 = texelFetch(u_morph, b + 2);
+        float w = u_morph_weight[i];
+        position += w * d0.xyz;
+        normal += w * d1.xyz;
+        tangent += w * d2.xyz;
+        aniso += w * vec2(d0.w, d1.w);
+    }
+    mat4 M = u_skinned ? a_weights.x * joint_matrix(a_joints.x) + a_weights.y * joint_matrix(a_joints.y) +
+                         a_weights.z * joint_matrix(a_joints.z) + a_weights.w * joint_matrix(a_joints.w)
+                       : joint_matrix(0.0);
+    mat3 L = mat3(M);
+    mat3 C = mat3(cross(L[1], L[2]), cross(L[2], L[0]), cross(L[0], L[1]));
+    float handed = dot(L[0], C[0]) < 0.0 ? -1.0 : 1.0;
+    vec3 N0 = normalize(normal);
+    vec3 T0 = normalize(tangent - N0 * dot(N0, tangent));
+    vec3 B0 = cross(N0, T0) * a_tangent.w;
+    position = (M * vec4(position, 1.0)).xyz;
+    vec3 N = normalize(C * N0 * handed);
+    vec3 Tm = L * T0;
+    vec3 T = normalize(Tm - N * dot(N, Tm));
+    vec3 B = cross(N, T) * a_tangent.w;
+    // Stretch from the bones: the lengths the matrix gives S and T, kept as a ratio.
+    vec2 stretch = vec2(length(Tm), length(L * B0));
+    aniso *= stretch / sqrt(max(stretch.x * stretch.y, 1e-30));
+#else
     vec3 N = normalize(a_normal);
     vec3 T = normalize(a_tangent.xyz - N * dot(N, a_tangent.xyz));
     vec3 B = cross(N, T) * a_tangent.w;
+#endif
     v_uv_normal = a_uv_normal;
     v_uv_material = a_uv_material;
-    v_world = a_position;
+    v_world = position;
 #if VIEW == 0
-    vec3 V = normalize(u_eye - a_position);
+    vec3 V = normalize(u_eye - position);
     for (int i = 0; i < LIGHTS; ++i) {
-        vec3 L = u_light[i].w > 0.5 ? normalize(u_light[i].xyz - a_position) : -u_light[i].xyz;
-        vec3 H = normalize(L + V);
+        vec3 Ld = u_light[i].w > 0.5 ? normalize(u_light[i].xyz - position) : -u_light[i].xyz;
+        vec3 H = normalize(Ld + V);
         // Into texture space; the anisotropic seed basis scales S and T by their magnitudes.
-        v_L[i] = vec3(dot(T, L) * a_aniso.x, dot(B, L) * a_aniso.y, dot(N, L));
-        v_H[i] = vec3(dot(T, H) * a_aniso.x, dot(B, H) * a_aniso.y, dot(N, H));
+        v_L[i] = vec3(dot(T, Ld) * aniso.x, dot(B, Ld) * aniso.y, dot(N, Ld));
+        v_H[i] = vec3(dot(T, H) * aniso.x, dot(B, H) * aniso.y, dot(N, H));
     }
 #else
     v_T = T;
@@ -54,7 +113,7 @@ void main() {
     v_N = N;
     v_w = a_tangent.w;
 #endif
-    gl_Position = u_view_projection * vec4(a_position, 1.0);
+    gl_Position = u_view_projection * vec4(position, 1.0);
 }
 )";
 
