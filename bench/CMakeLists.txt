@@ -19,3 +19,7 @@ target_link_libraries(render_bench PRIVATE dot3 dot3_bench_support benchmark::be
 
 add_executable(http_load http_load.cpp ${PROJECT_SOURCE_DIR}/tests/support/gltf_builder.cpp)
 target_link_libraries(http_load PRIVATE dot3 dot3_bench_support Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
+
+add_executable(animation_bench animation_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/gltf_builder.cpp)
+target_include_directories(animation_bench PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+target_link_libraries(animation_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark nlohmann_json::nlohmann_json)

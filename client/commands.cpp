@@ -155,9 +155,15 @@ through dot3d with --server URL (or DOT3_SERVER); the bytes are the same either 
   --msaa N               1, 2 or 4 (default 4)
   --scene FILE.json      a scene document (lights, material, camera...) for a .glb/.gltf
   --server URL           render on dot3d at URL, retrying 429/503 as Retry-After says
+  --animation A          animated assets: the animation by index or name (default the first)
+  --time T               seconds on the animation's timeline (default: the rest pose)
+  --frames N             a frame sheet: N frames evenly spaced over the animation, one PNG
+  --columns C            the sheet's columns (default ceil(sqrt(N))), laid out row by row
+  --animate M            skin (rest bases through the bones, default) | recompute (per frame)
 
 Examples:
   dot3 render helmet.glb -o helmet.png --size 256 --yaw 30
+  dot3 render walk.glb --frames 16 --columns 4 --size 128 -o walk-sheet.png
   dot3 render scene.json --view handedness -o seams.png
   dot3 render helmet.glb --server http://127.0.0.1:8080 -o thumb.png
 )";

@@ -44,7 +44,12 @@ nlohmann::json render_parameters() {
         {"basis", "auto | provided | mikktspace | seed"},
         {"background", "hex RRGGBB or RRGGBBAA (sRGB)"},
         {"msaa", "1, 2 or 4"},
-        {"camera", "exact look-at camera px,py,pz,tx,ty,tz"}};
+        {"camera", "exact look-at camera px,py,pz,tx,ty,tz"},
+        {"animation", "animated assets: the animation, by index or name (default the first)"},
+        {"time", "animated assets: seconds on the animation's timeline (none: the rest pose)"},
+        {"frames", "animated assets: a frame sheet of N frames evenly spaced over the animation (1..256)"},
+        {"columns", "the frame sheet's columns (default ceil(sqrt(frames)))"},
+        {"animate", "skin (rest bases through the bone matrices) or recompute (bases from the deformed mesh)"}};
     for (const auto &[name, description] : list) {
         params.push_back({{"name", name}, {"in", "query"}, {"required", false}, {"description", description},
                           {"schema", {{"type", "string"}}}});
@@ -82,12 +87,14 @@ nlohmann::json build() {
         {"required", {"error"}}};
     doc["components"]["schemas"]["SceneDocument"] = {
         {"type", "object"},
-        {"description", "CONTRACT.md's scene document: mesh or gltf, textures, material, lights, ambient, camera, basis, output"},
+        {"description", "CONTRACT.md's scene document: mesh or gltf, textures, material, lights, ambient, camera, basis, output, animation, time, frames, columns"},
         {"additionalProperties", false},
         {"properties",
          {{"mesh", {{"type", "object"}}}, {"gltf", {}}, {"textures", {{"type", "object"}}}, {"material", {{"type", "object"}}},
           {"lights", {{"type", "array"}}}, {"ambient", {{"type", "array"}}}, {"camera", {{"type", "object"}}},
-          {"basis", {{"type", "object"}}}, {"output", {{"type", "object"}}}}}};
+          {"basis", {{"type", "object"}}}, {"output", {{"type", "object"}}}, {"animation", {}},
+          {"time", {{"type", "number"}}}, {"frames", {{"type", "integer"}, {"minimum", 1}, {"maximum", 256}}},
+          {"columns", {{"type", "integer"}, {"minimum", 1}, {"maximum", 256}}}}}};
     doc["components"]["schemas"]["LintReport"] = {
         {"type", "object"},
         {"properties",

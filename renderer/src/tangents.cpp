@@ -2,6 +2,7 @@
 
 #include "gltf_model.hpp"
 
+#include <algorithm>
 #include <cstring>
 #include <sstream>
 
@@ -165,6 +166,20 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
                     for (std::size_t v = 0; v < basis->source_vertex.size(); ++v) {
                         std::memcpy(&out[v * std::size_t(comps)], &(*data)[basis->source_vertex[v] * std::size_t(comps)],
                                     std::size_t(comps) * 4);
+                    }
+                    if (what.find(" JOINTS_") != std::string::npos) {
+                        // Joint indices stay unsigned integers, as glTF requires.
+                        std::vector<std::uint16_t> joints(out.size());
+                        for (std::size_t i = 0; i < out.size(); ++i) {
+                            joints[i] = std::uint16_t(std::clamp(out[i], 0.0f, 65535.0f));
+                        }
+                        tinygltf::Accessor a;
+                        a.bufferView = append_view(m, joints.data(), joints.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER);
+                        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+                        a.count = basis->source_vertex.size();
+                        a.type = TINYGLTF_TYPE_VEC4;
+                        m.accessors.push_back(a);
+                        return int(m.accessors.size()) - 1;
                     }
                     return append_floats(m, out, comps, what.find("POSITION") != std::string::npos);
                 };

@@ -306,3 +306,38 @@ TEST_F(Cli, RetriesWhenTheServerAnswers429First) {
 }
 
 } // namespace
+
+namespace {
+
+TEST_F(Cli, AnimatedFrameSheetAndTimeInProcessAndOverHttpAreByteIdentical) {
+    dot3::test::ServerProcess server;
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    const std::string url = "http://127.0.0.1:" + std::to_string(server.port());
+    auto a = dot3::test::bending_cylinder(16, 8, 90);
+    a.finish();
+    write("bend.glb", a.glb());
+    const std::string sheet = " --frames 6 --columns 3 --size 40 --animation bend";
+    CliRun local = dot3("render " + path("bend.glb") + " -o " + path("sheet1.png") + sheet);
+    ASSERT_EQ(local.code, 0) << local.out;
+    CliRun remote = dot3("render " + path("bend.glb") + " -o " + path("sheet2.png") + sheet + " --server " + url);
+    ASSERT_EQ(remote.code, 0) << remote.out;
+    EXPECT_EQ(read("sheet1.png"), read("sheet2.png"));
+    auto image = dot3::decode_image(read("sheet1.png"));
+    ASSERT_TRUE(image);
+    EXPECT_EQ(image->width, 120);
+    EXPECT_EQ(image->height, 80);
+    // --time and --animate: a later time differs from the start; recompute renders too.
+    ASSERT_EQ(dot3("render " + path("bend.glb") + " -o " + path("t0.png") + " --size 40 --time 0").code, 0);
+    ASSERT_EQ(dot3("render " + path("bend.glb") + " -o " + path("t1.png") + " --size 40 --time 0.8").code, 0);
+    EXPECT_NE(read("t0.png"), read("t1.png"));
+    ASSERT_EQ(dot3("render " + path("bend.glb") + " -o " + path("r.png") + " --size 40 --time 0.8 --animate recompute").code, 0);
+    // Bad values are usage errors, exit 2, naming the flag.
+    CliRun bad = dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --animation walk");
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.out.find("walk"), std::string::npos) << bad.out;
+    EXPECT_EQ(dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --frames 0").code, 2);
+    EXPECT_EQ(dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --time soon").code, 2);
+    EXPECT_EQ(dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --animate bones").code, 2);
+}
+
+} // namespace

@@ -206,4 +206,40 @@ TEST_F(RealAssets, RenderAndTangentsOnRealAssets) {
     }
 }
 
+TEST_F(RealAssets, AnimatedSamplesMoveOverTime) {
+    // Khronos AnimatedMorphCube (two morph targets, a weights animation) and the glTF tutorial's
+    // simple_skin (two joints, a rotation animation): frames at different times differ, the sheet
+    // has its cells, and both basis.animate modes render.
+    auto context = dot3::RenderContext::create();
+    ASSERT_TRUE(context) << context.error().message;
+    for (const char *s : {"glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf", "simple_skin/simple_skin.gltf"}) {
+        auto scene = load(kRoot / s);
+        ASSERT_TRUE(scene) << s;
+        ASSERT_TRUE(scene->rig) << s;
+        ASSERT_FALSE(scene->rig->animations.empty()) << s;
+        const auto &a = scene->rig->animations[0];
+        EXPECT_GT(a.end, a.start) << s;
+        dot3::RenderOptions o;
+        o.width = o.height = 64;
+        o.time = a.start;
+        auto first = dot3::render(**context, *scene, o);
+        o.time = a.start + (a.end - a.start) / 4; // simple_skin is back at rest half way
+        auto middle = dot3::render(**context, *scene, o);
+        ASSERT_TRUE(first && middle) << s;
+        std::size_t covered = 0;
+        for (std::size_t i = 3; i < middle->rgba.size(); i += 4) covered += middle->rgba[i] > 0;
+        EXPECT_GT(covered, 200u) << s << ": the model is in view";
+        EXPECT_NE(first->rgba, middle->rgba) << s << ": the asset moves";
+        o.animate = dot3::RenderOptions::Animate::recompute;
+        EXPECT_TRUE(dot3::render(**context, *scene, o)) << s;
+        o.time.reset();
+        o.frames = 4;
+        o.columns = 2;
+        auto sheet = dot3::render(**context, *scene, o);
+        ASSERT_TRUE(sheet) << s;
+        EXPECT_EQ(sheet->width, 128);
+        EXPECT_EQ(sheet->height, 128);
+    }
+}
+
 } // namespace

@@ -119,3 +119,26 @@ TEST(Tangents, HostileInputIsRefused) {
 }
 
 } // namespace
+
+namespace {
+
+TEST(Tangents, SkinnedAssetKeepsIntegerJointsAndItsAnimation) {
+    // The bending cylinder has a UV seam: vertices are split, so JOINTS_0 and WEIGHTS_0 are
+    // re-indexed too, and joints must stay unsigned integers.
+    auto input = dot3::test::bending_cylinder(16, 4, 45);
+    input.finish();
+    auto r = dot3::add_tangents(input.glb(), {}, dot3::BasisMethod::mikktspace);
+    ASSERT_TRUE(r) << r.error().message;
+    const json report = validate(*r);
+    ASSERT_FALSE(report.is_discarded()) << "validator did not run";
+    EXPECT_EQ(report["numErrors"], 0) << report.dump(2);
+    auto scene = dot3::load_gltf(*r);
+    ASSERT_TRUE(scene) << scene.error().message;
+    ASSERT_TRUE(scene->rig);
+    EXPECT_EQ(scene->rig->animations.size(), 1u);
+    const auto &p = scene->primitives[0];
+    EXPECT_EQ(p.joints.size(), p.vertex_count() * 4);
+    EXPECT_EQ(p.tangents.size(), p.vertex_count() * 4);
+}
+
+} // namespace

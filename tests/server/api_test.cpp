@@ -485,3 +485,42 @@ TEST(ApiAuth, TokenFileWorksToo) {
 }
 
 } // namespace
+
+namespace {
+
+TEST_F(Api, AnimatedRendersTakeTimeFramesColumnsAndAnimation) {
+    auto a = dot3::test::bending_cylinder(16, 8, 90);
+    a.finish();
+    const std::string glb = as_string(a.glb());
+    expect_png(http_request(port(), "POST", "/v1/render?size=32&frames=4&columns=2", glb, "model/gltf-binary"), 64, 64);
+    expect_png(http_request(port(), "POST", "/v1/render?width=30&height=20&frames=5", glb, "model/gltf-binary"), 90, 40);
+    auto t0 = http_request(port(), "POST", "/v1/render?size=32&time=0", glb, "model/gltf-binary");
+    auto t1 = http_request(port(), "POST", "/v1/render?size=32&time=1&animation=bend", glb, "model/gltf-binary");
+    expect_png(t0, 32, 32);
+    expect_png(t1, 32, 32);
+    EXPECT_NE(t0.body, t1.body);
+    auto again = http_request(port(), "POST", "/v1/render?size=32&time=1&animation=0", glb, "model/gltf-binary");
+    EXPECT_EQ(again.body, t1.body) << "by index or by name";
+    expect_png(http_request(port(), "POST", "/v1/render?size=32&time=1&animate=recompute", glb, "model/gltf-binary"), 32, 32);
+    // The scene document carries them too.
+    const json doc = {{"gltf", "data:model/gltf-binary;base64," + dot3::test::base64(a.glb())},
+                      {"time", 1}, {"animation", "bend"}, {"basis", {{"animate", "skin"}}},
+                      {"output", {{"width", 32}, {"height", 32}}}};
+    auto d = http_request(port(), "POST", "/v1/render", doc.dump(), "application/json");
+    expect_png(d, 32, 32);
+    EXPECT_EQ(d.body, t1.body);
+    const json sheet_doc = {{"gltf", doc["gltf"]}, {"frames", 4}, {"columns", 4}, {"output", {{"width", 16}, {"height", 16}}}};
+    expect_png(http_request(port(), "POST", "/v1/render", sheet_doc.dump(), "application/json"), 64, 16);
+    // Errors name the problem.
+    auto missing = http_request(port(), "POST", "/v1/render?time=1&animation=walk", glb, "model/gltf-binary");
+    EXPECT_EQ(missing.status, 400);
+    EXPECT_NE(missing.body.find("walk"), std::string::npos) << missing.body;
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frames=300", glb, "model/gltf-binary").status, 400);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?size=2048&frames=4&columns=4", glb, "model/gltf-binary").status, 400);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?time=x", glb, "model/gltf-binary").status, 400);
+    auto bad_doc = http_request(port(), "POST", "/v1/render", json{{"gltf", doc["gltf"]}, {"frames", 0}}.dump(), "application/json");
+    EXPECT_EQ(bad_doc.status, 400);
+    EXPECT_NE(bad_doc.body.find("$.frames"), std::string::npos) << bad_doc.body;
+}
+
+} // namespace

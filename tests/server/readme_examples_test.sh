@@ -7,6 +7,7 @@ src=$(realpath "$3")
 work=$(mktemp -d)
 trap 'kill $server 2>/dev/null; kill $secure 2>/dev/null; rm -rf "$work"' EXIT
 cd "$work"
+mkdir -p examples/animated && cp "$src/examples/animated/bending_cylinder.glb" examples/animated/
 python3 - "$src" <<'PY'
 import base64, json, math, struct, sys, zlib
 def png(w, h, rgba):
