@@ -85,7 +85,7 @@ int exit_for(const Error &e) {
 
 const std::set<std::string> kRenderFlags = {"-o", "--size", "--width", "--height", "--yaw", "--pitch", "--fov", "--camera",
                                             "--light", "--view", "--basis", "--background", "--msaa", "--scene",
-                                            "--server", "--animation", "--time", "--frames", "--columns", "--animate"};
+                                            "--server", "--animation", "--time", "--frames", "--columns", "--animate", "--light-color", "--intensity", "--normal-y"};
 
 // Render flags become the same parameters as the HTTP query.
 Status render_params(const Args &a, JobInput &job) {
@@ -93,7 +93,9 @@ Status render_params(const Args &a, JobInput &job) {
         if (flag == "-o" || flag == "--scene" || flag == "--server" || flag == "--out" || flag == "-j") {
             continue;
         }
-        job.params[flag.substr(2)] = value;
+        std::string name = flag.substr(2); // --light-color -> light_color, as the query spells it
+        std::replace(name.begin(), name.end(), '-', '_');
+        job.params[name] = value;
     }
     return Ok{};
 }
@@ -149,6 +151,9 @@ through dot3d with --server URL (or DOT3_SERVER); the bytes are the same either 
   --fov D                vertical field of view (degrees)
   --camera PX,PY,PZ,TX,TY,TZ   an exact look-at camera
   --light X,Y,Z          one directional light travelling along X,Y,Z
+  --light-color HEX      RRGGBB (sRGB): the colour of every light used
+  --intensity I          the intensity of every light used
+  --normal-y up|down     read every normal map as OpenGL-style (up) or DirectX-style (down)
   --view V               shaded | normal | tangent | bitangent | handedness | uv | lint
   --basis M              auto | provided | mikktspace | seed
   --background HEX       RRGGBB or RRGGBBAA (sRGB); default transparent

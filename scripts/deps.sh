@@ -17,6 +17,7 @@ DOT3_RUNTIME_PACKAGES=(
 DOT3_TEST_PACKAGES=(
   curl python3 clang libclang-rt-14-dev
   assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
+  chromium fonts-dejavu-core  # the preview page's end-to-end test (headless, driven by playwright-core)
 )
 
 # Node.js and npm run the test suite's reference tools. Many machines have them from elsewhere

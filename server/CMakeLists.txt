@@ -1,4 +1,16 @@
 # dot3d: the HTTP service. dot3d_lib holds everything but main() so tests can link it.
+
+# The preview page's files, embedded.
+set(DOT3_WEB_FILES ${CMAKE_CURRENT_SOURCE_DIR}/web/index.html ${CMAKE_CURRENT_SOURCE_DIR}/web/app.js
+                   ${CMAKE_CURRENT_SOURCE_DIR}/web/app.css)
+string(REPLACE ";" "|" DOT3_WEB_FILES_ARG "${DOT3_WEB_FILES}")
+add_custom_command(
+  OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
+  COMMAND ${CMAKE_COMMAND} -DOUT=${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp -DFILES=${DOT3_WEB_FILES_ARG}
+          -DNAMES=index.html|app.js|app.css -P ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  DEPENDS ${DOT3_WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
+  COMMENT "Embedding the preview page"
+  VERBATIM)
 add_library(dot3d_lib STATIC
   body.cpp
   config.cpp
@@ -10,6 +22,8 @@ add_library(dot3d_lib STATIC
   render_pool.cpp
   scene_cache.cpp
   service.cpp
+  samples.cpp
+  ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
 )
 target_include_directories(dot3d_lib PUBLIC .)
 target_link_libraries(dot3d_lib PUBLIC dot3 Boost::headers nlohmann_json::nlohmann_json Threads::Threads)

@@ -64,7 +64,7 @@ constexpr std::uint8_t kGlbMagic[4] = {'g', 'l', 'T', 'F'};
 Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query) {
     static const char *kAllowed[] = {"width", "height", "size",  "yaw",      "pitch",      "fov",       "light",
                                      "view",  "basis",  "background", "msaa", "camera", "animation", "time",
-                                     "frames", "columns", "animate"};
+                                     "frames", "columns", "animate", "light_color", "intensity", "normal_y"};
     std::map<std::string, std::string, std::less<>> out;
     std::size_t start = 0;
     while (start < query.size()) {

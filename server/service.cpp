@@ -1,6 +1,8 @@
 #include "service.hpp"
 
 #include "body.hpp"
+#include "samples.hpp"
+#include "web_assets.hpp"
 
 #include "dot3/lint.hpp"
 #include "dot3/tangents.hpp"
@@ -93,7 +95,14 @@ std::string route_label(std::string_view path) {
     if (path.rfind("/v1/jobs/", 0) == 0) {
         return path.size() > 7 && path.substr(path.size() - 7) == "/result" ? "/v1/jobs/{id}/result" : "/v1/jobs/{id}";
     }
-    static const char *known[] = {"/healthz", "/readyz", "/metrics", "/openapi.json", "/v1/render", "/v1/tangents", "/v1/lint", "/v1/jobs", "/"};
+    if (path.rfind("/static/", 0) == 0) {
+        return "/static/{file}";
+    }
+    if (path.rfind("/v1/samples/", 0) == 0) {
+        return "/v1/samples/{name}";
+    }
+    static const char *known[] = {"/healthz", "/readyz", "/metrics", "/openapi.json", "/v1/render", "/v1/tangents",
+                                  "/v1/lint", "/v1/jobs", "/v1/samples", "/"};
     for (const char *k : known) {
         if (path == k) {
             return k;
@@ -216,6 +225,33 @@ void Service::route(const Request &request, Responder &respond) {
         }
         return;
     }
+    // The preview page: public static files (no secrets in them; /v1/* still needs the token).
+    if (path == "/" || path.rfind("/static/", 0) == 0) {
+        const std::string_view name = path == "/" ? std::string_view("index.html") : path.substr(8);
+        for (const WebFile &f : web_files()) {
+            if (f.name != name) {
+                continue;
+            }
+            if (need(http::verb::get)) {
+                Response res{http::status::ok, version};
+                const bool html = name.ends_with(".html"), js = name.ends_with(".js");
+                res.set(http::field::content_type, html ? "text/html; charset=utf-8"
+                                                   : js ? "text/javascript; charset=utf-8"
+                                                        : "text/css; charset=utf-8");
+                res.set("Content-Security-Policy", "default-src 'self'; img-src 'self' blob: data:; object-src 'none'; "
+                                                   "base-uri 'none'; frame-ancestors 'none'");
+                res.set("X-Content-Type-Options", "nosniff");
+                res.set(http::field::cache_control, "no-cache");
+                res.body() = std::string(f.bytes);
+                res.keep_alive(keep_alive);
+                res.prepare_payload();
+                respond(std::move(res));
+            }
+            return;
+        }
+        error(http::status::not_found, "not_found", "no such file: " + std::string(path));
+        return;
+    }
     if (path.rfind("/v1/", 0) != 0) {
         error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
         return;
@@ -229,6 +265,34 @@ void Service::route(const Request &request, Responder &respond) {
     }
     if (shutting_down()) {
         error(http::status::service_unavailable, "shutting_down", "dot3d is shutting down");
+        return;
+    }
+    if (path == "/v1/samples" || path.rfind("/v1/samples/", 0) == 0) {
+        if (!need(http::verb::get)) {
+            return;
+        }
+        if (path == "/v1/samples") {
+            nlohmann::json list = nlohmann::json::array();
+            for (const Sample &s : samples()) {
+                list.push_back({{"name", s.name}, {"title", s.title}, {"description", s.description},
+                                {"url", "/v1/samples/" + s.name}});
+            }
+            respond(json_response(version, keep_alive, http::status::ok, {{"samples", list}}));
+            return;
+        }
+        const std::string_view name = path.substr(12);
+        for (const Sample &s : samples()) {
+            if (s.name == name) {
+                Response res{http::status::ok, version};
+                res.set(http::field::content_type, "application/json");
+                res.body() = s.document;
+                res.keep_alive(keep_alive);
+                res.prepare_payload();
+                respond(std::move(res));
+                return;
+            }
+        }
+        error(http::status::not_found, "not_found", "no such sample: " + std::string(name));
         return;
     }
     if (path.rfind("/v1/jobs/", 0) == 0) {

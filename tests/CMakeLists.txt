@@ -44,4 +44,10 @@ add_test(NAME Readme.CurlExamplesAnswer2xx
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/readme_examples_test.sh $<TARGET_FILE:dot3d>
                  $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300)
+
+# The preview page in headless Chromium (playwright-core); screenshots in test-artifacts/preview.
+add_test(NAME PreviewPage.EndToEndInChromium
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/preview_test.sh $<TARGET_FILE:dot3d> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR}/test-artifacts/preview)
+set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
 dot3_test(lint_test renderer/lint_test.cpp)

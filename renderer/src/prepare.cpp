@@ -684,6 +684,10 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
                                     0.35f * s[2] - 0.45f * u[2] + f[2]});
         out.lights = {key};
     }
+    for (Light &l : out.lights) {
+        if (o.light_color) l.color = *o.light_color;
+        if (o.light_intensity) l.intensity = *o.light_intensity;
+    }
     if (out.lights.size() > 8) {
         if (stats) {
             stats->notes.push_back("only the first 8 lights are used");

@@ -730,6 +730,24 @@ Status apply_overrides(RenderOptions &o, const std::map<std::string, std::string
                 return Error{ErrorCode::invalid_argument, key + " must be an integer from 1 to 256"};
             }
             (key == "frames" ? o.frames : o.columns) = int(*v);
+        } else if (key == "light_color") {
+            std::string hex = value;
+            if (!hex.empty() && hex[0] == '#') hex = hex.substr(1);
+            if (hex.size() != 6 || hex.find_first_not_of("0123456789abcdefABCDEF") != std::string::npos) {
+                return Error{ErrorCode::invalid_argument, "light_color must be hex RRGGBB"};
+            }
+            Vec3f c;
+            for (std::size_t i = 0; i < 3; ++i) {
+                c[i] = srgb_to_linear(float(std::stoi(hex.substr(i * 2, 2), nullptr, 16)) / 255.0f);
+            }
+            o.light_color = c;
+        } else if (key == "intensity") {
+            auto v = parse_number(value, 0, 1e4f, "intensity");
+            if (!v) return v.error();
+            o.light_intensity = *v;
+        } else if (key == "normal_y") {
+            if (value != "up" && value != "down") return Error{ErrorCode::invalid_argument, "normal_y must be up or down"};
+            o.normal_y_down = value == "down";
         } else if (key == "animate") {
             if (value == "skin") o.animate = RenderOptions::Animate::skin;
             else if (value == "recompute") o.animate = RenderOptions::Animate::recompute;

@@ -224,16 +224,17 @@ TEST_F(Api, OpenApiListsExactlyTheRoutes) {
     }
     const std::set<std::string> served = {"post /v1/render",        "post /v1/tangents", "post /v1/lint",   "post /v1/jobs",
                                           "get /v1/jobs/{id}",      "delete /v1/jobs/{id}", "get /v1/jobs/{id}/result",
-                                          "get /healthz",           "get /readyz",       "get /metrics",    "get /openapi.json"};
+                                          "get /healthz",           "get /readyz",       "get /metrics",    "get /openapi.json",
+                                          "get /",                  "get /static/{file}", "get /v1/samples", "get /v1/samples/{name}"};
     EXPECT_EQ(documented, served);
     // And every documented route answers something other than 404 for its method.
     for (const auto &route : served) {
         const auto space = route.find(' ');
         std::string method = route.substr(0, space), path = route.substr(space + 1);
         std::transform(method.begin(), method.end(), method.begin(), ::toupper);
-        const bool job = path.find("{id}") != std::string::npos;
+        const bool job = path.find('{') != std::string::npos;
         if (job) {
-            continue; // ids are checked in AsyncJobLifecycle
+            continue; // ids are checked in AsyncJobLifecycle, files and samples in PreviewPage
         }
         auto res = http_request(port(), method, path, method == "POST" ? scene_document(8) : "", method == "POST" ? "application/json" : "");
         EXPECT_NE(res.status, 404) << route;

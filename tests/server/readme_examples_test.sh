@@ -78,6 +78,9 @@ while IFS= read -r example; do
     job=$(bash -c "${cmd/curl /curl -s }" | python3 -c 'import json,sys; print(json.loads(sys.stdin.read().split("\r\n\r\n")[-1])["id"])' 2>/dev/null)
   fi
   if [[ "$code" == 2?? ]]; then
+    # The runner's -o body.out came first; give the example's own -o file what it asked for, so
+    # later examples can use it.
+    if [[ "$cmd" =~ \ -o\ ([^ ]+) ]]; then cp body.out "${BASH_REMATCH[1]}"; fi
     passed=$((passed + 1)); echo "ok   $code $example"
   else
     failed=$((failed + 1)); echo "FAIL $code $example"; head -c 300 body.out 2>/dev/null; echo

@@ -29,6 +29,9 @@ struct RenderOptions {
     bool camera_given = false;                ///< false: the asset's camera if it has one
     std::vector<Light> lights;                ///< empty and !lights_given: the asset's, else a key light
     bool lights_given = false;
+    std::optional<Vec3f> light_color;         ///< replaces every used light's colour (linear)
+    std::optional<float> light_intensity;     ///< replaces every used light's intensity
+    std::optional<bool> normal_y_down;        ///< overrides every material's normal_y
     Vec3f ambient{0.03f, 0.03f, 0.03f};
     BasisChoice basis = BasisChoice::automatic;
     bool anisotropic = false;
@@ -83,7 +86,8 @@ RenderOptions default_options();
 /// Applies request overrides (the HTTP query parameters and CLI flags): width, height, size,
 /// yaw, pitch, fov, light (x,y,z direction), view, basis, background (RRGGBB or RRGGBBAA hex),
 /// msaa, camera (px,py,pz,tx,ty,tz), animation (index or name), time (seconds), frames, columns,
-/// animate (skin | recompute). Unknown names are invalid_argument.
+/// animate (skin | recompute), light_color (hex RRGGBB, sRGB), intensity, normal_y (up | down).
+/// Unknown names are invalid_argument.
 Status apply_overrides(RenderOptions &options, const std::map<std::string, std::string, std::less<>> &params);
 
 /// Decodes a data: URI (base64 or plain); malformed if it is not one.

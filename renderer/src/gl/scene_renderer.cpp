@@ -335,7 +335,7 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
             glUniform3fv(loc("u_specular"), 1, m.specular.data());
             glUniform1f(loc("u_shininess"), std::max(m.shininess, 0.0f));
             glUniform1f(loc("u_normal_scale"), m.normal_scale);
-            glUniform1f(loc("u_normal_y"), m.normal_y_down ? -1.0f : 1.0f);
+            glUniform1f(loc("u_normal_y"), options.normal_y_down.value_or(m.normal_y_down) ? -1.0f : 1.0f);
             glUniform1f(loc("u_alpha_cutoff"), m.alpha_cutoff);
             glUniform1i(loc("u_double_sided"), m.double_sided ? 1 : 0);
             const std::uint8_t *lint_colors[5] = {kLintClean, kLintDegenerate, kLintMirrored, kLintStretched, kLintSkewed};

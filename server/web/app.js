@@ -1,0 +1,291 @@
+// dot3's preview page: sends the model as it came (a GLB, a glTF with its files as multipart, a
+// scene document) to /v1/render with the controls as query parameters, so the curl and CLI
+// commands it shows reproduce exactly what is on screen. No dependencies, no build step.
+'use strict';
+
+const $ = (id) => document.getElementById(id);
+const controls = ['light-color', 'intensity', 'yaw', 'pitch', 'size', 'background', 'transparent', 'basis', 'normal-y', 'view'];
+
+const state = {
+  model: null,      // { kind: 'glb' | 'gltf' | 'scene', name, main: Blob, files: File[], sample }
+  light: [-0.35, 0.45], // where the light comes from, on the screen's hemisphere (x right, y up)
+  renders: 0,
+  controller: null,
+  timer: 0,
+  lastUrl: null,
+};
+
+function token() { return $('token').value.trim(); }
+
+function headers(extra) {
+  const h = Object.assign({}, extra || {});
+  if (token()) h.Authorization = 'Bearer ' + token();
+  return h;
+}
+
+function setStatus(text, error) {
+  const s = $('status');
+  s.textContent = text;
+  s.classList.toggle('error', !!error);
+}
+
+// The light's travel direction in world space: the screen-space "from" point turned by the
+// camera's yaw and pitch, so the light stays where it was put on screen as the camera orbits.
+function lightDirection() {
+  const [x, y] = state.light;
+  const z = Math.sqrt(Math.max(0, 1 - x * x - y * y));
+  const yaw = (+$('yaw').value) * Math.PI / 180, pitch = (+$('pitch').value) * Math.PI / 180;
+  const back = [Math.cos(pitch) * Math.sin(yaw), Math.sin(pitch), Math.cos(pitch) * Math.cos(yaw)]; // toward the camera
+  const right = [Math.cos(yaw), 0, -Math.sin(yaw)];
+  const up = [back[1] * right[2] - back[2] * right[1], back[2] * right[0] - back[0] * right[2], back[0] * right[1] - back[1] * right[0]];
+  const from = [0, 1, 2].map((i) => x * right[i] + y * up[i] + z * back[i]);
+  return from.map((c) => -c);
+}
+
+function fmt(v) { return (Math.round(v * 1000) / 1000).toString(); }
+
+function params() {
+  const p = new URLSearchParams();
+  p.set('size', $('size').value);
+  p.set('yaw', $('yaw').value);
+  p.set('pitch', $('pitch').value);
+  p.set('light', lightDirection().map(fmt).join(','));
+  p.set('light_color', $('light-color').value.slice(1));
+  p.set('intensity', $('intensity').value);
+  p.set('basis', $('basis').value);
+  p.set('normal_y', $('normal-y').value);
+  p.set('view', $('view').value);
+  if (!$('transparent').checked) p.set('background', $('background').value.slice(1));
+  return p;
+}
+
+// The query string with commas left readable (light=x,y,z), as a person would type it.
+function query(p) { return p.toString().replace(/%2C/g, ','); }
+
+function body() {
+  const m = state.model;
+  if (m.kind === 'gltf') {
+    const form = new FormData();
+    form.append('model', m.main, m.name);
+    for (const f of m.files) form.append('file', f, f.name);
+    return { body: form, type: null };
+  }
+  return { body: m.main, type: m.kind === 'glb' ? 'model/gltf-binary' : 'application/json' };
+}
+
+async function errorText(response) {
+  try {
+    const j = await response.json();
+    return j.error ? j.error.code + ': ' + j.error.message : response.statusText;
+  } catch (e) {
+    return response.status + ' ' + response.statusText;
+  }
+}
+
+function render() {
+  clearTimeout(state.timer);
+  state.timer = setTimeout(renderNow, 120);
+}
+
+async function renderNow() {
+  if (!state.model) return;
+  if (state.controller) state.controller.abort();
+  const controller = new AbortController();
+  state.controller = controller;
+  const p = params();
+  const { body: b, type } = body();
+  setStatus('Rendering…');
+  updateCommands(p);
+  try {
+    const response = await fetch('/v1/render?' + query(p), {
+      method: 'POST', body: b, headers: headers(type ? { 'Content-Type': type } : {}), signal: controller.signal,
+    });
+    if (!response.ok) {
+      setStatus((response.status === 401 ? 'This dot3d needs a bearer token. ' : '') + await errorText(response), true);
+      return;
+    }
+    const blob = await response.blob();
+    const url = URL.createObjectURL(blob);
+    const img = $('render');
+    await new Promise((resolve) => { img.onload = resolve; img.onerror = resolve; img.src = url; });
+    if (state.lastUrl && state.lastUrl !== $('pinned-image').src) URL.revokeObjectURL(state.lastUrl);
+    state.lastUrl = url;
+    state.renders += 1;
+    img.dataset.renders = String(state.renders);
+    img.alt = 'render of ' + state.model.name + ': ' + $('view').value + ' view, ' + img.naturalWidth + 'x' + img.naturalHeight;
+    $('render-caption').textContent = describe();
+    setStatus('Rendered ' + img.naturalWidth + '×' + img.naturalHeight + ' (' + state.model.name + ', ' + $('view').value + ').');
+  } catch (e) {
+    if (e.name !== 'AbortError') setStatus('Request failed: ' + e.message, true);
+  }
+}
+
+function describe() {
+  return $('view').value + ', basis ' + $('basis').value + ', yaw ' + $('yaw').value + '°, pitch ' + $('pitch').value + '°';
+}
+
+async function lint() {
+  if (!state.model) return;
+  const { body: b, type } = body();
+  const list = $('lint-list');
+  list.textContent = '';
+  $('lint-summary').textContent = 'Linting…';
+  const response = await fetch('/v1/lint', { method: 'POST', body: b, headers: headers(type ? { 'Content-Type': type } : {}) });
+  if (!response.ok) {
+    $('lint-summary').textContent = await errorText(response);
+    return;
+  }
+  const report = await response.json();
+  const s = report.summary;
+  $('lint-summary').textContent = (report.ok ? 'OK' : 'Problems found') + ': ' + s.errors + ' errors, ' + s.warnings + ' warnings, ' + s.infos + ' infos.';
+  for (const issue of report.issues) {
+    const li = document.createElement('li');
+    const button = document.createElement('button');
+    button.type = 'button';
+    button.className = 'sev-' + issue.severity;
+    button.dataset.code = issue.code;
+    button.textContent = issue.severity + ' ' + issue.code + ' (mesh ' + issue.mesh + ', primitive ' + issue.primitive + ', ' + issue.count + '): ' + issue.message;
+    button.title = 'show the lint view';
+    button.addEventListener('click', () => { $('view').value = 'lint'; render(); });
+    li.appendChild(button);
+    list.appendChild(li);
+  }
+}
+
+function shellQuote(s) { return "'" + s.replace(/'/g, "'\\''") + "'"; }
+
+function updateCommands(p) {
+  const m = state.model;
+  const origin = location.origin;
+  const auth = token() ? ' -H "Authorization: Bearer $DOT3_TOKEN"' : '';
+  let curl;
+  if (m.kind === 'gltf') {
+    curl = 'curl' + auth + ' -F ' + shellQuote('model=@' + m.name) + m.files.map((f) => ' -F ' + shellQuote('file=@' + f.name + ';filename=' + f.name)).join('');
+  } else {
+    curl = 'curl' + auth + ' --data-binary ' + shellQuote('@' + m.name) + " -H 'Content-Type: " + (m.kind === 'glb' ? 'model/gltf-binary' : 'application/json') + "'";
+  }
+  curl += ' \\\n  ' + shellQuote(origin + '/v1/render?' + query(p)) + ' -o render.png';
+  if (m.sample) curl = 'curl' + auth + ' -s ' + origin + '/v1/samples/' + m.sample + ' -o ' + m.name + '\n' + curl;
+  const flags = [];
+  for (const [k, v] of p) flags.push('--' + k.replace('_', '-') + ' ' + v);
+  let cli = 'dot3 render ' + m.name + ' -o render.png \\\n  ' + flags.join(' ');
+  cli += '\n# or through this server: add --server ' + origin + (token() ? ' (and DOT3_TOKEN)' : '');
+  $('curl').value = curl;
+  $('cli').value = cli;
+}
+
+function useModel(model) {
+  state.model = model;
+  $('model-name').textContent = 'Model: ' + model.name + (model.files.length ? ' with ' + model.files.map((f) => f.name).join(', ') : '');
+  lint();
+  renderNow();
+}
+
+async function loadFiles(fileList) {
+  const files = Array.from(fileList);
+  const main = files.find((f) => /\.glb$/i.test(f.name)) || files.find((f) => /\.gltf$/i.test(f.name)) || files.find((f) => /\.json$/i.test(f.name));
+  if (!main) {
+    setStatus('Drop a .glb, a .gltf (with its files) or a scene .json.', true);
+    return;
+  }
+  $('sample').value = '';
+  const kind = /\.glb$/i.test(main.name) ? 'glb' : /\.gltf$/i.test(main.name) ? 'gltf' : 'scene';
+  useModel({ kind, name: main.name, main, files: kind === 'gltf' ? files.filter((f) => f !== main) : [] });
+}
+
+async function loadSample(name) {
+  if (!name) return;
+  const response = await fetch('/v1/samples/' + encodeURIComponent(name), { headers: headers() });
+  if (!response.ok) {
+    setStatus(await errorText(response), true);
+    return;
+  }
+  const blob = new Blob([await response.arrayBuffer()], { type: 'application/json' });
+  useModel({ kind: 'scene', name: name + '.json', main: blob, files: [], sample: name });
+}
+
+async function loadSampleList() {
+  const select = $('sample');
+  const response = await fetch('/v1/samples', { headers: headers() });
+  select.textContent = '';
+  const none = document.createElement('option');
+  none.value = '';
+  none.textContent = response.ok ? '(choose a sample)' : '(samples need the bearer token)';
+  select.appendChild(none);
+  if (!response.ok) return;
+  for (const s of (await response.json()).samples) {
+    const o = document.createElement('option');
+    o.value = s.name;
+    o.textContent = s.title;
+    o.title = s.description;
+    select.appendChild(o);
+  }
+}
+
+function moveLight(event) {
+  const r = $('render').getBoundingClientRect();
+  let x = ((event.clientX - r.left) / r.width) * 2 - 1, y = 1 - ((event.clientY - r.top) / r.height) * 2;
+  const l = Math.hypot(x, y);
+  if (l > 0.98) { x *= 0.98 / l; y *= 0.98 / l; }
+  state.light = [x, y];
+  $('light-value').textContent = lightDirection().map(fmt).join(', ');
+  render();
+}
+
+function init() {
+  const drop = $('drop');
+  drop.addEventListener('dragover', (e) => { e.preventDefault(); drop.classList.add('over'); });
+  drop.addEventListener('dragleave', () => drop.classList.remove('over'));
+  drop.addEventListener('drop', (e) => { e.preventDefault(); drop.classList.remove('over'); loadFiles(e.dataTransfer.files); });
+  $('file').addEventListener('change', (e) => loadFiles(e.target.files));
+  $('sample').addEventListener('change', (e) => loadSample(e.target.value));
+  for (const id of controls) {
+    $(id).addEventListener('input', () => {
+      for (const o of ['intensity', 'yaw', 'pitch']) $(o + '-value').textContent = $(o).value;
+      $('light-value').textContent = lightDirection().map(fmt).join(', ');
+      render();
+    });
+  }
+  $('token').value = sessionStorage.getItem('dot3-token') || '';
+  $('token').addEventListener('change', () => { sessionStorage.setItem('dot3-token', token()); loadSampleList(); if (state.model) { lint(); render(); } });
+  const img = $('render');
+  let dragging = false;
+  img.addEventListener('pointerdown', (e) => { dragging = true; img.setPointerCapture(e.pointerId); moveLight(e); });
+  img.addEventListener('pointermove', (e) => { if (dragging) moveLight(e); });
+  img.addEventListener('pointerup', () => { dragging = false; });
+  img.addEventListener('keydown', (e) => {
+    const step = 0.1, keys = { ArrowLeft: [-step, 0], ArrowRight: [step, 0], ArrowUp: [0, step], ArrowDown: [0, -step] };
+    if (!keys[e.key]) return;
+    e.preventDefault();
+    let [x, y] = [state.light[0] + keys[e.key][0], state.light[1] + keys[e.key][1]];
+    const l = Math.hypot(x, y);
+    if (l > 0.98) { x *= 0.98 / l; y *= 0.98 / l; }
+    state.light = [x, y];
+    $('light-value').textContent = lightDirection().map(fmt).join(', ');
+    render();
+  });
+  $('pin').addEventListener('click', () => {
+    if (!img.src) return;
+    $('pinned-image').src = img.src;
+    $('pinned-caption').textContent = 'A: ' + describe();
+    $('compare').disabled = false;
+    $('compare').setAttribute('aria-pressed', 'true');
+    $('pinned').hidden = false;
+  });
+  $('compare').addEventListener('click', () => {
+    const on = $('compare').getAttribute('aria-pressed') !== 'true';
+    $('compare').setAttribute('aria-pressed', String(on));
+    $('pinned').hidden = !on;
+  });
+  for (const b of document.querySelectorAll('button.copy')) {
+    b.addEventListener('click', async () => {
+      const text = $(b.dataset.for).value;
+      try { await navigator.clipboard.writeText(text); } catch (e) { $(b.dataset.for).select(); document.execCommand('copy'); }
+      setStatus('Copied the ' + b.dataset.for + ' command.');
+    });
+  }
+  $('light-value').textContent = lightDirection().map(fmt).join(', ');
+  loadSampleList();
+}
+
+document.addEventListener('DOMContentLoaded', init);

@@ -1,0 +1,134 @@
+// The preview page end to end in headless Chromium (Debian's, driven by playwright-core): load
+// the page from a real dot3d with auth on, give it the token, upload a GLB, change the light,
+// switch to the handedness view, follow a lint finding, change the size, pick a sample; each step
+// must produce a new image of the right size. Screenshots go to the artifacts folder.
+//   node preview_test.mjs URL TOKEN GLB ARTIFACTS
+import fs from 'node:fs';
+import { createRequire } from 'node:module';
+import path from 'node:path';
+
+// playwright-core is installed in tests/tools (the working directory), pinned in its package.json.
+const { chromium } = createRequire(path.join(process.cwd(), 'package.json'))('playwright-core');
+
+const [url, token, glb, artifacts] = process.argv.slice(2);
+fs.mkdirSync(artifacts, { recursive: true });
+let failures = 0;
+const check = (ok, what) => {
+  console.log((ok ? 'ok   ' : 'FAIL ') + what);
+  if (!ok) failures += 1;
+};
+
+const browser = await chromium.launch({
+  executablePath: process.env.DOT3_CHROMIUM || '/usr/bin/chromium',
+  headless: true,
+  args: ['--headless', '--no-sandbox', '--disable-gpu', '--disable-background-networking', '--disable-component-update',
+         '--disable-sync', '--no-first-run'],
+});
+try {
+  const page = await browser.newPage({ viewport: { width: 1400, height: 1000 } });
+  const origin = new URL(url).origin;
+  const foreign = [];
+  page.on('request', (r) => { if (!r.url().startsWith(origin) && !r.url().startsWith('blob:') && !r.url().startsWith('data:')) foreign.push(r.url()); });
+  const errors = [];
+  page.on('pageerror', (e) => errors.push(String(e)));
+
+  const renders = async () => Number(await page.getAttribute('#render', 'data-renders'));
+  const nextImage = async (before, step) => {
+    await page.waitForFunction((n) => Number(document.getElementById('render').dataset.renders) > n, before, { timeout: 60000 });
+    const size = await page.evaluate(() => [document.getElementById('render').naturalWidth, document.getElementById('render').naturalHeight]);
+    await page.screenshot({ path: path.join(artifacts, step + '.png') });
+    return size;
+  };
+  const colours = () => page.evaluate(() => {
+    const img = document.getElementById('render');
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    const seen = new Set();
+    for (let i = 0; i < d.length; i += 4) if (d[i + 3] === 255) seen.add(d[i] + ',' + d[i + 1] + ',' + d[i + 2]);
+    return Array.from(seen);
+  });
+
+  await page.goto(url);
+  check((await page.title()) === 'dot3 preview', 'the page loads');
+  check((await page.textContent('#sample')).includes('token'), 'without the token the samples say they need it');
+  await page.fill('#token', token);
+  await page.dispatchEvent('#token', 'change');
+  await page.waitForFunction(() => document.querySelectorAll('#sample option').length > 1, null, { timeout: 20000 });
+  check(true, 'with the token the sample list loads');
+
+  // Upload a GLB.
+  let n = await renders();
+  await page.setInputFiles('#file', glb);
+  let size = await nextImage(n, '1-uploaded');
+  check(size[0] === 256 && size[1] === 256, 'the uploaded GLB renders at 256x256 (got ' + size + ')');
+  await page.waitForFunction(() => document.querySelectorAll('#lint-list button').length > 0, null, { timeout: 20000 });
+  const findings = await page.$$eval('#lint-list button', (bs) => bs.map((b) => b.dataset.code));
+  check(findings.includes('uv_mirrored'), 'the lint list shows the asset\'s uv_mirrored finding (' + findings + ')');
+  check((await page.textContent('#lint-summary')).includes('warnings'), 'the lint summary counts');
+
+  // Change the light by dragging on the image.
+  const before = await page.getAttribute('#render', 'src');
+  n = await renders();
+  const box = await page.locator('#render').boundingBox();
+  await page.mouse.move(box.x + box.width * 0.8, box.y + box.height * 0.2);
+  await page.mouse.down();
+  await page.mouse.move(box.x + box.width * 0.85, box.y + box.height * 0.3, { steps: 3 });
+  await page.mouse.up();
+  size = await nextImage(n, '2-light-moved');
+  check(size[0] === 256 && size[1] === 256, 'the relit image is 256x256');
+  check((await page.getAttribute('#render', 'src')) !== before, 'a new image came back for the new light');
+  check((await page.inputValue('#curl')).includes('light='), 'the curl command carries the light');
+
+  // The light colour and the keyboard.
+  n = await renders();
+  await page.fill('#light-color', '#ff8040');
+  size = await nextImage(n, '3-light-colour');
+  check(size[0] === 256, 'a new image for the light colour');
+  n = await renders();
+  await page.focus('#render');
+  await page.keyboard.press('ArrowLeft');
+  size = await nextImage(n, '4-keyboard-light');
+  check(size[0] === 256, 'the arrow keys move the light too');
+
+  // The handedness view: both of its colours (the asset is half mirrored).
+  n = await renders();
+  await page.selectOption('#view', 'handedness');
+  size = await nextImage(n, '5-handedness');
+  check(size[0] === 256 && size[1] === 256, 'the handedness view is 256x256');
+  const seen = await colours();
+  check(seen.includes('64,160,255') && seen.includes('255,96,32'), 'the handedness view shows w = +1 blue and w = -1 orange');
+  check((await page.inputValue('#curl')).includes('view=handedness') && (await page.inputValue('#cli')).includes('--view handedness'),
+        'curl and CLI commands follow the view');
+
+  // A lint finding switches to the lint view.
+  n = await renders();
+  await page.click('#lint-list button[data-code="uv_mirrored"]');
+  size = await nextImage(n, '6-lint-view');
+  check((await page.inputValue('#view')) === 'lint' && size[0] === 256, 'clicking a finding shows the lint view');
+  check((await colours()).includes('255,96,32'), 'the lint view colours the mirrored triangles');
+
+  // Compare: pin A, change the size.
+  await page.click('#pin');
+  check(await page.isVisible('#pinned-image'), 'the pinned image A shows beside the current one');
+  n = await renders();
+  await page.selectOption('#size', '128');
+  size = await nextImage(n, '7-compare-size-128');
+  check(size[0] === 128 && size[1] === 128, 'the size control gives 128x128 (got ' + size + ')');
+
+  // A built-in sample.
+  n = await renders();
+  await page.selectOption('#view', 'shaded');
+  await page.selectOption('#sample', 'bumpy-sphere');
+  size = await nextImage(n, '8-sample');
+  check(size[0] === 128, 'the bumpy-sphere sample renders');
+  check((await page.inputValue('#curl')).includes('/v1/samples/bumpy-sphere'), 'the curl command fetches the sample first');
+
+  check(foreign.length === 0, 'no request left dot3d (works offline): ' + foreign.join(' '));
+  check(errors.length === 0, 'no script errors: ' + errors.join(' '));
+} finally {
+  await browser.close();
+}
+process.exit(failures ? 1 : 0);
