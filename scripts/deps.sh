@@ -10,14 +10,16 @@ DOT3_BUILD_PACKAGES=(
   libboost-dev nlohmann-json3-dev libtinygltf-dev libopenimageio-dev
   libegl-dev libgl-dev libglvnd-dev
   libgtest-dev libbenchmark-dev
+  libhiredis-dev      # dot3d's Redis job store (--jobs-redis)
 )
 DOT3_RUNTIME_PACKAGES=(
-  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libopenimageio2.4 curl
+  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libopenimageio2.4 libhiredis0.14 curl
 )
 DOT3_TEST_PACKAGES=(
   curl python3 clang libclang-rt-14-dev
   assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
   chromium fonts-dejavu-core  # the preview page's end-to-end test (headless, driven by playwright-core)
+  redis-server nginx-light    # the scale-out test: replicas behind nginx, jobs in Redis
 )
 
 # Node.js and npm run the test suite's reference tools. Many machines have them from elsewhere

@@ -23,10 +23,14 @@ add_library(dot3d_lib STATIC
   scene_cache.cpp
   service.cpp
   samples.cpp
+  redis.cpp
+  redis_jobs.cpp
   ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
 )
 target_include_directories(dot3d_lib PUBLIC .)
-target_link_libraries(dot3d_lib PUBLIC dot3 Boost::headers nlohmann_json::nlohmann_json Threads::Threads)
+pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
+target_link_libraries(dot3d_lib PUBLIC dot3 Boost::headers nlohmann_json::nlohmann_json Threads::Threads
+                      PkgConfig::HIREDIS)
 
 add_executable(dot3d main.cpp)
 target_link_libraries(dot3d PRIVATE dot3d_lib)

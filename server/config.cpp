@@ -1,5 +1,7 @@
 #include "config.hpp"
 
+#include "redis.hpp"
+
 #include <charconv>
 #include <cstdlib>
 #include <fstream>
@@ -101,6 +103,29 @@ const std::vector<Option> &options() {
         {"scene-cache-mb", "DOT3_SCENE_CACHE_MB", "MB",
          "memory for loaded scenes and their bases kept between requests for one asset; 0 disables (default 256)",
          integer(&Config::scene_cache_mb, 0, 1 << 20, "scene-cache-mb")},
+        {"jobs-redis", "DOT3_JOBS_REDIS", "URL",
+         "redis://[:PASSWORD@]HOST[:PORT][/DB]: keep the async job queue, status and results in Redis, shared by "
+         "every replica (default: in this process)",
+         [](Config &c, const std::string &v) -> Status {
+             if (!v.empty()) {
+                 if (auto a = parse_redis_url(v); !a) {
+                     return Error{ErrorCode::invalid_argument, "--jobs-redis: " + a.error().message};
+                 }
+             }
+             c.jobs_redis = v;
+             return Ok{};
+         }},
+        {"jobs-visibility", "DOT3_JOBS_VISIBILITY_SECONDS", "SECONDS",
+         "Redis jobs: a job whose replica stopped refreshing it (it died) is taken again after this (default 60)",
+         integer(&Config::jobs_visibility_seconds, 1, 86400, "jobs-visibility")},
+        {"jobs-max-attempts", "DOT3_JOBS_MAX_ATTEMPTS", "N",
+         "Redis jobs: deliveries before a job that keeps losing its replica is failed (default 3)",
+         integer(&Config::jobs_max_attempts, 1, 100, "jobs-max-attempts")},
+        {"replica", "DOT3_REPLICA", "NAME", "this replica's name among the Redis consumers (default HOST:PID:RANDOM)",
+         [](Config &c, const std::string &v) -> Status {
+             c.replica = v;
+             return Ok{};
+         }},
         {"token-file", "DOT3_TOKEN_FILE", "FILE",
          "file holding a bearer token that /v1/* requires (DOT3_TOKEN gives the token directly)",
          [](Config &c, const std::string &v) -> Status {

@@ -16,6 +16,9 @@ struct JobRecord {
     std::string error_code, error_message;
     int error_status = 0;
     std::string result;            ///< PNG bytes once done
+    int attempts = 0;              ///< Redis store: deliveries to a replica
+    int completions = 0;           ///< Redis store: finishes recorded (0 or 1)
+    std::string replica;           ///< Redis store: the replica that took (and finished) it
     std::chrono::steady_clock::time_point finished;
 };
 

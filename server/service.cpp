@@ -116,7 +116,25 @@ std::string route_label(std::string_view path) {
 Service::Service(const Config &config)
     : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
       jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs)),
-      scenes_(32, std::size_t(config.scene_cache_mb) << 20) {}
+      scenes_(32, std::size_t(config.scene_cache_mb) << 20) {
+    if (!config.jobs_redis.empty()) {
+        redis_ = std::make_unique<RedisJobs>(config, pool_, [this](const JobInput &job, RenderContext &context) {
+            JobOutcome o;
+            Response res = run(Work::render, job, context, 11, false, "");
+            if (res.result() == http::status::ok) {
+                o.ok = true;
+                o.png = std::move(res.body());
+            } else {
+                auto body = nlohmann::json::parse(res.body(), nullptr, false);
+                const bool has = !body.is_discarded() && body.contains("error");
+                o.status = res.result_int();
+                o.code = has ? body["error"].value("code", "internal") : "internal";
+                o.message = has ? body["error"].value("message", "") : res.body();
+            }
+            return o;
+        });
+    }
+}
 
 Response Service::readyz(const Request &request) {
     if (shutting_down()) {
@@ -126,6 +144,11 @@ Response Service::readyz(const Request &request) {
     if (!pool_.ready()) {
         return error_response(http::status::service_unavailable, "not_ready", pool_.not_ready_reason(),
                               request.version(), request.keep_alive());
+    }
+    if (redis_ && !redis_->healthy()) {
+        return error_response(http::status::service_unavailable, "not_ready",
+                              "the job store is unreachable: " + redis_->unhealthy_reason(), request.version(),
+                              request.keep_alive());
     }
     return json_response(request.version(), request.keep_alive(), http::status::ok,
                          {{"status", "ready"}, {"renderer", pool_.renderer()}});
@@ -207,7 +230,12 @@ void Service::route(const Request &request, Responder &respond) {
         if (need(http::verb::get)) {
             Response res{http::status::ok, version};
             res.set(http::field::content_type, "text/plain; version=0.0.4");
-            res.body() = metrics_.text(pool_.queued(), pool_.in_flight(), jobs_.size());
+            res.body() = metrics_.text(pool_.queued(), pool_.in_flight(), redis_ ? 0 : jobs_.size());
+            if (redis_) {
+                res.body() += "# HELP dot3_jobs_rendered_total Redis jobs this replica rendered to completion.\n"
+                              "# TYPE dot3_jobs_rendered_total counter\ndot3_jobs_rendered_total " +
+                              std::to_string(redis_->rendered()) + "\n";
+            }
             res.keep_alive(keep_alive);
             res.prepare_payload();
             respond(std::move(res));
@@ -301,13 +329,30 @@ void Service::route(const Request &request, Responder &respond) {
         if (result) {
             id = id.substr(0, id.size() - 7);
         }
-        auto job = jobs_.get(id);
+        std::optional<JobRecord> job;
+        if (redis_) {
+            auto r = redis_->get(id, result && method != http::verb::delete_);
+            if (!r) {
+                error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
+                return;
+            }
+            job = std::move(r.value());
+        } else {
+            job = jobs_.get(id);
+        }
         if (!job) {
             error(http::status::not_found, "job_not_found", "no job '" + id + "' (finished jobs are kept for a while only)");
             return;
         }
         if (method == http::verb::delete_ && !result) {
-            jobs_.cancel(id);
+            if (redis_) {
+                if (auto r = redis_->cancel(id); !r) {
+                    error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
+                    return;
+                }
+            } else {
+                jobs_.cancel(id);
+            }
             respond(json_response(version, keep_alive, http::status::ok, {{"id", id}, {"status", "cancelled"}}));
             return;
         }
@@ -316,6 +361,11 @@ void Service::route(const Request &request, Responder &respond) {
         }
         if (!result) {
             nlohmann::json body = {{"id", id}, {"status", job->status}};
+            if (redis_) {
+                body["attempts"] = job->attempts;
+                body["completions"] = job->completions;
+                if (!job->replica.empty()) body["replica"] = job->replica;
+            }
             if (job->status == "failed") {
                 body["error"] = {{"code", job->error_code}, {"message", job->error_message}, {"status", job->error_status}};
             }
@@ -505,6 +555,18 @@ void Service::submit(Work work, JobInput job, const Request &request, Responder 
 void Service::submit_async(JobInput job, const Request &request, Responder &respond) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
+    if (redis_) {
+        auto id = redis_->submit(job);
+        if (!id) {
+            respond(error_response(http::status::service_unavailable, "jobs_unavailable", id.error().message, version,
+                                   keep_alive));
+            return;
+        }
+        Response res = json_response(version, keep_alive, http::status::accepted, {{"id", *id}, {"status", "queued"}});
+        res.set(http::field::location, "/v1/jobs/" + *id);
+        respond(std::move(res));
+        return;
+    }
     const std::string id = jobs_.create();
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     const auto result = pool_.submit(

@@ -6,6 +6,7 @@
 #include "errors.hpp"
 #include "job_store.hpp"
 #include "metrics.hpp"
+#include "redis_jobs.hpp"
 #include "render_pool.hpp"
 #include "scene_cache.hpp"
 
@@ -27,7 +28,10 @@ class Service {
     void handle(Request request, Responder respond);
 
     /// From now on, /v1/* and /readyz answer 503 (shutting down); health stays 200.
-    void begin_shutdown() { shutting_down_.store(true); }
+    void begin_shutdown() {
+        shutting_down_.store(true);
+        if (redis_) redis_->stop_taking();
+    }
     bool shutting_down() const { return shutting_down_.load(); }
 
     RenderPool &pool() { return pool_; }
@@ -49,6 +53,7 @@ class Service {
     Metrics metrics_;
     JobStore jobs_;
     SceneCache scenes_;
+    std::unique_ptr<RedisJobs> redis_; ///< set with --jobs-redis: jobs_ is then unused
     std::atomic<bool> shutting_down_{false};
 };
 

@@ -50,4 +50,11 @@ add_test(NAME PreviewPage.EndToEndInChromium
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/preview_test.sh $<TARGET_FILE:dot3d> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/test-artifacts/preview)
 set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+
+# Scale-out: redis-server, three dot3d replicas and nginx on loopback; a replica killed mid-job,
+# restarted; Redis restarted.
+add_test(NAME ScaleOut.ReplicasBehindNginxWithJobsInRedis
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/scale_test.py $<TARGET_FILE:dot3d>)
+set_tests_properties(ScaleOut.ReplicasBehindNginxWithJobsInRedis PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77
+                     RUN_SERIAL TRUE)
 dot3_test(lint_test renderer/lint_test.cpp)

@@ -1,0 +1,412 @@
+#include "redis_jobs.hpp"
+
+#include <chrono>
+#include <cstring>
+#include <random>
+#include <unistd.h>
+
+namespace dot3::server {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+const std::string kStream = "dot3:jobs";
+const std::string kGroup = "dot3d";
+std::string job_key(const std::string &id) { return "dot3:job:" + id; }
+std::string input_key(const std::string &id) { return "dot3:input:" + id; }
+std::string result_key(const std::string &id) { return "dot3:result:" + id; }
+
+// Waiting jobs and their inputs live this long at least (a queue nobody reads for a day).
+constexpr long long kPendingTtl = 86400;
+
+// Queues a job atomically: its hash, its input, its stream entry.
+// KEYS: job, input, stream. ARGV: id, input bytes, ttl, created.
+const char *kSubmit = R"(
+redis.call('HSET', KEYS[1], 'status', 'queued', 'attempts', 0, 'completions', 0, 'created', ARGV[4])
+redis.call('EXPIRE', KEYS[1], ARGV[3])
+redis.call('SET', KEYS[2], ARGV[2], 'EX', ARGV[3])
+redis.call('XADD', KEYS[3], '*', 'id', ARGV[1])
+return 1
+)";
+
+// The first finish of a job wins; later ones (a replica that was thought dead) change nothing.
+// KEYS: job, result, input, stream. ARGV: status, png, keep, error status, code, message, replica,
+// stream message id, group.
+const char *kFinish = R"(
+local s = redis.call('HGET', KEYS[1], 'status')
+redis.call('XACK', KEYS[4], ARGV[9], ARGV[8])
+redis.call('XDEL', KEYS[4], ARGV[8])
+if s == false or s == 'done' or s == 'failed' or s == 'cancelled' then return 0 end
+if ARGV[1] == 'done' then redis.call('SET', KEYS[2], ARGV[2], 'EX', ARGV[3]) end
+redis.call('HSET', KEYS[1], 'status', ARGV[1], 'error_status', ARGV[4], 'error_code', ARGV[5],
+           'error_message', ARGV[6], 'replica', ARGV[7])
+redis.call('HINCRBY', KEYS[1], 'completions', 1)
+redis.call('EXPIRE', KEYS[1], ARGV[3])
+redis.call('DEL', KEYS[3])
+return 1
+)";
+
+// Cancels: a queued or running job becomes cancelled (its input dropped); a finished one is
+// deleted. KEYS: job, input, result. ARGV: keep. Returns 0 when unknown.
+const char *kCancel = R"(
+local s = redis.call('HGET', KEYS[1], 'status')
+if s == false then return 0 end
+if s == 'queued' or s == 'running' then
+  redis.call('HSET', KEYS[1], 'status', 'cancelled')
+  redis.call('EXPIRE', KEYS[1], ARGV[1])
+  redis.call('DEL', KEYS[2])
+else
+  redis.call('DEL', KEYS[1], KEYS[2], KEYS[3])
+end
+return 1
+)";
+
+void put_u64(std::string &out, std::uint64_t v) {
+    for (int i = 0; i < 8; ++i) out.push_back(char((v >> (8 * i)) & 0xff));
+}
+void put_bytes(std::string &out, std::string_view s) {
+    put_u64(out, s.size());
+    out.append(s);
+}
+
+struct Reader {
+    std::string_view in;
+    bool ok = true;
+    std::uint64_t u64() {
+        if (in.size() < 8) {
+            ok = false;
+            return 0;
+        }
+        std::uint64_t v = 0;
+        for (int i = 0; i < 8; ++i) v |= std::uint64_t(std::uint8_t(in[std::size_t(i)])) << (8 * i);
+        in.remove_prefix(8);
+        return v;
+    }
+    std::string bytes() {
+        const std::uint64_t n = u64();
+        if (!ok || n > in.size()) {
+            ok = false;
+            return {};
+        }
+        std::string s(in.substr(0, n));
+        in.remove_prefix(n);
+        return s;
+    }
+};
+
+std::string random_hex(int bytes) {
+    static thread_local std::mt19937_64 rng{std::random_device{}()};
+    static const char *hex = "0123456789abcdef";
+    std::string s;
+    for (int i = 0; i < bytes; ++i) {
+        const auto b = std::uint8_t(rng());
+        s += hex[b >> 4];
+        s += hex[b & 15];
+    }
+    return s;
+}
+
+std::string now_seconds() {
+    return std::to_string(std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+}
+
+// Field -> value of an HGETALL reply.
+std::string field(const RedisReply &r, std::string_view name) {
+    for (std::size_t i = 0; i + 1 < r.elements.size(); i += 2) {
+        if (r.elements[i].str == name) return r.elements[i + 1].str;
+    }
+    return {};
+}
+
+// The (message id, job id) entries of a stream reply's message list.
+std::vector<std::pair<std::string, std::string>> messages(const RedisReply &list) {
+    std::vector<std::pair<std::string, std::string>> out;
+    for (const auto &m : list.elements) {
+        if (m.type != RedisReply::Type::array || m.elements.size() < 2) continue;
+        out.emplace_back(m.elements[0].str, field(m.elements[1], "id"));
+    }
+    return out;
+}
+
+} // namespace
+
+std::string encode_job(const JobInput &job) {
+    std::string out = "D3J1";
+    out.push_back(char(job.kind));
+    put_bytes(out, std::string_view(reinterpret_cast<const char *>(job.body.data()), job.body.size()));
+    out.push_back(job.scene ? 1 : 0);
+    put_bytes(out, job.scene ? *job.scene : std::string());
+    put_u64(out, job.files.size());
+    for (const auto &[name, bytes] : job.files) {
+        put_bytes(out, name);
+        put_bytes(out, std::string_view(reinterpret_cast<const char *>(bytes.data()), bytes.size()));
+    }
+    put_u64(out, job.params.size());
+    for (const auto &[k, v] : job.params) {
+        put_bytes(out, k);
+        put_bytes(out, v);
+    }
+    return out;
+}
+
+std::optional<JobInput> decode_job(std::string_view bytes) {
+    if (bytes.size() < 6 || bytes.substr(0, 4) != "D3J1") return std::nullopt;
+    JobInput job;
+    const int kind = bytes[4];
+    if (kind < 0 || kind > int(JobInput::Kind::gltf_json)) return std::nullopt;
+    job.kind = JobInput::Kind(kind);
+    Reader r{bytes.substr(5)};
+    const std::string body = r.bytes();
+    job.body.assign(body.begin(), body.end());
+    if (r.in.empty()) return std::nullopt;
+    const bool has_scene = r.in[0] != 0;
+    r.in.remove_prefix(1);
+    std::string scene = r.bytes();
+    if (has_scene) job.scene = std::move(scene);
+    for (std::uint64_t n = r.u64(), i = 0; r.ok && i < n; ++i) {
+        std::string name = r.bytes(), file = r.bytes();
+        job.files.emplace(std::move(name), std::vector<std::uint8_t>(file.begin(), file.end()));
+    }
+    for (std::uint64_t n = r.u64(), i = 0; r.ok && i < n; ++i) {
+        std::string k = r.bytes(), v = r.bytes();
+        job.params.emplace(std::move(k), std::move(v));
+    }
+    if (!r.ok) return std::nullopt;
+    return job;
+}
+
+RedisJobs::RedisJobs(const Config &config, RenderPool &pool, Renderer render)
+    : config_(config), pool_(pool), render_(std::move(render)) {
+    address_ = parse_redis_url(config.jobs_redis).value();
+    char host[256] = {};
+    gethostname(host, sizeof host - 1);
+    consumer_ = !config.replica.empty() ? config.replica
+                                        : std::string(host) + ":" + std::to_string(getpid()) + ":" + random_hex(4);
+    requests_ = std::make_unique<RedisConnection>(address_, std::chrono::milliseconds(2000));
+    reason_ = "Redis not contacted yet";
+    consumer_thread_ = std::thread([this] { consume(); });
+}
+
+RedisJobs::~RedisJobs() {
+    stop_ = true;
+    if (consumer_thread_.joinable()) consumer_thread_.join();
+}
+
+void RedisJobs::stop_taking() { stop_ = true; }
+
+std::string RedisJobs::unhealthy_reason() const {
+    std::lock_guard lock(mutex_);
+    return reason_;
+}
+
+void RedisJobs::set_unhealthy(const std::string &why) {
+    healthy_ = false;
+    std::lock_guard lock(mutex_);
+    reason_ = why;
+}
+
+Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
+    std::lock_guard lock(mutex_);
+    auto r = requests_->command(args);
+    if (!r) {
+        // A connection from before a Redis restart fails once: reconnect and try again.
+        r = requests_->command(args);
+    }
+    if (!r) {
+        healthy_ = false;
+        reason_ = r.error().message;
+    }
+    return r;
+}
+
+Result<std::string> RedisJobs::submit(const JobInput &job) {
+    const std::string id = random_hex(16);
+    auto r = request({"EVAL", kSubmit, "3", job_key(id), input_key(id), kStream, id, encode_job(job),
+                      std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)), now_seconds()});
+    if (!r) return r.error();
+    if (r->is_error()) return Error{ErrorCode::io_failed, "Redis refused the job: " + r->str};
+    return id;
+}
+
+Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with_result) {
+    if (id.size() != 32 || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
+        return std::optional<JobRecord>{};
+    }
+    auto r = request({"HGETALL", job_key(id)});
+    if (!r) return r.error();
+    if (r->type != RedisReply::Type::array || r->elements.empty()) return std::optional<JobRecord>{};
+    JobRecord rec;
+    rec.id = id;
+    rec.status = field(*r, "status");
+    rec.error_code = field(*r, "error_code");
+    rec.error_message = field(*r, "error_message");
+    rec.error_status = std::atoi(field(*r, "error_status").c_str());
+    rec.attempts = std::atoi(field(*r, "attempts").c_str());
+    rec.completions = std::atoi(field(*r, "completions").c_str());
+    rec.replica = field(*r, "replica");
+    if (with_result && rec.status == "done") {
+        auto png = request({"GET", result_key(id)});
+        if (!png) return png.error();
+        if (png->is_nil()) return std::optional<JobRecord>{}; // expired between the two reads
+        rec.result = std::move(png->str);
+    }
+    return std::optional<JobRecord>(std::move(rec));
+}
+
+Result<bool> RedisJobs::cancel(const std::string &id) {
+    if (id.size() != 32 || id.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
+    auto r = request({"EVAL", kCancel, "3", job_key(id), input_key(id), result_key(id), std::to_string(config_.job_keep_seconds)});
+    if (!r) return r.error();
+    return r->type == RedisReply::Type::integer && r->integer == 1;
+}
+
+// Takes one message: counts the delivery, skips what is finished or cancelled, fails what has
+// been delivered too often (a job that keeps killing its replica), and hands the rest to the
+// render pool.
+void RedisJobs::take(RedisConnection &c, const std::string &message, const std::string &id) {
+    const auto ack = [&] {
+        c.command({"XACK", kStream, kGroup, message});
+        c.command({"XDEL", kStream, message});
+    };
+    auto attempts = c.command({"HINCRBY", job_key(id), "attempts", "1"});
+    auto status = c.command({"HGET", job_key(id), "status"});
+    if (!attempts || !status) return; // Redis went away: the message stays pending
+    const std::string s = status->str;
+    if (status->is_nil() || s == "done" || s == "failed" || s == "cancelled") {
+        if (status->is_nil()) c.command({"DEL", job_key(id)}); // HINCRBY made an orphan hash
+        ack();
+        return;
+    }
+    if (attempts->integer > config_.jobs_max_attempts) {
+        finish(id, message, {false, "", 500, "job_abandoned",
+                             "the job was taken " + std::to_string(attempts->integer - 1) +
+                                 " times by replicas that stopped before finishing it"});
+        return;
+    }
+    auto input = c.command({"GET", input_key(id)});
+    if (!input) return;
+    std::optional<JobInput> job = input->is_nil() ? std::nullopt : decode_job(input->str);
+    if (!job) {
+        finish(id, message, {false, "", 500, "job_lost", "the job's input expired or is unreadable"});
+        return;
+    }
+    c.command({"HSET", job_key(id), "status", "running", "replica", consumer_});
+    {
+        std::lock_guard lock(mutex_);
+        taken_.insert(message);
+    }
+    ++working_;
+    auto shared = std::make_shared<JobInput>(std::move(*job));
+    const auto submitted = pool_.submit(
+        [this, id, message, shared](RenderContext *context) {
+            if (context != nullptr) {
+                JobOutcome outcome;
+                try {
+                    outcome = render_(*shared, *context);
+                } catch (const std::exception &e) {
+                    outcome = {false, "", 500, "internal", e.what()};
+                }
+                finish(id, message, outcome);
+            } // no context: shutting down; the message stays pending for another replica
+            {
+                std::lock_guard lock(mutex_);
+                taken_.erase(message);
+            }
+            --working_;
+        },
+        Clock::time_point::max());
+    if (submitted != RenderPool::Submit::accepted) {
+        std::lock_guard lock(mutex_);
+        taken_.erase(message);
+        --working_;
+    }
+}
+
+void RedisJobs::finish(const std::string &id, const std::string &message, const JobOutcome &o) {
+    RedisConnection c(address_, std::chrono::milliseconds(2000));
+    auto r = c.command({"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream, o.ok ? "done" : "failed",
+                        o.png, std::to_string(config_.job_keep_seconds), std::to_string(o.ok ? 0 : o.status), o.code,
+                        o.message, consumer_, message, kGroup});
+    if (r && r->type == RedisReply::Type::integer && r->integer == 1 && o.ok) {
+        ++rendered_;
+    }
+    // Redis unreachable: the message stays pending and another replica renders it again (the
+    // same bytes) after the visibility timeout.
+}
+
+void RedisJobs::consume() {
+    RedisConnection c(address_, std::chrono::milliseconds(2000));
+    const auto visibility = std::chrono::seconds(config_.jobs_visibility_seconds);
+    const std::string visibility_ms = std::to_string(config_.jobs_visibility_seconds * 1000);
+    auto next_claim = Clock::now(), next_refresh = Clock::now();
+    bool group_ready = false;
+    while (!stop_) {
+        auto ping = c.command({"PING"});
+        if (!ping || ping->is_error()) {
+            set_unhealthy(ping ? "Redis: " + ping->str : ping.error().message);
+            group_ready = false;
+            std::this_thread::sleep_for(std::chrono::milliseconds(250));
+            continue;
+        }
+        if (!group_ready) {
+            // The group survives in Redis; a restarted Redis without persistence needs it again.
+            auto g = c.command({"XGROUP", "CREATE", kStream, kGroup, "0", "MKSTREAM"});
+            if (!g) continue;
+            group_ready = !g->is_error() || g->str.find("BUSYGROUP") != std::string::npos;
+            if (!group_ready) {
+                set_unhealthy("Redis: " + g->str);
+                continue;
+            }
+        }
+        healthy_ = true;
+        const auto now = Clock::now();
+        // Keep what this replica renders claimed: XCLAIM with min-idle 0 resets the idle time.
+        if (now >= next_refresh) {
+            std::vector<std::string> args = {"XCLAIM", kStream, kGroup, consumer_, "0"};
+            {
+                std::lock_guard lock(mutex_);
+                args.insert(args.end(), taken_.begin(), taken_.end());
+            }
+            if (args.size() > 5) {
+                args.push_back("JUSTID");
+                c.command(args);
+            }
+            next_refresh = now + visibility / 3;
+        }
+        // Take no more than the workers can start now, so that work spreads over the replicas.
+        if (working_.load() >= config_.workers) {
+            std::this_thread::sleep_for(std::chrono::milliseconds(20));
+            continue;
+        }
+        // Jobs of replicas that stopped refreshing them (they died): take them over.
+        if (now >= next_claim) {
+            next_claim = now + std::min<Clock::duration>(visibility / 2, std::chrono::seconds(5));
+            auto r = c.command({"XAUTOCLAIM", kStream, kGroup, consumer_, visibility_ms, "0-0", "COUNT", "1"});
+            if (r && r->type == RedisReply::Type::array && r->elements.size() >= 2) {
+                const auto list = messages(r->elements[1]);
+                for (const auto &[message, id] : list) {
+                    take(c, message, id);
+                }
+                if (!list.empty()) {
+                    next_claim = now; // there may be more
+                    continue;
+                }
+            }
+        }
+        auto r = c.command({"XREADGROUP", "GROUP", kGroup, consumer_, "COUNT", "1", "BLOCK", "500", "STREAMS", kStream, ">"},
+                           std::chrono::milliseconds(3000));
+        if (!r) continue;
+        if (r->is_error()) {
+            if (r->str.find("NOGROUP") != std::string::npos) group_ready = false;
+            continue;
+        }
+        for (const auto &stream : r->elements) {
+            if (stream.elements.size() < 2) continue;
+            for (const auto &[message, id] : messages(stream.elements[1])) {
+                take(c, message, id);
+            }
+        }
+    }
+}
+
+} // namespace dot3::server

@@ -1,0 +1,136 @@
+"""Scale-out, end to end with real servers on loopback: redis-server, three dot3d replicas sharing
+async jobs through Redis, nginx in front (docker/nginx/dot3d.conf).
+   python3 scale_test.py DOT3D
+Exits 77 (skipped) only when redis-server or nginx is not installed (scripts/test installs them)."""
+import concurrent.futures
+import json
+import shutil
+import signal
+import sys
+import time
+
+from cluster import Cluster, http
+
+failures = []
+
+
+def check(ok, what):
+    print(("ok   " if ok else "FAIL ") + what, flush=True)
+    if not ok:
+        failures.append(what)
+
+
+def doc_for(base, i, size):
+    d = dict(base)
+    d["camera"] = {"yaw": i * 7 % 360, "pitch": 10}
+    d["output"] = {"width": size, "height": size}
+    return d
+
+
+def wait_all(cluster, ids, timeout):
+    deadline = time.time() + timeout
+    states = {}
+    while time.time() < deadline:
+        pending = [i for i in ids if states.get(i, {}).get("status") not in ("done", "failed", "cancelled")]
+        if not pending:
+            break
+        with concurrent.futures.ThreadPoolExecutor(8) as pool:
+            for i, s in zip(pending, pool.map(cluster.job, pending)):
+                states[i] = s
+        time.sleep(0.2)
+    return states
+
+
+def main():
+    if not shutil.which("redis-server") or not shutil.which("nginx"):
+        print("SKIPPED: redis-server or nginx is not installed (scripts/test installs redis-server and nginx-light)")
+        return 77
+    dot3d = sys.argv[1]
+    cluster = Cluster(dot3d, replicas=3, visibility=3, extra_args=["--queue", "64"])
+    try:
+        cluster.start()
+        # The jobs render dot3d's own sample scene (a mirrored, normal-mapped quad).
+        base = json.loads(http("GET", cluster.replica_url(0) + "/v1/samples/mirrored-tiles")[2])
+        check(all(http("GET", cluster.replica_url(i) + "/readyz")[0] == 200 for i in range(3)), "three replicas are ready")
+
+        # 1. Renders through nginx spread over the replicas, byte-identical to a direct render.
+        same = True
+        for i in range(12):
+            body = json.dumps(doc_for(base, i, 48)).encode()
+            via = http("POST", cluster.url + "/v1/render", body, "application/json")
+            direct = http("POST", cluster.replica_url(0) + "/v1/render", body, "application/json")
+            same = same and via[0] == 200 and via[2] == direct[2] and via[2][:4] == b"\x89PNG"
+        check(same, "12 renders through nginx equal direct renders byte for byte")
+        served = [cluster.metric(i, "dot3_requests_total", 'route="/v1/render",status="200"') for i in range(3)]
+        check(served[1] > 0 and served[2] > 0, "nginx spread the renders over the replicas %s" % served)
+
+        # 2. 200 async jobs through nginx; one replica is killed while it renders.
+        docs = [doc_for(base, i, 40) for i in range(200)]
+        with concurrent.futures.ThreadPoolExecutor(8) as pool:
+            ids = list(pool.map(cluster.submit, docs))
+        check(len(set(ids)) == 200, "200 jobs accepted through nginx")
+        victim = None
+        deadline = time.time() + 30
+        while victim is None and time.time() < deadline:
+            for i in ids:
+                s = cluster.job(i, cluster.replica_url(0))
+                if s.get("status") == "running" and s.get("replica") == "r1":
+                    victim = i
+                    break
+        check(victim is not None, "replica r1 was rendering a job")
+        cluster.kill_replica(1, signal.SIGKILL)
+        print("killed r1 (SIGKILL) while it rendered job %s" % victim, flush=True)
+        states = wait_all(cluster, ids, 150)
+        done = [i for i in ids if states.get(i, {}).get("status") == "done"]
+        check(len(done) == 200, "every job finished after the kill: %d/200 done" % len(done))
+        check(all(states[i].get("completions") == 1 for i in done), "each job completed exactly once (completions == 1)")
+        retaken = [i for i in done if states[i].get("attempts", 0) >= 2]
+        check(victim in retaken, "the killed replica's job was taken again by another (attempts %s, finished by %s)"
+              % (states.get(victim, {}).get("attempts"), states.get(victim, {}).get("replica")))
+        check(all(states[i].get("replica") in ("r0", "r2") for i in retaken), "retaken jobs finished on live replicas")
+        # Results are right: the retaken ones and a sample, against direct synchronous renders.
+        sample_ids = sorted(set(retaken) | set(ids[::20]))
+        right = True
+        for i in sample_ids:
+            got = http("GET", cluster.url + "/v1/jobs/" + i + "/result")
+            want = http("POST", cluster.replica_url(0) + "/v1/render", json.dumps(docs[ids.index(i)]).encode(), "application/json")
+            right = right and got[0] == 200 and got[2] == want[2]
+        check(right, "%d results (every retaken job and a sample) equal direct renders" % len(sample_ids))
+
+        # 3. The killed replica restarts and takes work again.
+        cluster.start_replica(1)
+        more = [cluster.submit(doc_for(base, 300 + i, 32)) for i in range(24)]
+        states = wait_all(cluster, more, 90)
+        check(all(states.get(i, {}).get("status") == "done" for i in more), "24 more jobs done after r1 rejoined")
+        check(cluster.metric(1, "dot3_jobs_rendered_total") > 0, "the restarted r1 rendered some of them (%d)" %
+              cluster.metric(1, "dot3_jobs_rendered_total"))
+
+        # 4. Redis restarts: the replicas say not ready, then recover on their own.
+        cluster.stop_redis()
+        deadline = time.time() + 10
+        while time.time() < deadline and not all(http("GET", cluster.replica_url(i) + "/readyz", timeout=2)[0] == 503 for i in range(3)):
+            time.sleep(0.1)
+        status, _, body = http("GET", cluster.replica_url(0) + "/readyz")
+        check(status == 503 and b"job store" in body, "with Redis down, /readyz is 503 naming the job store")
+        status, _, body = http("POST", cluster.url + "/v1/jobs", json.dumps(docs[0]).encode(), "application/json")
+        check(status == 503, "with Redis down, POST /v1/jobs is 503 (%d)" % status)
+        check(http("POST", cluster.url + "/v1/render", json.dumps(docs[0]).encode(), "application/json")[0] == 200,
+              "with Redis down, synchronous renders still work")
+        cluster.start_redis()
+        check(all(cluster.wait_ready(i, 20) for i in range(3)), "after Redis restarts every replica is ready again")
+        last = cluster.submit(doc_for(base, 999, 32))
+        check(wait_all(cluster, [last], 30).get(last, {}).get("status") == "done", "and a new job completes")
+    finally:
+        if failures:
+            for i in range(3):
+                try:
+                    print("--- r%d log tail ---\n" % i + cluster.log(i)[-1500:])
+                except Exception:
+                    pass
+        cluster.cleanup()
+    print("%d failures" % len(failures))
+    return 1 if failures else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
