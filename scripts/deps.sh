@@ -19,7 +19,7 @@ DOT3_TEST_PACKAGES=(
   curl python3 clang libclang-rt-14-dev
   assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
   chromium fonts-dejavu-core  # the preview page's end-to-end test (headless, driven by playwright-core)
-  redis-server nginx-light    # the scale-out test: replicas behind nginx, jobs in Redis
+  redis-server nginx-light python3-yaml  # the scale-out tests: replicas behind nginx, jobs in Redis
 )
 
 # Node.js and npm run the test suite's reference tools. Many machines have them from elsewhere

@@ -57,4 +57,6 @@ add_test(NAME ScaleOut.ReplicasBehindNginxWithJobsInRedis
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/scale_test.py $<TARGET_FILE:dot3d>)
 set_tests_properties(ScaleOut.ReplicasBehindNginxWithJobsInRedis PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE)
+add_test(NAME ScaleOut.DeploymentFilesAgreeWithDot3d
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/manifests_test.py ${PROJECT_SOURCE_DIR})
 dot3_test(lint_test renderer/lint_test.cpp)
