@@ -175,8 +175,48 @@ class Cluster:
                 total += float(line.rsplit(" ", 1)[1])
         return total
 
+    def redis_command(self, *args):
+        """One Redis command over RESP on a fresh socket (fast enough to poll in a tight loop)."""
+        with socket.create_connection(("127.0.0.1", self.redis_port), 5) as s:
+            s.sendall(("*%d\r\n" % len(args)).encode() + b"".join(
+                b"$%d\r\n%s\r\n" % (len(a.encode()), a.encode()) for a in args))
+            f = s.makefile("rb")
+
+            def read():
+                line = f.readline().rstrip(b"\r\n")
+                kind, rest = line[:1], line[1:]
+                if kind in (b"+", b"-"):
+                    return rest.decode()
+                if kind == b":":
+                    return int(rest)
+                if kind == b"$":
+                    n = int(rest)
+                    return None if n < 0 else f.read(n + 2)[:-2].decode(errors="replace")
+                if kind == b"*":
+                    n = int(rest)
+                    return None if n < 0 else [read() for _ in range(n)]
+                raise RuntimeError("bad RESP: %r" % line)
+            return read()
+
+    def pending(self, consumer):
+        """The job ids a consumer took from the stream and has not acknowledged."""
+        jobs = []
+        for entry in self.redis_command("XPENDING", "dot3:jobs", "dot3d", "-", "+", "100", consumer) or []:
+            for message_id, fields in self.redis_command("XRANGE", "dot3:jobs", entry[0], entry[0]) or []:
+                jobs += [fields[k + 1] for k in range(0, len(fields), 2) if fields[k] == "id"]
+        return jobs
+
+    def holds_a_job(self, consumer):
+        return bool(self.redis_command("XPENDING", "dot3:jobs", "dot3d", "-", "+", "1", consumer))
+
     def submit(self, doc, base=None):
-        status, headers, body = http("POST", (base or self.url) + "/v1/jobs", json.dumps(doc).encode(), "application/json")
+        # A 502 is a replica that died with the request in flight (nginx does not resend a POST
+        # that reached a replica): the client tries again, as dot3's CLI does.
+        for attempt in range(4):
+            status, headers, body = http("POST", (base or self.url) + "/v1/jobs", json.dumps(doc).encode(), "application/json")
+            if status not in (0, 502, 503):
+                break
+            time.sleep(0.2)
         if status != 202:
             raise RuntimeError("submit: %d %s" % (status, body[:200]))
         return json.loads(body)["id"]

@@ -65,21 +65,29 @@ def main():
         check(served[1] > 0 and served[2] > 0, "nginx spread the renders over the replicas %s" % served)
 
         # 2. 200 async jobs through nginx; one replica is killed while it renders.
-        docs = [doc_for(base, i, 40) for i in range(200)]
-        with concurrent.futures.ThreadPoolExecutor(8) as pool:
-            ids = list(pool.map(cluster.submit, docs))
+        # (384x384 with MSAA: tens of milliseconds a job, so the queue lasts while r1 is killed.)
+        docs = [doc_for(base, i, 384) for i in range(200)]
+        submitter = concurrent.futures.ThreadPoolExecutor(8)
+        submitted = submitter.map(cluster.submit, docs)
+        # Kill r1 while it holds a job: its pending entries in the consumer group (XPENDING) are
+        # the jobs it took and had not acknowledged; read again after the kill, they are exactly
+        # the jobs it died working on (a job finished just before the kill is tried again).
+        victims = []
+        for attempt in range(5):
+            deadline = time.time() + 20
+            while time.time() < deadline and not cluster.holds_a_job("r1"):
+                time.sleep(0.001)
+            cluster.kill_replica(1, signal.SIGKILL)
+            victims = cluster.pending("r1")
+            if victims:
+                break
+            cluster.start_replica(1)
+        ids = list(submitted)
+        submitter.shutdown()
         check(len(set(ids)) == 200, "200 jobs accepted through nginx")
-        victim = None
-        deadline = time.time() + 30
-        while victim is None and time.time() < deadline:
-            for i in ids:
-                s = cluster.job(i, cluster.replica_url(0))
-                if s.get("status") == "running" and s.get("replica") == "r1":
-                    victim = i
-                    break
-        check(victim is not None, "replica r1 was rendering a job")
-        cluster.kill_replica(1, signal.SIGKILL)
-        print("killed r1 (SIGKILL) while it rendered job %s" % victim, flush=True)
+        check(bool(victims), "replica r1 was killed (SIGKILL) while it rendered a job")
+        victim = victims[0] if victims else None
+        print("killed r1 while it rendered job %s" % victim, flush=True)
         states = wait_all(cluster, ids, 150)
         done = [i for i in ids if states.get(i, {}).get("status") == "done"]
         check(len(done) == 200, "every job finished after the kill: %d/200 done" % len(done))
