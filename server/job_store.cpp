@@ -16,6 +16,34 @@ std::string JobStore::create() {
     return r.id;
 }
 
+std::pair<std::string, bool> JobStore::create(const std::string &key) {
+    {
+        std::lock_guard lock(mutex_);
+        expire_locked();
+        if (auto it = keys_.find(key); it != keys_.end() && jobs_.count(it->second)) {
+            return {it->second, false};
+        }
+    }
+    std::string id = create();
+    std::lock_guard lock(mutex_);
+    if (auto it = keys_.find(key); it != keys_.end() && jobs_.count(it->second)) {
+        jobs_.erase(id); // another request with the key won the race
+        return {it->second, false};
+    }
+    keys_[key] = id;
+    if (keys_.size() > 2 * jobs_.size() + 16) {
+        for (auto it = keys_.begin(); it != keys_.end();) {
+            it = jobs_.count(it->second) ? std::next(it) : keys_.erase(it);
+        }
+    }
+    return {id, true};
+}
+
+void JobStore::forget_key(const std::string &key) {
+    std::lock_guard lock(mutex_);
+    keys_.erase(key);
+}
+
 bool JobStore::start(const std::string &id) {
     std::lock_guard lock(mutex_);
     auto it = jobs_.find(id);

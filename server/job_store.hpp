@@ -28,6 +28,11 @@ class JobStore {
 
     /// A new queued job; its id is 128 random bits in hex.
     std::string create();
+    /// The same under an Idempotency-Key, atomically: the job the key already names (while that
+    /// job is kept) with false, else a new one named by it with true.
+    std::pair<std::string, bool> create(const std::string &key);
+    /// Forgets what an Idempotency-Key names.
+    void forget_key(const std::string &key);
     /// Moves a queued job to running; false if it was cancelled (or is unknown).
     bool start(const std::string &id);
     void finish(const std::string &id, std::string png);
@@ -44,6 +49,7 @@ class JobStore {
     std::size_t max_jobs_;
     std::mutex mutex_;
     std::map<std::string, JobRecord> jobs_;
+    std::map<std::string, std::string> keys_; ///< Idempotency-Key -> job id
 };
 
 } // namespace dot3::server

@@ -130,10 +130,15 @@ nlohmann::json build() {
         {"requestBody", model_body()},
         {"responses",
          errors({{"200", {{"description", "report"}, {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/LintReport"}}}}}}}}}})}};
+    nlohmann::json job_parameters = render_parameters();
+    job_parameters.push_back({{"name", "Idempotency-Key"}, {"in", "header"}, {"required", false},
+                              {"description", "1-128 of A-Z a-z 0-9 . _ : -; a retried submission with the same key "
+                                              "gets the same job (Idempotent-Replayed: true) while that job is kept"},
+                              {"schema", {{"type", "string"}, {"maxLength", 128}}}});
     paths["/v1/jobs"]["post"] = {
         {"summary", "Queue an asynchronous render"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
-        {"parameters", render_parameters()},
+        {"parameters", job_parameters},
         {"requestBody", model_body()},
         {"responses",
          errors({{"202", {{"description", "queued"}, {"headers", {{"Location", {{"schema", {{"type", "string"}}}}}}},

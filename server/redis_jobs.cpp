@@ -19,14 +19,20 @@ std::string result_key(const std::string &id) { return "dot3:result:" + id; }
 // Waiting jobs and their inputs live this long at least (a queue nobody reads for a day).
 constexpr long long kPendingTtl = 86400;
 
-// Queues a job atomically: its hash, its input, its stream entry.
-// KEYS: job, input, stream. ARGV: id, input bytes, ttl, created.
+// Queues a job atomically: its hash, its input, its stream entry; with an idempotency key, the job
+// already named by it (while its hash lives) instead, as "replayed:ID".
+// KEYS: job, input, stream, key. ARGV: id, input bytes, ttl, created, has key.
 const char *kSubmit = R"(
+if ARGV[5] == '1' then
+  local existing = redis.call('GET', KEYS[4])
+  if existing and redis.call('EXISTS', 'dot3:job:' .. existing) == 1 then return 'replayed:' .. existing end
+  redis.call('SET', KEYS[4], ARGV[1], 'EX', ARGV[3])
+end
 redis.call('HSET', KEYS[1], 'status', 'queued', 'attempts', 0, 'completions', 0, 'created', ARGV[4])
 redis.call('EXPIRE', KEYS[1], ARGV[3])
 redis.call('SET', KEYS[2], ARGV[2], 'EX', ARGV[3])
 redis.call('XADD', KEYS[3], '*', 'id', ARGV[1])
-return 1
+return 'new:' .. ARGV[1]
 )";
 
 // The first finish of a job wins; later ones (a replica that was thought dead) change nothing.
@@ -219,13 +225,15 @@ Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
     return r;
 }
 
-Result<std::string> RedisJobs::submit(const JobInput &job) {
+Result<std::string> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key, bool &replayed) {
     const std::string id = random_hex(16);
-    auto r = request({"EVAL", kSubmit, "3", job_key(id), input_key(id), kStream, id, encode_job(job),
-                      std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)), now_seconds()});
+    auto r = request({"EVAL", kSubmit, "4", job_key(id), input_key(id), kStream, "dot3:idem:" + idempotency_key, id,
+                      encode_job(job), std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
+                      now_seconds(), idempotency_key.empty() ? "0" : "1"});
     if (!r) return r.error();
     if (r->is_error()) return Error{ErrorCode::io_failed, "Redis refused the job: " + r->str};
-    return id;
+    replayed = r->str.rfind("replayed:", 0) == 0;
+    return r->str.substr(r->str.find(':') + 1);
 }
 
 Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with_result) {

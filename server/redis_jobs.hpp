@@ -49,8 +49,9 @@ class RedisJobs {
     RedisJobs(const RedisJobs &) = delete;
     RedisJobs &operator=(const RedisJobs &) = delete;
 
-    /// Queues a job; its id, or io_failed when Redis cannot be reached.
-    Result<std::string> submit(const JobInput &job);
+    /// Queues a job; its id, or io_failed when Redis cannot be reached. With an idempotency key,
+    /// a job already submitted under it (and still kept) is answered instead: `replayed` is set.
+    Result<std::string> submit(const JobInput &job, const std::string &idempotency_key, bool &replayed);
     /// A job's record (result bytes included when `with_result`); nullopt when unknown.
     Result<std::optional<JobRecord>> get(const std::string &id, bool with_result);
     /// Cancels a queued or running job, or deletes a finished one; false when unknown.

@@ -555,19 +555,49 @@ void Service::submit(Work work, JobInput job, const Request &request, Responder 
 void Service::submit_async(JobInput job, const Request &request, Responder &respond) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
+    // Idempotency-Key: a client retrying a submission it is unsure of gets the same job back.
+    std::string key;
+    if (auto it = request.find("Idempotency-Key"); it != request.end()) {
+        key = std::string(it->value());
+        const bool valid = !key.empty() && key.size() <= 128 &&
+                           key.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._:-") ==
+                               std::string::npos;
+        if (!valid) {
+            respond(error_response(http::status::bad_request, "invalid_argument",
+                                   "Idempotency-Key must be 1 to 128 of A-Z a-z 0-9 . _ : -", version, keep_alive));
+            return;
+        }
+    }
+    const auto accepted = [&](const std::string &id, bool replayed) {
+        Response res = json_response(version, keep_alive, http::status::accepted, {{"id", id}, {"status", "queued"}});
+        res.set(http::field::location, "/v1/jobs/" + id);
+        if (replayed) {
+            res.set("Idempotent-Replayed", "true");
+        }
+        respond(std::move(res));
+    };
     if (redis_) {
-        auto id = redis_->submit(job);
+        bool replayed = false;
+        auto id = redis_->submit(job, key, replayed);
         if (!id) {
             respond(error_response(http::status::service_unavailable, "jobs_unavailable", id.error().message, version,
                                    keep_alive));
             return;
         }
-        Response res = json_response(version, keep_alive, http::status::accepted, {{"id", *id}, {"status", "queued"}});
-        res.set(http::field::location, "/v1/jobs/" + *id);
-        respond(std::move(res));
+        accepted(*id, replayed);
         return;
     }
-    const std::string id = jobs_.create();
+    std::string id;
+    if (key.empty()) {
+        id = jobs_.create();
+    } else {
+        auto [existing, created] = jobs_.create(key);
+        if (!created) {
+            accepted(existing, true);
+            return;
+        }
+        id = existing;
+    }
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     const auto result = pool_.submit(
         [this, id, shared_job, version, keep_alive](RenderContext *context) {
@@ -595,8 +625,11 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         },
         Clock::time_point::max());
     if (result != RenderPool::Submit::accepted) {
-        jobs_.cancel(id);
-        jobs_.cancel(id);
+        if (!key.empty()) {
+            jobs_.forget_key(key);
+        }
+        jobs_.cancel(id); // cancels the queued job
+        jobs_.cancel(id); // and deletes it
         Response res = result == RenderPool::Submit::queue_full
                            ? error_response(http::status::too_many_requests, "queue_full",
                                             "the queue is full; retry later", version, keep_alive)
@@ -608,9 +641,7 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         respond(std::move(res));
         return;
     }
-    Response res = json_response(version, keep_alive, http::status::accepted, {{"id", id}, {"status", "queued"}});
-    res.set(http::field::location, "/v1/jobs/" + id);
-    respond(std::move(res));
+    accepted(id, false);
 }
 
 } // namespace dot3::server

@@ -20,11 +20,13 @@ def free_port():
     return port
 
 
-def http(method, url, body=None, content_type=None, timeout=60):
+def http(method, url, body=None, content_type=None, timeout=60, headers=None):
     """(status, headers, body bytes); never raises on an HTTP status."""
     req = urllib.request.Request(url, data=body, method=method)
     if content_type:
         req.add_header("Content-Type", content_type)
+    for k, v in (headers or {}).items():
+        req.add_header(k, v)
     try:
         with urllib.request.urlopen(req, timeout=timeout) as r:
             return r.status, dict(r.headers), r.read()
@@ -209,11 +211,13 @@ class Cluster:
     def holds_a_job(self, consumer):
         return bool(self.redis_command("XPENDING", "dot3:jobs", "dot3d", "-", "+", "1", consumer))
 
-    def submit(self, doc, base=None):
+    def submit(self, doc, base=None, key=None):
         # A 502 is a replica that died with the request in flight (nginx does not resend a POST
-        # that reached a replica): the client tries again, as dot3's CLI does.
+        # that reached a replica): the client tries again with the same Idempotency-Key, so a
+        # submission that did reach Redis is not made twice.
         for attempt in range(4):
-            status, headers, body = http("POST", (base or self.url) + "/v1/jobs", json.dumps(doc).encode(), "application/json")
+            status, headers, body = http("POST", (base or self.url) + "/v1/jobs", json.dumps(doc).encode(), "application/json",
+                                         headers={"Idempotency-Key": key} if key else None)
             if status not in (0, 502, 503):
                 break
             time.sleep(0.2)

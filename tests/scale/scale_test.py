@@ -68,7 +68,7 @@ def main():
         # (384x384 with MSAA: tens of milliseconds a job, so the queue lasts while r1 is killed.)
         docs = [doc_for(base, i, 384) for i in range(200)]
         submitter = concurrent.futures.ThreadPoolExecutor(8)
-        submitted = submitter.map(cluster.submit, docs)
+        submitted = submitter.map(lambda i: cluster.submit(docs[i], key="scale-test-%d" % i), range(200))
         # Kill r1 while it holds a job: its pending entries in the consumer group (XPENDING) are
         # the jobs it took and had not acknowledged; read again after the kill, they are exactly
         # the jobs it died working on (a job finished just before the kill is tried again).
@@ -85,6 +85,10 @@ def main():
         ids = list(submitted)
         submitter.shutdown()
         check(len(set(ids)) == 200, "200 jobs accepted through nginx")
+        replay = cluster.submit(docs[7], cluster.replica_url(2), key="scale-test-7")
+        check(replay == ids[7], "a resubmission with the same Idempotency-Key, to another replica, names the same job")
+        check(len(cluster.redis_command("KEYS", "dot3:job:*") or []) == 200,
+              "Redis holds exactly 200 jobs (no duplicate from a retried submission)")
         check(bool(victims), "replica r1 was killed (SIGKILL) while it rendered a job")
         victim = victims[0] if victims else None
         print("killed r1 while it rendered job %s" % victim, flush=True)

@@ -525,3 +525,32 @@ TEST_F(Api, AnimatedRendersTakeTimeFramesColumnsAndAnimation) {
 }
 
 } // namespace
+
+namespace {
+
+TEST_F(Api, IdempotencyKeyGivesARetriedSubmissionTheSameJob) {
+    const std::map<std::string, std::string> key = {{"Idempotency-Key", "asset-42.render:v1"}};
+    auto first = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
+    auto again = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
+    ASSERT_EQ(first.status, 202);
+    ASSERT_EQ(again.status, 202);
+    EXPECT_EQ(json::parse(first.body)["id"], json::parse(again.body)["id"]);
+    EXPECT_EQ(again.headers["idempotent-replayed"], "true");
+    EXPECT_EQ(first.headers.count("idempotent-replayed"), 0u);
+    auto other = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json",
+                              {{"Idempotency-Key", "another"}});
+    EXPECT_NE(json::parse(other.body)["id"], json::parse(first.body)["id"]);
+    // Once the job is deleted the key names nothing: a new job.
+    const std::string id = json::parse(first.body)["id"];
+    for (int i = 0; i < 400 && json::parse(http_request(port(), "GET", "/v1/jobs/" + id).body)["status"] != "done"; ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(http_request(port(), "DELETE", "/v1/jobs/" + id).status, 200);
+    auto fresh = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
+    EXPECT_NE(json::parse(fresh.body)["id"], id);
+    auto bad = http_request(port(), "POST", "/v1/jobs", scene_document(), "application/json", {{"Idempotency-Key", "a b"}});
+    EXPECT_EQ(bad.status, 400);
+    EXPECT_NE(bad.body.find("Idempotency-Key"), std::string::npos);
+}
+
+} // namespace
