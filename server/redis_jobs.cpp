@@ -212,6 +212,11 @@ void RedisJobs::set_unhealthy(const std::string &why) {
 }
 
 Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
+    // While the consumer thread (which pings every half second) finds Redis unreachable, answer
+    // at once instead of holding an I/O thread through connection timeouts.
+    if (!healthy_.load()) {
+        return Error{ErrorCode::io_failed, unhealthy_reason()};
+    }
     std::lock_guard lock(mutex_);
     auto r = requests_->command(args);
     if (!r) {
