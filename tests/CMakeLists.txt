@@ -2,7 +2,7 @@ find_package(GTest REQUIRED)
 include(GoogleTest)
 
 add_library(dot3_test_support STATIC support/http_client.cpp support/meshes.cpp support/oracle.cpp
-                                     support/gltf_builder.cpp)
+                                     support/gltf_builder.cpp support/shared_context.cpp)
 target_include_directories(dot3_test_support PUBLIC support)
 target_link_libraries(dot3_test_support PUBLIC dot3 dot3_options Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(dot3_test_support PRIVATE DOT3D_BIN="$<TARGET_FILE:dot3d>"

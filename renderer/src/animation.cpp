@@ -2,6 +2,8 @@
 
 #include "dot3/animation.hpp"
 
+#include "mat4d.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -10,36 +12,9 @@ namespace dot3 {
 
 namespace {
 
-Mat4d identity() { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; }
-
-Mat4d multiply(const Mat4d &a, const Mat4d &b) {
-    Mat4d r{};
-    for (int c = 0; c < 4; ++c) {
-        for (int rr = 0; rr < 4; ++rr) {
-            double s = 0;
-            for (int k = 0; k < 4; ++k) {
-                s += a[std::size_t(k * 4 + rr)] * b[std::size_t(c * 4 + k)];
-            }
-            r[std::size_t(c * 4 + rr)] = s;
-        }
-    }
-    return r;
-}
-
-Mat4d trs(const std::array<double, 3> &t, std::array<double, 4> q, const std::array<double, 3> &s) {
-    const double len = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (len > 0) {
-        for (auto &c : q) c /= len;
-    } else {
-        q = {0, 0, 0, 1};
-    }
-    const double x = q[0], y = q[1], z = q[2], w = q[3];
-    const double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
-    return {s[0] * (1 - 2 * (yy + zz)), s[0] * 2 * (xy + wz), s[0] * 2 * (xz - wy), 0,
-            s[1] * 2 * (xy - wz), s[1] * (1 - 2 * (xx + zz)), s[1] * 2 * (yz + wx), 0,
-            s[2] * 2 * (xz + wy), s[2] * 2 * (yz - wx), s[2] * (1 - 2 * (xx + yy)), 0,
-            t[0], t[1], t[2], 1};
-}
+using detail::multiply;
+using detail::trs;
+Mat4d identity() { return detail::identity4d(); }
 
 // Inverse of an affine matrix (linear part inverted, translation carried); identity if singular.
 Mat4d inverse_affine(const Mat4d &m) {

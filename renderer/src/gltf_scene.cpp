@@ -5,6 +5,7 @@
 #include "dot3/scene.hpp"
 
 #include "gltf_model.hpp"
+#include "mat4d.hpp"
 
 #include <algorithm>
 #include <array>
@@ -18,21 +19,8 @@ namespace {
 
 using Mat4 = Mat4d;
 
-Mat4 identity() { return {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1}; }
-
-Mat4 multiply(const Mat4 &a, const Mat4 &b) {
-    Mat4 r{};
-    for (int c = 0; c < 4; ++c) {
-        for (int rr = 0; rr < 4; ++rr) {
-            double s = 0;
-            for (int k = 0; k < 4; ++k) {
-                s += a[k * 4 + rr] * b[c * 4 + k];
-            }
-            r[c * 4 + rr] = s;
-        }
-    }
-    return r;
-}
+using detail::multiply;
+Mat4 identity() { return detail::identity4d(); }
 
 Mat4 local_matrix(const tinygltf::Node &n) {
     if (n.matrix.size() == 16) {
@@ -42,20 +30,12 @@ Mat4 local_matrix(const tinygltf::Node &n) {
         }
         return m;
     }
-    const double tx = n.translation.size() == 3 ? n.translation[0] : 0, ty = n.translation.size() == 3 ? n.translation[1] : 0,
-                 tz = n.translation.size() == 3 ? n.translation[2] : 0;
-    double qx = 0, qy = 0, qz = 0, qw = 1;
-    if (n.rotation.size() == 4) {
-        qx = n.rotation[0], qy = n.rotation[1], qz = n.rotation[2], qw = n.rotation[3];
-    }
-    const double sx = n.scale.size() == 3 ? n.scale[0] : 1, sy = n.scale.size() == 3 ? n.scale[1] : 1,
-                 sz = n.scale.size() == 3 ? n.scale[2] : 1;
-    const double xx = qx * qx, yy = qy * qy, zz = qz * qz, xy = qx * qy, xz = qx * qz, yz = qy * qz, wx = qw * qx,
-                 wy = qw * qy, wz = qw * qz;
-    return {sx * (1 - 2 * (yy + zz)), sx * 2 * (xy + wz), sx * 2 * (xz - wy), 0,
-            sy * 2 * (xy - wz), sy * (1 - 2 * (xx + zz)), sy * 2 * (yz + wx), 0,
-            sz * 2 * (xz + wy), sz * 2 * (yz - wx), sz * (1 - 2 * (xx + yy)), 0,
-            tx, ty, tz, 1};
+    std::array<double, 3> t{0, 0, 0}, s{1, 1, 1};
+    std::array<double, 4> q{0, 0, 0, 1};
+    if (n.translation.size() == 3) std::copy(n.translation.begin(), n.translation.end(), t.begin());
+    if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), q.begin());
+    if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), s.begin());
+    return detail::trs(t, q, s);
 }
 
 double det3(const Mat4 &m) {

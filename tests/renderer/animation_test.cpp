@@ -9,6 +9,7 @@
 
 #include "gltf_builder.hpp"
 #include "meshes.hpp"
+#include "shared_context.hpp"
 
 #include <gtest/gtest.h>
 
@@ -26,17 +27,7 @@ using dot3::Scene;
 
 constexpr double kPi = 3.14159265358979323846;
 
-dot3::RenderContext &context() {
-    static std::unique_ptr<dot3::RenderContext> c = [] {
-        auto r = dot3::RenderContext::create(dot3::ContextOptions::from_environment());
-        if (!r) {
-            ADD_FAILURE() << r.error().message;
-            std::abort();
-        }
-        return std::move(r.value());
-    }();
-    return *c;
-}
+dot3::RenderContext &context() { return dot3::test::shared_context(); }
 
 Scene load(dot3::test::GltfAsset asset) {
     asset.finish();

@@ -4,6 +4,7 @@
 #include "dot3/render.hpp"
 
 #include "meshes.hpp"
+#include "shared_context.hpp"
 
 #include <gtest/gtest.h>
 
@@ -22,17 +23,7 @@ using dot3::test::TestMesh;
 
 constexpr float kPi = 3.14159265358979f;
 
-dot3::RenderContext &context() {
-    static std::unique_ptr<dot3::RenderContext> c = [] {
-        auto r = dot3::RenderContext::create(dot3::ContextOptions::from_environment());
-        if (!r) {
-            ADD_FAILURE() << r.error().message;
-            std::abort();
-        }
-        return std::move(r.value());
-    }();
-    return *c;
-}
+dot3::RenderContext &context() { return dot3::test::shared_context(); }
 
 int srgb8(float linear) {
     const float c = std::clamp(linear, 0.0f, 1.0f);
