@@ -4,7 +4,8 @@
 'use strict';
 
 const $ = (id) => document.getElementById(id);
-const controls = ['light-color', 'intensity', 'yaw', 'pitch', 'size', 'background', 'transparent', 'basis', 'normal-y', 'view'];
+const controls = ['light-color', 'intensity', 'yaw', 'pitch', 'size', 'background', 'transparent', 'basis', 'normal-y', 'view',
+  'time', 'frames', 'animate'];
 
 const state = {
   model: null,      // { kind: 'glb' | 'gltf' | 'scene', name, main: Blob, files: File[], sample }
@@ -56,6 +57,14 @@ function params() {
   p.set('normal_y', $('normal-y').value);
   p.set('view', $('view').value);
   if (!$('transparent').checked) p.set('background', $('background').value.slice(1));
+  // Animation: a time, or a sheet of frames (4 a row), only when asked for.
+  if ($('frames').value) {
+    p.set('frames', $('frames').value);
+    p.set('columns', '4');
+  } else if ($('time').value !== '' && Number.isFinite(+$('time').value)) {
+    p.set('time', $('time').value);
+  }
+  if ($('animate').value !== 'skin') p.set('animate', $('animate').value);
   return p;
 }
 

@@ -2,7 +2,7 @@
 // the page from a real dot3d with auth on, give it the token, upload a GLB, change the light,
 // switch to the handedness view, follow a lint finding, change the size, pick a sample; each step
 // must produce a new image of the right size. Screenshots go to the artifacts folder.
-//   node preview_test.mjs URL TOKEN GLB ARTIFACTS
+//   node preview_test.mjs URL TOKEN GLB ARTIFACTS ANIMATED_GLB
 import fs from 'node:fs';
 import { createRequire } from 'node:module';
 import path from 'node:path';
@@ -10,7 +10,7 @@ import path from 'node:path';
 // playwright-core is installed in tests/tools (the working directory), pinned in its package.json.
 const { chromium } = createRequire(path.join(process.cwd(), 'package.json'))('playwright-core');
 
-const [url, token, glb, artifacts] = process.argv.slice(2);
+const [url, token, glb, artifacts, animated] = process.argv.slice(2);
 fs.mkdirSync(artifacts, { recursive: true });
 let failures = 0;
 const check = (ok, what) => {
@@ -125,6 +125,22 @@ try {
   size = await nextImage(n, '8-sample');
   check(size[0] === 128, 'the bumpy-sphere sample renders');
   check((await page.inputValue('#curl')).includes('/v1/samples/bumpy-sphere'), 'the curl command fetches the sample first');
+
+  // An animated GLB: a time, then a 4-frame sheet (4 columns of 128).
+  n = await renders();
+  await page.setInputFiles('#file', animated);
+  await nextImage(n, '9-animated');
+  const rest = await page.getAttribute('#render', 'src');
+  n = await renders();
+  await page.fill('#time', '0.8');
+  size = await nextImage(n, '10-animated-time');
+  check(size[0] === 128 && (await page.inputValue('#curl')).includes('time=0.8'), 'the time control renders the pose at 0.8 s');
+  check((await page.getAttribute('#render', 'src')) !== rest, 'a new image for the new time');
+  n = await renders();
+  await page.selectOption('#frames', '4');
+  size = await nextImage(n, '11-frame-sheet');
+  check(size[0] === 512 && size[1] === 128, 'a 4-frame sheet is 512x128 (got ' + size + ')');
+  check((await page.inputValue('#cli')).includes('--frames 4'), 'the CLI command carries the sheet');
 
   check(foreign.length === 0, 'no request left dot3d (works offline): ' + foreign.join(' '));
   check(errors.length === 0, 'no script errors: ' + errors.join(' '));
