@@ -495,6 +495,18 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
                      "the frame sheet would be " + std::to_string(o.width * out.columns) + "x" +
                          std::to_string(o.height * out.rows) + " pixels; at most 4096 a side (lower the size or the columns)"};
     }
+    // Bounded work: a sheet draws its triangles once a frame, and recompute re-bases them each
+    // frame (about 4 M triangles a second for MikkTSpace on one core).
+    const std::size_t drawn = geometry.triangles * std::size_t(count);
+    const bool recomputing = scene.rig && o.animate == RenderOptions::Animate::recompute;
+    const std::size_t budget = recomputing ? kMaxRecomputedTriangles : kMaxDrawnTriangles;
+    if (drawn > budget) {
+        return Error{ErrorCode::too_large, std::to_string(count) + " frames of " + std::to_string(geometry.triangles) +
+                                               " triangles are " + std::to_string(drawn) + " triangles" +
+                                               (recomputing ? " to re-base" : " to draw") + "; at most " +
+                                               std::to_string(budget) +
+                                               (recomputing ? " (fewer frames, or animate=skin)" : " (fewer frames)")};
+    }
     if (!scene.rig) {
         // A static asset: every frame is its one pose.
         out.frames.assign(std::size_t(count), Frame{nullptr, &geometry, {}});

@@ -84,6 +84,10 @@ struct PreparedScene {
 Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &options, RenderStats *stats,
                               const PreparedGeometry *geometry);
 
+/// Work bounds of one render over all its frames (too_large past them).
+inline constexpr std::size_t kMaxDrawnTriangles = 64u << 20;
+inline constexpr std::size_t kMaxRecomputedTriangles = 16u << 20;
+
 /// The frames of a render: poses at the requested times (a rigged scene), one camera for all.
 Status build_frames(const Scene &scene, const RenderOptions &options, const PreparedGeometry &geometry,
                     PreparedScene &out, RenderStats *stats);

@@ -484,6 +484,22 @@ TEST(FrameSheet, FramesRowByRowEachEqualToItsSingleRender) {
     EXPECT_NE(big.error().message.find("8192x2048"), std::string::npos) << big.error().message;
 }
 
+TEST(FrameSheet, WorkIsBoundedOverAllFrames) {
+    // 100k triangles: 256 recomputed frames would re-base 25.6M triangles (the bound is 16M).
+    const Scene scene = load(dot3::test::bending_cylinder(250, 200, 90));
+    RenderOptions o = options(8);
+    o.frames = 256;
+    o.columns = 16;
+    o.animate = RenderOptions::Animate::recompute;
+    auto r = dot3::render(context(), scene, o);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, dot3::ErrorCode::too_large);
+    EXPECT_NE(r.error().message.find("animate=skin"), std::string::npos) << r.error().message;
+    o.frames = 16; // 1.6M: within the bound
+    o.columns = 4;
+    EXPECT_TRUE(dot3::render(context(), scene, o));
+}
+
 TEST(FrameSheet, AStaticAssetRepeatsItsPoseAndIgnoresTime) {
     const Scene plain = load(dot3::test::bending_cylinder(24, 8, 90, false));
     RenderOptions o = options(32);
