@@ -98,6 +98,8 @@ class Cluster:
             self.redis = None
 
     def start_replica(self, i):
+        if i in self.replicas:  # never leave a replica running untracked
+            self.kill_replica(i, signal.SIGKILL)
         port = self.ports[i]
         args = [self.dot3d, "--listen", "127.0.0.1:%d" % port, "--replica", "r%d" % i] + self.extra_args
         if self.redis_port:
@@ -109,7 +111,11 @@ class Cluster:
     def kill_replica(self, i, sig=signal.SIGKILL):
         port, proc = self.replicas.pop(i)
         proc.send_signal(sig)
-        proc.wait(30)
+        try:
+            proc.wait(30)
+        except subprocess.TimeoutExpired:  # a replica that does not drain is killed, never left behind
+            proc.kill()
+            proc.wait(10)
 
     def wait_ready(self, i, timeout=30, expect=200):
         deadline = time.time() + timeout
@@ -145,10 +151,7 @@ class Cluster:
 
     def stop(self):
         for i in list(self.replicas):
-            try:
-                self.kill_replica(i, signal.SIGTERM)
-            except Exception:
-                pass
+            self.kill_replica(i, signal.SIGTERM)
         if self.nginx:
             self.nginx.terminate()
             self.nginx.wait(10)

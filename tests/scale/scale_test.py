@@ -79,7 +79,7 @@ def main():
                 time.sleep(0.001)
             cluster.kill_replica(1, signal.SIGKILL)
             victims = cluster.pending("r1")
-            if victims:
+            if victims or attempt == 4:
                 break
             cluster.start_replica(1)
         ids = list(submitted)
@@ -110,7 +110,8 @@ def main():
         check(right, "%d results (every retaken job and a sample) equal direct renders" % len(sample_ids))
 
         # 3. The killed replica restarts and takes work again.
-        cluster.start_replica(1)
+        if 1 not in cluster.replicas:
+            cluster.start_replica(1)
         more = [cluster.submit(doc_for(base, 300 + i, 32)) for i in range(24)]
         states = wait_all(cluster, more, 90)
         check(all(states.get(i, {}).get("status") == "done" for i in more), "24 more jobs done after r1 rejoined")
