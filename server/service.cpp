@@ -32,6 +32,16 @@ Response json_response(unsigned version, bool keep_alive, http::status status, c
     return res;
 }
 
+// A 200 with a body of the given type.
+Response body_response(unsigned version, bool keep_alive, const char *content_type, std::string body) {
+    Response res{http::status::ok, version};
+    res.set(http::field::content_type, content_type);
+    res.body() = std::move(body);
+    res.keep_alive(keep_alive);
+    res.prepare_payload();
+    return res;
+}
+
 std::string_view path_of(const Request &r) {
     std::string_view target(r.target().data(), r.target().size());
     return target.substr(0, target.find('?'));
@@ -228,28 +238,19 @@ void Service::route(const Request &request, Responder &respond) {
     }
     if (path == "/metrics") {
         if (need(http::verb::get)) {
-            Response res{http::status::ok, version};
-            res.set(http::field::content_type, "text/plain; version=0.0.4");
-            res.body() = metrics_.text(pool_.queued(), pool_.in_flight(), redis_ ? 0 : jobs_.size());
+            std::string text = metrics_.text(pool_.queued(), pool_.in_flight(), redis_ ? 0 : jobs_.size());
             if (redis_) {
-                res.body() += "# HELP dot3_jobs_rendered_total Redis jobs this replica rendered to completion.\n"
-                              "# TYPE dot3_jobs_rendered_total counter\ndot3_jobs_rendered_total " +
-                              std::to_string(redis_->rendered()) + "\n";
+                text += "# HELP dot3_jobs_rendered_total Redis jobs this replica rendered to completion.\n"
+                        "# TYPE dot3_jobs_rendered_total counter\ndot3_jobs_rendered_total " +
+                        std::to_string(redis_->rendered()) + "\n";
             }
-            res.keep_alive(keep_alive);
-            res.prepare_payload();
-            respond(std::move(res));
+            respond(body_response(version, keep_alive, "text/plain; version=0.0.4", std::move(text)));
         }
         return;
     }
     if (path == "/openapi.json") {
         if (need(http::verb::get)) {
-            Response res{http::status::ok, version};
-            res.set(http::field::content_type, "application/json");
-            res.body() = openapi_json();
-            res.keep_alive(keep_alive);
-            res.prepare_payload();
-            respond(std::move(res));
+            respond(body_response(version, keep_alive, "application/json", openapi_json()));
         }
         return;
     }
@@ -261,18 +262,16 @@ void Service::route(const Request &request, Responder &respond) {
                 continue;
             }
             if (need(http::verb::get)) {
-                Response res{http::status::ok, version};
                 const bool html = name.ends_with(".html"), js = name.ends_with(".js");
-                res.set(http::field::content_type, html ? "text/html; charset=utf-8"
-                                                   : js ? "text/javascript; charset=utf-8"
-                                                        : "text/css; charset=utf-8");
+                Response res = body_response(version, keep_alive,
+                                             html ? "text/html; charset=utf-8"
+                                             : js ? "text/javascript; charset=utf-8"
+                                                  : "text/css; charset=utf-8",
+                                             std::string(f.bytes));
                 res.set("Content-Security-Policy", "default-src 'self'; img-src 'self' blob: data:; object-src 'none'; "
                                                    "base-uri 'none'; frame-ancestors 'none'");
                 res.set("X-Content-Type-Options", "nosniff");
                 res.set(http::field::cache_control, "no-cache");
-                res.body() = std::string(f.bytes);
-                res.keep_alive(keep_alive);
-                res.prepare_payload();
                 respond(std::move(res));
             }
             return;
@@ -311,12 +310,7 @@ void Service::route(const Request &request, Responder &respond) {
         const std::string_view name = path.substr(12);
         for (const Sample &s : samples()) {
             if (s.name == name) {
-                Response res{http::status::ok, version};
-                res.set(http::field::content_type, "application/json");
-                res.body() = s.document;
-                res.keep_alive(keep_alive);
-                res.prepare_payload();
-                respond(std::move(res));
+                respond(body_response(version, keep_alive, "application/json", s.document));
                 return;
             }
         }
@@ -380,12 +374,7 @@ void Service::route(const Request &request, Responder &respond) {
         } else if (job->status != "done") {
             error(http::status::conflict, "job_not_done", "job '" + id + "' is " + job->status);
         } else {
-            Response res{http::status::ok, version};
-            res.set(http::field::content_type, "image/png");
-            res.body() = job->result;
-            res.keep_alive(keep_alive);
-            res.prepare_payload();
-            respond(std::move(res));
+            respond(body_response(version, keep_alive, "image/png", std::move(job->result)));
         }
         return;
     }

@@ -256,16 +256,21 @@ PrimitivePose primitive_pose(const Rig &rig, const Pose &pose, const Pose &rest,
     return out;
 }
 
+namespace {
+// Position v through the blended matrix m, after the morph targets.
+void deform_position(const Primitive &p, const PrimitivePose &pose, std::size_t v, const Mat4f &m, float *out) {
+    const auto q = morphed(p, pose, v, 0);
+    for (std::size_t k = 0; k < 3; ++k) {
+        out[k] = m[k] * q[0] + m[4 + k] * q[1] + m[8 + k] * q[2] + m[12 + k];
+    }
+}
+} // namespace
+
 void deform_positions(const Primitive &p, const PrimitivePose &pose, std::vector<float> &out) {
     const std::size_t n = p.vertex_count();
     out.resize(n * 3);
     for (std::size_t v = 0; v < n; ++v) {
-        const auto q = morphed(p, pose, v, 0);
-        const Mat4f m = blended(p, pose, v);
-        for (int k = 0; k < 3; ++k) {
-            out[v * 3 + std::size_t(k)] = m[std::size_t(k)] * q[0] + m[std::size_t(4 + k)] * q[1] +
-                                          m[std::size_t(8 + k)] * q[2] + m[std::size_t(12 + k)];
-        }
+        deform_position(p, pose, v, blended(p, pose, v), &out[v * 3]);
     }
 }
 
@@ -276,10 +281,10 @@ Primitive deform(const Primitive &p, const PrimitivePose &pose) {
     out.targets.clear();
     out.morph_weights.clear();
     out.skin = -1;
-    deform_positions(p, pose, out.positions);
     const std::size_t n = p.vertex_count();
     for (std::size_t v = 0; v < n; ++v) {
-        const Mat4f m = blended(p, pose, v);
+        const Mat4f m = blended(p, pose, v); // once a vertex: position, normal and tangent
+        deform_position(p, pose, v, m, &out.positions[v * 3]);
         const std::array<float, 3> c0{m[0], m[1], m[2]}, c1{m[4], m[5], m[6]}, c2{m[8], m[9], m[10]};
         const auto crossv = [](std::array<float, 3> a, std::array<float, 3> b) {
             return std::array<float, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};

@@ -97,10 +97,7 @@ std::size_t geometry_bytes(const PreparedGeometry &geometry) { return geometry.b
 
 namespace detail {
 void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &source_vertex, const std::vector<float> &uvn,
-                     bool anisotropic, PreparedPrimitive &pp);
-Result<std::shared_ptr<const PreparedGeometry>> build_geometry(const Scene &scene, const std::vector<Primitive> &primitives,
-                                                               BasisChoice basis_choice, bool anisotropic,
-                                                               RenderStats *stats, bool with_deformation);
+                     bool anisotropic, PreparedPrimitive &pp); // below
 } // namespace detail
 
 Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis_choice,
