@@ -19,6 +19,16 @@ function(dot3_test name)
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
 endfunction()
 
+# First and cheap: this machine's node runs the npm test tools (tests/tools/node_version_guard.js:
+# installed at their pins, each one's engines.node, playwright-core's own version check). Says what
+# to install when not; the preview test waits for it (fixture npm_tools), COST puts it first.
+add_test(NAME NpmTools.NodeVersionGuard
+         COMMAND sh -c "command -v node >/dev/null || { echo 'node is not on PATH: Node.js >= 18 required; \
+install Debian 12 nodejs and npm (or Node.js 20+), then run scripts/tools/npm-tools' >&2; exit 1; }; \
+exec node \"$0\""
+                 ${CMAKE_CURRENT_SOURCE_DIR}/tools/node_version_guard.js)
+set_tests_properties(NpmTools.NodeVersionGuard PROPERTIES TIMEOUT 120 COST 1000 FIXTURES_SETUP npm_tools)
+
 dot3_test(render_context_test renderer/render_context_test.cpp)
 dot3_test(health_test server/health_test.cpp)
 add_dependencies(health_test dot3d)
@@ -49,7 +59,8 @@ set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300)
 add_test(NAME PreviewPage.EndToEndInChromium
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/preview_test.sh $<TARGET_FILE:dot3d> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/test-artifacts/preview)
-set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77)
+set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
+                     FIXTURES_REQUIRED npm_tools)
 
 # Scale-out: redis-server, three dot3d replicas and nginx on loopback; a replica killed mid-job,
 # restarted; Redis restarted.
