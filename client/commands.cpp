@@ -108,9 +108,24 @@ std::string server_of(const Args &a) {
     return env != nullptr ? env : "";
 }
 
+// In-process limits: the library's defaults (a 1 GiB memory budget for the user's own files),
+// or DOT3_REQUEST_MEMORY_MB as dot3d reads it.
+LoadLimits local_limits() {
+    LoadLimits limits;
+    if (const char *env = std::getenv("DOT3_REQUEST_MEMORY_MB"); env != nullptr && *env != '\0') {
+        char *end = nullptr;
+        const unsigned long long mb = std::strtoull(env, &end, 10);
+        if (end != nullptr && *end == '\0' && mb >= 16 && mb <= (1ull << 20)) {
+            limits.budget.max_bytes = std::size_t(mb) << 20;
+        }
+    }
+    return limits;
+}
+
 // Renders a job in-process: the same library calls as dot3d's render worker.
 Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context, const JobInput &job) {
-    auto doc = load_job(job);
+    const LoadLimits limits = local_limits();
+    auto doc = load_job(job, limits);
     if (!doc) {
         return doc.error();
     }
@@ -261,7 +276,8 @@ int cmd_tangents(const std::vector<std::string> &raw) {
         }
         glb.assign(reply->body.begin(), reply->body.end());
     } else {
-        auto r = add_tangents(job->body, job->files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace);
+        auto r = add_tangents(job->body, job->files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace,
+                              local_limits());
         if (!r) {
             return fail(r.error());
         }
@@ -356,7 +372,7 @@ int cmd_lint(const std::vector<std::string> &raw) {
         if (!job) {
             return fail(job.error());
         }
-        auto doc = load_job(*job);
+        auto doc = load_job(*job, local_limits());
         report = doc ? lint_scene(doc->scene, thresholds) : lint_load_error(doc.error());
         for (const auto &i : report.issues) {
             if ((fail_on == "error" && i.severity == Severity::error) ||

@@ -1,5 +1,7 @@
 #include "inputs.hpp"
 
+#include "dot3/uri.hpp"
+
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -65,16 +67,12 @@ Result<JobInput> read_input(const std::string &path, const std::string &scene_fi
                 if (uri.rfind("data:", 0) == 0) {
                     continue;
                 }
-                // Percent-decode as the loader does; refuse anything outside the folder.
-                std::string name;
-                for (std::size_t i = 0; i < uri.size(); ++i) {
-                    if (uri[i] == '%' && i + 2 < uri.size()) {
-                        name += char(std::stoi(uri.substr(i + 1, 2), nullptr, 16));
-                        i += 2;
-                    } else {
-                        name += uri[i];
-                    }
+                // Percent-decode as the loader does (which reports a bad escape by name).
+                auto decoded = percent_decode(uri);
+                if (!decoded) {
+                    continue;
                 }
+                const std::string name = std::move(decoded.value());
                 const fs::path rel(name);
                 if (rel.is_absolute() || name.find("..") != std::string::npos || name.find(':') != std::string::npos) {
                     continue; // the loader reports it by name

@@ -5,6 +5,7 @@
 #include "dot3/process.hpp"
 
 #include <cstring>
+#include <exception>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -18,5 +19,13 @@ int main(int argc, char **argv) {
     }
     const std::string command = args[0];
     args.erase(args.begin());
-    return dot3::client::run_command(command, args);
+    // The last catch: whatever escapes a command is reported, never an abort (exit 134).
+    try {
+        return dot3::client::run_command(command, args);
+    } catch (const std::exception &e) {
+        std::cerr << "dot3 " << command << ": " << e.what() << "\n";
+    } catch (...) {
+        std::cerr << "dot3 " << command << ": unexpected failure\n";
+    }
+    return dot3::client::kExitUsage;
 }

@@ -7,6 +7,8 @@ add_library(dot3 STATIC
   src/basis.cpp
   src/basis_mikktspace.cpp
   src/json_shape.cpp
+  src/uri.cpp
+  src/budget.cpp
   src/gltf_model.cpp
   src/gltf_scene.cpp
   src/scene_document.cpp

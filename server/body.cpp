@@ -1,27 +1,13 @@
 #include "body.hpp"
 
+#include "dot3/uri.hpp"
+
 #include <algorithm>
 #include <cctype>
 
 namespace dot3::server {
 
 namespace {
-
-std::string percent_decode(std::string_view s) {
-    std::string out;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        if (s[i] == '+') {
-            out += ' ';
-        } else if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
-                   std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
-            out += char(std::stoi(std::string(s.substr(i + 1, 2)), nullptr, 16));
-            i += 2;
-        } else {
-            out += s[i];
-        }
-    }
-    return out;
-}
 
 std::string lower(std::string_view s) {
     std::string out(s);
@@ -78,8 +64,17 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
             continue;
         }
         const auto eq = item.find('=');
-        const std::string key = percent_decode(item.substr(0, eq));
-        const std::string value = eq == std::string_view::npos ? "" : percent_decode(item.substr(eq + 1));
+        auto key_text = percent_decode(item.substr(0, eq), PlusMeans::space, "the query");
+        if (!key_text) {
+            return key_text.error();
+        }
+        auto value_text = eq == std::string_view::npos ? Result<std::string>(std::string())
+                                                       : percent_decode(item.substr(eq + 1), PlusMeans::space, "the query");
+        if (!value_text) {
+            return value_text.error();
+        }
+        const std::string &key = key_text.value();
+        const std::string &value = value_text.value();
         if (std::find_if(std::begin(kAllowed), std::end(kAllowed), [&](const char *a) { return key == a; }) ==
             std::end(kAllowed)) {
             return Error{ErrorCode::invalid_argument, "unknown query parameter '" + key + "'"};

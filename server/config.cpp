@@ -103,6 +103,10 @@ const std::vector<Option> &options() {
         {"scene-cache-mb", "DOT3_SCENE_CACHE_MB", "MB",
          "memory for loaded scenes and their bases kept between requests for one asset; 0 disables (default 256)",
          integer(&Config::scene_cache_mb, 0, 1 << 20, "scene-cache-mb")},
+        {"request-memory-mb", "DOT3_REQUEST_MEMORY_MB", "MB",
+         "memory one request may use: its geometry, images, GPU buffers, framebuffers and answer, estimated from "
+         "declared sizes before any is allocated; more is 413 too_large (default 256)",
+         integer(&Config::request_memory_mb, 16, 1 << 20, "request-memory-mb")},
         {"jobs-redis", "DOT3_JOBS_REDIS", "URL",
          "redis://[:PASSWORD@]HOST[:PORT][/DB]: keep the async job queue, status and results in Redis, shared by "
          "every replica (default: in this process)",

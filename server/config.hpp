@@ -26,6 +26,7 @@ struct Config {
     int job_keep_seconds = 600; ///< finished async jobs are kept this long
     int max_jobs = 1000;        ///< async jobs held at most (oldest finished dropped first)
     int scene_cache_mb = 256;   ///< loaded scenes and geometry kept between requests (0: none)
+    int request_memory_mb = 256; ///< one request's memory budget (dot3::Budget), estimated before it is spent
     std::string jobs_redis;  ///< redis://[:PASSWORD@]HOST[:PORT][/DB]: async jobs in Redis ("" = in-process)
     int jobs_visibility_seconds = 60; ///< a Redis job a replica took and stopped refreshing is retaken after this
     int jobs_max_attempts = 3;        ///< deliveries before a job that keeps killing replicas fails

@@ -19,6 +19,7 @@ http::status status_for(ErrorCode code) {
     case ErrorCode::self_test_failed: return http::status::service_unavailable;
     case ErrorCode::gl_failed: return http::status::internal_server_error;
     case ErrorCode::io_failed: return http::status::internal_server_error;
+    case ErrorCode::render_deadline: return http::status::service_unavailable;
     case ErrorCode::internal: return http::status::internal_server_error;
     }
     return http::status::internal_server_error;

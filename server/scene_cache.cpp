@@ -57,7 +57,7 @@ std::uint64_t job_hash(const JobInput &job) {
     return h;
 }
 
-Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job) {
+Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job, const LoadLimits &limits) {
     const std::uint64_t hash = job_hash(job);
     {
         std::lock_guard lock(mutex_);
@@ -70,7 +70,7 @@ Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job
         }
         ++misses_;
     }
-    auto doc = load_job_scene(job);
+    auto doc = load_job_scene(job, limits);
     if (!doc) {
         return doc.error();
     }
@@ -104,7 +104,8 @@ void SceneCache::evict_locked() {
     }
 }
 
-Result<std::shared_ptr<const PreparedGeometry>> SceneCache::geometry(Entry &entry, BasisChoice basis, bool anisotropic) {
+Result<std::shared_ptr<const PreparedGeometry>> SceneCache::geometry(Entry &entry, BasisChoice basis, bool anisotropic,
+                                                                  const Budget &budget) {
     const auto key = std::make_pair(int(basis), anisotropic);
     {
         std::lock_guard lock(entry.mutex);
@@ -112,7 +113,7 @@ Result<std::shared_ptr<const PreparedGeometry>> SceneCache::geometry(Entry &entr
             return it->second;
         }
     }
-    auto g = prepare_geometry(entry.document.scene, basis, anisotropic);
+    auto g = prepare_geometry(entry.document.scene, basis, anisotropic, nullptr, budget);
     if (!g) {
         return g.error();
     }

@@ -27,10 +27,12 @@ class SceneCache {
 
     SceneCache(std::size_t max_entries, std::size_t max_bytes) : max_entries_(max_entries), max_bytes_(max_bytes) {}
 
-    /// The job's scene, loaded now or earlier. With max_bytes 0 nothing is kept.
-    Result<std::shared_ptr<Entry>> scene(const JobInput &job);
-    /// The entry's geometry for a basis choice, computed once.
-    Result<std::shared_ptr<const PreparedGeometry>> geometry(Entry &entry, BasisChoice basis, bool anisotropic);
+    /// The job's scene, loaded now (within `limits`, its budget and deadline) or earlier. With
+    /// max_bytes 0 nothing is kept; failures are never kept.
+    Result<std::shared_ptr<Entry>> scene(const JobInput &job, const LoadLimits &limits);
+    /// The entry's geometry for a basis choice, computed once (stopping at budget.deadline).
+    Result<std::shared_ptr<const PreparedGeometry>> geometry(Entry &entry, BasisChoice basis, bool anisotropic,
+                                                             const Budget &budget);
 
     std::size_t hits() const { return hits_; }
     std::size_t misses() const { return misses_; }

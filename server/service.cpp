@@ -130,7 +130,7 @@ Service::Service(const Config &config)
     if (!config.jobs_redis.empty()) {
         redis_ = std::make_unique<RedisJobs>(config, pool_, [this](const JobInput &job, RenderContext &context) {
             JobOutcome o;
-            Response res = run(Work::render, job, context, 11, false, "");
+            Response res = run(Work::render, job, context, 11, false, "", Clock::now() + config_.render_deadline);
             if (res.result() == http::status::ok) {
                 o.ok = true;
                 o.png = std::move(res.body());
@@ -427,8 +427,16 @@ void Service::route(const Request &request, Responder &respond) {
            respond, etag);
 }
 
+LoadLimits Service::limits_for(Clock::time_point deadline) const {
+    LoadLimits limits;
+    limits.budget.max_bytes = std::size_t(config_.request_memory_mb) << 20;
+    limits.budget.deadline = deadline;
+    return limits;
+}
+
 Response Service::run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
-                      const std::string &etag) {
+                      const std::string &etag, Clock::time_point deadline) {
+    const LoadLimits limits = limits_for(deadline);
     auto t0 = Clock::now();
     const auto seconds = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
     Response res{http::status::ok, version};
@@ -446,7 +454,7 @@ Response Service::run(Work work, const JobInput &job, RenderContext &context, un
             return error_response(http::status::unsupported_media_type, "unsupported_format",
                                   "/v1/tangents takes a GLB or glTF model", version, keep_alive);
         }
-        auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace);
+        auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
         metrics_.stage("basis", seconds(t0));
         if (!glb) {
             return error_response(glb.error(), version, keep_alive);
@@ -454,7 +462,7 @@ Response Service::run(Work work, const JobInput &job, RenderContext &context, un
         res.set(http::field::content_type, "model/gltf-binary");
         res.body().assign(glb->begin(), glb->end());
     } else {
-        auto entry = scenes_.scene(job);
+        auto entry = scenes_.scene(job, limits);
         metrics_.stage("decode", seconds(t0));
         if (work == Work::lint) {
             const LintReport report = entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
@@ -472,8 +480,18 @@ Response Service::run(Work work, const JobInput &job, RenderContext &context, un
             if (auto s = apply_overrides(options, job.params); !s) {
                 return error_response(s.error(), version, keep_alive);
             }
+            options.budget = limits.budget;
+            // Before the bases: the whole render's memory (and its frames' work) fits the budget.
+            const auto cached = [&]() -> const PreparedGeometry * {
+                std::lock_guard lock((*entry)->mutex);
+                auto it = (*entry)->geometries.find({int(options.basis), options.anisotropic});
+                return it == (*entry)->geometries.end() ? nullptr : it->second.get();
+            }();
+            if (auto s = check_render_budget(doc.scene, options, cached); !s) {
+                return error_response(s.error(), version, keep_alive);
+            }
             t0 = Clock::now();
-            auto geometry = scenes_.geometry(**entry, options.basis, options.anisotropic);
+            auto geometry = scenes_.geometry(**entry, options.basis, options.anisotropic, limits.budget);
             metrics_.stage("basis", seconds(t0));
             if (!geometry) {
                 return error_response(geometry.error(), version, keep_alive);
@@ -483,6 +501,9 @@ Response Service::run(Work work, const JobInput &job, RenderContext &context, un
             metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
             if (!image) {
                 return error_response(image.error(), version, keep_alive);
+            }
+            if (auto s = limits.budget.check_deadline("encoding"); !s) {
+                return error_response(s.error(), version, keep_alive);
             }
             t0 = Clock::now();
             auto png = encode_png(*image);
@@ -517,7 +538,7 @@ void Service::submit(Work work, JobInput job, const Request &request, Responder 
             }
             Response res;
             try {
-                res = run(work, *shared_job, *context, version, keep_alive, etag);
+                res = run(work, *shared_job, *context, version, keep_alive, etag, deadline);
             } catch (const std::exception &e) {
                 res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
             }
@@ -599,7 +620,8 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
             }
             Response res;
             try {
-                res = run(Work::render, *shared_job, *context, version, keep_alive, "");
+                res = run(Work::render, *shared_job, *context, version, keep_alive, "",
+                          Clock::now() + config_.render_deadline);
             } catch (const std::exception &e) {
                 res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
             }

@@ -42,9 +42,12 @@ class Service {
     void route(const Request &request, Responder &respond);
     void submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag);
     void submit_async(JobInput job, const Request &request, Responder &respond);
-    /// Runs a job on a worker; returns the response (or an error response).
+    /// Runs a job on a worker; every stage stops at `deadline` (503 render_deadline) and stays
+    /// within the request memory budget (413 too_large).
     Response run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
-                 const std::string &etag);
+                 const std::string &etag, RenderPool::Clock::time_point deadline);
+    /// The loading limits and budget of one request that must stop at `deadline`.
+    LoadLimits limits_for(RenderPool::Clock::time_point deadline) const;
     Response readyz(const Request &request);
     bool authorized(const Request &request) const;
 

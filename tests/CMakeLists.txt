@@ -71,3 +71,8 @@ set_tests_properties(ScaleOut.ReplicasBehindNginxWithJobsInRedis PROPERTIES TIME
 add_test(NAME ScaleOut.DeploymentFilesAgreeWithDot3d
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/manifests_test.py ${PROJECT_SOURCE_DIR})
 dot3_test(lint_test renderer/lint_test.cpp)
+
+# The request budget and deadline over HTTP: amplifying inputs refused before the memory is spent
+# (peak memory read from the spawned dot3d), shared data decoded once, deadlines stopping work.
+dot3_test(budget_test server/budget_test.cpp)
+add_dependencies(budget_test dot3d)

@@ -16,6 +16,7 @@
 #include <cfloat>
 #include <cmath>
 #include <cstring>
+#include <deque>
 #include <unordered_map>
 
 namespace dot3::basis_detail {
@@ -185,7 +186,31 @@ void mikktspace(const Prepared &m, Basis &out) {
             const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
             edges[fill[std::min(a, b)]++] = std::uint32_t(e);
         }
+        // Each edge pairs with the first later unpaired edge of the bucket that runs the other
+        // way. In a large bucket (a vertex that thousands of triangles share) the same matching
+        // comes from one pass that pairs each edge with the earliest earlier unpaired edge
+        // running the other way (a queue per direction), in linear rather than quadratic time.
+        std::unordered_map<std::uint64_t, std::deque<std::uint32_t>> waiting;
+        const auto directed = [](std::uint32_t from, std::uint32_t to) { return std::uint64_t(from) << 32 | to; };
+        constexpr std::uint32_t kSmallBucket = 64;
         for (std::size_t v = 0; v < nv; ++v) {
+            if (start[v + 1] - start[v] > kSmallBucket) {
+                waiting.clear();
+                for (std::uint32_t j = start[v]; j < start[v + 1]; ++j) {
+                    const std::uint32_t eb = edges[j];
+                    const std::uint32_t b0 = tri[eb], b1 = tri[eb % 3 == 2 ? eb - 2 : eb + 1];
+                    auto it = waiting.find(directed(b1, b0));
+                    if (it != waiting.end() && !it->second.empty()) {
+                        const std::uint32_t ea = it->second.front();
+                        it->second.pop_front();
+                        info[ea / 3].neighbor[ea % 3] = int(eb / 3);
+                        info[eb / 3].neighbor[eb % 3] = int(ea / 3);
+                    } else {
+                        waiting[directed(b0, b1)].push_back(eb);
+                    }
+                }
+                continue;
+            }
             for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
                 const std::uint32_t ea = edges[i];
                 const std::uint32_t fa = ea / 3, ca = ea % 3;

@@ -4,8 +4,11 @@
 
 #include "gltf_model.hpp"
 
+#include "dot3/uri.hpp"
+
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -20,27 +23,17 @@ constexpr std::uint32_t kChunkBin = 0x004E4942;    // "BIN\0"
 
 std::uint32_t le32(const std::uint8_t *p) { return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24; }
 
-std::string percent_decode(std::string_view s) {
-    std::string out;
-    for (std::size_t i = 0; i < s.size(); ++i) {
-        if (s[i] == '%' && i + 2 < s.size() && std::isxdigit(static_cast<unsigned char>(s[i + 1])) &&
-            std::isxdigit(static_cast<unsigned char>(s[i + 2]))) {
-            out += char(std::stoi(std::string(s.substr(i + 1, 2)), nullptr, 16));
-            i += 2;
-        } else {
-            out += s[i];
-        }
-    }
-    return out;
-}
-
 // Where a URI may point: a data: URI, or a relative reference to a file supplied with the model.
 // Returns the file's key in `files` (empty for data:), or an error naming `what`.
 Result<std::string> check_uri(const std::string &uri, const FileMap &files, const std::string &what) {
     if (uri.rfind("data:", 0) == 0) {
         return std::string();
     }
-    const std::string decoded = percent_decode(uri);
+    auto unescaped = percent_decode(uri, PlusMeans::plus, what + ".uri");
+    if (!unescaped) {
+        return unescaped.error();
+    }
+    const std::string decoded = std::move(unescaped.value());
     const auto forbidden = [&](const std::string &why) {
         return Error{ErrorCode::forbidden_uri, what + ": URI '" + uri + "' " + why};
     };
@@ -160,6 +153,15 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             }
             buffer_sizes.push_back(length);
         }
+        // tinygltf holds a copy of every buffer, even of one file that several buffers name.
+        std::size_t total = 0;
+        for (std::uint64_t b : buffer_sizes) {
+            total = saturating_mul_add(1, total, std::size_t(b));
+        }
+        if (auto s = limits.budget.check_bytes(total, "the model's " + std::to_string(buffer_sizes.size()) + " buffers");
+            !s) {
+            return s;
+        }
     }
     if (auto it = root.find("bufferViews"); it != root.end()) {
         if (!it->is_array()) {
@@ -221,7 +223,7 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
 
 struct Callbacks {
     const FileMap *files;
-    std::map<int, std::vector<unsigned char>> *images;
+    std::map<int, std::vector<unsigned char>> *data_uri_images;
 };
 
 const std::vector<std::uint8_t> *find_file(const std::string &path, void *user) {
@@ -254,12 +256,17 @@ bool write_whole_file(std::string *err, const std::string &, const std::vector<u
     return false;
 }
 
-// Keeps an image's encoded bytes; decoding happens later, with limits, by dot3.
-bool keep_image(tinygltf::Image *, const int index, std::string *, std::string *, int, int,
+// Decoding happens later, with limits, by dot3. An image in a bufferView or a supplied file is
+// referenced where it lies (LoadedModel::image_data); only a data: URI's bytes, which tinygltf
+// decodes into a temporary, are kept.
+bool keep_image(tinygltf::Image *image, const int index, std::string *, std::string *, int, int,
                 const unsigned char *bytes, int size, void *user) {
     auto *c = static_cast<Callbacks *>(user);
+    if (image->bufferView >= 0 || !image->uri.empty()) {
+        return true;
+    }
     if (bytes != nullptr && size > 0) {
-        (*c->images)[index].assign(bytes, bytes + size);
+        (*c->data_uri_images)[index].assign(bytes, bytes + size);
     }
     return true;
 }
@@ -396,7 +403,8 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, con
     }
 
     tinygltf::TinyGLTF loader;
-    Callbacks callbacks{&files, &out.image_bytes};
+    out.files = &files;
+    Callbacks callbacks{&files, &out.data_uri_images};
     tinygltf::FsCallbacks fs{&file_exists, &expand_path, &read_whole_file, &write_whole_file, &callbacks};
     loader.SetFsCallbacks(fs);
     loader.SetImageLoader(&keep_image, &callbacks);
@@ -574,6 +582,175 @@ bool to_triangles(int mode, std::vector<std::uint32_t> &idx) {
     }
     idx = std::move(out);
     return true;
+}
+
+std::span<const unsigned char> LoadedModel::image_data(int index) const {
+    if (index < 0 || std::size_t(index) >= model.images.size()) {
+        return {};
+    }
+    const tinygltf::Image &image = model.images[std::size_t(index)];
+    if (image.bufferView >= 0) {
+        if (std::size_t(image.bufferView) >= model.bufferViews.size()) {
+            return {};
+        }
+        const auto &v = model.bufferViews[std::size_t(image.bufferView)];
+        if (v.buffer < 0 || std::size_t(v.buffer) >= model.buffers.size()) {
+            return {};
+        }
+        const auto &data = model.buffers[std::size_t(v.buffer)].data;
+        if (v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset) {
+            return {};
+        }
+        return {data.data() + v.byteOffset, v.byteLength};
+    }
+    if (!image.uri.empty()) {
+        auto name = percent_decode(image.uri);
+        if (!name || files == nullptr) {
+            return {};
+        }
+        std::string_view key = *name;
+        while (key.substr(0, 2) == "./") {
+            key.remove_prefix(2);
+        }
+        auto it = files->find(key);
+        return it == files->end() ? std::span<const unsigned char>() : std::span<const unsigned char>(it->second);
+    }
+    auto it = data_uri_images.find(index);
+    return it == data_uri_images.end() ? std::span<const unsigned char>() : std::span<const unsigned char>(it->second);
+}
+
+std::size_t declared_count(const tinygltf::Model &m, int accessor) {
+    return accessor >= 0 && std::size_t(accessor) < m.accessors.size() ? m.accessors[std::size_t(accessor)].count : 0;
+}
+
+std::size_t declared_floats(const tinygltf::Model &m, int accessor) {
+    if (accessor < 0 || std::size_t(accessor) >= m.accessors.size()) {
+        return 0;
+    }
+    const auto &a = m.accessors[std::size_t(accessor)];
+    const int n = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
+    return saturating_mul_add(a.count, std::size_t(std::max(n, 0)));
+}
+
+std::size_t texture_bytes(std::size_t width, std::size_t height) {
+    // RGBA pixels, a mip chain of a third more, and the GPU's copy of both.
+    const std::size_t pixels = saturating_mul_add(width, height);
+    return saturating_mul_add(pixels, 4 * 8 / 3);
+}
+
+namespace {
+
+// Bytes one instance of a triangle primitive holds: its attributes and targets as floats, its
+// indices, then the prepared interleaved copy (16 floats a vertex, plus skin and morph data) and
+// the GPU's copy of that. Without NORMAL, flat normals give every triangle its own 3 vertices.
+std::size_t primitive_bytes(const tinygltf::Model &m, const tinygltf::Primitive &p) {
+    auto pos = p.attributes.find("POSITION");
+    if (pos == p.attributes.end() || (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
+                                      p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN)) {
+        return 0;
+    }
+    const std::size_t vertices = declared_count(m, pos->second);
+    const std::size_t index_count = p.indices >= 0 ? declared_count(m, p.indices) : vertices;
+    const std::size_t triangles =
+        p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN
+            ? (index_count > 2 ? index_count - 2 : 0)
+            : index_count / 3;
+    std::size_t floats = 0;
+    for (const auto &[name, accessor] : p.attributes) {
+        floats = saturating_mul_add(1, floats, declared_floats(m, accessor));
+    }
+    for (const auto &target : p.targets) {
+        for (const auto &[name, accessor] : target) {
+            floats = saturating_mul_add(1, floats, declared_floats(m, accessor));
+        }
+    }
+    const bool skinned = p.attributes.count("JOINTS_0") != 0;
+    const std::size_t corners = saturating_mul_add(triangles, 3);
+    // MikkTSpace and the seed method split vertices only at seams: one and a half times the
+    // vertex count (at most 3 a triangle) covers real assets. A mesh that splits more is caught
+    // once its geometry exists, before it is uploaded (check_render_budget).
+    const std::size_t prepared_vertices =
+        p.attributes.count("NORMAL") ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners)) : corners;
+    const std::size_t per_vertex = 16 * 4 + (skinned ? 8 * 4 : 0) + p.targets.size() * 12 * 4;
+    const std::size_t scene = saturating_mul_add(floats, 4, saturating_mul_add(index_count + corners, 4));
+    const std::size_t prepared = saturating_mul_add(prepared_vertices, per_vertex, saturating_mul_add(corners, 4, triangles));
+    return saturating_mul_add(prepared, 2, scene);
+}
+
+} // namespace
+
+Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits) {
+    const tinygltf::Model &m = loaded.model;
+    // Instances of each mesh: the node forest walked as the loader walks it (a node reached
+    // twice is counted once; the loader refuses such a graph).
+    std::vector<std::size_t> instances(m.meshes.size(), 0);
+    std::vector<int> stack;
+    const int scene = m.defaultScene >= 0 ? m.defaultScene : 0;
+    if (std::size_t(scene) < m.scenes.size()) {
+        stack = m.scenes[std::size_t(scene)].nodes;
+    } else {
+        for (std::size_t i = 0; i < m.nodes.size(); ++i) {
+            stack.push_back(int(i));
+        }
+    }
+    std::vector<std::uint8_t> seen(m.nodes.size(), 0);
+    while (!stack.empty()) {
+        const int n = stack.back();
+        stack.pop_back();
+        if (n < 0 || std::size_t(n) >= m.nodes.size() || seen[std::size_t(n)]) {
+            continue;
+        }
+        seen[std::size_t(n)] = 1;
+        const auto &node = m.nodes[std::size_t(n)];
+        if (node.mesh >= 0 && std::size_t(node.mesh) < m.meshes.size()) {
+            ++instances[std::size_t(node.mesh)];
+        }
+        stack.insert(stack.end(), node.children.begin(), node.children.end());
+    }
+    std::size_t geometry = 0, most = 0;
+    int largest = -1;
+    for (std::size_t mi = 0; mi < m.meshes.size(); ++mi) {
+        std::size_t mesh = 0;
+        for (const auto &p : m.meshes[mi].primitives) {
+            mesh = saturating_mul_add(1, mesh, primitive_bytes(m, p));
+        }
+        const std::size_t all = saturating_mul_add(mesh, instances[mi]);
+        geometry = saturating_mul_add(1, geometry, all);
+        if (all >= most) {
+            most = all;
+            largest = int(mi);
+        }
+    }
+    // Each distinct image a texture uses, once, whatever the number of textures naming it.
+    std::size_t images = 0;
+    std::vector<const unsigned char *> counted;
+    for (const auto &t : m.textures) {
+        const auto bytes = loaded.image_data(t.source);
+        if (bytes.empty() || std::find(counted.begin(), counted.end(), bytes.data()) != counted.end()) {
+            continue; // no data: the loader names it; or already counted
+        }
+        counted.push_back(bytes.data());
+        auto size = read_image_size(bytes, limits.image);
+        if (!size) {
+            return Error{size.error().code, "images[" + std::to_string(t.source) + "]: " + size.error().message};
+        }
+        images = saturating_mul_add(1, images, texture_bytes(std::size_t(size->width), std::size_t(size->height)));
+    }
+    std::size_t buffers = 0;
+    for (const auto &b : m.buffers) {
+        buffers = saturating_mul_add(1, buffers, b.data.size());
+    }
+    const std::size_t total = saturating_mul_add(1, saturating_mul_add(1, geometry, images), buffers);
+    if (total <= limits.budget.max_bytes) {
+        return Ok{};
+    }
+    std::string what = "the model (geometry " + std::to_string(geometry) + " bytes";
+    if (largest >= 0) {
+        what += ", most in meshes[" + std::to_string(largest) + "] x " + std::to_string(instances[std::size_t(largest)]) +
+                " instances";
+    }
+    what += "; images " + std::to_string(images) + " bytes; buffers " + std::to_string(buffers) + " bytes)";
+    return limits.budget.check_bytes(total, what);
 }
 
 } // namespace dot3::gltf

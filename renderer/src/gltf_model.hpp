@@ -14,9 +14,33 @@ namespace dot3::gltf {
 /// (tinygltf never decodes an image).
 struct LoadedModel {
     tinygltf::Model model;
-    std::map<int, std::vector<unsigned char>> image_bytes; ///< by image index
+    /// Encoded bytes of images given as data: URIs (tinygltf decodes those into a temporary);
+    /// images in a bufferView or a supplied file are referenced where they lie, never copied.
+    std::map<int, std::vector<unsigned char>> data_uri_images;
+    const FileMap *files = nullptr; ///< the files the model was loaded with (outlive the model)
     bool binary = false;
+
+    /// An image's encoded bytes wherever they lie (a bufferView, a supplied file, a data: URI);
+    /// empty when it has none. Two images naming the same bytes get the same span.
+    std::span<const unsigned char> image_data(int image) const;
 };
+
+/// Estimates, from declared counts and image headers alone, the bytes a scene of this model
+/// will hold once loaded, prepared and uploaded: every node instance of every triangle
+/// primitive (attributes, morph targets and indices as floats and 32-bit indices; the prepared
+/// interleaved vertices, with flat-normal expansion where NORMAL is absent; the GPU copy) and
+/// each distinct image referenced by a texture (RGBA, mips, GPU copy). too_large over
+/// limits.budget, naming the largest part.
+Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits);
+
+/// An accessor's declared element count, and its count times its components (0 for an accessor
+/// that does not exist: reading it reports that).
+std::size_t declared_count(const tinygltf::Model &model, int accessor);
+std::size_t declared_floats(const tinygltf::Model &model, int accessor);
+
+/// Bytes of one decoded RGBA image of w x h held while rendering: pixels, the mip chain and the
+/// GPU copy with its mips.
+std::size_t texture_bytes(std::size_t width, std::size_t height);
 
 /// Validates and parses. See load_gltf for the rules.
 Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits,

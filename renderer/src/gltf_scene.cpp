@@ -407,6 +407,84 @@ Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig
     return Ok{};
 }
 
+// Decodes each distinct image that a texture uses once, however many textures name it (the
+// scene then holds one texture per image and the materials point at it), bounded from the
+// headers first. A texture without image data keeps a reference to one empty texture, which
+// renders untextured as before.
+Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, Scene &scene) {
+    const tinygltf::Model &model = loaded.model;
+    std::vector<int> slot(model.textures.size(), -1);
+    std::vector<std::pair<const unsigned char *, int>> sources; // first byte, its scene texture
+    int empty_slot = -1;
+    std::size_t decoded_bytes = 0;
+    for (std::size_t t = 0; t < model.textures.size(); ++t) {
+        const int source = model.textures[t].source;
+        if (source < 0 || std::size_t(source) >= model.images.size()) {
+            if (empty_slot < 0) {
+                empty_slot = int(scene.textures.size());
+                scene.textures.emplace_back();
+            }
+            slot[t] = empty_slot;
+            continue;
+        }
+        const auto bytes = loaded.image_data(source);
+        if (bytes.empty()) {
+            return Error{ErrorCode::missing_file, "images[" + std::to_string(source) + "] has no data"};
+        }
+        auto same = std::find_if(sources.begin(), sources.end(), [&](const auto &s) { return s.first == bytes.data(); });
+        if (same != sources.end()) {
+            slot[t] = same->second;
+            continue;
+        }
+        auto size = read_image_size(bytes, limits.image);
+        if (!size) {
+            return Error{size.error().code, "images[" + std::to_string(source) + "]: " + size.error().message};
+        }
+        decoded_bytes = saturating_mul_add(std::size_t(size->width) * std::size_t(size->height), 4, decoded_bytes);
+        if (decoded_bytes > limits.max_decoded_image_bytes) {
+            return Error{ErrorCode::too_large, "the model's images decode to more than " +
+                                                   std::to_string(limits.max_decoded_image_bytes) + " bytes"};
+        }
+        slot[t] = int(scene.textures.size());
+        sources.emplace_back(bytes.data(), slot[t]);
+        Texture texture;
+        texture.name = model.images[std::size_t(source)].name;
+        scene.textures.push_back(std::move(texture));
+    }
+    // Decode only now that the sum of what they decode to is known to fit.
+    for (const auto &[first, index] : sources) {
+        if (auto s = limits.budget.check_deadline("decoding images"); !s) {
+            return s;
+        }
+        int source = -1;
+        for (std::size_t t = 0; t < slot.size() && source < 0; ++t) {
+            if (slot[t] == index) {
+                source = model.textures[t].source;
+            }
+        }
+        ImageLimits image_limits = limits.image;
+        image_limits.deadline = limits.budget.deadline;
+        auto image = decode_image(loaded.image_data(source), image_limits);
+        if (!image) {
+            return Error{image.error().code, "images[" + std::to_string(source) + "]: " + image.error().message};
+        }
+        scene.textures[std::size_t(index)].image = std::move(image.value());
+    }
+    const auto remap = [&](TextureRef &ref) {
+        if (ref.texture >= 0 && std::size_t(ref.texture) < slot.size()) {
+            ref.texture = slot[std::size_t(ref.texture)];
+        } else {
+            ref.texture = -1;
+        }
+    };
+    for (Material &m : scene.materials) {
+        remap(m.base_color_texture);
+        remap(m.normal_texture);
+        remap(m.gloss_texture);
+    }
+    return Ok{};
+}
+
 } // namespace
 
 Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits) {
@@ -415,34 +493,17 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
         return s.error();
     }
     const tinygltf::Model &model = loaded.model;
+    // Everything this model will expand to, from its declared counts and image headers, before
+    // any accessor is read or image decoded.
+    if (auto s = gltf::check_model_budget(loaded, limits); !s) {
+        return s.error();
+    }
     Scene scene;
     for (const auto &m : model.materials) {
         scene.materials.push_back(convert_material(model, m));
     }
-
-    // Decode the images that textures use, bounded from their headers first.
-    std::size_t decoded_bytes = 0;
-    scene.textures.resize(model.textures.size());
-    for (std::size_t t = 0; t < model.textures.size(); ++t) {
-        const int source = model.textures[t].source;
-        if (source < 0 || std::size_t(source) >= model.images.size()) {
-            continue;
-        }
-        auto it = loaded.image_bytes.find(source);
-        if (it == loaded.image_bytes.end()) {
-            return Error{ErrorCode::missing_file, "images[" + std::to_string(source) + "] has no data"};
-        }
-        auto image = decode_image(it->second, limits.image);
-        if (!image) {
-            return Error{image.error().code, "images[" + std::to_string(source) + "]: " + image.error().message};
-        }
-        decoded_bytes += image->rgba.size();
-        if (decoded_bytes > limits.max_decoded_image_bytes) {
-            return Error{ErrorCode::too_large, "the model's images decode to more than " +
-                                                   std::to_string(limits.max_decoded_image_bytes) + " bytes"};
-        }
-        scene.textures[t].image = std::move(image.value());
-        scene.textures[t].name = model.images[std::size_t(source)].name;
+    if (auto s = load_textures(loaded, limits, scene); !s) {
+        return s.error();
     }
 
     if (has_rig(model)) {
@@ -546,6 +607,9 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
                 scene.notes.push_back(where + ": points and lines are skipped");
                 continue;
             }
+            if (auto s = limits.budget.check_deadline("reading " + where); !s) {
+                return s.error();
+            }
             auto pos_it = p.attributes.find("POSITION");
             if (pos_it == p.attributes.end()) {
                 scene.notes.push_back(where + ": no POSITION, skipped");
@@ -632,6 +696,11 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
                 q[0] = float(bake[0] * x + bake[4] * y + bake[8] * z + bake[12]);
                 q[1] = float(bake[1] * x + bake[5] * y + bake[9] * z + bake[13]);
                 q[2] = float(bake[2] * x + bake[6] * y + bake[10] * z + bake[14]);
+                if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
+                    return Error{ErrorCode::unusable, "nonfinite: " + where + " POSITION element " + std::to_string(v) +
+                                                          " is not finite once nodes[" + std::to_string(node_index) +
+                                                          "]'s transform places it"};
+                }
             }
             for (std::size_t v = 0; v < out.normals.size() / 3; ++v) {
                 float *q = &out.normals[v * 3];

@@ -132,13 +132,13 @@ Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, in
     return std::vector<std::uint8_t>(out.begin(), out.end());
 }
 
-Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
+Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
     const char *format = sniff(bytes);
     if (format == nullptr) {
         return Error{ErrorCode::unsupported_format, "the image is neither PNG nor JPEG"};
     }
+    std::uint32_t w = 0, h = 0;
     if (std::strcmp(format, "png") == 0) {
-        std::uint32_t w = 0, h = 0;
         if (!png_header_size(bytes, w, h)) {
             return Error{ErrorCode::malformed, "the PNG has no IHDR header"};
         }
@@ -146,7 +146,6 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
             return s.error();
         }
     } else {
-        std::uint32_t w = 0, h = 0;
         int scans = 0;
         if (!jpeg_header(bytes, w, h, scans)) {
             return Error{ErrorCode::malformed, "the JPEG's marker segments are corrupt or it has no frame header"};
@@ -158,6 +157,14 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
             return Error{ErrorCode::too_large, "the JPEG has " + std::to_string(scans) + " scans, over the limit of " +
                                                    std::to_string(kMaxJpegScans)};
         }
+    }
+    return ImageSize{int(w), int(h)};
+}
+
+Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
+    const char *format = sniff(bytes);
+    if (auto size = read_image_size(bytes, limits); !size) {
+        return size.error();
     }
     OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
     // The reader is named explicitly: never let OpenImageIO try every reader on untrusted bytes.
@@ -181,24 +188,38 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
         return Error{ErrorCode::unsupported_format,
                      "images must be grey, grey + alpha, RGB or RGBA, not " + std::to_string(channels) + " channels"};
     }
-    std::vector<std::uint8_t> raw(std::size_t(spec.width) * spec.height * channels);
-    if (!reader->read_image(0, 0, 0, channels, OIIO::TypeDesc::UINT8, raw.data())) {
-        return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
-    }
-    reader->close();
     Image image;
     image.width = spec.width;
     image.height = spec.height;
-    image.rgba.resize(std::size_t(spec.width) * spec.height * 4);
     const std::size_t n = std::size_t(spec.width) * spec.height;
-    for (std::size_t i = 0; i < n; ++i) {
-        const std::uint8_t *s = raw.data() + i * channels;
-        std::uint8_t *d = image.rgba.data() + i * 4;
-        switch (channels) {
-        case 1: d[0] = d[1] = d[2] = s[0]; d[3] = 255; break;
-        case 2: d[0] = d[1] = d[2] = s[0]; d[3] = s[1]; break;
-        case 3: d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; d[3] = 255; break;
-        default: std::memcpy(d, s, 4); break;
+    image.rgba.resize(n * 4);
+    // RGBA decodes in place; fewer channels go through one buffer of their own size and expand.
+    std::vector<std::uint8_t> raw(channels == 4 ? 0 : n * std::size_t(channels));
+    std::uint8_t *target = channels == 4 ? image.rgba.data() : raw.data();
+    // In bands of rows, so that a deadline stops a large decode within a few milliseconds.
+    constexpr int kBand = 256;
+    const std::size_t row_bytes = std::size_t(spec.width) * std::size_t(channels);
+    for (int y = spec.y; y < spec.y + spec.height; y += kBand) {
+        if (limits.deadline != std::chrono::steady_clock::time_point::max() &&
+            std::chrono::steady_clock::now() > limits.deadline) {
+            return Error{ErrorCode::render_deadline, "the request ran past its deadline (stopped at: decoding an image)"};
+        }
+        const int end = std::min(y + kBand, spec.y + spec.height);
+        if (!reader->read_scanlines(0, 0, y, end, 0, 0, channels, OIIO::TypeDesc::UINT8,
+                                    target + std::size_t(y - spec.y) * row_bytes)) {
+            return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
+        }
+    }
+    reader->close();
+    if (channels != 4) {
+        for (std::size_t i = 0; i < n; ++i) {
+            const std::uint8_t *s = raw.data() + i * std::size_t(channels);
+            std::uint8_t *d = image.rgba.data() + i * 4;
+            switch (channels) {
+            case 1: d[0] = d[1] = d[2] = s[0]; d[3] = 255; break;
+            case 2: d[0] = d[1] = d[2] = s[0]; d[3] = s[1]; break;
+            default: d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; d[3] = 255; break;
+            }
         }
     }
     return image;

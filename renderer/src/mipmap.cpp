@@ -56,11 +56,11 @@ Image half(const Image &src, bool srgb) {
 
 } // namespace
 
-std::vector<Image> build_mip_chain(const Image &image, bool srgb) {
+std::vector<Image> build_mip_chain(const Image &image, bool srgb, std::chrono::steady_clock::time_point deadline) {
     std::vector<Image> levels;
     levels.reserve(32); // at most 13 levels below 4096: src stays valid
     const Image *src = &image;
-    while (src->width > 1 || src->height > 1) {
+    while ((src->width > 1 || src->height > 1) && std::chrono::steady_clock::now() <= deadline) {
         levels.push_back(half(*src, srgb));
         src = &levels.back();
     }

@@ -101,14 +101,123 @@ void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &sourc
 } // namespace detail
 
 Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis_choice,
-                                                                 bool anisotropic, RenderStats *stats) {
-    return detail::build_geometry(scene, scene.primitives, basis_choice, anisotropic, stats, scene.rig.has_value());
+                                                                 bool anisotropic, RenderStats *stats, const Budget &budget) {
+    return detail::build_geometry(scene, scene.primitives, basis_choice, anisotropic, stats, scene.rig.has_value(), budget);
+}
+
+std::size_t detail::estimate_geometry_bytes(const std::vector<Primitive> &primitives, bool with_deformation) {
+    std::size_t total = 0;
+    for (const Primitive &p : primitives) {
+        const std::size_t vertices = p.vertex_count(), corners = p.indices.size();
+        const std::size_t prepared =
+            p.normals.empty() ? corners : std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners));
+        std::size_t per_vertex = kVertexFloats * 4 + 12 * 4; // interleaved, and the basis's working arrays
+        if (with_deformation) {
+            per_vertex += (p.joints.empty() ? 0 : 8 * 4) + p.targets.size() * 12 * 4;
+        }
+        total = saturating_mul_add(prepared, per_vertex, saturating_mul_add(corners, 4 + 1, total));
+    }
+    return total;
+}
+
+Status detail::check_triangle_work(std::size_t triangles, std::size_t frames, bool recomputing) {
+    const std::size_t drawn = saturating_mul_add(triangles, frames);
+    const std::size_t budget = recomputing ? kMaxRecomputedTriangles : kMaxDrawnTriangles;
+    if (drawn <= budget) {
+        return Ok{};
+    }
+    return Error{ErrorCode::too_large, std::to_string(frames) + " frames of " + std::to_string(triangles) +
+                                           " triangles are " + std::to_string(drawn) + " triangles" +
+                                           (recomputing ? " to re-base" : " to draw") + "; at most " +
+                                           std::to_string(budget) +
+                                           (recomputing ? " (fewer frames, or animate=skin)" : " (fewer frames)")};
+}
+
+Status check_render_budget(const Scene &scene, const RenderOptions &o, const PreparedGeometry *geometry) {
+    std::size_t scene_bytes = 0;
+    for (const Primitive &p : scene.primitives) {
+        std::size_t floats = p.positions.size() + p.normals.size() + p.tangents.size() + p.joints.size() + p.weights.size();
+        for (const auto &uv : p.uvs) {
+            floats += uv.size();
+        }
+        for (const auto &t : p.targets) {
+            floats += t.positions.size() + t.normals.size() + t.tangents.size();
+        }
+        scene_bytes = saturating_mul_add(floats + p.indices.size(), 4, scene_bytes);
+    }
+    const bool deformable = scene.rig.has_value();
+    std::size_t triangles = 0;
+    for (const Primitive &p : scene.primitives) {
+        triangles += p.indices.size() / 3;
+    }
+    if (auto s = detail::check_triangle_work(triangles, std::size_t(std::max(o.frames, 1)),
+                                             deformable && o.animate == RenderOptions::Animate::recompute);
+        !s) {
+        return s;
+    }
+    const std::size_t one = geometry ? geometry->bytes() : detail::estimate_geometry_bytes(scene.primitives, deformable);
+    const std::size_t count = std::size_t(std::max(o.frames, 1));
+    const bool recomputing = deformable && o.animate == RenderOptions::Animate::recompute && (o.frames > 0 || o.time);
+    // Each recomputed frame keeps its own geometry until the sheet is drawn; every frame's is
+    // uploaded, one at a time.
+    const std::size_t geometry_bytes = recomputing ? saturating_mul_add(one, count + 1, one) : saturating_mul_add(one, 2);
+    // Each texture is uploaded once for each way it is read (sRGB as a decal, linear as a normal
+    // or gloss map): the GPU holds it with its mips (a third more), and the mips are built on
+    // the CPU one upload at a time.
+    std::vector<std::pair<int, bool>> uploads;
+    const auto use = [&](const TextureRef &ref, bool srgb) {
+        if (ref.texture >= 0 && std::size_t(ref.texture) < scene.textures.size() &&
+            std::find(uploads.begin(), uploads.end(), std::make_pair(ref.texture, srgb)) == uploads.end()) {
+            uploads.emplace_back(ref.texture, srgb);
+        }
+    };
+    for (const Material &m : scene.materials) {
+        use(m.base_color_texture, true);
+        use(m.normal_texture, false);
+        use(m.gloss_texture, false);
+    }
+    std::size_t texture_bytes = 0, largest_mips = 0;
+    for (const auto &[index, srgb] : uploads) {
+        const Image &image = scene.textures[std::size_t(index)].image;
+        const std::size_t bytes = std::size_t(image.width) * std::size_t(image.height) * 4;
+        texture_bytes = saturating_mul_add(bytes / 3, 4, texture_bytes);
+        largest_mips = std::max(largest_mips, bytes / 3);
+    }
+    texture_bytes = saturating_mul_add(1, texture_bytes, largest_mips);
+    for (const Texture &t : scene.textures) {
+        scene_bytes = saturating_mul_add(std::size_t(t.image.width) * std::size_t(t.image.height), 4, scene_bytes);
+    }
+    const std::size_t columns = o.frames > 0 ? (o.columns > 0 ? std::min<std::size_t>(std::size_t(o.columns), count)
+                                                              : std::size_t(std::ceil(std::sqrt(double(count)) - 1e-9)))
+                                             : 1;
+    const std::size_t rows = (count + columns - 1) / columns;
+    if (o.width < 1 || o.height < 1 || std::size_t(o.width) * columns > 4096 || std::size_t(o.height) * rows > 4096) {
+        return Ok{}; // out of range: prepare() answers invalid_argument naming the size
+    }
+    const std::size_t pixels = saturating_mul_add(std::size_t(std::max(o.width, 1)) * columns,
+                                                  std::size_t(std::max(o.height, 1)) * rows);
+    // Multisampled colour and depth (4 bytes each a sample), the resolved colour, the read-back
+    // RGBA and the PNG (at most about as large again).
+    const std::size_t samples = std::size_t(std::max(o.msaa, 1));
+    const std::size_t target_bytes = saturating_mul_add(pixels, (samples > 1 ? samples * 8 : 4) + 4 + 4 + 4);
+    const std::size_t total =
+        saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes), saturating_mul_add(1, texture_bytes, target_bytes));
+    if (total <= o.budget.max_bytes) {
+        return Ok{};
+    }
+    return o.budget.check_bytes(
+        total, "the render (geometry " + std::to_string(geometry_bytes) + " bytes" +
+                   (recomputing ? " for " + std::to_string(count) + " re-based frames" : std::string()) + ", textures " +
+                   std::to_string(texture_bytes) + " bytes, " + std::to_string(columns * std::size_t(o.width)) + "x" +
+                   std::to_string(rows * std::size_t(o.height)) + " pixels at msaa " + std::to_string(samples) + ": " +
+                   std::to_string(target_bytes) + " bytes)");
 }
 
 Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Scene &scene,
                                                                        const std::vector<Primitive> &primitives,
                                                                        BasisChoice basis_choice, bool anisotropic,
-                                                                       RenderStats *stats, bool with_deformation) {
+                                                                       RenderStats *stats, bool with_deformation,
+                                                                       const Budget &budget) {
     using namespace detail;
     RenderOptions o;
     o.basis = basis_choice;
@@ -124,6 +233,9 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
     for (std::size_t pi = 0; pi < primitives.size(); ++pi) {
         const Primitive &p = primitives[pi];
         const std::string where = "meshes[" + std::to_string(p.mesh) + "].primitives[" + std::to_string(p.primitive) + "]";
+        if (auto s = budget.check_deadline("the bases of " + where); !s) {
+            return s.error();
+        }
         const Material &m = p.material >= 0 && std::size_t(p.material) < scene.materials.size()
                                 ? scene.materials[std::size_t(p.material)]
                                 : kDefaultMaterial;
@@ -494,15 +606,10 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
     }
     // Bounded work: a sheet draws its triangles once a frame, and recompute re-bases them each
     // frame (about 4 M triangles a second for MikkTSpace on one core).
-    const std::size_t drawn = geometry.triangles * std::size_t(count);
-    const bool recomputing = scene.rig && o.animate == RenderOptions::Animate::recompute;
-    const std::size_t budget = recomputing ? kMaxRecomputedTriangles : kMaxDrawnTriangles;
-    if (drawn > budget) {
-        return Error{ErrorCode::too_large, std::to_string(count) + " frames of " + std::to_string(geometry.triangles) +
-                                               " triangles are " + std::to_string(drawn) + " triangles" +
-                                               (recomputing ? " to re-base" : " to draw") + "; at most " +
-                                               std::to_string(budget) +
-                                               (recomputing ? " (fewer frames, or animate=skin)" : " (fewer frames)")};
+    if (auto s = check_triangle_work(geometry.triangles, std::size_t(count),
+                                     scene.rig && o.animate == RenderOptions::Animate::recompute);
+        !s) {
+        return s;
     }
     if (!scene.rig) {
         // A static asset: every frame is its one pose.
@@ -558,7 +665,7 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
             for (std::size_t i = 0; i < scene.primitives.size(); ++i) {
                 deformed.push_back(deform(scene.primitives[i], poses[i]));
             }
-            auto g = build_geometry(scene, deformed, o.basis, o.anisotropic, nullptr, false);
+            auto g = build_geometry(scene, deformed, o.basis, o.anisotropic, nullptr, false, o.budget);
             if (!g) return g.error();
             frame.owned = std::move(g.value());
             frame.geometry = frame.owned.get();
@@ -627,7 +734,7 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
     }
     PreparedScene out;
     if (geometry == nullptr) {
-        auto g = prepare_geometry(scene, o.basis, o.anisotropic, stats);
+        auto g = prepare_geometry(scene, o.basis, o.anisotropic, stats, o.budget);
         if (!g) {
             return g.error();
         }
@@ -677,6 +784,19 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
     }
     out.view_projection = multiply(projection, view);
     out.eye = eye;
+    // Inputs that would draw nothing are errors, not blank images.
+    if (cam.position && dotf(sub(target, eye), sub(target, eye)) == 0) {
+        return Error{ErrorCode::invalid_argument, "camera: position and target are the same point"};
+    }
+    const bool finite = std::isfinite(radius) && std::all_of(centre.begin(), centre.end(), [](float v) { return std::isfinite(v); }) &&
+                        std::all_of(out.view_projection.begin(), out.view_projection.end(),
+                                    [](float v) { return std::isfinite(v); });
+    if (!finite) {
+        return Error{ErrorCode::unusable, "nonfinite: the model's extent (centre " + std::to_string(centre[0]) + ", " +
+                                              std::to_string(centre[1]) + ", " + std::to_string(centre[2]) + ", radius " +
+                                              std::to_string(radius) + ") or the camera overflows single precision: "
+                                              "coordinates must stay well below 1e19"};
+    }
 
     // Lights: the request's, else the asset's, else a key light over the camera's left shoulder.
     if (o.lights_given) {

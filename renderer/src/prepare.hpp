@@ -87,6 +87,8 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &options, 
 /// Work bounds of one render over all its frames (too_large past them).
 inline constexpr std::size_t kMaxDrawnTriangles = 64u << 20;
 inline constexpr std::size_t kMaxRecomputedTriangles = 16u << 20;
+/// too_large when `frames` frames of `triangles` are over those bounds.
+Status check_triangle_work(std::size_t triangles, std::size_t frames, bool recomputing);
 
 /// The frames of a render: poses at the requested times (a rigged scene), one camera for all.
 Status build_frames(const Scene &scene, const RenderOptions &options, const PreparedGeometry &geometry,
@@ -94,7 +96,13 @@ Status build_frames(const Scene &scene, const RenderOptions &options, const Prep
 
 Result<std::shared_ptr<const PreparedGeometry>> build_geometry(const Scene &scene, const std::vector<Primitive> &primitives,
                                                                BasisChoice basis, bool anisotropic, RenderStats *stats,
-                                                               bool with_deformation);
+                                                               bool with_deformation, const Budget &budget = {});
+
+/// Estimated bytes of the prepared geometry of `primitives` (see check_render_budget): per
+/// primitive the interleaved vertices (3 a triangle without NORMAL, else one and a half times the
+/// vertex count where bases split at seams), skin and morph data, indices, lint classes, and a
+/// working copy while the bases are computed.
+std::size_t estimate_geometry_bytes(const std::vector<Primitive> &primitives, bool with_deformation);
 
 /// Lint finding shown for a triangle by the lint view: 0 none, 1 degenerate, 2 mirrored,
 /// 3 stretched, 4 skewed.

@@ -17,6 +17,7 @@ std::string_view to_string(ErrorCode code) noexcept {
     case ErrorCode::missing_file: return "missing_file";
     case ErrorCode::unsupported_format: return "unsupported_format";
     case ErrorCode::io_failed: return "io_failed";
+    case ErrorCode::render_deadline: return "render_deadline";
     case ErrorCode::internal: return "internal";
     }
     return "internal";

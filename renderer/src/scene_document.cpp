@@ -121,7 +121,9 @@ Result<Texture> texture(const json &j, const std::string &path, const LoadLimits
     if (!bytes) {
         return Error{bytes.error().code, path + ": " + bytes.error().message};
     }
-    auto image = decode_image(*bytes, limits.image);
+    ImageLimits image_limits = limits.image;
+    image_limits.deadline = limits.budget.deadline;
+    auto image = decode_image(*bytes, image_limits);
     if (!image) {
         return Error{image.error().code, path + ": " + image.error().message};
     }
@@ -359,6 +361,7 @@ Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits) 
     if (auto s = apply_overrides(doc->options, input.params); !s) {
         return s.error();
     }
+    doc->options.budget = limits.budget; // the render keeps to the budget the load did
     return doc;
 }
 
@@ -505,6 +508,23 @@ Result<SceneDocument> parse_document(std::string_view text, const FileMap &files
     if (j.contains("textures")) {
         const json &t = j["textures"];
         if (auto s = only_keys(t, "$.textures", {"normal", "base_color", "gloss"}); !s) {
+            return s.error();
+        }
+        // What the images decode to (pixels, mips, the GPU's copies), from their headers,
+        // before any is decoded.
+        std::size_t image_bytes = 0;
+        for (const char *name : {"normal", "base_color", "gloss"}) {
+            if (t.contains(name) && t[name].is_string()) {
+                auto bytes = decode_data_uri(t[name].get<std::string>());
+                auto size = bytes ? read_image_size(*bytes, limits.image) : Result<ImageSize>(bytes.error());
+                if (!size) {
+                    return Error{size.error().code, std::string("$.textures.") + name + ": " + size.error().message};
+                }
+                image_bytes = saturating_mul_add(std::size_t(size->width) * std::size_t(size->height), 4 * 10 / 3,
+                                                 image_bytes);
+            }
+        }
+        if (auto s = limits.budget.check_bytes(image_bytes, "$.textures"); !s) {
             return s.error();
         }
         for (const char *name : {"normal", "base_color", "gloss"}) {

@@ -4,15 +4,44 @@
 
 #include <algorithm>
 #include <cstring>
-#include <sstream>
+#include <ostream>
+#include <streambuf>
 
 namespace dot3 {
 
 namespace {
 
 // All buffers merged into one (GLB holds one BIN chunk), keeping every view's bytes.
-void merge_buffers(tinygltf::Model &m) {
+// An output stream straight into a byte vector reserved for the whole GLB, so the answer is
+// held once (an ostringstream would grow by doubling and then be copied out).
+class VectorSink : public std::streambuf {
+  public:
+    explicit VectorSink(std::vector<std::uint8_t> &out) : out_(out) {}
+
+  protected:
+    int_type overflow(int_type c) override {
+        if (c != traits_type::eof()) {
+            out_.push_back(std::uint8_t(c));
+        }
+        return c;
+    }
+    std::streamsize xsputn(const char *s, std::streamsize n) override {
+        out_.insert(out_.end(), reinterpret_cast<const std::uint8_t *>(s), reinterpret_cast<const std::uint8_t *>(s) + n);
+        return n;
+    }
+
+  private:
+    std::vector<std::uint8_t> &out_;
+};
+
+// One buffer for the whole model, with room for `extra` bytes of appended views.
+void merge_buffers(tinygltf::Model &m, std::size_t extra) {
     std::vector<unsigned char> merged;
+    std::size_t total = extra;
+    for (const auto &b : m.buffers) {
+        total += b.data.size() + 3;
+    }
+    merged.reserve(total);
     std::vector<std::size_t> base(m.buffers.size());
     for (std::size_t b = 0; b < m.buffers.size(); ++b) {
         while (merged.size() % 4 != 0) {
@@ -69,6 +98,47 @@ int append_floats(tinygltf::Model &m, const std::vector<float> &data, int compon
 
 int components_of(const tinygltf::Accessor &a) { return tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type)); }
 
+// What adding tangents will hold, from declared counts, before any accessor is read: the parsed
+// buffers and their merged copy, then per triangle primitive the rewritten attributes (at most
+// 3 vertices a triangle where the basis splits or flat normals are made) with NORMAL, TANGENT
+// and 32-bit indices, held in the merged buffer, the serialized GLB and the answer.
+Result<std::size_t> check_tangents_budget(const tinygltf::Model &m, const LoadLimits &limits) {
+    std::size_t buffers = 0, written = 0;
+    for (const auto &b : m.buffers) {
+        buffers = saturating_mul_add(1, buffers, b.data.size());
+    }
+    for (const auto &mesh : m.meshes) {
+        for (const auto &p : mesh.primitives) {
+            auto pos = p.attributes.find("POSITION");
+            if (pos == p.attributes.end()) {
+                continue;
+            }
+            const std::size_t vertices = gltf::declared_count(m, pos->second);
+            const std::size_t index_count = p.indices >= 0 ? gltf::declared_count(m, p.indices) : vertices;
+            const bool strip = p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
+            const std::size_t corners = strip ? saturating_mul_add(index_count, 3) : index_count;
+            const std::size_t out_vertices =
+                p.attributes.count("NORMAL") ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners)) : corners;
+            std::size_t per_vertex = (3 + 4) * 4; // NORMAL, TANGENT
+            for (const auto &[name, accessor] : p.attributes) {
+                const std::size_t count = std::max<std::size_t>(gltf::declared_count(m, accessor), 1);
+                per_vertex = saturating_mul_add(1, per_vertex, gltf::declared_floats(m, accessor) / count * 4);
+            }
+            for (const auto &target : p.targets) {
+                per_vertex = saturating_mul_add(1, per_vertex, target.size() * 3 * 4);
+            }
+            written = saturating_mul_add(out_vertices, per_vertex, saturating_mul_add(corners, 4, written));
+        }
+    }
+    const std::size_t total = saturating_mul_add(buffers, 2, saturating_mul_add(written, 3));
+    if (auto s = limits.budget.check_bytes(total, "adding tangents (buffers " + std::to_string(buffers) + " bytes, " +
+                                                      std::to_string(written) + " bytes written)");
+        !s) {
+        return s.error();
+    }
+    return written;
+}
+
 } // namespace
 
 Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes, const FileMap &files, BasisMethod method,
@@ -78,19 +148,23 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
         return s.error();
     }
     tinygltf::Model &m = loaded.model;
-    merge_buffers(m);
+    auto written = check_tangents_budget(m, limits);
+    if (!written) {
+        return written.error();
+    }
+    merge_buffers(m, *written);
     // Images travel as the bytes they came in, in buffer views.
     for (std::size_t i = 0; i < m.images.size(); ++i) {
         auto &image = m.images[i];
         if (image.bufferView >= 0) {
             continue;
         }
-        auto it = loaded.image_bytes.find(int(i));
-        if (it == loaded.image_bytes.end()) {
+        const auto encoded = loaded.image_data(int(i));
+        if (encoded.empty()) {
             return Error{ErrorCode::missing_file, "images[" + std::to_string(i) + "] has no data"};
         }
-        const bool png = it->second.size() > 4 && it->second[1] == 'P';
-        image.bufferView = append_view(m, it->second.data(), it->second.size(), 0);
+        const bool png = encoded.size() > 4 && encoded[1] == 'P';
+        image.bufferView = append_view(m, encoded.data(), encoded.size(), 0);
         image.mimeType = png ? "image/png" : "image/jpeg";
         image.uri.clear();
         image.image.clear();
@@ -100,6 +174,9 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
         for (std::size_t pi = 0; pi < m.meshes[mi].primitives.size(); ++pi) {
             tinygltf::Primitive &p = m.meshes[mi].primitives[pi];
             const std::string where = "meshes[" + std::to_string(mi) + "].primitives[" + std::to_string(pi) + "]";
+            if (auto s = limits.budget.check_deadline("tangents of " + where); !s) {
+                return s.error();
+            }
             if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
                 p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 continue;
@@ -223,12 +300,14 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
     }
     m.buffers[0].uri.clear();
     tinygltf::TinyGLTF writer;
-    std::ostringstream out;
+    std::vector<std::uint8_t> glb;
+    glb.reserve(m.buffers[0].data.size() + (1u << 20) + m.buffers[0].data.size() / 16); // BIN chunk, JSON
+    VectorSink sink(glb);
+    std::ostream out(&sink);
     if (!writer.WriteGltfSceneToStream(&m, out, false, true)) {
         return Error{ErrorCode::internal, "writing the GLB failed"};
     }
-    const std::string s = out.str();
-    return std::vector<std::uint8_t>(s.begin(), s.end());
+    return glb;
 }
 
 } // namespace dot3

@@ -131,6 +131,19 @@ TEST_F(Cli, BadInputIsExit2WithOneLine) {
     EXPECT_EQ(dot3("render").code, 2);
 }
 
+TEST_F(Cli, BadPercentEscapeInAUriIsExit2NotAnAbort) {
+    // One checked percent-decoder: "a%zz.bin" is named as malformed (before: an uncaught
+    // std::stoi aborted with exit 134).
+    const json gltf = {{"asset", {{"version", "2.0"}}}, {"buffers", {{{"byteLength", 4}, {"uri", "a%zz.bin"}}}}};
+    write("broken.gltf", gltf.dump());
+    write("a%zz.bin", std::string(4, '\0'));
+    for (const char *command : {"lint ", "render ", "tangents -o /dev/null "}) {
+        CliRun r = dot3(command + path("broken.gltf"));
+        EXPECT_EQ(r.code, command == std::string("lint ") ? 1 : 2) << command << r.out;
+        EXPECT_NE(r.out.find("'%zz' at byte 1 is not a percent-escape"), std::string::npos) << command << r.out;
+    }
+}
+
 TEST_F(Cli, TangentsWritesAGlb) {
     write("m.glb", mirrored_asset().glb());
     ASSERT_EQ(dot3("tangents " + path("m.glb") + " -o " + path("t.glb")).code, 0);

@@ -163,3 +163,40 @@ TEST(MikktspaceOracle, UnindexedInputGivesTheSameAnswer) {
 }
 
 } // namespace
+
+namespace {
+
+// A cone of `segments` triangles around one shared apex vertex (a pole of that many faces), over
+// a disc of UVs, and `repeats` copies of one triangle on three shared vertices.
+TestMesh fan_and_repeated_triangle(int segments, int repeats) {
+    TestMesh m;
+    const auto add = [&](float x, float y, float z, float u, float v) {
+        const float l = std::sqrt(x * x + y * y + 1.0f);
+        m.positions.insert(m.positions.end(), {x, y, z});
+        m.normals.insert(m.normals.end(), {x / l, y / l, 1.0f / l});
+        m.uvs.insert(m.uvs.end(), {u, v});
+        return std::uint32_t(m.vertex_count() - 1);
+    };
+    const std::uint32_t apex = add(0, 0, 1, 0.5f, 0.5f);
+    std::vector<std::uint32_t> ring;
+    for (int i = 0; i < segments; ++i) {
+        const float a = 2 * 3.14159265f * float(i) / float(segments);
+        ring.push_back(add(std::cos(a), std::sin(a), 0, 0.5f + 0.5f * std::cos(a), 0.5f - 0.5f * std::sin(a)));
+    }
+    for (int i = 0; i < segments; ++i) {
+        m.indices.insert(m.indices.end(), {apex, ring[std::size_t(i)], ring[std::size_t((i + 1) % segments)]});
+    }
+    const std::uint32_t a = add(3, 0, 0, 0, 0), b = add(4, 0, 0, 1, 0), c = add(3, 1, 0, 0, 1);
+    for (int i = 0; i < repeats; ++i) {
+        m.indices.insert(m.indices.end(), {a, b, c});
+    }
+    return m;
+}
+
+} // namespace
+
+// Vertices shared by hundreds of triangles take the linear-time edge pairing (a bucket of more
+// than 64 edges); the answer must stay the reference's.
+TEST(MikktspaceOracle, LargeFansAndRepeatedTriangles) {
+    expect_agreement(fan_and_repeated_triangle(300, 200), "fan_and_repeated_triangle");
+}

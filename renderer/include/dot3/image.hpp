@@ -3,6 +3,7 @@
 
 #include "dot3/result.hpp"
 
+#include <chrono>
 #include <cstdint>
 #include <span>
 #include <vector>
@@ -26,7 +27,18 @@ Result<std::vector<std::uint8_t>> encode_png(const Image &image);
 struct ImageLimits {
     int max_side = 8192;                       ///< pixels, either side
     std::int64_t max_pixels = 64ll << 20;      ///< width * height
+    /// Decoding stops with render_deadline once this passes (checked every few hundred rows).
+    std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
+
+/// An encoded image's size, read from its header alone.
+struct ImageSize {
+    int width = 0, height = 0;
+};
+
+/// Reads a PNG's or JPEG's size from its header (IHDR; the JPEG frame header, walking the
+/// markers) without decoding a pixel, and checks it against `limits`. Errors as decode_image.
+Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const ImageLimits &limits = {});
 
 /// Decodes a PNG or JPEG (recognised by its first bytes, never by trying every reader) from
 /// memory into 8-bit RGBA: grey, grey + alpha and RGB are expanded (alpha 255), 16-bit is

@@ -43,6 +43,9 @@ struct RenderOptions {
     std::optional<float> time;                ///< seconds; none (and no frames): the rest pose
     int frames = 0;                           ///< > 0: a frame sheet of this many frames (1..256)
     int columns = 0;                          ///< the sheet's columns; 0: ceil(sqrt(frames))
+    /// The request's memory and time budget (not a request parameter: the server's and the
+    /// CLI's configuration set it).
+    Budget budget;
 };
 
 /// A parsed scene document: the scene (from `mesh` or `gltf`, with `textures` and `material`
@@ -73,7 +76,8 @@ struct JobInput {
     std::map<std::string, std::string, std::less<>> params; ///< overrides (query / flags)
 };
 
-/// Loads a job: the scene and the options with the overrides applied.
+/// Loads a job: the scene and the options with the overrides applied, and limits.budget as the
+/// options' budget.
 Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits = {});
 
 /// The same without applying input.params: what stays equal between requests for one asset
@@ -117,15 +121,25 @@ struct RenderStats {
 /// render, which depends on nothing else, so renders of the same scene with other cameras,
 /// lights, sizes or views can share it. Refers to the scene's materials: keep the scene alive.
 struct PreparedGeometry;
+/// Stops with render_deadline between primitives once `budget.deadline` passes.
 Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis, bool anisotropic,
-                                                                 RenderStats *stats = nullptr);
+                                                                 RenderStats *stats = nullptr, const Budget &budget = {});
+/// Bytes a render of `scene` with `options` will hold, estimated before any of it exists: the
+/// scene's arrays, the prepared geometry (`geometry` when given, else an estimate from the
+/// vertex and index counts, with flat-normal expansion and a working copy; once a frame for
+/// animate=recompute), its GPU copy, the textures' mips and GPU copies, the multisampled
+/// framebuffer, the read-back image and its PNG. too_large over options.budget.max_bytes.
+Status check_render_budget(const Scene &scene, const RenderOptions &options, const PreparedGeometry *geometry = nullptr);
+
 /// Memory a prepared geometry holds, in bytes (for cache bounds).
 std::size_t geometry_bytes(const PreparedGeometry &geometry);
 
 /// Renders a scene with the context (on the context's thread), reusing `geometry` (prepared from
 /// this scene with options.basis and options.anisotropic) when given: the image is the same
 /// either way. Errors: unusable (a normal map without UVs: "uv_missing"), invalid_argument
-/// (options out of range), gl_failed.
+/// (options out of range), too_large (over options.budget, checked before anything is
+/// allocated), render_deadline (options.budget.deadline passed: checked between stages,
+/// primitives and frames), gl_failed.
 Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options,
                      RenderStats *stats = nullptr, const PreparedGeometry *geometry = nullptr);
 

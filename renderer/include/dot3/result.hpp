@@ -39,6 +39,8 @@ enum class ErrorCode {
     unsupported_format,
     /// An I/O operation on a file the user named failed.
     io_failed,
+    /// The request's deadline passed; its work was stopped (Budget::deadline).
+    render_deadline,
     /// A bug: an invariant that should hold did not.
     internal,
 };

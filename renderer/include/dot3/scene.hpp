@@ -3,6 +3,7 @@
 // JSON scene document (CONTRACT.md). Input is untrusted: every loader validates sizes, depths,
 // ranges and URIs before anything reads them, and no URI ever reaches the filesystem.
 
+#include "dot3/budget.hpp"
 #include "dot3/image.hpp"
 #include "dot3/result.hpp"
 
@@ -174,6 +175,10 @@ struct LoadLimits {
     std::size_t max_total_vertices = 20u << 20;
     ImageLimits image;                         ///< per image
     std::size_t max_decoded_image_bytes = 512u << 20; ///< all images of a request
+    /// The request's memory and time budget: a model whose estimated expansion (buffers as
+    /// parsed, geometry per node instance with its prepared and GPU copies, decoded images with
+    /// their mips and GPU copies) is over budget.max_bytes is too_large before any of it exists.
+    Budget budget;
 };
 
 /// Files that arrive with a model (multipart parts, or the files beside a .gltf), by URI.

@@ -62,13 +62,18 @@ struct Resources {
     GLuint renderbuffer() { GLuint b; glGenRenderbuffers(1, &b); renderbuffers.push_back(b); return b; }
 };
 
-GLuint upload_texture(Resources &res, const Image &image, bool srgb) {
+// Uploads a texture with its mip chain; 0 when `budget`'s deadline passes first (the frame
+// loop's check then answers render_deadline before anything is drawn).
+GLuint upload_texture(Resources &res, const Image &image, bool srgb, const Budget &budget) {
+    const auto levels = detail::build_mip_chain(image, srgb, budget.deadline);
+    if (!budget.check_deadline("building mips")) {
+        return 0;
+    }
     const GLuint t = res.texture();
     glBindTexture(GL_TEXTURE_2D, t);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     const GLenum format = srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8;
     glTexImage2D(GL_TEXTURE_2D, 0, GLint(format), image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
-    const auto levels = detail::build_mip_chain(image, srgb);
     for (std::size_t i = 0; i < levels.size(); ++i) {
         glTexImage2D(GL_TEXTURE_2D, GLint(i + 1), GLint(format), levels[i].width, levels[i].height, 0, GL_RGBA,
                      GL_UNSIGNED_BYTE, levels[i].rgba.data());
@@ -94,6 +99,9 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     auto t0 = Clock::now();
     if (options.msaa != 1 && options.msaa != 2 && options.msaa != 4) {
         return Error{ErrorCode::invalid_argument, "msaa must be 1, 2 or 4"};
+    }
+    if (auto s = check_render_budget(scene, options, geometry); !s) {
+        return s.error();
     }
     auto prepared = detail::prepare(scene, options, &st, geometry);
     if (!prepared) {
@@ -146,7 +154,7 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
         if (auto it = uploaded.find(key); it != uploaded.end()) {
             return it->second;
         }
-        const GLuint t = upload_texture(res, scene.textures[std::size_t(index)].image, srgb);
+        const GLuint t = upload_texture(res, scene.textures[std::size_t(index)].image, srgb, options.budget);
         uploaded.emplace(key, t);
         return t;
     };
@@ -261,6 +269,9 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     const auto &lights = prepared->lights;
     const int light_count = std::max<int>(1, int(lights.size()));
     for (std::size_t fi = 0; fi < prepared->frames.size(); ++fi) {
+    if (auto s = options.budget.check_deadline("frame " + std::to_string(fi)); !s) {
+        return s.error();
+    }
     const detail::Frame &frame = prepared->frames[fi];
     // Frames row by row from the top left (the image is read back top row first).
     const int column = int(fi) % prepared->columns, row = int(fi) / prepared->columns;
