@@ -16,6 +16,7 @@ add_library(dot3d_lib STATIC
   config.cpp
   errors.cpp
   job_store.cpp
+  random_id.cpp
   metrics.cpp
   openapi.cpp
   http_server.cpp

@@ -1,13 +1,11 @@
 #include "job_store.hpp"
 
-#include <random>
+#include "random_id.hpp"
 
 namespace dot3::server {
 
 std::string JobStore::create() {
-    static thread_local std::mt19937_64 rng{std::random_device{}()};
-    char id[33];
-    std::snprintf(id, sizeof id, "%016llx%016llx", static_cast<unsigned long long>(rng()), static_cast<unsigned long long>(rng()));
+    const std::string id = random_hex(kJobIdBytes);
     std::lock_guard lock(mutex_);
     expire_locked();
     JobRecord r;

@@ -26,7 +26,7 @@ class JobStore {
   public:
     JobStore(std::chrono::seconds keep, std::size_t max_jobs) : keep_(keep), max_jobs_(max_jobs) {}
 
-    /// A new queued job; its id is 128 random bits in hex.
+    /// A new queued job; its id is 128 bits from the kernel's CSPRNG, in hex (random_id.hpp).
     std::string create();
     /// The same under an Idempotency-Key, atomically: the job the key already names (while that
     /// job is kept) with false, else a new one named by it with true.

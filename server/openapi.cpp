@@ -107,7 +107,8 @@ nlohmann::json build() {
     doc["components"]["schemas"]["Job"] = {
         {"type", "object"},
         {"properties",
-         {{"id", {{"type", "string"}}},
+         {{"id", {{"type", "string"}, {"pattern", "^[0-9a-f]{32}$"},
+                  {"description", "128 bits from a CSPRNG: whoever holds the id may read and delete the job"}}},
           {"status", {{"type", "string"}, {"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
           {"error", {{"$ref", "#/components/schemas/Error"}}},
           {"result", {{"type", "string"}}}}}};

@@ -1,8 +1,9 @@
 #include "redis_jobs.hpp"
 
+#include "random_id.hpp"
+
 #include <chrono>
 #include <cstring>
-#include <random>
 #include <unistd.h>
 
 namespace dot3::server {
@@ -99,18 +100,6 @@ struct Reader {
         return s;
     }
 };
-
-std::string random_hex(int bytes) {
-    static thread_local std::mt19937_64 rng{std::random_device{}()};
-    static const char *hex = "0123456789abcdef";
-    std::string s;
-    for (int i = 0; i < bytes; ++i) {
-        const auto b = std::uint8_t(rng());
-        s += hex[b >> 4];
-        s += hex[b & 15];
-    }
-    return s;
-}
 
 std::string now_seconds() {
     return std::to_string(std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count());
@@ -231,7 +220,7 @@ Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
 }
 
 Result<std::string> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key, bool &replayed) {
-    const std::string id = random_hex(16);
+    const std::string id = random_hex(kJobIdBytes);
     auto r = request({"EVAL", kSubmit, "4", job_key(id), input_key(id), kStream, "dot3:idem:" + idempotency_key, id,
                       encode_job(job), std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
                       now_seconds(), idempotency_key.empty() ? "0" : "1"});
@@ -242,7 +231,7 @@ Result<std::string> RedisJobs::submit(const JobInput &job, const std::string &id
 }
 
 Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with_result) {
-    if (id.size() != 32 || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
+    if (id.size() != 2 * kJobIdBytes || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
         return std::optional<JobRecord>{};
     }
     auto r = request({"HGETALL", job_key(id)});
@@ -267,7 +256,7 @@ Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with
 }
 
 Result<bool> RedisJobs::cancel(const std::string &id) {
-    if (id.size() != 32 || id.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
+    if (id.size() != 2 * kJobIdBytes || id.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
     auto r = request({"EVAL", kCancel, "3", job_key(id), input_key(id), result_key(id), std::to_string(config_.job_keep_seconds)});
     if (!r) return r.error();
     return r->type == RedisReply::Type::integer && r->integer == 1;

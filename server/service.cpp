@@ -1,6 +1,7 @@
 #include "service.hpp"
 
 #include "body.hpp"
+#include "random_id.hpp"
 #include "samples.hpp"
 #include "web_assets.hpp"
 
@@ -13,7 +14,6 @@
 #include <cstdio>
 #include <ctime>
 #include <iostream>
-#include <random>
 #include <string_view>
 
 namespace dot3::server {
@@ -53,12 +53,8 @@ std::string_view query_of(const Request &r) {
     return q == std::string_view::npos ? std::string_view() : target.substr(q + 1);
 }
 
-std::string make_request_id() {
-    static thread_local std::mt19937_64 rng{std::random_device{}()};
-    char id[17];
-    std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(rng()));
-    return id;
-}
+// 64 bits: a request id names a log line, it grants nothing.
+std::string make_request_id() { return random_hex(8); }
 
 // A hash of everything that decides a response: route, body, parts, parameters.
 std::string etag_of(std::string_view route, const JobInput &job) {
