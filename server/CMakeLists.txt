@@ -17,6 +17,7 @@ add_library(dot3d_lib STATIC
   errors.cpp
   job_store.cpp
   random_id.cpp
+  sha256.cpp
   metrics.cpp
   openapi.cpp
   http_server.cpp

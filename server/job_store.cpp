@@ -14,27 +14,27 @@ std::string JobStore::create() {
     return r.id;
 }
 
-std::pair<std::string, bool> JobStore::create(const std::string &key) {
-    {
-        std::lock_guard lock(mutex_);
-        expire_locked();
-        if (auto it = keys_.find(key); it != keys_.end() && jobs_.count(it->second)) {
-            return {it->second, false};
-        }
-    }
-    std::string id = create();
+JobClaim JobStore::create(const std::string &key, const std::string &fingerprint) {
+    // The id is drawn before the lock (a system call); unused when the key names a job.
+    JobRecord r;
+    r.id = random_hex(kJobIdBytes);
     std::lock_guard lock(mutex_);
-    if (auto it = keys_.find(key); it != keys_.end() && jobs_.count(it->second)) {
-        jobs_.erase(id); // another request with the key won the race
-        return {it->second, false};
+    expire_locked();
+    if (auto it = keys_.find(key); it != keys_.end() && jobs_.count(it->second.id)) {
+        if (it->second.fingerprint != fingerprint) {
+            return {JobClaim::Outcome::conflict, ""};
+        }
+        return {JobClaim::Outcome::replayed, it->second.id};
     }
-    keys_[key] = id;
+    const std::string id = r.id;
+    jobs_.emplace(id, std::move(r));
+    keys_[key] = {id, fingerprint};
     if (keys_.size() > 2 * jobs_.size() + 16) {
         for (auto it = keys_.begin(); it != keys_.end();) {
-            it = jobs_.count(it->second) ? std::next(it) : keys_.erase(it);
+            it = jobs_.count(it->second.id) ? std::next(it) : keys_.erase(it);
         }
     }
-    return {id, true};
+    return {JobClaim::Outcome::created, id};
 }
 
 void JobStore::forget_key(const std::string &key) {

@@ -22,15 +22,28 @@ struct JobRecord {
     std::chrono::steady_clock::time_point finished;
 };
 
+/// What submitting under an Idempotency-Key did.
+struct JobClaim {
+    enum class Outcome {
+        created,  ///< a new job, now named by the key
+        replayed, ///< the job the key already names, submitted with the same request
+        conflict, ///< the key names a kept job of a different request (id is empty)
+    };
+    Outcome outcome = Outcome::created;
+    std::string id;
+};
+
 class JobStore {
   public:
     JobStore(std::chrono::seconds keep, std::size_t max_jobs) : keep_(keep), max_jobs_(max_jobs) {}
 
     /// A new queued job; its id is 128 bits from the kernel's CSPRNG, in hex (random_id.hpp).
     std::string create();
-    /// The same under an Idempotency-Key, atomically: the job the key already names (while that
-    /// job is kept) with false, else a new one named by it with true.
-    std::pair<std::string, bool> create(const std::string &key);
+    /// The same under an Idempotency-Key, atomically. `fingerprint` names the request (a hash of
+    /// what decides its result): the key's job with the same fingerprint is replayed, one with
+    /// another is a conflict; a key whose job is gone names nothing. `key` arrives already scoped
+    /// to its client (service.cpp).
+    JobClaim create(const std::string &key, const std::string &fingerprint);
     /// Forgets what an Idempotency-Key names.
     void forget_key(const std::string &key);
     /// Moves a queued job to running; false if it was cancelled (or is unknown).
@@ -49,7 +62,10 @@ class JobStore {
     std::size_t max_jobs_;
     std::mutex mutex_;
     std::map<std::string, JobRecord> jobs_;
-    std::map<std::string, std::string> keys_; ///< Idempotency-Key -> job id
+    struct Key {
+        std::string id, fingerprint;
+    };
+    std::map<std::string, Key> keys_; ///< Idempotency-Key -> the job and request it names
 };
 
 } // namespace dot3::server

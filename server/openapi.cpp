@@ -134,16 +134,24 @@ nlohmann::json build() {
     nlohmann::json job_parameters = render_parameters();
     job_parameters.push_back({{"name", "Idempotency-Key"}, {"in", "header"}, {"required", false},
                               {"description", "1-128 of A-Z a-z 0-9 . _ : -; a retried submission with the same key "
-                                              "gets the same job (Idempotent-Replayed: true) while that job is kept"},
+                                              "and the same request (method, path, query, Content-Type, body) gets "
+                                              "the same job (Idempotent-Replayed: true) while that job is kept; the "
+                                              "same key with another request is 422 idempotency_conflict. Keys are "
+                                              "scoped per Authorization header"},
                               {"schema", {{"type", "string"}, {"maxLength", 128}}}});
     paths["/v1/jobs"]["post"] = {
         {"summary", "Queue an asynchronous render"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", job_parameters},
         {"requestBody", model_body()},
-        {"responses",
-         errors({{"202", {{"description", "queued"}, {"headers", {{"Location", {{"schema", {{"type", "string"}}}}}}},
-                          {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}})}};
+        {"responses", [&] {
+             auto responses = errors({{"202", {{"description", "queued (or replayed: Idempotent-Replayed: true)"},
+                                               {"headers", {{"Location", {{"schema", {{"type", "string"}}}}},
+                                                            {"Idempotent-Replayed", {{"schema", {{"type", "string"}}}}}}},
+                                               {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}});
+             responses["422"] = error_ref("idempotency_conflict: the Idempotency-Key was used with a different request");
+             return responses;
+         }()}};
     const nlohmann::json id_param = {{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
     paths["/v1/jobs/{id}"]["get"] = {
         {"summary", "A job's status"},

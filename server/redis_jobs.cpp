@@ -20,14 +20,22 @@ std::string result_key(const std::string &id) { return "dot3:result:" + id; }
 // Waiting jobs and their inputs live this long at least (a queue nobody reads for a day).
 constexpr long long kPendingTtl = 86400;
 
-// Queues a job atomically: its hash, its input, its stream entry; with an idempotency key, the job
-// already named by it (while its hash lives) instead, as "replayed:ID".
-// KEYS: job, input, stream, key. ARGV: id, input bytes, ttl, created, has key.
+// Queues a job atomically: its hash, its input, its stream entry. With an idempotency key, the job
+// already named by it (while its hash lives) instead: "replayed:ID" when it was submitted with the
+// same request fingerprint, "conflict:" when with another. The key's value is "ID FINGERPRINT".
+// KEYS: job, input, stream, key. ARGV: id, input bytes, ttl, created, has key, fingerprint.
 const char *kSubmit = R"(
 if ARGV[5] == '1' then
   local existing = redis.call('GET', KEYS[4])
-  if existing and redis.call('EXISTS', 'dot3:job:' .. existing) == 1 then return 'replayed:' .. existing end
-  redis.call('SET', KEYS[4], ARGV[1], 'EX', ARGV[3])
+  if existing then
+    local space = string.find(existing, ' ', 1, true)
+    local id = space and string.sub(existing, 1, space - 1) or existing
+    if redis.call('EXISTS', 'dot3:job:' .. id) == 1 then
+      if space and string.sub(existing, space + 1) == ARGV[6] then return 'replayed:' .. id end
+      return 'conflict:'
+    end
+  end
+  redis.call('SET', KEYS[4], ARGV[1] .. ' ' .. ARGV[6], 'EX', ARGV[3])
 end
 redis.call('HSET', KEYS[1], 'status', 'queued', 'attempts', 0, 'completions', 0, 'created', ARGV[4])
 redis.call('EXPIRE', KEYS[1], ARGV[3])
@@ -219,15 +227,17 @@ Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
     return r;
 }
 
-Result<std::string> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key, bool &replayed) {
+Result<JobClaim> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key, const std::string &fingerprint) {
     const std::string id = random_hex(kJobIdBytes);
     auto r = request({"EVAL", kSubmit, "4", job_key(id), input_key(id), kStream, "dot3:idem:" + idempotency_key, id,
                       encode_job(job), std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
-                      now_seconds(), idempotency_key.empty() ? "0" : "1"});
+                      now_seconds(), idempotency_key.empty() ? "0" : "1", fingerprint});
     if (!r) return r.error();
     if (r->is_error()) return Error{ErrorCode::io_failed, "Redis refused the job: " + r->str};
-    replayed = r->str.rfind("replayed:", 0) == 0;
-    return r->str.substr(r->str.find(':') + 1);
+    const std::string kind = r->str.substr(0, r->str.find(':'));
+    const std::string named = r->str.substr(r->str.find(':') + 1);
+    if (kind == "conflict") return JobClaim{JobClaim::Outcome::conflict, ""};
+    return JobClaim{kind == "replayed" ? JobClaim::Outcome::replayed : JobClaim::Outcome::created, named};
 }
 
 Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with_result) {

@@ -9,7 +9,8 @@
 // the same bytes. Job status, input and result expire (TTL).
 //
 // Keys: dot3:jobs (the stream, group "dot3d"), dot3:job:{id} (a hash: status, attempts,
-// completions, replica, error), dot3:input:{id} (the job's input), dot3:result:{id} (the PNG).
+// completions, replica, error), dot3:input:{id} (the job's input), dot3:result:{id} (the PNG),
+// dot3:idem:{scope}:{key} (an Idempotency-Key: "ID FINGERPRINT").
 
 #include "config.hpp"
 #include "job_store.hpp"
@@ -49,9 +50,11 @@ class RedisJobs {
     RedisJobs(const RedisJobs &) = delete;
     RedisJobs &operator=(const RedisJobs &) = delete;
 
-    /// Queues a job; its id, or io_failed when Redis cannot be reached. With an idempotency key,
-    /// a job already submitted under it (and still kept) is answered instead: `replayed` is set.
-    Result<std::string> submit(const JobInput &job, const std::string &idempotency_key, bool &replayed);
+    /// Queues a job: created with its id, or io_failed when Redis cannot be reached. With an
+    /// idempotency key (already scoped to its client; empty for none), the job already submitted
+    /// under it and still kept is answered instead: replayed when its request had the same
+    /// `fingerprint`, conflict (no id) when another. The check and the queueing are one Lua script.
+    Result<JobClaim> submit(const JobInput &job, const std::string &idempotency_key, const std::string &fingerprint);
     /// A job's record (result bytes included when `with_result`); nullopt when unknown.
     Result<std::optional<JobRecord>> get(const std::string &id, bool with_result);
     /// Cancels a queued or running job, or deletes a finished one; false when unknown.

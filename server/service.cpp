@@ -3,6 +3,7 @@
 #include "body.hpp"
 #include "random_id.hpp"
 #include "samples.hpp"
+#include "sha256.hpp"
 #include "web_assets.hpp"
 
 #include "dot3/lint.hpp"
@@ -55,6 +56,40 @@ std::string_view query_of(const Request &r) {
 
 // 64 bits: a request id names a log line, it grants nothing.
 std::string make_request_id() { return random_hex(8); }
+
+// An Idempotency-Key names a job only for the client that sent it: keys live in a namespace per
+// Authorization header (hashed, so the stores never hold a token), "public" without one. With
+// dot3d's single token that is one namespace; behind a proxy that authenticates per user with
+// its own Authorization header, it is one per user.
+std::string idempotency_scope(const Request &request) {
+    auto it = request.find(http::field::authorization);
+    if (it == request.end()) {
+        return "public";
+    }
+    return sha256_hex("dot3 idempotency scope\n" + std::string(it->value())).substr(0, 32);
+}
+
+// What decides a job's result, hashed: method, path, query (as sent), Content-Type and body, each
+// length-prefixed so that no two requests share an encoding. The same key with another
+// fingerprint is a different request (422 idempotency_conflict).
+std::string request_fingerprint(const Request &request) {
+    Sha256 h;
+    const auto field = [&](std::string_view s) {
+        std::string length(8, '\0');
+        for (int i = 0; i < 8; ++i) {
+            length[std::size_t(i)] = char((std::uint64_t(s.size()) >> (8 * i)) & 0xff);
+        }
+        h.update(length);
+        h.update(s);
+    };
+    field(std::string_view(request.method_string().data(), request.method_string().size()));
+    field(path_of(request));
+    field(query_of(request));
+    auto type = request.find(http::field::content_type);
+    field(type == request.end() ? std::string_view() : std::string_view(type->value().data(), type->value().size()));
+    field(request.body());
+    return h.hex_digest();
+}
 
 // A hash of everything that decides a response: route, body, parts, parameters.
 std::string etag_of(std::string_view route, const JobInput &job) {
@@ -561,27 +596,43 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         }
         respond(std::move(res));
     };
+    // The key's job is named to the same request only: the conflict names the key, never the job.
+    const auto conflict = [&] {
+        respond(error_response(http::status::unprocessable_entity, "idempotency_conflict",
+                               "Idempotency-Key '" + key + "' was already used with a different request "
+                               "(method, path, query, Content-Type or body); use a new key",
+                               version, keep_alive));
+    };
+    const std::string scoped_key = key.empty() ? "" : idempotency_scope(request) + ":" + key;
+    const std::string fingerprint = key.empty() ? "" : request_fingerprint(request);
     if (redis_) {
-        bool replayed = false;
-        auto id = redis_->submit(job, key, replayed);
-        if (!id) {
-            respond(error_response(http::status::service_unavailable, "jobs_unavailable", id.error().message, version,
+        auto claim = redis_->submit(job, scoped_key, fingerprint);
+        if (!claim) {
+            respond(error_response(http::status::service_unavailable, "jobs_unavailable", claim.error().message, version,
                                    keep_alive));
             return;
         }
-        accepted(*id, replayed);
+        if (claim->outcome == JobClaim::Outcome::conflict) {
+            conflict();
+            return;
+        }
+        accepted(claim->id, claim->outcome == JobClaim::Outcome::replayed);
         return;
     }
     std::string id;
     if (key.empty()) {
         id = jobs_.create();
     } else {
-        auto [existing, created] = jobs_.create(key);
-        if (!created) {
-            accepted(existing, true);
+        const JobClaim claim = jobs_.create(scoped_key, fingerprint);
+        if (claim.outcome == JobClaim::Outcome::conflict) {
+            conflict();
             return;
         }
-        id = existing;
+        if (claim.outcome == JobClaim::Outcome::replayed) {
+            accepted(claim.id, true);
+            return;
+        }
+        id = claim.id;
     }
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     const auto result = pool_.submit(
@@ -611,7 +662,7 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         Clock::time_point::max());
     if (result != RenderPool::Submit::accepted) {
         if (!key.empty()) {
-            jobs_.forget_key(key);
+            jobs_.forget_key(scoped_key);
         }
         jobs_.cancel(id); // cancels the queued job
         jobs_.cancel(id); // and deletes it

@@ -61,12 +61,16 @@ add_test(NAME ScaleOut.DeploymentFilesAgreeWithDot3d
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/manifests_test.py ${PROJECT_SOURCE_DIR})
 dot3_test(lint_test renderer/lint_test.cpp)
 
-# Async jobs: random ids, and both job stores over HTTP (the Redis one against a real
-# redis-server).
+# Async jobs: random ids, request fingerprints, the in-process store, and both stores over HTTP
+# (the Redis one against a real redis-server).
 add_library(dot3_jobs_test_support STATIC support/mt19937_check.cpp support/redis_server.cpp)
 target_link_libraries(dot3_jobs_test_support PUBLIC dot3_test_support)
 dot3_test(random_id_test server/random_id_test.cpp)
 target_link_libraries(random_id_test PRIVATE dot3d_lib dot3_jobs_test_support)
+dot3_test(sha256_test server/sha256_test.cpp)
+target_link_libraries(sha256_test PRIVATE dot3d_lib)
+dot3_test(job_store_test server/job_store_test.cpp)
+target_link_libraries(job_store_test PRIVATE dot3d_lib)
 dot3_test(jobs_test server/jobs_test.cpp)
 target_link_libraries(jobs_test PRIVATE dot3_jobs_test_support)
 add_dependencies(jobs_test dot3d)

@@ -1,7 +1,8 @@
 // dot3d's async jobs over real HTTP on loopback, with each job store: in-process, and Redis (a
-// real redis-server per test). Job and request ids.
+// real redis-server per test). Job and request ids, and Idempotency-Key scoping.
 
 #include "http_client.hpp"
+#include "meshes.hpp"
 #include "mt19937_check.hpp"
 #include "redis_server.hpp"
 
@@ -20,8 +21,21 @@ using dot3::test::HttpResult;
 using dot3::test::ServerProcess;
 using nlohmann::json;
 
+// A small sphere, rendered `size` pixels square.
+std::string scene_document(int size = 16) {
+    const auto m = dot3::test::sphere(12, 6);
+    return json{{"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"uvs", m.uvs}, {"indices", m.indices}}},
+                {"output", {{"width", size}, {"height", size}}}}
+        .dump();
+}
+
 // A job that fails at once (an index out of range): ids without render time.
 const std::string kFailingJob = R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,9]}})";
+
+std::string error_code(const HttpResult &r) {
+    auto j = json::parse(r.body, nullptr, false);
+    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)" : j["error"]["code"].get<std::string>();
+}
 
 std::string job_id(const HttpResult &r) {
     auto j = json::parse(r.body, nullptr, false);
@@ -30,6 +44,17 @@ std::string job_id(const HttpResult &r) {
 
 bool is_job_id(const std::string &id) {
     return id.size() == 32 && id.find_first_not_of("0123456789abcdef") == std::string::npos;
+}
+
+// The job's status once it is no longer queued or running (or the last seen after 30 s).
+json wait_finished(unsigned short port, const std::string &id) {
+    json st;
+    for (int i = 0; i < 3000; ++i) {
+        st = json::parse(http_request(port, "GET", "/v1/jobs/" + id).body, nullptr, false);
+        if (st.is_discarded() || (st["status"] != "queued" && st["status"] != "running")) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    return st;
 }
 
 // Each test runs once per job store: "memory" (in-process) and "redis" (a redis-server of its own,
@@ -121,6 +146,104 @@ TEST(RequestIds, AreSixteenHexDigitsAndFollowNoMt19937) {
     for (auto &w : known_words) w = known();
     ASSERT_EQ(dot3::test::mt19937_64_windows_followed(known_words), 340 - 312);
     EXPECT_EQ(dot3::test::mt19937_64_windows_followed(words), 0);
+}
+
+// Issue 14: a second client sending the first one's key got the first client's job, read it and
+// deleted it. A key now names its job to the same request only.
+TEST_P(Jobs, AnIdempotencyKeyReplaysOnlyTheRequestItWasFirstSentWith) {
+    auto server = start();
+    ASSERT_TRUE(server->started()) << server->log();
+    const unsigned short port = server->port();
+    const std::string k = "thumb-42.v1";
+    const std::map<std::string, std::string> with_key = {{"Idempotency-Key", k}};
+    const std::string doc = scene_document(16);
+    auto first = http_request(port, "POST", "/v1/jobs?yaw=10", doc, "application/json", with_key);
+    ASSERT_EQ(first.status, 202) << first.body;
+    const std::string id = job_id(first);
+    auto again = http_request(port, "POST", "/v1/jobs?yaw=10", doc, "application/json", with_key);
+    ASSERT_EQ(again.status, 202) << again.body;
+    EXPECT_EQ(job_id(again), id);
+    EXPECT_EQ(again.headers["idempotent-replayed"], "true");
+
+    // The same key with anything that decides the result changed: 422, naming the key, not the job.
+    const std::vector<std::pair<std::string, HttpResult>> others = {
+        {"another body", http_request(port, "POST", "/v1/jobs?yaw=10", scene_document(24), "application/json", with_key)},
+        {"another query", http_request(port, "POST", "/v1/jobs?yaw=11", doc, "application/json", with_key)},
+        {"no query", http_request(port, "POST", "/v1/jobs", doc, "application/json", with_key)},
+        {"another Content-Type", http_request(port, "POST", "/v1/jobs?yaw=10", doc, "application/json; charset=utf-8", with_key)},
+    };
+    for (const auto &[what, r] : others) {
+        EXPECT_EQ(r.status, 422) << what << ": " << r.body;
+        EXPECT_EQ(error_code(r), "idempotency_conflict") << what;
+        EXPECT_NE(r.body.find(k), std::string::npos) << what << ": the message names the key: " << r.body;
+        EXPECT_EQ(r.body.find(id), std::string::npos) << what << ": a conflict must not reveal the job: " << r.body;
+    }
+    // The first client's job is untouched, and once it is deleted the key is free again.
+    EXPECT_EQ(wait_finished(port, id)["status"], "done");
+    ASSERT_EQ(http_request(port, "DELETE", "/v1/jobs/" + id).status, 200);
+    auto fresh = http_request(port, "POST", "/v1/jobs", scene_document(24), "application/json", with_key);
+    EXPECT_EQ(fresh.status, 202) << fresh.body;
+    EXPECT_NE(job_id(fresh), id);
+    EXPECT_EQ(fresh.headers.count("idempotent-replayed"), 0u);
+}
+
+// Keys live in a namespace per Authorization header: behind a proxy that authenticates users with
+// their own tokens, one user's key never names another's job, even for the same request.
+TEST_P(Jobs, IdempotencyKeysAreScopedByAuthorization) {
+    auto server = start();
+    ASSERT_TRUE(server->started()) << server->log();
+    const unsigned short port = server->port();
+    const std::string k = "thumb-42.v1";
+    const std::string doc = scene_document(16);
+    const auto submit = [&](const std::string &authorization) {
+        std::map<std::string, std::string> headers = {{"Idempotency-Key", k}};
+        if (!authorization.empty()) headers["Authorization"] = authorization;
+        return http_request(port, "POST", "/v1/jobs", doc, "application/json", headers);
+    };
+    auto alice = submit("Bearer alice"), bob = submit("Bearer bob"), nobody = submit("");
+    ASSERT_EQ(alice.status, 202) << alice.body;
+    ASSERT_EQ(bob.status, 202) << bob.body;
+    ASSERT_EQ(nobody.status, 202) << nobody.body;
+    EXPECT_EQ(std::set<std::string>({job_id(alice), job_id(bob), job_id(nobody)}).size(), 3u);
+    EXPECT_EQ(bob.headers.count("idempotent-replayed"), 0u);
+    auto alice_again = submit("Bearer alice");
+    EXPECT_EQ(job_id(alice_again), job_id(alice));
+    EXPECT_EQ(alice_again.headers["idempotent-replayed"], "true");
+
+    // With dot3d's own token the key works as before.
+    auto guarded = start({}, {"DOT3_TOKEN=s3cret"});
+    ASSERT_TRUE(guarded->started()) << guarded->log();
+    const std::map<std::string, std::string> authorized = {{"Idempotency-Key", "guarded"},
+                                                           {"Authorization", "Bearer s3cret"}};
+    auto a = http_request(guarded->port(), "POST", "/v1/jobs", doc, "application/json", authorized);
+    auto b = http_request(guarded->port(), "POST", "/v1/jobs", doc, "application/json", authorized);
+    ASSERT_EQ(a.status, 202) << a.body;
+    EXPECT_EQ(job_id(b), job_id(a));
+}
+
+// Claiming a key is atomic (one lock in-process, one Lua script in Redis): of simultaneous
+// submissions under one key with different requests, one makes the job and the others get 422.
+TEST_P(Jobs, SimultaneousSubmissionsUnderOneKeyMakeOneJob) {
+    auto server = start({"--io-threads", "4", "--queue", "64"});
+    ASSERT_TRUE(server->started()) << server->log();
+    const std::string k = "race";
+    const std::string doc = scene_document(16);
+    std::vector<HttpResult> results(8);
+    std::vector<std::thread> threads;
+    for (int i = 0; i < 8; ++i) {
+        threads.emplace_back([&, i] {
+            results[std::size_t(i)] = http_request(server->port(), "POST", "/v1/jobs?yaw=" + std::to_string(i), doc,
+                                                   "application/json", {{"Idempotency-Key", k}});
+        });
+    }
+    for (auto &t : threads) t.join();
+    int created = 0, conflicts = 0;
+    for (const auto &r : results) {
+        created += r.status == 202;
+        conflicts += r.status == 422 && error_code(r) == "idempotency_conflict";
+    }
+    EXPECT_EQ(created, 1);
+    EXPECT_EQ(conflicts, 7);
 }
 
 INSTANTIATE_TEST_SUITE_P(Stores, Jobs, ::testing::Values("memory", "redis"),
