@@ -100,6 +100,10 @@ const std::vector<Option> &options() {
          integer(&Config::job_keep_seconds, 1, 86400 * 7, "job-keep")},
         {"max-jobs", "DOT3_MAX_JOBS", "N", "async jobs held at most; oldest finished dropped first (default 1000)",
          integer(&Config::max_jobs, 1, 1000000, "max-jobs")},
+        {"max-job-bytes", "DOT3_MAX_JOB_BYTES", "BYTES",
+         "bytes of finished job results held in this process, oldest finished dropped first; with either job "
+         "store a larger single result fails its job with 413 too_large (default 268435456)",
+         integer(&Config::max_job_bytes, 1, 1ll << 40, "max-job-bytes")},
         {"scene-cache-mb", "DOT3_SCENE_CACHE_MB", "MB",
          "memory for loaded scenes and their bases kept between requests for one asset; 0 disables (default 256)",
          integer(&Config::scene_cache_mb, 0, 1 << 20, "scene-cache-mb")},

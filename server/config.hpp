@@ -25,6 +25,7 @@ struct Config {
     int max_connections = 256;
     int job_keep_seconds = 600; ///< finished async jobs are kept this long
     int max_jobs = 1000;        ///< async jobs held at most (oldest finished dropped first)
+    std::size_t max_job_bytes = 256u << 20; ///< bytes of in-process job results held at most (oldest finished dropped first)
     int scene_cache_mb = 256;   ///< loaded scenes and geometry kept between requests (0: none)
     std::string jobs_redis;  ///< redis://[:PASSWORD@]HOST[:PORT][/DB]: async jobs in Redis ("" = in-process)
     int jobs_visibility_seconds = 60; ///< a Redis job a replica took and stopped refreshing is retaken after this

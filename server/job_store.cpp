@@ -2,16 +2,33 @@
 
 #include "random_id.hpp"
 
+#include <cassert>
+
 namespace dot3::server {
 
+namespace {
+
+bool is_finished(const JobRecord &r) { return r.status != "queued" && r.status != "running"; }
+
+} // namespace
+
+Status check_result_size(std::size_t bytes, std::size_t max_bytes) {
+    if (bytes > max_bytes) {
+        return Error{ErrorCode::too_large, "the result is " + std::to_string(bytes) +
+                                               " bytes, more than the job store holds (--max-job-bytes " +
+                                               std::to_string(max_bytes) + ")"};
+    }
+    return Ok{};
+}
+
 std::string JobStore::create() {
-    const std::string id = random_hex(kJobIdBytes);
+    JobRecord r;
+    r.id = random_hex(kJobIdBytes);
     std::lock_guard lock(mutex_);
     expire_locked();
-    JobRecord r;
-    r.id = id;
-    jobs_[r.id] = r;
-    return r.id;
+    const std::string id = r.id;
+    jobs_.emplace(id, std::move(r));
+    return id;
 }
 
 JobClaim JobStore::create(const std::string &key, const std::string &fingerprint) {
@@ -53,14 +70,27 @@ bool JobStore::start(const std::string &id) {
 }
 
 void JobStore::finish(const std::string &id, std::string png) {
+    assert(png.size() <= max_bytes_);
+    // The shared copy is made outside the lock; a status poll never waits on it.
+    auto result = std::make_shared<const std::string>(std::move(png));
     std::lock_guard lock(mutex_);
     auto it = jobs_.find(id);
     if (it == jobs_.end() || it->second.status == "cancelled") {
         return;
     }
     it->second.status = "done";
-    it->second.result = std::move(png);
+    it->second.result = std::move(result);
     it->second.finished = std::chrono::steady_clock::now();
+    bytes_ += it->second.result->size();
+    // Over the byte budget: drop the oldest finished results first. The newest one fits alone
+    // (precondition), so this stops before it.
+    while (bytes_ > max_bytes_) {
+        auto oldest = oldest_finished_locked(true);
+        if (oldest == jobs_.end()) {
+            break;
+        }
+        erase_locked(oldest);
+    }
 }
 
 void JobStore::fail(const std::string &id, int status, std::string code, std::string message) {
@@ -86,19 +116,31 @@ bool JobStore::cancel(const std::string &id) {
         it->second.status = "cancelled";
         it->second.finished = std::chrono::steady_clock::now();
     } else {
-        jobs_.erase(it);
+        erase_locked(it);
     }
     return true;
 }
 
-std::optional<JobRecord> JobStore::get(const std::string &id) {
+std::optional<JobRecord> JobStore::get(const std::string &id, bool with_result) {
     std::lock_guard lock(mutex_);
     expire_locked();
     auto it = jobs_.find(id);
     if (it == jobs_.end()) {
         return std::nullopt;
     }
-    return it->second;
+    // Copy the small fields; the result is shared (a reference count), or left out.
+    const JobRecord &r = it->second;
+    JobRecord out;
+    out.id = r.id;
+    out.status = r.status;
+    out.error_code = r.error_code;
+    out.error_message = r.error_message;
+    out.error_status = r.error_status;
+    out.finished = r.finished;
+    if (with_result) {
+        out.result = r.result;
+    }
+    return out;
 }
 
 int JobStore::size() {
@@ -106,29 +148,45 @@ int JobStore::size() {
     return int(jobs_.size());
 }
 
+std::size_t JobStore::result_bytes() {
+    std::lock_guard lock(mutex_);
+    return bytes_;
+}
+
+JobStore::Jobs::iterator JobStore::erase_locked(Jobs::iterator it) {
+    if (it->second.result) {
+        bytes_ -= it->second.result->size();
+    }
+    return jobs_.erase(it);
+}
+
+JobStore::Jobs::iterator JobStore::oldest_finished_locked(bool with_result) {
+    auto oldest = jobs_.end();
+    for (auto it = jobs_.begin(); it != jobs_.end(); ++it) {
+        if (is_finished(it->second) && (!with_result || it->second.result) &&
+            (oldest == jobs_.end() || it->second.finished < oldest->second.finished)) {
+            oldest = it;
+        }
+    }
+    return oldest;
+}
+
 void JobStore::expire_locked() {
     const auto now = std::chrono::steady_clock::now();
     for (auto it = jobs_.begin(); it != jobs_.end();) {
-        const bool finished = it->second.status != "queued" && it->second.status != "running";
-        if (finished && now - it->second.finished > keep_) {
-            it = jobs_.erase(it);
+        if (is_finished(it->second) && now - it->second.finished > keep_) {
+            it = erase_locked(it);
         } else {
             ++it;
         }
     }
     // Over the count bound: drop the oldest finished jobs first.
     while (jobs_.size() > max_jobs_) {
-        auto oldest = jobs_.end();
-        for (auto it = jobs_.begin(); it != jobs_.end(); ++it) {
-            const bool finished = it->second.status != "queued" && it->second.status != "running";
-            if (finished && (oldest == jobs_.end() || it->second.finished < oldest->second.finished)) {
-                oldest = it;
-            }
-        }
+        auto oldest = oldest_finished_locked(false);
         if (oldest == jobs_.end()) {
             break;
         }
-        jobs_.erase(oldest);
+        erase_locked(oldest);
     }
 }
 

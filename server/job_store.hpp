@@ -1,12 +1,15 @@
 #pragma once
-// Async jobs (POST /v1/jobs) held in this process: status, result, bounded in time and count.
+// Async jobs (POST /v1/jobs) held in this process: status, result, bounded in time, count and
+// bytes.
+
+#include "dot3/result.hpp"
 
 #include <chrono>
 #include <map>
+#include <memory>
 #include <mutex>
 #include <optional>
 #include <string>
-#include <vector>
 
 namespace dot3::server {
 
@@ -15,7 +18,9 @@ struct JobRecord {
     std::string status = "queued"; ///< queued, running, done, failed, cancelled
     std::string error_code, error_message;
     int error_status = 0;
-    std::string result;            ///< PNG bytes once done
+    /// PNG bytes once done, shared (never copied) with whoever fetched them; null in a status-only
+    /// read.
+    std::shared_ptr<const std::string> result;
     int attempts = 0;              ///< Redis store: deliveries to a replica
     int completions = 0;           ///< Redis store: finishes recorded (0 or 1)
     std::string replica;           ///< Redis store: the replica that took (and finished) it
@@ -35,7 +40,10 @@ struct JobClaim {
 
 class JobStore {
   public:
-    JobStore(std::chrono::seconds keep, std::size_t max_jobs) : keep_(keep), max_jobs_(max_jobs) {}
+    /// Finished jobs are kept `keep`, `max_jobs` jobs at most, and their results `max_bytes` at
+    /// most in all (the oldest finished out first).
+    JobStore(std::chrono::seconds keep, std::size_t max_jobs, std::size_t max_bytes)
+        : keep_(keep), max_jobs_(max_jobs), max_bytes_(max_bytes) {}
 
     /// A new queued job; its id is 128 bits from the kernel's CSPRNG, in hex (random_id.hpp).
     std::string create();
@@ -48,24 +56,42 @@ class JobStore {
     void forget_key(const std::string &key);
     /// Moves a queued job to running; false if it was cancelled (or is unknown).
     bool start(const std::string &id);
+    /// Stores a finished job's PNG and drops the oldest finished jobs until the results fit the
+    /// byte budget again. Precondition: png.size() <= max_bytes() (a larger result is failed
+    /// before it gets here: check_result_size).
     void finish(const std::string &id, std::string png);
     void fail(const std::string &id, int status, std::string code, std::string message);
     /// Cancels a queued or running job (its result is dropped), or deletes a finished one.
     /// Returns false when the id is unknown.
     bool cancel(const std::string &id);
-    std::optional<JobRecord> get(const std::string &id);
+    /// A job's record; with `with_result` its PNG too (shared, not copied), else `result` is null
+    /// (a status poll reads no bytes).
+    std::optional<JobRecord> get(const std::string &id, bool with_result);
     int size();
+    /// Bytes of the results held now.
+    std::size_t result_bytes();
+    std::size_t max_bytes() const { return max_bytes_; }
 
   private:
+    using Jobs = std::map<std::string, JobRecord>;
     void expire_locked();
+    Jobs::iterator erase_locked(Jobs::iterator it);
+    /// The finished job that finished first (only those holding a result with `with_result`).
+    Jobs::iterator oldest_finished_locked(bool with_result);
     std::chrono::seconds keep_;
     std::size_t max_jobs_;
+    std::size_t max_bytes_;
+    std::size_t bytes_ = 0; ///< the sizes of the results in jobs_
     std::mutex mutex_;
-    std::map<std::string, JobRecord> jobs_;
+    Jobs jobs_;
     struct Key {
         std::string id, fingerprint;
     };
     std::map<std::string, Key> keys_; ///< Idempotency-Key -> the job and request it names
 };
+
+/// Whether a result of `bytes` bytes fits a job store holding `max_bytes` of results at most:
+/// too_large (413) naming both numbers when it never could.
+Status check_result_size(std::size_t bytes, std::size_t max_bytes);
 
 } // namespace dot3::server

@@ -158,7 +158,7 @@ nlohmann::json build() {
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
         {"responses", {{"200", {{"description", "status"}, {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}},
-                       {"404", error_ref("no such job (or expired)")}}}};
+                       {"404", error_ref("no such job (or expired, or dropped for room)")}}}};
     paths["/v1/jobs/{id}"]["delete"] = {{"summary", "Cancel a job, or delete a finished one"},
                                         {"security", {{{"bearer", nlohmann::json::array()}}}},
                                         {"parameters", id_param},
@@ -167,7 +167,11 @@ nlohmann::json build() {
         {"summary", "A finished job's PNG"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
-        {"responses", {{"200", png}, {"404", error_ref("no such job")}, {"409", error_ref("not done yet")}}}};
+        {"responses",
+         {{"200", png},
+          {"404", error_ref("no such job (or expired, or dropped for room: --max-jobs, --max-job-bytes)")},
+          {"409", error_ref("not done yet")},
+          {"413", error_ref("too_large: the result was larger than --max-job-bytes (the job failed)")}}}};
     paths["/healthz"]["get"] = {{"summary", "Alive"}, {"responses", {{"200", {{"description", "ok"}}}}}};
     paths["/readyz"]["get"] = {{"summary", "A render context works"},
                                {"responses", {{"200", {{"description", "ready"}}}, {"503", error_ref("not ready or shutting down")}}}};

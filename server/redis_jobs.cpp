@@ -113,7 +113,7 @@ std::string now_seconds() {
     return std::to_string(std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count());
 }
 
-// Field -> value of an HGETALL reply.
+// Field -> value of an XREADGROUP entry's field list.
 std::string field(const RedisReply &r, std::string_view name) {
     for (std::size_t i = 0; i + 1 < r.elements.size(); i += 2) {
         if (r.elements[i].str == name) return r.elements[i + 1].str;
@@ -244,23 +244,31 @@ Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with
     if (id.size() != 2 * kJobIdBytes || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
         return std::optional<JobRecord>{};
     }
-    auto r = request({"HGETALL", job_key(id)});
+    // Only the fields a status needs; the result is its own key, read only for /result.
+    static const char *kFields[] = {"status", "error_code", "error_message", "error_status", "attempts", "completions",
+                                    "replica"};
+    std::vector<std::string> args = {"HMGET", job_key(id)};
+    args.insert(args.end(), std::begin(kFields), std::end(kFields));
+    auto r = request(args);
     if (!r) return r.error();
-    if (r->type != RedisReply::Type::array || r->elements.empty()) return std::optional<JobRecord>{};
+    if (r->type != RedisReply::Type::array || r->elements.size() != std::size(kFields) || r->elements[0].is_nil()) {
+        return std::optional<JobRecord>{};
+    }
+    const auto value = [&](std::size_t i) { return r->elements[i].str; };
     JobRecord rec;
     rec.id = id;
-    rec.status = field(*r, "status");
-    rec.error_code = field(*r, "error_code");
-    rec.error_message = field(*r, "error_message");
-    rec.error_status = std::atoi(field(*r, "error_status").c_str());
-    rec.attempts = std::atoi(field(*r, "attempts").c_str());
-    rec.completions = std::atoi(field(*r, "completions").c_str());
-    rec.replica = field(*r, "replica");
+    rec.status = value(0);
+    rec.error_code = value(1);
+    rec.error_message = value(2);
+    rec.error_status = std::atoi(value(3).c_str());
+    rec.attempts = std::atoi(value(4).c_str());
+    rec.completions = std::atoi(value(5).c_str());
+    rec.replica = value(6);
     if (with_result && rec.status == "done") {
         auto png = request({"GET", result_key(id)});
         if (!png) return png.error();
         if (png->is_nil()) return std::optional<JobRecord>{}; // expired between the two reads
-        rec.result = std::move(png->str);
+        rec.result = std::make_shared<const std::string>(std::move(png->str));
     }
     return std::optional<JobRecord>(std::move(rec));
 }

@@ -91,6 +91,27 @@ std::string request_fingerprint(const Request &request) {
     return h.hex_digest();
 }
 
+// A job's render response as what the job stores keep: the PNG, or the status and error. A result
+// larger than the store may hold fails the job (413 too_large) instead of evicting everything.
+JobOutcome job_outcome(Response res, std::size_t max_bytes) {
+    JobOutcome o;
+    if (res.result() == http::status::ok) {
+        if (auto fits = check_result_size(res.body().size(), max_bytes); !fits) {
+            res = error_response(fits.error());
+        } else {
+            o.ok = true;
+            o.png = std::move(res.body());
+            return o;
+        }
+    }
+    auto body = nlohmann::json::parse(res.body(), nullptr, false);
+    const bool has = !body.is_discarded() && body.contains("error");
+    o.status = res.result_int();
+    o.code = has ? body["error"].value("code", "internal") : "internal";
+    o.message = has ? body["error"].value("message", "") : res.body();
+    return o;
+}
+
 // A hash of everything that decides a response: route, body, parts, parameters.
 std::string etag_of(std::string_view route, const JobInput &job) {
     std::uint64_t h = job_hash(job);
@@ -156,23 +177,11 @@ std::string route_label(std::string_view path) {
 
 Service::Service(const Config &config)
     : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
-      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs)),
+      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs), config.max_job_bytes),
       scenes_(32, std::size_t(config.scene_cache_mb) << 20) {
     if (!config.jobs_redis.empty()) {
         redis_ = std::make_unique<RedisJobs>(config, pool_, [this](const JobInput &job, RenderContext &context) {
-            JobOutcome o;
-            Response res = run(Work::render, job, context, 11, false, "");
-            if (res.result() == http::status::ok) {
-                o.ok = true;
-                o.png = std::move(res.body());
-            } else {
-                auto body = nlohmann::json::parse(res.body(), nullptr, false);
-                const bool has = !body.is_discarded() && body.contains("error");
-                o.status = res.result_int();
-                o.code = has ? body["error"].value("code", "internal") : "internal";
-                o.message = has ? body["error"].value("message", "") : res.body();
-            }
-            return o;
+            return job_outcome(run(Work::render, job, context, 11, false, ""), config_.max_job_bytes);
         });
     }
 }
@@ -354,16 +363,18 @@ void Service::route(const Request &request, Responder &respond) {
         if (result) {
             id = id.substr(0, id.size() - 7);
         }
+        // Only /result reads the PNG; a status poll or a DELETE touches no result bytes.
+        const bool with_result = result && method != http::verb::delete_;
         std::optional<JobRecord> job;
         if (redis_) {
-            auto r = redis_->get(id, result && method != http::verb::delete_);
+            auto r = redis_->get(id, with_result);
             if (!r) {
                 error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
                 return;
             }
             job = std::move(r.value());
         } else {
-            job = jobs_.get(id);
+            job = jobs_.get(id, with_result);
         }
         if (!job) {
             error(http::status::not_found, "job_not_found", "no job '" + id + "' (finished jobs are kept for a while only)");
@@ -405,7 +416,8 @@ void Service::route(const Request &request, Responder &respond) {
         } else if (job->status != "done") {
             error(http::status::conflict, "job_not_done", "job '" + id + "' is " + job->status);
         } else {
-            respond(body_response(version, keep_alive, "image/png", std::move(job->result)));
+            // The one copy, into the response, outside the store's lock (Response owns its body).
+            respond(body_response(version, keep_alive, "image/png", *job->result));
         }
         return;
     }
@@ -650,13 +662,11 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
             } catch (const std::exception &e) {
                 res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
             }
-            if (res.result() == http::status::ok) {
-                jobs_.finish(id, std::move(res.body()));
+            JobOutcome outcome = job_outcome(std::move(res), config_.max_job_bytes);
+            if (outcome.ok) {
+                jobs_.finish(id, std::move(outcome.png));
             } else {
-                auto body = nlohmann::json::parse(res.body(), nullptr, false);
-                const bool has = !body.is_discarded() && body.contains("error");
-                jobs_.fail(id, res.result_int(), has ? body["error"].value("code", "internal") : "internal",
-                           has ? body["error"].value("message", "") : res.body());
+                jobs_.fail(id, outcome.status, std::move(outcome.code), std::move(outcome.message));
             }
         },
         Clock::time_point::max());

@@ -1,5 +1,6 @@
 // dot3d's async jobs over real HTTP on loopback, with each job store: in-process, and Redis (a
-// real redis-server per test). Job and request ids, and Idempotency-Key scoping.
+// real redis-server per test binary). Job and request ids, Idempotency-Key scoping, and the byte
+// bound on results held.
 
 #include "http_client.hpp"
 #include "meshes.hpp"
@@ -246,7 +247,64 @@ TEST_P(Jobs, SimultaneousSubmissionsUnderOneKeyMakeOneJob) {
     EXPECT_EQ(conflicts, 7);
 }
 
+// A single result larger than --max-job-bytes (here from DOT3_MAX_JOB_BYTES) fails its job with
+// 413 too_large rather than pushing every other result out.
+TEST_P(Jobs, AResultLargerThanMaxJobBytesFailsTheJobWith413) {
+    auto server = start({}, {"DOT3_MAX_JOB_BYTES=100"});
+    ASSERT_TRUE(server->started()) << server->log();
+    auto r = http_request(server->port(), "POST", "/v1/jobs", scene_document(64), "application/json");
+    ASSERT_EQ(r.status, 202) << r.body;
+    const json st = wait_finished(server->port(), job_id(r));
+    ASSERT_EQ(st["status"], "failed") << st.dump();
+    EXPECT_EQ(st["error"]["code"], "too_large");
+    EXPECT_EQ(st["error"]["status"], 413);
+    EXPECT_NE(st["error"]["message"].get<std::string>().find("100"), std::string::npos) << st.dump();
+    auto result = http_request(server->port(), "GET", "/v1/jobs/" + job_id(r) + "/result");
+    EXPECT_EQ(result.status, 413);
+    EXPECT_EQ(error_code(result), "too_large");
+}
+
 INSTANTIATE_TEST_SUITE_P(Stores, Jobs, ::testing::Values("memory", "redis"),
                          [](const ::testing::TestParamInfo<std::string> &store) { return store.param; });
+
+// Issue 14: results were bounded in count only (20 finished 4096² jobs took 850 MB). With
+// --max-job-bytes the oldest finished results go first while the count is far under --max-jobs;
+// jobs holding no bytes (a failed one) stay.
+TEST(JobsInProcess, ResultsAreBoundedInBytesOldestFinishedFirst) {
+    const std::string doc = scene_document(32);
+    std::string png;
+    {
+        ServerProcess probe;
+        ASSERT_TRUE(probe.started() && probe.wait_ready()) << probe.log();
+        auto r = http_request(probe.port(), "POST", "/v1/render", doc, "application/json");
+        ASSERT_EQ(r.status, 200) << r.body;
+        png = r.body;
+    }
+    const std::size_t budget = 3 * png.size() + png.size() / 2; // three results fit, four do not
+    ServerProcess server({"--max-job-bytes", std::to_string(budget), "--max-jobs", "100"});
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    const unsigned short port = server.port();
+    auto failing = http_request(port, "POST", "/v1/jobs", kFailingJob, "application/json");
+    ASSERT_EQ(wait_finished(port, job_id(failing))["status"], "failed");
+    std::vector<std::string> ids;
+    for (int i = 0; i < 6; ++i) {
+        auto r = http_request(port, "POST", "/v1/jobs", doc, "application/json");
+        ASSERT_EQ(r.status, 202) << r.body;
+        ids.push_back(job_id(r));
+        ASSERT_EQ(wait_finished(port, ids.back())["status"], "done");
+    }
+    for (int i = 0; i < 3; ++i) {
+        auto r = http_request(port, "GET", "/v1/jobs/" + ids[std::size_t(i)]);
+        EXPECT_EQ(r.status, 404) << "job " << i << " should have made room: " << r.body;
+        EXPECT_EQ(error_code(r), "job_not_found");
+    }
+    for (int i = 3; i < 6; ++i) {
+        auto r = http_request(port, "GET", "/v1/jobs/" + ids[std::size_t(i)] + "/result");
+        EXPECT_EQ(r.status, 200) << "job " << i;
+        EXPECT_EQ(r.body, png) << "job " << i << " gives the synchronous render's bytes";
+    }
+    EXPECT_EQ(json::parse(http_request(port, "GET", "/v1/jobs/" + job_id(failing)).body)["status"], "failed");
+    EXPECT_NE(http_request(port, "GET", "/metrics").body.find("\ndot3_jobs_stored 4\n"), std::string::npos);
+}
 
 } // namespace
