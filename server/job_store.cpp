@@ -8,15 +8,18 @@ namespace dot3::server {
 
 namespace {
 
-bool is_finished(const JobRecord &r) { return r.status != "queued" && r.status != "running"; }
+bool is_finished(const JobRecord &r) {
+    return r.status != "queued" && r.status != "running";
+}
 
 } // namespace
 
 Status check_result_size(std::size_t bytes, std::size_t max_bytes) {
     if (bytes > max_bytes) {
-        return Error{ErrorCode::too_large, "the result is " + std::to_string(bytes) +
-                                               " bytes, more than the job store holds (--max-job-bytes " +
-                                               std::to_string(max_bytes) + ")"};
+        return Error{ErrorCode::too_large,
+                     "the result is " + std::to_string(bytes) +
+                         " bytes, more than the job store holds (--max-job-bytes " +
+                         std::to_string(max_bytes) + ")"};
     }
     return Ok{};
 }

@@ -21,9 +21,9 @@ struct JobRecord {
     /// PNG bytes once done, shared (never copied) with whoever fetched them; null in a status-only
     /// read.
     std::shared_ptr<const std::string> result;
-    int attempts = 0;              ///< Redis store: deliveries to a replica
-    int completions = 0;           ///< Redis store: finishes recorded (0 or 1)
-    std::string replica;           ///< Redis store: the replica that took (and finished) it
+    int attempts = 0;    ///< Redis store: deliveries to a replica
+    int completions = 0; ///< Redis store: finishes recorded (0 or 1)
+    std::string replica; ///< Redis store: the replica that took (and finished) it
     std::chrono::steady_clock::time_point finished;
 };
 

@@ -26,7 +26,8 @@ TEST(JobStore, StatusReadLeavesTheResultOutAndResultReadsShareIt) {
     auto a = jobs.get(id, true), b = jobs.get(id, true);
     ASSERT_TRUE(a && a->result && b && b->result);
     EXPECT_EQ(a->result->size(), 500u);
-    EXPECT_EQ(a->result.get(), b->result.get()) << "each read shares the stored bytes, none copies them";
+    EXPECT_EQ(a->result.get(), b->result.get())
+        << "each read shares the stored bytes, none copies them";
 }
 
 TEST(JobStore, KeepsResultBytesWithinTheBudgetDroppingTheOldestFinished) {

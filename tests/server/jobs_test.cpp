@@ -25,17 +25,23 @@ using nlohmann::json;
 // A small sphere, rendered `size` pixels square.
 std::string scene_document(int size = 16) {
     const auto m = dot3::test::sphere(12, 6);
-    return json{{"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"uvs", m.uvs}, {"indices", m.indices}}},
+    return json{{"mesh",
+                 {{"positions", m.positions},
+                  {"normals", m.normals},
+                  {"uvs", m.uvs},
+                  {"indices", m.indices}}},
                 {"output", {{"width", size}, {"height", size}}}}
         .dump();
 }
 
 // A job that fails at once (an index out of range): ids without render time.
-const std::string kFailingJob = R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,9]}})";
+const std::string kFailingJob =
+    R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,9]}})";
 
 std::string error_code(const HttpResult &r) {
     auto j = json::parse(r.body, nullptr, false);
-    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)" : j["error"]["code"].get<std::string>();
+    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)"
+                                                    : j["error"]["code"].get<std::string>();
 }
 
 std::string job_id(const HttpResult &r) {
@@ -52,7 +58,8 @@ json wait_finished(unsigned short port, const std::string &id) {
     json st;
     for (int i = 0; i < 3000; ++i) {
         st = json::parse(http_request(port, "GET", "/v1/jobs/" + id).body, nullptr, false);
-        if (st.is_discarded() || (st["status"] != "queued" && st["status"] != "running")) break;
+        if (st.is_discarded() || (st["status"] != "queued" && st["status"] != "running"))
+            break;
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     return st;
@@ -65,12 +72,14 @@ class Jobs : public ::testing::TestWithParam<std::string> {
     void SetUp() override {
         if (GetParam() == "redis") {
             redis_ = std::make_unique<dot3::test::RedisServer>();
-            ASSERT_TRUE(redis_->started()) << "redis-server (scripts/deps.sh installs it) did not start:\n"
-                                           << redis_->log();
+            ASSERT_TRUE(redis_->started())
+                << "redis-server (scripts/deps.sh installs it) did not start:\n"
+                << redis_->log();
         }
     }
     // dot3d with this test's job store and these flags, ready.
-    std::unique_ptr<ServerProcess> start(std::vector<std::string> flags = {}, std::vector<std::string> env = {}) {
+    std::unique_ptr<ServerProcess> start(std::vector<std::string> flags = {},
+                                         std::vector<std::string> env = {}) {
         if (redis_) {
             flags.insert(flags.end(), {"--jobs-redis", redis_->url(), "--jobs-visibility", "5"});
         }
@@ -99,7 +108,8 @@ TEST_P(Jobs, JobIdsAre128BitHexAndFollowNoMt19937) {
         auto r = http_request(server->port(), "POST", "/v1/jobs", kFailingJob, "application/json");
         ASSERT_EQ(r.status, 202) << r.body;
         ids.push_back(job_id(r));
-        ASSERT_TRUE(is_job_id(ids.back())) << "'" << ids.back() << "' is not 32 lowercase hex digits";
+        ASSERT_TRUE(is_job_id(ids.back()))
+            << "'" << ids.back() << "' is not 32 lowercase hex digits";
         distinct.insert(ids.back());
     }
     EXPECT_EQ(distinct.size(), ids.size());
@@ -107,8 +117,10 @@ TEST_P(Jobs, JobIdsAre128BitHexAndFollowNoMt19937) {
     std::mt19937_64 known{std::random_device{}()};
     std::vector<std::uint64_t> known_words(400);
     std::vector<std::uint8_t> known_bytes(21000);
-    for (auto &w : known_words) w = known();
-    for (auto &b : known_bytes) b = std::uint8_t(known());
+    for (auto &w : known_words)
+        w = known();
+    for (auto &b : known_bytes)
+        b = std::uint8_t(known());
     ASSERT_EQ(dot3::test::mt19937_64_windows_followed(known_words), 400 - 312);
     ASSERT_EQ(dot3::test::mt19937_64_low_byte_fit(known_bytes), 1.0);
 
@@ -117,10 +129,12 @@ TEST_P(Jobs, JobIdsAre128BitHexAndFollowNoMt19937) {
     std::vector<std::uint64_t> high_first, low_first;
     std::vector<std::uint8_t> bytes;
     for (const auto &id : ids) {
-        const std::uint64_t hi = std::stoull(id.substr(0, 16), nullptr, 16), lo = std::stoull(id.substr(16), nullptr, 16);
+        const std::uint64_t hi = std::stoull(id.substr(0, 16), nullptr, 16),
+                            lo = std::stoull(id.substr(16), nullptr, 16);
         high_first.insert(high_first.end(), {hi, lo});
         low_first.insert(low_first.end(), {lo, hi});
-        for (std::size_t i = 0; i < 32; i += 2) bytes.push_back(std::uint8_t(std::stoi(id.substr(i, 2), nullptr, 16)));
+        for (std::size_t i = 0; i < 32; i += 2)
+            bytes.push_back(std::uint8_t(std::stoi(id.substr(i, 2), nullptr, 16)));
     }
     EXPECT_EQ(dot3::test::mt19937_64_windows_followed(high_first), 0);
     EXPECT_EQ(dot3::test::mt19937_64_windows_followed(low_first), 0);
@@ -144,7 +158,8 @@ TEST(RequestIds, AreSixteenHexDigitsAndFollowNoMt19937) {
     }
     std::mt19937_64 known{std::random_device{}()};
     std::vector<std::uint64_t> known_words(340);
-    for (auto &w : known_words) w = known();
+    for (auto &w : known_words)
+        w = known();
     ASSERT_EQ(dot3::test::mt19937_64_windows_followed(known_words), 340 - 312);
     EXPECT_EQ(dot3::test::mt19937_64_windows_followed(words), 0);
 }
@@ -168,21 +183,27 @@ TEST_P(Jobs, AnIdempotencyKeyReplaysOnlyTheRequestItWasFirstSentWith) {
 
     // The same key with anything that decides the result changed: 422, naming the key, not the job.
     const std::vector<std::pair<std::string, HttpResult>> others = {
-        {"another body", http_request(port, "POST", "/v1/jobs?yaw=10", scene_document(24), "application/json", with_key)},
-        {"another query", http_request(port, "POST", "/v1/jobs?yaw=11", doc, "application/json", with_key)},
+        {"another body", http_request(port, "POST", "/v1/jobs?yaw=10", scene_document(24),
+                                      "application/json", with_key)},
+        {"another query",
+         http_request(port, "POST", "/v1/jobs?yaw=11", doc, "application/json", with_key)},
         {"no query", http_request(port, "POST", "/v1/jobs", doc, "application/json", with_key)},
-        {"another Content-Type", http_request(port, "POST", "/v1/jobs?yaw=10", doc, "application/json; charset=utf-8", with_key)},
+        {"another Content-Type", http_request(port, "POST", "/v1/jobs?yaw=10", doc,
+                                              "application/json; charset=utf-8", with_key)},
     };
     for (const auto &[what, r] : others) {
         EXPECT_EQ(r.status, 422) << what << ": " << r.body;
         EXPECT_EQ(error_code(r), "idempotency_conflict") << what;
-        EXPECT_NE(r.body.find(k), std::string::npos) << what << ": the message names the key: " << r.body;
-        EXPECT_EQ(r.body.find(id), std::string::npos) << what << ": a conflict must not reveal the job: " << r.body;
+        EXPECT_NE(r.body.find(k), std::string::npos)
+            << what << ": the message names the key: " << r.body;
+        EXPECT_EQ(r.body.find(id), std::string::npos)
+            << what << ": a conflict must not reveal the job: " << r.body;
     }
     // The first client's job is untouched, and once it is deleted the key is free again.
     EXPECT_EQ(wait_finished(port, id)["status"], "done");
     ASSERT_EQ(http_request(port, "DELETE", "/v1/jobs/" + id).status, 200);
-    auto fresh = http_request(port, "POST", "/v1/jobs", scene_document(24), "application/json", with_key);
+    auto fresh =
+        http_request(port, "POST", "/v1/jobs", scene_document(24), "application/json", with_key);
     EXPECT_EQ(fresh.status, 202) << fresh.body;
     EXPECT_NE(job_id(fresh), id);
     EXPECT_EQ(fresh.headers.count("idempotent-replayed"), 0u);
@@ -198,7 +219,8 @@ TEST_P(Jobs, IdempotencyKeysAreScopedByAuthorization) {
     const std::string doc = scene_document(16);
     const auto submit = [&](const std::string &authorization) {
         std::map<std::string, std::string> headers = {{"Idempotency-Key", k}};
-        if (!authorization.empty()) headers["Authorization"] = authorization;
+        if (!authorization.empty())
+            headers["Authorization"] = authorization;
         return http_request(port, "POST", "/v1/jobs", doc, "application/json", headers);
     };
     auto alice = submit("Bearer alice"), bob = submit("Bearer bob"), nobody = submit("");
@@ -233,11 +255,13 @@ TEST_P(Jobs, SimultaneousSubmissionsUnderOneKeyMakeOneJob) {
     std::vector<std::thread> threads;
     for (int i = 0; i < 8; ++i) {
         threads.emplace_back([&, i] {
-            results[std::size_t(i)] = http_request(server->port(), "POST", "/v1/jobs?yaw=" + std::to_string(i), doc,
-                                                   "application/json", {{"Idempotency-Key", k}});
+            results[std::size_t(i)] =
+                http_request(server->port(), "POST", "/v1/jobs?yaw=" + std::to_string(i), doc,
+                             "application/json", {{"Idempotency-Key", k}});
         });
     }
-    for (auto &t : threads) t.join();
+    for (auto &t : threads)
+        t.join();
     int created = 0, conflicts = 0;
     for (const auto &r : results) {
         created += r.status == 202;
@@ -252,20 +276,24 @@ TEST_P(Jobs, SimultaneousSubmissionsUnderOneKeyMakeOneJob) {
 TEST_P(Jobs, AResultLargerThanMaxJobBytesFailsTheJobWith413) {
     auto server = start({}, {"DOT3_MAX_JOB_BYTES=100"});
     ASSERT_TRUE(server->started()) << server->log();
-    auto r = http_request(server->port(), "POST", "/v1/jobs", scene_document(64), "application/json");
+    auto r =
+        http_request(server->port(), "POST", "/v1/jobs", scene_document(64), "application/json");
     ASSERT_EQ(r.status, 202) << r.body;
     const json st = wait_finished(server->port(), job_id(r));
     ASSERT_EQ(st["status"], "failed") << st.dump();
     EXPECT_EQ(st["error"]["code"], "too_large");
     EXPECT_EQ(st["error"]["status"], 413);
-    EXPECT_NE(st["error"]["message"].get<std::string>().find("100"), std::string::npos) << st.dump();
+    EXPECT_NE(st["error"]["message"].get<std::string>().find("100"), std::string::npos)
+        << st.dump();
     auto result = http_request(server->port(), "GET", "/v1/jobs/" + job_id(r) + "/result");
     EXPECT_EQ(result.status, 413);
     EXPECT_EQ(error_code(result), "too_large");
 }
 
 INSTANTIATE_TEST_SUITE_P(Stores, Jobs, ::testing::Values("memory", "redis"),
-                         [](const ::testing::TestParamInfo<std::string> &store) { return store.param; });
+                         [](const ::testing::TestParamInfo<std::string> &store) {
+                             return store.param;
+                         });
 
 // Issue 14: results were bounded in count only (20 finished 4096² jobs took 850 MB). With
 // --max-job-bytes the oldest finished results go first while the count is far under --max-jobs;
@@ -303,8 +331,10 @@ TEST(JobsInProcess, ResultsAreBoundedInBytesOldestFinishedFirst) {
         EXPECT_EQ(r.status, 200) << "job " << i;
         EXPECT_EQ(r.body, png) << "job " << i << " gives the synchronous render's bytes";
     }
-    EXPECT_EQ(json::parse(http_request(port, "GET", "/v1/jobs/" + job_id(failing)).body)["status"], "failed");
-    EXPECT_NE(http_request(port, "GET", "/metrics").body.find("\ndot3_jobs_stored 4\n"), std::string::npos);
+    EXPECT_EQ(json::parse(http_request(port, "GET", "/v1/jobs/" + job_id(failing)).body)["status"],
+              "failed");
+    EXPECT_NE(http_request(port, "GET", "/metrics").body.find("\ndot3_jobs_stored 4\n"),
+              std::string::npos);
 }
 
 } // namespace

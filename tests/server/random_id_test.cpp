@@ -40,7 +40,8 @@ TEST(RandomId, IsDistinctAndUsesEveryDigit) {
 TEST(RandomId, OutputsDoNotFollowMt19937) {
     std::mt19937_64 seeded{std::random_device{}()};
     std::vector<std::uint64_t> known(400);
-    for (auto &v : known) v = seeded();
+    for (auto &v : known)
+        v = seeded();
     ASSERT_EQ(dot3::test::mt19937_64_windows_followed(known), 400 - 312);
 
     std::vector<std::uint64_t> words;

@@ -16,7 +16,8 @@ using dot3::server::sha256_hex;
 
 TEST(Sha256, MatchesTheFipsExamples) {
     EXPECT_EQ(sha256_hex(""), "e3b0c44298fc1c149afbf4c8996fb92427ae41e4649b934ca495991b7852b855");
-    EXPECT_EQ(sha256_hex("abc"), "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
+    EXPECT_EQ(sha256_hex("abc"),
+              "ba7816bf8f01cfea414140de5dae2223b00361a396177a9cb410ff61f20015ad");
     EXPECT_EQ(sha256_hex("abcdbcdecdefdefgefghfghighijhijkijkljklmklmnlmnomnopnopq"),
               "248d6a61d20638b8e5c026930c3e6039a33ce45964ff2167f6ecedd419db06c1");
     // A million 'a's, fed in uneven pieces across block boundaries.
@@ -41,7 +42,8 @@ TEST(Sha256, MatchesSha256sumAtEveryLengthToThreeBlocks) {
     close(fd);
     for (std::size_t n = 0; n <= 200; ++n) {
         std::string bytes(n, '\0');
-        for (auto &c : bytes) c = char(rng());
+        for (auto &c : bytes)
+            c = char(rng());
         std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(n));
         FILE *p = popen((std::string("sha256sum ") + path).c_str(), "r");
         ASSERT_NE(p, nullptr);

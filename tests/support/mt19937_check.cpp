@@ -48,7 +48,8 @@ std::size_t berlekamp_massey(const std::vector<bool> &s, Bits &c) {
     // r holds s reversed, so that s[k - i] for i = 0.. is r[n - 1 - k + i], contiguous upwards.
     Bits r(n);
     for (std::size_t i = 0; i < n; ++i) {
-        if (s[n - 1 - i]) r.set(i);
+        if (s[n - 1 - i])
+            r.set(i);
     }
     c = Bits(n + 64);
     Bits b(n + 64);
@@ -65,8 +66,10 @@ std::size_t berlekamp_massey(const std::vector<bool> &s, Bits &c) {
         for (std::size_t i = 0; i + m < (n + 64); i += 64) {
             const std::uint64_t v = b.word_at(i);
             const std::size_t at = i + m, wk = at / 64, bit = at % 64;
-            if (wk < c.w.size()) c.w[wk] ^= v << bit;
-            if (bit != 0 && wk + 1 < c.w.size()) c.w[wk + 1] ^= v >> (64 - bit);
+            if (wk < c.w.size())
+                c.w[wk] ^= v << bit;
+            if (bit != 0 && wk + 1 < c.w.size())
+                c.w[wk + 1] ^= v >> (64 - bit);
         }
         if (2 * l <= k) {
             l = k + 1 - l;
@@ -107,40 +110,47 @@ std::uint64_t mt19937_64_temper(std::uint64_t y) {
 }
 
 std::uint64_t mt19937_64_untemper(std::uint64_t y) {
-    y ^= y >> 43;                          // 2 * 43 > 64: its own inverse
+    y ^= y >> 43;                           // 2 * 43 > 64: its own inverse
     y ^= (y << 37) & 0xfff7eee000000000ull; // likewise
     std::uint64_t x = y;
-    for (int i = 0; i < 4; ++i) x = y ^ ((x << 17) & 0x71d67fffeda60000ull);
+    for (int i = 0; i < 4; ++i)
+        x = y ^ ((x << 17) & 0x71d67fffeda60000ull);
     y = x;
-    for (int i = 0; i < 3; ++i) x = y ^ ((x >> 29) & 0x5555555555555555ull);
+    for (int i = 0; i < 3; ++i)
+        x = y ^ ((x >> 29) & 0x5555555555555555ull);
     return x;
 }
 
 int mt19937_64_windows_followed(const std::vector<std::uint64_t> &outputs) {
     std::vector<std::uint64_t> x(outputs.size());
-    for (std::size_t i = 0; i < x.size(); ++i) x[i] = mt19937_64_untemper(outputs[i]);
+    for (std::size_t i = 0; i < x.size(); ++i)
+        x[i] = mt19937_64_untemper(outputs[i]);
     int followed = 0;
     for (std::size_t k = 0; k + kN < x.size(); ++k) {
         const std::uint64_t y = (x[k] & kUpper) | (x[k + 1] & kLower);
-        if (x[k + kN] == (x[k + kM] ^ (y >> 1) ^ ((y & 1) ? kA : 0))) ++followed;
+        if (x[k + kN] == (x[k + kM] ^ (y >> 1) ^ ((y & 1) ? kA : 0)))
+            ++followed;
     }
     return followed;
 }
 
 double mt19937_64_low_byte_fit(const std::vector<std::uint8_t> &bytes) {
     const Bits &c = characteristic();
-    if (c.w.empty() || bytes.size() <= std::size_t(kDegree)) return -1; // no polynomial, or too few
+    if (c.w.empty() || bytes.size() <= std::size_t(kDegree))
+        return -1; // no polynomial, or too few
     std::size_t checks = 0, held = 0;
     for (int bit = 0; bit < 8; ++bit) {
         // s reversed: for the check ending at s[k], s[k - i] = r[n - 1 - k + i].
         const std::size_t n = bytes.size();
         Bits r(n);
         for (std::size_t i = 0; i < n; ++i) {
-            if ((bytes[n - 1 - i] >> bit) & 1) r.set(i);
+            if ((bytes[n - 1 - i] >> bit) & 1)
+                r.set(i);
         }
         for (std::size_t k = kDegree; k < n; ++k) {
             ++checks;
-            if (!dot(c, kDegree, r, n - 1 - k)) ++held;
+            if (!dot(c, kDegree, r, n - 1 - k))
+                ++held;
         }
     }
     return double(held) / double(checks);

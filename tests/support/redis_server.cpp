@@ -39,15 +39,17 @@ RedisServer::RedisServer() {
     dir_ = dir;
     for (int attempt = 0; attempt < 5 && port_ == 0; ++attempt) {
         const unsigned short port = free_port();
-        std::vector<std::string> args = {"redis-server", "--port", std::to_string(port), "--bind", "127.0.0.1",
-                                         "--dir", dir_, "--save", "", "--appendonly", "no", "--daemonize", "no"};
+        std::vector<std::string> args = {
+            "redis-server", "--port", std::to_string(port), "--bind", "127.0.0.1",   "--dir", dir_,
+            "--save",       "",       "--appendonly",       "no",     "--daemonize", "no"};
         pid_ = fork();
         if (pid_ == 0) {
             const int fd = open((dir_ + "/redis.log").c_str(), O_WRONLY | O_CREAT | O_APPEND, 0644);
             dup2(fd, 1);
             dup2(fd, 2);
             std::vector<char *> argv;
-            for (auto &a : args) argv.push_back(a.data());
+            for (auto &a : args)
+                argv.push_back(a.data());
             argv.push_back(nullptr);
             execvp(argv[0], argv.data());
             _exit(127);
@@ -86,7 +88,9 @@ RedisServer::~RedisServer() {
     }
 }
 
-std::string RedisServer::url() const { return "redis://127.0.0.1:" + std::to_string(port_); }
+std::string RedisServer::url() const {
+    return "redis://127.0.0.1:" + std::to_string(port_);
+}
 
 std::string RedisServer::log() const {
     std::ifstream in(dir_ + "/redis.log");
