@@ -107,7 +107,8 @@ nlohmann::json build() {
     doc["components"]["schemas"]["Job"] = {
         {"type", "object"},
         {"properties",
-         {{"id", {{"type", "string"}}},
+         {{"id", {{"type", "string"}, {"pattern", "^[0-9a-f]{32}$"},
+                  {"description", "128 bits from a CSPRNG: whoever holds the id may read and delete the job"}}},
           {"status", {{"type", "string"}, {"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
           {"error", {{"$ref", "#/components/schemas/Error"}}},
           {"result", {{"type", "string"}}}}}};
@@ -133,23 +134,31 @@ nlohmann::json build() {
     nlohmann::json job_parameters = render_parameters();
     job_parameters.push_back({{"name", "Idempotency-Key"}, {"in", "header"}, {"required", false},
                               {"description", "1-128 of A-Z a-z 0-9 . _ : -; a retried submission with the same key "
-                                              "gets the same job (Idempotent-Replayed: true) while that job is kept"},
+                                              "and the same request (method, path, query, Content-Type, body) gets "
+                                              "the same job (Idempotent-Replayed: true) while that job is kept; the "
+                                              "same key with another request is 422 idempotency_conflict. Keys are "
+                                              "scoped per Authorization header"},
                               {"schema", {{"type", "string"}, {"maxLength", 128}}}});
     paths["/v1/jobs"]["post"] = {
         {"summary", "Queue an asynchronous render"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", job_parameters},
         {"requestBody", model_body()},
-        {"responses",
-         errors({{"202", {{"description", "queued"}, {"headers", {{"Location", {{"schema", {{"type", "string"}}}}}}},
-                          {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}})}};
+        {"responses", [&] {
+             auto responses = errors({{"202", {{"description", "queued (or replayed: Idempotent-Replayed: true)"},
+                                               {"headers", {{"Location", {{"schema", {{"type", "string"}}}}},
+                                                            {"Idempotent-Replayed", {{"schema", {{"type", "string"}}}}}}},
+                                               {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}});
+             responses["422"] = error_ref("idempotency_conflict: the Idempotency-Key was used with a different request");
+             return responses;
+         }()}};
     const nlohmann::json id_param = {{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
     paths["/v1/jobs/{id}"]["get"] = {
         {"summary", "A job's status"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
         {"responses", {{"200", {{"description", "status"}, {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}},
-                       {"404", error_ref("no such job (or expired)")}}}};
+                       {"404", error_ref("no such job (or expired, or dropped for room)")}}}};
     paths["/v1/jobs/{id}"]["delete"] = {{"summary", "Cancel a job, or delete a finished one"},
                                         {"security", {{{"bearer", nlohmann::json::array()}}}},
                                         {"parameters", id_param},
@@ -158,7 +167,11 @@ nlohmann::json build() {
         {"summary", "A finished job's PNG"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
-        {"responses", {{"200", png}, {"404", error_ref("no such job")}, {"409", error_ref("not done yet")}}}};
+        {"responses",
+         {{"200", png},
+          {"404", error_ref("no such job (or expired, or dropped for room: --max-jobs, --max-job-bytes)")},
+          {"409", error_ref("not done yet")},
+          {"413", error_ref("too_large: the result was larger than --max-job-bytes (the job failed)")}}}};
     paths["/healthz"]["get"] = {{"summary", "Alive"}, {"responses", {{"200", {{"description", "ok"}}}}}};
     paths["/readyz"]["get"] = {{"summary", "A render context works"},
                                {"responses", {{"200", {{"description", "ready"}}}, {"503", error_ref("not ready or shutting down")}}}};

@@ -1,8 +1,9 @@
 #include "redis_jobs.hpp"
 
+#include "random_id.hpp"
+
 #include <chrono>
 #include <cstring>
-#include <random>
 #include <unistd.h>
 
 namespace dot3::server {
@@ -19,14 +20,22 @@ std::string result_key(const std::string &id) { return "dot3:result:" + id; }
 // Waiting jobs and their inputs live this long at least (a queue nobody reads for a day).
 constexpr long long kPendingTtl = 86400;
 
-// Queues a job atomically: its hash, its input, its stream entry; with an idempotency key, the job
-// already named by it (while its hash lives) instead, as "replayed:ID".
-// KEYS: job, input, stream, key. ARGV: id, input bytes, ttl, created, has key.
+// Queues a job atomically: its hash, its input, its stream entry. With an idempotency key, the job
+// already named by it (while its hash lives) instead: "replayed:ID" when it was submitted with the
+// same request fingerprint, "conflict:" when with another. The key's value is "ID FINGERPRINT".
+// KEYS: job, input, stream, key. ARGV: id, input bytes, ttl, created, has key, fingerprint.
 const char *kSubmit = R"(
 if ARGV[5] == '1' then
   local existing = redis.call('GET', KEYS[4])
-  if existing and redis.call('EXISTS', 'dot3:job:' .. existing) == 1 then return 'replayed:' .. existing end
-  redis.call('SET', KEYS[4], ARGV[1], 'EX', ARGV[3])
+  if existing then
+    local space = string.find(existing, ' ', 1, true)
+    local id = space and string.sub(existing, 1, space - 1) or existing
+    if redis.call('EXISTS', 'dot3:job:' .. id) == 1 then
+      if space and string.sub(existing, space + 1) == ARGV[6] then return 'replayed:' .. id end
+      return 'conflict:'
+    end
+  end
+  redis.call('SET', KEYS[4], ARGV[1] .. ' ' .. ARGV[6], 'EX', ARGV[3])
 end
 redis.call('HSET', KEYS[1], 'status', 'queued', 'attempts', 0, 'completions', 0, 'created', ARGV[4])
 redis.call('EXPIRE', KEYS[1], ARGV[3])
@@ -100,23 +109,11 @@ struct Reader {
     }
 };
 
-std::string random_hex(int bytes) {
-    static thread_local std::mt19937_64 rng{std::random_device{}()};
-    static const char *hex = "0123456789abcdef";
-    std::string s;
-    for (int i = 0; i < bytes; ++i) {
-        const auto b = std::uint8_t(rng());
-        s += hex[b >> 4];
-        s += hex[b & 15];
-    }
-    return s;
-}
-
 std::string now_seconds() {
     return std::to_string(std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count());
 }
 
-// Field -> value of an HGETALL reply.
+// Field -> value of an XREADGROUP entry's field list.
 std::string field(const RedisReply &r, std::string_view name) {
     for (std::size_t i = 0; i + 1 < r.elements.size(); i += 2) {
         if (r.elements[i].str == name) return r.elements[i + 1].str;
@@ -230,44 +227,54 @@ Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
     return r;
 }
 
-Result<std::string> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key, bool &replayed) {
-    const std::string id = random_hex(16);
+Result<JobClaim> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key, const std::string &fingerprint) {
+    const std::string id = random_hex(kJobIdBytes);
     auto r = request({"EVAL", kSubmit, "4", job_key(id), input_key(id), kStream, "dot3:idem:" + idempotency_key, id,
                       encode_job(job), std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
-                      now_seconds(), idempotency_key.empty() ? "0" : "1"});
+                      now_seconds(), idempotency_key.empty() ? "0" : "1", fingerprint});
     if (!r) return r.error();
     if (r->is_error()) return Error{ErrorCode::io_failed, "Redis refused the job: " + r->str};
-    replayed = r->str.rfind("replayed:", 0) == 0;
-    return r->str.substr(r->str.find(':') + 1);
+    const std::string kind = r->str.substr(0, r->str.find(':'));
+    const std::string named = r->str.substr(r->str.find(':') + 1);
+    if (kind == "conflict") return JobClaim{JobClaim::Outcome::conflict, ""};
+    return JobClaim{kind == "replayed" ? JobClaim::Outcome::replayed : JobClaim::Outcome::created, named};
 }
 
 Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with_result) {
-    if (id.size() != 32 || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
+    if (id.size() != 2 * kJobIdBytes || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
         return std::optional<JobRecord>{};
     }
-    auto r = request({"HGETALL", job_key(id)});
+    // Only the fields a status needs; the result is its own key, read only for /result.
+    static const char *kFields[] = {"status", "error_code", "error_message", "error_status", "attempts", "completions",
+                                    "replica"};
+    std::vector<std::string> args = {"HMGET", job_key(id)};
+    args.insert(args.end(), std::begin(kFields), std::end(kFields));
+    auto r = request(args);
     if (!r) return r.error();
-    if (r->type != RedisReply::Type::array || r->elements.empty()) return std::optional<JobRecord>{};
+    if (r->type != RedisReply::Type::array || r->elements.size() != std::size(kFields) || r->elements[0].is_nil()) {
+        return std::optional<JobRecord>{};
+    }
+    const auto value = [&](std::size_t i) { return r->elements[i].str; };
     JobRecord rec;
     rec.id = id;
-    rec.status = field(*r, "status");
-    rec.error_code = field(*r, "error_code");
-    rec.error_message = field(*r, "error_message");
-    rec.error_status = std::atoi(field(*r, "error_status").c_str());
-    rec.attempts = std::atoi(field(*r, "attempts").c_str());
-    rec.completions = std::atoi(field(*r, "completions").c_str());
-    rec.replica = field(*r, "replica");
+    rec.status = value(0);
+    rec.error_code = value(1);
+    rec.error_message = value(2);
+    rec.error_status = std::atoi(value(3).c_str());
+    rec.attempts = std::atoi(value(4).c_str());
+    rec.completions = std::atoi(value(5).c_str());
+    rec.replica = value(6);
     if (with_result && rec.status == "done") {
         auto png = request({"GET", result_key(id)});
         if (!png) return png.error();
         if (png->is_nil()) return std::optional<JobRecord>{}; // expired between the two reads
-        rec.result = std::move(png->str);
+        rec.result = std::make_shared<const std::string>(std::move(png->str));
     }
     return std::optional<JobRecord>(std::move(rec));
 }
 
 Result<bool> RedisJobs::cancel(const std::string &id) {
-    if (id.size() != 32 || id.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
+    if (id.size() != 2 * kJobIdBytes || id.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
     auto r = request({"EVAL", kCancel, "3", job_key(id), input_key(id), result_key(id), std::to_string(config_.job_keep_seconds)});
     if (!r) return r.error();
     return r->type == RedisReply::Type::integer && r->integer == 1;

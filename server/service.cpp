@@ -1,7 +1,9 @@
 #include "service.hpp"
 
 #include "body.hpp"
+#include "random_id.hpp"
 #include "samples.hpp"
+#include "sha256.hpp"
 #include "web_assets.hpp"
 
 #include "dot3/lint.hpp"
@@ -13,7 +15,6 @@
 #include <cstdio>
 #include <ctime>
 #include <iostream>
-#include <random>
 #include <string_view>
 
 namespace dot3::server {
@@ -53,11 +54,62 @@ std::string_view query_of(const Request &r) {
     return q == std::string_view::npos ? std::string_view() : target.substr(q + 1);
 }
 
-std::string make_request_id() {
-    static thread_local std::mt19937_64 rng{std::random_device{}()};
-    char id[17];
-    std::snprintf(id, sizeof id, "%016llx", static_cast<unsigned long long>(rng()));
-    return id;
+// 64 bits: a request id names a log line, it grants nothing.
+std::string make_request_id() { return random_hex(8); }
+
+// An Idempotency-Key names a job only for the client that sent it: keys live in a namespace per
+// Authorization header (hashed, so the stores never hold a token), "public" without one. With
+// dot3d's single token that is one namespace; behind a proxy that authenticates per user with
+// its own Authorization header, it is one per user.
+std::string idempotency_scope(const Request &request) {
+    auto it = request.find(http::field::authorization);
+    if (it == request.end()) {
+        return "public";
+    }
+    return sha256_hex("dot3 idempotency scope\n" + std::string(it->value())).substr(0, 32);
+}
+
+// What decides a job's result, hashed: method, path, query (as sent), Content-Type and body, each
+// length-prefixed so that no two requests share an encoding. The same key with another
+// fingerprint is a different request (422 idempotency_conflict).
+std::string request_fingerprint(const Request &request) {
+    Sha256 h;
+    const auto field = [&](std::string_view s) {
+        std::string length(8, '\0');
+        for (int i = 0; i < 8; ++i) {
+            length[std::size_t(i)] = char((std::uint64_t(s.size()) >> (8 * i)) & 0xff);
+        }
+        h.update(length);
+        h.update(s);
+    };
+    field(std::string_view(request.method_string().data(), request.method_string().size()));
+    field(path_of(request));
+    field(query_of(request));
+    auto type = request.find(http::field::content_type);
+    field(type == request.end() ? std::string_view() : std::string_view(type->value().data(), type->value().size()));
+    field(request.body());
+    return h.hex_digest();
+}
+
+// A job's render response as what the job stores keep: the PNG, or the status and error. A result
+// larger than the store may hold fails the job (413 too_large) instead of evicting everything.
+JobOutcome job_outcome(Response res, std::size_t max_bytes) {
+    JobOutcome o;
+    if (res.result() == http::status::ok) {
+        if (auto fits = check_result_size(res.body().size(), max_bytes); !fits) {
+            res = error_response(fits.error());
+        } else {
+            o.ok = true;
+            o.png = std::move(res.body());
+            return o;
+        }
+    }
+    auto body = nlohmann::json::parse(res.body(), nullptr, false);
+    const bool has = !body.is_discarded() && body.contains("error");
+    o.status = res.result_int();
+    o.code = has ? body["error"].value("code", "internal") : "internal";
+    o.message = has ? body["error"].value("message", "") : res.body();
+    return o;
 }
 
 // A hash of everything that decides a response: route, body, parts, parameters.
@@ -125,23 +177,12 @@ std::string route_label(std::string_view path) {
 
 Service::Service(const Config &config)
     : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
-      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs)),
+      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs), config.max_job_bytes),
       scenes_(32, std::size_t(config.scene_cache_mb) << 20) {
     if (!config.jobs_redis.empty()) {
         redis_ = std::make_unique<RedisJobs>(config, pool_, [this](const JobInput &job, RenderContext &context) {
-            JobOutcome o;
-            Response res = run(Work::render, job, context, 11, false, "", Clock::now() + config_.render_deadline);
-            if (res.result() == http::status::ok) {
-                o.ok = true;
-                o.png = std::move(res.body());
-            } else {
-                auto body = nlohmann::json::parse(res.body(), nullptr, false);
-                const bool has = !body.is_discarded() && body.contains("error");
-                o.status = res.result_int();
-                o.code = has ? body["error"].value("code", "internal") : "internal";
-                o.message = has ? body["error"].value("message", "") : res.body();
-            }
-            return o;
+            return job_outcome(run(Work::render, job, context, 11, false, "", Clock::now() + config_.render_deadline),
+                               config_.max_job_bytes);
         });
     }
 }
@@ -323,16 +364,18 @@ void Service::route(const Request &request, Responder &respond) {
         if (result) {
             id = id.substr(0, id.size() - 7);
         }
+        // Only /result reads the PNG; a status poll or a DELETE touches no result bytes.
+        const bool with_result = result && method != http::verb::delete_;
         std::optional<JobRecord> job;
         if (redis_) {
-            auto r = redis_->get(id, result && method != http::verb::delete_);
+            auto r = redis_->get(id, with_result);
             if (!r) {
                 error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
                 return;
             }
             job = std::move(r.value());
         } else {
-            job = jobs_.get(id);
+            job = jobs_.get(id, with_result);
         }
         if (!job) {
             error(http::status::not_found, "job_not_found", "no job '" + id + "' (finished jobs are kept for a while only)");
@@ -374,7 +417,8 @@ void Service::route(const Request &request, Responder &respond) {
         } else if (job->status != "done") {
             error(http::status::conflict, "job_not_done", "job '" + id + "' is " + job->status);
         } else {
-            respond(body_response(version, keep_alive, "image/png", std::move(job->result)));
+            // The one copy, into the response, outside the store's lock (Response owns its body).
+            respond(body_response(version, keep_alive, "image/png", *job->result));
         }
         return;
     }
@@ -586,27 +630,43 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         }
         respond(std::move(res));
     };
+    // The key's job is named to the same request only: the conflict names the key, never the job.
+    const auto conflict = [&] {
+        respond(error_response(http::status::unprocessable_entity, "idempotency_conflict",
+                               "Idempotency-Key '" + key + "' was already used with a different request "
+                               "(method, path, query, Content-Type or body); use a new key",
+                               version, keep_alive));
+    };
+    const std::string scoped_key = key.empty() ? "" : idempotency_scope(request) + ":" + key;
+    const std::string fingerprint = key.empty() ? "" : request_fingerprint(request);
     if (redis_) {
-        bool replayed = false;
-        auto id = redis_->submit(job, key, replayed);
-        if (!id) {
-            respond(error_response(http::status::service_unavailable, "jobs_unavailable", id.error().message, version,
+        auto claim = redis_->submit(job, scoped_key, fingerprint);
+        if (!claim) {
+            respond(error_response(http::status::service_unavailable, "jobs_unavailable", claim.error().message, version,
                                    keep_alive));
             return;
         }
-        accepted(*id, replayed);
+        if (claim->outcome == JobClaim::Outcome::conflict) {
+            conflict();
+            return;
+        }
+        accepted(claim->id, claim->outcome == JobClaim::Outcome::replayed);
         return;
     }
     std::string id;
     if (key.empty()) {
         id = jobs_.create();
     } else {
-        auto [existing, created] = jobs_.create(key);
-        if (!created) {
-            accepted(existing, true);
+        const JobClaim claim = jobs_.create(scoped_key, fingerprint);
+        if (claim.outcome == JobClaim::Outcome::conflict) {
+            conflict();
             return;
         }
-        id = existing;
+        if (claim.outcome == JobClaim::Outcome::replayed) {
+            accepted(claim.id, true);
+            return;
+        }
+        id = claim.id;
     }
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     const auto result = pool_.submit(
@@ -625,19 +685,17 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
             } catch (const std::exception &e) {
                 res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
             }
-            if (res.result() == http::status::ok) {
-                jobs_.finish(id, std::move(res.body()));
+            JobOutcome outcome = job_outcome(std::move(res), config_.max_job_bytes);
+            if (outcome.ok) {
+                jobs_.finish(id, std::move(outcome.png));
             } else {
-                auto body = nlohmann::json::parse(res.body(), nullptr, false);
-                const bool has = !body.is_discarded() && body.contains("error");
-                jobs_.fail(id, res.result_int(), has ? body["error"].value("code", "internal") : "internal",
-                           has ? body["error"].value("message", "") : res.body());
+                jobs_.fail(id, outcome.status, std::move(outcome.code), std::move(outcome.message));
             }
         },
         Clock::time_point::max());
     if (result != RenderPool::Submit::accepted) {
         if (!key.empty()) {
-            jobs_.forget_key(key);
+            jobs_.forget_key(scoped_key);
         }
         jobs_.cancel(id); // cancels the queued job
         jobs_.cancel(id); // and deletes it
