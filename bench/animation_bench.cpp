@@ -6,7 +6,7 @@
 #include "dot3/render.hpp"
 
 #include "gltf_builder.hpp"
-#include "prepare.hpp"
+#include "prepare/prepare.hpp"
 
 #include <benchmark/benchmark.h>
 

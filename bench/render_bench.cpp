@@ -8,8 +8,8 @@
 #include "dot3/render.hpp"
 
 #include "meshes.hpp"
-#include "mipmap.hpp"
-#include "png_settings.hpp"
+#include "prepare/mipmap.hpp"
+#include "output/png.hpp"
 
 #include <benchmark/benchmark.h>
 

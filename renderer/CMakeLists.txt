@@ -1,22 +1,35 @@
-# libdot3: the renderer library. Public API in include/dot3; everything in src/ is private, and
-# GL/EGL code lives in src/gl alone.
-add_library(dot3 STATIC
+# libdot3: the renderer library. Public API in include/dot3; everything in src/ is private, one
+# folder a pipeline stage: input (glTF behind dot3's checks, the scene document, images), bases
+# (texture-space bases), prepare (vertex layout, deformation, frames, camera, lights, mips), gl
+# (EGL and OpenGL, alone in including them) and output (encoders).
+#
+# dot3_core is everything but gl/: GL-free, what the fuzzers and CPU-only tests link. dot3 adds
+# the GL renderer on top of it.
+add_library(dot3_core STATIC
   src/result.cpp
   src/process.cpp
-  src/image.cpp
-  src/basis.cpp
-  src/basis_mikktspace.cpp
-  src/json_shape.cpp
-  src/uri.cpp
   src/budget.cpp
-  src/gltf_model.cpp
-  src/gltf_scene.cpp
-  src/scene_document.cpp
-  src/prepare.cpp
-  src/animation.cpp
+  src/input/uri.cpp
+  src/input/json_shape.cpp
+  src/input/image.cpp
+  src/input/gltf_model.cpp
+  src/input/gltf_scene.cpp
+  src/input/scene_document.cpp
+  src/bases/basis.cpp
+  src/bases/basis_mikktspace.cpp
+  src/prepare/prepare.cpp
+  src/prepare/animation.cpp
+  src/prepare/mipmap.cpp
+  src/output/png.cpp
   src/lint.cpp
   src/tangents.cpp
-  src/mipmap.cpp
+)
+target_include_directories(dot3_core PUBLIC include PRIVATE src)
+target_link_libraries(dot3_core
+  PUBLIC dot3_options
+  PRIVATE PkgConfig::OIIO TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
+
+add_library(dot3 STATIC
   src/gl/scene_renderer.cpp
   src/gl/gl.cpp
   src/gl/egl.cpp
@@ -24,6 +37,5 @@ add_library(dot3 STATIC
 )
 target_include_directories(dot3 PUBLIC include PRIVATE src)
 target_link_libraries(dot3
-  PUBLIC dot3_options
-  PRIVATE OpenGL::OpenGL OpenGL::EGL PkgConfig::OIIO TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json
-          Threads::Threads)
+  PUBLIC dot3_core dot3_options
+  PRIVATE OpenGL::OpenGL OpenGL::EGL Threads::Threads)

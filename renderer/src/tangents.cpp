@@ -1,6 +1,6 @@
 #include "dot3/tangents.hpp"
 
-#include "gltf_model.hpp"
+#include "input/gltf_model.hpp"
 
 #include <algorithm>
 #include <cstring>

@@ -5,8 +5,8 @@
 
 #include "gl/context_impl.hpp"
 #include "gl/shaders.hpp"
-#include "mipmap.hpp"
-#include "prepare.hpp"
+#include "prepare/mipmap.hpp"
+#include "prepare/prepare.hpp"
 
 #include <algorithm>
 #include <chrono>

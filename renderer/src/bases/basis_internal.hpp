@@ -2,7 +2,7 @@
 // Shared pieces of the basis methods (private).
 
 #include "dot3/basis.hpp"
-#include "vec3.hpp"
+#include "math.hpp"
 
 #include <cstdint>
 #include <vector>

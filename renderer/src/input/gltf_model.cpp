@@ -2,7 +2,7 @@
 // sizes), URIs, buffer and buffer-view ranges; file callbacks that serve only the files supplied
 // with the request; images kept as bytes, never decoded by tinygltf.
 
-#include "gltf_model.hpp"
+#include "input/gltf_model.hpp"
 
 #include "dot3/uri.hpp"
 

@@ -1,4 +1,4 @@
-#include "mipmap.hpp"
+#include "prepare/mipmap.hpp"
 
 #include <algorithm>
 #include <array>

@@ -2,7 +2,7 @@
 
 #include "dot3/animation.hpp"
 
-#include "mat4d.hpp"
+#include "math.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -9,8 +9,8 @@
 // Texture coordinates enter as (s, t) = (u, 1 - v): MikkTSpace's orientation flag is then +1
 // exactly for glTF's standard mapping.
 
-#include "basis_internal.hpp"
-#include "huge_buffer.hpp"
+#include "bases/basis_internal.hpp"
+#include "bases/huge_buffer.hpp"
 
 #include <algorithm>
 #include <cfloat>

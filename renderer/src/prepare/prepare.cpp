@@ -1,4 +1,6 @@
-#include "prepare.hpp"
+#include "prepare/prepare.hpp"
+
+#include "math.hpp"
 
 #include <algorithm>
 #include <cmath>
@@ -12,14 +14,6 @@ namespace dot3::detail {
 namespace {
 
 constexpr float kPi = 3.14159265358979f;
-
-Vec3f sub(Vec3f a, Vec3f b) { return {a[0] - b[0], a[1] - b[1], a[2] - b[2]}; }
-Vec3f crossf(Vec3f a, Vec3f b) { return {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]}; }
-float dotf(Vec3f a, Vec3f b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-Vec3f normalizef(Vec3f a) {
-    const float l = std::sqrt(dotf(a, a));
-    return l > 0 ? Vec3f{a[0] / l, a[1] / l, a[2] / l} : Vec3f{0, 0, 1};
-}
 
 Mat4 multiply(const Mat4 &a, const Mat4 &b) {
     Mat4 r{};

@@ -3,8 +3,8 @@
 
 #include "dot3/basis.hpp"
 
-#include "basis_internal.hpp"
-#include "huge_buffer.hpp"
+#include "bases/basis_internal.hpp"
+#include "bases/huge_buffer.hpp"
 
 #include <algorithm>
 #include <cmath>

@@ -4,8 +4,8 @@
 
 #include "dot3/scene.hpp"
 
-#include "gltf_model.hpp"
-#include "mat4d.hpp"
+#include "input/gltf_model.hpp"
+#include "math.hpp"
 
 #include <algorithm>
 #include <array>
@@ -19,7 +19,9 @@ namespace {
 
 using Mat4 = Mat4d;
 
+using detail::det3;
 using detail::multiply;
+using detail::normal_matrix;
 Mat4 identity() { return detail::identity4d(); }
 
 Mat4 local_matrix(const tinygltf::Node &n) {
@@ -36,20 +38,6 @@ Mat4 local_matrix(const tinygltf::Node &n) {
     if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), q.begin());
     if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), s.begin());
     return detail::trs(t, q, s);
-}
-
-double det3(const Mat4 &m) {
-    return m[0] * (m[5] * m[10] - m[9] * m[6]) - m[4] * (m[1] * m[10] - m[9] * m[2]) + m[8] * (m[1] * m[6] - m[5] * m[2]);
-}
-
-// Inverse transpose of the upper 3x3 (for normals), up to a positive scale: the cofactor matrix.
-std::array<double, 9> normal_matrix(const Mat4 &m) {
-    const double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], i = m[10];
-    const double s = det3(m) < 0 ? -1 : 1;
-    // cofactors, laid out so that n' = C n (row-major 3x3)
-    return {s * (e * i - f * h), s * (f * g - d * i), s * (d * h - e * g),
-            s * (c * h - b * i), s * (a * i - c * g), s * (b * g - a * h),
-            s * (b * f - c * e), s * (c * d - a * f), s * (a * e - b * d)};
 }
 
 TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord, const tinygltf::ExtensionMap &ext) {
