@@ -195,8 +195,13 @@ Result<ParsedConfig> parse_config(const std::vector<std::string> &args) {
             return s.error();
         }
     }
-    if (const char *t = std::getenv("DOT3_TOKEN"); t != nullptr && *t != '\0') {
+    if (const char *t = std::getenv("DOT3_TOKEN"); t != nullptr) {
+        // Set but blank would silently mean "no auth": refuse to start instead.
         c.token = trim(t);
+        if (c.token.empty()) {
+            return Error{ErrorCode::invalid_argument,
+                         "DOT3_TOKEN is set but empty or blank (unset it to run without a token)"};
+        }
     }
     if (!c.token_file.empty()) {
         std::ifstream in(c.token_file, std::ios::binary);
@@ -207,7 +212,7 @@ Result<ParsedConfig> parse_config(const std::vector<std::string> &args) {
         ss << in.rdbuf();
         c.token = trim(ss.str());
         if (c.token.empty()) {
-            return Error{ErrorCode::invalid_argument, "--token-file '" + c.token_file + "' is empty"};
+            return Error{ErrorCode::invalid_argument, "--token-file '" + c.token_file + "' is empty or blank"};
         }
     }
     return parsed;
