@@ -18,6 +18,7 @@ add_library(dot3d_lib STATIC
   job_store.cpp
   metrics.cpp
   openapi.cpp
+  request_checks.cpp
   http_server.cpp
   render_pool.cpp
   scene_cache.cpp

@@ -89,7 +89,27 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
     return out;
 }
 
+Status check_content_type(std::string_view content_type_header) {
+    const std::string content_type = lower(trim(content_type_header.substr(0, content_type_header.find(';'))));
+    if (content_type == "application/json" || content_type == "model/gltf-binary" || content_type == "model/gltf+json") {
+        return Ok{};
+    }
+    if (content_type != "multipart/form-data") {
+        return Error{ErrorCode::unsupported_format,
+                     "Content-Type must be application/json, model/gltf-binary, model/gltf+json or multipart/form-data, not '" +
+                         std::string(content_type_header) + "'"};
+    }
+    const std::string boundary = header_param(content_type_header, "boundary");
+    if (boundary.empty() || boundary.size() > 200) {
+        return Error{ErrorCode::malformed, "multipart/form-data needs a boundary"};
+    }
+    return Ok{};
+}
+
 Result<JobInput> decode_body(std::string_view content_type_header, std::string body) {
+    if (auto s = check_content_type(content_type_header); !s) {
+        return s.error();
+    }
     const std::string content_type = lower(trim(content_type_header.substr(0, content_type_header.find(';'))));
     JobInput job;
     if (content_type == "application/json") {
@@ -107,15 +127,7 @@ Result<JobInput> decode_body(std::string_view content_type_header, std::string b
         job.body.assign(body.begin(), body.end());
         return job;
     }
-    if (content_type != "multipart/form-data") {
-        return Error{ErrorCode::unsupported_format,
-                     "Content-Type must be application/json, model/gltf-binary, model/gltf+json or multipart/form-data, not '" +
-                         std::string(content_type_header) + "'"};
-    }
     const std::string boundary = header_param(content_type_header, "boundary");
-    if (boundary.empty() || boundary.size() > 200) {
-        return Error{ErrorCode::malformed, "multipart/form-data needs a boundary"};
-    }
     const std::string delimiter = "--" + boundary;
     std::size_t at = body.find(delimiter);
     bool have_model = false;

@@ -54,6 +54,22 @@ auto millis(std::chrono::milliseconds Config::*field, const char *flag) {
     };
 }
 
+// A comma-separated list, each item trimmed, empty items dropped.
+auto list(std::vector<std::string> Config::*field) {
+    return [=](Config &c, const std::string &v) -> Status {
+        (c.*field).clear();
+        std::stringstream ss(v);
+        std::string item;
+        while (std::getline(ss, item, ',')) {
+            const auto first = item.find_first_not_of(" \t"), last = item.find_last_not_of(" \t");
+            if (first != std::string::npos) {
+                (c.*field).push_back(item.substr(first, last - first + 1));
+            }
+        }
+        return Ok{};
+    };
+}
+
 const std::vector<Option> &options() {
     static const std::vector<Option> table = {
         {"listen", "DOT3_LISTEN", "HOST:PORT", "address to listen on (default 127.0.0.1:8080)",
@@ -84,6 +100,18 @@ const std::vector<Option> &options() {
          integer(&Config::body_limit, 1024, 1ll << 34, "body-limit")},
         {"header-limit", "DOT3_HEADER_LIMIT", "BYTES", "largest request header; larger gets 431 (default 8192)",
          integer(&Config::header_limit, 512, 1 << 20, "header-limit")},
+        {"inflight-body-limit", "DOT3_INFLIGHT_BODY_LIMIT", "BYTES",
+         "request bodies held at once over all connections; a body past what is left gets 503 busy with "
+         "Retry-After (default 268435456; at least --body-limit)",
+         integer(&Config::inflight_body_limit, 1024, 1ll << 40, "inflight-body-limit")},
+        {"allowed-origins", "DOT3_ALLOWED_ORIGINS", "LIST",
+         "comma-separated Origins (scheme://host[:port]) accepted besides dot3d's own; * accepts any "
+         "(default none: a request from another site's page gets 403)",
+         list(&Config::allowed_origins)},
+        {"allowed-hosts", "DOT3_ALLOWED_HOSTS", "LIST",
+         "listening on loopback: comma-separated Host names accepted besides localhost and IP addresses; * "
+         "accepts any (default none: another name gets 403, against DNS rebinding)",
+         list(&Config::allowed_hosts)},
         {"request-timeout", "DOT3_REQUEST_TIMEOUT_MS", "MS",
          "time to read a request or write a response; slower clients get 408 (default 10000)",
          millis(&Config::request_timeout, "request-timeout")},
@@ -214,6 +242,11 @@ Result<ParsedConfig> parse_config(const std::vector<std::string> &args) {
         if (c.token.empty()) {
             return Error{ErrorCode::invalid_argument, "--token-file '" + c.token_file + "' is empty or blank"};
         }
+    }
+    if (c.inflight_body_limit < c.body_limit) {
+        return Error{ErrorCode::invalid_argument, "--inflight-body-limit (" + std::to_string(c.inflight_body_limit) +
+                                                      ") must be at least --body-limit (" +
+                                                      std::to_string(c.body_limit) + ")"};
     }
     return parsed;
 }

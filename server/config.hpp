@@ -18,6 +18,7 @@ struct Config {
     int io_threads = 1;    ///< threads running the HTTP sessions
     std::size_t body_limit = 64u << 20;     ///< bytes; larger bodies get 413
     std::size_t header_limit = 8u << 10;    ///< bytes; larger headers get 431
+    std::size_t inflight_body_limit = 256u << 20; ///< bytes of request bodies held at once; past it, 503 busy
     std::chrono::milliseconds request_timeout{10000}; ///< to read a request or write a response
     std::chrono::milliseconds idle_timeout{30000};    ///< keep-alive wait for the next request
     std::chrono::milliseconds drain_timeout{20000};   ///< on SIGTERM, time to finish queued work
@@ -32,6 +33,8 @@ struct Config {
     std::string replica;              ///< this replica's consumer name in Redis (default host:pid:random)
     std::string token_file;  ///< bearer token file for /v1/* (DOT3_TOKEN gives the token itself)
     std::string token;       ///< the token, loaded from token_file or DOT3_TOKEN
+    std::vector<std::string> allowed_origins; ///< Origins accepted besides the server's own ("*": any)
+    std::vector<std::string> allowed_hosts;   ///< on loopback, Host names accepted besides localhost and IPs ("*": any)
 };
 
 /// Parses flags (argv) over environment variables over defaults. `--help` sets help_requested.

@@ -12,6 +12,7 @@ namespace dot3::server {
 
 namespace http = boost::beast::http;
 using Request = http::request<http::string_body>;
+using RequestHeader = http::request_header<>; ///< a Request's header alone (Request derives from it)
 using Response = http::response<http::string_body>;
 
 /// The HTTP status for a renderer error code (CONTRACT.md: 400, 413, 415, 422, 500, 503).

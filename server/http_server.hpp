@@ -21,8 +21,10 @@ class HttpServer {
     Status start();
     /// The port actually bound (useful with port 0).
     unsigned short port() const;
-    /// Stops accepting new connections; open ones carry on.
-    void stop_accepting();
+    /// Graceful shutdown: stops accepting new connections and closes the kept-alive ones that
+    /// are between requests. Every other connection finishes reading its request, which is
+    /// served and answered with `Connection: close`; connections() then falls to 0.
+    void begin_drain();
     /// Connections open right now, and requests read but not yet answered.
     int connections() const;
     int requests_in_progress() const;

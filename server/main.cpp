@@ -52,8 +52,10 @@ int main(int argc, char **argv) {
     log_line({{"event", "listening"}, {"host", config.host}, {"port", server.port()},
               {"workers", config.workers}, {"queue", config.queue}});
 
-    // Graceful shutdown: stop accepting, answer new requests 503, let the workers finish what is
-    // running and queued (up to the drain deadline), let the answers be written, then stop.
+    // Graceful shutdown: stop accepting and close idle kept-alive connections; every connection
+    // already accepted finishes reading its request, which is rendered and answered (with
+    // Connection: close), up to the drain deadline. Then the workers finish what is still queued
+    // (async jobs), the last answers are written, and dot3d stops.
     std::thread drainer;
     boost::asio::signal_set signals(ioc, SIGINT, SIGTERM);
     signals.async_wait([&](const boost::system::error_code &ec, int signal_number) {
@@ -62,9 +64,12 @@ int main(int argc, char **argv) {
         }
         log_line({{"event", "shutting_down"}, {"signal", signal_number}});
         service.begin_shutdown();
-        server.stop_accepting();
+        server.begin_drain();
         drainer = std::thread([&] {
             const auto deadline = std::chrono::steady_clock::now() + config.drain_timeout;
+            while (server.connections() > 0 && std::chrono::steady_clock::now() < deadline) {
+                std::this_thread::sleep_for(std::chrono::milliseconds(5));
+            }
             service.pool().shutdown(deadline);
             // Answers handed to sessions still have to be written.
             const auto write_deadline = std::chrono::steady_clock::now() + config.request_timeout;

@@ -1,6 +1,7 @@
 #include "service.hpp"
 
 #include "body.hpp"
+#include "request_checks.hpp"
 #include "samples.hpp"
 #include "web_assets.hpp"
 
@@ -42,11 +43,6 @@ Response body_response(unsigned version, bool keep_alive, const char *content_ty
     return res;
 }
 
-std::string_view path_of(const Request &r) {
-    std::string_view target(r.target().data(), r.target().size());
-    return target.substr(0, target.find('?'));
-}
-
 std::string_view query_of(const Request &r) {
     std::string_view target(r.target().data(), r.target().size());
     const auto q = target.find('?');
@@ -79,15 +75,6 @@ std::string etag_of(std::string_view route, const JobInput &job) {
     return out;
 }
 
-bool constant_time_equal(std::string_view a, std::string_view b) {
-    // Compare every byte whatever the first difference, so timing does not reveal the token.
-    unsigned char diff = a.size() == b.size() ? 0 : 1;
-    for (std::size_t i = 0; i < a.size(); ++i) {
-        diff |= static_cast<unsigned char>(a[i] ^ (i < b.size() ? b[i] : 0));
-    }
-    return diff == 0;
-}
-
 std::string timestamp() {
     const auto now = std::chrono::system_clock::now();
     const std::time_t t = std::chrono::system_clock::to_time_t(now);
@@ -100,25 +87,12 @@ std::string timestamp() {
     return buf;
 }
 
-// The metrics label of a path: job ids collapse into one route.
-std::string route_label(std::string_view path) {
-    if (path.rfind("/v1/jobs/", 0) == 0) {
-        return path.size() > 7 && path.substr(path.size() - 7) == "/result" ? "/v1/jobs/{id}/result" : "/v1/jobs/{id}";
+// The request id: the client's X-Request-Id (up to 128 bytes), or a new one.
+std::string request_id_of(const RequestHeader &header) {
+    if (auto it = header.find("X-Request-Id"); it != header.end() && !it->value().empty() && it->value().size() <= 128) {
+        return std::string(it->value());
     }
-    if (path.rfind("/static/", 0) == 0) {
-        return "/static/{file}";
-    }
-    if (path.rfind("/v1/samples/", 0) == 0) {
-        return "/v1/samples/{name}";
-    }
-    static const char *known[] = {"/healthz", "/readyz", "/metrics", "/openapi.json", "/v1/render", "/v1/tangents",
-                                  "/v1/lint", "/v1/jobs", "/v1/samples", "/"};
-    for (const char *k : known) {
-        if (path == k) {
-            return k;
-        }
-    }
-    return "other";
+    return make_request_id();
 }
 
 } // namespace
@@ -164,42 +138,33 @@ Response Service::readyz(const Request &request) {
                          {{"status", "ready"}, {"renderer", pool_.renderer()}});
 }
 
-bool Service::authorized(const Request &request) const {
-    if (config_.token.empty()) {
-        return true;
-    }
-    auto it = request.find(http::field::authorization);
-    if (it == request.end()) {
-        return false;
-    }
-    const std::string_view value(it->value().data(), it->value().size());
-    constexpr std::string_view kBearer = "Bearer ";
-    if (value.size() < kBearer.size() || value.substr(0, kBearer.size()) != kBearer) {
-        return false;
-    }
-    return constant_time_equal(value.substr(kBearer.size()), config_.token);
+// Every answer goes out through here: request id, metrics and one JSON log line.
+void Service::record(Response &res, const std::string &request_id, const std::string &method, const std::string &path,
+                     Clock::time_point start) {
+    res.set("X-Request-Id", request_id);
+    const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
+    metrics_.request(route_label(path), res.result_int(), seconds);
+    nlohmann::json line = {{"ts", timestamp()},         {"request_id", request_id}, {"method", method},
+                           {"path", path},              {"status", res.result_int()},
+                           {"duration_ms", seconds * 1000}, {"bytes", res.body().size()}};
+    std::cerr << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n" << std::flush;
+}
+
+Response Service::answer_early(const RequestHeader *header, Response res, Clock::time_point start) {
+    static const RequestHeader kNothing;
+    const RequestHeader &h = header != nullptr ? *header : kNothing;
+    record(res, request_id_of(h), header != nullptr ? std::string(h.method_string()) : "",
+           std::string(path_of(h)), start);
+    return res;
 }
 
 void Service::handle(Request request, Responder respond) {
     const auto start = Clock::now();
-    std::string request_id;
-    if (auto it = request.find("X-Request-Id"); it != request.end() && !it->value().empty() && it->value().size() <= 128) {
-        request_id = std::string(it->value());
-    } else {
-        request_id = make_request_id();
-    }
+    const std::string request_id = request_id_of(request);
     const std::string method(request.method_string());
     const std::string path(path_of(request));
-    const std::string label = route_label(path);
-    // Every answer goes out through here: request id, metrics and one JSON log line.
-    Responder finish = [this, respond = std::move(respond), start, request_id, method, path, label](Response res) {
-        res.set("X-Request-Id", request_id);
-        const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
-        metrics_.request(label, res.result_int(), seconds);
-        nlohmann::json line = {{"ts", timestamp()},         {"request_id", request_id}, {"method", method},
-                               {"path", path},              {"status", res.result_int()},
-                               {"duration_ms", seconds * 1000}, {"bytes", res.body().size()}};
-        std::cerr << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n" << std::flush;
+    Responder finish = [this, respond = std::move(respond), start, request_id, method, path](Response res) {
+        record(res, request_id, method, path, start);
         respond(std::move(res));
     };
     route(request, finish);
@@ -217,11 +182,7 @@ void Service::route(const Request &request, Responder &respond) {
         if (method == verb || (verb == http::verb::get && method == http::verb::head)) {
             return true;
         }
-        Response res = error_response(http::status::method_not_allowed, "method_not_allowed",
-                                      "use " + std::string(http::to_string(verb)) + " for " + std::string(path), version,
-                                      keep_alive);
-        res.set(http::field::allow, std::string(http::to_string(verb)));
-        respond(std::move(res));
+        respond(method_not_allowed(verb, path, version, keep_alive));
         return false;
     };
     if (path == "/healthz") {
@@ -283,15 +244,8 @@ void Service::route(const Request &request, Responder &respond) {
         error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
         return;
     }
-    if (!authorized(request)) {
-        Response res = error_response(http::status::unauthorized, "unauthorized", "a valid bearer token is required",
-                                      version, keep_alive);
-        res.set(http::field::www_authenticate, "Bearer realm=\"dot3\"");
-        respond(std::move(res));
-        return;
-    }
-    if (shutting_down()) {
-        error(http::status::service_unavailable, "shutting_down", "dot3d is shutting down");
+    if (!bearer_authorized(request, config_.token)) {
+        respond(unauthorized(version, keep_alive));
         return;
     }
     if (path == "/v1/samples" || path.rfind("/v1/samples/", 0) == 0) {

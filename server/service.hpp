@@ -8,6 +8,7 @@
 #include "metrics.hpp"
 #include "redis_jobs.hpp"
 #include "render_pool.hpp"
+#include "request_checks.hpp"
 #include "scene_cache.hpp"
 
 #include "dot3/render.hpp"
@@ -15,6 +16,7 @@
 #include <atomic>
 #include <functional>
 #include <memory>
+#include <optional>
 
 namespace dot3::server {
 
@@ -27,7 +29,20 @@ class Service {
 
     void handle(Request request, Responder respond);
 
-    /// From now on, /v1/* and /readyz answer 503 (shutting down); health stays 200.
+    /// The answer to a request that its header alone decides (check_request_header: framing,
+    /// Origin and Host, route, method, token, Content-Type), or nothing when its body should be
+    /// read and the request handled. Needs no body, so the HTTP layer asks before reading one.
+    std::optional<Response> precheck(const RequestHeader &header, HeaderContext context) const {
+        return check_request_header(header, config_, context);
+    }
+
+    /// Gives an answer the HTTP layer decided on its own (a malformed or refused request, a
+    /// timeout) the request id, metrics and JSON log line every handle() answer gets. `header` is
+    /// what was parsed of the request (null when nothing was); `start` is when reading it began.
+    Response answer_early(const RequestHeader *header, Response response, std::chrono::steady_clock::time_point start);
+
+    /// From now on /readyz answers 503 (load balancers route away) and Redis jobs are no longer
+    /// taken; requests on connections already accepted are still served (HttpServer::begin_drain).
     void begin_shutdown() {
         shutting_down_.store(true);
         if (redis_) redis_->stop_taking();
@@ -46,7 +61,8 @@ class Service {
     Response run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
                  const std::string &etag);
     Response readyz(const Request &request);
-    bool authorized(const Request &request) const;
+    void record(Response &res, const std::string &request_id, const std::string &method, const std::string &path,
+                std::chrono::steady_clock::time_point start);
 
     Config config_;
     RenderPool pool_;

@@ -394,7 +394,7 @@ TEST(ApiLimits, SlowClientIsCutOffWhileOthersAreServed) {
     asio::io_context ioc;
     asio::ip::tcp::socket slow(ioc);
     slow.connect({asio::ip::make_address("127.0.0.1"), server.port()});
-    asio::write(slow, asio::buffer(std::string("POST /v1/render HTTP/1.1\r\nHost: x\r\nContent-Length: 100\r\n\r\n{")));
+    asio::write(slow, asio::buffer(std::string("POST /v1/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{")));
     const auto t0 = std::chrono::steady_clock::now();
     // Others are served meanwhile.
     EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);

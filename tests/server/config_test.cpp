@@ -1,5 +1,5 @@
 // dot3d's start-up configuration (server/config.cpp), through the real binary: what it refuses
-// to start with.
+// to start with, and what --help lists.
 
 #include <gtest/gtest.h>
 
@@ -45,6 +45,23 @@ TEST(Config, EmptyOrBlankTokenIsAStartUpError) {
     EXPECT_EQ(file.status, 2) << file.output;
     EXPECT_NE(file.output.find("empty or blank"), std::string::npos) << file.output;
     std::remove(path);
+}
+
+TEST(Config, InflightBodyLimitBelowTheBodyLimitIsAStartUpError) {
+    const Exit r = run_dot3d("", "--body-limit 2000000 --inflight-body-limit 1000000");
+    EXPECT_EQ(r.status, 2) << r.output;
+    EXPECT_NE(r.output.find("--inflight-body-limit"), std::string::npos) << r.output;
+    const Exit env = run_dot3d("DOT3_INFLIGHT_BODY_LIMIT=1000000", "--body-limit 2000000");
+    EXPECT_EQ(env.status, 2) << env.output;
+}
+
+TEST(Config, HelpListsTheHttpHardeningFlags) {
+    const Exit r = run_dot3d("", "--help");
+    EXPECT_EQ(r.status, 0) << r.output;
+    for (const char *f : {"--inflight-body-limit", "DOT3_INFLIGHT_BODY_LIMIT", "--allowed-origins", "DOT3_ALLOWED_ORIGINS",
+                          "--allowed-hosts", "DOT3_ALLOWED_HOSTS"}) {
+        EXPECT_NE(r.output.find(f), std::string::npos) << f;
+    }
 }
 
 } // namespace

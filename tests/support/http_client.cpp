@@ -5,8 +5,12 @@
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
 
+#include <arpa/inet.h>
 #include <csignal>
 #include <cstdlib>
+#include <netinet/in.h>
+#include <poll.h>
+#include <sys/socket.h>
 #include <fstream>
 #include <sstream>
 #include <sys/wait.h>
@@ -62,6 +66,109 @@ HttpResult http_request(unsigned short port, const std::string &method, const st
     return out;
 }
 
+RawConnection::RawConnection(unsigned short port) {
+    fd_ = ::socket(AF_INET, SOCK_STREAM, 0);
+    sockaddr_in addr{};
+    addr.sin_family = AF_INET;
+    addr.sin_port = htons(port);
+    addr.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    if (fd_ >= 0 && ::connect(fd_, reinterpret_cast<sockaddr *>(&addr), sizeof addr) != 0) {
+        ::close(fd_);
+        fd_ = -1;
+    }
+}
+
+RawConnection::~RawConnection() {
+    if (fd_ >= 0) {
+        ::close(fd_);
+    }
+}
+
+bool RawConnection::send(const std::string &bytes) {
+    std::size_t sent = 0;
+    while (fd_ >= 0 && sent < bytes.size()) {
+        const ssize_t n = ::send(fd_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
+        if (n <= 0) {
+            return false;
+        }
+        sent += std::size_t(n);
+    }
+    return fd_ >= 0;
+}
+
+bool RawConnection::read_some(std::chrono::steady_clock::time_point until) {
+    if (fd_ < 0 || closed_) {
+        return false;
+    }
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
+    if (left.count() <= 0) {
+        return false;
+    }
+    pollfd p{fd_, POLLIN, 0};
+    if (::poll(&p, 1, int(left.count())) <= 0) {
+        return false;
+    }
+    char buf[65536];
+    const ssize_t n = ::recv(fd_, buf, sizeof buf, 0);
+    if (n <= 0) {
+        closed_ = true;
+        return false;
+    }
+    pending_.append(buf, std::size_t(n));
+    return true;
+}
+
+std::string RawConnection::read_until(const std::string &marker, std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (pending_.find(marker) == std::string::npos && read_some(until)) {
+    }
+    return pending_;
+}
+
+std::string RawConnection::read_to_close(std::chrono::milliseconds timeout) {
+    const auto until = std::chrono::steady_clock::now() + timeout;
+    while (read_some(until)) {
+    }
+    return pending_;
+}
+
+RawResponse parse_response(const std::string &bytes, bool head) {
+    RawResponse r;
+    const auto end = bytes.find("\r\n\r\n");
+    if (end == std::string::npos || bytes.compare(0, 7, "HTTP/1.") != 0) {
+        return r;
+    }
+    std::istringstream lines(bytes.substr(0, end));
+    std::string line;
+    std::getline(lines, line);
+    const int status = std::atoi(line.c_str() + 9);
+    while (std::getline(lines, line)) {
+        const auto colon = line.find(':');
+        if (colon == std::string::npos) {
+            continue;
+        }
+        std::string name = line.substr(0, colon);
+        for (auto &ch : name) {
+            ch = char(std::tolower(static_cast<unsigned char>(ch)));
+        }
+        std::string value = line.substr(colon + 1);
+        while (!value.empty() && (value.front() == ' ')) value.erase(0, 1);
+        while (!value.empty() && (value.back() == '\r' || value.back() == ' ')) value.pop_back();
+        r.headers[name] = value;
+    }
+    std::size_t length = 0;
+    if (!head && status >= 200 && status != 204 && status != 304 && r.headers.count("content-length")) {
+        length = std::stoul(r.headers["content-length"]);
+    }
+    if (bytes.size() < end + 4 + length) {
+        return RawResponse{};
+    }
+    r.status = status;
+    r.body = bytes.substr(end + 4, length);
+    r.size = end + 4 + length;
+    return r;
+}
+
 unsigned short free_port() {
     asio::io_context ioc;
     tcp::acceptor a(ioc, tcp::endpoint(asio::ip::make_address("127.0.0.1"), 0));
@@ -75,7 +182,12 @@ ServerProcess::ServerProcess(std::vector<std::string> flags, std::vector<std::st
         const int fd = mkstemp(path);
         log_path_ = path;
         std::vector<std::string> args = {DOT3D_BIN, "--listen", "127.0.0.1:" + std::to_string(port)};
-        args.insert(args.end(), flags.begin(), flags.end());
+        for (std::string f : flags) {
+            if (const auto at = f.find("{port}"); at != std::string::npos) {
+                f.replace(at, 6, std::to_string(port));
+            }
+            args.push_back(f);
+        }
         pid_ = fork();
         if (pid_ == 0) {
             dup2(fd, 2);
