@@ -90,7 +90,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
                 }
             };
         }
-        asio::dispatch(stream_.get_executor(), beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
+        asio::dispatch(stream_.get_executor(),
+                       beast::bind_front_handler(&HttpSession::do_read, shared_from_this()));
     }
 
   private:
@@ -115,17 +116,20 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         // slow client cannot hold the connection.
         start_ = Clock::now();
         arm_timer(kept_alive_ ? config.idle_timeout : config.request_timeout);
-        http::async_read_header(stream_, buffer_, *parser_,
-                                beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
+        http::async_read_header(
+            stream_, buffer_, *parser_,
+            beast::bind_front_handler(&HttpSession::on_header, shared_from_this()));
     }
 
     void on_header(beast::error_code ec, std::size_t) {
         if (ec) {
             return fail(ec);
         }
+        start_ = Clock::now(); // a kept-alive connection's idle wait is not the request's time
         const RequestHeader &header = parser_->get();
         head_ = header.method() == http::verb::head;
-        if (auto refusal = state_->service.precheck(header, {state_->loopback, parser_->chunked()})) {
+        if (auto refusal =
+                state_->service.precheck(header, {state_->loopback, parser_->chunked()})) {
             return refuse(std::move(*refusal));
         }
         if (parser_->is_done()) {
@@ -137,10 +141,11 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
             return refuse(busy());
         }
         const auto expect = header.find(http::field::expect);
-        if (expect != header.end() && header.version() >= 11 && beast::iequals(expect->value(), "100-continue") &&
-            buffer_.size() == 0) {
-            return asio::async_write(stream_, asio::buffer(kContinue.data(), kContinue.size()),
-                                     beast::bind_front_handler(&HttpSession::on_continue, shared_from_this()));
+        if (expect != header.end() && header.version() >= 11 &&
+            beast::iequals(expect->value(), "100-continue") && buffer_.size() == 0) {
+            return asio::async_write(
+                stream_, asio::buffer(kContinue.data(), kContinue.size()),
+                beast::bind_front_handler(&HttpSession::on_continue, shared_from_this()));
         }
         do_read_body();
     }
@@ -193,7 +198,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         } catch (const std::exception &e) {
             // The last catch: a surprise becomes a 500, never a dead server.
             respond(state_->service.answer_early(
-                &header, error_response(http::status::internal_server_error, "internal", e.what()), start_));
+                &header, error_response(http::status::internal_server_error, "internal", e.what()),
+                start_));
         }
     }
 
@@ -209,21 +215,23 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         }
         if (ec == http::error::body_limit) {
             return error_response(http::status::payload_too_large, "body_too_large",
-                                  "the request body is over the limit of " + std::to_string(config.body_limit) +
-                                      " bytes",
+                                  "the request body is over the limit of " +
+                                      std::to_string(config.body_limit) + " bytes",
                                   11, false);
         }
         if (ec == http::error::header_limit) {
             return error_response(http::status::request_header_fields_too_large, "header_too_large",
-                                  "the request header is over the limit of " + std::to_string(config.header_limit) +
-                                      " bytes",
+                                  "the request header is over the limit of " +
+                                      std::to_string(config.header_limit) + " bytes",
                                   11, false);
         }
-        if (ec == asio::error::operation_aborted || ec == asio::error::connection_reset || ec == asio::error::eof) {
+        if (ec == asio::error::operation_aborted || ec == asio::error::connection_reset ||
+            ec == asio::error::eof) {
             return std::nullopt;
         }
         if (ec == http::error::bad_transfer_encoding) {
-            return error_response(http::status::bad_request, "bad_transfer_encoding", ec.message(), 11, false);
+            return error_response(http::status::bad_request, "bad_transfer_encoding", ec.message(),
+                                  11, false);
         }
         return error_response(http::status::bad_request, "malformed_http", ec.message(), 11, false);
     }
@@ -254,11 +262,12 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
 
     Response busy() const {
-        Response res = error_response(http::status::service_unavailable, "busy",
-                                      "request bodies in flight are at dot3d's limit (--inflight-body-limit " +
-                                          std::to_string(state_->service.config().inflight_body_limit) +
-                                          " bytes); retry later",
-                                      parser_->get().version(), false);
+        Response res =
+            error_response(http::status::service_unavailable, "busy",
+                           "request bodies in flight are at dot3d's limit (--inflight-body-limit " +
+                               std::to_string(state_->service.config().inflight_body_limit) +
+                               " bytes); retry later",
+                           parser_->get().version(), false);
         res.set(http::field::retry_after, "1");
         return res;
     }
@@ -328,13 +337,15 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     }
 
     void do_linger() {
-        const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(linger_until_ - Clock::now());
+        const auto left =
+            std::chrono::duration_cast<std::chrono::milliseconds>(linger_until_ - Clock::now());
         if (left.count() <= 0) {
             return close();
         }
         arm_timer(std::min<std::chrono::milliseconds>(left, std::chrono::seconds(1)));
-        stream_.socket().async_read_some(asio::buffer(discard_),
-                                         beast::bind_front_handler(&HttpSession::on_linger, shared_from_this()));
+        stream_.socket().async_read_some(
+            asio::buffer(discard_),
+            beast::bind_front_handler(&HttpSession::on_linger, shared_from_this()));
     }
 
     void on_linger(beast::error_code ec, std::size_t) {
@@ -347,7 +358,8 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     // Graceful shutdown: a kept-alive connection waiting for its next request, with no byte of it
     // here, is closed; any other goes on to its answer.
     void close_if_idle() {
-        if (phase_ == Phase::header && kept_alive_ && parser_ && !parser_->got_some() && buffer_.size() == 0) {
+        if (phase_ == Phase::header && kept_alive_ && parser_ && !parser_->got_some() &&
+            buffer_.size() == 0) {
             close();
         }
     }
@@ -392,25 +404,28 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
 };
 
 void do_accept(std::shared_ptr<HttpServer::State> state) {
-    state->acceptor.async_accept(asio::make_strand(state->ioc), [state](beast::error_code ec, tcp::socket socket) {
-        if (ec == asio::error::operation_aborted || !state->acceptor.is_open() || state->draining.load()) {
-            return;
-        }
-        if (!ec) {
-            if (state->connections.load() >= state->service.config().max_connections) {
-                beast::error_code ignored;
-                socket.close(ignored); // over the connection limit
-            } else {
-                std::make_shared<HttpSession>(std::move(socket), state)->run();
+    state->acceptor.async_accept(
+        asio::make_strand(state->ioc), [state](beast::error_code ec, tcp::socket socket) {
+            if (ec == asio::error::operation_aborted || !state->acceptor.is_open() ||
+                state->draining.load()) {
+                return;
             }
-        }
-        do_accept(state);
-    });
+            if (!ec) {
+                if (state->connections.load() >= state->service.config().max_connections) {
+                    beast::error_code ignored;
+                    socket.close(ignored); // over the connection limit
+                } else {
+                    std::make_shared<HttpSession>(std::move(socket), state)->run();
+                }
+            }
+            do_accept(state);
+        });
 }
 
 } // namespace
 
-HttpServer::HttpServer(asio::io_context &ioc, Service &service) : state_(std::make_shared<State>(ioc, service)) {}
+HttpServer::HttpServer(asio::io_context &ioc, Service &service)
+    : state_(std::make_shared<State>(ioc, service)) {}
 HttpServer::~HttpServer() = default;
 
 Status HttpServer::start() {
@@ -418,7 +433,8 @@ Status HttpServer::start() {
     beast::error_code ec;
     const auto address = asio::ip::make_address(config.host, ec);
     if (ec) {
-        return Error{ErrorCode::invalid_argument, "--listen: '" + config.host + "' is not an IP address"};
+        return Error{ErrorCode::invalid_argument,
+                     "--listen: '" + config.host + "' is not an IP address"};
     }
     state_->loopback = address.is_loopback();
     const tcp::endpoint endpoint{address, config.port};
@@ -434,8 +450,8 @@ Status HttpServer::start() {
         a.listen(asio::socket_base::max_listen_connections, ec);
     }
     if (ec) {
-        return Error{ErrorCode::io_failed, "cannot listen on " + config.host + ":" + std::to_string(config.port) +
-                                               ": " + ec.message()};
+        return Error{ErrorCode::io_failed, "cannot listen on " + config.host + ":" +
+                                               std::to_string(config.port) + ": " + ec.message()};
     }
     do_accept(state_);
     return Ok{};
@@ -466,7 +482,11 @@ void HttpServer::begin_drain() {
     }
 }
 
-int HttpServer::connections() const { return state_->connections.load(); }
-int HttpServer::requests_in_progress() const { return state_->requests.load(); }
+int HttpServer::connections() const {
+    return state_->connections.load();
+}
+int HttpServer::requests_in_progress() const {
+    return state_->requests.load();
+}
 
 } // namespace dot3::server

@@ -19,8 +19,10 @@ std::string lower(std::string_view s) {
 }
 
 std::string_view trim(std::string_view s) {
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t')) s.remove_suffix(1);
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
+        s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t'))
+        s.remove_suffix(1);
     return s;
 }
 
@@ -101,8 +103,9 @@ std::optional<Response> check_framing(const RequestHeader &header, bool parsed_c
         }
     }
     if (codings != 1 || !only_chunked || !parsed_chunked) {
-        return bad("Transfer-Encoding must be chunked alone (dot3d decodes no other coding), not '" +
-                   all + "'");
+        return bad(
+            "Transfer-Encoding must be chunked alone (dot3d decodes no other coding), not '" + all +
+            "'");
     }
     return std::nullopt;
 }
@@ -129,9 +132,8 @@ std::optional<Response> check_host(const RequestHeader &header, const Config &co
         port = host.substr(colon);
     }
     const bool port_ok = port.empty() || (port.size() > 1 && port.size() <= 6 && port[0] == ':' &&
-                                          std::all_of(port.begin() + 1, port.end(), [](char c) {
-                                              return c >= '0' && c <= '9';
-                                          }));
+                                          std::all_of(port.begin() + 1, port.end(),
+                                                      [](char c) { return c >= '0' && c <= '9'; }));
     boost::system::error_code ec;
     bool ip = false;
     if (name.size() > 2 && name.front() == '[' && name.back() == ']') {
@@ -229,10 +231,10 @@ bool bearer_authorized(const RequestHeader &header, std::string_view token) {
 
 Response method_not_allowed(http::verb allowed, std::string_view path, unsigned version,
                             bool keep_alive) {
-    Response res = error_response(http::status::method_not_allowed, "method_not_allowed",
-                                  "use " + std::string(http::to_string(allowed)) + " for " +
-                                      std::string(path),
-                                  version, keep_alive);
+    Response res =
+        error_response(http::status::method_not_allowed, "method_not_allowed",
+                       "use " + std::string(http::to_string(allowed)) + " for " + std::string(path),
+                       version, keep_alive);
     res.set(http::field::allow, std::string(http::to_string(allowed)));
     return res;
 }
@@ -252,7 +254,7 @@ std::string_view path_of(const RequestHeader &header) {
 std::string route_label(std::string_view path) {
     if (path.rfind("/v1/jobs/", 0) == 0) {
         return path.size() > 7 && path.substr(path.size() - 7) == "/result" ? "/v1/jobs/{id}/result"
-                                                                             : "/v1/jobs/{id}";
+                                                                            : "/v1/jobs/{id}";
     }
     if (path.rfind("/static/", 0) == 0) {
         return "/static/{file}";
@@ -260,9 +262,9 @@ std::string route_label(std::string_view path) {
     if (path.rfind("/v1/samples/", 0) == 0) {
         return "/v1/samples/{name}";
     }
-    static const char *known[] = {"/healthz",  "/readyz",   "/metrics",  "/openapi.json",
-                                  "/v1/render", "/v1/tangents", "/v1/lint", "/v1/jobs",
-                                  "/v1/samples", "/"};
+    static const char *known[] = {
+        "/healthz",     "/readyz",  "/metrics", "/openapi.json", "/v1/render",
+        "/v1/tangents", "/v1/lint", "/v1/jobs", "/v1/samples",   "/"};
     for (const char *k : known) {
         if (path == k) {
             return k;

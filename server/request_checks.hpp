@@ -38,7 +38,8 @@ std::optional<Response> check_framing(const RequestHeader &header, bool parsed_c
 /// 127.0.0.1 (DNS rebinding) reaches dot3d with its own name as Host. A request without Host
 /// passes (no browser sends one). Two Host headers are a 400 `malformed_http` wherever dot3d
 /// listens.
-std::optional<Response> check_host(const RequestHeader &header, const Config &config, bool loopback);
+std::optional<Response> check_host(const RequestHeader &header, const Config &config,
+                                   bool loopback);
 
 /// An Origin header that is not this server's own origin (http:// or https:// followed by the
 /// request's Host, as a page dot3d served sends) nor in --allowed-origins is a 403

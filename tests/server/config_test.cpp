@@ -18,7 +18,8 @@ struct Exit {
 
 // Runs dot3d with `env` (shell assignments) and flags, on a free port, for 10 s at most.
 Exit run_dot3d(const std::string &env, const std::string &flags) {
-    const std::string command = env + " timeout 10 " DOT3D_BIN " --listen 127.0.0.1:0 " + flags + " 2>&1";
+    const std::string command =
+        env + " timeout 10 " DOT3D_BIN " --listen 127.0.0.1:0 " + flags + " 2>&1";
     Exit r;
     FILE *p = popen(command.c_str(), "r");
     char buf[4096];
@@ -32,7 +33,8 @@ Exit run_dot3d(const std::string &env, const std::string &flags) {
 }
 
 TEST(Config, EmptyOrBlankTokenIsAStartUpError) {
-    for (const char *env : {"DOT3_TOKEN=", "DOT3_TOKEN='   '", "DOT3_TOKEN=\"$(printf ' \\t\\n')\""}) {
+    for (const char *env :
+         {"DOT3_TOKEN=", "DOT3_TOKEN='   '", "DOT3_TOKEN=\"$(printf ' \\t\\n')\""}) {
         const Exit r = run_dot3d(env, "");
         EXPECT_EQ(r.status, 2) << env << ": " << r.output;
         EXPECT_NE(r.output.find("DOT3_TOKEN"), std::string::npos) << r.output;
@@ -58,8 +60,8 @@ TEST(Config, InflightBodyLimitBelowTheBodyLimitIsAStartUpError) {
 TEST(Config, HelpListsTheHttpHardeningFlags) {
     const Exit r = run_dot3d("", "--help");
     EXPECT_EQ(r.status, 0) << r.output;
-    for (const char *f : {"--inflight-body-limit", "DOT3_INFLIGHT_BODY_LIMIT", "--allowed-origins", "DOT3_ALLOWED_ORIGINS",
-                          "--allowed-hosts", "DOT3_ALLOWED_HOSTS"}) {
+    for (const char *f : {"--inflight-body-limit", "DOT3_INFLIGHT_BODY_LIMIT", "--allowed-origins",
+                          "DOT3_ALLOWED_ORIGINS", "--allowed-hosts", "DOT3_ALLOWED_HOSTS"}) {
         EXPECT_NE(r.output.find(f), std::string::npos) << f;
     }
 }

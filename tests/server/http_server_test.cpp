@@ -29,8 +29,14 @@ using namespace std::chrono_literals;
 // `bytes` when given.
 std::string scene_document(int size = 32, std::size_t bytes = 0) {
     const auto m = dot3::test::sphere(16, 8);
-    json doc = {{"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"uvs", m.uvs}, {"indices", m.indices}}},
-                {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(dot3::test::solid_png(8, 8, 150, 128, 240))}}},
+    json doc = {{"mesh",
+                 {{"positions", m.positions},
+                  {"normals", m.normals},
+                  {"uvs", m.uvs},
+                  {"indices", m.indices}}},
+                {"textures",
+                 {{"normal", "data:image/png;base64," +
+                                 dot3::test::base64(dot3::test::solid_png(8, 8, 150, 128, 240))}}},
                 {"output", {{"width", size}, {"height", size}}}};
     std::string text = doc.dump();
     if (text.size() < bytes) {
@@ -40,10 +46,12 @@ std::string scene_document(int size = 32, std::size_t bytes = 0) {
 }
 
 // A request head (no body), each extra line "Name: value"; Host 127.0.0.1 unless a line gives one.
-std::string head(const std::string &method, const std::string &target, const std::vector<std::string> &lines = {},
+std::string head(const std::string &method, const std::string &target,
+                 const std::vector<std::string> &lines = {},
                  const std::string &version = "HTTP/1.1") {
     std::string out = method + " " + target + " " + version + "\r\n";
-    if (std::none_of(lines.begin(), lines.end(), [](const std::string &l) { return l.rfind("Host:", 0) == 0; })) {
+    if (std::none_of(lines.begin(), lines.end(),
+                     [](const std::string &l) { return l.rfind("Host:", 0) == 0; })) {
         out += "Host: 127.0.0.1\r\n";
     }
     for (const auto &l : lines) {
@@ -54,12 +62,14 @@ std::string head(const std::string &method, const std::string &target, const std
 
 std::string error_code(const std::string &body) {
     auto j = json::parse(body, nullptr, false);
-    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)" : j["error"]["code"].get<std::string>();
+    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)"
+                                                    : j["error"]["code"].get<std::string>();
 }
 
 int count(const std::string &haystack, const std::string &needle) {
     int n = 0;
-    for (auto at = haystack.find(needle); at != std::string::npos; at = haystack.find(needle, at + 1)) {
+    for (auto at = haystack.find(needle); at != std::string::npos;
+         at = haystack.find(needle, at + 1)) {
         ++n;
     }
     return n;
@@ -86,7 +96,8 @@ struct Exchange {
     std::string bytes;
     bool closed = false;
 };
-Exchange exchange(unsigned short port, const std::string &bytes, std::chrono::milliseconds wait = 3s) {
+Exchange exchange(unsigned short port, const std::string &bytes,
+                  std::chrono::milliseconds wait = 3s) {
     RawConnection c(port);
     c.send(bytes);
     Exchange e;
@@ -97,15 +108,19 @@ Exchange exchange(unsigned short port, const std::string &bytes, std::chrono::mi
 
 TEST_F(Http, TransferEncodingNotEndingInChunkedIs400AndClosesSoNothingIsSmuggled) {
     const std::string smuggled = head("GET", "/smuggled");
-    for (const char *coding : {"xchunked", "chunked, identity", "gzip", "identity", "gzip, chunked"}) {
-        const auto e = exchange(port(), head("POST", "/v1/lint", {"Content-Type: application/json",
-                                                                  std::string("Transfer-Encoding: ") + coding}) +
+    for (const char *coding :
+         {"xchunked", "chunked, identity", "gzip", "identity", "gzip, chunked"}) {
+        const auto e = exchange(port(), head("POST", "/v1/lint",
+                                             {"Content-Type: application/json",
+                                              std::string("Transfer-Encoding: ") + coding}) +
                                             smuggled);
         const RawResponse r = parse_response(e.bytes);
         EXPECT_EQ(r.status, 400) << coding << "\n" << e.bytes;
         EXPECT_EQ(error_code(r.body), "bad_transfer_encoding") << coding;
         EXPECT_EQ(r.header("connection"), "close") << coding;
-        EXPECT_EQ(count(e.bytes, "HTTP/1.1 "), 1) << coding << ": the bytes after the header ran as a request\n" << e.bytes;
+        EXPECT_EQ(count(e.bytes, "HTTP/1.1 "), 1)
+            << coding << ": the bytes after the header ran as a request\n"
+            << e.bytes;
         EXPECT_TRUE(e.closed) << coding;
     }
     // Chunked alone is read as the body, and only it.
@@ -113,8 +128,9 @@ TEST_F(Http, TransferEncodingNotEndingInChunkedIs400AndClosesSoNothingIsSmuggled
     char size[32];
     std::snprintf(size, sizeof size, "%zx\r\n", doc.size());
     RawConnection c(port());
-    c.send(head("POST", "/v1/lint", {"Content-Type: application/json", "Transfer-Encoding: chunked"}) + size + doc +
-           "\r\n0\r\n\r\n" + head("GET", "/healthz", {"Connection: close"}));
+    c.send(
+        head("POST", "/v1/lint", {"Content-Type: application/json", "Transfer-Encoding: chunked"}) +
+        size + doc + "\r\n0\r\n\r\n" + head("GET", "/healthz", {"Connection: close"}));
     const std::string bytes = c.read_to_close(10s);
     const RawResponse lint = parse_response(bytes);
     EXPECT_EQ(lint.status, 200) << bytes;
@@ -137,8 +153,10 @@ TEST_F(Http, ContentLengthBesideTransferEncodingIs400AndCloses) {
         EXPECT_TRUE(e.closed);
     }
     // HTTP/1.0 has no Transfer-Encoding (RFC 9112 §6.1).
-    const auto e = exchange(port(), head("POST", "/v1/lint", {"Content-Type: application/json", "Transfer-Encoding: chunked"},
-                                         "HTTP/1.0") + "2\r\n{}\r\n0\r\n\r\n");
+    const auto e = exchange(
+        port(), head("POST", "/v1/lint",
+                     {"Content-Type: application/json", "Transfer-Encoding: chunked"}, "HTTP/1.0") +
+                    "2\r\n{}\r\n0\r\n\r\n");
     EXPECT_EQ(parse_response(e.bytes).status, 400) << e.bytes;
     EXPECT_EQ(error_code(parse_response(e.bytes).body), "bad_transfer_encoding");
 }
@@ -157,11 +175,13 @@ TEST_F(Http, HeadAnswersCarryTheGetHeadersAndNoBody) {
         EXPECT_EQ(h.header("content-length"), std::to_string(get.body.size())) << path;
         EXPECT_EQ(h.header("content-type"), get.headers.at("content-type")) << path;
         const RawResponse next = parse_response(bytes.substr(h.size));
-        EXPECT_EQ(next.status, 200) << path << ": a body followed the HEAD answer\n" << bytes.substr(h.size, 200);
+        EXPECT_EQ(next.status, 200) << path << ": a body followed the HEAD answer\n"
+                                    << bytes.substr(h.size, 200);
         EXPECT_EQ(next.body, "{\"status\":\"ok\"}\n");
     }
     // An error answer to HEAD has no body either.
-    const auto e = exchange(port(), head("HEAD", "/v1/render") + head("GET", "/healthz", {"Connection: close"}));
+    const auto e = exchange(port(), head("HEAD", "/v1/render") +
+                                        head("GET", "/healthz", {"Connection: close"}));
     const RawResponse h = parse_response(e.bytes, true);
     EXPECT_EQ(h.status, 405);
     EXPECT_NE(h.header("content-length"), "0");
@@ -171,10 +191,12 @@ TEST_F(Http, HeadAnswersCarryTheGetHeadersAndNoBody) {
 TEST_F(Http, ExpectContinueGets100BeforeTheBody) {
     const std::string doc = scene_document(16, 50000);
     RawConnection c(port());
-    c.send(head("POST", "/v1/lint", {"Content-Type: application/json", "Content-Length: " + std::to_string(doc.size()),
-                                     "Expect: 100-continue"}));
+    c.send(head("POST", "/v1/lint",
+                {"Content-Type: application/json", "Content-Length: " + std::to_string(doc.size()),
+                 "Expect: 100-continue"}));
     const std::string interim = c.read_until("\r\n\r\n", 2s);
-    ASSERT_EQ(interim.rfind("HTTP/1.1 100 Continue\r\n\r\n", 0), 0u) << "no 100 Continue within 2 s: '" << interim << "'";
+    ASSERT_EQ(interim.rfind("HTTP/1.1 100 Continue\r\n\r\n", 0), 0u)
+        << "no 100 Continue within 2 s: '" << interim << "'";
     c.take(interim.size());
     c.send(doc);
     const RawResponse r = parse_response(c.read_until("}\n", 10s));
@@ -190,7 +212,8 @@ TEST(HttpExpect, HeaderOnlyRefusalsComeAtOnceInsteadOf100AndClose) {
         int status;
         const char *code;
     };
-    const std::string json_body = "Content-Type: application/json", auth = "Authorization: Bearer s3cret";
+    const std::string json_body = "Content-Type: application/json",
+                      auth = "Authorization: Bearer s3cret";
     const std::string expect = "Expect: 100-continue", length = "Content-Length: 50000";
     const std::vector<Case> cases = {
         {head("POST", "/v1/render", {json_body, length, expect}), 401, "unauthorized"},
@@ -198,11 +221,15 @@ TEST(HttpExpect, HeaderOnlyRefusalsComeAtOnceInsteadOf100AndClose) {
         {head("POST", "/v1/nope", {auth, json_body, length, expect}), 404, "not_found"},
         {head("POST", "/nope", {json_body, length, expect}), 404, "not_found"},
         {head("PUT", "/v1/render", {auth, json_body, length, expect}), 405, "method_not_allowed"},
-        {head("POST", "/v1/render", {auth, "Content-Type: text/plain", length, expect}), 415, "unsupported_format"},
-        {head("POST", "/v1/render", {auth, "Content-Type: multipart/form-data", length, expect}), 400, "malformed"},
-        {head("POST", "/v1/render", {auth, json_body, "Content-Length: 200000", expect}), 413, "body_too_large"},
-        {head("POST", "/v1/render", {auth, json_body, length, expect, "Origin: http://evil.example"}), 403,
-         "forbidden_origin"},
+        {head("POST", "/v1/render", {auth, "Content-Type: text/plain", length, expect}), 415,
+         "unsupported_format"},
+        {head("POST", "/v1/render", {auth, "Content-Type: multipart/form-data", length, expect}),
+         400, "malformed"},
+        {head("POST", "/v1/render", {auth, json_body, "Content-Length: 200000", expect}), 413,
+         "body_too_large"},
+        {head("POST", "/v1/render",
+              {auth, json_body, length, expect, "Origin: http://evil.example"}),
+         403, "forbidden_origin"},
     };
     for (const Case &k : cases) {
         RawConnection c(server.port());
@@ -226,7 +253,8 @@ TEST(HttpExpect, HeaderOnlyRefusalsComeAtOnceInsteadOf100AndClose) {
 TEST_F(Http, ErrorsOfTheHttpLayerAreLoggedAndCounted) {
     auto metric = [&](const std::string &route, int status) {
         const std::string text = http_request(port(), "GET", "/metrics").body;
-        const std::string key = "dot3_requests_total{route=\"" + route + "\",status=\"" + std::to_string(status) + "\"} ";
+        const std::string key = "dot3_requests_total{route=\"" + route + "\",status=\"" +
+                                std::to_string(status) + "\"} ";
         const auto at = text.find(key);
         return at == std::string::npos ? 0 : std::atoi(text.c_str() + at + key.size());
     };
@@ -237,8 +265,10 @@ TEST_F(Http, ErrorsOfTheHttpLayerAreLoggedAndCounted) {
     const std::vector<Case> cases = {
         {"NOT HTTP AT ALL\r\n\r\n", "other", 400},
         {head("GET", "/healthz", {"X-Big: " + std::string(10000, 'a')}), "/healthz", 431},
-        {head("POST", "/v1/render", {"Content-Type: application/json", "Content-Length: 200000"}), "/v1/render", 413},
-        {head("POST", "/v1/lint", {"Content-Type: application/json", "Transfer-Encoding: gzip"}), "/v1/lint", 400},
+        {head("POST", "/v1/render", {"Content-Type: application/json", "Content-Length: 200000"}),
+         "/v1/render", 413},
+        {head("POST", "/v1/lint", {"Content-Type: application/json", "Transfer-Encoding: gzip"}),
+         "/v1/lint", 400},
         {head("GET", "/healthz", {"Host: rebound.example"}), "/healthz", 403},
         {"GET /healthz HTTP/1.1\r\nHost: 127.0.0.1\r\n", "/healthz", 408}, // never finished
     };
@@ -253,8 +283,10 @@ TEST_F(Http, ErrorsOfTheHttpLayerAreLoggedAndCounted) {
         EXPECT_EQ(metric(k.route, k.status), before + 1) << k.route << " " << k.status;
         const std::string log = server_->log();
         const auto line = log.find("\"request_id\":\"" + r.header("x-request-id") + "\"");
-        ASSERT_NE(line, std::string::npos) << "no log line for the " << k.status << "\n" << log.substr(log.size() > 2000 ? log.size() - 2000 : 0);
-        const std::string text = log.substr(log.rfind('\n', line) + 1, log.find('\n', line) - log.rfind('\n', line) - 1);
+        ASSERT_NE(line, std::string::npos) << "no log line for the " << k.status << "\n"
+                                           << log.substr(log.size() > 2000 ? log.size() - 2000 : 0);
+        const std::string text =
+            log.substr(log.rfind('\n', line) + 1, log.find('\n', line) - log.rfind('\n', line) - 1);
         EXPECT_EQ(json::parse(text)["status"], k.status) << text;
     }
 }
@@ -263,10 +295,12 @@ TEST(HttpBudget, BodiesPastTheInflightBudgetGet503BusyUntilOthersAreDone) {
     ServerProcess server({"--body-limit", "2000000", "--inflight-body-limit", "3000000"});
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
     const auto upload = [&](RawConnection &c, std::size_t length) {
-        c.send(head("POST", "/v1/lint", {"Content-Type: application/json", "Content-Length: " + std::to_string(length),
-                                         "Expect: 100-continue"}));
+        c.send(head("POST", "/v1/lint",
+                    {"Content-Type: application/json", "Content-Length: " + std::to_string(length),
+                     "Expect: 100-continue"}));
         const std::string bytes = c.read_until("\r\n\r\n", 3s);
-        c.take(bytes.find("\r\n\r\n") == std::string::npos ? bytes.size() : bytes.find("\r\n\r\n") + 4);
+        c.take(bytes.find("\r\n\r\n") == std::string::npos ? bytes.size()
+                                                           : bytes.find("\r\n\r\n") + 4);
         return bytes;
     };
     const auto is_busy = [](const std::string &bytes) {
@@ -293,7 +327,8 @@ TEST(HttpBudget, BodiesPastTheInflightBudgetGet503BusyUntilOthersAreDone) {
     // A chunked body counts as it grows: refused once past what is left (1 MB).
     {
         RawConnection d(server.port());
-        d.send(head("POST", "/v1/lint", {"Content-Type: application/json", "Transfer-Encoding: chunked"}));
+        d.send(head("POST", "/v1/lint",
+                    {"Content-Type: application/json", "Transfer-Encoding: chunked"}));
         const std::string chunk(250000, ' ');
         char size[32];
         std::snprintf(size, sizeof size, "%zx\r\n", chunk.size());
@@ -324,7 +359,8 @@ TEST(HttpOrigin, ForeignOriginsAre403UnlessAllowed) {
     EXPECT_EQ(foreign.status, 403);
     EXPECT_EQ(error_code(foreign.body), "forbidden_origin");
     EXPECT_EQ(lint({{"Origin", "null"}}).status, 403);
-    EXPECT_EQ(lint({{"Origin", "http://127.0.0.1"}, {"Host", own}}).status, 403) << "another port is another origin";
+    EXPECT_EQ(lint({{"Origin", "http://127.0.0.1"}, {"Host", own}}).status, 403)
+        << "another port is another origin";
     // The page dot3d serves posts with its own origin.
     EXPECT_EQ(lint({{"Origin", "http://" + own}, {"Host", own}}).status, 200);
     EXPECT_EQ(lint({{"Origin", "http://localhost:8080"}, {"Host", "localhost:8080"}}).status, 200);
@@ -333,7 +369,9 @@ TEST(HttpOrigin, ForeignOriginsAre403UnlessAllowed) {
     EXPECT_EQ(lint({}).status, 200);
     ServerProcess any({}, {"DOT3_ALLOWED_ORIGINS=*"});
     ASSERT_TRUE(any.started() && any.wait_ready()) << any.log();
-    EXPECT_EQ(http_request(any.port(), "POST", "/v1/lint", doc, "application/json", {{"Origin", "http://evil.example"}}).status,
+    EXPECT_EQ(http_request(any.port(), "POST", "/v1/lint", doc, "application/json",
+                           {{"Origin", "http://evil.example"}})
+                  .status,
               200);
 }
 
@@ -349,22 +387,27 @@ TEST(HttpHost, OnLoopbackOnlyLocalNamesAndAddressesAreServed) {
     EXPECT_EQ(get("evil.example").status, 403);
     EXPECT_EQ(get("localhost.evil.example").status, 403);
     EXPECT_EQ(get("localhost:abc").status, 403);
-    for (const char *ok : {"localhost", "localhost:8080", "LOCALHOST:1", "127.0.0.1", "127.0.0.1:9", "[::1]:8080", "[::1]",
-                           "10.1.2.3:80", "dot3.internal", "dot3.internal:8443"}) {
+    for (const char *ok :
+         {"localhost", "localhost:8080", "LOCALHOST:1", "127.0.0.1", "127.0.0.1:9", "[::1]:8080",
+          "[::1]", "10.1.2.3:80", "dot3.internal", "dot3.internal:8443"}) {
         EXPECT_EQ(get(ok).status, 200) << ok;
     }
-    const auto twice =
-        exchange(server.port(), head("GET", "/healthz", {"Host: localhost", "Host: evil.example", "Connection: close"}));
+    const auto twice = exchange(
+        server.port(),
+        head("GET", "/healthz", {"Host: localhost", "Host: evil.example", "Connection: close"}));
     EXPECT_EQ(parse_response(twice.bytes).status, 400) << twice.bytes;
     // Not on loopback, any Host is served (a load balancer or orchestrator names the service).
     ServerProcess open({"--listen", "0.0.0.0:{port}"});
     ASSERT_TRUE(open.started()) << open.log();
-    EXPECT_EQ(http_request(open.port(), "GET", "/healthz", "", "", {{"Host", "dot3.example.com"}}).status, 200);
+    EXPECT_EQ(
+        http_request(open.port(), "GET", "/healthz", "", "", {{"Host", "dot3.example.com"}}).status,
+        200);
 }
 
 // Eight concurrent 3 MB uploads and SIGTERM at `moment`: every one is answered with its PNG and
 // Connection: close, the idle kept-alive connection is closed, and dot3d exits 0.
-void sigterm_during_uploads(const std::function<void(ServerProcess &)> &moment, std::chrono::milliseconds pause) {
+void sigterm_during_uploads(const std::function<void(ServerProcess &)> &moment,
+                            std::chrono::milliseconds pause) {
     ServerProcess server({"--workers", "1", "--queue", "16"});
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
     RawConnection idle(server.port());
@@ -377,7 +420,8 @@ void sigterm_during_uploads(const std::function<void(ServerProcess &)> &moment, 
         clients.emplace_back([&, i] {
             RawConnection c(server.port());
             c.send(head("POST", "/v1/render?yaw=" + std::to_string(10 * i),
-                        {"Content-Type: application/json", "Content-Length: " + std::to_string(doc.size())}) +
+                        {"Content-Type: application/json",
+                         "Content-Length: " + std::to_string(doc.size())}) +
                    doc.substr(0, doc.size() / 2));
             std::this_thread::sleep_for(pause);
             c.send(doc.substr(doc.size() / 2));
@@ -414,7 +458,8 @@ TEST(HttpShutdown, SigtermWhileUploadsAreQueuedAndRenderingAnswersEveryOne) {
             // Wait until one renders and others wait for the worker.
             for (int i = 0; i < 400; ++i) {
                 const std::string m = http_request(server.port(), "GET", "/metrics").body;
-                if (m.find("dot3_in_flight 1") != std::string::npos && m.find("dot3_queue_depth 0") == std::string::npos) {
+                if (m.find("dot3_in_flight 1") != std::string::npos &&
+                    m.find("dot3_queue_depth 0") == std::string::npos) {
                     return;
                 }
                 std::this_thread::sleep_for(5ms);
