@@ -62,13 +62,20 @@ nlohmann::json render_parameters() {
 
 nlohmann::json build() {
     const auto errors = [](nlohmann::json responses) {
-        responses["400"] = error_ref("malformed request or invalid parameter");
+        responses["400"] = error_ref("malformed request or invalid parameter; bad_transfer_encoding for a "
+                                     "Transfer-Encoding other than chunked alone, or beside Content-Length");
         responses["401"] = error_ref("bearer token required (when auth is on)");
+        responses["403"] = error_ref("forbidden_origin (an Origin not dot3d's own nor in --allowed-origins) or "
+                                     "forbidden_host (on loopback, a Host not local nor in --allowed-hosts)");
+        responses["405"] = error_ref("another method; see Allow");
         responses["413"] = error_ref("body or model over a limit");
         responses["415"] = error_ref("unsupported media type or image format");
         responses["422"] = error_ref("well-formed but unusable (index out of range, normal map without UVs, forbidden URI)");
         responses["429"] = error_ref("queue full; see Retry-After");
-        responses["503"] = error_ref("not ready, shutting down, or render deadline passed");
+        nlohmann::json unavailable = error_ref("not ready, render deadline passed, or busy (request bodies in flight "
+                                               "at --inflight-body-limit; see Retry-After)");
+        unavailable["headers"] = {{"Retry-After", {{"schema", {{"type", "integer"}}}}}};
+        responses["503"] = unavailable;
         return responses;
     };
     nlohmann::json png = {{"description", "the rendered image"},
