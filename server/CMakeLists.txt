@@ -20,6 +20,7 @@ add_library(dot3d_lib STATIC
   sha256.cpp
   metrics.cpp
   openapi.cpp
+  request_checks.cpp
   http_server.cpp
   render_pool.cpp
   scene_cache.cpp
