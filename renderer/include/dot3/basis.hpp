@@ -1,7 +1,7 @@
 #pragma once
 // Texture-space (tangent) bases from positions, normals and UVs. Pure CPU code: no GL.
 //
-// Conventions (CONTRACT.md): glTF's. Positions and normals in a right-handed space; UVs with the
+// Conventions (docs/scene-document.md): glTF's. Positions and normals in a right-handed space; UVs with the
 // origin at the top left (v grows downward). The output tangent is glTF's TANGENT: xyz a unit
 // vector along increasing u, w = +1 or -1, bitangent = cross(normal, tangent.xyz) * w, which
 // points toward decreasing v. A standard, unmirrored glTF mapping gets w = +1.

@@ -21,7 +21,7 @@ enum class Severity { info, warning, error };
 std::string_view to_string(Severity s);
 
 struct LintIssue {
-    std::string code;         ///< e.g. "uv_mirrored" (CONTRACT.md's list)
+    std::string code;         ///< e.g. "uv_mirrored" (docs/scene-document.md's list)
     Severity severity = Severity::warning;
     int mesh = -1, primitive = -1; ///< -1 when the finding is about the whole asset
     std::size_t count = 0;    ///< triangles (or vertices) affected
@@ -42,7 +42,7 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &thresholds = {})
 /// (nonfinite, index_out_of_range, uv_missing, or `invalid` for anything else).
 LintReport lint_load_error(const Error &error);
 
-/// The report as CONTRACT.md's JSON.
+/// The report as JSON (docs/http-api.md, the lint report).
 std::string lint_json(const LintReport &report);
 
 } // namespace dot3

@@ -14,7 +14,7 @@
 
 namespace dot3 {
 
-/// output.view: the shaded image or a debug view (CONTRACT.md).
+/// output.view: the shaded image or a debug view (docs/scene-document.md).
 enum class View { shaded, normal, tangent, bitangent, handedness, uv, lint };
 
 /// basis.method: where per-vertex bases come from.
@@ -55,7 +55,7 @@ struct SceneDocument {
     RenderOptions options;
 };
 
-/// Parses dot3's JSON scene document (CONTRACT.md) strictly: unknown keys, wrong types and out of
+/// Parses dot3's JSON scene document (docs/scene-document.md) strictly: unknown keys, wrong types and out of
 /// range values are invalid_scene errors naming the JSON path (e.g. "$.output.msaa").
 Result<SceneDocument> parse_scene_document(std::string_view json, const FileMap &files = {},
                                            const LoadLimits &limits = {});

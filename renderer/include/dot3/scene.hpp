@@ -1,6 +1,6 @@
 #pragma once
 // The scene model every input format loads into, and the loaders: glTF 2.0 / GLB and dot3's
-// JSON scene document (CONTRACT.md). Input is untrusted: every loader validates sizes, depths,
+// JSON scene document (docs/scene-document.md). Input is untrusted: every loader validates sizes, depths,
 // ranges and URIs before anything reads them, and no URI ever reaches the filesystem.
 
 #include "dot3/budget.hpp"
@@ -32,7 +32,7 @@ struct TextureRef {
 
 enum class AlphaMode { opaque, mask, blend };
 
-/// Shading parameters (CONTRACT.md's "dot3" equation). Colours are linear.
+/// Shading parameters (the "dot3" equation of docs/scene-document.md). Colours are linear.
 struct Material {
     std::array<float, 4> base_color{1, 1, 1, 1};
     TextureRef base_color_texture;  ///< sRGB-encoded decal

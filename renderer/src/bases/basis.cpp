@@ -1,5 +1,5 @@
 // Texture-space bases: validation, per-triangle facts and NVIDIA's seed method.
-// NVIDIA, Sim Dietrich, "Texture Space Bump Maps" (shared/reference/texture-space-bump-maps.txt).
+// NVIDIA, Sim Dietrich, "Texture Space Bump Maps" (the paper; the equations cited below are its).
 
 #include "dot3/basis.hpp"
 
