@@ -11,6 +11,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <random>
 
@@ -172,9 +173,14 @@ TestMesh fan_and_repeated_triangle(int segments, int repeats) {
     TestMesh m;
     const auto add = [&](float x, float y, float z, float u, float v) {
         const float l = std::sqrt(x * x + y * y + 1.0f);
-        m.positions.insert(m.positions.end(), {x, y, z});
-        m.normals.insert(m.normals.end(), {x / l, y / l, 1.0f / l});
-        m.uvs.insert(m.uvs.end(), {u, v});
+        for (float c : std::array<float, 3>{x, y, z}) {
+            m.positions.push_back(c);
+        }
+        for (float c : std::array<float, 3>{x / l, y / l, 1.0f / l}) {
+            m.normals.push_back(c);
+        }
+        m.uvs.push_back(u);
+        m.uvs.push_back(v);
         return std::uint32_t(m.vertex_count() - 1);
     };
     const std::uint32_t apex = add(0, 0, 1, 0.5f, 0.5f);
@@ -184,11 +190,15 @@ TestMesh fan_and_repeated_triangle(int segments, int repeats) {
         ring.push_back(add(std::cos(a), std::sin(a), 0, 0.5f + 0.5f * std::cos(a), 0.5f - 0.5f * std::sin(a)));
     }
     for (int i = 0; i < segments; ++i) {
-        m.indices.insert(m.indices.end(), {apex, ring[std::size_t(i)], ring[std::size_t((i + 1) % segments)]});
+        for (std::uint32_t v : {apex, ring[std::size_t(i)], ring[std::size_t((i + 1) % segments)]}) {
+            m.indices.push_back(v);
+        }
     }
     const std::uint32_t a = add(3, 0, 0, 0, 0), b = add(4, 0, 0, 1, 0), c = add(3, 1, 0, 0, 1);
     for (int i = 0; i < repeats; ++i) {
-        m.indices.insert(m.indices.end(), {a, b, c});
+        for (std::uint32_t v : {a, b, c}) {
+            m.indices.push_back(v);
+        }
     }
     return m;
 }

@@ -90,6 +90,352 @@ void set_color(GLint location, const std::uint8_t *c) {
     glUniform3f(location, c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f);
 }
 
+struct Draw {
+    GLuint vao = 0, lint_texture = 0, morph_texture = 0, joint_buffer = 0, joint_texture = 0;
+    GLsizei count = 0, vertex_count = 0;
+    const Material *material = nullptr;
+    GLuint normal_map = 0, base_map = 0, gloss_map = 0;
+};
+
+// One render on the context's thread, step by step: targets, uploads, each frame's draws, then
+// resolve and read back. The GL calls happen in the same order as one straight-line function's.
+struct SceneDraw {
+    RenderContext::Impl &ctx;
+    const Scene &scene;
+    const RenderOptions &options;
+    const detail::PreparedScene &prepared;
+    RenderStats &st;
+    Resources res;
+    int cell_w = 0, cell_h = 0, w = 0, h = 0, samples = 1;
+    bool shaded = true;
+    GLenum color_format = GL_RGBA8;
+    GLuint resolve_fbo = 0, draw_fbo = 0;
+    GLint max_texels = 0;
+    std::map<std::pair<int, bool>, GLuint> uploaded; ///< textures, each uploaded once a colour space
+
+    SceneDraw(RenderContext::Impl &c, const Scene &s, const RenderOptions &o, const detail::PreparedScene &p,
+              RenderStats &stats)
+        : ctx(c), scene(s), options(o), prepared(p), st(stats) {
+        cell_w = options.width;
+        cell_h = options.height;
+        w = cell_w * prepared.columns;
+        h = cell_h * prepared.rows;
+        shaded = options.view == View::shaded;
+        samples = std::min(options.msaa, std::max(1, ctx.info.max_samples));
+        color_format = shaded ? GL_SRGB8_ALPHA8 : GL_RGBA8;
+    }
+
+    // Targets: multisampled colour + depth, resolved into a single-sample colour buffer.
+    Status make_targets() {
+        resolve_fbo = res.framebuffer();
+        const GLuint resolve_color = res.renderbuffer();
+        glBindRenderbuffer(GL_RENDERBUFFER, resolve_color);
+        glRenderbufferStorage(GL_RENDERBUFFER, color_format, w, h);
+        glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, resolve_color);
+        draw_fbo = resolve_fbo;
+        const GLuint depth = res.renderbuffer();
+        if (samples > 1) {
+            draw_fbo = res.framebuffer();
+            const GLuint color = res.renderbuffer();
+            glBindRenderbuffer(GL_RENDERBUFFER, color);
+            glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, color_format, w, h);
+            glBindRenderbuffer(GL_RENDERBUFFER, depth);
+            glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
+            glBindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
+            glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
+        } else {
+            glBindRenderbuffer(GL_RENDERBUFFER, depth);
+            glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+        }
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
+            return Error{ErrorCode::gl_failed, "the render framebuffer is incomplete"};
+        }
+        glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels);
+        return Ok{};
+    }
+
+    // A texture the materials use, uploaded once (colour ones as sRGB); 0 for none.
+    GLuint texture_of(int index, bool srgb) {
+        if (index < 0 || std::size_t(index) >= scene.textures.size() || scene.textures[std::size_t(index)].image.width == 0) {
+            return 0;
+        }
+        auto key = std::make_pair(index, srgb);
+        if (auto it = uploaded.find(key); it != uploaded.end()) {
+            return it->second;
+        }
+        const GLuint t = upload_texture(res, scene.textures[std::size_t(index)].image, srgb, options.budget);
+        uploaded.emplace(key, t);
+        return t;
+    }
+
+    static GLuint texture_buffer(Resources &r, const void *data, std::size_t bytes, GLenum format, GLuint *buffer) {
+        const GLuint tbo = r.buffer();
+        glBindBuffer(GL_TEXTURE_BUFFER, tbo);
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(bytes, 16)), data, GL_STATIC_DRAW);
+        const GLuint t = r.texture();
+        glBindTexture(GL_TEXTURE_BUFFER, t);
+        glTexBuffer(GL_TEXTURE_BUFFER, format, tbo);
+        if (buffer) *buffer = tbo;
+        return t;
+    }
+
+    // Uploads a geometry's primitives (once, or once a frame where the bases were recomputed).
+    Result<std::vector<Draw>> upload(Resources &r, const PreparedGeometry &g) {
+        std::vector<Draw> draws;
+        for (const auto &p : g.primitives) {
+            auto d = upload_primitive(r, g, p);
+            if (!d) {
+                return d.error();
+            }
+            draws.push_back(*d);
+        }
+        if (auto s = gl::check("uploading the scene"); !s) {
+            return s.error();
+        }
+        return draws;
+    }
+
+    Result<Draw> upload_primitive(Resources &r, const PreparedGeometry &g, const detail::PreparedPrimitive &p) {
+        Draw d{};
+        d.vao = r.vertex_array();
+        glBindVertexArray(d.vao);
+        const GLuint vbo = r.buffer(), ebo = r.buffer();
+        glBindBuffer(GL_ARRAY_BUFFER, vbo);
+        glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.vertices.size() * sizeof(float)), p.vertices.data(), GL_STATIC_DRAW);
+        glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
+        glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(), GL_STATIC_DRAW);
+        const GLsizei stride = detail::kVertexFloats * sizeof(float);
+        const int sizes[6] = {3, 3, 4, 2, 2, 2};
+        std::size_t offset = 0;
+        for (GLuint a = 0; a < 6; ++a) {
+            glEnableVertexAttribArray(a);
+            glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void *>(offset * sizeof(float)));
+            offset += std::size_t(sizes[a]);
+        }
+        d.count = GLsizei(p.indices.size());
+        d.vertex_count = GLsizei(p.vertex_count());
+        d.material = p.material;
+        if (g.deformable) {
+            if (!p.skin.empty()) {
+                const GLuint sbo = r.buffer();
+                glBindBuffer(GL_ARRAY_BUFFER, sbo);
+                glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.skin.size() * sizeof(float)), p.skin.data(), GL_STATIC_DRAW);
+                for (GLuint a = 6; a < 8; ++a) {
+                    glEnableVertexAttribArray(a);
+                    glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
+                                          reinterpret_cast<const void *>(std::size_t(a - 6) * 4 * sizeof(float)));
+                }
+            } else {
+                glVertexAttrib4f(6, 0, 0, 0, 0);
+                glVertexAttrib4f(7, 1, 0, 0, 0);
+            }
+            if (p.morph.size() / 4 > std::size_t(max_texels)) {
+                return Error{ErrorCode::too_large, "the morph targets need " + std::to_string(p.morph.size() / 4) +
+                                                       " texels; this GL allows " + std::to_string(max_texels)};
+            }
+            d.morph_texture = texture_buffer(r, p.morph.data(), p.morph.size() * sizeof(float), GL_RGBA32F, nullptr);
+            d.joint_texture = texture_buffer(r, nullptr, 64, GL_RGBA32F, &d.joint_buffer);
+        }
+        if (options.view == View::lint) {
+            d.lint_texture = texture_buffer(r, p.lint.data(), p.lint.size(), GL_R8UI, nullptr);
+        }
+        const Material &m = *p.material;
+        d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
+        d.base_map = texture_of(m.base_color_texture.texture, true);
+        d.gloss_map = texture_of(m.gloss_texture.texture, false);
+        return d;
+    }
+
+    void clear() {
+        glBindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
+        glViewport(0, 0, w, h);
+        if (shaded) {
+            glEnable(GL_FRAMEBUFFER_SRGB);
+            glClearColor(options.background[0], options.background[1], options.background[2], options.background[3]);
+        } else {
+            glDisable(GL_FRAMEBUFFER_SRGB);
+            glClearColor(0, 0, 0, 0);
+        }
+        glClearDepth(1.0);
+        glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+        glEnable(GL_DEPTH_TEST);
+        glDepthFunc(GL_LESS);
+        if (samples > 1) {
+            glEnable(GL_MULTISAMPLE);
+        }
+    }
+
+    // One frame into its cell of the sheet (row by row from the top left: the image is read back
+    // top row first). GL defers deleting this frame's own buffers until its draws are done.
+    Status draw_frame(std::size_t fi, std::vector<Draw> &shared_draws) {
+        if (auto s = options.budget.check_deadline("frame " + std::to_string(fi)); !s) {
+            return s;
+        }
+        const detail::Frame &frame = prepared.frames[fi];
+        const int column = int(fi) % prepared.columns, row = int(fi) / prepared.columns;
+        glViewport(column * cell_w, (prepared.rows - 1 - row) * cell_h, cell_w, cell_h);
+        Resources frame_res;
+        std::vector<Draw> own_draws;
+        if (frame.owned) {
+            const auto u0 = Clock::now();
+            auto d = upload(frame_res, *frame.geometry);
+            if (!d) return d.error();
+            own_draws = std::move(d.value());
+            st.upload_ms += ms_since(u0);
+        }
+        std::vector<Draw> &draws = frame.owned ? own_draws : shared_draws;
+        const bool deform = frame.geometry->deformable && !frame.primitives.empty();
+        for (std::size_t di = 0; di < draws.size() && deform; ++di) {
+            const auto &fp = frame.primitives[di];
+            glBindBuffer(GL_TEXTURE_BUFFER, draws[di].joint_buffer);
+            glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(fp.matrices.size() * sizeof(float)), fp.matrices.data(), GL_STREAM_DRAW);
+        }
+        // Opaque and masked first, then blended with depth writes off.
+        for (int pass = 0; pass < 2; ++pass) {
+            for (std::size_t di = 0; di < draws.size(); ++di) {
+                const Draw &d = draws[di];
+                const bool blend = d.material->alpha_mode == AlphaMode::blend && shaded;
+                if (blend != (pass == 1)) {
+                    continue;
+                }
+                if (auto s = draw_primitive(d, deform ? &frame.primitives[di] : nullptr, blend); !s) {
+                    return s;
+                }
+            }
+        }
+        return Ok{};
+    }
+
+    // The shader variant a draw needs.
+    std::string defines_for(const Draw &d, bool deform) const {
+        const Material &m = *d.material;
+        const int light_count = std::max<int>(1, int(prepared.lights.size()));
+        std::string defines = "#define LIGHTS " + std::to_string(light_count) + "\n#define VIEW " +
+                              std::to_string(view_id(options.view)) + "\n";
+        if (d.normal_map) defines += "#define HAS_NORMAL_MAP 1\n";
+        if (d.base_map) defines += "#define HAS_BASE_MAP 1\n";
+        if (d.gloss_map) defines += "#define HAS_GLOSS_MAP 1\n";
+        if (m.gloss_from_roughness) defines += "#define GLOSS_FROM_ROUGHNESS 1\n";
+        if (m.alpha_mode == AlphaMode::mask) defines += "#define ALPHA_MASK 1\n";
+        if (deform) defines += "#define DEFORM 1\n";
+        return defines;
+    }
+
+    // The lights as the shader's arrays (at least one: "lights": [] means ambient only, and one
+    // black light keeps the arrays non-empty while adding nothing).
+    void set_lights(GLuint prog) const {
+        const auto &lights = prepared.lights;
+        const int light_count = std::max<int>(1, int(lights.size()));
+        const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
+        std::vector<float> light(std::size_t(light_count) * 4, 0), color(std::size_t(light_count) * 4, 0),
+            position(std::size_t(light_count) * 3, 0), attenuation(std::size_t(light_count) * 3, 0);
+        for (std::size_t i = 0; i < lights.size(); ++i) {
+            const Light &l = lights[i];
+            const bool point = l.type == Light::Type::point;
+            for (int k = 0; k < 3; ++k) {
+                light[i * 4 + std::size_t(k)] = point ? l.position[std::size_t(k)] : l.direction[std::size_t(k)];
+                color[i * 4 + std::size_t(k)] = l.color[std::size_t(k)] * l.intensity;
+                position[i * 3 + std::size_t(k)] = l.position[std::size_t(k)];
+                attenuation[i * 3 + std::size_t(k)] = l.attenuation[std::size_t(k)];
+            }
+            light[i * 4 + 3] = point ? 1.0f : 0.0f;
+            color[i * 4 + 3] = point ? 1.0f : 0.0f;
+        }
+        if (lights.empty()) {
+            light[2] = -1;
+        }
+        glUniform4fv(loc("u_light"), light_count, light.data());
+        glUniform4fv(loc("u_light_color"), light_count, color.data());
+        glUniform3fv(loc("u_light_position"), light_count, position.data());
+        glUniform3fv(loc("u_attenuation"), light_count, attenuation.data());
+    }
+
+    // One primitive: its program, uniforms, textures and state, then the draw.
+    Status draw_primitive(const Draw &d, const detail::FramePrimitive *fp, bool blend) {
+        const Material &m = *d.material;
+        auto program = program_for(ctx, defines_for(d, fp != nullptr));
+        if (!program) {
+            return program.error();
+        }
+        const GLuint prog = *program;
+        glUseProgram(prog);
+        const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
+        glUniformMatrix4fv(loc("u_view_projection"), 1, GL_FALSE, prepared.view_projection.data());
+        glUniform3fv(loc("u_eye"), 1, prepared.eye.data());
+        set_lights(prog);
+        glUniform3fv(loc("u_ambient"), 1, prepared.ambient.data());
+        glUniform4fv(loc("u_base_color"), 1, m.base_color.data());
+        glUniform3fv(loc("u_specular"), 1, m.specular.data());
+        glUniform1f(loc("u_shininess"), std::max(m.shininess, 0.0f));
+        glUniform1f(loc("u_normal_scale"), m.normal_scale);
+        glUniform1f(loc("u_normal_y"), options.normal_y_down.value_or(m.normal_y_down) ? -1.0f : 1.0f);
+        glUniform1f(loc("u_alpha_cutoff"), m.alpha_cutoff);
+        glUniform1i(loc("u_double_sided"), m.double_sided ? 1 : 0);
+        const std::uint8_t *lint_colors[5] = {kLintClean, kLintDegenerate, kLintMirrored, kLintStretched, kLintSkewed};
+        for (int i = 0; i < 5; ++i) {
+            set_color(loc(("u_lint_colors[" + std::to_string(i) + "]").c_str()), lint_colors[i]);
+        }
+        set_color(loc("u_handedness_colors[0]"), kHandednessPositive);
+        set_color(loc("u_handedness_colors[1]"), kHandednessNegative);
+        const GLuint units[6] = {d.normal_map, d.base_map, d.gloss_map, d.lint_texture, d.joint_texture, d.morph_texture};
+        const char *names[6] = {"u_normal_map", "u_base_map", "u_gloss_map", "u_lint", "u_joint_matrices", "u_morph"};
+        for (int u = 0; u < 6; ++u) {
+            glActiveTexture(GLenum(GL_TEXTURE0 + u));
+            glBindTexture(u >= 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
+            glUniform1i(loc(names[u]), u);
+        }
+        if (fp != nullptr) {
+            glUniform1i(loc("u_skinned"), fp->skinned ? 1 : 0);
+            glUniform1i(loc("u_vertex_count"), d.vertex_count);
+            glUniform1i(loc("u_morph_count"), fp->morph_count);
+            glUniform1iv(loc("u_morph_index"), detail::kMaxActiveTargets, fp->morph_index.data());
+            glUniform1fv(loc("u_morph_weight"), detail::kMaxActiveTargets, fp->morph_weight.data());
+        }
+        if (m.double_sided) {
+            glDisable(GL_CULL_FACE);
+        } else {
+            glEnable(GL_CULL_FACE);
+            glCullFace(GL_BACK);
+            glFrontFace(GL_CCW);
+        }
+        if (blend) {
+            glEnable(GL_BLEND);
+            glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+            glDepthMask(GL_FALSE);
+        } else {
+            glDisable(GL_BLEND);
+            glDepthMask(GL_TRUE);
+        }
+        glBindVertexArray(d.vao);
+        glDrawElements(GL_TRIANGLES, d.count, GL_UNSIGNED_INT, nullptr);
+        return Ok{};
+    }
+
+    // Resolves the samples and reads the image back.
+    Result<Image> read_back() {
+        glViewport(0, 0, w, h);
+        glDepthMask(GL_TRUE);
+        glDisable(GL_BLEND);
+        glActiveTexture(GL_TEXTURE0);
+        if (samples > 1) {
+            glBindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
+            glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
+            glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
+        }
+        glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
+        Image image = gl::read_pixels(w, h);
+        glDisable(GL_FRAMEBUFFER_SRGB);
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        glBindVertexArray(0);
+        if (auto s = gl::check("drawing the scene"); !s) {
+            return s.error();
+        }
+        return image;
+    }
+};
+
 } // namespace
 
 Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options, RenderStats *stats,
@@ -110,131 +456,11 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     st.prepare_ms = ms_since(t0);
     t0 = Clock::now();
 
-    RenderContext::Impl &ctx = *context.impl_;
-    Resources res;
-    const int cell_w = options.width, cell_h = options.height;
-    const int w = cell_w * prepared->columns, h = cell_h * prepared->rows;
-    const bool shaded = options.view == View::shaded;
-    const int samples = std::min(options.msaa, std::max(1, ctx.info.max_samples));
-    const GLenum color_format = shaded ? GL_SRGB8_ALPHA8 : GL_RGBA8;
-
-    // Targets: multisampled colour + depth, resolved into a single-sample colour buffer.
-    const GLuint resolve_fbo = res.framebuffer(), resolve_color = res.renderbuffer();
-    glBindRenderbuffer(GL_RENDERBUFFER, resolve_color);
-    glRenderbufferStorage(GL_RENDERBUFFER, color_format, w, h);
-    glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, resolve_color);
-    GLuint draw_fbo = resolve_fbo;
-    const GLuint depth = res.renderbuffer();
-    if (samples > 1) {
-        draw_fbo = res.framebuffer();
-        const GLuint color = res.renderbuffer();
-        glBindRenderbuffer(GL_RENDERBUFFER, color);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, color_format, w, h);
-        glBindRenderbuffer(GL_RENDERBUFFER, depth);
-        glRenderbufferStorageMultisample(GL_RENDERBUFFER, samples, GL_DEPTH_COMPONENT24, w, h);
-        glBindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, color);
-    } else {
-        glBindRenderbuffer(GL_RENDERBUFFER, depth);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, w, h);
+    SceneDraw draw(*context.impl_, scene, options, *prepared, st);
+    if (auto s = draw.make_targets(); !s) {
+        return s.error();
     }
-    glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, depth);
-    if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE) {
-        return Error{ErrorCode::gl_failed, "the render framebuffer is incomplete"};
-    }
-
-    // Textures used by the materials, each uploaded once (colour ones as sRGB).
-    std::map<std::pair<int, bool>, GLuint> uploaded;
-    const auto texture_of = [&](int index, bool srgb) -> GLuint {
-        if (index < 0 || std::size_t(index) >= scene.textures.size() || scene.textures[std::size_t(index)].image.width == 0) {
-            return 0;
-        }
-        auto key = std::make_pair(index, srgb);
-        if (auto it = uploaded.find(key); it != uploaded.end()) {
-            return it->second;
-        }
-        const GLuint t = upload_texture(res, scene.textures[std::size_t(index)].image, srgb, options.budget);
-        uploaded.emplace(key, t);
-        return t;
-    };
-
-    struct Draw {
-        GLuint vao = 0, lint_texture = 0, morph_texture = 0, joint_buffer = 0, joint_texture = 0;
-        GLsizei count = 0, vertex_count = 0;
-        const Material *material = nullptr;
-        GLuint normal_map = 0, base_map = 0, gloss_map = 0;
-    };
-    GLint max_texels = 0;
-    glGetIntegerv(GL_MAX_TEXTURE_BUFFER_SIZE, &max_texels);
-    const auto texture_buffer = [&](Resources &r, const void *data, std::size_t bytes, GLenum format, GLuint *buffer) {
-        const GLuint tbo = r.buffer();
-        glBindBuffer(GL_TEXTURE_BUFFER, tbo);
-        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(bytes, 16)), data, GL_STATIC_DRAW);
-        const GLuint t = r.texture();
-        glBindTexture(GL_TEXTURE_BUFFER, t);
-        glTexBuffer(GL_TEXTURE_BUFFER, format, tbo);
-        if (buffer) *buffer = tbo;
-        return t;
-    };
-    // Uploads a geometry's primitives (once, or once a frame where the bases were recomputed).
-    const auto upload = [&](Resources &r, const PreparedGeometry &g) -> Result<std::vector<Draw>> {
-        std::vector<Draw> draws;
-        for (const auto &p : g.primitives) {
-            Draw d{};
-            d.vao = r.vertex_array();
-            glBindVertexArray(d.vao);
-            const GLuint vbo = r.buffer(), ebo = r.buffer();
-            glBindBuffer(GL_ARRAY_BUFFER, vbo);
-            glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.vertices.size() * sizeof(float)), p.vertices.data(), GL_STATIC_DRAW);
-            glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-            glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(), GL_STATIC_DRAW);
-            const GLsizei stride = detail::kVertexFloats * sizeof(float);
-            const int sizes[6] = {3, 3, 4, 2, 2, 2};
-            std::size_t offset = 0;
-            for (GLuint a = 0; a < 6; ++a) {
-                glEnableVertexAttribArray(a);
-                glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void *>(offset * sizeof(float)));
-                offset += std::size_t(sizes[a]);
-            }
-            d.count = GLsizei(p.indices.size());
-            d.vertex_count = GLsizei(p.vertex_count());
-            d.material = p.material;
-            if (g.deformable) {
-                if (!p.skin.empty()) {
-                    const GLuint sbo = r.buffer();
-                    glBindBuffer(GL_ARRAY_BUFFER, sbo);
-                    glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.skin.size() * sizeof(float)), p.skin.data(), GL_STATIC_DRAW);
-                    for (GLuint a = 6; a < 8; ++a) {
-                        glEnableVertexAttribArray(a);
-                        glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
-                                              reinterpret_cast<const void *>(std::size_t(a - 6) * 4 * sizeof(float)));
-                    }
-                } else {
-                    glVertexAttrib4f(6, 0, 0, 0, 0);
-                    glVertexAttrib4f(7, 1, 0, 0, 0);
-                }
-                if (p.morph.size() / 4 > std::size_t(max_texels)) {
-                    return Error{ErrorCode::too_large, "the morph targets need " + std::to_string(p.morph.size() / 4) +
-                                                           " texels; this GL allows " + std::to_string(max_texels)};
-                }
-                d.morph_texture = texture_buffer(r, p.morph.data(), p.morph.size() * sizeof(float), GL_RGBA32F, nullptr);
-                d.joint_texture = texture_buffer(r, nullptr, 64, GL_RGBA32F, &d.joint_buffer);
-            }
-            if (options.view == View::lint) {
-                d.lint_texture = texture_buffer(r, p.lint.data(), p.lint.size(), GL_R8UI, nullptr);
-            }
-            const Material &m = *p.material;
-            d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
-            d.base_map = texture_of(m.base_color_texture.texture, true);
-            d.gloss_map = texture_of(m.gloss_texture.texture, false);
-            draws.push_back(d);
-        }
-        if (auto s = gl::check("uploading the scene"); !s) {
-            return s.error();
-        }
-        return draws;
-    };
+    // The geometry every frame shares (all but recomputed frames), uploaded once.
     std::vector<Draw> shared_draws;
     const PreparedGeometry *shared_geometry = nullptr;
     for (const auto &f : prepared->frames) {
@@ -243,170 +469,19 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
         }
     }
     if (shared_geometry) {
-        auto d = upload(res, *shared_geometry);
+        auto d = draw.upload(draw.res, *shared_geometry);
         if (!d) return d.error();
         shared_draws = std::move(d.value());
     }
     st.upload_ms = ms_since(t0);
     t0 = Clock::now();
-
-    glBindFramebuffer(GL_FRAMEBUFFER, draw_fbo);
-    glViewport(0, 0, w, h);
-    if (shaded) {
-        glEnable(GL_FRAMEBUFFER_SRGB);
-        glClearColor(options.background[0], options.background[1], options.background[2], options.background[3]);
-    } else {
-        glDisable(GL_FRAMEBUFFER_SRGB);
-        glClearColor(0, 0, 0, 0);
-    }
-    glClearDepth(1.0);
-    glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
-    glEnable(GL_DEPTH_TEST);
-    glDepthFunc(GL_LESS);
-    if (samples > 1) {
-        glEnable(GL_MULTISAMPLE);
-    }
-    const auto &lights = prepared->lights;
-    const int light_count = std::max<int>(1, int(lights.size()));
+    draw.clear();
     for (std::size_t fi = 0; fi < prepared->frames.size(); ++fi) {
-    if (auto s = options.budget.check_deadline("frame " + std::to_string(fi)); !s) {
-        return s.error();
-    }
-    const detail::Frame &frame = prepared->frames[fi];
-    // Frames row by row from the top left (the image is read back top row first).
-    const int column = int(fi) % prepared->columns, row = int(fi) / prepared->columns;
-    glViewport(column * cell_w, (prepared->rows - 1 - row) * cell_h, cell_w, cell_h);
-    Resources frame_res;
-    std::vector<Draw> own_draws;
-    if (frame.owned) {
-        const auto u0 = Clock::now();
-        auto d = upload(frame_res, *frame.geometry);
-        if (!d) return d.error();
-        own_draws = std::move(d.value());
-        st.upload_ms += ms_since(u0);
-    }
-    std::vector<Draw> &draws = frame.owned ? own_draws : shared_draws;
-    const bool deform = frame.geometry->deformable && !frame.primitives.empty();
-    for (std::size_t di = 0; di < draws.size() && deform; ++di) {
-        const auto &fp = frame.primitives[di];
-        glBindBuffer(GL_TEXTURE_BUFFER, draws[di].joint_buffer);
-        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(fp.matrices.size() * sizeof(float)), fp.matrices.data(), GL_STREAM_DRAW);
-    }
-    // Opaque and masked first, then blended with depth writes off.
-    for (int pass = 0; pass < 2; ++pass) {
-        for (std::size_t di = 0; di < draws.size(); ++di) {
-            const Draw &d = draws[di];
-            const Material &m = *d.material;
-            const bool blend = m.alpha_mode == AlphaMode::blend && shaded;
-            if (blend != (pass == 1)) {
-                continue;
-            }
-            std::string defines = "#define LIGHTS " + std::to_string(light_count) + "\n#define VIEW " +
-                                  std::to_string(view_id(options.view)) + "\n";
-            if (d.normal_map) defines += "#define HAS_NORMAL_MAP 1\n";
-            if (d.base_map) defines += "#define HAS_BASE_MAP 1\n";
-            if (d.gloss_map) defines += "#define HAS_GLOSS_MAP 1\n";
-            if (m.gloss_from_roughness) defines += "#define GLOSS_FROM_ROUGHNESS 1\n";
-            if (m.alpha_mode == AlphaMode::mask) defines += "#define ALPHA_MASK 1\n";
-            if (deform) defines += "#define DEFORM 1\n";
-            auto program = program_for(ctx, defines);
-            if (!program) {
-                return program.error();
-            }
-            const GLuint prog = *program;
-            glUseProgram(prog);
-            const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
-            glUniformMatrix4fv(loc("u_view_projection"), 1, GL_FALSE, prepared->view_projection.data());
-            glUniform3fv(loc("u_eye"), 1, prepared->eye.data());
-            std::vector<float> light(std::size_t(light_count) * 4, 0), color(std::size_t(light_count) * 4, 0),
-                position(std::size_t(light_count) * 3, 0), attenuation(std::size_t(light_count) * 3, 0);
-            for (std::size_t i = 0; i < lights.size(); ++i) {
-                const Light &l = lights[i];
-                const bool point = l.type == Light::Type::point;
-                for (int k = 0; k < 3; ++k) {
-                    light[i * 4 + std::size_t(k)] = point ? l.position[std::size_t(k)] : l.direction[std::size_t(k)];
-                    color[i * 4 + std::size_t(k)] = l.color[std::size_t(k)] * l.intensity;
-                    position[i * 3 + std::size_t(k)] = l.position[std::size_t(k)];
-                    attenuation[i * 3 + std::size_t(k)] = l.attenuation[std::size_t(k)];
-                }
-                light[i * 4 + 3] = point ? 1.0f : 0.0f;
-                color[i * 4 + 3] = point ? 1.0f : 0.0f;
-            }
-            if (lights.empty()) {
-                // "lights": [] means ambient only: one black light keeps the shader's arrays
-                // non-empty (its colour is zero, so it adds nothing).
-                light[2] = -1;
-            }
-            glUniform4fv(loc("u_light"), light_count, light.data());
-            glUniform4fv(loc("u_light_color"), light_count, color.data());
-            glUniform3fv(loc("u_light_position"), light_count, position.data());
-            glUniform3fv(loc("u_attenuation"), light_count, attenuation.data());
-            glUniform3fv(loc("u_ambient"), 1, prepared->ambient.data());
-            glUniform4fv(loc("u_base_color"), 1, m.base_color.data());
-            glUniform3fv(loc("u_specular"), 1, m.specular.data());
-            glUniform1f(loc("u_shininess"), std::max(m.shininess, 0.0f));
-            glUniform1f(loc("u_normal_scale"), m.normal_scale);
-            glUniform1f(loc("u_normal_y"), options.normal_y_down.value_or(m.normal_y_down) ? -1.0f : 1.0f);
-            glUniform1f(loc("u_alpha_cutoff"), m.alpha_cutoff);
-            glUniform1i(loc("u_double_sided"), m.double_sided ? 1 : 0);
-            const std::uint8_t *lint_colors[5] = {kLintClean, kLintDegenerate, kLintMirrored, kLintStretched, kLintSkewed};
-            for (int i = 0; i < 5; ++i) {
-                set_color(loc(("u_lint_colors[" + std::to_string(i) + "]").c_str()), lint_colors[i]);
-            }
-            set_color(loc("u_handedness_colors[0]"), kHandednessPositive);
-            set_color(loc("u_handedness_colors[1]"), kHandednessNegative);
-            const GLuint units[6] = {d.normal_map, d.base_map, d.gloss_map, d.lint_texture, d.joint_texture, d.morph_texture};
-            const char *names[6] = {"u_normal_map", "u_base_map", "u_gloss_map", "u_lint", "u_joint_matrices", "u_morph"};
-            for (int u = 0; u < 6; ++u) {
-                glActiveTexture(GLenum(GL_TEXTURE0 + u));
-                glBindTexture(u >= 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
-                glUniform1i(loc(names[u]), u);
-            }
-            if (deform) {
-                const auto &fp = frame.primitives[di];
-                glUniform1i(loc("u_skinned"), fp.skinned ? 1 : 0);
-                glUniform1i(loc("u_vertex_count"), d.vertex_count);
-                glUniform1i(loc("u_morph_count"), fp.morph_count);
-                glUniform1iv(loc("u_morph_index"), detail::kMaxActiveTargets, fp.morph_index.data());
-                glUniform1fv(loc("u_morph_weight"), detail::kMaxActiveTargets, fp.morph_weight.data());
-            }
-            if (m.double_sided) {
-                glDisable(GL_CULL_FACE);
-            } else {
-                glEnable(GL_CULL_FACE);
-                glCullFace(GL_BACK);
-                glFrontFace(GL_CCW);
-            }
-            if (blend) {
-                glEnable(GL_BLEND);
-                glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
-                glDepthMask(GL_FALSE);
-            } else {
-                glDisable(GL_BLEND);
-                glDepthMask(GL_TRUE);
-            }
-            glBindVertexArray(d.vao);
-            glDrawElements(GL_TRIANGLES, d.count, GL_UNSIGNED_INT, nullptr);
+        if (auto s = draw.draw_frame(fi, shared_draws); !s) {
+            return s.error();
         }
     }
-    } // GL defers deleting this frame's buffers until its draws are done
-    glViewport(0, 0, w, h);
-    glDepthMask(GL_TRUE);
-    glDisable(GL_BLEND);
-    glActiveTexture(GL_TEXTURE0);
-    if (samples > 1) {
-        glBindFramebuffer(GL_READ_FRAMEBUFFER, draw_fbo);
-        glBindFramebuffer(GL_DRAW_FRAMEBUFFER, resolve_fbo);
-        glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
-    }
-    glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
-    Image image = gl::read_pixels(w, h);
-    glDisable(GL_FRAMEBUFFER_SRGB);
-    glBindFramebuffer(GL_FRAMEBUFFER, 0);
-    glBindVertexArray(0);
-    if (auto s = gl::check("drawing the scene"); !s) {
-        return s.error();
-    }
+    auto image = draw.read_back();
     st.draw_ms = ms_since(t0);
     return image;
 }
