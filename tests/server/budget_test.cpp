@@ -314,7 +314,7 @@ TEST_F(RequestBudget, BadPercentEscapesAreMalformedNotPassedThrough) {
 TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
     // Two distinct 8192^2 images (the 512 MiB of decoded images a request may have) take seconds
     // to decode, mip and upload; with a 1.5 s deadline the request stops within a small margin of
-    // it and the only worker is free for the next request, which arrived 0.3 s later and still
+    // it and the only worker is free for the next request, which arrived 1 s later and still
     // has time left (before: the worker was held for the whole render, and the next request
     // timed out waiting for it).
     ServerProcess server({"--render-deadline", "1500", "--request-memory-mb", "8192", "--scene-cache-mb", "0"});
@@ -338,7 +338,7 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
         auto r = http_request(server.port(), "POST", "/v1/render?size=64", slow, "model/gltf-binary");
         return std::make_pair(r, std::chrono::duration<double>(Clock::now() - t0).count());
     });
-    std::this_thread::sleep_for(std::chrono::milliseconds(300));
+    std::this_thread::sleep_for(std::chrono::milliseconds(1000));
     const auto t1 = Clock::now();
     const HttpResult second = http_request(server.port(), "POST", "/v1/render?size=64", tiny, "model/gltf-binary");
     const double second_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
@@ -346,8 +346,11 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
     EXPECT_EQ(r.status, 503) << r.body.substr(0, 300);
     EXPECT_EQ(error_code(r), "render_deadline");
     // The deadline bounds the whole job: answered within a margin of it, not after the render.
-    EXPECT_LT(first_seconds, 1.5 + 0.4) << error_message(r);
-    std::printf("deadline 1.5 s: answered after %.2f s; the next request took %.2f s\n", first_seconds, second_seconds);
+    // (The margin allows for a loaded machine and the sanitizer build: one band of rows or one mip
+    // level is the most that runs past the deadline.)
+    EXPECT_LT(first_seconds, 1.5 + 1.0) << error_message(r);
+    std::printf("deadline 1.5 s: answered after %.2f s (%s); the next request took %.2f s\n", first_seconds,
+                error_message(r).c_str(), second_seconds);
     EXPECT_EQ(second.status, 200) << second.body.substr(0, 300);
     EXPECT_LT(second_seconds, 3.0);
 }

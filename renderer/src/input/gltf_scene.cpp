@@ -473,6 +473,178 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
     return Ok{};
 }
 
+// A node's KHR_lights_punctual light, placed by its world matrix.
+void add_node_light(const tinygltf::Model &model, const tinygltf::Node &node, int node_index, const Mat4 &world,
+                    Scene &scene) {
+    if (auto e = node.extensions.find("KHR_lights_punctual"); e != node.extensions.end() && e->second.Has("light")) {
+        const int li = e->second.Get("light").GetNumberAsInt();
+        if (li >= 0 && std::size_t(li) < model.lights.size()) {
+            const auto &l = model.lights[std::size_t(li)];
+            Light light;
+            light.type = l.type == "directional" ? Light::Type::directional : Light::Type::point;
+            if (l.type == "spot") {
+                scene.notes.push_back("nodes[" + std::to_string(node_index) + "]: spot light rendered as a point light");
+            }
+            for (int i = 0; i < 3 && std::size_t(i) < l.color.size(); ++i) {
+                light.color[std::size_t(i)] = float(l.color[std::size_t(i)]);
+            }
+            light.intensity = float(l.intensity);
+            const double dx = -world[8], dy = -world[9], dz = -world[10];
+            const double dl = std::sqrt(dx * dx + dy * dy + dz * dz);
+            if (dl > 0) {
+                light.direction = {float(dx / dl), float(dy / dl), float(dz / dl)};
+            }
+            light.position = {float(world[12]), float(world[13]), float(world[14])};
+            light.attenuation = {0, 0, 1}; // glTF punctual lights fall off with the inverse square
+            scene.lights.push_back(light);
+        }
+    }
+}
+
+// The first camera the walk meets, placed by its node's world matrix.
+void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, const Mat4 &world, Scene &scene) {
+    if (node.camera >= 0 && std::size_t(node.camera) < model.cameras.size() && !scene.camera) {
+        const auto &c = model.cameras[std::size_t(node.camera)];
+        Camera cam;
+        cam.orthographic = c.type == "orthographic";
+        cam.yfov_degrees = float(c.perspective.yfov * 180.0 / M_PI);
+        cam.xmag = float(c.orthographic.xmag);
+        cam.ymag = float(c.orthographic.ymag);
+        cam.position = Vec3f{float(world[12]), float(world[13]), float(world[14])};
+        cam.target = Vec3f{float(world[12] - world[8]), float(world[13] - world[9]), float(world[14] - world[10])};
+        cam.up = {float(world[4]), float(world[5]), float(world[6])};
+        scene.camera = cam;
+    }
+}
+
+// One triangle primitive's attributes, indices and deformation, in its mesh's own space.
+Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
+                      const tinygltf::Primitive &p, std::size_t pi, const std::string &where, const LoadLimits &limits,
+                      std::size_t &total_vertices, Scene &scene, Primitive &out) {
+    const auto &mesh = model.meshes[std::size_t(node.mesh)];
+    auto pos_it = p.attributes.find("POSITION");
+    out.mesh = node.mesh;
+    out.primitive = int(pi);
+    out.name = mesh.name;
+    out.material = p.material >= 0 && std::size_t(p.material) < scene.materials.size() ? p.material : -1;
+    auto positions = gltf::read_floats(model, pos_it->second, 3, limits, where + " POSITION");
+    if (!positions) {
+        return positions.error();
+    }
+    out.positions = std::move(positions.value());
+    const std::size_t n = out.vertex_count();
+    total_vertices += n;
+    if (total_vertices > limits.max_total_vertices) {
+        return Error{ErrorCode::too_large, "the model has more than " + std::to_string(limits.max_total_vertices) +
+                                               " vertices"};
+    }
+    const auto read_attribute = [&](const char *name, int components, std::vector<float> &dst) -> Status {
+        auto it = p.attributes.find(name);
+        if (it == p.attributes.end()) {
+            return Ok{};
+        }
+        auto r = gltf::read_floats(model, it->second, components, limits, where + " " + name);
+        if (!r) {
+            return r.error();
+        }
+        if (r->size() != n * std::size_t(components)) {
+            return Error{ErrorCode::unusable, where + ": " + name + " has a different count from POSITION"};
+        }
+        dst = std::move(r.value());
+        return Ok{};
+    };
+    if (auto s = read_attribute("NORMAL", 3, out.normals); !s) {
+        return s.error();
+    }
+    if (!out.normals.empty()) {
+        if (auto s = read_attribute("TANGENT", 4, out.tangents); !s) {
+            return s.error();
+        }
+    } // glTF: without NORMAL, TANGENT is ignored (flat normals are made)
+    for (int set = 0; set < 4; ++set) {
+        std::vector<float> uv;
+        const std::string name = "TEXCOORD_" + std::to_string(set);
+        if (p.attributes.find(name) == p.attributes.end()) {
+            break;
+        }
+        if (auto s = read_attribute(name.c_str(), 2, uv); !s) {
+            return s.error();
+        }
+        out.uvs.push_back(std::move(uv));
+    }
+    if (p.indices >= 0) {
+        auto idx = gltf::read_indices(model, p.indices, n, limits);
+        if (!idx) {
+            return idx.error();
+        }
+        out.indices = std::move(idx.value());
+    } else {
+        out.indices.resize(n);
+        for (std::size_t i = 0; i < n; ++i) {
+            out.indices[i] = std::uint32_t(i);
+        }
+    }
+    gltf::to_triangles(p.mode, out.indices);
+    if (scene.rig) {
+        if (auto st = read_deformation(model, node, node_index, p, where, limits, scene.rig->skins, out); !st) {
+            return st.error();
+        }
+    }
+    return Ok{};
+}
+
+// Into world space with the node's matrix (`bake`; identity for a skinned mesh): positions by it,
+// normals by its cofactor, tangents by its linear part; a mirroring matrix reverses the winding.
+Status bake_to_world(const Mat4 &bake, const std::string &where, int node_index, Primitive &out) {
+    const std::size_t n = out.vertex_count();
+    const bool mirror = det3(bake) < 0;
+    const auto nmat = normal_matrix(bake);
+    // World space.
+    for (std::size_t v = 0; v < n; ++v) {
+        float *q = &out.positions[v * 3];
+        const double x = q[0], y = q[1], z = q[2];
+        q[0] = float(bake[0] * x + bake[4] * y + bake[8] * z + bake[12]);
+        q[1] = float(bake[1] * x + bake[5] * y + bake[9] * z + bake[13]);
+        q[2] = float(bake[2] * x + bake[6] * y + bake[10] * z + bake[14]);
+        if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
+            return Error{ErrorCode::unusable, "nonfinite: " + where + " POSITION element " + std::to_string(v) +
+                                                  " is not finite once nodes[" + std::to_string(node_index) +
+                                                  "]'s transform places it"};
+        }
+    }
+    for (std::size_t v = 0; v < out.normals.size() / 3; ++v) {
+        float *q = &out.normals[v * 3];
+        const double x = q[0], y = q[1], z = q[2];
+        double r[3] = {nmat[0] * x + nmat[1] * y + nmat[2] * z, nmat[3] * x + nmat[4] * y + nmat[5] * z,
+                       nmat[6] * x + nmat[7] * y + nmat[8] * z};
+        const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        for (int i = 0; i < 3; ++i) {
+            q[i] = l > 0 ? float(r[i] / l) : q[i];
+        }
+    }
+    for (std::size_t v = 0; v < out.tangents.size() / 4; ++v) {
+        float *q = &out.tangents[v * 4];
+        const double x = q[0], y = q[1], z = q[2];
+        double r[3] = {bake[0] * x + bake[4] * y + bake[8] * z, bake[1] * x + bake[5] * y + bake[9] * z,
+                       bake[2] * x + bake[6] * y + bake[10] * z};
+        const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
+        for (int i = 0; i < 3; ++i) {
+            q[i] = l > 0 ? float(r[i] / l) : q[i];
+        }
+        // A mirroring transform flips the bitangent's side: B' = cross(N', T') * w' must
+        // stay the transformed B.
+        if (mirror) {
+            q[3] = -q[3];
+        }
+    }
+    if (mirror) {
+        for (std::size_t t = 0; t + 2 < out.indices.size(); t += 3) {
+            std::swap(out.indices[t + 1], out.indices[t + 2]);
+        }
+    }
+    return Ok{};
+}
+
 } // namespace
 
 Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits) {
@@ -537,41 +709,8 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
         for (auto c = node.children.rbegin(); c != node.children.rend(); ++c) {
             stack.emplace_back(*c, world);
         }
-        if (auto e = node.extensions.find("KHR_lights_punctual"); e != node.extensions.end() && e->second.Has("light")) {
-            const int li = e->second.Get("light").GetNumberAsInt();
-            if (li >= 0 && std::size_t(li) < model.lights.size()) {
-                const auto &l = model.lights[std::size_t(li)];
-                Light light;
-                light.type = l.type == "directional" ? Light::Type::directional : Light::Type::point;
-                if (l.type == "spot") {
-                    scene.notes.push_back("nodes[" + std::to_string(node_index) + "]: spot light rendered as a point light");
-                }
-                for (int i = 0; i < 3 && std::size_t(i) < l.color.size(); ++i) {
-                    light.color[std::size_t(i)] = float(l.color[std::size_t(i)]);
-                }
-                light.intensity = float(l.intensity);
-                const double dx = -world[8], dy = -world[9], dz = -world[10];
-                const double dl = std::sqrt(dx * dx + dy * dy + dz * dz);
-                if (dl > 0) {
-                    light.direction = {float(dx / dl), float(dy / dl), float(dz / dl)};
-                }
-                light.position = {float(world[12]), float(world[13]), float(world[14])};
-                light.attenuation = {0, 0, 1}; // glTF punctual lights fall off with the inverse square
-                scene.lights.push_back(light);
-            }
-        }
-        if (node.camera >= 0 && std::size_t(node.camera) < model.cameras.size() && !scene.camera) {
-            const auto &c = model.cameras[std::size_t(node.camera)];
-            Camera cam;
-            cam.orthographic = c.type == "orthographic";
-            cam.yfov_degrees = float(c.perspective.yfov * 180.0 / M_PI);
-            cam.xmag = float(c.orthographic.xmag);
-            cam.ymag = float(c.orthographic.ymag);
-            cam.position = Vec3f{float(world[12]), float(world[13]), float(world[14])};
-            cam.target = Vec3f{float(world[12] - world[8]), float(world[13] - world[9]), float(world[14] - world[10])};
-            cam.up = {float(world[4]), float(world[5]), float(world[6])};
-            scene.camera = cam;
-        }
+        add_node_light(model, node, node_index, world, scene);
+        add_node_camera(model, node, world, scene);
         if (node.mesh < 0) {
             continue;
         }
@@ -585,8 +724,6 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
             return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "].skin does not exist"};
         }
         const Mat4d bake = skinned ? identity() : world;
-        const bool mirror = det3(bake) < 0;
-        const auto nmat = normal_matrix(bake);
         for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
             const auto &p = mesh.primitives[pi];
             const std::string where = "meshes[" + std::to_string(node.mesh) + "].primitives[" + std::to_string(pi) + "]";
@@ -598,127 +735,24 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
             if (auto s = limits.budget.check_deadline("reading " + where); !s) {
                 return s.error();
             }
-            auto pos_it = p.attributes.find("POSITION");
-            if (pos_it == p.attributes.end()) {
+            if (p.attributes.find("POSITION") == p.attributes.end()) {
                 scene.notes.push_back(where + ": no POSITION, skipped");
                 continue;
             }
             Primitive out;
-            out.mesh = node.mesh;
-            out.primitive = int(pi);
-            out.name = mesh.name;
-            out.material = p.material >= 0 && std::size_t(p.material) < scene.materials.size() ? p.material : -1;
-            auto positions = gltf::read_floats(model, pos_it->second, 3, limits, where + " POSITION");
-            if (!positions) {
-                return positions.error();
-            }
-            out.positions = std::move(positions.value());
-            const std::size_t n = out.vertex_count();
-            total_vertices += n;
-            if (total_vertices > limits.max_total_vertices) {
-                return Error{ErrorCode::too_large, "the model has more than " + std::to_string(limits.max_total_vertices) +
-                                                       " vertices"};
-            }
-            const auto read_attribute = [&](const char *name, int components, std::vector<float> &dst) -> Status {
-                auto it = p.attributes.find(name);
-                if (it == p.attributes.end()) {
-                    return Ok{};
-                }
-                auto r = gltf::read_floats(model, it->second, components, limits, where + " " + name);
-                if (!r) {
-                    return r.error();
-                }
-                if (r->size() != n * std::size_t(components)) {
-                    return Error{ErrorCode::unusable, where + ": " + name + " has a different count from POSITION"};
-                }
-                dst = std::move(r.value());
-                return Ok{};
-            };
-            if (auto s = read_attribute("NORMAL", 3, out.normals); !s) {
+            if (auto s = read_primitive(model, node, node_index, p, pi, where, limits, total_vertices, scene, out); !s) {
                 return s.error();
             }
-            if (!out.normals.empty()) {
-                if (auto s = read_attribute("TANGENT", 4, out.tangents); !s) {
-                    return s.error();
-                }
-            } // glTF: without NORMAL, TANGENT is ignored (flat normals are made)
-            for (int set = 0; set < 4; ++set) {
-                std::vector<float> uv;
-                const std::string name = "TEXCOORD_" + std::to_string(set);
-                if (p.attributes.find(name) == p.attributes.end()) {
-                    break;
-                }
-                if (auto s = read_attribute(name.c_str(), 2, uv); !s) {
-                    return s.error();
-                }
-                out.uvs.push_back(std::move(uv));
-            }
-            if (p.indices >= 0) {
-                auto idx = gltf::read_indices(model, p.indices, n, limits);
-                if (!idx) {
-                    return idx.error();
-                }
-                out.indices = std::move(idx.value());
-            } else {
-                out.indices.resize(n);
-                for (std::size_t i = 0; i < n; ++i) {
-                    out.indices[i] = std::uint32_t(i);
-                }
-            }
-            gltf::to_triangles(p.mode, out.indices);
             if (scene.rig) {
-                if (auto st = read_deformation(model, node, node_index, p, where, limits, scene.rig->skins, out); !st) {
-                    return st.error();
-                }
-                // Deltas into the same space as the attributes.
+                // Morph deltas into the same space as the attributes.
                 for (auto &target : out.targets) {
                     transform_directions(bake, target.positions, false);
                     transform_directions(bake, target.normals, true);
                     transform_directions(bake, target.tangents, false);
                 }
             }
-            // World space.
-            for (std::size_t v = 0; v < n; ++v) {
-                float *q = &out.positions[v * 3];
-                const double x = q[0], y = q[1], z = q[2];
-                q[0] = float(bake[0] * x + bake[4] * y + bake[8] * z + bake[12]);
-                q[1] = float(bake[1] * x + bake[5] * y + bake[9] * z + bake[13]);
-                q[2] = float(bake[2] * x + bake[6] * y + bake[10] * z + bake[14]);
-                if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
-                    return Error{ErrorCode::unusable, "nonfinite: " + where + " POSITION element " + std::to_string(v) +
-                                                          " is not finite once nodes[" + std::to_string(node_index) +
-                                                          "]'s transform places it"};
-                }
-            }
-            for (std::size_t v = 0; v < out.normals.size() / 3; ++v) {
-                float *q = &out.normals[v * 3];
-                const double x = q[0], y = q[1], z = q[2];
-                double r[3] = {nmat[0] * x + nmat[1] * y + nmat[2] * z, nmat[3] * x + nmat[4] * y + nmat[5] * z,
-                               nmat[6] * x + nmat[7] * y + nmat[8] * z};
-                const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-                for (int i = 0; i < 3; ++i) {
-                    q[i] = l > 0 ? float(r[i] / l) : q[i];
-                }
-            }
-            for (std::size_t v = 0; v < out.tangents.size() / 4; ++v) {
-                float *q = &out.tangents[v * 4];
-                const double x = q[0], y = q[1], z = q[2];
-                double r[3] = {bake[0] * x + bake[4] * y + bake[8] * z, bake[1] * x + bake[5] * y + bake[9] * z,
-                               bake[2] * x + bake[6] * y + bake[10] * z};
-                const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-                for (int i = 0; i < 3; ++i) {
-                    q[i] = l > 0 ? float(r[i] / l) : q[i];
-                }
-                // A mirroring transform flips the bitangent's side: B' = cross(N', T') * w' must
-                // stay the transformed B.
-                if (mirror) {
-                    q[3] = -q[3];
-                }
-            }
-            if (mirror) {
-                for (std::size_t t = 0; t + 2 < out.indices.size(); t += 3) {
-                    std::swap(out.indices[t + 1], out.indices[t + 2]);
-                }
+            if (auto s = bake_to_world(bake, where, node_index, out); !s) {
+                return s.error();
             }
             scene.primitives.push_back(std::move(out));
         }
