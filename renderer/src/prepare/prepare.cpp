@@ -207,6 +207,104 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o, const Pre
                    std::to_string(target_bytes) + " bytes)");
 }
 
+namespace {
+
+using detail::crossf;
+using detail::dotf;
+using detail::kVertexFloats;
+using detail::normalizef;
+using detail::sub;
+
+// Provided tangents, or no UVs at all: keep the vertices; frames from TANGENT or from the normal
+// (flat normals, one vertex a corner, where there are none). Facts still come from the UVs when
+// there are some.
+Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uvn, bool has_normal_uvs, bool provided,
+                                const std::string &where) {
+    const std::size_t n = p.vertex_count();
+    Basis basis;
+    if (has_normal_uvs) {
+        auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, {});
+        if (!b) {
+            return Error{b.error().code, where + ": " + b.error().message};
+        }
+        basis.triangles = std::move(b->triangles);
+    } else {
+        basis.triangles.assign(p.indices.size() / 3, TriangleFacts{});
+    }
+    if (p.normals.empty()) {
+        // Flat normals: one vertex a corner.
+        for (std::size_t c = 0; c < p.indices.size(); ++c) {
+            basis.source_vertex.push_back(p.indices[c]);
+            basis.indices.push_back(std::uint32_t(c));
+        }
+        for (std::size_t t = 0; t < p.indices.size() / 3; ++t) {
+            const float *a = &p.positions[p.indices[t * 3] * 3], *b = &p.positions[p.indices[t * 3 + 1] * 3],
+                        *c = &p.positions[p.indices[t * 3 + 2] * 3];
+            const Vec3f nf = normalizef(crossf(Vec3f{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
+                                               Vec3f{c[0] - a[0], c[1] - a[1], c[2] - a[2]}));
+            for (int k = 0; k < 3; ++k) {
+                basis.normals.insert(basis.normals.end(), nf.begin(), nf.end());
+            }
+        }
+        basis.flat_normals = true;
+    } else {
+        for (std::size_t v = 0; v < n; ++v) {
+            basis.source_vertex.push_back(std::uint32_t(v));
+        }
+        basis.indices = p.indices;
+        basis.normals = p.normals;
+    }
+    const std::size_t total = basis.source_vertex.size();
+    basis.tangents.resize(total * 4);
+    for (std::size_t v = 0; v < total; ++v) {
+        const Vec3f nv = normalizef({basis.normals[v * 3], basis.normals[v * 3 + 1], basis.normals[v * 3 + 2]});
+        Vec3f t{};
+        float w = 1;
+        bool ok = false;
+        if (provided) {
+            const float *pt = &p.tangents[basis.source_vertex[v] * 4];
+            const Vec3f raw{pt[0], pt[1], pt[2]};
+            const Vec3f ortho = sub(raw, Vec3f{nv[0] * dotf(nv, raw), nv[1] * dotf(nv, raw), nv[2] * dotf(nv, raw)});
+            if (dotf(ortho, ortho) > 1e-12f) {
+                t = normalizef(ortho);
+                w = pt[3] < 0 ? -1.0f : 1.0f;
+                ok = true;
+            }
+        }
+        if (!ok) {
+            const Vec3f axis = std::fabs(nv[0]) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
+            t = normalizef(sub(axis, Vec3f{nv[0] * dotf(nv, axis), nv[1] * dotf(nv, axis), nv[2] * dotf(nv, axis)}));
+            ++basis.fallback_vertices;
+        }
+        basis.tangents[v * 4] = t[0];
+        basis.tangents[v * 4 + 1] = t[1];
+        basis.tangents[v * 4 + 2] = t[2];
+        basis.tangents[v * 4 + 3] = w;
+    }
+    if (!has_normal_uvs) {
+        basis.fallback_vertices = 0; // no normal map: the frame is never used for shading
+    }
+    return basis;
+}
+
+// The bounding box's centre, and the sphere about it that holds every vertex (tighter than the
+// box's half diagonal, so a sphere fills the frame), with a margin of 8% so silhouettes do not
+// touch the edges.
+void frame_sphere(PreparedGeometry &out, Vec3f lo, Vec3f hi) {
+    const Vec3f centre{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+    float radius2 = 0;
+    for (const auto &pp : out.primitives) {
+        for (std::size_t v = 0; v < pp.vertices.size(); v += kVertexFloats) {
+            const Vec3f d{pp.vertices[v] - centre[0], pp.vertices[v + 1] - centre[1], pp.vertices[v + 2] - centre[2]};
+            radius2 = std::max(radius2, dotf(d, d));
+        }
+    }
+    out.centre = centre;
+    out.radius = std::max(std::sqrt(radius2), 1e-6f) * 1.08f;
+}
+
+} // namespace
+
 Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Scene &scene,
                                                                        const std::vector<Primitive> &primitives,
                                                                        BasisChoice basis_choice, bool anisotropic,
@@ -279,71 +377,11 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
             }
             basis = std::move(b.value());
         } else {
-            // Provided tangents, or no UVs at all: keep the vertices; frames from TANGENT or from
-            // the normal. Facts still come from the UVs when there are some.
-            std::vector<float> empty_uvs;
-            if (has_normal_uvs) {
-                auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, {});
-                if (!b) {
-                    return Error{b.error().code, where + ": " + b.error().message};
-                }
-                basis.triangles = std::move(b->triangles);
-            } else {
-                basis.triangles.assign(p.indices.size() / 3, TriangleFacts{});
+            auto kept = kept_vertex_basis(p, uvn, has_normal_uvs, provided, where);
+            if (!kept) {
+                return kept.error();
             }
-            if (p.normals.empty()) {
-                // Flat normals: one vertex a corner.
-                for (std::size_t c = 0; c < p.indices.size(); ++c) {
-                    basis.source_vertex.push_back(p.indices[c]);
-                    basis.indices.push_back(std::uint32_t(c));
-                }
-                for (std::size_t t = 0; t < p.indices.size() / 3; ++t) {
-                    const float *a = &p.positions[p.indices[t * 3] * 3], *b = &p.positions[p.indices[t * 3 + 1] * 3],
-                                *c = &p.positions[p.indices[t * 3 + 2] * 3];
-                    const Vec3f nf = normalizef(crossf(Vec3f{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
-                                                       Vec3f{c[0] - a[0], c[1] - a[1], c[2] - a[2]}));
-                    for (int k = 0; k < 3; ++k) {
-                        basis.normals.insert(basis.normals.end(), nf.begin(), nf.end());
-                    }
-                }
-                basis.flat_normals = true;
-            } else {
-                for (std::size_t v = 0; v < n; ++v) {
-                    basis.source_vertex.push_back(std::uint32_t(v));
-                }
-                basis.indices = p.indices;
-                basis.normals = p.normals;
-            }
-            const std::size_t total = basis.source_vertex.size();
-            basis.tangents.resize(total * 4);
-            for (std::size_t v = 0; v < total; ++v) {
-                const Vec3f nv = normalizef({basis.normals[v * 3], basis.normals[v * 3 + 1], basis.normals[v * 3 + 2]});
-                Vec3f t{};
-                float w = 1;
-                bool ok = false;
-                if (provided) {
-                    const float *pt = &p.tangents[basis.source_vertex[v] * 4];
-                    const Vec3f raw{pt[0], pt[1], pt[2]};
-                    const Vec3f ortho = sub(raw, Vec3f{nv[0] * dotf(nv, raw), nv[1] * dotf(nv, raw), nv[2] * dotf(nv, raw)});
-                    if (dotf(ortho, ortho) > 1e-12f) {
-                        t = normalizef(ortho);
-                        w = pt[3] < 0 ? -1.0f : 1.0f;
-                        ok = true;
-                    }
-                }
-                if (!ok) {
-                    const Vec3f axis = std::fabs(nv[0]) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
-                    t = normalizef(sub(axis, Vec3f{nv[0] * dotf(nv, axis), nv[1] * dotf(nv, axis), nv[2] * dotf(nv, axis)}));
-                    ++basis.fallback_vertices;
-                }
-                basis.tangents[v * 4] = t[0];
-                basis.tangents[v * 4 + 1] = t[1];
-                basis.tangents[v * 4 + 2] = t[2];
-                basis.tangents[v * 4 + 3] = w;
-            }
-            if (!has_normal_uvs) {
-                basis.fallback_vertices = 0; // no normal map: the frame is never used for shading
-            }
+            basis = std::move(kept.value());
         }
         st->fallback_vertices += basis.fallback_vertices;
         st->triangles += basis.indices.size() / 3;
@@ -399,19 +437,7 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
         return Error{ErrorCode::unusable, "the scene has no triangles to draw"};
     }
 
-    // The bounding box's centre, and the sphere about it that holds every vertex (tighter than
-    // the box's half diagonal, so a sphere fills the frame).
-    const Vec3f centre{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
-    float radius2 = 0;
-    for (const auto &pp : out.primitives) {
-        for (std::size_t v = 0; v < pp.vertices.size(); v += kVertexFloats) {
-            const Vec3f d{pp.vertices[v] - centre[0], pp.vertices[v + 1] - centre[1], pp.vertices[v + 2] - centre[2]};
-            radius2 = std::max(radius2, dotf(d, d));
-        }
-    }
-    out.centre = centre;
-    // A margin of 8% so silhouettes do not touch the edges.
-    out.radius = std::max(std::sqrt(radius2), 1e-6f) * 1.08f;
+    frame_sphere(out, lo, hi);
     out.triangles = st->triangles;
     out.fallback_vertices = st->fallback_vertices;
     out.notes = st->notes;
