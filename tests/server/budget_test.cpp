@@ -28,7 +28,17 @@ using dot3::test::ServerProcess;
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
 
-constexpr long kPeakLimitKiB = 256 * 1024; // the bound: under 256 MB over the baseline
+constexpr long kPeakLimitKiB = 256 * 1024; // under 256 MB over the baseline
+
+// Under AddressSanitizer the process's peak holds the allocator's quarantine and shadow memory,
+// not the request's: the sanitizer build checks the answers and times, the release build the
+// memory too.
+#if defined(__SANITIZE_ADDRESS__)
+constexpr bool kMeasuresMemory = false;
+#else
+constexpr bool kMeasuresMemory = true;
+#endif
+long measured(long peak_kib) { return kMeasuresMemory ? peak_kib : 0; }
 
 std::string as_string(const std::vector<std::uint8_t> &v) { return {v.begin(), v.end()}; }
 
@@ -153,6 +163,8 @@ class RequestBudget : public ::testing::Test {
         m.result = http_request(port(), "POST", target, body, type);
         m.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
         m.peak_kib = status_kib(pid, "VmHWM") - baseline;
+        std::printf("%s (%zu bytes): %d, peak +%.1f MiB over %.1f MiB, %.3f s\n", target.c_str(), body.size(),
+                    m.result.status, double(m.peak_kib) / 1024, double(baseline) / 1024, m.seconds);
         return m;
     }
     static ServerProcess *server_;
@@ -172,7 +184,7 @@ TEST_F(RequestBudget, InstancedIndicesWithoutNormalsAreRefusedBeforeExpansion) {
             const std::string message = error_message(m.result);
             EXPECT_NE(message.find("over the request memory budget of 256 MiB"), std::string::npos) << message;
             EXPECT_NE(message.find("x " + std::to_string(nodes) + " instances"), std::string::npos) << message;
-            EXPECT_LT(m.peak_kib, kPeakLimitKiB) << route << " " << nodes << " nodes";
+            EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB) << route << " " << nodes << " nodes";
             EXPECT_LT(m.seconds, 1.0) << route << " " << nodes << " nodes";
         }
     }
@@ -197,7 +209,7 @@ TEST_F(RequestBudget, HugeSparseAccessorWithoutDataIsRefused) {
         const Measured m = measure(route, body, "model/gltf+json");
         EXPECT_EQ(m.result.status, 413) << route << ": " << m.result.body.substr(0, 300);
         EXPECT_EQ(error_code(m.result), "too_large") << route;
-        EXPECT_LT(m.peak_kib, kPeakLimitKiB) << route;
+        EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB) << route;
         EXPECT_LT(m.seconds, 1.0) << route;
     }
 }
@@ -210,7 +222,7 @@ TEST_F(RequestBudget, ImagesNamingOneBufferViewAreReferencedAndDecodedOnce) {
     const auto glb = shared_image_asset(png, 1024, 1024);
     const Measured m = measure("/v1/render?size=128", as_string(glb), "model/gltf-binary");
     ASSERT_EQ(m.result.status, 200) << m.result.body.substr(0, 300);
-    EXPECT_LT(m.peak_kib, kPeakLimitKiB);
+    EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB);
 }
 
 TEST_F(RequestBudget, TexturesNamingOneLargePngDecodeItOnce) {
@@ -221,7 +233,7 @@ TEST_F(RequestBudget, TexturesNamingOneLargePngDecodeItOnce) {
         const auto glb = shared_image_asset(png, 1, textures);
         const Measured m = measure("/v1/render?size=64", as_string(glb), "model/gltf-binary");
         ASSERT_EQ(m.result.status, 200) << textures << ": " << m.result.body.substr(0, 300);
-        EXPECT_LT(m.peak_kib, kPeakLimitKiB) << textures << " textures";
+        EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB) << textures << " textures";
         const auto image = dot3::decode_image(std::vector<std::uint8_t>(m.result.body.begin(), m.result.body.end()));
         ASSERT_TRUE(image);
         EXPECT_EQ(image->width, 64);
@@ -245,7 +257,7 @@ TEST_F(RequestBudget, BuffersNamingOneFileAreCountedEachTime) {
     EXPECT_EQ(m.result.status, 413) << m.result.body.substr(0, 300);
     EXPECT_EQ(error_code(m.result), "too_large");
     EXPECT_NE(error_message(m.result).find("512 buffers"), std::string::npos) << error_message(m.result);
-    EXPECT_LT(m.peak_kib, kPeakLimitKiB);
+    EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB);
     EXPECT_LT(m.seconds, 1.0);
 }
 
@@ -262,7 +274,7 @@ TEST_F(RequestBudget, TangentsAnswerIsBudgetedAndStaysUnderTheBound) {
         EXPECT_EQ(m.result.status, 413) << m.result.body.substr(0, 300);
         EXPECT_LT(m.seconds, 1.0);
     }
-    EXPECT_LT(m.peak_kib, kPeakLimitKiB);
+    EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB);
 }
 
 TEST_F(RequestBudget, LargeFramebufferIsRefusedNamingItsSize) {
@@ -271,7 +283,7 @@ TEST_F(RequestBudget, LargeFramebufferIsRefusedNamingItsSize) {
     const Measured m = measure("/v1/render?size=4096&msaa=4", as_string(glb), "model/gltf-binary");
     EXPECT_EQ(m.result.status, 413) << m.result.body.substr(0, 300);
     EXPECT_NE(error_message(m.result).find("4096x4096 pixels at msaa 4"), std::string::npos) << error_message(m.result);
-    EXPECT_LT(m.peak_kib, kPeakLimitKiB);
+    EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB);
 }
 
 TEST_F(RequestBudget, InputsThatWouldDrawNothingAreErrorsNotBlankImages) {
