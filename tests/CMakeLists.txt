@@ -8,15 +8,30 @@ target_link_libraries(dot3_test_support PUBLIC dot3 dot3_options Boost::headers 
 target_compile_definitions(dot3_test_support PRIVATE DOT3D_BIN="$<TARGET_FILE:dot3d>"
                                                     DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 
+# Every test carries one CTest label saying what it needs, so a loop can pick (scripts/test --quick
+# runs unit and render; ctest -L LABEL):
+#   unit     pure CPU: no GL context, no server (node or python reference tools allowed)
+#   render   the EGL renderer in-process (Mesa llvmpipe)
+#   service  spawns dot3d or the dot3 CLI, talks HTTP over loopback
+#   e2e      whole systems: Chromium, nginx + Redis replicas, the README's curl examples, the asset
+#            CI example, the npm tools' version guard
+# tests/tools/labels_test.py fails when a test has none of these or more than one.
+set(DOT3_TEST_LABELS unit render service e2e)
+
 # One executable per module; each test case becomes its own CTest test.
+# dot3_test(NAME LABEL unit|render|service|e2e SOURCES...)
 function(dot3_test name)
-  add_executable(${name} ${ARGN})
+  cmake_parse_arguments(PARSE_ARGV 1 arg "" "LABEL" "")
+  if(NOT arg_LABEL IN_LIST DOT3_TEST_LABELS)
+    message(FATAL_ERROR "dot3_test(${name}): give it LABEL with one of: ${DOT3_TEST_LABELS}")
+  endif()
+  add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   target_link_libraries(${name} PRIVATE dot3 dot3_test_support GTest::gtest_main nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
   target_compile_definitions(${name} PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              DOT3_BIN="$<TARGET_FILE:dot3_cli>"
                                              DOT3D_BIN="$<TARGET_FILE:dot3d>")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300)
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${arg_LABEL})
 endfunction()
 
 # First and cheap: this machine's node runs the npm test tools (tests/tools/node_version_guard.js:
@@ -27,70 +42,77 @@ add_test(NAME NpmTools.NodeVersionGuard
 install Debian 12 nodejs and npm (or Node.js 20+), then run scripts/tools/npm-tools' >&2; exit 1; }; \
 exec node \"$0\""
                  ${CMAKE_CURRENT_SOURCE_DIR}/tools/node_version_guard.js)
-set_tests_properties(NpmTools.NodeVersionGuard PROPERTIES TIMEOUT 120 COST 1000 FIXTURES_SETUP npm_tools)
+set_tests_properties(NpmTools.NodeVersionGuard PROPERTIES TIMEOUT 120 COST 1000 FIXTURES_SETUP npm_tools LABELS e2e)
 
-dot3_test(render_context_test renderer/render_context_test.cpp)
-dot3_test(health_test server/health_test.cpp)
+dot3_test(render_context_test LABEL render renderer/render_context_test.cpp)
+dot3_test(health_test LABEL service server/health_test.cpp)
 add_dependencies(health_test dot3d)
-dot3_test(basis_test renderer/basis_test.cpp)
-dot3_test(mikktspace_oracle_test renderer/mikktspace_oracle_test.cpp)
-dot3_test(scene_input_test renderer/scene_input_test.cpp)
-dot3_test(render_test renderer/render_test.cpp)
-dot3_test(api_test server/api_test.cpp)
+dot3_test(basis_test LABEL unit renderer/basis_test.cpp)
+dot3_test(mikktspace_oracle_test LABEL unit renderer/mikktspace_oracle_test.cpp)
+dot3_test(scene_input_test LABEL unit renderer/scene_input_test.cpp)
+dot3_test(render_test LABEL render renderer/render_test.cpp)
+dot3_test(api_test LABEL service server/api_test.cpp)
 add_dependencies(api_test dot3d dot3_cli)
-dot3_test(http_server_test server/http_server_test.cpp)
+dot3_test(http_server_test LABEL service server/http_server_test.cpp)
 add_dependencies(http_server_test dot3d)
-dot3_test(config_test server/config_test.cpp)
+dot3_test(config_test LABEL service server/config_test.cpp)
 add_dependencies(config_test dot3d)
-dot3_test(tangents_test renderer/tangents_test.cpp)
-dot3_test(cli_test client/cli_test.cpp)
+dot3_test(tangents_test LABEL unit renderer/tangents_test.cpp)
+dot3_test(cli_test LABEL service client/cli_test.cpp)
 add_dependencies(cli_test dot3d dot3_cli)
-dot3_test(real_assets_test renderer/real_assets_test.cpp)
-dot3_test(animation_test renderer/animation_test.cpp)
+dot3_test(real_assets_test LABEL render renderer/real_assets_test.cpp)
+dot3_test(animation_test LABEL render renderer/animation_test.cpp)
 
 # The example asset repository's CI recipe, end to end with the real CLI.
 add_test(NAME AssetCi.ExampleRepositoryEndToEnd
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/client/asset_ci_test.sh $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
-set_tests_properties(AssetCi.ExampleRepositoryEndToEnd PROPERTIES TIMEOUT 300)
+set_tests_properties(AssetCi.ExampleRepositoryEndToEnd PROPERTIES TIMEOUT 300 LABELS e2e)
 
 # The README's curl examples, run against a real dot3d.
 add_test(NAME Readme.CurlExamplesAnswer2xx
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/readme_examples_test.sh $<TARGET_FILE:dot3d>
                  $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
-set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300)
+set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300 LABELS e2e)
 
 # The preview page in headless Chromium (playwright-core); screenshots in test-artifacts/preview.
 add_test(NAME PreviewPage.EndToEndInChromium
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/preview_test.sh $<TARGET_FILE:dot3d> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/test-artifacts/preview)
 set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
-                     FIXTURES_REQUIRED npm_tools)
+                     FIXTURES_REQUIRED npm_tools LABELS e2e)
 
 # Scale-out: redis-server, three dot3d replicas and nginx on loopback; a replica killed mid-job,
 # restarted; Redis restarted.
 add_test(NAME ScaleOut.ReplicasBehindNginxWithJobsInRedis
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/scale_test.py $<TARGET_FILE:dot3d>)
 set_tests_properties(ScaleOut.ReplicasBehindNginxWithJobsInRedis PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77
-                     RUN_SERIAL TRUE)
+                     RUN_SERIAL TRUE LABELS e2e)
 add_test(NAME ScaleOut.DeploymentFilesAgreeWithDot3d
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/manifests_test.py ${PROJECT_SOURCE_DIR})
-dot3_test(lint_test renderer/lint_test.cpp)
+set_tests_properties(ScaleOut.DeploymentFilesAgreeWithDot3d PROPERTIES LABELS unit)
+dot3_test(lint_test LABEL unit renderer/lint_test.cpp)
 
 # The request budget and deadline over HTTP: amplifying inputs refused before the memory is spent
 # (peak memory read from the spawned dot3d), shared data decoded once, deadlines stopping work.
-dot3_test(budget_test server/budget_test.cpp)
+dot3_test(budget_test LABEL service server/budget_test.cpp)
 add_dependencies(budget_test dot3d)
 
 # Async jobs: random ids, request fingerprints, the in-process store, and both stores over HTTP
 # (the Redis one against a real redis-server).
 add_library(dot3_jobs_test_support STATIC support/mt19937_check.cpp support/redis_server.cpp)
 target_link_libraries(dot3_jobs_test_support PUBLIC dot3_test_support)
-dot3_test(random_id_test server/random_id_test.cpp)
+dot3_test(random_id_test LABEL unit server/random_id_test.cpp)
 target_link_libraries(random_id_test PRIVATE dot3d_lib dot3_jobs_test_support)
-dot3_test(sha256_test server/sha256_test.cpp)
+dot3_test(sha256_test LABEL unit server/sha256_test.cpp)
 target_link_libraries(sha256_test PRIVATE dot3d_lib)
-dot3_test(job_store_test server/job_store_test.cpp)
+dot3_test(job_store_test LABEL unit server/job_store_test.cpp)
 target_link_libraries(job_store_test PRIVATE dot3d_lib)
-dot3_test(jobs_test server/jobs_test.cpp)
+dot3_test(jobs_test LABEL service server/jobs_test.cpp)
 target_link_libraries(jobs_test PRIVATE dot3_jobs_test_support)
 add_dependencies(jobs_test dot3d)
+
+# Every test above has exactly one of DOT3_TEST_LABELS (read back from ctest's own listing).
+add_test(NAME Labels.EveryTestHasOne
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/labels_test.py ${CMAKE_CTEST_COMMAND} ${CMAKE_BINARY_DIR}
+                 ${DOT3_TEST_LABELS})
+set_tests_properties(Labels.EveryTestHasOne PROPERTIES TIMEOUT 60 LABELS unit)
