@@ -30,7 +30,8 @@ function(dot3_test name)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
   target_compile_definitions(${name} PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              DOT3_BIN="$<TARGET_FILE:dot3_cli>"
-                                             DOT3D_BIN="$<TARGET_FILE:dot3d>")
+                                             DOT3D_BIN="$<TARGET_FILE:dot3d>"
+                                             DOT3_TEST_ARTIFACTS="${CMAKE_BINARY_DIR}/test-artifacts")
   gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${arg_LABEL})
 endfunction()
 

@@ -15,6 +15,7 @@
 
 #include <cmath>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
 #include <memory>
 
@@ -42,10 +43,14 @@ Image draw(const Scene &scene, const RenderOptions &o) {
     return image ? std::move(image.value()) : Image{};
 }
 
-// Writes a test's image where a person can look at it (DOT3_TEST_OUTPUT, default the build dir).
+// Writes a test's image where a person can look at it: DOT3_TEST_OUTPUT, default the build's
+// test-artifacts/ (never the working tree, whatever directory the test runs in).
 void save(const Image &image, const std::string &name) {
     const char *dir = std::getenv("DOT3_TEST_OUTPUT");
-    const std::string path = std::string(dir ? dir : ".") + "/" + name + ".png";
+    const std::string folder = dir ? dir : DOT3_TEST_ARTIFACTS;
+    std::error_code ignored;
+    std::filesystem::create_directories(folder, ignored);
+    const std::string path = folder + "/" + name + ".png";
     if (auto png = dot3::encode_png(image)) {
         std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char *>(png->data()), std::streamsize(png->size()));
     }
