@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -225,6 +226,9 @@ struct BadDocument {
     const char *path;
 };
 
+// What ctest -N shows beside each case: the path it must name, not the struct's bytes.
+void PrintTo(const BadDocument &d, std::ostream *os) { *os << d.path; }
+
 class SceneDocumentErrors : public ::testing::TestWithParam<BadDocument> {};
 INSTANTIATE_TEST_SUITE_P(
     SceneDocument, SceneDocumentErrors,
@@ -252,7 +256,19 @@ INSTANTIATE_TEST_SUITE_P(
         BadDocument{R"({"textures": {}})", ErrorCode::invalid_scene, "needs a mesh or a gltf"},
         BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "textures": {"normal": "data:image/png;base64,AAAA"}})",
                     ErrorCode::unsupported_format, "$.textures.normal"},
-        BadDocument{R"([1, 2)", ErrorCode::malformed, "JSON"}));
+        BadDocument{R"([1, 2)", ErrorCode::malformed, "JSON"}),
+    // Stable test names (the default prints the struct's bytes, pointers included): the case's
+    // index and the path it must name, e.g. SceneDocumentErrors.NamesThePath/4_output_width.
+    [](const ::testing::TestParamInfo<BadDocument> &info) {
+        std::string name = std::to_string(info.index) + "_";
+        for (const char *c = info.param.path; *c != '\0'; ++c) {
+            const bool word = std::isalnum(static_cast<unsigned char>(*c)) != 0;
+            if (word || name.back() != '_') {
+                name += word ? *c : '_';
+            }
+        }
+        return name.back() == '_' ? name.substr(0, name.size() - 1) : name;
+    });
 
 TEST_P(SceneDocumentErrors, NamesThePath) {
     auto r = dot3::parse_scene_document(GetParam().json);
