@@ -12,6 +12,15 @@ set(CMAKE_CXX_EXTENSIONS OFF)
 set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# ccache, when installed, makes rebuilds cheap (a fresh worktree, a switched branch, a clean
+# build). A launcher the user chose, even an empty one (-DCMAKE_CXX_COMPILER_LAUNCHER=), wins.
+if(NOT DEFINED CMAKE_CXX_COMPILER_LAUNCHER AND NOT DEFINED ENV{CMAKE_CXX_COMPILER_LAUNCHER})
+  find_program(DOT3_CCACHE ccache)
+  if(DOT3_CCACHE)
+    set(CMAKE_CXX_COMPILER_LAUNCHER ${DOT3_CCACHE})
+  endif()
+endif()
+
 # Warnings and sanitizers, applied to dot3's own targets through this interface library.
 add_library(dot3_options INTERFACE)
 target_compile_options(dot3_options INTERFACE -Wall -Wextra -Wshadow)

@@ -7,6 +7,7 @@
 
 DOT3_BUILD_PACKAGES=(
   g++ cmake make pkg-config
+  ccache              # compiler cache: CMakeLists.txt uses it when it is installed
   libboost-dev nlohmann-json3-dev libtinygltf-dev libopenimageio-dev
   libegl-dev libgl-dev libglvnd-dev
   libgtest-dev libbenchmark-dev
