@@ -17,6 +17,12 @@ target_compile_definitions(dot3_test_support PRIVATE DOT3D_BIN="$<TARGET_FILE:do
 #            CI example, the npm tools' version guard
 # tests/tools/labels_test.py fails when a test has none of these or more than one.
 set(DOT3_TEST_LABELS unit render service e2e)
+# One build target per label, building what `ctest -L LABEL` runs: dot3_tests_unit, ...
+foreach(label IN LISTS DOT3_TEST_LABELS)
+  add_custom_target(dot3_tests_${label})
+endforeach()
+add_dependencies(dot3_tests_service dot3d dot3_cli)
+add_dependencies(dot3_tests_e2e dot3d dot3_cli)
 
 # One executable per module; each test case becomes its own CTest test.
 # dot3_test(NAME LABEL unit|render|service|e2e SOURCES...)
@@ -26,6 +32,7 @@ function(dot3_test name)
     message(FATAL_ERROR "dot3_test(${name}): give it LABEL with one of: ${DOT3_TEST_LABELS}")
   endif()
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
+  add_dependencies(dot3_tests_${arg_LABEL} ${name})
   target_link_libraries(${name} PRIVATE dot3 dot3_test_support GTest::gtest_main nlohmann_json::nlohmann_json)
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
   target_compile_definitions(${name} PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}"

@@ -8,7 +8,9 @@ import sys
 ctest, build_dir, labels = sys.argv[1], sys.argv[2], set(sys.argv[3:])
 listing = subprocess.run([ctest, "--test-dir", build_dir, "--show-only=json-v1"], check=True,
                          capture_output=True, text=True).stdout
-tests = json.loads(listing)["tests"]
+# gtest_discover_tests lists an executable that was not built (scripts/test --quick builds only
+# what it runs) as one NAME_NOT_BUILT placeholder: it names no test.
+tests = [t for t in json.loads(listing)["tests"] if not t["name"].endswith("_NOT_BUILT")]
 counts = {label: 0 for label in sorted(labels)}
 failures = []
 for test in tests:
