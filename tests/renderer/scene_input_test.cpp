@@ -259,9 +259,9 @@ INSTANTIATE_TEST_SUITE_P(
         BadDocument{R"([1, 2)", ErrorCode::malformed, "JSON"}),
     // Stable test names (the default prints the struct's bytes, pointers included): the case's
     // index and the path it must name, e.g. SceneDocumentErrors.NamesThePath/4_output_width.
-    [](const ::testing::TestParamInfo<BadDocument> &info) {
-        std::string name = std::to_string(info.index) + "_";
-        for (const char *c = info.param.path; *c != '\0'; ++c) {
+    [](const ::testing::TestParamInfo<BadDocument> &test) {
+        std::string name = std::to_string(test.index) + "_";
+        for (const char *c = test.param.path; *c != '\0'; ++c) {
             const bool word = std::isalnum(static_cast<unsigned char>(*c)) != 0;
             if (word || name.back() != '_') {
                 name += word ? *c : '_';
