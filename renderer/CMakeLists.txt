@@ -14,6 +14,8 @@ add_library(dot3_core STATIC
   src/input/image.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp
+  src/input/json_values.cpp
+  src/input/parameters.cpp
   src/input/scene_document.cpp
   src/bases/basis.cpp
   src/bases/basis_mikktspace.cpp

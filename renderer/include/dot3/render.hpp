@@ -16,9 +16,14 @@ namespace dot3 {
 
 /// output.view: the shaded image or a debug view (CONTRACT.md).
 enum class View { shaded, normal, tangent, bitangent, handedness, uv, lint };
+/// The views' stable names, indexed by View: the one list the parameters, the scene document,
+/// the CLI and the OpenAPI document take them from.
+inline constexpr std::string_view kViewNames[] = {"shaded", "normal", "tangent", "bitangent", "handedness", "uv", "lint"};
 
 /// basis.method: where per-vertex bases come from.
 enum class BasisChoice { automatic, provided, mikktspace, seed };
+/// The basis methods' names, indexed by BasisChoice ("auto" is BasisChoice::automatic).
+inline constexpr std::string_view kBasisChoiceNames[] = {"auto", "provided", "mikktspace", "seed"};
 
 struct RenderOptions {
     int width = 512, height = 512;            ///< 1..4096
@@ -87,11 +92,9 @@ Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &li
 /// Default options for a bare model (GLB or glTF without a document).
 RenderOptions default_options();
 
-/// Applies request overrides (the HTTP query parameters and CLI flags): width, height, size,
-/// yaw, pitch, fov, light (x,y,z direction), view, basis, background (RRGGBB or RRGGBBAA hex),
-/// msaa, camera (px,py,pz,tx,ty,tz), animation (index or name), time (seconds), frames, columns,
-/// animate (skin | recompute), light_color (hex RRGGBB, sRGB), intensity, normal_y (up | down).
-/// Unknown names are invalid_argument.
+/// Applies request overrides (the HTTP query parameters and CLI flags), each named and checked as
+/// dot3/parameters.hpp's table says, in the map's order. Unknown names and values the table does
+/// not accept are invalid_argument naming the parameter.
 Status apply_overrides(RenderOptions &options, const std::map<std::string, std::string, std::less<>> &params);
 
 /// Decodes a data: URI (base64 or plain); malformed if it is not one.
