@@ -1,5 +1,6 @@
 #include "body.hpp"
 
+#include "dot3/parameters.hpp"
 #include "dot3/uri.hpp"
 
 #include <algorithm>
@@ -48,9 +49,6 @@ constexpr std::uint8_t kGlbMagic[4] = {'g', 'l', 'T', 'F'};
 } // namespace
 
 Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query) {
-    static const char *kAllowed[] = {"width", "height", "size",  "yaw",      "pitch",      "fov",       "light",
-                                     "view",  "basis",  "background", "msaa", "camera", "animation", "time",
-                                     "frames", "columns", "animate", "light_color", "intensity", "normal_y"};
     std::map<std::string, std::string, std::less<>> out;
     std::size_t start = 0;
     while (start < query.size()) {
@@ -75,8 +73,7 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
         }
         const std::string &key = key_text.value();
         const std::string &value = value_text.value();
-        if (std::find_if(std::begin(kAllowed), std::end(kAllowed), [&](const char *a) { return key == a; }) ==
-            std::end(kAllowed)) {
+        if (find_parameter(key) == nullptr) {
             return Error{ErrorCode::invalid_argument, "unknown query parameter '" + key + "'"};
         }
         out[key] = value;

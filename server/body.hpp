@@ -10,8 +10,8 @@
 
 namespace dot3::server {
 
-/// Parses a query string ("a=1&b=2", percent-decoded). Parameters other than the render
-/// overrides (CONTRACT.md) are invalid_argument naming them.
+/// Parses a query string ("a=1&b=2", percent-decoded). Names other than the query parameters
+/// of dot3/parameters.hpp are invalid_argument naming them; values are checked when applied.
 Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query);
 
 /// Whether decode_body() takes a body of this Content-Type (its whole header value, parameters

@@ -3,7 +3,12 @@
 
 #include "service.hpp"
 
+#include "dot3/parameters.hpp"
+
 #include <nlohmann/json.hpp>
+
+#include <cmath>
+#include <string>
 
 namespace dot3::server {
 
@@ -30,34 +35,111 @@ nlohmann::json model_body() {
                               {"description", "one part per file the glTF names, matched by filename"}}}}}}}}}}}};
 }
 
+/// A number as JSON: an integer where it is whole (1, not 1.0).
+nlohmann::json json_number(double v) {
+    return v == std::floor(v) && std::fabs(v) < 1e15 ? nlohmann::json(static_cast<long long>(v)) : nlohmann::json(v);
+}
+
+/// A parameter's schema as dot3/parameters.hpp types it: in the query (text) or in the scene
+/// document (JSON), where colours are linear numbers and names may be indices.
+nlohmann::json schema(const Parameter &p, bool in_document) {
+    using T = ParameterType;
+    nlohmann::json s;
+    const auto range = [&](nlohmann::json &into) {
+        if (std::isfinite(p.min)) into["minimum"] = json_number(p.min);
+        if (std::isfinite(p.max)) into["maximum"] = json_number(p.max);
+    };
+    switch (p.type) {
+    case T::integer:
+        s = {{"type", "integer"}};
+        range(s);
+        for (std::string_view v : p.values) {
+            s["enum"].push_back(std::stoi(std::string(v)));
+        }
+        break;
+    case T::number:
+        s = {{"type", "number"}};
+        range(s);
+        break;
+    case T::numbers:
+    case T::direction:
+    case T::colour:
+        if (p.type == T::colour && !in_document) {
+            s = {{"type", "string"},
+                 {"pattern", p.count == 4 ? "^#?([0-9A-Fa-f]{6}|[0-9A-Fa-f]{8})$" : "^#?[0-9A-Fa-f]{6}$"}};
+            break;
+        }
+        s = {{"type", "array"}, {"items", {{"type", "number"}}}};
+        range(s["items"]);
+        s["minItems"] = s["maxItems"] = p.type == T::direction ? 3 : p.count;
+        break;
+    case T::choice:
+        s = {{"type", "string"}};
+        for (std::string_view v : p.values) {
+            s["enum"].push_back(std::string(v));
+        }
+        break;
+    case T::name:
+        s = in_document ? nlohmann::json{{"oneOf", {{{"type", "string"}, {"minLength", 1}}, {{"type", "integer"}, {"minimum", 0}}}}}
+                        : nlohmann::json{{"type", "string"}, {"minLength", 1}};
+        break;
+    case T::boolean: s = {{"type", "boolean"}}; break;
+    }
+    s["description"] = describe(p);
+    return s;
+}
+
+/// The query parameters of /v1/render and /v1/jobs: every parameter with a query name. Lists
+/// are comma-separated (style form, not exploded).
 nlohmann::json render_parameters() {
     nlohmann::json params = nlohmann::json::array();
-    const std::pair<const char *, const char *> list[] = {
-        {"width", "output width, 1..4096"},
-        {"height", "output height, 1..4096"},
-        {"size", "width and height at once"},
-        {"yaw", "camera orbit about +Y, degrees"},
-        {"pitch", "camera elevation, degrees (-90..90)"},
-        {"fov", "vertical field of view, degrees"},
-        {"light", "one directional light's travel direction x,y,z"},
-        {"view", "shaded | normal | tangent | bitangent | handedness | uv | lint"},
-        {"basis", "auto | provided | mikktspace | seed"},
-        {"background", "hex RRGGBB or RRGGBBAA (sRGB)"},
-        {"msaa", "1, 2 or 4"},
-        {"camera", "exact look-at camera px,py,pz,tx,ty,tz"},
-        {"animation", "animated assets: the animation, by index or name (default the first)"},
-        {"time", "animated assets: seconds on the animation's timeline (none: the rest pose)"},
-        {"frames", "animated assets: a frame sheet of N frames evenly spaced over the animation (1..256)"},
-        {"columns", "the frame sheet's columns (default ceil(sqrt(frames)))"},
-        {"light_color", "hex RRGGBB (sRGB): the colour of every light used"},
-        {"intensity", "the intensity of every light used"},
-        {"normal_y", "up (OpenGL, glTF) or down (DirectX): how every normal map's green reads"},
-        {"animate", "skin (rest bases through the bone matrices) or recompute (bases from the deformed mesh)"}};
-    for (const auto &[name, description] : list) {
-        params.push_back({{"name", name}, {"in", "query"}, {"required", false}, {"description", description},
-                          {"schema", {{"type", "string"}}}});
+    for (const Parameter &p : parameters()) {
+        if (p.name.empty()) {
+            continue;
+        }
+        nlohmann::json param = {{"name", std::string(p.name)}, {"in", "query"}, {"required", false}, {"description", describe(p)},
+                                {"schema", schema(p, false)}};
+        param["schema"].erase("description");
+        const bool list = param["schema"]["type"] == "array";
+        if (list) {
+            param["style"] = "form";
+            param["explode"] = false;
+        }
+        const std::string example(p.example);
+        param["example"] = list ? nlohmann::json::parse("[" + example + "]")
+                           : param["schema"]["type"] == "string" ? nlohmann::json(example)
+                                                                 : nlohmann::json::parse(example);
+        params.push_back(param);
     }
     return params;
+}
+
+/// The scene document's schema: the model, textures, material and lights, and every parameter
+/// with a document key, under its object.
+nlohmann::json scene_document_schema() {
+    nlohmann::json properties = {{"mesh", {{"type", "object"}}},
+                                 {"gltf", {{"description", "a data: URI of a GLB or glTF, or an inline glTF object"}}},
+                                 {"textures", {{"type", "object"}}},
+                                 {"material", {{"type", "object"}}},
+                                 {"lights", {{"type", "array"}, {"maxItems", 8}}}};
+    for (const Parameter &p : parameters()) {
+        const auto dot = p.document.find('.');
+        if (p.document.empty()) {
+            continue;
+        }
+        if (dot == std::string_view::npos) {
+            properties[std::string(p.document)] = schema(p, true);
+            continue;
+        }
+        auto &object = properties[std::string(p.document.substr(0, dot))];
+        object["type"] = "object";
+        object["additionalProperties"] = false;
+        object["properties"][std::string(p.document.substr(dot + 1))] = schema(p, true);
+    }
+    return {{"type", "object"},
+            {"description", "CONTRACT.md's scene document: mesh or gltf, and what the properties say"},
+            {"additionalProperties", false},
+            {"properties", properties}};
 }
 
 nlohmann::json build() {
@@ -95,16 +177,7 @@ nlohmann::json build() {
             {"properties", {{"code", {{"type", "string"}}}, {"message", {{"type", "string"}}}, {"details", {}}}},
             {"required", {"code", "message"}}}}}},
         {"required", {"error"}}};
-    doc["components"]["schemas"]["SceneDocument"] = {
-        {"type", "object"},
-        {"description", "CONTRACT.md's scene document: mesh or gltf, textures, material, lights, ambient, camera, basis, output, animation, time, frames, columns"},
-        {"additionalProperties", false},
-        {"properties",
-         {{"mesh", {{"type", "object"}}}, {"gltf", {}}, {"textures", {{"type", "object"}}}, {"material", {{"type", "object"}}},
-          {"lights", {{"type", "array"}}}, {"ambient", {{"type", "array"}}}, {"camera", {{"type", "object"}}},
-          {"basis", {{"type", "object"}}}, {"output", {{"type", "object"}}}, {"animation", {}},
-          {"time", {{"type", "number"}}}, {"frames", {{"type", "integer"}, {"minimum", 1}, {"maximum", 256}}},
-          {"columns", {{"type", "integer"}, {"minimum", 1}, {"maximum", 256}}}}}};
+    doc["components"]["schemas"]["SceneDocument"] = scene_document_schema();
     doc["components"]["schemas"]["LintReport"] = {
         {"type", "object"},
         {"properties",
