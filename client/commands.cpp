@@ -5,6 +5,7 @@
 
 #include "dot3/image.hpp"
 #include "dot3/lint.hpp"
+#include "dot3/parameters.hpp"
 #include "dot3/render.hpp"
 #include "dot3/render_context.hpp"
 #include "dot3/tangents.hpp"
@@ -83,19 +84,33 @@ int exit_for(const Error &e) {
                : kExitUsage;
 }
 
-const std::set<std::string> kRenderFlags = {"-o", "--size", "--width", "--height", "--yaw", "--pitch", "--fov", "--camera",
-                                            "--light", "--view", "--basis", "--background", "--msaa", "--scene",
-                                            "--server", "--animation", "--time", "--frames", "--columns", "--animate", "--light-color", "--intensity", "--normal-y"};
+// `dot3 render`'s own options; every other render flag is a parameter (dot3/parameters.hpp).
+const std::pair<const char *, const char *> kRenderOwnOptions[] = {
+    {"-o OUT.png", "output (default: INPUT's name with .png)"},
+    {"--scene FILE.json", "a scene document (lights, material, camera...) for a .glb/.gltf"},
+    {"--server URL", "render on dot3d at URL, retrying 429/503 as Retry-After says"}};
+
+std::set<std::string> render_flags() {
+    std::set<std::string> flags;
+    for (const auto &[option, help] : kRenderOwnOptions) {
+        flags.insert(std::string(option).substr(0, std::string(option).find(' ')));
+    }
+    for (const Parameter &p : parameters()) {
+        if (!p.flag.empty()) {
+            flags.insert(std::string(p.flag));
+        }
+    }
+    return flags;
+}
 
 // Render flags become the same parameters as the HTTP query.
 Status render_params(const Args &a, JobInput &job) {
     for (const auto &[flag, value] : a.values) {
-        if (flag == "-o" || flag == "--scene" || flag == "--server" || flag == "--out" || flag == "-j") {
-            continue;
+        for (const Parameter &p : parameters()) {
+            if (!p.flag.empty() && p.flag == flag) {
+                job.params[std::string(p.name)] = value;
+            }
         }
-        std::string name = flag.substr(2); // --light-color -> light_color, as the query spells it
-        std::replace(name.begin(), name.end(), '-', '_');
-        job.params[name] = value;
     }
     return Ok{};
 }
@@ -155,31 +170,46 @@ Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, c
 
 Result<std::unique_ptr<RenderContext>> make_context() { return RenderContext::create(ContextOptions::from_environment()); }
 
-constexpr const char *kRenderHelp = R"(dot3 render INPUT [-o OUT.png] [options]
+// One option of --help: "  --size N               what it does", wrapped at 100 columns under
+// its own column.
+std::string help_line(const std::string &option, const std::string &help) {
+    constexpr std::size_t kColumn = 25, kWidth = 100;
+    std::string out = "  " + option;
+    out += std::string(out.size() + 2 > kColumn ? 2 : kColumn - out.size(), ' ');
+    std::size_t line_start = 0;
+    std::istringstream words(help);
+    bool first = true;
+    for (std::string word; words >> word; first = false) {
+        if (!first && out.size() - line_start + 1 + word.size() > kWidth) {
+            out += "\n";
+            line_start = out.size();
+            out += std::string(kColumn, ' ');
+        } else if (!first) {
+            out += ' ';
+        }
+        out += word;
+    }
+    return out + "\n";
+}
+
+std::string render_help() {
+    std::string out = R"(dot3 render INPUT [-o OUT.png] [options]
 
 Renders a .glb, a .gltf (with its files beside it) or a scene .json to a PNG, in-process, or
 through dot3d with --server URL (or DOT3_SERVER); the bytes are the same either way.
 
-  -o OUT.png             output (default: INPUT's name with .png)
-  --size N               square output, N x N (1..4096); or --width W --height H
-  --yaw D --pitch D      orbit the camera about the model's centre (degrees)
-  --fov D                vertical field of view (degrees)
-  --camera PX,PY,PZ,TX,TY,TZ   an exact look-at camera
-  --light X,Y,Z          one directional light travelling along X,Y,Z
-  --light-color HEX      RRGGBB (sRGB): the colour of every light used
-  --intensity I          the intensity of every light used
-  --normal-y up|down     read every normal map as OpenGL-style (up) or DirectX-style (down)
-  --view V               shaded | normal | tangent | bitangent | handedness | uv | lint
-  --basis M              auto | provided | mikktspace | seed
-  --background HEX       RRGGBB or RRGGBBAA (sRGB); default transparent
-  --msaa N               1, 2 or 4 (default 4)
-  --scene FILE.json      a scene document (lights, material, camera...) for a .glb/.gltf
-  --server URL           render on dot3d at URL, retrying 429/503 as Retry-After says
-  --animation A          animated assets: the animation by index or name (default the first)
-  --time T               seconds on the animation's timeline (default: the rest pose)
-  --frames N             a frame sheet: N frames evenly spaced over the animation, one PNG
-  --columns C            the sheet's columns (default ceil(sqrt(N))), laid out row by row
-  --animate M            skin (rest bases through the bones, default) | recompute (per frame)
+)";
+    for (const auto &[option, help] : kRenderOwnOptions) {
+        out += help_line(option, help);
+    }
+    for (const Parameter &p : parameters()) {
+        if (!p.flag.empty()) {
+            out += help_line(std::string(p.flag) + " " + std::string(p.metavar), describe(p));
+        }
+    }
+    return out + R"(
+Every option but -o, --scene and --server is also a query parameter of dot3d's POST /v1/render,
+spelt in snake_case (--light-color: light_color).
 
 Examples:
   dot3 render helmet.glb -o helmet.png --size 256 --yaw 30
@@ -187,14 +217,15 @@ Examples:
   dot3 render scene.json --view handedness -o seams.png
   dot3 render helmet.glb --server http://127.0.0.1:8080 -o thumb.png
 )";
+}
 
 int cmd_render(const std::vector<std::string> &raw) {
-    auto a = parse_args(raw, kRenderFlags);
+    auto a = parse_args(raw, render_flags());
     if (!a) {
         return fail(a.error());
     }
     if (a->help) {
-        std::cout << kRenderHelp;
+        std::cout << render_help();
         return kExitOk;
     }
     if (a->positional.size() != 1) {
@@ -563,7 +594,7 @@ Example:
 )";
 
 int cmd_batch(const std::vector<std::string> &raw) {
-    std::set<std::string> flags = kRenderFlags;
+    std::set<std::string> flags = render_flags();
     flags.insert({"--out", "-j"});
     flags.erase("-o");
     flags.erase("--scene");
