@@ -94,3 +94,9 @@ target_link_libraries(job_store_test PRIVATE dot3d_lib)
 dot3_test(jobs_test server/jobs_test.cpp)
 target_link_libraries(jobs_test PRIVATE dot3_jobs_test_support)
 add_dependencies(jobs_test dot3d)
+
+# The request vocabulary: the query parser, apply_overrides, the document keys, OpenAPI and the
+# CLI's flags and --help take exactly the parameters of dot3/parameters.hpp.
+dot3_test(parameters_test renderer/parameters_test.cpp)
+target_link_libraries(parameters_test PRIVATE dot3d_lib)
+add_dependencies(parameters_test dot3_cli)
