@@ -119,6 +119,12 @@ dot3_test(jobs_test LABEL service server/jobs_test.cpp)
 target_link_libraries(jobs_test PRIVATE dot3_jobs_test_support)
 add_dependencies(jobs_test dot3d)
 
+# The request vocabulary: the query parser, apply_overrides, the document keys, OpenAPI and the
+# CLI's flags and --help take exactly the parameters of dot3/parameters.hpp.
+dot3_test(parameters_test LABEL service renderer/parameters_test.cpp)
+target_link_libraries(parameters_test PRIVATE dot3d_lib)
+add_dependencies(parameters_test dot3_cli)
+
 # Every test above has exactly one of DOT3_TEST_LABELS (read back from ctest's own listing).
 add_test(NAME Labels.EveryTestHasOne
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/labels_test.py ${CMAKE_CTEST_COMMAND} ${CMAKE_BINARY_DIR}
