@@ -77,11 +77,20 @@ int fail(const Error &e, int code = kExitUsage) {
     return code;
 }
 
+// The exit code for a failed render: the error table's exit column (dot3/result.hpp).
 int exit_for(const Error &e) {
-    return e.code == ErrorCode::egl_unavailable || e.code == ErrorCode::egl_failed || e.code == ErrorCode::io_failed
-               ? kExitServer
-               : kExitUsage;
+    switch (e.code) {
+#define DOT3_ERROR_EXIT(name, status_code, exit_code, meaning)                                                         \
+    case ErrorCode::name: return exit_code;
+        DOT3_ERROR_CODES(DOT3_ERROR_EXIT)
+#undef DOT3_ERROR_EXIT
+    }
+    return kExitUsage;
 }
+
+// An error answer from dot3d as the CLI reports it: a 5xx is the server's failure (io_failed, exit
+// 3), any other the request's (invalid_argument, exit 2).
+ErrorCode code_for_answer(int status) { return status >= 500 ? ErrorCode::io_failed : ErrorCode::invalid_argument; }
 
 const std::set<std::string> kRenderFlags = {"-o", "--size", "--width", "--height", "--yaw", "--pitch", "--fov", "--camera",
                                             "--light", "--view", "--basis", "--background", "--msaa", "--scene",
@@ -147,8 +156,7 @@ Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, c
         if (!j.is_discarded() && j.contains("error")) {
             message = j["error"].value("code", "") + ": " + j["error"].value("message", "");
         }
-        const ErrorCode code = reply->status >= 500 ? ErrorCode::io_failed : ErrorCode::invalid_argument;
-        return Error{code, "dot3d answered " + std::to_string(reply->status) + ": " + message};
+        return Error{code_for_answer(reply->status), "dot3d answered " + std::to_string(reply->status) + ": " + message};
     }
     return std::vector<std::uint8_t>(reply->body.begin(), reply->body.end());
 }
@@ -272,7 +280,7 @@ int cmd_tangents(const std::vector<std::string> &raw) {
         }
         if (reply->status != 200) {
             std::cerr << "dot3: dot3d answered " << reply->status << ": " << reply->body << "\n";
-            return reply->status >= 500 ? kExitServer : kExitUsage;
+            return exit_for({code_for_answer(reply->status), ""});
         }
         glb.assign(reply->body.begin(), reply->body.end());
     } else {

@@ -4,41 +4,69 @@
 
 namespace dot3::server {
 
-http::status status_for(ErrorCode code) {
+std::string_view to_string(ServerCode code) noexcept {
     switch (code) {
-    case ErrorCode::malformed: return http::status::bad_request;
-    case ErrorCode::invalid_argument: return http::status::bad_request;
-    case ErrorCode::invalid_scene: return http::status::bad_request;
-    case ErrorCode::too_large: return http::status::payload_too_large;
-    case ErrorCode::unsupported_format: return http::status::unsupported_media_type;
-    case ErrorCode::unusable: return http::status::unprocessable_entity;
-    case ErrorCode::forbidden_uri: return http::status::unprocessable_entity;
-    case ErrorCode::missing_file: return http::status::unprocessable_entity;
-    case ErrorCode::egl_unavailable: return http::status::service_unavailable;
-    case ErrorCode::egl_failed: return http::status::service_unavailable;
-    case ErrorCode::self_test_failed: return http::status::service_unavailable;
-    case ErrorCode::gl_failed: return http::status::internal_server_error;
-    case ErrorCode::io_failed: return http::status::internal_server_error;
-    case ErrorCode::render_deadline: return http::status::service_unavailable;
-    case ErrorCode::internal: return http::status::internal_server_error;
+#define DOT3_SERVER_ERROR_NAME(name, status_code, retry_seconds, meaning)                          \
+    case ServerCode::name: return #name;
+        DOT3_SERVER_ERROR_CODES(DOT3_SERVER_ERROR_NAME)
+#undef DOT3_SERVER_ERROR_NAME
+    }
+    return "internal";
+}
+
+http::status status_for(ErrorCode code) noexcept {
+    switch (code) {
+#define DOT3_ERROR_STATUS(name, status_code, exit_code, meaning)                                   \
+    case ErrorCode::name: return http::status(status_code);
+        DOT3_ERROR_CODES(DOT3_ERROR_STATUS)
+#undef DOT3_ERROR_STATUS
     }
     return http::status::internal_server_error;
 }
 
-Response error_response(http::status status, std::string_view code, std::string_view message, unsigned version,
-                        bool keep_alive) {
-    Response res{status, version};
+http::status status_for(ServerCode code) noexcept {
+    switch (code) {
+#define DOT3_SERVER_ERROR_STATUS(name, status_code, retry_seconds, meaning)                        \
+    case ServerCode::name: return http::status(status_code);
+        DOT3_SERVER_ERROR_CODES(DOT3_SERVER_ERROR_STATUS)
+#undef DOT3_SERVER_ERROR_STATUS
+    }
+    return http::status::internal_server_error;
+}
+
+namespace {
+
+int retry_after_of(ServerCode code) noexcept {
+    switch (code) {
+#define DOT3_SERVER_ERROR_RETRY(name, status_code, retry_seconds, meaning)                         \
+    case ServerCode::name: return retry_seconds;
+        DOT3_SERVER_ERROR_CODES(DOT3_SERVER_ERROR_RETRY)
+#undef DOT3_SERVER_ERROR_RETRY
+    }
+    return 0;
+}
+
+} // namespace
+
+HttpError::HttpError(const Error &error)
+    : status(status_for(error.code)), code(to_string(error.code)), message(error.message) {}
+
+HttpError::HttpError(ServerCode server_code, std::string text)
+    : status(status_for(server_code)), code(to_string(server_code)), message(std::move(text)),
+      retry_after(retry_after_of(server_code)) {}
+
+Response error_response(const HttpError &error, unsigned version, bool keep_alive) {
+    Response res{error.status, version};
     res.set(http::field::content_type, "application/json");
     res.set(http::field::cache_control, "no-store");
-    nlohmann::json body = {{"error", {{"code", code}, {"message", message}}}};
+    nlohmann::json body = {{"error", {{"code", error.code}, {"message", error.message}}}};
     res.body() = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     res.keep_alive(keep_alive);
     res.prepare_payload();
+    if (error.retry_after > 0) {
+        res.set(http::field::retry_after, std::to_string(error.retry_after));
+    }
     return res;
-}
-
-Response error_response(const Error &error, unsigned version, bool keep_alive) {
-    return error_response(status_for(error.code), to_string(error.code), error.message, version, keep_alive);
 }
 
 } // namespace dot3::server

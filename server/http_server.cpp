@@ -198,8 +198,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         } catch (const std::exception &e) {
             // The last catch: a surprise becomes a 500, never a dead server.
             respond(state_->service.answer_early(
-                &header, error_response(http::status::internal_server_error, "internal", e.what()),
-                start_));
+                &header, error_response({ErrorCode::internal, e.what()}), start_));
         }
     }
 
@@ -210,30 +209,29 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
             return std::nullopt;
         }
         if (timed_out_) {
-            return error_response(http::status::request_timeout, "request_timeout",
-                                  "the request did not arrive in time", 11, false);
+            return error_response(
+                {ServerCode::request_timeout, "the request did not arrive in time"}, 11, false);
         }
         if (ec == http::error::body_limit) {
-            return error_response(http::status::payload_too_large, "body_too_large",
-                                  "the request body is over the limit of " +
-                                      std::to_string(config.body_limit) + " bytes",
-                                  11, false);
+            return error_response(
+                {ServerCode::body_too_large, "the request body is over the limit of " +
+                                                 std::to_string(config.body_limit) + " bytes"},
+                11, false);
         }
         if (ec == http::error::header_limit) {
-            return error_response(http::status::request_header_fields_too_large, "header_too_large",
-                                  "the request header is over the limit of " +
-                                      std::to_string(config.header_limit) + " bytes",
-                                  11, false);
+            return error_response(
+                {ServerCode::header_too_large, "the request header is over the limit of " +
+                                                   std::to_string(config.header_limit) + " bytes"},
+                11, false);
         }
         if (ec == asio::error::operation_aborted || ec == asio::error::connection_reset ||
             ec == asio::error::eof) {
             return std::nullopt;
         }
         if (ec == http::error::bad_transfer_encoding) {
-            return error_response(http::status::bad_request, "bad_transfer_encoding", ec.message(),
-                                  11, false);
+            return error_response({ServerCode::bad_transfer_encoding, ec.message()}, 11, false);
         }
-        return error_response(http::status::bad_request, "malformed_http", ec.message(), 11, false);
+        return error_response({ServerCode::malformed_http, ec.message()}, 11, false);
     }
 
     void fail(beast::error_code ec) {
@@ -261,15 +259,14 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
         write(state_->service.answer_early(&parser_->get(), std::move(response), start_));
     }
 
+    // With Retry-After (the error table's): the bodies in flight will be done soon.
     Response busy() const {
-        Response res =
-            error_response(http::status::service_unavailable, "busy",
-                           "request bodies in flight are at dot3d's limit (--inflight-body-limit " +
-                               std::to_string(state_->service.config().inflight_body_limit) +
-                               " bytes); retry later",
-                           parser_->get().version(), false);
-        res.set(http::field::retry_after, "1");
-        return res;
+        return error_response(
+            {ServerCode::busy,
+             "request bodies in flight are at dot3d's limit (--inflight-body-limit " +
+                 std::to_string(state_->service.config().inflight_body_limit) +
+                 " bytes); retry later"},
+            parser_->get().version(), false);
     }
 
     bool take_body(std::size_t n) {

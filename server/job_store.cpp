@@ -96,16 +96,14 @@ void JobStore::finish(const std::string &id, std::string png) {
     }
 }
 
-void JobStore::fail(const std::string &id, int status, std::string code, std::string message) {
+void JobStore::fail(const std::string &id, HttpError error) {
     std::lock_guard lock(mutex_);
     auto it = jobs_.find(id);
     if (it == jobs_.end() || it->second.status == "cancelled") {
         return;
     }
     it->second.status = "failed";
-    it->second.error_status = status;
-    it->second.error_code = std::move(code);
-    it->second.error_message = std::move(message);
+    it->second.error = std::move(error);
     it->second.finished = std::chrono::steady_clock::now();
 }
 
@@ -136,9 +134,7 @@ std::optional<JobRecord> JobStore::get(const std::string &id, bool with_result) 
     JobRecord out;
     out.id = r.id;
     out.status = r.status;
-    out.error_code = r.error_code;
-    out.error_message = r.error_message;
-    out.error_status = r.error_status;
+    out.error = r.error;
     out.finished = r.finished;
     if (with_result) {
         out.result = r.result;

@@ -2,6 +2,8 @@
 // Async jobs (POST /v1/jobs) held in this process: status, result, bounded in time, count and
 // bytes.
 
+#include "errors.hpp"
+
 #include "dot3/result.hpp"
 
 #include <chrono>
@@ -16,8 +18,7 @@ namespace dot3::server {
 struct JobRecord {
     std::string id;
     std::string status = "queued"; ///< queued, running, done, failed, cancelled
-    std::string error_code, error_message;
-    int error_status = 0;
+    HttpError error; ///< how it failed, once failed
     /// PNG bytes once done, shared (never copied) with whoever fetched them; null in a status-only
     /// read.
     std::shared_ptr<const std::string> result;
@@ -60,7 +61,8 @@ class JobStore {
     /// byte budget again. Precondition: png.size() <= max_bytes() (a larger result is failed
     /// before it gets here: check_result_size).
     void finish(const std::string &id, std::string png);
-    void fail(const std::string &id, int status, std::string code, std::string message);
+    /// Records how a queued or running job failed (GET /v1/jobs/{id}/result answers with it).
+    void fail(const std::string &id, HttpError error);
     /// Cancels a queued or running job (its result is dropped), or deletes a finished one.
     /// Returns false when the id is unknown.
     bool cancel(const std::string &id);

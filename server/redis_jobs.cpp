@@ -258,9 +258,10 @@ Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with
     JobRecord rec;
     rec.id = id;
     rec.status = value(0);
-    rec.error_code = value(1);
-    rec.error_message = value(2);
-    rec.error_status = std::atoi(value(3).c_str());
+    // A failure as the replica that rendered the job recorded it (its status, code and message).
+    rec.error.code = value(1);
+    rec.error.message = value(2);
+    rec.error.status = http::status(std::atoi(value(3).c_str()));
     rec.attempts = std::atoi(value(4).c_str());
     rec.completions = std::atoi(value(5).c_str());
     rec.replica = value(6);
@@ -298,16 +299,16 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
         return;
     }
     if (attempts->integer > config_.jobs_max_attempts) {
-        finish(id, message, {false, "", 500, "job_abandoned",
-                             "the job was taken " + std::to_string(attempts->integer - 1) +
-                                 " times by replicas that stopped before finishing it"});
+        finish(id, message, {false, "", {ServerCode::job_abandoned,
+                                         "the job was taken " + std::to_string(attempts->integer - 1) +
+                                             " times by replicas that stopped before finishing it"}});
         return;
     }
     auto input = c.command({"GET", input_key(id)});
     if (!input) return;
     std::optional<JobInput> job = input->is_nil() ? std::nullopt : decode_job(input->str);
     if (!job) {
-        finish(id, message, {false, "", 500, "job_lost", "the job's input expired or is unreadable"});
+        finish(id, message, {false, "", {ServerCode::job_lost, "the job's input expired or is unreadable"}});
         return;
     }
     c.command({"HSET", job_key(id), "status", "running", "replica", consumer_});
@@ -324,7 +325,7 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
                 try {
                     outcome = render_(*shared, *context);
                 } catch (const std::exception &e) {
-                    outcome = {false, "", 500, "internal", e.what()};
+                    outcome = {false, "", {ErrorCode::internal, e.what()}};
                 }
                 finish(id, message, outcome);
             } // no context: shutting down; the message stays pending for another replica
@@ -345,8 +346,8 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
 void RedisJobs::finish(const std::string &id, const std::string &message, const JobOutcome &o) {
     RedisConnection c(address_, std::chrono::milliseconds(2000));
     auto r = c.command({"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream, o.ok ? "done" : "failed",
-                        o.png, std::to_string(config_.job_keep_seconds), std::to_string(o.ok ? 0 : o.status), o.code,
-                        o.message, consumer_, message, kGroup});
+                        o.png, std::to_string(config_.job_keep_seconds), std::to_string(o.ok ? 0 : unsigned(o.error.status)),
+                        o.ok ? "" : o.error.code, o.ok ? "" : o.error.message, consumer_, message, kGroup});
     if (r && r->type == RedisReply::Type::integer && r->integer == 1 && o.ok) {
         ++rendered_;
     }

@@ -29,12 +29,11 @@
 
 namespace dot3::server {
 
-/// What rendering a job gives: the PNG, or an HTTP status and an error.
+/// What rendering a job gives: the PNG, or how it failed.
 struct JobOutcome {
     bool ok = false;
     std::string png;
-    int status = 500;
-    std::string code, message;
+    HttpError error;
 };
 
 /// JobInput as bytes and back (the Redis copy of a job's input).

@@ -60,9 +60,8 @@ bool keep_alive(const RequestHeader &header) {
     return header.version() >= 11 ? !close : keep;
 }
 
-Response refuse(const RequestHeader &header, http::status status, std::string_view code,
-                const std::string &message) {
-    return error_response(status, code, message, header.version(), keep_alive(header));
+Response refuse(const RequestHeader &header, const HttpError &error) {
+    return error_response(error, header.version(), keep_alive(header));
 }
 
 } // namespace
@@ -73,7 +72,7 @@ std::optional<Response> check_framing(const RequestHeader &header, bool parsed_c
         return std::nullopt;
     }
     const auto bad = [&](const std::string &message) {
-        return refuse(header, http::status::bad_request, "bad_transfer_encoding", message);
+        return refuse(header, {ServerCode::bad_transfer_encoding, message});
     };
     if (header.version() < 11) {
         return bad("an HTTP/1.0 request cannot use Transfer-Encoding");
@@ -114,8 +113,8 @@ std::optional<Response> check_host(const RequestHeader &header, const Config &co
                                    bool loopback) {
     const auto hosts = header.equal_range(http::field::host);
     if (hosts.first != hosts.second && std::next(hosts.first) != hosts.second) {
-        return refuse(header, http::status::bad_request, "malformed_http",
-                      "a request has one Host header at most (RFC 9112 §3.2)");
+        return refuse(header, {ServerCode::malformed_http,
+                               "a request has one Host header at most (RFC 9112 §3.2)"});
     }
     if (!loopback || hosts.first == hosts.second) {
         return std::nullopt;
@@ -147,10 +146,10 @@ std::optional<Response> check_host(const RequestHeader &header, const Config &co
                     listed(config.allowed_hosts, host))) {
         return std::nullopt;
     }
-    return refuse(header, http::status::forbidden, "forbidden_host",
-                  "Host '" + std::string(field(header, http::field::host)) +
-                      "' is not localhost, an IP address or a name in --allowed-hosts (dot3d "
-                      "listens on loopback; this guards against DNS rebinding)");
+    return refuse(header, {ServerCode::forbidden_host,
+                           "Host '" + std::string(field(header, http::field::host)) +
+                               "' is not localhost, an IP address or a name in --allowed-hosts "
+                               "(dot3d listens on loopback; this guards against DNS rebinding)"});
 }
 
 std::optional<Response> check_origin(const RequestHeader &header, const Config &config) {
@@ -170,10 +169,10 @@ std::optional<Response> check_origin(const RequestHeader &header, const Config &
             return std::nullopt;
         }
     }
-    return refuse(header, http::status::forbidden, "forbidden_origin",
-                  "Origin '" + std::string(field(header, http::field::origin)) +
-                      "' is neither this server's own (http://" + host +
-                      ") nor listed in --allowed-origins");
+    return refuse(header, {ServerCode::forbidden_origin,
+                           "Origin '" + std::string(field(header, http::field::origin)) +
+                               "' is neither this server's own (http://" + host +
+                               ") nor listed in --allowed-origins"});
 }
 
 std::optional<Response> check_route(const RequestHeader &header, const Config &config) {
@@ -183,8 +182,7 @@ std::optional<Response> check_route(const RequestHeader &header, const Config &c
         if (v1 && !bearer_authorized(header, config.token)) {
             return unauthorized(header.version(), keep_alive(header));
         }
-        return refuse(header, http::status::not_found, "not_found",
-                      "no such endpoint: " + std::string(path));
+        return refuse(header, {ServerCode::not_found, "no such endpoint: " + std::string(path)});
     }
     const bool body_route =
         path == "/v1/render" || path == "/v1/tangents" || path == "/v1/lint" || path == "/v1/jobs";
@@ -231,17 +229,17 @@ bool bearer_authorized(const RequestHeader &header, std::string_view token) {
 
 Response method_not_allowed(http::verb allowed, std::string_view path, unsigned version,
                             bool keep_alive) {
-    Response res =
-        error_response(http::status::method_not_allowed, "method_not_allowed",
-                       "use " + std::string(http::to_string(allowed)) + " for " + std::string(path),
-                       version, keep_alive);
+    Response res = error_response(
+        {ServerCode::method_not_allowed,
+         "use " + std::string(http::to_string(allowed)) + " for " + std::string(path)},
+        version, keep_alive);
     res.set(http::field::allow, std::string(http::to_string(allowed)));
     return res;
 }
 
 Response unauthorized(unsigned version, bool keep_alive) {
-    Response res = error_response(http::status::unauthorized, "unauthorized",
-                                  "a valid bearer token is required", version, keep_alive);
+    Response res = error_response({ServerCode::unauthorized, "a valid bearer token is required"},
+                                  version, keep_alive);
     res.set(http::field::www_authenticate, "Bearer realm=\"dot3\"");
     return res;
 }

@@ -102,9 +102,9 @@ JobOutcome job_outcome(Response res, std::size_t max_bytes) {
     }
     auto body = nlohmann::json::parse(res.body(), nullptr, false);
     const bool has = !body.is_discarded() && body.contains("error");
-    o.status = res.result_int();
-    o.code = has ? body["error"].value("code", "internal") : "internal";
-    o.message = has ? body["error"].value("message", "") : res.body();
+    o.error.status = res.result();
+    o.error.code = has ? body["error"].value("code", "internal") : "internal";
+    o.error.message = has ? body["error"].value("message", "") : res.body();
     return o;
 }
 
@@ -163,17 +163,16 @@ Service::Service(const Config &config)
 
 Response Service::readyz(const Request &request) {
     if (shutting_down()) {
-        return error_response(http::status::service_unavailable, "shutting_down", "dot3d is shutting down",
-                              request.version(), request.keep_alive());
+        return error_response({ServerCode::shutting_down, "dot3d is shutting down"}, request.version(),
+                              request.keep_alive());
     }
     if (!pool_.ready()) {
-        return error_response(http::status::service_unavailable, "not_ready", pool_.not_ready_reason(),
-                              request.version(), request.keep_alive());
+        return error_response({ServerCode::not_ready, pool_.not_ready_reason()}, request.version(),
+                              request.keep_alive());
     }
     if (redis_ && !redis_->healthy()) {
-        return error_response(http::status::service_unavailable, "not_ready",
-                              "the job store is unreachable: " + redis_->unhealthy_reason(), request.version(),
-                              request.keep_alive());
+        return error_response({ServerCode::not_ready, "the job store is unreachable: " + redis_->unhealthy_reason()},
+                              request.version(), request.keep_alive());
     }
     return json_response(request.version(), request.keep_alive(), http::status::ok,
                          {{"status", "ready"}, {"renderer", pool_.renderer()}});
@@ -216,9 +215,7 @@ void Service::route(const Request &request, Responder &respond) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     const auto method = request.method();
-    const auto error = [&](http::status s, const char *code, const std::string &message) {
-        respond(error_response(s, code, message, version, keep_alive));
-    };
+    const auto error = [&](const HttpError &e) { respond(error_response(e, version, keep_alive)); };
     const auto need = [&](http::verb verb) {
         if (method == verb || (verb == http::verb::get && method == http::verb::head)) {
             return true;
@@ -278,11 +275,11 @@ void Service::route(const Request &request, Responder &respond) {
             }
             return;
         }
-        error(http::status::not_found, "not_found", "no such file: " + std::string(path));
+        error({ServerCode::not_found, "no such file: " + std::string(path)});
         return;
     }
     if (path.rfind("/v1/", 0) != 0) {
-        error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
+        error({ServerCode::not_found, "no such endpoint: " + std::string(path)});
         return;
     }
     if (!bearer_authorized(request, config_.token)) {
@@ -309,7 +306,7 @@ void Service::route(const Request &request, Responder &respond) {
                 return;
             }
         }
-        error(http::status::not_found, "not_found", "no such sample: " + std::string(name));
+        error({ServerCode::not_found, "no such sample: " + std::string(name)});
         return;
     }
     if (path.rfind("/v1/jobs/", 0) == 0) {
@@ -324,7 +321,7 @@ void Service::route(const Request &request, Responder &respond) {
         if (redis_) {
             auto r = redis_->get(id, with_result);
             if (!r) {
-                error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
+                error({ServerCode::jobs_unavailable, r.error().message});
                 return;
             }
             job = std::move(r.value());
@@ -332,13 +329,13 @@ void Service::route(const Request &request, Responder &respond) {
             job = jobs_.get(id, with_result);
         }
         if (!job) {
-            error(http::status::not_found, "job_not_found", "no job '" + id + "' (finished jobs are kept for a while only)");
+            error({ServerCode::job_not_found, "no job '" + id + "' (finished jobs are kept for a while only)"});
             return;
         }
         if (method == http::verb::delete_ && !result) {
             if (redis_) {
                 if (auto r = redis_->cancel(id); !r) {
-                    error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
+                    error({ServerCode::jobs_unavailable, r.error().message});
                     return;
                 }
             } else {
@@ -358,7 +355,9 @@ void Service::route(const Request &request, Responder &respond) {
                 if (!job->replica.empty()) body["replica"] = job->replica;
             }
             if (job->status == "failed") {
-                body["error"] = {{"code", job->error_code}, {"message", job->error_message}, {"status", job->error_status}};
+                body["error"] = {{"code", job->error.code},
+                                 {"message", job->error.message},
+                                 {"status", unsigned(job->error.status)}};
             }
             if (job->status == "done") {
                 body["result"] = "/v1/jobs/" + id + "/result";
@@ -367,9 +366,9 @@ void Service::route(const Request &request, Responder &respond) {
             return;
         }
         if (job->status == "failed") {
-            error(http::status(job->error_status), job->error_code.c_str(), job->error_message);
+            error(job->error);
         } else if (job->status != "done") {
-            error(http::status::conflict, "job_not_done", "job '" + id + "' is " + job->status);
+            error({ServerCode::job_not_done, "job '" + id + "' is " + job->status});
         } else {
             // The one copy, into the response, outside the store's lock (Response owns its body).
             respond(body_response(version, keep_alive, "image/png", *job->result));
@@ -378,7 +377,7 @@ void Service::route(const Request &request, Responder &respond) {
     }
     const bool render_route = path == "/v1/render", jobs_route = path == "/v1/jobs";
     if (!render_route && !jobs_route && path != "/v1/tangents" && path != "/v1/lint") {
-        error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
+        error({ServerCode::not_found, "no such endpoint: " + std::string(path)});
         return;
     }
     if (!need(http::verb::post)) {
@@ -403,7 +402,7 @@ void Service::route(const Request &request, Responder &respond) {
         // Only basis applies: mikktspace (default) or seed.
         for (const auto &[k, v] : job->params) {
             if (k != "basis") {
-                error(http::status::bad_request, "invalid_argument", "/v1/tangents takes only the basis parameter");
+                error({ErrorCode::invalid_argument, "/v1/tangents takes only the basis parameter"});
                 return;
             }
         }
@@ -445,12 +444,11 @@ Response Service::run(Work work, const JobInput &job, RenderContext &context, un
             basis = it->second;
         }
         if (basis != "mikktspace" && basis != "seed") {
-            return error_response(http::status::bad_request, "invalid_argument", "basis must be mikktspace or seed", version,
-                                  keep_alive);
+            return error_response({ErrorCode::invalid_argument, "basis must be mikktspace or seed"}, version, keep_alive);
         }
         if (job.kind == JobInput::Kind::scene_document) {
-            return error_response(http::status::unsupported_media_type, "unsupported_format",
-                                  "/v1/tangents takes a GLB or glTF model", version, keep_alive);
+            return error_response({ErrorCode::unsupported_format, "/v1/tangents takes a GLB or glTF model"}, version,
+                                  keep_alive);
         }
         auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
         metrics_.stage("basis", seconds(t0));
@@ -529,34 +527,30 @@ void Service::submit(Work work, JobInput job, const Request &request, Responder 
     const auto result = pool_.submit(
         [this, work, shared_job, shared_respond, version, keep_alive, etag, deadline](RenderContext *context) {
             if (context == nullptr) {
-                (*shared_respond)(error_response(http::status::service_unavailable, "render_deadline",
-                                                 "the job waited past its deadline (or dot3d is shutting down)", version,
-                                                 keep_alive));
+                (*shared_respond)(error_response(
+                    {ErrorCode::render_deadline, "the job waited past its deadline (or dot3d is shutting down)"}, version,
+                    keep_alive));
                 return;
             }
             Response res;
             try {
                 res = run(work, *shared_job, *context, version, keep_alive, etag, deadline);
             } catch (const std::exception &e) {
-                res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
+                res = error_response({ErrorCode::internal, e.what()}, version, keep_alive);
             }
             if (Clock::now() > deadline) {
-                res = error_response(http::status::service_unavailable, "render_deadline", "the render ran past its deadline",
-                                     version, keep_alive);
+                res = error_response({ErrorCode::render_deadline, "the render ran past its deadline"}, version, keep_alive);
             }
             (*shared_respond)(std::move(res));
         },
         deadline);
     if (result == RenderPool::Submit::queue_full) {
-        Response res = error_response(http::status::too_many_requests, "queue_full",
-                                      "all render workers are busy and the queue is full; retry later", version, keep_alive);
-        res.set(http::field::retry_after, "1");
-        respond(std::move(res));
-    } else if (result != RenderPool::Submit::accepted) {
-        respond(error_response(http::status::service_unavailable,
-                               result == RenderPool::Submit::shutting_down ? "shutting_down" : "not_ready",
-                               result == RenderPool::Submit::shutting_down ? "dot3d is shutting down" : pool_.not_ready_reason(),
+        respond(error_response({ServerCode::queue_full, "all render workers are busy and the queue is full; retry later"},
                                version, keep_alive));
+    } else if (result == RenderPool::Submit::shutting_down) {
+        respond(error_response({ServerCode::shutting_down, "dot3d is shutting down"}, version, keep_alive));
+    } else if (result != RenderPool::Submit::accepted) {
+        respond(error_response({ServerCode::not_ready, pool_.not_ready_reason()}, version, keep_alive));
     }
 }
 
@@ -571,8 +565,8 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
                            key.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._:-") ==
                                std::string::npos;
         if (!valid) {
-            respond(error_response(http::status::bad_request, "invalid_argument",
-                                   "Idempotency-Key must be 1 to 128 of A-Z a-z 0-9 . _ : -", version, keep_alive));
+            respond(error_response({ErrorCode::invalid_argument, "Idempotency-Key must be 1 to 128 of A-Z a-z 0-9 . _ : -"},
+                                   version, keep_alive));
             return;
         }
     }
@@ -586,9 +580,10 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     };
     // The key's job is named to the same request only: the conflict names the key, never the job.
     const auto conflict = [&] {
-        respond(error_response(http::status::unprocessable_entity, "idempotency_conflict",
-                               "Idempotency-Key '" + key + "' was already used with a different request "
-                               "(method, path, query, Content-Type or body); use a new key",
+        respond(error_response({ServerCode::idempotency_conflict,
+                                "Idempotency-Key '" + key +
+                                    "' was already used with a different request "
+                                    "(method, path, query, Content-Type or body); use a new key"},
                                version, keep_alive));
     };
     const std::string scoped_key = key.empty() ? "" : idempotency_scope(request) + ":" + key;
@@ -596,8 +591,7 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     if (redis_) {
         auto claim = redis_->submit(job, scoped_key, fingerprint);
         if (!claim) {
-            respond(error_response(http::status::service_unavailable, "jobs_unavailable", claim.error().message, version,
-                                   keep_alive));
+            respond(error_response({ServerCode::jobs_unavailable, claim.error().message}, version, keep_alive));
             return;
         }
         if (claim->outcome == JobClaim::Outcome::conflict) {
@@ -629,7 +623,7 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
                 return; // cancelled while queued
             }
             if (context == nullptr) {
-                jobs_.fail(id, 503, "render_deadline", "the job waited past its deadline (or dot3d is shutting down)");
+                jobs_.fail(id, {ErrorCode::render_deadline, "the job waited past its deadline (or dot3d is shutting down)"});
                 return;
             }
             Response res;
@@ -637,13 +631,13 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
                 res = run(Work::render, *shared_job, *context, version, keep_alive, "",
                           Clock::now() + config_.render_deadline);
             } catch (const std::exception &e) {
-                res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
+                res = error_response({ErrorCode::internal, e.what()}, version, keep_alive);
             }
             JobOutcome outcome = job_outcome(std::move(res), config_.max_job_bytes);
             if (outcome.ok) {
                 jobs_.finish(id, std::move(outcome.png));
             } else {
-                jobs_.fail(id, outcome.status, std::move(outcome.code), std::move(outcome.message));
+                jobs_.fail(id, std::move(outcome.error));
             }
         },
         Clock::time_point::max());
@@ -653,15 +647,10 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         }
         jobs_.cancel(id); // cancels the queued job
         jobs_.cancel(id); // and deletes it
-        Response res = result == RenderPool::Submit::queue_full
-                           ? error_response(http::status::too_many_requests, "queue_full",
-                                            "the queue is full; retry later", version, keep_alive)
-                           : error_response(http::status::service_unavailable, "not_ready", "dot3d cannot take jobs now",
-                                            version, keep_alive);
-        if (result == RenderPool::Submit::queue_full) {
-            res.set(http::field::retry_after, "1");
-        }
-        respond(std::move(res));
+        respond(error_response(result == RenderPool::Submit::queue_full
+                                   ? HttpError(ServerCode::queue_full, "the queue is full; retry later")
+                                   : HttpError(ServerCode::not_ready, "dot3d cannot take jobs now"),
+                               version, keep_alive));
         return;
     }
     accepted(id, false);

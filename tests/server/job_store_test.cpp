@@ -33,7 +33,7 @@ TEST(JobStore, StatusReadLeavesTheResultOutAndResultReadsShareIt) {
 TEST(JobStore, KeepsResultBytesWithinTheBudgetDroppingTheOldestFinished) {
     JobStore jobs(std::chrono::seconds(600), 100, 1000);
     const std::string failed = jobs.create();
-    jobs.fail(failed, 422, "unusable", "bad mesh");
+    jobs.fail(failed, {dot3::ErrorCode::unusable, "bad mesh"});
     const std::string queued = jobs.create();
     const std::string a = finished(jobs, 400), b = finished(jobs, 400);
     EXPECT_EQ(jobs.result_bytes(), 800u);

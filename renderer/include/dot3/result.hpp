@@ -1,6 +1,7 @@
 #pragma once
 // dot3's error model for expected failures: a Result<T> holds either a value or an Error whose
-// ErrorCode is stable (the HTTP boundary maps codes to statuses; tests assert codes).
+// ErrorCode is stable (tests assert codes). DOT3_ERROR_CODES is the one table of the codes: each
+// one's name, the HTTP status dot3d answers it with, the CLI's exit code and its meaning.
 
 #include <cassert>
 #include <string>
@@ -10,39 +11,52 @@
 
 namespace dot3 {
 
-/// Why an operation failed. The snake_case name (to_string) is part of dot3's public contract:
-/// it appears as `error.code` in HTTP bodies and in CLI messages.
+// clang-format off
+/// Every error code the renderer library returns, one row each: X(name, status, exit, meaning).
+/// `name` is the enumerator and its snake_case name (to_string), part of dot3's public contract:
+/// it appears as `error.code` in HTTP bodies and in CLI messages. `status` is the HTTP status
+/// dot3d answers it with (server/errors.cpp); `exit` the dot3 CLI's exit code when a render
+/// in-process fails with it (client/commands.cpp: 2 bad usage or input, 3 server, network or
+/// environment); `meaning` documents the value. dot3d's own codes, which the renderer never
+/// returns (the HTTP layer's, the render queue's, the job stores'), are in server/errors.hpp.
+#define DOT3_ERROR_CODES(X)                                                                        \
+    X(egl_unavailable, 503, 3,                                                                     \
+      "No EGL display could be opened or initialized (no driver, no usable platform).")            \
+    X(egl_failed, 503, 3,                                                                          \
+      "An EGL call failed after the display was open; the message names the call and its error.")  \
+    X(gl_failed, 500, 2,                                                                           \
+      "OpenGL reported an error, an incomplete framebuffer or a shader that did not compile.")     \
+    X(self_test_failed, 503, 2,                                                                    \
+      "The render context drew a test pattern and read back something other than expected.")       \
+    X(invalid_argument, 400, 2,                                                                    \
+      "An argument is outside what the API accepts (an image size of 0, say).")                    \
+    X(malformed, 400, 2,                                                                           \
+      "The request body or a document is not well-formed (JSON syntax, a truncated GLB).")         \
+    X(invalid_scene, 400, 2,                                                                       \
+      "A document is well-formed but names an unknown key, a wrong type or a value out of range.") \
+    X(too_large, 413, 2,                                                                           \
+      "Input exceeds a configured limit (size, nesting depth, counts, image dimensions).")         \
+    X(unusable, 422, 2,                                                                            \
+      "The input is well-formed but unusable (an index out of range, a normal map without UVs).")  \
+    X(forbidden_uri, 422, 2,                                                                       \
+      "A URI in a model names something dot3 will not read (a file path, http:, file:, ..).")      \
+    X(missing_file, 422, 2,                                                                        \
+      "A file a model names was not supplied with it.")                                            \
+    X(unsupported_format, 415, 2,                                                                  \
+      "The input's format is not one dot3 reads.")                                                 \
+    X(io_failed, 500, 3,                                                                           \
+      "An I/O operation on a file the user named failed.")                                         \
+    X(render_deadline, 503, 2,                                                                     \
+      "The request's deadline passed; its work was stopped (Budget::deadline).")                   \
+    X(internal, 500, 2,                                                                            \
+      "A bug: an invariant that should hold did not.")
+// clang-format on
+
+/// Why an operation failed: one enumerator per row of DOT3_ERROR_CODES, documented there.
 enum class ErrorCode {
-    /// No EGL display could be opened or initialized (no driver, no usable platform).
-    egl_unavailable,
-    /// An EGL call failed after the display was open; the message names the call and its error.
-    egl_failed,
-    /// OpenGL reported an error, an incomplete framebuffer or a shader that did not compile.
-    gl_failed,
-    /// The render context drew a test pattern and read back something other than expected.
-    self_test_failed,
-    /// An argument is outside what the API accepts (an image size of 0, say).
-    invalid_argument,
-    /// The request body or a document is not well-formed (JSON syntax, a truncated GLB).
-    malformed,
-    /// A document is well-formed but names an unknown key, a wrong type or a value out of range.
-    invalid_scene,
-    /// Input exceeds a configured limit (size, nesting depth, counts, image dimensions).
-    too_large,
-    /// The input is well-formed but cannot be used (an index out of range, no UVs for a normal map).
-    unusable,
-    /// A URI in a model names something dot3 will not read (a file path, http:, file:, ..).
-    forbidden_uri,
-    /// A file a model names was not supplied with it.
-    missing_file,
-    /// The input's format is not one dot3 reads.
-    unsupported_format,
-    /// An I/O operation on a file the user named failed.
-    io_failed,
-    /// The request's deadline passed; its work was stopped (Budget::deadline).
-    render_deadline,
-    /// A bug: an invariant that should hold did not.
-    internal,
+#define DOT3_ERROR_ENUMERATOR(name, status_code, exit_code, meaning) name,
+    DOT3_ERROR_CODES(DOT3_ERROR_ENUMERATOR)
+#undef DOT3_ERROR_ENUMERATOR
 };
 
 /// The stable snake_case name of a code, e.g. "egl_unavailable".
