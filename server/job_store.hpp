@@ -28,6 +28,10 @@ struct JobRecord {
     std::chrono::steady_clock::time_point finished;
 };
 
+/// What rendering an async job gave: its PNG, or how it failed (the job's status and result
+/// answer with that HttpError).
+using JobOutcome = Result<std::string, HttpError>;
+
 /// What submitting under an Idempotency-Key did.
 struct JobClaim {
     enum class Outcome {

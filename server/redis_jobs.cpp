@@ -299,16 +299,16 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
         return;
     }
     if (attempts->integer > config_.jobs_max_attempts) {
-        finish(id, message, {false, "", {ServerCode::job_abandoned,
-                                         "the job was taken " + std::to_string(attempts->integer - 1) +
-                                             " times by replicas that stopped before finishing it"}});
+        finish(id, message,
+               HttpError(ServerCode::job_abandoned, "the job was taken " + std::to_string(attempts->integer - 1) +
+                                                        " times by replicas that stopped before finishing it"));
         return;
     }
     auto input = c.command({"GET", input_key(id)});
     if (!input) return;
     std::optional<JobInput> job = input->is_nil() ? std::nullopt : decode_job(input->str);
     if (!job) {
-        finish(id, message, {false, "", {ServerCode::job_lost, "the job's input expired or is unreadable"}});
+        finish(id, message, HttpError(ServerCode::job_lost, "the job's input expired or is unreadable"));
         return;
     }
     c.command({"HSET", job_key(id), "status", "running", "replica", consumer_});
@@ -321,13 +321,7 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
     const auto submitted = pool_.submit(
         [this, id, message, shared](RenderContext *context) {
             if (context != nullptr) {
-                JobOutcome outcome;
-                try {
-                    outcome = render_(*shared, *context);
-                } catch (const std::exception &e) {
-                    outcome = {false, "", {ErrorCode::internal, e.what()}};
-                }
-                finish(id, message, outcome);
+                finish(id, message, render_(*shared, *context));
             } // no context: shutting down; the message stays pending for another replica
             {
                 std::lock_guard lock(mutex_);
@@ -345,10 +339,12 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
 
 void RedisJobs::finish(const std::string &id, const std::string &message, const JobOutcome &o) {
     RedisConnection c(address_, std::chrono::milliseconds(2000));
-    auto r = c.command({"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream, o.ok ? "done" : "failed",
-                        o.png, std::to_string(config_.job_keep_seconds), std::to_string(o.ok ? 0 : unsigned(o.error.status)),
-                        o.ok ? "" : o.error.code, o.ok ? "" : o.error.message, consumer_, message, kGroup});
-    if (r && r->type == RedisReply::Type::integer && r->integer == 1 && o.ok) {
+    const bool done = o.ok();
+    auto r = c.command({"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream, done ? "done" : "failed",
+                        done ? o.value() : "", std::to_string(config_.job_keep_seconds),
+                        done ? "0" : std::to_string(unsigned(o.error().status)), done ? "" : o.error().code,
+                        done ? "" : o.error().message, consumer_, message, kGroup});
+    if (r && r->type == RedisReply::Type::integer && r->integer == 1 && done) {
         ++rendered_;
     }
     // Redis unreachable: the message stays pending and another replica renders it again (the

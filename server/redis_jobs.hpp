@@ -29,19 +29,13 @@
 
 namespace dot3::server {
 
-/// What rendering a job gives: the PNG, or how it failed.
-struct JobOutcome {
-    bool ok = false;
-    std::string png;
-    HttpError error;
-};
-
 /// JobInput as bytes and back (the Redis copy of a job's input).
 std::string encode_job(const JobInput &job);
 std::optional<JobInput> decode_job(std::string_view bytes);
 
 class RedisJobs {
   public:
+    /// Renders a job on a worker (Service::render_job); never throws.
     using Renderer = std::function<JobOutcome(const JobInput &, RenderContext &)>;
 
     RedisJobs(const Config &config, RenderPool &pool, Renderer render);

@@ -24,11 +24,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Invalid UTF-8 (a failed job's message may quote the input) becomes U+FFFD, as in error bodies.
 Response json_response(unsigned version, bool keep_alive, http::status status, const nlohmann::json &body) {
     Response res{status, version};
     res.set(http::field::content_type, "application/json");
     res.set(http::field::cache_control, "no-store");
-    res.body() = body.dump() + "\n";
+    res.body() = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     res.keep_alive(keep_alive);
     res.prepare_payload();
     return res;
@@ -40,6 +43,19 @@ Response body_response(unsigned version, bool keep_alive, const char *content_ty
     res.set(http::field::content_type, content_type);
     res.body() = std::move(body);
     res.keep_alive(keep_alive);
+    res.prepare_payload();
+    return res;
+}
+
+// The 200 of a route's work (run()); with its ETag unless `etag` is empty.
+Response artifact_response(Artifact artifact, const std::string &etag, unsigned version, bool keep_alive) {
+    Response res{http::status::ok, version};
+    res.keep_alive(keep_alive);
+    res.set(http::field::content_type, artifact.content_type);
+    res.body() = std::move(artifact.bytes);
+    if (!etag.empty()) {
+        res.set(http::field::etag, etag);
+    }
     res.prepare_payload();
     return res;
 }
@@ -85,27 +101,6 @@ std::string request_fingerprint(const Request &request) {
     field(type == request.end() ? std::string_view() : std::string_view(type->value().data(), type->value().size()));
     field(request.body());
     return h.hex_digest();
-}
-
-// A job's render response as what the job stores keep: the PNG, or the status and error. A result
-// larger than the store may hold fails the job (413 too_large) instead of evicting everything.
-JobOutcome job_outcome(Response res, std::size_t max_bytes) {
-    JobOutcome o;
-    if (res.result() == http::status::ok) {
-        if (auto fits = check_result_size(res.body().size(), max_bytes); !fits) {
-            res = error_response(fits.error());
-        } else {
-            o.ok = true;
-            o.png = std::move(res.body());
-            return o;
-        }
-    }
-    auto body = nlohmann::json::parse(res.body(), nullptr, false);
-    const bool has = !body.is_discarded() && body.contains("error");
-    o.error.status = res.result();
-    o.error.code = has ? body["error"].value("code", "internal") : "internal";
-    o.error.message = has ? body["error"].value("message", "") : res.body();
-    return o;
 }
 
 // A hash of everything that decides a response: route, body, parts, parameters.
@@ -155,8 +150,7 @@ Service::Service(const Config &config)
       scenes_(32, std::size_t(config.scene_cache_mb) << 20) {
     if (!config.jobs_redis.empty()) {
         redis_ = std::make_unique<RedisJobs>(config, pool_, [this](const JobInput &job, RenderContext &context) {
-            return job_outcome(run(Work::render, job, context, 11, false, "", Clock::now() + config_.render_deadline),
-                               config_.max_job_bytes);
+            return render_job(job, context);
         });
     }
 }
@@ -431,91 +425,108 @@ LoadLimits Service::limits_for(Clock::time_point deadline) const {
     return limits;
 }
 
-Response Service::run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
-                      const std::string &etag, Clock::time_point deadline) {
+Result<Artifact> Service::run(Work work, const JobInput &job, RenderContext &context, Clock::time_point deadline) {
     const LoadLimits limits = limits_for(deadline);
+    // The last catch of a job: a surprise is an internal error (500), never a dead worker.
+    try {
+        switch (work) {
+        case Work::tangents: return run_tangents(job, limits);
+        case Work::lint: return run_lint(job, limits);
+        case Work::render: return run_render(job, context, limits);
+        }
+    } catch (const std::exception &e) {
+        return Error{ErrorCode::internal, e.what()};
+    }
+    return Error{ErrorCode::internal, "unknown work"};
+}
+
+Result<Artifact> Service::run_tangents(const JobInput &job, const LoadLimits &limits) {
+    const auto t0 = Clock::now();
+    std::string basis = "mikktspace";
+    if (auto it = job.params.find("basis"); it != job.params.end()) {
+        basis = it->second;
+    }
+    if (basis != "mikktspace" && basis != "seed") {
+        return Error{ErrorCode::invalid_argument, "basis must be mikktspace or seed"};
+    }
+    if (job.kind == JobInput::Kind::scene_document) {
+        return Error{ErrorCode::unsupported_format, "/v1/tangents takes a GLB or glTF model"};
+    }
+    auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
+    metrics_.stage("basis", seconds_since(t0));
+    if (!glb) {
+        return glb.error();
+    }
+    return Artifact{"model/gltf-binary", std::string(glb->begin(), glb->end())};
+}
+
+Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits) {
+    const auto t0 = Clock::now();
+    auto entry = scenes_.scene(job, limits);
+    metrics_.stage("decode", seconds_since(t0));
+    // A model the loader refuses as unusable is a lint finding, not a failure.
+    if (!entry && entry.error().code != ErrorCode::unusable) {
+        return entry.error();
+    }
+    const LintReport report = entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
+    return Artifact{"application/json", lint_json(report) + "\n"};
+}
+
+Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context, const LoadLimits &limits) {
     auto t0 = Clock::now();
-    const auto seconds = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
-    Response res{http::status::ok, version};
-    res.keep_alive(keep_alive);
-    if (work == Work::tangents) {
-        std::string basis = "mikktspace";
-        if (auto it = job.params.find("basis"); it != job.params.end()) {
-            basis = it->second;
-        }
-        if (basis != "mikktspace" && basis != "seed") {
-            return error_response({ErrorCode::invalid_argument, "basis must be mikktspace or seed"}, version, keep_alive);
-        }
-        if (job.kind == JobInput::Kind::scene_document) {
-            return error_response({ErrorCode::unsupported_format, "/v1/tangents takes a GLB or glTF model"}, version,
-                                  keep_alive);
-        }
-        auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
-        metrics_.stage("basis", seconds(t0));
-        if (!glb) {
-            return error_response(glb.error(), version, keep_alive);
-        }
-        res.set(http::field::content_type, "model/gltf-binary");
-        res.body().assign(glb->begin(), glb->end());
-    } else {
-        auto entry = scenes_.scene(job, limits);
-        metrics_.stage("decode", seconds(t0));
-        if (work == Work::lint) {
-            const LintReport report = entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
-            if (!entry && entry.error().code != ErrorCode::unusable) {
-                return error_response(entry.error(), version, keep_alive);
-            }
-            res.set(http::field::content_type, "application/json");
-            res.body() = lint_json(report) + "\n";
-        } else {
-            if (!entry) {
-                return error_response(entry.error(), version, keep_alive);
-            }
-            const SceneDocument &doc = (*entry)->document;
-            RenderOptions options = doc.options;
-            if (auto s = apply_overrides(options, job.params); !s) {
-                return error_response(s.error(), version, keep_alive);
-            }
-            options.budget = limits.budget;
-            // Before the bases: the whole render's memory (and its frames' work) fits the budget.
-            const auto cached = [&]() -> const PreparedGeometry * {
-                std::lock_guard lock((*entry)->mutex);
-                auto it = (*entry)->geometries.find({int(options.basis), options.anisotropic});
-                return it == (*entry)->geometries.end() ? nullptr : it->second.get();
-            }();
-            if (auto s = check_render_budget(doc.scene, options, cached); !s) {
-                return error_response(s.error(), version, keep_alive);
-            }
-            t0 = Clock::now();
-            auto geometry = scenes_.geometry(**entry, options.basis, options.anisotropic, limits.budget);
-            metrics_.stage("basis", seconds(t0));
-            if (!geometry) {
-                return error_response(geometry.error(), version, keep_alive);
-            }
-            RenderStats stats;
-            auto image = render(context, doc.scene, options, &stats, geometry->get());
-            metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
-            if (!image) {
-                return error_response(image.error(), version, keep_alive);
-            }
-            if (auto s = limits.budget.check_deadline("encoding"); !s) {
-                return error_response(s.error(), version, keep_alive);
-            }
-            t0 = Clock::now();
-            auto png = encode_png(*image);
-            metrics_.stage("encode", seconds(t0));
-            if (!png) {
-                return error_response(png.error(), version, keep_alive);
-            }
-            res.set(http::field::content_type, "image/png");
-            res.body().assign(png->begin(), png->end());
-        }
+    auto entry = scenes_.scene(job, limits);
+    metrics_.stage("decode", seconds_since(t0));
+    if (!entry) {
+        return entry.error();
     }
-    if (!etag.empty()) {
-        res.set(http::field::etag, etag);
+    const SceneDocument &doc = (*entry)->document;
+    RenderOptions options = doc.options;
+    if (auto s = apply_overrides(options, job.params); !s) {
+        return s.error();
     }
-    res.prepare_payload();
-    return res;
+    options.budget = limits.budget;
+    // Before the bases: the whole render's memory (and its frames' work) fits the budget.
+    const auto cached = [&]() -> const PreparedGeometry * {
+        std::lock_guard lock((*entry)->mutex);
+        auto it = (*entry)->geometries.find({int(options.basis), options.anisotropic});
+        return it == (*entry)->geometries.end() ? nullptr : it->second.get();
+    }();
+    if (auto s = check_render_budget(doc.scene, options, cached); !s) {
+        return s.error();
+    }
+    t0 = Clock::now();
+    auto geometry = scenes_.geometry(**entry, options.basis, options.anisotropic, limits.budget);
+    metrics_.stage("basis", seconds_since(t0));
+    if (!geometry) {
+        return geometry.error();
+    }
+    RenderStats stats;
+    auto image = render(context, doc.scene, options, &stats, geometry->get());
+    metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
+    if (!image) {
+        return image.error();
+    }
+    if (auto s = limits.budget.check_deadline("encoding"); !s) {
+        return s.error();
+    }
+    t0 = Clock::now();
+    auto png = encode_png(*image);
+    metrics_.stage("encode", seconds_since(t0));
+    if (!png) {
+        return png.error();
+    }
+    return Artifact{"image/png", std::string(png->begin(), png->end())};
+}
+
+JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
+    auto png = run(Work::render, job, context, Clock::now() + config_.render_deadline);
+    if (!png) {
+        return HttpError(png.error());
+    }
+    if (auto fits = check_result_size(png->bytes.size(), config_.max_job_bytes); !fits) {
+        return HttpError(fits.error());
+    }
+    return std::move(png->bytes);
 }
 
 void Service::submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag) {
@@ -532,16 +543,12 @@ void Service::submit(Work work, JobInput job, const Request &request, Responder 
                     keep_alive));
                 return;
             }
-            Response res;
-            try {
-                res = run(work, *shared_job, *context, version, keep_alive, etag, deadline);
-            } catch (const std::exception &e) {
-                res = error_response({ErrorCode::internal, e.what()}, version, keep_alive);
-            }
+            Result<Artifact> artifact = run(work, *shared_job, *context, deadline);
             if (Clock::now() > deadline) {
-                res = error_response({ErrorCode::render_deadline, "the render ran past its deadline"}, version, keep_alive);
+                artifact = Error{ErrorCode::render_deadline, "the render ran past its deadline"};
             }
-            (*shared_respond)(std::move(res));
+            (*shared_respond)(artifact ? artifact_response(std::move(artifact).value(), etag, version, keep_alive)
+                                       : error_response(artifact.error(), version, keep_alive));
         },
         deadline);
     if (result == RenderPool::Submit::queue_full) {
@@ -618,7 +625,7 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     }
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     const auto result = pool_.submit(
-        [this, id, shared_job, version, keep_alive](RenderContext *context) {
+        [this, id, shared_job](RenderContext *context) {
             if (!jobs_.start(id)) {
                 return; // cancelled while queued
             }
@@ -626,18 +633,11 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
                 jobs_.fail(id, {ErrorCode::render_deadline, "the job waited past its deadline (or dot3d is shutting down)"});
                 return;
             }
-            Response res;
-            try {
-                res = run(Work::render, *shared_job, *context, version, keep_alive, "",
-                          Clock::now() + config_.render_deadline);
-            } catch (const std::exception &e) {
-                res = error_response({ErrorCode::internal, e.what()}, version, keep_alive);
-            }
-            JobOutcome outcome = job_outcome(std::move(res), config_.max_job_bytes);
-            if (outcome.ok) {
-                jobs_.finish(id, std::move(outcome.png));
+            JobOutcome png = render_job(*shared_job, *context);
+            if (png) {
+                jobs_.finish(id, std::move(png).value());
             } else {
-                jobs_.fail(id, std::move(outcome.error));
+                jobs_.fail(id, png.error());
             }
         },
         Clock::time_point::max());

@@ -20,6 +20,13 @@
 
 namespace dot3::server {
 
+/// What a route's work made: the body of its 200 and the body's type. Only the HTTP-facing code
+/// turns it into a Response; an async job keeps its bytes.
+struct Artifact {
+    const char *content_type = "application/octet-stream";
+    std::string bytes;
+};
+
 class Service {
   public:
     /// Called exactly once per request with its response, on any thread.
@@ -58,9 +65,14 @@ class Service {
     void submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag);
     void submit_async(JobInput job, const Request &request, Responder &respond);
     /// Runs a job on a worker; every stage stops at `deadline` (503 render_deadline) and stays
-    /// within the request memory budget (413 too_large).
-    Response run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
-                 const std::string &etag, RenderPool::Clock::time_point deadline);
+    /// within the request memory budget (413 too_large). An exception is an internal error.
+    Result<Artifact> run(Work work, const JobInput &job, RenderContext &context, RenderPool::Clock::time_point deadline);
+    Result<Artifact> run_tangents(const JobInput &job, const LoadLimits &limits);
+    Result<Artifact> run_lint(const JobInput &job, const LoadLimits &limits);
+    Result<Artifact> run_render(const JobInput &job, RenderContext &context, const LoadLimits &limits);
+    /// An async job's render, within --render-deadline: its PNG, or how it failed (too_large when
+    /// the PNG is more than a job store holds, check_result_size).
+    JobOutcome render_job(const JobInput &job, RenderContext &context);
     /// The loading limits and budget of one request that must stop at `deadline`.
     LoadLimits limits_for(RenderPool::Clock::time_point deadline) const;
     Response readyz(const Request &request);

@@ -6,6 +6,7 @@
 #include <cassert>
 #include <string>
 #include <string_view>
+#include <type_traits>
 #include <utility>
 #include <variant>
 
@@ -68,12 +69,15 @@ struct Error {
     std::string message;
 };
 
-/// A value or an Error. Access the value only after checking ok() (asserted).
-template <typename T> class Result {
+/// A value or an error (an Error unless `E` says otherwise: dot3d's HttpError, say). Access the
+/// value only after checking ok() (asserted).
+template <typename T, typename E = Error> class Result {
   public:
     Result(T value) : v_(std::move(value)) {}
-    Result(Error error) : v_(std::move(error)) {}
-    Result(ErrorCode code, std::string message) : v_(Error{code, std::move(message)}) {}
+    Result(E error) : v_(std::move(error)) {}
+    Result(ErrorCode code, std::string message)
+        requires std::is_same_v<E, Error>
+        : v_(Error{code, std::move(message)}) {}
 
     bool ok() const noexcept { return v_.index() == 0; }
     explicit operator bool() const noexcept { return ok(); }
@@ -86,10 +90,10 @@ template <typename T> class Result {
     T &operator*() & { return value(); }
     const T &operator*() const & { return value(); }
 
-    const Error &error() const { assert(!ok()); return std::get<1>(v_); }
+    const E &error() const { assert(!ok()); return std::get<1>(v_); }
 
   private:
-    std::variant<T, Error> v_;
+    std::variant<T, E> v_;
 };
 
 /// Result of an operation with no value.
