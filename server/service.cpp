@@ -24,11 +24,14 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+
+// Invalid UTF-8 (a failed job's message may quote the input) becomes U+FFFD, as in error bodies.
 Response json_response(unsigned version, bool keep_alive, http::status status, const nlohmann::json &body) {
     Response res{status, version};
     res.set(http::field::content_type, "application/json");
     res.set(http::field::cache_control, "no-store");
-    res.body() = body.dump() + "\n";
+    res.body() = body.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     res.keep_alive(keep_alive);
     res.prepare_payload();
     return res;
@@ -40,6 +43,19 @@ Response body_response(unsigned version, bool keep_alive, const char *content_ty
     res.set(http::field::content_type, content_type);
     res.body() = std::move(body);
     res.keep_alive(keep_alive);
+    res.prepare_payload();
+    return res;
+}
+
+// The 200 of a route's work (run()); with its ETag unless `etag` is empty.
+Response artifact_response(Artifact artifact, const std::string &etag, unsigned version, bool keep_alive) {
+    Response res{http::status::ok, version};
+    res.keep_alive(keep_alive);
+    res.set(http::field::content_type, artifact.content_type);
+    res.body() = std::move(artifact.bytes);
+    if (!etag.empty()) {
+        res.set(http::field::etag, etag);
+    }
     res.prepare_payload();
     return res;
 }
@@ -85,27 +101,6 @@ std::string request_fingerprint(const Request &request) {
     field(type == request.end() ? std::string_view() : std::string_view(type->value().data(), type->value().size()));
     field(request.body());
     return h.hex_digest();
-}
-
-// A job's render response as what the job stores keep: the PNG, or the status and error. A result
-// larger than the store may hold fails the job (413 too_large) instead of evicting everything.
-JobOutcome job_outcome(Response res, std::size_t max_bytes) {
-    JobOutcome o;
-    if (res.result() == http::status::ok) {
-        if (auto fits = check_result_size(res.body().size(), max_bytes); !fits) {
-            res = error_response(fits.error());
-        } else {
-            o.ok = true;
-            o.png = std::move(res.body());
-            return o;
-        }
-    }
-    auto body = nlohmann::json::parse(res.body(), nullptr, false);
-    const bool has = !body.is_discarded() && body.contains("error");
-    o.status = res.result_int();
-    o.code = has ? body["error"].value("code", "internal") : "internal";
-    o.message = has ? body["error"].value("message", "") : res.body();
-    return o;
 }
 
 // A hash of everything that decides a response: route, body, parts, parameters.
@@ -155,25 +150,23 @@ Service::Service(const Config &config)
       scenes_(32, std::size_t(config.scene_cache_mb) << 20) {
     if (!config.jobs_redis.empty()) {
         redis_ = std::make_unique<RedisJobs>(config, pool_, [this](const JobInput &job, RenderContext &context) {
-            return job_outcome(run(Work::render, job, context, 11, false, "", Clock::now() + config_.render_deadline),
-                               config_.max_job_bytes);
+            return render_job(job, context);
         });
     }
 }
 
 Response Service::readyz(const Request &request) {
     if (shutting_down()) {
-        return error_response(http::status::service_unavailable, "shutting_down", "dot3d is shutting down",
-                              request.version(), request.keep_alive());
+        return error_response({ServerCode::shutting_down, "dot3d is shutting down"}, request.version(),
+                              request.keep_alive());
     }
     if (!pool_.ready()) {
-        return error_response(http::status::service_unavailable, "not_ready", pool_.not_ready_reason(),
-                              request.version(), request.keep_alive());
+        return error_response({ServerCode::not_ready, pool_.not_ready_reason()}, request.version(),
+                              request.keep_alive());
     }
     if (redis_ && !redis_->healthy()) {
-        return error_response(http::status::service_unavailable, "not_ready",
-                              "the job store is unreachable: " + redis_->unhealthy_reason(), request.version(),
-                              request.keep_alive());
+        return error_response({ServerCode::not_ready, "the job store is unreachable: " + redis_->unhealthy_reason()},
+                              request.version(), request.keep_alive());
     }
     return json_response(request.version(), request.keep_alive(), http::status::ok,
                          {{"status", "ready"}, {"renderer", pool_.renderer()}});
@@ -216,9 +209,7 @@ void Service::route(const Request &request, Responder &respond) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     const auto method = request.method();
-    const auto error = [&](http::status s, const char *code, const std::string &message) {
-        respond(error_response(s, code, message, version, keep_alive));
-    };
+    const auto error = [&](const HttpError &e) { respond(error_response(e, version, keep_alive)); };
     const auto need = [&](http::verb verb) {
         if (method == verb || (verb == http::verb::get && method == http::verb::head)) {
             return true;
@@ -278,11 +269,11 @@ void Service::route(const Request &request, Responder &respond) {
             }
             return;
         }
-        error(http::status::not_found, "not_found", "no such file: " + std::string(path));
+        error({ServerCode::not_found, "no such file: " + std::string(path)});
         return;
     }
     if (path.rfind("/v1/", 0) != 0) {
-        error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
+        error({ServerCode::not_found, "no such endpoint: " + std::string(path)});
         return;
     }
     if (!bearer_authorized(request, config_.token)) {
@@ -309,7 +300,7 @@ void Service::route(const Request &request, Responder &respond) {
                 return;
             }
         }
-        error(http::status::not_found, "not_found", "no such sample: " + std::string(name));
+        error({ServerCode::not_found, "no such sample: " + std::string(name)});
         return;
     }
     if (path.rfind("/v1/jobs/", 0) == 0) {
@@ -324,7 +315,7 @@ void Service::route(const Request &request, Responder &respond) {
         if (redis_) {
             auto r = redis_->get(id, with_result);
             if (!r) {
-                error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
+                error({ServerCode::jobs_unavailable, r.error().message});
                 return;
             }
             job = std::move(r.value());
@@ -332,13 +323,13 @@ void Service::route(const Request &request, Responder &respond) {
             job = jobs_.get(id, with_result);
         }
         if (!job) {
-            error(http::status::not_found, "job_not_found", "no job '" + id + "' (finished jobs are kept for a while only)");
+            error({ServerCode::job_not_found, "no job '" + id + "' (finished jobs are kept for a while only)"});
             return;
         }
         if (method == http::verb::delete_ && !result) {
             if (redis_) {
                 if (auto r = redis_->cancel(id); !r) {
-                    error(http::status::service_unavailable, "jobs_unavailable", r.error().message);
+                    error({ServerCode::jobs_unavailable, r.error().message});
                     return;
                 }
             } else {
@@ -358,7 +349,9 @@ void Service::route(const Request &request, Responder &respond) {
                 if (!job->replica.empty()) body["replica"] = job->replica;
             }
             if (job->status == "failed") {
-                body["error"] = {{"code", job->error_code}, {"message", job->error_message}, {"status", job->error_status}};
+                body["error"] = {{"code", job->error.code},
+                                 {"message", job->error.message},
+                                 {"status", unsigned(job->error.status)}};
             }
             if (job->status == "done") {
                 body["result"] = "/v1/jobs/" + id + "/result";
@@ -367,9 +360,9 @@ void Service::route(const Request &request, Responder &respond) {
             return;
         }
         if (job->status == "failed") {
-            error(http::status(job->error_status), job->error_code.c_str(), job->error_message);
+            error(job->error);
         } else if (job->status != "done") {
-            error(http::status::conflict, "job_not_done", "job '" + id + "' is " + job->status);
+            error({ServerCode::job_not_done, "job '" + id + "' is " + job->status});
         } else {
             // The one copy, into the response, outside the store's lock (Response owns its body).
             respond(body_response(version, keep_alive, "image/png", *job->result));
@@ -378,7 +371,7 @@ void Service::route(const Request &request, Responder &respond) {
     }
     const bool render_route = path == "/v1/render", jobs_route = path == "/v1/jobs";
     if (!render_route && !jobs_route && path != "/v1/tangents" && path != "/v1/lint") {
-        error(http::status::not_found, "not_found", "no such endpoint: " + std::string(path));
+        error({ServerCode::not_found, "no such endpoint: " + std::string(path)});
         return;
     }
     if (!need(http::verb::post)) {
@@ -403,7 +396,7 @@ void Service::route(const Request &request, Responder &respond) {
         // Only basis applies: mikktspace (default) or seed.
         for (const auto &[k, v] : job->params) {
             if (k != "basis") {
-                error(http::status::bad_request, "invalid_argument", "/v1/tangents takes only the basis parameter");
+                error({ErrorCode::invalid_argument, "/v1/tangents takes only the basis parameter"});
                 return;
             }
         }
@@ -432,92 +425,108 @@ LoadLimits Service::limits_for(Clock::time_point deadline) const {
     return limits;
 }
 
-Response Service::run(Work work, const JobInput &job, RenderContext &context, unsigned version, bool keep_alive,
-                      const std::string &etag, Clock::time_point deadline) {
+Result<Artifact> Service::run(Work work, const JobInput &job, RenderContext &context, Clock::time_point deadline) {
     const LoadLimits limits = limits_for(deadline);
+    // The last catch of a job: a surprise is an internal error (500), never a dead worker.
+    try {
+        switch (work) {
+        case Work::tangents: return run_tangents(job, limits);
+        case Work::lint: return run_lint(job, limits);
+        case Work::render: return run_render(job, context, limits);
+        }
+    } catch (const std::exception &e) {
+        return Error{ErrorCode::internal, e.what()};
+    }
+    return Error{ErrorCode::internal, "unknown work"};
+}
+
+Result<Artifact> Service::run_tangents(const JobInput &job, const LoadLimits &limits) {
+    const auto t0 = Clock::now();
+    std::string basis = "mikktspace";
+    if (auto it = job.params.find("basis"); it != job.params.end()) {
+        basis = it->second;
+    }
+    if (basis != "mikktspace" && basis != "seed") {
+        return Error{ErrorCode::invalid_argument, "basis must be mikktspace or seed"};
+    }
+    if (job.kind == JobInput::Kind::scene_document) {
+        return Error{ErrorCode::unsupported_format, "/v1/tangents takes a GLB or glTF model"};
+    }
+    auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
+    metrics_.stage("basis", seconds_since(t0));
+    if (!glb) {
+        return glb.error();
+    }
+    return Artifact{"model/gltf-binary", std::string(glb->begin(), glb->end())};
+}
+
+Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits) {
+    const auto t0 = Clock::now();
+    auto entry = scenes_.scene(job, limits);
+    metrics_.stage("decode", seconds_since(t0));
+    // A model the loader refuses as unusable is a lint finding, not a failure.
+    if (!entry && entry.error().code != ErrorCode::unusable) {
+        return entry.error();
+    }
+    const LintReport report = entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
+    return Artifact{"application/json", lint_json(report) + "\n"};
+}
+
+Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context, const LoadLimits &limits) {
     auto t0 = Clock::now();
-    const auto seconds = [](Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); };
-    Response res{http::status::ok, version};
-    res.keep_alive(keep_alive);
-    if (work == Work::tangents) {
-        std::string basis = "mikktspace";
-        if (auto it = job.params.find("basis"); it != job.params.end()) {
-            basis = it->second;
-        }
-        if (basis != "mikktspace" && basis != "seed") {
-            return error_response(http::status::bad_request, "invalid_argument", "basis must be mikktspace or seed", version,
-                                  keep_alive);
-        }
-        if (job.kind == JobInput::Kind::scene_document) {
-            return error_response(http::status::unsupported_media_type, "unsupported_format",
-                                  "/v1/tangents takes a GLB or glTF model", version, keep_alive);
-        }
-        auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
-        metrics_.stage("basis", seconds(t0));
-        if (!glb) {
-            return error_response(glb.error(), version, keep_alive);
-        }
-        res.set(http::field::content_type, "model/gltf-binary");
-        res.body().assign(glb->begin(), glb->end());
-    } else {
-        auto entry = scenes_.scene(job, limits);
-        metrics_.stage("decode", seconds(t0));
-        if (work == Work::lint) {
-            const LintReport report = entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
-            if (!entry && entry.error().code != ErrorCode::unusable) {
-                return error_response(entry.error(), version, keep_alive);
-            }
-            res.set(http::field::content_type, "application/json");
-            res.body() = lint_json(report) + "\n";
-        } else {
-            if (!entry) {
-                return error_response(entry.error(), version, keep_alive);
-            }
-            const SceneDocument &doc = (*entry)->document;
-            RenderOptions options = doc.options;
-            if (auto s = apply_overrides(options, job.params); !s) {
-                return error_response(s.error(), version, keep_alive);
-            }
-            options.budget = limits.budget;
-            // Before the bases: the whole render's memory (and its frames' work) fits the budget.
-            const auto cached = [&]() -> const PreparedGeometry * {
-                std::lock_guard lock((*entry)->mutex);
-                auto it = (*entry)->geometries.find({int(options.basis), options.anisotropic});
-                return it == (*entry)->geometries.end() ? nullptr : it->second.get();
-            }();
-            if (auto s = check_render_budget(doc.scene, options, cached); !s) {
-                return error_response(s.error(), version, keep_alive);
-            }
-            t0 = Clock::now();
-            auto geometry = scenes_.geometry(**entry, options.basis, options.anisotropic, limits.budget);
-            metrics_.stage("basis", seconds(t0));
-            if (!geometry) {
-                return error_response(geometry.error(), version, keep_alive);
-            }
-            RenderStats stats;
-            auto image = render(context, doc.scene, options, &stats, geometry->get());
-            metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
-            if (!image) {
-                return error_response(image.error(), version, keep_alive);
-            }
-            if (auto s = limits.budget.check_deadline("encoding"); !s) {
-                return error_response(s.error(), version, keep_alive);
-            }
-            t0 = Clock::now();
-            auto png = encode_png(*image);
-            metrics_.stage("encode", seconds(t0));
-            if (!png) {
-                return error_response(png.error(), version, keep_alive);
-            }
-            res.set(http::field::content_type, "image/png");
-            res.body().assign(png->begin(), png->end());
-        }
+    auto entry = scenes_.scene(job, limits);
+    metrics_.stage("decode", seconds_since(t0));
+    if (!entry) {
+        return entry.error();
     }
-    if (!etag.empty()) {
-        res.set(http::field::etag, etag);
+    const SceneDocument &doc = (*entry)->document;
+    RenderOptions options = doc.options;
+    if (auto s = apply_overrides(options, job.params); !s) {
+        return s.error();
     }
-    res.prepare_payload();
-    return res;
+    options.budget = limits.budget;
+    // Before the bases: the whole render's memory (and its frames' work) fits the budget.
+    const auto cached = [&]() -> const PreparedGeometry * {
+        std::lock_guard lock((*entry)->mutex);
+        auto it = (*entry)->geometries.find({int(options.basis), options.anisotropic});
+        return it == (*entry)->geometries.end() ? nullptr : it->second.get();
+    }();
+    if (auto s = check_render_budget(doc.scene, options, cached); !s) {
+        return s.error();
+    }
+    t0 = Clock::now();
+    auto geometry = scenes_.geometry(**entry, options.basis, options.anisotropic, limits.budget);
+    metrics_.stage("basis", seconds_since(t0));
+    if (!geometry) {
+        return geometry.error();
+    }
+    RenderStats stats;
+    auto image = render(context, doc.scene, options, &stats, geometry->get());
+    metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
+    if (!image) {
+        return image.error();
+    }
+    if (auto s = limits.budget.check_deadline("encoding"); !s) {
+        return s.error();
+    }
+    t0 = Clock::now();
+    auto png = encode_png(*image);
+    metrics_.stage("encode", seconds_since(t0));
+    if (!png) {
+        return png.error();
+    }
+    return Artifact{"image/png", std::string(png->begin(), png->end())};
+}
+
+JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
+    auto png = run(Work::render, job, context, Clock::now() + config_.render_deadline);
+    if (!png) {
+        return HttpError(png.error());
+    }
+    if (auto fits = check_result_size(png->bytes.size(), config_.max_job_bytes); !fits) {
+        return HttpError(fits.error());
+    }
+    return std::move(png->bytes);
 }
 
 void Service::submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag) {
@@ -529,34 +538,26 @@ void Service::submit(Work work, JobInput job, const Request &request, Responder 
     const auto result = pool_.submit(
         [this, work, shared_job, shared_respond, version, keep_alive, etag, deadline](RenderContext *context) {
             if (context == nullptr) {
-                (*shared_respond)(error_response(http::status::service_unavailable, "render_deadline",
-                                                 "the job waited past its deadline (or dot3d is shutting down)", version,
-                                                 keep_alive));
+                (*shared_respond)(error_response(
+                    {ErrorCode::render_deadline, "the job waited past its deadline (or dot3d is shutting down)"}, version,
+                    keep_alive));
                 return;
             }
-            Response res;
-            try {
-                res = run(work, *shared_job, *context, version, keep_alive, etag, deadline);
-            } catch (const std::exception &e) {
-                res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
-            }
+            Result<Artifact> artifact = run(work, *shared_job, *context, deadline);
             if (Clock::now() > deadline) {
-                res = error_response(http::status::service_unavailable, "render_deadline", "the render ran past its deadline",
-                                     version, keep_alive);
+                artifact = Error{ErrorCode::render_deadline, "the render ran past its deadline"};
             }
-            (*shared_respond)(std::move(res));
+            (*shared_respond)(artifact ? artifact_response(std::move(artifact).value(), etag, version, keep_alive)
+                                       : error_response(artifact.error(), version, keep_alive));
         },
         deadline);
     if (result == RenderPool::Submit::queue_full) {
-        Response res = error_response(http::status::too_many_requests, "queue_full",
-                                      "all render workers are busy and the queue is full; retry later", version, keep_alive);
-        res.set(http::field::retry_after, "1");
-        respond(std::move(res));
-    } else if (result != RenderPool::Submit::accepted) {
-        respond(error_response(http::status::service_unavailable,
-                               result == RenderPool::Submit::shutting_down ? "shutting_down" : "not_ready",
-                               result == RenderPool::Submit::shutting_down ? "dot3d is shutting down" : pool_.not_ready_reason(),
+        respond(error_response({ServerCode::queue_full, "all render workers are busy and the queue is full; retry later"},
                                version, keep_alive));
+    } else if (result == RenderPool::Submit::shutting_down) {
+        respond(error_response({ServerCode::shutting_down, "dot3d is shutting down"}, version, keep_alive));
+    } else if (result != RenderPool::Submit::accepted) {
+        respond(error_response({ServerCode::not_ready, pool_.not_ready_reason()}, version, keep_alive));
     }
 }
 
@@ -571,8 +572,8 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
                            key.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._:-") ==
                                std::string::npos;
         if (!valid) {
-            respond(error_response(http::status::bad_request, "invalid_argument",
-                                   "Idempotency-Key must be 1 to 128 of A-Z a-z 0-9 . _ : -", version, keep_alive));
+            respond(error_response({ErrorCode::invalid_argument, "Idempotency-Key must be 1 to 128 of A-Z a-z 0-9 . _ : -"},
+                                   version, keep_alive));
             return;
         }
     }
@@ -586,9 +587,10 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     };
     // The key's job is named to the same request only: the conflict names the key, never the job.
     const auto conflict = [&] {
-        respond(error_response(http::status::unprocessable_entity, "idempotency_conflict",
-                               "Idempotency-Key '" + key + "' was already used with a different request "
-                               "(method, path, query, Content-Type or body); use a new key",
+        respond(error_response({ServerCode::idempotency_conflict,
+                                "Idempotency-Key '" + key +
+                                    "' was already used with a different request "
+                                    "(method, path, query, Content-Type or body); use a new key"},
                                version, keep_alive));
     };
     const std::string scoped_key = key.empty() ? "" : idempotency_scope(request) + ":" + key;
@@ -596,8 +598,7 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     if (redis_) {
         auto claim = redis_->submit(job, scoped_key, fingerprint);
         if (!claim) {
-            respond(error_response(http::status::service_unavailable, "jobs_unavailable", claim.error().message, version,
-                                   keep_alive));
+            respond(error_response({ServerCode::jobs_unavailable, claim.error().message}, version, keep_alive));
             return;
         }
         if (claim->outcome == JobClaim::Outcome::conflict) {
@@ -624,26 +625,19 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     }
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     const auto result = pool_.submit(
-        [this, id, shared_job, version, keep_alive](RenderContext *context) {
+        [this, id, shared_job](RenderContext *context) {
             if (!jobs_.start(id)) {
                 return; // cancelled while queued
             }
             if (context == nullptr) {
-                jobs_.fail(id, 503, "render_deadline", "the job waited past its deadline (or dot3d is shutting down)");
+                jobs_.fail(id, {ErrorCode::render_deadline, "the job waited past its deadline (or dot3d is shutting down)"});
                 return;
             }
-            Response res;
-            try {
-                res = run(Work::render, *shared_job, *context, version, keep_alive, "",
-                          Clock::now() + config_.render_deadline);
-            } catch (const std::exception &e) {
-                res = error_response(http::status::internal_server_error, "internal", e.what(), version, keep_alive);
-            }
-            JobOutcome outcome = job_outcome(std::move(res), config_.max_job_bytes);
-            if (outcome.ok) {
-                jobs_.finish(id, std::move(outcome.png));
+            JobOutcome png = render_job(*shared_job, *context);
+            if (png) {
+                jobs_.finish(id, std::move(png).value());
             } else {
-                jobs_.fail(id, outcome.status, std::move(outcome.code), std::move(outcome.message));
+                jobs_.fail(id, png.error());
             }
         },
         Clock::time_point::max());
@@ -653,15 +647,10 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         }
         jobs_.cancel(id); // cancels the queued job
         jobs_.cancel(id); // and deletes it
-        Response res = result == RenderPool::Submit::queue_full
-                           ? error_response(http::status::too_many_requests, "queue_full",
-                                            "the queue is full; retry later", version, keep_alive)
-                           : error_response(http::status::service_unavailable, "not_ready", "dot3d cannot take jobs now",
-                                            version, keep_alive);
-        if (result == RenderPool::Submit::queue_full) {
-            res.set(http::field::retry_after, "1");
-        }
-        respond(std::move(res));
+        respond(error_response(result == RenderPool::Submit::queue_full
+                                   ? HttpError(ServerCode::queue_full, "the queue is full; retry later")
+                                   : HttpError(ServerCode::not_ready, "dot3d cannot take jobs now"),
+                               version, keep_alive));
         return;
     }
     accepted(id, false);
