@@ -1,5 +1,5 @@
 #pragma once
-// The dot3 CLI's commands. Exit codes (CONTRACT.md): 0 ok, 1 a check failed, 2 bad usage or
+// The dot3 CLI's commands. Exit codes (README, "The dot3 CLI"): 0 ok, 1 a check failed, 2 bad usage or
 // input, 3 server or network failure.
 
 #include <string>

@@ -137,7 +137,7 @@ nlohmann::json scene_document_schema() {
         object["properties"][std::string(p.document.substr(dot + 1))] = schema(p, true);
     }
     return {{"type", "object"},
-            {"description", "CONTRACT.md's scene document: mesh or gltf, and what the properties say"},
+            {"description", "dot3's scene document (docs/scene-document.md in the repository): mesh or gltf, and what the properties say"},
             {"additionalProperties", false},
             {"properties", properties}};
 }

@@ -1,4 +1,4 @@
-// dot3's JSON scene document (CONTRACT.md), parsed strictly: the model (`mesh` or `gltf`), the
+// dot3's JSON scene document (docs/scene-document.md), parsed strictly: the model (`mesh` or `gltf`), the
 // `textures` and `material` applied to every material of it, the `lights`, and the option keys
 // (camera, basis, output, ...) that the request vocabulary reads (input/parameters.cpp).
 
