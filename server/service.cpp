@@ -544,7 +544,9 @@ void Service::submit(Work work, JobInput job, const Request &request, Responder 
                 return;
             }
             Result<Artifact> artifact = run(work, *shared_job, *context, deadline);
-            if (Clock::now() > deadline) {
+            // Work that finished late is refused too; a stop part-way keeps its message (the stage).
+            const bool stopped = !artifact && artifact.error().code == ErrorCode::render_deadline;
+            if (Clock::now() > deadline && !stopped) {
                 artifact = Error{ErrorCode::render_deadline, "the render ran past its deadline"};
             }
             (*shared_respond)(artifact ? artifact_response(std::move(artifact).value(), etag, version, keep_alive)

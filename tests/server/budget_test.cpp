@@ -324,24 +324,37 @@ TEST_F(RequestBudget, BadPercentEscapesAreMalformedNotPassedThrough) {
 }
 
 TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
-    // Two distinct 8192^2 images (the 512 MiB of decoded images a request may have) take seconds
-    // to decode, mip and upload; with a 1.5 s deadline the request stops within a small margin of
-    // it and the only worker is free for the next request, which arrived 1 s later and still
-    // has time left (before: the worker was held for the whole render, and the next request
-    // timed out waiting for it).
+    // Eight distinct 4096^2 images (the 512 MiB of decoded images a request may have) take
+    // seconds to decode, mip and upload; with a 1.5 s deadline the request stops within a small
+    // margin of it and the only worker is free for the next request, which arrived 1 s later and
+    // still has time left (before: the worker was held for the whole render, and the next request
+    // timed out waiting for it). Each step that cannot stop part-way (one band of rows decoded,
+    // 64 rows of a mip level, one GL allocation of a 64 MiB level) stays well under the margin.
     ServerProcess server({"--render-deadline", "1500", "--request-memory-mb", "8192", "--scene-cache-mb", "0"});
     ASSERT_TRUE(server.started()) << server.log();
     ASSERT_TRUE(server.wait_ready()) << server.log();
     auto a = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8));
     std::vector<int> textures;
-    for (int i = 0; i < 2; ++i) {
-        textures.push_back(a.add_texture(dot3::test::solid_png(8192, 8192, std::uint8_t(100 + i), 128, 255)));
+    for (int i = 0; i < 8; ++i) {
+        textures.push_back(a.add_texture(dot3::test::solid_png(4096, 4096, std::uint8_t(100 + i), 128, 255)));
     }
-    a.json["materials"] = {{{"normalTexture", {{"index", textures[0]}}},
-                            {"pbrMetallicRoughness",
-                             {{"baseColorTexture", {{"index", textures[1]}}},
-                              {"metallicRoughnessTexture", {{"index", textures[1]}}}}}}};
-    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    const auto texture = [&](std::size_t i) { return json{{"index", textures[std::min(i, textures.size() - 1)]}}; };
+    json &primitives = a.json["meshes"][0]["primitives"];
+    const json primitive = primitives[0];
+    a.json["materials"] = json::array();
+    for (std::size_t m = 0; m < 3; ++m) {
+        a.json["materials"].push_back({{"normalTexture", texture(3 * m)},
+                                       {"pbrMetallicRoughness",
+                                        {{"baseColorTexture", texture(3 * m + 1)},
+                                         {"metallicRoughnessTexture", texture(3 * m + 2)}}}});
+        json p = primitive;
+        p["material"] = m;
+        if (m == 0) {
+            primitives[0] = p;
+        } else {
+            primitives.push_back(p);
+        }
+    }
     const std::string slow = as_string(a.glb());
     const std::string tiny = as_string(dot3::test::asset_from_mesh(dot3::test::sphere(8, 4)).glb());
 

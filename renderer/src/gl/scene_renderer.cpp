@@ -62,6 +62,22 @@ struct Resources {
     GLuint renderbuffer() { GLuint b; glGenRenderbuffers(1, &b); renderbuffers.push_back(b); return b; }
 };
 
+// Uploads one mip level in bands of rows, checking the deadline between bands: an 8192^2 level
+// is 256 MiB, which llvmpipe copies for seconds on a loaded machine. False once it passes.
+bool upload_level(GLint level, GLenum format, const Image &image, const Budget &budget) {
+    glTexImage2D(GL_TEXTURE_2D, level, GLint(format), image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+    constexpr std::size_t kBandBytes = 16u << 20;
+    const int rows = int(std::max<std::size_t>(1, kBandBytes / (std::size_t(image.width) * 4)));
+    for (int y = 0; y < image.height; y += rows) {
+        if (!budget.check_deadline("uploading textures")) {
+            return false;
+        }
+        const int n = std::min(rows, image.height - y);
+        glTexSubImage2D(GL_TEXTURE_2D, level, 0, y, image.width, n, GL_RGBA, GL_UNSIGNED_BYTE, image.at(0, y));
+    }
+    return true;
+}
+
 // Uploads a texture with its mip chain; 0 when `budget`'s deadline passes first (the frame
 // loop's check then answers render_deadline before anything is drawn).
 GLuint upload_texture(Resources &res, const Image &image, bool srgb, const Budget &budget) {
@@ -73,10 +89,13 @@ GLuint upload_texture(Resources &res, const Image &image, bool srgb, const Budge
     glBindTexture(GL_TEXTURE_2D, t);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     const GLenum format = srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8;
-    glTexImage2D(GL_TEXTURE_2D, 0, GLint(format), image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
+    if (!upload_level(0, format, image, budget)) {
+        return 0;
+    }
     for (std::size_t i = 0; i < levels.size(); ++i) {
-        glTexImage2D(GL_TEXTURE_2D, GLint(i + 1), GLint(format), levels[i].width, levels[i].height, 0, GL_RGBA,
-                     GL_UNSIGNED_BYTE, levels[i].rgba.data());
+        if (!upload_level(GLint(i + 1), format, levels[i], budget)) {
+            return 0;
+        }
     }
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, GLint(levels.size()));
     glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
@@ -245,6 +264,9 @@ struct SceneDraw {
         d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
         d.base_map = texture_of(m.base_color_texture.texture, true);
         d.gloss_map = texture_of(m.gloss_texture.texture, false);
+        if (auto s = options.budget.check_deadline("uploading textures"); !s) {
+            return s.error(); // an upload stopped part-way (its texture is 0)
+        }
         return d;
     }
 

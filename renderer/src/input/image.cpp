@@ -99,6 +99,19 @@ Status check_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
     return Ok{};
 }
 
+// Grey, grey + alpha or RGB texels as RGBA.
+void expand_to_rgba(const std::uint8_t *src, std::size_t texels, int channels, std::uint8_t *dst) {
+    for (std::size_t i = 0; i < texels; ++i) {
+        const std::uint8_t *s = src + i * std::size_t(channels);
+        std::uint8_t *d = dst + i * 4;
+        switch (channels) {
+        case 1: d[0] = d[1] = d[2] = s[0]; d[3] = 255; break;
+        case 2: d[0] = d[1] = d[2] = s[0]; d[3] = s[1]; break;
+        default: d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; d[3] = 255; break;
+        }
+    }
+}
+
 } // namespace
 
 Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
@@ -162,35 +175,27 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
     image.height = spec.height;
     const std::size_t n = std::size_t(spec.width) * spec.height;
     image.rgba.resize(n * 4);
-    // RGBA decodes in place; fewer channels go through one buffer of their own size and expand.
-    std::vector<std::uint8_t> raw(channels == 4 ? 0 : n * std::size_t(channels));
-    std::uint8_t *target = channels == 4 ? image.rgba.data() : raw.data();
-    // In bands of rows, so that a deadline stops a large decode within a few milliseconds.
+    // In bands of rows, so that a deadline stops a large decode within a few milliseconds. RGBA
+    // decodes in place; fewer channels decode a band into a buffer of their own and expand.
     constexpr int kBand = 256;
     const std::size_t row_bytes = std::size_t(spec.width) * std::size_t(channels);
+    std::vector<std::uint8_t> band(channels == 4 ? 0 : row_bytes * kBand);
     for (int y = spec.y; y < spec.y + spec.height; y += kBand) {
         if (limits.deadline != std::chrono::steady_clock::time_point::max() &&
             std::chrono::steady_clock::now() > limits.deadline) {
             return Error{ErrorCode::render_deadline, "the request ran past its deadline (stopped at: decoding an image)"};
         }
         const int end = std::min(y + kBand, spec.y + spec.height);
+        std::uint8_t *rgba = image.rgba.data() + std::size_t(y - spec.y) * std::size_t(spec.width) * 4;
         if (!reader->read_scanlines(0, 0, y, end, 0, 0, channels, OIIO::TypeDesc::UINT8,
-                                    target + std::size_t(y - spec.y) * row_bytes)) {
+                                    channels == 4 ? rgba : band.data())) {
             return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
+        }
+        if (channels != 4) {
+            expand_to_rgba(band.data(), std::size_t(end - y) * std::size_t(spec.width), channels, rgba);
         }
     }
     reader->close();
-    if (channels != 4) {
-        for (std::size_t i = 0; i < n; ++i) {
-            const std::uint8_t *s = raw.data() + i * std::size_t(channels);
-            std::uint8_t *d = image.rgba.data() + i * 4;
-            switch (channels) {
-            case 1: d[0] = d[1] = d[2] = s[0]; d[3] = 255; break;
-            case 2: d[0] = d[1] = d[2] = s[0]; d[3] = s[1]; break;
-            default: d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; d[3] = 255; break;
-            }
-        }
-    }
     return image;
 }
 

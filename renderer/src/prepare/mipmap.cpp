@@ -29,13 +29,20 @@ const SrgbTables &tables() {
     return t;
 }
 
-Image half(const Image &src, bool srgb) {
+// The level below `src`; empty (width 0) once `deadline` passes, checked every 64 rows.
+Image half(const Image &src, bool srgb, std::chrono::steady_clock::time_point deadline) {
+    if (std::chrono::steady_clock::now() > deadline) {
+        return Image{};
+    }
     Image dst;
     dst.width = std::max(1, src.width / 2);
     dst.height = std::max(1, src.height / 2);
     dst.rgba.resize(std::size_t(dst.width) * dst.height * 4);
     const SrgbTables &t = tables();
     for (int y = 0; y < dst.height; ++y) {
+        if (y % 64 == 0 && std::chrono::steady_clock::now() > deadline) {
+            return Image{};
+        }
         const int y0 = std::min(y * 2, src.height - 1), y1 = std::min(y * 2 + 1, src.height - 1);
         for (int x = 0; x < dst.width; ++x) {
             const int x0 = std::min(x * 2, src.width - 1), x1 = std::min(x * 2 + 1, src.width - 1);
@@ -60,8 +67,12 @@ std::vector<Image> build_mip_chain(const Image &image, bool srgb, std::chrono::s
     std::vector<Image> levels;
     levels.reserve(32); // at most 13 levels below 4096: src stays valid
     const Image *src = &image;
-    while ((src->width > 1 || src->height > 1) && std::chrono::steady_clock::now() <= deadline) {
-        levels.push_back(half(*src, srgb));
+    while (src->width > 1 || src->height > 1) {
+        Image next = half(*src, srgb, deadline);
+        if (next.width == 0) {
+            break;
+        }
+        levels.push_back(std::move(next));
         src = &levels.back();
     }
     return levels;
