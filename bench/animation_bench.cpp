@@ -15,7 +15,8 @@
 namespace {
 
 dot3::RenderContext &context() {
-    static std::unique_ptr<dot3::RenderContext> c = std::move(dot3::RenderContext::create().value());
+    static std::unique_ptr<dot3::RenderContext> c =
+        std::move(dot3::RenderContext::create().value());
     return *c;
 }
 
@@ -30,7 +31,8 @@ const dot3::Scene &scene() {
 }
 
 const dot3::PreparedGeometry &geometry() {
-    static const auto g = dot3::prepare_geometry(scene(), dot3::BasisChoice::automatic, false).value();
+    static const auto g =
+        dot3::prepare_geometry(scene(), dot3::BasisChoice::automatic, false).value();
     return *g;
 }
 
@@ -44,7 +46,8 @@ dot3::RenderOptions options(dot3::RenderOptions::Animate animate) {
 
 // The CPU half of one frame, the rest geometry (bases) already prepared and cached, as dot3d does.
 void BM_FrameCpu(benchmark::State &state) {
-    const auto animate = state.range(0) == 0 ? dot3::RenderOptions::Animate::skin : dot3::RenderOptions::Animate::recompute;
+    const auto animate = state.range(0) == 0 ? dot3::RenderOptions::Animate::skin
+                                             : dot3::RenderOptions::Animate::recompute;
     const dot3::RenderOptions o = options(animate);
     const auto &g = geometry();
     for (auto _ : state) {
@@ -58,7 +61,8 @@ BENCHMARK(BM_FrameCpu)->Arg(0)->Arg(1)->Unit(benchmark::kMillisecond)->UseRealTi
 
 // A whole render: one frame (range 1 = 1) or a 16-frame sheet (4 x 4 cells of 256^2).
 void BM_Render(benchmark::State &state) {
-    const auto animate = state.range(0) == 0 ? dot3::RenderOptions::Animate::skin : dot3::RenderOptions::Animate::recompute;
+    const auto animate = state.range(0) == 0 ? dot3::RenderOptions::Animate::skin
+                                             : dot3::RenderOptions::Animate::recompute;
     dot3::RenderOptions o = options(animate);
     const int frames = int(state.range(1));
     if (frames > 1) {
@@ -75,10 +79,18 @@ void BM_Render(benchmark::State &state) {
         }
         benchmark::DoNotOptimize(image);
     }
-    state.SetLabel(std::string(state.range(0) == 0 ? "skin" : "recompute") + (frames > 1 ? " sheet" : " frame"));
-    state.counters["frames_per_s"] = benchmark::Counter(double(frames) * double(state.iterations()), benchmark::Counter::kIsRate);
+    state.SetLabel(std::string(state.range(0) == 0 ? "skin" : "recompute") +
+                   (frames > 1 ? " sheet" : " frame"));
+    state.counters["frames_per_s"] = benchmark::Counter(double(frames) * double(state.iterations()),
+                                                        benchmark::Counter::kIsRate);
 }
-BENCHMARK(BM_Render)->Args({0, 1})->Args({1, 1})->Args({0, 16})->Args({1, 16})->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_Render)
+    ->Args({0, 1})
+    ->Args({1, 1})
+    ->Args({0, 16})
+    ->Args({1, 16})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 } // namespace
 

@@ -35,13 +35,19 @@ void run(benchmark::State &state, dot3::BasisMethod method, bool anisotropic) {
         auto r = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
         benchmark::DoNotOptimize(r);
     }
-    state.counters["triangles/s"] =
-        benchmark::Counter(double(m.triangle_count()) * double(state.iterations()), benchmark::Counter::kIsRate);
+    state.counters["triangles/s"] = benchmark::Counter(
+        double(m.triangle_count()) * double(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-void BM_Seed(benchmark::State &s) { run(s, dot3::BasisMethod::seed, false); }
-void BM_SeedAnisotropic(benchmark::State &s) { run(s, dot3::BasisMethod::seed, true); }
-void BM_Mikktspace(benchmark::State &s) { run(s, dot3::BasisMethod::mikktspace, false); }
+void BM_Seed(benchmark::State &s) {
+    run(s, dot3::BasisMethod::seed, false);
+}
+void BM_SeedAnisotropic(benchmark::State &s) {
+    run(s, dot3::BasisMethod::seed, true);
+}
+void BM_Mikktspace(benchmark::State &s) {
+    run(s, dot3::BasisMethod::mikktspace, false);
+}
 
 BENCHMARK(BM_Seed)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SeedAnisotropic)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);

@@ -46,8 +46,10 @@ int main(int argc, char **argv) {
     std::sort(theirs.begin(), theirs.end());
     const double a = ours[2], b = theirs[2];
     std::printf("mesh: torus, %zu triangles\n", m.triangle_count());
-    std::printf("dot3 mikktspace:  median %8.2f ms  (%.2f M triangles/s)\n", a, m.triangle_count() / a / 1000);
-    std::printf("npm mikktspace:   median %8.2f ms  (%.2f M triangles/s)\n", b, m.triangle_count() / b / 1000);
+    std::printf("dot3 mikktspace:  median %8.2f ms  (%.2f M triangles/s)\n", a,
+                m.triangle_count() / a / 1000);
+    std::printf("npm mikktspace:   median %8.2f ms  (%.2f M triangles/s)\n", b,
+                m.triangle_count() / b / 1000);
     std::printf("ratio: dot3 is %.1fx faster\n", b / a);
     return 0;
 }

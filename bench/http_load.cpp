@@ -15,14 +15,14 @@
 
 #include <algorithm>
 #include <atomic>
-#include <map>
 #include <chrono>
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <fcntl.h>
+#include <map>
 #include <sys/wait.h>
 #include <thread>
-#include <fcntl.h>
 #include <unistd.h>
 
 namespace asio = boost::asio;
@@ -56,7 +56,8 @@ std::vector<std::uint8_t> make_asset() {
     return a.glb();
 }
 
-double post(asio::io_context &ioc, unsigned short port, const std::string &target, const std::string &body) {
+double post(asio::io_context &ioc, unsigned short port, const std::string &target,
+            const std::string &body) {
     const auto t0 = Clock::now();
     beast::tcp_stream stream(ioc);
     stream.expires_after(std::chrono::seconds(60));
@@ -72,7 +73,8 @@ double post(asio::io_context &ioc, unsigned short port, const std::string &targe
     parser.body_limit(1u << 30);
     http::read(stream, buffer, parser);
     if (parser.get().result_int() != 200) {
-        std::fprintf(stderr, "status %d: %s\n", parser.get().result_int(), parser.get().body().substr(0, 200).c_str());
+        std::fprintf(stderr, "status %d: %s\n", parser.get().result_int(),
+                     parser.get().body().substr(0, 200).c_str());
     }
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -106,14 +108,17 @@ int main(int argc, char **argv) {
             once.body = glb;
             once.params = {{"size", std::to_string(size)}};
             auto cached_doc = dot3::load_job(once);
-            auto geometry = dot3::prepare_geometry(cached_doc->scene, cached_doc->options.basis, false).value();
+            auto geometry =
+                dot3::prepare_geometry(cached_doc->scene, cached_doc->options.basis, false).value();
             std::vector<double> c;
             for (int i = 0; i < 10; ++i) {
                 const auto t0 = Clock::now();
-                auto image = dot3::render(*context, cached_doc->scene, cached_doc->options, nullptr, geometry.get());
+                auto image = dot3::render(*context, cached_doc->scene, cached_doc->options, nullptr,
+                                          geometry.get());
                 auto png = dot3::encode_png(*image);
                 if (i > 0) {
-                    c.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+                    c.push_back(
+                        std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
                 }
             }
             in_process_cached[size] = percentile(c, 0.5);
@@ -128,7 +133,8 @@ int main(int argc, char **argv) {
                 auto image = dot3::render(*context, doc->scene, doc->options);
                 auto png = dot3::encode_png(*image);
                 if (i > 0) {
-                    t.push_back(std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
+                    t.push_back(
+                        std::chrono::duration<double, std::milli>(Clock::now() - t0).count());
                 }
             }
             in_process[size] = percentile(t, 0.5);
@@ -141,11 +147,13 @@ int main(int argc, char **argv) {
         const int null = open("/dev/null", O_WRONLY);
         dup2(null, 2); // the request log would drown the table
         const std::string listen = "127.0.0.1:" + std::to_string(port);
-        execl(argv[1], argv[1], "--listen", listen.c_str(), "--queue", "64", static_cast<char *>(nullptr));
+        execl(argv[1], argv[1], "--listen", listen.c_str(), "--queue", "64",
+              static_cast<char *>(nullptr));
         _exit(127);
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-    std::printf("\n| size | concurrency | thumbnails/s | p50 ms | p99 ms | in-process ms (uncached / cached) | HTTP overhead (p50 at c=1 - cached) |\n");
+    std::printf("\n| size | concurrency | thumbnails/s | p50 ms | p99 ms | in-process ms (uncached "
+                "/ cached) | HTTP overhead (p50 at c=1 - cached) |\n");
     std::printf("| --- | --- | --- | --- | --- | --- | --- |\n");
     for (int size : {256, 512}) {
         const std::string target = "/v1/render?size=" + std::to_string(size);
@@ -171,10 +179,14 @@ int main(int argc, char **argv) {
             }
             const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
             const double p50 = percentile(latencies, 0.5);
-            std::printf("| %d | %d | %.1f | %.1f | %.1f | %.1f / %.1f | %s |\n", size, concurrency, per_point / seconds, p50,
-                        percentile(latencies, 0.99), in_process[size], in_process_cached[size],
-                        concurrency == 1 ? (std::to_string(int(std::lround(p50 - in_process_cached[size]))) + " ms").c_str()
-                                         : "");
+            std::printf(
+                "| %d | %d | %.1f | %.1f | %.1f | %.1f / %.1f | %s |\n", size, concurrency,
+                per_point / seconds, p50, percentile(latencies, 0.99), in_process[size],
+                in_process_cached[size],
+                concurrency == 1
+                    ? (std::to_string(int(std::lround(p50 - in_process_cached[size]))) + " ms")
+                          .c_str()
+                    : "");
         }
     }
     kill(server, SIGTERM);

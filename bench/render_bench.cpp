@@ -8,8 +8,8 @@
 #include "dot3/render.hpp"
 
 #include "meshes.hpp"
-#include "prepare/mipmap.hpp"
 #include "output/png.hpp"
+#include "prepare/mipmap.hpp"
 
 #include <benchmark/benchmark.h>
 
@@ -21,7 +21,8 @@
 namespace {
 
 dot3::RenderContext &context() {
-    static std::unique_ptr<dot3::RenderContext> c = std::move(dot3::RenderContext::create().value());
+    static std::unique_ptr<dot3::RenderContext> c =
+        std::move(dot3::RenderContext::create().value());
     return *c;
 }
 
@@ -78,7 +79,8 @@ void BM_RenderReadbackEncode(benchmark::State &state) {
         auto image = dot3::render(context(), s, o, &stats);
         const auto t0 = std::chrono::steady_clock::now();
         auto png = dot3::encode_png(*image);
-        encode += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+        encode += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0)
+                      .count();
         benchmark::DoNotOptimize(png);
         prepare += stats.prepare_ms;
         upload += stats.upload_ms;
@@ -116,7 +118,12 @@ void BM_PngEncode(benchmark::State &state) {
     state.counters["bytes"] = double(bytes);
 }
 // (-1, 0): OpenImageIO's defaults; (1, 0x10): zlib level 1 with the SUB filter (what dot3 uses).
-BENCHMARK(BM_PngEncode)->Args({-1, 0})->Args({6, 0})->Args({1, 0})->Args({1, 0x10})->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PngEncode)
+    ->Args({-1, 0})
+    ->Args({6, 0})
+    ->Args({1, 0})
+    ->Args({1, 0x10})
+    ->Unit(benchmark::kMillisecond);
 
 void BM_CpuMipChain1024(benchmark::State &state) {
     const dot3::Image image = normal_map(1024);

@@ -40,7 +40,8 @@ struct Args {
 };
 
 // Flags that take a value; anything else starting with '-' is an error.
-Result<Args> parse_args(const std::vector<std::string> &args, const std::set<std::string> &value_flags) {
+Result<Args> parse_args(const std::vector<std::string> &args,
+                        const std::set<std::string> &value_flags) {
     Args out;
     for (std::size_t i = 0; i < args.size(); ++i) {
         std::string a = args[i];
@@ -81,7 +82,7 @@ int fail(const Error &e, int code = kExitUsage) {
 // The exit code for a failed render: the error table's exit column (dot3/result.hpp).
 int exit_for(const Error &e) {
     switch (e.code) {
-#define DOT3_ERROR_EXIT(name, status_code, exit_code, meaning)                                                         \
+#define DOT3_ERROR_EXIT(name, status_code, exit_code, meaning)                                     \
     case ErrorCode::name: return exit_code;
         DOT3_ERROR_CODES(DOT3_ERROR_EXIT)
 #undef DOT3_ERROR_EXIT
@@ -91,7 +92,9 @@ int exit_for(const Error &e) {
 
 // An error answer from dot3d as the CLI reports it: a 5xx is the server's failure (io_failed, exit
 // 3), any other the request's (invalid_argument, exit 2).
-ErrorCode code_for_answer(int status) { return status >= 500 ? ErrorCode::io_failed : ErrorCode::invalid_argument; }
+ErrorCode code_for_answer(int status) {
+    return status >= 500 ? ErrorCode::io_failed : ErrorCode::invalid_argument;
+}
 
 // `dot3 render`'s own options; every other render flag is a parameter (dot3/parameters.hpp).
 const std::pair<const char *, const char *> kRenderOwnOptions[] = {
@@ -160,7 +163,8 @@ Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context, cons
     return encode_png(*image);
 }
 
-Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, const JobInput &job) {
+Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
+                                                    const JobInput &job) {
     auto reply = post_job(server, "/v1/render", job);
     if (!reply) {
         return reply.error();
@@ -171,12 +175,15 @@ Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, c
         if (!j.is_discarded() && j.contains("error")) {
             message = j["error"].value("code", "") + ": " + j["error"].value("message", "");
         }
-        return Error{code_for_answer(reply->status), "dot3d answered " + std::to_string(reply->status) + ": " + message};
+        return Error{code_for_answer(reply->status),
+                     "dot3d answered " + std::to_string(reply->status) + ": " + message};
     }
     return std::vector<std::uint8_t>(reply->body.begin(), reply->body.end());
 }
 
-Result<std::unique_ptr<RenderContext>> make_context() { return RenderContext::create(ContextOptions::from_environment()); }
+Result<std::unique_ptr<RenderContext>> make_context() {
+    return RenderContext::create(ContextOptions::from_environment());
+}
 
 // One option of --help: "  --size N               what it does", wrapped at 100 columns under
 // its own column.
@@ -237,7 +244,8 @@ int cmd_render(const std::vector<std::string> &raw) {
         return kExitOk;
     }
     if (a->positional.size() != 1) {
-        return fail({ErrorCode::invalid_argument, "render takes one INPUT (see dot3 render --help)"});
+        return fail(
+            {ErrorCode::invalid_argument, "render takes one INPUT (see dot3 render --help)"});
     }
     const std::string input = a->positional[0];
     auto job = read_input(input, a->values.count("--scene") ? a->values.at("--scene") : "");
@@ -247,7 +255,9 @@ int cmd_render(const std::vector<std::string> &raw) {
     if (auto s = render_params(*a, *job); !s) {
         return fail(s.error());
     }
-    const std::string out = a->values.count("-o") ? a->values.at("-o") : fs::path(input).replace_extension(".png").string();
+    const std::string out = a->values.count("-o")
+                                ? a->values.at("-o")
+                                : fs::path(input).replace_extension(".png").string();
     const std::string server = server_of(*a);
     Result<std::vector<std::uint8_t>> png = Error{ErrorCode::internal, ""};
     if (!server.empty()) {
@@ -268,7 +278,8 @@ int cmd_render(const std::vector<std::string> &raw) {
     return kExitOk;
 }
 
-constexpr const char *kTangentsHelp = R"(dot3 tangents INPUT -o OUT.glb [--basis mikktspace|seed] [--server URL]
+constexpr const char *kTangentsHelp =
+    R"(dot3 tangents INPUT -o OUT.glb [--basis mikktspace|seed] [--server URL]
 
 Writes the asset as GLB with TANGENT on every primitive that has UVs (computed with --basis,
 default mikktspace), everything else unchanged. Vertices are split only where a mirror seam or
@@ -288,7 +299,8 @@ int cmd_tangents(const std::vector<std::string> &raw) {
         return kExitOk;
     }
     if (a->positional.size() != 1 || !a->values.count("-o")) {
-        return fail({ErrorCode::invalid_argument, "tangents takes one INPUT and -o OUT.glb (see dot3 tangents --help)"});
+        return fail({ErrorCode::invalid_argument,
+                     "tangents takes one INPUT and -o OUT.glb (see dot3 tangents --help)"});
     }
     auto job = read_input(a->positional[0], "");
     if (!job) {
@@ -315,7 +327,8 @@ int cmd_tangents(const std::vector<std::string> &raw) {
         }
         glb.assign(reply->body.begin(), reply->body.end());
     } else {
-        auto r = add_tangents(job->body, job->files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace,
+        auto r = add_tangents(job->body, job->files,
+                              basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace,
                               local_limits());
         if (!r) {
             return fail(r.error());
@@ -342,11 +355,13 @@ std::string xml_escape(const std::string &s) {
     return out;
 }
 
-constexpr const char *kLintCodes[] = {"uv_mirrored",     "uv_degenerate",   "geometry_degenerate", "uv_stretched",
-                                      "uv_skewed",       "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
-                                      "uv_missing",      "normal_missing",  "nonfinite",           "index_out_of_range"};
+constexpr const char *kLintCodes[] = {
+    "uv_mirrored", "uv_degenerate",   "geometry_degenerate", "uv_stretched",
+    "uv_skewed",   "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
+    "uv_missing",  "normal_missing",  "nonfinite",           "index_out_of_range"};
 
-constexpr const char *kLintHelp = R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
+constexpr const char *kLintHelp =
+    R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
           [--max-stretch X] [--max-skew DEGREES]
 
 Checks assets against the authoring rules of texture-space bump mapping: mirrored, degenerate,
@@ -385,17 +400,20 @@ int cmd_lint(const std::vector<std::string> &raw) {
         return fail({ErrorCode::invalid_argument, "--fail-on must be error, warning or never"});
     }
     if (a->positional.empty()) {
-        return fail({ErrorCode::invalid_argument, "lint takes one or more INPUT files (see dot3 lint --help)"});
+        return fail({ErrorCode::invalid_argument,
+                     "lint takes one or more INPUT files (see dot3 lint --help)"});
     }
     LintThresholds thresholds;
-    for (const auto &[flag, field, lo, hi] : {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
-                                              std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f}}) {
+    for (const auto &[flag, field, lo, hi] :
+         {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
+          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f}}) {
         if (auto it = a->values.find(flag); it != a->values.end()) {
             char *end = nullptr;
             const float v = std::strtof(it->second.c_str(), &end);
             if (end == it->second.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
-                return fail({ErrorCode::invalid_argument, std::string(flag) + " must be a number from " +
-                                                              std::to_string(int(lo)) + " to " + std::to_string(int(hi))});
+                return fail({ErrorCode::invalid_argument,
+                             std::string(flag) + " must be a number from " +
+                                 std::to_string(int(lo)) + " to " + std::to_string(int(hi))});
             }
             *field = v;
         }
@@ -420,8 +438,8 @@ int cmd_lint(const std::vector<std::string> &raw) {
             }
         }
         if (format == "text") {
-            out << input << ": " << (report.ok() ? "ok" : "FAILED") << " (" << report.errors << " errors, "
-                << report.warnings << " warnings, " << report.infos << " infos)\n";
+            out << input << ": " << (report.ok() ? "ok" : "FAILED") << " (" << report.errors
+                << " errors, " << report.warnings << " warnings, " << report.infos << " infos)\n";
             for (const auto &i : report.issues) {
                 out << "  " << to_string(i.severity) << " " << i.code;
                 if (i.mesh >= 0) {
@@ -442,7 +460,8 @@ int cmd_lint(const std::vector<std::string> &raw) {
             j["asset"] = input;
             json_reports.push_back(j);
         } else {
-            junit << "  <testsuite name=\"" << xml_escape(input) << "\" tests=\"" << std::size(kLintCodes) << "\">\n";
+            junit << "  <testsuite name=\"" << xml_escape(input) << "\" tests=\""
+                  << std::size(kLintCodes) << "\">\n";
             std::vector<std::string> codes(std::begin(kLintCodes), std::end(kLintCodes));
             for (const auto &i : report.issues) {
                 if (std::find(codes.begin(), codes.end(), i.code) == codes.end()) {
@@ -451,7 +470,8 @@ int cmd_lint(const std::vector<std::string> &raw) {
             }
             for (const auto &code : codes) {
                 ++tests;
-                junit << "    <testcase classname=\"" << xml_escape(input) << "\" name=\"" << code << "\"";
+                junit << "    <testcase classname=\"" << xml_escape(input) << "\" name=\"" << code
+                      << "\"";
                 std::string failures_xml;
                 for (const auto &i : report.issues) {
                     if (i.code != code) {
@@ -459,11 +479,13 @@ int cmd_lint(const std::vector<std::string> &raw) {
                     }
                     const bool counts = (fail_on == "error" && i.severity == Severity::error) ||
                                         (fail_on == "warning" && i.severity != Severity::info);
-                    std::string text = std::string(to_string(i.severity)) + ": " + i.message + " (" +
-                                       std::to_string(i.count) + " in mesh " + std::to_string(i.mesh) + " primitive " +
+                    std::string text = std::string(to_string(i.severity)) + ": " + i.message +
+                                       " (" + std::to_string(i.count) + " in mesh " +
+                                       std::to_string(i.mesh) + " primitive " +
                                        std::to_string(i.primitive) + ")";
                     if (counts) {
-                        failures_xml += "      <failure type=\"" + code + "\" message=\"" + xml_escape(text) + "\"/>\n";
+                        failures_xml += "      <failure type=\"" + code + "\" message=\"" +
+                                        xml_escape(text) + "\"/>\n";
                     } else {
                         failures_xml += "      <system-out>" + xml_escape(text) + "</system-out>\n";
                     }
@@ -471,7 +493,8 @@ int cmd_lint(const std::vector<std::string> &raw) {
                 if (failures_xml.find("<failure") != std::string::npos) {
                     ++failures;
                 }
-                junit << (failures_xml.empty() ? "/>\n" : ">\n" + failures_xml + "    </testcase>\n");
+                junit << (failures_xml.empty() ? "/>\n"
+                                               : ">\n" + failures_xml + "    </testcase>\n");
             }
             junit << "  </testsuite>\n";
         }
@@ -482,11 +505,15 @@ int cmd_lint(const std::vector<std::string> &raw) {
     } else if (format == "json") {
         text = (json_reports.size() == 1 ? json_reports[0] : json_reports).dump(2) + "\n";
     } else {
-        text = "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"dot3 lint\" tests=\"" + std::to_string(tests) +
-               "\" failures=\"" + std::to_string(failures) + "\">\n" + junit.str() + "</testsuites>\n";
+        text =
+            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"dot3 lint\" tests=\"" +
+            std::to_string(tests) + "\" failures=\"" + std::to_string(failures) + "\">\n" +
+            junit.str() + "</testsuites>\n";
     }
     if (a->values.count("-o")) {
-        if (auto s = write_file(a->values.at("-o"), std::vector<std::uint8_t>(text.begin(), text.end())); !s) {
+        if (auto s =
+                write_file(a->values.at("-o"), std::vector<std::uint8_t>(text.begin(), text.end()));
+            !s) {
             return fail(s.error());
         }
     } else {
@@ -495,7 +522,8 @@ int cmd_lint(const std::vector<std::string> &raw) {
     return failed ? kExitCheckFailed : kExitOk;
 }
 
-constexpr const char *kDiffHelp = R"(dot3 diff A.png B.png [--max-rmse X] [--threshold T] [-o HEATMAP.png]
+constexpr const char *kDiffHelp =
+    R"(dot3 diff A.png B.png [--max-rmse X] [--threshold T] [-o HEATMAP.png]
 
 Compares two PNGs of the same size: RMSE and the largest difference over all channels (in 8-bit
 levels, 0..255), PSNR, and the share of pixels whose largest channel difference is over
@@ -516,7 +544,8 @@ int cmd_diff(const std::vector<std::string> &raw) {
         return kExitOk;
     }
     if (a->positional.size() != 2) {
-        return fail({ErrorCode::invalid_argument, "diff takes two PNG files (see dot3 diff --help)"});
+        return fail(
+            {ErrorCode::invalid_argument, "diff takes two PNG files (see dot3 diff --help)"});
     }
     const auto number = [&](const char *flag, double fallback) -> Result<double> {
         if (!a->values.count(flag)) {
@@ -525,7 +554,8 @@ int cmd_diff(const std::vector<std::string> &raw) {
         char *end = nullptr;
         const double v = std::strtod(a->values.at(flag).c_str(), &end);
         if (end == a->values.at(flag).c_str() || *end != '\0' || !(v >= 0)) {
-            return Error{ErrorCode::invalid_argument, std::string(flag) + " must be a non-negative number"};
+            return Error{ErrorCode::invalid_argument,
+                         std::string(flag) + " must be a non-negative number"};
         }
         return v;
     };
@@ -542,13 +572,14 @@ int cmd_diff(const std::vector<std::string> &raw) {
         }
         auto image = decode_image(*bytes);
         if (!image) {
-            return fail({image.error().code, a->positional[std::size_t(i)] + ": " + image.error().message});
+            return fail(
+                {image.error().code, a->positional[std::size_t(i)] + ": " + image.error().message});
         }
         images[i] = std::move(image.value());
     }
     if (images[0].width != images[1].width || images[0].height != images[1].height) {
-        std::cout << "size differs: " << images[0].width << "x" << images[0].height << " vs " << images[1].width << "x"
-                  << images[1].height << "\n";
+        std::cout << "size differs: " << images[0].width << "x" << images[0].height << " vs "
+                  << images[1].width << "x" << images[1].height << "\n";
         return kExitCheckFailed;
     }
     const std::size_t pixels = std::size_t(images[0].width) * images[0].height;
@@ -562,7 +593,8 @@ int cmd_diff(const std::vector<std::string> &raw) {
     for (std::size_t p = 0; p < pixels; ++p) {
         int pixel_max = 0;
         for (int c = 0; c < 4; ++c) {
-            const int d = std::abs(int(images[0].rgba[p * 4 + std::size_t(c)]) - int(images[1].rgba[p * 4 + std::size_t(c)]));
+            const int d = std::abs(int(images[0].rgba[p * 4 + std::size_t(c)]) -
+                                   int(images[1].rgba[p * 4 + std::size_t(c)]));
             sum += double(d) * d;
             pixel_max = std::max(pixel_max, d);
         }
@@ -580,8 +612,8 @@ int cmd_diff(const std::vector<std::string> &raw) {
     const double rmse = std::sqrt(sum / double(pixels * 4));
     const double psnr = rmse > 0 ? 20 * std::log10(255.0 / rmse) : INFINITY;
     std::printf("rmse %.4f  psnr %s dB  max %d  over-threshold %.4f%% (threshold %g)\n", rmse,
-                std::isinf(psnr) ? "inf" : std::to_string(psnr).c_str(), largest, 100.0 * double(over) / double(pixels),
-                *threshold);
+                std::isinf(psnr) ? "inf" : std::to_string(psnr).c_str(), largest,
+                100.0 * double(over) / double(pixels), *threshold);
     if (a->values.count("-o")) {
         auto png = encode_png(heat);
         if (!png || !write_file(a->values.at("-o"), *png)) {
@@ -615,7 +647,8 @@ int cmd_batch(const std::vector<std::string> &raw) {
         return kExitOk;
     }
     if (a->positional.size() != 1 || !a->values.count("--out")) {
-        return fail({ErrorCode::invalid_argument, "batch takes DIR and --out DIR (see dot3 batch --help)"});
+        return fail(
+            {ErrorCode::invalid_argument, "batch takes DIR and --out DIR (see dot3 batch --help)"});
     }
     int workers = 1;
     if (a->values.count("-j")) {
@@ -628,13 +661,15 @@ int cmd_batch(const std::vector<std::string> &raw) {
     std::error_code ec;
     for (const auto &entry : fs::directory_iterator(a->positional[0], ec)) {
         std::string ext = entry.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+        std::transform(ext.begin(), ext.end(), ext.begin(),
+                       [](unsigned char c) { return char(std::tolower(c)); });
         if (entry.is_regular_file() && (ext == ".glb" || ext == ".gltf" || ext == ".json")) {
             inputs.push_back(entry.path());
         }
     }
     if (ec) {
-        return fail({ErrorCode::io_failed, "cannot read folder '" + a->positional[0] + "': " + ec.message()});
+        return fail({ErrorCode::io_failed,
+                     "cannot read folder '" + a->positional[0] + "': " + ec.message()});
     }
     std::sort(inputs.begin(), inputs.end());
     const fs::path out_dir = a->values.at("--out");
@@ -654,7 +689,8 @@ int cmd_batch(const std::vector<std::string> &raw) {
         }
         for (std::size_t i; (i = next.fetch_add(1)) < inputs.size();) {
             const fs::path &in = inputs[i];
-            Result<std::vector<std::uint8_t>> png = Error{ErrorCode::egl_unavailable, "no render context"};
+            Result<std::vector<std::uint8_t>> png =
+                Error{ErrorCode::egl_unavailable, "no render context"};
             auto job = read_input(in.string(), "");
             if (!job) {
                 png = job.error();
@@ -666,7 +702,9 @@ int cmd_batch(const std::vector<std::string> &raw) {
                 png = render_in_process(*context, *job);
             }
             if (png) {
-                if (auto s = write_file((out_dir / in.filename()).replace_extension(".png").string(), *png); !s) {
+                if (auto s = write_file(
+                        (out_dir / in.filename()).replace_extension(".png").string(), *png);
+                    !s) {
                     png = s.error();
                 }
             }
@@ -674,12 +712,14 @@ int cmd_batch(const std::vector<std::string> &raw) {
             ++done;
             if (!png) {
                 ++failed;
-                std::cerr << (tty ? "\r\033[K" : "") << "dot3: " << in.filename().string() << ": " << png.error().message << "\n";
+                std::cerr << (tty ? "\r\033[K" : "") << "dot3: " << in.filename().string() << ": "
+                          << png.error().message << "\n";
             }
             if (tty) {
-                const std::size_t width = 30, filled = width * done / std::max<std::size_t>(inputs.size(), 1);
-                std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ') << "] " << done << "/"
-                          << inputs.size() << std::flush;
+                const std::size_t width = 30,
+                                  filled = width * done / std::max<std::size_t>(inputs.size(), 1);
+                std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, ' ')
+                          << "] " << done << "/" << inputs.size() << std::flush;
             }
         }
     };
@@ -690,11 +730,13 @@ int cmd_batch(const std::vector<std::string> &raw) {
     for (auto &t : threads) {
         t.join();
     }
-    const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double seconds =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     if (tty) {
         std::cerr << "\n";
     }
-    std::printf("rendered %zu, failed %zu, %.2f s\n", done.load() - failed.load(), failed.load(), seconds);
+    std::printf("rendered %zu, failed %zu, %.2f s\n", done.load() - failed.load(), failed.load(),
+                seconds);
     return failed.load() > 0 ? kExitCheckFailed : kExitOk;
 }
 
@@ -736,12 +778,18 @@ Exit codes: 0 ok, 1 a check failed, 2 bad usage or input, 3 server or network fa
 }
 
 int run_command(const std::string &command, const std::vector<std::string> &args) {
-    if (command == "render") return cmd_render(args);
-    if (command == "tangents") return cmd_tangents(args);
-    if (command == "lint") return cmd_lint(args);
-    if (command == "diff") return cmd_diff(args);
-    if (command == "batch") return cmd_batch(args);
-    if (command == "info") return cmd_info();
+    if (command == "render")
+        return cmd_render(args);
+    if (command == "tangents")
+        return cmd_tangents(args);
+    if (command == "lint")
+        return cmd_lint(args);
+    if (command == "diff")
+        return cmd_diff(args);
+    if (command == "batch")
+        return cmd_batch(args);
+    if (command == "info")
+        return cmd_info();
     std::cerr << "dot3: unknown command '" << command << "' (see dot3 --help)\n";
     return kExitUsage;
 }

@@ -1,6 +1,6 @@
 #pragma once
-// The dot3 CLI's commands. Exit codes (README, "The dot3 CLI"): 0 ok, 1 a check failed, 2 bad usage or
-// input, 3 server or network failure.
+// The dot3 CLI's commands. Exit codes (README, "The dot3 CLI"): 0 ok, 1 a check failed, 2 bad usage
+// or input, 3 server or network failure.
 
 #include <string>
 #include <vector>

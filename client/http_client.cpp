@@ -27,7 +27,8 @@ Result<Url> parse_url(const std::string &server) {
     if (s.rfind("http://", 0) == 0) {
         s = s.substr(7);
     } else if (s.find("://") != std::string::npos) {
-        return Error{ErrorCode::invalid_argument, "--server must be an http:// URL, not '" + server + "'"};
+        return Error{ErrorCode::invalid_argument,
+                     "--server must be an http:// URL, not '" + server + "'"};
     }
     Url u;
     const auto slash = s.find('/');
@@ -61,7 +62,8 @@ std::string url_encode(const std::string &s) {
 
 } // namespace
 
-Result<HttpReply> post_job(const std::string &server, const std::string &path, const JobInput &job, int attempts) {
+Result<HttpReply> post_job(const std::string &server, const std::string &path, const JobInput &job,
+                           int attempts) {
     auto url = parse_url(server);
     if (!url) {
         return url.error();
@@ -78,12 +80,13 @@ Result<HttpReply> post_job(const std::string &server, const std::string &path, c
     if (const char *token = std::getenv("DOT3_TOKEN"); token != nullptr && *token) {
         req.set(http::field::authorization, std::string("Bearer ") + token);
     }
-    const bool multipart = job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty());
+    const bool multipart =
+        job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty());
     if (multipart) {
         const std::string boundary = "dot3-boundary-7f3a9c1e5b2d";
         std::string body;
-        const auto part = [&](const std::string &name, const std::string &filename, const std::string &type,
-                              const std::string &data) {
+        const auto part = [&](const std::string &name, const std::string &filename,
+                              const std::string &type, const std::string &data) {
             body += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + name + "\"";
             if (!filename.empty()) {
                 body += "; filename=\"" + filename + "\"";
@@ -103,9 +106,10 @@ Result<HttpReply> post_job(const std::string &server, const std::string &path, c
         req.set(http::field::content_type, "multipart/form-data; boundary=" + boundary);
         req.body() = std::move(body);
     } else {
-        req.set(http::field::content_type, job.kind == JobInput::Kind::glb         ? "model/gltf-binary"
-                                           : job.kind == JobInput::Kind::gltf_json ? "model/gltf+json"
-                                                                                   : "application/json");
+        req.set(http::field::content_type, job.kind == JobInput::Kind::glb ? "model/gltf-binary"
+                                           : job.kind == JobInput::Kind::gltf_json
+                                               ? "model/gltf+json"
+                                               : "application/json");
         req.body() = std::string(job.body.begin(), job.body.end());
     }
     req.prepare_payload();

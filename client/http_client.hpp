@@ -17,6 +17,7 @@ struct HttpReply {
 /// POSTs the job to SERVER/PATH (e.g. "/v1/render") with its params as the query: a JSON body,
 /// a GLB, or multipart for a glTF with files or a separate scene document. Retries 429/503 up to
 /// `attempts` times. Errors: io_failed (network) with a message naming the server.
-Result<HttpReply> post_job(const std::string &server, const std::string &path, const JobInput &job, int attempts = 5);
+Result<HttpReply> post_job(const std::string &server, const std::string &path, const JobInput &job,
+                           int attempts = 5);
 
 } // namespace dot3::client

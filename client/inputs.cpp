@@ -31,7 +31,8 @@ Result<std::vector<std::uint8_t>> read_file(const std::string &path) {
 
 Status write_file(const std::string &path, const std::vector<std::uint8_t> &bytes) {
     std::ofstream out(path, std::ios::binary | std::ios::trunc);
-    if (!out || !out.write(reinterpret_cast<const char *>(bytes.data()), std::streamsize(bytes.size()))) {
+    if (!out ||
+        !out.write(reinterpret_cast<const char *>(bytes.data()), std::streamsize(bytes.size()))) {
         return Error{ErrorCode::io_failed, "cannot write '" + path + "'"};
     }
     return Ok{};
@@ -74,7 +75,8 @@ Result<JobInput> read_input(const std::string &path, const std::string &scene_fi
                 }
                 const std::string name = std::move(decoded.value());
                 const fs::path rel(name);
-                if (rel.is_absolute() || name.find("..") != std::string::npos || name.find(':') != std::string::npos) {
+                if (rel.is_absolute() || name.find("..") != std::string::npos ||
+                    name.find(':') != std::string::npos) {
                     continue; // the loader reports it by name
                 }
                 auto file = read_file((dir / rel).string());
@@ -86,7 +88,8 @@ Result<JobInput> read_input(const std::string &path, const std::string &scene_fi
     } else if (ext == ".json") {
         job.kind = JobInput::Kind::scene_document;
     } else {
-        return Error{ErrorCode::unsupported_format, "'" + path + "' is not a .glb, .gltf or scene .json"};
+        return Error{ErrorCode::unsupported_format,
+                     "'" + path + "' is not a .glb, .gltf or scene .json"};
     }
     if (!scene_file.empty()) {
         auto scene = read_file(scene_file);

@@ -12,13 +12,16 @@ namespace {
 
 std::string lower(std::string_view s) {
     std::string out(s);
-    std::transform(out.begin(), out.end(), out.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    std::transform(out.begin(), out.end(), out.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
     return out;
 }
 
 std::string trim(std::string_view s) {
-    while (!s.empty() && (s.front() == ' ' || s.front() == '\t')) s.remove_prefix(1);
-    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r')) s.remove_suffix(1);
+    while (!s.empty() && (s.front() == ' ' || s.front() == '\t'))
+        s.remove_prefix(1);
+    while (!s.empty() && (s.back() == ' ' || s.back() == '\t' || s.back() == '\r'))
+        s.remove_suffix(1);
     return std::string(s);
 }
 
@@ -66,8 +69,9 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
         if (!key_text) {
             return key_text.error();
         }
-        auto value_text = eq == std::string_view::npos ? Result<std::string>(std::string())
-                                                       : percent_decode(item.substr(eq + 1), PlusMeans::space, "the query");
+        auto value_text = eq == std::string_view::npos
+                              ? Result<std::string>(std::string())
+                              : percent_decode(item.substr(eq + 1), PlusMeans::space, "the query");
         if (!value_text) {
             return value_text.error();
         }
@@ -82,13 +86,16 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
 }
 
 Status check_content_type(std::string_view content_type_header) {
-    const std::string content_type = lower(trim(content_type_header.substr(0, content_type_header.find(';'))));
-    if (content_type == "application/json" || content_type == "model/gltf-binary" || content_type == "model/gltf+json") {
+    const std::string content_type =
+        lower(trim(content_type_header.substr(0, content_type_header.find(';'))));
+    if (content_type == "application/json" || content_type == "model/gltf-binary" ||
+        content_type == "model/gltf+json") {
         return Ok{};
     }
     if (content_type != "multipart/form-data") {
         return Error{ErrorCode::unsupported_format,
-                     "Content-Type must be application/json, model/gltf-binary, model/gltf+json or multipart/form-data, not '" +
+                     "Content-Type must be application/json, model/gltf-binary, model/gltf+json or "
+                     "multipart/form-data, not '" +
                          std::string(content_type_header) + "'"};
     }
     const std::string boundary = header_param(content_type_header, "boundary");
@@ -102,7 +109,8 @@ Result<JobInput> decode_body(std::string_view content_type_header, std::string b
     if (auto s = check_content_type(content_type_header); !s) {
         return s.error();
     }
-    const std::string content_type = lower(trim(content_type_header.substr(0, content_type_header.find(';'))));
+    const std::string content_type =
+        lower(trim(content_type_header.substr(0, content_type_header.find(';'))));
     JobInput job;
     if (content_type == "application/json") {
         job.kind = JobInput::Kind::scene_document;
@@ -172,7 +180,8 @@ Result<JobInput> decode_body(std::string_view content_type_header, std::string b
         } else if (!filename.empty()) {
             job.files[filename].assign(data.begin(), data.end());
         } else {
-            return Error{ErrorCode::malformed, "multipart: part '" + name + "' is neither scene, model nor a named file"};
+            return Error{ErrorCode::malformed,
+                         "multipart: part '" + name + "' is neither scene, model nor a named file"};
         }
     }
     if (!have_model) {

@@ -16,7 +16,8 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
 
 /// Whether decode_body() takes a body of this Content-Type (its whole header value, parameters
 /// included): unsupported_format (415) for another type, malformed (400) for multipart/form-data
-/// without a boundary (or one over 200 bytes). Needs no body, so dot3d checks it before reading one.
+/// without a boundary (or one over 200 bytes). Needs no body, so dot3d checks it before reading
+/// one.
 Status check_content_type(std::string_view content_type);
 
 /// Builds the job from the Content-Type and body. unsupported_format (415) for other types.

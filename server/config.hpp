@@ -13,12 +13,13 @@ namespace dot3::server {
 struct Config {
     std::string host = "127.0.0.1";
     unsigned short port = 8080;
-    int workers = 1;       ///< render workers, each owning one EGL context
-    int queue = 16;        ///< jobs waiting for a worker before requests get 429
-    int io_threads = 1;    ///< threads running the HTTP sessions
-    std::size_t body_limit = 64u << 20;     ///< bytes; larger bodies get 413
-    std::size_t header_limit = 8u << 10;    ///< bytes; larger headers get 431
-    std::size_t inflight_body_limit = 256u << 20; ///< bytes of request bodies held at once; past it, 503 busy
+    int workers = 1;                     ///< render workers, each owning one EGL context
+    int queue = 16;                      ///< jobs waiting for a worker before requests get 429
+    int io_threads = 1;                  ///< threads running the HTTP sessions
+    std::size_t body_limit = 64u << 20;  ///< bytes; larger bodies get 413
+    std::size_t header_limit = 8u << 10; ///< bytes; larger headers get 431
+    std::size_t inflight_body_limit =
+        256u << 20; ///< bytes of request bodies held at once; past it, 503 busy
     std::chrono::milliseconds request_timeout{10000}; ///< to read a request or write a response
     std::chrono::milliseconds idle_timeout{30000};    ///< keep-alive wait for the next request
     std::chrono::milliseconds drain_timeout{20000};   ///< on SIGTERM, time to finish queued work
@@ -26,17 +27,24 @@ struct Config {
     int max_connections = 256;
     int job_keep_seconds = 600; ///< finished async jobs are kept this long
     int max_jobs = 1000;        ///< async jobs held at most (oldest finished dropped first)
-    std::size_t max_job_bytes = 256u << 20; ///< bytes of in-process job results held at most (oldest finished dropped first)
-    int scene_cache_mb = 256;   ///< loaded scenes and geometry kept between requests (0: none)
-    int request_memory_mb = 256; ///< one request's memory budget (dot3::Budget), estimated before it is spent
-    std::string jobs_redis;  ///< redis://[:PASSWORD@]HOST[:PORT][/DB]: async jobs in Redis ("" = in-process)
-    int jobs_visibility_seconds = 60; ///< a Redis job a replica took and stopped refreshing is retaken after this
-    int jobs_max_attempts = 3;        ///< deliveries before a job that keeps killing replicas fails
-    std::string replica;              ///< this replica's consumer name in Redis (default host:pid:random)
-    std::string token_file;  ///< bearer token file for /v1/* (DOT3_TOKEN gives the token itself)
-    std::string token;       ///< the token, loaded from token_file or DOT3_TOKEN
-    std::vector<std::string> allowed_origins; ///< Origins accepted besides the server's own ("*": any)
-    std::vector<std::string> allowed_hosts;   ///< on loopback, Host names accepted besides localhost and IPs ("*": any)
+    std::size_t max_job_bytes =
+        256u
+        << 20; ///< bytes of in-process job results held at most (oldest finished dropped first)
+    int scene_cache_mb = 256; ///< loaded scenes and geometry kept between requests (0: none)
+    int request_memory_mb =
+        256; ///< one request's memory budget (dot3::Budget), estimated before it is spent
+    std::string
+        jobs_redis; ///< redis://[:PASSWORD@]HOST[:PORT][/DB]: async jobs in Redis ("" = in-process)
+    int jobs_visibility_seconds =
+        60; ///< a Redis job a replica took and stopped refreshing is retaken after this
+    int jobs_max_attempts = 3; ///< deliveries before a job that keeps killing replicas fails
+    std::string replica;       ///< this replica's consumer name in Redis (default host:pid:random)
+    std::string token_file;    ///< bearer token file for /v1/* (DOT3_TOKEN gives the token itself)
+    std::string token;         ///< the token, loaded from token_file or DOT3_TOKEN
+    std::vector<std::string>
+        allowed_origins; ///< Origins accepted besides the server's own ("*": any)
+    std::vector<std::string>
+        allowed_hosts; ///< on loopback, Host names accepted besides localhost and IPs ("*": any)
 };
 
 /// Parses flags (argv) over environment variables over defaults. `--help` sets help_requested.

@@ -18,7 +18,7 @@ namespace dot3::server {
 struct JobRecord {
     std::string id;
     std::string status = "queued"; ///< queued, running, done, failed, cancelled
-    HttpError error; ///< how it failed, once failed
+    HttpError error;               ///< how it failed, once failed
     /// PNG bytes once done, shared (never copied) with whoever fetched them; null in a status-only
     /// read.
     std::shared_ptr<const std::string> result;

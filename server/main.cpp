@@ -6,8 +6,8 @@
 
 #include "dot3/process.hpp"
 
-#include <boost/asio/io_context.hpp>
 #include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
 #include <boost/asio/signal_set.hpp>
 
 #include <csignal>
@@ -19,7 +19,9 @@
 
 namespace {
 
-void log_line(const nlohmann::json &fields) { std::cerr << fields.dump() << std::endl; }
+void log_line(const nlohmann::json &fields) {
+    std::cerr << fields.dump() << std::endl;
+}
 
 } // namespace
 
@@ -49,8 +51,11 @@ int main(int argc, char **argv) {
         std::cerr << "dot3d: " << s.error().message << "\n";
         return 2;
     }
-    log_line({{"event", "listening"}, {"host", config.host}, {"port", server.port()},
-              {"workers", config.workers}, {"queue", config.queue}});
+    log_line({{"event", "listening"},
+              {"host", config.host},
+              {"port", server.port()},
+              {"workers", config.workers},
+              {"queue", config.queue}});
 
     // Graceful shutdown: stop accepting and close idle kept-alive connections; every connection
     // already accepted finishes reading its request, which is rendered and answered (with
@@ -73,7 +78,8 @@ int main(int argc, char **argv) {
             service.pool().shutdown(deadline);
             // Answers handed to sessions still have to be written.
             const auto write_deadline = std::chrono::steady_clock::now() + config.request_timeout;
-            while (server.requests_in_progress() > 0 && std::chrono::steady_clock::now() < write_deadline) {
+            while (server.requests_in_progress() > 0 &&
+                   std::chrono::steady_clock::now() < write_deadline) {
                 std::this_thread::sleep_for(std::chrono::milliseconds(5));
             }
             std::this_thread::sleep_for(std::chrono::milliseconds(50));

@@ -16,28 +16,35 @@ namespace {
 
 nlohmann::json error_ref(const char *description) {
     return {{"description", description},
-            {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Error"}}}}}}}};
+            {"content",
+             {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Error"}}}}}}}};
 }
 
 nlohmann::json model_body() {
-    return {{"required", true},
-            {"content",
-             {{"application/json", {{"schema", {{"$ref", "#/components/schemas/SceneDocument"}}}}},
-              {"model/gltf-binary", {{"schema", {{"type", "string"}, {"format", "binary"}}}}},
-              {"model/gltf+json", {{"schema", {{"type", "object"}}}}},
-              {"multipart/form-data",
-               {{"schema",
-                 {{"type", "object"},
-                  {"properties",
-                   {{"scene", {{"type", "string"}, {"description", "the scene document without mesh or gltf"}}},
-                    {"model", {{"type", "string"}, {"format", "binary"}}},
-                    {"file", {{"type", "string"}, {"format", "binary"},
-                              {"description", "one part per file the glTF names, matched by filename"}}}}}}}}}}}};
+    return {
+        {"required", true},
+        {"content",
+         {{"application/json", {{"schema", {{"$ref", "#/components/schemas/SceneDocument"}}}}},
+          {"model/gltf-binary", {{"schema", {{"type", "string"}, {"format", "binary"}}}}},
+          {"model/gltf+json", {{"schema", {{"type", "object"}}}}},
+          {"multipart/form-data",
+           {{"schema",
+             {{"type", "object"},
+              {"properties",
+               {{"scene",
+                 {{"type", "string"}, {"description", "the scene document without mesh or gltf"}}},
+                {"model", {{"type", "string"}, {"format", "binary"}}},
+                {"file",
+                 {{"type", "string"},
+                  {"format", "binary"},
+                  {"description",
+                   "one part per file the glTF names, matched by filename"}}}}}}}}}}}};
 }
 
 /// A number as JSON: an integer where it is whole (1, not 1.0).
 nlohmann::json json_number(double v) {
-    return v == std::floor(v) && std::fabs(v) < 1e15 ? nlohmann::json(static_cast<long long>(v)) : nlohmann::json(v);
+    return v == std::floor(v) && std::fabs(v) < 1e15 ? nlohmann::json(static_cast<long long>(v))
+                                                     : nlohmann::json(v);
 }
 
 /// A parameter's schema as dot3/parameters.hpp types it: in the query (text) or in the scene
@@ -46,8 +53,10 @@ nlohmann::json schema(const Parameter &p, bool in_document) {
     using T = ParameterType;
     nlohmann::json s;
     const auto range = [&](nlohmann::json &into) {
-        if (std::isfinite(p.min)) into["minimum"] = json_number(p.min);
-        if (std::isfinite(p.max)) into["maximum"] = json_number(p.max);
+        if (std::isfinite(p.min))
+            into["minimum"] = json_number(p.min);
+        if (std::isfinite(p.max))
+            into["maximum"] = json_number(p.max);
     };
     switch (p.type) {
     case T::integer:
@@ -66,7 +75,8 @@ nlohmann::json schema(const Parameter &p, bool in_document) {
     case T::colour:
         if (p.type == T::colour && !in_document) {
             s = {{"type", "string"},
-                 {"pattern", p.count == 4 ? "^#?([0-9A-Fa-f]{6}|[0-9A-Fa-f]{8})$" : "^#?[0-9A-Fa-f]{6}$"}};
+                 {"pattern",
+                  p.count == 4 ? "^#?([0-9A-Fa-f]{6}|[0-9A-Fa-f]{8})$" : "^#?[0-9A-Fa-f]{6}$"}};
             break;
         }
         s = {{"type", "array"}, {"items", {{"type", "number"}}}};
@@ -80,7 +90,9 @@ nlohmann::json schema(const Parameter &p, bool in_document) {
         }
         break;
     case T::name:
-        s = in_document ? nlohmann::json{{"oneOf", {{{"type", "string"}, {"minLength", 1}}, {{"type", "integer"}, {"minimum", 0}}}}}
+        s = in_document ? nlohmann::json{{"oneOf",
+                                          {{{"type", "string"}, {"minLength", 1}},
+                                           {{"type", "integer"}, {"minimum", 0}}}}}
                         : nlohmann::json{{"type", "string"}, {"minLength", 1}};
         break;
     case T::boolean: s = {{"type", "boolean"}}; break;
@@ -97,7 +109,10 @@ nlohmann::json render_parameters() {
         if (p.name.empty()) {
             continue;
         }
-        nlohmann::json param = {{"name", std::string(p.name)}, {"in", "query"}, {"required", false}, {"description", describe(p)},
+        nlohmann::json param = {{"name", std::string(p.name)},
+                                {"in", "query"},
+                                {"required", false},
+                                {"description", describe(p)},
                                 {"schema", schema(p, false)}};
         param["schema"].erase("description");
         const bool list = param["schema"]["type"] == "array";
@@ -117,11 +132,12 @@ nlohmann::json render_parameters() {
 /// The scene document's schema: the model, textures, material and lights, and every parameter
 /// with a document key, under its object.
 nlohmann::json scene_document_schema() {
-    nlohmann::json properties = {{"mesh", {{"type", "object"}}},
-                                 {"gltf", {{"description", "a data: URI of a GLB or glTF, or an inline glTF object"}}},
-                                 {"textures", {{"type", "object"}}},
-                                 {"material", {{"type", "object"}}},
-                                 {"lights", {{"type", "array"}, {"maxItems", 8}}}};
+    nlohmann::json properties = {
+        {"mesh", {{"type", "object"}}},
+        {"gltf", {{"description", "a data: URI of a GLB or glTF, or an inline glTF object"}}},
+        {"textures", {{"type", "object"}}},
+        {"material", {{"type", "object"}}},
+        {"lights", {{"type", "array"}, {"maxItems", 8}}}};
     for (const Parameter &p : parameters()) {
         const auto dot = p.document.find('.');
         if (p.document.empty()) {
@@ -137,44 +153,52 @@ nlohmann::json scene_document_schema() {
         object["properties"][std::string(p.document.substr(dot + 1))] = schema(p, true);
     }
     return {{"type", "object"},
-            {"description", "dot3's scene document (docs/scene-document.md in the repository): mesh or gltf, and what the properties say"},
+            {"description", "dot3's scene document (docs/scene-document.md in the repository): "
+                            "mesh or gltf, and what the properties say"},
             {"additionalProperties", false},
             {"properties", properties}};
 }
 
 nlohmann::json build() {
     const auto errors = [](nlohmann::json responses) {
-        responses["400"] = error_ref("malformed request or invalid parameter; bad_transfer_encoding for a "
-                                     "Transfer-Encoding other than chunked alone, or beside Content-Length");
+        responses["400"] =
+            error_ref("malformed request or invalid parameter; bad_transfer_encoding for a "
+                      "Transfer-Encoding other than chunked alone, or beside Content-Length");
         responses["401"] = error_ref("bearer token required (when auth is on)");
-        responses["403"] = error_ref("forbidden_origin (an Origin not dot3d's own nor in --allowed-origins) or "
-                                     "forbidden_host (on loopback, a Host not local nor in --allowed-hosts)");
+        responses["403"] =
+            error_ref("forbidden_origin (an Origin not dot3d's own nor in --allowed-origins) or "
+                      "forbidden_host (on loopback, a Host not local nor in --allowed-hosts)");
         responses["405"] = error_ref("another method; see Allow");
         responses["413"] = error_ref("body or model over a limit");
         responses["415"] = error_ref("unsupported media type or image format");
-        responses["422"] = error_ref("well-formed but unusable (index out of range, normal map without UVs, forbidden URI)");
+        responses["422"] = error_ref(
+            "well-formed but unusable (index out of range, normal map without UVs, forbidden URI)");
         responses["429"] = error_ref("queue full; see Retry-After");
-        nlohmann::json unavailable = error_ref("not ready, render deadline passed, or busy (request bodies in flight "
-                                               "at --inflight-body-limit; see Retry-After)");
+        nlohmann::json unavailable =
+            error_ref("not ready, render deadline passed, or busy (request bodies in flight "
+                      "at --inflight-body-limit; see Retry-After)");
         unavailable["headers"] = {{"Retry-After", {{"schema", {{"type", "integer"}}}}}};
         responses["503"] = unavailable;
         return responses;
     };
-    nlohmann::json png = {{"description", "the rendered image"},
-                          {"headers", {{"ETag", {{"schema", {{"type", "string"}}}}}}},
-                          {"content", {{"image/png", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}};
+    nlohmann::json png = {
+        {"description", "the rendered image"},
+        {"headers", {{"ETag", {{"schema", {{"type", "string"}}}}}}},
+        {"content", {{"image/png", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}};
     nlohmann::json doc;
     doc["openapi"] = "3.0.3";
-    doc["info"] = {{"title", "dot3d"},
-                   {"version", "1"},
-                   {"description", "Renders bump-mapped 3D assets (texture-space DOT3 bump mapping) to PNG."}};
+    doc["info"] = {
+        {"title", "dot3d"},
+        {"version", "1"},
+        {"description", "Renders bump-mapped 3D assets (texture-space DOT3 bump mapping) to PNG."}};
     doc["components"]["securitySchemes"]["bearer"] = {{"type", "http"}, {"scheme", "bearer"}};
     doc["components"]["schemas"]["Error"] = {
         {"type", "object"},
         {"properties",
          {{"error",
            {{"type", "object"},
-            {"properties", {{"code", {{"type", "string"}}}, {"message", {{"type", "string"}}}, {"details", {}}}},
+            {"properties",
+             {{"code", {{"type", "string"}}}, {"message", {{"type", "string"}}}, {"details", {}}}},
             {"required", {"code", "message"}}}}}},
         {"required", {"error"}}};
     doc["components"]["schemas"]["SceneDocument"] = scene_document_schema();
@@ -187,84 +211,131 @@ nlohmann::json build() {
     doc["components"]["schemas"]["Job"] = {
         {"type", "object"},
         {"properties",
-         {{"id", {{"type", "string"}, {"pattern", "^[0-9a-f]{32}$"},
-                  {"description", "128 bits from a CSPRNG: whoever holds the id may read and delete the job"}}},
-          {"status", {{"type", "string"}, {"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
+         {{"id",
+           {{"type", "string"},
+            {"pattern", "^[0-9a-f]{32}$"},
+            {"description",
+             "128 bits from a CSPRNG: whoever holds the id may read and delete the job"}}},
+          {"status",
+           {{"type", "string"}, {"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
           {"error", {{"$ref", "#/components/schemas/Error"}}},
           {"result", {{"type", "string"}}}}}};
     auto &paths = doc["paths"];
-    paths["/v1/render"]["post"] = {{"summary", "Render a model or scene document to PNG"},
-                                   {"security", {{{"bearer", nlohmann::json::array()}}}},
-                                   {"parameters", render_parameters()},
-                                   {"requestBody", model_body()},
-                                   {"responses", errors({{"200", png}, {"304", {{"description", "If-None-Match matched"}}}})}};
+    paths["/v1/render"]["post"] = {
+        {"summary", "Render a model or scene document to PNG"},
+        {"security", {{{"bearer", nlohmann::json::array()}}}},
+        {"parameters", render_parameters()},
+        {"requestBody", model_body()},
+        {"responses", errors({{"200", png}, {"304", {{"description", "If-None-Match matched"}}}})}};
     paths["/v1/tangents"]["post"] = {
         {"summary", "The asset as GLB with TANGENT on every primitive with UVs"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
-        {"parameters", {{{"name", "basis"}, {"in", "query"}, {"schema", {{"type", "string"}, {"enum", {"mikktspace", "seed"}}}}}}},
+        {"parameters",
+         {{{"name", "basis"},
+           {"in", "query"},
+           {"schema", {{"type", "string"}, {"enum", {"mikktspace", "seed"}}}}}}},
         {"requestBody", model_body()},
         {"responses",
-         errors({{"200", {{"description", "GLB"}, {"content", {{"model/gltf-binary", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}}}})}};
+         errors({{"200",
+                  {{"description", "GLB"},
+                   {"content",
+                    {{"model/gltf-binary",
+                      {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}}}})}};
     paths["/v1/lint"]["post"] = {
         {"summary", "Lint report of the asset's texture mapping and tangents"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"requestBody", model_body()},
         {"responses",
-         errors({{"200", {{"description", "report"}, {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/LintReport"}}}}}}}}}})}};
+         errors({{"200",
+                  {{"description", "report"},
+                   {"content",
+                    {{"application/json",
+                      {{"schema", {{"$ref", "#/components/schemas/LintReport"}}}}}}}}}})}};
     nlohmann::json job_parameters = render_parameters();
-    job_parameters.push_back({{"name", "Idempotency-Key"}, {"in", "header"}, {"required", false},
-                              {"description", "1-128 of A-Z a-z 0-9 . _ : -; a retried submission with the same key "
-                                              "and the same request (method, path, query, Content-Type, body) gets "
-                                              "the same job (Idempotent-Replayed: true) while that job is kept; the "
-                                              "same key with another request is 422 idempotency_conflict. Keys are "
-                                              "scoped per Authorization header"},
-                              {"schema", {{"type", "string"}, {"maxLength", 128}}}});
+    job_parameters.push_back(
+        {{"name", "Idempotency-Key"},
+         {"in", "header"},
+         {"required", false},
+         {"description", "1-128 of A-Z a-z 0-9 . _ : -; a retried submission with the same key "
+                         "and the same request (method, path, query, Content-Type, body) gets "
+                         "the same job (Idempotent-Replayed: true) while that job is kept; the "
+                         "same key with another request is 422 idempotency_conflict. Keys are "
+                         "scoped per Authorization header"},
+         {"schema", {{"type", "string"}, {"maxLength", 128}}}});
     paths["/v1/jobs"]["post"] = {
         {"summary", "Queue an asynchronous render"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", job_parameters},
         {"requestBody", model_body()},
         {"responses", [&] {
-             auto responses = errors({{"202", {{"description", "queued (or replayed: Idempotent-Replayed: true)"},
-                                               {"headers", {{"Location", {{"schema", {{"type", "string"}}}}},
-                                                            {"Idempotent-Replayed", {{"schema", {{"type", "string"}}}}}}},
-                                               {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}});
-             responses["422"] = error_ref("idempotency_conflict: the Idempotency-Key was used with a different request");
+             auto responses =
+                 errors({{"202",
+                          {{"description", "queued (or replayed: Idempotent-Replayed: true)"},
+                           {"headers",
+                            {{"Location", {{"schema", {{"type", "string"}}}}},
+                             {"Idempotent-Replayed", {{"schema", {{"type", "string"}}}}}}},
+                           {"content",
+                            {{"application/json",
+                              {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}});
+             responses["422"] = error_ref(
+                 "idempotency_conflict: the Idempotency-Key was used with a different request");
              return responses;
          }()}};
-    const nlohmann::json id_param = {{{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
+    const nlohmann::json id_param = {
+        {{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
     paths["/v1/jobs/{id}"]["get"] = {
         {"summary", "A job's status"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
-        {"responses", {{"200", {{"description", "status"}, {"content", {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}},
-                       {"404", error_ref("no such job (or expired, or dropped for room)")}}}};
-    paths["/v1/jobs/{id}"]["delete"] = {{"summary", "Cancel a job, or delete a finished one"},
-                                        {"security", {{{"bearer", nlohmann::json::array()}}}},
-                                        {"parameters", id_param},
-                                        {"responses", {{"200", {{"description", "cancelled"}}}, {"404", error_ref("no such job")}}}};
+        {"responses",
+         {{"200",
+           {{"description", "status"},
+            {"content",
+             {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}},
+          {"404", error_ref("no such job (or expired, or dropped for room)")}}}};
+    paths["/v1/jobs/{id}"]["delete"] = {
+        {"summary", "Cancel a job, or delete a finished one"},
+        {"security", {{{"bearer", nlohmann::json::array()}}}},
+        {"parameters", id_param},
+        {"responses",
+         {{"200", {{"description", "cancelled"}}}, {"404", error_ref("no such job")}}}};
     paths["/v1/jobs/{id}/result"]["get"] = {
         {"summary", "A finished job's PNG"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
         {"responses",
          {{"200", png},
-          {"404", error_ref("no such job (or expired, or dropped for room: --max-jobs, --max-job-bytes)")},
+          {"404",
+           error_ref("no such job (or expired, or dropped for room: --max-jobs, --max-job-bytes)")},
           {"409", error_ref("not done yet")},
-          {"413", error_ref("too_large: the result was larger than --max-job-bytes (the job failed)")}}}};
-    paths["/healthz"]["get"] = {{"summary", "Alive"}, {"responses", {{"200", {{"description", "ok"}}}}}};
-    paths["/readyz"]["get"] = {{"summary", "A render context works"},
-                               {"responses", {{"200", {{"description", "ready"}}}, {"503", error_ref("not ready or shutting down")}}}};
-    paths["/metrics"]["get"] = {{"summary", "Prometheus metrics"},
-                                {"responses", {{"200", {{"description", "text exposition format"},
-                                                        {"content", {{"text/plain", {{"schema", {{"type", "string"}}}}}}}}}}}};
-    paths["/openapi.json"]["get"] = {{"summary", "This document"}, {"responses", {{"200", {{"description", "OpenAPI 3"}}}}}};
+          {"413",
+           error_ref("too_large: the result was larger than --max-job-bytes (the job failed)")}}}};
+    paths["/healthz"]["get"] = {{"summary", "Alive"},
+                                {"responses", {{"200", {{"description", "ok"}}}}}};
+    paths["/readyz"]["get"] = {
+        {"summary", "A render context works"},
+        {"responses",
+         {{"200", {{"description", "ready"}}}, {"503", error_ref("not ready or shutting down")}}}};
+    paths["/metrics"]["get"] = {
+        {"summary", "Prometheus metrics"},
+        {"responses",
+         {{"200",
+           {{"description", "text exposition format"},
+            {"content", {{"text/plain", {{"schema", {{"type", "string"}}}}}}}}}}}};
+    paths["/openapi.json"]["get"] = {{"summary", "This document"},
+                                     {"responses", {{"200", {{"description", "OpenAPI 3"}}}}}};
     paths["/"]["get"] = {{"summary", "The preview page (HTML)"},
                          {"responses", {{"200", {{"description", "text/html"}}}}}};
     paths["/static/{file}"]["get"] = {
-        {"summary", "The preview page's script and style sheet (app.js, app.css), embedded in dot3d"},
-        {"parameters", {{{"name", "file"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}}},
-        {"responses", {{"200", {{"description", "the file"}}}, {"404", error_ref("no such file")}}}};
+        {"summary",
+         "The preview page's script and style sheet (app.js, app.css), embedded in dot3d"},
+        {"parameters",
+         {{{"name", "file"},
+           {"in", "path"},
+           {"required", true},
+           {"schema", {{"type", "string"}}}}}},
+        {"responses",
+         {{"200", {{"description", "the file"}}}, {"404", error_ref("no such file")}}}};
     paths["/v1/samples"]["get"] = {
         {"summary", "The built-in sample scenes: [{ name, title, description, url }]"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
@@ -272,8 +343,13 @@ nlohmann::json build() {
     paths["/v1/samples/{name}"]["get"] = {
         {"summary", "A sample scene document, generated by dot3d (POST it to /v1/render)"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
-        {"parameters", {{{"name", "name"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}}},
-        {"responses", {{"200", {{"description", "a scene document"}}}, {"404", error_ref("no such sample")}}}};
+        {"parameters",
+         {{{"name", "name"},
+           {"in", "path"},
+           {"required", true},
+           {"schema", {{"type", "string"}}}}}},
+        {"responses",
+         {{"200", {{"description", "a scene document"}}}, {"404", error_ref("no such sample")}}}};
     return doc;
 }
 

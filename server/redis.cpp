@@ -36,8 +36,7 @@ RedisReply convert(const redisReply *r) {
             out.elements.push_back(convert(r->element[i]));
         }
         break;
-    default:
-        break;
+    default: break;
     }
     return out;
 }
@@ -52,7 +51,8 @@ bool parse_number(std::string_view text, int &out) {
 Result<RedisAddress> parse_redis_url(const std::string &url) {
     const std::string scheme = "redis://";
     if (url.rfind(scheme, 0) != 0) {
-        return Error{ErrorCode::invalid_argument, "a Redis URL starts with redis://, not '" + url + "'"};
+        return Error{ErrorCode::invalid_argument,
+                     "a Redis URL starts with redis://, not '" + url + "'"};
     }
     RedisAddress a;
     std::string rest = url.substr(scheme.size());
@@ -65,12 +65,14 @@ Result<RedisAddress> parse_redis_url(const std::string &url) {
         const std::string db = rest.substr(slash + 1);
         rest = rest.substr(0, slash);
         if (!db.empty() && (!parse_number(db, a.db) || a.db < 0)) {
-            return Error{ErrorCode::invalid_argument, "the Redis URL's database must be a number: '" + url + "'"};
+            return Error{ErrorCode::invalid_argument,
+                         "the Redis URL's database must be a number: '" + url + "'"};
         }
     }
     if (const auto colon = rest.rfind(':'); colon != std::string::npos) {
         if (!parse_number(rest.substr(colon + 1), a.port) || a.port <= 0 || a.port > 65535) {
-            return Error{ErrorCode::invalid_argument, "the Redis URL's port is not a port: '" + url + "'"};
+            return Error{ErrorCode::invalid_argument,
+                         "the Redis URL's port is not a port: '" + url + "'"};
         }
         rest = rest.substr(0, colon);
     }
@@ -83,7 +85,9 @@ Result<RedisAddress> parse_redis_url(const std::string &url) {
 RedisConnection::RedisConnection(RedisAddress address, std::chrono::milliseconds timeout)
     : address_(std::move(address)), timeout_(timeout) {}
 
-RedisConnection::~RedisConnection() { drop(); }
+RedisConnection::~RedisConnection() {
+    drop();
+}
 
 void RedisConnection::drop() {
     if (context_ != nullptr) {
@@ -98,14 +102,17 @@ Status RedisConnection::connect() {
     if (context_ == nullptr || context_->err) {
         const std::string why = context_ ? context_->errstr : "out of memory";
         drop();
-        return Error{ErrorCode::io_failed, "Redis at " + address_.host + ":" + std::to_string(address_.port) +
+        return Error{ErrorCode::io_failed, "Redis at " + address_.host + ":" +
+                                               std::to_string(address_.port) +
                                                " cannot be reached: " + why};
     }
     redisSetTimeout(context_, to_timeval(timeout_));
     const auto setup = [&](const std::vector<std::string> &args) -> Status {
         auto r = command(args);
-        if (!r) return r.error();
-        if (r->is_error()) return Error{ErrorCode::io_failed, "Redis refused " + args[0] + ": " + r->str};
+        if (!r)
+            return r.error();
+        if (r->is_error())
+            return Error{ErrorCode::io_failed, "Redis refused " + args[0] + ": " + r->str};
         return Ok{};
     };
     if (!address_.password.empty()) {
@@ -123,7 +130,8 @@ Status RedisConnection::connect() {
     return Ok{};
 }
 
-Result<RedisReply> RedisConnection::command(const std::vector<std::string> &args, std::chrono::milliseconds timeout) {
+Result<RedisReply> RedisConnection::command(const std::vector<std::string> &args,
+                                            std::chrono::milliseconds timeout) {
     if (context_ == nullptr) {
         if (auto s = connect(); !s) {
             return s.error();
@@ -149,7 +157,8 @@ Result<RedisReply> RedisConnection::command(const std::vector<std::string> &args
         argv.push_back(a.data());
         lengths.push_back(a.size());
     }
-    auto *reply = static_cast<redisReply *>(redisCommandArgv(context_, int(argv.size()), argv.data(), lengths.data()));
+    auto *reply = static_cast<redisReply *>(
+        redisCommandArgv(context_, int(argv.size()), argv.data(), lengths.data()));
     if (reply == nullptr) {
         const std::string why = context_->errstr;
         drop();

@@ -46,7 +46,8 @@ class RedisConnection {
     /// connection broke (the next command reconnects); a Redis error reply is returned as a reply.
     Result<RedisReply> command(const std::vector<std::string> &args);
     /// The same with a socket timeout of its own (for blocking commands such as XREADGROUP BLOCK).
-    Result<RedisReply> command(const std::vector<std::string> &args, std::chrono::milliseconds timeout);
+    Result<RedisReply> command(const std::vector<std::string> &args,
+                               std::chrono::milliseconds timeout);
 
   private:
     Status connect();

@@ -13,9 +13,15 @@ namespace {
 using Clock = std::chrono::steady_clock;
 const std::string kStream = "dot3:jobs";
 const std::string kGroup = "dot3d";
-std::string job_key(const std::string &id) { return "dot3:job:" + id; }
-std::string input_key(const std::string &id) { return "dot3:input:" + id; }
-std::string result_key(const std::string &id) { return "dot3:result:" + id; }
+std::string job_key(const std::string &id) {
+    return "dot3:job:" + id;
+}
+std::string input_key(const std::string &id) {
+    return "dot3:input:" + id;
+}
+std::string result_key(const std::string &id) {
+    return "dot3:result:" + id;
+}
 
 // Waiting jobs and their inputs live this long at least (a queue nobody reads for a day).
 constexpr long long kPendingTtl = 86400;
@@ -77,7 +83,8 @@ return 1
 )";
 
 void put_u64(std::string &out, std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) out.push_back(char((v >> (8 * i)) & 0xff));
+    for (int i = 0; i < 8; ++i)
+        out.push_back(char((v >> (8 * i)) & 0xff));
 }
 void put_bytes(std::string &out, std::string_view s) {
     put_u64(out, s.size());
@@ -93,7 +100,8 @@ struct Reader {
             return 0;
         }
         std::uint64_t v = 0;
-        for (int i = 0; i < 8; ++i) v |= std::uint64_t(std::uint8_t(in[std::size_t(i)])) << (8 * i);
+        for (int i = 0; i < 8; ++i)
+            v |= std::uint64_t(std::uint8_t(in[std::size_t(i)])) << (8 * i);
         in.remove_prefix(8);
         return v;
     }
@@ -110,13 +118,16 @@ struct Reader {
 };
 
 std::string now_seconds() {
-    return std::to_string(std::chrono::duration_cast<std::chrono::seconds>(std::chrono::system_clock::now().time_since_epoch()).count());
+    return std::to_string(std::chrono::duration_cast<std::chrono::seconds>(
+                              std::chrono::system_clock::now().time_since_epoch())
+                              .count());
 }
 
 // Field -> value of an XREADGROUP entry's field list.
 std::string field(const RedisReply &r, std::string_view name) {
     for (std::size_t i = 0; i + 1 < r.elements.size(); i += 2) {
-        if (r.elements[i].str == name) return r.elements[i + 1].str;
+        if (r.elements[i].str == name)
+            return r.elements[i + 1].str;
     }
     return {};
 }
@@ -125,7 +136,8 @@ std::string field(const RedisReply &r, std::string_view name) {
 std::vector<std::pair<std::string, std::string>> messages(const RedisReply &list) {
     std::vector<std::pair<std::string, std::string>> out;
     for (const auto &m : list.elements) {
-        if (m.type != RedisReply::Type::array || m.elements.size() < 2) continue;
+        if (m.type != RedisReply::Type::array || m.elements.size() < 2)
+            continue;
         out.emplace_back(m.elements[0].str, field(m.elements[1], "id"));
     }
     return out;
@@ -136,13 +148,15 @@ std::vector<std::pair<std::string, std::string>> messages(const RedisReply &list
 std::string encode_job(const JobInput &job) {
     std::string out = "D3J1";
     out.push_back(char(job.kind));
-    put_bytes(out, std::string_view(reinterpret_cast<const char *>(job.body.data()), job.body.size()));
+    put_bytes(out,
+              std::string_view(reinterpret_cast<const char *>(job.body.data()), job.body.size()));
     out.push_back(job.scene ? 1 : 0);
     put_bytes(out, job.scene ? *job.scene : std::string());
     put_u64(out, job.files.size());
     for (const auto &[name, bytes] : job.files) {
         put_bytes(out, name);
-        put_bytes(out, std::string_view(reinterpret_cast<const char *>(bytes.data()), bytes.size()));
+        put_bytes(out,
+                  std::string_view(reinterpret_cast<const char *>(bytes.data()), bytes.size()));
     }
     put_u64(out, job.params.size());
     for (const auto &[k, v] : job.params) {
@@ -153,19 +167,23 @@ std::string encode_job(const JobInput &job) {
 }
 
 std::optional<JobInput> decode_job(std::string_view bytes) {
-    if (bytes.size() < 6 || bytes.substr(0, 4) != "D3J1") return std::nullopt;
+    if (bytes.size() < 6 || bytes.substr(0, 4) != "D3J1")
+        return std::nullopt;
     JobInput job;
     const int kind = bytes[4];
-    if (kind < 0 || kind > int(JobInput::Kind::gltf_json)) return std::nullopt;
+    if (kind < 0 || kind > int(JobInput::Kind::gltf_json))
+        return std::nullopt;
     job.kind = JobInput::Kind(kind);
     Reader r{bytes.substr(5)};
     const std::string body = r.bytes();
     job.body.assign(body.begin(), body.end());
-    if (r.in.empty()) return std::nullopt;
+    if (r.in.empty())
+        return std::nullopt;
     const bool has_scene = r.in[0] != 0;
     r.in.remove_prefix(1);
     std::string scene = r.bytes();
-    if (has_scene) job.scene = std::move(scene);
+    if (has_scene)
+        job.scene = std::move(scene);
     for (std::uint64_t n = r.u64(), i = 0; r.ok && i < n; ++i) {
         std::string name = r.bytes(), file = r.bytes();
         job.files.emplace(std::move(name), std::vector<std::uint8_t>(file.begin(), file.end()));
@@ -174,7 +192,8 @@ std::optional<JobInput> decode_job(std::string_view bytes) {
         std::string k = r.bytes(), v = r.bytes();
         job.params.emplace(std::move(k), std::move(v));
     }
-    if (!r.ok) return std::nullopt;
+    if (!r.ok)
+        return std::nullopt;
     return job;
 }
 
@@ -183,8 +202,9 @@ RedisJobs::RedisJobs(const Config &config, RenderPool &pool, Renderer render)
     address_ = parse_redis_url(config.jobs_redis).value();
     char host[256] = {};
     gethostname(host, sizeof host - 1);
-    consumer_ = !config.replica.empty() ? config.replica
-                                        : std::string(host) + ":" + std::to_string(getpid()) + ":" + random_hex(4);
+    consumer_ = !config.replica.empty()
+                    ? config.replica
+                    : std::string(host) + ":" + std::to_string(getpid()) + ":" + random_hex(4);
     requests_ = std::make_unique<RedisConnection>(address_, std::chrono::milliseconds(2000));
     reason_ = "Redis not contacted yet";
     consumer_thread_ = std::thread([this] { consume(); });
@@ -192,10 +212,13 @@ RedisJobs::RedisJobs(const Config &config, RenderPool &pool, Renderer render)
 
 RedisJobs::~RedisJobs() {
     stop_ = true;
-    if (consumer_thread_.joinable()) consumer_thread_.join();
+    if (consumer_thread_.joinable())
+        consumer_thread_.join();
 }
 
-void RedisJobs::stop_taking() { stop_ = true; }
+void RedisJobs::stop_taking() {
+    stop_ = true;
+}
 
 std::string RedisJobs::unhealthy_reason() const {
     std::lock_guard lock(mutex_);
@@ -227,31 +250,40 @@ Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
     return r;
 }
 
-Result<JobClaim> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key, const std::string &fingerprint) {
+Result<JobClaim> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key,
+                                   const std::string &fingerprint) {
     const std::string id = random_hex(kJobIdBytes);
-    auto r = request({"EVAL", kSubmit, "4", job_key(id), input_key(id), kStream, "dot3:idem:" + idempotency_key, id,
-                      encode_job(job), std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
+    auto r = request({"EVAL", kSubmit, "4", job_key(id), input_key(id), kStream,
+                      "dot3:idem:" + idempotency_key, id, encode_job(job),
+                      std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
                       now_seconds(), idempotency_key.empty() ? "0" : "1", fingerprint});
-    if (!r) return r.error();
-    if (r->is_error()) return Error{ErrorCode::io_failed, "Redis refused the job: " + r->str};
+    if (!r)
+        return r.error();
+    if (r->is_error())
+        return Error{ErrorCode::io_failed, "Redis refused the job: " + r->str};
     const std::string kind = r->str.substr(0, r->str.find(':'));
     const std::string named = r->str.substr(r->str.find(':') + 1);
-    if (kind == "conflict") return JobClaim{JobClaim::Outcome::conflict, ""};
-    return JobClaim{kind == "replayed" ? JobClaim::Outcome::replayed : JobClaim::Outcome::created, named};
+    if (kind == "conflict")
+        return JobClaim{JobClaim::Outcome::conflict, ""};
+    return JobClaim{kind == "replayed" ? JobClaim::Outcome::replayed : JobClaim::Outcome::created,
+                    named};
 }
 
 Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with_result) {
-    if (id.size() != 2 * kJobIdBytes || id.find_first_not_of("0123456789abcdef") != std::string::npos) {
+    if (id.size() != 2 * kJobIdBytes ||
+        id.find_first_not_of("0123456789abcdef") != std::string::npos) {
         return std::optional<JobRecord>{};
     }
     // Only the fields a status needs; the result is its own key, read only for /result.
-    static const char *kFields[] = {"status", "error_code", "error_message", "error_status", "attempts", "completions",
-                                    "replica"};
+    static const char *kFields[] = {"status",   "error_code",  "error_message", "error_status",
+                                    "attempts", "completions", "replica"};
     std::vector<std::string> args = {"HMGET", job_key(id)};
     args.insert(args.end(), std::begin(kFields), std::end(kFields));
     auto r = request(args);
-    if (!r) return r.error();
-    if (r->type != RedisReply::Type::array || r->elements.size() != std::size(kFields) || r->elements[0].is_nil()) {
+    if (!r)
+        return r.error();
+    if (r->type != RedisReply::Type::array || r->elements.size() != std::size(kFields) ||
+        r->elements[0].is_nil()) {
         return std::optional<JobRecord>{};
     }
     const auto value = [&](std::size_t i) { return r->elements[i].str; };
@@ -267,17 +299,23 @@ Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with
     rec.replica = value(6);
     if (with_result && rec.status == "done") {
         auto png = request({"GET", result_key(id)});
-        if (!png) return png.error();
-        if (png->is_nil()) return std::optional<JobRecord>{}; // expired between the two reads
+        if (!png)
+            return png.error();
+        if (png->is_nil())
+            return std::optional<JobRecord>{}; // expired between the two reads
         rec.result = std::make_shared<const std::string>(std::move(png->str));
     }
     return std::optional<JobRecord>(std::move(rec));
 }
 
 Result<bool> RedisJobs::cancel(const std::string &id) {
-    if (id.size() != 2 * kJobIdBytes || id.find_first_not_of("0123456789abcdef") != std::string::npos) return false;
-    auto r = request({"EVAL", kCancel, "3", job_key(id), input_key(id), result_key(id), std::to_string(config_.job_keep_seconds)});
-    if (!r) return r.error();
+    if (id.size() != 2 * kJobIdBytes ||
+        id.find_first_not_of("0123456789abcdef") != std::string::npos)
+        return false;
+    auto r = request({"EVAL", kCancel, "3", job_key(id), input_key(id), result_key(id),
+                      std::to_string(config_.job_keep_seconds)});
+    if (!r)
+        return r.error();
     return r->type == RedisReply::Type::integer && r->integer == 1;
 }
 
@@ -291,24 +329,29 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
     };
     auto attempts = c.command({"HINCRBY", job_key(id), "attempts", "1"});
     auto status = c.command({"HGET", job_key(id), "status"});
-    if (!attempts || !status) return; // Redis went away: the message stays pending
+    if (!attempts || !status)
+        return; // Redis went away: the message stays pending
     const std::string s = status->str;
     if (status->is_nil() || s == "done" || s == "failed" || s == "cancelled") {
-        if (status->is_nil()) c.command({"DEL", job_key(id)}); // HINCRBY made an orphan hash
+        if (status->is_nil())
+            c.command({"DEL", job_key(id)}); // HINCRBY made an orphan hash
         ack();
         return;
     }
     if (attempts->integer > config_.jobs_max_attempts) {
         finish(id, message,
-               HttpError(ServerCode::job_abandoned, "the job was taken " + std::to_string(attempts->integer - 1) +
-                                                        " times by replicas that stopped before finishing it"));
+               HttpError(ServerCode::job_abandoned,
+                         "the job was taken " + std::to_string(attempts->integer - 1) +
+                             " times by replicas that stopped before finishing it"));
         return;
     }
     auto input = c.command({"GET", input_key(id)});
-    if (!input) return;
+    if (!input)
+        return;
     std::optional<JobInput> job = input->is_nil() ? std::nullopt : decode_job(input->str);
     if (!job) {
-        finish(id, message, HttpError(ServerCode::job_lost, "the job's input expired or is unreadable"));
+        finish(id, message,
+               HttpError(ServerCode::job_lost, "the job's input expired or is unreadable"));
         return;
     }
     c.command({"HSET", job_key(id), "status", "running", "replica", consumer_});
@@ -340,10 +383,11 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
 void RedisJobs::finish(const std::string &id, const std::string &message, const JobOutcome &o) {
     RedisConnection c(address_, std::chrono::milliseconds(2000));
     const bool done = o.ok();
-    auto r = c.command({"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream, done ? "done" : "failed",
-                        done ? o.value() : "", std::to_string(config_.job_keep_seconds),
-                        done ? "0" : std::to_string(unsigned(o.error().status)), done ? "" : o.error().code,
-                        done ? "" : o.error().message, consumer_, message, kGroup});
+    auto r = c.command(
+        {"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream,
+         done ? "done" : "failed", done ? o.value() : "", std::to_string(config_.job_keep_seconds),
+         done ? "0" : std::to_string(unsigned(o.error().status)), done ? "" : o.error().code,
+         done ? "" : o.error().message, consumer_, message, kGroup});
     if (r && r->type == RedisReply::Type::integer && r->integer == 1 && done) {
         ++rendered_;
     }
@@ -368,7 +412,8 @@ void RedisJobs::consume() {
         if (!group_ready) {
             // The group survives in Redis; a restarted Redis without persistence needs it again.
             auto g = c.command({"XGROUP", "CREATE", kStream, kGroup, "0", "MKSTREAM"});
-            if (!g) continue;
+            if (!g)
+                continue;
             group_ready = !g->is_error() || g->str.find("BUSYGROUP") != std::string::npos;
             if (!group_ready) {
                 set_unhealthy("Redis: " + g->str);
@@ -398,7 +443,8 @@ void RedisJobs::consume() {
         // Jobs of replicas that stopped refreshing them (they died): take them over.
         if (now >= next_claim) {
             next_claim = now + std::min<Clock::duration>(visibility / 2, std::chrono::seconds(5));
-            auto r = c.command({"XAUTOCLAIM", kStream, kGroup, consumer_, visibility_ms, "0-0", "COUNT", "1"});
+            auto r = c.command(
+                {"XAUTOCLAIM", kStream, kGroup, consumer_, visibility_ms, "0-0", "COUNT", "1"});
             if (r && r->type == RedisReply::Type::array && r->elements.size() >= 2) {
                 const auto list = messages(r->elements[1]);
                 for (const auto &[message, id] : list) {
@@ -410,15 +456,19 @@ void RedisJobs::consume() {
                 }
             }
         }
-        auto r = c.command({"XREADGROUP", "GROUP", kGroup, consumer_, "COUNT", "1", "BLOCK", "500", "STREAMS", kStream, ">"},
+        auto r = c.command({"XREADGROUP", "GROUP", kGroup, consumer_, "COUNT", "1", "BLOCK", "500",
+                            "STREAMS", kStream, ">"},
                            std::chrono::milliseconds(3000));
-        if (!r) continue;
+        if (!r)
+            continue;
         if (r->is_error()) {
-            if (r->str.find("NOGROUP") != std::string::npos) group_ready = false;
+            if (r->str.find("NOGROUP") != std::string::npos)
+                group_ready = false;
             continue;
         }
         for (const auto &stream : r->elements) {
-            if (stream.elements.size() < 2) continue;
+            if (stream.elements.size() < 2)
+                continue;
             for (const auto &[message, id] : messages(stream.elements[1])) {
                 take(c, message, id);
             }

@@ -47,7 +47,8 @@ class RedisJobs {
     /// idempotency key (already scoped to its client; empty for none), the job already submitted
     /// under it and still kept is answered instead: replayed when its request had the same
     /// `fingerprint`, conflict (no id) when another. The check and the queueing are one Lua script.
-    Result<JobClaim> submit(const JobInput &job, const std::string &idempotency_key, const std::string &fingerprint);
+    Result<JobClaim> submit(const JobInput &job, const std::string &idempotency_key,
+                            const std::string &fingerprint);
     /// A job's record (result bytes included when `with_result`); nullopt when unknown.
     Result<std::optional<JobRecord>> get(const std::string &id, bool with_result);
     /// Cancels a queued or running job, or deletes a finished one; false when unknown.
@@ -74,10 +75,10 @@ class RedisJobs {
     RenderPool &pool_;
     Renderer render_;
     std::string consumer_;
-    mutable std::mutex mutex_;          // guards requests_ (the request-path connection), reason_, taken_
+    mutable std::mutex mutex_; // guards requests_ (the request-path connection), reason_, taken_
     std::unique_ptr<RedisConnection> requests_;
     std::string reason_;
-    std::set<std::string> taken_;       // stream messages this replica is working on
+    std::set<std::string> taken_; // stream messages this replica is working on
     std::atomic<bool> healthy_{false}, stop_{false};
     std::atomic<int> working_{0};
     std::atomic<long long> rendered_{0};

@@ -9,7 +9,9 @@ RenderPool::RenderPool(int workers, int queue_limit, ContextOptions options)
     }
 }
 
-RenderPool::~RenderPool() { shutdown(Clock::now()); }
+RenderPool::~RenderPool() {
+    shutdown(Clock::now());
+}
 
 RenderPool::Submit RenderPool::submit(Job job, Clock::time_point deadline) {
     std::lock_guard lock(mutex_);

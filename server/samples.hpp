@@ -7,10 +7,10 @@
 namespace dot3::server {
 
 struct Sample {
-    std::string name;        ///< URL name, e.g. "bumpy-sphere"
+    std::string name; ///< URL name, e.g. "bumpy-sphere"
     std::string title;
     std::string description;
-    std::string document;    ///< a scene document (JSON text)
+    std::string document; ///< a scene document (JSON text)
 };
 
 const std::vector<Sample> &samples();

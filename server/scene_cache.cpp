@@ -57,7 +57,8 @@ std::uint64_t job_hash(const JobInput &job) {
     return h;
 }
 
-Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job, const LoadLimits &limits) {
+Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job,
+                                                             const LoadLimits &limits) {
     const std::uint64_t hash = job_hash(job);
     {
         std::lock_guard lock(mutex_);
@@ -104,8 +105,8 @@ void SceneCache::evict_locked() {
     }
 }
 
-Result<std::shared_ptr<const PreparedGeometry>> SceneCache::geometry(Entry &entry, BasisChoice basis, bool anisotropic,
-                                                                  const Budget &budget) {
+Result<std::shared_ptr<const PreparedGeometry>>
+SceneCache::geometry(Entry &entry, BasisChoice basis, bool anisotropic, const Budget &budget) {
     const auto key = std::make_pair(int(basis), anisotropic);
     {
         std::lock_guard lock(entry.mutex);

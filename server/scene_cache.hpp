@@ -17,22 +17,23 @@ namespace dot3::server {
 class SceneCache {
   public:
     struct Entry {
-        JobInput key;          ///< everything but params, compared in full on a hit
+        JobInput key;           ///< everything but params, compared in full on a hit
         SceneDocument document; ///< the scene and the document's options (no overrides)
         std::size_t bytes = 0;
-        bool in_cache = false;  ///< guarded by the cache's mutex
-        std::mutex mutex;       ///< guards geometries
+        bool in_cache = false; ///< guarded by the cache's mutex
+        std::mutex mutex;      ///< guards geometries
         std::map<std::pair<int, bool>, std::shared_ptr<const PreparedGeometry>> geometries;
     };
 
-    SceneCache(std::size_t max_entries, std::size_t max_bytes) : max_entries_(max_entries), max_bytes_(max_bytes) {}
+    SceneCache(std::size_t max_entries, std::size_t max_bytes)
+        : max_entries_(max_entries), max_bytes_(max_bytes) {}
 
     /// The job's scene, loaded now (within `limits`, its budget and deadline) or earlier. With
     /// max_bytes 0 nothing is kept; failures are never kept.
     Result<std::shared_ptr<Entry>> scene(const JobInput &job, const LoadLimits &limits);
     /// The entry's geometry for a basis choice, computed once (stopping at budget.deadline).
-    Result<std::shared_ptr<const PreparedGeometry>> geometry(Entry &entry, BasisChoice basis, bool anisotropic,
-                                                             const Budget &budget);
+    Result<std::shared_ptr<const PreparedGeometry>>
+    geometry(Entry &entry, BasisChoice basis, bool anisotropic, const Budget &budget);
 
     std::size_t hits() const { return hits_; }
     std::size_t misses() const { return misses_; }

@@ -24,10 +24,13 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double seconds_since(Clock::time_point t) { return std::chrono::duration<double>(Clock::now() - t).count(); }
+double seconds_since(Clock::time_point t) {
+    return std::chrono::duration<double>(Clock::now() - t).count();
+}
 
 // Invalid UTF-8 (a failed job's message may quote the input) becomes U+FFFD, as in error bodies.
-Response json_response(unsigned version, bool keep_alive, http::status status, const nlohmann::json &body) {
+Response json_response(unsigned version, bool keep_alive, http::status status,
+                       const nlohmann::json &body) {
     Response res{status, version};
     res.set(http::field::content_type, "application/json");
     res.set(http::field::cache_control, "no-store");
@@ -38,7 +41,8 @@ Response json_response(unsigned version, bool keep_alive, http::status status, c
 }
 
 // A 200 with a body of the given type.
-Response body_response(unsigned version, bool keep_alive, const char *content_type, std::string body) {
+Response body_response(unsigned version, bool keep_alive, const char *content_type,
+                       std::string body) {
     Response res{http::status::ok, version};
     res.set(http::field::content_type, content_type);
     res.body() = std::move(body);
@@ -48,7 +52,8 @@ Response body_response(unsigned version, bool keep_alive, const char *content_ty
 }
 
 // The 200 of a route's work (run()); with its ETag unless `etag` is empty.
-Response artifact_response(Artifact artifact, const std::string &etag, unsigned version, bool keep_alive) {
+Response artifact_response(Artifact artifact, const std::string &etag, unsigned version,
+                           bool keep_alive) {
     Response res{http::status::ok, version};
     res.keep_alive(keep_alive);
     res.set(http::field::content_type, artifact.content_type);
@@ -67,7 +72,9 @@ std::string_view query_of(const Request &r) {
 }
 
 // 64 bits: a request id names a log line, it grants nothing.
-std::string make_request_id() { return random_hex(8); }
+std::string make_request_id() {
+    return random_hex(8);
+}
 
 // An Idempotency-Key names a job only for the client that sent it: keys live in a namespace per
 // Authorization header (hashed, so the stores never hold a token), "public" without one. With
@@ -98,7 +105,8 @@ std::string request_fingerprint(const Request &request) {
     field(path_of(request));
     field(query_of(request));
     auto type = request.find(http::field::content_type);
-    field(type == request.end() ? std::string_view() : std::string_view(type->value().data(), type->value().size()));
+    field(type == request.end() ? std::string_view()
+                                : std::string_view(type->value().data(), type->value().size()));
     field(request.body());
     return h.hex_digest();
 }
@@ -125,18 +133,21 @@ std::string etag_of(std::string_view route, const JobInput &job) {
 std::string timestamp() {
     const auto now = std::chrono::system_clock::now();
     const std::time_t t = std::chrono::system_clock::to_time_t(now);
-    const auto ms = std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() % 1000;
+    const auto ms =
+        std::chrono::duration_cast<std::chrono::milliseconds>(now.time_since_epoch()).count() %
+        1000;
     std::tm tm{};
     gmtime_r(&t, &tm);
     char buf[96];
-    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900, tm.tm_mon + 1, tm.tm_mday,
-                  tm.tm_hour, tm.tm_min, tm.tm_sec, int(ms));
+    std::snprintf(buf, sizeof buf, "%04d-%02d-%02dT%02d:%02d:%02d.%03dZ", tm.tm_year + 1900,
+                  tm.tm_mon + 1, tm.tm_mday, tm.tm_hour, tm.tm_min, tm.tm_sec, int(ms));
     return buf;
 }
 
 // The request id: the client's X-Request-Id (up to 128 bytes), or a new one.
 std::string request_id_of(const RequestHeader &header) {
-    if (auto it = header.find("X-Request-Id"); it != header.end() && !it->value().empty() && it->value().size() <= 128) {
+    if (auto it = header.find("X-Request-Id");
+        it != header.end() && !it->value().empty() && it->value().size() <= 128) {
         return std::string(it->value());
     }
     return make_request_id();
@@ -146,42 +157,47 @@ std::string request_id_of(const RequestHeader &header) {
 
 Service::Service(const Config &config)
     : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
-      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs), config.max_job_bytes),
+      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs),
+            config.max_job_bytes),
       scenes_(32, std::size_t(config.scene_cache_mb) << 20) {
     if (!config.jobs_redis.empty()) {
-        redis_ = std::make_unique<RedisJobs>(config, pool_, [this](const JobInput &job, RenderContext &context) {
-            return render_job(job, context);
-        });
+        redis_ = std::make_unique<RedisJobs>(config, pool_,
+                                             [this](const JobInput &job, RenderContext &context) {
+                                                 return render_job(job, context);
+                                             });
     }
 }
 
 Response Service::readyz(const Request &request) {
     if (shutting_down()) {
-        return error_response({ServerCode::shutting_down, "dot3d is shutting down"}, request.version(),
-                              request.keep_alive());
+        return error_response({ServerCode::shutting_down, "dot3d is shutting down"},
+                              request.version(), request.keep_alive());
     }
     if (!pool_.ready()) {
         return error_response({ServerCode::not_ready, pool_.not_ready_reason()}, request.version(),
                               request.keep_alive());
     }
     if (redis_ && !redis_->healthy()) {
-        return error_response({ServerCode::not_ready, "the job store is unreachable: " + redis_->unhealthy_reason()},
-                              request.version(), request.keep_alive());
+        return error_response(
+            {ServerCode::not_ready, "the job store is unreachable: " + redis_->unhealthy_reason()},
+            request.version(), request.keep_alive());
     }
     return json_response(request.version(), request.keep_alive(), http::status::ok,
                          {{"status", "ready"}, {"renderer", pool_.renderer()}});
 }
 
 // Every answer goes out through here: request id, metrics and one JSON log line.
-void Service::record(Response &res, const std::string &request_id, const std::string &method, const std::string &path,
-                     Clock::time_point start) {
+void Service::record(Response &res, const std::string &request_id, const std::string &method,
+                     const std::string &path, Clock::time_point start) {
     res.set("X-Request-Id", request_id);
     const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
     metrics_.request(route_label(path), res.result_int(), seconds);
-    nlohmann::json line = {{"ts", timestamp()},         {"request_id", request_id}, {"method", method},
-                           {"path", path},              {"status", res.result_int()},
-                           {"duration_ms", seconds * 1000}, {"bytes", res.body().size()}};
-    std::cerr << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n" << std::flush;
+    nlohmann::json line = {{"ts", timestamp()},          {"request_id", request_id},
+                           {"method", method},           {"path", path},
+                           {"status", res.result_int()}, {"duration_ms", seconds * 1000},
+                           {"bytes", res.body().size()}};
+    std::cerr << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n"
+              << std::flush;
 }
 
 Response Service::answer_early(const RequestHeader *header, Response res, Clock::time_point start) {
@@ -197,7 +213,8 @@ void Service::handle(Request request, Responder respond) {
     const std::string request_id = request_id_of(request);
     const std::string method(request.method_string());
     const std::string path(path_of(request));
-    Responder finish = [this, respond = std::move(respond), start, request_id, method, path](Response res) {
+    Responder finish = [this, respond = std::move(respond), start, request_id, method,
+                        path](Response res) {
         record(res, request_id, method, path, start);
         respond(std::move(res));
     };
@@ -231,13 +248,16 @@ void Service::route(const Request &request, Responder &respond) {
     }
     if (path == "/metrics") {
         if (need(http::verb::get)) {
-            std::string text = metrics_.text(pool_.queued(), pool_.in_flight(), redis_ ? 0 : jobs_.size());
+            std::string text =
+                metrics_.text(pool_.queued(), pool_.in_flight(), redis_ ? 0 : jobs_.size());
             if (redis_) {
-                text += "# HELP dot3_jobs_rendered_total Redis jobs this replica rendered to completion.\n"
+                text += "# HELP dot3_jobs_rendered_total Redis jobs this replica rendered to "
+                        "completion.\n"
                         "# TYPE dot3_jobs_rendered_total counter\ndot3_jobs_rendered_total " +
                         std::to_string(redis_->rendered()) + "\n";
             }
-            respond(body_response(version, keep_alive, "text/plain; version=0.0.4", std::move(text)));
+            respond(
+                body_response(version, keep_alive, "text/plain; version=0.0.4", std::move(text)));
         }
         return;
     }
@@ -261,8 +281,9 @@ void Service::route(const Request &request, Responder &respond) {
                                              : js ? "text/javascript; charset=utf-8"
                                                   : "text/css; charset=utf-8",
                                              std::string(f.bytes));
-                res.set("Content-Security-Policy", "default-src 'self'; img-src 'self' blob: data:; object-src 'none'; "
-                                                   "base-uri 'none'; frame-ancestors 'none'");
+                res.set("Content-Security-Policy",
+                        "default-src 'self'; img-src 'self' blob: data:; object-src 'none'; "
+                        "base-uri 'none'; frame-ancestors 'none'");
                 res.set("X-Content-Type-Options", "nosniff");
                 res.set(http::field::cache_control, "no-cache");
                 respond(std::move(res));
@@ -287,7 +308,9 @@ void Service::route(const Request &request, Responder &respond) {
         if (path == "/v1/samples") {
             nlohmann::json list = nlohmann::json::array();
             for (const Sample &s : samples()) {
-                list.push_back({{"name", s.name}, {"title", s.title}, {"description", s.description},
+                list.push_back({{"name", s.name},
+                                {"title", s.title},
+                                {"description", s.description},
                                 {"url", "/v1/samples/" + s.name}});
             }
             respond(json_response(version, keep_alive, http::status::ok, {{"samples", list}}));
@@ -323,7 +346,8 @@ void Service::route(const Request &request, Responder &respond) {
             job = jobs_.get(id, with_result);
         }
         if (!job) {
-            error({ServerCode::job_not_found, "no job '" + id + "' (finished jobs are kept for a while only)"});
+            error({ServerCode::job_not_found,
+                   "no job '" + id + "' (finished jobs are kept for a while only)"});
             return;
         }
         if (method == http::verb::delete_ && !result) {
@@ -335,7 +359,8 @@ void Service::route(const Request &request, Responder &respond) {
             } else {
                 jobs_.cancel(id);
             }
-            respond(json_response(version, keep_alive, http::status::ok, {{"id", id}, {"status", "cancelled"}}));
+            respond(json_response(version, keep_alive, http::status::ok,
+                                  {{"id", id}, {"status", "cancelled"}}));
             return;
         }
         if (!need(http::verb::get)) {
@@ -346,7 +371,8 @@ void Service::route(const Request &request, Responder &respond) {
             if (redis_) {
                 body["attempts"] = job->attempts;
                 body["completions"] = job->completions;
-                if (!job->replica.empty()) body["replica"] = job->replica;
+                if (!job->replica.empty())
+                    body["replica"] = job->replica;
             }
             if (job->status == "failed") {
                 body["error"] = {{"code", job->error.code},
@@ -406,7 +432,8 @@ void Service::route(const Request &request, Responder &respond) {
         return;
     }
     const std::string etag = etag_of(path, *job);
-    if (auto it = request.find(http::field::if_none_match); it != request.end() && it->value() == etag) {
+    if (auto it = request.find(http::field::if_none_match);
+        it != request.end() && it->value() == etag) {
         Response res{http::status::not_modified, version};
         res.set(http::field::etag, etag);
         res.keep_alive(keep_alive);
@@ -414,8 +441,10 @@ void Service::route(const Request &request, Responder &respond) {
         respond(std::move(res));
         return;
     }
-    submit(render_route ? Work::render : path == "/v1/lint" ? Work::lint : Work::tangents, std::move(job.value()), request,
-           respond, etag);
+    submit(render_route         ? Work::render
+           : path == "/v1/lint" ? Work::lint
+                                : Work::tangents,
+           std::move(job.value()), request, respond, etag);
 }
 
 LoadLimits Service::limits_for(Clock::time_point deadline) const {
@@ -425,7 +454,8 @@ LoadLimits Service::limits_for(Clock::time_point deadline) const {
     return limits;
 }
 
-Result<Artifact> Service::run(Work work, const JobInput &job, RenderContext &context, Clock::time_point deadline) {
+Result<Artifact> Service::run(Work work, const JobInput &job, RenderContext &context,
+                              Clock::time_point deadline) {
     const LoadLimits limits = limits_for(deadline);
     // The last catch of a job: a surprise is an internal error (500), never a dead worker.
     try {
@@ -452,7 +482,8 @@ Result<Artifact> Service::run_tangents(const JobInput &job, const LoadLimits &li
     if (job.kind == JobInput::Kind::scene_document) {
         return Error{ErrorCode::unsupported_format, "/v1/tangents takes a GLB or glTF model"};
     }
-    auto glb = add_tangents(job.body, job.files, basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
+    auto glb = add_tangents(job.body, job.files,
+                            basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
     metrics_.stage("basis", seconds_since(t0));
     if (!glb) {
         return glb.error();
@@ -468,11 +499,13 @@ Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits
     if (!entry && entry.error().code != ErrorCode::unusable) {
         return entry.error();
     }
-    const LintReport report = entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
+    const LintReport report =
+        entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
     return Artifact{"application/json", lint_json(report) + "\n"};
 }
 
-Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context, const LoadLimits &limits) {
+Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context,
+                                     const LoadLimits &limits) {
     auto t0 = Clock::now();
     auto entry = scenes_.scene(job, limits);
     metrics_.stage("decode", seconds_since(t0));
@@ -529,37 +562,45 @@ JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
     return std::move(png->bytes);
 }
 
-void Service::submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag) {
+void Service::submit(Work work, JobInput job, const Request &request, Responder respond,
+                     const std::string &etag) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     const auto deadline = Clock::now() + config_.render_deadline;
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     auto shared_respond = std::make_shared<Responder>(respond);
     const auto result = pool_.submit(
-        [this, work, shared_job, shared_respond, version, keep_alive, etag, deadline](RenderContext *context) {
+        [this, work, shared_job, shared_respond, version, keep_alive, etag,
+         deadline](RenderContext *context) {
             if (context == nullptr) {
-                (*shared_respond)(error_response(
-                    {ErrorCode::render_deadline, "the job waited past its deadline (or dot3d is shutting down)"}, version,
-                    keep_alive));
+                (*shared_respond)(
+                    error_response({ErrorCode::render_deadline,
+                                    "the job waited past its deadline (or dot3d is shutting down)"},
+                                   version, keep_alive));
                 return;
             }
             Result<Artifact> artifact = run(work, *shared_job, *context, deadline);
-            // Work that finished late is refused too; a stop part-way keeps its message (the stage).
+            // Work that finished late is refused too; a stop part-way keeps its message (the
+            // stage).
             const bool stopped = !artifact && artifact.error().code == ErrorCode::render_deadline;
             if (Clock::now() > deadline && !stopped) {
                 artifact = Error{ErrorCode::render_deadline, "the render ran past its deadline"};
             }
-            (*shared_respond)(artifact ? artifact_response(std::move(artifact).value(), etag, version, keep_alive)
-                                       : error_response(artifact.error(), version, keep_alive));
+            (*shared_respond)(
+                artifact ? artifact_response(std::move(artifact).value(), etag, version, keep_alive)
+                         : error_response(artifact.error(), version, keep_alive));
         },
         deadline);
     if (result == RenderPool::Submit::queue_full) {
-        respond(error_response({ServerCode::queue_full, "all render workers are busy and the queue is full; retry later"},
+        respond(error_response({ServerCode::queue_full,
+                                "all render workers are busy and the queue is full; retry later"},
                                version, keep_alive));
     } else if (result == RenderPool::Submit::shutting_down) {
-        respond(error_response({ServerCode::shutting_down, "dot3d is shutting down"}, version, keep_alive));
+        respond(error_response({ServerCode::shutting_down, "dot3d is shutting down"}, version,
+                               keep_alive));
     } else if (result != RenderPool::Submit::accepted) {
-        respond(error_response({ServerCode::not_ready, pool_.not_ready_reason()}, version, keep_alive));
+        respond(
+            error_response({ServerCode::not_ready, pool_.not_ready_reason()}, version, keep_alive));
     }
 }
 
@@ -570,17 +611,21 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     std::string key;
     if (auto it = request.find("Idempotency-Key"); it != request.end()) {
         key = std::string(it->value());
-        const bool valid = !key.empty() && key.size() <= 128 &&
-                           key.find_first_not_of("ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._:-") ==
-                               std::string::npos;
+        const bool valid =
+            !key.empty() && key.size() <= 128 &&
+            key.find_first_not_of(
+                "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789._:-") ==
+                std::string::npos;
         if (!valid) {
-            respond(error_response({ErrorCode::invalid_argument, "Idempotency-Key must be 1 to 128 of A-Z a-z 0-9 . _ : -"},
+            respond(error_response({ErrorCode::invalid_argument,
+                                    "Idempotency-Key must be 1 to 128 of A-Z a-z 0-9 . _ : -"},
                                    version, keep_alive));
             return;
         }
     }
     const auto accepted = [&](const std::string &id, bool replayed) {
-        Response res = json_response(version, keep_alive, http::status::accepted, {{"id", id}, {"status", "queued"}});
+        Response res = json_response(version, keep_alive, http::status::accepted,
+                                     {{"id", id}, {"status", "queued"}});
         res.set(http::field::location, "/v1/jobs/" + id);
         if (replayed) {
             res.set("Idempotent-Replayed", "true");
@@ -600,7 +645,8 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     if (redis_) {
         auto claim = redis_->submit(job, scoped_key, fingerprint);
         if (!claim) {
-            respond(error_response({ServerCode::jobs_unavailable, claim.error().message}, version, keep_alive));
+            respond(error_response({ServerCode::jobs_unavailable, claim.error().message}, version,
+                                   keep_alive));
             return;
         }
         if (claim->outcome == JobClaim::Outcome::conflict) {
@@ -632,7 +678,8 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
                 return; // cancelled while queued
             }
             if (context == nullptr) {
-                jobs_.fail(id, {ErrorCode::render_deadline, "the job waited past its deadline (or dot3d is shutting down)"});
+                jobs_.fail(id, {ErrorCode::render_deadline,
+                                "the job waited past its deadline (or dot3d is shutting down)"});
                 return;
             }
             JobOutcome png = render_job(*shared_job, *context);
@@ -649,10 +696,11 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         }
         jobs_.cancel(id); // cancels the queued job
         jobs_.cancel(id); // and deletes it
-        respond(error_response(result == RenderPool::Submit::queue_full
-                                   ? HttpError(ServerCode::queue_full, "the queue is full; retry later")
-                                   : HttpError(ServerCode::not_ready, "dot3d cannot take jobs now"),
-                               version, keep_alive));
+        respond(
+            error_response(result == RenderPool::Submit::queue_full
+                               ? HttpError(ServerCode::queue_full, "the queue is full; retry later")
+                               : HttpError(ServerCode::not_ready, "dot3d cannot take jobs now"),
+                           version, keep_alive));
         return;
     }
     accepted(id, false);

@@ -46,13 +46,15 @@ class Service {
     /// Gives an answer the HTTP layer decided on its own (a malformed or refused request, a
     /// timeout) the request id, metrics and JSON log line every handle() answer gets. `header` is
     /// what was parsed of the request (null when nothing was); `start` is when reading it began.
-    Response answer_early(const RequestHeader *header, Response response, std::chrono::steady_clock::time_point start);
+    Response answer_early(const RequestHeader *header, Response response,
+                          std::chrono::steady_clock::time_point start);
 
     /// From now on /readyz answers 503 (load balancers route away) and Redis jobs are no longer
     /// taken; requests on connections already accepted are still served (HttpServer::begin_drain).
     void begin_shutdown() {
         shutting_down_.store(true);
-        if (redis_) redis_->stop_taking();
+        if (redis_)
+            redis_->stop_taking();
     }
     bool shutting_down() const { return shutting_down_.load(); }
 
@@ -62,22 +64,25 @@ class Service {
   private:
     enum class Work { render, tangents, lint };
     void route(const Request &request, Responder &respond);
-    void submit(Work work, JobInput job, const Request &request, Responder respond, const std::string &etag);
+    void submit(Work work, JobInput job, const Request &request, Responder respond,
+                const std::string &etag);
     void submit_async(JobInput job, const Request &request, Responder &respond);
     /// Runs a job on a worker; every stage stops at `deadline` (503 render_deadline) and stays
     /// within the request memory budget (413 too_large). An exception is an internal error.
-    Result<Artifact> run(Work work, const JobInput &job, RenderContext &context, RenderPool::Clock::time_point deadline);
+    Result<Artifact> run(Work work, const JobInput &job, RenderContext &context,
+                         RenderPool::Clock::time_point deadline);
     Result<Artifact> run_tangents(const JobInput &job, const LoadLimits &limits);
     Result<Artifact> run_lint(const JobInput &job, const LoadLimits &limits);
-    Result<Artifact> run_render(const JobInput &job, RenderContext &context, const LoadLimits &limits);
+    Result<Artifact> run_render(const JobInput &job, RenderContext &context,
+                                const LoadLimits &limits);
     /// An async job's render, within --render-deadline: its PNG, or how it failed (too_large when
     /// the PNG is more than a job store holds, check_result_size).
     JobOutcome render_job(const JobInput &job, RenderContext &context);
     /// The loading limits and budget of one request that must stop at `deadline`.
     LoadLimits limits_for(RenderPool::Clock::time_point deadline) const;
     Response readyz(const Request &request);
-    void record(Response &res, const std::string &request_id, const std::string &method, const std::string &path,
-                std::chrono::steady_clock::time_point start);
+    void record(Response &res, const std::string &request_id, const std::string &method,
+                const std::string &path, std::chrono::steady_clock::time_point start);
 
     Config config_;
     RenderPool pool_;

@@ -24,16 +24,18 @@ Status Budget::check_bytes(std::size_t bytes, std::string_view what) const {
     if (bytes <= max_bytes) {
         return Ok{};
     }
-    return Error{ErrorCode::too_large, std::string(what) + " would take " + mebibytes(bytes) + " (" + std::to_string(bytes) +
-                                           " bytes), over the request memory budget of " + mebibytes(max_bytes) + " (" +
-                                           std::to_string(max_bytes) + " bytes)"};
+    return Error{ErrorCode::too_large,
+                 std::string(what) + " would take " + mebibytes(bytes) + " (" +
+                     std::to_string(bytes) + " bytes), over the request memory budget of " +
+                     mebibytes(max_bytes) + " (" + std::to_string(max_bytes) + " bytes)"};
 }
 
 Status Budget::check_deadline(std::string_view stage) const {
     if (deadline == Clock::time_point::max() || Clock::now() <= deadline) {
         return Ok{};
     }
-    return Error{ErrorCode::render_deadline, "the request ran past its deadline (stopped at: " + std::string(stage) + ")"};
+    return Error{ErrorCode::render_deadline,
+                 "the request ran past its deadline (stopped at: " + std::string(stage) + ")"};
 }
 
 std::size_t saturating_mul_add(std::size_t a, std::size_t b, std::size_t c) noexcept {

@@ -27,17 +27,22 @@ struct Finding {
     const char *message;
 };
 
-constexpr Finding kMirrored{"uv_mirrored", Severity::warning,
-                            "the texture is mirrored on these triangles (applied backwards): their tangent w is -1"};
-constexpr Finding kUvDegenerate{"uv_degenerate", Severity::warning,
-                                "these triangles have zero UV area: the normal map cannot orient them"};
-constexpr Finding kGeometryDegenerate{"geometry_degenerate", Severity::warning, "these triangles have zero area"};
+constexpr Finding kMirrored{
+    "uv_mirrored", Severity::warning,
+    "the texture is mirrored on these triangles (applied backwards): their tangent w is -1"};
+constexpr Finding kUvDegenerate{
+    "uv_degenerate", Severity::warning,
+    "these triangles have zero UV area: the normal map cannot orient them"};
+constexpr Finding kGeometryDegenerate{"geometry_degenerate", Severity::warning,
+                                      "these triangles have zero area"};
 constexpr Finding kStretched{"uv_stretched", Severity::warning,
                              "the texture is stretched much more along one axis than the other"};
-constexpr Finding kSkewed{"uv_skewed", Severity::warning, "the texture's u and v axes are far from perpendicular"};
+constexpr Finding kSkewed{"uv_skewed", Severity::warning,
+                          "the texture's u and v axes are far from perpendicular"};
 
-void add(LintReport &r, const Finding &f, int mesh, int primitive, const std::vector<std::size_t> &tris,
-         std::size_t max_listed, const std::string &detail = "") {
+void add(LintReport &r, const Finding &f, int mesh, int primitive,
+         const std::vector<std::size_t> &tris, std::size_t max_listed,
+         const std::string &detail = "") {
     if (tris.empty()) {
         return;
     }
@@ -47,13 +52,14 @@ void add(LintReport &r, const Finding &f, int mesh, int primitive, const std::ve
     i.mesh = mesh;
     i.primitive = primitive;
     i.count = tris.size();
-    i.triangles.assign(tris.begin(), tris.begin() + std::ptrdiff_t(std::min(tris.size(), max_listed)));
+    i.triangles.assign(tris.begin(),
+                       tris.begin() + std::ptrdiff_t(std::min(tris.size(), max_listed)));
     i.message = std::string(f.message) + detail;
     r.issues.push_back(std::move(i));
 }
 
-void add_simple(LintReport &r, const char *code, Severity s, int mesh, int primitive, std::size_t count,
-                std::string message) {
+void add_simple(LintReport &r, const char *code, Severity s, int mesh, int primitive,
+                std::size_t count, std::string message) {
     LintIssue i;
     i.code = code;
     i.severity = s;
@@ -67,7 +73,9 @@ void add_simple(LintReport &r, const char *code, Severity s, int mesh, int primi
 void tally(LintReport &r) {
     r.errors = r.warnings = r.infos = 0;
     for (const auto &i : r.issues) {
-        (i.severity == Severity::error ? r.errors : i.severity == Severity::warning ? r.warnings : r.infos)++;
+        (i.severity == Severity::error     ? r.errors
+         : i.severity == Severity::warning ? r.warnings
+                                           : r.infos)++;
     }
 }
 
@@ -84,11 +92,13 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &th) {
         const bool has_uvs = std::size_t(set) < p.uvs.size();
         if (m.normal_texture.texture >= 0 && !has_uvs) {
             add_simple(r, "uv_missing", Severity::error, p.mesh, p.primitive, p.indices.size() / 3,
-                       "the material has a normal map but the primitive has no TEXCOORD_" + std::to_string(set));
+                       "the material has a normal map but the primitive has no TEXCOORD_" +
+                           std::to_string(set));
         }
         if (p.normals.empty()) {
-            add_simple(r, "normal_missing", Severity::warning, p.mesh, p.primitive, p.vertex_count(),
-                       "no NORMAL: flat normals are used (and any TANGENT is ignored, as glTF requires)");
+            add_simple(
+                r, "normal_missing", Severity::warning, p.mesh, p.primitive, p.vertex_count(),
+                "no NORMAL: flat normals are used (and any TANGENT is ignored, as glTF requires)");
         }
         if (has_uvs && m.normal_texture.texture >= 0 && p.tangents.empty() && !p.normals.empty()) {
             add_simple(r, "tangent_missing", Severity::info, p.mesh, p.primitive, p.vertex_count(),
@@ -99,24 +109,29 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &th) {
             for (std::size_t v = 0; v < p.tangents.size() / 4; ++v) {
                 const float *t = &p.tangents[v * 4];
                 const float len = std::sqrt(t[0] * t[0] + t[1] * t[1] + t[2] * t[2]);
-                if (!std::isfinite(len) || std::fabs(len - 1) > th.tangent_tolerance || (t[3] != 1 && t[3] != -1)) {
+                if (!std::isfinite(len) || std::fabs(len - 1) > th.tangent_tolerance ||
+                    (t[3] != 1 && t[3] != -1)) {
                     ++bad;
                 }
             }
             if (bad > 0) {
                 add_simple(r, "tangent_invalid", Severity::error, p.mesh, p.primitive, bad,
-                           std::to_string(bad) + " TANGENT values are not unit length with w = +1 or -1");
+                           std::to_string(bad) +
+                               " TANGENT values are not unit length with w = +1 or -1");
             }
             std::vector<std::size_t> mixed;
             for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
-                const float w0 = p.tangents[p.indices[t] * 4 + 3], w1 = p.tangents[p.indices[t + 1] * 4 + 3],
+                const float w0 = p.tangents[p.indices[t] * 4 + 3],
+                            w1 = p.tangents[p.indices[t + 1] * 4 + 3],
                             w2 = p.tangents[p.indices[t + 2] * 4 + 3];
                 if ((w0 < 0) != (w1 < 0) || (w0 < 0) != (w2 < 0)) {
                     mixed.push_back(t / 3);
                 }
             }
-            add(r, {"tangent_w_inconsistent", Severity::warning,
-                    "these triangles mix tangent w = +1 and -1 at their corners, so their bitangent flips inside them"},
+            add(r,
+                {"tangent_w_inconsistent", Severity::warning,
+                 "these triangles mix tangent w = +1 and -1 at their corners, so their bitangent "
+                 "flips inside them"},
                 p.mesh, p.primitive, mixed, th.max_listed);
         }
         if (!has_uvs) {
@@ -129,11 +144,14 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &th) {
             float reference[3] = {0, 0, 0};
             if (!p.normals.empty()) {
                 for (int k = 0; k < 3; ++k) {
-                    reference[k] = p.normals[a * 3 + std::size_t(k)] + p.normals[b * 3 + std::size_t(k)] + p.normals[c * 3 + std::size_t(k)];
+                    reference[k] = p.normals[a * 3 + std::size_t(k)] +
+                                   p.normals[b * 3 + std::size_t(k)] +
+                                   p.normals[c * 3 + std::size_t(k)];
                 }
             }
-            const TriangleFacts f = triangle_facts(&p.positions[a * 3], &p.positions[b * 3], &p.positions[c * 3], &uv[a * 2],
-                                                   &uv[b * 2], &uv[c * 2], p.normals.empty() ? nullptr : reference);
+            const TriangleFacts f = triangle_facts(
+                &p.positions[a * 3], &p.positions[b * 3], &p.positions[c * 3], &uv[a * 2],
+                &uv[b * 2], &uv[c * 2], p.normals.empty() ? nullptr : reference);
             const std::size_t tri = t / 3;
             if (f.geometry_degenerate) {
                 geometry_degenerate.push_back(tri);
@@ -159,7 +177,8 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &th) {
         char detail[96];
         std::snprintf(detail, sizeof detail, " (|S|/|T| beyond %.3g)", double(th.stretch));
         add(r, kStretched, p.mesh, p.primitive, stretched, th.max_listed, detail);
-        std::snprintf(detail, sizeof detail, " (more than %.3g degrees from perpendicular)", double(th.skew_degrees));
+        std::snprintf(detail, sizeof detail, " (more than %.3g degrees from perpendicular)",
+                      double(th.skew_degrees));
         add(r, kSkewed, p.mesh, p.primitive, skewed, th.max_listed, detail);
     }
     tally(r);
@@ -174,7 +193,8 @@ LintReport lint_load_error(const Error &e) {
             code = known;
         }
     }
-    add_simple(r, code == "invalid" ? "invalid" : code.c_str(), Severity::error, -1, -1, 1, e.message);
+    add_simple(r, code == "invalid" ? "invalid" : code.c_str(), Severity::error, -1, -1, 1,
+               e.message);
     r.issues.back().code = code;
     tally(r);
     return r;
@@ -191,9 +211,10 @@ std::string lint_json(const LintReport &r) {
                           {"triangles", i.triangles},
                           {"message", i.message}});
     }
-    nlohmann::json j = {{"ok", r.ok()},
-                        {"summary", {{"errors", r.errors}, {"warnings", r.warnings}, {"infos", r.infos}}},
-                        {"issues", issues}};
+    nlohmann::json j = {
+        {"ok", r.ok()},
+        {"summary", {{"errors", r.errors}, {"warnings", r.warnings}, {"infos", r.infos}}},
+        {"issues", issues}};
     return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
 }
 

@@ -26,7 +26,8 @@ class VectorSink : public std::streambuf {
         return c;
     }
     std::streamsize xsputn(const char *s, std::streamsize n) override {
-        out_.insert(out_.end(), reinterpret_cast<const std::uint8_t *>(s), reinterpret_cast<const std::uint8_t *>(s) + n);
+        out_.insert(out_.end(), reinterpret_cast<const std::uint8_t *>(s),
+                    reinterpret_cast<const std::uint8_t *>(s) + n);
         return n;
     }
 
@@ -76,13 +77,17 @@ int append_view(tinygltf::Model &m, const void *data, std::size_t bytes, int tar
     return int(m.bufferViews.size()) - 1;
 }
 
-int append_floats(tinygltf::Model &m, const std::vector<float> &data, int components, bool min_max = false) {
+int append_floats(tinygltf::Model &m, const std::vector<float> &data, int components,
+                  bool min_max = false) {
     const int view = append_view(m, data.data(), data.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
     tinygltf::Accessor a;
     a.bufferView = view;
     a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
     a.count = data.size() / std::size_t(components);
-    a.type = components == 2 ? TINYGLTF_TYPE_VEC2 : components == 3 ? TINYGLTF_TYPE_VEC3 : components == 4 ? TINYGLTF_TYPE_VEC4 : TINYGLTF_TYPE_SCALAR;
+    a.type = components == 2   ? TINYGLTF_TYPE_VEC2
+             : components == 3 ? TINYGLTF_TYPE_VEC3
+             : components == 4 ? TINYGLTF_TYPE_VEC4
+                               : TINYGLTF_TYPE_SCALAR;
     if (min_max && a.count > 0) {
         a.minValues.assign(std::size_t(components), 1e300);
         a.maxValues.assign(std::size_t(components), -1e300);
@@ -96,7 +101,9 @@ int append_floats(tinygltf::Model &m, const std::vector<float> &data, int compon
     return int(m.accessors.size()) - 1;
 }
 
-int components_of(const tinygltf::Accessor &a) { return tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type)); }
+int components_of(const tinygltf::Accessor &a) {
+    return tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
+}
 
 // What adding tangents will hold, from declared counts, before any accessor is read: the parsed
 // buffers and their merged copy, then per triangle primitive the rewritten attributes (at most
@@ -114,24 +121,32 @@ Result<std::size_t> check_tangents_budget(const tinygltf::Model &m, const LoadLi
                 continue;
             }
             const std::size_t vertices = gltf::declared_count(m, pos->second);
-            const std::size_t index_count = p.indices >= 0 ? gltf::declared_count(m, p.indices) : vertices;
-            const bool strip = p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
+            const std::size_t index_count =
+                p.indices >= 0 ? gltf::declared_count(m, p.indices) : vertices;
+            const bool strip =
+                p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
             const std::size_t corners = strip ? saturating_mul_add(index_count, 3) : index_count;
             const std::size_t out_vertices =
-                p.attributes.count("NORMAL") ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners)) : corners;
+                p.attributes.count("NORMAL")
+                    ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners))
+                    : corners;
             std::size_t per_vertex = (3 + 4) * 4; // NORMAL, TANGENT
             for (const auto &[name, accessor] : p.attributes) {
-                const std::size_t count = std::max<std::size_t>(gltf::declared_count(m, accessor), 1);
-                per_vertex = saturating_mul_add(1, per_vertex, gltf::declared_floats(m, accessor) / count * 4);
+                const std::size_t count =
+                    std::max<std::size_t>(gltf::declared_count(m, accessor), 1);
+                per_vertex = saturating_mul_add(1, per_vertex,
+                                                gltf::declared_floats(m, accessor) / count * 4);
             }
             for (const auto &target : p.targets) {
                 per_vertex = saturating_mul_add(1, per_vertex, target.size() * 3 * 4);
             }
-            written = saturating_mul_add(out_vertices, per_vertex, saturating_mul_add(corners, 4, written));
+            written = saturating_mul_add(out_vertices, per_vertex,
+                                         saturating_mul_add(corners, 4, written));
         }
     }
     const std::size_t total = saturating_mul_add(buffers, 2, saturating_mul_add(written, 3));
-    if (auto s = limits.budget.check_bytes(total, "adding tangents (buffers " + std::to_string(buffers) + " bytes, " +
+    if (auto s = limits.budget.check_bytes(total, "adding tangents (buffers " +
+                                                      std::to_string(buffers) + " bytes, " +
                                                       std::to_string(written) + " bytes written)");
         !s) {
         return s.error();
@@ -141,7 +156,8 @@ Result<std::size_t> check_tangents_budget(const tinygltf::Model &m, const LoadLi
 
 } // namespace
 
-Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes, const FileMap &files, BasisMethod method,
+Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes,
+                                               const FileMap &files, BasisMethod method,
                                                const LoadLimits &limits) {
     gltf::LoadedModel loaded;
     if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
@@ -173,12 +189,13 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
     for (std::size_t mi = 0; mi < m.meshes.size(); ++mi) {
         for (std::size_t pi = 0; pi < m.meshes[mi].primitives.size(); ++pi) {
             tinygltf::Primitive &p = m.meshes[mi].primitives[pi];
-            const std::string where = "meshes[" + std::to_string(mi) + "].primitives[" + std::to_string(pi) + "]";
+            const std::string where =
+                "meshes[" + std::to_string(mi) + "].primitives[" + std::to_string(pi) + "]";
             if (auto s = limits.budget.check_deadline("tangents of " + where); !s) {
                 return s.error();
             }
-            if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
-                p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+            if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
+                p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 continue;
             }
             int set = 0;
@@ -190,18 +207,21 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
             if (!p.attributes.count("POSITION") || !p.attributes.count(uv_name)) {
                 continue;
             }
-            auto positions = gltf::read_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION");
+            auto positions =
+                gltf::read_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION");
             if (!positions) {
                 return positions.error();
             }
             const std::size_t n = positions->size() / 3;
-            auto uvs = gltf::read_floats(m, p.attributes.at(uv_name), 2, limits, where + " " + uv_name);
+            auto uvs =
+                gltf::read_floats(m, p.attributes.at(uv_name), 2, limits, where + " " + uv_name);
             if (!uvs) {
                 return uvs.error();
             }
             std::vector<float> normals;
             if (p.attributes.count("NORMAL")) {
-                auto r = gltf::read_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL");
+                auto r =
+                    gltf::read_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL");
                 if (!r) {
                     return r.error();
                 }
@@ -219,7 +239,8 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
                     indices.push_back(std::uint32_t(i));
                 }
             }
-            const bool converted = p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
+            const bool converted =
+                p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
             gltf::to_triangles(p.mode, indices);
             if (uvs->size() != n * 2 || (!normals.empty() && normals.size() != n * 3)) {
                 return Error{ErrorCode::unusable, where + ": attributes differ in count"};
@@ -241,7 +262,8 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
                     }
                     std::vector<float> out(basis->source_vertex.size() * std::size_t(comps));
                     for (std::size_t v = 0; v < basis->source_vertex.size(); ++v) {
-                        std::memcpy(&out[v * std::size_t(comps)], &(*data)[basis->source_vertex[v] * std::size_t(comps)],
+                        std::memcpy(&out[v * std::size_t(comps)],
+                                    &(*data)[basis->source_vertex[v] * std::size_t(comps)],
                                     std::size_t(comps) * 4);
                     }
                     if (what.find(" JOINTS_") != std::string::npos) {
@@ -251,7 +273,8 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
                             joints[i] = std::uint16_t(std::clamp(out[i], 0.0f, 65535.0f));
                         }
                         tinygltf::Accessor a;
-                        a.bufferView = append_view(m, joints.data(), joints.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER);
+                        a.bufferView = append_view(m, joints.data(), joints.size() * 2,
+                                                   TINYGLTF_TARGET_ARRAY_BUFFER);
                         a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
                         a.count = basis->source_vertex.size();
                         a.type = TINYGLTF_TYPE_VEC4;
@@ -272,7 +295,8 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
                 }
                 for (std::size_t t = 0; t < p.targets.size(); ++t) {
                     for (auto &[name, accessor] : p.targets[t]) {
-                        auto r = remap(accessor, where + " targets[" + std::to_string(t) + "] " + name);
+                        auto r =
+                            remap(accessor, where + " targets[" + std::to_string(t) + "] " + name);
                         if (!r) {
                             return r.error();
                         }
@@ -301,7 +325,8 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
     m.buffers[0].uri.clear();
     tinygltf::TinyGLTF writer;
     std::vector<std::uint8_t> glb;
-    glb.reserve(m.buffers[0].data.size() + (1u << 20) + m.buffers[0].data.size() / 16); // BIN chunk, JSON
+    glb.reserve(m.buffers[0].data.size() + (1u << 20) +
+                m.buffers[0].data.size() / 16); // BIN chunk, JSON
     VectorSink sink(glb);
     std::ostream out(&sink);
     if (!writer.WriteGltfSceneToStream(&m, out, false, true)) {

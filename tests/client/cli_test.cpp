@@ -48,16 +48,20 @@ CliRun dot3(const std::string &args) {
 class Cli : public ::testing::Test {
   protected:
     void SetUp() override {
-        dir_ = fs::temp_directory_path() / ("dot3-cli-" + std::to_string(::getpid()) + "-" +
-                                            ::testing::UnitTest::GetInstance()->current_test_info()->name());
+        dir_ = fs::temp_directory_path() /
+               ("dot3-cli-" + std::to_string(::getpid()) + "-" +
+                ::testing::UnitTest::GetInstance()->current_test_info()->name());
         fs::create_directories(dir_);
     }
     void TearDown() override { fs::remove_all(dir_); }
     std::string path(const std::string &name) const { return (dir_ / name).string(); }
     void write(const std::string &name, const std::vector<std::uint8_t> &bytes) {
-        std::ofstream(path(name), std::ios::binary).write(reinterpret_cast<const char *>(bytes.data()), std::streamsize(bytes.size()));
+        std::ofstream(path(name), std::ios::binary)
+            .write(reinterpret_cast<const char *>(bytes.data()), std::streamsize(bytes.size()));
     }
-    void write(const std::string &name, const std::string &text) { std::ofstream(path(name)) << text; }
+    void write(const std::string &name, const std::string &text) {
+        std::ofstream(path(name)) << text;
+    }
     std::vector<std::uint8_t> read(const std::string &name) {
         std::ifstream in(path(name), std::ios::binary);
         return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
@@ -74,10 +78,11 @@ dot3::test::GltfAsset clean_asset() {
 }
 
 dot3::test::GltfAsset mirrored_asset() {
-    auto a = dot3::test::asset_from_mesh(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
-        u = std::fabs(x);
-        v = (1 - y) / 2;
-    }));
+    auto a =
+        dot3::test::asset_from_mesh(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+            u = std::fabs(x);
+            v = (1 - y) / 2;
+        }));
     return a;
 }
 
@@ -94,7 +99,8 @@ TEST_F(Cli, HelpAndUnknownCommands) {
 
 TEST_F(Cli, RenderGlbGltfAndSceneDocument) {
     write("a.glb", clean_asset().glb());
-    CliRun r = dot3("render " + path("a.glb") + " -o " + path("a.png") + " --size 48 --yaw 20 --view normal");
+    CliRun r = dot3("render " + path("a.glb") + " -o " + path("a.png") +
+                    " --size 48 --yaw 20 --view normal");
     ASSERT_EQ(r.code, 0) << r.out;
     auto image = dot3::decode_image(read("a.png"));
     ASSERT_TRUE(image);
@@ -112,10 +118,16 @@ TEST_F(Cli, RenderGlbGltfAndSceneDocument) {
     ASSERT_TRUE(image);
     EXPECT_EQ(image->height, 20);
     // A scene document, and --scene with a model.
-    write("s.json", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "uvs": [0,1, 1,1, 0,0]}, "output": {"width": 16, "height": 16}})");
+    write(
+        "s.json",
+        R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "uvs": [0,1, 1,1, 0,0]}, "output": {"width": 16, "height": 16}})");
     EXPECT_EQ(dot3("render " + path("s.json")).code, 0);
-    write("opts.json", R"({"output": {"width": 24, "height": 24}, "lights": [{"direction": [0, 0, -1]}]})");
-    ASSERT_EQ(dot3("render " + path("a.glb") + " --scene " + path("opts.json") + " -o " + path("c.png")).code, 0);
+    write("opts.json",
+          R"({"output": {"width": 24, "height": 24}, "lights": [{"direction": [0, 0, -1]}]})");
+    ASSERT_EQ(
+        dot3("render " + path("a.glb") + " --scene " + path("opts.json") + " -o " + path("c.png"))
+            .code,
+        0);
     EXPECT_EQ(dot3::decode_image(read("c.png"))->width, 24);
 }
 
@@ -134,13 +146,15 @@ TEST_F(Cli, BadInputIsExit2WithOneLine) {
 TEST_F(Cli, BadPercentEscapeInAUriIsExit2NotAnAbort) {
     // One checked percent-decoder: "a%zz.bin" is named as malformed (before: an uncaught
     // std::stoi aborted with exit 134).
-    const json gltf = {{"asset", {{"version", "2.0"}}}, {"buffers", {{{"byteLength", 4}, {"uri", "a%zz.bin"}}}}};
+    const json gltf = {{"asset", {{"version", "2.0"}}},
+                       {"buffers", {{{"byteLength", 4}, {"uri", "a%zz.bin"}}}}};
     write("broken.gltf", gltf.dump());
     write("a%zz.bin", std::string(4, '\0'));
     for (const char *command : {"lint ", "render ", "tangents -o /dev/null "}) {
         CliRun r = dot3(command + path("broken.gltf"));
         EXPECT_EQ(r.code, command == std::string("lint ") ? 1 : 2) << command << r.out;
-        EXPECT_NE(r.out.find("'%zz' at byte 1 is not a percent-escape"), std::string::npos) << command << r.out;
+        EXPECT_NE(r.out.find("'%zz' at byte 1 is not a percent-escape"), std::string::npos)
+            << command << r.out;
     }
 }
 
@@ -150,7 +164,8 @@ TEST_F(Cli, TangentsWritesAGlb) {
     auto bytes = read("t.glb");
     ASSERT_GT(bytes.size(), 12u);
     EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + 4), "glTF");
-    EXPECT_EQ(dot3("tangents " + path("m.glb") + " -o " + path("t2.glb") + " --basis seed").code, 0);
+    EXPECT_EQ(dot3("tangents " + path("m.glb") + " -o " + path("t2.glb") + " --basis seed").code,
+              0);
     EXPECT_EQ(dot3("tangents " + path("m.glb")).code, 2);
     EXPECT_EQ(dot3("tangents " + path("m.glb") + " -o x.glb --basis magic").code, 2);
 }
@@ -178,28 +193,35 @@ TEST_F(Cli, LintCleanMirroredAndBroken) {
     EXPECT_NE(broken.out.find("index_out_of_range"), std::string::npos) << broken.out;
     EXPECT_EQ(dot3("lint " + path("clean.glb") + " --format yaml").code, 2);
     EXPECT_EQ(dot3("lint " + path("clean.glb") + " --max-stretch 0.5").code, 2);
-    EXPECT_EQ(dot3("lint " + path("clean.glb") + " --max-stretch 3 --max-skew 10 --fail-on warning").code, 0);
+    EXPECT_EQ(
+        dot3("lint " + path("clean.glb") + " --max-stretch 3 --max-skew 10 --fail-on warning").code,
+        0);
 }
 
 TEST_F(Cli, LintJunitStructure) {
     write("clean.glb", clean_asset().glb());
     write("mirrored.glb", mirrored_asset().glb());
-    ASSERT_EQ(dot3("lint " + path("clean.glb") + " " + path("mirrored.glb") + " --format junit --fail-on warning -o " +
-                   path("lint.xml")).code,
+    ASSERT_EQ(dot3("lint " + path("clean.glb") + " " + path("mirrored.glb") +
+                   " --format junit --fail-on warning -o " + path("lint.xml"))
+                  .code,
               1);
     const auto xml = read("lint.xml");
     const std::string text(xml.begin(), xml.end());
     EXPECT_EQ(text.rfind("<?xml", 0), 0u);
-    EXPECT_NE(text.find("<testsuites name=\"dot3 lint\" tests=\"24\" failures=\"1\">"), std::string::npos) << text;
+    EXPECT_NE(text.find("<testsuites name=\"dot3 lint\" tests=\"24\" failures=\"1\">"),
+              std::string::npos)
+        << text;
     const auto count = [&](const std::string &s) {
         std::size_t n = 0;
-        for (std::size_t at = 0; (at = text.find(s, at)) != std::string::npos; at += s.size()) ++n;
+        for (std::size_t at = 0; (at = text.find(s, at)) != std::string::npos; at += s.size())
+            ++n;
         return n;
     };
     EXPECT_EQ(count("<testsuite "), 2u);
     EXPECT_EQ(count("<testcase "), 24u); // 12 checks for each asset
     EXPECT_EQ(count("<failure "), 1u);
-    EXPECT_NE(text.find("<failure type=\"uv_mirrored\" message=\"warning: the texture is mirrored"), std::string::npos);
+    EXPECT_NE(text.find("<failure type=\"uv_mirrored\" message=\"warning: the texture is mirrored"),
+              std::string::npos);
 }
 
 dot3::Image gradient(int shift) {
@@ -207,7 +229,8 @@ dot3::Image gradient(int shift) {
     i.width = i.height = 16;
     for (int y = 0; y < 16; ++y) {
         for (int x = 0; x < 16; ++x) {
-            i.rgba.insert(i.rgba.end(), {std::uint8_t(std::clamp(x * 16 + shift, 0, 255)), std::uint8_t(y * 16), 100, 255});
+            i.rgba.insert(i.rgba.end(), {std::uint8_t(std::clamp(x * 16 + shift, 0, 255)),
+                                         std::uint8_t(y * 16), 100, 255});
         }
     }
     return i;
@@ -253,8 +276,11 @@ TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
     write("a.glb", clean_asset().glb());
     const std::string url = "http://127.0.0.1:" + std::to_string(server.port());
-    ASSERT_EQ(dot3("render " + path("a.glb") + " -o " + path("local.png") + " --size 64 --yaw 15").code, 0);
-    CliRun remote = dot3("render " + path("a.glb") + " -o " + path("remote.png") + " --size 64 --yaw 15 --server " + url);
+    ASSERT_EQ(
+        dot3("render " + path("a.glb") + " -o " + path("local.png") + " --size 64 --yaw 15").code,
+        0);
+    CliRun remote = dot3("render " + path("a.glb") + " -o " + path("remote.png") +
+                         " --size 64 --yaw 15 --server " + url);
     ASSERT_EQ(remote.code, 0) << remote.out;
     EXPECT_EQ(read("local.png"), read("remote.png"));
     // A glTF with its files goes as multipart.
@@ -265,17 +291,22 @@ TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
     write("g.gltf", j.dump());
     write("b.bin", g.bin);
     ASSERT_EQ(dot3("render " + path("g.gltf") + " -o " + path("g1.png") + " --size 40").code, 0);
-    ASSERT_EQ(dot3("render " + path("g.gltf") + " -o " + path("g2.png") + " --size 40 --server " + url).code, 0);
+    ASSERT_EQ(
+        dot3("render " + path("g.gltf") + " -o " + path("g2.png") + " --size 40 --server " + url)
+            .code,
+        0);
     EXPECT_EQ(read("g1.png"), read("g2.png"));
     ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t1.glb")).code, 0);
-    ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t2.glb") + " --server " + url).code, 0);
+    ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t2.glb") + " --server " + url).code,
+              0);
     EXPECT_EQ(read("t1.glb"), read("t2.glb"));
 }
 
 TEST_F(Cli, NetworkFailureIsExit3) {
     write("a.glb", clean_asset().glb());
     const unsigned short port = dot3::test::free_port(); // nothing listens there
-    CliRun r = dot3("render " + path("a.glb") + " --server http://127.0.0.1:" + std::to_string(port));
+    CliRun r =
+        dot3("render " + path("a.glb") + " --server http://127.0.0.1:" + std::to_string(port));
     EXPECT_EQ(r.code, 3) << r.out;
     EXPECT_NE(r.out.find("cannot reach dot3d"), std::string::npos) << r.out;
 }
@@ -297,7 +328,8 @@ TEST_F(Cli, RetriesWhenTheServerAnswers429First) {
             http::request<http::string_body> req;
             http::read(s, buffer, req);
             ++requests;
-            http::response<http::string_body> res{i < 2 ? http::status::too_many_requests : http::status::ok, 11};
+            http::response<http::string_body> res{
+                i < 2 ? http::status::too_many_requests : http::status::ok, 11};
             if (i < 2) {
                 res.set(http::field::retry_after, "0");
                 res.set(http::field::content_type, "application/json");
@@ -311,7 +343,8 @@ TEST_F(Cli, RetriesWhenTheServerAnswers429First) {
         }
     });
     write("a.glb", clean_asset().glb());
-    CliRun r = dot3("render " + path("a.glb") + " -o " + path("r.png") + " --server http://127.0.0.1:" + std::to_string(port));
+    CliRun r = dot3("render " + path("a.glb") + " -o " + path("r.png") +
+                    " --server http://127.0.0.1:" + std::to_string(port));
     fake.join();
     EXPECT_EQ(r.code, 0) << r.out;
     EXPECT_EQ(requests, 3);
@@ -332,7 +365,8 @@ TEST_F(Cli, AnimatedFrameSheetAndTimeInProcessAndOverHttpAreByteIdentical) {
     const std::string sheet = " --frames 6 --columns 3 --size 40 --animation bend";
     CliRun local = dot3("render " + path("bend.glb") + " -o " + path("sheet1.png") + sheet);
     ASSERT_EQ(local.code, 0) << local.out;
-    CliRun remote = dot3("render " + path("bend.glb") + " -o " + path("sheet2.png") + sheet + " --server " + url);
+    CliRun remote = dot3("render " + path("bend.glb") + " -o " + path("sheet2.png") + sheet +
+                         " --server " + url);
     ASSERT_EQ(remote.code, 0) << remote.out;
     EXPECT_EQ(read("sheet1.png"), read("sheet2.png"));
     auto image = dot3::decode_image(read("sheet1.png"));
@@ -340,17 +374,25 @@ TEST_F(Cli, AnimatedFrameSheetAndTimeInProcessAndOverHttpAreByteIdentical) {
     EXPECT_EQ(image->width, 120);
     EXPECT_EQ(image->height, 80);
     // --time and --animate: a later time differs from the start; recompute renders too.
-    ASSERT_EQ(dot3("render " + path("bend.glb") + " -o " + path("t0.png") + " --size 40 --time 0").code, 0);
-    ASSERT_EQ(dot3("render " + path("bend.glb") + " -o " + path("t1.png") + " --size 40 --time 0.8").code, 0);
+    ASSERT_EQ(
+        dot3("render " + path("bend.glb") + " -o " + path("t0.png") + " --size 40 --time 0").code,
+        0);
+    ASSERT_EQ(
+        dot3("render " + path("bend.glb") + " -o " + path("t1.png") + " --size 40 --time 0.8").code,
+        0);
     EXPECT_NE(read("t0.png"), read("t1.png"));
-    ASSERT_EQ(dot3("render " + path("bend.glb") + " -o " + path("r.png") + " --size 40 --time 0.8 --animate recompute").code, 0);
+    ASSERT_EQ(dot3("render " + path("bend.glb") + " -o " + path("r.png") +
+                   " --size 40 --time 0.8 --animate recompute")
+                  .code,
+              0);
     // Bad values are usage errors, exit 2, naming the flag.
     CliRun bad = dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --animation walk");
     EXPECT_EQ(bad.code, 2);
     EXPECT_NE(bad.out.find("walk"), std::string::npos) << bad.out;
     EXPECT_EQ(dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --frames 0").code, 2);
     EXPECT_EQ(dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --time soon").code, 2);
-    EXPECT_EQ(dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --animate bones").code, 2);
+    EXPECT_EQ(dot3("render " + path("bend.glb") + " -o " + path("x.png") + " --animate bones").code,
+              2);
 }
 
 } // namespace

@@ -15,7 +15,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
     limits.image.max_side = 512;
     limits.image.max_pixels = 1 << 18;
     std::span<const std::uint8_t> bytes(data, size);
-    dot3::FileMap files{{"a.bin", std::vector<std::uint8_t>(data, data + std::min<std::size_t>(size, 256))}};
+    dot3::FileMap files{
+        {"a.bin", std::vector<std::uint8_t>(data, data + std::min<std::size_t>(size, 256))}};
     auto scene = dot3::load_gltf(bytes, files, limits);
     if (scene && !scene->primitives.empty()) {
         (void)dot3::add_tangents(bytes, files, dot3::BasisMethod::mikktspace, limits);

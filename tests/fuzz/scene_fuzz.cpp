@@ -18,8 +18,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
         // Split the input into a key and a value for the overrides too.
         const auto cut = text.find('=');
         if (cut != std::string_view::npos) {
-            std::map<std::string, std::string, std::less<>> p{{std::string(text.substr(0, std::min<std::size_t>(cut, 16))),
-                                                               std::string(text.substr(cut + 1, 64))}};
+            std::map<std::string, std::string, std::less<>> p{
+                {std::string(text.substr(0, std::min<std::size_t>(cut, 16))),
+                 std::string(text.substr(cut + 1, 64))}};
             (void)dot3::apply_overrides(doc->options, p);
         }
     }

@@ -28,7 +28,9 @@ using dot3::Scene;
 
 constexpr double kPi = 3.14159265358979323846;
 
-dot3::RenderContext &context() { return dot3::test::shared_context(); }
+dot3::RenderContext &context() {
+    return dot3::test::shared_context();
+}
 
 Scene load(dot3::test::GltfAsset asset) {
     asset.finish();
@@ -52,11 +54,14 @@ void save(const Image &image, const std::string &name) {
     std::filesystem::create_directories(folder, ignored);
     const std::string path = folder + "/" + name + ".png";
     if (auto png = dot3::encode_png(image)) {
-        std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char *>(png->data()), std::streamsize(png->size()));
+        std::ofstream(path, std::ios::binary)
+            .write(reinterpret_cast<const char *>(png->data()), std::streamsize(png->size()));
     }
 }
 
-const std::uint8_t *pixel(const Image &im, int x, int y) { return &im.rgba[(std::size_t(y) * std::size_t(im.width) + std::size_t(x)) * 4]; }
+const std::uint8_t *pixel(const Image &im, int x, int y) {
+    return &im.rgba[(std::size_t(y) * std::size_t(im.width) + std::size_t(x)) * 4];
+}
 
 int max_difference(const Image &a, const Image &b) {
     EXPECT_EQ(a.width, b.width);
@@ -79,12 +84,13 @@ RenderOptions options(int size = 96) {
 
 double angle_degrees(const float *a, const float *b) {
     const double d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2];
-    const double la = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]), lb = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
+    const double la = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]),
+                 lb = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
     return std::acos(std::clamp(d / (la * lb), -1.0, 1.0)) * 180 / kPi;
 }
 
-AnimationSampler sampler(AnimationSampler::Interpolation mode, std::vector<float> times, std::vector<float> values,
-                         int width = 1) {
+AnimationSampler sampler(AnimationSampler::Interpolation mode, std::vector<float> times,
+                         std::vector<float> values, int width = 1) {
     AnimationSampler s;
     s.interpolation = mode;
     s.times = std::move(times);
@@ -106,7 +112,8 @@ TEST(Sampler, LinearInterpolatesAndHoldsTheEnds) {
     EXPECT_FLOAT_EQ(at(s, 1), 4);
     EXPECT_FLOAT_EQ(at(s, -1), 2);
     EXPECT_FLOAT_EQ(at(s, 5), 10);
-    const auto v3 = sampler(AnimationSampler::Interpolation::linear, {0, 2}, {0, 0, 0, 2, -4, 6}, 3);
+    const auto v3 =
+        sampler(AnimationSampler::Interpolation::linear, {0, 2}, {0, 0, 0, 2, -4, 6}, 3);
     float out[3];
     dot3::sample(v3, 0.5f, false, out);
     EXPECT_FLOAT_EQ(out[0], 0.5f);
@@ -124,11 +131,13 @@ TEST(Sampler, StepHoldsEachKeyUntilTheNext) {
 
 TEST(Sampler, CubicSplineIsTheHermiteOfGltfAppendixC) {
     // Keys at 0 and 2: value 1 with out-tangent 2, value 3 with in-tangent -1 (in, value, out).
-    const auto s = sampler(AnimationSampler::Interpolation::cubic_spline, {0, 2}, {0, 1, 2, -1, 3, 0});
+    const auto s =
+        sampler(AnimationSampler::Interpolation::cubic_spline, {0, 2}, {0, 1, 2, -1, 3, 0});
     // u = 0.5, dt = 2: 0.5*1 + 0.125*2*2 + 0.5*3 + (-0.125)*2*(-1) = 2.75
     EXPECT_NEAR(at(s, 1), 2.75f, 1e-6f);
     // u = 0.25: h00 = 0.84375, h10 = 0.140625, h01 = 0.15625, h11 = -0.046875
-    EXPECT_NEAR(at(s, 0.5f), 0.84375f * 1 + 0.140625f * 2 * 2 + 0.15625f * 3 + -0.046875f * 2 * -1, 1e-6f);
+    EXPECT_NEAR(at(s, 0.5f), 0.84375f * 1 + 0.140625f * 2 * 2 + 0.15625f * 3 + -0.046875f * 2 * -1,
+                1e-6f);
     EXPECT_FLOAT_EQ(at(s, 0), 1);
     EXPECT_FLOAT_EQ(at(s, 2), 3);
     EXPECT_FLOAT_EQ(at(s, 9), 3);
@@ -159,18 +168,22 @@ TEST(BasisInterpolation, LerpNormalizeRescaleAgainstExactSlerpAndLengths) {
         for (int i = 0; i <= 20; ++i) {
             const float u = float(i) / 20;
             // Unit vectors: the direction against slerp's (angle u * theta).
-            const auto r = dot3::interpolate_basis_vector({1, 0, 0}, {float(std::cos(theta)), float(std::sin(theta)), 0}, u);
+            const auto r = dot3::interpolate_basis_vector(
+                {1, 0, 0}, {float(std::cos(theta)), float(std::sin(theta)), 0}, u);
             const double got = std::atan2(r[1], r[0]) * 180 / kPi;
             worst = std::max(worst, std::fabs(got - u * theta_deg));
             EXPECT_NEAR(std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]), 1.0, 1e-6);
             // Lengths 1 and 3: the result's length is the lerped length, exactly.
-            const auto s = dot3::interpolate_basis_vector({1, 0, 0}, {3 * float(std::cos(theta)), 3 * float(std::sin(theta)), 0}, u);
-            EXPECT_NEAR(std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]), (1 - u) * 1 + u * 3, 1e-5);
+            const auto s = dot3::interpolate_basis_vector(
+                {1, 0, 0}, {3 * float(std::cos(theta)), 3 * float(std::sin(theta)), 0}, u);
+            EXPECT_NEAR(std::sqrt(s[0] * s[0] + s[1] * s[1] + s[2] * s[2]), (1 - u) * 1 + u * 3,
+                        1e-5);
         }
         // Stated bounds of lerp-normalize against slerp: 0.05 degrees for keys 20 degrees apart,
         // 1.2 degrees for 60; exact at the midpoint.
         EXPECT_LT(worst, theta_deg == 20 ? 0.05 : 1.2) << theta_deg;
-        const auto mid = dot3::interpolate_basis_vector({1, 0, 0}, {float(std::cos(theta)), float(std::sin(theta)), 0}, 0.5f);
+        const auto mid = dot3::interpolate_basis_vector(
+            {1, 0, 0}, {float(std::cos(theta)), float(std::sin(theta)), 0}, 0.5f);
         EXPECT_NEAR(std::atan2(mid[1], mid[0]) * 180 / kPi, theta_deg / 2, 1e-4);
     }
     const auto zero = dot3::interpolate_basis_vector({1, 0, 0}, {-1, 0, 0}, 0.5f);
@@ -185,7 +198,7 @@ TEST(Pose, TheBendingCylindersTipTurnsAboutZ) {
     EXPECT_FLOAT_EQ(scene.rig->animations[0].end, 1);
     const auto pose = dot3::evaluate_pose(*scene.rig, 0, 0.5f);
     const auto &tip = pose.world[2];
-    EXPECT_NEAR(tip[0], std::cos(kPi / 6), 1e-6);  // 30 degrees at half time
+    EXPECT_NEAR(tip[0], std::cos(kPi / 6), 1e-6); // 30 degrees at half time
     EXPECT_NEAR(tip[1], std::sin(kPi / 6), 1e-6);
     EXPECT_NEAR(tip[13], 0, 1e-9) << "the tip joint sits at y = 0";
     auto found = dot3::find_animation(*scene.rig, "bend");
@@ -193,7 +206,8 @@ TEST(Pose, TheBendingCylindersTipTurnsAboutZ) {
     EXPECT_EQ(*found, 0);
     auto missing = dot3::find_animation(*scene.rig, "walk");
     ASSERT_FALSE(missing);
-    EXPECT_NE(missing.error().message.find("\"bend\""), std::string::npos) << missing.error().message;
+    EXPECT_NE(missing.error().message.find("\"bend\""), std::string::npos)
+        << missing.error().message;
     const auto times = dot3::frame_times(scene.rig->animations[0], 5);
     EXPECT_EQ(times, (std::vector<float>{0, 0.25f, 0.5f, 0.75f, 1}));
 }
@@ -209,7 +223,8 @@ TEST(SkinnedBasis, MatchesTheRecomputedBasisWhereTheBendIsRigid) {
     const auto pp = dot3::primitive_pose(*scene.rig, pose, rest_pose, p);
     const dot3::Primitive moved = dot3::deform(p, pp);
     auto rest = dot3::compute_basis({p.positions, p.normals, p.uvs[0], p.indices}, {});
-    auto recomputed = dot3::compute_basis({moved.positions, moved.normals, moved.uvs[0], moved.indices}, {});
+    auto recomputed =
+        dot3::compute_basis({moved.positions, moved.normals, moved.uvs[0], moved.indices}, {});
     ASSERT_TRUE(rest && recomputed);
     ASSERT_EQ(rest->indices.size(), recomputed->indices.size());
     double rigid_worst = 0, blend_worst = 0;
@@ -223,16 +238,21 @@ TEST(SkinnedBasis, MatchesTheRecomputedBasisWhereTheBendIsRigid) {
         float m[16] = {};
         for (int k = 0; k < 4; ++k) {
             const float w = p.weights[s * 4 + std::size_t(k)];
-            for (int i = 0; i < 16; ++i) m[i] += w * pp.matrices[std::size_t(p.joints[s * 4 + std::size_t(k)])][std::size_t(i)];
+            for (int i = 0; i < 16; ++i)
+                m[i] +=
+                    w * pp.matrices[std::size_t(p.joints[s * 4 + std::size_t(k)])][std::size_t(i)];
         }
         const float *t = &rest->tangents[v * 4];
-        float st[3] = {m[0] * t[0] + m[4] * t[1] + m[8] * t[2], m[1] * t[0] + m[5] * t[1] + m[9] * t[2],
+        float st[3] = {m[0] * t[0] + m[4] * t[1] + m[8] * t[2],
+                       m[1] * t[0] + m[5] * t[1] + m[9] * t[2],
                        m[2] * t[0] + m[6] * t[1] + m[10] * t[2]};
         const float *n = &moved.normals[s * 3];
         const float d = st[0] * n[0] + st[1] * n[1] + st[2] * n[2];
-        for (int k = 0; k < 3; ++k) st[k] -= d * n[k];
+        for (int k = 0; k < 3; ++k)
+            st[k] -= d * n[k];
         const double a = angle_degrees(st, &recomputed->tangents[rv * 4]);
-        EXPECT_EQ(rest->tangents[v * 4 + 3], recomputed->tangents[rv * 4 + 3]) << "handedness survives the bend";
+        EXPECT_EQ(rest->tangents[v * 4 + 3], recomputed->tangents[rv * 4 + 3])
+            << "handedness survives the bend";
         // Rigid: the vertex and its neighbours (one ring either way) follow one joint.
         const float y = p.positions[s * 3 + 1];
         if (std::fabs(y) >= 0.25f + step - 1e-4f) {
@@ -249,7 +269,8 @@ TEST(SkinnedBasis, MatchesTheRecomputedBasisWhereTheBendIsRigid) {
     // In the blend zone the linear blend shears the surface; the skinned frame stays within ten
     // degrees of the recomputed one (measured 7.0 degrees at 60 degrees of bend with this mesh).
     EXPECT_LT(blend_worst, 10.0);
-    std::printf("skinned vs recomputed tangent: rigid max %.5f deg, blend zone max %.3f deg\n", rigid_worst, blend_worst);
+    std::printf("skinned vs recomputed tangent: rigid max %.5f deg, blend zone max %.3f deg\n",
+                rigid_worst, blend_worst);
 }
 
 TEST(SkinnedRender, TheExampleAssetIsTheTestAsset) {
@@ -257,10 +278,13 @@ TEST(SkinnedRender, TheExampleAssetIsTheTestAsset) {
     auto a = dot3::test::bending_cylinder(48, 16, 90);
     a.finish();
     const auto glb = a.glb();
-    std::ifstream in(std::string(DOT3_SOURCE_DIR) + "/examples/animated/bending_cylinder.glb", std::ios::binary);
-    const std::vector<std::uint8_t> committed((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::ifstream in(std::string(DOT3_SOURCE_DIR) + "/examples/animated/bending_cylinder.glb",
+                     std::ios::binary);
+    const std::vector<std::uint8_t> committed((std::istreambuf_iterator<char>(in)),
+                                              std::istreambuf_iterator<char>());
     if (std::getenv("DOT3_UPDATE_REFERENCES")) {
-        std::ofstream(std::string(DOT3_SOURCE_DIR) + "/examples/animated/bending_cylinder.glb", std::ios::binary)
+        std::ofstream(std::string(DOT3_SOURCE_DIR) + "/examples/animated/bending_cylinder.glb",
+                      std::ios::binary)
             .write(reinterpret_cast<const char *>(glb.data()), std::streamsize(glb.size()));
         return;
     }
@@ -324,7 +348,8 @@ TEST(SkinnedRender, TheBendMovesTheMeshAndSkinAndRecomputeAgreeClosely) {
     for (std::size_t i = 0; i < skin.rgba.size(); i += 4) {
         if (skin.rgba[i + 3] == 255 && recomputed.rgba[i + 3] == 255) {
             for (int k = 0; k < 3; ++k) {
-                const int d = std::abs(int(skin.rgba[i + std::size_t(k)]) - int(recomputed.rgba[i + std::size_t(k)]));
+                const int d = std::abs(int(skin.rgba[i + std::size_t(k)]) -
+                                       int(recomputed.rgba[i + std::size_t(k)]));
                 sum += d;
                 far += d > 12;
                 ++n;
@@ -354,7 +379,8 @@ dot3::test::GltfAsset morph_quad(bool tangent_deltas) {
     nlohmann::json target;
     if (tangent_deltas) {
         std::vector<float> dt;
-        for (std::size_t v = 0; v < m.vertex_count(); ++v) dt.insert(dt.end(), {-1, 1, 0});
+        for (std::size_t v = 0; v < m.vertex_count(); ++v)
+            dt.insert(dt.end(), {-1, 1, 0});
         target["TANGENT"] = a.add_accessor(dt, "VEC3", 3);
     } else {
         // Positions turned 90 degrees about +Z: the texture (and the computed basis) turn too.
@@ -369,12 +395,15 @@ dot3::test::GltfAsset morph_quad(bool tangent_deltas) {
     a.json["meshes"][0]["weights"] = {0.0};
     const int input = a.add_accessor({0.0f, 1.0f}, "SCALAR", 1);
     const int output = a.add_accessor({0.0f, 1.0f}, "SCALAR", 1);
-    a.json["animations"] = {{{"samplers", {{{"input", input}, {"output", output}}}},
-                             {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}}}};
+    a.json["animations"] = {
+        {{"samplers", {{{"input", input}, {"output", output}}}},
+         {"channels", {{{"sampler", 0}, {"target", {{"node", 0}, {"path", "weights"}}}}}}}};
     return a;
 }
 
-int to_byte(double x) { return int(std::lround((x * 0.5 + 0.5) * 255)); }
+int to_byte(double x) {
+    return int(std::lround((x * 0.5 + 0.5) * 255));
+}
 
 TEST(MorphTargets, TangentDeltasTurnTheBasisLerpedAndNormalized) {
     Scene scene = load(morph_quad(true));
@@ -429,7 +458,8 @@ TEST(MorphTargets, WithoutTangentDeltasTheBasisFollowsTheMorphedGeometry) {
     EXPECT_NEAR(pixel(turned, 32, 32)[0], 128, 2);
     EXPECT_NEAR(pixel(turned, 32, 32)[1], 255, 2);
     o.animate = RenderOptions::Animate::recompute;
-    EXPECT_LE(max_difference(turned, draw(scene, o)), 3) << "the keyframed basis equals the recomputed one";
+    EXPECT_LE(max_difference(turned, draw(scene, o)), 3)
+        << "the keyframed basis equals the recomputed one";
 }
 
 TEST(FrameSheet, FramesRowByRowEachEqualToItsSingleRender) {
@@ -466,7 +496,8 @@ TEST(FrameSheet, FramesRowByRowEachEqualToItsSingleRender) {
         for (int y = 0; y < 30; ++y) {
             for (int x = 0; x < 40; ++x) {
                 for (int k = 0; k < 4; ++k) {
-                    worst = std::max(worst, std::abs(int(pixel(*sheet, cx + x, cy + y)[k]) - int(pixel(one, x, y)[k])));
+                    worst = std::max(worst, std::abs(int(pixel(*sheet, cx + x, cy + y)[k]) -
+                                                     int(pixel(one, x, y)[k])));
                 }
             }
         }

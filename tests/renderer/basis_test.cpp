@@ -26,7 +26,8 @@ Basis compute(const TestMesh &m, BasisMethod method, bool anisotropic = false) {
     return r ? std::move(r.value()) : Basis{};
 }
 
-void expect_tangent(const Basis &b, std::size_t v, float x, float y, float z, float w, float eps = kEps) {
+void expect_tangent(const Basis &b, std::size_t v, float x, float y, float z, float w,
+                    float eps = kEps) {
     ASSERT_LT(v * 4 + 3, b.tangents.size());
     EXPECT_NEAR(b.tangents[v * 4], x, eps) << "vertex " << v;
     EXPECT_NEAR(b.tangents[v * 4 + 1], y, eps) << "vertex " << v;
@@ -44,8 +45,11 @@ void expect_all_finite_unit(const Basis &b) {
 }
 
 class BothMethods : public ::testing::TestWithParam<BasisMethod> {};
-INSTANTIATE_TEST_SUITE_P(Basis, BothMethods, ::testing::Values(BasisMethod::seed, BasisMethod::mikktspace),
-                         [](const auto &p) { return p.param == BasisMethod::seed ? "Seed" : "Mikktspace"; });
+INSTANTIATE_TEST_SUITE_P(Basis, BothMethods,
+                         ::testing::Values(BasisMethod::seed, BasisMethod::mikktspace),
+                         [](const auto &p) {
+                             return p.param == BasisMethod::seed ? "Seed" : "Mikktspace";
+                         });
 
 TEST_P(BothMethods, StandardGltfMappingIsPlusXWithPositiveW) {
     const TestMesh m = dot3::test::plane(3);
@@ -66,7 +70,8 @@ TEST_P(BothMethods, StandardGltfMappingIsPlusXWithPositiveW) {
 
 TEST_P(BothMethods, MirroredUvFlipsHandedness) {
     // u = (1 - x) / 2: the texture runs backwards along x.
-    const TestMesh m = dot3::test::plane(2, [](float x, float, float &u, float &) { u = (1 - x) / 2; });
+    const TestMesh m =
+        dot3::test::plane(2, [](float x, float, float &u, float &) { u = (1 - x) / 2; });
     const Basis b = compute(m, GetParam());
     for (std::size_t v = 0; v < m.vertex_count(); ++v) {
         expect_tangent(b, v, -1, 0, 0, -1);
@@ -126,9 +131,9 @@ TEST_P(BothMethods, DegenerateTrianglesGiveNoNanAndCountFallbacks) {
         }
         m.indices.insert(m.indices.end(), {base, base + 1, base + 2});
     };
-    add({0, 0, 1, 1, 0, 1, 2, 0, 1}, {0, 0, 0.5f, 0.5f, 1, 0});           // collinear
+    add({0, 0, 1, 1, 0, 1, 2, 0, 1}, {0, 0, 0.5f, 0.5f, 1, 0});             // collinear
     add({0, 0, 2, 1, 0, 2, 0, 1, 2}, {0.3f, 0.3f, 0.3f, 0.3f, 0.3f, 0.3f}); // zero UV area
-    add({5, 5, 5, 5, 5, 5, 5, 5, 5}, {0, 0, 1, 0, 0, 1});                  // a point
+    add({5, 5, 5, 5, 5, 5, 5, 5, 5}, {0, 0, 1, 0, 0, 1});                   // a point
     const Basis b = compute(m, GetParam());
     expect_all_finite_unit(b);
     const auto &facts = b.triangles;
@@ -250,7 +255,8 @@ TEST(Basis, MikktspaceAlsoSplitsAtAMirrorSeam) {
         }
         const bool right = cx > 0;
         for (int c = 0; c < 3; ++c) {
-            expect_tangent(b, b.indices[t * 3 + c], right ? 1.0f : -1.0f, 0, 0, right ? 1.0f : -1.0f);
+            expect_tangent(b, b.indices[t * 3 + c], right ? 1.0f : -1.0f, 0, 0,
+                           right ? 1.0f : -1.0f);
         }
     }
 }
@@ -259,8 +265,10 @@ TEST(Basis, MikktspaceDoesNotDependOnIndexing) {
     const TestMesh indexed = dot3::test::sphere(12, 8);
     TestMesh soup;
     for (std::uint32_t i : indexed.indices) {
-        soup.positions.insert(soup.positions.end(), &indexed.positions[i * 3], &indexed.positions[i * 3 + 3]);
-        soup.normals.insert(soup.normals.end(), &indexed.normals[i * 3], &indexed.normals[i * 3 + 3]);
+        soup.positions.insert(soup.positions.end(), &indexed.positions[i * 3],
+                              &indexed.positions[i * 3 + 3]);
+        soup.normals.insert(soup.normals.end(), &indexed.normals[i * 3],
+                            &indexed.normals[i * 3 + 3]);
         soup.uvs.insert(soup.uvs.end(), &indexed.uvs[i * 2], &indexed.uvs[i * 2 + 2]);
         soup.indices.push_back(std::uint32_t(soup.indices.size()));
     }
@@ -268,7 +276,8 @@ TEST(Basis, MikktspaceDoesNotDependOnIndexing) {
     const Basis b = compute(soup, BasisMethod::mikktspace);
     for (std::size_t k = 0; k < indexed.indices.size(); ++k) {
         for (int i = 0; i < 4; ++i) {
-            EXPECT_EQ(a.tangents[a.indices[k] * 4 + i], b.tangents[b.indices[k] * 4 + i]) << "corner " << k;
+            EXPECT_EQ(a.tangents[a.indices[k] * 4 + i], b.tangents[b.indices[k] * 4 + i])
+                << "corner " << k;
         }
     }
 }

@@ -65,7 +65,8 @@ TEST(Lint, CleanIsotropicUnmirroredMappingHasNoWarning) {
 }
 
 TEST(Lint, MirroredTrianglesAreListed) {
-    const auto r = dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float, float &u, float &) { u = std::fabs(x); })));
+    const auto r = dot3::lint_scene(scene_of(
+        dot3::test::plane(2, [](float x, float, float &u, float &) { u = std::fabs(x); })));
     const auto *i = find(r, "uv_mirrored");
     ASSERT_NE(i, nullptr) << dot3::lint_json(r);
     EXPECT_EQ(i->severity, Severity::warning);
@@ -75,16 +76,18 @@ TEST(Lint, MirroredTrianglesAreListed) {
 
 TEST(Lint, DegenerateStretchedAndSkewedMappings) {
     // Stretched: u grows 8 times faster than v.
-    auto stretched = dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
-        u = x * 4;
-        v = -y / 2;
-    })));
+    auto stretched =
+        dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+            u = x * 4;
+            v = -y / 2;
+        })));
     ASSERT_NE(find(stretched, "uv_stretched"), nullptr) << dot3::lint_json(stretched);
     // Skewed: v follows u (u = x + y, v = -y): S and T at 135 degrees.
-    auto skewed = dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
-        u = (x + y) / 2;
-        v = -y / 2;
-    })));
+    auto skewed =
+        dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+            u = (x + y) / 2;
+            v = -y / 2;
+        })));
     ASSERT_NE(find(skewed, "uv_skewed"), nullptr) << dot3::lint_json(skewed);
     // Zero UV area, and zero geometric area.
     dot3::test::TestMesh m = dot3::test::plane(1);
@@ -96,17 +99,20 @@ TEST(Lint, DegenerateStretchedAndSkewedMappings) {
     auto uvd = dot3::lint_scene(scene_of(m));
     ASSERT_NE(find(uvd, "uv_degenerate"), nullptr) << dot3::lint_json(uvd);
     dot3::test::TestMesh g = dot3::test::plane(1);
-    g.positions[3] = g.positions[0], g.positions[4] = g.positions[1], g.positions[5] = g.positions[2];
+    g.positions[3] = g.positions[0], g.positions[4] = g.positions[1],
+    g.positions[5] = g.positions[2];
     auto geo = dot3::lint_scene(scene_of(g));
     ASSERT_NE(find(geo, "geometry_degenerate"), nullptr) << dot3::lint_json(geo);
     // Custom thresholds: the stretched mapping passes when the limit is 10.
     dot3::LintThresholds lenient;
     lenient.stretch = 10;
-    const auto lenient_report = dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
-                                                      u = x * 4;
-                                                      v = -y / 2;
-                                                  })),
-                                                  lenient);
+    const auto lenient_report =
+        dot3::lint_scene(scene_of(dot3::test::plane(2,
+                                                    [](float x, float y, float &u, float &v) {
+                                                        u = x * 4;
+                                                        v = -y / 2;
+                                                    })),
+                         lenient);
     EXPECT_EQ(find(lenient_report, "uv_stretched"), nullptr);
 }
 
@@ -119,7 +125,7 @@ TEST(Lint, TangentChecks) {
 
     dot3::Scene invalid = scene_of(dot3::test::plane(1));
     with_tangents(invalid);
-    invalid.primitives[0].tangents[0] = 2;   // not unit
+    invalid.primitives[0].tangents[0] = 2;    // not unit
     invalid.primitives[0].tangents[7] = 0.5f; // w not +-1
     const auto r = dot3::lint_scene(invalid);
     const auto *i = find(r, "tangent_invalid");
@@ -153,23 +159,27 @@ TEST(Lint, MissingUvsAndNormals) {
 }
 
 TEST(Lint, LoadErrorsBecomeFindings) {
-    auto r = dot3::lint_load_error({dot3::ErrorCode::unusable, "nonfinite: accessors[0] (POSITION) element 1 is NaN"});
+    auto r = dot3::lint_load_error(
+        {dot3::ErrorCode::unusable, "nonfinite: accessors[0] (POSITION) element 1 is NaN"});
     ASSERT_EQ(r.issues.size(), 1u);
     EXPECT_EQ(r.issues[0].code, "nonfinite");
     EXPECT_FALSE(r.ok());
-    auto i = dot3::lint_load_error({dot3::ErrorCode::unusable, "index_out_of_range: accessors[3] element 0 is 9"});
+    auto i = dot3::lint_load_error(
+        {dot3::ErrorCode::unusable, "index_out_of_range: accessors[3] element 0 is 9"});
     EXPECT_EQ(i.issues[0].code, "index_out_of_range");
 }
 
 TEST(Lint, JsonReportShape) {
-    const auto r = dot3::lint_scene(scene_of(dot3::test::plane(2, [](float x, float, float &u, float &) { u = std::fabs(x); })));
+    const auto r = dot3::lint_scene(scene_of(
+        dot3::test::plane(2, [](float x, float, float &u, float &) { u = std::fabs(x); })));
     auto j = nlohmann::json::parse(dot3::lint_json(r));
     EXPECT_TRUE(j["ok"].is_boolean());
     for (const char *k : {"errors", "warnings", "infos"}) {
         EXPECT_TRUE(j["summary"][k].is_number()) << k;
     }
     ASSERT_FALSE(j["issues"].empty());
-    for (const char *k : {"code", "severity", "mesh", "primitive", "count", "triangles", "message"}) {
+    for (const char *k :
+         {"code", "severity", "mesh", "primitive", "count", "triangles", "message"}) {
         EXPECT_TRUE(j["issues"][0].contains(k)) << k;
     }
 }

@@ -60,13 +60,15 @@ Agreement compare(const TestMesh &m) {
         const double ax = mine[0], ay = mine[1], az = mine[2];
         const double bx = theirs[0], by = theirs[1], bz = theirs[2];
         const double cx = ay * bz - az * by, cy = az * bx - ax * bz, cz = ax * by - ay * bx;
-        angles.push_back(std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz) * 180.0 /
-                         M_PI);
+        angles.push_back(
+            std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), ax * bx + ay * by + az * bz) *
+            180.0 / M_PI);
     }
     a.compared = angles.size();
     if (!angles.empty()) {
         std::sort(angles.begin(), angles.end());
-        a.p99 = angles[std::min(angles.size() - 1, std::size_t(std::ceil(angles.size() * 0.99)) - 1)];
+        a.p99 =
+            angles[std::min(angles.size() - 1, std::size_t(std::ceil(angles.size() * 0.99)) - 1)];
         a.max = angles.back();
     }
     return a;
@@ -79,8 +81,8 @@ void expect_agreement(const TestMesh &m, const char *name) {
     EXPECT_EQ(a.sign_mismatches, 0u);
     EXPECT_LE(a.p99, 0.1) << name;
     EXPECT_LE(a.max, 1.0) << name;
-    std::printf("%-28s corners %6zu compared %6zu reference-default %3zu p99 %.5f max %.5f deg\n", name,
-                a.corners, a.compared, a.reference_default, a.p99, a.max);
+    std::printf("%-28s corners %6zu compared %6zu reference-default %3zu p99 %.5f max %.5f deg\n",
+                name, a.corners, a.compared, a.reference_default, a.p99, a.max);
 }
 
 TestMesh soup(const TestMesh &m) {
@@ -94,19 +96,28 @@ TestMesh soup(const TestMesh &m) {
     return s;
 }
 
-TEST(MikktspaceOracle, Plane) { expect_agreement(dot3::test::plane(8), "plane"); }
+TEST(MikktspaceOracle, Plane) {
+    expect_agreement(dot3::test::plane(8), "plane");
+}
 
-TEST(MikktspaceOracle, Sphere) { expect_agreement(dot3::test::sphere(32, 16), "sphere"); }
+TEST(MikktspaceOracle, Sphere) {
+    expect_agreement(dot3::test::sphere(32, 16), "sphere");
+}
 
-TEST(MikktspaceOracle, Torus) { expect_agreement(dot3::test::torus(40, 20), "torus"); }
+TEST(MikktspaceOracle, Torus) {
+    expect_agreement(dot3::test::torus(40, 20), "torus");
+}
 
-TEST(MikktspaceOracle, Cylinder) { expect_agreement(dot3::test::cylinder(24, 4), "cylinder"); }
+TEST(MikktspaceOracle, Cylinder) {
+    expect_agreement(dot3::test::cylinder(24, 4), "cylinder");
+}
 
 TEST(MikktspaceOracle, MirroredHalvesWithSharedSeam) {
-    expect_agreement(dot3::test::plane(8, [](float x, float y, float &u, float &v) {
-                         u = std::fabs(x);
-                         v = (1 - y) / 2;
-                     }),
+    expect_agreement(dot3::test::plane(8,
+                                       [](float x, float y, float &u, float &v) {
+                                           u = std::fabs(x);
+                                           v = (1 - y) / 2;
+                                       }),
                      "mirror seam (shared)");
 }
 
@@ -187,10 +198,12 @@ TestMesh fan_and_repeated_triangle(int segments, int repeats) {
     std::vector<std::uint32_t> ring;
     for (int i = 0; i < segments; ++i) {
         const float a = 2 * 3.14159265f * float(i) / float(segments);
-        ring.push_back(add(std::cos(a), std::sin(a), 0, 0.5f + 0.5f * std::cos(a), 0.5f - 0.5f * std::sin(a)));
+        ring.push_back(
+            add(std::cos(a), std::sin(a), 0, 0.5f + 0.5f * std::cos(a), 0.5f - 0.5f * std::sin(a)));
     }
     for (int i = 0; i < segments; ++i) {
-        for (std::uint32_t v : {apex, ring[std::size_t(i)], ring[std::size_t((i + 1) % segments)]}) {
+        for (std::uint32_t v :
+             {apex, ring[std::size_t(i)], ring[std::size_t((i + 1) % segments)]}) {
             m.indices.push_back(v);
         }
     }

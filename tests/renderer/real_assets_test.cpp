@@ -42,7 +42,8 @@ dot3::Result<dot3::Scene> load(const fs::path &p) {
 class RealAssets : public ::testing::Test {
   protected:
     void SetUp() override {
-        ASSERT_TRUE(fs::exists(kRoot)) << kRoot << " is missing: scripts/test installs assimp-testmodels";
+        ASSERT_TRUE(fs::exists(kRoot))
+            << kRoot << " is missing: scripts/test installs assimp-testmodels";
     }
 };
 
@@ -73,7 +74,8 @@ TEST_F(RealAssets, SamplesLoad) {
 
 TEST_F(RealAssets, PrimitiveModesFromTheAssetGenerator) {
     int loaded = 0;
-    for (const auto &entry : fs::directory_iterator(kRoot / "glTF-Asset-Generator/Mesh_PrimitiveMode")) {
+    for (const auto &entry :
+         fs::directory_iterator(kRoot / "glTF-Asset-Generator/Mesh_PrimitiveMode")) {
         if (entry.path().extension() != ".gltf") {
             continue;
         }
@@ -99,16 +101,19 @@ TEST_F(RealAssets, BrokenSamplesGetTypedErrors) {
     };
     const Case cases[] = {
         {"IndexOutOfRange/IndexOutOfRange.gltf", dot3::ErrorCode::unusable, "index_out_of_range"},
-        {"IndexOutOfRange/AllIndicesOutOfRange.gltf", dot3::ErrorCode::unusable, "index_out_of_range"},
+        {"IndexOutOfRange/AllIndicesOutOfRange.gltf", dot3::ErrorCode::unusable,
+         "index_out_of_range"},
         {"RecursiveNodes/RecursiveNodes.gltf", dot3::ErrorCode::unusable, "reached twice"},
-        {"BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", dot3::ErrorCode::unusable, "nonfinite"},
+        {"BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", dot3::ErrorCode::unusable,
+         "nonfinite"},
         {"draco/2CylinderEngine.gltf", dot3::ErrorCode::unusable, "KHR_draco_mesh_compression"},
     };
     for (const Case &c : cases) {
         auto r = load(kRoot / c.path);
         ASSERT_FALSE(r) << c.path;
         EXPECT_EQ(r.error().code, c.code) << c.path << ": " << r.error().message;
-        EXPECT_NE(r.error().message.find(c.mention), std::string::npos) << c.path << ": " << r.error().message;
+        EXPECT_NE(r.error().message.find(c.mention), std::string::npos)
+            << c.path << ": " << r.error().message;
     }
     // The .bin the glTF names is not beside it.
     const auto bytes = read(kRoot / "MissingBin/BoxTextured.gltf");
@@ -116,8 +121,8 @@ TEST_F(RealAssets, BrokenSamplesGetTypedErrors) {
     ASSERT_FALSE(missing);
     EXPECT_EQ(missing.error().code, dot3::ErrorCode::missing_file);
     // Schema failures and wrong types are refused, never crash.
-    for (const char *p : {"SchemaFailures/sceneWrongType.gltf", "wrongTypes/badArray.gltf", "wrongTypes/badNumber.gltf",
-                          "TestNoRootNode/NoScene.gltf"}) {
+    for (const char *p : {"SchemaFailures/sceneWrongType.gltf", "wrongTypes/badArray.gltf",
+                          "wrongTypes/badNumber.gltf", "TestNoRootNode/NoScene.gltf"}) {
         auto r = load(kRoot / p);
         if (!r) {
             EXPECT_NE(r.error().code, dot3::ErrorCode::internal) << p;
@@ -126,7 +131,8 @@ TEST_F(RealAssets, BrokenSamplesGetTypedErrors) {
 }
 
 TEST_F(RealAssets, MikktspaceAgreesWithTheReferenceOnRealMeshes) {
-    for (const char *s : {"BoxTextured-glTF-Binary/BoxTextured.glb", "ClearCoat-glTF/ClearCoatTest.gltf"}) {
+    for (const char *s :
+         {"BoxTextured-glTF-Binary/BoxTextured.glb", "ClearCoat-glTF/ClearCoatTest.gltf"}) {
         auto scene = load(kRoot / s);
         ASSERT_TRUE(scene) << s << ": " << scene.error().message;
         std::vector<double> angles;
@@ -143,7 +149,8 @@ TEST_F(RealAssets, MikktspaceAgreesWithTheReferenceOnRealMeshes) {
             for (std::size_t v = 0; v < m.vertex_count(); ++v) {
                 float *n = &m.normals[v * 3];
                 const float l = std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-                for (int k = 0; k < 3; ++k) n[k] /= l; // the reference takes normals as given: give unit ones
+                for (int k = 0; k < 3; ++k)
+                    n[k] /= l; // the reference takes normals as given: give unit ones
             }
             std::string error;
             const auto ref = dot3::test::reference_mikktspace(m, error);
@@ -157,16 +164,19 @@ TEST_F(RealAssets, MikktspaceAgreesWithTheReferenceOnRealMeshes) {
                 }
                 const float *a = &b->tangents[v * 4], *r = &ref[k * 4];
                 sign_mismatches += a[3] != r[3];
-                const double cx = double(a[1]) * r[2] - double(a[2]) * r[1], cy = double(a[2]) * r[0] - double(a[0]) * r[2],
+                const double cx = double(a[1]) * r[2] - double(a[2]) * r[1],
+                             cy = double(a[2]) * r[0] - double(a[0]) * r[2],
                              cz = double(a[0]) * r[1] - double(a[1]) * r[0];
                 const double d = double(a[0]) * r[0] + double(a[1]) * r[1] + double(a[2]) * r[2];
-                angles.push_back(std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), d) * 180 / M_PI);
+                angles.push_back(std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), d) * 180 /
+                                 M_PI);
             }
         }
         ASSERT_FALSE(angles.empty()) << s;
         std::sort(angles.begin(), angles.end());
         const double p99 = angles[std::size_t(double(angles.size()) * 0.99)];
-        std::printf("%-50s corners %7zu p99 %.5f max %.5f deg\n", s, angles.size(), p99, angles.back());
+        std::printf("%-50s corners %7zu p99 %.5f max %.5f deg\n", s, angles.size(), p99,
+                    angles.back());
         EXPECT_EQ(sign_mismatches, 0u) << s;
         EXPECT_LE(p99, 0.1) << s;
         EXPECT_LE(angles.back(), 1.0) << s;
@@ -176,7 +186,8 @@ TEST_F(RealAssets, MikktspaceAgreesWithTheReferenceOnRealMeshes) {
 TEST_F(RealAssets, RenderAndTangentsOnRealAssets) {
     auto context = dot3::RenderContext::create();
     ASSERT_TRUE(context) << context.error().message;
-    for (const char *s : {"BoxTextured-glTF-Binary/BoxTextured.glb", "2CylinderEngine-glTF-Binary/2CylinderEngine.glb"}) {
+    for (const char *s : {"BoxTextured-glTF-Binary/BoxTextured.glb",
+                          "2CylinderEngine-glTF-Binary/2CylinderEngine.glb"}) {
         auto scene = load(kRoot / s);
         ASSERT_TRUE(scene);
         dot3::RenderOptions o;
@@ -212,7 +223,8 @@ TEST_F(RealAssets, AnimatedSamplesMoveOverTime) {
     // has its cells, and both basis.animate modes render.
     auto context = dot3::RenderContext::create();
     ASSERT_TRUE(context) << context.error().message;
-    for (const char *s : {"glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf", "simple_skin/simple_skin.gltf"}) {
+    for (const char *s : {"glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf",
+                          "simple_skin/simple_skin.gltf"}) {
         auto scene = load(kRoot / s);
         ASSERT_TRUE(scene) << s;
         ASSERT_TRUE(scene->rig) << s;
@@ -227,7 +239,8 @@ TEST_F(RealAssets, AnimatedSamplesMoveOverTime) {
         auto middle = dot3::render(**context, *scene, o);
         ASSERT_TRUE(first && middle) << s;
         std::size_t covered = 0;
-        for (std::size_t i = 3; i < middle->rgba.size(); i += 4) covered += middle->rgba[i] > 0;
+        for (std::size_t i = 3; i < middle->rgba.size(); i += 4)
+            covered += middle->rgba[i] > 0;
         EXPECT_GT(covered, 200u) << s << ": the model is in view";
         EXPECT_NE(first->rgba, middle->rgba) << s << ": the asset moves";
         o.animate = dot3::RenderOptions::Animate::recompute;

@@ -83,7 +83,8 @@ TEST(RenderContext, TwoContextsOnTwoThreadsEachRenderCorrectly) {
         }
         for (int i = 0; i < kRounds; ++i) {
             auto image = context.value()->render_test_pattern(size, size);
-            if (image && image->width == size && near(image->at(size / 2, size / 2 + size / 12), dot3::kTestPatternColor) &&
+            if (image && image->width == size &&
+                near(image->at(size / 2, size / 2 + size / 12), dot3::kTestPatternColor) &&
                 near(image->at(0, 0), dot3::kTestPatternBackground)) {
                 ++*good;
             }

@@ -23,7 +23,9 @@ using dot3::test::TestMesh;
 
 constexpr float kPi = 3.14159265358979f;
 
-dot3::RenderContext &context() { return dot3::test::shared_context(); }
+dot3::RenderContext &context() {
+    return dot3::test::shared_context();
+}
 
 int srgb8(float linear) {
     const float c = std::clamp(linear, 0.0f, 1.0f);
@@ -82,7 +84,9 @@ Image draw(const Scene &s, const RenderOptions &o) {
     return r ? std::move(r.value()) : Image{};
 }
 
-const std::uint8_t *centre(const Image &i) { return i.at(i.width / 2, i.height / 2); }
+const std::uint8_t *centre(const Image &i) {
+    return i.at(i.width / 2, i.height / 2);
+}
 
 TEST(Render, FlatSurfaceGivesAlbedoTimesCosine) {
     Scene s = scene_of(dot3::test::plane(4), matte(0.5f));
@@ -127,7 +131,8 @@ TEST(Render, TiltedTexelOnRotatedUvsLeansTheRightWay) {
         v = (1 - x) / 2;
     });
     Scene s = scene_of(m, matte(0.5f));
-    s.textures.push_back(solid_texture(std::uint8_t(0.5f * 127.5f + 127.5f), 128, std::uint8_t(0.866f * 127.5f + 127.5f)));
+    s.textures.push_back(solid_texture(std::uint8_t(0.5f * 127.5f + 127.5f), 128,
+                                       std::uint8_t(0.866f * 127.5f + 127.5f)));
     s.materials[0].normal_texture.texture = 0;
     RenderOptions o = options();
     o.view = dot3::View::normal;
@@ -146,15 +151,19 @@ TEST(Render, MirroredUvsKeepGreenPointingImageUp) {
     // Green up (n = (0, 0.5, 0.87)) means toward decreasing v, which is world +Y here whether or
     // not u is mirrored.
     for (bool mirrored : {false, true}) {
-        TestMesh m = dot3::test::plane(2, [&](float x, float, float &u, float &) { u = mirrored ? (1 - x) / 2 : (1 + x) / 2; });
+        TestMesh m = dot3::test::plane(2, [&](float x, float, float &u, float &) {
+            u = mirrored ? (1 - x) / 2 : (1 + x) / 2;
+        });
         Scene s = scene_of(m, matte(0.5f));
-        s.textures.push_back(solid_texture(128, std::uint8_t(0.5f * 127.5f + 127.5f), std::uint8_t(0.866f * 127.5f + 127.5f)));
+        s.textures.push_back(solid_texture(128, std::uint8_t(0.5f * 127.5f + 127.5f),
+                                           std::uint8_t(0.866f * 127.5f + 127.5f)));
         s.materials[0].normal_texture.texture = 0;
         RenderOptions o = options();
         o.view = dot3::View::normal;
         const Image image = draw(s, o);
         EXPECT_NEAR(centre(image)[0], 128, 3) << "mirrored " << mirrored;
-        EXPECT_NEAR(centre(image)[1], std::lround((0.5f * 0.5f + 0.5f) * 255), 3) << "mirrored " << mirrored;
+        EXPECT_NEAR(centre(image)[1], std::lround((0.5f * 0.5f + 0.5f) * 255), 3)
+            << "mirrored " << mirrored;
     }
 }
 
@@ -167,12 +176,14 @@ TEST(Render, NormalYDownEqualsTheGreenFlippedMap) {
     for (int i = 0; i < 16 * 16; ++i) {
         const int x = i % 16, y = i / 16;
         map.image.rgba[std::size_t(i) * 4] = std::uint8_t(128 + 60 * std::sin(x * kPi / 8));
-        map.image.rgba[std::size_t(i) * 4 + 1] = std::uint8_t(128 + 60 * std::sin(y * kPi / 8 + 0.5f));
+        map.image.rgba[std::size_t(i) * 4 + 1] =
+            std::uint8_t(128 + 60 * std::sin(y * kPi / 8 + 0.5f));
         map.image.rgba[std::size_t(i) * 4 + 2] = 220;
     }
     flipped.image.rgba = map.image.rgba;
     for (int i = 0; i < 16 * 16; ++i) {
-        flipped.image.rgba[std::size_t(i) * 4 + 1] = std::uint8_t(255 - map.image.rgba[std::size_t(i) * 4 + 1]);
+        flipped.image.rgba[std::size_t(i) * 4 + 1] =
+            std::uint8_t(255 - map.image.rgba[std::size_t(i) * 4 + 1]);
     }
     a.textures.push_back(map);
     a.materials[0].normal_texture.texture = 0;
@@ -332,12 +343,14 @@ void compare_reference(const Image &image, const std::string &name, double max_r
     const std::string path = std::string(DOT3_SOURCE_DIR) + "/tests/reference/" + name + ".png";
     if (std::getenv("DOT3_UPDATE_REFERENCES")) {
         auto png = dot3::encode_png(image);
-        std::ofstream(path, std::ios::binary).write(reinterpret_cast<const char *>(png->data()), std::streamsize(png->size()));
+        std::ofstream(path, std::ios::binary)
+            .write(reinterpret_cast<const char *>(png->data()), std::streamsize(png->size()));
         return;
     }
     std::ifstream in(path, std::ios::binary);
     ASSERT_TRUE(in) << "missing reference " << path << " (run with DOT3_UPDATE_REFERENCES=1)";
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                    std::istreambuf_iterator<char>());
     auto ref = dot3::decode_image(bytes);
     ASSERT_TRUE(ref) << ref.error().message;
     // Compare as PNGs: the framebuffer holds premultiplied alpha at silhouette edges, the PNG

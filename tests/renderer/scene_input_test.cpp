@@ -20,9 +20,13 @@ using dot3::test::asset_from_mesh;
 using dot3::test::GltfAsset;
 using nlohmann::json;
 
-std::vector<std::uint8_t> bytes_of(const std::string &s) { return {s.begin(), s.end()}; }
+std::vector<std::uint8_t> bytes_of(const std::string &s) {
+    return {s.begin(), s.end()};
+}
 
-GltfAsset quad() { return asset_from_mesh(dot3::test::plane(1)); }
+GltfAsset quad() {
+    return asset_from_mesh(dot3::test::plane(1));
+}
 
 void expect_error(const dot3::Result<dot3::Scene> &r, ErrorCode code, const std::string &mention) {
     ASSERT_FALSE(r) << "loaded although it should not";
@@ -34,9 +38,10 @@ void expect_error(const dot3::Result<dot3::Scene> &r, ErrorCode code, const std:
 
 class ForbiddenUri : public ::testing::TestWithParam<const char *> {};
 INSTANTIATE_TEST_SUITE_P(SceneInput, ForbiddenUri,
-                         ::testing::Values("/etc/passwd", "../../etc/passwd", "sub/../../secret.bin", "file:///etc/passwd",
-                                           "http://127.0.0.1/x.bin", "https://example.com/x.bin", "%2e%2e/escape.bin",
-                                           "C:\\windows\\x.bin"));
+                         ::testing::Values("/etc/passwd", "../../etc/passwd",
+                                           "sub/../../secret.bin", "file:///etc/passwd",
+                                           "http://127.0.0.1/x.bin", "https://example.com/x.bin",
+                                           "%2e%2e/escape.bin", "C:\\windows\\x.bin"));
 
 TEST_P(ForbiddenUri, BufferUriIsRefusedByName) {
     GltfAsset a = quad();
@@ -48,7 +53,8 @@ TEST_P(ForbiddenUri, BufferUriIsRefusedByName) {
 TEST_P(ForbiddenUri, ImageUriIsRefusedByName) {
     GltfAsset a = quad();
     a.finish();
-    a.json["buffers"][0]["uri"] = "data:application/octet-stream;base64," + dot3::test::base64(a.bin);
+    a.json["buffers"][0]["uri"] =
+        "data:application/octet-stream;base64," + dot3::test::base64(a.bin);
     a.json["images"] = {{{"uri", GetParam()}}};
     expect_error(dot3::load_gltf(bytes_of(a.json.dump())), ErrorCode::forbidden_uri, "images[0]");
 }
@@ -84,7 +90,8 @@ TEST(SceneInput, HugeByteOffset) {
     a.json["accessors"][0]["byteOffset"] = std::uint64_t(1) << 40;
     auto r = dot3::load_gltf(a.glb());
     ASSERT_FALSE(r);
-    EXPECT_TRUE(r.error().code == ErrorCode::unusable || r.error().code == ErrorCode::malformed) << r.error().message;
+    EXPECT_TRUE(r.error().code == ErrorCode::unusable || r.error().code == ErrorCode::malformed)
+        << r.error().message;
 }
 
 TEST(SceneInput, HugeBufferViewOffset) {
@@ -136,7 +143,8 @@ TEST(SceneInput, DeepExtrasAreRefusedBeforeParsing) {
 }
 
 TEST(SceneInput, DeepSceneDocumentIsRefused) {
-    const std::string doc = "{\"mesh\":" + std::string(100000, '[') + std::string(100000, ']') + "}";
+    const std::string doc =
+        "{\"mesh\":" + std::string(100000, '[') + std::string(100000, ']') + "}";
     auto r = dot3::parse_scene_document(doc);
     ASSERT_FALSE(r);
     EXPECT_EQ(r.error().code, ErrorCode::too_large);
@@ -208,7 +216,8 @@ TEST(SceneInput, NotJsonAtAll) {
 
 // --- the scene document -------------------------------------------------------------------------
 
-const char *kTriangle = R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "normals": [0,0,1, 0,0,1, 0,0,1],
+const char *kTriangle =
+    R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "normals": [0,0,1, 0,0,1, 0,0,1],
                                      "uvs": [0,1, 1,1, 0,0]}})";
 
 TEST(SceneDocument, MinimalMeshParses) {
@@ -227,35 +236,45 @@ struct BadDocument {
 };
 
 // What ctest -N shows beside each case: the path it must name, not the struct's bytes.
-void PrintTo(const BadDocument &d, std::ostream *os) { *os << d.path; }
+void PrintTo(const BadDocument &d, std::ostream *os) {
+    *os << d.path;
+}
 
 class SceneDocumentErrors : public ::testing::TestWithParam<BadDocument> {};
 INSTANTIATE_TEST_SUITE_P(
     SceneDocument, SceneDocumentErrors,
     ::testing::Values(
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "colour": 1})", ErrorCode::invalid_scene, "$.colour"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "uv": []}})", ErrorCode::invalid_scene, "$.mesh.uv"},
-        BadDocument{R"({"mesh": {"positions": "lots"}})", ErrorCode::invalid_scene, "$.mesh.positions"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"width": "big"}})", ErrorCode::invalid_scene,
-                    "$.output.width"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"width": 5000}})", ErrorCode::invalid_scene,
-                    "$.output.width"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"msaa": 3}})", ErrorCode::invalid_scene,
-                    "$.output.msaa"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "material": {"normal_y": "sideways"}})",
-                    ErrorCode::invalid_scene, "$.material.normal_y"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "lights": [{"type": "spot"}]})",
-                    ErrorCode::invalid_scene, "$.lights[0].type"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "camera": {"pitch": 100}})", ErrorCode::invalid_scene,
-                    "$.camera.pitch"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,7]}})", ErrorCode::unusable,
-                    "index_out_of_range"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1e999,0,0, 0,1,0]}})", ErrorCode::malformed, "JSON"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "basis": {"method": "magic"}})", ErrorCode::invalid_scene,
-                    "$.basis.method"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "colour": 1})",
+                    ErrorCode::invalid_scene, "$.colour"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "uv": []}})",
+                    ErrorCode::invalid_scene, "$.mesh.uv"},
+        BadDocument{R"({"mesh": {"positions": "lots"}})", ErrorCode::invalid_scene,
+                    "$.mesh.positions"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"width": "big"}})",
+                    ErrorCode::invalid_scene, "$.output.width"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"width": 5000}})",
+                    ErrorCode::invalid_scene, "$.output.width"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"msaa": 3}})",
+                    ErrorCode::invalid_scene, "$.output.msaa"},
+        BadDocument{
+            R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "material": {"normal_y": "sideways"}})",
+            ErrorCode::invalid_scene, "$.material.normal_y"},
+        BadDocument{
+            R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "lights": [{"type": "spot"}]})",
+            ErrorCode::invalid_scene, "$.lights[0].type"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "camera": {"pitch": 100}})",
+                    ErrorCode::invalid_scene, "$.camera.pitch"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,7]}})",
+                    ErrorCode::unusable, "index_out_of_range"},
+        BadDocument{R"({"mesh": {"positions": [0,0,0, 1e999,0,0, 0,1,0]}})", ErrorCode::malformed,
+                    "JSON"},
+        BadDocument{
+            R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "basis": {"method": "magic"}})",
+            ErrorCode::invalid_scene, "$.basis.method"},
         BadDocument{R"({"textures": {}})", ErrorCode::invalid_scene, "needs a mesh or a gltf"},
-        BadDocument{R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "textures": {"normal": "data:image/png;base64,AAAA"}})",
-                    ErrorCode::unsupported_format, "$.textures.normal"},
+        BadDocument{
+            R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "textures": {"normal": "data:image/png;base64,AAAA"}})",
+            ErrorCode::unsupported_format, "$.textures.normal"},
         BadDocument{R"([1, 2)", ErrorCode::malformed, "JSON"}),
     // Stable test names (the default prints the struct's bytes, pointers included): the case's
     // index and the path it must name, e.g. SceneDocumentErrors.NamesThePath/4_output_width.
@@ -280,10 +299,12 @@ TEST_P(SceneDocumentErrors, NamesThePath) {
 TEST(SceneDocument, GltfAsDataUriAndInlineObject) {
     GltfAsset a = quad();
     const std::string glb_b64 = dot3::test::base64(a.glb());
-    auto r = dot3::parse_scene_document("{\"gltf\": \"data:model/gltf-binary;base64," + glb_b64 + "\"}");
+    auto r =
+        dot3::parse_scene_document("{\"gltf\": \"data:model/gltf-binary;base64," + glb_b64 + "\"}");
     ASSERT_TRUE(r) << r.error().message;
     EXPECT_EQ(r->scene.primitives.size(), 1u);
-    json inline_doc = {{"gltf", json::parse(quad().gltf_with_data_uri())}, {"output", {{"width", 64}}}};
+    json inline_doc = {{"gltf", json::parse(quad().gltf_with_data_uri())},
+                       {"output", {{"width", 64}}}};
     auto r2 = dot3::parse_scene_document(inline_doc.dump());
     ASSERT_TRUE(r2) << r2.error().message;
     EXPECT_EQ(r2->options.width, 64);
@@ -291,8 +312,9 @@ TEST(SceneDocument, GltfAsDataUriAndInlineObject) {
 
 TEST(SceneDocument, OverridesShareTheQueryParameterRules) {
     dot3::RenderOptions o;
-    std::map<std::string, std::string, std::less<>> p = {{"size", "256"},      {"yaw", "30"},          {"view", "handedness"},
-                                                          {"light", "0,0,-2"}, {"background", "ff0000"}, {"msaa", "1"}};
+    std::map<std::string, std::string, std::less<>> p = {
+        {"size", "256"},          {"yaw", "30"}, {"view", "handedness"}, {"light", "0,0,-2"},
+        {"background", "ff0000"}, {"msaa", "1"}};
     ASSERT_TRUE(dot3::apply_overrides(o, p));
     EXPECT_EQ(o.width, 256);
     EXPECT_EQ(o.height, 256);
@@ -325,9 +347,13 @@ TEST(SceneInput, InterleavedNormalizedQuantizedAndSparse) {
     // POSITION as float, NORMAL as normalized bytes, TEXCOORD_0 as normalized unsigned shorts
     // (KHR_mesh_quantization), interleaved in one view with byteStride 20.
     GltfAsset a;
-    a.json = {{"asset", {{"version", "2.0"}}}, {"extensionsUsed", {"KHR_mesh_quantization"}},
-              {"extensionsRequired", {"KHR_mesh_quantization"}}, {"nodes", {{{"mesh", 0}}}},
-              {"scenes", {{{"nodes", {0}}}}}, {"accessors", json::array()}, {"bufferViews", json::array()}};
+    a.json = {{"asset", {{"version", "2.0"}}},
+              {"extensionsUsed", {"KHR_mesh_quantization"}},
+              {"extensionsRequired", {"KHR_mesh_quantization"}},
+              {"nodes", {{{"mesh", 0}}}},
+              {"scenes", {{{"nodes", {0}}}}},
+              {"accessors", json::array()},
+              {"bufferViews", json::array()}};
     struct Vertex {
         float p[3];
         std::int8_t n[4];
@@ -339,11 +365,25 @@ TEST(SceneInput, InterleavedNormalizedQuantizedAndSparse) {
                    {{1, 0, 0}, {0, 0, 127, 0}, {65535, 65535}, {0, 0}},
                    {{0, 1, 0}, {0, 0, 127, 0}, {0, 0}, {0, 0}}};
     const int view = a.add_view(v, sizeof v, 24);
-    a.json["accessors"] = {
-        {{"bufferView", view}, {"byteOffset", 0}, {"componentType", 5126}, {"count", 3}, {"type", "VEC3"},
-         {"min", {0, 0, 0}}, {"max", {1, 1, 0}}},
-        {{"bufferView", view}, {"byteOffset", 12}, {"componentType", 5120}, {"normalized", true}, {"count", 3}, {"type", "VEC3"}},
-        {{"bufferView", view}, {"byteOffset", 16}, {"componentType", 5123}, {"normalized", true}, {"count", 3}, {"type", "VEC2"}}};
+    a.json["accessors"] = {{{"bufferView", view},
+                            {"byteOffset", 0},
+                            {"componentType", 5126},
+                            {"count", 3},
+                            {"type", "VEC3"},
+                            {"min", {0, 0, 0}},
+                            {"max", {1, 1, 0}}},
+                           {{"bufferView", view},
+                            {"byteOffset", 12},
+                            {"componentType", 5120},
+                            {"normalized", true},
+                            {"count", 3},
+                            {"type", "VEC3"}},
+                           {{"bufferView", view},
+                            {"byteOffset", 16},
+                            {"componentType", 5123},
+                            {"normalized", true},
+                            {"count", 3},
+                            {"type", "VEC2"}}};
     // Sparse: move vertex 2 to (0, 2, 0).
     const std::uint8_t sparse_index[4] = {2, 0, 0, 0};
     const float sparse_value[3] = {0, 2, 0};
@@ -360,16 +400,17 @@ TEST(SceneInput, InterleavedNormalizedQuantizedAndSparse) {
     const auto &p = r->primitives[0];
     EXPECT_FLOAT_EQ(p.positions[3], 1.0f);
     EXPECT_FLOAT_EQ(p.positions[7], 2.0f); // sparse
-    EXPECT_FLOAT_EQ(p.normals[2], 1.0f);  // 127 / 127
+    EXPECT_FLOAT_EQ(p.normals[2], 1.0f);   // 127 / 127
     ASSERT_EQ(p.uvs.size(), 1u);
-    EXPECT_FLOAT_EQ(p.uvs[0][1], 1.0f);   // 65535 / 65535
+    EXPECT_FLOAT_EQ(p.uvs[0][1], 1.0f); // 65535 / 65535
     EXPECT_EQ(p.indices, (std::vector<std::uint32_t>{0, 1, 2}));
 }
 
 TEST(SceneInput, NodeTransformsAndMirroringFlipWinding) {
     GltfAsset a = quad();
     // Node 0: a parent translating by +5 in x; node 1: the mesh, mirrored in x.
-    a.json["nodes"] = {{{"translation", {5, 0, 0}}, {"children", {1}}}, {{"mesh", 0}, {"scale", {-1, 1, 1}}}};
+    a.json["nodes"] = {{{"translation", {5, 0, 0}}, {"children", {1}}},
+                       {{"mesh", 0}, {"scale", {-1, 1, 1}}}};
     a.json["scenes"] = {{{"nodes", {0}}}};
     auto r = dot3::load_gltf(a.glb());
     ASSERT_TRUE(r) << r.error().message;
@@ -378,7 +419,8 @@ TEST(SceneInput, NodeTransformsAndMirroringFlipWinding) {
     EXPECT_FLOAT_EQ(p.positions[0], 5 - orig.positions[0]);
     // The winding was reversed so the triangle still faces its normal.
     const auto &i = p.indices;
-    const float *a0 = &p.positions[i[0] * 3], *a1 = &p.positions[i[1] * 3], *a2 = &p.positions[i[2] * 3];
+    const float *a0 = &p.positions[i[0] * 3], *a1 = &p.positions[i[1] * 3],
+                *a2 = &p.positions[i[2] * 3];
     const float cz = (a1[0] - a0[0]) * (a2[1] - a0[1]) - (a1[1] - a0[1]) * (a2[0] - a0[0]);
     EXPECT_GT(cz * p.normals[2], 0.0f);
 }
@@ -405,17 +447,25 @@ TEST(SceneInput, MaterialsLightsCameraAndTextureTransform) {
     GltfAsset a = asset_from_mesh(dot3::test::plane(1));
     const int tex = a.add_texture(dot3::test::solid_png(4, 4, 128, 128, 255));
     a.json["extensionsUsed"] = {"KHR_texture_transform", "KHR_lights_punctual"};
-    a.json["materials"] = {{{"normalTexture",
-                             {{"index", tex}, {"scale", 0.5}, {"texCoord", 0},
-                              {"extensions", {{"KHR_texture_transform", {{"rotation", 1.5707963}}}}}}},
-                            {"pbrMetallicRoughness", {{"baseColorFactor", {0.5, 0.25, 1, 1}}, {"metallicFactor", 0.0},
-                                                      {"roughnessFactor", 0.5}}},
-                            {"doubleSided", true},
-                            {"alphaMode", "MASK"}}};
+    a.json["materials"] = {
+        {{"normalTexture",
+          {{"index", tex},
+           {"scale", 0.5},
+           {"texCoord", 0},
+           {"extensions", {{"KHR_texture_transform", {{"rotation", 1.5707963}}}}}}},
+         {"pbrMetallicRoughness",
+          {{"baseColorFactor", {0.5, 0.25, 1, 1}},
+           {"metallicFactor", 0.0},
+           {"roughnessFactor", 0.5}}},
+         {"doubleSided", true},
+         {"alphaMode", "MASK"}}};
     a.json["meshes"][0]["primitives"][0]["material"] = 0;
-    a.json["extensions"] = {{"KHR_lights_punctual", {{"lights", {{{"type", "directional"}, {"intensity", 3}}}}}}};
-    a.json["cameras"] = {{{"type", "perspective"}, {"perspective", {{"yfov", 0.5}, {"znear", 0.1}}}}};
-    a.json["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}}, {"rotation", {-0.7071068, 0, 0, 0.7071068}}});
+    a.json["extensions"] = {
+        {"KHR_lights_punctual", {{"lights", {{{"type", "directional"}, {"intensity", 3}}}}}}};
+    a.json["cameras"] = {
+        {{"type", "perspective"}, {"perspective", {{"yfov", 0.5}, {"znear", 0.1}}}}};
+    a.json["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 0}}}}},
+                               {"rotation", {-0.7071068, 0, 0, 0.7071068}}});
     a.json["nodes"].push_back({{"camera", 0}, {"translation", {0, 0, 4}}});
     a.json["scenes"][0]["nodes"] = {0, 1, 2};
     auto r = dot3::load_gltf(a.glb());
@@ -444,7 +494,8 @@ TEST(SceneInput, MaterialsLightsCameraAndTextureTransform) {
 TEST(SceneInput, SeveralUvSets) {
     GltfAsset a = quad();
     std::vector<float> uv1 = {0, 0, 0.5f, 0, 0, 0.5f, 0.5f, 0.5f};
-    a.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] = a.add_accessor(uv1, "VEC2", 2);
+    a.json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_1"] =
+        a.add_accessor(uv1, "VEC2", 2);
     auto r = dot3::load_gltf(a.glb());
     ASSERT_TRUE(r) << r.error().message;
     ASSERT_EQ(r->primitives[0].uvs.size(), 2u);
@@ -470,8 +521,8 @@ namespace {
 std::vector<std::uint8_t> jpeg_markers(std::uint16_t w, std::uint16_t h, int scans) {
     std::vector<std::uint8_t> j = {0xff, 0xd8};
     // SOF2 (progressive), 8-bit, h x w, 1 component.
-    j.insert(j.end(), {0xff, 0xc2, 0x00, 0x0b, 0x08, std::uint8_t(h >> 8), std::uint8_t(h), std::uint8_t(w >> 8),
-                       std::uint8_t(w), 0x01, 0x01, 0x11, 0x00});
+    j.insert(j.end(), {0xff, 0xc2, 0x00, 0x0b, 0x08, std::uint8_t(h >> 8), std::uint8_t(h),
+                       std::uint8_t(w >> 8), std::uint8_t(w), 0x01, 0x01, 0x11, 0x00});
     for (int s = 0; s < scans; ++s) {
         j.insert(j.end(), {0xff, 0xda, 0x00, 0x08, 0x01, 0x01, 0x00, 0x00, 0x3f, 0x00, 0x12, 0x34});
     }
@@ -506,12 +557,14 @@ TEST(SceneInput, CorruptJpegIsMalformed) {
 
 namespace {
 
-std::vector<std::uint8_t> oiio_png(int channels, OIIO::TypeDesc type, const void *pixels, int w, int h) {
+std::vector<std::uint8_t> oiio_png(int channels, OIIO::TypeDesc type, const void *pixels, int w,
+                                   int h) {
     std::vector<unsigned char> out;
     OIIO::Filesystem::IOVecOutput proxy(out);
     auto writer = OIIO::ImageOutput::create("png", &proxy);
     OIIO::ImageSpec spec(w, h, channels, type);
-    spec.attribute("oiio:UnassociatedAlpha", 1); // the pixels are straight alpha: write them as they are
+    spec.attribute("oiio:UnassociatedAlpha",
+                   1); // the pixels are straight alpha: write them as they are
     writer->open("x.png", spec);
     writer->write_image(type, pixels);
     writer->close();
@@ -542,7 +595,8 @@ TEST(SceneInput, RealJpegDecodes) {
     const std::string path = "/usr/share/assimp/models/LWO/LWO2/MappingModes/earthSpherical.jpg";
     std::ifstream in(path, std::ios::binary);
     ASSERT_TRUE(in) << path << " is missing: scripts/test installs assimp-testmodels";
-    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    std::vector<std::uint8_t> bytes((std::istreambuf_iterator<char>(in)),
+                                    std::istreambuf_iterator<char>());
     auto r = dot3::decode_image(bytes);
     ASSERT_TRUE(r) << r.error().message;
     EXPECT_GT(r->width, 16);

@@ -24,7 +24,8 @@ json validate(const std::vector<std::uint8_t> &glb) {
     const int fd = mkstemp(path);
     (void)!write(fd, glb.data(), glb.size());
     close(fd);
-    const std::string command = std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/validate_gltf.js " + path;
+    const std::string command =
+        std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/validate_gltf.js " + path;
     std::string out;
     if (FILE *p = popen(command.c_str(), "r")) {
         char buf[4096];
@@ -39,10 +40,11 @@ json validate(const std::vector<std::uint8_t> &glb) {
 
 dot3::test::GltfAsset mirrored_asset() {
     // A mirror seam with shared vertices (needs splitting), a normal texture and a material.
-    auto a = dot3::test::asset_from_mesh(dot3::test::plane(4, [](float x, float y, float &u, float &v) {
-        u = std::fabs(x);
-        v = (1 - y) / 2;
-    }));
+    auto a =
+        dot3::test::asset_from_mesh(dot3::test::plane(4, [](float x, float y, float &u, float &v) {
+            u = std::fabs(x);
+            v = (1 - y) / 2;
+        }));
     const int tex = a.add_texture(dot3::test::solid_png(4, 4, 128, 128, 255));
     a.json["materials"] = {{{"normalTexture", {{"index", tex}}}, {"name", "keep me"}}};
     a.json["meshes"][0]["primitives"][0]["material"] = 0;
@@ -75,7 +77,8 @@ TEST(Tangents, AddsTangentsAndPassesTheValidator) {
                 cx += p.positions[p.indices[t * 3 + std::size_t(c)] * 3];
             }
             for (int c = 0; c < 3; ++c) {
-                EXPECT_EQ(p.tangents[p.indices[t * 3 + std::size_t(c)] * 4 + 3], cx > 0 ? 1.0f : -1.0f);
+                EXPECT_EQ(p.tangents[p.indices[t * 3 + std::size_t(c)] * 4 + 3],
+                          cx > 0 ? 1.0f : -1.0f);
             }
         }
     }

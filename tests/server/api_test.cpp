@@ -31,8 +31,14 @@ using nlohmann::json;
 // A small normal-mapped scene document.
 std::string scene_document(int size = 64) {
     const auto m = dot3::test::sphere(16, 8);
-    json doc = {{"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"uvs", m.uvs}, {"indices", m.indices}}},
-                {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(dot3::test::solid_png(8, 8, 150, 128, 240))}}},
+    json doc = {{"mesh",
+                 {{"positions", m.positions},
+                  {"normals", m.normals},
+                  {"uvs", m.uvs},
+                  {"indices", m.indices}}},
+                {"textures",
+                 {{"normal", "data:image/png;base64," +
+                                 dot3::test::base64(dot3::test::solid_png(8, 8, 150, 128, 240))}}},
                 {"output", {{"width", size}, {"height", size}}}};
     return doc.dump();
 }
@@ -45,7 +51,9 @@ dot3::test::GltfAsset textured_asset() {
     return a;
 }
 
-std::string as_string(const std::vector<std::uint8_t> &v) { return {v.begin(), v.end()}; }
+std::string as_string(const std::vector<std::uint8_t> &v) {
+    return {v.begin(), v.end()};
+}
 
 void expect_png(const HttpResult &r, int w, int h) {
     ASSERT_EQ(r.status, 200) << r.body.substr(0, 300) << r.error;
@@ -58,7 +66,8 @@ void expect_png(const HttpResult &r, int w, int h) {
 
 std::string error_code(const HttpResult &r) {
     auto j = json::parse(r.body, nullptr, false);
-    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)" : j["error"]["code"].get<std::string>();
+    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)"
+                                                    : j["error"]["code"].get<std::string>();
 }
 
 class Api : public ::testing::Test {
@@ -78,21 +87,26 @@ class Api : public ::testing::Test {
 ServerProcess *Api::server_ = nullptr;
 
 TEST_F(Api, RenderSceneDocument) {
-    expect_png(http_request(port(), "POST", "/v1/render", scene_document(), "application/json"), 64, 64);
+    expect_png(http_request(port(), "POST", "/v1/render", scene_document(), "application/json"), 64,
+               64);
 }
 
 TEST_F(Api, RenderGlbWithQueryParameters) {
     auto glb = textured_asset().glb();
-    auto r = http_request(port(), "POST", "/v1/render?size=96&yaw=30&pitch=10&view=handedness&background=102030",
+    auto r = http_request(port(), "POST",
+                          "/v1/render?size=96&yaw=30&pitch=10&view=handedness&background=102030",
                           as_string(glb), "model/gltf-binary");
     expect_png(r, 96, 96);
-    auto r2 = http_request(port(), "POST", "/v1/render?width=80&height=40&msaa=1&fov=30&light=0,0,-1&basis=seed",
+    auto r2 = http_request(port(), "POST",
+                           "/v1/render?width=80&height=40&msaa=1&fov=30&light=0,0,-1&basis=seed",
                            as_string(glb), "model/gltf-binary");
     expect_png(r2, 80, 40);
 }
 
 TEST_F(Api, RenderGltfWithDataUris) {
-    expect_png(http_request(port(), "POST", "/v1/render?size=48", textured_asset().gltf_with_data_uri(), "model/gltf+json"), 48, 48);
+    expect_png(http_request(port(), "POST", "/v1/render?size=48",
+                            textured_asset().gltf_with_data_uri(), "model/gltf+json"),
+               48, 48);
 }
 
 TEST_F(Api, RenderMultipartGltfWithItsFiles) {
@@ -101,31 +115,47 @@ TEST_F(Api, RenderMultipartGltfWithItsFiles) {
     json j = a.json;
     j["buffers"][0]["uri"] = "mesh%20data.bin";
     const std::string boundary = "XyZ123";
-    std::string body = "--" + boundary + "\r\nContent-Disposition: form-data; name=\"scene\"\r\nContent-Type: application/json\r\n\r\n" +
-                       std::string(R"({"output": {"width": 40, "height": 30}, "material": {"shininess": 8}})") + "\r\n";
-    body += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"model\"; filename=\"m.gltf\"\r\nContent-Type: model/gltf+json\r\n\r\n" +
+    std::string body =
+        "--" + boundary +
+        "\r\nContent-Disposition: form-data; name=\"scene\"\r\nContent-Type: "
+        "application/json\r\n\r\n" +
+        std::string(R"({"output": {"width": 40, "height": 30}, "material": {"shininess": 8}})") +
+        "\r\n";
+    body += "--" + boundary +
+            "\r\nContent-Disposition: form-data; name=\"model\"; "
+            "filename=\"m.gltf\"\r\nContent-Type: model/gltf+json\r\n\r\n" +
             j.dump() + "\r\n";
-    body += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"file\"; filename=\"mesh data.bin\"\r\n\r\n" +
-            as_string(a.bin) + "\r\n--" + boundary + "--\r\n";
-    expect_png(http_request(port(), "POST", "/v1/render", body, "multipart/form-data; boundary=" + boundary), 40, 30);
+    body +=
+        "--" + boundary +
+        "\r\nContent-Disposition: form-data; name=\"file\"; filename=\"mesh data.bin\"\r\n\r\n" +
+        as_string(a.bin) + "\r\n--" + boundary + "--\r\n";
+    expect_png(http_request(port(), "POST", "/v1/render", body,
+                            "multipart/form-data; boundary=" + boundary),
+               40, 30);
     // Without the file part the missing file is named.
-    std::string missing = body.substr(0, body.find("--" + boundary + "\r\nContent-Disposition: form-data; name=\"file\"")) + "--" +
-                          boundary + "--\r\n";
-    auto r = http_request(port(), "POST", "/v1/render", missing, "multipart/form-data; boundary=" + boundary);
+    std::string missing =
+        body.substr(
+            0, body.find("--" + boundary + "\r\nContent-Disposition: form-data; name=\"file\"")) +
+        "--" + boundary + "--\r\n";
+    auto r = http_request(port(), "POST", "/v1/render", missing,
+                          "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 422);
     EXPECT_EQ(error_code(r), "missing_file");
 }
 
 TEST_F(Api, TangentsReturnsGlbWithTangents) {
-    auto r = http_request(port(), "POST", "/v1/tangents", as_string(textured_asset().glb()), "model/gltf-binary");
+    auto r = http_request(port(), "POST", "/v1/tangents", as_string(textured_asset().glb()),
+                          "model/gltf-binary");
     ASSERT_EQ(r.status, 200) << r.body;
     EXPECT_EQ(r.headers["content-type"], "model/gltf-binary");
     ASSERT_GT(r.body.size(), 20u);
     EXPECT_EQ(r.body.substr(0, 4), "glTF");
     EXPECT_NE(r.body.find("\"TANGENT\""), std::string::npos);
-    auto seed = http_request(port(), "POST", "/v1/tangents?basis=seed", as_string(textured_asset().glb()), "model/gltf-binary");
+    auto seed = http_request(port(), "POST", "/v1/tangents?basis=seed",
+                             as_string(textured_asset().glb()), "model/gltf-binary");
     EXPECT_EQ(seed.status, 200);
-    auto bad = http_request(port(), "POST", "/v1/tangents?size=4", as_string(textured_asset().glb()), "model/gltf-binary");
+    auto bad = http_request(port(), "POST", "/v1/tangents?size=4",
+                            as_string(textured_asset().glb()), "model/gltf-binary");
     EXPECT_EQ(bad.status, 400);
 }
 
@@ -134,7 +164,8 @@ TEST_F(Api, LintReturnsTheReport) {
         u = std::fabs(x);
         v = (1 - y) / 2;
     });
-    auto r = http_request(port(), "POST", "/v1/lint", as_string(dot3::test::asset_from_mesh(m).glb()), "model/gltf-binary");
+    auto r = http_request(port(), "POST", "/v1/lint",
+                          as_string(dot3::test::asset_from_mesh(m).glb()), "model/gltf-binary");
     ASSERT_EQ(r.status, 200) << r.body;
     auto j = json::parse(r.body);
     EXPECT_TRUE(j["ok"].get<bool>());
@@ -163,14 +194,16 @@ TEST_F(Api, AsyncJobLifecycle) {
     EXPECT_EQ(http_request(port(), "GET", "/v1/jobs/" + id).status, 404);
     EXPECT_EQ(http_request(port(), "GET", "/v1/jobs/nope").status, 404);
     // A failing job reports its error.
-    auto bad = http_request(port(), "POST", "/v1/jobs", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,9]}})",
+    auto bad = http_request(port(), "POST", "/v1/jobs",
+                            R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "indices": [0,1,9]}})",
                             "application/json");
     ASSERT_EQ(bad.status, 202);
     const std::string bad_id = json::parse(bad.body)["id"];
     json st;
     for (int i = 0; i < 400; ++i) {
         st = json::parse(http_request(port(), "GET", "/v1/jobs/" + bad_id).body);
-        if (st["status"] == "failed") break;
+        if (st["status"] == "failed")
+            break;
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     EXPECT_EQ(st["status"], "failed");
@@ -183,10 +216,12 @@ TEST_F(Api, EtagAndIfNoneMatch) {
     ASSERT_EQ(a.status, 200);
     const std::string etag = a.headers["etag"];
     ASSERT_FALSE(etag.empty());
-    auto b = http_request(port(), "POST", "/v1/render", doc, "application/json", {{"If-None-Match", etag}});
+    auto b = http_request(port(), "POST", "/v1/render", doc, "application/json",
+                          {{"If-None-Match", etag}});
     EXPECT_EQ(b.status, 304);
     EXPECT_TRUE(b.body.empty());
-    auto c = http_request(port(), "POST", "/v1/render?yaw=10", doc, "application/json", {{"If-None-Match", etag}});
+    auto c = http_request(port(), "POST", "/v1/render?yaw=10", doc, "application/json",
+                          {{"If-None-Match", etag}});
     EXPECT_EQ(c.status, 200);
     EXPECT_NE(c.headers["etag"], etag);
 }
@@ -202,10 +237,15 @@ TEST_F(Api, MetricsAreExposed) {
     http_request(port(), "POST", "/v1/render", scene_document(16), "application/json");
     auto r = http_request(port(), "GET", "/metrics");
     ASSERT_EQ(r.status, 200);
-    EXPECT_NE(r.body.find("dot3_requests_total{route=\"/v1/render\",status=\"200\"}"), std::string::npos);
-    EXPECT_NE(r.body.find("dot3_request_duration_seconds_bucket{route=\"/v1/render\""), std::string::npos);
+    EXPECT_NE(r.body.find("dot3_requests_total{route=\"/v1/render\",status=\"200\"}"),
+              std::string::npos);
+    EXPECT_NE(r.body.find("dot3_request_duration_seconds_bucket{route=\"/v1/render\""),
+              std::string::npos);
     for (const char *stage : {"decode", "basis", "render", "encode"}) {
-        EXPECT_NE(r.body.find(std::string("dot3_stage_duration_seconds_count{stage=\"") + stage + "\"}"), std::string::npos) << stage;
+        EXPECT_NE(
+            r.body.find(std::string("dot3_stage_duration_seconds_count{stage=\"") + stage + "\"}"),
+            std::string::npos)
+            << stage;
     }
     EXPECT_NE(r.body.find("dot3_queue_depth "), std::string::npos);
     EXPECT_NE(r.body.find("dot3_in_flight "), std::string::npos);
@@ -222,10 +262,21 @@ TEST_F(Api, OpenApiListsExactlyTheRoutes) {
             documented.insert(method + " " + path);
         }
     }
-    const std::set<std::string> served = {"post /v1/render",        "post /v1/tangents", "post /v1/lint",   "post /v1/jobs",
-                                          "get /v1/jobs/{id}",      "delete /v1/jobs/{id}", "get /v1/jobs/{id}/result",
-                                          "get /healthz",           "get /readyz",       "get /metrics",    "get /openapi.json",
-                                          "get /",                  "get /static/{file}", "get /v1/samples", "get /v1/samples/{name}"};
+    const std::set<std::string> served = {"post /v1/render",
+                                          "post /v1/tangents",
+                                          "post /v1/lint",
+                                          "post /v1/jobs",
+                                          "get /v1/jobs/{id}",
+                                          "delete /v1/jobs/{id}",
+                                          "get /v1/jobs/{id}/result",
+                                          "get /healthz",
+                                          "get /readyz",
+                                          "get /metrics",
+                                          "get /openapi.json",
+                                          "get /",
+                                          "get /static/{file}",
+                                          "get /v1/samples",
+                                          "get /v1/samples/{name}"};
     EXPECT_EQ(documented, served);
     // And every documented route answers something other than 404 for its method.
     for (const auto &route : served) {
@@ -236,7 +287,8 @@ TEST_F(Api, OpenApiListsExactlyTheRoutes) {
         if (job) {
             continue; // ids are checked in AsyncJobLifecycle, files and samples in PreviewPage
         }
-        auto res = http_request(port(), method, path, method == "POST" ? scene_document(8) : "", method == "POST" ? "application/json" : "");
+        auto res = http_request(port(), method, path, method == "POST" ? scene_document(8) : "",
+                                method == "POST" ? "application/json" : "");
         EXPECT_NE(res.status, 404) << route;
         EXPECT_NE(res.status, 405) << route;
     }
@@ -253,7 +305,8 @@ struct Hostile {
 std::vector<Hostile> hostile_inputs() {
     std::vector<Hostile> out;
     auto quad = [] { return dot3::test::asset_from_mesh(dot3::test::plane(1)); };
-    for (const char *uri : {"/etc/passwd", "../../etc/passwd", "file:///etc/passwd", "http://127.0.0.1:1/x.bin"}) {
+    for (const char *uri :
+         {"/etc/passwd", "../../etc/passwd", "file:///etc/passwd", "http://127.0.0.1:1/x.bin"}) {
         auto a = quad();
         a.finish();
         a.json["buffers"][0]["uri"] = uri;
@@ -263,12 +316,14 @@ std::vector<Hostile> hostile_inputs() {
         auto a = quad();
         a.finish();
         a.json["bufferViews"][0]["byteLength"] = a.bin.size() + 4;
-        out.push_back({"view past buffer", as_string(a.glb()), "model/gltf-binary", 422, "unusable"});
+        out.push_back(
+            {"view past buffer", as_string(a.glb()), "model/gltf-binary", 422, "unusable"});
     }
     {
         dot3::test::TestMesh m = dot3::test::plane(1);
         m.indices[1] = 1000;
-        out.push_back({"index out of range", as_string(dot3::test::asset_from_mesh(m).glb()), "model/gltf-binary", 422, "unusable"});
+        out.push_back({"index out of range", as_string(dot3::test::asset_from_mesh(m).glb()),
+                       "model/gltf-binary", 422, "unusable"});
     }
     {
         auto a = quad();
@@ -280,11 +335,14 @@ std::vector<Hostile> hostile_inputs() {
         glb.resize(glb.size() - 7);
         out.push_back({"truncated glb", as_string(glb), "model/gltf-binary", 400, "malformed"});
     }
-    out.push_back({"deep document", "{\"mesh\":" + std::string(100000, '[') + std::string(100000, ']') + "}", "application/json",
-                   413, "too_large"});
-    out.push_back({"unknown key", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "shiny": true})", "application/json", 400,
-                   "invalid_scene"});
-    out.push_back({"wrong type", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"msaa": "four"}})",
+    out.push_back({"deep document",
+                   "{\"mesh\":" + std::string(100000, '[') + std::string(100000, ']') + "}",
+                   "application/json", 413, "too_large"});
+    out.push_back({"unknown key",
+                   R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "shiny": true})",
+                   "application/json", 400, "invalid_scene"});
+    out.push_back({"wrong type",
+                   R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}, "output": {"msaa": "four"}})",
                    "application/json", 400, "invalid_scene"});
     out.push_back({"not json", "{{{", "application/json", 400, "malformed"});
     out.push_back({"text/plain", "hello", "text/plain", 415, "unsupported_format"});
@@ -294,15 +352,19 @@ std::vector<Hostile> hostile_inputs() {
             png[16 + i] = std::uint8_t(100000u >> (24 - 8 * i));
             png[20 + i] = std::uint8_t(100000u >> (24 - 8 * i));
         }
-        json doc = {{"mesh", {{"positions", {0, 0, 0, 1, 0, 0, 0, 1, 0}}, {"uvs", {0, 0, 1, 0, 0, 1}}}},
-                    {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(png)}}}};
+        json doc = {
+            {"mesh", {{"positions", {0, 0, 0, 1, 0, 0, 0, 1, 0}}, {"uvs", {0, 0, 1, 0, 0, 1}}}},
+            {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(png)}}}};
         out.push_back({"huge png header", doc.dump(), "application/json", 413, "too_large"});
     }
-    out.push_back({"normal map without uvs",
-                   json({{"mesh", {{"positions", {0, 0, 0, 1, 0, 0, 0, 1, 0}}}},
-                         {"textures", {{"normal", "data:image/png;base64," + dot3::test::base64(dot3::test::solid_png(2, 2, 128, 128, 255))}}}})
-                       .dump(),
-                   "application/json", 422, "unusable"});
+    out.push_back(
+        {"normal map without uvs",
+         json({{"mesh", {{"positions", {0, 0, 0, 1, 0, 0, 0, 1, 0}}}},
+               {"textures",
+                {{"normal", "data:image/png;base64," +
+                                dot3::test::base64(dot3::test::solid_png(2, 2, 128, 128, 255))}}}})
+             .dump(),
+         "application/json", 422, "unusable"});
     return out;
 }
 
@@ -314,14 +376,21 @@ TEST_F(Api, HostileInputsGetTheir4xxAndTheServerStaysHealthy) {
         EXPECT_EQ(r.headers["content-type"], "application/json") << h.name;
     }
     EXPECT_EQ(http_request(port(), "GET", "/readyz").status, 200);
-    expect_png(http_request(port(), "POST", "/v1/render", scene_document(16), "application/json"), 16, 16);
+    expect_png(http_request(port(), "POST", "/v1/render", scene_document(16), "application/json"),
+               16, 16);
 }
 
 TEST_F(Api, UnknownRoutesAndMethods) {
     EXPECT_EQ(http_request(port(), "GET", "/v1/render").status, 405);
     EXPECT_EQ(http_request(port(), "GET", "/v1/nothing").status, 404);
-    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frame=4", scene_document(8), "application/json").status, 400);
-    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frames=0", scene_document(8), "application/json").status, 400);
+    EXPECT_EQ(
+        http_request(port(), "POST", "/v1/render?frame=4", scene_document(8), "application/json")
+            .status,
+        400);
+    EXPECT_EQ(
+        http_request(port(), "POST", "/v1/render?frames=0", scene_document(8), "application/json")
+            .status,
+        400);
 }
 
 TEST_F(Api, SixteenParallelRendersAreAllCorrectAndIdenticalToTheCli) {
@@ -329,15 +398,21 @@ TEST_F(Api, SixteenParallelRendersAreAllCorrectAndIdenticalToTheCli) {
     // The CLI's in-process render of the same document.
     char path[] = "/tmp/dot3-api-XXXXXX";
     close(mkstemp(path));
-    const std::string json_path = std::string(path) + ".json", png_path = std::string(path) + ".png";
+    const std::string json_path = std::string(path) + ".json",
+                      png_path = std::string(path) + ".png";
     std::ofstream(json_path) << doc;
-    ASSERT_EQ(std::system((std::string(DOT3_BIN) + " render " + json_path + " -o " + png_path).c_str()), 0);
+    ASSERT_EQ(
+        std::system((std::string(DOT3_BIN) + " render " + json_path + " -o " + png_path).c_str()),
+        0);
     std::ifstream in(png_path, std::ios::binary);
     const std::string cli((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::vector<HttpResult> results(16);
     std::vector<std::thread> threads;
     for (int i = 0; i < 16; ++i) {
-        threads.emplace_back([&, i] { results[std::size_t(i)] = http_request(port(), "POST", "/v1/render", doc, "application/json"); });
+        threads.emplace_back([&, i] {
+            results[std::size_t(i)] =
+                http_request(port(), "POST", "/v1/render", doc, "application/json");
+        });
     }
     for (auto &t : threads) {
         t.join();
@@ -358,14 +433,17 @@ TEST(ApiLimits, QueueOverflowIs429WithRetryAfter) {
     std::vector<HttpResult> results(6);
     std::vector<std::thread> threads;
     for (std::size_t i = 0; i < results.size(); ++i) {
-        threads.emplace_back([&, i] { results[i] = http_request(server.port(), "POST", "/v1/render", big, "application/json"); });
+        threads.emplace_back([&, i] {
+            results[i] = http_request(server.port(), "POST", "/v1/render", big, "application/json");
+        });
     }
     for (auto &t : threads) {
         t.join();
     }
     int ok = 0, limited = 0;
     for (const auto &r : results) {
-        if (r.status == 200) ++ok;
+        if (r.status == 200)
+            ++ok;
         if (r.status == 429) {
             ++limited;
             EXPECT_EQ(r.headers.at("retry-after"), "1");
@@ -380,9 +458,11 @@ TEST(ApiLimits, QueueOverflowIs429WithRetryAfter) {
 TEST(ApiLimits, BodyAndHeaderLimits) {
     ServerProcess server({"--body-limit", "100000"});
     ASSERT_TRUE(server.started()) << server.log();
-    auto r = http_request(server.port(), "POST", "/v1/render", std::string(200000, ' '), "application/json");
+    auto r = http_request(server.port(), "POST", "/v1/render", std::string(200000, ' '),
+                          "application/json");
     EXPECT_EQ(r.status, 413);
-    auto h = http_request(server.port(), "GET", "/healthz", "", "", {{"X-Big", std::string(10000, 'a')}});
+    auto h = http_request(server.port(), "GET", "/healthz", "", "",
+                          {{"X-Big", std::string(10000, 'a')}});
     EXPECT_EQ(h.status, 431);
     EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);
 }
@@ -394,14 +474,17 @@ TEST(ApiLimits, SlowClientIsCutOffWhileOthersAreServed) {
     asio::io_context ioc;
     asio::ip::tcp::socket slow(ioc);
     slow.connect({asio::ip::make_address("127.0.0.1"), server.port()});
-    asio::write(slow, asio::buffer(std::string("POST /v1/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: 100\r\n\r\n{")));
+    asio::write(slow, asio::buffer(std::string(
+                          "POST /v1/render HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: "
+                          "application/json\r\nContent-Length: 100\r\n\r\n{")));
     const auto t0 = std::chrono::steady_clock::now();
     // Others are served meanwhile.
     EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);
     std::string reply(4096, '\0');
     boost::system::error_code ec;
     const std::size_t n = slow.read_some(asio::buffer(reply), ec);
-    const double waited = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    const double waited =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     reply.resize(n);
     EXPECT_NE(reply.find("408"), std::string::npos) << reply;
     EXPECT_LT(waited, 5.0);
@@ -418,7 +501,9 @@ TEST(ApiLimits, SigtermDuringRendersCompletesThem) {
     std::vector<HttpResult> results(4);
     std::vector<std::thread> threads;
     for (std::size_t i = 0; i < results.size(); ++i) {
-        threads.emplace_back([&, i] { results[i] = http_request(server.port(), "POST", "/v1/render", doc, "application/json"); });
+        threads.emplace_back([&, i] {
+            results[i] = http_request(server.port(), "POST", "/v1/render", doc, "application/json");
+        });
     }
     std::this_thread::sleep_for(std::chrono::milliseconds(150));
     server.signal(SIGTERM);
@@ -431,7 +516,8 @@ TEST(ApiLimits, SigtermDuringRendersCompletesThem) {
         EXPECT_TRUE(r.error.empty() || r.status != 0) << r.error;
     }
     int ok = 0;
-    for (const auto &r : results) ok += r.status == 200;
+    for (const auto &r : results)
+        ok += r.status == 200;
     EXPECT_GE(ok, 1);
     EXPECT_EQ(server.wait_exit(), 0) << server.log();
     if (HasFailure()) {
@@ -441,11 +527,13 @@ TEST(ApiLimits, SigtermDuringRendersCompletesThem) {
 
 TEST(ApiCache, CachedScenesGiveTheSameBytesAsUncached) {
     ServerProcess cached, uncached({"--scene-cache-mb", "0"});
-    ASSERT_TRUE(cached.started() && cached.wait_ready() && uncached.started() && uncached.wait_ready());
+    ASSERT_TRUE(cached.started() && cached.wait_ready() && uncached.started() &&
+                uncached.wait_ready());
     const std::string glb = as_string(textured_asset().glb());
     std::vector<std::string> first;
-    for (const char *q : {"/v1/render?size=64&yaw=0", "/v1/render?size=64&yaw=40", "/v1/render?size=48&basis=seed",
-                          "/v1/render?size=64&yaw=0", "/v1/render?size=64&view=tangent"}) {
+    for (const char *q :
+         {"/v1/render?size=64&yaw=0", "/v1/render?size=64&yaw=40", "/v1/render?size=48&basis=seed",
+          "/v1/render?size=64&yaw=0", "/v1/render?size=64&view=tangent"}) {
         auto a = http_request(cached.port(), "POST", q, glb, "model/gltf-binary");
         auto b = http_request(uncached.port(), "POST", q, glb, "model/gltf-binary");
         ASSERT_EQ(a.status, 200) << a.body;
@@ -467,8 +555,14 @@ TEST(ApiAuth, TokenRequiredOnV1WhenSet) {
     auto none = http_request(server.port(), "POST", "/v1/render", doc, "application/json");
     EXPECT_EQ(none.status, 401);
     EXPECT_EQ(error_code(none), "unauthorized");
-    EXPECT_EQ(http_request(server.port(), "POST", "/v1/render", doc, "application/json", {{"Authorization", "Bearer wrong"}}).status, 401);
-    EXPECT_EQ(http_request(server.port(), "POST", "/v1/render", doc, "application/json", {{"Authorization", "Bearer s3cret"}}).status, 200);
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/render", doc, "application/json",
+                           {{"Authorization", "Bearer wrong"}})
+                  .status,
+              401);
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/render", doc, "application/json",
+                           {{"Authorization", "Bearer s3cret"}})
+                  .status,
+              200);
     EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);
     EXPECT_EQ(http_request(server.port(), "GET", "/readyz").status, 200);
 }
@@ -480,8 +574,13 @@ TEST(ApiAuth, TokenFileWorksToo) {
     close(fd);
     ServerProcess server({"--token-file", path});
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
-    EXPECT_EQ(http_request(server.port(), "POST", "/v1/lint", scene_document(8), "application/json").status, 401);
-    EXPECT_EQ(http_request(server.port(), "POST", "/v1/lint", scene_document(8), "application/json", {{"Authorization", "Bearer from-file"}}).status, 200);
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/lint", scene_document(8), "application/json")
+                  .status,
+              401);
+    EXPECT_EQ(http_request(server.port(), "POST", "/v1/lint", scene_document(8), "application/json",
+                           {{"Authorization", "Bearer from-file"}})
+                  .status,
+              200);
     std::remove(path);
 }
 
@@ -493,33 +592,56 @@ TEST_F(Api, AnimatedRendersTakeTimeFramesColumnsAndAnimation) {
     auto a = dot3::test::bending_cylinder(16, 8, 90);
     a.finish();
     const std::string glb = as_string(a.glb());
-    expect_png(http_request(port(), "POST", "/v1/render?size=32&frames=4&columns=2", glb, "model/gltf-binary"), 64, 64);
-    expect_png(http_request(port(), "POST", "/v1/render?width=30&height=20&frames=5", glb, "model/gltf-binary"), 90, 40);
+    expect_png(http_request(port(), "POST", "/v1/render?size=32&frames=4&columns=2", glb,
+                            "model/gltf-binary"),
+               64, 64);
+    expect_png(http_request(port(), "POST", "/v1/render?width=30&height=20&frames=5", glb,
+                            "model/gltf-binary"),
+               90, 40);
     auto t0 = http_request(port(), "POST", "/v1/render?size=32&time=0", glb, "model/gltf-binary");
-    auto t1 = http_request(port(), "POST", "/v1/render?size=32&time=1&animation=bend", glb, "model/gltf-binary");
+    auto t1 = http_request(port(), "POST", "/v1/render?size=32&time=1&animation=bend", glb,
+                           "model/gltf-binary");
     expect_png(t0, 32, 32);
     expect_png(t1, 32, 32);
     EXPECT_NE(t0.body, t1.body);
-    auto again = http_request(port(), "POST", "/v1/render?size=32&time=1&animation=0", glb, "model/gltf-binary");
+    auto again = http_request(port(), "POST", "/v1/render?size=32&time=1&animation=0", glb,
+                              "model/gltf-binary");
     EXPECT_EQ(again.body, t1.body) << "by index or by name";
-    expect_png(http_request(port(), "POST", "/v1/render?size=32&time=1&animate=recompute", glb, "model/gltf-binary"), 32, 32);
+    expect_png(http_request(port(), "POST", "/v1/render?size=32&time=1&animate=recompute", glb,
+                            "model/gltf-binary"),
+               32, 32);
     // The scene document carries them too.
     const json doc = {{"gltf", "data:model/gltf-binary;base64," + dot3::test::base64(a.glb())},
-                      {"time", 1}, {"animation", "bend"}, {"basis", {{"animate", "skin"}}},
+                      {"time", 1},
+                      {"animation", "bend"},
+                      {"basis", {{"animate", "skin"}}},
                       {"output", {{"width", 32}, {"height", 32}}}};
     auto d = http_request(port(), "POST", "/v1/render", doc.dump(), "application/json");
     expect_png(d, 32, 32);
     EXPECT_EQ(d.body, t1.body);
-    const json sheet_doc = {{"gltf", doc["gltf"]}, {"frames", 4}, {"columns", 4}, {"output", {{"width", 16}, {"height", 16}}}};
-    expect_png(http_request(port(), "POST", "/v1/render", sheet_doc.dump(), "application/json"), 64, 16);
+    const json sheet_doc = {{"gltf", doc["gltf"]},
+                            {"frames", 4},
+                            {"columns", 4},
+                            {"output", {{"width", 16}, {"height", 16}}}};
+    expect_png(http_request(port(), "POST", "/v1/render", sheet_doc.dump(), "application/json"), 64,
+               16);
     // Errors name the problem.
-    auto missing = http_request(port(), "POST", "/v1/render?time=1&animation=walk", glb, "model/gltf-binary");
+    auto missing =
+        http_request(port(), "POST", "/v1/render?time=1&animation=walk", glb, "model/gltf-binary");
     EXPECT_EQ(missing.status, 400);
     EXPECT_NE(missing.body.find("walk"), std::string::npos) << missing.body;
-    EXPECT_EQ(http_request(port(), "POST", "/v1/render?frames=300", glb, "model/gltf-binary").status, 400);
-    EXPECT_EQ(http_request(port(), "POST", "/v1/render?size=2048&frames=4&columns=4", glb, "model/gltf-binary").status, 400);
-    EXPECT_EQ(http_request(port(), "POST", "/v1/render?time=x", glb, "model/gltf-binary").status, 400);
-    auto bad_doc = http_request(port(), "POST", "/v1/render", json{{"gltf", doc["gltf"]}, {"frames", 0}}.dump(), "application/json");
+    EXPECT_EQ(
+        http_request(port(), "POST", "/v1/render?frames=300", glb, "model/gltf-binary").status,
+        400);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?size=2048&frames=4&columns=4", glb,
+                           "model/gltf-binary")
+                  .status,
+              400);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?time=x", glb, "model/gltf-binary").status,
+              400);
+    auto bad_doc =
+        http_request(port(), "POST", "/v1/render",
+                     json{{"gltf", doc["gltf"]}, {"frames", 0}}.dump(), "application/json");
     EXPECT_EQ(bad_doc.status, 400);
     EXPECT_NE(bad_doc.body.find("$.frames"), std::string::npos) << bad_doc.body;
 }
@@ -530,25 +652,32 @@ namespace {
 
 TEST_F(Api, IdempotencyKeyGivesARetriedSubmissionTheSameJob) {
     const std::map<std::string, std::string> key = {{"Idempotency-Key", "asset-42.render:v1"}};
-    auto first = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
-    auto again = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
+    auto first =
+        http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
+    auto again =
+        http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
     ASSERT_EQ(first.status, 202);
     ASSERT_EQ(again.status, 202);
     EXPECT_EQ(json::parse(first.body)["id"], json::parse(again.body)["id"]);
     EXPECT_EQ(again.headers["idempotent-replayed"], "true");
     EXPECT_EQ(first.headers.count("idempotent-replayed"), 0u);
-    auto other = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json",
-                              {{"Idempotency-Key", "another"}});
+    auto other = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(),
+                              "application/json", {{"Idempotency-Key", "another"}});
     EXPECT_NE(json::parse(other.body)["id"], json::parse(first.body)["id"]);
     // Once the job is deleted the key names nothing: a new job.
     const std::string id = json::parse(first.body)["id"];
-    for (int i = 0; i < 400 && json::parse(http_request(port(), "GET", "/v1/jobs/" + id).body)["status"] != "done"; ++i) {
+    for (int i = 0;
+         i < 400 &&
+         json::parse(http_request(port(), "GET", "/v1/jobs/" + id).body)["status"] != "done";
+         ++i) {
         std::this_thread::sleep_for(std::chrono::milliseconds(10));
     }
     ASSERT_EQ(http_request(port(), "DELETE", "/v1/jobs/" + id).status, 200);
-    auto fresh = http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
+    auto fresh =
+        http_request(port(), "POST", "/v1/jobs?size=16", scene_document(), "application/json", key);
     EXPECT_NE(json::parse(fresh.body)["id"], id);
-    auto bad = http_request(port(), "POST", "/v1/jobs", scene_document(), "application/json", {{"Idempotency-Key", "a b"}});
+    auto bad = http_request(port(), "POST", "/v1/jobs", scene_document(), "application/json",
+                            {{"Idempotency-Key", "a b"}});
     EXPECT_EQ(bad.status, 400);
     EXPECT_NE(bad.body.find("Idempotency-Key"), std::string::npos);
 }

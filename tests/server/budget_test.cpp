@@ -38,17 +38,23 @@ constexpr bool kMeasuresMemory = false;
 #else
 constexpr bool kMeasuresMemory = true;
 #endif
-long measured(long peak_kib) { return kMeasuresMemory ? peak_kib : 0; }
+long measured(long peak_kib) {
+    return kMeasuresMemory ? peak_kib : 0;
+}
 
-std::string as_string(const std::vector<std::uint8_t> &v) { return {v.begin(), v.end()}; }
+std::string as_string(const std::vector<std::uint8_t> &v) {
+    return {v.begin(), v.end()};
+}
 
 std::string error_code(const HttpResult &r) {
     auto j = json::parse(r.body, nullptr, false);
-    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)" : j["error"]["code"].get<std::string>();
+    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)"
+                                                    : j["error"]["code"].get<std::string>();
 }
 std::string error_message(const HttpResult &r) {
     auto j = json::parse(r.body, nullptr, false);
-    return j.is_discarded() || !j.contains("error") ? r.body.substr(0, 200) : j["error"]["message"].get<std::string>();
+    return j.is_discarded() || !j.contains("error") ? r.body.substr(0, 200)
+                                                    : j["error"]["message"].get<std::string>();
 }
 
 long status_kib(pid_t pid, const std::string &field) {
@@ -70,9 +76,12 @@ void reset_peak(pid_t pid) {
 
 // A GLB of one 3-vertex triangle list with `index_count` one-byte indices and no NORMAL (so
 // flat normals would give every triangle its own vertices), placed by `nodes` nodes.
-std::vector<std::uint8_t> instanced_index_bomb(std::size_t index_count, int nodes, bool uvs = false) {
+std::vector<std::uint8_t> instanced_index_bomb(std::size_t index_count, int nodes,
+                                               bool uvs = false) {
     dot3::test::GltfAsset a;
-    a.json = {{"asset", {{"version", "2.0"}}}, {"buffers", json::array()}, {"bufferViews", json::array()},
+    a.json = {{"asset", {{"version", "2.0"}}},
+              {"buffers", json::array()},
+              {"bufferViews", json::array()},
               {"accessors", json::array()}};
     const std::vector<float> positions = {0, 0, 0, 1, 0, 0, 0, 1, 0};
     const int pos = a.add_accessor(positions, "VEC3", 3);
@@ -81,7 +90,10 @@ std::vector<std::uint8_t> instanced_index_bomb(std::size_t index_count, int node
         indices[i] = std::uint8_t(i % 3);
     }
     const int view = a.add_view(indices.data(), indices.size());
-    a.json["accessors"].push_back({{"bufferView", view}, {"componentType", 5121}, {"count", index_count}, {"type", "SCALAR"}});
+    a.json["accessors"].push_back({{"bufferView", view},
+                                   {"componentType", 5121},
+                                   {"count", index_count},
+                                   {"type", "SCALAR"}});
     json attributes = {{"POSITION", pos}};
     if (uvs) {
         attributes["TEXCOORD_0"] = a.add_accessor({0, 0, 1, 0, 0, 1}, "VEC2", 2);
@@ -113,7 +125,8 @@ std::vector<std::uint8_t> noise_png(int side, std::uint32_t seed) {
 
 // A normal-mapped sphere whose material textures are `textures` textures naming images, and
 // `images` images all naming the one bufferView that holds `png`.
-std::vector<std::uint8_t> shared_image_asset(const std::vector<std::uint8_t> &png, int images, int textures) {
+std::vector<std::uint8_t> shared_image_asset(const std::vector<std::uint8_t> &png, int images,
+                                             int textures) {
     auto a = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8));
     const int view = a.add_view(png.data(), png.size());
     for (int i = 0; i < images; ++i) {
@@ -139,7 +152,10 @@ class RequestBudget : public ::testing::Test {
         ASSERT_TRUE(server_->wait_ready()) << server_->log();
         // Warm up: the first render compiles shaders and grows the allocator's arenas.
         auto glb = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8)).glb();
-        ASSERT_EQ(http_request(port(), "POST", "/v1/render?size=512", as_string(glb), "model/gltf-binary").status, 200);
+        ASSERT_EQ(
+            http_request(port(), "POST", "/v1/render?size=512", as_string(glb), "model/gltf-binary")
+                .status,
+            200);
     }
     static void TearDownTestSuite() {
         delete server_;
@@ -154,7 +170,8 @@ class RequestBudget : public ::testing::Test {
         long peak_kib = 0;
         double seconds = 0;
     };
-    static Measured measure(const std::string &target, const std::string &body, const std::string &type) {
+    static Measured measure(const std::string &target, const std::string &body,
+                            const std::string &type) {
         const pid_t pid = server_->pid();
         reset_peak(pid);
         const long baseline = status_kib(pid, "VmRSS");
@@ -163,8 +180,9 @@ class RequestBudget : public ::testing::Test {
         m.result = http_request(port(), "POST", target, body, type);
         m.seconds = std::chrono::duration<double>(Clock::now() - t0).count();
         m.peak_kib = status_kib(pid, "VmHWM") - baseline;
-        std::printf("%s (%zu bytes): %d, peak +%.1f MiB over %.1f MiB, %.3f s\n", target.c_str(), body.size(),
-                    m.result.status, double(m.peak_kib) / 1024, double(baseline) / 1024, m.seconds);
+        std::printf("%s (%zu bytes): %d, peak +%.1f MiB over %.1f MiB, %.3f s\n", target.c_str(),
+                    body.size(), m.result.status, double(m.peak_kib) / 1024,
+                    double(baseline) / 1024, m.seconds);
         return m;
     }
     static ServerProcess *server_;
@@ -179,11 +197,14 @@ TEST_F(RequestBudget, InstancedIndicesWithoutNormalsAreRefusedBeforeExpansion) {
         ASSERT_LT(glb.size(), 1100000u);
         for (const char *route : {"/v1/render", "/v1/lint"}) {
             const Measured m = measure(route, as_string(glb), "model/gltf-binary");
-            EXPECT_EQ(m.result.status, 413) << route << " " << nodes << ": " << m.result.body.substr(0, 300);
+            EXPECT_EQ(m.result.status, 413)
+                << route << " " << nodes << ": " << m.result.body.substr(0, 300);
             EXPECT_EQ(error_code(m.result), "too_large");
             const std::string message = error_message(m.result);
-            EXPECT_NE(message.find("over the request memory budget of 256 MiB"), std::string::npos) << message;
-            EXPECT_NE(message.find("x " + std::to_string(nodes) + " instances"), std::string::npos) << message;
+            EXPECT_NE(message.find("over the request memory budget of 256 MiB"), std::string::npos)
+                << message;
+            EXPECT_NE(message.find("x " + std::to_string(nodes) + " instances"), std::string::npos)
+                << message;
             EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB) << route << " " << nodes << " nodes";
             EXPECT_LT(m.seconds, 1.0) << route << " " << nodes << " nodes";
         }
@@ -193,13 +214,25 @@ TEST_F(RequestBudget, InstancedIndicesWithoutNormalsAreRefusedBeforeExpansion) {
 TEST_F(RequestBudget, HugeSparseAccessorWithoutDataIsRefused) {
     // 10,000,000 vertices declared by a few hundred bytes: a sparse accessor with no bufferView
     // is all zeros but one element (before: 12 s and 1.9 GB).
-    const std::vector<std::uint8_t> data = {0, 0, 0, 0, 0, 0, 128, 63, 0, 0, 128, 63, 0, 0, 128, 63};
+    const std::vector<std::uint8_t> data = {0, 0, 0,   0,  0, 0, 128, 63,
+                                            0, 0, 128, 63, 0, 0, 128, 63};
     json gltf = {{"asset", {{"version", "2.0"}}},
-                 {"buffers", {{{"byteLength", 16}, {"uri", "data:application/octet-stream;base64," + dot3::test::base64(data)}}}},
-                 {"bufferViews", {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 4}}, {{"buffer", 0}, {"byteOffset", 4}, {"byteLength", 12}}}},
-                 {"accessors", {{{"componentType", 5126}, {"count", 10000000}, {"type", "VEC3"}, {"min", {0, 0, 0}}, {"max", {1, 1, 1}},
-                                 {"sparse", {{"count", 1}, {"indices", {{"bufferView", 0}, {"componentType", 5125}}},
-                                             {"values", {{"bufferView", 1}}}}}}}},
+                 {"buffers",
+                  {{{"byteLength", 16},
+                    {"uri", "data:application/octet-stream;base64," + dot3::test::base64(data)}}}},
+                 {"bufferViews",
+                  {{{"buffer", 0}, {"byteOffset", 0}, {"byteLength", 4}},
+                   {{"buffer", 0}, {"byteOffset", 4}, {"byteLength", 12}}}},
+                 {"accessors",
+                  {{{"componentType", 5126},
+                    {"count", 10000000},
+                    {"type", "VEC3"},
+                    {"min", {0, 0, 0}},
+                    {"max", {1, 1, 1}},
+                    {"sparse",
+                     {{"count", 1},
+                      {"indices", {{"bufferView", 0}, {"componentType", 5125}}},
+                      {"values", {{"bufferView", 1}}}}}}}},
                  {"meshes", {{{"primitives", {{{"attributes", {{"POSITION", 0}}}}}}}}},
                  {"nodes", {{{"mesh", 0}}}},
                  {"scenes", {{{"nodes", {0}}}}}};
@@ -234,7 +267,8 @@ TEST_F(RequestBudget, TexturesNamingOneLargePngDecodeItOnce) {
         const Measured m = measure("/v1/render?size=64", as_string(glb), "model/gltf-binary");
         ASSERT_EQ(m.result.status, 200) << textures << ": " << m.result.body.substr(0, 300);
         EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB) << textures << " textures";
-        const auto image = dot3::decode_image(std::vector<std::uint8_t>(m.result.body.begin(), m.result.body.end()));
+        const auto image = dot3::decode_image(
+            std::vector<std::uint8_t>(m.result.body.begin(), m.result.body.end()));
         ASSERT_TRUE(image);
         EXPECT_EQ(image->width, 64);
     }
@@ -249,14 +283,19 @@ TEST_F(RequestBudget, BuffersNamingOneFileAreCountedEachTime) {
         gltf["buffers"].push_back({{"byteLength", file.size()}, {"uri", "shared.bin"}});
     }
     const std::string boundary = "dot3budget";
-    std::string body = "--" + boundary + "\r\nContent-Disposition: form-data; name=\"model\"; filename=\"m.gltf\"\r\n"
-                       "Content-Type: model/gltf+json\r\n\r\n" + gltf.dump() + "\r\n--" + boundary +
-                       "\r\nContent-Disposition: form-data; name=\"file\"; filename=\"shared.bin\"\r\n"
-                       "Content-Type: application/octet-stream\r\n\r\n" + as_string(file) + "\r\n--" + boundary + "--\r\n";
+    std::string body =
+        "--" + boundary +
+        "\r\nContent-Disposition: form-data; name=\"model\"; filename=\"m.gltf\"\r\n"
+        "Content-Type: model/gltf+json\r\n\r\n" +
+        gltf.dump() + "\r\n--" + boundary +
+        "\r\nContent-Disposition: form-data; name=\"file\"; filename=\"shared.bin\"\r\n"
+        "Content-Type: application/octet-stream\r\n\r\n" +
+        as_string(file) + "\r\n--" + boundary + "--\r\n";
     const Measured m = measure("/v1/render", body, "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(m.result.status, 413) << m.result.body.substr(0, 300);
     EXPECT_EQ(error_code(m.result), "too_large");
-    EXPECT_NE(error_message(m.result).find("512 buffers"), std::string::npos) << error_message(m.result);
+    EXPECT_NE(error_message(m.result).find("512 buffers"), std::string::npos)
+        << error_message(m.result);
     EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB);
     EXPECT_LT(m.seconds, 1.0);
 }
@@ -266,8 +305,8 @@ TEST_F(RequestBudget, TangentsAnswerIsBudgetedAndStaysUnderTheBound) {
     // answered, and about 5 copies of it held).
     const auto glb = instanced_index_bomb(1u << 20, 1, true);
     const Measured m = measure("/v1/tangents", as_string(glb), "model/gltf-binary");
-    std::printf("tangents of 1M corners: status %d, %zu bytes, peak +%ld KiB, %.2f s\n", m.result.status,
-                m.result.body.size(), m.peak_kib, m.seconds);
+    std::printf("tangents of 1M corners: status %d, %zu bytes, peak +%ld KiB, %.2f s\n",
+                m.result.status, m.result.body.size(), m.peak_kib, m.seconds);
     if (m.result.status == 200) {
         EXPECT_LT(m.result.body.size(), 64u << 20);
     } else {
@@ -282,36 +321,48 @@ TEST_F(RequestBudget, LargeFramebufferIsRefusedNamingItsSize) {
     auto glb = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8)).glb();
     const Measured m = measure("/v1/render?size=4096&msaa=4", as_string(glb), "model/gltf-binary");
     EXPECT_EQ(m.result.status, 413) << m.result.body.substr(0, 300);
-    EXPECT_NE(error_message(m.result).find("4096x4096 pixels at msaa 4"), std::string::npos) << error_message(m.result);
+    EXPECT_NE(error_message(m.result).find("4096x4096 pixels at msaa 4"), std::string::npos)
+        << error_message(m.result);
     EXPECT_LT(measured(m.peak_kib), kPeakLimitKiB);
 }
 
 TEST_F(RequestBudget, InputsThatWouldDrawNothingAreErrorsNotBlankImages) {
     const auto sphere = dot3::test::sphere(16, 8);
     const auto document = [&](const json &extra) {
-        json doc = {{"mesh", {{"positions", sphere.positions}, {"normals", sphere.normals}, {"indices", sphere.indices}}},
+        json doc = {{"mesh",
+                     {{"positions", sphere.positions},
+                      {"normals", sphere.normals},
+                      {"indices", sphere.indices}}},
                     {"output", {{"width", 32}, {"height", 32}}}};
         doc.update(extra);
         return doc.dump();
     };
     // A camera whose position is its target looks nowhere.
-    auto same = http_request(port(), "POST", "/v1/render", document({{"camera", {{"position", {0, 0, 3}}, {"target", {0, 0, 3}}}}}),
-                             "application/json");
+    auto same =
+        http_request(port(), "POST", "/v1/render",
+                     document({{"camera", {{"position", {0, 0, 3}}, {"target", {0, 0, 3}}}}}),
+                     "application/json");
     EXPECT_EQ(same.status, 400) << same.body;
-    EXPECT_NE(error_message(same).find("position and target are the same point"), std::string::npos) << same.body;
-    auto query = http_request(port(), "POST", "/v1/render?camera=1,2,3,1,2,3", document(json::object()), "application/json");
+    EXPECT_NE(error_message(same).find("position and target are the same point"), std::string::npos)
+        << same.body;
+    auto query = http_request(port(), "POST", "/v1/render?camera=1,2,3,1,2,3",
+                              document(json::object()), "application/json");
     EXPECT_EQ(query.status, 400) << query.body;
     // Coordinates near 1e30 overflow the framing (the bounding sphere's radius squared).
-    json far = {{"mesh", {{"positions", {1e30, 0, 0, -1e30, 1e30, 0, 0, -1e30, 0}}, {"indices", {0, 1, 2}}}}};
+    json far = {
+        {"mesh",
+         {{"positions", {1e30, 0, 0, -1e30, 1e30, 0, 0, -1e30, 0}}, {"indices", {0, 1, 2}}}}};
     auto huge = http_request(port(), "POST", "/v1/render", far.dump(), "application/json");
     EXPECT_EQ(huge.status, 422) << huge.body;
     EXPECT_NE(error_message(huge).find("nonfinite"), std::string::npos) << huge.body;
     // A node translation of 1e39 is finite in the file, infinite once placed in single precision.
     auto a = dot3::test::asset_from_mesh(sphere);
     a.json["nodes"][0]["translation"] = {1e39, 0, 0};
-    auto placed = http_request(port(), "POST", "/v1/render", as_string(a.glb()), "model/gltf-binary");
+    auto placed =
+        http_request(port(), "POST", "/v1/render", as_string(a.glb()), "model/gltf-binary");
     EXPECT_EQ(placed.status, 422) << placed.body;
-    EXPECT_NE(error_message(placed).find("is not finite once nodes[0]'s transform places it"), std::string::npos)
+    EXPECT_NE(error_message(placed).find("is not finite once nodes[0]'s transform places it"),
+              std::string::npos)
         << placed.body;
 }
 
@@ -320,7 +371,9 @@ TEST_F(RequestBudget, BadPercentEscapesAreMalformedNotPassedThrough) {
     auto r = http_request(port(), "POST", "/v1/render?size=%zz", glb, "model/gltf-binary");
     EXPECT_EQ(r.status, 400) << r.body;
     EXPECT_EQ(error_code(r), "malformed");
-    EXPECT_EQ(http_request(port(), "POST", "/v1/render?size=%36%34", glb, "model/gltf-binary").status, 200);
+    EXPECT_EQ(
+        http_request(port(), "POST", "/v1/render?size=%36%34", glb, "model/gltf-binary").status,
+        200);
 }
 
 TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
@@ -330,15 +383,19 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
     // still has time left (before: the worker was held for the whole render, and the next request
     // timed out waiting for it). Each step that cannot stop part-way (one band of rows decoded,
     // 64 rows of a mip level, one GL allocation of a 64 MiB level) stays well under the margin.
-    ServerProcess server({"--render-deadline", "1500", "--request-memory-mb", "8192", "--scene-cache-mb", "0"});
+    ServerProcess server(
+        {"--render-deadline", "1500", "--request-memory-mb", "8192", "--scene-cache-mb", "0"});
     ASSERT_TRUE(server.started()) << server.log();
     ASSERT_TRUE(server.wait_ready()) << server.log();
     auto a = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8));
     std::vector<int> textures;
     for (int i = 0; i < 8; ++i) {
-        textures.push_back(a.add_texture(dot3::test::solid_png(4096, 4096, std::uint8_t(100 + i), 128, 255)));
+        textures.push_back(
+            a.add_texture(dot3::test::solid_png(4096, 4096, std::uint8_t(100 + i), 128, 255)));
     }
-    const auto texture = [&](std::size_t i) { return json{{"index", textures[std::min(i, textures.size() - 1)]}}; };
+    const auto texture = [&](std::size_t i) {
+        return json{{"index", textures[std::min(i, textures.size() - 1)]}};
+    };
     json &primitives = a.json["meshes"][0]["primitives"];
     const json primitive = primitives[0];
     a.json["materials"] = json::array();
@@ -360,12 +417,14 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
 
     const auto t0 = Clock::now();
     auto first = std::async(std::launch::async, [&] {
-        auto r = http_request(server.port(), "POST", "/v1/render?size=64", slow, "model/gltf-binary");
+        auto r =
+            http_request(server.port(), "POST", "/v1/render?size=64", slow, "model/gltf-binary");
         return std::make_pair(r, std::chrono::duration<double>(Clock::now() - t0).count());
     });
     std::this_thread::sleep_for(std::chrono::milliseconds(1000));
     const auto t1 = Clock::now();
-    const HttpResult second = http_request(server.port(), "POST", "/v1/render?size=64", tiny, "model/gltf-binary");
+    const HttpResult second =
+        http_request(server.port(), "POST", "/v1/render?size=64", tiny, "model/gltf-binary");
     const double second_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
     const auto [r, first_seconds] = first.get();
     EXPECT_EQ(r.status, 503) << r.body.substr(0, 300);
@@ -374,8 +433,8 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
     // (The margin allows for a loaded machine and the sanitizer build: one band of rows or one mip
     // level is the most that runs past the deadline.)
     EXPECT_LT(first_seconds, 1.5 + 1.0) << error_message(r);
-    std::printf("deadline 1.5 s: answered after %.2f s (%s); the next request took %.2f s\n", first_seconds,
-                error_message(r).c_str(), second_seconds);
+    std::printf("deadline 1.5 s: answered after %.2f s (%s); the next request took %.2f s\n",
+                first_seconds, error_message(r).c_str(), second_seconds);
     EXPECT_EQ(second.status, 200) << second.body.substr(0, 300);
     EXPECT_LT(second_seconds, 3.0);
 }

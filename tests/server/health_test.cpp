@@ -44,7 +44,8 @@ TEST(Health, ReadyzIs503WithJsonWhenNoContextCanBeMade) {
     EXPECT_EQ(r.status, 503);
     auto body = nlohmann::json::parse(r.body);
     EXPECT_EQ(body["error"]["code"], "not_ready");
-    EXPECT_NE(body["error"]["message"].get<std::string>().find("egl_unavailable"), std::string::npos);
+    EXPECT_NE(body["error"]["message"].get<std::string>().find("egl_unavailable"),
+              std::string::npos);
     EXPECT_EQ(http_request(server.port(), "GET", "/healthz").status, 200);
 }
 

@@ -25,7 +25,9 @@ int GltfAsset::add_view(const void *data, std::size_t bytes, int stride) {
 
 int GltfAsset::add_accessor(const std::vector<float> &data, const char *type, int components) {
     const int view = add_view(data.data(), data.size() * 4);
-    nlohmann::json a = {{"bufferView", view}, {"componentType", 5126}, {"count", data.size() / std::size_t(components)},
+    nlohmann::json a = {{"bufferView", view},
+                        {"componentType", 5126},
+                        {"count", data.size() / std::size_t(components)},
                         {"type", type}};
     if (std::string(type) == "VEC3" && json["accessors"].empty()) {
         // POSITION needs min and max.
@@ -43,7 +45,10 @@ int GltfAsset::add_accessor(const std::vector<float> &data, const char *type, in
 
 int GltfAsset::add_indices(const std::vector<std::uint32_t> &indices) {
     const int view = add_view(indices.data(), indices.size() * 4);
-    json["accessors"].push_back({{"bufferView", view}, {"componentType", 5125}, {"count", indices.size()}, {"type", "SCALAR"}});
+    json["accessors"].push_back({{"bufferView", view},
+                                 {"componentType", 5125},
+                                 {"count", indices.size()},
+                                 {"type", "SCALAR"}});
     return int(json["accessors"].size()) - 1;
 }
 
@@ -75,7 +80,8 @@ std::string GltfAsset::gltf_with_data_uri() {
 
 GltfAsset asset_from_mesh(const TestMesh &m, bool tangents) {
     GltfAsset a;
-    a.json = {{"asset", {{"version", "2.0"}}}, {"scene", 0}, {"scenes", {{{"nodes", {0}}}}}, {"nodes", {{{"mesh", 0}}}},
+    a.json = {{"asset", {{"version", "2.0"}}},        {"scene", 0},
+              {"scenes", {{{"nodes", {0}}}}},         {"nodes", {{{"mesh", 0}}}},
               {"accessors", nlohmann::json::array()}, {"bufferViews", nlohmann::json::array()}};
     nlohmann::json attributes;
     attributes["POSITION"] = a.add_accessor(m.positions, "VEC3", 3);
@@ -97,7 +103,8 @@ GltfAsset asset_from_mesh(const TestMesh &m, bool tangents) {
     return a;
 }
 
-std::vector<std::uint8_t> make_glb(const std::string &json_text, const std::vector<std::uint8_t> &bin) {
+std::vector<std::uint8_t> make_glb(const std::string &json_text,
+                                   const std::vector<std::uint8_t> &bin) {
     std::string json = json_text;
     while (json.size() % 4 != 0) {
         json += ' ';
@@ -141,7 +148,8 @@ std::string base64(const std::vector<std::uint8_t> &b) {
     return out;
 }
 
-std::vector<std::uint8_t> solid_png(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b, std::uint8_t a) {
+std::vector<std::uint8_t> solid_png(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b,
+                                    std::uint8_t a) {
     dot3::Image image;
     image.width = w;
     image.height = h;
@@ -164,12 +172,14 @@ std::vector<std::uint8_t> striped_normal_png(int size, int stripes) {
     return dot3::encode_png(image).value();
 }
 
-GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned, float blend, bool all_on_tip) {
+GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned, float blend,
+                           bool all_on_tip) {
     const TestMesh m = cylinder(segments, rings);
     GltfAsset a = asset_from_mesh(m);
     const int normal = a.add_texture(striped_normal_png());
     a.json["materials"] = {{{"normalTexture", {{"index", normal}}},
-                            {"pbrMetallicRoughness", {{"baseColorFactor", {0.8, 0.8, 0.8, 1}}, {"metallicFactor", 0}}}}};
+                            {"pbrMetallicRoughness",
+                             {{"baseColorFactor", {0.8, 0.8, 0.8, 1}}, {"metallicFactor", 0}}}}};
     a.json["meshes"][0]["primitives"][0]["material"] = 0;
     if (!skinned) {
         return a;
@@ -183,15 +193,20 @@ GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned,
         weights.insert(weights.end(), {1 - tip, tip, 0, 0});
     }
     const int jview = a.add_view(joints.data(), joints.size() * 2);
-    a.json["accessors"].push_back(
-        {{"bufferView", jview}, {"componentType", 5123}, {"count", m.vertex_count()}, {"type", "VEC4"}});
-    a.json["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] = int(a.json["accessors"].size()) - 1;
-    a.json["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"] = a.add_accessor(weights, "VEC4", 4);
+    a.json["accessors"].push_back({{"bufferView", jview},
+                                   {"componentType", 5123},
+                                   {"count", m.vertex_count()},
+                                   {"type", "VEC4"}});
+    a.json["meshes"][0]["primitives"][0]["attributes"]["JOINTS_0"] =
+        int(a.json["accessors"].size()) - 1;
+    a.json["meshes"][0]["primitives"][0]["attributes"]["WEIGHTS_0"] =
+        a.add_accessor(weights, "VEC4", 4);
     // Inverse bind matrices: the joints' bind-pose world transforms are translations.
     const std::vector<float> ibm = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 1, 0, 1,
                                     1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     const int ibm_accessor = a.add_accessor(ibm, "MAT4", 16);
-    a.json["skins"] = {{{"joints", {1, 2}}, {"inverseBindMatrices", ibm_accessor}, {"skeleton", 1}}};
+    a.json["skins"] = {
+        {{"joints", {1, 2}}, {"inverseBindMatrices", ibm_accessor}, {"skeleton", 1}}};
     a.json["nodes"][0]["skin"] = 0;
     a.json["nodes"].push_back({{"name", "root"}, {"translation", {0, -1, 0}}, {"children", {2}}});
     a.json["nodes"].push_back({{"name", "tip"}, {"translation", {0, 1, 0}}});
@@ -200,10 +215,12 @@ GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned,
     const int input = a.add_accessor({0.0f, 1.0f}, "SCALAR", 1);
     a.json["accessors"][std::size_t(input)]["min"] = {0.0};
     a.json["accessors"][std::size_t(input)]["max"] = {1.0};
-    const int output = a.add_accessor({0, 0, 0, 1, 0, 0, std::sin(half), std::cos(half)}, "VEC4", 4);
-    a.json["animations"] = {{{"name", "bend"},
-                             {"samplers", {{{"input", input}, {"output", output}, {"interpolation", "LINEAR"}}}},
-                             {"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "rotation"}}}}}}}};
+    const int output =
+        a.add_accessor({0, 0, 0, 1, 0, 0, std::sin(half), std::cos(half)}, "VEC4", 4);
+    a.json["animations"] = {
+        {{"name", "bend"},
+         {"samplers", {{{"input", input}, {"output", output}, {"interpolation", "LINEAR"}}}},
+         {"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "rotation"}}}}}}}};
     return a;
 }
 

@@ -20,7 +20,8 @@ struct GltfAsset {
     /// Adds an accessor over a new view of `data`; returns its index.
     int add_accessor(const std::vector<float> &data, const char *type, int components);
     int add_indices(const std::vector<std::uint32_t> &indices);
-    /// Adds an image (PNG bytes) in a buffer view and a texture using it; returns the texture index.
+    /// Adds an image (PNG bytes) in a buffer view and a texture using it; returns the texture
+    /// index.
     int add_texture(const std::vector<std::uint8_t> &png);
     /// Finishes buffers[0].byteLength; call before writing.
     void finish();
@@ -42,8 +43,8 @@ std::vector<std::uint8_t> striped_normal_png(int size = 64, int stripes = 8);
 /// blended linearly between. Animation 0 "bend" turns the tip about +Z from 0 at t = 0 to
 /// `degrees` at t = 1 s (LINEAR). skinned = false: the same mesh and material with no skin and
 /// no animation (the static reference); all_on_tip: every vertex follows the tip (a rigid turn).
-GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned = true, float blend = 0.5f,
-                           bool all_on_tip = false);
+GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned = true,
+                           float blend = 0.5f, bool all_on_tip = false);
 
 /// GLB container from JSON text and a BIN chunk.
 std::vector<std::uint8_t> make_glb(const std::string &json, const std::vector<std::uint8_t> &bin);
@@ -51,6 +52,7 @@ std::vector<std::uint8_t> make_glb(const std::string &json, const std::vector<st
 std::string base64(const std::vector<std::uint8_t> &bytes);
 
 /// A PNG of w x h filled with one RGBA colour (or a function of the pixel).
-std::vector<std::uint8_t> solid_png(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b, std::uint8_t a = 255);
+std::vector<std::uint8_t> solid_png(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b,
+                                    std::uint8_t a = 255);
 
 } // namespace dot3::test

@@ -8,11 +8,11 @@
 #include <arpa/inet.h>
 #include <csignal>
 #include <cstdlib>
+#include <fstream>
 #include <netinet/in.h>
 #include <poll.h>
-#include <sys/socket.h>
-#include <fstream>
 #include <sstream>
+#include <sys/socket.h>
 #include <sys/wait.h>
 #include <thread>
 #include <unistd.h>
@@ -26,7 +26,8 @@ using tcp = asio::ip::tcp;
 
 HttpResult http_request(unsigned short port, const std::string &method, const std::string &target,
                         const std::string &body, const std::string &content_type,
-                        const std::map<std::string, std::string> &headers, std::chrono::milliseconds timeout) {
+                        const std::map<std::string, std::string> &headers,
+                        std::chrono::milliseconds timeout) {
     HttpResult out;
     try {
         asio::io_context ioc;
@@ -100,7 +101,8 @@ bool RawConnection::read_some(std::chrono::steady_clock::time_point until) {
     if (fd_ < 0 || closed_) {
         return false;
     }
-    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - std::chrono::steady_clock::now());
+    const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(
+        until - std::chrono::steady_clock::now());
     if (left.count() <= 0) {
         return false;
     }
@@ -118,7 +120,8 @@ bool RawConnection::read_some(std::chrono::steady_clock::time_point until) {
     return true;
 }
 
-std::string RawConnection::read_until(const std::string &marker, std::chrono::milliseconds timeout) {
+std::string RawConnection::read_until(const std::string &marker,
+                                      std::chrono::milliseconds timeout) {
     const auto until = std::chrono::steady_clock::now() + timeout;
     while (pending_.find(marker) == std::string::npos && read_some(until)) {
     }
@@ -152,12 +155,15 @@ RawResponse parse_response(const std::string &bytes, bool head) {
             ch = char(std::tolower(static_cast<unsigned char>(ch)));
         }
         std::string value = line.substr(colon + 1);
-        while (!value.empty() && (value.front() == ' ')) value.erase(0, 1);
-        while (!value.empty() && (value.back() == '\r' || value.back() == ' ')) value.pop_back();
+        while (!value.empty() && (value.front() == ' '))
+            value.erase(0, 1);
+        while (!value.empty() && (value.back() == '\r' || value.back() == ' '))
+            value.pop_back();
         r.headers[name] = value;
     }
     std::size_t length = 0;
-    if (!head && status >= 200 && status != 204 && status != 304 && r.headers.count("content-length")) {
+    if (!head && status >= 200 && status != 204 && status != 304 &&
+        r.headers.count("content-length")) {
         length = std::stoul(r.headers["content-length"]);
     }
     if (bytes.size() < end + 4 + length) {
@@ -181,7 +187,8 @@ ServerProcess::ServerProcess(std::vector<std::string> flags, std::vector<std::st
         char path[] = "/tmp/dot3d-test-log-XXXXXX";
         const int fd = mkstemp(path);
         log_path_ = path;
-        std::vector<std::string> args = {DOT3D_BIN, "--listen", "127.0.0.1:" + std::to_string(port)};
+        std::vector<std::string> args = {DOT3D_BIN, "--listen",
+                                         "127.0.0.1:" + std::to_string(port)};
         for (std::string f : flags) {
             if (const auto at = f.find("{port}"); at != std::string::npos) {
                 f.replace(at, 6, std::to_string(port));

@@ -62,7 +62,8 @@ TestMesh sphere(int segments, int rings, float radius) {
         const float phi = kPi * r / rings; // 0 at the top
         for (int s = 0; s <= segments; ++s) {
             const float a = 2 * kPi * s / segments;
-            const float x = std::sin(phi) * std::sin(a), y = std::cos(phi), z = std::sin(phi) * std::cos(a);
+            const float x = std::sin(phi) * std::sin(a), y = std::cos(phi),
+                        z = std::sin(phi) * std::cos(a);
             m.positions.insert(m.positions.end(), {radius * x, radius * y, radius * z});
             m.normals.insert(m.normals.end(), {x, y, z});
             m.uvs.insert(m.uvs.end(), {float(s) / segments, float(r) / rings});
@@ -78,7 +79,8 @@ TestMesh torus(int segments, int sides, float major, float minor) {
         const float b = -2 * kPi * r / sides; // v grows downward on the outside
         for (int s = 0; s <= segments; ++s) {
             const float a = 2 * kPi * s / segments;
-            const float nx = std::cos(b) * std::sin(a), ny = std::sin(b), nz = std::cos(b) * std::cos(a);
+            const float nx = std::cos(b) * std::sin(a), ny = std::sin(b),
+                        nz = std::cos(b) * std::cos(a);
             const float cx = major * std::sin(a), cz = major * std::cos(a);
             m.positions.insert(m.positions.end(), {cx + minor * nx, minor * ny, cz + minor * nz});
             m.normals.insert(m.normals.end(), {nx, ny, nz});
@@ -89,7 +91,8 @@ TestMesh torus(int segments, int sides, float major, float minor) {
     return m;
 }
 
-void transform(TestMesh &m, float ax, float ay, float az, float angle, float sx, float sy, float sz) {
+void transform(TestMesh &m, float ax, float ay, float az, float angle, float sx, float sy,
+               float sz) {
     const float len = std::sqrt(ax * ax + ay * ay + az * az);
     ax /= len, ay /= len, az /= len;
     const float c = std::cos(angle), s = std::sin(angle), t = 1 - c;

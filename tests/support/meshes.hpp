@@ -29,6 +29,7 @@ TestMesh sphere(int segments = 32, int rings = 16, float radius = 1);
 TestMesh torus(int segments = 32, int sides = 16, float major = 1, float minor = 0.35f);
 
 /// Applies a rotation (axis, angle in radians) and a non-uniform scale to positions and normals.
-void transform(TestMesh &mesh, float ax, float ay, float az, float angle, float sx, float sy, float sz);
+void transform(TestMesh &mesh, float ax, float ay, float az, float angle, float sx, float sy,
+               float sz);
 
 } // namespace dot3::test

@@ -29,8 +29,9 @@ std::vector<float> reference_mikktspace(const TestMesh &m, std::string &error, d
         }
     }
     const std::string log_path = std::string(out_path) + ".log";
-    const std::string command = std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/mikktspace_oracle.js " +
-                                in_path + " " + out_path + " 2>" + log_path;
+    const std::string command = std::string("node ") +
+                                DOT3_SOURCE_DIR "/tests/tools/mikktspace_oracle.js " + in_path +
+                                " " + out_path + " 2>" + log_path;
     const int rc = std::system(command.c_str());
     std::vector<float> tangents;
     std::ifstream log(log_path);

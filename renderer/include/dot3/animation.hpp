@@ -27,12 +27,13 @@ std::array<double, 4> slerp(std::array<double, 4> a, std::array<double, 4> b, do
 /// The deck's keyframe interpolation of a basis vector: the direction of lerp(a, b, u),
 /// normalized, rescaled by the lerped length (1 - u)|a| + u|b| (so a stretched mapping keeps its
 /// magnitude between keys). Zero where the lerp vanishes.
-std::array<float, 3> interpolate_basis_vector(std::array<float, 3> a, std::array<float, 3> b, float u);
+std::array<float, 3> interpolate_basis_vector(std::array<float, 3> a, std::array<float, 3> b,
+                                              float u);
 
 /// Node world matrices and animated morph weights at a time.
 struct Pose {
-    std::vector<Mat4d> world;                  ///< one a node
-    std::vector<std::vector<float>> weights;   ///< per node: animated morph weights, or empty
+    std::vector<Mat4d> world;                ///< one a node
+    std::vector<std::vector<float>> weights; ///< per node: animated morph weights, or empty
 };
 
 /// The rig at `time` in animation `animation`, or its rest pose where animation < 0.
@@ -46,7 +47,8 @@ struct PrimitivePose {
     std::vector<float> morph_weights;
     bool skinned = false;
 };
-PrimitivePose primitive_pose(const Rig &rig, const Pose &pose, const Pose &rest, const Primitive &primitive);
+PrimitivePose primitive_pose(const Rig &rig, const Pose &pose, const Pose &rest,
+                             const Primitive &primitive);
 
 /// The primitive morphed and skinned on the CPU: positions through the blended matrix, normals
 /// through its cofactor (the inverse transpose up to scale), TANGENT (and its deltas) through the
@@ -54,7 +56,8 @@ PrimitivePose primitive_pose(const Rig &rig, const Pose &pose, const Pose &rest,
 Primitive deform(const Primitive &primitive, const PrimitivePose &pose);
 
 /// Positions only (for framing).
-void deform_positions(const Primitive &primitive, const PrimitivePose &pose, std::vector<float> &out);
+void deform_positions(const Primitive &primitive, const PrimitivePose &pose,
+                      std::vector<float> &out);
 
 /// An animation chosen by index ("0") or name; not_found naming the choices otherwise.
 Result<int> find_animation(const Rig &rig, std::string_view choice);

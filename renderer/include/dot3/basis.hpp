@@ -1,9 +1,9 @@
 #pragma once
 // Texture-space (tangent) bases from positions, normals and UVs. Pure CPU code: no GL.
 //
-// Conventions (docs/scene-document.md): glTF's. Positions and normals in a right-handed space; UVs with the
-// origin at the top left (v grows downward). The output tangent is glTF's TANGENT: xyz a unit
-// vector along increasing u, w = +1 or -1, bitangent = cross(normal, tangent.xyz) * w, which
+// Conventions (docs/scene-document.md): glTF's. Positions and normals in a right-handed space; UVs
+// with the origin at the top left (v grows downward). The output tangent is glTF's TANGENT: xyz a
+// unit vector along increasing u, w = +1 or -1, bitangent = cross(normal, tangent.xyz) * w, which
 // points toward decreasing v. A standard, unmirrored glTF mapping gets w = +1.
 
 #include "dot3/result.hpp"
@@ -27,9 +27,9 @@ enum class BasisMethod {
 
 /// A triangle mesh as flat arrays. Spans must stay valid for the call.
 struct BasisInput {
-    std::span<const float> positions;     ///< 3 floats a vertex
-    std::span<const float> normals;       ///< 3 floats a vertex, or empty (flat normals are made)
-    std::span<const float> uvs;           ///< 2 floats a vertex (required)
+    std::span<const float> positions;       ///< 3 floats a vertex
+    std::span<const float> normals;         ///< 3 floats a vertex, or empty (flat normals are made)
+    std::span<const float> uvs;             ///< 2 floats a vertex (required)
     std::span<const std::uint32_t> indices; ///< 3 a triangle, each < vertex count (validated)
 };
 
@@ -49,7 +49,7 @@ struct TriangleFacts {
     bool uv_degenerate = false;       ///< zero UV area
     float geometric_area = 0;         ///< in position units squared
     float uv_area = 0;                ///< in UV units squared (unsigned)
-    float stretch = 1;  ///< |S| / |T|: 1 for an isotropic mapping (0 when degenerate)
+    float stretch = 1;                ///< |S| / |T|: 1 for an isotropic mapping (0 when degenerate)
     float skew_degrees = 90; ///< angle between S and T (to 0.004 degrees): 90 when orthogonal
 };
 
@@ -58,16 +58,18 @@ struct TriangleFacts {
 /// seams, corners MikkTSpace gives different frames) are appended after them. Without normals
 /// every corner becomes its own vertex (flat normals). source_vertex is the mapping either way.
 struct Basis {
-    std::vector<std::uint32_t> source_vertex; ///< for each output vertex, the input vertex it copies
-    std::vector<std::uint32_t> indices;       ///< 3 a triangle, over output vertices, same order
-    std::vector<float> normals;               ///< 3 a vertex, unit (input normals, or flat ones)
-    std::vector<float> tangents;              ///< 4 a vertex: unit xyz, w = +1 or -1
-    std::vector<float> magnitudes;            ///< 2 a vertex: mean |S|, |T| (anisotropic seed only)
-    std::vector<TriangleFacts> triangles;     ///< one per input triangle
-    std::vector<std::uint8_t> fallback;       ///< per vertex: 1 if its frame came from the normal
-    std::size_t fallback_vertices = 0; ///< vertices with no valid contribution: frame from the normal
-    std::size_t split_vertices = 0;    ///< output vertices appended by splitting
-    bool flat_normals = false;         ///< no normals were given: flat ones were made
+    std::vector<std::uint32_t>
+        source_vertex;                    ///< for each output vertex, the input vertex it copies
+    std::vector<std::uint32_t> indices;   ///< 3 a triangle, over output vertices, same order
+    std::vector<float> normals;           ///< 3 a vertex, unit (input normals, or flat ones)
+    std::vector<float> tangents;          ///< 4 a vertex: unit xyz, w = +1 or -1
+    std::vector<float> magnitudes;        ///< 2 a vertex: mean |S|, |T| (anisotropic seed only)
+    std::vector<TriangleFacts> triangles; ///< one per input triangle
+    std::vector<std::uint8_t> fallback;   ///< per vertex: 1 if its frame came from the normal
+    std::size_t fallback_vertices =
+        0;                          ///< vertices with no valid contribution: frame from the normal
+    std::size_t split_vertices = 0; ///< output vertices appended by splitting
+    bool flat_normals = false;      ///< no normals were given: flat ones were made
 };
 
 /// Computes bases. Errors: invalid_argument when arrays disagree in size; unusable when there are

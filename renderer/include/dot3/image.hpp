@@ -17,7 +17,9 @@ struct Image {
     std::vector<std::uint8_t> rgba; ///< width * height * 4 bytes
 
     /// Pointer to pixel (x, y); x < width, y < height (asserted by the caller).
-    const std::uint8_t *at(int x, int y) const { return rgba.data() + (std::size_t(y) * width + x) * 4; }
+    const std::uint8_t *at(int x, int y) const {
+        return rgba.data() + (std::size_t(y) * width + x) * 4;
+    }
 };
 
 /// Encodes an image as PNG (8-bit RGBA). Deterministic: the same image gives the same bytes.
@@ -25,8 +27,8 @@ Result<std::vector<std::uint8_t>> encode_png(const Image &image);
 
 /// Limits checked from an image's header before any pixel is decoded.
 struct ImageLimits {
-    int max_side = 8192;                       ///< pixels, either side
-    std::int64_t max_pixels = 64ll << 20;      ///< width * height
+    int max_side = 8192;                  ///< pixels, either side
+    std::int64_t max_pixels = 64ll << 20; ///< width * height
     /// Decoding stops with render_deadline once this passes (checked every few hundred rows).
     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max();
 };
@@ -38,7 +40,8 @@ struct ImageSize {
 
 /// Reads a PNG's or JPEG's size from its header (IHDR; the JPEG frame header, walking the
 /// markers) without decoding a pixel, and checks it against `limits`. Errors as decode_image.
-Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const ImageLimits &limits = {});
+Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes,
+                                  const ImageLimits &limits = {});
 
 /// Decodes a PNG or JPEG (recognised by its first bytes, never by trying every reader) from
 /// memory into 8-bit RGBA: grey, grey + alpha and RGB are expanded (alpha 255), 16-bit is

@@ -11,22 +11,22 @@ namespace dot3 {
 
 /// Thresholds of the mapping checks (documented in the README).
 struct LintThresholds {
-    float stretch = 2.0f;         ///< uv_stretched when |S|/|T| > stretch or < 1/stretch
-    float skew_degrees = 30.0f;   ///< uv_skewed when the S-T angle is more than this from 90
+    float stretch = 2.0f;            ///< uv_stretched when |S|/|T| > stretch or < 1/stretch
+    float skew_degrees = 30.0f;      ///< uv_skewed when the S-T angle is more than this from 90
     float tangent_tolerance = 0.01f; ///< tangent_invalid when | |xyz| - 1 | exceeds it
-    std::size_t max_listed = 10;  ///< triangles listed per finding
+    std::size_t max_listed = 10;     ///< triangles listed per finding
 };
 
 enum class Severity { info, warning, error };
 std::string_view to_string(Severity s);
 
 struct LintIssue {
-    std::string code;         ///< e.g. "uv_mirrored" (docs/scene-document.md's list)
+    std::string code; ///< e.g. "uv_mirrored" (docs/scene-document.md's list)
     Severity severity = Severity::warning;
-    int mesh = -1, primitive = -1; ///< -1 when the finding is about the whole asset
-    std::size_t count = 0;    ///< triangles (or vertices) affected
+    int mesh = -1, primitive = -1;      ///< -1 when the finding is about the whole asset
+    std::size_t count = 0;              ///< triangles (or vertices) affected
     std::vector<std::size_t> triangles; ///< the first few
-    std::string message;      ///< for an artist
+    std::string message;                ///< for an artist
 };
 
 struct LintReport {

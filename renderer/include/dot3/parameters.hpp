@@ -1,8 +1,8 @@
 #pragma once
 // dot3's request vocabulary: every render parameter, written once. Each row gives a parameter's
-// name in the HTTP query, its CLI flag, its key in the scene document (docs/scene-document.md), its type,
-// range, default and help. dot3d's query parser and OpenAPI document, apply_overrides, the scene
-// document's option keys, and `dot3 render`'s flags and --help all come from this table
+// name in the HTTP query, its CLI flag, its key in the scene document (docs/scene-document.md), its
+// type, range, default and help. dot3d's query parser and OpenAPI document, apply_overrides, the
+// scene document's option keys, and `dot3 render`'s flags and --help all come from this table
 // (tests/renderer/parameters_test.cpp checks that they agree).
 
 #include <cstddef>

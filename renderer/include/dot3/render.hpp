@@ -18,7 +18,8 @@ namespace dot3 {
 enum class View { shaded, normal, tangent, bitangent, handedness, uv, lint };
 /// The views' stable names, indexed by View: the one list the parameters, the scene document,
 /// the CLI and the OpenAPI document take them from.
-inline constexpr std::string_view kViewNames[] = {"shaded", "normal", "tangent", "bitangent", "handedness", "uv", "lint"};
+inline constexpr std::string_view kViewNames[] = {"shaded",     "normal", "tangent", "bitangent",
+                                                  "handedness", "uv",     "lint"};
 
 /// basis.method: where per-vertex bases come from.
 enum class BasisChoice { automatic, provided, mikktspace, seed };
@@ -26,28 +27,28 @@ enum class BasisChoice { automatic, provided, mikktspace, seed };
 inline constexpr std::string_view kBasisChoiceNames[] = {"auto", "provided", "mikktspace", "seed"};
 
 struct RenderOptions {
-    int width = 512, height = 512;            ///< 1..4096
+    int width = 512, height = 512;               ///< 1..4096
     std::array<float, 4> background{0, 0, 0, 0}; ///< linear RGB + alpha; alpha 0: transparent
-    int msaa = 4;                             ///< 1, 2 or 4
+    int msaa = 4;                                ///< 1, 2 or 4
     View view = View::shaded;
-    Camera camera;                            ///< yaw/pitch/fov, or an exact look-at camera
-    bool camera_given = false;                ///< false: the asset's camera if it has one
-    std::vector<Light> lights;                ///< empty and !lights_given: the asset's, else a key light
+    Camera camera;             ///< yaw/pitch/fov, or an exact look-at camera
+    bool camera_given = false; ///< false: the asset's camera if it has one
+    std::vector<Light> lights; ///< empty and !lights_given: the asset's, else a key light
     bool lights_given = false;
-    std::optional<Vec3f> light_color;         ///< replaces every used light's colour (linear)
-    std::optional<float> light_intensity;     ///< replaces every used light's intensity
-    std::optional<bool> normal_y_down;        ///< overrides every material's normal_y
+    std::optional<Vec3f> light_color;     ///< replaces every used light's colour (linear)
+    std::optional<float> light_intensity; ///< replaces every used light's intensity
+    std::optional<bool> normal_y_down;    ///< overrides every material's normal_y
     Vec3f ambient{0.03f, 0.03f, 0.03f};
     BasisChoice basis = BasisChoice::automatic;
     bool anisotropic = false;
     // Animation (assets with skins, morph targets or animations; a static asset ignores them and
     // renders its one pose).
     enum class Animate { skin, recompute };
-    Animate animate = Animate::skin;          ///< basis.animate: skin the rest bases, or recompute per frame
-    std::optional<std::string> animation;     ///< index or name; default the first
-    std::optional<float> time;                ///< seconds; none (and no frames): the rest pose
-    int frames = 0;                           ///< > 0: a frame sheet of this many frames (1..256)
-    int columns = 0;                          ///< the sheet's columns; 0: ceil(sqrt(frames))
+    Animate animate = Animate::skin; ///< basis.animate: skin the rest bases, or recompute per frame
+    std::optional<std::string> animation; ///< index or name; default the first
+    std::optional<float> time;            ///< seconds; none (and no frames): the rest pose
+    int frames = 0;                       ///< > 0: a frame sheet of this many frames (1..256)
+    int columns = 0;                      ///< the sheet's columns; 0: ceil(sqrt(frames))
     /// The request's memory and time budget (not a request parameter: the server's and the
     /// CLI's configuration set it).
     Budget budget;
@@ -60,24 +61,26 @@ struct SceneDocument {
     RenderOptions options;
 };
 
-/// Parses dot3's JSON scene document (docs/scene-document.md) strictly: unknown keys, wrong types and out of
-/// range values are invalid_scene errors naming the JSON path (e.g. "$.output.msaa").
+/// Parses dot3's JSON scene document (docs/scene-document.md) strictly: unknown keys, wrong types
+/// and out of range values are invalid_scene errors naming the JSON path (e.g. "$.output.msaa").
 Result<SceneDocument> parse_scene_document(std::string_view json, const FileMap &files = {},
                                            const LoadLimits &limits = {});
 
 /// The same for a document that comes apart from its model (a multipart `scene` part, the CLI's
 /// --scene): the document must then have neither `mesh` nor `gltf`; `model` is a GLB or glTF.
-Result<SceneDocument> parse_scene_document_for_model(std::string_view json, std::span<const std::uint8_t> model,
-                                                     const FileMap &files = {}, const LoadLimits &limits = {});
+Result<SceneDocument> parse_scene_document_for_model(std::string_view json,
+                                                     std::span<const std::uint8_t> model,
+                                                     const FileMap &files = {},
+                                                     const LoadLimits &limits = {});
 
 /// What a render, tangents or lint request carries, however it arrived (HTTP body, multipart,
 /// CLI files): the server and the CLI build the same JobInput, so their results are identical.
 struct JobInput {
     enum class Kind { scene_document, glb, gltf_json };
     Kind kind = Kind::scene_document;
-    std::vector<std::uint8_t> body;               ///< the document or the model
-    std::optional<std::string> scene;             ///< a separate scene document (multipart, --scene)
-    FileMap files;                                ///< files the glTF names
+    std::vector<std::uint8_t> body;   ///< the document or the model
+    std::optional<std::string> scene; ///< a separate scene document (multipart, --scene)
+    FileMap files;                    ///< files the glTF names
     std::map<std::string, std::string, std::less<>> params; ///< overrides (query / flags)
 };
 
@@ -95,7 +98,8 @@ RenderOptions default_options();
 /// Applies request overrides (the HTTP query parameters and CLI flags), each named and checked as
 /// dot3/parameters.hpp's table says, in the map's order. Unknown names and values the table does
 /// not accept are invalid_argument naming the parameter.
-Status apply_overrides(RenderOptions &options, const std::map<std::string, std::string, std::less<>> &params);
+Status apply_overrides(RenderOptions &options,
+                       const std::map<std::string, std::string, std::less<>> &params);
 
 /// Decodes a data: URI (base64 or plain); malformed if it is not one.
 Result<std::vector<std::uint8_t>> decode_data_uri(std::string_view uri);
@@ -109,15 +113,16 @@ namespace dot3 {
 
 /// Time spent in each stage of a render, in milliseconds (for metrics and benchmarks).
 struct RenderStats {
-    double prepare_ms = 0;  ///< bases, vertex arrays, camera (CPU)
-    double upload_ms = 0;   ///< buffers, textures and mip chains
-    double draw_ms = 0;     ///< draw, resolve and read back
+    double prepare_ms = 0; ///< bases, vertex arrays, camera (CPU)
+    double upload_ms = 0;  ///< buffers, textures and mip chains
+    double draw_ms = 0;    ///< draw, resolve and read back
     std::size_t triangles = 0;
     std::size_t fallback_vertices = 0; ///< vertices whose frame came from the normal alone
     std::size_t frames = 1;            ///< frames drawn (a frame sheet draws several)
-    double pose_ms = 0;                ///< animation: poses, bone matrices, framing (CPU; in prepare_ms)
-    double recompute_ms = 0;           ///< animate=recompute: deforming and re-basing every frame
-    std::vector<std::string> notes;    ///< e.g. "basis provided requested but no TANGENT: mikktspace used"
+    double pose_ms = 0;      ///< animation: poses, bone matrices, framing (CPU; in prepare_ms)
+    double recompute_ms = 0; ///< animate=recompute: deforming and re-basing every frame
+    std::vector<std::string>
+        notes; ///< e.g. "basis provided requested but no TANGENT: mikktspace used"
 };
 
 /// Bases, vertex arrays and bounds of a scene for one basis choice: the expensive CPU half of a
@@ -125,14 +130,16 @@ struct RenderStats {
 /// lights, sizes or views can share it. Refers to the scene's materials: keep the scene alive.
 struct PreparedGeometry;
 /// Stops with render_deadline between primitives once `budget.deadline` passes.
-Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis, bool anisotropic,
-                                                                 RenderStats *stats = nullptr, const Budget &budget = {});
+Result<std::shared_ptr<const PreparedGeometry>>
+prepare_geometry(const Scene &scene, BasisChoice basis, bool anisotropic,
+                 RenderStats *stats = nullptr, const Budget &budget = {});
 /// Bytes a render of `scene` with `options` will hold, estimated before any of it exists: the
 /// scene's arrays, the prepared geometry (`geometry` when given, else an estimate from the
 /// vertex and index counts, with flat-normal expansion and a working copy; once a frame for
 /// animate=recompute), its GPU copy, the textures' mips and GPU copies, the multisampled
 /// framebuffer, the read-back image and its PNG. too_large over options.budget.max_bytes.
-Status check_render_budget(const Scene &scene, const RenderOptions &options, const PreparedGeometry *geometry = nullptr);
+Status check_render_budget(const Scene &scene, const RenderOptions &options,
+                           const PreparedGeometry *geometry = nullptr);
 
 /// Memory a prepared geometry holds, in bytes (for cache bounds).
 std::size_t geometry_bytes(const PreparedGeometry &geometry);
@@ -151,9 +158,9 @@ inline constexpr std::uint8_t kHandednessPositive[3] = {64, 160, 255};
 inline constexpr std::uint8_t kHandednessNegative[3] = {255, 96, 32};
 /// Colours of the lint view: a clean triangle, then one colour per finding (highest first).
 inline constexpr std::uint8_t kLintClean[3] = {128, 128, 128};
-inline constexpr std::uint8_t kLintDegenerate[3] = {255, 0, 255};   ///< zero geometric or UV area
-inline constexpr std::uint8_t kLintMirrored[3] = {255, 96, 32};     ///< w = -1
-inline constexpr std::uint8_t kLintStretched[3] = {255, 224, 0};    ///< |S| / |T| past the threshold
-inline constexpr std::uint8_t kLintSkewed[3] = {0, 224, 224};       ///< S and T far from orthogonal
+inline constexpr std::uint8_t kLintDegenerate[3] = {255, 0, 255}; ///< zero geometric or UV area
+inline constexpr std::uint8_t kLintMirrored[3] = {255, 96, 32};   ///< w = -1
+inline constexpr std::uint8_t kLintStretched[3] = {255, 224, 0};  ///< |S| / |T| past the threshold
+inline constexpr std::uint8_t kLintSkewed[3] = {0, 224, 224};     ///< S and T far from orthogonal
 
 } // namespace dot3

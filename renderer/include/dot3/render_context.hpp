@@ -77,8 +77,8 @@ class RenderContext {
     struct Impl;
 
   private:
-    friend Result<Image> render(RenderContext &, const Scene &, const RenderOptions &, RenderStats *,
-                                const PreparedGeometry *);
+    friend Result<Image> render(RenderContext &, const Scene &, const RenderOptions &,
+                                RenderStats *, const PreparedGeometry *);
     explicit RenderContext(std::unique_ptr<Impl> impl);
     std::unique_ptr<Impl> impl_;
 };

@@ -75,22 +75,33 @@ template <typename T, typename E = Error> class Result {
   public:
     Result(T value) : v_(std::move(value)) {}
     Result(E error) : v_(std::move(error)) {}
-    Result(ErrorCode code, std::string message)
-        requires std::is_same_v<E, Error>
+    Result(ErrorCode code, std::string message) requires std::is_same_v<E, Error>
         : v_(Error{code, std::move(message)}) {}
 
     bool ok() const noexcept { return v_.index() == 0; }
     explicit operator bool() const noexcept { return ok(); }
 
-    T &value() & { assert(ok()); return std::get<0>(v_); }
-    const T &value() const & { assert(ok()); return std::get<0>(v_); }
-    T &&value() && { assert(ok()); return std::get<0>(std::move(v_)); }
+    T &value() & {
+        assert(ok());
+        return std::get<0>(v_);
+    }
+    const T &value() const & {
+        assert(ok());
+        return std::get<0>(v_);
+    }
+    T &&value() && {
+        assert(ok());
+        return std::get<0>(std::move(v_));
+    }
     T *operator->() { return &value(); }
     const T *operator->() const { return &value(); }
     T &operator*() & { return value(); }
     const T &operator*() const & { return value(); }
 
-    const E &error() const { assert(!ok()); return std::get<1>(v_); }
+    const E &error() const {
+        assert(!ok());
+        return std::get<1>(v_);
+    }
 
   private:
     std::variant<T, E> v_;

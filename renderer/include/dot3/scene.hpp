@@ -1,7 +1,7 @@
 #pragma once
 // The scene model every input format loads into, and the loaders: glTF 2.0 / GLB and dot3's
-// JSON scene document (docs/scene-document.md). Input is untrusted: every loader validates sizes, depths,
-// ranges and URIs before anything reads them, and no URI ever reaches the filesystem.
+// JSON scene document (docs/scene-document.md). Input is untrusted: every loader validates sizes,
+// depths, ranges and URIs before anything reads them, and no URI ever reaches the filesystem.
 
 #include "dot3/budget.hpp"
 #include "dot3/image.hpp"
@@ -22,12 +22,14 @@ using Vec3f = std::array<float, 3>;
 
 /// A texture reference of a material, with KHR_texture_transform applied as uv' = T R S uv.
 struct TextureRef {
-    int texture = -1;  ///< index into Scene::textures, -1 for none
-    int texcoord = 0;  ///< which UV set (TEXCOORD_n)
+    int texture = -1; ///< index into Scene::textures, -1 for none
+    int texcoord = 0; ///< which UV set (TEXCOORD_n)
     std::array<float, 2> offset{0, 0};
     float rotation = 0; ///< radians, counter-clockwise in UV space as glTF defines it
     std::array<float, 2> scale{1, 1};
-    bool has_transform() const { return offset[0] != 0 || offset[1] != 0 || rotation != 0 || scale[0] != 1 || scale[1] != 1; }
+    bool has_transform() const {
+        return offset[0] != 0 || offset[1] != 0 || rotation != 0 || scale[0] != 1 || scale[1] != 1;
+    }
 };
 
 enum class AlphaMode { opaque, mask, blend };
@@ -35,13 +37,14 @@ enum class AlphaMode { opaque, mask, blend };
 /// Shading parameters (the "dot3" equation of docs/scene-document.md). Colours are linear.
 struct Material {
     std::array<float, 4> base_color{1, 1, 1, 1};
-    TextureRef base_color_texture;  ///< sRGB-encoded decal
-    TextureRef normal_texture;      ///< tangent-space normal map, linear
-    float normal_scale = 1;         ///< scales the map's x and y, as glTF does
-    bool normal_y_down = false;     ///< DirectX-style map: green flipped
+    TextureRef base_color_texture; ///< sRGB-encoded decal
+    TextureRef normal_texture;     ///< tangent-space normal map, linear
+    float normal_scale = 1;        ///< scales the map's x and y, as glTF does
+    bool normal_y_down = false;    ///< DirectX-style map: green flipped
     Vec3f specular{0.5f, 0.5f, 0.5f};
     float shininess = 32;
-    TextureRef gloss_texture;       ///< gloss map, linear, read from red (or 1 - green of glTF's metallicRoughness)
+    TextureRef gloss_texture; ///< gloss map, linear, read from red (or 1 - green of glTF's
+                              ///< metallicRoughness)
     bool gloss_from_roughness = false;
     bool double_sided = false;
     AlphaMode alpha_mode = AlphaMode::opaque;
@@ -113,31 +116,31 @@ struct Rig {
 /// One triangle list, already in world space (node transforms applied; a mirroring transform
 /// reverses the winding so front faces stay counter-clockwise).
 struct Primitive {
-    std::vector<float> positions;              ///< 3 a vertex
-    std::vector<float> normals;                ///< 3 a vertex, or empty
-    std::vector<float> tangents;               ///< 4 a vertex, or empty (glTF TANGENT)
-    std::vector<std::vector<float>> uvs;       ///< UV sets, 2 floats a vertex each
-    std::vector<std::uint32_t> indices;        ///< 3 a triangle
-    int material = -1;                         ///< index into Scene::materials, -1: default
-    int mesh = 0;                              ///< glTF mesh index (0 for a scene document mesh)
-    int primitive = 0;                         ///< index within the mesh
+    std::vector<float> positions;        ///< 3 a vertex
+    std::vector<float> normals;          ///< 3 a vertex, or empty
+    std::vector<float> tangents;         ///< 4 a vertex, or empty (glTF TANGENT)
+    std::vector<std::vector<float>> uvs; ///< UV sets, 2 floats a vertex each
+    std::vector<std::uint32_t> indices;  ///< 3 a triangle
+    int material = -1;                   ///< index into Scene::materials, -1: default
+    int mesh = 0;                        ///< glTF mesh index (0 for a scene document mesh)
+    int primitive = 0;                   ///< index within the mesh
     std::string name;
     // Animation (set only when the scene has a Rig). A skinned primitive keeps its attributes in
     // the mesh's own space (glTF ignores a skinned mesh node's transform); any other primitive is
     // baked with its node's rest world matrix, and moves by world(t) * inverse(rest world).
-    int node = -1;                             ///< index into Rig::nodes
-    int skin = -1;                             ///< index into Rig::skins, -1: not skinned
-    std::vector<float> joints;                 ///< 4 a vertex (JOINTS_0, indices into the skin's joints)
-    std::vector<float> weights;                ///< 4 a vertex (WEIGHTS_0, summing to 1)
+    int node = -1;              ///< index into Rig::nodes
+    int skin = -1;              ///< index into Rig::skins, -1: not skinned
+    std::vector<float> joints;  ///< 4 a vertex (JOINTS_0, indices into the skin's joints)
+    std::vector<float> weights; ///< 4 a vertex (WEIGHTS_0, summing to 1)
     std::vector<MorphTarget> targets;
-    std::vector<float> morph_weights;          ///< the default weights (node's, else mesh's), one a target
+    std::vector<float> morph_weights; ///< the default weights (node's, else mesh's), one a target
     std::size_t vertex_count() const { return positions.size() / 3; }
 };
 
 struct Light {
     enum class Type { directional, point };
     Type type = Type::directional;
-    Vec3f direction{0, 0, -1};  ///< the way the light travels (world space)
+    Vec3f direction{0, 0, -1}; ///< the way the light travels (world space)
     Vec3f position{0, 0, 0};
     Vec3f color{1, 1, 1};
     float intensity = 1;
@@ -148,32 +151,33 @@ struct Light {
 struct Camera {
     bool orthographic = false;
     float yfov_degrees = 45;
-    float xmag = 1, ymag = 1;  ///< orthographic half-extents
+    float xmag = 1, ymag = 1; ///< orthographic half-extents
     std::optional<Vec3f> position, target;
     Vec3f up{0, 1, 0};
-    float yaw = 0, pitch = 0;  ///< degrees, orbiting the model's centre
+    float yaw = 0, pitch = 0; ///< degrees, orbiting the model's centre
 };
 
 struct Scene {
     std::vector<Primitive> primitives;
     std::vector<Material> materials;
     std::vector<Texture> textures;
-    std::vector<Light> lights;           ///< from KHR_lights_punctual
-    std::optional<Camera> camera;        ///< the first glTF camera in the scene, if any
-    std::vector<std::string> notes;      ///< things skipped, e.g. "meshes[2].primitives[0]: points skipped"
-    std::optional<Rig> rig;              ///< skins, morph targets, animations (glTF only)
+    std::vector<Light> lights;    ///< from KHR_lights_punctual
+    std::optional<Camera> camera; ///< the first glTF camera in the scene, if any
+    std::vector<std::string>
+        notes;              ///< things skipped, e.g. "meshes[2].primitives[0]: points skipped"
+    std::optional<Rig> rig; ///< skins, morph targets, animations (glTF only)
 };
 
 /// Limits applied before allocation (defaults from the scene-input contract).
 struct LoadLimits {
-    std::size_t max_bytes = 64u << 20;         ///< a whole model or document
-    int max_json_depth = 64;                   ///< nesting of objects and arrays
-    std::size_t max_string = 64u << 20;        ///< one JSON string
-    std::size_t max_array = 30u << 20;         ///< elements of one JSON array
-    std::size_t max_vertices = 10u << 20;      ///< per primitive
-    std::size_t max_indices = 30u << 20;       ///< per primitive
+    std::size_t max_bytes = 64u << 20;    ///< a whole model or document
+    int max_json_depth = 64;              ///< nesting of objects and arrays
+    std::size_t max_string = 64u << 20;   ///< one JSON string
+    std::size_t max_array = 30u << 20;    ///< elements of one JSON array
+    std::size_t max_vertices = 10u << 20; ///< per primitive
+    std::size_t max_indices = 30u << 20;  ///< per primitive
     std::size_t max_total_vertices = 20u << 20;
-    ImageLimits image;                         ///< per image
+    ImageLimits image;                                ///< per image
     std::size_t max_decoded_image_bytes = 512u << 20; ///< all images of a request
     /// The request's memory and time budget: a model whose estimated expansion (buffers as
     /// parsed, geometry per node instance with its prepared and GPU copies, decoded images with

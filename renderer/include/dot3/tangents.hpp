@@ -15,7 +15,8 @@ namespace dot3 {
 /// else unchanged. Where a vertex needs two frames (a mirror seam, or MikkTSpace's split), the
 /// primitive's attributes are re-indexed; a primitive without NORMAL also gets the flat normals
 /// its tangents were computed against (glTF ignores TANGENT without NORMAL).
-Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> model, const FileMap &files = {},
+Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> model,
+                                               const FileMap &files = {},
                                                BasisMethod method = BasisMethod::mikktspace,
                                                const LoadLimits &limits = {});
 

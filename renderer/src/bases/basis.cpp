@@ -46,29 +46,34 @@ constexpr float kDegenerateRatio = 1e-6f;
 // between S and T of every triangle; libm's acosf was a third of the seed method's time.
 inline float approx_acos(float x) {
     const float ax = std::fabs(x);
-    const float r = std::sqrt(1.0f - ax) * (1.5707288f + ax * (-0.2121144f + ax * (0.0742610f - 0.0187293f * ax)));
+    const float r = std::sqrt(1.0f - ax) *
+                    (1.5707288f + ax * (-0.2121144f + ax * (0.0742610f - 0.0187293f * ax)));
     return x >= 0 ? r : 3.14159265358979f - r;
 }
 
 Status prepare(const BasisInput &in, Prepared &m) {
     if (in.positions.size() % 3 != 0 || in.indices.size() % 3 != 0) {
-        return Error{ErrorCode::invalid_argument, "positions must hold 3 floats a vertex and indices 3 a triangle"};
+        return Error{ErrorCode::invalid_argument,
+                     "positions must hold 3 floats a vertex and indices 3 a triangle"};
     }
     const std::size_t n = in.positions.size() / 3;
     if (in.uvs.empty()) {
         return Error{ErrorCode::unusable, "uv_missing: texture-space bases need UVs"};
     }
     if (in.uvs.size() != n * 2) {
-        return Error{ErrorCode::invalid_argument, "uvs must hold 2 floats for each of the " + std::to_string(n) + " vertices"};
+        return Error{ErrorCode::invalid_argument,
+                     "uvs must hold 2 floats for each of the " + std::to_string(n) + " vertices"};
     }
     if (!in.normals.empty() && in.normals.size() != n * 3) {
-        return Error{ErrorCode::invalid_argument, "normals must hold 3 floats for each of the " + std::to_string(n) + " vertices"};
+        return Error{ErrorCode::invalid_argument, "normals must hold 3 floats for each of the " +
+                                                      std::to_string(n) + " vertices"};
     }
     for (std::size_t i = 0; i < in.indices.size(); ++i) {
         if (in.indices[i] >= n) {
-            return Error{ErrorCode::unusable, "index_out_of_range: indices[" + std::to_string(i) + "] = " +
-                                                  std::to_string(in.indices[i]) + " but there are " +
-                                                  std::to_string(n) + " vertices"};
+            return Error{ErrorCode::unusable, "index_out_of_range: indices[" + std::to_string(i) +
+                                                  "] = " + std::to_string(in.indices[i]) +
+                                                  " but there are " + std::to_string(n) +
+                                                  " vertices"};
         }
     }
     if (!in.normals.empty()) {
@@ -104,7 +109,8 @@ Status prepare(const BasisInput &in, Prepared &m) {
     }
     for (std::size_t t = 0; t < corners / 3; ++t) {
         const Vec3 p0 = load3(&m.own_positions[t * 9]);
-        const Vec3 face = cross(load3(&m.own_positions[t * 9 + 3]) - p0, load3(&m.own_positions[t * 9 + 6]) - p0);
+        const Vec3 face =
+            cross(load3(&m.own_positions[t * 9 + 3]) - p0, load3(&m.own_positions[t * 9 + 6]) - p0);
         const float len = length(face);
         const Vec3 nf = len > 0 && std::isfinite(len) ? (1.0f / len) * face : Vec3{0, 0, 1};
         for (int c = 0; c < 3; ++c) {
@@ -130,8 +136,8 @@ struct Gradients {
     Vec3 face; // e1 x e2, oriented toward the reference normal
 };
 
-inline Gradients gradients(Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const float *uv1, const float *uv2,
-                           const Vec3 *reference) {
+inline Gradients gradients(Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const float *uv1,
+                           const float *uv2, const Vec3 *reference) {
     const Vec3 e1 = p1 - p0, e2 = p2 - p0;
     const float ds1 = uv1[0] - uv0[0], ds2 = uv2[0] - uv0[0];
     const float dt1 = uv0[1] - uv1[1], dt2 = uv0[1] - uv2[1]; // t = 1 - v
@@ -150,8 +156,8 @@ inline Gradients gradients(Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const fl
     return g;
 }
 
-inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const float *uv1,
-                       const float *uv2, TriangleFacts &f) {
+inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0,
+                       const float *uv1, const float *uv2, TriangleFacts &f) {
     const Vec3 e1 = p1 - p0, e2 = p2 - p0, e3 = p2 - p1;
     const float area2 = length(g.face);
     const float longest = std::max({dot(e1, e1), dot(e2, e2), dot(e3, e3)});
@@ -160,7 +166,8 @@ inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const floa
     const float du1 = uv1[0] - uv0[0], dv1 = uv1[1] - uv0[1];
     const float du2 = uv2[0] - uv0[0], dv2 = uv2[1] - uv0[1];
     const float du3 = uv2[0] - uv1[0], dv3 = uv2[1] - uv1[1];
-    const float uv_longest = std::max({du1 * du1 + dv1 * dv1, du2 * du2 + dv2 * dv2, du3 * du3 + dv3 * dv3});
+    const float uv_longest =
+        std::max({du1 * du1 + dv1 * dv1, du2 * du2 + dv2 * dv2, du3 * du3 + dv3 * dv3});
     f.uv_area = 0.5f * std::fabs(g.det);
     f.uv_degenerate = !(std::fabs(g.det) > kDegenerateRatio * uv_longest) || !std::isfinite(g.det);
     if (f.geometry_degenerate || f.uv_degenerate || !finite(g.s) || !finite(g.t)) {
@@ -196,7 +203,8 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
         const std::uint32_t i0 = idx[t * 3], i1 = idx[t * 3 + 1], i2 = idx[t * 3 + 2];
         const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
         const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
-        const Gradients g = gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
+        const Gradients g =
+            gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
         TriangleFacts &f = out.triangles[t];
         fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, f);
         faces[t] = {g.s, g.t};
@@ -226,7 +234,8 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
             continue; // degenerate: contributes nothing
         }
         const Face &f = faces[t];
-        const float ls = options.anisotropic ? length(f.s) : 0, lt = options.anisotropic ? length(f.t) : 0;
+        const float ls = options.anisotropic ? length(f.s) : 0,
+                    lt = options.anisotropic ? length(f.t) : 0;
         for (int c = 0; c < 3; ++c) {
             const std::uint32_t v = idx[t * 3 + c];
             const std::uint32_t o = (h < 0 && sides[v] == 3) ? mirrored_copy[v] : v;
@@ -281,14 +290,15 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
 
 } // namespace
 
-TriangleFacts triangle_facts(const float *p0, const float *p1, const float *p2, const float *uv0, const float *uv1,
-                             const float *uv2, const float *reference_normal) {
+TriangleFacts triangle_facts(const float *p0, const float *p1, const float *p2, const float *uv0,
+                             const float *uv1, const float *uv2, const float *reference_normal) {
     const Vec3 a = load3(p0), b = load3(p1), c = load3(p2);
     Vec3 ref;
     if (reference_normal != nullptr) {
         ref = load3(reference_normal);
     }
-    const Gradients g = gradients(a, b, c, uv0, uv1, uv2, reference_normal != nullptr ? &ref : nullptr);
+    const Gradients g =
+        gradients(a, b, c, uv0, uv1, uv2, reference_normal != nullptr ? &ref : nullptr);
     TriangleFacts f;
     fill_facts(g, a, b, c, uv0, uv1, uv2, f);
     return f;
@@ -310,10 +320,12 @@ Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options
         const float *uv = m.uvs.data();
         const float *nrm = m.normals.data();
         for (std::size_t t = 0; t < out.triangles.size(); ++t) {
-            const std::uint32_t i0 = m.indices[t * 3], i1 = m.indices[t * 3 + 1], i2 = m.indices[t * 3 + 2];
+            const std::uint32_t i0 = m.indices[t * 3], i1 = m.indices[t * 3 + 1],
+                                i2 = m.indices[t * 3 + 2];
             const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
             const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
-            const Gradients g = gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
+            const Gradients g =
+                gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
             fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, out.triangles[t]);
         }
         mikktspace(m, out);

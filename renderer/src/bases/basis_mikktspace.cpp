@@ -23,9 +23,15 @@ namespace dot3::basis_detail {
 
 namespace {
 
-inline bool not_zero(float f) { return std::fabs(f) > FLT_MIN; }
-inline bool not_zero(Vec3 v) { return not_zero(v.x) || not_zero(v.y) || not_zero(v.z); }
-inline Vec3 normalized_if_nonzero(Vec3 v) { return not_zero(v) ? (1.0f / length(v)) * v : v; }
+inline bool not_zero(float f) {
+    return std::fabs(f) > FLT_MIN;
+}
+inline bool not_zero(Vec3 v) {
+    return not_zero(v.x) || not_zero(v.y) || not_zero(v.z);
+}
+inline Vec3 normalized_if_nonzero(Vec3 v) {
+    return not_zero(v) ? (1.0f / length(v)) * v : v;
+}
 
 // Triangle flags.
 constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
@@ -107,7 +113,8 @@ HugeVector<std::uint32_t> weld(const Prepared &m) {
 // reference implementation's mikktspace.c).
 struct MikkTSpace {
     MikkTSpace(const Prepared &mesh, Basis &result)
-        : m(mesh), out(result), nv(mesh.vertex_count()), nt_all(mesh.indices.size() / 3), rep(weld(mesh)) {}
+        : m(mesh), out(result), nv(mesh.vertex_count()), nt_all(mesh.indices.size() / 3),
+          rep(weld(mesh)) {}
 
     void run() {
         classify_triangles();
@@ -121,19 +128,22 @@ struct MikkTSpace {
 
     Vec3 pos(std::uint32_t v) const { return load3(&m.positions[v * 3]); }
     Vec3 nrm(std::uint32_t v) const { return load3(&m.normals[v * 3]); }
-    std::pair<float, float> st(std::uint32_t v) const { return {m.uvs[v * 2], 1.0f - m.uvs[v * 2 + 1]}; }
+    std::pair<float, float> st(std::uint32_t v) const {
+        return {m.uvs[v * 2], 1.0f - m.uvs[v * 2 + 1]};
+    }
     int corner_of(std::uint32_t f, std::uint32_t vertex) const {
         return tri[f * 3] == vertex ? 0 : tri[f * 3 + 1] == vertex ? 1 : 2;
     }
 
     /// Welded corners of the good triangles; degenerate ones set aside.
     void classify_triangles() {
-        // Degenerate triangles (two corners on one welded vertex, or at one position) take no part in
-        // the groups; the good ones keep their order, as in the reference.
+        // Degenerate triangles (two corners on one welded vertex, or at one position) take no part
+        // in the groups; the good ones keep their order, as in the reference.
         tri.reserve(nt_all * 3);
         good.reserve(nt_all);
         for (std::size_t t = 0; t < nt_all; ++t) {
-            const std::uint32_t a = rep[m.indices[t * 3]], b = rep[m.indices[t * 3 + 1]], c = rep[m.indices[t * 3 + 2]];
+            const std::uint32_t a = rep[m.indices[t * 3]], b = rep[m.indices[t * 3 + 1]],
+                                c = rep[m.indices[t * 3 + 2]];
             const Vec3 pa = pos(a), pb = pos(b), pc = pos(c);
             const auto same = [](Vec3 x, Vec3 y) { return x.x == y.x && x.y == y.y && x.z == y.z; };
             if (a == b || a == c || b == c || same(pa, pb) || same(pa, pc) || same(pb, pc)) {
@@ -210,7 +220,9 @@ struct MikkTSpace {
             // comes from one pass that pairs each edge with the earliest earlier unpaired edge
             // running the other way (a queue per direction), in linear rather than quadratic time.
             std::unordered_map<std::uint64_t, std::deque<std::uint32_t>> waiting;
-            const auto directed = [](std::uint32_t from, std::uint32_t to) { return std::uint64_t(from) << 32 | to; };
+            const auto directed = [](std::uint32_t from, std::uint32_t to) {
+                return std::uint64_t(from) << 32 | to;
+            };
             constexpr std::uint32_t kSmallBucket = 64;
             for (std::size_t v = 0; v < nv; ++v) {
                 if (start[v + 1] - start[v] > kSmallBucket) {
@@ -254,9 +266,10 @@ struct MikkTSpace {
 
     /// Groups of faces around each vertex.
     void build_groups() {
-        // Groups: around each vertex, the fan of triangles reachable over shared edges that agree in
-        // orientation. A zero-area triangle takes the orientation of the first group that reaches it
-        // (the reference's one order dependency, reproduced by visiting in the same depth-first order).
+        // Groups: around each vertex, the fan of triangles reachable over shared edges that agree
+        // in orientation. A zero-area triangle takes the orientation of the first group that
+        // reaches it (the reference's one order dependency, reproduced by visiting in the same
+        // depth-first order).
         groups.reserve(nt * 3 / 2 + 1);
         group_faces.reserve(nt * 3);
         std::vector<std::uint32_t> stack;
@@ -272,8 +285,10 @@ struct MikkTSpace {
                 if (ti.group[c] != -1) {
                     continue; // already in this group, or in another
                 }
-                if ((ti.flags & kGroupWithAny) && ti.group[0] == -1 && ti.group[1] == -1 && ti.group[2] == -1) {
-                    ti.flags = std::uint8_t((ti.flags & ~kOrientPreserving) | (g.orient ? kOrientPreserving : 0));
+                if ((ti.flags & kGroupWithAny) && ti.group[0] == -1 && ti.group[1] == -1 &&
+                    ti.group[2] == -1) {
+                    ti.flags = std::uint8_t((ti.flags & ~kOrientPreserving) |
+                                            (g.orient ? kOrientPreserving : 0));
                 }
                 if (bool(ti.flags & kOrientPreserving) != g.orient) {
                     continue;
@@ -298,7 +313,8 @@ struct MikkTSpace {
                     continue;
                 }
                 const int gi = int(groups.size());
-                groups.push_back(Group{tri[f * 3 + std::size_t(c)], bool(ti.flags & kOrientPreserving),
+                groups.push_back(Group{tri[f * 3 + std::size_t(c)],
+                                       bool(ti.flags & kOrientPreserving),
                                        std::uint32_t(group_faces.size()), 0});
                 Group &g = groups.back();
                 ti.group[c] = gi;
@@ -317,18 +333,19 @@ struct MikkTSpace {
 
     /// Tangent spaces per group and subgroup, written per corner.
     void group_spaces() {
-        // Tangent spaces per group: each face's derivatives projected onto the vertex's normal plane
-        // and weighted by the corner angle. The reference splits a group into subgroups of faces whose
-        // projected derivatives are not exactly opposite (its 180 degree threshold: cos > -1); faces
-        // are summed in ascending order, as the reference sorts them.
+        // Tangent spaces per group: each face's derivatives projected onto the vertex's normal
+        // plane and weighted by the corner angle. The reference splits a group into subgroups of
+        // faces whose projected derivatives are not exactly opposite (its 180 degree threshold: cos
+        // > -1); faces are summed in ascending order, as the reference sorts them.
         corner.resize(nt_all * 3);
         std::vector<std::uint32_t> members, sorted;
-        std::vector<std::uint32_t> subgroup_faces;   // all subgroups of the group, back to back
-        std::vector<std::uint32_t> subgroup_offset;  // start of each subgroup in subgroup_faces
+        std::vector<std::uint32_t> subgroup_faces;  // all subgroups of the group, back to back
+        std::vector<std::uint32_t> subgroup_offset; // start of each subgroup in subgroup_faces
         std::vector<Vec3> subgroup_os;
         std::vector<Vec3> proj_s, proj_t;
         constexpr float kThresholdCos = -1.0f;
-        const auto evaluate = [&](const std::uint32_t *faces, std::size_t count, std::uint32_t vertex, Vec3 n) {
+        const auto evaluate = [&](const std::uint32_t *faces, std::size_t count,
+                                  std::uint32_t vertex, Vec3 n) {
             Vec3 sum;
             for (std::size_t i = 0; i < count; ++i) {
                 const std::uint32_t t = faces[i];
@@ -374,7 +391,8 @@ struct MikkTSpace {
             bool one_subgroup = true;
             const float ls = length(mean_s), lt = length(mean_t);
             for (std::size_t i = 0; i < k && one_subgroup; ++i) {
-                one_subgroup = dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
+                one_subgroup =
+                    dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
             }
             if (one_subgroup) {
                 const Vec3 os = evaluate(sorted.data(), k, g.vertex, n);
@@ -393,16 +411,19 @@ struct MikkTSpace {
                     const std::uint32_t t = sorted[j];
                     const bool any = ((info[f].flags | info[t].flags) & kGroupWithAny) != 0;
                     if (any || f == t ||
-                        (dot(proj_s[i], proj_s[j]) > kThresholdCos && dot(proj_t[i], proj_t[j]) > kThresholdCos)) {
+                        (dot(proj_s[i], proj_s[j]) > kThresholdCos &&
+                         dot(proj_t[i], proj_t[j]) > kThresholdCos)) {
                         members.push_back(t); // ascending, as sorted is
                     }
                 }
                 std::size_t l = 0;
                 for (; l < subgroup_offset.size(); ++l) {
                     const std::size_t begin = subgroup_offset[l];
-                    const std::size_t end = l + 1 < subgroup_offset.size() ? subgroup_offset[l + 1] : subgroup_faces.size();
+                    const std::size_t end = l + 1 < subgroup_offset.size() ? subgroup_offset[l + 1]
+                                                                           : subgroup_faces.size();
                     if (end - begin == members.size() &&
-                        std::equal(members.begin(), members.end(), subgroup_faces.begin() + std::ptrdiff_t(begin))) {
+                        std::equal(members.begin(), members.end(),
+                                   subgroup_faces.begin() + std::ptrdiff_t(begin))) {
                         break;
                     }
                 }
@@ -458,8 +479,8 @@ struct MikkTSpace {
             float w = s.orient ? 1.0f : -1.0f;
             const bool fallback = !s.assigned || !not_zero(t) || !finite(t);
             if (fallback) {
-                // The reference leaves such corners at its default (1, 0, 0); dot3 gives them a frame
-                // from the normal instead, and counts them.
+                // The reference leaves such corners at its default (1, 0, 0); dot3 gives them a
+                // frame from the normal instead, and counts them.
                 t = fallback_tangent(n);
                 w = 1.0f;
             }
@@ -527,6 +548,8 @@ struct MikkTSpace {
 
 } // namespace
 
-void mikktspace(const Prepared &m, Basis &out) { MikkTSpace(m, out).run(); }
+void mikktspace(const Prepared &m, Basis &out) {
+    MikkTSpace(m, out).run();
+}
 
 } // namespace dot3::basis_detail

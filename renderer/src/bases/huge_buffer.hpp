@@ -27,12 +27,14 @@ template <typename T> struct HugeAllocator {
         }
         const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
         // Map 2 MiB more than needed and trim, so the block starts on a huge-page boundary.
-        void *p = mmap(nullptr, rounded + kHuge, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        void *p = mmap(nullptr, rounded + kHuge, PROT_READ | PROT_WRITE,
+                       MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
         if (p == MAP_FAILED) {
             throw std::bad_alloc();
         }
         char *base = static_cast<char *>(p);
-        char *aligned = reinterpret_cast<char *>((reinterpret_cast<std::uintptr_t>(base) + kHuge - 1) & ~(kHuge - 1));
+        char *aligned = reinterpret_cast<char *>(
+            (reinterpret_cast<std::uintptr_t>(base) + kHuge - 1) & ~(kHuge - 1));
         if (aligned > base) {
             munmap(base, std::size_t(aligned - base));
         }

@@ -55,11 +55,12 @@ struct Entry {
 
 Entry load_entry_points() {
     Entry e;
-    e.query_devices = reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
-    e.query_device_string =
-        reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(eglGetProcAddress("eglQueryDeviceStringEXT"));
-    e.get_platform_display =
-        reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    e.query_devices =
+        reinterpret_cast<PFNEGLQUERYDEVICESEXTPROC>(eglGetProcAddress("eglQueryDevicesEXT"));
+    e.query_device_string = reinterpret_cast<PFNEGLQUERYDEVICESTRINGEXTPROC>(
+        eglGetProcAddress("eglQueryDeviceStringEXT"));
+    e.get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+        eglGetProcAddress("eglGetPlatformDisplayEXT"));
     return e;
 }
 
@@ -82,7 +83,8 @@ Result<Display> initialize(EGLDisplay display, std::string platform, std::string
         // Without it a context cannot be made current with no surface; keep the display open
         // (it is shared) but refuse it.
         return Error{ErrorCode::egl_unavailable,
-                     "the EGL display lacks EGL_KHR_surfaceless_context (platform " + d.platform + ")"};
+                     "the EGL display lacks EGL_KHR_surfaceless_context (platform " + d.platform +
+                         ")"};
     }
     return d;
 }
@@ -108,7 +110,8 @@ std::vector<Device> list_devices(const Entry &e) {
     }
     handles.resize(static_cast<std::size_t>(count));
     for (EGLDeviceEXT h : handles) {
-        const char *ext = e.query_device_string ? e.query_device_string(h, EGL_EXTENSIONS) : nullptr;
+        const char *ext =
+            e.query_device_string ? e.query_device_string(h, EGL_EXTENSIONS) : nullptr;
         std::string description;
 #ifdef EGL_DRM_DEVICE_FILE_EXT
         if (has_extension(ext, "EGL_EXT_device_drm") && e.query_device_string) {
@@ -129,7 +132,8 @@ Result<Display> open_uncached(const ContextOptions &options) {
     const char *client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (client == nullptr) {
         return Error{ErrorCode::egl_unavailable,
-                     "no EGL client extensions: " + describe_failure("eglQueryString(EGL_NO_DISPLAY)")};
+                     "no EGL client extensions: " +
+                         describe_failure("eglQueryString(EGL_NO_DISPLAY)")};
     }
     const Entry e = load_entry_points();
     if (e.get_platform_display == nullptr) {
@@ -164,8 +168,9 @@ Result<Display> open_uncached(const ContextOptions &options) {
             }
         }
         if (chosen != nullptr) {
-            auto r = initialize(e.get_platform_display(EGL_PLATFORM_DEVICE_EXT, chosen->handle, nullptr),
-                                "device", chosen->description);
+            auto r =
+                initialize(e.get_platform_display(EGL_PLATFORM_DEVICE_EXT, chosen->handle, nullptr),
+                           "device", chosen->description);
             if (r || options.platform == EglPlatform::device) {
                 return r;
             }
@@ -180,8 +185,9 @@ Result<Display> open_uncached(const ContextOptions &options) {
         return Error{ErrorCode::egl_unavailable, "no EGL device display: " + reasons};
     }
     if (has_extension(client, "EGL_MESA_platform_surfaceless")) {
-        auto r = initialize(e.get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr),
-                            "surfaceless", "");
+        auto r = initialize(
+            e.get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr),
+            "surfaceless", "");
         if (r || options.platform == EglPlatform::surfaceless) {
             return r;
         }
@@ -195,8 +201,8 @@ Result<Display> open_uncached(const ContextOptions &options) {
     // Last resort: a software EGL device (Mesa's llvmpipe exposed through platform_device).
     for (const Device &d : devices) {
         if (d.software) {
-            auto r = initialize(e.get_platform_display(EGL_PLATFORM_DEVICE_EXT, d.handle, nullptr), "device",
-                                d.description);
+            auto r = initialize(e.get_platform_display(EGL_PLATFORM_DEVICE_EXT, d.handle, nullptr),
+                                "device", d.description);
             if (r) {
                 return r;
             }
@@ -218,7 +224,8 @@ std::string describe_failure(const char *call) {
 Result<Display> open_display(const ContextOptions &options) {
     static std::mutex mutex;
     static std::map<std::pair<int, int>, Display> opened;
-    const std::pair<int, int> key{static_cast<int>(options.platform), options.device_index.value_or(-1)};
+    const std::pair<int, int> key{static_cast<int>(options.platform),
+                                  options.device_index.value_or(-1)};
     std::lock_guard lock(mutex);
     if (auto it = opened.find(key); it != opened.end()) {
         return it->second;

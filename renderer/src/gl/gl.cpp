@@ -50,7 +50,8 @@ Image read_pixels(int width, int height) {
     glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_BYTE, image.rgba.data());
     const std::size_t row = std::size_t(width) * 4;
     for (int y = 0; y < height / 2; ++y) {
-        std::swap_ranges(image.rgba.begin() + std::ptrdiff_t(y * row), image.rgba.begin() + std::ptrdiff_t((y + 1) * row),
+        std::swap_ranges(image.rgba.begin() + std::ptrdiff_t(y * row),
+                         image.rgba.begin() + std::ptrdiff_t((y + 1) * row),
                          image.rgba.begin() + std::ptrdiff_t((height - 1 - y) * row));
     }
     return image;

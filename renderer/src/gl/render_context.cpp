@@ -30,8 +30,8 @@ std::string gl_string(GLenum name) {
 EGLContext create_core_context(const egl::Display &d, int &major, int &minor) {
     EGLConfig config = nullptr;
     if (!d.no_config_context) {
-        const EGLint attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE, EGL_PBUFFER_BIT,
-                                     EGL_NONE};
+        const EGLint attributes[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_BIT, EGL_SURFACE_TYPE,
+                                     EGL_PBUFFER_BIT, EGL_NONE};
         EGLint count = 0;
         if (eglChooseConfig(d.display, attributes, &config, 1, &count) != EGL_TRUE || count < 1) {
             return EGL_NO_CONTEXT;
@@ -98,7 +98,9 @@ RenderContext::Impl::~Impl() {
 RenderContext::RenderContext(std::unique_ptr<Impl> impl) : impl_(std::move(impl)) {}
 RenderContext::~RenderContext() = default;
 
-const ContextInfo &RenderContext::info() const { return impl_->info; }
+const ContextInfo &RenderContext::info() const {
+    return impl_->info;
+}
 
 Result<std::unique_ptr<RenderContext>> RenderContext::create(const ContextOptions &options) {
     auto display = egl::open_display(options);
@@ -117,7 +119,8 @@ Result<std::unique_ptr<RenderContext>> RenderContext::create(const ContextOption
         return Error{ErrorCode::egl_failed,
                      egl::describe_failure("eglCreateContext (OpenGL 3.3+ core profile)")};
     }
-    if (eglMakeCurrent(impl->display.display, EGL_NO_SURFACE, EGL_NO_SURFACE, impl->context) != EGL_TRUE) {
+    if (eglMakeCurrent(impl->display.display, EGL_NO_SURFACE, EGL_NO_SURFACE, impl->context) !=
+        EGL_TRUE) {
         Error e{ErrorCode::egl_failed, egl::describe_failure("eglMakeCurrent")};
         eglDestroyContext(impl->display.display, impl->context);
         impl->context = EGL_NO_CONTEXT;
@@ -209,7 +212,8 @@ Status RenderContext::self_test() {
         !same(image->at(0, 0), kTestPatternBackground) ||
         !same(image->at(kSize - 1, kSize - 1), kTestPatternBackground)) {
         return Error{ErrorCode::self_test_failed,
-                     "the test pattern read back wrong pixels (renderer " + impl_->info.renderer + ")"};
+                     "the test pattern read back wrong pixels (renderer " + impl_->info.renderer +
+                         ")"};
     }
     return Ok{};
 }

@@ -17,7 +17,9 @@ namespace dot3 {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-double ms_since(Clock::time_point t) { return std::chrono::duration<double, std::milli>(Clock::now() - t).count(); }
+double ms_since(Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+}
 
 int view_id(View v) {
     switch (v) {
@@ -49,23 +51,54 @@ Result<GLuint> program_for(RenderContext::Impl &ctx, const std::string &defines)
 struct Resources {
     std::vector<GLuint> buffers, vertex_arrays, textures, framebuffers, renderbuffers;
     ~Resources() {
-        if (!buffers.empty()) glDeleteBuffers(GLsizei(buffers.size()), buffers.data());
-        if (!vertex_arrays.empty()) glDeleteVertexArrays(GLsizei(vertex_arrays.size()), vertex_arrays.data());
-        if (!textures.empty()) glDeleteTextures(GLsizei(textures.size()), textures.data());
-        if (!framebuffers.empty()) glDeleteFramebuffers(GLsizei(framebuffers.size()), framebuffers.data());
-        if (!renderbuffers.empty()) glDeleteRenderbuffers(GLsizei(renderbuffers.size()), renderbuffers.data());
+        if (!buffers.empty())
+            glDeleteBuffers(GLsizei(buffers.size()), buffers.data());
+        if (!vertex_arrays.empty())
+            glDeleteVertexArrays(GLsizei(vertex_arrays.size()), vertex_arrays.data());
+        if (!textures.empty())
+            glDeleteTextures(GLsizei(textures.size()), textures.data());
+        if (!framebuffers.empty())
+            glDeleteFramebuffers(GLsizei(framebuffers.size()), framebuffers.data());
+        if (!renderbuffers.empty())
+            glDeleteRenderbuffers(GLsizei(renderbuffers.size()), renderbuffers.data());
     }
-    GLuint buffer() { GLuint b; glGenBuffers(1, &b); buffers.push_back(b); return b; }
-    GLuint vertex_array() { GLuint b; glGenVertexArrays(1, &b); vertex_arrays.push_back(b); return b; }
-    GLuint texture() { GLuint b; glGenTextures(1, &b); textures.push_back(b); return b; }
-    GLuint framebuffer() { GLuint b; glGenFramebuffers(1, &b); framebuffers.push_back(b); return b; }
-    GLuint renderbuffer() { GLuint b; glGenRenderbuffers(1, &b); renderbuffers.push_back(b); return b; }
+    GLuint buffer() {
+        GLuint b;
+        glGenBuffers(1, &b);
+        buffers.push_back(b);
+        return b;
+    }
+    GLuint vertex_array() {
+        GLuint b;
+        glGenVertexArrays(1, &b);
+        vertex_arrays.push_back(b);
+        return b;
+    }
+    GLuint texture() {
+        GLuint b;
+        glGenTextures(1, &b);
+        textures.push_back(b);
+        return b;
+    }
+    GLuint framebuffer() {
+        GLuint b;
+        glGenFramebuffers(1, &b);
+        framebuffers.push_back(b);
+        return b;
+    }
+    GLuint renderbuffer() {
+        GLuint b;
+        glGenRenderbuffers(1, &b);
+        renderbuffers.push_back(b);
+        return b;
+    }
 };
 
 // Uploads one mip level in bands of rows, checking the deadline between bands: an 8192^2 level
 // is 256 MiB, which llvmpipe copies for seconds on a loaded machine. False once it passes.
 bool upload_level(GLint level, GLenum format, const Image &image, const Budget &budget) {
-    glTexImage2D(GL_TEXTURE_2D, level, GLint(format), image.width, image.height, 0, GL_RGBA, GL_UNSIGNED_BYTE, nullptr);
+    glTexImage2D(GL_TEXTURE_2D, level, GLint(format), image.width, image.height, 0, GL_RGBA,
+                 GL_UNSIGNED_BYTE, nullptr);
     constexpr std::size_t kBandBytes = 16u << 20;
     const int rows = int(std::max<std::size_t>(1, kBandBytes / (std::size_t(image.width) * 4)));
     for (int y = 0; y < image.height; y += rows) {
@@ -73,7 +106,8 @@ bool upload_level(GLint level, GLenum format, const Image &image, const Budget &
             return false;
         }
         const int n = std::min(rows, image.height - y);
-        glTexSubImage2D(GL_TEXTURE_2D, level, 0, y, image.width, n, GL_RGBA, GL_UNSIGNED_BYTE, image.at(0, y));
+        glTexSubImage2D(GL_TEXTURE_2D, level, 0, y, image.width, n, GL_RGBA, GL_UNSIGNED_BYTE,
+                        image.at(0, y));
     }
     return true;
 }
@@ -130,10 +164,11 @@ struct SceneDraw {
     GLenum color_format = GL_RGBA8;
     GLuint resolve_fbo = 0, draw_fbo = 0;
     GLint max_texels = 0;
-    std::map<std::pair<int, bool>, GLuint> uploaded; ///< textures, each uploaded once a colour space
+    std::map<std::pair<int, bool>, GLuint>
+        uploaded; ///< textures, each uploaded once a colour space
 
-    SceneDraw(RenderContext::Impl &c, const Scene &s, const RenderOptions &o, const detail::PreparedScene &p,
-              RenderStats &stats)
+    SceneDraw(RenderContext::Impl &c, const Scene &s, const RenderOptions &o,
+              const detail::PreparedScene &p, RenderStats &stats)
         : ctx(c), scene(s), options(o), prepared(p), st(stats) {
         cell_w = options.width;
         cell_h = options.height;
@@ -151,7 +186,8 @@ struct SceneDraw {
         glBindRenderbuffer(GL_RENDERBUFFER, resolve_color);
         glRenderbufferStorage(GL_RENDERBUFFER, color_format, w, h);
         glBindFramebuffer(GL_FRAMEBUFFER, resolve_fbo);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, resolve_color);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER,
+                                  resolve_color);
         draw_fbo = resolve_fbo;
         const GLuint depth = res.renderbuffer();
         if (samples > 1) {
@@ -177,26 +213,31 @@ struct SceneDraw {
 
     // A texture the materials use, uploaded once (colour ones as sRGB); 0 for none.
     GLuint texture_of(int index, bool srgb) {
-        if (index < 0 || std::size_t(index) >= scene.textures.size() || scene.textures[std::size_t(index)].image.width == 0) {
+        if (index < 0 || std::size_t(index) >= scene.textures.size() ||
+            scene.textures[std::size_t(index)].image.width == 0) {
             return 0;
         }
         auto key = std::make_pair(index, srgb);
         if (auto it = uploaded.find(key); it != uploaded.end()) {
             return it->second;
         }
-        const GLuint t = upload_texture(res, scene.textures[std::size_t(index)].image, srgb, options.budget);
+        const GLuint t =
+            upload_texture(res, scene.textures[std::size_t(index)].image, srgb, options.budget);
         uploaded.emplace(key, t);
         return t;
     }
 
-    static GLuint texture_buffer(Resources &r, const void *data, std::size_t bytes, GLenum format, GLuint *buffer) {
+    static GLuint texture_buffer(Resources &r, const void *data, std::size_t bytes, GLenum format,
+                                 GLuint *buffer) {
         const GLuint tbo = r.buffer();
         glBindBuffer(GL_TEXTURE_BUFFER, tbo);
-        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(bytes, 16)), data, GL_STATIC_DRAW);
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(bytes, 16)), data,
+                     GL_STATIC_DRAW);
         const GLuint t = r.texture();
         glBindTexture(GL_TEXTURE_BUFFER, t);
         glTexBuffer(GL_TEXTURE_BUFFER, format, tbo);
-        if (buffer) *buffer = tbo;
+        if (buffer)
+            *buffer = tbo;
         return t;
     }
 
@@ -216,21 +257,25 @@ struct SceneDraw {
         return draws;
     }
 
-    Result<Draw> upload_primitive(Resources &r, const PreparedGeometry &g, const detail::PreparedPrimitive &p) {
+    Result<Draw> upload_primitive(Resources &r, const PreparedGeometry &g,
+                                  const detail::PreparedPrimitive &p) {
         Draw d{};
         d.vao = r.vertex_array();
         glBindVertexArray(d.vao);
         const GLuint vbo = r.buffer(), ebo = r.buffer();
         glBindBuffer(GL_ARRAY_BUFFER, vbo);
-        glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.vertices.size() * sizeof(float)), p.vertices.data(), GL_STATIC_DRAW);
+        glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.vertices.size() * sizeof(float)),
+                     p.vertices.data(), GL_STATIC_DRAW);
         glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, ebo);
-        glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(), GL_STATIC_DRAW);
+        glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(),
+                     GL_STATIC_DRAW);
         const GLsizei stride = detail::kVertexFloats * sizeof(float);
         const int sizes[6] = {3, 3, 4, 2, 2, 2};
         std::size_t offset = 0;
         for (GLuint a = 0; a < 6; ++a) {
             glEnableVertexAttribArray(a);
-            glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride, reinterpret_cast<const void *>(offset * sizeof(float)));
+            glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride,
+                                  reinterpret_cast<const void *>(offset * sizeof(float)));
             offset += std::size_t(sizes[a]);
         }
         d.count = GLsizei(p.indices.size());
@@ -240,21 +285,25 @@ struct SceneDraw {
             if (!p.skin.empty()) {
                 const GLuint sbo = r.buffer();
                 glBindBuffer(GL_ARRAY_BUFFER, sbo);
-                glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.skin.size() * sizeof(float)), p.skin.data(), GL_STATIC_DRAW);
+                glBufferData(GL_ARRAY_BUFFER, GLsizeiptr(p.skin.size() * sizeof(float)),
+                             p.skin.data(), GL_STATIC_DRAW);
                 for (GLuint a = 6; a < 8; ++a) {
                     glEnableVertexAttribArray(a);
-                    glVertexAttribPointer(a, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
-                                          reinterpret_cast<const void *>(std::size_t(a - 6) * 4 * sizeof(float)));
+                    glVertexAttribPointer(
+                        a, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
+                        reinterpret_cast<const void *>(std::size_t(a - 6) * 4 * sizeof(float)));
                 }
             } else {
                 glVertexAttrib4f(6, 0, 0, 0, 0);
                 glVertexAttrib4f(7, 1, 0, 0, 0);
             }
             if (p.morph.size() / 4 > std::size_t(max_texels)) {
-                return Error{ErrorCode::too_large, "the morph targets need " + std::to_string(p.morph.size() / 4) +
-                                                       " texels; this GL allows " + std::to_string(max_texels)};
+                return Error{ErrorCode::too_large,
+                             "the morph targets need " + std::to_string(p.morph.size() / 4) +
+                                 " texels; this GL allows " + std::to_string(max_texels)};
             }
-            d.morph_texture = texture_buffer(r, p.morph.data(), p.morph.size() * sizeof(float), GL_RGBA32F, nullptr);
+            d.morph_texture = texture_buffer(r, p.morph.data(), p.morph.size() * sizeof(float),
+                                             GL_RGBA32F, nullptr);
             d.joint_texture = texture_buffer(r, nullptr, 64, GL_RGBA32F, &d.joint_buffer);
         }
         if (options.view == View::lint) {
@@ -275,7 +324,8 @@ struct SceneDraw {
         glViewport(0, 0, w, h);
         if (shaded) {
             glEnable(GL_FRAMEBUFFER_SRGB);
-            glClearColor(options.background[0], options.background[1], options.background[2], options.background[3]);
+            glClearColor(options.background[0], options.background[1], options.background[2],
+                         options.background[3]);
         } else {
             glDisable(GL_FRAMEBUFFER_SRGB);
             glClearColor(0, 0, 0, 0);
@@ -303,7 +353,8 @@ struct SceneDraw {
         if (frame.owned) {
             const auto u0 = Clock::now();
             auto d = upload(frame_res, *frame.geometry);
-            if (!d) return d.error();
+            if (!d)
+                return d.error();
             own_draws = std::move(d.value());
             st.upload_ms += ms_since(u0);
         }
@@ -312,7 +363,8 @@ struct SceneDraw {
         for (std::size_t di = 0; di < draws.size() && deform; ++di) {
             const auto &fp = frame.primitives[di];
             glBindBuffer(GL_TEXTURE_BUFFER, draws[di].joint_buffer);
-            glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(fp.matrices.size() * sizeof(float)), fp.matrices.data(), GL_STREAM_DRAW);
+            glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(fp.matrices.size() * sizeof(float)),
+                         fp.matrices.data(), GL_STREAM_DRAW);
         }
         // Opaque and masked first, then blended with depth writes off.
         for (int pass = 0; pass < 2; ++pass) {
@@ -322,7 +374,8 @@ struct SceneDraw {
                 if (blend != (pass == 1)) {
                     continue;
                 }
-                if (auto s = draw_primitive(d, deform ? &frame.primitives[di] : nullptr, blend); !s) {
+                if (auto s = draw_primitive(d, deform ? &frame.primitives[di] : nullptr, blend);
+                    !s) {
                     return s;
                 }
             }
@@ -336,12 +389,18 @@ struct SceneDraw {
         const int light_count = std::max<int>(1, int(prepared.lights.size()));
         std::string defines = "#define LIGHTS " + std::to_string(light_count) + "\n#define VIEW " +
                               std::to_string(view_id(options.view)) + "\n";
-        if (d.normal_map) defines += "#define HAS_NORMAL_MAP 1\n";
-        if (d.base_map) defines += "#define HAS_BASE_MAP 1\n";
-        if (d.gloss_map) defines += "#define HAS_GLOSS_MAP 1\n";
-        if (m.gloss_from_roughness) defines += "#define GLOSS_FROM_ROUGHNESS 1\n";
-        if (m.alpha_mode == AlphaMode::mask) defines += "#define ALPHA_MASK 1\n";
-        if (deform) defines += "#define DEFORM 1\n";
+        if (d.normal_map)
+            defines += "#define HAS_NORMAL_MAP 1\n";
+        if (d.base_map)
+            defines += "#define HAS_BASE_MAP 1\n";
+        if (d.gloss_map)
+            defines += "#define HAS_GLOSS_MAP 1\n";
+        if (m.gloss_from_roughness)
+            defines += "#define GLOSS_FROM_ROUGHNESS 1\n";
+        if (m.alpha_mode == AlphaMode::mask)
+            defines += "#define ALPHA_MASK 1\n";
+        if (deform)
+            defines += "#define DEFORM 1\n";
         return defines;
     }
 
@@ -351,13 +410,15 @@ struct SceneDraw {
         const auto &lights = prepared.lights;
         const int light_count = std::max<int>(1, int(lights.size()));
         const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
-        std::vector<float> light(std::size_t(light_count) * 4, 0), color(std::size_t(light_count) * 4, 0),
-            position(std::size_t(light_count) * 3, 0), attenuation(std::size_t(light_count) * 3, 0);
+        std::vector<float> light(std::size_t(light_count) * 4, 0),
+            color(std::size_t(light_count) * 4, 0), position(std::size_t(light_count) * 3, 0),
+            attenuation(std::size_t(light_count) * 3, 0);
         for (std::size_t i = 0; i < lights.size(); ++i) {
             const Light &l = lights[i];
             const bool point = l.type == Light::Type::point;
             for (int k = 0; k < 3; ++k) {
-                light[i * 4 + std::size_t(k)] = point ? l.position[std::size_t(k)] : l.direction[std::size_t(k)];
+                light[i * 4 + std::size_t(k)] =
+                    point ? l.position[std::size_t(k)] : l.direction[std::size_t(k)];
                 color[i * 4 + std::size_t(k)] = l.color[std::size_t(k)] * l.intensity;
                 position[i * 3 + std::size_t(k)] = l.position[std::size_t(k)];
                 attenuation[i * 3 + std::size_t(k)] = l.attenuation[std::size_t(k)];
@@ -392,17 +453,21 @@ struct SceneDraw {
         glUniform3fv(loc("u_specular"), 1, m.specular.data());
         glUniform1f(loc("u_shininess"), std::max(m.shininess, 0.0f));
         glUniform1f(loc("u_normal_scale"), m.normal_scale);
-        glUniform1f(loc("u_normal_y"), options.normal_y_down.value_or(m.normal_y_down) ? -1.0f : 1.0f);
+        glUniform1f(loc("u_normal_y"),
+                    options.normal_y_down.value_or(m.normal_y_down) ? -1.0f : 1.0f);
         glUniform1f(loc("u_alpha_cutoff"), m.alpha_cutoff);
         glUniform1i(loc("u_double_sided"), m.double_sided ? 1 : 0);
-        const std::uint8_t *lint_colors[5] = {kLintClean, kLintDegenerate, kLintMirrored, kLintStretched, kLintSkewed};
+        const std::uint8_t *lint_colors[5] = {kLintClean, kLintDegenerate, kLintMirrored,
+                                              kLintStretched, kLintSkewed};
         for (int i = 0; i < 5; ++i) {
             set_color(loc(("u_lint_colors[" + std::to_string(i) + "]").c_str()), lint_colors[i]);
         }
         set_color(loc("u_handedness_colors[0]"), kHandednessPositive);
         set_color(loc("u_handedness_colors[1]"), kHandednessNegative);
-        const GLuint units[6] = {d.normal_map, d.base_map, d.gloss_map, d.lint_texture, d.joint_texture, d.morph_texture};
-        const char *names[6] = {"u_normal_map", "u_base_map", "u_gloss_map", "u_lint", "u_joint_matrices", "u_morph"};
+        const GLuint units[6] = {d.normal_map,   d.base_map,      d.gloss_map,
+                                 d.lint_texture, d.joint_texture, d.morph_texture};
+        const char *names[6] = {"u_normal_map", "u_base_map",       "u_gloss_map",
+                                "u_lint",       "u_joint_matrices", "u_morph"};
         for (int u = 0; u < 6; ++u) {
             glActiveTexture(GLenum(GL_TEXTURE0 + u));
             glBindTexture(u >= 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
@@ -424,7 +489,8 @@ struct SceneDraw {
         }
         if (blend) {
             glEnable(GL_BLEND);
-            glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE, GL_ONE_MINUS_SRC_ALPHA);
+            glBlendFuncSeparate(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA, GL_ONE,
+                                GL_ONE_MINUS_SRC_ALPHA);
             glDepthMask(GL_FALSE);
         } else {
             glDisable(GL_BLEND);
@@ -460,8 +526,8 @@ struct SceneDraw {
 
 } // namespace
 
-Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options, RenderStats *stats,
-                     const PreparedGeometry *geometry) {
+Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options,
+                     RenderStats *stats, const PreparedGeometry *geometry) {
     RenderStats local;
     RenderStats &st = stats ? *stats : local;
     auto t0 = Clock::now();
@@ -492,7 +558,8 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     }
     if (shared_geometry) {
         auto d = draw.upload(draw.res, *shared_geometry);
-        if (!d) return d.error();
+        if (!d)
+            return d.error();
         shared_draws = std::move(d.value());
     }
     st.upload_ms = ms_since(t0);

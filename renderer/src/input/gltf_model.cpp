@@ -17,15 +17,19 @@ namespace dot3::gltf {
 
 namespace {
 
-constexpr std::uint32_t kGlbMagic = 0x46546C67;    // "glTF"
-constexpr std::uint32_t kChunkJson = 0x4E4F534A;   // "JSON"
-constexpr std::uint32_t kChunkBin = 0x004E4942;    // "BIN\0"
+constexpr std::uint32_t kGlbMagic = 0x46546C67;  // "glTF"
+constexpr std::uint32_t kChunkJson = 0x4E4F534A; // "JSON"
+constexpr std::uint32_t kChunkBin = 0x004E4942;  // "BIN\0"
 
-std::uint32_t le32(const std::uint8_t *p) { return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 | std::uint32_t(p[3]) << 24; }
+std::uint32_t le32(const std::uint8_t *p) {
+    return std::uint32_t(p[0]) | std::uint32_t(p[1]) << 8 | std::uint32_t(p[2]) << 16 |
+           std::uint32_t(p[3]) << 24;
+}
 
 // Where a URI may point: a data: URI, or a relative reference to a file supplied with the model.
 // Returns the file's key in `files` (empty for data:), or an error naming `what`.
-Result<std::string> check_uri(const std::string &uri, const FileMap &files, const std::string &what) {
+Result<std::string> check_uri(const std::string &uri, const FileMap &files,
+                              const std::string &what) {
     if (uri.rfind("data:", 0) == 0) {
         return std::string();
     }
@@ -40,7 +44,8 @@ Result<std::string> check_uri(const std::string &uri, const FileMap &files, cons
     if (decoded.empty()) {
         return forbidden("is empty");
     }
-    if (decoded.front() == '/' || decoded.front() == '\\' || (decoded.size() > 1 && decoded[1] == ':')) {
+    if (decoded.front() == '/' || decoded.front() == '\\' ||
+        (decoded.size() > 1 && decoded[1] == ':')) {
         return forbidden("is an absolute path");
     }
     const auto colon = decoded.find(':');
@@ -67,7 +72,8 @@ Result<std::string> check_uri(const std::string &uri, const FileMap &files, cons
         key = key.substr(2);
     }
     if (files.find(key) == files.end()) {
-        return Error{ErrorCode::missing_file, what + ": the file '" + decoded + "' it names was not supplied"};
+        return Error{ErrorCode::missing_file,
+                     what + ": the file '" + decoded + "' it names was not supplied"};
     }
     return key;
 }
@@ -90,7 +96,9 @@ std::uint64_t data_uri_size(const std::string &uri) {
     return n;
 }
 
-bool is_uint(const nlohmann::json &j) { return j.is_number_unsigned() || (j.is_number_integer() && j.get<std::int64_t>() >= 0); }
+bool is_uint(const nlohmann::json &j) {
+    return j.is_number_unsigned() || (j.is_number_integer() && j.get<std::int64_t>() >= 0);
+}
 
 std::uint64_t get_u64(const nlohmann::json &o, const char *key, std::uint64_t fallback) {
     auto it = o.find(key);
@@ -98,13 +106,13 @@ std::uint64_t get_u64(const nlohmann::json &o, const char *key, std::uint64_t fa
 }
 
 // The checks tinygltf does not make, on the raw JSON, before tinygltf sees it.
-Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin, const FileMap &files,
-                   const LoadLimits &limits) {
+Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin,
+                   const FileMap &files, const LoadLimits &limits) {
     if (!root.is_object()) {
         return Error{ErrorCode::malformed, "the glTF JSON is not an object"};
     }
-    static const char *kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform", "KHR_lights_punctual",
-                                       "KHR_materials_emissive_strength"};
+    static const char *kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform",
+                                       "KHR_lights_punctual", "KHR_materials_emissive_strength"};
     if (auto it = root.find("extensionsRequired"); it != root.end() && it->is_array()) {
         for (const auto &e : *it) {
             const std::string name = e.is_string() ? e.get<std::string>() : "?";
@@ -113,7 +121,8 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
                 ok = ok || name == s;
             }
             if (!ok) {
-                return Error{ErrorCode::unusable, "extensionsRequired names '" + name + "', which dot3 cannot honour"};
+                return Error{ErrorCode::unusable,
+                             "extensionsRequired names '" + name + "', which dot3 cannot honour"};
             }
         }
     }
@@ -126,11 +135,13 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             const auto &b = (*it)[i];
             const std::string what = "buffers[" + std::to_string(i) + "]";
             if (!b.is_object() || !b.contains("byteLength") || !is_uint(b["byteLength"])) {
-                return Error{ErrorCode::malformed, what + ": byteLength is missing or not an unsigned integer"};
+                return Error{ErrorCode::malformed,
+                             what + ": byteLength is missing or not an unsigned integer"};
             }
             const std::uint64_t length = b["byteLength"].get<std::uint64_t>();
             if (length > limits.max_bytes) {
-                return Error{ErrorCode::too_large, what + ": byteLength " + std::to_string(length) + " is over the limit"};
+                return Error{ErrorCode::too_large, what + ": byteLength " + std::to_string(length) +
+                                                       " is over the limit"};
             }
             std::uint64_t available = 0;
             if (auto u = b.find("uri"); u != b.end()) {
@@ -141,15 +152,19 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
                 if (!key) {
                     return key.error();
                 }
-                available = key->empty() ? data_uri_size(u->get<std::string>()) : files.find(*key)->second.size();
+                available = key->empty() ? data_uri_size(u->get<std::string>())
+                                         : files.find(*key)->second.size();
             } else if (i == 0 && has_bin) {
                 available = bin_size;
             } else {
-                return Error{ErrorCode::malformed, what + " has no uri and is not the GLB's BIN chunk"};
+                return Error{ErrorCode::malformed,
+                             what + " has no uri and is not the GLB's BIN chunk"};
             }
             if (length > available) {
-                return Error{ErrorCode::malformed, what + ": byteLength " + std::to_string(length) + " is more than the " +
-                                                       std::to_string(available) + " bytes its data holds"};
+                return Error{ErrorCode::malformed, what + ": byteLength " + std::to_string(length) +
+                                                       " is more than the " +
+                                                       std::to_string(available) +
+                                                       " bytes its data holds"};
             }
             buffer_sizes.push_back(length);
         }
@@ -158,7 +173,8 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
         for (std::uint64_t b : buffer_sizes) {
             total = saturating_mul_add(1, total, std::size_t(b));
         }
-        if (auto s = limits.budget.check_bytes(total, "the model's " + std::to_string(buffer_sizes.size()) + " buffers");
+        if (auto s = limits.budget.check_bytes(
+                total, "the model's " + std::to_string(buffer_sizes.size()) + " buffers");
             !s) {
             return s;
         }
@@ -170,28 +186,34 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
         for (std::size_t i = 0; i < it->size(); ++i) {
             const auto &v = (*it)[i];
             const std::string what = "bufferViews[" + std::to_string(i) + "]";
-            if (!v.is_object() || !v.contains("buffer") || !is_uint(v["buffer"]) || !v.contains("byteLength") ||
-                !is_uint(v["byteLength"])) {
-                return Error{ErrorCode::malformed, what + ": buffer and byteLength must be unsigned integers"};
+            if (!v.is_object() || !v.contains("buffer") || !is_uint(v["buffer"]) ||
+                !v.contains("byteLength") || !is_uint(v["byteLength"])) {
+                return Error{ErrorCode::malformed,
+                             what + ": buffer and byteLength must be unsigned integers"};
             }
             const std::uint64_t buffer = v["buffer"].get<std::uint64_t>();
             if (buffer >= buffer_sizes.size()) {
-                return Error{ErrorCode::unusable, what + ": buffer " + std::to_string(buffer) + " does not exist"};
+                return Error{ErrorCode::unusable,
+                             what + ": buffer " + std::to_string(buffer) + " does not exist"};
             }
-            const std::uint64_t offset = get_u64(v, "byteOffset", 0), length = v["byteLength"].get<std::uint64_t>();
+            const std::uint64_t offset = get_u64(v, "byteOffset", 0),
+                                length = v["byteLength"].get<std::uint64_t>();
             if (v.contains("byteOffset") && !is_uint(v["byteOffset"])) {
-                return Error{ErrorCode::malformed, what + ": byteOffset is not an unsigned integer"};
+                return Error{ErrorCode::malformed,
+                             what + ": byteOffset is not an unsigned integer"};
             }
             if (offset > buffer_sizes[buffer] || length > buffer_sizes[buffer] - offset) {
-                return Error{ErrorCode::unusable, what + ": bytes " + std::to_string(offset) + ".." +
-                                                      std::to_string(offset + length) + " lie outside buffers[" +
-                                                      std::to_string(buffer) + "] (" +
-                                                      std::to_string(buffer_sizes[buffer]) + " bytes)"};
+                return Error{ErrorCode::unusable,
+                             what + ": bytes " + std::to_string(offset) + ".." +
+                                 std::to_string(offset + length) + " lie outside buffers[" +
+                                 std::to_string(buffer) + "] (" +
+                                 std::to_string(buffer_sizes[buffer]) + " bytes)"};
             }
             if (auto s = v.find("byteStride"); s != v.end()) {
                 if (!is_uint(*s) || s->get<std::uint64_t>() < 4 || s->get<std::uint64_t>() > 252 ||
                     s->get<std::uint64_t>() % 4 != 0) {
-                    return Error{ErrorCode::unusable, what + ": byteStride must be a multiple of 4 from 4 to 252"};
+                    return Error{ErrorCode::unusable,
+                                 what + ": byteStride must be a multiple of 4 from 4 to 252"};
                 }
             }
         }
@@ -236,9 +258,14 @@ const std::vector<std::uint8_t> *find_file(const std::string &path, void *user) 
     return it == c->files->end() ? nullptr : &it->second;
 }
 
-bool file_exists(const std::string &path, void *user) { return find_file(path, user) != nullptr; }
-std::string expand_path(const std::string &path, void *) { return path; }
-bool read_whole_file(std::vector<unsigned char> *out, std::string *err, const std::string &path, void *user) {
+bool file_exists(const std::string &path, void *user) {
+    return find_file(path, user) != nullptr;
+}
+std::string expand_path(const std::string &path, void *) {
+    return path;
+}
+bool read_whole_file(std::vector<unsigned char> *out, std::string *err, const std::string &path,
+                     void *user) {
     const auto *f = find_file(path, user);
     if (f == nullptr) {
         if (err) {
@@ -249,7 +276,8 @@ bool read_whole_file(std::vector<unsigned char> *out, std::string *err, const st
     out->assign(f->begin(), f->end());
     return true;
 }
-bool write_whole_file(std::string *err, const std::string &, const std::vector<unsigned char> &, void *) {
+bool write_whole_file(std::string *err, const std::string &, const std::vector<unsigned char> &,
+                      void *) {
     if (err) {
         *err += "dot3 writes no files\n";
     }
@@ -321,10 +349,12 @@ double read_component(const unsigned char *p, int type, bool normalized) {
 
 // Checks that `count` elements of `element` bytes at `stride` from `offset` in bufferViews[view]
 // lie inside the view and its buffer; returns a pointer to the first.
-Result<const unsigned char *> view_range(const tinygltf::Model &m, int view, std::uint64_t offset, std::uint64_t count,
-                                         std::uint64_t element, std::uint64_t stride, const std::string &what) {
+Result<const unsigned char *> view_range(const tinygltf::Model &m, int view, std::uint64_t offset,
+                                         std::uint64_t count, std::uint64_t element,
+                                         std::uint64_t stride, const std::string &what) {
     if (view < 0 || std::size_t(view) >= m.bufferViews.size()) {
-        return Error{ErrorCode::unusable, what + ": bufferView " + std::to_string(view) + " does not exist"};
+        return Error{ErrorCode::unusable,
+                     what + ": bufferView " + std::to_string(view) + " does not exist"};
     }
     const auto &v = m.bufferViews[std::size_t(view)];
     if (v.buffer < 0 || std::size_t(v.buffer) >= m.buffers.size()) {
@@ -341,19 +371,22 @@ Result<const unsigned char *> view_range(const tinygltf::Model &m, int view, std
     // offset + (count - 1) * stride + element <= view length, without overflow.
     if (offset > view_length || element > view_length - offset ||
         (count - 1) > (view_length - offset - element) / std::max<std::uint64_t>(stride, 1)) {
-        return Error{ErrorCode::unusable, what + ": " + std::to_string(count) + " elements from byte " +
-                                              std::to_string(offset) + " (stride " + std::to_string(stride) +
-                                              ") overrun bufferViews[" + std::to_string(view) + "] (" +
-                                              std::to_string(view_length) + " bytes)"};
+        return Error{ErrorCode::unusable, what + ": " + std::to_string(count) +
+                                              " elements from byte " + std::to_string(offset) +
+                                              " (stride " + std::to_string(stride) +
+                                              ") overrun bufferViews[" + std::to_string(view) +
+                                              "] (" + std::to_string(view_length) + " bytes)"};
     }
     return b.data.data() + view_offset + offset;
 }
 
 } // namespace
 
-Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits, LoadedModel &out) {
+Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
+                  const LoadLimits &limits, LoadedModel &out) {
     if (bytes.size() > limits.max_bytes) {
-        return Error{ErrorCode::too_large, "the model is " + std::to_string(bytes.size()) + " bytes, over the limit of " +
+        return Error{ErrorCode::too_large, "the model is " + std::to_string(bytes.size()) +
+                                               " bytes, over the limit of " +
                                                std::to_string(limits.max_bytes)};
     }
     std::string_view json;
@@ -362,19 +395,23 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, con
     if (bytes.size() >= 4 && le32(bytes.data()) == kGlbMagic) {
         out.binary = true;
         if (bytes.size() < 20) {
-            return Error{ErrorCode::malformed, "the GLB is truncated: no room for its header and JSON chunk"};
+            return Error{ErrorCode::malformed,
+                         "the GLB is truncated: no room for its header and JSON chunk"};
         }
         const std::uint32_t version = le32(bytes.data() + 4), length = le32(bytes.data() + 8);
         if (version != 2) {
-            return Error{ErrorCode::unsupported_format, "GLB version " + std::to_string(version) + " is not 2"};
+            return Error{ErrorCode::unsupported_format,
+                         "GLB version " + std::to_string(version) + " is not 2"};
         }
         if (length != bytes.size()) {
-            return Error{ErrorCode::malformed, "the GLB header says " + std::to_string(length) + " bytes but " +
-                                                   std::to_string(bytes.size()) + " arrived"};
+            return Error{ErrorCode::malformed, "the GLB header says " + std::to_string(length) +
+                                                   " bytes but " + std::to_string(bytes.size()) +
+                                                   " arrived"};
         }
         const std::uint64_t json_length = le32(bytes.data() + 12);
         if (le32(bytes.data() + 16) != kChunkJson || json_length > bytes.size() - 20) {
-            return Error{ErrorCode::malformed, "the GLB's first chunk is not a JSON chunk inside the file"};
+            return Error{ErrorCode::malformed,
+                         "the GLB's first chunk is not a JSON chunk inside the file"};
         }
         json = std::string_view(reinterpret_cast<const char *>(bytes.data() + 20), json_length);
         const std::uint64_t next = 20 + ((json_length + 3) & ~std::uint64_t(3));
@@ -382,7 +419,8 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, con
             const std::uint64_t chunk = le32(bytes.data() + next);
             if (le32(bytes.data() + next + 4) == kChunkBin) {
                 if (chunk > bytes.size() - next - 8) {
-                    return Error{ErrorCode::malformed, "the GLB's BIN chunk runs past the end of the file"};
+                    return Error{ErrorCode::malformed,
+                                 "the GLB's BIN chunk runs past the end of the file"};
                 }
                 has_bin = true;
                 bin_size = chunk;
@@ -405,14 +443,16 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, con
     tinygltf::TinyGLTF loader;
     out.files = &files;
     Callbacks callbacks{&files, &out.data_uri_images};
-    tinygltf::FsCallbacks fs{&file_exists, &expand_path, &read_whole_file, &write_whole_file, &callbacks};
+    tinygltf::FsCallbacks fs{&file_exists, &expand_path, &read_whole_file, &write_whole_file,
+                             &callbacks};
     loader.SetFsCallbacks(fs);
     loader.SetImageLoader(&keep_image, &callbacks);
     std::string err, warn;
-    const bool ok = out.binary ? loader.LoadBinaryFromMemory(&out.model, &err, &warn, bytes.data(),
-                                                            static_cast<unsigned int>(bytes.size()), "")
-                               : loader.LoadASCIIFromString(&out.model, &err, &warn, json.data(),
-                                                            static_cast<unsigned int>(json.size()), "");
+    const bool ok = out.binary
+                        ? loader.LoadBinaryFromMemory(&out.model, &err, &warn, bytes.data(),
+                                                      static_cast<unsigned int>(bytes.size()), "")
+                        : loader.LoadASCIIFromString(&out.model, &err, &warn, json.data(),
+                                                     static_cast<unsigned int>(json.size()), "");
     if (!ok) {
         while (!err.empty() && err.back() == '\n') {
             err.pop_back();
@@ -422,24 +462,27 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, con
     return Ok{};
 }
 
-Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int components, const LoadLimits &limits,
-                                       const std::string &what) {
+Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int components,
+                                       const LoadLimits &limits, const std::string &what) {
     const std::string name = "accessors[" + std::to_string(index) + "] (" + what + ")";
     if (index < 0 || std::size_t(index) >= m.accessors.size()) {
-        return Error{ErrorCode::unusable, what + ": accessor " + std::to_string(index) + " does not exist"};
+        return Error{ErrorCode::unusable,
+                     what + ": accessor " + std::to_string(index) + " does not exist"};
     }
     const auto &a = m.accessors[std::size_t(index)];
     const int n = tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type));
     if (n != components) {
-        return Error{ErrorCode::unusable, name + ": has " + std::to_string(n) + " components, " + std::to_string(components) +
-                                              " expected"};
+        return Error{ErrorCode::unusable, name + ": has " + std::to_string(n) + " components, " +
+                                              std::to_string(components) + " expected"};
     }
     const std::size_t csize = component_size(a.componentType);
     if (csize == 0) {
-        return Error{ErrorCode::unusable, name + ": unknown componentType " + std::to_string(a.componentType)};
+        return Error{ErrorCode::unusable,
+                     name + ": unknown componentType " + std::to_string(a.componentType)};
     }
     if (a.count > limits.max_vertices) {
-        return Error{ErrorCode::too_large, name + ": count " + std::to_string(a.count) + " is over the limit of " +
+        return Error{ErrorCode::too_large, name + ": count " + std::to_string(a.count) +
+                                               " is over the limit of " +
                                                std::to_string(limits.max_vertices)};
     }
     std::vector<float> out(a.count * std::size_t(components), 0.0f);
@@ -451,7 +494,8 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int 
         const auto &v = m.bufferViews[std::size_t(a.bufferView)];
         const std::uint64_t stride = v.byteStride > 0 ? std::uint64_t(v.byteStride) : element;
         if (stride < element) {
-            return Error{ErrorCode::unusable, name + ": byteStride " + std::to_string(stride) + " is less than an element"};
+            return Error{ErrorCode::unusable, name + ": byteStride " + std::to_string(stride) +
+                                                  " is less than an element"};
         }
         auto base = view_range(m, a.bufferView, a.byteOffset, a.count, element, stride, name);
         if (!base) {
@@ -460,8 +504,8 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int 
         for (std::size_t i = 0; i < a.count; ++i) {
             const unsigned char *p = *base + i * stride;
             for (int c = 0; c < components; ++c) {
-                out[i * std::size_t(components) + std::size_t(c)] =
-                    float(read_component(p + std::size_t(c) * csize, a.componentType, a.normalized));
+                out[i * std::size_t(components) + std::size_t(c)] = float(
+                    read_component(p + std::size_t(c) * csize, a.componentType, a.normalized));
             }
         }
     }
@@ -474,50 +518,59 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int 
         if (isize == 0 || sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
             return Error{ErrorCode::unusable, name + ": sparse indices have a bad componentType"};
         }
-        auto ib = view_range(m, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset), std::uint64_t(sp.count), isize,
-                             isize, name + " sparse indices");
+        auto ib = view_range(m, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset),
+                             std::uint64_t(sp.count), isize, isize, name + " sparse indices");
         if (!ib) {
             return ib.error();
         }
-        auto vb = view_range(m, sp.values.bufferView, std::uint64_t(sp.values.byteOffset), std::uint64_t(sp.count), element,
-                             element, name + " sparse values");
+        auto vb = view_range(m, sp.values.bufferView, std::uint64_t(sp.values.byteOffset),
+                             std::uint64_t(sp.count), element, element, name + " sparse values");
         if (!vb) {
             return vb.error();
         }
         for (int i = 0; i < sp.count; ++i) {
-            const auto at = std::uint64_t(read_component(*ib + std::size_t(i) * isize, sp.indices.componentType, false));
+            const auto at = std::uint64_t(
+                read_component(*ib + std::size_t(i) * isize, sp.indices.componentType, false));
             if (at >= a.count) {
-                return Error{ErrorCode::unusable, name + ": sparse index " + std::to_string(at) + " is out of range"};
+                return Error{ErrorCode::unusable,
+                             name + ": sparse index " + std::to_string(at) + " is out of range"};
             }
             for (int c = 0; c < components; ++c) {
-                out[at * std::size_t(components) + std::size_t(c)] = float(read_component(
-                    *vb + std::size_t(i) * element + std::size_t(c) * csize, a.componentType, a.normalized));
+                out[at * std::size_t(components) + std::size_t(c)] =
+                    float(read_component(*vb + std::size_t(i) * element + std::size_t(c) * csize,
+                                         a.componentType, a.normalized));
             }
         }
     }
     for (std::size_t i = 0; i < out.size(); ++i) {
         if (!std::isfinite(out[i])) {
-            return Error{ErrorCode::unusable, "nonfinite: " + name + " element " + std::to_string(i / std::size_t(components)) +
+            return Error{ErrorCode::unusable, "nonfinite: " + name + " element " +
+                                                  std::to_string(i / std::size_t(components)) +
                                                   " is NaN or infinite"};
         }
     }
     return out;
 }
 
-Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int index, std::size_t vertex_count,
+Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int index,
+                                                std::size_t vertex_count,
                                                 const LoadLimits &limits) {
     const std::string name = "accessors[" + std::to_string(index) + "] (indices)";
     if (index < 0 || std::size_t(index) >= m.accessors.size()) {
-        return Error{ErrorCode::unusable, "indices: accessor " + std::to_string(index) + " does not exist"};
+        return Error{ErrorCode::unusable,
+                     "indices: accessor " + std::to_string(index) + " does not exist"};
     }
     const auto &a = m.accessors[std::size_t(index)];
-    if (a.type != TINYGLTF_TYPE_SCALAR || (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
-                                           a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
-                                           a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)) {
-        return Error{ErrorCode::unusable, name + ": indices must be unsigned byte, short or int scalars"};
+    if (a.type != TINYGLTF_TYPE_SCALAR ||
+        (a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_BYTE &&
+         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT &&
+         a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT)) {
+        return Error{ErrorCode::unusable,
+                     name + ": indices must be unsigned byte, short or int scalars"};
     }
     if (a.count > limits.max_indices) {
-        return Error{ErrorCode::too_large, name + ": count " + std::to_string(a.count) + " is over the limit of " +
+        return Error{ErrorCode::too_large, name + ": count " + std::to_string(a.count) +
+                                               " is over the limit of " +
                                                std::to_string(limits.max_indices)};
     }
     LoadLimits wide = limits;
@@ -550,7 +603,8 @@ Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int in
     }
     for (std::size_t i = 0; i < out.size(); ++i) {
         if (out[i] >= vertex_count) {
-            return Error{ErrorCode::unusable, "index_out_of_range: " + name + " element " + std::to_string(i) + " is " +
+            return Error{ErrorCode::unusable, "index_out_of_range: " + name + " element " +
+                                                  std::to_string(i) + " is " +
                                                   std::to_string(out[i]) + " but there are " +
                                                   std::to_string(vertex_count) + " vertices"};
         }
@@ -613,14 +667,18 @@ std::span<const unsigned char> LoadedModel::image_data(int index) const {
             key.remove_prefix(2);
         }
         auto it = files->find(key);
-        return it == files->end() ? std::span<const unsigned char>() : std::span<const unsigned char>(it->second);
+        return it == files->end() ? std::span<const unsigned char>()
+                                  : std::span<const unsigned char>(it->second);
     }
     auto it = data_uri_images.find(index);
-    return it == data_uri_images.end() ? std::span<const unsigned char>() : std::span<const unsigned char>(it->second);
+    return it == data_uri_images.end() ? std::span<const unsigned char>()
+                                       : std::span<const unsigned char>(it->second);
 }
 
 std::size_t declared_count(const tinygltf::Model &m, int accessor) {
-    return accessor >= 0 && std::size_t(accessor) < m.accessors.size() ? m.accessors[std::size_t(accessor)].count : 0;
+    return accessor >= 0 && std::size_t(accessor) < m.accessors.size()
+               ? m.accessors[std::size_t(accessor)].count
+               : 0;
 }
 
 std::size_t declared_floats(const tinygltf::Model &m, int accessor) {
@@ -645,8 +703,9 @@ namespace {
 // the GPU's copy of that. Without NORMAL, flat normals give every triangle its own 3 vertices.
 std::size_t primitive_bytes(const tinygltf::Model &m, const tinygltf::Primitive &p) {
     auto pos = p.attributes.find("POSITION");
-    if (pos == p.attributes.end() || (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
-                                      p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN)) {
+    if (pos == p.attributes.end() ||
+        (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
+         p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN)) {
         return 0;
     }
     const std::size_t vertices = declared_count(m, pos->second);
@@ -670,10 +729,14 @@ std::size_t primitive_bytes(const tinygltf::Model &m, const tinygltf::Primitive 
     // vertex count (at most 3 a triangle) covers real assets. A mesh that splits more is caught
     // once its geometry exists, before it is uploaded (check_render_budget).
     const std::size_t prepared_vertices =
-        p.attributes.count("NORMAL") ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners)) : corners;
+        p.attributes.count("NORMAL")
+            ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners))
+            : corners;
     const std::size_t per_vertex = 16 * 4 + (skinned ? 8 * 4 : 0) + p.targets.size() * 12 * 4;
-    const std::size_t scene = saturating_mul_add(floats, 4, saturating_mul_add(index_count + corners, 4));
-    const std::size_t prepared = saturating_mul_add(prepared_vertices, per_vertex, saturating_mul_add(corners, 4, triangles));
+    const std::size_t scene =
+        saturating_mul_add(floats, 4, saturating_mul_add(index_count + corners, 4));
+    const std::size_t prepared = saturating_mul_add(prepared_vertices, per_vertex,
+                                                    saturating_mul_add(corners, 4, triangles));
     return saturating_mul_add(prepared, 2, scene);
 }
 
@@ -726,30 +789,35 @@ Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits) {
     std::vector<const unsigned char *> counted;
     for (const auto &t : m.textures) {
         const auto bytes = loaded.image_data(t.source);
-        if (bytes.empty() || std::find(counted.begin(), counted.end(), bytes.data()) != counted.end()) {
+        if (bytes.empty() ||
+            std::find(counted.begin(), counted.end(), bytes.data()) != counted.end()) {
             continue; // no data: the loader names it; or already counted
         }
         counted.push_back(bytes.data());
         auto size = read_image_size(bytes, limits.image);
         if (!size) {
-            return Error{size.error().code, "images[" + std::to_string(t.source) + "]: " + size.error().message};
+            return Error{size.error().code,
+                         "images[" + std::to_string(t.source) + "]: " + size.error().message};
         }
-        images = saturating_mul_add(1, images, texture_bytes(std::size_t(size->width), std::size_t(size->height)));
+        images = saturating_mul_add(
+            1, images, texture_bytes(std::size_t(size->width), std::size_t(size->height)));
     }
     std::size_t buffers = 0;
     for (const auto &b : m.buffers) {
         buffers = saturating_mul_add(1, buffers, b.data.size());
     }
-    const std::size_t total = saturating_mul_add(1, saturating_mul_add(1, geometry, images), buffers);
+    const std::size_t total =
+        saturating_mul_add(1, saturating_mul_add(1, geometry, images), buffers);
     if (total <= limits.budget.max_bytes) {
         return Ok{};
     }
     std::string what = "the model (geometry " + std::to_string(geometry) + " bytes";
     if (largest >= 0) {
-        what += ", most in meshes[" + std::to_string(largest) + "] x " + std::to_string(instances[std::size_t(largest)]) +
-                " instances";
+        what += ", most in meshes[" + std::to_string(largest) + "] x " +
+                std::to_string(instances[std::size_t(largest)]) + " instances";
     }
-    what += "; images " + std::to_string(images) + " bytes; buffers " + std::to_string(buffers) + " bytes)";
+    what += "; images " + std::to_string(images) + " bytes; buffers " + std::to_string(buffers) +
+            " bytes)";
     return limits.budget.check_bytes(total, what);
 }
 

@@ -43,8 +43,8 @@ std::size_t declared_floats(const tinygltf::Model &model, int accessor);
 std::size_t texture_bytes(std::size_t width, std::size_t height);
 
 /// Validates and parses. See load_gltf for the rules.
-Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits,
-                  LoadedModel &out);
+Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
+                  const LoadLimits &limits, LoadedModel &out);
 
 /// Reads an accessor as floats (normalized integers converted as glTF says), `components` per
 /// element; checks every range in 64-bit arithmetic and that floats are finite.
@@ -52,8 +52,8 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &model, int accesso
                                        const LoadLimits &limits, const std::string &what);
 
 /// Reads an index accessor; every index must be below vertex_count.
-Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &model, int accessor, std::size_t vertex_count,
-                                                const LoadLimits &limits);
+Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &model, int accessor,
+                                                std::size_t vertex_count, const LoadLimits &limits);
 
 /// Turns a primitive's index list (or implicit 0..n-1) in `mode` into a triangle list. Returns
 /// false for points and lines.

@@ -22,7 +22,9 @@ using Mat4 = Mat4d;
 using detail::det3;
 using detail::multiply;
 using detail::normal_matrix;
-Mat4 identity() { return detail::identity4d(); }
+Mat4 identity() {
+    return detail::identity4d();
+}
 
 Mat4 local_matrix(const tinygltf::Node &n) {
     if (n.matrix.size() == 16) {
@@ -34,13 +36,17 @@ Mat4 local_matrix(const tinygltf::Node &n) {
     }
     std::array<double, 3> t{0, 0, 0}, s{1, 1, 1};
     std::array<double, 4> q{0, 0, 0, 1};
-    if (n.translation.size() == 3) std::copy(n.translation.begin(), n.translation.end(), t.begin());
-    if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), q.begin());
-    if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), s.begin());
+    if (n.translation.size() == 3)
+        std::copy(n.translation.begin(), n.translation.end(), t.begin());
+    if (n.rotation.size() == 4)
+        std::copy(n.rotation.begin(), n.rotation.end(), q.begin());
+    if (n.scale.size() == 3)
+        std::copy(n.scale.begin(), n.scale.end(), s.begin());
     return detail::trs(t, q, s);
 }
 
-TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord, const tinygltf::ExtensionMap &ext) {
+TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
+                       const tinygltf::ExtensionMap &ext) {
     TextureRef r;
     if (index < 0 || std::size_t(index) >= model.textures.size()) {
         return r;
@@ -50,13 +56,15 @@ TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord, co
     if (auto it = ext.find("KHR_texture_transform"); it != ext.end() && it->second.IsObject()) {
         const auto &t = it->second;
         if (t.Has("offset") && t.Get("offset").ArrayLen() == 2) {
-            r.offset = {float(t.Get("offset").Get(0).GetNumberAsDouble()), float(t.Get("offset").Get(1).GetNumberAsDouble())};
+            r.offset = {float(t.Get("offset").Get(0).GetNumberAsDouble()),
+                        float(t.Get("offset").Get(1).GetNumberAsDouble())};
         }
         if (t.Has("rotation")) {
             r.rotation = float(t.Get("rotation").GetNumberAsDouble());
         }
         if (t.Has("scale") && t.Get("scale").ArrayLen() == 2) {
-            r.scale = {float(t.Get("scale").Get(0).GetNumberAsDouble()), float(t.Get("scale").Get(1).GetNumberAsDouble())};
+            r.scale = {float(t.Get("scale").Get(0).GetNumberAsDouble()),
+                       float(t.Get("scale").Get(1).GetNumberAsDouble())};
         }
         if (t.Has("texCoord")) {
             r.texcoord = t.Get("texCoord").GetNumberAsInt();
@@ -71,24 +79,31 @@ Material convert_material(const tinygltf::Model &model, const tinygltf::Material
     for (int i = 0; i < 4 && std::size_t(i) < pbr.baseColorFactor.size(); ++i) {
         out.base_color[std::size_t(i)] = float(pbr.baseColorFactor[std::size_t(i)]);
     }
-    out.base_color_texture = texture_ref(model, pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
-                                         pbr.baseColorTexture.extensions);
-    out.normal_texture = texture_ref(model, m.normalTexture.index, m.normalTexture.texCoord, m.normalTexture.extensions);
+    out.base_color_texture =
+        texture_ref(model, pbr.baseColorTexture.index, pbr.baseColorTexture.texCoord,
+                    pbr.baseColorTexture.extensions);
+    out.normal_texture = texture_ref(model, m.normalTexture.index, m.normalTexture.texCoord,
+                                     m.normalTexture.extensions);
     out.normal_scale = float(m.normalTexture.scale);
     // Metallic-roughness onto Blinn-Phong: specular colour = mix(0.04, base colour, metallic);
     // shininess from roughness (alpha = roughness^2, n = 2 / alpha^2 - 2, Walter et al. 2007);
     // the metallicRoughness texture's green channel gives a per-pixel gloss of 1 - roughness.
-    const float metallic = float(pbr.metallicFactor), roughness = std::clamp(float(pbr.roughnessFactor), 0.03f, 1.0f);
+    const float metallic = float(pbr.metallicFactor),
+                roughness = std::clamp(float(pbr.roughnessFactor), 0.03f, 1.0f);
     for (int i = 0; i < 3; ++i) {
-        out.specular[std::size_t(i)] = 0.04f * (1 - metallic) + out.base_color[std::size_t(i)] * metallic;
+        out.specular[std::size_t(i)] =
+            0.04f * (1 - metallic) + out.base_color[std::size_t(i)] * metallic;
     }
     const float alpha = roughness * roughness;
     out.shininess = std::clamp(2.0f / (alpha * alpha) - 2.0f, 1.0f, 2048.0f);
-    out.gloss_texture = texture_ref(model, pbr.metallicRoughnessTexture.index, pbr.metallicRoughnessTexture.texCoord,
-                                    pbr.metallicRoughnessTexture.extensions);
+    out.gloss_texture =
+        texture_ref(model, pbr.metallicRoughnessTexture.index,
+                    pbr.metallicRoughnessTexture.texCoord, pbr.metallicRoughnessTexture.extensions);
     out.gloss_from_roughness = out.gloss_texture.texture >= 0;
     out.double_sided = m.doubleSided;
-    out.alpha_mode = m.alphaMode == "MASK" ? AlphaMode::mask : m.alphaMode == "BLEND" ? AlphaMode::blend : AlphaMode::opaque;
+    out.alpha_mode = m.alphaMode == "MASK"    ? AlphaMode::mask
+                     : m.alphaMode == "BLEND" ? AlphaMode::blend
+                                              : AlphaMode::opaque;
     out.alpha_cutoff = float(m.alphaCutoff);
     return out;
 }
@@ -114,15 +129,16 @@ void transform_directions(const Mat4 &m, std::vector<float> &v, bool normals) {
 // JOINTS_n/WEIGHTS_n (the four largest of up to eight influences, weights summing to one), morph
 // targets and their default weights.
 Status read_deformation(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
-                        const tinygltf::Primitive &p, const std::string &where, const LoadLimits &limits,
-                        const std::vector<Skin> &skins, Primitive &out) {
+                        const tinygltf::Primitive &p, const std::string &where,
+                        const LoadLimits &limits, const std::vector<Skin> &skins, Primitive &out) {
     const std::size_t n = out.vertex_count();
     out.node = node_index;
     if (node.skin >= 0 && p.attributes.count("JOINTS_0") && p.attributes.count("WEIGHTS_0")) {
         const std::size_t joint_count = skins[std::size_t(node.skin)].joints.size();
         std::vector<float> joints[2], weights[2];
         for (int set = 0; set < 2; ++set) {
-            const std::string js = "JOINTS_" + std::to_string(set), ws = "WEIGHTS_" + std::to_string(set);
+            const std::string js = "JOINTS_" + std::to_string(set),
+                              ws = "WEIGHTS_" + std::to_string(set);
             if (!p.attributes.count(js) || !p.attributes.count(ws)) {
                 break;
             }
@@ -130,14 +146,18 @@ Status read_deformation(const tinygltf::Model &model, const tinygltf::Node &node
             if (ja >= 0 && std::size_t(ja) < model.accessors.size() &&
                 (model.accessors[std::size_t(ja)].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
                  model.accessors[std::size_t(ja)].normalized)) {
-                return Error{ErrorCode::unusable, where + ": " + js + " must be unsigned bytes or shorts"};
+                return Error{ErrorCode::unusable,
+                             where + ": " + js + " must be unsigned bytes or shorts"};
             }
             auto j = gltf::read_floats(model, ja, 4, limits, where + " " + js);
-            if (!j) return j.error();
+            if (!j)
+                return j.error();
             auto w = gltf::read_floats(model, wa, 4, limits, where + " " + ws);
-            if (!w) return w.error();
+            if (!w)
+                return w.error();
             if (j->size() != n * 4 || w->size() != n * 4) {
-                return Error{ErrorCode::unusable, where + ": " + js + " or " + ws + " has a different count from POSITION"};
+                return Error{ErrorCode::unusable, where + ": " + js + " or " + ws +
+                                                      " has a different count from POSITION"};
             }
             joints[set] = std::move(j.value());
             weights[set] = std::move(w.value());
@@ -150,22 +170,29 @@ Status read_deformation(const tinygltf::Model &model, const tinygltf::Node &node
             int count = 0;
             for (int set = 0; set < 2; ++set) {
                 for (int k = 0; k < 4 && !joints[set].empty(); ++k) {
-                    const float j = joints[set][v * 4 + std::size_t(k)], w = weights[set][v * 4 + std::size_t(k)];
+                    const float j = joints[set][v * 4 + std::size_t(k)],
+                                w = weights[set][v * 4 + std::size_t(k)];
                     if (w > 0 && std::size_t(j) >= joint_count) {
                         return Error{ErrorCode::unusable,
-                                     "index_out_of_range: " + where + ": JOINTS_" + std::to_string(set) + " names joint " +
-                                         std::to_string(std::size_t(j)) + " of a skin with " + std::to_string(joint_count)};
+                                     "index_out_of_range: " + where + ": JOINTS_" +
+                                         std::to_string(set) + " names joint " +
+                                         std::to_string(std::size_t(j)) + " of a skin with " +
+                                         std::to_string(joint_count)};
                     }
-                    influences[std::size_t(count++)] = {std::max(w, 0.0f), std::size_t(j) < joint_count ? j : 0.0f};
+                    influences[std::size_t(count++)] = {std::max(w, 0.0f),
+                                                        std::size_t(j) < joint_count ? j : 0.0f};
                 }
             }
-            std::partial_sort(influences.begin(), influences.begin() + 4, influences.begin() + count,
+            std::partial_sort(influences.begin(), influences.begin() + 4,
+                              influences.begin() + count,
                               [](auto a, auto b) { return a.first > b.first; });
             float sum = 0;
-            for (int k = 0; k < 4; ++k) sum += influences[std::size_t(k)].first;
+            for (int k = 0; k < 4; ++k)
+                sum += influences[std::size_t(k)].first;
             for (int k = 0; k < 4; ++k) {
                 out.joints[v * 4 + std::size_t(k)] = influences[std::size_t(k)].second;
-                out.weights[v * 4 + std::size_t(k)] = sum > 0 ? influences[std::size_t(k)].first / sum : (k == 0 ? 1.0f : 0.0f);
+                out.weights[v * 4 + std::size_t(k)] =
+                    sum > 0 ? influences[std::size_t(k)].first / sum : (k == 0 ? 1.0f : 0.0f);
             }
         }
     }
@@ -174,22 +201,27 @@ Status read_deformation(const tinygltf::Model &model, const tinygltf::Node &node
     }
     if (p.targets.size() * n > limits.max_total_vertices) {
         return Error{ErrorCode::too_large, where + ": morph targets hold more than " +
-                                               std::to_string(limits.max_total_vertices) + " vertices"};
+                                               std::to_string(limits.max_total_vertices) +
+                                               " vertices"};
     }
     for (std::size_t ti = 0; ti < p.targets.size(); ++ti) {
         MorphTarget target;
         const std::string tw = where + ".targets[" + std::to_string(ti) + "]";
         const std::pair<const char *, std::vector<float> *> attrs[3] = {
-            {"POSITION", &target.positions}, {"NORMAL", &target.normals}, {"TANGENT", &target.tangents}};
+            {"POSITION", &target.positions},
+            {"NORMAL", &target.normals},
+            {"TANGENT", &target.tangents}};
         for (const auto &[name, dst] : attrs) {
             auto it = p.targets[ti].find(name);
             if (it == p.targets[ti].end()) {
                 continue;
             }
             auto r = gltf::read_floats(model, it->second, 3, limits, tw + " " + name);
-            if (!r) return r.error();
+            if (!r)
+                return r.error();
             if (r->size() != n * 3) {
-                return Error{ErrorCode::unusable, tw + ": " + name + " has a different count from POSITION"};
+                return Error{ErrorCode::unusable,
+                             tw + ": " + name + " has a different count from POSITION"};
             }
             *dst = std::move(r.value());
         }
@@ -243,17 +275,23 @@ Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig
             std::copy(n.matrix.begin(), n.matrix.end(), m.begin());
             out.matrix = m;
         }
-        if (n.translation.size() == 3) std::copy(n.translation.begin(), n.translation.end(), out.translation.begin());
-        if (n.rotation.size() == 4) std::copy(n.rotation.begin(), n.rotation.end(), out.rotation.begin());
-        if (n.scale.size() == 3) std::copy(n.scale.begin(), n.scale.end(), out.scale.begin());
+        if (n.translation.size() == 3)
+            std::copy(n.translation.begin(), n.translation.end(), out.translation.begin());
+        if (n.rotation.size() == 4)
+            std::copy(n.rotation.begin(), n.rotation.end(), out.rotation.begin());
+        if (n.scale.size() == 3)
+            std::copy(n.scale.begin(), n.scale.end(), out.scale.begin());
     }
     for (std::size_t i = 0; i < model.nodes.size(); ++i) {
         for (int c : model.nodes[i].children) {
             if (c < 0 || std::size_t(c) >= model.nodes.size()) {
-                return Error{ErrorCode::unusable, "nodes[" + std::to_string(i) + "].children names a node that does not exist"};
+                return Error{ErrorCode::unusable,
+                             "nodes[" + std::to_string(i) +
+                                 "].children names a node that does not exist"};
             }
             if (rig.nodes[std::size_t(c)].parent >= 0 || std::size_t(c) == i) {
-                return Error{ErrorCode::unusable, "nodes[" + std::to_string(c) + "] has two parents"};
+                return Error{ErrorCode::unusable,
+                             "nodes[" + std::to_string(c) + "] has two parents"};
             }
             rig.nodes[std::size_t(c)].parent = int(i);
         }
@@ -263,7 +301,8 @@ Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig
         std::size_t steps = 0;
         for (int p = rig.nodes[i].parent; p >= 0; p = rig.nodes[std::size_t(p)].parent) {
             if (++steps > rig.nodes.size()) {
-                return Error{ErrorCode::unusable, "nodes[" + std::to_string(i) + "]: the node graph has a cycle"};
+                return Error{ErrorCode::unusable,
+                             "nodes[" + std::to_string(i) + "]: the node graph has a cycle"};
             }
         }
     }
@@ -279,21 +318,25 @@ Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig
         }
         for (int j : sk.joints) {
             if (j < 0 || std::size_t(j) >= model.nodes.size()) {
-                return Error{ErrorCode::unusable, where + ".joints names a node that does not exist"};
+                return Error{ErrorCode::unusable,
+                             where + ".joints names a node that does not exist"};
             }
             out.joints.push_back(j);
         }
         out.inverse_bind_matrices.assign(sk.joints.size(), identity());
         if (sk.inverseBindMatrices >= 0) {
-            auto m = gltf::read_floats(model, sk.inverseBindMatrices, 16, limits, where + " inverseBindMatrices");
+            auto m = gltf::read_floats(model, sk.inverseBindMatrices, 16, limits,
+                                       where + " inverseBindMatrices");
             if (!m) {
                 return m.error();
             }
             if (m->size() < sk.joints.size() * 16) {
-                return Error{ErrorCode::unusable, where + ": fewer inverseBindMatrices than joints"};
+                return Error{ErrorCode::unusable,
+                             where + ": fewer inverseBindMatrices than joints"};
             }
             for (std::size_t j = 0; j < sk.joints.size(); ++j) {
-                std::copy_n(m->begin() + std::ptrdiff_t(j * 16), 16, out.inverse_bind_matrices[j].begin());
+                std::copy_n(m->begin() + std::ptrdiff_t(j * 16), 16,
+                            out.inverse_bind_matrices[j].begin());
             }
         }
         rig.skins.push_back(std::move(out));
@@ -330,27 +373,32 @@ Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig
             } else if (ch.target_path == "scale") {
                 c.path = AnimationChannel::Path::scale, width = 3;
             } else if (ch.target_path == "weights") {
-                c.path = AnimationChannel::Path::weights, width = int(target_count(model, ch.target_node));
+                c.path = AnimationChannel::Path::weights,
+                width = int(target_count(model, ch.target_node));
                 if (width == 0) {
-                    return Error{ErrorCode::unusable, cw + ": animates weights of a node without morph targets"};
+                    return Error{ErrorCode::unusable,
+                                 cw + ": animates weights of a node without morph targets"};
                 }
             } else {
                 continue; // "pointer" and other extension paths: not animated here
             }
             if (widths[std::size_t(c.sampler)] != 0 && widths[std::size_t(c.sampler)] != width) {
-                return Error{ErrorCode::unusable, cw + ": its sampler is shared by channels of different widths"};
+                return Error{ErrorCode::unusable,
+                             cw + ": its sampler is shared by channels of different widths"};
             }
             widths[std::size_t(c.sampler)] = width;
-            element_widths[std::size_t(c.sampler)] = c.path == AnimationChannel::Path::weights ? 1 : width;
+            element_widths[std::size_t(c.sampler)] =
+                c.path == AnimationChannel::Path::weights ? 1 : width;
             out.channels.push_back(c);
         }
         for (std::size_t si = 0; si < an.samplers.size(); ++si) {
             const auto &sm = an.samplers[si];
             const std::string sw = where + ".samplers[" + std::to_string(si) + "]";
             AnimationSampler s;
-            s.interpolation = sm.interpolation == "STEP"          ? AnimationSampler::Interpolation::step
-                              : sm.interpolation == "CUBICSPLINE" ? AnimationSampler::Interpolation::cubic_spline
-                                                                  : AnimationSampler::Interpolation::linear;
+            s.interpolation = sm.interpolation == "STEP" ? AnimationSampler::Interpolation::step
+                              : sm.interpolation == "CUBICSPLINE"
+                                  ? AnimationSampler::Interpolation::cubic_spline
+                                  : AnimationSampler::Interpolation::linear;
             s.width = std::max(widths[si], 1);
             if (widths[si] == 0) {
                 out.samplers.push_back(std::move(s)); // used by no channel dot3 plays
@@ -370,16 +418,19 @@ Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig
                 }
             }
             const int accessor_width = element_widths[si] == 0 ? 1 : element_widths[si];
-            auto values = gltf::read_floats(model, sm.output, accessor_width, limits, sw + " output");
+            auto values =
+                gltf::read_floats(model, sm.output, accessor_width, limits, sw + " output");
             if (!values) {
                 return values.error();
             }
             s.values = std::move(values.value());
-            const std::size_t per_key = std::size_t(s.width) *
-                                        (s.interpolation == AnimationSampler::Interpolation::cubic_spline ? 3 : 1);
+            const std::size_t per_key =
+                std::size_t(s.width) *
+                (s.interpolation == AnimationSampler::Interpolation::cubic_spline ? 3 : 1);
             if (widths[si] != 0 && s.values.size() != s.times.size() * per_key) {
-                return Error{ErrorCode::unusable, sw + ": output has " + std::to_string(s.values.size()) +
-                                                      " values, " + std::to_string(s.times.size() * per_key) + " expected"};
+                return Error{ErrorCode::unusable,
+                             sw + ": output has " + std::to_string(s.values.size()) + " values, " +
+                                 std::to_string(s.times.size() * per_key) + " expected"};
             }
             if (widths[si] != 0) {
                 out.start = std::min(out.start, s.times.front());
@@ -417,21 +468,26 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
         }
         const auto bytes = loaded.image_data(source);
         if (bytes.empty()) {
-            return Error{ErrorCode::missing_file, "images[" + std::to_string(source) + "] has no data"};
+            return Error{ErrorCode::missing_file,
+                         "images[" + std::to_string(source) + "] has no data"};
         }
-        auto same = std::find_if(sources.begin(), sources.end(), [&](const auto &s) { return s.first == bytes.data(); });
+        auto same = std::find_if(sources.begin(), sources.end(),
+                                 [&](const auto &s) { return s.first == bytes.data(); });
         if (same != sources.end()) {
             slot[t] = same->second;
             continue;
         }
         auto size = read_image_size(bytes, limits.image);
         if (!size) {
-            return Error{size.error().code, "images[" + std::to_string(source) + "]: " + size.error().message};
+            return Error{size.error().code,
+                         "images[" + std::to_string(source) + "]: " + size.error().message};
         }
-        decoded_bytes = saturating_mul_add(std::size_t(size->width) * std::size_t(size->height), 4, decoded_bytes);
+        decoded_bytes = saturating_mul_add(std::size_t(size->width) * std::size_t(size->height), 4,
+                                           decoded_bytes);
         if (decoded_bytes > limits.max_decoded_image_bytes) {
             return Error{ErrorCode::too_large, "the model's images decode to more than " +
-                                                   std::to_string(limits.max_decoded_image_bytes) + " bytes"};
+                                                   std::to_string(limits.max_decoded_image_bytes) +
+                                                   " bytes"};
         }
         slot[t] = int(scene.textures.size());
         sources.emplace_back(bytes.data(), slot[t]);
@@ -454,7 +510,8 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
         image_limits.deadline = limits.budget.deadline;
         auto image = decode_image(loaded.image_data(source), image_limits);
         if (!image) {
-            return Error{image.error().code, "images[" + std::to_string(source) + "]: " + image.error().message};
+            return Error{image.error().code,
+                         "images[" + std::to_string(source) + "]: " + image.error().message};
         }
         scene.textures[std::size_t(index)].image = std::move(image.value());
     }
@@ -474,16 +531,18 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
 }
 
 // A node's KHR_lights_punctual light, placed by its world matrix.
-void add_node_light(const tinygltf::Model &model, const tinygltf::Node &node, int node_index, const Mat4 &world,
-                    Scene &scene) {
-    if (auto e = node.extensions.find("KHR_lights_punctual"); e != node.extensions.end() && e->second.Has("light")) {
+void add_node_light(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
+                    const Mat4 &world, Scene &scene) {
+    if (auto e = node.extensions.find("KHR_lights_punctual");
+        e != node.extensions.end() && e->second.Has("light")) {
         const int li = e->second.Get("light").GetNumberAsInt();
         if (li >= 0 && std::size_t(li) < model.lights.size()) {
             const auto &l = model.lights[std::size_t(li)];
             Light light;
             light.type = l.type == "directional" ? Light::Type::directional : Light::Type::point;
             if (l.type == "spot") {
-                scene.notes.push_back("nodes[" + std::to_string(node_index) + "]: spot light rendered as a point light");
+                scene.notes.push_back("nodes[" + std::to_string(node_index) +
+                                      "]: spot light rendered as a point light");
             }
             for (int i = 0; i < 3 && std::size_t(i) < l.color.size(); ++i) {
                 light.color[std::size_t(i)] = float(l.color[std::size_t(i)]);
@@ -502,7 +561,8 @@ void add_node_light(const tinygltf::Model &model, const tinygltf::Node &node, in
 }
 
 // The first camera the walk meets, placed by its node's world matrix.
-void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, const Mat4 &world, Scene &scene) {
+void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, const Mat4 &world,
+                     Scene &scene) {
     if (node.camera >= 0 && std::size_t(node.camera) < model.cameras.size() && !scene.camera) {
         const auto &c = model.cameras[std::size_t(node.camera)];
         Camera cam;
@@ -511,7 +571,8 @@ void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, c
         cam.xmag = float(c.orthographic.xmag);
         cam.ymag = float(c.orthographic.ymag);
         cam.position = Vec3f{float(world[12]), float(world[13]), float(world[14])};
-        cam.target = Vec3f{float(world[12] - world[8]), float(world[13] - world[9]), float(world[14] - world[10])};
+        cam.target = Vec3f{float(world[12] - world[8]), float(world[13] - world[9]),
+                           float(world[14] - world[10])};
         cam.up = {float(world[4]), float(world[5]), float(world[6])};
         scene.camera = cam;
     }
@@ -519,14 +580,16 @@ void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, c
 
 // One triangle primitive's attributes, indices and deformation, in its mesh's own space.
 Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
-                      const tinygltf::Primitive &p, std::size_t pi, const std::string &where, const LoadLimits &limits,
-                      std::size_t &total_vertices, Scene &scene, Primitive &out) {
+                      const tinygltf::Primitive &p, std::size_t pi, const std::string &where,
+                      const LoadLimits &limits, std::size_t &total_vertices, Scene &scene,
+                      Primitive &out) {
     const auto &mesh = model.meshes[std::size_t(node.mesh)];
     auto pos_it = p.attributes.find("POSITION");
     out.mesh = node.mesh;
     out.primitive = int(pi);
     out.name = mesh.name;
-    out.material = p.material >= 0 && std::size_t(p.material) < scene.materials.size() ? p.material : -1;
+    out.material =
+        p.material >= 0 && std::size_t(p.material) < scene.materials.size() ? p.material : -1;
     auto positions = gltf::read_floats(model, pos_it->second, 3, limits, where + " POSITION");
     if (!positions) {
         return positions.error();
@@ -535,10 +598,12 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
     const std::size_t n = out.vertex_count();
     total_vertices += n;
     if (total_vertices > limits.max_total_vertices) {
-        return Error{ErrorCode::too_large, "the model has more than " + std::to_string(limits.max_total_vertices) +
+        return Error{ErrorCode::too_large, "the model has more than " +
+                                               std::to_string(limits.max_total_vertices) +
                                                " vertices"};
     }
-    const auto read_attribute = [&](const char *name, int components, std::vector<float> &dst) -> Status {
+    const auto read_attribute = [&](const char *name, int components,
+                                    std::vector<float> &dst) -> Status {
         auto it = p.attributes.find(name);
         if (it == p.attributes.end()) {
             return Ok{};
@@ -548,7 +613,8 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
             return r.error();
         }
         if (r->size() != n * std::size_t(components)) {
-            return Error{ErrorCode::unusable, where + ": " + name + " has a different count from POSITION"};
+            return Error{ErrorCode::unusable,
+                         where + ": " + name + " has a different count from POSITION"};
         }
         dst = std::move(r.value());
         return Ok{};
@@ -586,7 +652,9 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
     }
     gltf::to_triangles(p.mode, out.indices);
     if (scene.rig) {
-        if (auto st = read_deformation(model, node, node_index, p, where, limits, scene.rig->skins, out); !st) {
+        if (auto st =
+                read_deformation(model, node, node_index, p, where, limits, scene.rig->skins, out);
+            !st) {
             return st.error();
         }
     }
@@ -607,15 +675,17 @@ Status bake_to_world(const Mat4 &bake, const std::string &where, int node_index,
         q[1] = float(bake[1] * x + bake[5] * y + bake[9] * z + bake[13]);
         q[2] = float(bake[2] * x + bake[6] * y + bake[10] * z + bake[14]);
         if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
-            return Error{ErrorCode::unusable, "nonfinite: " + where + " POSITION element " + std::to_string(v) +
-                                                  " is not finite once nodes[" + std::to_string(node_index) +
+            return Error{ErrorCode::unusable, "nonfinite: " + where + " POSITION element " +
+                                                  std::to_string(v) + " is not finite once nodes[" +
+                                                  std::to_string(node_index) +
                                                   "]'s transform places it"};
         }
     }
     for (std::size_t v = 0; v < out.normals.size() / 3; ++v) {
         float *q = &out.normals[v * 3];
         const double x = q[0], y = q[1], z = q[2];
-        double r[3] = {nmat[0] * x + nmat[1] * y + nmat[2] * z, nmat[3] * x + nmat[4] * y + nmat[5] * z,
+        double r[3] = {nmat[0] * x + nmat[1] * y + nmat[2] * z,
+                       nmat[3] * x + nmat[4] * y + nmat[5] * z,
                        nmat[6] * x + nmat[7] * y + nmat[8] * z};
         const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
         for (int i = 0; i < 3; ++i) {
@@ -625,7 +695,8 @@ Status bake_to_world(const Mat4 &bake, const std::string &where, int node_index,
     for (std::size_t v = 0; v < out.tangents.size() / 4; ++v) {
         float *q = &out.tangents[v * 4];
         const double x = q[0], y = q[1], z = q[2];
-        double r[3] = {bake[0] * x + bake[4] * y + bake[8] * z, bake[1] * x + bake[5] * y + bake[9] * z,
+        double r[3] = {bake[0] * x + bake[4] * y + bake[8] * z,
+                       bake[1] * x + bake[5] * y + bake[9] * z,
                        bake[2] * x + bake[6] * y + bake[10] * z};
         const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
         for (int i = 0; i < 3; ++i) {
@@ -647,7 +718,8 @@ Status bake_to_world(const Mat4 &bake, const std::string &where, int node_index,
 
 } // namespace
 
-Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files, const LoadLimits &limits) {
+Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files,
+                        const LoadLimits &limits) {
     gltf::LoadedModel loaded;
     if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
         return s.error();
@@ -694,12 +766,14 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
         auto [node_index, parent] = stack.back();
         stack.pop_back();
         if (node_index < 0 || std::size_t(node_index) >= model.nodes.size()) {
-            return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "] does not exist"};
+            return Error{ErrorCode::unusable,
+                         "nodes[" + std::to_string(node_index) + "] does not exist"};
         }
         if (seen[std::size_t(node_index)]) {
             if (!model.scenes.empty()) {
                 return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) +
-                                                      "] is reached twice: the node graph has a cycle or a node with two parents"};
+                                                      "] is reached twice: the node graph has a "
+                                                      "cycle or a node with two parents"};
             }
             continue;
         }
@@ -715,20 +789,23 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
             continue;
         }
         if (std::size_t(node.mesh) >= model.meshes.size()) {
-            return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "].mesh does not exist"};
+            return Error{ErrorCode::unusable,
+                         "nodes[" + std::to_string(node_index) + "].mesh does not exist"};
         }
         const auto &mesh = model.meshes[std::size_t(node.mesh)];
         // A skinned mesh ignores its node's transform: its joints place it (glTF 2.0, 3.7.3).
         const bool skinned = scene.rig && node.skin >= 0;
         if (skinned && std::size_t(node.skin) >= scene.rig->skins.size()) {
-            return Error{ErrorCode::unusable, "nodes[" + std::to_string(node_index) + "].skin does not exist"};
+            return Error{ErrorCode::unusable,
+                         "nodes[" + std::to_string(node_index) + "].skin does not exist"};
         }
         const Mat4d bake = skinned ? identity() : world;
         for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
             const auto &p = mesh.primitives[pi];
-            const std::string where = "meshes[" + std::to_string(node.mesh) + "].primitives[" + std::to_string(pi) + "]";
-            if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != TINYGLTF_MODE_TRIANGLE_STRIP &&
-                p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+            const std::string where =
+                "meshes[" + std::to_string(node.mesh) + "].primitives[" + std::to_string(pi) + "]";
+            if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
+                p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 scene.notes.push_back(where + ": points and lines are skipped");
                 continue;
             }
@@ -740,7 +817,9 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
                 continue;
             }
             Primitive out;
-            if (auto s = read_primitive(model, node, node_index, p, pi, where, limits, total_vertices, scene, out); !s) {
+            if (auto s = read_primitive(model, node, node_index, p, pi, where, limits,
+                                        total_vertices, scene, out);
+                !s) {
                 return s.error();
             }
             if (scene.rig) {

@@ -20,7 +20,8 @@ const char *sniff(std::span<const std::uint8_t> b) {
     if (b.size() >= sizeof kPngMagic && std::memcmp(b.data(), kPngMagic, sizeof kPngMagic) == 0) {
         return "png";
     }
-    if (b.size() >= sizeof kJpegMagic && std::memcmp(b.data(), kJpegMagic, sizeof kJpegMagic) == 0) {
+    if (b.size() >= sizeof kJpegMagic &&
+        std::memcmp(b.data(), kJpegMagic, sizeof kJpegMagic) == 0) {
         return "jpeg";
     }
     return nullptr;
@@ -33,8 +34,8 @@ bool png_header_size(std::span<const std::uint8_t> b, std::uint32_t &w, std::uin
         return false;
     }
     const auto be32 = [&](std::size_t o) {
-        return std::uint32_t(b[o]) << 24 | std::uint32_t(b[o + 1]) << 16 | std::uint32_t(b[o + 2]) << 8 |
-               std::uint32_t(b[o + 3]);
+        return std::uint32_t(b[o]) << 24 | std::uint32_t(b[o + 1]) << 16 |
+               std::uint32_t(b[o + 2]) << 8 | std::uint32_t(b[o + 3]);
     };
     w = be32(16);
     h = be32(20);
@@ -69,7 +70,8 @@ bool jpeg_header(std::span<const std::uint8_t> b, std::uint32_t &w, std::uint32_
         if (length < 2 || i + 2 + length > b.size()) {
             return false;
         }
-        const bool sof = marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
+        const bool sof =
+            marker >= 0xc0 && marker <= 0xcf && marker != 0xc4 && marker != 0xc8 && marker != 0xcc;
         if (sof && w == 0 && length >= 7) {
             h = std::uint32_t(b[i + 5]) << 8 | b[i + 6];
             w = std::uint32_t(b[i + 7]) << 8 | b[i + 8];
@@ -78,7 +80,8 @@ bool jpeg_header(std::span<const std::uint8_t> b, std::uint32_t &w, std::uint32_
         if (marker == 0xda) {
             ++scans;
             // Entropy-coded data runs to the next marker that is not a stuffed 0xff00 or RSTn.
-            while (i + 1 < b.size() && !(b[i] == 0xff && b[i + 1] != 0x00 && !(b[i + 1] >= 0xd0 && b[i + 1] <= 0xd7))) {
+            while (i + 1 < b.size() &&
+                   !(b[i] == 0xff && b[i + 1] != 0x00 && !(b[i + 1] >= 0xd0 && b[i + 1] <= 0xd7))) {
                 ++i;
             }
         }
@@ -91,10 +94,10 @@ Status check_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
         return Error{ErrorCode::malformed, "the image header gives a zero size"};
     }
     if (w > limits.max_side || h > limits.max_side || w * h > limits.max_pixels) {
-        return Error{ErrorCode::too_large, "image of " + std::to_string(w) + " x " + std::to_string(h) +
-                                               " is over the limit of " + std::to_string(limits.max_side) +
-                                               " per side and " + std::to_string(limits.max_pixels) +
-                                               " pixels"};
+        return Error{ErrorCode::too_large, "image of " + std::to_string(w) + " x " +
+                                               std::to_string(h) + " is over the limit of " +
+                                               std::to_string(limits.max_side) + " per side and " +
+                                               std::to_string(limits.max_pixels) + " pixels"};
     }
     return Ok{};
 }
@@ -105,9 +108,20 @@ void expand_to_rgba(const std::uint8_t *src, std::size_t texels, int channels, s
         const std::uint8_t *s = src + i * std::size_t(channels);
         std::uint8_t *d = dst + i * 4;
         switch (channels) {
-        case 1: d[0] = d[1] = d[2] = s[0]; d[3] = 255; break;
-        case 2: d[0] = d[1] = d[2] = s[0]; d[3] = s[1]; break;
-        default: d[0] = s[0]; d[1] = s[1]; d[2] = s[2]; d[3] = 255; break;
+        case 1:
+            d[0] = d[1] = d[2] = s[0];
+            d[3] = 255;
+            break;
+        case 2:
+            d[0] = d[1] = d[2] = s[0];
+            d[3] = s[1];
+            break;
+        default:
+            d[0] = s[0];
+            d[1] = s[1];
+            d[2] = s[2];
+            d[3] = 255;
+            break;
         }
     }
 }
@@ -130,13 +144,15 @@ Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const Ima
     } else {
         int scans = 0;
         if (!jpeg_header(bytes, w, h, scans)) {
-            return Error{ErrorCode::malformed, "the JPEG's marker segments are corrupt or it has no frame header"};
+            return Error{ErrorCode::malformed,
+                         "the JPEG's marker segments are corrupt or it has no frame header"};
         }
         if (auto s = check_limits(w, h, limits); !s) {
             return s.error();
         }
         if (scans > kMaxJpegScans) {
-            return Error{ErrorCode::too_large, "the JPEG has " + std::to_string(scans) + " scans, over the limit of " +
+            return Error{ErrorCode::too_large, "the JPEG has " + std::to_string(scans) +
+                                                   " scans, over the limit of " +
                                                    std::to_string(kMaxJpegScans)};
         }
     }
@@ -158,8 +174,10 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
     // Keep colour and alpha as stored: OpenImageIO would otherwise premultiply (associate) alpha,
     // changing every texel whose alpha is below 1 (decals with alpha, maps with a mask in alpha).
     config.attribute("oiio:UnassociatedAlpha", 1);
-    if (!reader->set_ioproxy(&proxy) || !reader->open(std::string("in.") + format, opened, config)) {
-        return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
+    if (!reader->set_ioproxy(&proxy) ||
+        !reader->open(std::string("in.") + format, opened, config)) {
+        return Error{ErrorCode::malformed,
+                     std::string("the ") + format + " image is corrupt: " + reader->geterror()};
     }
     const OIIO::ImageSpec &spec = reader->spec();
     if (auto s = check_limits(spec.width, spec.height, limits); !s) {
@@ -168,7 +186,8 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
     const int channels = spec.nchannels;
     if (channels < 1 || channels > 4 || spec.depth != 1) {
         return Error{ErrorCode::unsupported_format,
-                     "images must be grey, grey + alpha, RGB or RGBA, not " + std::to_string(channels) + " channels"};
+                     "images must be grey, grey + alpha, RGB or RGBA, not " +
+                         std::to_string(channels) + " channels"};
     }
     Image image;
     image.width = spec.width;
@@ -183,16 +202,20 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
     for (int y = spec.y; y < spec.y + spec.height; y += kBand) {
         if (limits.deadline != std::chrono::steady_clock::time_point::max() &&
             std::chrono::steady_clock::now() > limits.deadline) {
-            return Error{ErrorCode::render_deadline, "the request ran past its deadline (stopped at: decoding an image)"};
+            return Error{ErrorCode::render_deadline,
+                         "the request ran past its deadline (stopped at: decoding an image)"};
         }
         const int end = std::min(y + kBand, spec.y + spec.height);
-        std::uint8_t *rgba = image.rgba.data() + std::size_t(y - spec.y) * std::size_t(spec.width) * 4;
+        std::uint8_t *rgba =
+            image.rgba.data() + std::size_t(y - spec.y) * std::size_t(spec.width) * 4;
         if (!reader->read_scanlines(0, 0, y, end, 0, 0, channels, OIIO::TypeDesc::UINT8,
                                     channels == 4 ? rgba : band.data())) {
-            return Error{ErrorCode::malformed, std::string("the ") + format + " image is corrupt: " + reader->geterror()};
+            return Error{ErrorCode::malformed,
+                         std::string("the ") + format + " image is corrupt: " + reader->geterror()};
         }
         if (channels != 4) {
-            expand_to_rgba(band.data(), std::size_t(end - y) * std::size_t(spec.width), channels, rgba);
+            expand_to_rgba(band.data(), std::size_t(end - y) * std::size_t(spec.width), channels,
+                           rgba);
         }
     }
     reader->close();

@@ -22,7 +22,8 @@ class ShapeChecker : public nlohmann::json_sax<nlohmann::json> {
     bool number_float(number_float_t, const string_t &) override { return value(); }
     bool string(string_t &s) override {
         if (s.size() > limits_.max_string) {
-            return fail(ErrorCode::too_large, "a JSON string of " + std::to_string(s.size()) + " bytes is over the limit");
+            return fail(ErrorCode::too_large, "a JSON string of " + std::to_string(s.size()) +
+                                                  " bytes is over the limit");
         }
         return value();
     }
@@ -37,8 +38,10 @@ class ShapeChecker : public nlohmann::json_sax<nlohmann::json> {
     bool end_object() override { return close(); }
     bool start_array(std::size_t) override { return open(); }
     bool end_array() override { return close(); }
-    bool parse_error(std::size_t position, const std::string &, const nlohmann::detail::exception &e) override {
-        return fail(ErrorCode::malformed, "invalid JSON at byte " + std::to_string(position) + ": " + e.what());
+    bool parse_error(std::size_t position, const std::string &,
+                     const nlohmann::detail::exception &e) override {
+        return fail(ErrorCode::malformed,
+                    "invalid JSON at byte " + std::to_string(position) + ": " + e.what());
     }
 
     Error error{ErrorCode::internal, ""};
@@ -47,7 +50,8 @@ class ShapeChecker : public nlohmann::json_sax<nlohmann::json> {
   private:
     bool value() {
         if (!counts_.empty() && ++counts_.back() > limits_.max_array) {
-            return fail(ErrorCode::too_large, "a JSON array has more than " + std::to_string(limits_.max_array) + " elements");
+            return fail(ErrorCode::too_large, "a JSON array has more than " +
+                                                  std::to_string(limits_.max_array) + " elements");
         }
         return true;
     }
@@ -56,8 +60,8 @@ class ShapeChecker : public nlohmann::json_sax<nlohmann::json> {
             return false;
         }
         if (int(counts_.size()) >= limits_.max_json_depth) {
-            return fail(ErrorCode::too_large,
-                        "JSON nesting is deeper than the limit of " + std::to_string(limits_.max_json_depth));
+            return fail(ErrorCode::too_large, "JSON nesting is deeper than the limit of " +
+                                                  std::to_string(limits_.max_json_depth));
         }
         counts_.push_back(0);
         return true;
@@ -82,11 +86,12 @@ class ShapeChecker : public nlohmann::json_sax<nlohmann::json> {
 
 Status check_json_shape(std::string_view json, const LoadLimits &limits) {
     if (json.size() > limits.max_bytes) {
-        return Error{ErrorCode::too_large, "the JSON document is over the limit of " + std::to_string(limits.max_bytes) + " bytes"};
+        return Error{ErrorCode::too_large, "the JSON document is over the limit of " +
+                                               std::to_string(limits.max_bytes) + " bytes"};
     }
     ShapeChecker checker(limits);
-    const bool ok = nlohmann::json::sax_parse(json.begin(), json.end(), &checker, nlohmann::json::input_format_t::json,
-                                              true, false);
+    const bool ok = nlohmann::json::sax_parse(json.begin(), json.end(), &checker,
+                                              nlohmann::json::input_format_t::json, true, false);
     if (checker.failed) {
         return checker.error;
     }

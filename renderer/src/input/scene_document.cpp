@@ -1,6 +1,7 @@
-// dot3's JSON scene document (docs/scene-document.md), parsed strictly: the model (`mesh` or `gltf`), the
-// `textures` and `material` applied to every material of it, the `lights`, and the option keys
-// (camera, basis, output, ...) that the request vocabulary reads (input/parameters.cpp).
+// dot3's JSON scene document (docs/scene-document.md), parsed strictly: the model (`mesh` or
+// `gltf`), the `textures` and `material` applied to every material of it, the `lights`, and the
+// option keys (camera, basis, output, ...) that the request vocabulary reads
+// (input/parameters.cpp).
 
 #include "dot3/render.hpp"
 

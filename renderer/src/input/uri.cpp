@@ -30,9 +30,11 @@ Result<std::string> percent_decode(std::string_view text, PlusMeans plus, std::s
             const int hi = i + 1 < text.size() ? hex_value(text[i + 1]) : -1;
             const int lo = i + 2 < text.size() ? hex_value(text[i + 2]) : -1;
             if (hi < 0 || lo < 0) {
-                return Error{ErrorCode::malformed, std::string(what) + ": '" +
-                                                       std::string(text.substr(i, std::min<std::size_t>(3, text.size() - i))) +
-                                                       "' at byte " + std::to_string(i) + " is not a percent-escape"};
+                return Error{
+                    ErrorCode::malformed,
+                    std::string(what) + ": '" +
+                        std::string(text.substr(i, std::min<std::size_t>(3, text.size() - i))) +
+                        "' at byte " + std::to_string(i) + " is not a percent-escape"};
             }
             out += char(hi * 16 + lo);
             i += 2;

@@ -13,7 +13,8 @@ Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
     return detail::encode_png_with(image, 1, 0x10 /* PNG_FILTER_SUB */);
 }
 
-Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, int level, int filter) {
+Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, int level,
+                                                          int filter) {
     if (image.width <= 0 || image.height <= 0 ||
         image.rgba.size() != std::size_t(image.width) * image.height * 4) {
         return Error{ErrorCode::invalid_argument, "encode_png: image size and pixel data disagree"};

@@ -14,11 +14,14 @@ namespace {
 
 using detail::multiply;
 using detail::trs;
-Mat4d identity() { return detail::identity4d(); }
+Mat4d identity() {
+    return detail::identity4d();
+}
 
 // Inverse of an affine matrix (linear part inverted, translation carried); identity if singular.
 Mat4d inverse_affine(const Mat4d &m) {
-    const double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6], i = m[10];
+    const double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6],
+                 i = m[10];
     const double det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
     if (!(std::fabs(det) > 1e-30)) {
         return identity();
@@ -29,13 +32,28 @@ Mat4d inverse_affine(const Mat4d &m) {
     const double i10 = (f * g - d * i) * r, i11 = (a * i - c * g) * r, i12 = (c * d - a * f) * r;
     const double i20 = (d * h - e * g) * r, i21 = (b * g - a * h) * r, i22 = (a * e - b * d) * r;
     const double tx = m[12], ty = m[13], tz = m[14];
-    return {i00, i10, i20, 0, i01, i11, i21, 0, i02, i12, i22, 0,
-            -(i00 * tx + i01 * ty + i02 * tz), -(i10 * tx + i11 * ty + i12 * tz), -(i20 * tx + i21 * ty + i22 * tz), 1};
+    return {i00,
+            i10,
+            i20,
+            0,
+            i01,
+            i11,
+            i21,
+            0,
+            i02,
+            i12,
+            i22,
+            0,
+            -(i00 * tx + i01 * ty + i02 * tz),
+            -(i10 * tx + i11 * ty + i12 * tz),
+            -(i20 * tx + i21 * ty + i22 * tz),
+            1};
 }
 
 Mat4f to_float(const Mat4d &m) {
     Mat4f r;
-    for (std::size_t i = 0; i < 16; ++i) r[i] = float(m[i]);
+    for (std::size_t i = 0; i < 16; ++i)
+        r[i] = float(m[i]);
     return r;
 }
 
@@ -50,7 +68,8 @@ std::pair<std::size_t, float> interval(const std::vector<float> &times, float t)
 void normalize4(float *q) {
     const float l = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
     if (l > 0) {
-        for (int i = 0; i < 4; ++i) q[i] /= l;
+        for (int i = 0; i < 4; ++i)
+            q[i] /= l;
     }
 }
 
@@ -62,22 +81,27 @@ Mat4f blended(const Primitive &p, const PrimitivePose &pose, std::size_t v) {
     Mat4f m{};
     for (int k = 0; k < 4; ++k) {
         const float w = p.weights[v * 4 + std::size_t(k)];
-        if (w == 0) continue;
+        if (w == 0)
+            continue;
         const std::size_t j = std::size_t(p.joints[v * 4 + std::size_t(k)]);
         const Mat4f &jm = pose.matrices[std::min(j, pose.matrices.size() - 1)];
-        for (std::size_t i = 0; i < 16; ++i) m[i] += w * jm[i];
+        for (std::size_t i = 0; i < 16; ++i)
+            m[i] += w * jm[i];
     }
     return m;
 }
 
-std::array<float, 3> morphed(const Primitive &p, const PrimitivePose &pose, std::size_t v, int which) {
+std::array<float, 3> morphed(const Primitive &p, const PrimitivePose &pose, std::size_t v,
+                             int which) {
     const std::vector<float> &base = which == 0 ? p.positions : p.normals;
     std::array<float, 3> r{base[v * 3], base[v * 3 + 1], base[v * 3 + 2]};
     for (std::size_t t = 0; t < p.targets.size() && t < pose.morph_weights.size(); ++t) {
         const float w = pose.morph_weights[t];
         const std::vector<float> &d = which == 0 ? p.targets[t].positions : p.targets[t].normals;
-        if (w == 0 || d.empty()) continue;
-        for (int k = 0; k < 3; ++k) r[std::size_t(k)] += w * d[v * 3 + std::size_t(k)];
+        if (w == 0 || d.empty())
+            continue;
+        for (int k = 0; k < 3; ++k)
+            r[std::size_t(k)] += w * d[v * 3 + std::size_t(k)];
     }
     return r;
 }
@@ -87,7 +111,8 @@ std::array<float, 3> morphed(const Primitive &p, const PrimitivePose &pose, std:
 std::array<double, 4> slerp(std::array<double, 4> a, std::array<double, 4> b, double u) {
     double d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2] + a[3] * b[3];
     if (d < 0) {
-        for (auto &c : b) c = -c;
+        for (auto &c : b)
+            c = -c;
         d = -d;
     }
     double wa = 1 - u, wb = u;
@@ -104,11 +129,13 @@ std::array<double, 4> slerp(std::array<double, 4> a, std::array<double, 4> b, do
         l += r[std::size_t(i)] * r[std::size_t(i)];
     }
     l = std::sqrt(l);
-    for (auto &c : r) c = l > 0 ? c / l : c;
+    for (auto &c : r)
+        c = l > 0 ? c / l : c;
     return r;
 }
 
-std::array<float, 3> interpolate_basis_vector(std::array<float, 3> a, std::array<float, 3> b, float u) {
+std::array<float, 3> interpolate_basis_vector(std::array<float, 3> a, std::array<float, 3> b,
+                                              float u) {
     std::array<float, 3> r;
     float l2 = 0;
     for (int i = 0; i < 3; ++i) {
@@ -119,7 +146,8 @@ std::array<float, 3> interpolate_basis_vector(std::array<float, 3> a, std::array
     const float lb = std::sqrt(b[0] * b[0] + b[1] * b[1] + b[2] * b[2]);
     const float length = (1 - u) * la + u * lb;
     const float l = std::sqrt(l2);
-    for (auto &c : r) c = l > 0 ? c / l * length : 0.0f;
+    for (auto &c : r)
+        c = l > 0 ? c / l * length : 0.0f;
     return r;
 }
 
@@ -140,24 +168,27 @@ void sample(const AnimationSampler &s, float t, bool quaternion, float *out) {
         const auto [k, u] = interval(s.times, t);
         const float *a = &s.values[k * stride], *b = &s.values[(k + 1) * stride];
         switch (s.interpolation) {
-        case AnimationSampler::Interpolation::step:
-            std::copy_n(a, w, out);
-            break;
+        case AnimationSampler::Interpolation::step: std::copy_n(a, w, out); break;
         case AnimationSampler::Interpolation::linear:
             if (quaternion && w == 4) {
                 const auto q = slerp({a[0], a[1], a[2], a[3]}, {b[0], b[1], b[2], b[3]}, u);
-                for (int i = 0; i < 4; ++i) out[i] = float(q[std::size_t(i)]);
+                for (int i = 0; i < 4; ++i)
+                    out[i] = float(q[std::size_t(i)]);
             } else {
-                for (std::size_t i = 0; i < w; ++i) out[i] = (1 - u) * a[i] + u * b[i];
+                for (std::size_t i = 0; i < w; ++i)
+                    out[i] = (1 - u) * a[i] + u * b[i];
             }
             break;
         case AnimationSampler::Interpolation::cubic_spline: {
-            // Hermite: value_k, out-tangent_k * dt, value_k+1, in-tangent_k+1 * dt (glTF 2.0 App. C).
+            // Hermite: value_k, out-tangent_k * dt, value_k+1, in-tangent_k+1 * dt (glTF 2.0 App.
+            // C).
             const float dt = s.times[k + 1] - s.times[k];
             const float u2 = u * u, u3 = u2 * u;
-            const float h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2, h11 = u3 - u2;
+            const float h00 = 2 * u3 - 3 * u2 + 1, h10 = u3 - 2 * u2 + u, h01 = -2 * u3 + 3 * u2,
+                        h11 = u3 - u2;
             for (std::size_t i = 0; i < w; ++i) {
-                out[i] = h00 * a[w + i] + h10 * dt * a[2 * w + i] + h01 * b[w + i] + h11 * dt * b[i];
+                out[i] =
+                    h00 * a[w + i] + h10 * dt * a[2 * w + i] + h01 * b[w + i] + h11 * dt * b[i];
             }
             break;
         }
@@ -183,7 +214,8 @@ Pose evaluate_pose(const Rig &rig, int animation, float time) {
     if (animation >= 0 && std::size_t(animation) < rig.animations.size()) {
         const Animation &a = rig.animations[std::size_t(animation)];
         for (const AnimationChannel &c : a.channels) {
-            if (c.node < 0 || std::size_t(c.node) >= n || c.sampler < 0 || std::size_t(c.sampler) >= a.samplers.size()) {
+            if (c.node < 0 || std::size_t(c.node) >= n || c.sampler < 0 ||
+                std::size_t(c.sampler) >= a.samplers.size()) {
                 continue;
             }
             const AnimationSampler &sm = a.samplers[std::size_t(c.sampler)];
@@ -192,17 +224,18 @@ Pose evaluate_pose(const Rig &rig, int animation, float time) {
             const std::size_t node = std::size_t(c.node);
             switch (c.path) {
             case AnimationChannel::Path::translation:
-                if (v.size() == 3) t[node] = {v[0], v[1], v[2]}, animated[node] = 1;
+                if (v.size() == 3)
+                    t[node] = {v[0], v[1], v[2]}, animated[node] = 1;
                 break;
             case AnimationChannel::Path::rotation:
-                if (v.size() == 4) r[node] = {v[0], v[1], v[2], v[3]}, animated[node] = 1;
+                if (v.size() == 4)
+                    r[node] = {v[0], v[1], v[2], v[3]}, animated[node] = 1;
                 break;
             case AnimationChannel::Path::scale:
-                if (v.size() == 3) s[node] = {v[0], v[1], v[2]}, animated[node] = 1;
+                if (v.size() == 3)
+                    s[node] = {v[0], v[1], v[2]}, animated[node] = 1;
                 break;
-            case AnimationChannel::Path::weights:
-                pose.weights[node] = v;
-                break;
+            case AnimationChannel::Path::weights: pose.weights[node] = v; break;
             }
         }
     }
@@ -216,7 +249,8 @@ Pose evaluate_pose(const Rig &rig, int animation, float time) {
         for (std::size_t c = i; !done[c];) {
             chain.push_back(c);
             const int p = rig.nodes[c].parent;
-            if (p < 0) break;
+            if (p < 0)
+                break;
             c = std::size_t(p);
         }
         for (auto it = chain.rbegin(); it != chain.rend(); ++it) {
@@ -224,30 +258,34 @@ Pose evaluate_pose(const Rig &rig, int animation, float time) {
             const Node &node = rig.nodes[c];
             // A node given by a matrix cannot be animated (glTF); an animated one uses its TRS.
             const Mat4d local = node.matrix && !animated[c] ? *node.matrix : trs(t[c], r[c], s[c]);
-            pose.world[c] = node.parent >= 0 ? multiply(pose.world[std::size_t(node.parent)], local) : local;
+            pose.world[c] =
+                node.parent >= 0 ? multiply(pose.world[std::size_t(node.parent)], local) : local;
             done[c] = 1;
         }
     }
     return pose;
 }
 
-PrimitivePose primitive_pose(const Rig &rig, const Pose &pose, const Pose &rest, const Primitive &p) {
+PrimitivePose primitive_pose(const Rig &rig, const Pose &pose, const Pose &rest,
+                             const Primitive &p) {
     PrimitivePose out;
     if (p.skin >= 0 && std::size_t(p.skin) < rig.skins.size() && !p.joints.empty()) {
         const Skin &skin = rig.skins[std::size_t(p.skin)];
         out.skinned = true;
         out.matrices.reserve(skin.joints.size());
         for (std::size_t j = 0; j < skin.joints.size(); ++j) {
-            out.matrices.push_back(to_float(multiply(pose.world[std::size_t(skin.joints[j])], skin.inverse_bind_matrices[j])));
+            out.matrices.push_back(to_float(
+                multiply(pose.world[std::size_t(skin.joints[j])], skin.inverse_bind_matrices[j])));
         }
     } else if (p.node >= 0 && std::size_t(p.node) < pose.world.size()) {
-        out.matrices.push_back(
-            to_float(multiply(pose.world[std::size_t(p.node)], inverse_affine(rest.world[std::size_t(p.node)]))));
+        out.matrices.push_back(to_float(multiply(pose.world[std::size_t(p.node)],
+                                                 inverse_affine(rest.world[std::size_t(p.node)]))));
     } else {
         out.matrices.push_back(to_float(identity()));
     }
     out.morph_weights = p.morph_weights;
-    if (p.node >= 0 && std::size_t(p.node) < pose.weights.size() && !pose.weights[std::size_t(p.node)].empty()) {
+    if (p.node >= 0 && std::size_t(p.node) < pose.weights.size() &&
+        !pose.weights[std::size_t(p.node)].empty()) {
         const auto &w = pose.weights[std::size_t(p.node)];
         for (std::size_t i = 0; i < out.morph_weights.size() && i < w.size(); ++i) {
             out.morph_weights[i] = w[i];
@@ -258,7 +296,8 @@ PrimitivePose primitive_pose(const Rig &rig, const Pose &pose, const Pose &rest,
 
 namespace {
 // Position v through the blended matrix m, after the morph targets.
-void deform_position(const Primitive &p, const PrimitivePose &pose, std::size_t v, const Mat4f &m, float *out) {
+void deform_position(const Primitive &p, const PrimitivePose &pose, std::size_t v, const Mat4f &m,
+                     float *out) {
     const auto q = morphed(p, pose, v, 0);
     for (std::size_t k = 0; k < 3; ++k) {
         out[k] = m[k] * q[0] + m[4 + k] * q[1] + m[8 + k] * q[2] + m[12 + k];
@@ -285,13 +324,16 @@ Primitive deform(const Primitive &p, const PrimitivePose &pose) {
     for (std::size_t v = 0; v < n; ++v) {
         const Mat4f m = blended(p, pose, v); // once a vertex: position, normal and tangent
         deform_position(p, pose, v, m, &out.positions[v * 3]);
-        const std::array<float, 3> c0{m[0], m[1], m[2]}, c1{m[4], m[5], m[6]}, c2{m[8], m[9], m[10]};
+        const std::array<float, 3> c0{m[0], m[1], m[2]}, c1{m[4], m[5], m[6]},
+            c2{m[8], m[9], m[10]};
         const auto crossv = [](std::array<float, 3> a, std::array<float, 3> b) {
-            return std::array<float, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+            return std::array<float, 3>{a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2],
+                                        a[0] * b[1] - a[1] * b[0]};
         };
-        const auto apply = [](const std::array<float, 3> &x, const std::array<float, 3> &y, const std::array<float, 3> &z,
-                              const std::array<float, 3> &d) {
-            return std::array<float, 3>{x[0] * d[0] + y[0] * d[1] + z[0] * d[2], x[1] * d[0] + y[1] * d[1] + z[1] * d[2],
+        const auto apply = [](const std::array<float, 3> &x, const std::array<float, 3> &y,
+                              const std::array<float, 3> &z, const std::array<float, 3> &d) {
+            return std::array<float, 3>{x[0] * d[0] + y[0] * d[1] + z[0] * d[2],
+                                        x[1] * d[0] + y[1] * d[1] + z[1] * d[2],
                                         x[2] * d[0] + y[2] * d[1] + z[2] * d[2]};
         };
         const auto unit = [](std::array<float, 3> a) {
@@ -304,24 +346,32 @@ Primitive deform(const Primitive &p, const PrimitivePose &pose) {
         const float sign = det < 0 ? -1.0f : 1.0f;
         if (!p.normals.empty()) {
             auto nv = unit(apply(k0, k1, k2, morphed(p, pose, v, 1)));
-            for (int k = 0; k < 3; ++k) out.normals[v * 3 + std::size_t(k)] = sign * nv[std::size_t(k)];
+            for (int k = 0; k < 3; ++k)
+                out.normals[v * 3 + std::size_t(k)] = sign * nv[std::size_t(k)];
         }
         if (!p.tangents.empty()) {
             std::array<float, 3> t{p.tangents[v * 4], p.tangents[v * 4 + 1], p.tangents[v * 4 + 2]};
-            for (std::size_t ti = 0; ti < p.targets.size() && ti < pose.morph_weights.size(); ++ti) {
-                if (p.targets[ti].tangents.empty()) continue;
-                for (int k = 0; k < 3; ++k) t[std::size_t(k)] += pose.morph_weights[ti] * p.targets[ti].tangents[v * 3 + std::size_t(k)];
+            for (std::size_t ti = 0; ti < p.targets.size() && ti < pose.morph_weights.size();
+                 ++ti) {
+                if (p.targets[ti].tangents.empty())
+                    continue;
+                for (int k = 0; k < 3; ++k)
+                    t[std::size_t(k)] +=
+                        pose.morph_weights[ti] * p.targets[ti].tangents[v * 3 + std::size_t(k)];
             }
             const auto tv = unit(apply(c0, c1, c2, t));
-            for (int k = 0; k < 3; ++k) out.tangents[v * 4 + std::size_t(k)] = tv[std::size_t(k)];
+            for (int k = 0; k < 3; ++k)
+                out.tangents[v * 4 + std::size_t(k)] = tv[std::size_t(k)];
         }
     }
     return out;
 }
 
 Result<int> find_animation(const Rig &rig, std::string_view choice) {
-    if (!choice.empty() && std::all_of(choice.begin(), choice.end(), [](char c) { return c >= '0' && c <= '9'; })) {
-        const std::size_t i = choice.size() > 6 ? rig.animations.size() : std::size_t(std::stoul(std::string(choice)));
+    if (!choice.empty() &&
+        std::all_of(choice.begin(), choice.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+        const std::size_t i = choice.size() > 6 ? rig.animations.size()
+                                                : std::size_t(std::stoul(std::string(choice)));
         if (i < rig.animations.size()) {
             return int(i);
         }
@@ -336,14 +386,16 @@ Result<int> find_animation(const Rig &rig, std::string_view choice) {
         names += (i ? ", " : "") + std::to_string(i) +
                  (rig.animations[i].name.empty() ? "" : " (\"" + rig.animations[i].name + "\")");
     }
-    return Error{ErrorCode::invalid_argument, "animation '" + std::string(choice) + "' is not in the asset" +
-                                                  (names.empty() ? " (it has none)" : "; it has " + names)};
+    return Error{ErrorCode::invalid_argument,
+                 "animation '" + std::string(choice) + "' is not in the asset" +
+                     (names.empty() ? " (it has none)" : "; it has " + names)};
 }
 
 std::vector<float> frame_times(const Animation &a, int frames) {
     std::vector<float> t;
     for (int i = 0; i < frames; ++i) {
-        t.push_back(frames == 1 ? a.start : a.start + (a.end - a.start) * float(i) / float(frames - 1));
+        t.push_back(frames == 1 ? a.start
+                                : a.start + (a.end - a.start) * float(i) / float(frames - 1));
     }
     return t;
 }

@@ -14,12 +14,14 @@ struct SrgbTables {
     SrgbTables() {
         for (int i = 0; i < 256; ++i) {
             const float c = float(i) / 255.0f;
-            to_linear[std::size_t(i)] = c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+            to_linear[std::size_t(i)] =
+                c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
         }
         for (int i = 0; i < 4096; ++i) {
             const float l = float(i) / 4095.0f;
             const float s = l <= 0.0031308f ? l * 12.92f : 1.055f * std::pow(l, 1 / 2.4f) - 0.055f;
-            to_srgb[std::size_t(i)] = std::uint8_t(std::clamp(int(std::lround(s * 255.0f)), 0, 255));
+            to_srgb[std::size_t(i)] =
+                std::uint8_t(std::clamp(int(std::lround(s * 255.0f)), 0, 255));
         }
     }
 };
@@ -46,11 +48,14 @@ Image half(const Image &src, bool srgb, std::chrono::steady_clock::time_point de
         const int y0 = std::min(y * 2, src.height - 1), y1 = std::min(y * 2 + 1, src.height - 1);
         for (int x = 0; x < dst.width; ++x) {
             const int x0 = std::min(x * 2, src.width - 1), x1 = std::min(x * 2 + 1, src.width - 1);
-            const std::uint8_t *p[4] = {src.at(x0, y0), src.at(x1, y0), src.at(x0, y1), src.at(x1, y1)};
+            const std::uint8_t *p[4] = {src.at(x0, y0), src.at(x1, y0), src.at(x0, y1),
+                                        src.at(x1, y1)};
             std::uint8_t *d = dst.rgba.data() + (std::size_t(y) * dst.width + x) * 4;
             for (int c = 0; c < 4; ++c) {
                 if (srgb && c < 3) {
-                    const float l = (t.to_linear[p[0][c]] + t.to_linear[p[1][c]] + t.to_linear[p[2][c]] + t.to_linear[p[3][c]]) * 0.25f;
+                    const float l = (t.to_linear[p[0][c]] + t.to_linear[p[1][c]] +
+                                     t.to_linear[p[2][c]] + t.to_linear[p[3][c]]) *
+                                    0.25f;
                     d[c] = t.to_srgb[std::size_t(l * 4095.0f + 0.5f)];
                 } else {
                     d[c] = std::uint8_t((p[0][c] + p[1][c] + p[2][c] + p[3][c] + 2) / 4);
@@ -63,7 +68,8 @@ Image half(const Image &src, bool srgb, std::chrono::steady_clock::time_point de
 
 } // namespace
 
-std::vector<Image> build_mip_chain(const Image &image, bool srgb, std::chrono::steady_clock::time_point deadline) {
+std::vector<Image> build_mip_chain(const Image &image, bool srgb,
+                                   std::chrono::steady_clock::time_point deadline) {
     std::vector<Image> levels;
     levels.reserve(32); // at most 13 levels below 4096: src stays valid
     const Image *src = &image;

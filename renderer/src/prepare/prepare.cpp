@@ -37,17 +37,47 @@ Mat4 look_at(Vec3f eye, Vec3f target, Vec3f up) {
     }
     s = normalizef(s);
     const Vec3f u = crossf(s, f);
-    return {s[0], u[0], -f[0], 0, s[1], u[1], -f[1], 0, s[2], u[2], -f[2], 0,
-            -dotf(s, eye), -dotf(u, eye), dotf(f, eye), 1};
+    return {s[0], u[0], -f[0], 0, s[1],          u[1],          -f[1],        0,
+            s[2], u[2], -f[2], 0, -dotf(s, eye), -dotf(u, eye), dotf(f, eye), 1};
 }
 
 Mat4 perspective(float fovy, float aspect, float near, float far) {
     const float f = 1.0f / std::tan(fovy / 2);
-    return {f / aspect, 0, 0, 0, 0, f, 0, 0, 0, 0, (far + near) / (near - far), -1, 0, 0, 2 * far * near / (near - far), 0};
+    return {f / aspect,
+            0,
+            0,
+            0,
+            0,
+            f,
+            0,
+            0,
+            0,
+            0,
+            (far + near) / (near - far),
+            -1,
+            0,
+            0,
+            2 * far * near / (near - far),
+            0};
 }
 
 Mat4 orthographic(float half_w, float half_h, float near, float far) {
-    return {1 / half_w, 0, 0, 0, 0, 1 / half_h, 0, 0, 0, 0, -2 / (far - near), 0, 0, 0, -(far + near) / (far - near), 1};
+    return {1 / half_w,
+            0,
+            0,
+            0,
+            0,
+            1 / half_h,
+            0,
+            0,
+            0,
+            0,
+            -2 / (far - near),
+            0,
+            0,
+            0,
+            -(far + near) / (far - near),
+            1};
 }
 
 // KHR_texture_transform: uv' = T * R * S * uv, R rotating counter-clockwise in UV space.
@@ -82,30 +112,40 @@ namespace dot3 {
 std::size_t PreparedGeometry::bytes() const {
     std::size_t n = sizeof(*this);
     for (const auto &p : primitives) {
-        n += p.vertices.size() * 4 + p.indices.size() * 4 + p.lint.size() + p.skin.size() * 4 + p.morph.size() * 4;
+        n += p.vertices.size() * 4 + p.indices.size() * 4 + p.lint.size() + p.skin.size() * 4 +
+             p.morph.size() * 4;
     }
     return n;
 }
 
-std::size_t geometry_bytes(const PreparedGeometry &geometry) { return geometry.bytes(); }
-
-namespace detail {
-void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &source_vertex, const std::vector<float> &uvn,
-                     bool anisotropic, PreparedPrimitive &pp); // below
-} // namespace detail
-
-Result<std::shared_ptr<const PreparedGeometry>> prepare_geometry(const Scene &scene, BasisChoice basis_choice,
-                                                                 bool anisotropic, RenderStats *stats, const Budget &budget) {
-    return detail::build_geometry(scene, scene.primitives, basis_choice, anisotropic, stats, scene.rig.has_value(), budget);
+std::size_t geometry_bytes(const PreparedGeometry &geometry) {
+    return geometry.bytes();
 }
 
-std::size_t detail::estimate_geometry_bytes(const std::vector<Primitive> &primitives, bool with_deformation) {
+namespace detail {
+void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &source_vertex,
+                     const std::vector<float> &uvn, bool anisotropic,
+                     PreparedPrimitive &pp); // below
+} // namespace detail
+
+Result<std::shared_ptr<const PreparedGeometry>>
+prepare_geometry(const Scene &scene, BasisChoice basis_choice, bool anisotropic, RenderStats *stats,
+                 const Budget &budget) {
+    return detail::build_geometry(scene, scene.primitives, basis_choice, anisotropic, stats,
+                                  scene.rig.has_value(), budget);
+}
+
+std::size_t detail::estimate_geometry_bytes(const std::vector<Primitive> &primitives,
+                                            bool with_deformation) {
     std::size_t total = 0;
     for (const Primitive &p : primitives) {
         const std::size_t vertices = p.vertex_count(), corners = p.indices.size();
         const std::size_t prepared =
-            p.normals.empty() ? corners : std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners));
-        std::size_t per_vertex = kVertexFloats * 4 + 12 * 4; // interleaved, and the basis's working arrays
+            p.normals.empty()
+                ? corners
+                : std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners));
+        std::size_t per_vertex =
+            kVertexFloats * 4 + 12 * 4; // interleaved, and the basis's working arrays
         if (with_deformation) {
             per_vertex += (p.joints.empty() ? 0 : 8 * 4) + p.targets.size() * 12 * 4;
         }
@@ -120,17 +160,20 @@ Status detail::check_triangle_work(std::size_t triangles, std::size_t frames, bo
     if (drawn <= budget) {
         return Ok{};
     }
-    return Error{ErrorCode::too_large, std::to_string(frames) + " frames of " + std::to_string(triangles) +
-                                           " triangles are " + std::to_string(drawn) + " triangles" +
-                                           (recomputing ? " to re-base" : " to draw") + "; at most " +
-                                           std::to_string(budget) +
-                                           (recomputing ? " (fewer frames, or animate=skin)" : " (fewer frames)")};
+    return Error{ErrorCode::too_large,
+                 std::to_string(frames) + " frames of " + std::to_string(triangles) +
+                     " triangles are " + std::to_string(drawn) + " triangles" +
+                     (recomputing ? " to re-base" : " to draw") + "; at most " +
+                     std::to_string(budget) +
+                     (recomputing ? " (fewer frames, or animate=skin)" : " (fewer frames)")};
 }
 
-Status check_render_budget(const Scene &scene, const RenderOptions &o, const PreparedGeometry *geometry) {
+Status check_render_budget(const Scene &scene, const RenderOptions &o,
+                           const PreparedGeometry *geometry) {
     std::size_t scene_bytes = 0;
     for (const Primitive &p : scene.primitives) {
-        std::size_t floats = p.positions.size() + p.normals.size() + p.tangents.size() + p.joints.size() + p.weights.size();
+        std::size_t floats = p.positions.size() + p.normals.size() + p.tangents.size() +
+                             p.joints.size() + p.weights.size();
         for (const auto &uv : p.uvs) {
             floats += uv.size();
         }
@@ -145,23 +188,29 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o, const Pre
         triangles += p.indices.size() / 3;
     }
     if (auto s = detail::check_triangle_work(triangles, std::size_t(std::max(o.frames, 1)),
-                                             deformable && o.animate == RenderOptions::Animate::recompute);
+                                             deformable &&
+                                                 o.animate == RenderOptions::Animate::recompute);
         !s) {
         return s;
     }
-    const std::size_t one = geometry ? geometry->bytes() : detail::estimate_geometry_bytes(scene.primitives, deformable);
+    const std::size_t one = geometry
+                                ? geometry->bytes()
+                                : detail::estimate_geometry_bytes(scene.primitives, deformable);
     const std::size_t count = std::size_t(std::max(o.frames, 1));
-    const bool recomputing = deformable && o.animate == RenderOptions::Animate::recompute && (o.frames > 0 || o.time);
+    const bool recomputing =
+        deformable && o.animate == RenderOptions::Animate::recompute && (o.frames > 0 || o.time);
     // Each recomputed frame keeps its own geometry until the sheet is drawn; every frame's is
     // uploaded, one at a time.
-    const std::size_t geometry_bytes = recomputing ? saturating_mul_add(one, count + 1, one) : saturating_mul_add(one, 2);
+    const std::size_t geometry_bytes =
+        recomputing ? saturating_mul_add(one, count + 1, one) : saturating_mul_add(one, 2);
     // Each texture is uploaded once for each way it is read (sRGB as a decal, linear as a normal
     // or gloss map): the GPU holds it with its mips (a third more), and the mips are built on
     // the CPU one upload at a time.
     std::vector<std::pair<int, bool>> uploads;
     const auto use = [&](const TextureRef &ref, bool srgb) {
         if (ref.texture >= 0 && std::size_t(ref.texture) < scene.textures.size() &&
-            std::find(uploads.begin(), uploads.end(), std::make_pair(ref.texture, srgb)) == uploads.end()) {
+            std::find(uploads.begin(), uploads.end(), std::make_pair(ref.texture, srgb)) ==
+                uploads.end()) {
             uploads.emplace_back(ref.texture, srgb);
         }
     };
@@ -179,13 +228,16 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o, const Pre
     }
     texture_bytes = saturating_mul_add(1, texture_bytes, largest_mips);
     for (const Texture &t : scene.textures) {
-        scene_bytes = saturating_mul_add(std::size_t(t.image.width) * std::size_t(t.image.height), 4, scene_bytes);
+        scene_bytes = saturating_mul_add(std::size_t(t.image.width) * std::size_t(t.image.height),
+                                         4, scene_bytes);
     }
-    const std::size_t columns = o.frames > 0 ? (o.columns > 0 ? std::min<std::size_t>(std::size_t(o.columns), count)
-                                                              : std::size_t(std::ceil(std::sqrt(double(count)) - 1e-9)))
-                                             : 1;
+    const std::size_t columns =
+        o.frames > 0 ? (o.columns > 0 ? std::min<std::size_t>(std::size_t(o.columns), count)
+                                      : std::size_t(std::ceil(std::sqrt(double(count)) - 1e-9)))
+                     : 1;
     const std::size_t rows = (count + columns - 1) / columns;
-    if (o.width < 1 || o.height < 1 || std::size_t(o.width) * columns > 4096 || std::size_t(o.height) * rows > 4096) {
+    if (o.width < 1 || o.height < 1 || std::size_t(o.width) * columns > 4096 ||
+        std::size_t(o.height) * rows > 4096) {
         return Ok{}; // out of range: prepare() answers invalid_argument naming the size
     }
     const std::size_t pixels = saturating_mul_add(std::size_t(std::max(o.width, 1)) * columns,
@@ -193,18 +245,22 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o, const Pre
     // Multisampled colour and depth (4 bytes each a sample), the resolved colour, the read-back
     // RGBA and the PNG (at most about as large again).
     const std::size_t samples = std::size_t(std::max(o.msaa, 1));
-    const std::size_t target_bytes = saturating_mul_add(pixels, (samples > 1 ? samples * 8 : 4) + 4 + 4 + 4);
+    const std::size_t target_bytes =
+        saturating_mul_add(pixels, (samples > 1 ? samples * 8 : 4) + 4 + 4 + 4);
     const std::size_t total =
-        saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes), saturating_mul_add(1, texture_bytes, target_bytes));
+        saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes),
+                           saturating_mul_add(1, texture_bytes, target_bytes));
     if (total <= o.budget.max_bytes) {
         return Ok{};
     }
     return o.budget.check_bytes(
-        total, "the render (geometry " + std::to_string(geometry_bytes) + " bytes" +
-                   (recomputing ? " for " + std::to_string(count) + " re-based frames" : std::string()) + ", textures " +
-                   std::to_string(texture_bytes) + " bytes, " + std::to_string(columns * std::size_t(o.width)) + "x" +
-                   std::to_string(rows * std::size_t(o.height)) + " pixels at msaa " + std::to_string(samples) + ": " +
-                   std::to_string(target_bytes) + " bytes)");
+        total,
+        "the render (geometry " + std::to_string(geometry_bytes) + " bytes" +
+            (recomputing ? " for " + std::to_string(count) + " re-based frames" : std::string()) +
+            ", textures " + std::to_string(texture_bytes) + " bytes, " +
+            std::to_string(columns * std::size_t(o.width)) + "x" +
+            std::to_string(rows * std::size_t(o.height)) + " pixels at msaa " +
+            std::to_string(samples) + ": " + std::to_string(target_bytes) + " bytes)");
 }
 
 namespace {
@@ -218,8 +274,8 @@ using detail::sub;
 // Provided tangents, or no UVs at all: keep the vertices; frames from TANGENT or from the normal
 // (flat normals, one vertex a corner, where there are none). Facts still come from the UVs when
 // there are some.
-Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uvn, bool has_normal_uvs, bool provided,
-                                const std::string &where) {
+Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uvn,
+                                bool has_normal_uvs, bool provided, const std::string &where) {
     const std::size_t n = p.vertex_count();
     Basis basis;
     if (has_normal_uvs) {
@@ -238,7 +294,8 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
             basis.indices.push_back(std::uint32_t(c));
         }
         for (std::size_t t = 0; t < p.indices.size() / 3; ++t) {
-            const float *a = &p.positions[p.indices[t * 3] * 3], *b = &p.positions[p.indices[t * 3 + 1] * 3],
+            const float *a = &p.positions[p.indices[t * 3] * 3],
+                        *b = &p.positions[p.indices[t * 3 + 1] * 3],
                         *c = &p.positions[p.indices[t * 3 + 2] * 3];
             const Vec3f nf = normalizef(crossf(Vec3f{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
                                                Vec3f{c[0] - a[0], c[1] - a[1], c[2] - a[2]}));
@@ -257,14 +314,16 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
     const std::size_t total = basis.source_vertex.size();
     basis.tangents.resize(total * 4);
     for (std::size_t v = 0; v < total; ++v) {
-        const Vec3f nv = normalizef({basis.normals[v * 3], basis.normals[v * 3 + 1], basis.normals[v * 3 + 2]});
+        const Vec3f nv =
+            normalizef({basis.normals[v * 3], basis.normals[v * 3 + 1], basis.normals[v * 3 + 2]});
         Vec3f t{};
         float w = 1;
         bool ok = false;
         if (provided) {
             const float *pt = &p.tangents[basis.source_vertex[v] * 4];
             const Vec3f raw{pt[0], pt[1], pt[2]};
-            const Vec3f ortho = sub(raw, Vec3f{nv[0] * dotf(nv, raw), nv[1] * dotf(nv, raw), nv[2] * dotf(nv, raw)});
+            const Vec3f ortho = sub(
+                raw, Vec3f{nv[0] * dotf(nv, raw), nv[1] * dotf(nv, raw), nv[2] * dotf(nv, raw)});
             if (dotf(ortho, ortho) > 1e-12f) {
                 t = normalizef(ortho);
                 w = pt[3] < 0 ? -1.0f : 1.0f;
@@ -273,7 +332,8 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
         }
         if (!ok) {
             const Vec3f axis = std::fabs(nv[0]) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
-            t = normalizef(sub(axis, Vec3f{nv[0] * dotf(nv, axis), nv[1] * dotf(nv, axis), nv[2] * dotf(nv, axis)}));
+            t = normalizef(sub(axis, Vec3f{nv[0] * dotf(nv, axis), nv[1] * dotf(nv, axis),
+                                           nv[2] * dotf(nv, axis)}));
             ++basis.fallback_vertices;
         }
         basis.tangents[v * 4] = t[0];
@@ -295,7 +355,8 @@ void frame_sphere(PreparedGeometry &out, Vec3f lo, Vec3f hi) {
     float radius2 = 0;
     for (const auto &pp : out.primitives) {
         for (std::size_t v = 0; v < pp.vertices.size(); v += kVertexFloats) {
-            const Vec3f d{pp.vertices[v] - centre[0], pp.vertices[v + 1] - centre[1], pp.vertices[v + 2] - centre[2]};
+            const Vec3f d{pp.vertices[v] - centre[0], pp.vertices[v + 1] - centre[1],
+                          pp.vertices[v + 2] - centre[2]};
             radius2 = std::max(radius2, dotf(d, d));
         }
     }
@@ -305,11 +366,10 @@ void frame_sphere(PreparedGeometry &out, Vec3f lo, Vec3f hi) {
 
 } // namespace
 
-Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Scene &scene,
-                                                                       const std::vector<Primitive> &primitives,
-                                                                       BasisChoice basis_choice, bool anisotropic,
-                                                                       RenderStats *stats, bool with_deformation,
-                                                                       const Budget &budget) {
+Result<std::shared_ptr<const PreparedGeometry>>
+detail::build_geometry(const Scene &scene, const std::vector<Primitive> &primitives,
+                       BasisChoice basis_choice, bool anisotropic, RenderStats *stats,
+                       bool with_deformation, const Budget &budget) {
     using namespace detail;
     RenderOptions o;
     o.basis = basis_choice;
@@ -319,12 +379,14 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
     RenderStats local;
     RenderStats *st = &local;
     static const Material kDefaultMaterial;
-    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+             std::numeric_limits<float>::max()};
     Vec3f hi{-lo[0], -lo[1], -lo[2]};
     out.deformable = with_deformation;
     for (std::size_t pi = 0; pi < primitives.size(); ++pi) {
         const Primitive &p = primitives[pi];
-        const std::string where = "meshes[" + std::to_string(p.mesh) + "].primitives[" + std::to_string(p.primitive) + "]";
+        const std::string where = "meshes[" + std::to_string(p.mesh) + "].primitives[" +
+                                  std::to_string(p.primitive) + "]";
         if (auto s = budget.check_deadline("the bases of " + where); !s) {
             return s.error();
         }
@@ -337,10 +399,12 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
         }
         const bool wants_normal_map = m.normal_texture.texture >= 0;
         const int normal_set = m.normal_texture.texcoord;
-        const int material_set = m.base_color_texture.texture >= 0 ? m.base_color_texture.texcoord : m.gloss_texture.texcoord;
+        const int material_set = m.base_color_texture.texture >= 0 ? m.base_color_texture.texcoord
+                                                                   : m.gloss_texture.texcoord;
         const bool has_normal_uvs = normal_set >= 0 && std::size_t(normal_set) < p.uvs.size();
         if (wants_normal_map && !has_normal_uvs) {
-            return Error{ErrorCode::unusable, "uv_missing: " + where + " has a normal map but no TEXCOORD_" +
+            return Error{ErrorCode::unusable, "uv_missing: " + where +
+                                                  " has a normal map but no TEXCOORD_" +
                                                   std::to_string(normal_set)};
         }
         // Normal-map UVs with the texture transform applied: the basis follows them, so a rotated
@@ -362,8 +426,9 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
         pp.source = pi;
         // Bases: provided TANGENT, or computed.
         Basis basis;
-        const bool provided = !p.tangents.empty() && !p.normals.empty() &&
-                              (o.basis == BasisChoice::automatic || o.basis == BasisChoice::provided);
+        const bool provided =
+            !p.tangents.empty() && !p.normals.empty() &&
+            (o.basis == BasisChoice::automatic || o.basis == BasisChoice::provided);
         if (o.basis == BasisChoice::provided && p.tangents.empty()) {
             st->notes.push_back(where + ": basis 'provided' but no TANGENT: mikktspace used");
         }
@@ -387,7 +452,8 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
         st->triangles += basis.indices.size() / 3;
         const std::size_t total = basis.source_vertex.size();
         const bool has_material_uvs = material_set >= 0 && std::size_t(material_set) < p.uvs.size();
-        const TextureRef &mref = m.base_color_texture.texture >= 0 ? m.base_color_texture : m.gloss_texture;
+        const TextureRef &mref =
+            m.base_color_texture.texture >= 0 ? m.base_color_texture : m.gloss_texture;
         pp.vertices.resize(total * kVertexFloats);
         for (std::size_t v = 0; v < total; ++v) {
             const std::uint32_t s = basis.source_vertex[v];
@@ -425,7 +491,8 @@ Result<std::shared_ptr<const PreparedGeometry>> detail::build_geometry(const Sce
         }
         pp.indices = std::move(basis.indices);
         if (with_deformation) {
-            add_deformation(p, basis.source_vertex, uvn, o.anisotropic && o.basis == BasisChoice::seed, pp);
+            add_deformation(p, basis.source_vertex, uvn,
+                            o.anisotropic && o.basis == BasisChoice::seed, pp);
         }
         pp.lint.resize(basis.triangles.size());
         for (std::size_t t = 0; t < basis.triangles.size(); ++t) {
@@ -459,11 +526,12 @@ namespace {
 // primitive's vertex each came from), with the positions and normals moved by `target` (or not):
 // per vertex the summed, orthonormalized texture gradient S and the mean gradient magnitudes.
 struct LayoutFrames {
-    std::vector<float> tangents;    // 3 a vertex
-    std::vector<float> magnitudes;  // 2 a vertex (|S|, |T| normalized by their geometric mean)
+    std::vector<float> tangents;   // 3 a vertex
+    std::vector<float> magnitudes; // 2 a vertex (|S|, |T| normalized by their geometric mean)
 };
-LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> &source, const std::vector<std::uint32_t> &indices,
-                           const std::vector<float> &uvn, const MorphTarget *target, const std::vector<float> &normals) {
+LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> &source,
+                           const std::vector<std::uint32_t> &indices, const std::vector<float> &uvn,
+                           const MorphTarget *target, const std::vector<float> &normals) {
     const std::size_t nv = source.size();
     std::vector<Vec3f> sum_s(nv, Vec3f{0, 0, 0});
     std::vector<float> len_s(nv, 0), len_t(nv, 0), count(nv, 0);
@@ -471,7 +539,8 @@ LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> 
         const std::uint32_t s = source[v];
         Vec3f q{p.positions[s * 3], p.positions[s * 3 + 1], p.positions[s * 3 + 2]};
         if (target && !target->positions.empty()) {
-            for (int k = 0; k < 3; ++k) q[std::size_t(k)] += target->positions[s * 3 + std::size_t(k)];
+            for (int k = 0; k < 3; ++k)
+                q[std::size_t(k)] += target->positions[s * 3 + std::size_t(k)];
         }
         return q;
     };
@@ -479,18 +548,22 @@ LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> 
         const std::uint32_t a = indices[t], b = indices[t + 1], c = indices[t + 2];
         const Vec3f pa = position(a), e1 = sub(position(b), pa), e2 = sub(position(c), pa);
         const float *ua = &uvn[source[a] * 2], *ub = &uvn[source[b] * 2], *uc = &uvn[source[c] * 2];
-        const float du1 = ub[0] - ua[0], dv1 = ub[1] - ua[1], du2 = uc[0] - ua[0], dv2 = uc[1] - ua[1];
+        const float du1 = ub[0] - ua[0], dv1 = ub[1] - ua[1], du2 = uc[0] - ua[0],
+                    dv2 = uc[1] - ua[1];
         const float det = du1 * dv2 - du2 * dv1;
         if (!(std::fabs(det) > 1e-20f)) {
             continue;
         }
         const float r = 1 / det;
-        const Vec3f S{(dv2 * e1[0] - dv1 * e2[0]) * r, (dv2 * e1[1] - dv1 * e2[1]) * r, (dv2 * e1[2] - dv1 * e2[2]) * r};
-        const Vec3f T{(du1 * e2[0] - du2 * e1[0]) * r, (du1 * e2[1] - du2 * e1[1]) * r, (du1 * e2[2] - du2 * e1[2]) * r};
+        const Vec3f S{(dv2 * e1[0] - dv1 * e2[0]) * r, (dv2 * e1[1] - dv1 * e2[1]) * r,
+                      (dv2 * e1[2] - dv1 * e2[2]) * r};
+        const Vec3f T{(du1 * e2[0] - du2 * e1[0]) * r, (du1 * e2[1] - du2 * e1[1]) * r,
+                      (du1 * e2[2] - du2 * e1[2]) * r};
         const Vec3f sn = normalizef(S);
         const float ls = std::sqrt(dotf(S, S)), lt = std::sqrt(dotf(T, T));
         for (std::uint32_t v : {a, b, c}) {
-            for (int k = 0; k < 3; ++k) sum_s[v][std::size_t(k)] += sn[std::size_t(k)];
+            for (int k = 0; k < 3; ++k)
+                sum_s[v][std::size_t(k)] += sn[std::size_t(k)];
             len_s[v] += ls;
             len_t[v] += lt;
             count[v] += 1;
@@ -502,11 +575,13 @@ LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> 
     for (std::size_t v = 0; v < nv; ++v) {
         Vec3f n{normals[v * 3], normals[v * 3 + 1], normals[v * 3 + 2]};
         if (target && !target->normals.empty()) {
-            for (int k = 0; k < 3; ++k) n[std::size_t(k)] += target->normals[source[v] * 3 + std::size_t(k)];
+            for (int k = 0; k < 3; ++k)
+                n[std::size_t(k)] += target->normals[source[v] * 3 + std::size_t(k)];
         }
         n = normalizef(n);
         const Vec3f sv = sum_s[v];
-        const Vec3f ortho = sub(sv, Vec3f{n[0] * dotf(n, sv), n[1] * dotf(n, sv), n[2] * dotf(n, sv)});
+        const Vec3f ortho =
+            sub(sv, Vec3f{n[0] * dotf(n, sv), n[1] * dotf(n, sv), n[2] * dotf(n, sv)});
         const Vec3f t = dotf(ortho, ortho) > 1e-20f ? normalizef(ortho) : Vec3f{0, 0, 0};
         std::copy(t.begin(), t.end(), &out.tangents[v * 3]);
         if (count[v] > 0) {
@@ -522,8 +597,8 @@ LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> 
 
 } // namespace
 
-void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &source, const std::vector<float> &uvn,
-                     bool anisotropic, PreparedPrimitive &pp) {
+void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &source,
+                     const std::vector<float> &uvn, bool anisotropic, PreparedPrimitive &pp) {
     const std::size_t nv = source.size();
     if (!p.joints.empty() && p.weights.size() == p.joints.size()) {
         pp.skin.resize(nv * 8);
@@ -551,21 +626,26 @@ void add_deformation(const Primitive &p, const std::vector<std::uint32_t> &sourc
         // The deck's keyframed bases: each target's own frame, as a delta from the rest frame,
         // where the asset gives no TANGENT deltas.
         LayoutFrames moved;
-        const bool compute = has_uvs && (target.tangents.empty() || anisotropic) && !target.positions.empty();
+        const bool compute =
+            has_uvs && (target.tangents.empty() || anisotropic) && !target.positions.empty();
         if (compute) {
             moved = layout_frames(p, source, pp.indices, uvn, &target, normals);
         }
         for (std::size_t v = 0; v < nv; ++v) {
             const std::uint32_t s = source[v];
             float *d = &pp.morph[(ti * nv + v) * 12];
-            if (!target.positions.empty()) std::copy_n(&target.positions[s * 3], 3, d);
-            if (!target.normals.empty() && !p.normals.empty()) std::copy_n(&target.normals[s * 3], 3, d + 4);
+            if (!target.positions.empty())
+                std::copy_n(&target.positions[s * 3], 3, d);
+            if (!target.normals.empty() && !p.normals.empty())
+                std::copy_n(&target.normals[s * 3], 3, d + 4);
             if (!target.tangents.empty()) {
                 std::copy_n(&target.tangents[s * 3], 3, d + 8);
             } else if (compute) {
                 const float *a = &rest.tangents[v * 3], *b = &moved.tangents[v * 3];
-                const bool both = (a[0] != 0 || a[1] != 0 || a[2] != 0) && (b[0] != 0 || b[1] != 0 || b[2] != 0);
-                for (int k = 0; k < 3; ++k) d[8 + k] = both ? b[k] - a[k] : 0.0f;
+                const bool both =
+                    (a[0] != 0 || a[1] != 0 || a[2] != 0) && (b[0] != 0 || b[1] != 0 || b[2] != 0);
+                for (int k = 0; k < 3; ++k)
+                    d[8 + k] = both ? b[k] - a[k] : 0.0f;
             }
             if (compute && anisotropic) {
                 d[3] = moved.magnitudes[v * 2] - rest.magnitudes[v * 2];
@@ -589,7 +669,8 @@ struct Sphere {
 };
 
 Sphere sphere_of(const std::vector<const std::vector<float> *> &positions) {
-    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+             std::numeric_limits<float>::max()};
     Vec3f hi{-lo[0], -lo[1], -lo[2]};
     for (const auto *ps : positions) {
         for (std::size_t v = 0; v + 2 < ps->size(); v += 3) {
@@ -612,8 +693,8 @@ Sphere sphere_of(const std::vector<const std::vector<float> *> &positions) {
 
 } // namespace
 
-Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGeometry &geometry, PreparedScene &out,
-                    RenderStats *stats) {
+Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGeometry &geometry,
+                    PreparedScene &out, RenderStats *stats) {
     const int count = std::max(o.frames, 1);
     out.columns = o.frames > 0 ? (o.columns > 0 ? std::min(o.columns, count)
                                                 : int(std::ceil(std::sqrt(double(count)) - 1e-9)))
@@ -622,7 +703,8 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
     if (long(o.width) * out.columns > 4096 || long(o.height) * out.rows > 4096) {
         return Error{ErrorCode::invalid_argument,
                      "the frame sheet would be " + std::to_string(o.width * out.columns) + "x" +
-                         std::to_string(o.height * out.rows) + " pixels; at most 4096 a side (lower the size or the columns)"};
+                         std::to_string(o.height * out.rows) +
+                         " pixels; at most 4096 a side (lower the size or the columns)"};
     }
     // Bounded work: a sheet draws its triangles once a frame, and recompute re-bases them each
     // frame (about 4 M triangles a second for MikkTSpace on one core).
@@ -647,7 +729,8 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
     if (!rig.animations.empty() && (o.animation || o.time || o.frames > 0)) {
         if (o.animation) {
             auto a = find_animation(rig, *o.animation);
-            if (!a) return a.error();
+            if (!a)
+                return a.error();
             animation = *a;
         } else {
             animation = 0;
@@ -658,13 +741,15 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
     std::vector<float> times;
     if (animation >= 0) {
         const Animation &a = rig.animations[std::size_t(animation)];
-        times = o.frames > 0 ? frame_times(a, o.frames) : std::vector<float>{o.time.value_or(a.start)};
+        times =
+            o.frames > 0 ? frame_times(a, o.frames) : std::vector<float>{o.time.value_or(a.start)};
     } else {
         times.assign(std::size_t(count), 0.0f);
     }
     const Pose rest = evaluate_pose(rig, -1, 0);
     const bool recompute = o.animate == RenderOptions::Animate::recompute;
-    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(), std::numeric_limits<float>::max()};
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+             std::numeric_limits<float>::max()};
     Vec3f hi{-lo[0], -lo[1], -lo[2]};
     std::vector<Sphere> spheres;
     double recompute_ms = 0;
@@ -685,12 +770,15 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
             for (std::size_t i = 0; i < scene.primitives.size(); ++i) {
                 deformed.push_back(deform(scene.primitives[i], poses[i]));
             }
-            auto g = build_geometry(scene, deformed, o.basis, o.anisotropic, nullptr, false, o.budget);
-            if (!g) return g.error();
+            auto g =
+                build_geometry(scene, deformed, o.basis, o.anisotropic, nullptr, false, o.budget);
+            if (!g)
+                return g.error();
             frame.owned = std::move(g.value());
             frame.geometry = frame.owned.get();
             std::vector<const std::vector<float> *> ps;
-            for (const auto &d : deformed) ps.push_back(&d.positions);
+            for (const auto &d : deformed)
+                ps.push_back(&d.positions);
             sphere = sphere_of(ps);
             recompute_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
         } else {
@@ -702,19 +790,23 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
                 const PrimitivePose &pr = poses[pp.source];
                 FramePrimitive fp;
                 fp.skinned = pr.skinned;
-                for (const auto &m : pr.matrices) fp.matrices.insert(fp.matrices.end(), m.begin(), m.end());
+                for (const auto &m : pr.matrices)
+                    fp.matrices.insert(fp.matrices.end(), m.begin(), m.end());
                 // The largest weights (a vertex shader sums at most kMaxActiveTargets targets).
                 std::vector<int> order;
                 for (std::size_t k = 0; k < pr.morph_weights.size() && k < pp.targets; ++k) {
-                    if (pr.morph_weights[k] != 0) order.push_back(int(k));
+                    if (pr.morph_weights[k] != 0)
+                        order.push_back(int(k));
                 }
                 std::sort(order.begin(), order.end(), [&](int a, int b) {
-                    return std::fabs(pr.morph_weights[std::size_t(a)]) > std::fabs(pr.morph_weights[std::size_t(b)]);
+                    return std::fabs(pr.morph_weights[std::size_t(a)]) >
+                           std::fabs(pr.morph_weights[std::size_t(b)]);
                 });
                 fp.morph_count = int(std::min<std::size_t>(order.size(), kMaxActiveTargets));
                 for (int k = 0; k < fp.morph_count; ++k) {
                     fp.morph_index[std::size_t(k)] = order[std::size_t(k)];
-                    fp.morph_weight[std::size_t(k)] = pr.morph_weights[std::size_t(order[std::size_t(k)])];
+                    fp.morph_weight[std::size_t(k)] =
+                        pr.morph_weights[std::size_t(order[std::size_t(k)])];
                 }
                 frame.primitives.push_back(std::move(fp));
                 deform_positions(scene.primitives[pp.source], pr, posed[i]);
@@ -740,7 +832,8 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
     out.centre = spheres.size() == 1 ? spheres[0].centre : c;
     out.radius = std::max(r, 1e-6f) * 1.08f;
     if (stats) {
-        stats->pose_ms += std::chrono::duration<double, std::milli>(Clock::now() - t0).count() - recompute_ms;
+        stats->pose_ms +=
+            std::chrono::duration<double, std::milli>(Clock::now() - t0).count() - recompute_ms;
         stats->recompute_ms += recompute_ms;
         stats->frames = times.size();
     }
@@ -785,11 +878,13 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         const float fov_fit = std::min(fovy, 2 * std::atan(std::tan(fovy / 2) * aspect));
         distance = cam.orthographic ? radius * 3 : radius / std::sin(fov_fit / 2);
         const float yaw = cam.yaw * kPi / 180, pitch = cam.pitch * kPi / 180;
-        eye = {centre[0] + distance * std::cos(pitch) * std::sin(yaw), centre[1] + distance * std::sin(pitch),
+        eye = {centre[0] + distance * std::cos(pitch) * std::sin(yaw),
+               centre[1] + distance * std::sin(pitch),
                centre[2] + distance * std::cos(pitch) * std::cos(yaw)};
         up = {0, 1, 0};
         if (std::fabs(std::cos(pitch)) < 1e-4f) {
-            up = {-std::sin(yaw) * (pitch > 0 ? 1.0f : -1.0f), 0, -std::cos(yaw) * (pitch > 0 ? 1.0f : -1.0f)};
+            up = {-std::sin(yaw) * (pitch > 0 ? 1.0f : -1.0f), 0,
+                  -std::cos(yaw) * (pitch > 0 ? 1.0f : -1.0f)};
         }
     }
     const float near = std::max({distance - radius * 1.05f, distance * 1e-3f, 1e-4f});
@@ -808,14 +903,18 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
     if (cam.position && dotf(sub(target, eye), sub(target, eye)) == 0) {
         return Error{ErrorCode::invalid_argument, "camera: position and target are the same point"};
     }
-    const bool finite = std::isfinite(radius) && std::all_of(centre.begin(), centre.end(), [](float v) { return std::isfinite(v); }) &&
-                        std::all_of(out.view_projection.begin(), out.view_projection.end(),
-                                    [](float v) { return std::isfinite(v); });
+    const bool finite =
+        std::isfinite(radius) &&
+        std::all_of(centre.begin(), centre.end(), [](float v) { return std::isfinite(v); }) &&
+        std::all_of(out.view_projection.begin(), out.view_projection.end(),
+                    [](float v) { return std::isfinite(v); });
     if (!finite) {
-        return Error{ErrorCode::unusable, "nonfinite: the model's extent (centre " + std::to_string(centre[0]) + ", " +
-                                              std::to_string(centre[1]) + ", " + std::to_string(centre[2]) + ", radius " +
-                                              std::to_string(radius) + ") or the camera overflows single precision: "
-                                              "coordinates must stay well below 1e19"};
+        return Error{ErrorCode::unusable,
+                     "nonfinite: the model's extent (centre " + std::to_string(centre[0]) + ", " +
+                         std::to_string(centre[1]) + ", " + std::to_string(centre[2]) +
+                         ", radius " + std::to_string(radius) +
+                         ") or the camera overflows single precision: "
+                         "coordinates must stay well below 1e19"};
     }
 
     // Lights: the request's, else the asset's, else a key light over the camera's left shoulder.
@@ -829,13 +928,16 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         const Vec3f s = normalizef(crossf(f, up));
         const Vec3f u = crossf(s, f);
         // Travelling right, down and forward in the camera's frame.
-        key.direction = normalizef({0.35f * s[0] - 0.45f * u[0] + f[0], 0.35f * s[1] - 0.45f * u[1] + f[1],
-                                    0.35f * s[2] - 0.45f * u[2] + f[2]});
+        key.direction =
+            normalizef({0.35f * s[0] - 0.45f * u[0] + f[0], 0.35f * s[1] - 0.45f * u[1] + f[1],
+                        0.35f * s[2] - 0.45f * u[2] + f[2]});
         out.lights = {key};
     }
     for (Light &l : out.lights) {
-        if (o.light_color) l.color = *o.light_color;
-        if (o.light_intensity) l.intensity = *o.light_intensity;
+        if (o.light_color)
+            l.color = *o.light_color;
+        if (o.light_intensity)
+            l.intensity = *o.light_intensity;
     }
     if (out.lights.size() > 8) {
         if (stats) {

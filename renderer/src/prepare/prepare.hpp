@@ -16,12 +16,12 @@ using Mat4 = std::array<float, 16>; // column-major
 inline constexpr int kVertexFloats = 16;
 
 struct PreparedPrimitive {
-    std::vector<float> vertices;          ///< kVertexFloats a vertex
+    std::vector<float> vertices; ///< kVertexFloats a vertex
     std::vector<std::uint32_t> indices;
-    std::vector<std::uint8_t> lint;       ///< per triangle: 0 clean, else 1 + index into lint colours
+    std::vector<std::uint8_t> lint; ///< per triangle: 0 clean, else 1 + index into lint colours
     const Material *material = nullptr;
     bool has_uvs = false;
-    std::size_t source = 0;               ///< index into the scene's primitives
+    std::size_t source = 0; ///< index into the scene's primitives
     // Deformation (a rigged scene, animate=skin): per vertex joints 4 + weights 4, and per target
     // and vertex 3 RGBA texels: (dP, dS magnitude), (dN, dT magnitude), (dT, 0).
     std::vector<float> skin;
@@ -48,7 +48,7 @@ namespace dot3 {
 struct PreparedGeometry {
     std::vector<detail::PreparedPrimitive> primitives;
     Vec3f centre{};
-    float radius = 1;       ///< bounding sphere about centre, with the framing margin
+    float radius = 1; ///< bounding sphere about centre, with the framing margin
     std::size_t triangles = 0, fallback_vertices = 0;
     std::vector<std::string> notes;
     bool deformable = false; ///< carries skin and morph data for the vertex shader
@@ -67,15 +67,15 @@ struct Frame {
 };
 
 struct PreparedScene {
-    std::shared_ptr<const PreparedGeometry> owned;  ///< set when prepare() computed it
+    std::shared_ptr<const PreparedGeometry> owned; ///< set when prepare() computed it
     const PreparedGeometry *geometry = nullptr;
-    std::vector<Frame> frames;                      ///< at least one
+    std::vector<Frame> frames; ///< at least one
     int columns = 1, rows = 1;
-    Vec3f centre{};                                 ///< the framed sphere, over every frame
+    Vec3f centre{}; ///< the framed sphere, over every frame
     float radius = 1;
     Mat4 view_projection{};
     Vec3f eye{};
-    std::vector<Light> lights;            ///< world space, at most 8
+    std::vector<Light> lights; ///< world space, at most 8
     Vec3f ambient{};
     bool anisotropic = false;
 };
@@ -91,18 +91,20 @@ inline constexpr std::size_t kMaxRecomputedTriangles = 16u << 20;
 Status check_triangle_work(std::size_t triangles, std::size_t frames, bool recomputing);
 
 /// The frames of a render: poses at the requested times (a rigged scene), one camera for all.
-Status build_frames(const Scene &scene, const RenderOptions &options, const PreparedGeometry &geometry,
-                    PreparedScene &out, RenderStats *stats);
+Status build_frames(const Scene &scene, const RenderOptions &options,
+                    const PreparedGeometry &geometry, PreparedScene &out, RenderStats *stats);
 
-Result<std::shared_ptr<const PreparedGeometry>> build_geometry(const Scene &scene, const std::vector<Primitive> &primitives,
-                                                               BasisChoice basis, bool anisotropic, RenderStats *stats,
-                                                               bool with_deformation, const Budget &budget = {});
+Result<std::shared_ptr<const PreparedGeometry>>
+build_geometry(const Scene &scene, const std::vector<Primitive> &primitives, BasisChoice basis,
+               bool anisotropic, RenderStats *stats, bool with_deformation,
+               const Budget &budget = {});
 
 /// Estimated bytes of the prepared geometry of `primitives` (see check_render_budget): per
 /// primitive the interleaved vertices (3 a triangle without NORMAL, else one and a half times the
 /// vertex count where bases split at seams), skin and morph data, indices, lint classes, and a
 /// working copy while the bases are computed.
-std::size_t estimate_geometry_bytes(const std::vector<Primitive> &primitives, bool with_deformation);
+std::size_t estimate_geometry_bytes(const std::vector<Primitive> &primitives,
+                                    bool with_deformation);
 
 /// Lint finding shown for a triangle by the lint view: 0 none, 1 degenerate, 2 mirrored,
 /// 3 stretched, 4 skewed.
