@@ -24,7 +24,11 @@ endforeach()
 add_dependencies(dot3_tests_service dot3d dot3_cli)
 add_dependencies(dot3_tests_e2e dot3d dot3_cli)
 
-# One executable per module; each test case becomes its own CTest test.
+# One executable per module. unit and render modules run as one CTest test each, all their cases
+# in one process (a process start, with its libraries' initializers and for render tests an EGL
+# context, cost more than most of their cases); a failure prints gtest's output naming the case,
+# and `build/bin/NAME --gtest_filter=...` runs one. service modules, whose cases each spawn servers
+# and take seconds, keep one CTest test per case so that ctest -j spreads them.
 # dot3_test(NAME LABEL unit|render|service|e2e SOURCES...)
 function(dot3_test name)
   cmake_parse_arguments(PARSE_ARGV 1 arg "" "LABEL" "")
@@ -39,7 +43,12 @@ function(dot3_test name)
                                              DOT3_BIN="$<TARGET_FILE:dot3_cli>"
                                              DOT3D_BIN="$<TARGET_FILE:dot3d>"
                                              DOT3_TEST_ARTIFACTS="${CMAKE_BINARY_DIR}/test-artifacts")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${arg_LABEL})
+  if(arg_LABEL STREQUAL "unit" OR arg_LABEL STREQUAL "render")
+    add_test(NAME ${name} COMMAND ${name} --gtest_brief=1)
+    set_tests_properties(${name} PROPERTIES TIMEOUT 600 LABELS ${arg_LABEL})
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES TIMEOUT 300 LABELS ${arg_LABEL})
+  endif()
 endfunction()
 
 # First and cheap: this machine's node runs the npm test tools (tests/tools/node_version_guard.js:
