@@ -1,12 +1,17 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-add_library(dot3_test_support STATIC support/http_client.cpp support/meshes.cpp support/oracle.cpp
-                                     support/gltf_builder.cpp support/shared_context.cpp)
+# What every test may use without GL: generated meshes, the glTF builder, the npm oracles.
+add_library(dot3_test_core STATIC support/meshes.cpp support/oracle.cpp support/gltf_builder.cpp)
+target_include_directories(dot3_test_core PUBLIC support)
+target_link_libraries(dot3_test_core PUBLIC dot3_core dot3_options Threads::Threads nlohmann_json::nlohmann_json)
+target_compile_definitions(dot3_test_core PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+# Plus the EGL context tests share, the HTTP client and spawned servers.
+add_library(dot3_test_support STATIC support/http_client.cpp support/shared_context.cpp)
 target_include_directories(dot3_test_support PUBLIC support)
-target_link_libraries(dot3_test_support PUBLIC dot3 dot3_options Boost::headers Threads::Threads nlohmann_json::nlohmann_json)
-target_compile_definitions(dot3_test_support PRIVATE DOT3D_BIN="$<TARGET_FILE:dot3d>"
-                                                    DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+target_link_libraries(dot3_test_support PUBLIC dot3_test_core dot3 dot3_options Boost::headers Threads::Threads
+                                               nlohmann_json::nlohmann_json)
+target_compile_definitions(dot3_test_support PRIVATE DOT3D_BIN="$<TARGET_FILE:dot3d>")
 
 # Every test carries one CTest label saying what it needs, so a loop can pick (scripts/test --quick
 # runs unit and render; ctest -L LABEL):
@@ -37,7 +42,12 @@ function(dot3_test name)
   endif()
   add_executable(${name} ${arg_UNPARSED_ARGUMENTS})
   add_dependencies(dot3_tests_${arg_LABEL} ${name})
-  target_link_libraries(${name} PRIVATE dot3 dot3_test_support GTest::gtest_main nlohmann_json::nlohmann_json)
+  # unit tests link the GL-free core only: a unit test that reaches for GL fails to link.
+  if(arg_LABEL STREQUAL "unit")
+    target_link_libraries(${name} PRIVATE dot3_core dot3_test_core GTest::gtest_main nlohmann_json::nlohmann_json)
+  else()
+    target_link_libraries(${name} PRIVATE dot3 dot3_test_support GTest::gtest_main nlohmann_json::nlohmann_json)
+  endif()
   target_include_directories(${name} PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
   target_compile_definitions(${name} PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
                                              DOT3_BIN="$<TARGET_FILE:dot3_cli>"
