@@ -15,6 +15,7 @@ add_library(dot3d_lib STATIC
   body.cpp
   config.cpp
   errors.cpp
+  async_jobs.cpp
   job_store.cpp
   random_id.cpp
   sha256.cpp

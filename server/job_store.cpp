@@ -3,6 +3,7 @@
 #include "random_id.hpp"
 
 #include <cassert>
+#include <utility>
 
 namespace dot3::server {
 
@@ -187,6 +188,63 @@ void JobStore::expire_locked() {
         }
         erase_locked(oldest);
     }
+}
+
+InProcessJobs::InProcessJobs(const Config &config, RenderPool &pool, Renderer render)
+    : pool_(pool), render_(std::move(render)),
+      store_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs),
+             config.max_job_bytes) {}
+
+Result<JobClaim, HttpError> InProcessJobs::submit(JobInput job, const std::string &key,
+                                                  const std::string &fingerprint) {
+    const JobClaim claim = key.empty() ? JobClaim{JobClaim::Outcome::created, store_.create()}
+                                       : store_.create(key, fingerprint);
+    if (claim.outcome != JobClaim::Outcome::created) {
+        return claim;
+    }
+    const RenderPool::Submit result = queue(claim.id, std::move(job));
+    if (result == RenderPool::Submit::accepted) {
+        return claim;
+    }
+    if (!key.empty()) {
+        store_.forget_key(key);
+    }
+    store_.cancel(claim.id); // cancels the queued job
+    store_.cancel(claim.id); // and deletes it
+    return result == RenderPool::Submit::queue_full
+               ? HttpError(ServerCode::queue_full, "the queue is full; retry later")
+               : HttpError(ServerCode::not_ready, "dot3d cannot take jobs now");
+}
+
+RenderPool::Submit InProcessJobs::queue(const std::string &id, JobInput job) {
+    auto shared_job = std::make_shared<JobInput>(std::move(job));
+    return pool_.submit(
+        [this, id, shared_job](RenderContext *context) {
+            if (!store_.start(id)) {
+                return; // cancelled while queued
+            }
+            if (context == nullptr) {
+                store_.fail(id, {ErrorCode::render_deadline,
+                                 "the job waited past its deadline (or dot3d is shutting down)"});
+                return;
+            }
+            JobOutcome png = render_(*shared_job, *context);
+            if (png) {
+                store_.finish(id, std::move(png).value());
+            } else {
+                store_.fail(id, png.error());
+            }
+        },
+        std::chrono::steady_clock::time_point::max());
+}
+
+Result<std::optional<JobRecord>, HttpError> InProcessJobs::get(const std::string &id,
+                                                               bool with_result) {
+    return store_.get(id, with_result);
+}
+
+Result<bool, HttpError> InProcessJobs::cancel(const std::string &id) {
+    return store_.cancel(id);
 }
 
 } // namespace dot3::server

@@ -1,9 +1,14 @@
 #pragma once
-// Async jobs (POST /v1/jobs) held in this process: status, result, bounded in time, count and
-// bytes.
+// Async jobs (POST /v1/jobs) held in this process: the JobStore of records (status, result,
+// bounded in time, count and bytes) and InProcessJobs, the AsyncJobs store (async_jobs.hpp) over
+// it that queues its jobs on the render pool.
 
+#include "async_jobs.hpp"
+#include "config.hpp"
 #include "errors.hpp"
+#include "render_pool.hpp"
 
+#include "dot3/render.hpp"
 #include "dot3/result.hpp"
 
 #include <chrono>
@@ -15,34 +20,9 @@
 
 namespace dot3::server {
 
-struct JobRecord {
-    std::string id;
-    std::string status = "queued"; ///< queued, running, done, failed, cancelled
-    HttpError error;               ///< how it failed, once failed
-    /// PNG bytes once done, shared (never copied) with whoever fetched them; null in a status-only
-    /// read.
-    std::shared_ptr<const std::string> result;
-    int attempts = 0;    ///< Redis store: deliveries to a replica
-    int completions = 0; ///< Redis store: finishes recorded (0 or 1)
-    std::string replica; ///< Redis store: the replica that took (and finished) it
-    std::chrono::steady_clock::time_point finished;
-};
-
-/// What rendering an async job gave: its PNG, or how it failed (the job's status and result
-/// answer with that HttpError).
-using JobOutcome = Result<std::string, HttpError>;
-
-/// What submitting under an Idempotency-Key did.
-struct JobClaim {
-    enum class Outcome {
-        created,  ///< a new job, now named by the key
-        replayed, ///< the job the key already names, submitted with the same request
-        conflict, ///< the key names a kept job of a different request (id is empty)
-    };
-    Outcome outcome = Outcome::created;
-    std::string id;
-};
-
+/// The in-process store's records: status and result of each job, bounded in time, count and
+/// bytes, and the Idempotency-Keys naming them. InProcessJobs holds one; a class of its own so
+/// that its bounds are tested without render workers.
 class JobStore {
   public:
     /// Finished jobs are kept `keep`, `max_jobs` jobs at most, and their results `max_bytes` at
@@ -94,6 +74,38 @@ class JobStore {
         std::string id, fingerprint;
     };
     std::map<std::string, Key> keys_; ///< Idempotency-Key -> the job and request it names
+};
+
+/// Jobs kept in this process (without --jobs-redis): rendered by this replica's workers, lost
+/// when it stops. Bounded by --job-keep, --max-jobs and --max-job-bytes.
+class InProcessJobs final : public AsyncJobs {
+  public:
+    /// `pool` must outlive the store and be shut down before it goes (its jobs write here).
+    InProcessJobs(const Config &config, RenderPool &pool, Renderer render);
+
+    /// Besides AsyncJobs::submit's answers: queue_full (429) or not_ready (503) when the render
+    /// pool takes no more jobs, the job (and its key) then forgotten.
+    Result<JobClaim, HttpError> submit(JobInput job, const std::string &key,
+                                       const std::string &fingerprint) override;
+    /// Never fails.
+    Result<std::optional<JobRecord>, HttpError> get(const std::string &id,
+                                                    bool with_result) override;
+    /// Never fails.
+    Result<bool, HttpError> cancel(const std::string &id) override;
+    /// Always reachable.
+    std::optional<std::string> unreachable() const override { return std::nullopt; }
+    /// Nothing to stop: the render pool's shutdown ends what is queued.
+    void stop_taking() override {}
+    /// The jobs held; rendered jobs are not counted.
+    JobCounts counts() override { return {store_.size(), std::nullopt}; }
+
+  private:
+    /// Queues job `id` (already in store_) on the render pool.
+    RenderPool::Submit queue(const std::string &id, JobInput job);
+
+    RenderPool &pool_;
+    Renderer render_;
+    JobStore store_;
 };
 
 /// Whether a result of `bytes` bytes fits a job store holding `max_bytes` of results at most:

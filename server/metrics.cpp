@@ -25,7 +25,8 @@ void Metrics::stage(const std::string &name, double seconds) {
     stages_[name].observe(seconds);
 }
 
-std::string Metrics::text(int queue_depth, int in_flight, int jobs_stored) const {
+std::string Metrics::text(int queue_depth, int in_flight, int jobs_stored,
+                          std::optional<long long> jobs_rendered) const {
     std::lock_guard lock(mutex_);
     std::ostringstream out;
     const auto histogram = [&](const std::string &metric, const std::string &label,
@@ -64,6 +65,11 @@ std::string Metrics::text(int queue_depth, int in_flight, int jobs_stored) const
         << "# HELP dot3_jobs_stored Async jobs held by this replica's store.\n# TYPE "
            "dot3_jobs_stored gauge\n"
         << "dot3_jobs_stored " << jobs_stored << "\n";
+    if (jobs_rendered) {
+        out << "# HELP dot3_jobs_rendered_total Redis jobs this replica rendered to completion.\n"
+            << "# TYPE dot3_jobs_rendered_total counter\ndot3_jobs_rendered_total "
+            << *jobs_rendered << "\n";
+    }
     return out.str();
 }
 

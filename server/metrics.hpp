@@ -4,6 +4,7 @@
 #include <array>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <string>
 
 namespace dot3::server {
@@ -14,8 +15,10 @@ class Metrics {
     void request(const std::string &route, int status, double seconds);
     /// Time spent in a stage: "decode", "basis", "render", "encode".
     void stage(const std::string &name, double seconds);
-    /// The text of GET /metrics; queue depth and in-flight jobs are sampled by the caller.
-    std::string text(int queue_depth, int in_flight, int jobs_stored) const;
+    /// The text of GET /metrics; queue depth, in-flight jobs and the job store's counts
+    /// (JobCounts: `jobs_rendered` only where the store counts them) are sampled by the caller.
+    std::string text(int queue_depth, int in_flight, int jobs_stored,
+                     std::optional<long long> jobs_rendered) const;
 
   private:
     static constexpr std::array<double, 12> kBuckets = {0.005, 0.01, 0.025, 0.05, 0.1, 0.25,

@@ -220,7 +220,10 @@ void RedisJobs::stop_taking() {
     stop_ = true;
 }
 
-std::string RedisJobs::unhealthy_reason() const {
+std::optional<std::string> RedisJobs::unreachable() const {
+    if (healthy_.load()) {
+        return std::nullopt;
+    }
     std::lock_guard lock(mutex_);
     return reason_;
 }
@@ -234,8 +237,8 @@ void RedisJobs::set_unhealthy(const std::string &why) {
 Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
     // While the consumer thread (which pings every half second) finds Redis unreachable, answer
     // at once instead of holding an I/O thread through connection timeouts.
-    if (!healthy_.load()) {
-        return Error{ErrorCode::io_failed, unhealthy_reason()};
+    if (auto why = unreachable()) {
+        return Error{ErrorCode::io_failed, *why};
     }
     std::lock_guard lock(mutex_);
     auto r = requests_->command(args);
@@ -250,17 +253,17 @@ Result<RedisReply> RedisJobs::request(const std::vector<std::string> &args) {
     return r;
 }
 
-Result<JobClaim> RedisJobs::submit(const JobInput &job, const std::string &idempotency_key,
-                                   const std::string &fingerprint) {
+Result<JobClaim, HttpError> RedisJobs::submit(JobInput job, const std::string &idempotency_key,
+                                              const std::string &fingerprint) {
     const std::string id = random_hex(kJobIdBytes);
     auto r = request({"EVAL", kSubmit, "4", job_key(id), input_key(id), kStream,
                       "dot3:idem:" + idempotency_key, id, encode_job(job),
                       std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
                       now_seconds(), idempotency_key.empty() ? "0" : "1", fingerprint});
     if (!r)
-        return r.error();
+        return HttpError(ServerCode::jobs_unavailable, r.error().message);
     if (r->is_error())
-        return Error{ErrorCode::io_failed, "Redis refused the job: " + r->str};
+        return HttpError(ServerCode::jobs_unavailable, "Redis refused the job: " + r->str);
     const std::string kind = r->str.substr(0, r->str.find(':'));
     const std::string named = r->str.substr(r->str.find(':') + 1);
     if (kind == "conflict")
@@ -269,7 +272,8 @@ Result<JobClaim> RedisJobs::submit(const JobInput &job, const std::string &idemp
                     named};
 }
 
-Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with_result) {
+Result<std::optional<JobRecord>, HttpError> RedisJobs::get(const std::string &id,
+                                                           bool with_result) {
     if (id.size() != 2 * kJobIdBytes ||
         id.find_first_not_of("0123456789abcdef") != std::string::npos) {
         return std::optional<JobRecord>{};
@@ -281,7 +285,7 @@ Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with
     args.insert(args.end(), std::begin(kFields), std::end(kFields));
     auto r = request(args);
     if (!r)
-        return r.error();
+        return HttpError(ServerCode::jobs_unavailable, r.error().message);
     if (r->type != RedisReply::Type::array || r->elements.size() != std::size(kFields) ||
         r->elements[0].is_nil()) {
         return std::optional<JobRecord>{};
@@ -294,13 +298,12 @@ Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with
     rec.error.code = value(1);
     rec.error.message = value(2);
     rec.error.status = http::status(std::atoi(value(3).c_str()));
-    rec.attempts = std::atoi(value(4).c_str());
-    rec.completions = std::atoi(value(5).c_str());
-    rec.replica = value(6);
+    rec.deliveries =
+        JobRecord::Deliveries{std::atoi(value(4).c_str()), std::atoi(value(5).c_str()), value(6)};
     if (with_result && rec.status == "done") {
         auto png = request({"GET", result_key(id)});
         if (!png)
-            return png.error();
+            return HttpError(ServerCode::jobs_unavailable, png.error().message);
         if (png->is_nil())
             return std::optional<JobRecord>{}; // expired between the two reads
         rec.result = std::make_shared<const std::string>(std::move(png->str));
@@ -308,14 +311,14 @@ Result<std::optional<JobRecord>> RedisJobs::get(const std::string &id, bool with
     return std::optional<JobRecord>(std::move(rec));
 }
 
-Result<bool> RedisJobs::cancel(const std::string &id) {
+Result<bool, HttpError> RedisJobs::cancel(const std::string &id) {
     if (id.size() != 2 * kJobIdBytes ||
         id.find_first_not_of("0123456789abcdef") != std::string::npos)
         return false;
     auto r = request({"EVAL", kCancel, "3", job_key(id), input_key(id), result_key(id),
                       std::to_string(config_.job_keep_seconds)});
     if (!r)
-        return r.error();
+        return HttpError(ServerCode::jobs_unavailable, r.error().message);
     return r->type == RedisReply::Type::integer && r->integer == 1;
 }
 

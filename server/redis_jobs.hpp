@@ -12,8 +12,8 @@
 // completions, replica, error), dot3:input:{id} (the job's input), dot3:result:{id} (the PNG),
 // dot3:idem:{scope}:{key} (an Idempotency-Key: "ID FINGERPRINT").
 
+#include "async_jobs.hpp"
 #include "config.hpp"
-#include "job_store.hpp"
 #include "redis.hpp"
 #include "render_pool.hpp"
 
@@ -33,35 +33,30 @@ namespace dot3::server {
 std::string encode_job(const JobInput &job);
 std::optional<JobInput> decode_job(std::string_view bytes);
 
-class RedisJobs {
+class RedisJobs final : public AsyncJobs {
   public:
-    /// Renders a job on a worker (Service::render_job); never throws.
-    using Renderer = std::function<JobOutcome(const JobInput &, RenderContext &)>;
-
     RedisJobs(const Config &config, RenderPool &pool, Renderer render);
-    ~RedisJobs();
+    ~RedisJobs() override;
     RedisJobs(const RedisJobs &) = delete;
     RedisJobs &operator=(const RedisJobs &) = delete;
 
-    /// Queues a job: created with its id, or io_failed when Redis cannot be reached. With an
-    /// idempotency key (already scoped to its client; empty for none), the job already submitted
-    /// under it and still kept is answered instead: replayed when its request had the same
-    /// `fingerprint`, conflict (no id) when another. The check and the queueing are one Lua script.
-    Result<JobClaim> submit(const JobInput &job, const std::string &idempotency_key,
-                            const std::string &fingerprint);
-    /// A job's record (result bytes included when `with_result`); nullopt when unknown.
-    Result<std::optional<JobRecord>> get(const std::string &id, bool with_result);
-    /// Cancels a queued or running job, or deletes a finished one; false when unknown.
-    Result<bool> cancel(const std::string &id);
-
-    /// Whether the last contact with Redis worked, and why not.
-    bool healthy() const { return healthy_.load(); }
-    std::string unhealthy_reason() const;
-    /// Jobs this replica rendered to completion (the first finish of each).
-    long long rendered() const { return rendered_.load(); }
+    /// Queues a job, or answers jobs_unavailable when Redis cannot be reached. The idempotency
+    /// check and the queueing are one Lua script.
+    Result<JobClaim, HttpError> submit(JobInput job, const std::string &key,
+                                       const std::string &fingerprint) override;
+    /// jobs_unavailable when Redis cannot be reached.
+    Result<std::optional<JobRecord>, HttpError> get(const std::string &id,
+                                                    bool with_result) override;
+    /// jobs_unavailable when Redis cannot be reached.
+    Result<bool, HttpError> cancel(const std::string &id) override;
+    /// Why the last contact with Redis failed, or nothing when it worked.
+    std::optional<std::string> unreachable() const override;
     /// Stops taking jobs from the stream (at shutdown; what is taken still finishes and is
     /// acknowledged, what is not finished stays pending for another replica).
-    void stop_taking();
+    void stop_taking() override;
+    /// Nothing stored here; the jobs this replica rendered to completion (the first finish of
+    /// each).
+    JobCounts counts() override { return {0, rendered_.load()}; }
 
   private:
     void consume();

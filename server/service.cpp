@@ -1,6 +1,7 @@
 #include "service.hpp"
 
 #include "body.hpp"
+#include "job_store.hpp"
 #include "random_id.hpp"
 #include "request_checks.hpp"
 #include "samples.hpp"
@@ -157,16 +158,10 @@ std::string request_id_of(const RequestHeader &header) {
 
 Service::Service(const Config &config)
     : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
-      jobs_(std::chrono::seconds(config.job_keep_seconds), std::size_t(config.max_jobs),
-            config.max_job_bytes),
-      scenes_(32, std::size_t(config.scene_cache_mb) << 20) {
-    if (!config.jobs_redis.empty()) {
-        redis_ = std::make_unique<RedisJobs>(config, pool_,
-                                             [this](const JobInput &job, RenderContext &context) {
-                                                 return render_job(job, context);
-                                             });
-    }
-}
+      scenes_(32, std::size_t(config.scene_cache_mb) << 20),
+      jobs_(make_async_jobs(config, pool_, [this](const JobInput &job, RenderContext &context) {
+          return render_job(job, context);
+      })) {}
 
 Response Service::readyz(const Request &request) {
     if (shutting_down()) {
@@ -177,10 +172,9 @@ Response Service::readyz(const Request &request) {
         return error_response({ServerCode::not_ready, pool_.not_ready_reason()}, request.version(),
                               request.keep_alive());
     }
-    if (redis_ && !redis_->healthy()) {
-        return error_response(
-            {ServerCode::not_ready, "the job store is unreachable: " + redis_->unhealthy_reason()},
-            request.version(), request.keep_alive());
+    if (auto why = jobs_->unreachable()) {
+        return error_response({ServerCode::not_ready, "the job store is unreachable: " + *why},
+                              request.version(), request.keep_alive());
     }
     return json_response(request.version(), request.keep_alive(), http::status::ok,
                          {{"status", "ready"}, {"renderer", pool_.renderer()}});
@@ -248,16 +242,10 @@ void Service::route(const Request &request, Responder &respond) {
     }
     if (path == "/metrics") {
         if (need(http::verb::get)) {
-            std::string text =
-                metrics_.text(pool_.queued(), pool_.in_flight(), redis_ ? 0 : jobs_.size());
-            if (redis_) {
-                text += "# HELP dot3_jobs_rendered_total Redis jobs this replica rendered to "
-                        "completion.\n"
-                        "# TYPE dot3_jobs_rendered_total counter\ndot3_jobs_rendered_total " +
-                        std::to_string(redis_->rendered()) + "\n";
-            }
-            respond(
-                body_response(version, keep_alive, "text/plain; version=0.0.4", std::move(text)));
+            const JobCounts jobs = jobs_->counts();
+            respond(body_response(
+                version, keep_alive, "text/plain; version=0.0.4",
+                metrics_.text(pool_.queued(), pool_.in_flight(), jobs.stored, jobs.rendered)));
         }
         return;
     }
@@ -334,30 +322,21 @@ void Service::route(const Request &request, Responder &respond) {
         }
         // Only /result reads the PNG; a status poll or a DELETE touches no result bytes.
         const bool with_result = result && method != http::verb::delete_;
-        std::optional<JobRecord> job;
-        if (redis_) {
-            auto r = redis_->get(id, with_result);
-            if (!r) {
-                error({ServerCode::jobs_unavailable, r.error().message});
-                return;
-            }
-            job = std::move(r.value());
-        } else {
-            job = jobs_.get(id, with_result);
+        auto found = jobs_->get(id, with_result);
+        if (!found) {
+            error(found.error());
+            return;
         }
+        const std::optional<JobRecord> &job = *found;
         if (!job) {
             error({ServerCode::job_not_found,
                    "no job '" + id + "' (finished jobs are kept for a while only)"});
             return;
         }
         if (method == http::verb::delete_ && !result) {
-            if (redis_) {
-                if (auto r = redis_->cancel(id); !r) {
-                    error({ServerCode::jobs_unavailable, r.error().message});
-                    return;
-                }
-            } else {
-                jobs_.cancel(id);
+            if (auto cancelled = jobs_->cancel(id); !cancelled) {
+                error(cancelled.error());
+                return;
             }
             respond(json_response(version, keep_alive, http::status::ok,
                                   {{"id", id}, {"status", "cancelled"}}));
@@ -368,11 +347,11 @@ void Service::route(const Request &request, Responder &respond) {
         }
         if (!result) {
             nlohmann::json body = {{"id", id}, {"status", job->status}};
-            if (redis_) {
-                body["attempts"] = job->attempts;
-                body["completions"] = job->completions;
-                if (!job->replica.empty())
-                    body["replica"] = job->replica;
+            if (job->deliveries) {
+                body["attempts"] = job->deliveries->attempts;
+                body["completions"] = job->deliveries->completions;
+                if (!job->deliveries->replica.empty())
+                    body["replica"] = job->deliveries->replica;
             }
             if (job->status == "failed") {
                 body["error"] = {{"code", job->error.code},
@@ -642,68 +621,16 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     };
     const std::string scoped_key = key.empty() ? "" : idempotency_scope(request) + ":" + key;
     const std::string fingerprint = key.empty() ? "" : request_fingerprint(request);
-    if (redis_) {
-        auto claim = redis_->submit(job, scoped_key, fingerprint);
-        if (!claim) {
-            respond(error_response({ServerCode::jobs_unavailable, claim.error().message}, version,
-                                   keep_alive));
-            return;
-        }
-        if (claim->outcome == JobClaim::Outcome::conflict) {
-            conflict();
-            return;
-        }
-        accepted(claim->id, claim->outcome == JobClaim::Outcome::replayed);
+    auto claim = jobs_->submit(std::move(job), scoped_key, fingerprint);
+    if (!claim) {
+        respond(error_response(claim.error(), version, keep_alive));
         return;
     }
-    std::string id;
-    if (key.empty()) {
-        id = jobs_.create();
-    } else {
-        const JobClaim claim = jobs_.create(scoped_key, fingerprint);
-        if (claim.outcome == JobClaim::Outcome::conflict) {
-            conflict();
-            return;
-        }
-        if (claim.outcome == JobClaim::Outcome::replayed) {
-            accepted(claim.id, true);
-            return;
-        }
-        id = claim.id;
-    }
-    auto shared_job = std::make_shared<JobInput>(std::move(job));
-    const auto result = pool_.submit(
-        [this, id, shared_job](RenderContext *context) {
-            if (!jobs_.start(id)) {
-                return; // cancelled while queued
-            }
-            if (context == nullptr) {
-                jobs_.fail(id, {ErrorCode::render_deadline,
-                                "the job waited past its deadline (or dot3d is shutting down)"});
-                return;
-            }
-            JobOutcome png = render_job(*shared_job, *context);
-            if (png) {
-                jobs_.finish(id, std::move(png).value());
-            } else {
-                jobs_.fail(id, png.error());
-            }
-        },
-        Clock::time_point::max());
-    if (result != RenderPool::Submit::accepted) {
-        if (!key.empty()) {
-            jobs_.forget_key(scoped_key);
-        }
-        jobs_.cancel(id); // cancels the queued job
-        jobs_.cancel(id); // and deletes it
-        respond(
-            error_response(result == RenderPool::Submit::queue_full
-                               ? HttpError(ServerCode::queue_full, "the queue is full; retry later")
-                               : HttpError(ServerCode::not_ready, "dot3d cannot take jobs now"),
-                           version, keep_alive));
+    if (claim->outcome == JobClaim::Outcome::conflict) {
+        conflict();
         return;
     }
-    accepted(id, false);
+    accepted(claim->id, claim->outcome == JobClaim::Outcome::replayed);
 }
 
 } // namespace dot3::server

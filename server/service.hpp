@@ -2,11 +2,10 @@
 // The request logic of dot3d: turns a request into a response, handing work to the render pool.
 // Independent of the socket code, so every route is one plain function.
 
+#include "async_jobs.hpp"
 #include "config.hpp"
 #include "errors.hpp"
-#include "job_store.hpp"
 #include "metrics.hpp"
-#include "redis_jobs.hpp"
 #include "render_pool.hpp"
 #include "request_checks.hpp"
 #include "scene_cache.hpp"
@@ -49,12 +48,12 @@ class Service {
     Response answer_early(const RequestHeader *header, Response response,
                           std::chrono::steady_clock::time_point start);
 
-    /// From now on /readyz answers 503 (load balancers route away) and Redis jobs are no longer
-    /// taken; requests on connections already accepted are still served (HttpServer::begin_drain).
+    /// From now on /readyz answers 503 (load balancers route away) and the job store takes no
+    /// more jobs to render (AsyncJobs::stop_taking); requests on connections already accepted are
+    /// still served (HttpServer::begin_drain).
     void begin_shutdown() {
         shutting_down_.store(true);
-        if (redis_)
-            redis_->stop_taking();
+        jobs_->stop_taking();
     }
     bool shutting_down() const { return shutting_down_.load(); }
 
@@ -76,7 +75,7 @@ class Service {
     Result<Artifact> run_render(const JobInput &job, RenderContext &context,
                                 const LoadLimits &limits);
     /// An async job's render, within --render-deadline: its PNG, or how it failed (too_large when
-    /// the PNG is more than a job store holds, check_result_size).
+    /// the PNG is more than a job store holds, check_result_size). The job store's Renderer.
     JobOutcome render_job(const JobInput &job, RenderContext &context);
     /// The loading limits and budget of one request that must stop at `deadline`.
     LoadLimits limits_for(RenderPool::Clock::time_point deadline) const;
@@ -87,9 +86,10 @@ class Service {
     Config config_;
     RenderPool pool_;
     Metrics metrics_;
-    JobStore jobs_;
     SceneCache scenes_;
-    std::unique_ptr<RedisJobs> redis_; ///< set with --jobs-redis: jobs_ is then unused
+    /// The async jobs' store (in-process, or Redis with --jobs-redis). Last, so that it goes
+    /// first: the Redis store's consumer thread stops before what its jobs use.
+    std::unique_ptr<AsyncJobs> jobs_;
     std::atomic<bool> shutting_down_{false};
 };
 
