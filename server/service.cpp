@@ -154,6 +154,27 @@ std::string request_id_of(const RequestHeader &header) {
     return make_request_id();
 }
 
+// The body of GET /v1/jobs/{id}: its status, how it failed, where its result is, and the
+// deliveries the store counts (the Redis store's).
+nlohmann::json job_status(const JobRecord &job, const std::string &id) {
+    nlohmann::json body = {{"id", id}, {"status", job.status}};
+    if (job.deliveries) {
+        body["attempts"] = job.deliveries->attempts;
+        body["completions"] = job.deliveries->completions;
+        if (!job.deliveries->replica.empty())
+            body["replica"] = job.deliveries->replica;
+    }
+    if (job.status == "failed") {
+        body["error"] = {{"code", job.error.code},
+                         {"message", job.error.message},
+                         {"status", unsigned(job.error.status)}};
+    }
+    if (job.status == "done") {
+        body["result"] = "/v1/jobs/" + id + "/result";
+    }
+    return body;
+}
+
 } // namespace
 
 Service::Service(const Config &config)
@@ -215,215 +236,246 @@ void Service::handle(Request request, Responder respond) {
     route(request, finish);
 }
 
-void Service::route(const Request &request, Responder &respond) {
-    const std::string_view path = path_of(request);
-    const unsigned version = request.version();
-    const bool keep_alive = request.keep_alive();
-    const auto method = request.method();
-    const auto error = [&](const HttpError &e) { respond(error_response(e, version, keep_alive)); };
-    const auto need = [&](http::verb verb) {
+// One request being routed: what every route reads of it, and the two answers all routes give.
+struct Service::Exchange {
+    const Request &request;
+    Responder &respond;
+    std::string_view path;
+    unsigned version;
+    bool keep_alive;
+    http::verb method;
+
+    void error(const HttpError &e) const { respond(error_response(e, version, keep_alive)); }
+    // Whether the method is `verb` (HEAD counting as GET); answers 405 when not.
+    bool need(http::verb verb) const {
         if (method == verb || (verb == http::verb::get && method == http::verb::head)) {
             return true;
         }
         respond(method_not_allowed(verb, path, version, keep_alive));
         return false;
-    };
-    if (path == "/healthz") {
-        if (need(http::verb::get)) {
-            respond(json_response(version, keep_alive, http::status::ok, {{"status", "ok"}}));
-        }
+    }
+};
+
+void Service::route(const Request &request, Responder &respond) {
+    const Exchange x{
+        request,         respond, path_of(request), request.version(), request.keep_alive(),
+        request.method()};
+    if (route_public(x)) {
         return;
     }
-    if (path == "/readyz") {
-        if (need(http::verb::get)) {
-            respond(readyz(request));
-        }
-        return;
-    }
-    if (path == "/metrics") {
-        if (need(http::verb::get)) {
-            const JobCounts jobs = jobs_->counts();
-            respond(body_response(
-                version, keep_alive, "text/plain; version=0.0.4",
-                metrics_.text(pool_.queued(), pool_.in_flight(), jobs.stored, jobs.rendered)));
-        }
-        return;
-    }
-    if (path == "/openapi.json") {
-        if (need(http::verb::get)) {
-            respond(body_response(version, keep_alive, "application/json", openapi_json()));
-        }
-        return;
-    }
-    // The preview page: public static files (no secrets in them; /v1/* still needs the token).
-    if (path == "/" || path.rfind("/static/", 0) == 0) {
-        const std::string_view name = path == "/" ? std::string_view("index.html") : path.substr(8);
-        for (const WebFile &f : web_files()) {
-            if (f.name != name) {
-                continue;
-            }
-            if (need(http::verb::get)) {
-                const bool html = name.ends_with(".html"), js = name.ends_with(".js");
-                Response res = body_response(version, keep_alive,
-                                             html ? "text/html; charset=utf-8"
-                                             : js ? "text/javascript; charset=utf-8"
-                                                  : "text/css; charset=utf-8",
-                                             std::string(f.bytes));
-                res.set("Content-Security-Policy",
-                        "default-src 'self'; img-src 'self' blob: data:; object-src 'none'; "
-                        "base-uri 'none'; frame-ancestors 'none'");
-                res.set("X-Content-Type-Options", "nosniff");
-                res.set(http::field::cache_control, "no-cache");
-                respond(std::move(res));
-            }
-            return;
-        }
-        error({ServerCode::not_found, "no such file: " + std::string(path)});
-        return;
-    }
-    if (path.rfind("/v1/", 0) != 0) {
-        error({ServerCode::not_found, "no such endpoint: " + std::string(path)});
+    if (x.path.rfind("/v1/", 0) != 0) {
+        x.error({ServerCode::not_found, "no such endpoint: " + std::string(x.path)});
         return;
     }
     if (!bearer_authorized(request, config_.token)) {
-        respond(unauthorized(version, keep_alive));
+        respond(unauthorized(x.version, x.keep_alive));
         return;
     }
-    if (path == "/v1/samples" || path.rfind("/v1/samples/", 0) == 0) {
-        if (!need(http::verb::get)) {
-            return;
+    if (x.path == "/v1/samples" || x.path.rfind("/v1/samples/", 0) == 0) {
+        serve_samples(x);
+        return;
+    }
+    if (x.path.rfind("/v1/jobs/", 0) == 0) {
+        serve_job(x);
+        return;
+    }
+    serve_work(x);
+}
+
+bool Service::route_public(const Exchange &x) {
+    if (x.path == "/healthz") {
+        if (x.need(http::verb::get)) {
+            x.respond(json_response(x.version, x.keep_alive, http::status::ok, {{"status", "ok"}}));
         }
-        if (path == "/v1/samples") {
-            nlohmann::json list = nlohmann::json::array();
-            for (const Sample &s : samples()) {
-                list.push_back({{"name", s.name},
-                                {"title", s.title},
-                                {"description", s.description},
-                                {"url", "/v1/samples/" + s.name}});
-            }
-            respond(json_response(version, keep_alive, http::status::ok, {{"samples", list}}));
-            return;
+        return true;
+    }
+    if (x.path == "/readyz") {
+        if (x.need(http::verb::get)) {
+            x.respond(readyz(x.request));
         }
-        const std::string_view name = path.substr(12);
+        return true;
+    }
+    if (x.path == "/metrics") {
+        if (x.need(http::verb::get)) {
+            const JobCounts jobs = jobs_->counts();
+            x.respond(body_response(
+                x.version, x.keep_alive, "text/plain; version=0.0.4",
+                metrics_.text(pool_.queued(), pool_.in_flight(), jobs.stored, jobs.rendered)));
+        }
+        return true;
+    }
+    if (x.path == "/openapi.json") {
+        if (x.need(http::verb::get)) {
+            x.respond(body_response(x.version, x.keep_alive, "application/json", openapi_json()));
+        }
+        return true;
+    }
+    if (x.path == "/" || x.path.rfind("/static/", 0) == 0) {
+        serve_web_file(x);
+        return true;
+    }
+    return false;
+}
+
+// The preview page: public static files (no secrets in them; /v1/* still needs the token).
+void Service::serve_web_file(const Exchange &x) {
+    const std::string_view name = x.path == "/" ? std::string_view("index.html") : x.path.substr(8);
+    for (const WebFile &f : web_files()) {
+        if (f.name != name) {
+            continue;
+        }
+        if (x.need(http::verb::get)) {
+            const bool html = name.ends_with(".html"), js = name.ends_with(".js");
+            Response res = body_response(x.version, x.keep_alive,
+                                         html ? "text/html; charset=utf-8"
+                                         : js ? "text/javascript; charset=utf-8"
+                                              : "text/css; charset=utf-8",
+                                         std::string(f.bytes));
+            res.set("Content-Security-Policy",
+                    "default-src 'self'; img-src 'self' blob: data:; object-src 'none'; "
+                    "base-uri 'none'; frame-ancestors 'none'");
+            res.set("X-Content-Type-Options", "nosniff");
+            res.set(http::field::cache_control, "no-cache");
+            x.respond(std::move(res));
+        }
+        return;
+    }
+    x.error({ServerCode::not_found, "no such file: " + std::string(x.path)});
+}
+
+// GET /v1/samples (the list) and /v1/samples/{name} (one scene document).
+void Service::serve_samples(const Exchange &x) {
+    if (!x.need(http::verb::get)) {
+        return;
+    }
+    if (x.path == "/v1/samples") {
+        nlohmann::json list = nlohmann::json::array();
         for (const Sample &s : samples()) {
-            if (s.name == name) {
-                respond(body_response(version, keep_alive, "application/json", s.document));
-                return;
-            }
+            list.push_back({{"name", s.name},
+                            {"title", s.title},
+                            {"description", s.description},
+                            {"url", "/v1/samples/" + s.name}});
         }
-        error({ServerCode::not_found, "no such sample: " + std::string(name)});
+        x.respond(json_response(x.version, x.keep_alive, http::status::ok, {{"samples", list}}));
         return;
     }
-    if (path.rfind("/v1/jobs/", 0) == 0) {
-        std::string id(path.substr(9));
-        const bool result = id.size() > 7 && id.substr(id.size() - 7) == "/result";
-        if (result) {
-            id = id.substr(0, id.size() - 7);
-        }
-        // Only /result reads the PNG; a status poll or a DELETE touches no result bytes.
-        const bool with_result = result && method != http::verb::delete_;
-        auto found = jobs_->get(id, with_result);
-        if (!found) {
-            error(found.error());
+    const std::string_view name = x.path.substr(12);
+    for (const Sample &s : samples()) {
+        if (s.name == name) {
+            x.respond(body_response(x.version, x.keep_alive, "application/json", s.document));
             return;
         }
-        const std::optional<JobRecord> &job = *found;
-        if (!job) {
-            error({ServerCode::job_not_found,
-                   "no job '" + id + "' (finished jobs are kept for a while only)"});
-            return;
-        }
-        if (method == http::verb::delete_ && !result) {
-            if (auto cancelled = jobs_->cancel(id); !cancelled) {
-                error(cancelled.error());
-                return;
-            }
-            respond(json_response(version, keep_alive, http::status::ok,
-                                  {{"id", id}, {"status", "cancelled"}}));
-            return;
-        }
-        if (!need(http::verb::get)) {
-            return;
-        }
-        if (!result) {
-            nlohmann::json body = {{"id", id}, {"status", job->status}};
-            if (job->deliveries) {
-                body["attempts"] = job->deliveries->attempts;
-                body["completions"] = job->deliveries->completions;
-                if (!job->deliveries->replica.empty())
-                    body["replica"] = job->deliveries->replica;
-            }
-            if (job->status == "failed") {
-                body["error"] = {{"code", job->error.code},
-                                 {"message", job->error.message},
-                                 {"status", unsigned(job->error.status)}};
-            }
-            if (job->status == "done") {
-                body["result"] = "/v1/jobs/" + id + "/result";
-            }
-            respond(json_response(version, keep_alive, http::status::ok, body));
-            return;
-        }
-        if (job->status == "failed") {
-            error(job->error);
-        } else if (job->status != "done") {
-            error({ServerCode::job_not_done, "job '" + id + "' is " + job->status});
-        } else {
-            // The one copy, into the response, outside the store's lock (Response owns its body).
-            respond(body_response(version, keep_alive, "image/png", *job->result));
-        }
+    }
+    x.error({ServerCode::not_found, "no such sample: " + std::string(name)});
+}
+
+// /v1/jobs/{id} (GET: the status, DELETE: cancel) and /v1/jobs/{id}/result (GET: the PNG).
+void Service::serve_job(const Exchange &x) {
+    std::string id(x.path.substr(9));
+    const bool result = id.size() > 7 && id.substr(id.size() - 7) == "/result";
+    if (result) {
+        id = id.substr(0, id.size() - 7);
+    }
+    // Only /result reads the PNG; a status poll or a DELETE touches no result bytes.
+    const bool with_result = result && x.method != http::verb::delete_;
+    auto found = jobs_->get(id, with_result);
+    if (!found) {
+        x.error(found.error());
         return;
     }
-    const bool render_route = path == "/v1/render", jobs_route = path == "/v1/jobs";
-    if (!render_route && !jobs_route && path != "/v1/tangents" && path != "/v1/lint") {
-        error({ServerCode::not_found, "no such endpoint: " + std::string(path)});
+    const std::optional<JobRecord> &job = *found;
+    if (!job) {
+        x.error({ServerCode::job_not_found,
+                 "no job '" + id + "' (finished jobs are kept for a while only)"});
         return;
     }
-    if (!need(http::verb::post)) {
+    if (x.method == http::verb::delete_ && !result) {
+        if (auto cancelled = jobs_->cancel(id); !cancelled) {
+            x.error(cancelled.error());
+            return;
+        }
+        x.respond(json_response(x.version, x.keep_alive, http::status::ok,
+                                {{"id", id}, {"status", "cancelled"}}));
         return;
     }
-    auto params = parse_query(query_of(request));
+    if (!x.need(http::verb::get)) {
+        return;
+    }
+    if (!result) {
+        x.respond(json_response(x.version, x.keep_alive, http::status::ok, job_status(*job, id)));
+        return;
+    }
+    if (job->status == "failed") {
+        x.error(job->error);
+    } else if (job->status != "done") {
+        x.error({ServerCode::job_not_done, "job '" + id + "' is " + job->status});
+    } else {
+        // The one copy, into the response, outside the store's lock (Response owns its body).
+        x.respond(body_response(x.version, x.keep_alive, "image/png", *job->result));
+    }
+}
+
+// POST /v1/render, /v1/tangents, /v1/lint (answered when rendered) and /v1/jobs (queued).
+void Service::serve_work(const Exchange &x) {
+    const bool render_route = x.path == "/v1/render", jobs_route = x.path == "/v1/jobs";
+    if (!render_route && !jobs_route && x.path != "/v1/tangents" && x.path != "/v1/lint") {
+        x.error({ServerCode::not_found, "no such endpoint: " + std::string(x.path)});
+        return;
+    }
+    if (!x.need(http::verb::post)) {
+        return;
+    }
+    std::optional<JobInput> job = read_job(x);
+    if (!job) {
+        return;
+    }
+    if (jobs_route) {
+        submit_async(std::move(*job), x.request, x.respond);
+        return;
+    }
+    const std::string etag = etag_of(x.path, *job);
+    if (auto it = x.request.find(http::field::if_none_match);
+        it != x.request.end() && it->value() == etag) {
+        Response res{http::status::not_modified, x.version};
+        res.set(http::field::etag, etag);
+        res.keep_alive(x.keep_alive);
+        res.prepare_payload();
+        x.respond(std::move(res));
+        return;
+    }
+    submit(render_route           ? Work::render
+           : x.path == "/v1/lint" ? Work::lint
+                                  : Work::tangents,
+           std::move(*job), x.request, x.respond, etag);
+}
+
+std::optional<JobInput> Service::read_job(const Exchange &x) {
+    auto params = parse_query(query_of(x.request));
     if (!params) {
-        respond(error_response(params.error(), version, keep_alive));
-        return;
+        x.error(params.error());
+        return std::nullopt;
     }
     std::string content_type;
-    if (auto it = request.find(http::field::content_type); it != request.end()) {
+    if (auto it = x.request.find(http::field::content_type); it != x.request.end()) {
         content_type = std::string(it->value());
     }
-    auto job = decode_body(content_type, request.body());
+    auto job = decode_body(content_type, x.request.body());
     if (!job) {
-        respond(error_response(job.error(), version, keep_alive));
-        return;
+        x.error(job.error());
+        return std::nullopt;
     }
     job->params = std::move(params.value());
-    if (path == "/v1/tangents") {
+    if (x.path == "/v1/tangents") {
         // Only basis applies: mikktspace (default) or seed.
         for (const auto &[k, v] : job->params) {
             if (k != "basis") {
-                error({ErrorCode::invalid_argument, "/v1/tangents takes only the basis parameter"});
-                return;
+                x.error(
+                    {ErrorCode::invalid_argument, "/v1/tangents takes only the basis parameter"});
+                return std::nullopt;
             }
         }
     }
-    if (jobs_route) {
-        submit_async(std::move(job.value()), request, respond);
-        return;
-    }
-    const std::string etag = etag_of(path, *job);
-    if (auto it = request.find(http::field::if_none_match);
-        it != request.end() && it->value() == etag) {
-        Response res{http::status::not_modified, version};
-        res.set(http::field::etag, etag);
-        res.keep_alive(keep_alive);
-        res.prepare_payload();
-        respond(std::move(res));
-        return;
-    }
-    submit(render_route         ? Work::render
-           : path == "/v1/lint" ? Work::lint
-                                : Work::tangents,
-           std::move(job.value()), request, respond, etag);
+    return std::move(job).value();
 }
 
 LoadLimits Service::limits_for(Clock::time_point deadline) const {

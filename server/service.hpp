@@ -62,7 +62,20 @@ class Service {
 
   private:
     enum class Work { render, tangents, lint };
+    struct Exchange;
+    /// Routing a request, step by step: route() tries the public routes (probes, metrics,
+    /// OpenAPI, the preview page: route_public, false when the path is none of them), then,
+    /// behind the token, the samples, one async job and the work routes. A step that takes the
+    /// request answers it exactly once.
     void route(const Request &request, Responder &respond);
+    bool route_public(const Exchange &x);
+    static void serve_web_file(const Exchange &x);
+    static void serve_samples(const Exchange &x);
+    void serve_job(const Exchange &x);
+    void serve_work(const Exchange &x);
+    /// The query and body of a work route as a job, or nothing when they were answered with an
+    /// error.
+    static std::optional<JobInput> read_job(const Exchange &x);
     void submit(Work work, JobInput job, const Request &request, Responder respond,
                 const std::string &etag);
     void submit_async(JobInput job, const Request &request, Responder &respond);
