@@ -71,27 +71,41 @@ auto list(std::vector<std::string> Config::*field) {
     };
 }
 
+// --listen HOST:PORT (an IPv6 host in brackets).
+Status set_listen(Config &c, const std::string &v) {
+    const auto colon = v.rfind(':');
+    if (colon == std::string::npos || colon == 0) {
+        return Error{ErrorCode::invalid_argument, "--listen must be HOST:PORT, not '" + v + "'"};
+    }
+    long long port = 0;
+    if (auto s = parse_int(v.substr(colon + 1), 0, 65535, port, "listen (port)"); !s) {
+        return s;
+    }
+    std::string host = v.substr(0, colon);
+    if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
+        host = host.substr(1, host.size() - 2);
+    }
+    c.host = host;
+    c.port = static_cast<unsigned short>(port);
+    return Ok{};
+}
+
+// --jobs-redis URL, checked now so that a bad one stops dot3d at start; empty keeps jobs here.
+Status set_jobs_redis(Config &c, const std::string &v) {
+    if (!v.empty()) {
+        if (auto a = parse_redis_url(v); !a) {
+            return Error{ErrorCode::invalid_argument, "--jobs-redis: " + a.error().message};
+        }
+    }
+    c.jobs_redis = v;
+    return Ok{};
+}
+
+// Every flag, in --help's order.
 const std::vector<Option> &options() {
     static const std::vector<Option> table = {
         {"listen", "DOT3_LISTEN", "HOST:PORT", "address to listen on (default 127.0.0.1:8080)",
-         [](Config &c, const std::string &v) -> Status {
-             const auto colon = v.rfind(':');
-             if (colon == std::string::npos || colon == 0) {
-                 return Error{ErrorCode::invalid_argument,
-                              "--listen must be HOST:PORT, not '" + v + "'"};
-             }
-             long long port = 0;
-             if (auto s = parse_int(v.substr(colon + 1), 0, 65535, port, "listen (port)"); !s) {
-                 return s;
-             }
-             std::string host = v.substr(0, colon);
-             if (host.size() > 2 && host.front() == '[' && host.back() == ']') {
-                 host = host.substr(1, host.size() - 2);
-             }
-             c.host = host;
-             c.port = static_cast<unsigned short>(port);
-             return Ok{};
-         }},
+         set_listen},
         {"workers", "DOT3_WORKERS", "N",
          "render workers, each with its own EGL context (default 1)",
          integer(&Config::workers, 1, 64, "workers")},
@@ -160,16 +174,7 @@ const std::vector<Option> &options() {
          "redis://[:PASSWORD@]HOST[:PORT][/DB]: keep the async job queue, status and results in "
          "Redis, shared by "
          "every replica (default: in this process)",
-         [](Config &c, const std::string &v) -> Status {
-             if (!v.empty()) {
-                 if (auto a = parse_redis_url(v); !a) {
-                     return Error{ErrorCode::invalid_argument,
-                                  "--jobs-redis: " + a.error().message};
-                 }
-             }
-             c.jobs_redis = v;
-             return Ok{};
-         }},
+         set_jobs_redis},
         {"jobs-visibility", "DOT3_JOBS_VISIBILITY_SECONDS", "SECONDS",
          "Redis jobs: a job whose replica stopped refreshing it (it died) is taken again after "
          "this (default 60)",

@@ -159,40 +159,41 @@ nlohmann::json scene_document_schema() {
             {"properties", properties}};
 }
 
-nlohmann::json build() {
-    const auto errors = [](nlohmann::json responses) {
-        responses["400"] =
-            error_ref("malformed request or invalid parameter; bad_transfer_encoding for a "
-                      "Transfer-Encoding other than chunked alone, or beside Content-Length");
-        responses["401"] = error_ref("bearer token required (when auth is on)");
-        responses["403"] =
-            error_ref("forbidden_origin (an Origin not dot3d's own nor in --allowed-origins) or "
-                      "forbidden_host (on loopback, a Host not local nor in --allowed-hosts)");
-        responses["405"] = error_ref("another method; see Allow");
-        responses["413"] = error_ref("body or model over a limit");
-        responses["415"] = error_ref("unsupported media type or image format");
-        responses["422"] = error_ref(
-            "well-formed but unusable (index out of range, normal map without UVs, forbidden URI)");
-        responses["429"] = error_ref("queue full; see Retry-After");
-        nlohmann::json unavailable =
-            error_ref("not ready, render deadline passed, or busy (request bodies in flight "
-                      "at --inflight-body-limit; see Retry-After)");
-        unavailable["headers"] = {{"Retry-After", {{"schema", {{"type", "integer"}}}}}};
-        responses["503"] = unavailable;
-        return responses;
-    };
-    nlohmann::json png = {
-        {"description", "the rendered image"},
-        {"headers", {{"ETag", {{"schema", {{"type", "string"}}}}}}},
-        {"content", {{"image/png", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}};
-    nlohmann::json doc;
-    doc["openapi"] = "3.0.3";
-    doc["info"] = {
-        {"title", "dot3d"},
-        {"version", "1"},
-        {"description", "Renders bump-mapped 3D assets (texture-space DOT3 bump mapping) to PNG."}};
-    doc["components"]["securitySchemes"]["bearer"] = {{"type", "http"}, {"scheme", "bearer"}};
-    doc["components"]["schemas"]["Error"] = {
+// `responses` with the errors every /v1/ work route may answer.
+nlohmann::json with_errors(nlohmann::json responses) {
+    responses["400"] =
+        error_ref("malformed request or invalid parameter; bad_transfer_encoding for a "
+                  "Transfer-Encoding other than chunked alone, or beside Content-Length");
+    responses["401"] = error_ref("bearer token required (when auth is on)");
+    responses["403"] =
+        error_ref("forbidden_origin (an Origin not dot3d's own nor in --allowed-origins) or "
+                  "forbidden_host (on loopback, a Host not local nor in --allowed-hosts)");
+    responses["405"] = error_ref("another method; see Allow");
+    responses["413"] = error_ref("body or model over a limit");
+    responses["415"] = error_ref("unsupported media type or image format");
+    responses["422"] = error_ref(
+        "well-formed but unusable (index out of range, normal map without UVs, forbidden URI)");
+    responses["429"] = error_ref("queue full; see Retry-After");
+    nlohmann::json unavailable =
+        error_ref("not ready, render deadline passed, or busy (request bodies in flight "
+                  "at --inflight-body-limit; see Retry-After)");
+    unavailable["headers"] = {{"Retry-After", {{"schema", {{"type", "integer"}}}}}};
+    responses["503"] = unavailable;
+    return responses;
+}
+
+// The 200 of a render and of a job's result.
+nlohmann::json png_response() {
+    return {{"description", "the rendered image"},
+            {"headers", {{"ETag", {{"schema", {{"type", "string"}}}}}}},
+            {"content", {{"image/png", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}};
+}
+
+// The security scheme and the schemas the paths refer to.
+nlohmann::json components() {
+    nlohmann::json c;
+    c["securitySchemes"]["bearer"] = {{"type", "http"}, {"scheme", "bearer"}};
+    c["schemas"]["Error"] = {
         {"type", "object"},
         {"properties",
          {{"error",
@@ -201,14 +202,14 @@ nlohmann::json build() {
              {{"code", {{"type", "string"}}}, {"message", {{"type", "string"}}}, {"details", {}}}},
             {"required", {"code", "message"}}}}}},
         {"required", {"error"}}};
-    doc["components"]["schemas"]["SceneDocument"] = scene_document_schema();
-    doc["components"]["schemas"]["LintReport"] = {
+    c["schemas"]["SceneDocument"] = scene_document_schema();
+    c["schemas"]["LintReport"] = {
         {"type", "object"},
         {"properties",
          {{"ok", {{"type", "boolean"}}},
           {"summary", {{"type", "object"}}},
           {"issues", {{"type", "array"}, {"items", {{"type", "object"}}}}}}}};
-    doc["components"]["schemas"]["Job"] = {
+    c["schemas"]["Job"] = {
         {"type", "object"},
         {"properties",
          {{"id",
@@ -220,13 +221,18 @@ nlohmann::json build() {
            {{"type", "string"}, {"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
           {"error", {{"$ref", "#/components/schemas/Error"}}},
           {"result", {{"type", "string"}}}}}};
-    auto &paths = doc["paths"];
+    return c;
+}
+
+// POST /v1/render, /v1/tangents and /v1/lint: answered once the work is done.
+void add_work_paths(nlohmann::json &paths) {
     paths["/v1/render"]["post"] = {
         {"summary", "Render a model or scene document to PNG"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", render_parameters()},
         {"requestBody", model_body()},
-        {"responses", errors({{"200", png}, {"304", {{"description", "If-None-Match matched"}}}})}};
+        {"responses", with_errors({{"200", png_response()},
+                                   {"304", {{"description", "If-None-Match matched"}}}})}};
     paths["/v1/tangents"]["post"] = {
         {"summary", "The asset as GLB with TANGENT on every primitive with UVs"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
@@ -236,21 +242,25 @@ nlohmann::json build() {
            {"schema", {{"type", "string"}, {"enum", {"mikktspace", "seed"}}}}}}},
         {"requestBody", model_body()},
         {"responses",
-         errors({{"200",
-                  {{"description", "GLB"},
-                   {"content",
-                    {{"model/gltf-binary",
-                      {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}}}})}};
+         with_errors({{"200",
+                       {{"description", "GLB"},
+                        {"content",
+                         {{"model/gltf-binary",
+                           {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}}}})}};
     paths["/v1/lint"]["post"] = {
         {"summary", "Lint report of the asset's texture mapping and tangents"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"requestBody", model_body()},
         {"responses",
-         errors({{"200",
-                  {{"description", "report"},
-                   {"content",
-                    {{"application/json",
-                      {{"schema", {{"$ref", "#/components/schemas/LintReport"}}}}}}}}}})}};
+         with_errors({{"200",
+                       {{"description", "report"},
+                        {"content",
+                         {{"application/json",
+                           {{"schema", {{"$ref", "#/components/schemas/LintReport"}}}}}}}}}})}};
+}
+
+// POST /v1/jobs, and each job's status, cancellation and result.
+void add_job_paths(nlohmann::json &paths) {
     nlohmann::json job_parameters = render_parameters();
     job_parameters.push_back(
         {{"name", "Idempotency-Key"},
@@ -262,25 +272,21 @@ nlohmann::json build() {
                          "same key with another request is 422 idempotency_conflict. Keys are "
                          "scoped per Authorization header"},
          {"schema", {{"type", "string"}, {"maxLength", 128}}}});
-    paths["/v1/jobs"]["post"] = {
-        {"summary", "Queue an asynchronous render"},
-        {"security", {{{"bearer", nlohmann::json::array()}}}},
-        {"parameters", job_parameters},
-        {"requestBody", model_body()},
-        {"responses", [&] {
-             auto responses =
-                 errors({{"202",
-                          {{"description", "queued (or replayed: Idempotent-Replayed: true)"},
-                           {"headers",
-                            {{"Location", {{"schema", {{"type", "string"}}}}},
-                             {"Idempotent-Replayed", {{"schema", {{"type", "string"}}}}}}},
-                           {"content",
-                            {{"application/json",
-                              {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}});
-             responses["422"] = error_ref(
-                 "idempotency_conflict: the Idempotency-Key was used with a different request");
-             return responses;
-         }()}};
+    nlohmann::json submitted = with_errors(
+        {{"202",
+          {{"description", "queued (or replayed: Idempotent-Replayed: true)"},
+           {"headers",
+            {{"Location", {{"schema", {{"type", "string"}}}}},
+             {"Idempotent-Replayed", {{"schema", {{"type", "string"}}}}}}},
+           {"content",
+            {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}});
+    submitted["422"] =
+        error_ref("idempotency_conflict: the Idempotency-Key was used with a different request");
+    paths["/v1/jobs"]["post"] = {{"summary", "Queue an asynchronous render"},
+                                 {"security", {{{"bearer", nlohmann::json::array()}}}},
+                                 {"parameters", job_parameters},
+                                 {"requestBody", model_body()},
+                                 {"responses", submitted}};
     const nlohmann::json id_param = {
         {{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
     paths["/v1/jobs/{id}"]["get"] = {
@@ -304,12 +310,16 @@ nlohmann::json build() {
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
         {"responses",
-         {{"200", png},
+         {{"200", png_response()},
           {"404",
            error_ref("no such job (or expired, or dropped for room: --max-jobs, --max-job-bytes)")},
           {"409", error_ref("not done yet")},
           {"413",
            error_ref("too_large: the result was larger than --max-job-bytes (the job failed)")}}}};
+}
+
+// The probes, metrics, this document, the preview page and the samples.
+void add_service_paths(nlohmann::json &paths) {
     paths["/healthz"]["get"] = {{"summary", "Alive"},
                                 {"responses", {{"200", {{"description", "ok"}}}}}};
     paths["/readyz"]["get"] = {
@@ -350,6 +360,20 @@ nlohmann::json build() {
            {"schema", {{"type", "string"}}}}}},
         {"responses",
          {{"200", {{"description", "a scene document"}}}, {"404", error_ref("no such sample")}}}};
+}
+
+nlohmann::json build() {
+    nlohmann::json doc;
+    doc["openapi"] = "3.0.3";
+    doc["info"] = {
+        {"title", "dot3d"},
+        {"version", "1"},
+        {"description", "Renders bump-mapped 3D assets (texture-space DOT3 bump mapping) to PNG."}};
+    doc["components"] = components();
+    auto &paths = doc["paths"];
+    add_work_paths(paths);
+    add_job_paths(paths);
+    add_service_paths(paths);
     return doc;
 }
 
