@@ -382,6 +382,112 @@ Example:
   dot3 lint assets/*.glb --format junit -o lint.xml --fail-on warning
 )";
 
+// Whether a finding fails the run under --fail-on `fail_on` (error, warning or never).
+bool fails_under(const LintIssue &issue, const std::string &fail_on) {
+    return (fail_on == "error" && issue.severity == Severity::error) ||
+           (fail_on == "warning" && issue.severity != Severity::info);
+}
+
+// --max-stretch and --max-skew, each within its range, over the defaults.
+Result<LintThresholds> lint_thresholds(const Args &a) {
+    LintThresholds thresholds;
+    for (const auto &[flag, field, lo, hi] :
+         {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
+          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f}}) {
+        if (auto it = a.values.find(flag); it != a.values.end()) {
+            char *end = nullptr;
+            const float v = std::strtof(it->second.c_str(), &end);
+            if (end == it->second.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
+                return Error{ErrorCode::invalid_argument,
+                             std::string(flag) + " must be a number from " +
+                                 std::to_string(int(lo)) + " to " + std::to_string(int(hi))};
+            }
+            *field = v;
+        }
+    }
+    return thresholds;
+}
+
+// One asset's report as text: a summary line, then a line per finding.
+void write_lint_text(std::ostream &out, const std::string &input, const LintReport &report) {
+    out << input << ": " << (report.ok() ? "ok" : "FAILED") << " (" << report.errors << " errors, "
+        << report.warnings << " warnings, " << report.infos << " infos)\n";
+    for (const auto &i : report.issues) {
+        out << "  " << to_string(i.severity) << " " << i.code;
+        if (i.mesh >= 0) {
+            out << " mesh " << i.mesh << " primitive " << i.primitive;
+        }
+        out << " (" << i.count << "): " << i.message;
+        if (!i.triangles.empty()) {
+            out << " [triangles";
+            for (auto t : i.triangles) {
+                out << " " << t;
+            }
+            out << (i.count > i.triangles.size() ? " ...]" : "]");
+        }
+        out << "\n";
+    }
+}
+
+// The reports of `dot3 lint` in JUnit XML: a testsuite per asset, a testcase per check (every
+// known code, then any other the report holds), failing where a finding fails the run.
+class LintJunit {
+  public:
+    explicit LintJunit(std::string fail_on) : fail_on_(std::move(fail_on)) {}
+
+    void add(const std::string &input, const LintReport &report) {
+        suites_ << "  <testsuite name=\"" << xml_escape(input) << "\" tests=\""
+                << std::size(kLintCodes) << "\">\n";
+        std::vector<std::string> codes(std::begin(kLintCodes), std::end(kLintCodes));
+        for (const auto &i : report.issues) {
+            if (std::find(codes.begin(), codes.end(), i.code) == codes.end()) {
+                codes.push_back(i.code);
+            }
+        }
+        for (const auto &code : codes) {
+            add_case(input, report, code);
+        }
+        suites_ << "  </testsuite>\n";
+    }
+
+    std::string document() const {
+        return "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"dot3 lint\" "
+               "tests=\"" +
+               std::to_string(tests_) + "\" failures=\"" + std::to_string(failures_) + "\">\n" +
+               suites_.str() + "</testsuites>\n";
+    }
+
+  private:
+    void add_case(const std::string &input, const LintReport &report, const std::string &code) {
+        ++tests_;
+        suites_ << "    <testcase classname=\"" << xml_escape(input) << "\" name=\"" << code
+                << "\"";
+        std::string failures_xml;
+        for (const auto &i : report.issues) {
+            if (i.code != code) {
+                continue;
+            }
+            std::string text = std::string(to_string(i.severity)) + ": " + i.message + " (" +
+                               std::to_string(i.count) + " in mesh " + std::to_string(i.mesh) +
+                               " primitive " + std::to_string(i.primitive) + ")";
+            if (fails_under(i, fail_on_)) {
+                failures_xml +=
+                    "      <failure type=\"" + code + "\" message=\"" + xml_escape(text) + "\"/>\n";
+            } else {
+                failures_xml += "      <system-out>" + xml_escape(text) + "</system-out>\n";
+            }
+        }
+        if (failures_xml.find("<failure") != std::string::npos) {
+            ++failures_;
+        }
+        suites_ << (failures_xml.empty() ? "/>\n" : ">\n" + failures_xml + "    </testcase>\n");
+    }
+
+    std::string fail_on_;
+    std::ostringstream suites_;
+    std::size_t tests_ = 0, failures_ = 0;
+};
+
 int cmd_lint(const std::vector<std::string> &raw) {
     auto a = parse_args(raw, {"--format", "-o", "--fail-on", "--max-stretch", "--max-skew"});
     if (!a) {
@@ -403,113 +509,40 @@ int cmd_lint(const std::vector<std::string> &raw) {
         return fail({ErrorCode::invalid_argument,
                      "lint takes one or more INPUT files (see dot3 lint --help)"});
     }
-    LintThresholds thresholds;
-    for (const auto &[flag, field, lo, hi] :
-         {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
-          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f}}) {
-        if (auto it = a->values.find(flag); it != a->values.end()) {
-            char *end = nullptr;
-            const float v = std::strtof(it->second.c_str(), &end);
-            if (end == it->second.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
-                return fail({ErrorCode::invalid_argument,
-                             std::string(flag) + " must be a number from " +
-                                 std::to_string(int(lo)) + " to " + std::to_string(int(hi))});
-            }
-            *field = v;
-        }
+    const auto thresholds = lint_thresholds(*a);
+    if (!thresholds) {
+        return fail(thresholds.error());
     }
     bool failed = false;
     std::ostringstream out;
     nlohmann::json json_reports = nlohmann::json::array();
-    std::ostringstream junit;
-    std::size_t tests = 0, failures = 0;
+    LintJunit junit(fail_on);
     for (const std::string &input : a->positional) {
-        LintReport report;
         auto job = read_input(input, "");
         if (!job) {
             return fail(job.error());
         }
         auto doc = load_job(*job, local_limits());
-        report = doc ? lint_scene(doc->scene, thresholds) : lint_load_error(doc.error());
+        const LintReport report =
+            doc ? lint_scene(doc->scene, *thresholds) : lint_load_error(doc.error());
         for (const auto &i : report.issues) {
-            if ((fail_on == "error" && i.severity == Severity::error) ||
-                (fail_on == "warning" && i.severity != Severity::info)) {
-                failed = true;
-            }
+            failed = failed || fails_under(i, fail_on);
         }
         if (format == "text") {
-            out << input << ": " << (report.ok() ? "ok" : "FAILED") << " (" << report.errors
-                << " errors, " << report.warnings << " warnings, " << report.infos << " infos)\n";
-            for (const auto &i : report.issues) {
-                out << "  " << to_string(i.severity) << " " << i.code;
-                if (i.mesh >= 0) {
-                    out << " mesh " << i.mesh << " primitive " << i.primitive;
-                }
-                out << " (" << i.count << "): " << i.message;
-                if (!i.triangles.empty()) {
-                    out << " [triangles";
-                    for (auto t : i.triangles) {
-                        out << " " << t;
-                    }
-                    out << (i.count > i.triangles.size() ? " ...]" : "]");
-                }
-                out << "\n";
-            }
+            write_lint_text(out, input, report);
         } else if (format == "json") {
             auto j = nlohmann::json::parse(lint_json(report));
             j["asset"] = input;
             json_reports.push_back(j);
         } else {
-            junit << "  <testsuite name=\"" << xml_escape(input) << "\" tests=\""
-                  << std::size(kLintCodes) << "\">\n";
-            std::vector<std::string> codes(std::begin(kLintCodes), std::end(kLintCodes));
-            for (const auto &i : report.issues) {
-                if (std::find(codes.begin(), codes.end(), i.code) == codes.end()) {
-                    codes.push_back(i.code);
-                }
-            }
-            for (const auto &code : codes) {
-                ++tests;
-                junit << "    <testcase classname=\"" << xml_escape(input) << "\" name=\"" << code
-                      << "\"";
-                std::string failures_xml;
-                for (const auto &i : report.issues) {
-                    if (i.code != code) {
-                        continue;
-                    }
-                    const bool counts = (fail_on == "error" && i.severity == Severity::error) ||
-                                        (fail_on == "warning" && i.severity != Severity::info);
-                    std::string text = std::string(to_string(i.severity)) + ": " + i.message +
-                                       " (" + std::to_string(i.count) + " in mesh " +
-                                       std::to_string(i.mesh) + " primitive " +
-                                       std::to_string(i.primitive) + ")";
-                    if (counts) {
-                        failures_xml += "      <failure type=\"" + code + "\" message=\"" +
-                                        xml_escape(text) + "\"/>\n";
-                    } else {
-                        failures_xml += "      <system-out>" + xml_escape(text) + "</system-out>\n";
-                    }
-                }
-                if (failures_xml.find("<failure") != std::string::npos) {
-                    ++failures;
-                }
-                junit << (failures_xml.empty() ? "/>\n"
-                                               : ">\n" + failures_xml + "    </testcase>\n");
-            }
-            junit << "  </testsuite>\n";
+            junit.add(input, report);
         }
     }
-    std::string text;
-    if (format == "text") {
-        text = out.str();
-    } else if (format == "json") {
-        text = (json_reports.size() == 1 ? json_reports[0] : json_reports).dump(2) + "\n";
-    } else {
-        text =
-            "<?xml version=\"1.0\" encoding=\"UTF-8\"?>\n<testsuites name=\"dot3 lint\" tests=\"" +
-            std::to_string(tests) + "\" failures=\"" + std::to_string(failures) + "\">\n" +
-            junit.str() + "</testsuites>\n";
-    }
+    const std::string text =
+        format == "text" ? out.str()
+        : format == "json"
+            ? (json_reports.size() == 1 ? json_reports[0] : json_reports).dump(2) + "\n"
+            : junit.document();
     if (a->values.count("-o")) {
         if (auto s =
                 write_file(a->values.at("-o"), std::vector<std::uint8_t>(text.begin(), text.end()));
@@ -633,6 +666,46 @@ Example:
   dot3 batch assets --out thumbs -j 2 --size 256
 )";
 
+// The assets `dot3 batch` renders: DIR's .glb, .gltf and .json files (any case), sorted.
+Result<std::vector<fs::path>> batch_inputs(const std::string &dir) {
+    std::vector<fs::path> inputs;
+    std::error_code ec;
+    for (const auto &entry : fs::directory_iterator(dir, ec)) {
+        std::string ext = entry.path().extension().string();
+        std::transform(ext.begin(), ext.end(), ext.begin(),
+                       [](unsigned char c) { return char(std::tolower(c)); });
+        if (entry.is_regular_file() && (ext == ".glb" || ext == ".gltf" || ext == ".json")) {
+            inputs.push_back(entry.path());
+        }
+    }
+    if (ec) {
+        return Error{ErrorCode::io_failed, "cannot read folder '" + dir + "': " + ec.message()};
+    }
+    std::sort(inputs.begin(), inputs.end());
+    return inputs;
+}
+
+// One asset of `dot3 batch`, rendered with the render flags in `a` on `server` (or on `context`
+// without one; null when the worker got none) and written to OUT_DIR/NAME.png.
+Status render_batch_asset(const Args &a, const std::string &server, RenderContext *context,
+                          const fs::path &in, const fs::path &out_dir) {
+    Result<std::vector<std::uint8_t>> png = Error{ErrorCode::egl_unavailable, "no render context"};
+    auto job = read_input(in.string(), "");
+    if (!job) {
+        png = job.error();
+    } else if (auto s = render_params(a, *job); !s) {
+        png = s.error();
+    } else if (!server.empty()) {
+        png = render_via_server(server, *job);
+    } else if (context != nullptr) {
+        png = render_in_process(*context, *job);
+    }
+    if (!png) {
+        return png.error();
+    }
+    return write_file((out_dir / in.filename()).replace_extension(".png").string(), *png);
+}
+
 int cmd_batch(const std::vector<std::string> &raw) {
     std::set<std::string> flags = render_flags();
     flags.insert({"--out", "-j"});
@@ -657,22 +730,13 @@ int cmd_batch(const std::vector<std::string> &raw) {
             return fail({ErrorCode::invalid_argument, "-j must be 1..64"});
         }
     }
-    std::vector<fs::path> inputs;
-    std::error_code ec;
-    for (const auto &entry : fs::directory_iterator(a->positional[0], ec)) {
-        std::string ext = entry.path().extension().string();
-        std::transform(ext.begin(), ext.end(), ext.begin(),
-                       [](unsigned char c) { return char(std::tolower(c)); });
-        if (entry.is_regular_file() && (ext == ".glb" || ext == ".gltf" || ext == ".json")) {
-            inputs.push_back(entry.path());
-        }
+    const auto found = batch_inputs(a->positional[0]);
+    if (!found) {
+        return fail(found.error());
     }
-    if (ec) {
-        return fail({ErrorCode::io_failed,
-                     "cannot read folder '" + a->positional[0] + "': " + ec.message()});
-    }
-    std::sort(inputs.begin(), inputs.end());
+    const std::vector<fs::path> &inputs = *found;
     const fs::path out_dir = a->values.at("--out");
+    std::error_code ec;
     fs::create_directories(out_dir, ec);
     const std::string server = server_of(*a);
     const bool tty = isatty(2) != 0;
@@ -689,31 +753,13 @@ int cmd_batch(const std::vector<std::string> &raw) {
         }
         for (std::size_t i; (i = next.fetch_add(1)) < inputs.size();) {
             const fs::path &in = inputs[i];
-            Result<std::vector<std::uint8_t>> png =
-                Error{ErrorCode::egl_unavailable, "no render context"};
-            auto job = read_input(in.string(), "");
-            if (!job) {
-                png = job.error();
-            } else if (auto s = render_params(*a, *job); !s) {
-                png = s.error();
-            } else if (!server.empty()) {
-                png = render_via_server(server, *job);
-            } else if (context) {
-                png = render_in_process(*context, *job);
-            }
-            if (png) {
-                if (auto s = write_file(
-                        (out_dir / in.filename()).replace_extension(".png").string(), *png);
-                    !s) {
-                    png = s.error();
-                }
-            }
+            const Status rendered = render_batch_asset(*a, server, context.get(), in, out_dir);
             std::lock_guard lock(print);
             ++done;
-            if (!png) {
+            if (!rendered) {
                 ++failed;
                 std::cerr << (tty ? "\r\033[K" : "") << "dot3: " << in.filename().string() << ": "
-                          << png.error().message << "\n";
+                          << rendered.error().message << "\n";
             }
             if (tty) {
                 const std::size_t width = 30,
