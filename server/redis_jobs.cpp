@@ -5,6 +5,7 @@
 #include <chrono>
 #include <cstring>
 #include <unistd.h>
+#include <utility>
 
 namespace dot3::server {
 
@@ -143,6 +144,11 @@ std::vector<std::pair<std::string, std::string>> messages(const RedisReply &list
     return out;
 }
 
+// How the job routes answer a failed request to Redis: 503 jobs_unavailable with its message.
+HttpError unavailable(std::string message) {
+    return {ServerCode::jobs_unavailable, std::move(message)};
+}
+
 } // namespace
 
 std::string encode_job(const JobInput &job) {
@@ -261,9 +267,9 @@ Result<JobClaim, HttpError> RedisJobs::submit(JobInput job, const std::string &i
                       std::to_string(std::max<long long>(kPendingTtl, config_.job_keep_seconds)),
                       now_seconds(), idempotency_key.empty() ? "0" : "1", fingerprint});
     if (!r)
-        return HttpError(ServerCode::jobs_unavailable, r.error().message);
+        return unavailable(r.error().message);
     if (r->is_error())
-        return HttpError(ServerCode::jobs_unavailable, "Redis refused the job: " + r->str);
+        return unavailable("Redis refused the job: " + r->str);
     const std::string kind = r->str.substr(0, r->str.find(':'));
     const std::string named = r->str.substr(r->str.find(':') + 1);
     if (kind == "conflict")
@@ -285,7 +291,7 @@ Result<std::optional<JobRecord>, HttpError> RedisJobs::get(const std::string &id
     args.insert(args.end(), std::begin(kFields), std::end(kFields));
     auto r = request(args);
     if (!r)
-        return HttpError(ServerCode::jobs_unavailable, r.error().message);
+        return unavailable(r.error().message);
     if (r->type != RedisReply::Type::array || r->elements.size() != std::size(kFields) ||
         r->elements[0].is_nil()) {
         return std::optional<JobRecord>{};
@@ -303,7 +309,7 @@ Result<std::optional<JobRecord>, HttpError> RedisJobs::get(const std::string &id
     if (with_result && rec.status == "done") {
         auto png = request({"GET", result_key(id)});
         if (!png)
-            return HttpError(ServerCode::jobs_unavailable, png.error().message);
+            return unavailable(png.error().message);
         if (png->is_nil())
             return std::optional<JobRecord>{}; // expired between the two reads
         rec.result = std::make_shared<const std::string>(std::move(png->str));
@@ -318,7 +324,7 @@ Result<bool, HttpError> RedisJobs::cancel(const std::string &id) {
     auto r = request({"EVAL", kCancel, "3", job_key(id), input_key(id), result_key(id),
                       std::to_string(config_.job_keep_seconds)});
     if (!r)
-        return HttpError(ServerCode::jobs_unavailable, r.error().message);
+        return unavailable(r.error().message);
     return r->type == RedisReply::Type::integer && r->integer == 1;
 }
 
