@@ -57,6 +57,9 @@ dot3_test(health_test LABEL service server/health_test.cpp)
 add_dependencies(health_test dot3d)
 dot3_test(basis_test LABEL unit renderer/basis_test.cpp)
 dot3_test(mikktspace_oracle_test LABEL unit renderer/mikktspace_oracle_test.cpp)
+# The cases where dot3 disagreed with the same reference.
+dot3_test(mikktspace_regression_test LABEL unit renderer/mikktspace_regression_test.cpp
+          support/mikktspace_diff.cpp)
 dot3_test(scene_input_test LABEL unit renderer/scene_input_test.cpp)
 dot3_test(render_test LABEL render renderer/render_test.cpp)
 dot3_test(api_test LABEL service server/api_test.cpp)

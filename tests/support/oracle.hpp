@@ -4,6 +4,7 @@
 #include "meshes.hpp"
 
 #include <string>
+#include <sys/types.h>
 #include <vector>
 
 namespace dot3::test {
@@ -13,5 +14,25 @@ namespace dot3::test {
 /// `millis` receives the reference's own run time.
 std::vector<float> reference_mikktspace(const TestMesh &mesh, std::string &error,
                                         double *millis = nullptr);
+
+/// The same reference kept running (`node mikktspace_oracle.js --serve`) for many meshes: one
+/// node start instead of one a mesh. Not copyable; one question at a time.
+class ReferenceServer {
+  public:
+    /// Starts node; a failure to start shows as an error from the first tangents().
+    ReferenceServer();
+    ~ReferenceServer();
+    ReferenceServer(const ReferenceServer &) = delete;
+    ReferenceServer &operator=(const ReferenceServer &) = delete;
+
+    /// As reference_mikktspace(): 4 floats a corner in index order, or empty with `error` set
+    /// (node died, or answered short; the server is then closed and every later call fails).
+    std::vector<float> tangents(const TestMesh &mesh, std::string &error);
+
+  private:
+    void close_pipes();
+    pid_t pid_ = -1;
+    int to_node_ = -1, from_node_ = -1;
+};
 
 } // namespace dot3::test

@@ -80,6 +80,7 @@ Status prepare(const BasisInput &in, Prepared &m) {
         m.positions = in.positions;
         m.uvs = in.uvs;
         m.indices = in.indices;
+        m.given_normals = in.normals;
         m.normals.resize(n * 3);
         for (std::size_t v = 0; v < n; ++v) {
             Vec3 nv = load3(&in.normals[v * 3]);

@@ -15,6 +15,9 @@ struct Prepared {
     std::span<const float> uvs;
     std::span<const std::uint32_t> indices;
     std::vector<float> normals; ///< 3 a vertex, unit
+    /// The caller's normals exactly as given (3 a vertex; empty when flat ones were made).
+    /// MikkTSpace welds and projects with these, as its reference does, unit or not.
+    std::span<const float> given_normals;
     // When no normals were given the mesh is expanded to one vertex per corner:
     std::vector<float> own_positions, own_uvs;
     std::vector<std::uint32_t> own_indices, source_vertex;

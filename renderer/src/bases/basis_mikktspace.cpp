@@ -4,10 +4,14 @@
 // magnitudes and an orientation flag, vertex groups grown over shared edges among triangles of
 // one orientation, derivatives projected onto each vertex's normal plane and weighted by the
 // corner angle. The output matches the reference per corner; results do not depend on how the
-// input is indexed, because vertices are welded by value first.
+// input is indexed, because vertices are welded by value first. The one deliberate difference:
+// the reference never sorts the last run of its sorted edges, so shared edges at the vertex it
+// numbers last can go unpaired there; here every shared edge pairs (README, "Texture-space
+// bases"; tests/renderer/mikktspace_regression_test.cpp).
 //
 // Texture coordinates enter as (s, t) = (u, 1 - v): MikkTSpace's orientation flag is then +1
-// exactly for glTF's standard mapping.
+// exactly for glTF's standard mapping. Normals enter exactly as given, as the reference takes
+// them: it projects with v - (n . v) n whether or not n is unit.
 
 #include "bases/basis_internal.hpp"
 #include "bases/huge_buffer.hpp"
@@ -56,18 +60,27 @@ struct Space {
     bool assigned = false;
 };
 
-// Welds vertices by exact value of position, normal and (s, t), as the reference does: its
-// output is the same however the mesh was indexed. Returns, per input vertex, its representative.
+// The normals MikkTSpace works with: the caller's as given (the reference neither normalizes
+// them nor replaces a zero one), or the flat ones made for a mesh without normals.
+const float *working_normals(const Prepared &m) {
+    return m.given_normals.empty() ? m.normals.data() : m.given_normals.data();
+}
+
+// Welds vertices by exact value of position, normal as given and (s, t) = (u, 1 - v), as the
+// reference does: its output is the same however the mesh was indexed, and two v that round to
+// one t are one vertex to it. Returns, per input vertex, its representative.
 HugeVector<std::uint32_t> weld(const Prepared &m) {
     const std::size_t n = m.vertex_count();
     struct Key {
         float f[8];
     };
+    const float *normals = working_normals(m);
     const auto key_of = [&](std::size_t v) {
         Key k;
         std::memcpy(k.f, &m.positions[v * 3], 12);
-        std::memcpy(k.f + 3, &m.normals[v * 3], 12);
-        std::memcpy(k.f + 6, &m.uvs[v * 2], 8);
+        std::memcpy(k.f + 3, &normals[v * 3], 12);
+        k.f[6] = m.uvs[v * 2];
+        k.f[7] = 1.0f - m.uvs[v * 2 + 1];
         for (float &x : k.f) {
             x += 0.0f; // -0 and +0 compare equal in the reference: give them the same bits
         }
@@ -114,7 +127,7 @@ HugeVector<std::uint32_t> weld(const Prepared &m) {
 struct MikkTSpace {
     MikkTSpace(const Prepared &mesh, Basis &result)
         : m(mesh), out(result), nv(mesh.vertex_count()), nt_all(mesh.indices.size() / 3),
-          rep(weld(mesh)) {}
+          given_n(working_normals(mesh)), rep(weld(mesh)) {}
 
     void run() {
         classify_triangles();
@@ -127,7 +140,9 @@ struct MikkTSpace {
     }
 
     Vec3 pos(std::uint32_t v) const { return load3(&m.positions[v * 3]); }
-    Vec3 nrm(std::uint32_t v) const { return load3(&m.normals[v * 3]); }
+    /// The normal the reference projects with (as given); unit_normal for dot3's own frames.
+    Vec3 nrm(std::uint32_t v) const { return load3(&given_n[v * 3]); }
+    Vec3 unit_normal(std::uint32_t v) const { return load3(&m.normals[v * 3]); }
     std::pair<float, float> st(std::uint32_t v) const {
         return {m.uvs[v * 2], 1.0f - m.uvs[v * 2 + 1]};
     }
@@ -361,7 +376,8 @@ struct MikkTSpace {
                 Vec3 e1 = p0 - p1, e2 = p2 - p1;
                 e1 = normalized_if_nonzero(e1 - dot(n, e1) * n);
                 e2 = normalized_if_nonzero(e2 - dot(n, e2) * n);
-                sum += std::acos(std::clamp(dot(e1, e2), -1.0f, 1.0f)) * os;
+                // acos in double rounded to float, as the reference computes the weight.
+                sum += float(std::acos(double(std::clamp(dot(e1, e2), -1.0f, 1.0f)))) * os;
             }
             return normalized_if_nonzero(sum);
         };
@@ -474,7 +490,7 @@ struct MikkTSpace {
         for (std::size_t k = 0; k < nt_all * 3; ++k) {
             const std::uint32_t v = m.indices[k];
             const Space &s = corner[k];
-            const Vec3 n = nrm(v);
+            const Vec3 n = unit_normal(v);
             Vec3 t = s.os;
             float w = s.orient ? 1.0f : -1.0f;
             const bool fallback = !s.assigned || !not_zero(t) || !finite(t);
@@ -524,7 +540,7 @@ struct MikkTSpace {
         // drawn with them).
         for (std::size_t v = 0; v < nv; ++v) {
             if (!used[v]) {
-                const Vec3 t = fallback_tangent(nrm(std::uint32_t(v)));
+                const Vec3 t = fallback_tangent(unit_normal(std::uint32_t(v)));
                 float *dst = &out.tangents[v * 4];
                 dst[0] = t.x, dst[1] = t.y, dst[2] = t.z, dst[3] = 1.0f;
             }
@@ -535,6 +551,7 @@ struct MikkTSpace {
     const Prepared &m;
     Basis &out;
     const std::size_t nv, nt_all;
+    const float *given_n; // 3 a vertex: the normals as given
     const HugeVector<std::uint32_t> rep;
     HugeVector<std::uint32_t> tri;  // welded corner vertices of good triangles, 3 each
     HugeVector<std::uint32_t> good; // original triangle of each good triangle
