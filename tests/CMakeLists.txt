@@ -57,7 +57,10 @@ dot3_test(health_test LABEL service server/health_test.cpp)
 add_dependencies(health_test dot3d)
 dot3_test(basis_test LABEL unit renderer/basis_test.cpp)
 dot3_test(mikktspace_oracle_test LABEL unit renderer/mikktspace_oracle_test.cpp)
-# The cases where dot3 disagreed with the same reference.
+# The differential harness against the same reference (DOT3_MIKK_DIFF_SECONDS: README) and the
+# cases it found.
+dot3_test(mikktspace_diff_test LABEL unit renderer/mikktspace_diff_test.cpp
+          support/mikktspace_diff.cpp)
 dot3_test(mikktspace_regression_test LABEL unit renderer/mikktspace_regression_test.cpp
           support/mikktspace_diff.cpp)
 dot3_test(scene_input_test LABEL unit renderer/scene_input_test.cpp)
