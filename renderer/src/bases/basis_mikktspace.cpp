@@ -359,9 +359,15 @@ struct MikkTSpace {
         std::vector<Vec3> subgroup_os;
         std::vector<Vec3> proj_s, proj_t;
         constexpr float kThresholdCos = -1.0f;
-        const auto evaluate = [&](const std::uint32_t *faces, std::size_t count,
-                                  std::uint32_t vertex, Vec3 n) {
+        // The reference weights each face by acos of the clamped dot product of its projected
+        // edges, taken in double and rounded to float. acosf is within an ulp of that and
+        // cheaper; one ulp per weight only shows where the weighted derivatives nearly cancel
+        // (fans of near-opposite faces), so such a sum is taken again with the reference's acos.
+        constexpr float kCancellation = 1.0f / 64;
+        const auto weighted_sum = [&](const std::uint32_t *faces, std::size_t count,
+                                      std::uint32_t vertex, Vec3 n, bool exact, float &weight) {
             Vec3 sum;
+            weight = 0;
             for (std::size_t i = 0; i < count; ++i) {
                 const std::uint32_t t = faces[i];
                 const TriInfo &ti = info[t];
@@ -376,8 +382,19 @@ struct MikkTSpace {
                 Vec3 e1 = p0 - p1, e2 = p2 - p1;
                 e1 = normalized_if_nonzero(e1 - dot(n, e1) * n);
                 e2 = normalized_if_nonzero(e2 - dot(n, e2) * n);
-                // acos in double rounded to float, as the reference computes the weight.
-                sum += float(std::acos(double(std::clamp(dot(e1, e2), -1.0f, 1.0f)))) * os;
+                const float cosine = std::clamp(dot(e1, e2), -1.0f, 1.0f);
+                const float angle = exact ? float(std::acos(double(cosine))) : std::acos(cosine);
+                sum += angle * os;
+                weight += angle;
+            }
+            return sum;
+        };
+        const auto evaluate = [&](const std::uint32_t *faces, std::size_t count,
+                                  std::uint32_t vertex, Vec3 n) {
+            float weight;
+            Vec3 sum = weighted_sum(faces, count, vertex, n, false, weight);
+            if (!(length(sum) > kCancellation * weight)) {
+                sum = weighted_sum(faces, count, vertex, n, true, weight);
             }
             return normalized_if_nonzero(sum);
         };
