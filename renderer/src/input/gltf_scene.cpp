@@ -108,20 +108,28 @@ Material convert_material(const tinygltf::Model &model, const tinygltf::Material
     return out;
 }
 
-// Directions (3 floats each) through a matrix's linear part, or its cofactor for normals; lengths
-// change with the matrix, as a delta's must.
-void transform_directions(const Mat4 &m, std::vector<float> &v, bool normals) {
+// How a direction goes through a node's matrix: a normal by its cofactor (normal_matrix), any
+// other direction by its linear part.
+enum class Direction { normal, vector };
+
+// Directions (the first 3 of every `stride` floats) through a matrix. Renormalized when `unit`
+// (one that comes out zero is kept as it was); otherwise lengths change with the matrix, as a
+// delta's must.
+void transform_directions(const Mat4 &m, Direction kind, std::vector<float> &v, std::size_t stride,
+                          bool unit) {
     const auto c = normal_matrix(m);
-    for (std::size_t i = 0; i + 2 < v.size(); i += 3) {
+    for (std::size_t i = 0; i + stride <= v.size(); i += stride) {
         const double x = v[i], y = v[i + 1], z = v[i + 2];
-        if (normals) {
-            v[i] = float(c[0] * x + c[1] * y + c[2] * z);
-            v[i + 1] = float(c[3] * x + c[4] * y + c[5] * z);
-            v[i + 2] = float(c[6] * x + c[7] * y + c[8] * z);
-        } else {
-            v[i] = float(m[0] * x + m[4] * y + m[8] * z);
-            v[i + 1] = float(m[1] * x + m[5] * y + m[9] * z);
-            v[i + 2] = float(m[2] * x + m[6] * y + m[10] * z);
+        const std::array<double, 3> r = kind == Direction::normal
+                                            ? detail::transform_vector(c, x, y, z)
+                                            : detail::transform_vector(m, x, y, z);
+        const double l = unit ? std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]) : 1;
+        for (std::size_t k = 0; k < 3; ++k) {
+            if (!unit) {
+                v[i + k] = float(r[k]);
+            } else if (l > 0) {
+                v[i + k] = float(r[k] / l);
+            }
         }
     }
 }
@@ -666,14 +674,12 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
 Status bake_to_world(const Mat4 &bake, const std::string &where, int node_index, Primitive &out) {
     const std::size_t n = out.vertex_count();
     const bool mirror = det3(bake) < 0;
-    const auto nmat = normal_matrix(bake);
-    // World space.
     for (std::size_t v = 0; v < n; ++v) {
         float *q = &out.positions[v * 3];
-        const double x = q[0], y = q[1], z = q[2];
-        q[0] = float(bake[0] * x + bake[4] * y + bake[8] * z + bake[12]);
-        q[1] = float(bake[1] * x + bake[5] * y + bake[9] * z + bake[13]);
-        q[2] = float(bake[2] * x + bake[6] * y + bake[10] * z + bake[14]);
+        const auto r = detail::transform_point(bake, q[0], q[1], q[2]);
+        for (std::size_t k = 0; k < 3; ++k) {
+            q[k] = float(r[k]);
+        }
         if (!std::isfinite(q[0]) || !std::isfinite(q[1]) || !std::isfinite(q[2])) {
             return Error{ErrorCode::unusable, "nonfinite: " + where + " POSITION element " +
                                                   std::to_string(v) + " is not finite once nodes[" +
@@ -681,34 +687,14 @@ Status bake_to_world(const Mat4 &bake, const std::string &where, int node_index,
                                                   "]'s transform places it"};
         }
     }
-    for (std::size_t v = 0; v < out.normals.size() / 3; ++v) {
-        float *q = &out.normals[v * 3];
-        const double x = q[0], y = q[1], z = q[2];
-        double r[3] = {nmat[0] * x + nmat[1] * y + nmat[2] * z,
-                       nmat[3] * x + nmat[4] * y + nmat[5] * z,
-                       nmat[6] * x + nmat[7] * y + nmat[8] * z};
-        const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-        for (int i = 0; i < 3; ++i) {
-            q[i] = l > 0 ? float(r[i] / l) : q[i];
-        }
-    }
-    for (std::size_t v = 0; v < out.tangents.size() / 4; ++v) {
-        float *q = &out.tangents[v * 4];
-        const double x = q[0], y = q[1], z = q[2];
-        double r[3] = {bake[0] * x + bake[4] * y + bake[8] * z,
-                       bake[1] * x + bake[5] * y + bake[9] * z,
-                       bake[2] * x + bake[6] * y + bake[10] * z};
-        const double l = std::sqrt(r[0] * r[0] + r[1] * r[1] + r[2] * r[2]);
-        for (int i = 0; i < 3; ++i) {
-            q[i] = l > 0 ? float(r[i] / l) : q[i];
-        }
-        // A mirroring transform flips the bitangent's side: B' = cross(N', T') * w' must
-        // stay the transformed B.
-        if (mirror) {
-            q[3] = -q[3];
-        }
-    }
+    transform_directions(bake, Direction::normal, out.normals, 3, true);
+    transform_directions(bake, Direction::vector, out.tangents, 4, true);
     if (mirror) {
+        // A mirroring transform flips the bitangent's side: B' = cross(N', T') * w' must stay the
+        // transformed B.
+        for (std::size_t v = 0; v < out.tangents.size() / 4; ++v) {
+            out.tangents[v * 4 + 3] = -out.tangents[v * 4 + 3];
+        }
         for (std::size_t t = 0; t + 2 < out.indices.size(); t += 3) {
             std::swap(out.indices[t + 1], out.indices[t + 2]);
         }
@@ -825,9 +811,9 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
             if (scene.rig) {
                 // Morph deltas into the same space as the attributes.
                 for (auto &target : out.targets) {
-                    transform_directions(bake, target.positions, false);
-                    transform_directions(bake, target.normals, true);
-                    transform_directions(bake, target.tangents, false);
+                    transform_directions(bake, Direction::vector, target.positions, 3, false);
+                    transform_directions(bake, Direction::normal, target.normals, 3, false);
+                    transform_directions(bake, Direction::vector, target.tangents, 3, false);
                 }
             }
             if (auto s = bake_to_world(bake, where, node_index, out); !s) {

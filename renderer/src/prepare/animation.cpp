@@ -12,42 +12,11 @@ namespace dot3 {
 
 namespace {
 
+using detail::inverse_affine;
 using detail::multiply;
 using detail::trs;
 Mat4d identity() {
     return detail::identity4d();
-}
-
-// Inverse of an affine matrix (linear part inverted, translation carried); identity if singular.
-Mat4d inverse_affine(const Mat4d &m) {
-    const double a = m[0], b = m[4], c = m[8], d = m[1], e = m[5], f = m[9], g = m[2], h = m[6],
-                 i = m[10];
-    const double det = a * (e * i - f * h) - b * (d * i - f * g) + c * (d * h - e * g);
-    if (!(std::fabs(det) > 1e-30)) {
-        return identity();
-    }
-    const double r = 1 / det;
-    // Row-major inverse entries, stored column-major.
-    const double i00 = (e * i - f * h) * r, i01 = (c * h - b * i) * r, i02 = (b * f - c * e) * r;
-    const double i10 = (f * g - d * i) * r, i11 = (a * i - c * g) * r, i12 = (c * d - a * f) * r;
-    const double i20 = (d * h - e * g) * r, i21 = (b * g - a * h) * r, i22 = (a * e - b * d) * r;
-    const double tx = m[12], ty = m[13], tz = m[14];
-    return {i00,
-            i10,
-            i20,
-            0,
-            i01,
-            i11,
-            i21,
-            0,
-            i02,
-            i12,
-            i22,
-            0,
-            -(i00 * tx + i01 * ty + i02 * tz),
-            -(i10 * tx + i11 * ty + i12 * tz),
-            -(i20 * tx + i21 * ty + i22 * tz),
-            1};
 }
 
 Mat4f to_float(const Mat4d &m) {
@@ -340,7 +309,9 @@ Primitive deform(const Primitive &p, const PrimitivePose &pose) {
             const float l = std::sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2]);
             return l > 0 ? std::array<float, 3>{a[0] / l, a[1] / l, a[2] / l} : a;
         };
-        // Cofactor columns: cross(c1, c2), cross(c2, c0), cross(c0, c1) = det * inverse transpose.
+        // Cofactor columns: cross(c1, c2), cross(c2, c0), cross(c0, c1) = det * inverse transpose;
+        // in float from the blended float matrix, not math.hpp's double cofactors(), whose other
+        // rounding would move every recomputed frame.
         const auto k0 = crossv(c1, c2), k1 = crossv(c2, c0), k2 = crossv(c0, c1);
         const float det = c0[0] * k0[0] + c0[1] * k0[1] + c0[2] * k0[2];
         const float sign = det < 0 ? -1.0f : 1.0f;

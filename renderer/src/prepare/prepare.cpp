@@ -15,20 +15,6 @@ namespace {
 
 constexpr float kPi = 3.14159265358979f;
 
-Mat4 multiply(const Mat4 &a, const Mat4 &b) {
-    Mat4 r{};
-    for (int c = 0; c < 4; ++c) {
-        for (int rr = 0; rr < 4; ++rr) {
-            float s = 0;
-            for (int k = 0; k < 4; ++k) {
-                s += a[std::size_t(k * 4 + rr)] * b[std::size_t(c * 4 + k)];
-            }
-            r[std::size_t(c * 4 + rr)] = s;
-        }
-    }
-    return r;
-}
-
 Mat4 look_at(Vec3f eye, Vec3f target, Vec3f up) {
     const Vec3f f = normalizef(sub(target, eye));
     Vec3f s = crossf(f, up);
