@@ -1,5 +1,6 @@
 #include "dot3/tangents.hpp"
 
+#include "bases/basis_math.hpp"
 #include "input/gltf_model.hpp"
 
 #include <algorithm>
@@ -126,10 +127,8 @@ Result<std::size_t> check_tangents_budget(const tinygltf::Model &m, const LoadLi
             const bool strip =
                 p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
             const std::size_t corners = strip ? saturating_mul_add(index_count, 3) : index_count;
-            const std::size_t out_vertices =
-                p.attributes.count("NORMAL")
-                    ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners))
-                    : corners;
+            const std::size_t out_vertices = basis_detail::estimated_basis_vertices(
+                vertices, corners, p.attributes.count("NORMAL") != 0);
             std::size_t per_vertex = (3 + 4) * 4; // NORMAL, TANGENT
             for (const auto &[name, accessor] : p.attributes) {
                 const std::size_t count =

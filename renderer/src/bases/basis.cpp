@@ -15,10 +15,8 @@ namespace dot3 {
 namespace basis_detail {
 
 Vec3 fallback_tangent(Vec3 n) {
-    // Any axis not close to n, made perpendicular to it.
-    const Vec3 axis = std::fabs(n.x) < 0.9f ? Vec3{1, 0, 0} : Vec3{0, 1, 0};
     Vec3 t;
-    if (!orthonormalize(axis, n, t)) {
+    if (!orthonormalize(fallback_axis(n), n, t)) {
         t = {1, 0, 0};
     }
     return t;
@@ -99,7 +97,6 @@ Status prepare(const BasisInput &in, Prepared &m) {
     m.own_uvs.resize(corners * 2);
     m.own_indices.resize(corners);
     m.source_vertex.resize(corners);
-    m.normals.resize(corners * 3);
     for (std::size_t c = 0; c < corners; ++c) {
         const std::uint32_t v = in.indices[c];
         std::copy_n(&in.positions[v * 3], 3, &m.own_positions[c * 3]);
@@ -107,46 +104,23 @@ Status prepare(const BasisInput &in, Prepared &m) {
         m.own_indices[c] = std::uint32_t(c);
         m.source_vertex[c] = v;
     }
-    for (std::size_t t = 0; t < corners / 3; ++t) {
-        const Vec3 p0 = load3(&m.own_positions[t * 9]);
-        const Vec3 face =
-            cross(load3(&m.own_positions[t * 9 + 3]) - p0, load3(&m.own_positions[t * 9 + 6]) - p0);
-        const float len = length(face);
-        const Vec3 nf = len > 0 && std::isfinite(len) ? (1.0f / len) * face : Vec3{0, 0, 1};
-        for (int c = 0; c < 3; ++c) {
-            m.normals[t * 9 + c * 3] = nf.x;
-            m.normals[t * 9 + c * 3 + 1] = nf.y;
-            m.normals[t * 9 + c * 3 + 2] = nf.z;
-        }
-    }
+    flat_normals(in.positions, in.indices, m.normals);
     m.positions = m.own_positions;
     m.uvs = m.own_uvs;
     m.indices = m.own_indices;
     return Ok{};
 }
 
-// The deck's plane equations, solved in closed form: with edges e1 = p1 - p0, e2 = p2 - p0 and
-// texture deltas (ds, dt), S = dP/ds = (e1 dt2 - e2 dt1) / det and T = dP/dt = (e2 ds1 - e1 ds2)
-// / det, det = ds1 dt2 - ds2 dt1 the UV determinant they share. t is the deck's bottom-up texture
-// axis, t = 1 - v for glTF's top-down v. S x T = (e1 x e2) / det, so it opposes the face normal
-// exactly when det < 0: the handedness is sign(det), against the face oriented by the normals.
-struct Gradients {
-    Vec3 s, t;
-    float det;
+// The texture gradients (basis_math.hpp) with the face they lie on: the handedness is sign(det),
+// against the face oriented by the normals.
+struct Gradients : TextureGradients {
     Vec3 face; // e1 x e2, oriented toward the reference normal
 };
 
 inline Gradients gradients(Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const float *uv1,
                            const float *uv2, const Vec3 *reference) {
     const Vec3 e1 = p1 - p0, e2 = p2 - p0;
-    const float ds1 = uv1[0] - uv0[0], ds2 = uv2[0] - uv0[0];
-    const float dt1 = uv0[1] - uv1[1], dt2 = uv0[1] - uv2[1]; // t = 1 - v
-    Gradients g;
-    g.det = ds1 * dt2 - ds2 * dt1;
-    const float inv = g.det != 0 ? 1.0f / g.det : 0.0f;
-    g.s = inv * (dt2 * e1 - dt1 * e2);
-    g.t = inv * (ds1 * e2 - ds2 * e1);
-    g.face = cross(e1, e2);
+    Gradients g{texture_gradients(e1, e2, uv0, uv1, uv2), cross(e1, e2)};
     if (reference != nullptr && dot(g.face, *reference) < 0) {
         // The winding runs against the normals: the face normal is the normals' side, and
         // S x T = (e1 x e2) / det opposes it exactly when det > 0.
@@ -183,14 +157,26 @@ inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const floa
     f.skew_degrees = approx_acos(c) * (180.0f / 3.14159265358979f);
 }
 
+// Triangle t of the prepared mesh: its gradients, and its facts into f (whatever the method:
+// lint reads them).
+Gradients triangle_gradients(const Prepared &m, std::size_t t, TriangleFacts &f) {
+    const float *pos = m.positions.data();
+    const float *uv = m.uvs.data();
+    const float *nrm = m.normals.data();
+    const std::uint32_t i0 = m.indices[t * 3], i1 = m.indices[t * 3 + 1], i2 = m.indices[t * 3 + 2];
+    const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
+    const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
+    const Gradients g = gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
+    fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, f);
+    return g;
+}
+
 // Seed method: per vertex, sum S and T over the faces that share it, split by handedness so a
 // mirror seam does not cancel them (the deck's sum would), normalize; the tangent is the summed
 // S made perpendicular to the vertex normal, w the handedness of the vertex's side.
 void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
     const std::size_t nv = m.vertex_count();
     const std::size_t nt = m.indices.size() / 3;
-    const float *pos = m.positions.data();
-    const float *uv = m.uvs.data();
     const float *nrm = m.normals.data();
     const std::uint32_t *idx = m.indices.data();
 
@@ -200,18 +186,13 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
     std::vector<Face> faces(nt);
     std::vector<std::uint8_t> sides(nv, 0); // bit 0: a +1 face uses it, bit 1: a -1 face does
     for (std::size_t t = 0; t < nt; ++t) {
-        const std::uint32_t i0 = idx[t * 3], i1 = idx[t * 3 + 1], i2 = idx[t * 3 + 2];
-        const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
-        const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
-        const Gradients g =
-            gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
         TriangleFacts &f = out.triangles[t];
-        fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, f);
+        const Gradients g = triangle_gradients(m, t, f);
         faces[t] = {g.s, g.t};
         const std::uint8_t bit = f.handedness > 0 ? 1 : f.handedness < 0 ? 2 : 0;
-        sides[i0] |= bit;
-        sides[i1] |= bit;
-        sides[i2] |= bit;
+        sides[idx[t * 3]] |= bit;
+        sides[idx[t * 3 + 1]] |= bit;
+        sides[idx[t * 3 + 2]] |= bit;
     }
     // Vertices used from both sides get a second copy for their mirrored faces.
     std::vector<std::uint32_t> mirrored_copy(nv, 0);
@@ -315,18 +296,8 @@ Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options
     if (options.method == BasisMethod::seed) {
         seed(m, options, out);
     } else {
-        // Facts are the same whatever the method: lint reads them.
-        const float *pos = m.positions.data();
-        const float *uv = m.uvs.data();
-        const float *nrm = m.normals.data();
         for (std::size_t t = 0; t < out.triangles.size(); ++t) {
-            const std::uint32_t i0 = m.indices[t * 3], i1 = m.indices[t * 3 + 1],
-                                i2 = m.indices[t * 3 + 2];
-            const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
-            const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
-            const Gradients g =
-                gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
-            fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, out.triangles[t]);
+            triangle_gradients(m, t, out.triangles[t]);
         }
         mikktspace(m, out);
     }

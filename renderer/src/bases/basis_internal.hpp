@@ -1,8 +1,8 @@
 #pragma once
 // Shared pieces of the basis methods (private).
 
+#include "bases/basis_math.hpp"
 #include "dot3/basis.hpp"
-#include "math.hpp"
 
 #include <cstdint>
 #include <vector>
@@ -21,12 +21,6 @@ struct Prepared {
     bool flat = false;
     std::size_t vertex_count() const { return positions.size() / 3; }
 };
-
-/// A unit tangent perpendicular to n, for vertices with no valid contribution.
-Vec3 fallback_tangent(Vec3 n);
-
-/// Gram-Schmidt: the part of t perpendicular to unit n, normalized; false if nothing is left.
-bool orthonormalize(Vec3 t, Vec3 n, Vec3 &out);
 
 /// MikkTSpace: writes the basis's tangents and vertex mapping (its indices hold the input mesh's
 /// triangles over output vertices).

@@ -4,6 +4,7 @@
 
 #include "input/gltf_model.hpp"
 
+#include "bases/basis_math.hpp"
 #include "dot3/uri.hpp"
 
 #include <nlohmann/json.hpp>
@@ -725,13 +726,10 @@ std::size_t primitive_bytes(const tinygltf::Model &m, const tinygltf::Primitive 
     }
     const bool skinned = p.attributes.count("JOINTS_0") != 0;
     const std::size_t corners = saturating_mul_add(triangles, 3);
-    // MikkTSpace and the seed method split vertices only at seams: one and a half times the
-    // vertex count (at most 3 a triangle) covers real assets. A mesh that splits more is caught
-    // once its geometry exists, before it is uploaded (check_render_budget).
-    const std::size_t prepared_vertices =
-        p.attributes.count("NORMAL")
-            ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners))
-            : corners;
+    // A mesh that splits more than estimated is caught once its geometry exists, before it is
+    // uploaded (check_render_budget).
+    const std::size_t prepared_vertices = basis_detail::estimated_basis_vertices(
+        vertices, corners, p.attributes.count("NORMAL") != 0);
     const std::size_t per_vertex = 16 * 4 + (skinned ? 8 * 4 : 0) + p.targets.size() * 12 * 4;
     const std::size_t scene =
         saturating_mul_add(floats, 4, saturating_mul_add(index_count + corners, 4));

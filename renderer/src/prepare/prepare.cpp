@@ -1,13 +1,13 @@
 #include "prepare/prepare.hpp"
 
+#include "bases/basis_math.hpp"
+#include "dot3/animation.hpp"
 #include "math.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
-
-#include "dot3/animation.hpp"
-#include <chrono>
 
 namespace dot3::detail {
 
@@ -127,9 +127,7 @@ std::size_t detail::estimate_geometry_bytes(const std::vector<Primitive> &primit
     for (const Primitive &p : primitives) {
         const std::size_t vertices = p.vertex_count(), corners = p.indices.size();
         const std::size_t prepared =
-            p.normals.empty()
-                ? corners
-                : std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners));
+            basis_detail::estimated_basis_vertices(vertices, corners, !p.normals.empty());
         std::size_t per_vertex =
             kVertexFloats * 4 + 12 * 4; // interleaved, and the basis's working arrays
         if (with_deformation) {
@@ -257,6 +255,18 @@ using detail::kVertexFloats;
 using detail::normalizef;
 using detail::sub;
 
+// The kept bases normalize by division (normalizef), as they always have: the bases' own
+// reciprocal rounding (basis_math.hpp) would move their rendered bytes by an ulp.
+Vec3 unit_by_division(Vec3 a) {
+    const Vec3f n = normalizef({a.x, a.y, a.z});
+    return {n[0], n[1], n[2]};
+}
+
+// The part of t perpendicular to unit n (Gram-Schmidt, before normalizing).
+Vec3f perpendicular(Vec3f t, Vec3f n) {
+    return sub(t, Vec3f{n[0] * dotf(n, t), n[1] * dotf(n, t), n[2] * dotf(n, t)});
+}
+
 // Provided tangents, or no UVs at all: keep the vertices; frames from TANGENT or from the normal
 // (flat normals, one vertex a corner, where there are none). Facts still come from the UVs when
 // there are some.
@@ -279,16 +289,7 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
             basis.source_vertex.push_back(p.indices[c]);
             basis.indices.push_back(std::uint32_t(c));
         }
-        for (std::size_t t = 0; t < p.indices.size() / 3; ++t) {
-            const float *a = &p.positions[p.indices[t * 3] * 3],
-                        *b = &p.positions[p.indices[t * 3 + 1] * 3],
-                        *c = &p.positions[p.indices[t * 3 + 2] * 3];
-            const Vec3f nf = normalizef(crossf(Vec3f{b[0] - a[0], b[1] - a[1], b[2] - a[2]},
-                                               Vec3f{c[0] - a[0], c[1] - a[1], c[2] - a[2]}));
-            for (int k = 0; k < 3; ++k) {
-                basis.normals.insert(basis.normals.end(), nf.begin(), nf.end());
-            }
-        }
+        basis_detail::flat_normals(p.positions, p.indices, basis.normals, unit_by_division);
         basis.flat_normals = true;
     } else {
         for (std::size_t v = 0; v < n; ++v) {
@@ -308,8 +309,7 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
         if (provided) {
             const float *pt = &p.tangents[basis.source_vertex[v] * 4];
             const Vec3f raw{pt[0], pt[1], pt[2]};
-            const Vec3f ortho = sub(
-                raw, Vec3f{nv[0] * dotf(nv, raw), nv[1] * dotf(nv, raw), nv[2] * dotf(nv, raw)});
+            const Vec3f ortho = perpendicular(raw, nv);
             if (dotf(ortho, ortho) > 1e-12f) {
                 t = normalizef(ortho);
                 w = pt[3] < 0 ? -1.0f : 1.0f;
@@ -317,9 +317,8 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
             }
         }
         if (!ok) {
-            const Vec3f axis = std::fabs(nv[0]) < 0.9f ? Vec3f{1, 0, 0} : Vec3f{0, 1, 0};
-            t = normalizef(sub(axis, Vec3f{nv[0] * dotf(nv, axis), nv[1] * dotf(nv, axis),
-                                           nv[2] * dotf(nv, axis)}));
+            const Vec3 axis = basis_detail::fallback_axis(load3(nv.data()));
+            t = normalizef(perpendicular({axis.x, axis.y, axis.z}, nv));
             ++basis.fallback_vertices;
         }
         basis.tangents[v * 4] = t[0];
@@ -532,21 +531,16 @@ LayoutFrames layout_frames(const Primitive &p, const std::vector<std::uint32_t> 
     };
     for (std::size_t t = 0; t + 2 < indices.size(); t += 3) {
         const std::uint32_t a = indices[t], b = indices[t + 1], c = indices[t + 2];
-        const Vec3f pa = position(a), e1 = sub(position(b), pa), e2 = sub(position(c), pa);
-        const float *ua = &uvn[source[a] * 2], *ub = &uvn[source[b] * 2], *uc = &uvn[source[c] * 2];
-        const float du1 = ub[0] - ua[0], dv1 = ub[1] - ua[1], du2 = uc[0] - ua[0],
-                    dv2 = uc[1] - ua[1];
-        const float det = du1 * dv2 - du2 * dv1;
-        if (!(std::fabs(det) > 1e-20f)) {
+        const Vec3f pa = position(a);
+        const basis_detail::TextureGradients g = basis_detail::texture_gradients(
+            load3(sub(position(b), pa).data()), load3(sub(position(c), pa).data()),
+            &uvn[source[a] * 2], &uvn[source[b] * 2], &uvn[source[c] * 2]);
+        if (!(std::fabs(g.det) > 1e-20f)) {
             continue;
         }
-        const float r = 1 / det;
-        const Vec3f S{(dv2 * e1[0] - dv1 * e2[0]) * r, (dv2 * e1[1] - dv1 * e2[1]) * r,
-                      (dv2 * e1[2] - dv1 * e2[2]) * r};
-        const Vec3f T{(du1 * e2[0] - du2 * e1[0]) * r, (du1 * e2[1] - du2 * e1[1]) * r,
-                      (du1 * e2[2] - du2 * e1[2]) * r};
+        const Vec3f S{g.s.x, g.s.y, g.s.z};
         const Vec3f sn = normalizef(S);
-        const float ls = std::sqrt(dotf(S, S)), lt = std::sqrt(dotf(T, T));
+        const float ls = std::sqrt(dotf(S, S)), lt = length(g.t);
         for (std::uint32_t v : {a, b, c}) {
             for (int k = 0; k < 3; ++k)
                 sum_s[v][std::size_t(k)] += sn[std::size_t(k)];
