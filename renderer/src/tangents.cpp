@@ -226,21 +226,13 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
                 }
                 normals = std::move(r.value());
             }
-            std::vector<std::uint32_t> indices;
-            if (p.indices >= 0) {
-                auto r = gltf::read_indices(m, p.indices, n, limits);
-                if (!r) {
-                    return r.error();
-                }
-                indices = std::move(r.value());
-            } else {
-                for (std::size_t i = 0; i < n; ++i) {
-                    indices.push_back(std::uint32_t(i));
-                }
+            auto triangles = gltf::read_triangles(m, p, n, limits);
+            if (!triangles) {
+                return triangles.error();
             }
+            const std::vector<std::uint32_t> indices = std::move(triangles.value());
             const bool converted =
                 p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
-            gltf::to_triangles(p.mode, indices);
             if (uvs->size() != n * 2 || (!normals.empty() && normals.size() != n * 3)) {
                 return Error{ErrorCode::unusable, where + ": attributes differ in count"};
             }

@@ -639,6 +639,27 @@ bool to_triangles(int mode, std::vector<std::uint32_t> &idx) {
     return true;
 }
 
+Result<std::vector<std::uint32_t>> read_triangles(const tinygltf::Model &model,
+                                                  const tinygltf::Primitive &p,
+                                                  std::size_t vertex_count,
+                                                  const LoadLimits &limits) {
+    std::vector<std::uint32_t> indices;
+    if (p.indices >= 0) {
+        auto r = read_indices(model, p.indices, vertex_count, limits);
+        if (!r) {
+            return r.error();
+        }
+        indices = std::move(r.value());
+    } else {
+        indices.resize(vertex_count);
+        for (std::size_t i = 0; i < vertex_count; ++i) {
+            indices[i] = std::uint32_t(i);
+        }
+    }
+    to_triangles(p.mode, indices);
+    return indices;
+}
+
 std::span<const unsigned char> LoadedModel::image_data(int index) const {
     if (index < 0 || std::size_t(index) >= model.images.size()) {
         return {};

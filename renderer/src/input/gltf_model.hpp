@@ -59,4 +59,11 @@ Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &model, in
 /// false for points and lines.
 bool to_triangles(int mode, std::vector<std::uint32_t> &indices);
 
+/// A primitive's triangle list: its index accessor (every index below vertex_count) or the
+/// implicit 0..vertex_count-1, through to_triangles in its mode.
+Result<std::vector<std::uint32_t>> read_triangles(const tinygltf::Model &model,
+                                                  const tinygltf::Primitive &p,
+                                                  std::size_t vertex_count,
+                                                  const LoadLimits &limits);
+
 } // namespace dot3::gltf

@@ -646,19 +646,11 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
         }
         out.uvs.push_back(std::move(uv));
     }
-    if (p.indices >= 0) {
-        auto idx = gltf::read_indices(model, p.indices, n, limits);
-        if (!idx) {
-            return idx.error();
-        }
-        out.indices = std::move(idx.value());
-    } else {
-        out.indices.resize(n);
-        for (std::size_t i = 0; i < n; ++i) {
-            out.indices[i] = std::uint32_t(i);
-        }
+    auto indices = gltf::read_triangles(model, p, n, limits);
+    if (!indices) {
+        return indices.error();
     }
-    gltf::to_triangles(p.mode, out.indices);
+    out.indices = std::move(indices.value());
     if (scene.rig) {
         if (auto st =
                 read_deformation(model, node, node_index, p, where, limits, scene.rig->skins, out);
