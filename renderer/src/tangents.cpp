@@ -153,22 +153,9 @@ Result<std::size_t> check_tangents_budget(const tinygltf::Model &m, const LoadLi
     return written;
 }
 
-} // namespace
-
-Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes,
-                                               const FileMap &files, BasisMethod method,
-                                               const LoadLimits &limits) {
-    gltf::LoadedModel loaded;
-    if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
-        return s.error();
-    }
+// Images travel as the bytes they came in, in buffer views of the one buffer.
+Status embed_images(gltf::LoadedModel &loaded) {
     tinygltf::Model &m = loaded.model;
-    auto written = check_tangents_budget(m, limits);
-    if (!written) {
-        return written.error();
-    }
-    merge_buffers(m, *written);
-    // Images travel as the bytes they came in, in buffer views.
     for (std::size_t i = 0; i < m.images.size(); ++i) {
         auto &image = m.images[i];
         if (image.bufferView >= 0) {
@@ -185,6 +172,176 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
         image.image.clear();
         image.width = image.height = -1;
     }
+    return Ok{};
+}
+
+// What a primitive's bases are computed from, read from its accessors (indices as triangles).
+struct BasisArrays {
+    std::vector<float> positions, uvs, normals;
+    std::vector<std::uint32_t> indices;
+};
+
+Status read_basis_arrays(const tinygltf::Model &m, const tinygltf::Primitive &p,
+                         const std::string &uv_name, const std::string &where,
+                         const LoadLimits &limits, BasisArrays &out) {
+    auto positions =
+        gltf::read_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION");
+    if (!positions) {
+        return positions.error();
+    }
+    out.positions = std::move(positions.value());
+    const std::size_t n = out.positions.size() / 3;
+    auto uvs = gltf::read_floats(m, p.attributes.at(uv_name), 2, limits, where + " " + uv_name);
+    if (!uvs) {
+        return uvs.error();
+    }
+    out.uvs = std::move(uvs.value());
+    if (p.attributes.count("NORMAL")) {
+        auto r = gltf::read_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL");
+        if (!r) {
+            return r.error();
+        }
+        out.normals = std::move(r.value());
+    }
+    auto indices = gltf::read_triangles(m, p, n, limits);
+    if (!indices) {
+        return indices.error();
+    }
+    out.indices = std::move(indices.value());
+    if (out.uvs.size() != n * 2 || (!out.normals.empty() && out.normals.size() != n * 3)) {
+        return Error{ErrorCode::unusable, where + ": attributes differ in count"};
+    }
+    return Ok{};
+}
+
+// An attribute re-indexed through the basis's source_vertex, as a new accessor (joint indices
+// stay unsigned integers, as glTF requires; POSITION keeps its bounds).
+Result<int> remap_attribute(tinygltf::Model &m, int accessor, const std::string &what,
+                            const std::vector<std::uint32_t> &source_vertex,
+                            const LoadLimits &limits) {
+    const int comps = components_of(m.accessors[std::size_t(accessor)]);
+    auto data = gltf::read_floats(m, accessor, comps, limits, what);
+    if (!data) {
+        return data.error();
+    }
+    std::vector<float> out(source_vertex.size() * std::size_t(comps));
+    for (std::size_t v = 0; v < source_vertex.size(); ++v) {
+        std::memcpy(&out[v * std::size_t(comps)], &(*data)[source_vertex[v] * std::size_t(comps)],
+                    std::size_t(comps) * 4);
+    }
+    if (what.find(" JOINTS_") != std::string::npos) {
+        std::vector<std::uint16_t> joints(out.size());
+        for (std::size_t i = 0; i < out.size(); ++i) {
+            joints[i] = std::uint16_t(std::clamp(out[i], 0.0f, 65535.0f));
+        }
+        tinygltf::Accessor a;
+        a.bufferView =
+            append_view(m, joints.data(), joints.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER);
+        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
+        a.count = source_vertex.size();
+        a.type = TINYGLTF_TYPE_VEC4;
+        m.accessors.push_back(a);
+        return int(m.accessors.size()) - 1;
+    }
+    return append_floats(m, out, comps, what.find("POSITION") != std::string::npos);
+}
+
+// Every attribute but TANGENT, and every morph target's, re-indexed through source_vertex.
+Status remap_attributes(tinygltf::Model &m, tinygltf::Primitive &p, const std::string &where,
+                        const std::vector<std::uint32_t> &source_vertex, const LoadLimits &limits) {
+    for (auto &[name, accessor] : p.attributes) {
+        if (name == "TANGENT") {
+            continue;
+        }
+        auto r = remap_attribute(m, accessor, where + " " + name, source_vertex, limits);
+        if (!r) {
+            return r.error();
+        }
+        accessor = *r;
+    }
+    for (std::size_t t = 0; t < p.targets.size(); ++t) {
+        for (auto &[name, accessor] : p.targets[t]) {
+            auto r =
+                remap_attribute(m, accessor, where + " targets[" + std::to_string(t) + "] " + name,
+                                source_vertex, limits);
+            if (!r) {
+                return r.error();
+            }
+            accessor = *r;
+        }
+    }
+    return Ok{};
+}
+
+// One triangle primitive with UVs: its bases computed, its attributes re-indexed where the
+// basis split vertices (or made flat normals), then TANGENT (and flat NORMAL) added.
+Status add_primitive_tangents(tinygltf::Model &m, tinygltf::Primitive &p, const std::string &where,
+                              BasisMethod method, const LoadLimits &limits) {
+    int set = 0;
+    if (p.material >= 0 && std::size_t(p.material) < m.materials.size() &&
+        m.materials[std::size_t(p.material)].normalTexture.index >= 0) {
+        set = m.materials[std::size_t(p.material)].normalTexture.texCoord;
+    }
+    const std::string uv_name = "TEXCOORD_" + std::to_string(set);
+    if (!p.attributes.count("POSITION") || !p.attributes.count(uv_name)) {
+        return Ok{};
+    }
+    BasisArrays in;
+    if (auto s = read_basis_arrays(m, p, uv_name, where, limits, in); !s) {
+        return s;
+    }
+    const std::size_t n = in.positions.size() / 3;
+    const bool converted =
+        p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
+    BasisOptions o;
+    o.method = method;
+    auto basis = compute_basis({in.positions, in.normals, in.uvs, in.indices}, o);
+    if (!basis) {
+        return Error{basis.error().code, where + ": " + basis.error().message};
+    }
+    const bool identity = basis->source_vertex.size() == n && !basis->flat_normals;
+    if (!identity) {
+        if (auto s = remap_attributes(m, p, where, basis->source_vertex, limits); !s) {
+            return s;
+        }
+    }
+    if (!identity || converted || p.indices < 0) {
+        const int view = append_view(m, basis->indices.data(), basis->indices.size() * 4,
+                                     TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+        tinygltf::Accessor a;
+        a.bufferView = view;
+        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
+        a.count = basis->indices.size();
+        a.type = TINYGLTF_TYPE_SCALAR;
+        m.accessors.push_back(a);
+        p.indices = int(m.accessors.size()) - 1;
+        p.mode = TINYGLTF_MODE_TRIANGLES;
+    }
+    if (basis->flat_normals) {
+        p.attributes["NORMAL"] = append_floats(m, basis->normals, 3);
+    }
+    p.attributes["TANGENT"] = append_floats(m, basis->tangents, 4);
+    return Ok{};
+}
+
+} // namespace
+
+Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes,
+                                               const FileMap &files, BasisMethod method,
+                                               const LoadLimits &limits) {
+    gltf::LoadedModel loaded;
+    if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
+        return s.error();
+    }
+    tinygltf::Model &m = loaded.model;
+    auto written = check_tangents_budget(m, limits);
+    if (!written) {
+        return written.error();
+    }
+    merge_buffers(m, *written);
+    if (auto s = embed_images(loaded); !s) {
+        return s.error();
+    }
     for (std::size_t mi = 0; mi < m.meshes.size(); ++mi) {
         for (std::size_t pi = 0; pi < m.meshes[mi].primitives.size(); ++pi) {
             tinygltf::Primitive &p = m.meshes[mi].primitives[pi];
@@ -197,120 +354,9 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
                 p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 continue;
             }
-            int set = 0;
-            if (p.material >= 0 && std::size_t(p.material) < m.materials.size() &&
-                m.materials[std::size_t(p.material)].normalTexture.index >= 0) {
-                set = m.materials[std::size_t(p.material)].normalTexture.texCoord;
+            if (auto s = add_primitive_tangents(m, p, where, method, limits); !s) {
+                return s.error();
             }
-            const std::string uv_name = "TEXCOORD_" + std::to_string(set);
-            if (!p.attributes.count("POSITION") || !p.attributes.count(uv_name)) {
-                continue;
-            }
-            auto positions =
-                gltf::read_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION");
-            if (!positions) {
-                return positions.error();
-            }
-            const std::size_t n = positions->size() / 3;
-            auto uvs =
-                gltf::read_floats(m, p.attributes.at(uv_name), 2, limits, where + " " + uv_name);
-            if (!uvs) {
-                return uvs.error();
-            }
-            std::vector<float> normals;
-            if (p.attributes.count("NORMAL")) {
-                auto r =
-                    gltf::read_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL");
-                if (!r) {
-                    return r.error();
-                }
-                normals = std::move(r.value());
-            }
-            auto triangles = gltf::read_triangles(m, p, n, limits);
-            if (!triangles) {
-                return triangles.error();
-            }
-            const std::vector<std::uint32_t> indices = std::move(triangles.value());
-            const bool converted =
-                p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
-            if (uvs->size() != n * 2 || (!normals.empty() && normals.size() != n * 3)) {
-                return Error{ErrorCode::unusable, where + ": attributes differ in count"};
-            }
-            BasisOptions o;
-            o.method = method;
-            auto basis = compute_basis({*positions, normals, *uvs, indices}, o);
-            if (!basis) {
-                return Error{basis.error().code, where + ": " + basis.error().message};
-            }
-            const bool identity = basis->source_vertex.size() == n && !basis->flat_normals;
-            if (!identity) {
-                // Re-index every attribute (and morph target) through source_vertex.
-                const auto remap = [&](int accessor, const std::string &what) -> Result<int> {
-                    const int comps = components_of(m.accessors[std::size_t(accessor)]);
-                    auto data = gltf::read_floats(m, accessor, comps, limits, what);
-                    if (!data) {
-                        return data.error();
-                    }
-                    std::vector<float> out(basis->source_vertex.size() * std::size_t(comps));
-                    for (std::size_t v = 0; v < basis->source_vertex.size(); ++v) {
-                        std::memcpy(&out[v * std::size_t(comps)],
-                                    &(*data)[basis->source_vertex[v] * std::size_t(comps)],
-                                    std::size_t(comps) * 4);
-                    }
-                    if (what.find(" JOINTS_") != std::string::npos) {
-                        // Joint indices stay unsigned integers, as glTF requires.
-                        std::vector<std::uint16_t> joints(out.size());
-                        for (std::size_t i = 0; i < out.size(); ++i) {
-                            joints[i] = std::uint16_t(std::clamp(out[i], 0.0f, 65535.0f));
-                        }
-                        tinygltf::Accessor a;
-                        a.bufferView = append_view(m, joints.data(), joints.size() * 2,
-                                                   TINYGLTF_TARGET_ARRAY_BUFFER);
-                        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
-                        a.count = basis->source_vertex.size();
-                        a.type = TINYGLTF_TYPE_VEC4;
-                        m.accessors.push_back(a);
-                        return int(m.accessors.size()) - 1;
-                    }
-                    return append_floats(m, out, comps, what.find("POSITION") != std::string::npos);
-                };
-                for (auto &[name, accessor] : p.attributes) {
-                    if (name == "TANGENT") {
-                        continue;
-                    }
-                    auto r = remap(accessor, where + " " + name);
-                    if (!r) {
-                        return r.error();
-                    }
-                    accessor = *r;
-                }
-                for (std::size_t t = 0; t < p.targets.size(); ++t) {
-                    for (auto &[name, accessor] : p.targets[t]) {
-                        auto r =
-                            remap(accessor, where + " targets[" + std::to_string(t) + "] " + name);
-                        if (!r) {
-                            return r.error();
-                        }
-                        accessor = *r;
-                    }
-                }
-            }
-            if (!identity || converted || p.indices < 0) {
-                const int view = append_view(m, basis->indices.data(), basis->indices.size() * 4,
-                                             TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
-                tinygltf::Accessor a;
-                a.bufferView = view;
-                a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
-                a.count = basis->indices.size();
-                a.type = TINYGLTF_TYPE_SCALAR;
-                m.accessors.push_back(a);
-                p.indices = int(m.accessors.size()) - 1;
-                p.mode = TINYGLTF_MODE_TRIANGLES;
-            }
-            if (basis->flat_normals) {
-                p.attributes["NORMAL"] = append_floats(m, basis->normals, 3);
-            }
-            p.attributes["TANGENT"] = append_floats(m, basis->tangents, 4);
         }
     }
     m.buffers[0].uri.clear();

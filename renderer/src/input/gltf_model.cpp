@@ -106,12 +106,8 @@ std::uint64_t get_u64(const nlohmann::json &o, const char *key, std::uint64_t fa
     return it != o.end() && is_uint(*it) ? it->get<std::uint64_t>() : fallback;
 }
 
-// The checks tinygltf does not make, on the raw JSON, before tinygltf sees it.
-Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin,
-                   const FileMap &files, const LoadLimits &limits) {
-    if (!root.is_object()) {
-        return Error{ErrorCode::malformed, "the glTF JSON is not an object"};
-    }
+// Every extension the asset requires is one dot3 honours.
+Status check_required_extensions(const nlohmann::json &root) {
     static const char *kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform",
                                        "KHR_lights_punctual", "KHR_materials_emissive_strength"};
     if (auto it = root.find("extensionsRequired"); it != root.end() && it->is_array()) {
@@ -127,7 +123,14 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             }
         }
     }
-    std::vector<std::uint64_t> buffer_sizes;
+    return Ok{};
+}
+
+// Each buffer's byteLength, within the limit and within the data its uri (or the GLB's BIN
+// chunk) holds, into buffer_sizes; all of them together within the budget.
+Status check_buffers(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin,
+                     const FileMap &files, const LoadLimits &limits,
+                     std::vector<std::uint64_t> &buffer_sizes) {
     if (auto it = root.find("buffers"); it != root.end()) {
         if (!it->is_array()) {
             return Error{ErrorCode::malformed, "buffers is not an array"};
@@ -180,6 +183,12 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             return s;
         }
     }
+    return Ok{};
+}
+
+// Each buffer view within its buffer, with a stride glTF allows.
+Status check_buffer_views(const nlohmann::json &root,
+                          const std::vector<std::uint64_t> &buffer_sizes) {
     if (auto it = root.find("bufferViews"); it != root.end()) {
         if (!it->is_array()) {
             return Error{ErrorCode::malformed, "bufferViews is not an array"};
@@ -219,6 +228,11 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             }
         }
     }
+    return Ok{};
+}
+
+// Each image's uri names a file given (or is a data URI), or its bufferView exists.
+Status check_images(const nlohmann::json &root, const FileMap &files) {
     if (auto it = root.find("images"); it != root.end() && it->is_array()) {
         const std::size_t views = root.contains("bufferViews") ? root["bufferViews"].size() : 0;
         for (std::size_t i = 0; i < it->size(); ++i) {
@@ -242,6 +256,25 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
         }
     }
     return Ok{};
+}
+
+// The checks tinygltf does not make, on the raw JSON, before tinygltf sees it.
+Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin,
+                   const FileMap &files, const LoadLimits &limits) {
+    if (!root.is_object()) {
+        return Error{ErrorCode::malformed, "the glTF JSON is not an object"};
+    }
+    if (auto s = check_required_extensions(root); !s) {
+        return s;
+    }
+    std::vector<std::uint64_t> buffer_sizes;
+    if (auto s = check_buffers(root, bin_size, has_bin, files, limits, buffer_sizes); !s) {
+        return s;
+    }
+    if (auto s = check_buffer_views(root, buffer_sizes); !s) {
+        return s;
+    }
+    return check_images(root, files);
 }
 
 struct Callbacks {

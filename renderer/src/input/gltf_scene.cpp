@@ -134,75 +134,86 @@ void transform_directions(const Mat4 &m, Direction kind, std::vector<float> &v, 
     }
 }
 
-// JOINTS_n/WEIGHTS_n (the four largest of up to eight influences, weights summing to one), morph
-// targets and their default weights.
+// JOINTS_n/WEIGHTS_n of a skinned primitive: the four largest of up to eight influences a vertex,
+// weights summing to one, every joint in the skin.
+Status read_influences(const tinygltf::Model &model, const tinygltf::Primitive &p,
+                       const std::string &where, const LoadLimits &limits, std::size_t joint_count,
+                       Primitive &out) {
+    const std::size_t n = out.vertex_count();
+    std::vector<float> joints[2], weights[2];
+    for (int set = 0; set < 2; ++set) {
+        const std::string js = "JOINTS_" + std::to_string(set),
+                          ws = "WEIGHTS_" + std::to_string(set);
+        if (!p.attributes.count(js) || !p.attributes.count(ws)) {
+            break;
+        }
+        const int ja = p.attributes.at(js), wa = p.attributes.at(ws);
+        if (ja >= 0 && std::size_t(ja) < model.accessors.size() &&
+            (model.accessors[std::size_t(ja)].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+             model.accessors[std::size_t(ja)].normalized)) {
+            return Error{ErrorCode::unusable,
+                         where + ": " + js + " must be unsigned bytes or shorts"};
+        }
+        auto j = gltf::read_floats(model, ja, 4, limits, where + " " + js);
+        if (!j)
+            return j.error();
+        auto w = gltf::read_floats(model, wa, 4, limits, where + " " + ws);
+        if (!w)
+            return w.error();
+        if (j->size() != n * 4 || w->size() != n * 4) {
+            return Error{ErrorCode::unusable,
+                         where + ": " + js + " or " + ws + " has a different count from POSITION"};
+        }
+        joints[set] = std::move(j.value());
+        weights[set] = std::move(w.value());
+    }
+    out.joints.resize(n * 4);
+    out.weights.resize(n * 4);
+    for (std::size_t v = 0; v < n; ++v) {
+        std::array<std::pair<float, float>, 8> influences{}; // weight, joint
+        int count = 0;
+        for (int set = 0; set < 2; ++set) {
+            for (int k = 0; k < 4 && !joints[set].empty(); ++k) {
+                const float j = joints[set][v * 4 + std::size_t(k)],
+                            w = weights[set][v * 4 + std::size_t(k)];
+                if (w > 0 && std::size_t(j) >= joint_count) {
+                    return Error{ErrorCode::unusable, "index_out_of_range: " + where + ": JOINTS_" +
+                                                          std::to_string(set) + " names joint " +
+                                                          std::to_string(std::size_t(j)) +
+                                                          " of a skin with " +
+                                                          std::to_string(joint_count)};
+                }
+                influences[std::size_t(count++)] = {std::max(w, 0.0f),
+                                                    std::size_t(j) < joint_count ? j : 0.0f};
+            }
+        }
+        std::partial_sort(influences.begin(), influences.begin() + 4, influences.begin() + count,
+                          [](auto a, auto b) { return a.first > b.first; });
+        float sum = 0;
+        for (int k = 0; k < 4; ++k)
+            sum += influences[std::size_t(k)].first;
+        for (int k = 0; k < 4; ++k) {
+            out.joints[v * 4 + std::size_t(k)] = influences[std::size_t(k)].second;
+            out.weights[v * 4 + std::size_t(k)] =
+                sum > 0 ? influences[std::size_t(k)].first / sum : (k == 0 ? 1.0f : 0.0f);
+        }
+    }
+    return Ok{};
+}
+
+// Skin influences (see read_influences), morph targets and their default weights.
 Status read_deformation(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
                         const tinygltf::Primitive &p, const std::string &where,
                         const LoadLimits &limits, const std::vector<Skin> &skins, Primitive &out) {
     const std::size_t n = out.vertex_count();
     out.node = node_index;
     if (node.skin >= 0 && p.attributes.count("JOINTS_0") && p.attributes.count("WEIGHTS_0")) {
-        const std::size_t joint_count = skins[std::size_t(node.skin)].joints.size();
-        std::vector<float> joints[2], weights[2];
-        for (int set = 0; set < 2; ++set) {
-            const std::string js = "JOINTS_" + std::to_string(set),
-                              ws = "WEIGHTS_" + std::to_string(set);
-            if (!p.attributes.count(js) || !p.attributes.count(ws)) {
-                break;
-            }
-            const int ja = p.attributes.at(js), wa = p.attributes.at(ws);
-            if (ja >= 0 && std::size_t(ja) < model.accessors.size() &&
-                (model.accessors[std::size_t(ja)].componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
-                 model.accessors[std::size_t(ja)].normalized)) {
-                return Error{ErrorCode::unusable,
-                             where + ": " + js + " must be unsigned bytes or shorts"};
-            }
-            auto j = gltf::read_floats(model, ja, 4, limits, where + " " + js);
-            if (!j)
-                return j.error();
-            auto w = gltf::read_floats(model, wa, 4, limits, where + " " + ws);
-            if (!w)
-                return w.error();
-            if (j->size() != n * 4 || w->size() != n * 4) {
-                return Error{ErrorCode::unusable, where + ": " + js + " or " + ws +
-                                                      " has a different count from POSITION"};
-            }
-            joints[set] = std::move(j.value());
-            weights[set] = std::move(w.value());
+        if (auto s = read_influences(model, p, where, limits,
+                                     skins[std::size_t(node.skin)].joints.size(), out);
+            !s) {
+            return s;
         }
         out.skin = node.skin;
-        out.joints.resize(n * 4);
-        out.weights.resize(n * 4);
-        for (std::size_t v = 0; v < n; ++v) {
-            std::array<std::pair<float, float>, 8> influences{}; // weight, joint
-            int count = 0;
-            for (int set = 0; set < 2; ++set) {
-                for (int k = 0; k < 4 && !joints[set].empty(); ++k) {
-                    const float j = joints[set][v * 4 + std::size_t(k)],
-                                w = weights[set][v * 4 + std::size_t(k)];
-                    if (w > 0 && std::size_t(j) >= joint_count) {
-                        return Error{ErrorCode::unusable,
-                                     "index_out_of_range: " + where + ": JOINTS_" +
-                                         std::to_string(set) + " names joint " +
-                                         std::to_string(std::size_t(j)) + " of a skin with " +
-                                         std::to_string(joint_count)};
-                    }
-                    influences[std::size_t(count++)] = {std::max(w, 0.0f),
-                                                        std::size_t(j) < joint_count ? j : 0.0f};
-                }
-            }
-            std::partial_sort(influences.begin(), influences.begin() + 4,
-                              influences.begin() + count,
-                              [](auto a, auto b) { return a.first > b.first; });
-            float sum = 0;
-            for (int k = 0; k < 4; ++k)
-                sum += influences[std::size_t(k)].first;
-            for (int k = 0; k < 4; ++k) {
-                out.joints[v * 4 + std::size_t(k)] = influences[std::size_t(k)].second;
-                out.weights[v * 4 + std::size_t(k)] =
-                    sum > 0 ? influences[std::size_t(k)].first / sum : (k == 0 ? 1.0f : 0.0f);
-            }
-        }
     }
     if (p.targets.size() > 64) {
         return Error{ErrorCode::too_large, where + ": more than 64 morph targets"};
@@ -270,9 +281,9 @@ std::size_t target_count(const tinygltf::Model &model, int node) {
     return n;
 }
 
-// Nodes, skins and animations, validated: every index in range, keyframe times finite and
-// increasing, value counts matching the times.
-Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig) {
+// The nodes' names and local transforms (a matrix, or TRS), and each one's parent, validated: every
+// child in range, no node with two parents, every parent chain ending (no cycles).
+Status read_nodes(const tinygltf::Model &model, Rig &rig) {
     rig.nodes.resize(model.nodes.size());
     for (std::size_t i = 0; i < model.nodes.size(); ++i) {
         const auto &n = model.nodes[i];
@@ -314,142 +325,196 @@ Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig
             }
         }
     }
+    return Ok{};
+}
+
+// skins[si]: its joints (in range, at most 65536) and inverse bind matrices (identity where the
+// skin gives none).
+Result<Skin> read_skin(const tinygltf::Model &model, std::size_t si, const LoadLimits &limits) {
+    const auto &sk = model.skins[si];
+    const std::string where = "skins[" + std::to_string(si) + "]";
+    Skin out;
+    if (sk.joints.empty()) {
+        return Error{ErrorCode::unusable, where + " has no joints"};
+    }
+    if (sk.joints.size() > 65536) {
+        return Error{ErrorCode::too_large, where + " has more than 65536 joints"};
+    }
+    for (int j : sk.joints) {
+        if (j < 0 || std::size_t(j) >= model.nodes.size()) {
+            return Error{ErrorCode::unusable, where + ".joints names a node that does not exist"};
+        }
+        out.joints.push_back(j);
+    }
+    out.inverse_bind_matrices.assign(sk.joints.size(), identity());
+    if (sk.inverseBindMatrices >= 0) {
+        auto m = gltf::read_floats(model, sk.inverseBindMatrices, 16, limits,
+                                   where + " inverseBindMatrices");
+        if (!m) {
+            return m.error();
+        }
+        if (m->size() < sk.joints.size() * 16) {
+            return Error{ErrorCode::unusable, where + ": fewer inverseBindMatrices than joints"};
+        }
+        for (std::size_t j = 0; j < sk.joints.size(); ++j) {
+            std::copy_n(m->begin() + std::ptrdiff_t(j * 16), 16,
+                        out.inverse_bind_matrices[j].begin());
+        }
+    }
+    return out;
+}
+
+// Per sampler of an animation, what its channels read: floats a value (0: no channel dot3 plays
+// uses it) and components of its output accessor.
+struct SamplerWidths {
+    std::vector<int> value, element;
+};
+
+// An animation's channels that dot3 plays (a node's translation, rotation, scale or morph
+// weights), each node and sampler in range and every sampler read at one width.
+Status read_channels(const tinygltf::Model &model, const tinygltf::Animation &an,
+                     const std::string &where, Animation &out, SamplerWidths &widths) {
+    widths.value.assign(an.samplers.size(), 0);
+    widths.element.assign(an.samplers.size(), 0);
+    for (std::size_t ci = 0; ci < an.channels.size(); ++ci) {
+        const auto &ch = an.channels[ci];
+        const std::string cw = where + ".channels[" + std::to_string(ci) + "]";
+        if (ch.target_node < 0) {
+            continue; // glTF allows channels without a node (extensions may target others)
+        }
+        if (std::size_t(ch.target_node) >= model.nodes.size()) {
+            return Error{ErrorCode::unusable, cw + ": target node does not exist"};
+        }
+        if (ch.sampler < 0 || std::size_t(ch.sampler) >= an.samplers.size()) {
+            return Error{ErrorCode::unusable, cw + ": sampler does not exist"};
+        }
+        AnimationChannel c;
+        c.sampler = ch.sampler;
+        c.node = ch.target_node;
+        int width = 0;
+        if (ch.target_path == "translation") {
+            c.path = AnimationChannel::Path::translation, width = 3;
+        } else if (ch.target_path == "rotation") {
+            c.path = AnimationChannel::Path::rotation, width = 4;
+        } else if (ch.target_path == "scale") {
+            c.path = AnimationChannel::Path::scale, width = 3;
+        } else if (ch.target_path == "weights") {
+            c.path = AnimationChannel::Path::weights,
+            width = int(target_count(model, ch.target_node));
+            if (width == 0) {
+                return Error{ErrorCode::unusable,
+                             cw + ": animates weights of a node without morph targets"};
+            }
+        } else {
+            continue; // "pointer" and other extension paths: not animated here
+        }
+        int &sampler_width = widths.value[std::size_t(c.sampler)];
+        if (sampler_width != 0 && sampler_width != width) {
+            return Error{ErrorCode::unusable,
+                         cw + ": its sampler is shared by channels of different widths"};
+        }
+        sampler_width = width;
+        widths.element[std::size_t(c.sampler)] =
+            c.path == AnimationChannel::Path::weights ? 1 : width;
+        out.channels.push_back(c);
+    }
+    return Ok{};
+}
+
+// An animation's samplers: keyframe times finite and increasing, value counts matching the times;
+// the animation's start and end from the samplers its channels use.
+Status read_samplers(const tinygltf::Model &model, const tinygltf::Animation &an,
+                     const std::string &where, const LoadLimits &limits,
+                     const SamplerWidths &widths, Animation &out) {
+    for (std::size_t si = 0; si < an.samplers.size(); ++si) {
+        const auto &sm = an.samplers[si];
+        const std::string sw = where + ".samplers[" + std::to_string(si) + "]";
+        const int width = widths.value[si];
+        AnimationSampler s;
+        s.interpolation = sm.interpolation == "STEP" ? AnimationSampler::Interpolation::step
+                          : sm.interpolation == "CUBICSPLINE"
+                              ? AnimationSampler::Interpolation::cubic_spline
+                              : AnimationSampler::Interpolation::linear;
+        s.width = std::max(width, 1);
+        if (width == 0) {
+            out.samplers.push_back(std::move(s)); // used by no channel dot3 plays
+            continue;
+        }
+        auto times = gltf::read_floats(model, sm.input, 1, limits, sw + " input");
+        if (!times) {
+            return times.error();
+        }
+        s.times = std::move(times.value());
+        if (s.times.empty()) {
+            return Error{ErrorCode::unusable, sw + ": no keyframes"};
+        }
+        for (std::size_t k = 1; k < s.times.size(); ++k) {
+            if (!(s.times[k] > s.times[k - 1])) {
+                return Error{ErrorCode::unusable, sw + ": keyframe times are not increasing"};
+            }
+        }
+        const int accessor_width = widths.element[si] == 0 ? 1 : widths.element[si];
+        auto values = gltf::read_floats(model, sm.output, accessor_width, limits, sw + " output");
+        if (!values) {
+            return values.error();
+        }
+        s.values = std::move(values.value());
+        const std::size_t per_key =
+            std::size_t(s.width) *
+            (s.interpolation == AnimationSampler::Interpolation::cubic_spline ? 3 : 1);
+        if (s.values.size() != s.times.size() * per_key) {
+            return Error{ErrorCode::unusable,
+                         sw + ": output has " + std::to_string(s.values.size()) + " values, " +
+                             std::to_string(s.times.size() * per_key) + " expected"};
+        }
+        out.start = std::min(out.start, s.times.front());
+        out.end = std::max(out.end, s.times.back());
+        out.samplers.push_back(std::move(s));
+    }
+    return Ok{};
+}
+
+// animations[ai]: its channels, then its samplers.
+Result<Animation> read_animation(const tinygltf::Model &model, std::size_t ai,
+                                 const LoadLimits &limits) {
+    const auto &an = model.animations[ai];
+    const std::string where = "animations[" + std::to_string(ai) + "]";
+    Animation out;
+    out.name = an.name;
+    out.start = std::numeric_limits<float>::max();
+    out.end = -out.start;
+    SamplerWidths widths;
+    if (auto s = read_channels(model, an, where, out, widths); !s) {
+        return s.error();
+    }
+    if (auto s = read_samplers(model, an, where, limits, widths, out); !s) {
+        return s.error();
+    }
+    if (out.start > out.end) {
+        out.start = out.end = 0;
+    }
+    return out;
+}
+
+// Nodes, skins and animations, validated: every index in range, keyframe times finite and
+// increasing, value counts matching the times.
+Status load_rig(const tinygltf::Model &model, const LoadLimits &limits, Rig &rig) {
+    if (auto s = read_nodes(model, rig); !s) {
+        return s;
+    }
     for (std::size_t si = 0; si < model.skins.size(); ++si) {
-        const auto &sk = model.skins[si];
-        const std::string where = "skins[" + std::to_string(si) + "]";
-        Skin out;
-        if (sk.joints.empty()) {
-            return Error{ErrorCode::unusable, where + " has no joints"};
+        auto skin = read_skin(model, si, limits);
+        if (!skin) {
+            return skin.error();
         }
-        if (sk.joints.size() > 65536) {
-            return Error{ErrorCode::too_large, where + " has more than 65536 joints"};
-        }
-        for (int j : sk.joints) {
-            if (j < 0 || std::size_t(j) >= model.nodes.size()) {
-                return Error{ErrorCode::unusable,
-                             where + ".joints names a node that does not exist"};
-            }
-            out.joints.push_back(j);
-        }
-        out.inverse_bind_matrices.assign(sk.joints.size(), identity());
-        if (sk.inverseBindMatrices >= 0) {
-            auto m = gltf::read_floats(model, sk.inverseBindMatrices, 16, limits,
-                                       where + " inverseBindMatrices");
-            if (!m) {
-                return m.error();
-            }
-            if (m->size() < sk.joints.size() * 16) {
-                return Error{ErrorCode::unusable,
-                             where + ": fewer inverseBindMatrices than joints"};
-            }
-            for (std::size_t j = 0; j < sk.joints.size(); ++j) {
-                std::copy_n(m->begin() + std::ptrdiff_t(j * 16), 16,
-                            out.inverse_bind_matrices[j].begin());
-            }
-        }
-        rig.skins.push_back(std::move(out));
+        rig.skins.push_back(std::move(skin.value()));
     }
     for (std::size_t ai = 0; ai < model.animations.size(); ++ai) {
-        const auto &an = model.animations[ai];
-        const std::string where = "animations[" + std::to_string(ai) + "]";
-        Animation out;
-        out.name = an.name;
-        out.start = std::numeric_limits<float>::max();
-        out.end = -out.start;
-        std::vector<int> widths(an.samplers.size(), 0);         // floats a value
-        std::vector<int> element_widths(an.samplers.size(), 0); // components of the output accessor
-        for (std::size_t ci = 0; ci < an.channels.size(); ++ci) {
-            const auto &ch = an.channels[ci];
-            const std::string cw = where + ".channels[" + std::to_string(ci) + "]";
-            if (ch.target_node < 0) {
-                continue; // glTF allows channels without a node (extensions may target others)
-            }
-            if (std::size_t(ch.target_node) >= model.nodes.size()) {
-                return Error{ErrorCode::unusable, cw + ": target node does not exist"};
-            }
-            if (ch.sampler < 0 || std::size_t(ch.sampler) >= an.samplers.size()) {
-                return Error{ErrorCode::unusable, cw + ": sampler does not exist"};
-            }
-            AnimationChannel c;
-            c.sampler = ch.sampler;
-            c.node = ch.target_node;
-            int width = 0;
-            if (ch.target_path == "translation") {
-                c.path = AnimationChannel::Path::translation, width = 3;
-            } else if (ch.target_path == "rotation") {
-                c.path = AnimationChannel::Path::rotation, width = 4;
-            } else if (ch.target_path == "scale") {
-                c.path = AnimationChannel::Path::scale, width = 3;
-            } else if (ch.target_path == "weights") {
-                c.path = AnimationChannel::Path::weights,
-                width = int(target_count(model, ch.target_node));
-                if (width == 0) {
-                    return Error{ErrorCode::unusable,
-                                 cw + ": animates weights of a node without morph targets"};
-                }
-            } else {
-                continue; // "pointer" and other extension paths: not animated here
-            }
-            if (widths[std::size_t(c.sampler)] != 0 && widths[std::size_t(c.sampler)] != width) {
-                return Error{ErrorCode::unusable,
-                             cw + ": its sampler is shared by channels of different widths"};
-            }
-            widths[std::size_t(c.sampler)] = width;
-            element_widths[std::size_t(c.sampler)] =
-                c.path == AnimationChannel::Path::weights ? 1 : width;
-            out.channels.push_back(c);
+        auto animation = read_animation(model, ai, limits);
+        if (!animation) {
+            return animation.error();
         }
-        for (std::size_t si = 0; si < an.samplers.size(); ++si) {
-            const auto &sm = an.samplers[si];
-            const std::string sw = where + ".samplers[" + std::to_string(si) + "]";
-            AnimationSampler s;
-            s.interpolation = sm.interpolation == "STEP" ? AnimationSampler::Interpolation::step
-                              : sm.interpolation == "CUBICSPLINE"
-                                  ? AnimationSampler::Interpolation::cubic_spline
-                                  : AnimationSampler::Interpolation::linear;
-            s.width = std::max(widths[si], 1);
-            if (widths[si] == 0) {
-                out.samplers.push_back(std::move(s)); // used by no channel dot3 plays
-                continue;
-            }
-            auto times = gltf::read_floats(model, sm.input, 1, limits, sw + " input");
-            if (!times) {
-                return times.error();
-            }
-            s.times = std::move(times.value());
-            if (s.times.empty()) {
-                return Error{ErrorCode::unusable, sw + ": no keyframes"};
-            }
-            for (std::size_t k = 1; k < s.times.size(); ++k) {
-                if (!(s.times[k] > s.times[k - 1])) {
-                    return Error{ErrorCode::unusable, sw + ": keyframe times are not increasing"};
-                }
-            }
-            const int accessor_width = element_widths[si] == 0 ? 1 : element_widths[si];
-            auto values =
-                gltf::read_floats(model, sm.output, accessor_width, limits, sw + " output");
-            if (!values) {
-                return values.error();
-            }
-            s.values = std::move(values.value());
-            const std::size_t per_key =
-                std::size_t(s.width) *
-                (s.interpolation == AnimationSampler::Interpolation::cubic_spline ? 3 : 1);
-            if (widths[si] != 0 && s.values.size() != s.times.size() * per_key) {
-                return Error{ErrorCode::unusable,
-                             sw + ": output has " + std::to_string(s.values.size()) + " values, " +
-                                 std::to_string(s.times.size() * per_key) + " expected"};
-            }
-            if (widths[si] != 0) {
-                out.start = std::min(out.start, s.times.front());
-                out.end = std::max(out.end, s.times.back());
-            }
-            out.samplers.push_back(std::move(s));
-        }
-        if (out.start > out.end) {
-            out.start = out.end = 0;
-        }
-        rig.animations.push_back(std::move(out));
+        rig.animations.push_back(std::move(animation.value()));
     }
     return Ok{};
 }
@@ -694,6 +759,61 @@ Status bake_to_world(const Mat4 &bake, const std::string &where, int node_index,
     return Ok{};
 }
 
+// A node's mesh: each triangle primitive read, then baked into world space by the node's world
+// matrix (or, skinned, left for its joints to place).
+Status add_node_mesh(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
+                     const Mat4 &world, const LoadLimits &limits, std::size_t &total_vertices,
+                     Scene &scene) {
+    if (std::size_t(node.mesh) >= model.meshes.size()) {
+        return Error{ErrorCode::unusable,
+                     "nodes[" + std::to_string(node_index) + "].mesh does not exist"};
+    }
+    const auto &mesh = model.meshes[std::size_t(node.mesh)];
+    // A skinned mesh ignores its node's transform: its joints place it (glTF 2.0, 3.7.3).
+    const bool skinned = scene.rig && node.skin >= 0;
+    if (skinned && std::size_t(node.skin) >= scene.rig->skins.size()) {
+        return Error{ErrorCode::unusable,
+                     "nodes[" + std::to_string(node_index) + "].skin does not exist"};
+    }
+    const Mat4d bake = skinned ? identity() : world;
+    for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
+        const auto &p = mesh.primitives[pi];
+        const std::string where =
+            "meshes[" + std::to_string(node.mesh) + "].primitives[" + std::to_string(pi) + "]";
+        if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
+            p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
+            scene.notes.push_back(where + ": points and lines are skipped");
+            continue;
+        }
+        if (auto s = limits.budget.check_deadline("reading " + where); !s) {
+            return s;
+        }
+        if (p.attributes.find("POSITION") == p.attributes.end()) {
+            scene.notes.push_back(where + ": no POSITION, skipped");
+            continue;
+        }
+        Primitive out;
+        if (auto s = read_primitive(model, node, node_index, p, pi, where, limits, total_vertices,
+                                    scene, out);
+            !s) {
+            return s;
+        }
+        if (scene.rig) {
+            // Morph deltas into the same space as the attributes.
+            for (auto &target : out.targets) {
+                transform_directions(bake, Direction::vector, target.positions, 3, false);
+                transform_directions(bake, Direction::normal, target.normals, 3, false);
+                transform_directions(bake, Direction::vector, target.tangents, 3, false);
+            }
+        }
+        if (auto s = bake_to_world(bake, where, node_index, out); !s) {
+            return s;
+        }
+        scene.primitives.push_back(std::move(out));
+    }
+    return Ok{};
+}
+
 } // namespace
 
 Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files,
@@ -766,52 +886,9 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
         if (node.mesh < 0) {
             continue;
         }
-        if (std::size_t(node.mesh) >= model.meshes.size()) {
-            return Error{ErrorCode::unusable,
-                         "nodes[" + std::to_string(node_index) + "].mesh does not exist"};
-        }
-        const auto &mesh = model.meshes[std::size_t(node.mesh)];
-        // A skinned mesh ignores its node's transform: its joints place it (glTF 2.0, 3.7.3).
-        const bool skinned = scene.rig && node.skin >= 0;
-        if (skinned && std::size_t(node.skin) >= scene.rig->skins.size()) {
-            return Error{ErrorCode::unusable,
-                         "nodes[" + std::to_string(node_index) + "].skin does not exist"};
-        }
-        const Mat4d bake = skinned ? identity() : world;
-        for (std::size_t pi = 0; pi < mesh.primitives.size(); ++pi) {
-            const auto &p = mesh.primitives[pi];
-            const std::string where =
-                "meshes[" + std::to_string(node.mesh) + "].primitives[" + std::to_string(pi) + "]";
-            if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
-                p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
-                scene.notes.push_back(where + ": points and lines are skipped");
-                continue;
-            }
-            if (auto s = limits.budget.check_deadline("reading " + where); !s) {
-                return s.error();
-            }
-            if (p.attributes.find("POSITION") == p.attributes.end()) {
-                scene.notes.push_back(where + ": no POSITION, skipped");
-                continue;
-            }
-            Primitive out;
-            if (auto s = read_primitive(model, node, node_index, p, pi, where, limits,
-                                        total_vertices, scene, out);
-                !s) {
-                return s.error();
-            }
-            if (scene.rig) {
-                // Morph deltas into the same space as the attributes.
-                for (auto &target : out.targets) {
-                    transform_directions(bake, Direction::vector, target.positions, 3, false);
-                    transform_directions(bake, Direction::normal, target.normals, 3, false);
-                    transform_directions(bake, Direction::vector, target.tangents, 3, false);
-                }
-            }
-            if (auto s = bake_to_world(bake, where, node_index, out); !s) {
-                return s.error();
-            }
-            scene.primitives.push_back(std::move(out));
+        if (auto s = add_node_mesh(model, node, node_index, world, limits, total_vertices, scene);
+            !s) {
+            return s.error();
         }
     }
     return scene;
