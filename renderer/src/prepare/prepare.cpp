@@ -73,6 +73,44 @@ std::array<float, 2> transform_uv(const TextureRef &t, float u, float v) {
     return {c * su + s * sv + t.offset[0], -s * su + c * sv + t.offset[1]};
 }
 
+// Framing: a render's camera fits a sphere about the centre of its positions' bounding box that
+// holds every position (tighter than the box's half diagonal, so a sphere fills the frame).
+
+// An axis-aligned bounding box, grown point by point (empty: lo above hi).
+struct Box {
+    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
+             std::numeric_limits<float>::max()};
+    Vec3f hi{-lo[0], -lo[1], -lo[2]};
+    void add(const float *p) {
+        for (std::size_t k = 0; k < 3; ++k) {
+            lo[k] = std::min(lo[k], p[k]);
+            hi[k] = std::max(hi[k], p[k]);
+        }
+    }
+    void add(const Box &b) {
+        for (std::size_t k = 0; k < 3; ++k) {
+            lo[k] = std::min(lo[k], b.lo[k]);
+            hi[k] = std::max(hi[k], b.hi[k]);
+        }
+    }
+    Vec3f centre() const { return {(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2}; }
+};
+
+// The larger of r2 and the squared distance from centre to each point of `points` (a position
+// at the start of every `stride` floats).
+float max_distance2(Vec3f centre, const std::vector<float> &points, std::size_t stride, float r2) {
+    for (std::size_t v = 0; v + 2 < points.size(); v += stride) {
+        const Vec3f d{points[v] - centre[0], points[v + 1] - centre[1], points[v + 2] - centre[2]};
+        r2 = std::max(r2, dotf(d, d));
+    }
+    return r2;
+}
+
+// The framed radius of a sphere: a margin of 8% so silhouettes do not touch the edges.
+float framed_radius(float radius) {
+    return std::max(radius, 1e-6f) * 1.08f;
+}
+
 } // namespace
 
 std::uint8_t lint_class(const TriangleFacts &f) {
@@ -249,11 +287,14 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
 
 namespace {
 
-using detail::crossf;
+using detail::Box;
 using detail::dotf;
 using detail::kVertexFloats;
+using detail::lint_class;
 using detail::normalizef;
+using detail::PreparedPrimitive;
 using detail::sub;
+using detail::transform_uv;
 
 // The kept bases normalize by division (normalizef), as they always have: the bases' own
 // reciprocal rounding (basis_math.hpp) would move their rendered bytes by an ulp.
@@ -332,21 +373,131 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
     return basis;
 }
 
-// The bounding box's centre, and the sphere about it that holds every vertex (tighter than the
-// box's half diagonal, so a sphere fills the frame), with a margin of 8% so silhouettes do not
-// touch the edges.
-void frame_sphere(PreparedGeometry &out, Vec3f lo, Vec3f hi) {
-    const Vec3f centre{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
-    float radius2 = 0;
-    for (const auto &pp : out.primitives) {
-        for (std::size_t v = 0; v < pp.vertices.size(); v += kVertexFloats) {
-            const Vec3f d{pp.vertices[v] - centre[0], pp.vertices[v + 1] - centre[1],
-                          pp.vertices[v + 2] - centre[2]};
-            radius2 = std::max(radius2, dotf(d, d));
+const Material &material_of(const Scene &scene, const Primitive &p) {
+    static const Material kDefaultMaterial;
+    return p.material >= 0 && std::size_t(p.material) < scene.materials.size()
+               ? scene.materials[std::size_t(p.material)]
+               : kDefaultMaterial;
+}
+
+// Normal-map UVs (set `set`) with the texture transform applied: the basis follows them, so a
+// rotated texture turns the basis too.
+std::vector<float> normal_map_uvs(const Primitive &p, const TextureRef &ref, int set) {
+    std::vector<float> uvn = p.uvs[std::size_t(set)];
+    if (ref.has_transform()) {
+        for (std::size_t v = 0; v < p.vertex_count(); ++v) {
+            const auto t = transform_uv(ref, uvn[v * 2], uvn[v * 2 + 1]);
+            uvn[v * 2] = t[0];
+            uvn[v * 2 + 1] = t[1];
         }
     }
-    out.centre = centre;
-    out.radius = std::max(std::sqrt(radius2), 1e-6f) * 1.08f;
+    return uvn;
+}
+
+// A primitive's bases: provided TANGENT, or computed by the chosen method (seed or MikkTSpace).
+Result<Basis> primitive_basis(const Primitive &p, const std::vector<float> &uvn,
+                              bool has_normal_uvs, BasisChoice choice, bool anisotropic,
+                              const std::string &where, RenderStats &st) {
+    const bool provided = !p.tangents.empty() && !p.normals.empty() &&
+                          (choice == BasisChoice::automatic || choice == BasisChoice::provided);
+    if (choice == BasisChoice::provided && p.tangents.empty()) {
+        st.notes.push_back(where + ": basis 'provided' but no TANGENT: mikktspace used");
+    }
+    if (!has_normal_uvs || provided) {
+        return kept_vertex_basis(p, uvn, has_normal_uvs, provided, where);
+    }
+    BasisOptions bo;
+    bo.method = choice == BasisChoice::seed ? BasisMethod::seed : BasisMethod::mikktspace;
+    bo.anisotropic = anisotropic && bo.method == BasisMethod::seed;
+    auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, bo);
+    if (!b) {
+        return Error{b.error().code, where + ": " + b.error().message};
+    }
+    return b;
+}
+
+// The interleaved vertices of a primitive over its basis's vertices (kVertexFloats each, see
+// prepare.hpp), growing `box` by their positions.
+void interleave(const Primitive &p, const Basis &basis, const std::vector<float> &uvn,
+                const Material &m, PreparedPrimitive &pp, Box &box) {
+    const bool has_normal_uvs = !uvn.empty();
+    const TextureRef &mref =
+        m.base_color_texture.texture >= 0 ? m.base_color_texture : m.gloss_texture;
+    const int material_set = mref.texcoord;
+    const bool has_material_uvs = material_set >= 0 && std::size_t(material_set) < p.uvs.size();
+    const std::size_t total = basis.source_vertex.size();
+    pp.vertices.resize(total * kVertexFloats);
+    for (std::size_t v = 0; v < total; ++v) {
+        const std::uint32_t s = basis.source_vertex[v];
+        float *dst = &pp.vertices[v * kVertexFloats];
+        std::copy_n(&p.positions[s * 3], 3, dst);
+        std::copy_n(&basis.normals[v * 3], 3, dst + 3);
+        std::copy_n(&basis.tangents[v * 4], 4, dst + 6);
+        if (has_normal_uvs) {
+            dst[10] = uvn[s * 2];
+            dst[11] = uvn[s * 2 + 1];
+        }
+        if (has_material_uvs) {
+            const auto t = transform_uv(mref, p.uvs[std::size_t(material_set)][s * 2],
+                                        p.uvs[std::size_t(material_set)][s * 2 + 1]);
+            dst[12] = t[0];
+            dst[13] = t[1];
+        }
+        // Anisotropic seed: the deck's rescale by the mean gradient magnitudes, normalized by
+        // their geometric mean so only the anisotropy matters, not the texture's scale.
+        float ms = 1, mt = 1;
+        if (!basis.magnitudes.empty()) {
+            const float a = basis.magnitudes[v * 2], b = basis.magnitudes[v * 2 + 1];
+            const float g = std::sqrt(a * b);
+            if (g > 0 && std::isfinite(g)) {
+                ms = a / g;
+                mt = b / g;
+            }
+        }
+        dst[14] = ms;
+        dst[15] = mt;
+        box.add(dst);
+    }
+}
+
+// One primitive with triangles: its bases, interleaved vertices, deformation data and lint
+// classes, appended to out.primitives.
+Status prepare_primitive(const Scene &scene, const Primitive &p, std::size_t index,
+                         const std::string &where, BasisChoice choice, bool anisotropic,
+                         bool with_deformation, RenderStats &st, Box &box, PreparedGeometry &out) {
+    const Material &m = material_of(scene, p);
+    const bool wants_normal_map = m.normal_texture.texture >= 0;
+    const int normal_set = m.normal_texture.texcoord;
+    const bool has_normal_uvs = normal_set >= 0 && std::size_t(normal_set) < p.uvs.size();
+    if (wants_normal_map && !has_normal_uvs) {
+        return Error{ErrorCode::unusable, "uv_missing: " + where +
+                                              " has a normal map but no TEXCOORD_" +
+                                              std::to_string(normal_set)};
+    }
+    const std::vector<float> uvn =
+        has_normal_uvs ? normal_map_uvs(p, m.normal_texture, normal_set) : std::vector<float>{};
+    auto basis = primitive_basis(p, uvn, has_normal_uvs, choice, anisotropic, where, st);
+    if (!basis) {
+        return basis.error();
+    }
+    st.fallback_vertices += basis->fallback_vertices;
+    st.triangles += basis->indices.size() / 3;
+    PreparedPrimitive pp;
+    pp.material = &m;
+    pp.has_uvs = has_normal_uvs;
+    pp.source = index;
+    interleave(p, *basis, uvn, m, pp, box);
+    pp.indices = std::move(basis->indices);
+    if (with_deformation) {
+        detail::add_deformation(p, basis->source_vertex, uvn,
+                                anisotropic && choice == BasisChoice::seed, pp);
+    }
+    pp.lint.resize(basis->triangles.size());
+    for (std::size_t t = 0; t < basis->triangles.size(); ++t) {
+        pp.lint[t] = has_normal_uvs ? lint_class(basis->triangles[t]) : 0;
+    }
+    out.primitives.push_back(std::move(pp));
+    return Ok{};
 }
 
 } // namespace
@@ -355,18 +506,10 @@ Result<std::shared_ptr<const PreparedGeometry>>
 detail::build_geometry(const Scene &scene, const std::vector<Primitive> &primitives,
                        BasisChoice basis_choice, bool anisotropic, RenderStats *stats,
                        bool with_deformation, const Budget &budget) {
-    using namespace detail;
-    RenderOptions o;
-    o.basis = basis_choice;
-    o.anisotropic = anisotropic;
     auto geometry = std::make_shared<PreparedGeometry>();
     PreparedGeometry &out = *geometry;
-    RenderStats local;
-    RenderStats *st = &local;
-    static const Material kDefaultMaterial;
-    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
-             std::numeric_limits<float>::max()};
-    Vec3f hi{-lo[0], -lo[1], -lo[2]};
+    RenderStats st;
+    Box box;
     out.deformable = with_deformation;
     for (std::size_t pi = 0; pi < primitives.size(); ++pi) {
         const Primitive &p = primitives[pi];
@@ -375,124 +518,29 @@ detail::build_geometry(const Scene &scene, const std::vector<Primitive> &primiti
         if (auto s = budget.check_deadline("the bases of " + where); !s) {
             return s.error();
         }
-        const Material &m = p.material >= 0 && std::size_t(p.material) < scene.materials.size()
-                                ? scene.materials[std::size_t(p.material)]
-                                : kDefaultMaterial;
-        const std::size_t n = p.vertex_count();
-        if (n == 0 || p.indices.empty()) {
+        if (p.vertex_count() == 0 || p.indices.empty()) {
             continue;
         }
-        const bool wants_normal_map = m.normal_texture.texture >= 0;
-        const int normal_set = m.normal_texture.texcoord;
-        const int material_set = m.base_color_texture.texture >= 0 ? m.base_color_texture.texcoord
-                                                                   : m.gloss_texture.texcoord;
-        const bool has_normal_uvs = normal_set >= 0 && std::size_t(normal_set) < p.uvs.size();
-        if (wants_normal_map && !has_normal_uvs) {
-            return Error{ErrorCode::unusable, "uv_missing: " + where +
-                                                  " has a normal map but no TEXCOORD_" +
-                                                  std::to_string(normal_set)};
+        if (auto s = prepare_primitive(scene, p, pi, where, basis_choice, anisotropic,
+                                       with_deformation, st, box, out);
+            !s) {
+            return s.error();
         }
-        // Normal-map UVs with the texture transform applied: the basis follows them, so a rotated
-        // texture turns the basis too.
-        std::vector<float> uvn;
-        if (has_normal_uvs) {
-            uvn = p.uvs[std::size_t(normal_set)];
-            if (m.normal_texture.has_transform()) {
-                for (std::size_t v = 0; v < n; ++v) {
-                    const auto t = transform_uv(m.normal_texture, uvn[v * 2], uvn[v * 2 + 1]);
-                    uvn[v * 2] = t[0];
-                    uvn[v * 2 + 1] = t[1];
-                }
-            }
-        }
-        PreparedPrimitive pp;
-        pp.material = &m;
-        pp.has_uvs = has_normal_uvs;
-        pp.source = pi;
-        // Bases: provided TANGENT, or computed.
-        Basis basis;
-        const bool provided =
-            !p.tangents.empty() && !p.normals.empty() &&
-            (o.basis == BasisChoice::automatic || o.basis == BasisChoice::provided);
-        if (o.basis == BasisChoice::provided && p.tangents.empty()) {
-            st->notes.push_back(where + ": basis 'provided' but no TANGENT: mikktspace used");
-        }
-        if (has_normal_uvs && !provided) {
-            BasisOptions bo;
-            bo.method = o.basis == BasisChoice::seed ? BasisMethod::seed : BasisMethod::mikktspace;
-            bo.anisotropic = o.anisotropic && bo.method == BasisMethod::seed;
-            auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, bo);
-            if (!b) {
-                return Error{b.error().code, where + ": " + b.error().message};
-            }
-            basis = std::move(b.value());
-        } else {
-            auto kept = kept_vertex_basis(p, uvn, has_normal_uvs, provided, where);
-            if (!kept) {
-                return kept.error();
-            }
-            basis = std::move(kept.value());
-        }
-        st->fallback_vertices += basis.fallback_vertices;
-        st->triangles += basis.indices.size() / 3;
-        const std::size_t total = basis.source_vertex.size();
-        const bool has_material_uvs = material_set >= 0 && std::size_t(material_set) < p.uvs.size();
-        const TextureRef &mref =
-            m.base_color_texture.texture >= 0 ? m.base_color_texture : m.gloss_texture;
-        pp.vertices.resize(total * kVertexFloats);
-        for (std::size_t v = 0; v < total; ++v) {
-            const std::uint32_t s = basis.source_vertex[v];
-            float *dst = &pp.vertices[v * kVertexFloats];
-            std::copy_n(&p.positions[s * 3], 3, dst);
-            std::copy_n(&basis.normals[v * 3], 3, dst + 3);
-            std::copy_n(&basis.tangents[v * 4], 4, dst + 6);
-            if (has_normal_uvs) {
-                dst[10] = uvn[s * 2];
-                dst[11] = uvn[s * 2 + 1];
-            }
-            if (has_material_uvs) {
-                const auto t = transform_uv(mref, p.uvs[std::size_t(material_set)][s * 2],
-                                            p.uvs[std::size_t(material_set)][s * 2 + 1]);
-                dst[12] = t[0];
-                dst[13] = t[1];
-            }
-            // Anisotropic seed: the deck's rescale by the mean gradient magnitudes, normalized by
-            // their geometric mean so only the anisotropy matters, not the texture's scale.
-            float ms = 1, mt = 1;
-            if (!basis.magnitudes.empty()) {
-                const float a = basis.magnitudes[v * 2], b = basis.magnitudes[v * 2 + 1];
-                const float g = std::sqrt(a * b);
-                if (g > 0 && std::isfinite(g)) {
-                    ms = a / g;
-                    mt = b / g;
-                }
-            }
-            dst[14] = ms;
-            dst[15] = mt;
-            for (int k = 0; k < 3; ++k) {
-                lo[std::size_t(k)] = std::min(lo[std::size_t(k)], dst[k]);
-                hi[std::size_t(k)] = std::max(hi[std::size_t(k)], dst[k]);
-            }
-        }
-        pp.indices = std::move(basis.indices);
-        if (with_deformation) {
-            add_deformation(p, basis.source_vertex, uvn,
-                            o.anisotropic && o.basis == BasisChoice::seed, pp);
-        }
-        pp.lint.resize(basis.triangles.size());
-        for (std::size_t t = 0; t < basis.triangles.size(); ++t) {
-            pp.lint[t] = has_normal_uvs ? lint_class(basis.triangles[t]) : 0;
-        }
-        out.primitives.push_back(std::move(pp));
     }
     if (out.primitives.empty()) {
         return Error{ErrorCode::unusable, "the scene has no triangles to draw"};
     }
-
-    frame_sphere(out, lo, hi);
-    out.triangles = st->triangles;
-    out.fallback_vertices = st->fallback_vertices;
-    out.notes = st->notes;
+    // The sphere about the box's centre that holds every vertex (tighter than the box's half
+    // diagonal, so a sphere fills the frame).
+    out.centre = box.centre();
+    float radius2 = 0;
+    for (const auto &pp : out.primitives) {
+        radius2 = detail::max_distance2(out.centre, pp.vertices, kVertexFloats, radius2);
+    }
+    out.radius = detail::framed_radius(std::sqrt(radius2));
+    out.triangles = st.triangles;
+    out.fallback_vertices = st.fallback_vertices;
+    out.notes = st.notes;
     if (stats) {
         stats->triangles += out.triangles;
         stats->fallback_vertices += out.fallback_vertices;
@@ -643,39 +691,31 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
+// One frame's bounding box and the sphere about its centre that holds its positions.
 struct Sphere {
-    Vec3f lo, hi, centre;
+    Box box;
+    Vec3f centre;
     float radius;
 };
 
 Sphere sphere_of(const std::vector<const std::vector<float> *> &positions) {
-    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
-             std::numeric_limits<float>::max()};
-    Vec3f hi{-lo[0], -lo[1], -lo[2]};
+    Sphere sphere;
     for (const auto *ps : positions) {
         for (std::size_t v = 0; v + 2 < ps->size(); v += 3) {
-            for (int k = 0; k < 3; ++k) {
-                lo[std::size_t(k)] = std::min(lo[std::size_t(k)], (*ps)[v + std::size_t(k)]);
-                hi[std::size_t(k)] = std::max(hi[std::size_t(k)], (*ps)[v + std::size_t(k)]);
-            }
+            sphere.box.add(&(*ps)[v]);
         }
     }
-    const Vec3f c{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+    sphere.centre = sphere.box.centre();
     float r2 = 0;
     for (const auto *ps : positions) {
-        for (std::size_t v = 0; v + 2 < ps->size(); v += 3) {
-            const Vec3f d{(*ps)[v] - c[0], (*ps)[v + 1] - c[1], (*ps)[v + 2] - c[2]};
-            r2 = std::max(r2, dotf(d, d));
-        }
+        r2 = max_distance2(sphere.centre, *ps, 3, r2);
     }
-    return {lo, hi, c, std::sqrt(r2)};
+    sphere.radius = std::sqrt(r2);
+    return sphere;
 }
 
-} // namespace
-
-Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGeometry &geometry,
-                    PreparedScene &out, RenderStats *stats) {
-    const int count = std::max(o.frames, 1);
+// The sheet's columns and rows for `count` frames, at most 4096 pixels a side.
+Status sheet_layout(const RenderOptions &o, int count, PreparedScene &out) {
     out.columns = o.frames > 0 ? (o.columns > 0 ? std::min(o.columns, count)
                                                 : int(std::ceil(std::sqrt(double(count)) - 1e-9)))
                                : 1;
@@ -685,6 +725,91 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
                      "the frame sheet would be " + std::to_string(o.width * out.columns) + "x" +
                          std::to_string(o.height * out.rows) +
                          " pixels; at most 4096 a side (lower the size or the columns)"};
+    }
+    return Ok{};
+}
+
+// The animation a rigged render plays: the one named, else the first when a time or frames ask
+// for one; -1 (the rest pose) when there is none.
+Result<int> chosen_animation(const Rig &rig, const RenderOptions &o, RenderStats *stats) {
+    if (!rig.animations.empty() && (o.animation || o.time || o.frames > 0)) {
+        return o.animation ? find_animation(rig, *o.animation) : Result<int>(0);
+    }
+    if (stats && (o.animation || o.time)) {
+        stats->notes.push_back("the asset has no animation: its rest pose is rendered");
+    }
+    return -1;
+}
+
+// A frame deformed on the CPU with its bases computed again (animate=recompute: the "obvious
+// approach"), its own geometry.
+Status recomputed_frame(const Scene &scene, const RenderOptions &o,
+                        const std::vector<PrimitivePose> &poses, Frame &frame, Sphere &sphere) {
+    std::vector<Primitive> deformed;
+    deformed.reserve(scene.primitives.size());
+    for (std::size_t i = 0; i < scene.primitives.size(); ++i) {
+        deformed.push_back(deform(scene.primitives[i], poses[i]));
+    }
+    auto g = build_geometry(scene, deformed, o.basis, o.anisotropic, nullptr, false, o.budget);
+    if (!g)
+        return g.error();
+    frame.owned = std::move(g.value());
+    frame.geometry = frame.owned.get();
+    std::vector<const std::vector<float> *> ps;
+    for (const auto &d : deformed)
+        ps.push_back(&d.positions);
+    sphere = sphere_of(ps);
+    return Ok{};
+}
+
+// A prepared primitive's deformation in one pose: its bone matrices and its largest morph weights
+// (a vertex shader sums at most kMaxActiveTargets targets).
+FramePrimitive frame_primitive(const PreparedPrimitive &pp, const PrimitivePose &pr) {
+    FramePrimitive fp;
+    fp.skinned = pr.skinned;
+    for (const auto &m : pr.matrices)
+        fp.matrices.insert(fp.matrices.end(), m.begin(), m.end());
+    std::vector<int> order;
+    for (std::size_t k = 0; k < pr.morph_weights.size() && k < pp.targets; ++k) {
+        if (pr.morph_weights[k] != 0)
+            order.push_back(int(k));
+    }
+    std::sort(order.begin(), order.end(), [&](int a, int b) {
+        return std::fabs(pr.morph_weights[std::size_t(a)]) >
+               std::fabs(pr.morph_weights[std::size_t(b)]);
+    });
+    fp.morph_count = int(std::min<std::size_t>(order.size(), kMaxActiveTargets));
+    for (int k = 0; k < fp.morph_count; ++k) {
+        fp.morph_index[std::size_t(k)] = order[std::size_t(k)];
+        fp.morph_weight[std::size_t(k)] = pr.morph_weights[std::size_t(order[std::size_t(k)])];
+    }
+    return fp;
+}
+
+// A frame that draws the shared geometry, deformed by the vertex shader (animate=skin); its
+// sphere from the positions the CPU deforms the same way.
+void skinned_frame(const Scene &scene, const PreparedGeometry &geometry,
+                   const std::vector<PrimitivePose> &poses, Frame &frame, Sphere &sphere) {
+    frame.geometry = &geometry;
+    std::vector<std::vector<float>> posed(geometry.primitives.size());
+    std::vector<const std::vector<float> *> ps;
+    for (std::size_t i = 0; i < geometry.primitives.size(); ++i) {
+        const PreparedPrimitive &pp = geometry.primitives[i];
+        const PrimitivePose &pr = poses[pp.source];
+        frame.primitives.push_back(frame_primitive(pp, pr));
+        deform_positions(scene.primitives[pp.source], pr, posed[i]);
+        ps.push_back(&posed[i]);
+    }
+    sphere = sphere_of(ps);
+}
+
+} // namespace
+
+Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGeometry &geometry,
+                    PreparedScene &out, RenderStats *stats) {
+    const int count = std::max(o.frames, 1);
+    if (auto s = sheet_layout(o, count, out); !s) {
+        return s;
     }
     // Bounded work: a sheet draws its triangles once a frame, and recompute re-bases them each
     // frame (about 4 M triangles a second for MikkTSpace on one core).
@@ -705,19 +830,10 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
     }
     const auto t0 = Clock::now();
     const Rig &rig = *scene.rig;
-    int animation = -1;
-    if (!rig.animations.empty() && (o.animation || o.time || o.frames > 0)) {
-        if (o.animation) {
-            auto a = find_animation(rig, *o.animation);
-            if (!a)
-                return a.error();
-            animation = *a;
-        } else {
-            animation = 0;
-        }
-    } else if (stats && (o.animation || o.time)) {
-        stats->notes.push_back("the asset has no animation: its rest pose is rendered");
-    }
+    auto chosen = chosen_animation(rig, o, stats);
+    if (!chosen)
+        return chosen.error();
+    const int animation = *chosen;
     std::vector<float> times;
     if (animation >= 0) {
         const Animation &a = rig.animations[std::size_t(animation)];
@@ -727,10 +843,7 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
         times.assign(std::size_t(count), 0.0f);
     }
     const Pose rest = evaluate_pose(rig, -1, 0);
-    const bool recompute = o.animate == RenderOptions::Animate::recompute;
-    Vec3f lo{std::numeric_limits<float>::max(), std::numeric_limits<float>::max(),
-             std::numeric_limits<float>::max()};
-    Vec3f hi{-lo[0], -lo[1], -lo[2]};
+    Box box;
     std::vector<Sphere> spheres;
     double recompute_ms = 0;
     for (float t : times) {
@@ -742,75 +855,29 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
         }
         Frame frame;
         Sphere sphere{};
-        if (recompute) {
-            // The "obvious approach": deform on the CPU and compute the bases again.
+        if (o.animate == RenderOptions::Animate::recompute) {
             const auto r0 = Clock::now();
-            std::vector<Primitive> deformed;
-            deformed.reserve(scene.primitives.size());
-            for (std::size_t i = 0; i < scene.primitives.size(); ++i) {
-                deformed.push_back(deform(scene.primitives[i], poses[i]));
+            if (auto s = recomputed_frame(scene, o, poses, frame, sphere); !s) {
+                return s;
             }
-            auto g =
-                build_geometry(scene, deformed, o.basis, o.anisotropic, nullptr, false, o.budget);
-            if (!g)
-                return g.error();
-            frame.owned = std::move(g.value());
-            frame.geometry = frame.owned.get();
-            std::vector<const std::vector<float> *> ps;
-            for (const auto &d : deformed)
-                ps.push_back(&d.positions);
-            sphere = sphere_of(ps);
             recompute_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
         } else {
-            frame.geometry = &geometry;
-            std::vector<std::vector<float>> posed(geometry.primitives.size());
-            std::vector<const std::vector<float> *> ps;
-            for (std::size_t i = 0; i < geometry.primitives.size(); ++i) {
-                const PreparedPrimitive &pp = geometry.primitives[i];
-                const PrimitivePose &pr = poses[pp.source];
-                FramePrimitive fp;
-                fp.skinned = pr.skinned;
-                for (const auto &m : pr.matrices)
-                    fp.matrices.insert(fp.matrices.end(), m.begin(), m.end());
-                // The largest weights (a vertex shader sums at most kMaxActiveTargets targets).
-                std::vector<int> order;
-                for (std::size_t k = 0; k < pr.morph_weights.size() && k < pp.targets; ++k) {
-                    if (pr.morph_weights[k] != 0)
-                        order.push_back(int(k));
-                }
-                std::sort(order.begin(), order.end(), [&](int a, int b) {
-                    return std::fabs(pr.morph_weights[std::size_t(a)]) >
-                           std::fabs(pr.morph_weights[std::size_t(b)]);
-                });
-                fp.morph_count = int(std::min<std::size_t>(order.size(), kMaxActiveTargets));
-                for (int k = 0; k < fp.morph_count; ++k) {
-                    fp.morph_index[std::size_t(k)] = order[std::size_t(k)];
-                    fp.morph_weight[std::size_t(k)] =
-                        pr.morph_weights[std::size_t(order[std::size_t(k)])];
-                }
-                frame.primitives.push_back(std::move(fp));
-                deform_positions(scene.primitives[pp.source], pr, posed[i]);
-                ps.push_back(&posed[i]);
-            }
-            sphere = sphere_of(ps);
+            skinned_frame(scene, geometry, poses, frame, sphere);
         }
-        for (int k = 0; k < 3; ++k) {
-            lo[std::size_t(k)] = std::min(lo[std::size_t(k)], sphere.lo[std::size_t(k)]);
-            hi[std::size_t(k)] = std::max(hi[std::size_t(k)], sphere.hi[std::size_t(k)]);
-        }
+        box.add(sphere.box);
         spheres.push_back(sphere);
         out.frames.push_back(std::move(frame));
     }
     // One camera for the whole sheet: the sphere about the union's box centre that holds every
     // frame's sphere (for one frame, exactly the static framing).
-    const Vec3f c{(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, (lo[2] + hi[2]) / 2};
+    const Vec3f c = box.centre();
     float r = 0;
     for (const Sphere &sp : spheres) {
         const Vec3f d = sub(sp.centre, c);
         r = std::max(r, spheres.size() == 1 ? sp.radius : std::sqrt(dotf(d, d)) + sp.radius);
     }
     out.centre = spheres.size() == 1 ? spheres[0].centre : c;
-    out.radius = std::max(r, 1e-6f) * 1.08f;
+    out.radius = framed_radius(r);
     if (stats) {
         stats->pose_ms +=
             std::chrono::duration<double, std::milli>(Clock::now() - t0).count() - recompute_ms;
@@ -820,30 +887,19 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
     return Ok{};
 }
 
-Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, RenderStats *stats,
-                              const PreparedGeometry *geometry) {
-    if (o.width < 1 || o.width > 4096 || o.height < 1 || o.height > 4096) {
-        return Error{ErrorCode::invalid_argument, "width and height must be 1..4096"};
-    }
-    PreparedScene out;
-    if (geometry == nullptr) {
-        auto g = prepare_geometry(scene, o.basis, o.anisotropic, stats, o.budget);
-        if (!g) {
-            return g.error();
-        }
-        out.owned = std::move(g.value());
-        geometry = out.owned.get();
-    } else if (stats) {
-        stats->triangles += geometry->triangles;
-        stats->fallback_vertices += geometry->fallback_vertices;
-    }
-    out.geometry = geometry;
-    if (auto st = build_frames(scene, o, *geometry, out, stats); !st) {
-        return st.error();
-    }
+namespace {
+
+// Where the camera looks from and to, and which way is up.
+struct CameraFrame {
+    Vec3f eye, target, up;
+};
+
+// The camera: the model framed to fit its bounding sphere (out.centre, out.radius), or the exact
+// camera given; out.view_projection and out.eye. Inputs that would draw nothing are errors, not
+// blank images.
+Result<CameraFrame> place_camera(const Scene &scene, const RenderOptions &o, PreparedScene &out) {
     const Vec3f centre = out.centre;
     const float radius = out.radius;
-    // Camera: the model framed to fit its bounding sphere, or the exact camera given.
     const Camera cam = o.camera_given || !scene.camera ? o.camera : *scene.camera;
     const float aspect = float(o.width) / float(o.height);
     const float fovy = std::clamp(cam.yfov_degrees, 1.0f, 179.0f) * kPi / 180;
@@ -879,7 +935,6 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
     }
     out.view_projection = multiply(projection, view);
     out.eye = eye;
-    // Inputs that would draw nothing are errors, not blank images.
     if (cam.position && dotf(sub(target, eye), sub(target, eye)) == 0) {
         return Error{ErrorCode::invalid_argument, "camera: position and target are the same point"};
     }
@@ -896,16 +951,21 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
                          ") or the camera overflows single precision: "
                          "coordinates must stay well below 1e19"};
     }
+    return CameraFrame{eye, target, up};
+}
 
-    // Lights: the request's, else the asset's, else a key light over the camera's left shoulder.
+// The lights: the request's, else the asset's, else a key light over the camera's left shoulder;
+// the request's colour and intensity over each; at most 8.
+void choose_lights(const Scene &scene, const RenderOptions &o, const CameraFrame &v,
+                   PreparedScene &out, RenderStats *stats) {
     if (o.lights_given) {
         out.lights = o.lights;
     } else if (!scene.lights.empty()) {
         out.lights = scene.lights;
     } else {
         Light key;
-        const Vec3f f = normalizef(sub(target, eye));
-        const Vec3f s = normalizef(crossf(f, up));
+        const Vec3f f = normalizef(sub(v.target, v.eye));
+        const Vec3f s = normalizef(crossf(f, v.up));
         const Vec3f u = crossf(s, f);
         // Travelling right, down and forward in the camera's frame.
         key.direction =
@@ -925,6 +985,36 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         }
         out.lights.resize(8);
     }
+}
+
+} // namespace
+
+Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, RenderStats *stats,
+                              const PreparedGeometry *geometry) {
+    if (o.width < 1 || o.width > 4096 || o.height < 1 || o.height > 4096) {
+        return Error{ErrorCode::invalid_argument, "width and height must be 1..4096"};
+    }
+    PreparedScene out;
+    if (geometry == nullptr) {
+        auto g = prepare_geometry(scene, o.basis, o.anisotropic, stats, o.budget);
+        if (!g) {
+            return g.error();
+        }
+        out.owned = std::move(g.value());
+        geometry = out.owned.get();
+    } else if (stats) {
+        stats->triangles += geometry->triangles;
+        stats->fallback_vertices += geometry->fallback_vertices;
+    }
+    out.geometry = geometry;
+    if (auto st = build_frames(scene, o, *geometry, out, stats); !st) {
+        return st.error();
+    }
+    auto view = place_camera(scene, o, out);
+    if (!view) {
+        return view.error();
+    }
+    choose_lights(scene, o, *view, out, stats);
     out.ambient = o.ambient;
     out.anisotropic = o.anisotropic;
     return out;
