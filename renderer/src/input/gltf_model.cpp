@@ -4,6 +4,7 @@
 
 #include "input/gltf_model.hpp"
 
+#include "bases/basis_math.hpp"
 #include "dot3/uri.hpp"
 
 #include <nlohmann/json.hpp>
@@ -105,12 +106,8 @@ std::uint64_t get_u64(const nlohmann::json &o, const char *key, std::uint64_t fa
     return it != o.end() && is_uint(*it) ? it->get<std::uint64_t>() : fallback;
 }
 
-// The checks tinygltf does not make, on the raw JSON, before tinygltf sees it.
-Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin,
-                   const FileMap &files, const LoadLimits &limits) {
-    if (!root.is_object()) {
-        return Error{ErrorCode::malformed, "the glTF JSON is not an object"};
-    }
+// Every extension the asset requires is one dot3 honours.
+Status check_required_extensions(const nlohmann::json &root) {
     static const char *kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform",
                                        "KHR_lights_punctual", "KHR_materials_emissive_strength"};
     if (auto it = root.find("extensionsRequired"); it != root.end() && it->is_array()) {
@@ -126,7 +123,14 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             }
         }
     }
-    std::vector<std::uint64_t> buffer_sizes;
+    return Ok{};
+}
+
+// Each buffer's byteLength, within the limit and within the data its uri (or the GLB's BIN
+// chunk) holds, into buffer_sizes; all of them together within the budget.
+Status check_buffers(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin,
+                     const FileMap &files, const LoadLimits &limits,
+                     std::vector<std::uint64_t> &buffer_sizes) {
     if (auto it = root.find("buffers"); it != root.end()) {
         if (!it->is_array()) {
             return Error{ErrorCode::malformed, "buffers is not an array"};
@@ -179,6 +183,12 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             return s;
         }
     }
+    return Ok{};
+}
+
+// Each buffer view within its buffer, with a stride glTF allows.
+Status check_buffer_views(const nlohmann::json &root,
+                          const std::vector<std::uint64_t> &buffer_sizes) {
     if (auto it = root.find("bufferViews"); it != root.end()) {
         if (!it->is_array()) {
             return Error{ErrorCode::malformed, "bufferViews is not an array"};
@@ -218,6 +228,11 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
             }
         }
     }
+    return Ok{};
+}
+
+// Each image's uri names a file given (or is a data URI), or its bufferView exists.
+Status check_images(const nlohmann::json &root, const FileMap &files) {
     if (auto it = root.find("images"); it != root.end() && it->is_array()) {
         const std::size_t views = root.contains("bufferViews") ? root["bufferViews"].size() : 0;
         for (std::size_t i = 0; i < it->size(); ++i) {
@@ -241,6 +256,25 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
         }
     }
     return Ok{};
+}
+
+// The checks tinygltf does not make, on the raw JSON, before tinygltf sees it.
+Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_bin,
+                   const FileMap &files, const LoadLimits &limits) {
+    if (!root.is_object()) {
+        return Error{ErrorCode::malformed, "the glTF JSON is not an object"};
+    }
+    if (auto s = check_required_extensions(root); !s) {
+        return s;
+    }
+    std::vector<std::uint64_t> buffer_sizes;
+    if (auto s = check_buffers(root, bin_size, has_bin, files, limits, buffer_sizes); !s) {
+        return s;
+    }
+    if (auto s = check_buffer_views(root, buffer_sizes); !s) {
+        return s;
+    }
+    return check_images(root, files);
 }
 
 struct Callbacks {
@@ -638,6 +672,27 @@ bool to_triangles(int mode, std::vector<std::uint32_t> &idx) {
     return true;
 }
 
+Result<std::vector<std::uint32_t>> read_triangles(const tinygltf::Model &model,
+                                                  const tinygltf::Primitive &p,
+                                                  std::size_t vertex_count,
+                                                  const LoadLimits &limits) {
+    std::vector<std::uint32_t> indices;
+    if (p.indices >= 0) {
+        auto r = read_indices(model, p.indices, vertex_count, limits);
+        if (!r) {
+            return r.error();
+        }
+        indices = std::move(r.value());
+    } else {
+        indices.resize(vertex_count);
+        for (std::size_t i = 0; i < vertex_count; ++i) {
+            indices[i] = std::uint32_t(i);
+        }
+    }
+    to_triangles(p.mode, indices);
+    return indices;
+}
+
 std::span<const unsigned char> LoadedModel::image_data(int index) const {
     if (index < 0 || std::size_t(index) >= model.images.size()) {
         return {};
@@ -725,13 +780,10 @@ std::size_t primitive_bytes(const tinygltf::Model &m, const tinygltf::Primitive 
     }
     const bool skinned = p.attributes.count("JOINTS_0") != 0;
     const std::size_t corners = saturating_mul_add(triangles, 3);
-    // MikkTSpace and the seed method split vertices only at seams: one and a half times the
-    // vertex count (at most 3 a triangle) covers real assets. A mesh that splits more is caught
-    // once its geometry exists, before it is uploaded (check_render_budget).
-    const std::size_t prepared_vertices =
-        p.attributes.count("NORMAL")
-            ? std::max(vertices, std::min(saturating_mul_add(vertices, 3) / 2, corners))
-            : corners;
+    // A mesh that splits more than estimated is caught once its geometry exists, before it is
+    // uploaded (check_render_budget).
+    const std::size_t prepared_vertices = basis_detail::estimated_basis_vertices(
+        vertices, corners, p.attributes.count("NORMAL") != 0);
     const std::size_t per_vertex = 16 * 4 + (skinned ? 8 * 4 : 0) + p.targets.size() * 12 * 4;
     const std::size_t scene =
         saturating_mul_add(floats, 4, saturating_mul_add(index_count + corners, 4));
