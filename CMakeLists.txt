@@ -40,10 +40,11 @@ find_package(Boost 1.74 REQUIRED)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(TinyGLTF REQUIRED)
 find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
+# Images are decoded and encoded with libpng and libjpeg-turbo directly: linking OpenImageIO costs
+# every process ~0.35 s at start (its dependencies' initializers), README "Speed".
+find_package(PNG 1.6 REQUIRED)
+find_package(JPEG REQUIRED)
 find_package(PkgConfig REQUIRED)
-# OpenImageIO's CMake config on Debian 12 demands its tool binaries and OpenCV headers: use
-# pkg-config instead.
-pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 add_subdirectory(renderer)
 add_subdirectory(server)

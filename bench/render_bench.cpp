@@ -117,7 +117,8 @@ void BM_PngEncode(benchmark::State &state) {
     }
     state.counters["bytes"] = double(bytes);
 }
-// (-1, 0): OpenImageIO's defaults; (1, 0x10): zlib level 1 with the SUB filter (what dot3 uses).
+// (-1, 0): level 6, no filter (the defaults of the OpenImageIO writer dot3 used before libpng);
+// (1, 0x10): zlib level 1 with the SUB filter (what dot3 uses).
 BENCHMARK(BM_PngEncode)
     ->Args({-1, 0})
     ->Args({6, 0})

@@ -12,6 +12,8 @@ add_library(dot3_core STATIC
   src/input/uri.cpp
   src/input/json_shape.cpp
   src/input/image.cpp
+  src/input/png_decoder.cpp
+  src/input/jpeg_decoder.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp
   src/input/json_values.cpp
@@ -29,7 +31,7 @@ add_library(dot3_core STATIC
 target_include_directories(dot3_core PUBLIC include PRIVATE src)
 target_link_libraries(dot3_core
   PUBLIC dot3_options
-  PRIVATE PkgConfig::OIIO TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE PNG::PNG JPEG::JPEG TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
 
 add_library(dot3 STATIC
   src/gl/scene_renderer.cpp

@@ -1,5 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
+# OpenImageIO, which dot3 decoded and encoded images with before libpng and libjpeg-turbo, stays
+# the tests' oracle: image_test checks the decoders and the encoder against it. Its CMake
+# config on Debian 12 demands its tool binaries and OpenCV headers: use pkg-config instead.
+pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 add_library(dot3_test_support STATIC support/http_client.cpp support/meshes.cpp support/oracle.cpp
                                      support/gltf_builder.cpp support/shared_context.cpp)
@@ -58,6 +62,9 @@ add_dependencies(health_test dot3d)
 dot3_test(basis_test LABEL unit renderer/basis_test.cpp)
 dot3_test(mikktspace_oracle_test LABEL unit renderer/mikktspace_oracle_test.cpp)
 dot3_test(scene_input_test LABEL unit renderer/scene_input_test.cpp)
+target_link_libraries(scene_input_test PRIVATE PkgConfig::OIIO)
+dot3_test(image_test LABEL unit renderer/image_test.cpp)
+target_link_libraries(image_test PRIVATE PkgConfig::OIIO PNG::PNG JPEG::JPEG)
 dot3_test(render_test LABEL render renderer/render_test.cpp)
 dot3_test(api_test LABEL service server/api_test.cpp)
 add_dependencies(api_test dot3d dot3_cli)

@@ -1,10 +1,10 @@
 // Image decoding from untrusted bytes: the format from its magic, the size from its header and
-// checked against the limits before any decoder allocates, then OpenImageIO with the reader named.
+// checked against the limits before any decoder allocates, then the one decoder for that format
+// (png_decoder.cpp, jpeg_decoder.cpp).
 
 #include "dot3/image.hpp"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include "input/image_decoders.hpp"
 
 #include <cstring>
 #include <string>
@@ -89,7 +89,11 @@ bool jpeg_header(std::span<const std::uint8_t> b, std::uint32_t &w, std::uint32_
     return w > 0 && h > 0;
 }
 
-Status check_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
+} // namespace
+
+namespace detail {
+
+Status check_image_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
     if (w <= 0 || h <= 0) {
         return Error{ErrorCode::malformed, "the image header gives a zero size"};
     }
@@ -102,7 +106,6 @@ Status check_limits(std::int64_t w, std::int64_t h, const ImageLimits &limits) {
     return Ok{};
 }
 
-// Grey, grey + alpha or RGB texels as RGBA.
 void expand_to_rgba(const std::uint8_t *src, std::size_t texels, int channels, std::uint8_t *dst) {
     for (std::size_t i = 0; i < texels; ++i) {
         const std::uint8_t *s = src + i * std::size_t(channels);
@@ -126,7 +129,16 @@ void expand_to_rgba(const std::uint8_t *src, std::size_t texels, int channels, s
     }
 }
 
-} // namespace
+Status check_decode_deadline(const ImageLimits &limits) {
+    if (limits.deadline != std::chrono::steady_clock::time_point::max() &&
+        std::chrono::steady_clock::now() > limits.deadline) {
+        return Error{ErrorCode::render_deadline,
+                     "the request ran past its deadline (stopped at: decoding an image)"};
+    }
+    return Ok{};
+}
+
+} // namespace detail
 
 Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
     const char *format = sniff(bytes);
@@ -138,7 +150,7 @@ Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const Ima
         if (!png_header_size(bytes, w, h)) {
             return Error{ErrorCode::malformed, "the PNG has no IHDR header"};
         }
-        if (auto s = check_limits(w, h, limits); !s) {
+        if (auto s = detail::check_image_limits(w, h, limits); !s) {
             return s.error();
         }
     } else {
@@ -147,7 +159,7 @@ Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const Ima
             return Error{ErrorCode::malformed,
                          "the JPEG's marker segments are corrupt or it has no frame header"};
         }
-        if (auto s = check_limits(w, h, limits); !s) {
+        if (auto s = detail::check_image_limits(w, h, limits); !s) {
             return s.error();
         }
         if (scans > kMaxJpegScans) {
@@ -160,66 +172,11 @@ Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const Ima
 }
 
 Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
-    const char *format = sniff(bytes);
     if (auto size = read_image_size(bytes, limits); !size) {
         return size.error();
     }
-    OIIO::Filesystem::IOMemReader proxy(bytes.data(), bytes.size());
-    // The reader is named explicitly: never let OpenImageIO try every reader on untrusted bytes.
-    auto reader = OIIO::ImageInput::create(format, false, nullptr, &proxy);
-    if (!reader) {
-        return Error{ErrorCode::internal, std::string("OpenImageIO has no ") + format + " reader"};
-    }
-    OIIO::ImageSpec opened, config;
-    // Keep colour and alpha as stored: OpenImageIO would otherwise premultiply (associate) alpha,
-    // changing every texel whose alpha is below 1 (decals with alpha, maps with a mask in alpha).
-    config.attribute("oiio:UnassociatedAlpha", 1);
-    if (!reader->set_ioproxy(&proxy) ||
-        !reader->open(std::string("in.") + format, opened, config)) {
-        return Error{ErrorCode::malformed,
-                     std::string("the ") + format + " image is corrupt: " + reader->geterror()};
-    }
-    const OIIO::ImageSpec &spec = reader->spec();
-    if (auto s = check_limits(spec.width, spec.height, limits); !s) {
-        return s.error();
-    }
-    const int channels = spec.nchannels;
-    if (channels < 1 || channels > 4 || spec.depth != 1) {
-        return Error{ErrorCode::unsupported_format,
-                     "images must be grey, grey + alpha, RGB or RGBA, not " +
-                         std::to_string(channels) + " channels"};
-    }
-    Image image;
-    image.width = spec.width;
-    image.height = spec.height;
-    const std::size_t n = std::size_t(spec.width) * spec.height;
-    image.rgba.resize(n * 4);
-    // In bands of rows, so that a deadline stops a large decode within a few milliseconds. RGBA
-    // decodes in place; fewer channels decode a band into a buffer of their own and expand.
-    constexpr int kBand = 256;
-    const std::size_t row_bytes = std::size_t(spec.width) * std::size_t(channels);
-    std::vector<std::uint8_t> band(channels == 4 ? 0 : row_bytes * kBand);
-    for (int y = spec.y; y < spec.y + spec.height; y += kBand) {
-        if (limits.deadline != std::chrono::steady_clock::time_point::max() &&
-            std::chrono::steady_clock::now() > limits.deadline) {
-            return Error{ErrorCode::render_deadline,
-                         "the request ran past its deadline (stopped at: decoding an image)"};
-        }
-        const int end = std::min(y + kBand, spec.y + spec.height);
-        std::uint8_t *rgba =
-            image.rgba.data() + std::size_t(y - spec.y) * std::size_t(spec.width) * 4;
-        if (!reader->read_scanlines(0, 0, y, end, 0, 0, channels, OIIO::TypeDesc::UINT8,
-                                    channels == 4 ? rgba : band.data())) {
-            return Error{ErrorCode::malformed,
-                         std::string("the ") + format + " image is corrupt: " + reader->geterror()};
-        }
-        if (channels != 4) {
-            expand_to_rgba(band.data(), std::size_t(end - y) * std::size_t(spec.width), channels,
-                           rgba);
-        }
-    }
-    reader->close();
-    return image;
+    return std::strcmp(sniff(bytes), "png") == 0 ? detail::decode_png(bytes, limits)
+                                                 : detail::decode_jpeg(bytes, limits);
 }
 
 } // namespace dot3

@@ -1,16 +1,125 @@
-// PNG encoding of rendered images through OpenImageIO, from memory to memory.
+// PNG encoding of rendered images through libpng, from memory to memory, with the same libpng
+// calls and settings as the OpenImageIO 2.4 PNG writer dot3 used before, so that the bytes are
+// the same: an oFFs chunk of (0, 0), no gAMA, sRGB or text chunks, the default zlib strategy,
+// the colour divided by alpha (that writer took its input as premultiplied), one png_write_row
+// a row.
+//
+// libpng reports errors with longjmp: every libpng call that can fail runs in one of the small
+// png_* functions below that set the jump target, and the jump crosses only libpng's frames and
+// this file's callbacks, none of which holds an object with a destructor ([csetjmp.syn]).
 
 #include "output/png.hpp"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
+#include <png.h>
+#include <zlib.h>
+
+#include <algorithm>
+#include <csetjmp>
+#include <cstdio>
+#include <cstring>
+#include <new>
+#include <string>
 
 namespace dot3 {
+
+namespace {
+
+// What libpng's callbacks reach through its io and error pointers.
+struct PngSink {
+    std::vector<std::uint8_t> *out = nullptr;
+    char message[200] = {};
+};
+
+void on_png_error(png_structp png, png_const_charp message) {
+    auto *sink = static_cast<PngSink *>(png_get_error_ptr(png));
+    std::snprintf(sink->message, sizeof sink->message, "%s", message ? message : "");
+    png_longjmp(png, 1);
+}
+
+void on_png_warning(png_structp, png_const_charp) {}
+
+void on_png_write(png_structp png, png_bytep data, std::size_t n) {
+    auto *sink = static_cast<PngSink *>(png_get_io_ptr(png));
+    bool out_of_memory = false;
+    try {
+        sink->out->insert(sink->out->end(), data, data + n);
+    } catch (const std::bad_alloc &) {
+        out_of_memory = true;
+    }
+    if (out_of_memory) {
+        png_error(png, "out of memory");
+    }
+}
+
+void on_png_flush(png_structp) {}
+
+struct PngWriteStruct {
+    png_structp png = nullptr;
+    png_infop info = nullptr;
+    PngWriteStruct() = default;
+    PngWriteStruct(const PngWriteStruct &) = delete;
+    PngWriteStruct &operator=(const PngWriteStruct &) = delete;
+    ~PngWriteStruct() { png_destroy_write_struct(&png, info ? &info : nullptr); }
+};
+
+bool png_start(png_structp png, png_infop info, const Image &image, int level, int filter) {
+    if (setjmp(png_jmpbuf(png))) {
+        return false;
+    }
+    png_set_compression_level(
+        png, std::clamp(level < 0 ? 6 : level, Z_NO_COMPRESSION, Z_BEST_COMPRESSION));
+    png_set_compression_strategy(png, Z_DEFAULT_STRATEGY);
+    png_set_filter(png, 0, filter);
+    png_set_option(png, PNG_SKIP_sRGB_CHECK_PROFILE, PNG_OPTION_ON);
+    png_set_IHDR(png, info, png_uint_32(image.width), png_uint_32(image.height), 8,
+                 PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
+                 PNG_FILTER_TYPE_DEFAULT);
+    png_set_oFFs(png, info, 0, 0, PNG_OFFSET_PIXEL);
+    png_write_info(png, info);
+    png_set_packing(png);
+    return true;
+}
+
+bool png_row(png_structp png, png_bytep row) {
+    if (setjmp(png_jmpbuf(png))) {
+        return false;
+    }
+    png_write_row(png, row);
+    return true;
+}
+
+bool png_end(png_structp png, png_infop info) {
+    if (setjmp(png_jmpbuf(png))) {
+        return false;
+    }
+    png_write_end(png, info);
+    return true;
+}
+
+// Straight alpha from premultiplied, as OpenImageIO's PNG writer computed it: each colour
+// channel of a texel whose alpha is not 0 becomes min(255, c * 255 / alpha), in integers.
+void unpremultiply(std::uint8_t *row, int width) {
+    for (int x = 0; x < width; ++x) {
+        std::uint8_t *t = row + std::size_t(x) * 4;
+        const unsigned alpha = t[3];
+        if (alpha != 0 && alpha != 255) {
+            for (int c = 0; c < 3; ++c) {
+                t[c] = std::uint8_t(std::min(255u, t[c] * 255u / alpha));
+            }
+        }
+    }
+}
+
+Error failed(const PngSink &sink) {
+    return Error{ErrorCode::internal, std::string("PNG encoding failed: ") + sink.message};
+}
+
+} // namespace
 
 Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
     // Measured (README, "Speed"): zlib level 1 with the SUB filter encodes about 5x faster than
     // the defaults at nearly the same size.
-    return detail::encode_png_with(image, 1, 0x10 /* PNG_FILTER_SUB */);
+    return detail::encode_png_with(image, 1, PNG_FILTER_SUB);
 }
 
 Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, int level,
@@ -19,25 +128,34 @@ Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, in
         image.rgba.size() != std::size_t(image.width) * image.height * 4) {
         return Error{ErrorCode::invalid_argument, "encode_png: image size and pixel data disagree"};
     }
-    std::vector<unsigned char> out;
+    std::vector<std::uint8_t> out;
     out.reserve(image.rgba.size() / 2);
-    OIIO::Filesystem::IOVecOutput proxy(out);
-    auto writer = OIIO::ImageOutput::create("png", &proxy);
-    if (!writer) {
-        return Error{ErrorCode::internal, "OpenImageIO has no PNG writer"};
+    PngSink sink{&out, {}};
+    PngWriteStruct write;
+    write.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, on_png_error, on_png_warning);
+    if (write.png != nullptr) {
+        write.info = png_create_info_struct(write.png);
     }
-    OIIO::ImageSpec spec(image.width, image.height, 4, OIIO::TypeDesc::UINT8);
-    if (level >= 0) {
-        spec.attribute("png:compressionLevel", level);
+    if (write.info == nullptr) {
+        return Error{ErrorCode::internal, "libpng could not allocate its encoder"};
     }
-    if (filter != 0) {
-        spec.attribute("png:filter", filter);
+    png_set_write_fn(write.png, &sink, on_png_write, on_png_flush);
+    if (!png_start(write.png, write.info, image, level, filter)) {
+        return failed(sink);
     }
-    if (!writer->open("out.png", spec) ||
-        !writer->write_image(OIIO::TypeDesc::UINT8, image.rgba.data()) || !writer->close()) {
-        return Error{ErrorCode::internal, "PNG encoding failed: " + writer->geterror()};
+    const std::size_t row_bytes = std::size_t(image.width) * 4;
+    std::vector<std::uint8_t> row(row_bytes);
+    for (int y = 0; y < image.height; ++y) {
+        std::memcpy(row.data(), image.rgba.data() + std::size_t(y) * row_bytes, row_bytes);
+        unpremultiply(row.data(), image.width);
+        if (!png_row(write.png, row.data())) {
+            return failed(sink);
+        }
     }
-    return std::vector<std::uint8_t>(out.begin(), out.end());
+    if (!png_end(write.png, write.info)) {
+        return failed(sink);
+    }
+    return out;
 }
 
 } // namespace dot3

@@ -5,7 +5,8 @@
 
 namespace dot3::detail {
 
-/// level: zlib 0..9 (-1: OpenImageIO's default); filter: PNG filter mask (0: library default).
+/// level: zlib 0..9 (-1: 6, the default of the OpenImageIO writer this replaced); filter: a
+/// PNG_FILTER_* mask (0: PNG_NO_FILTERS, that writer's default).
 Result<std::vector<std::uint8_t>> encode_png_with(const Image &image, int level, int filter);
 
 } // namespace dot3::detail
