@@ -149,18 +149,22 @@ LoadLimits local_limits() {
     return limits;
 }
 
-// Renders a job in-process: the same library calls as dot3d's render worker.
-Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context, const JobInput &job) {
-    const LoadLimits limits = local_limits();
-    auto doc = load_job(job, limits);
-    if (!doc) {
-        return doc.error();
-    }
-    auto image = render(context, doc->scene, doc->options);
+// Renders a loaded job in-process: the same library calls as dot3d's render worker.
+Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context,
+                                                    const SceneDocument &doc) {
+    auto image = render(context, doc.scene, doc.options);
     if (!image) {
         return image.error();
     }
     return encode_png(*image);
+}
+
+Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context, const JobInput &job) {
+    auto doc = load_job(job, local_limits());
+    if (!doc) {
+        return doc.error();
+    }
+    return render_in_process(context, *doc);
 }
 
 Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
@@ -263,11 +267,17 @@ int cmd_render(const std::vector<std::string> &raw) {
     if (!server.empty()) {
         png = render_via_server(server, *job);
     } else {
+        // Loaded (parsed and checked) before the context is made, so that a bad argument or input
+        // is reported without first paying for EGL and llvmpipe (about 0.2 s).
+        auto doc = load_job(*job, local_limits());
+        if (!doc) {
+            return fail(doc.error(), exit_for(doc.error()));
+        }
         auto context = make_context();
         if (!context) {
             return fail(context.error(), kExitServer);
         }
-        png = render_in_process(**context, *job);
+        png = render_in_process(**context, *doc);
     }
     if (!png) {
         return fail(png.error(), exit_for(png.error()));
