@@ -23,6 +23,9 @@ struct Image {
 };
 
 /// Encodes an image as PNG (8-bit RGBA). Deterministic: the same image gives the same bytes.
+/// The colour is taken as premultiplied by alpha (as the OpenImageIO writer dot3 used before
+/// took it) and written straight, as PNG stores it: a texel with 0 < alpha < 255 gets
+/// min(255, c * 255 / alpha), 8-bit integers.
 Result<std::vector<std::uint8_t>> encode_png(const Image &image);
 
 /// Limits checked from an image's header before any pixel is decoded.
