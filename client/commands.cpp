@@ -21,6 +21,7 @@
 #include <iostream>
 #include <map>
 #include <mutex>
+#include <optional>
 #include <set>
 #include <sstream>
 #include <thread>
@@ -98,7 +99,9 @@ ErrorCode code_for_answer(int status) {
 
 // `dot3 render`'s own options; every other render flag is a parameter (dot3/parameters.hpp).
 const std::pair<const char *, const char *> kRenderOwnOptions[] = {
-    {"-o OUT.png", "output (default: INPUT's name with .png)"},
+    {"-o OUT", "with one INPUT, the PNG to write (an existing directory: OUT/<INPUT's stem>.png); "
+               "with several, the directory to write each <stem>.png into, made if missing "
+               "(default: beside each INPUT, its name with .png)"},
     {"--scene FILE.json", "a scene document (lights, material, camera...) for a .glb/.gltf"},
     {"--server URL", "render on dot3d at URL, retrying 429/503 as Retry-After says"}};
 
@@ -159,14 +162,6 @@ Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context,
     return encode_png(*image);
 }
 
-Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context, const JobInput &job) {
-    auto doc = load_job(job, local_limits());
-    if (!doc) {
-        return doc.error();
-    }
-    return render_in_process(context, *doc);
-}
-
 Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
                                                     const JobInput &job) {
     auto reply = post_job(server, "/v1/render", job);
@@ -187,6 +182,75 @@ Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
 
 Result<std::unique_ptr<RenderContext>> make_context() {
     return RenderContext::create(ContextOptions::from_environment());
+}
+
+// A render context made the first time an asset needs one, on the thread that owns the slot, so
+// that an input refused before rendering never pays for EGL and llvmpipe (about 0.2 s). A failure
+// to make it is kept and answered again, not retried for every asset.
+class LazyContext {
+  public:
+    Result<RenderContext *> get() {
+        if (!context_ && !error_) {
+            auto made = make_context();
+            if (made) {
+                context_ = std::move(made.value());
+            } else {
+                error_ = made.error();
+            }
+        }
+        if (error_) {
+            return *error_;
+        }
+        return context_.get();
+    }
+
+  private:
+    std::unique_ptr<RenderContext> context_;
+    std::optional<Error> error_;
+};
+
+// Why one asset was not written, and the exit code `dot3 render` gives that failure.
+struct AssetFailure {
+    Error error;
+    int exit_code;
+};
+
+// One asset of `dot3 render` or `dot3 batch`: INPUT (with --scene's document `scene`, if any)
+// rendered with the render flags in `a` on `server`, or in-process on `context` without one, and
+// written to `out`. Returns nothing when `out` was written.
+std::optional<AssetFailure> render_asset(const Args &a, const std::string &server,
+                                         LazyContext &context, const std::string &input,
+                                         const std::string &scene, const std::string &out) {
+    auto job = read_input(input, scene);
+    if (!job) {
+        return AssetFailure{job.error(), kExitUsage};
+    }
+    if (auto s = render_params(a, *job); !s) {
+        return AssetFailure{s.error(), kExitUsage};
+    }
+    Result<std::vector<std::uint8_t>> png = Error{ErrorCode::internal, ""};
+    if (!server.empty()) {
+        png = render_via_server(server, *job);
+    } else {
+        // Loaded (parsed and checked) before the context is asked for: a bad input is reported
+        // without first paying for EGL.
+        auto doc = load_job(*job, local_limits());
+        if (!doc) {
+            return AssetFailure{doc.error(), exit_for(doc.error())};
+        }
+        auto c = context.get();
+        if (!c) {
+            return AssetFailure{c.error(), kExitServer};
+        }
+        png = render_in_process(**c, *doc);
+    }
+    if (!png) {
+        return AssetFailure{png.error(), exit_for(png.error())};
+    }
+    if (auto s = write_file(out, *png); !s) {
+        return AssetFailure{s.error(), kExitUsage};
+    }
+    return std::nullopt;
 }
 
 // One option of --help: "  --size N               what it does", wrapped at 100 columns under
@@ -212,10 +276,14 @@ std::string help_line(const std::string &option, const std::string &help) {
 }
 
 std::string render_help() {
-    std::string out = R"(dot3 render INPUT [-o OUT.png] [options]
+    std::string out = R"(dot3 render INPUT... [-o OUT] [options]
 
 Renders a .glb, a .gltf (with its files beside it) or a scene .json to a PNG, in-process, or
-through dot3d with --server URL (or DOT3_SERVER); the bytes are the same either way.
+through dot3d with --server URL (or DOT3_SERVER); the bytes are the same either way. Several
+INPUTs are rendered in turn with the same options in one process (one render context), each to
+OUT/<its stem>.png with -o, else beside it; two INPUTs that would write the same PNG are refused
+(exit 2) before any is rendered. A failed INPUT is reported by name and the others are still
+rendered; the exit code is the highest of the failures'.
 
 )";
     for (const auto &[option, help] : kRenderOwnOptions) {
@@ -235,7 +303,50 @@ Examples:
   dot3 render walk.glb --frames 16 --columns 4 --size 128 -o walk-sheet.png
   dot3 render scene.json --view handedness -o seams.png
   dot3 render helmet.glb --server http://127.0.0.1:8080 -o thumb.png
+  dot3 render helmet.glb boots.gltf scene.json -o thumbs --size 256
 )";
+}
+
+// Where `dot3 render` writes each of `inputs`: with one INPUT, -o is the file (an existing
+// directory: DIR/<stem>.png); with several, -o is the directory (made here, once no two INPUTs
+// collide); without -o, beside each INPUT. Two INPUTs that would write the same file are refused
+// before anything is written, naming both.
+Result<std::vector<std::string>> render_outputs(const Args &a,
+                                                const std::vector<std::string> &inputs) {
+    std::vector<std::string> outs;
+    const auto o = a.values.find("-o");
+    std::error_code ec;
+    const bool to_dir =
+        o != a.values.end() && (inputs.size() > 1 || fs::is_directory(o->second, ec));
+    for (const std::string &input : inputs) {
+        if (to_dir) {
+            outs.push_back(
+                (fs::path(o->second) / fs::path(input).filename().replace_extension(".png"))
+                    .string());
+        } else if (o != a.values.end()) {
+            outs.push_back(o->second);
+        } else {
+            outs.push_back(fs::path(input).replace_extension(".png").string());
+        }
+    }
+    std::map<std::string, std::size_t> first_for;
+    for (std::size_t i = 0; i < outs.size(); ++i) {
+        const std::string key = fs::path(outs[i]).lexically_normal().string();
+        if (auto [it, added] = first_for.emplace(key, i); !added) {
+            return Error{ErrorCode::invalid_argument, "'" + inputs[it->second] + "' and '" +
+                                                          inputs[i] + "' would both write '" +
+                                                          outs[i] + "'"};
+        }
+    }
+    if (to_dir) {
+        fs::create_directories(o->second, ec);
+        if (ec || !fs::is_directory(o->second, ec)) {
+            return Error{ErrorCode::invalid_argument,
+                         "-o '" + o->second + "' must be a directory for several inputs" +
+                             (ec ? ": " + ec.message() : "")};
+        }
+    }
+    return outs;
 }
 
 int cmd_render(const std::vector<std::string> &raw) {
@@ -247,45 +358,29 @@ int cmd_render(const std::vector<std::string> &raw) {
         std::cout << render_help();
         return kExitOk;
     }
-    if (a->positional.size() != 1) {
-        return fail(
-            {ErrorCode::invalid_argument, "render takes one INPUT (see dot3 render --help)"});
+    const std::vector<std::string> &inputs = a->positional;
+    if (inputs.empty()) {
+        return fail({ErrorCode::invalid_argument,
+                     "render takes one or more INPUT files (see dot3 render --help)"});
     }
-    const std::string input = a->positional[0];
-    auto job = read_input(input, a->values.count("--scene") ? a->values.at("--scene") : "");
-    if (!job) {
-        return fail(job.error());
+    const auto outs = render_outputs(*a, inputs);
+    if (!outs) {
+        return fail(outs.error());
     }
-    if (auto s = render_params(*a, *job); !s) {
-        return fail(s.error());
-    }
-    const std::string out = a->values.count("-o")
-                                ? a->values.at("-o")
-                                : fs::path(input).replace_extension(".png").string();
+    const std::string scene = a->values.count("--scene") ? a->values.at("--scene") : "";
     const std::string server = server_of(*a);
-    Result<std::vector<std::uint8_t>> png = Error{ErrorCode::internal, ""};
-    if (!server.empty()) {
-        png = render_via_server(server, *job);
-    } else {
-        // Loaded (parsed and checked) before the context is made, so that a bad argument or input
-        // is reported without first paying for EGL and llvmpipe (about 0.2 s).
-        auto doc = load_job(*job, local_limits());
-        if (!doc) {
-            return fail(doc.error(), exit_for(doc.error()));
+    LazyContext context;
+    int code = kExitOk;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+        const auto failure = render_asset(*a, server, context, inputs[i], scene, (*outs)[i]);
+        if (failure) {
+            // One INPUT's failures read as they always have; with several, each names its INPUT.
+            std::cerr << "dot3: " << (inputs.size() > 1 ? inputs[i] + ": " : "")
+                      << failure->error.message << "\n";
+            code = std::max(code, failure->exit_code);
         }
-        auto context = make_context();
-        if (!context) {
-            return fail(context.error(), kExitServer);
-        }
-        png = render_in_process(**context, *doc);
     }
-    if (!png) {
-        return fail(png.error(), exit_for(png.error()));
-    }
-    if (auto s = write_file(out, *png); !s) {
-        return fail(s.error());
-    }
-    return kExitOk;
+    return code;
 }
 
 constexpr const char *kTangentsHelp =
@@ -695,27 +790,6 @@ Result<std::vector<fs::path>> batch_inputs(const std::string &dir) {
     return inputs;
 }
 
-// One asset of `dot3 batch`, rendered with the render flags in `a` on `server` (or on `context`
-// without one; null when the worker got none) and written to OUT_DIR/NAME.png.
-Status render_batch_asset(const Args &a, const std::string &server, RenderContext *context,
-                          const fs::path &in, const fs::path &out_dir) {
-    Result<std::vector<std::uint8_t>> png = Error{ErrorCode::egl_unavailable, "no render context"};
-    auto job = read_input(in.string(), "");
-    if (!job) {
-        png = job.error();
-    } else if (auto s = render_params(a, *job); !s) {
-        png = s.error();
-    } else if (!server.empty()) {
-        png = render_via_server(server, *job);
-    } else if (context != nullptr) {
-        png = render_in_process(*context, *job);
-    }
-    if (!png) {
-        return png.error();
-    }
-    return write_file((out_dir / in.filename()).replace_extension(".png").string(), *png);
-}
-
 int cmd_batch(const std::vector<std::string> &raw) {
     std::set<std::string> flags = render_flags();
     flags.insert({"--out", "-j"});
@@ -754,22 +828,18 @@ int cmd_batch(const std::vector<std::string> &raw) {
     std::mutex print;
     const auto t0 = std::chrono::steady_clock::now();
     auto worker = [&] {
-        std::unique_ptr<RenderContext> context;
-        if (server.empty()) {
-            auto c = make_context();
-            if (c) {
-                context = std::move(c.value());
-            }
-        }
+        LazyContext context;
         for (std::size_t i; (i = next.fetch_add(1)) < inputs.size();) {
             const fs::path &in = inputs[i];
-            const Status rendered = render_batch_asset(*a, server, context.get(), in, out_dir);
+            const auto failure =
+                render_asset(*a, server, context, in.string(), "",
+                             (out_dir / in.filename()).replace_extension(".png").string());
             std::lock_guard lock(print);
             ++done;
-            if (!rendered) {
+            if (failure) {
                 ++failed;
                 std::cerr << (tty ? "\r\033[K" : "") << "dot3: " << in.filename().string() << ": "
-                          << rendered.error().message << "\n";
+                          << failure->error.message << "\n";
             }
             if (tty) {
                 const std::size_t width = 30,
@@ -819,7 +889,7 @@ std::string usage() {
     return R"(dot3: render, fix and check bump-mapped 3D assets.
 
 Usage:
-  dot3 render INPUT [-o OUT.png] [options]        render a .glb, .gltf or scene .json to PNG
+  dot3 render INPUT... [-o OUT] [options]         render .glb, .gltf or scene .json files to PNG
   dot3 tangents INPUT -o OUT.glb [--basis M]      write the asset with TANGENT added
   dot3 lint INPUT... [--format text|json|junit]   check assets against the authoring rules
   dot3 diff A.png B.png [--max-rmse X] [-o HEAT]  compare two renders

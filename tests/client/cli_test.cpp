@@ -20,6 +20,7 @@
 #include <fstream>
 #include <sys/wait.h>
 #include <thread>
+#include <utility>
 
 namespace {
 
@@ -271,6 +272,81 @@ TEST_F(Cli, BatchWithOneBrokenAsset) {
     EXPECT_FALSE(fs::exists(dir_ / "out" / "broken.png"));
 }
 
+TEST_F(Cli, RenderSeveralInputsToADirectoryIsByteIdenticalToSingleRenders) {
+    write("a.glb", clean_asset().glb());
+    auto g = clean_asset();
+    g.finish();
+    json j = g.json;
+    j["buffers"][0]["uri"] = "b.bin";
+    write("b.gltf", j.dump());
+    write("b.bin", g.bin);
+    write("s.json", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "uvs": [0,1, 1,1, 0,0]}})");
+    const std::string options = " --size 40 --yaw 25";
+    // The directory does not exist yet: it is made.
+    CliRun many = dot3("render " + path("a.glb") + " " + path("b.gltf") + " " + path("s.json") +
+                       " -o " + path("out/thumbs") + options);
+    ASSERT_EQ(many.code, 0) << many.out;
+    const std::pair<std::string, std::string> inputs_and_stems[] = {
+        {"a.glb", "a"}, {"b.gltf", "b"}, {"s.json", "s"}};
+    for (const auto &[input, stem] : inputs_and_stems) {
+        CliRun one = dot3("render " + path(input) + " -o " + path(stem + "-one.png") + options);
+        ASSERT_EQ(one.code, 0) << one.out;
+        const auto bytes = read("out/thumbs/" + stem + ".png");
+        EXPECT_FALSE(bytes.empty()) << stem;
+        EXPECT_EQ(bytes, read(stem + "-one.png")) << stem;
+    }
+    // Without -o each PNG goes beside its INPUT, as one INPUT's does.
+    fs::remove(dir_ / "a.png");
+    ASSERT_EQ(dot3("render " + path("a.glb") + " " + path("s.json") + options).code, 0);
+    EXPECT_EQ(read("a.png"), read("a-one.png"));
+    EXPECT_EQ(read("s.png"), read("s-one.png"));
+    // One INPUT and -o naming an existing directory: DIR/<stem>.png; otherwise -o is the file.
+    fs::create_directories(dir_ / "existing");
+    ASSERT_EQ(dot3("render " + path("a.glb") + " -o " + path("existing") + options).code, 0);
+    EXPECT_EQ(read("existing/a.png"), read("a-one.png"));
+}
+
+TEST_F(Cli, RenderSeveralInputsWithOneStemIsRefusedUpFront) {
+    fs::create_directories(dir_ / "x");
+    fs::create_directories(dir_ / "y");
+    write("x/a.glb", clean_asset().glb());
+    write("y/a.glb", clean_asset().glb());
+    write("c.glb", clean_asset().glb());
+    CliRun r = dot3("render " + path("c.glb") + " " + path("x/a.glb") + " " + path("y/a.glb") +
+                    " -o " + path("out") + " --size 16");
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_NE(r.out.find(path("x/a.glb")), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find(path("y/a.glb")), std::string::npos) << r.out;
+    EXPECT_FALSE(fs::exists(dir_ / "out")); // nothing rendered, nothing made
+    // Beside their INPUTs, c.glb and c.json would both write c.png.
+    write("c.json", R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0]}})");
+    r = dot3("render " + path("c.glb") + " " + path("c.json") + " --size 16");
+    EXPECT_EQ(r.code, 2) << r.out;
+    EXPECT_FALSE(fs::exists(dir_ / "c.png"));
+}
+
+TEST_F(Cli, RenderSeveralInputsWithOneBadRendersTheOthers) {
+    write("a.glb", clean_asset().glb());
+    write("bad.json", R"({"mesh": {"positions": [0,0,0]}, "nope": 1})");
+    write("c.glb", mirrored_asset().glb());
+    CliRun r = dot3("render " + path("a.glb") + " " + path("bad.json") + " " + path("missing.glb") +
+                    " " + path("c.glb") + " -o " + path("out") + " --size 24");
+    EXPECT_EQ(r.code, 2) << r.out; // the bad inputs' code, not batch's 1
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "a.png"));
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "c.png"));
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "bad.png"));
+    // Each failure on its own line, naming its INPUT.
+    EXPECT_NE(r.out.find("dot3: " + path("bad.json") + ": "), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("$.nope"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("dot3: " + path("missing.glb") + ": "), std::string::npos) << r.out;
+    EXPECT_EQ(std::count(r.out.begin(), r.out.end(), '\n'), 2) << r.out;
+    // A server that cannot be reached is worse (3) than a bad input (2).
+    const unsigned short port = dot3::test::free_port();
+    r = dot3("render " + path("missing.glb") + " " + path("a.glb") + " -o " + path("far") +
+             " --server http://127.0.0.1:" + std::to_string(port));
+    EXPECT_EQ(r.code, 3) << r.out;
+}
+
 TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
     dot3::test::ServerProcess server;
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
@@ -296,6 +372,14 @@ TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
             .code,
         0);
     EXPECT_EQ(read("g1.png"), read("g2.png"));
+    // Several INPUTs through dot3d, each sent in turn: the same bytes as in-process.
+    ASSERT_EQ(dot3("render " + path("a.glb") + " " + path("g.gltf") + " -o " + path("many") +
+                   " --size 40 --server " + url)
+                  .code,
+              0);
+    EXPECT_EQ(read("many/g.png"), read("g1.png"));
+    ASSERT_EQ(dot3("render " + path("a.glb") + " -o " + path("a40.png") + " --size 40").code, 0);
+    EXPECT_EQ(read("many/a.png"), read("a40.png"));
     ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t1.glb")).code, 0);
     ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t2.glb") + " --server " + url).code,
               0);
