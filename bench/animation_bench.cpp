@@ -22,18 +22,18 @@ dot3::RenderContext &context() {
 
 // 250 segments x 200 rings x 2 = 100k triangles, skinned to two joints, normal-mapped.
 const dot3::Scene &scene() {
-    static const dot3::Scene s = [] {
+    static const dot3::Scene kScene = [] {
         auto a = dot3::test::bending_cylinder(250, 200, 90);
         a.finish();
         return std::move(dot3::load_gltf(a.glb()).value());
     }();
-    return s;
+    return kScene;
 }
 
 const dot3::PreparedGeometry &geometry() {
-    static const auto g =
+    static const auto kGeometry =
         dot3::prepare_geometry(scene(), dot3::BasisChoice::automatic, false).value();
-    return *g;
+    return *kGeometry;
 }
 
 dot3::RenderOptions options(dot3::RenderOptions::Animate animate) {
@@ -50,7 +50,7 @@ void BM_FrameCpu(benchmark::State &state) {
                                              : dot3::RenderOptions::Animate::recompute;
     const dot3::RenderOptions o = options(animate);
     const auto &g = geometry();
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto p = dot3::detail::prepare(scene(), o, nullptr, &g);
         benchmark::DoNotOptimize(p);
     }
@@ -71,7 +71,7 @@ void BM_Render(benchmark::State &state) {
         o.time.reset();
     }
     const auto &g = geometry();
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto image = dot3::render(context(), scene(), o, nullptr, &g);
         if (!image) {
             state.SkipWithError(image.error().message.c_str());

@@ -31,7 +31,7 @@ void run(benchmark::State &state, dot3::BasisMethod method, bool anisotropic) {
     dot3::BasisOptions o;
     o.method = method;
     o.anisotropic = anisotropic;
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto r = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
         benchmark::DoNotOptimize(r);
     }

@@ -19,6 +19,7 @@
 #include <cmath>
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <fcntl.h>
 #include <map>
 #include <sys/wait.h>
@@ -86,7 +87,7 @@ double percentile(std::vector<double> v, double p) {
 
 } // namespace
 
-int main(int argc, char **argv) {
+static int run(int argc, char **argv) {
     dot3::configure_process_allocator();
     if (argc < 2) {
         std::fprintf(stderr, "usage: http_load PATH/TO/dot3d [REQUESTS_PER_POINT]\n");
@@ -166,6 +167,7 @@ int main(int argc, char **argv) {
             std::atomic<int> next{0};
             const auto t0 = Clock::now();
             std::vector<std::thread> threads;
+            threads.reserve(std::size_t(concurrency));
             for (int c = 0; c < concurrency; ++c) {
                 threads.emplace_back([&] {
                     asio::io_context ioc;
@@ -193,4 +195,16 @@ int main(int argc, char **argv) {
     int status = 0;
     waitpid(server, &status, 0);
     return 0;
+}
+
+int main(int argc, char **argv) {
+    // The last catch: an exception that escapes is reported, never a silent std::terminate.
+    try {
+        return run(argc, argv);
+    } catch (const std::exception &e) {
+        std::fprintf(stderr, "http_load: internal error: %s\n", e.what());
+    } catch (...) {
+        std::fprintf(stderr, "http_load: internal error\n");
+    }
+    return 1;
 }

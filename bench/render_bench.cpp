@@ -74,7 +74,7 @@ void BM_RenderReadbackEncode(benchmark::State &state) {
     o.width = o.height = int(state.range(1));
     dot3::RenderStats stats;
     double prepare = 0, upload = 0, draw = 0, encode = 0;
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         stats = {};
         auto image = dot3::render(context(), s, o, &stats);
         const auto t0 = std::chrono::steady_clock::now();
@@ -99,18 +99,18 @@ BENCHMARK(BM_RenderReadbackEncode)
     ->UseRealTime();
 
 const dot3::Image &rendered_512() {
-    static const dot3::Image image = [] {
+    static const dot3::Image kImage = [] {
         dot3::RenderOptions o;
         o.background = {0.1f, 0.1f, 0.1f, 1};
         return std::move(dot3::render(context(), scene(100000), o).value());
     }();
-    return image;
+    return kImage;
 }
 
 void BM_PngEncode(benchmark::State &state) {
     const dot3::Image &image = rendered_512();
     std::size_t bytes = 0;
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto png = dot3::detail::encode_png_with(image, int(state.range(0)), int(state.range(1)));
         bytes = png->size();
         benchmark::DoNotOptimize(png);
@@ -128,7 +128,7 @@ BENCHMARK(BM_PngEncode)
 
 void BM_CpuMipChain1024(benchmark::State &state) {
     const dot3::Image image = normal_map(1024);
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto levels = dot3::detail::build_mip_chain(image, state.range(0) != 0);
         benchmark::DoNotOptimize(levels);
     }

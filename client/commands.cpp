@@ -850,6 +850,7 @@ int cmd_batch(const std::vector<std::string> &raw) {
         }
     };
     std::vector<std::thread> threads;
+    threads.reserve(std::size_t(std::max(workers, 0)));
     for (int i = 0; i < workers; ++i) {
         threads.emplace_back(worker);
     }

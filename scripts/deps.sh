@@ -19,7 +19,7 @@ DOT3_RUNTIME_PACKAGES=(
   libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libhiredis0.14 curl
 )
 DOT3_TEST_PACKAGES=(
-  curl python3 clang libclang-rt-14-dev clang-format
+  curl python3 clang libclang-rt-14-dev clang-format clang-tidy
   assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
   chromium fonts-dejavu-core  # the preview page's end-to-end test (headless, driven by playwright-core)
   redis-server nginx-light python3-yaml  # the scale-out tests: replicas behind nginx, jobs in Redis

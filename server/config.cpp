@@ -103,7 +103,7 @@ Status set_jobs_redis(Config &c, const std::string &v) {
 
 // Every flag, in --help's order.
 const std::vector<Option> &options() {
-    static const std::vector<Option> table = {
+    static const std::vector<Option> kTable = {
         {"listen", "DOT3_LISTEN", "HOST:PORT", "address to listen on (default 127.0.0.1:8080)",
          set_listen},
         {"workers", "DOT3_WORKERS", "N",
@@ -195,7 +195,7 @@ const std::vector<Option> &options() {
              return Ok{};
          }},
     };
-    return table;
+    return kTable;
 }
 
 std::string trim(std::string s) {

@@ -194,7 +194,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
             });
         };
         try {
-            state_->service.handle(std::move(request), respond);
+            state_->service.handle(request, respond);
         } catch (const std::exception &e) {
             // The last catch: a surprise becomes a 500, never a dead server.
             respond(state_->service.answer_early(
@@ -400,7 +400,7 @@ class HttpSession : public std::enable_shared_from_this<HttpSession> {
     bool answering_ = false;
 };
 
-void do_accept(std::shared_ptr<HttpServer::State> state) {
+void do_accept(const std::shared_ptr<HttpServer::State> &state) {
     state->acceptor.async_accept(
         asio::make_strand(state->ioc), [state](beast::error_code ec, tcp::socket socket) {
             if (ec == asio::error::operation_aborted || !state->acceptor.is_open() ||

@@ -30,7 +30,7 @@ std::string JobStore::create() {
     r.id = random_hex(kJobIdBytes);
     std::lock_guard lock(mutex_);
     expire_locked();
-    const std::string id = r.id;
+    std::string id = r.id;
     jobs_.emplace(id, std::move(r));
     return id;
 }

@@ -12,6 +12,7 @@
 
 #include <csignal>
 #include <cstdio>
+#include <exception>
 #include <iostream>
 #include <nlohmann/json.hpp>
 #include <thread>
@@ -25,7 +26,7 @@ void log_line(const nlohmann::json &fields) {
 
 } // namespace
 
-int main(int argc, char **argv) {
+static int run(int argc, char **argv) {
     dot3::configure_process_allocator();
     std::signal(SIGPIPE, SIG_IGN);
     using namespace dot3::server;
@@ -100,4 +101,16 @@ int main(int argc, char **argv) {
     }
     log_line({{"event", "stopped"}});
     return 0;
+}
+
+int main(int argc, char **argv) {
+    // The last catch: an exception that escapes is reported, never a silent std::terminate.
+    try {
+        return run(argc, argv);
+    } catch (const std::exception &e) {
+        std::fprintf(stderr, "dot3d: internal error: %s\n", e.what());
+    } catch (...) {
+        std::fprintf(stderr, "dot3d: internal error\n");
+    }
+    return 1;
 }

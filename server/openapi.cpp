@@ -380,8 +380,8 @@ nlohmann::json build() {
 } // namespace
 
 const std::string &openapi_json() {
-    static const std::string text = build().dump(2) + "\n";
-    return text;
+    static const std::string kText = build().dump(2) + "\n";
+    return kText;
 }
 
 } // namespace dot3::server

@@ -31,7 +31,7 @@ constexpr long long kPendingTtl = 86400;
 // already named by it (while its hash lives) instead: "replayed:ID" when it was submitted with the
 // same request fingerprint, "conflict:" when with another. The key's value is "ID FINGERPRINT".
 // KEYS: job, input, stream, key. ARGV: id, input bytes, ttl, created, has key, fingerprint.
-const char *kSubmit = R"(
+const char *const kSubmit = R"(
 if ARGV[5] == '1' then
   local existing = redis.call('GET', KEYS[4])
   if existing then
@@ -54,7 +54,7 @@ return 'new:' .. ARGV[1]
 // The first finish of a job wins; later ones (a replica that was thought dead) change nothing.
 // KEYS: job, result, input, stream. ARGV: status, png, keep, error status, code, message, replica,
 // stream message id, group.
-const char *kFinish = R"(
+const char *const kFinish = R"(
 local s = redis.call('HGET', KEYS[1], 'status')
 redis.call('XACK', KEYS[4], ARGV[9], ARGV[8])
 redis.call('XDEL', KEYS[4], ARGV[8])
@@ -70,7 +70,7 @@ return 1
 
 // Cancels: a queued or running job becomes cancelled (its input dropped); a finished one is
 // deleted. KEYS: job, input, result. ARGV: keep. Returns 0 when unknown.
-const char *kCancel = R"(
+const char *const kCancel = R"(
 local s = redis.call('HGET', KEYS[1], 'status')
 if s == false then return 0 end
 if s == 'queued' or s == 'running' then
@@ -176,7 +176,7 @@ std::optional<JobInput> decode_job(std::string_view bytes) {
     if (bytes.size() < 6 || bytes.substr(0, 4) != "D3J1")
         return std::nullopt;
     JobInput job;
-    const int kind = bytes[4];
+    const int kind = static_cast<unsigned char>(bytes[4]);
     if (kind < 0 || kind > int(JobInput::Kind::gltf_json))
         return std::nullopt;
     job.kind = JobInput::Kind(kind);
@@ -285,8 +285,9 @@ Result<std::optional<JobRecord>, HttpError> RedisJobs::get(const std::string &id
         return std::optional<JobRecord>{};
     }
     // Only the fields a status needs; the result is its own key, read only for /result.
-    static const char *kFields[] = {"status",   "error_code",  "error_message", "error_status",
-                                    "attempts", "completions", "replica"};
+    static const char *const kFields[] = {"status",       "error_code", "error_message",
+                                          "error_status", "attempts",   "completions",
+                                          "replica"};
     std::vector<std::string> args = {"HMGET", job_key(id)};
     args.insert(args.end(), std::begin(kFields), std::end(kFields));
     auto r = request(args);

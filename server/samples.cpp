@@ -155,11 +155,11 @@ std::vector<Sample> build() {
         // A torus whose texture is stretched about 5x around the ring: uv_stretched in the lint
         // list.
         Mesh m = surface(96, 32, [](float s, float t, float *p, float *n, float *uv) {
-            const float a = 2 * kPi * s, b = -2 * kPi * t, R = 1,
-                        r = 0.38f; // b decreasing: CCW outside
+            const float a = 2 * kPi * s, b = -2 * kPi * t, ring = 1,
+                        tube = 0.38f; // b decreasing: CCW outside
             n[0] = std::cos(b) * std::sin(a), n[1] = std::sin(b), n[2] = std::cos(b) * std::cos(a);
-            p[0] = (R + r * std::cos(b)) * std::sin(a), p[1] = r * std::sin(b),
-            p[2] = (R + r * std::cos(b)) * std::cos(a);
+            p[0] = (ring + tube * std::cos(b)) * std::sin(a), p[1] = tube * std::sin(b),
+            p[2] = (ring + tube * std::cos(b)) * std::cos(a);
             uv[0] = s, uv[1] = t * 2;
         });
         const auto dots = [](float u, float v) {

@@ -87,7 +87,7 @@ Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job
     return entry;
 }
 
-void SceneCache::insert_locked(std::uint64_t hash, std::shared_ptr<Entry> entry) {
+void SceneCache::insert_locked(std::uint64_t hash, const std::shared_ptr<Entry> &entry) {
     if (max_bytes_ == 0 || max_entries_ == 0 || entry->bytes > max_bytes_) {
         return; // used for this request only
     }

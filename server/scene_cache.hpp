@@ -39,7 +39,7 @@ class SceneCache {
     std::size_t misses() const { return misses_; }
 
   private:
-    void insert_locked(std::uint64_t hash, std::shared_ptr<Entry> entry);
+    void insert_locked(std::uint64_t hash, const std::shared_ptr<Entry> &entry);
     void evict_locked();
     std::size_t max_entries_, max_bytes_;
     std::mutex mutex_;

@@ -223,7 +223,7 @@ Response Service::answer_early(const RequestHeader *header, Response res, Clock:
     return res;
 }
 
-void Service::handle(Request request, Responder respond) {
+void Service::handle(const Request &request, Responder respond) {
     const auto start = Clock::now();
     const std::string request_id = request_id_of(request);
     const std::string method(request.method_string());
@@ -593,7 +593,7 @@ JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
     return std::move(png->bytes);
 }
 
-void Service::submit(Work work, JobInput job, const Request &request, Responder respond,
+void Service::submit(Work work, JobInput job, const Request &request, const Responder &respond,
                      const std::string &etag) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();

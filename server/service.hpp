@@ -33,7 +33,7 @@ class Service {
 
     explicit Service(const Config &config);
 
-    void handle(Request request, Responder respond);
+    void handle(const Request &request, Responder respond);
 
     /// The answer to a request that its header alone decides (check_request_header: framing,
     /// Origin and Host, route, method, token, Content-Type), or nothing when its body should be
@@ -76,7 +76,7 @@ class Service {
     /// The query and body of a work route as a job, or nothing when they were answered with an
     /// error.
     static std::optional<JobInput> read_job(const Exchange &x);
-    void submit(Work work, JobInput job, const Request &request, Responder respond,
+    void submit(Work work, JobInput job, const Request &request, const Responder &respond,
                 const std::string &etag);
     void submit_async(JobInput job, const Request &request, Responder &respond);
     /// Runs a job on a worker; every stage stops at `deadline` (503 render_deadline) and stays

@@ -224,7 +224,7 @@ std::uint32_t some_triangles(const TestMesh &m, Rng &rng) {
 }
 
 const std::vector<Mutation> &mutations() {
-    static const std::vector<Mutation> list = {
+    static const std::vector<Mutation> kList = {
         {"near-duplicate positions (1 ulp)",
          [](TestMesh &m, Rng &rng) {
              for (std::uint32_t i = some_vertices(m, rng); i-- > 0;) {
@@ -389,7 +389,7 @@ const std::vector<Mutation> &mutations() {
              }
          }},
     };
-    return list;
+    return kList;
 }
 
 // Applies 1 to `most` random mutations; returns their names.

@@ -216,7 +216,7 @@ TEST(SceneInput, NotJsonAtAll) {
 
 // --- the scene document -------------------------------------------------------------------------
 
-const char *kTriangle =
+const char *const kTriangle =
     R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "normals": [0,0,1, 0,0,1, 0,0,1],
                                      "uvs": [0,1, 1,1, 0,0]}})";
 
@@ -236,6 +236,7 @@ struct BadDocument {
 };
 
 // What ctest -N shows beside each case: the path it must name, not the struct's bytes.
+// NOLINTNEXTLINE(readability-identifier-naming): the name GoogleTest looks for
 void PrintTo(const BadDocument &d, std::ostream *os) {
     *os << d.path;
 }
@@ -557,8 +558,8 @@ TEST(SceneInput, CorruptJpegIsMalformed) {
 
 namespace {
 
-std::vector<std::uint8_t> oiio_png(int channels, OIIO::TypeDesc type, const void *pixels, int w,
-                                   int h) {
+std::vector<std::uint8_t> oiio_png(int channels, const OIIO::TypeDesc &type, const void *pixels,
+                                   int w, int h) {
     std::vector<unsigned char> out;
     OIIO::Filesystem::IOVecOutput proxy(out);
     auto writer = OIIO::ImageOutput::create("png", &proxy);

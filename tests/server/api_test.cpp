@@ -73,18 +73,18 @@ std::string error_code(const HttpResult &r) {
 class Api : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        server_ = new ServerProcess({"--queue", "64"});
-        ASSERT_TRUE(server_->started()) << server_->log();
-        ASSERT_TRUE(server_->wait_ready()) << server_->log();
+        shared_server = new ServerProcess({"--queue", "64"});
+        ASSERT_TRUE(shared_server->started()) << shared_server->log();
+        ASSERT_TRUE(shared_server->wait_ready()) << shared_server->log();
     }
     static void TearDownTestSuite() {
-        delete server_;
-        server_ = nullptr;
+        delete shared_server;
+        shared_server = nullptr;
     }
-    unsigned short port() const { return server_->port(); }
-    static ServerProcess *server_;
+    unsigned short port() const { return shared_server->port(); }
+    static ServerProcess *shared_server;
 };
-ServerProcess *Api::server_ = nullptr;
+ServerProcess *Api::shared_server = nullptr;
 
 TEST_F(Api, RenderSceneDocument) {
     expect_png(http_request(port(), "POST", "/v1/render", scene_document(), "application/json"), 64,
@@ -408,6 +408,7 @@ TEST_F(Api, SixteenParallelRendersAreAllCorrectAndIdenticalToTheCli) {
     const std::string cli((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
     std::vector<HttpResult> results(16);
     std::vector<std::thread> threads;
+    threads.reserve(16);
     for (int i = 0; i < 16; ++i) {
         threads.emplace_back([&, i] {
             results[std::size_t(i)] =

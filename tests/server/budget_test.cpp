@@ -147,9 +147,9 @@ std::vector<std::uint8_t> shared_image_asset(const std::vector<std::uint8_t> &pn
 class RequestBudget : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        server_ = new ServerProcess({"--scene-cache-mb", "0"});
-        ASSERT_TRUE(server_->started()) << server_->log();
-        ASSERT_TRUE(server_->wait_ready()) << server_->log();
+        shared_server = new ServerProcess({"--scene-cache-mb", "0"});
+        ASSERT_TRUE(shared_server->started()) << shared_server->log();
+        ASSERT_TRUE(shared_server->wait_ready()) << shared_server->log();
         // Warm up: the first render compiles shaders and grows the allocator's arenas.
         auto glb = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8)).glb();
         ASSERT_EQ(
@@ -158,10 +158,10 @@ class RequestBudget : public ::testing::Test {
             200);
     }
     static void TearDownTestSuite() {
-        delete server_;
-        server_ = nullptr;
+        delete shared_server;
+        shared_server = nullptr;
     }
-    static unsigned short port() { return server_->port(); }
+    static unsigned short port() { return shared_server->port(); }
 
     // Sends one request and returns it with the peak resident memory it added, in KiB, and the
     // seconds it took.
@@ -172,7 +172,7 @@ class RequestBudget : public ::testing::Test {
     };
     static Measured measure(const std::string &target, const std::string &body,
                             const std::string &type) {
-        const pid_t pid = server_->pid();
+        const pid_t pid = shared_server->pid();
         reset_peak(pid);
         const long baseline = status_kib(pid, "VmRSS");
         const auto t0 = Clock::now();
@@ -185,9 +185,9 @@ class RequestBudget : public ::testing::Test {
                     double(baseline) / 1024, m.seconds);
         return m;
     }
-    static ServerProcess *server_;
+    static ServerProcess *shared_server;
 };
-ServerProcess *RequestBudget::server_ = nullptr;
+ServerProcess *RequestBudget::shared_server = nullptr;
 
 TEST_F(RequestBudget, InstancedIndicesWithoutNormalsAreRefusedBeforeExpansion) {
     // 1 MB: 1M indices on 3 vertices; without NORMAL each of the 333,333 triangles gets its own
@@ -389,6 +389,7 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
     ASSERT_TRUE(server.wait_ready()) << server.log();
     auto a = dot3::test::asset_from_mesh(dot3::test::sphere(16, 8));
     std::vector<int> textures;
+    textures.reserve(8);
     for (int i = 0; i < 8; ++i) {
         textures.push_back(
             a.add_texture(dot3::test::solid_png(4096, 4096, std::uint8_t(100 + i), 128, 255)));

@@ -78,18 +78,18 @@ int count(const std::string &haystack, const std::string &needle) {
 class Http : public ::testing::Test {
   protected:
     static void SetUpTestSuite() {
-        server_ = new ServerProcess({"--body-limit", "100000", "--request-timeout", "1500"});
-        ASSERT_TRUE(server_->started()) << server_->log();
-        ASSERT_TRUE(server_->wait_ready()) << server_->log();
+        shared_server = new ServerProcess({"--body-limit", "100000", "--request-timeout", "1500"});
+        ASSERT_TRUE(shared_server->started()) << shared_server->log();
+        ASSERT_TRUE(shared_server->wait_ready()) << shared_server->log();
     }
     static void TearDownTestSuite() {
-        delete server_;
-        server_ = nullptr;
+        delete shared_server;
+        shared_server = nullptr;
     }
-    unsigned short port() const { return server_->port(); }
-    static ServerProcess *server_;
+    unsigned short port() const { return shared_server->port(); }
+    static ServerProcess *shared_server;
 };
-ServerProcess *Http::server_ = nullptr;
+ServerProcess *Http::shared_server = nullptr;
 
 // The answer to `bytes` sent on a fresh connection, and whether the server closed it afterwards.
 struct Exchange {
@@ -281,7 +281,7 @@ TEST_F(Http, ErrorsOfTheHttpLayerAreLoggedAndCounted) {
         EXPECT_EQ(r.status, k.status) << k.request.substr(0, 80) << "\n" << bytes;
         ASSERT_FALSE(r.header("x-request-id").empty()) << bytes;
         EXPECT_EQ(metric(k.route, k.status), before + 1) << k.route << " " << k.status;
-        const std::string log = server_->log();
+        const std::string log = shared_server->log();
         const auto line = log.find("\"request_id\":\"" + r.header("x-request-id") + "\"");
         ASSERT_NE(line, std::string::npos) << "no log line for the " << k.status << "\n"
                                            << log.substr(log.size() > 2000 ? log.size() - 2000 : 0);
@@ -298,7 +298,7 @@ TEST(HttpBudget, BodiesPastTheInflightBudgetGet503BusyUntilOthersAreDone) {
         c.send(head("POST", "/v1/lint",
                     {"Content-Type: application/json", "Content-Length: " + std::to_string(length),
                      "Expect: 100-continue"}));
-        const std::string bytes = c.read_until("\r\n\r\n", 3s);
+        std::string bytes = c.read_until("\r\n\r\n", 3s);
         c.take(bytes.find("\r\n\r\n") == std::string::npos ? bytes.size()
                                                            : bytes.find("\r\n\r\n") + 4);
         return bytes;
@@ -352,7 +352,7 @@ TEST(HttpOrigin, ForeignOriginsAre403UnlessAllowed) {
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
     const std::string doc = scene_document(8);
     const std::string own = "127.0.0.1:" + std::to_string(server.port());
-    const auto lint = [&](std::map<std::string, std::string> headers) {
+    const auto lint = [&](const std::map<std::string, std::string> &headers) {
         return http_request(server.port(), "POST", "/v1/lint", doc, "application/json", headers);
     };
     const auto foreign = lint({{"Origin", "http://evil.example"}});

@@ -10,7 +10,7 @@ using dot3::server::JobClaim;
 using dot3::server::JobStore;
 
 std::string finished(JobStore &jobs, std::size_t bytes) {
-    const std::string id = jobs.create();
+    std::string id = jobs.create();
     EXPECT_TRUE(jobs.start(id));
     jobs.finish(id, std::string(bytes, 'p'));
     return id;

@@ -79,7 +79,7 @@ class Jobs : public ::testing::TestWithParam<std::string> {
     }
     // dot3d with this test's job store and these flags, ready.
     std::unique_ptr<ServerProcess> start(std::vector<std::string> flags = {},
-                                         std::vector<std::string> env = {}) {
+                                         const std::vector<std::string> &env = {}) {
         if (redis_) {
             flags.insert(flags.end(), {"--jobs-redis", redis_->url(), "--jobs-visibility", "5"});
         }
@@ -253,6 +253,7 @@ TEST_P(Jobs, SimultaneousSubmissionsUnderOneKeyMakeOneJob) {
     const std::string doc = scene_document(16);
     std::vector<HttpResult> results(8);
     std::vector<std::thread> threads;
+    threads.reserve(8);
     for (int i = 0; i < 8; ++i) {
         threads.emplace_back([&, i] {
             results[std::size_t(i)] =

@@ -11,6 +11,7 @@
 
 namespace dot3::test {
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members, moved only in tests
 struct GltfAsset {
     nlohmann::json json;
     std::vector<std::uint8_t> bin;

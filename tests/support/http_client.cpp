@@ -181,7 +181,8 @@ unsigned short free_port() {
     return a.local_endpoint().port();
 }
 
-ServerProcess::ServerProcess(std::vector<std::string> flags, std::vector<std::string> env) {
+ServerProcess::ServerProcess(const std::vector<std::string> &flags,
+                             const std::vector<std::string> &env) {
     for (int attempt = 0; attempt < 5 && port_ == 0; ++attempt) {
         const unsigned short port = free_port();
         char path[] = "/tmp/dot3d-test-log-XXXXXX";
@@ -203,6 +204,7 @@ ServerProcess::ServerProcess(std::vector<std::string> flags, std::vector<std::st
                 putenv(strdup(e.c_str()));
             }
             std::vector<char *> argv;
+            argv.reserve(args.size() + 1);
             for (auto &a : args) {
                 argv.push_back(a.data());
             }

@@ -75,7 +75,8 @@ class ServerProcess {
     /// Starts build/bin/dot3d (DOT3D_BIN from CMake) with these extra flags and waits until it
     /// listens (its /healthz answers). Environment entries are "NAME=value". "{port}" in a flag
     /// is replaced by the port chosen (e.g. "--listen", "0.0.0.0:{port}").
-    explicit ServerProcess(std::vector<std::string> flags = {}, std::vector<std::string> env = {});
+    explicit ServerProcess(const std::vector<std::string> &flags = {},
+                           const std::vector<std::string> &env = {});
     ~ServerProcess();
     ServerProcess(const ServerProcess &) = delete;
     ServerProcess &operator=(const ServerProcess &) = delete;

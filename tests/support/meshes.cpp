@@ -19,7 +19,7 @@ void grid_indices(TestMesh &m, int cols, int rows) {
 }
 } // namespace
 
-TestMesh plane(int n, std::function<void(float, float, float &, float &)> uv) {
+TestMesh plane(int n, const std::function<void(float, float, float &, float &)> &uv) {
     TestMesh m;
     for (int r = 0; r <= n; ++r) {
         for (int c = 0; c <= n; ++c) {
@@ -96,21 +96,21 @@ void transform(TestMesh &m, float ax, float ay, float az, float angle, float sx,
     const float len = std::sqrt(ax * ax + ay * ay + az * az);
     ax /= len, ay /= len, az /= len;
     const float c = std::cos(angle), s = std::sin(angle), t = 1 - c;
-    const float R[3][3] = {{t * ax * ax + c, t * ax * ay - s * az, t * ax * az + s * ay},
-                           {t * ax * ay + s * az, t * ay * ay + c, t * ay * az - s * ax},
-                           {t * ax * az - s * ay, t * ay * az + s * ax, t * az * az + c}};
+    const float rot[3][3] = {{t * ax * ax + c, t * ax * ay - s * az, t * ax * az + s * ay},
+                             {t * ax * ay + s * az, t * ay * ay + c, t * ay * az - s * ax},
+                             {t * ax * az - s * ay, t * ay * az + s * ax, t * az * az + c}};
     for (std::size_t v = 0; v < m.vertex_count(); ++v) {
         float *p = &m.positions[v * 3];
         float q[3] = {p[0] * sx, p[1] * sy, p[2] * sz};
         for (int i = 0; i < 3; ++i) {
-            p[i] = R[i][0] * q[0] + R[i][1] * q[1] + R[i][2] * q[2];
+            p[i] = rot[i][0] * q[0] + rot[i][1] * q[1] + rot[i][2] * q[2];
         }
         // Normals transform by the inverse transpose: divide by the scale, rotate, normalize.
         float *n = &m.normals[v * 3];
         float k[3] = {n[0] / sx, n[1] / sy, n[2] / sz};
         float out[3];
         for (int i = 0; i < 3; ++i) {
-            out[i] = R[i][0] * k[0] + R[i][1] * k[1] + R[i][2] * k[2];
+            out[i] = rot[i][0] * k[0] + rot[i][1] * k[1] + rot[i][2] * k[2];
         }
         const float l = std::sqrt(out[0] * out[0] + out[1] * out[1] + out[2] * out[2]);
         for (int i = 0; i < 3; ++i) {

@@ -16,7 +16,7 @@ struct TestMesh {
 
 /// A grid in the XY plane, z = 0, facing +Z, over [-1,1]^2 with n x n quads. uv(x, y) gives each
 /// vertex's UV (default: the standard glTF mapping u = (x+1)/2, v = (1-y)/2).
-TestMesh plane(int n = 4, std::function<void(float x, float y, float &u, float &v)> uv = {});
+TestMesh plane(int n = 4, const std::function<void(float x, float y, float &u, float &v)> &uv = {});
 
 /// An open cylinder of radius 1 around +Y, height 2, u around (increasing counter-clockwise seen
 /// from +Y... i.e. toward +X x +Z turning), v down the height; a seam of duplicated vertices.

@@ -85,7 +85,7 @@ std::size_t berlekamp_massey(const std::vector<bool> &s, Bits &c) {
 // The characteristic polynomial shared by every bit stream of mt19937_64's outputs (they are all
 // linear functions of one state stepped by one linear map), from bit 0 of a local generator.
 const Bits &characteristic() {
-    static const Bits poly = [] {
+    static const Bits kPoly = [] {
         std::mt19937_64 rng(12345);
         rng.discard(1000); // past the first twist: the state's unused low bits of x[0] are gone
         std::vector<bool> s(2 * kDegree + 200);
@@ -96,7 +96,7 @@ const Bits &characteristic() {
         const std::size_t l = berlekamp_massey(s, c);
         return l == std::size_t(kDegree) ? c : Bits();
     }();
-    return poly;
+    return kPoly;
 }
 
 } // namespace

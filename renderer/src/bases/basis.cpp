@@ -211,6 +211,7 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
     std::vector<Sum> sums(total);
     out.indices.assign(m.indices.begin(), m.indices.end());
     for (std::size_t t = 0; t < nt; ++t) {
+        // NOLINTNEXTLINE(bugprone-signed-char-misuse): handedness is -1, 0 or +1, signed on purpose
         const int h = out.triangles[t].handedness;
         if (h == 0) {
             continue; // degenerate: contributes nothing

@@ -111,6 +111,9 @@ HugeVector<std::uint32_t> weld(const Prepared &m) {
                 rep[v] = std::uint32_t(v);
                 break;
             }
+            // Bitwise on purpose: the weld joins corners whose attributes are the same bits, as
+            // the hash above does (-0 and +0 stay apart, as they do in the reference).
+            // NOLINTNEXTLINE(bugprone-suspicious-memory-comparison)
             if (std::memcmp(keys[other].f, keys[v].f, sizeof(Key)) == 0) {
                 rep[v] = other;
                 break;

@@ -33,8 +33,8 @@ template <typename T> struct HugeAllocator {
             throw std::bad_alloc();
         }
         char *base = static_cast<char *>(p);
-        char *aligned = reinterpret_cast<char *>(
-            (reinterpret_cast<std::uintptr_t>(base) + kHuge - 1) & ~(kHuge - 1));
+        const std::size_t misaligned = reinterpret_cast<std::uintptr_t>(base) & (kHuge - 1);
+        char *aligned = misaligned == 0 ? base : base + (kHuge - misaligned);
         if (aligned > base) {
             munmap(base, std::size_t(aligned - base));
         }

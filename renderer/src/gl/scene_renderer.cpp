@@ -275,6 +275,7 @@ struct SceneDraw {
         for (GLuint a = 0; a < 6; ++a) {
             glEnableVertexAttribArray(a);
             glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride,
+                                  // NOLINTNEXTLINE(performance-no-int-to-ptr): GL takes offsets so
                                   reinterpret_cast<const void *>(offset * sizeof(float)));
             offset += std::size_t(sizes[a]);
         }
@@ -291,6 +292,7 @@ struct SceneDraw {
                     glEnableVertexAttribArray(a);
                     glVertexAttribPointer(
                         a, 4, GL_FLOAT, GL_FALSE, 8 * sizeof(float),
+                        // NOLINTNEXTLINE(performance-no-int-to-ptr): GL takes offsets so
                         reinterpret_cast<const void *>(std::size_t(a - 6) * 4 * sizeof(float)));
                 }
             } else {

@@ -108,8 +108,9 @@ std::uint64_t get_u64(const nlohmann::json &o, const char *key, std::uint64_t fa
 
 // Every extension the asset requires is one dot3 honours.
 Status check_required_extensions(const nlohmann::json &root) {
-    static const char *kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform",
-                                       "KHR_lights_punctual", "KHR_materials_emissive_strength"};
+    static const char *const kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform",
+                                             "KHR_lights_punctual",
+                                             "KHR_materials_emissive_strength"};
     if (auto it = root.find("extensionsRequired"); it != root.end() && it->is_array()) {
         for (const auto &e : *it) {
             const std::string name = e.is_string() ? e.get<std::string>() : "?";

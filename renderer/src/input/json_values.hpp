@@ -16,12 +16,14 @@
 #include <vector>
 
 /// Evaluates a Result-returning expression into `var`, returning its error from the enclosing
-/// function when it failed.
+/// function when it failed. (`var` is the name being declared: it cannot be parenthesized.)
+// NOLINTBEGIN(bugprone-macro-parentheses)
 #define DOT3_TRY(var, expr)                                                                        \
     auto var = (expr);                                                                             \
     if (!var) {                                                                                    \
         return var.error();                                                                        \
     }
+// NOLINTEND(bugprone-macro-parentheses)
 
 namespace dot3 {
 

@@ -364,6 +364,7 @@ Result<int> find_animation(const Rig &rig, std::string_view choice) {
 
 std::vector<float> frame_times(const Animation &a, int frames) {
     std::vector<float> t;
+    t.reserve(std::size_t(std::max(frames, 0)));
     for (int i = 0; i < frames; ++i) {
         t.push_back(frames == 1 ? a.start
                                 : a.start + (a.end - a.start) * float(i) / float(frames - 1));

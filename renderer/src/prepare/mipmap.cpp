@@ -27,8 +27,8 @@ struct SrgbTables {
 };
 
 const SrgbTables &tables() {
-    static const SrgbTables t;
-    return t;
+    static const SrgbTables kTables;
+    return kTables;
 }
 
 // The level below `src`; empty (width 0) once `deadline` passes, checked every 64 rows.
@@ -56,6 +56,8 @@ Image half(const Image &src, bool srgb, std::chrono::steady_clock::time_point de
                     const float l = (t.to_linear[p[0][c]] + t.to_linear[p[1][c]] +
                                      t.to_linear[p[2][c]] + t.to_linear[p[3][c]]) *
                                     0.25f;
+                    // l >= 0, so adding 0.5 and truncating rounds (and pins today's bytes).
+                    // NOLINTNEXTLINE(bugprone-incorrect-roundings)
                     d[c] = t.to_srgb[std::size_t(l * 4095.0f + 0.5f)];
                 } else {
                     d[c] = std::uint8_t((p[0][c] + p[1][c] + p[2][c] + p[3][c] + 2) / 4);

@@ -756,6 +756,7 @@ Status recomputed_frame(const Scene &scene, const RenderOptions &o,
     frame.owned = std::move(g.value());
     frame.geometry = frame.owned.get();
     std::vector<const std::vector<float> *> ps;
+    ps.reserve(deformed.size());
     for (const auto &d : deformed)
         ps.push_back(&d.positions);
     sphere = sphere_of(ps);
