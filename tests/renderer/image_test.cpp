@@ -23,6 +23,15 @@
 #include <string>
 #include <vector>
 
+// OpenImageIO, the oracle here, keeps allocations for the process lifetime (tests/lsan.supp
+// suppresses libOpenImageIO). It makes them through libstdc++, built without frame pointers, so
+// the sanitizer's fast unwinder stops before the OpenImageIO frame and the suppression cannot
+// match: unwind allocations slowly in this test (ASAN_OPTIONS from the environment still apply).
+// NOLINTNEXTLINE(bugprone-reserved-identifier,readability-identifier-naming): the sanitizer's hook
+extern "C" const char *__asan_default_options() {
+    return "fast_unwind_on_malloc=0";
+}
+
 namespace {
 
 using Bytes = std::vector<std::uint8_t>;
