@@ -428,6 +428,11 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
         http_request(server.port(), "POST", "/v1/render?size=64", tiny, "model/gltf-binary");
     const double second_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
     const auto [r, first_seconds] = first.get();
+    if (r.status == 200 && first_seconds < 1.5) {
+        // The whole job (3.6-5.7 s on the 2-core development VM) fit inside the deadline: this
+        // machine is too fast for the test to see a stop. A 200 after the deadline still fails.
+        GTEST_SKIP() << "the slow job finished in " << first_seconds << " s, inside the deadline";
+    }
     EXPECT_EQ(r.status, 503) << r.body.substr(0, 300);
     EXPECT_EQ(error_code(r), "render_deadline");
     // The deadline bounds the whole job: answered within a margin of it, not after the render.
