@@ -9,6 +9,7 @@
 // longjmp only there, [csetjmp.syn]).
 
 #include "input/image_decoders.hpp"
+#include "libpng_errors.hpp"
 
 #include <png.h>
 
@@ -27,17 +28,8 @@ struct PngSource {
     const std::uint8_t *data = nullptr;
     std::size_t size = 0;
     std::size_t offset = 0;
-    char message[200] = {};
+    PngError error;
 };
-
-void on_png_error(png_structp png, png_const_charp message) {
-    auto *source = static_cast<PngSource *>(png_get_error_ptr(png));
-    std::snprintf(source->message, sizeof source->message, "%s", message ? message : "");
-    png_longjmp(png, 1);
-}
-
-// Warnings (a bad CRC on an ancillary chunk, say) are not errors, and not printed.
-void on_png_warning(png_structp, png_const_charp) {}
 
 void on_png_read(png_structp png, png_bytep out, std::size_t n) {
     auto *source = static_cast<PngSource *>(png_get_io_ptr(png));
@@ -118,7 +110,8 @@ void row_to_rgba(std::uint8_t *row, const PngLayout &layout, std::uint8_t *rgba)
 }
 
 Error corrupt(const PngSource &source) {
-    return Error{ErrorCode::malformed, std::string("the png image is corrupt: ") + source.message};
+    return Error{ErrorCode::malformed,
+                 std::string("the png image is corrupt: ") + source.error.message};
 }
 
 // Non-interlaced: a band of rows at a time; 8-bit RGBA straight into the image.
@@ -183,7 +176,8 @@ Status read_passes(png_structp png, const PngLayout &layout, const PngSource &so
 Result<Image> decode_png(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
     PngSource source{bytes.data(), bytes.size(), 0, {}};
     PngReadStruct read;
-    read.png = png_create_read_struct(PNG_LIBPNG_VER_STRING, &source, on_png_error, on_png_warning);
+    read.png =
+        png_create_read_struct(PNG_LIBPNG_VER_STRING, &source.error, on_png_error, on_png_warning);
     if (read.png != nullptr) {
         read.info = png_create_info_struct(read.png);
     }

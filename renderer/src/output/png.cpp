@@ -9,6 +9,7 @@
 // this file's callbacks, none of which holds an object with a destructor ([csetjmp.syn]).
 
 #include "output/png.hpp"
+#include "libpng_errors.hpp"
 
 #include <png.h>
 #include <zlib.h>
@@ -27,16 +28,8 @@ namespace {
 // What libpng's callbacks reach through its io and error pointers.
 struct PngSink {
     std::vector<std::uint8_t> *out = nullptr;
-    char message[200] = {};
+    detail::PngError error;
 };
-
-void on_png_error(png_structp png, png_const_charp message) {
-    auto *sink = static_cast<PngSink *>(png_get_error_ptr(png));
-    std::snprintf(sink->message, sizeof sink->message, "%s", message ? message : "");
-    png_longjmp(png, 1);
-}
-
-void on_png_warning(png_structp, png_const_charp) {}
 
 void on_png_write(png_structp png, png_bytep data, std::size_t n) {
     auto *sink = static_cast<PngSink *>(png_get_io_ptr(png));
@@ -111,7 +104,7 @@ void unpremultiply(std::uint8_t *row, int width) {
 }
 
 Error failed(const PngSink &sink) {
-    return Error{ErrorCode::internal, std::string("PNG encoding failed: ") + sink.message};
+    return Error{ErrorCode::internal, std::string("PNG encoding failed: ") + sink.error.message};
 }
 
 } // namespace
@@ -132,7 +125,8 @@ Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, in
     out.reserve(image.rgba.size() / 2);
     PngSink sink{&out, {}};
     PngWriteStruct write;
-    write.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink, on_png_error, on_png_warning);
+    write.png = png_create_write_struct(PNG_LIBPNG_VER_STRING, &sink.error, detail::on_png_error,
+                                        detail::on_png_warning);
     if (write.png != nullptr) {
         write.info = png_create_info_struct(write.png);
     }
