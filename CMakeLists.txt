@@ -49,6 +49,7 @@ find_package(PkgConfig REQUIRED)
 add_subdirectory(renderer)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(packaging)
 
 if(DOT3_BUILD_TESTS)
   enable_testing()

@@ -23,6 +23,7 @@ DOT3_TEST_PACKAGES=(
   assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
   chromium fonts-dejavu-core  # the preview page's end-to-end test (headless, driven by playwright-core)
   redis-server nginx-light python3-yaml  # the scale-out tests: replicas behind nginx, jobs in Redis
+  debootstrap dpkg-dev file  # the package test: cpack's dpkg-shlibdeps, a fresh Debian 12 root
 )
 
 # Node.js and npm run the test suite's reference tools. Many machines have them from elsewhere

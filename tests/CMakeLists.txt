@@ -114,6 +114,15 @@ add_test(NAME Readme.CurlExamplesAnswer2xx
                  $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300 LABELS e2e)
 
+# The Debian package (cpack -G DEB) installed with apt into a fresh Debian 12 root (debootstrap)
+# and run there. Once, on the release build: the sanitizer build's binaries are not what ships.
+if(NOT DOT3_SANITIZE)
+  add_test(NAME Package.DebInstallsIntoFreshDebianRoot
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/deb_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Package.DebInstallsIntoFreshDebianRoot PROPERTIES TIMEOUT 1500 SKIP_RETURN_CODE 77
+                       COST 900 LABELS e2e)
+endif()
+
 # The preview page in headless Chromium (playwright-core); screenshots in test-artifacts/preview.
 add_test(NAME PreviewPage.EndToEndInChromium
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/preview_test.sh $<TARGET_FILE:dot3d> ${PROJECT_SOURCE_DIR}

@@ -2,11 +2,13 @@
 check-assets:
   image: debian:12
   before_script:
-    - apt-get update && apt-get install -y git ca-certificates
-    - git clone https://example.invalid/dot3.git /opt/dot3   # your dot3 checkout
-    - /opt/dot3/scripts/build release
+    # The Debian package attached to a dot3 release (dot3's README, "Install the Debian package"):
+    # set the CI/CD variable DOT3_DEB_URL to its download address.
+    - apt-get update && apt-get install -y git ca-certificates curl
+    - curl -fsSL -o /tmp/dot3.deb "$DOT3_DEB_URL"
+    - apt-get install -y --no-install-recommends /tmp/dot3.deb
   script:
-    - DOT3=/opt/dot3/build/bin/dot3 FAIL_ON=warning ci/check-assets.sh --changed-from "origin/${CI_MERGE_REQUEST_TARGET_BRANCH_NAME:-main}"
+    - FAIL_ON=warning ci/check-assets.sh --changed-from "origin/${CI_MERGE_REQUEST_TARGET_BRANCH_NAME:-main}"
   artifacts:
     when: always
     paths: [reports/, out/]

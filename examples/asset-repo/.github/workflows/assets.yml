@@ -9,12 +9,15 @@ jobs:
       - uses: actions/checkout@v4
         with: { fetch-depth: 0 }
       - name: Install dot3
+        # The Debian package attached to a dot3 release (dot3's README, "Install the Debian
+        # package"): set the repository variable DOT3_DEB_URL to its download address.
+        env: { DOT3_DEB_URL: "${{ vars.DOT3_DEB_URL }}" }
         run: |
-          apt-get update && apt-get install -y git ca-certificates
-          git clone https://example.invalid/dot3.git /opt/dot3   # your dot3 checkout
-          /opt/dot3/scripts/build release
+          apt-get update && apt-get install -y git ca-certificates curl
+          curl -fsSL -o /tmp/dot3.deb "$DOT3_DEB_URL"
+          apt-get install -y --no-install-recommends /tmp/dot3.deb
       - name: Check assets
-        env: { DOT3: /opt/dot3/build/bin/dot3, FAIL_ON: warning }
+        env: { FAIL_ON: warning }
         run: ci/check-assets.sh --changed-from origin/${{ github.base_ref || 'main' }}
       - uses: actions/upload-artifact@v4
         if: always()
