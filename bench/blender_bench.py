@@ -52,11 +52,20 @@ bpy.ops.render.render(write_still=True)
 """
 
 
-def timed(argv):
+def system_python_env():
+    """This environment without a pyenv Python: Blender's embedded Python takes its prefix from
+    the python3 on PATH, and a pyenv one has no NumPy for Blender's glTF importer."""
+    env = {k: v for k, v in os.environ.items() if not k.startswith("PYENV")}
+    env["PATH"] = os.pathsep.join(p for p in env.get("PATH", "").split(os.pathsep)
+                                  if ".pyenv" not in p)
+    return env
+
+
+def timed(argv, env=None):
     """Runs argv; returns (wall seconds, CPU seconds). Fails loudly when the command fails."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
+    done = subprocess.run(argv, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, env=env)
     wall = time.perf_counter() - start
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0:
@@ -86,10 +95,11 @@ def main():
         dot3 = [args.dot3, "render", args.glb, "--size", str(args.size), "-o", dot3_png]
         blender = [args.blender, "-b", "--factory-startup", "--python", script, "--",
                    args.glb, blender_png, str(args.size)]
+        blender_env = system_python_env()
         results = {"dot3": [], "blender": []}
         for _ in range(args.runs):
             results["dot3"].append(timed(dot3))
-            results["blender"].append(timed(blender))
+            results["blender"].append(timed(blender, blender_env))
         for path in (dot3_png, blender_png):
             if not os.path.getsize(path):
                 sys.exit(f"{path} is empty")
