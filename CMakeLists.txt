@@ -45,6 +45,8 @@ find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(PNG 1.6 REQUIRED)
 find_package(JPEG REQUIRED)
 find_package(PkgConfig REQUIRED)
+# WebP output (renderer/src/output/webp.cpp): Debian's libwebp-dev.
+pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebp)
 
 add_subdirectory(renderer)
 add_subdirectory(server)

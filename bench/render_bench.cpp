@@ -4,6 +4,8 @@
 //   build/bin/render_bench [--benchmark_repetitions=5]
 //   DOT3_MALLOC_TUNING=0 build/bin/render_bench   (glibc malloc defaults, for comparison)
 
+#include "dot3/compare.hpp"
+#include "dot3/encode.hpp"
 #include "dot3/process.hpp"
 #include "dot3/render.hpp"
 
@@ -125,6 +127,51 @@ BENCHMARK(BM_PngEncode)
     ->Args({1, 0})
     ->Args({1, 0x10})
     ->Unit(benchmark::kMillisecond);
+
+// The 512 x 512 render in each output format: (format, quality), format as dot3::ImageFormat
+// (0 png, 1 jpeg, 2 webp), quality 0 the format's default, webp 100 lossless.
+void BM_Encode(benchmark::State &state) {
+    const dot3::Image &image = rendered_512();
+    dot3::EncodeOptions o;
+    o.format = dot3::ImageFormat(state.range(0));
+    o.quality = int(state.range(1));
+    std::size_t bytes = 0;
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
+        auto encoded = dot3::encode_image(image, o);
+        bytes = encoded->size();
+        benchmark::DoNotOptimize(encoded);
+    }
+    state.counters["bytes"] = double(bytes);
+}
+BENCHMARK(BM_Encode)
+    ->Args({0, 0})
+    ->Args({1, 0})
+    ->Args({1, 75})
+    ->Args({2, 0})
+    ->Args({2, 100})
+    ->ArgNames({"format", "quality"})
+    ->Unit(benchmark::kMillisecond);
+
+// `dot3 diff`'s metrics on two 512 x 512 renders a few degrees apart: 0 rmse, 1 ssim, 2 flip.
+void BM_Compare(benchmark::State &state) {
+    static const dot3::Image kOther = [] {
+        dot3::RenderOptions o;
+        o.background = {0.1f, 0.1f, 0.1f, 1};
+        o.camera.yaw = 3;
+        return std::move(dot3::render(context(), scene(100000), o).value());
+    }();
+    const dot3::Image &image = rendered_512();
+    double value = 0;
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
+        const auto m = state.range(0) == 0   ? dot3::compare_rmse(image, kOther)
+                       : state.range(0) == 1 ? dot3::compare_ssim(image, kOther)
+                                             : dot3::compare_flip(image, kOther);
+        value = m.value;
+        benchmark::DoNotOptimize(m);
+    }
+    state.counters["value"] = value;
+}
+BENCHMARK(BM_Compare)->Arg(0)->Arg(1)->Arg(2)->ArgName("metric")->Unit(benchmark::kMillisecond);
 
 void BM_CpuMipChain1024(benchmark::State &state) {
     const dot3::Image image = normal_map(1024);

@@ -3,6 +3,8 @@
 #include "http_client.hpp"
 #include "inputs.hpp"
 
+#include "dot3/compare.hpp"
+#include "dot3/encode.hpp"
 #include "dot3/image.hpp"
 #include "dot3/lint.hpp"
 #include "dot3/parameters.hpp"
@@ -99,9 +101,11 @@ ErrorCode code_for_answer(int status) {
 
 // `dot3 render`'s own options; every other render flag is a parameter (dot3/parameters.hpp).
 const std::pair<const char *, const char *> kRenderOwnOptions[] = {
-    {"-o OUT", "with one INPUT, the PNG to write (an existing directory: OUT/<INPUT's stem>.png); "
-               "with several, the directory to write each <stem>.png into, made if missing "
-               "(default: beside each INPUT, its name with .png)"},
+    {"-o OUT", "with one INPUT, the image to write, its format from the extension (.png, .jpg, "
+               ".jpeg, .webp) unless --format names one (an existing directory: "
+               "OUT/<INPUT's stem>.png); with several, the directory to write each <stem>.png "
+               "into, made if missing (default: beside each INPUT, its name with .png; .jpg or "
+               ".webp with --format)"},
     {"--scene FILE.json", "a scene document (lights, material, camera...) for a .glb/.gltf"},
     {"--server URL", "render on dot3d at URL, retrying 429/503 as Retry-After says"}};
 
@@ -155,11 +159,15 @@ LoadLimits local_limits() {
 // Renders a loaded job in-process: the same library calls as dot3d's render worker.
 Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context,
                                                     const SceneDocument &doc) {
+    const auto encoding = encode_options(doc.options);
+    if (!encoding) {
+        return encoding.error();
+    }
     auto image = render(context, doc.scene, doc.options);
     if (!image) {
         return image.error();
     }
-    return encode_png(*image);
+    return encode_image(*image, *encoding);
 }
 
 Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
@@ -227,6 +235,18 @@ std::optional<AssetFailure> render_asset(const Args &a, const std::string &serve
     }
     if (auto s = render_params(a, *job); !s) {
         return AssetFailure{s.error(), kExitUsage};
+    }
+    // Without --format, -o's extension names the format (.png, .jpg, .jpeg, .webp); with it, an
+    // extension naming another format is a mistake, not a request to write mislabelled bytes.
+    if (const auto named = format_of_path(out)) {
+        const std::string ext(kImageFormatNames[std::size_t(*named)]);
+        if (auto it = job->params.find("format"); it == job->params.end()) {
+            job->params["format"] = ext;
+        } else if (it->second != ext) {
+            return AssetFailure{{ErrorCode::invalid_argument,
+                                 "--format " + it->second + " but '" + out + "' names " + ext},
+                                kExitUsage};
+        }
     }
     Result<std::vector<std::uint8_t>> png = Error{ErrorCode::internal, ""};
     if (!server.empty()) {
@@ -307,12 +327,26 @@ Examples:
 )";
 }
 
+// The extension of the files `dot3 render` and `dot3 batch` name themselves: --format's (.png
+// without it, and for a --format the parameter table will refuse).
+std::string_view output_extension(const Args &a) {
+    if (auto it = a.values.find("--format"); it != a.values.end()) {
+        for (std::size_t i = 0; i < std::size(kImageFormatNames); ++i) {
+            if (kImageFormatNames[i] == it->second) {
+                return file_extension(ImageFormat(i));
+            }
+        }
+    }
+    return ".png";
+}
+
 // Where `dot3 render` writes each of `inputs`: with one INPUT, -o is the file (an existing
 // directory: DIR/<stem>.png); with several, -o is the directory (made here, once no two INPUTs
 // collide); without -o, beside each INPUT. Two INPUTs that would write the same file are refused
 // before anything is written, naming both.
 Result<std::vector<std::string>> render_outputs(const Args &a,
                                                 const std::vector<std::string> &inputs) {
+    const std::string ext(output_extension(a));
     std::vector<std::string> outs;
     const auto o = a.values.find("-o");
     std::error_code ec;
@@ -321,12 +355,11 @@ Result<std::vector<std::string>> render_outputs(const Args &a,
     for (const std::string &input : inputs) {
         if (to_dir) {
             outs.push_back(
-                (fs::path(o->second) / fs::path(input).filename().replace_extension(".png"))
-                    .string());
+                (fs::path(o->second) / fs::path(input).filename().replace_extension(ext)).string());
         } else if (o != a.values.end()) {
             outs.push_back(o->second);
         } else {
-            outs.push_back(fs::path(input).replace_extension(".png").string());
+            outs.push_back(fs::path(input).replace_extension(ext).string());
         }
     }
     std::map<std::string, std::size_t> first_for;
@@ -661,19 +694,44 @@ int cmd_lint(const std::vector<std::string> &raw) {
 }
 
 constexpr const char *kDiffHelp =
-    R"(dot3 diff A.png B.png [--max-rmse X] [--threshold T] [-o HEATMAP.png]
+    R"(dot3 diff A B [--metric rmse|ssim|flip] [--max-rmse X] [--max-ssim-loss X] [--max-flip X]
+          [--threshold T] [-o HEATMAP.png]
 
-Compares two PNGs of the same size: RMSE and the largest difference over all channels (in 8-bit
-levels, 0..255), PSNR, and the share of pixels whose largest channel difference is over
---threshold (default 8). Exit 1 when the RMSE is over --max-rmse (default 2.0) or the sizes differ.
--o writes a heat map: black where equal, through red to yellow where most different.
+Compares two images of the same size (PNG or JPEG) with one or more metrics. Exit 1 when the
+sizes differ or a checked metric is over its threshold.
 
-Example:
+  --metric M          the metric to report and heat-map: rmse (default), ssim or flip
+  --max-rmse X        rmse: root mean square difference over RGBA in 8-bit levels (default 2.0)
+  --max-ssim-loss X   ssim: 1 - mean SSIM, SSIM on luma with an 11x11 Gaussian window, sigma 1.5
+                      (Wang et al. 2004) (default 0.01)
+  --max-flip X        flip: the mean of a FLIP-style perceptual error, 0..1 (Andersson et al.
+                      2020) at 67 pixels per degree (default 0.05)
+  --threshold T       rmse: also report the share of pixels whose largest channel difference is
+                      over T (default 8)
+  -o HEATMAP.png      the chosen metric per pixel, black (equal) through red to yellow: rmse at a
+                      difference of 64 levels, ssim at a loss of 1, flip at an error of 1
+
+Every metric named by --metric or by its --max-* flag is checked, each against its threshold
+(its default where its flag is not given); with none named, rmse. Images are composited over
+black for ssim and flip (docs/diff-metrics.md says what each computes).
+
+Examples:
   dot3 diff golden/helmet.png out/helmet.png --max-rmse 1.5 -o diff.png
+  dot3 diff golden/helmet.png out/helmet.png --metric ssim --max-ssim-loss 0.005
+  dot3 diff golden/helmet.png out/helmet.png --metric flip -o flip.png
 )";
 
+// The metrics `dot3 diff` checks and their thresholds, in the order rmse, ssim, flip.
+struct DiffCheck {
+    const char *metric;
+    const char *flag;
+    double threshold;
+    bool checked = false;
+};
+
 int cmd_diff(const std::vector<std::string> &raw) {
-    auto a = parse_args(raw, {"--max-rmse", "--threshold", "-o"});
+    auto a = parse_args(
+        raw, {"--metric", "--max-rmse", "--max-ssim-loss", "--max-flip", "--threshold", "-o"});
     if (!a) {
         return fail(a.error());
     }
@@ -683,7 +741,7 @@ int cmd_diff(const std::vector<std::string> &raw) {
     }
     if (a->positional.size() != 2) {
         return fail(
-            {ErrorCode::invalid_argument, "diff takes two PNG files (see dot3 diff --help)"});
+            {ErrorCode::invalid_argument, "diff takes two image files (see dot3 diff --help)"});
     }
     const auto number = [&](const char *flag, double fallback) -> Result<double> {
         if (!a->values.count(flag)) {
@@ -697,10 +755,34 @@ int cmd_diff(const std::vector<std::string> &raw) {
         }
         return v;
     };
-    auto max_rmse = number("--max-rmse", 2.0);
+    DiffCheck checks[] = {{"rmse", "--max-rmse", 2.0},
+                          {"ssim", "--max-ssim-loss", 0.01},
+                          {"flip", "--max-flip", 0.05}};
+    std::string metric;
+    if (a->values.count("--metric")) {
+        metric = a->values.at("--metric");
+        if (metric != "rmse" && metric != "ssim" && metric != "flip") {
+            return fail({ErrorCode::invalid_argument, "--metric must be rmse, ssim or flip"});
+        }
+    }
+    for (DiffCheck &c : checks) {
+        auto t = number(c.flag, c.threshold);
+        if (!t) {
+            return fail(t.error());
+        }
+        c.threshold = *t;
+        c.checked = metric == c.metric || a->values.count(c.flag) > 0;
+        if (metric.empty() && c.checked) {
+            metric = c.metric;
+        }
+    }
+    if (metric.empty()) {
+        metric = "rmse";
+        checks[0].checked = true;
+    }
     auto threshold = number("--threshold", 8.0);
-    if (!max_rmse || !threshold) {
-        return fail(!max_rmse ? max_rmse.error() : threshold.error());
+    if (!threshold) {
+        return fail(threshold.error());
     }
     Image images[2];
     for (int i = 0; i < 2; ++i) {
@@ -721,49 +803,60 @@ int cmd_diff(const std::vector<std::string> &raw) {
         return kExitCheckFailed;
     }
     const std::size_t pixels = std::size_t(images[0].width) * images[0].height;
-    double sum = 0;
-    int largest = 0;
-    std::size_t over = 0;
-    Image heat;
-    heat.width = images[0].width;
-    heat.height = images[0].height;
-    heat.rgba.resize(pixels * 4);
-    for (std::size_t p = 0; p < pixels; ++p) {
-        int pixel_max = 0;
-        for (int c = 0; c < 4; ++c) {
-            const int d = std::abs(int(images[0].rgba[p * 4 + std::size_t(c)]) -
-                                   int(images[1].rgba[p * 4 + std::size_t(c)]));
-            sum += double(d) * d;
-            pixel_max = std::max(pixel_max, d);
+    bool over = false;
+    std::optional<Image> heat;
+    for (const DiffCheck &c : checks) {
+        if (!c.checked) {
+            continue;
         }
-        largest = std::max(largest, pixel_max);
-        if (pixel_max > *threshold) {
-            ++over;
+        const std::string name = c.metric;
+        const ComparisonMap m = name == "rmse"   ? compare_rmse(images[0], images[1])
+                                : name == "ssim" ? compare_ssim(images[0], images[1])
+                                                 : compare_flip(images[0], images[1]);
+        double measured = m.value;
+        if (name == "rmse") {
+            const float largest = m.map.empty() ? 0 : *std::max_element(m.map.begin(), m.map.end());
+            const auto beyond = std::count_if(m.map.begin(), m.map.end(), [&](float v) {
+                return double(v) * 255 > *threshold + 1e-3;
+            });
+            const double psnr = m.value > 0 ? 20 * std::log10(255.0 / m.value) : INFINITY;
+            std::printf("rmse %.4f  psnr %s dB  max %d  over-threshold %.4f%% (threshold %g)\n",
+                        m.value, std::isinf(psnr) ? "inf" : std::to_string(psnr).c_str(),
+                        int(std::lround(largest * 255)), 100.0 * double(beyond) / double(pixels),
+                        *threshold);
+        } else if (name == "ssim") {
+            measured = 1 - m.value;
+            std::printf("ssim %.6f  loss %.6f (max %g)\n", m.value, measured, c.threshold);
+        } else {
+            const float largest = m.map.empty() ? 0 : *std::max_element(m.map.begin(), m.map.end());
+            std::printf("flip mean %.6f  max %.4f (max mean %g)\n", m.value, double(largest),
+                        c.threshold);
         }
-        // Heat: black -> red -> yellow with the largest channel difference (scaled so 64 is full).
-        const float t = std::min(1.0f, float(pixel_max) / 64.0f);
-        heat.rgba[p * 4] = std::uint8_t(std::min(255.0f, t * 2 * 255));
-        heat.rgba[p * 4 + 1] = std::uint8_t(std::max(0.0f, t * 2 - 1) * 255);
-        heat.rgba[p * 4 + 2] = 0;
-        heat.rgba[p * 4 + 3] = 255;
+        over = over || measured > c.threshold;
+        if (name == metric) {
+            std::vector<float> shown = m.map;
+            if (name == "ssim") {
+                for (float &v : shown) {
+                    v = 1 - v; // the loss: 0 where equal, as the other maps
+                }
+            }
+            heat = heat_map(shown, images[0].width, images[0].height,
+                            name == "rmse" ? 64.0f / 255.0f : 1.0f);
+        }
     }
-    const double rmse = std::sqrt(sum / double(pixels * 4));
-    const double psnr = rmse > 0 ? 20 * std::log10(255.0 / rmse) : INFINITY;
-    std::printf("rmse %.4f  psnr %s dB  max %d  over-threshold %.4f%% (threshold %g)\n", rmse,
-                std::isinf(psnr) ? "inf" : std::to_string(psnr).c_str(), largest,
-                100.0 * double(over) / double(pixels), *threshold);
-    if (a->values.count("-o")) {
-        auto png = encode_png(heat);
+    if (a->values.count("-o") && heat) {
+        auto png = encode_png(*heat);
         if (!png || !write_file(a->values.at("-o"), *png)) {
             return fail({ErrorCode::io_failed, "cannot write " + a->values.at("-o")});
         }
     }
-    return rmse > *max_rmse ? kExitCheckFailed : kExitOk;
+    return over ? kExitCheckFailed : kExitOk;
 }
 
 constexpr const char *kBatchHelp = R"(dot3 batch DIR --out DIR [-j N] [render options]
 
-Renders every .glb, .gltf and .json in DIR (not recursive) to OUT/NAME.png with N workers
+Renders every .glb, .gltf and .json in DIR (not recursive) to OUT/NAME.png (.jpg or .webp with
+--format jpeg|webp) with N workers
 (default 1), in-process or with --server URL. Shows a progress bar on a terminal; prints a
 summary (rendered, failed, time). Exit 1 if any asset failed.
 
@@ -823,6 +916,7 @@ int cmd_batch(const std::vector<std::string> &raw) {
     std::error_code ec;
     fs::create_directories(out_dir, ec);
     const std::string server = server_of(*a);
+    const std::string ext(output_extension(*a));
     const bool tty = isatty(2) != 0;
     std::atomic<std::size_t> next{0}, done{0}, failed{0};
     std::mutex print;
@@ -833,7 +927,7 @@ int cmd_batch(const std::vector<std::string> &raw) {
             const fs::path &in = inputs[i];
             const auto failure =
                 render_asset(*a, server, context, in.string(), "",
-                             (out_dir / in.filename()).replace_extension(".png").string());
+                             (out_dir / in.filename()).replace_extension(ext).string());
             std::lock_guard lock(print);
             ++done;
             if (failure) {
@@ -893,7 +987,7 @@ Usage:
   dot3 render INPUT... [-o OUT] [options]         render .glb, .gltf or scene .json files to PNG
   dot3 tangents INPUT -o OUT.glb [--basis M]      write the asset with TANGENT added
   dot3 lint INPUT... [--format text|json|junit]   check assets against the authoring rules
-  dot3 diff A.png B.png [--max-rmse X] [-o HEAT]  compare two renders
+  dot3 diff A B [--metric rmse|ssim|flip]        compare two renders
   dot3 batch DIR --out DIR [-j N]                 render every asset in a folder
   dot3 info                                       the render context dot3 gets here
 

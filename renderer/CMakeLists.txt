@@ -1,7 +1,7 @@
 # libdot3: the renderer library. Public API in include/dot3; everything in src/ is private, one
 # folder a pipeline stage: input (glTF behind dot3's checks, the scene document, images), bases
 # (texture-space bases), prepare (vertex layout, deformation, frames, camera, lights, mips), gl
-# (EGL and OpenGL, alone in including them) and output (encoders).
+# (EGL and OpenGL, alone in including them) and output (encoders, image metrics).
 #
 # dot3_core is everything but gl/: GL-free, what the fuzzers and CPU-only tests link. dot3 adds
 # the GL renderer on top of it.
@@ -25,13 +25,17 @@ add_library(dot3_core STATIC
   src/prepare/animation.cpp
   src/prepare/mipmap.cpp
   src/output/png.cpp
+  src/output/jpeg.cpp
+  src/output/webp.cpp
+  src/output/encode.cpp
+  src/output/compare.cpp
   src/lint.cpp
   src/tangents.cpp
 )
 target_include_directories(dot3_core PUBLIC include PRIVATE src)
 target_link_libraries(dot3_core
   PUBLIC dot3_options
-  PRIVATE PNG::PNG JPEG::JPEG TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE PNG::PNG JPEG::JPEG PkgConfig::WEBP TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
 
 add_library(dot3 STATIC
   src/gl/scene_renderer.cpp

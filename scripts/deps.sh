@@ -10,13 +10,14 @@ DOT3_BUILD_PACKAGES=(
   ccache              # compiler cache: CMakeLists.txt uses it when it is installed
   libboost-dev nlohmann-json3-dev libtinygltf-dev
   libpng-dev libjpeg62-turbo-dev  # image decoding and PNG encoding
+  libwebp-dev         # WebP output (format=webp)
   libopenimageio-dev  # the tests only: the oracle that image_test checks the codecs against
   libegl-dev libgl-dev libglvnd-dev
   libgtest-dev libbenchmark-dev
   libhiredis-dev      # dot3d's Redis job store (--jobs-redis)
 )
 DOT3_RUNTIME_PACKAGES=(
-  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libhiredis0.14 curl
+  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libwebp7 libhiredis0.14 curl
 )
 DOT3_TEST_PACKAGES=(
   curl python3 clang libclang-rt-14-dev clang-format clang-tidy

@@ -41,6 +41,8 @@ using Response = http::response<http::string_body>;
       "No such job: never submitted, expired (--job-keep) or dropped for room.")                   \
     X(method_not_allowed, 405, 0,                                                                  \
       "The path takes another method, which the Allow header names.")                              \
+    X(not_acceptable, 406, 0,                                                                      \
+      "A render's Accept allows none of PNG, JPEG and WebP, and the query names no format.")       \
     X(request_timeout, 408, 0,                                                                     \
       "The request did not arrive within --request-timeout.")                                      \
     X(job_not_done, 409, 0,                                                                        \

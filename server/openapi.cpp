@@ -182,11 +182,28 @@ nlohmann::json with_errors(nlohmann::json responses) {
     return responses;
 }
 
-// The 200 of a render and of a job's result.
-nlohmann::json png_response() {
-    return {{"description", "the rendered image"},
-            {"headers", {{"ETag", {{"schema", {{"type", "string"}}}}}}},
-            {"content", {{"image/png", {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}};
+// The 200 of a render and of a job's result: PNG, JPEG or WebP as `format` (or Accept) chose.
+nlohmann::json image_response() {
+    const nlohmann::json binary = {{"schema", {{"type", "string"}, {"format", "binary"}}}};
+    return {{"description", "the rendered image, in the format `format` or Accept chose"},
+            {"headers",
+             {{"ETag", {{"schema", {{"type", "string"}}}}},
+              {"Vary", {{"schema", {{"type", "string"}, {"enum", {"Accept"}}}}}}}},
+            {"content", {{"image/png", binary}, {"image/jpeg", binary}, {"image/webp", binary}}}};
+}
+
+// The Accept header of a render (dot3/encode.hpp, negotiate_format) and its 406.
+nlohmann::json accept_parameter() {
+    return {{"name", "Accept"},
+            {"in", "header"},
+            {"required", false},
+            {"description",
+             "image/png, image/jpeg, image/webp with q-values: where the query names no format, "
+             "the format with the highest q that the header names exactly (ties: png, webp, "
+             "jpeg) is used, over the document's output.format; wildcards alone leave the "
+             "document's format (or PNG). A header allowing none of the three is 406 "
+             "not_acceptable unless the query names a format"},
+            {"schema", {{"type", "string"}}}};
 }
 
 // The security scheme and the schemas the paths refer to.
@@ -227,12 +244,15 @@ nlohmann::json components() {
 // POST /v1/render, /v1/tangents and /v1/lint: answered once the work is done.
 void add_work_paths(nlohmann::json &paths) {
     paths["/v1/render"]["post"] = {
-        {"summary", "Render a model or scene document to PNG"},
+        {"summary", "Render a model or scene document to PNG, JPEG or WebP"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", render_parameters()},
         {"requestBody", model_body()},
-        {"responses", with_errors({{"200", png_response()},
+        {"responses", with_errors({{"200", image_response()},
                                    {"304", {{"description", "If-None-Match matched"}}}})}};
+    paths["/v1/render"]["post"]["parameters"].push_back(accept_parameter());
+    paths["/v1/render"]["post"]["responses"]["406"] =
+        error_ref("not_acceptable: Accept allows none of image/png, image/jpeg, image/webp");
     paths["/v1/tangents"]["post"] = {
         {"summary", "The asset as GLB with TANGENT on every primitive with UVs"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
@@ -282,6 +302,9 @@ void add_job_paths(nlohmann::json &paths) {
             {{"application/json", {{"schema", {{"$ref", "#/components/schemas/Job"}}}}}}}}}});
     submitted["422"] =
         error_ref("idempotency_conflict: the Idempotency-Key was used with a different request");
+    job_parameters.push_back(accept_parameter());
+    submitted["406"] =
+        error_ref("not_acceptable: Accept allows none of image/png, image/jpeg, image/webp");
     paths["/v1/jobs"]["post"] = {{"summary", "Queue an asynchronous render"},
                                  {"security", {{{"bearer", nlohmann::json::array()}}}},
                                  {"parameters", job_parameters},
@@ -310,7 +333,7 @@ void add_job_paths(nlohmann::json &paths) {
         {"security", {{{"bearer", nlohmann::json::array()}}}},
         {"parameters", id_param},
         {"responses",
-         {{"200", png_response()},
+         {{"200", image_response()},
           {"404",
            error_ref("no such job (or expired, or dropped for room: --max-jobs, --max-job-bytes)")},
           {"409", error_ref("not done yet")},

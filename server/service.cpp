@@ -58,6 +58,9 @@ Response artifact_response(Artifact artifact, const std::string &etag, unsigned 
     Response res{http::status::ok, version};
     res.keep_alive(keep_alive);
     res.set(http::field::content_type, artifact.content_type);
+    if (std::string_view(artifact.content_type).starts_with("image/")) {
+        res.set(http::field::vary, "Accept"); // the format follows Accept (negotiate)
+    }
     res.body() = std::move(artifact.bytes);
     if (!etag.empty()) {
         res.set(http::field::etag, etag);
@@ -173,6 +176,29 @@ nlohmann::json job_status(const JobRecord &job, const std::string &id) {
         body["result"] = "/v1/jobs/" + id + "/result";
     }
     return body;
+}
+
+// The Accept header of a render (dot3/encode.hpp, negotiate_format): where the query names no
+// format and Accept names one exactly, that format, as if the query had named it; an Accept that
+// allows none of the formats is 406, unless the query names one (an explicit format wins).
+Result<Ok, HttpError> negotiate(const Request &request,
+                                std::map<std::string, std::string, std::less<>> &params) {
+    auto it = request.find(http::field::accept);
+    if (it == request.end() || params.count("format")) {
+        return Ok{};
+    }
+    const std::string_view accept(it->value().data(), it->value().size());
+    const AcceptChoice choice = negotiate_format(accept);
+    if (!choice.acceptable) {
+        return HttpError{ServerCode::not_acceptable,
+                         "Accept '" + std::string(accept) +
+                             "' allows none of image/png, image/jpeg, image/webp; send one of "
+                             "them or */*, or name the format (format=png|jpeg|webp)"};
+    }
+    if (choice.format) {
+        params["format"] = std::string(kImageFormatNames[std::size_t(*choice.format)]);
+    }
+    return Ok{};
 }
 
 } // namespace
@@ -411,7 +437,11 @@ void Service::serve_job(const Exchange &x) {
         x.error({ServerCode::job_not_done, "job '" + id + "' is " + job->status});
     } else {
         // The one copy, into the response, outside the store's lock (Response owns its body).
-        x.respond(body_response(x.version, x.keep_alive, "image/png", *job->result));
+        const auto &bytes = *job->result;
+        const auto format = sniff_format(
+            std::span(reinterpret_cast<const std::uint8_t *>(bytes.data()), bytes.size()));
+        x.respond(body_response(x.version, x.keep_alive,
+                                media_type(format.value_or(ImageFormat::png)).data(), bytes));
     }
 }
 
@@ -465,6 +495,12 @@ std::optional<JobInput> Service::read_job(const Exchange &x) {
         return std::nullopt;
     }
     job->params = std::move(params.value());
+    if (x.path == "/v1/render" || x.path == "/v1/jobs") {
+        if (auto s = negotiate(x.request, job->params); !s) {
+            x.error(s.error());
+            return std::nullopt;
+        }
+    }
     if (x.path == "/v1/tangents") {
         // Only basis applies: mikktspace (default) or seed.
         for (const auto &[k, v] : job->params) {
@@ -549,6 +585,10 @@ Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context
         return s.error();
     }
     options.budget = limits.budget;
+    const auto encoding = encode_options(options);
+    if (!encoding) {
+        return encoding.error();
+    }
     // Before the bases: the whole render's memory (and its frames' work) fits the budget.
     const auto cached = [&]() -> const PreparedGeometry * {
         std::lock_guard lock((*entry)->mutex);
@@ -574,12 +614,13 @@ Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context
         return s.error();
     }
     t0 = Clock::now();
-    auto png = encode_png(*image);
+    auto encoded = encode_image(*image, *encoding);
     metrics_.stage("encode", seconds_since(t0));
-    if (!png) {
-        return png.error();
+    if (!encoded) {
+        return encoded.error();
     }
-    return Artifact{"image/png", std::string(png->begin(), png->end())};
+    return Artifact{media_type(encoding->format).data(),
+                    std::string(encoded->begin(), encoded->end())};
 }
 
 JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {

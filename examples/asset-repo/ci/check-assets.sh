@@ -6,14 +6,21 @@
 #
 # Environment: DOT3 (the dot3 binary, default: dot3 on PATH), DOT3_SERVER (render on a dot3d
 # instead of in-process), FAIL_ON (lint level that fails the job: error | warning | never;
-# default error), MAX_RMSE (golden tolerance in 8-bit levels, default 2.0), SIZE (thumbnail
-# size, default 128). Writes reports/lint.xml (JUnit), out/NAME.png, out/NAME-diff.png.
+# default error), METRIC (how a render is compared with its golden: ssim, the default, rmse or
+# flip), MAX_SSIM_LOSS (1 - SSIM, default 0.01), MAX_RMSE (8-bit levels, default 2.0), MAX_FLIP
+# (mean FLIP error, default 0.05), SIZE (thumbnail size, default 128). Writes reports/lint.xml (JUnit), out/NAME.png, out/NAME-diff.png.
 # Exit 0 when everything passed, 1 when a check failed, 2 on bad usage.
 set -uo pipefail
 cd "$(dirname "$0")/.."
 dot3=${DOT3:-dot3}
 fail_on=${FAIL_ON:-error}
-max_rmse=${MAX_RMSE:-2.0}
+metric=${METRIC:-ssim}
+case "$metric" in
+  ssim) threshold=(--max-ssim-loss "${MAX_SSIM_LOSS:-0.01}") ;;
+  rmse) threshold=(--max-rmse "${MAX_RMSE:-2.0}") ;;
+  flip) threshold=(--max-flip "${MAX_FLIP:-0.05}") ;;
+  *) echo "check-assets: METRIC must be ssim, rmse or flip" >&2; exit 2 ;;
+esac
 size=${SIZE:-128}
 changed_from="" update=0
 while [ $# -gt 0 ]; do
@@ -53,7 +60,7 @@ for asset in "${assets[@]}"; do
     [ "$update" = 1 ] || status=1   # a new asset needs its golden reviewed and committed
     continue
   fi
-  if ! "$dot3" diff "goldens/$name.png" "out/$name.png" --max-rmse "$max_rmse" -o "out/$name-diff.png"; then
+  if ! "$dot3" diff "goldens/$name.png" "out/$name.png" --metric "$metric" "${threshold[@]}" -o "out/$name-diff.png"; then
     echo "check-assets: $asset: differs from goldens/$name.png (see out/$name-diff.png)"
     status=1
   fi

@@ -2,6 +2,7 @@
 // What a render is asked to do, the scene document that carries it, and the render itself.
 
 #include "dot3/basis.hpp"
+#include "dot3/encode.hpp"
 #include "dot3/image.hpp"
 #include "dot3/render_context.hpp"
 #include "dot3/scene.hpp"
@@ -49,6 +50,10 @@ struct RenderOptions {
     std::optional<float> time;            ///< seconds; none (and no frames): the rest pose
     int frames = 0;                       ///< > 0: a frame sheet of this many frames (1..256)
     int columns = 0;                      ///< the sheet's columns; 0: ceil(sqrt(frames))
+    // The answer's encoding (dot3/encode.hpp).
+    std::optional<ImageFormat> format; ///< none: PNG (dot3d sets it from Accept)
+    int quality = 0;                   ///< 1..100; 0: default_quality(format)
+    int bit_depth = 8;                 ///< 8 or 16 (PNG only)
     /// The request's memory and time budget (not a request parameter: the server's and the
     /// CLI's configuration set it).
     Budget budget;
@@ -100,6 +105,12 @@ RenderOptions default_options();
 /// not accept are invalid_argument naming the parameter.
 Status apply_overrides(RenderOptions &options,
                        const std::map<std::string, std::string, std::less<>> &params);
+
+/// How a render with `options` is encoded: options.format, else `fallback`, else PNG; quality,
+/// bit depth and the background as given.
+/// invalid_argument when bit_depth 16 is asked of a format other than PNG.
+Result<EncodeOptions> encode_options(const RenderOptions &options,
+                                     std::optional<ImageFormat> fallback = std::nullopt);
 
 /// Decodes a data: URI (base64 or plain); malformed if it is not one.
 Result<std::vector<std::uint8_t>> decode_data_uri(std::string_view uri);

@@ -44,6 +44,7 @@ constexpr std::string_view kProjections[] = {"perspective", "orthographic"};
 constexpr std::string_view kNormalY[] = {"up", "down"};
 constexpr std::string_view kAnimate[] = {"skin", "recompute"}; // indexed by RenderOptions::Animate
 constexpr std::string_view kMsaa[] = {"1", "2", "4"};
+constexpr std::string_view kBitDepths[] = {"8", "16"};
 
 static_assert(std::size(kViewNames) == std::size_t(View::lint) + 1);
 static_assert(std::size(kBasisChoiceNames) == std::size_t(BasisChoice::seed) + 1);
@@ -170,6 +171,19 @@ constexpr Row kRows[] = {
     {{.name = "view", .flag = "--view", .document = "output.view", .type = T::choice, .values = kViewNames,
       .metavar = "V", .fallback = "shaded", .example = "handedness", .help = "the shaded image or a debug view"},
      [](const Value &v, RenderOptions &o) { o.view = View(v.index); }},
+    // The answer's encoding (dot3/encode.hpp).
+    {{.name = "format", .flag = "--format", .document = "output.format", .type = T::choice, .values = kImageFormatNames,
+      .metavar = "F", .fallback = "png, or what Accept asks; the CLI: -o's extension", .example = "webp",
+      .help = "the image's format; jpeg has no alpha (composited over the background, white where transparent)"},
+     [](const Value &v, RenderOptions &o) { o.format = ImageFormat(v.index); }},
+    {{.name = "quality", .flag = "--quality", .document = "output.quality", .type = T::integer, .min = 1, .max = 100,
+      .metavar = "Q", .fallback = "jpeg 90, webp 80", .example = "75",
+      .help = "jpeg and webp quality; webp 100 is lossless (exact RGBA); png ignores it"},
+     [](const Value &v, RenderOptions &o) { o.quality = int(v.number); }},
+    {{.name = "bit_depth", .flag = "--bit-depth", .document = "output.bit_depth", .type = T::integer, .min = 8,
+      .max = 16, .values = kBitDepths, .metavar = "B", .fallback = "8", .example = "16",
+      .help = "png only: bits a channel; 16 holds the 8-bit read-back's levels v as v * 257"},
+     [](const Value &v, RenderOptions &o) { o.bit_depth = int(v.number); }},
 };
 // clang-format on
 

@@ -10,6 +10,7 @@
 
 #include "output/png.hpp"
 #include "libpng_errors.hpp"
+#include "output/encoders.hpp"
 
 #include <png.h>
 #include <zlib.h>
@@ -55,7 +56,8 @@ struct PngWriteStruct {
     ~PngWriteStruct() { png_destroy_write_struct(&png, info ? &info : nullptr); }
 };
 
-bool png_start(png_structp png, png_infop info, const Image &image, int level, int filter) {
+bool png_start(png_structp png, png_infop info, const Image &image, int level, int filter,
+               int bit_depth) {
     if (setjmp(png_jmpbuf(png))) {
         return false;
     }
@@ -64,7 +66,7 @@ bool png_start(png_structp png, png_infop info, const Image &image, int level, i
     png_set_compression_strategy(png, Z_DEFAULT_STRATEGY);
     png_set_filter(png, 0, filter);
     png_set_option(png, PNG_SKIP_sRGB_CHECK_PROFILE, PNG_OPTION_ON);
-    png_set_IHDR(png, info, png_uint_32(image.width), png_uint_32(image.height), 8,
+    png_set_IHDR(png, info, png_uint_32(image.width), png_uint_32(image.height), bit_depth,
                  PNG_COLOR_TYPE_RGB_ALPHA, PNG_INTERLACE_NONE, PNG_COMPRESSION_TYPE_DEFAULT,
                  PNG_FILTER_TYPE_DEFAULT);
     png_set_oFFs(png, info, 0, 0, PNG_OFFSET_PIXEL);
@@ -107,16 +109,17 @@ Error failed(const PngSink &sink) {
     return Error{ErrorCode::internal, std::string("PNG encoding failed: ") + sink.error.message};
 }
 
-} // namespace
-
-Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
-    // Measured (README, "Speed"): zlib level 1 with the SUB filter encodes about 5x faster than
-    // the defaults at nearly the same size.
-    return detail::encode_png_with(image, 1, PNG_FILTER_SUB);
+// 8-bit levels v as 16-bit big-endian v * 257, in place from the back: `row` holds width * 4
+// bytes and has room for twice that.
+void widen_to_16(std::vector<std::uint8_t> &row, int width) {
+    for (std::size_t i = std::size_t(width) * 4; i-- > 0;) {
+        row[i * 2] = row[i];
+        row[i * 2 + 1] = row[i];
+    }
 }
 
-Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, int level,
-                                                          int filter) {
+Result<std::vector<std::uint8_t>> encode_png_depth(const Image &image, int level, int filter,
+                                                   int bit_depth) {
     if (image.width <= 0 || image.height <= 0 ||
         image.rgba.size() != std::size_t(image.width) * image.height * 4) {
         return Error{ErrorCode::invalid_argument, "encode_png: image size and pixel data disagree"};
@@ -134,14 +137,17 @@ Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, in
         return Error{ErrorCode::internal, "libpng could not allocate its encoder"};
     }
     png_set_write_fn(write.png, &sink, on_png_write, on_png_flush);
-    if (!png_start(write.png, write.info, image, level, filter)) {
+    if (!png_start(write.png, write.info, image, level, filter, bit_depth)) {
         return failed(sink);
     }
     const std::size_t row_bytes = std::size_t(image.width) * 4;
-    std::vector<std::uint8_t> row(row_bytes);
+    std::vector<std::uint8_t> row(row_bytes * (bit_depth == 16 ? 2 : 1));
     for (int y = 0; y < image.height; ++y) {
         std::memcpy(row.data(), image.rgba.data() + std::size_t(y) * row_bytes, row_bytes);
         unpremultiply(row.data(), image.width);
+        if (bit_depth == 16) {
+            widen_to_16(row, image.width);
+        }
         if (!png_row(write.png, row.data())) {
             return failed(sink);
         }
@@ -150,6 +156,23 @@ Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, in
         return failed(sink);
     }
     return out;
+}
+
+} // namespace
+
+Result<std::vector<std::uint8_t>> encode_png(const Image &image) {
+    // Measured (README, "Speed"): zlib level 1 with the SUB filter encodes about 5x faster than
+    // the defaults at nearly the same size.
+    return detail::encode_png_with(image, 1, PNG_FILTER_SUB);
+}
+
+Result<std::vector<std::uint8_t>> detail::encode_png_with(const Image &image, int level,
+                                                          int filter) {
+    return encode_png_depth(image, level, filter, 8);
+}
+
+Result<std::vector<std::uint8_t>> detail::encode_png16(const Image &image) {
+    return encode_png_depth(image, 1, PNG_FILTER_SUB, 16);
 }
 
 } // namespace dot3

@@ -1,0 +1,162 @@
+// dot3d's output formats over real HTTP on loopback: format, quality and bit_depth, the Accept
+// header's negotiation (406 when nothing is satisfiable), the Content-Type of renders and of
+// async job results, and byte-identical repeats.
+
+#include "http_client.hpp"
+
+#include "dot3/encode.hpp"
+#include "dot3/image.hpp"
+
+#include "meshes.hpp"
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include <chrono>
+#include <thread>
+
+namespace {
+
+using dot3::test::http_request;
+using dot3::test::HttpResult;
+using dot3::test::ServerProcess;
+using nlohmann::json;
+
+std::string scene_document(const json &output = json::object()) {
+    const auto m = dot3::test::sphere(16, 8);
+    json doc = {{"mesh",
+                 {{"positions", m.positions},
+                  {"normals", m.normals},
+                  {"uvs", m.uvs},
+                  {"indices", m.indices}}},
+                {"output", {{"width", 48}, {"height", 32}}}};
+    for (const auto &[k, v] : output.items()) {
+        doc["output"][k] = v;
+    }
+    return doc.dump();
+}
+
+std::string error_code(const HttpResult &r) {
+    auto j = json::parse(r.body, nullptr, false);
+    return j.is_discarded() || !j.contains("error") ? "(no JSON error body)"
+                                                    : j["error"]["code"].get<std::string>();
+}
+
+std::span<const std::uint8_t> bytes_of(const HttpResult &r) {
+    return {reinterpret_cast<const std::uint8_t *>(r.body.data()), r.body.size()};
+}
+
+class Formats : public ::testing::Test {
+  protected:
+    static void SetUpTestSuite() {
+        server = new ServerProcess();
+        ASSERT_TRUE(server->started()) << server->log();
+        ASSERT_TRUE(server->wait_ready()) << server->log();
+    }
+    static void TearDownTestSuite() {
+        delete server;
+        server = nullptr;
+    }
+    static HttpResult render(const std::string &query, const std::string &accept = "",
+                             const std::string &document = scene_document()) {
+        std::map<std::string, std::string> headers;
+        if (!accept.empty()) {
+            headers["Accept"] = accept;
+        }
+        return http_request(server->port(), "POST", "/v1/render" + query, document,
+                            "application/json", headers);
+    }
+    // A 200 in `format`: its Content-Type, its signature, Vary: Accept.
+    static void expect_format(const HttpResult &r, dot3::ImageFormat format) {
+        ASSERT_EQ(r.status, 200) << r.body.substr(0, 300) << r.error;
+        EXPECT_EQ(r.headers.at("content-type"), dot3::media_type(format));
+        EXPECT_EQ(dot3::sniff_format(bytes_of(r)), format);
+        EXPECT_EQ(r.headers.at("vary"), "Accept");
+    }
+    static ServerProcess *server;
+};
+ServerProcess *Formats::server = nullptr;
+
+TEST_F(Formats, FormatParameterChoosesTheEncoding) {
+    expect_format(render(""), dot3::ImageFormat::png);
+    expect_format(render("?format=jpeg"), dot3::ImageFormat::jpeg);
+    expect_format(render("?format=webp&quality=100"), dot3::ImageFormat::webp);
+    // The JPEG decodes (dot3's own decoder) at the requested size, opaque.
+    const auto jpeg = render("?format=jpeg&quality=70");
+    auto image = dot3::decode_image(bytes_of(jpeg));
+    ASSERT_TRUE(image) << image.error().message;
+    EXPECT_EQ(image->width, 48);
+    EXPECT_EQ(image->height, 32);
+    // The transparent background became white: the corner pixel, within JPEG's error.
+    EXPECT_NEAR(int(image->at(0, 0)[0]), 255, 3);
+    EXPECT_EQ(image->at(0, 0)[3], 255);
+    // The document's key works too.
+    expect_format(render("", "", scene_document({{"format", "webp"}})), dot3::ImageFormat::webp);
+}
+
+TEST_F(Formats, SameBytesForTheSameRequest) {
+    for (const char *q : {"?format=png", "?format=jpeg", "?format=webp", "?format=webp&quality=100",
+                          "?bit_depth=16&view=normal"}) {
+        const auto a = render(q), b = render(q);
+        ASSERT_EQ(a.status, 200) << q << a.body;
+        EXPECT_EQ(a.body, b.body) << q;
+    }
+}
+
+TEST_F(Formats, AcceptNegotiates) {
+    expect_format(render("", "image/webp"), dot3::ImageFormat::webp);
+    expect_format(render("", "image/jpeg"), dot3::ImageFormat::jpeg);
+    expect_format(render("", "image/jpeg;q=0.5, image/webp;q=0.9"), dot3::ImageFormat::webp);
+    expect_format(render("", "image/avif,image/webp,image/apng,*/*;q=0.8"),
+                  dot3::ImageFormat::webp);
+    expect_format(render("", "*/*"), dot3::ImageFormat::png);
+    // Wildcards leave the document's format standing.
+    expect_format(render("", "*/*", scene_document({{"format", "jpeg"}})), dot3::ImageFormat::jpeg);
+    // An explicit format wins over Accept, even one Accept does not allow.
+    expect_format(render("?format=png", "image/webp"), dot3::ImageFormat::png);
+    expect_format(render("?format=jpeg", "image/avif"), dot3::ImageFormat::jpeg);
+    // Nothing satisfiable: 406 with a JSON body naming the problem.
+    const auto refused = render("", "image/avif");
+    EXPECT_EQ(refused.status, 406);
+    EXPECT_EQ(refused.headers.at("content-type"), "application/json");
+    EXPECT_EQ(error_code(refused), "not_acceptable");
+    EXPECT_NE(refused.body.find("image/avif"), std::string::npos);
+}
+
+TEST_F(Formats, BadValuesAre400) {
+    for (const char *q : {"?format=gif", "?quality=0", "?quality=101", "?bit_depth=12",
+                          "?bit_depth=16&format=jpeg", "?bit_depth=16&format=webp"}) {
+        const auto r = render(q);
+        EXPECT_EQ(r.status, 400) << q;
+        EXPECT_EQ(error_code(r), "invalid_argument") << q;
+    }
+    const auto r = render("", "", scene_document({{"format", "tiff"}}));
+    EXPECT_EQ(r.status, 400);
+    EXPECT_EQ(error_code(r), "invalid_scene");
+}
+
+TEST_F(Formats, Png16AndJobResultsKeepTheirType) {
+    const auto png16 = render("?bit_depth=16&view=normal");
+    expect_format(png16, dot3::ImageFormat::png);
+    EXPECT_EQ(std::uint8_t(png16.body.at(24)), 16); // IHDR bit depth
+    // Each 16-bit sample is the 8-bit render's level * 257: decode_image rounds it back exactly.
+    const auto png8 = render("?view=normal");
+    EXPECT_EQ(dot3::decode_image(bytes_of(png16))->rgba, dot3::decode_image(bytes_of(png8))->rgba);
+
+    auto r = http_request(server->port(), "POST", "/v1/jobs", scene_document(), "application/json",
+                          {{"Accept", "image/webp"}});
+    ASSERT_EQ(r.status, 202) << r.body;
+    const std::string id = json::parse(r.body)["id"];
+    std::string status;
+    for (int i = 0; i < 400 && status != "done" && status != "failed"; ++i) {
+        status = json::parse(http_request(server->port(), "GET", "/v1/jobs/" + id).body)["status"];
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(status, "done");
+    const auto result = http_request(server->port(), "GET", "/v1/jobs/" + id + "/result");
+    ASSERT_EQ(result.status, 200);
+    EXPECT_EQ(result.headers.at("content-type"), "image/webp");
+    EXPECT_EQ(result.body, render("?format=webp").body);
+}
+
+} // namespace
