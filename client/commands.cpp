@@ -298,12 +298,13 @@ std::string help_line(const std::string &option, const std::string &help) {
 std::string render_help() {
     std::string out = R"(dot3 render INPUT... [-o OUT] [options]
 
-Renders a .glb, a .gltf (with its files beside it) or a scene .json to a PNG, in-process, or
-through dot3d with --server URL (or DOT3_SERVER); the bytes are the same either way. Several
-INPUTs are rendered in turn with the same options in one process (one render context), each to
-OUT/<its stem>.png with -o, else beside it; two INPUTs that would write the same PNG are refused
-(exit 2) before any is rendered. A failed INPUT is reported by name and the others are still
-rendered; the exit code is the highest of the failures'.
+Renders a .glb, a .gltf (with its files beside it) or a scene .json to a PNG (or JPEG or WebP:
+--format, or -o's extension), in-process, or through dot3d with --server URL (or DOT3_SERVER);
+the bytes are the same either way. Several INPUTs are rendered in turn with the same options in
+one process (one render context), each to OUT/<its stem>.png with -o, else beside it; two INPUTs
+that would write the same image are refused (exit 2) before any is rendered. A failed INPUT is
+reported by name and the others are still rendered; the exit code is the highest of the
+failures'.
 
 )";
     for (const auto &[option, help] : kRenderOwnOptions) {
@@ -324,6 +325,8 @@ Examples:
   dot3 render scene.json --view handedness -o seams.png
   dot3 render helmet.glb --server http://127.0.0.1:8080 -o thumb.png
   dot3 render helmet.glb boots.gltf scene.json -o thumbs --size 256
+  dot3 render helmet.glb -o thumb.webp --quality 85
+  dot3 render scene.json --view normal --bit-depth 16 -o normals16.png
 )";
 }
 

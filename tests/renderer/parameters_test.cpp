@@ -88,6 +88,7 @@ std::string dump(const dot3::RenderOptions &o) {
     s << o.camera_given << " " << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic
       << " " << int(o.animate) << " " << o.animation.value_or("-") << " " << o.time.value_or(-1)
       << " " << o.frames << " " << o.columns;
+    s << " " << (o.format ? int(*o.format) : -1) << " " << o.quality << " " << o.bit_depth;
     return s.str();
 }
 
