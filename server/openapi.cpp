@@ -286,11 +286,12 @@ void add_job_paths(nlohmann::json &paths) {
         {{"name", "Idempotency-Key"},
          {"in", "header"},
          {"required", false},
-         {"description", "1-128 of A-Z a-z 0-9 . _ : -; a retried submission with the same key "
-                         "and the same request (method, path, query, Content-Type, body) gets "
-                         "the same job (Idempotent-Replayed: true) while that job is kept; the "
-                         "same key with another request is 422 idempotency_conflict. Keys are "
-                         "scoped per Authorization header"},
+         {"description",
+          "1-128 of A-Z a-z 0-9 . _ : -; a retried submission with the same key "
+          "and the same request (method, path, query, Content-Type, body, "
+          "Accept) gets the same job (Idempotent-Replayed: true) while that job is kept; the "
+          "same key with another request is 422 idempotency_conflict. Keys are "
+          "scoped per Authorization header"},
          {"schema", {{"type", "string"}, {"maxLength", 128}}}});
     nlohmann::json submitted = with_errors(
         {{"202",

@@ -92,9 +92,9 @@ std::string idempotency_scope(const Request &request) {
     return sha256_hex("dot3 idempotency scope\n" + std::string(it->value())).substr(0, 32);
 }
 
-// What decides a job's result, hashed: method, path, query (as sent), Content-Type and body, each
-// length-prefixed so that no two requests share an encoding. The same key with another
-// fingerprint is a different request (422 idempotency_conflict).
+// What decides a job's result, hashed: method, path, query (as sent), Content-Type, body and
+// Accept (where sent), each length-prefixed so that no two requests share an encoding. The same key
+// with another fingerprint is a different request (422 idempotency_conflict).
 std::string request_fingerprint(const Request &request) {
     Sha256 h;
     const auto field = [&](std::string_view s) {
@@ -112,6 +112,11 @@ std::string request_fingerprint(const Request &request) {
     field(type == request.end() ? std::string_view()
                                 : std::string_view(type->value().data(), type->value().size()));
     field(request.body());
+    // Accept chooses a render's format (negotiate): another Accept is another result.
+    if (auto accept = request.find(http::field::accept); accept != request.end()) {
+        field("Accept");
+        field(std::string_view(accept->value().data(), accept->value().size()));
+    }
     return h.hex_digest();
 }
 
@@ -708,8 +713,8 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
     const auto conflict = [&] {
         respond(error_response({ServerCode::idempotency_conflict,
                                 "Idempotency-Key '" + key +
-                                    "' was already used with a different request "
-                                    "(method, path, query, Content-Type or body); use a new key"},
+                                    "' was already used with a different request (method, path, "
+                                    "query, Content-Type, body or Accept); use a new key"},
                                version, keep_alive));
     };
     const std::string scoped_key = key.empty() ? "" : idempotency_scope(request) + ":" + key;

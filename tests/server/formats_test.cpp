@@ -12,7 +12,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <webp/decode.h>
+
 #include <chrono>
+#include <fstream>
+#include <iterator>
 #include <thread>
 
 namespace {
@@ -123,6 +127,34 @@ TEST_F(Formats, AcceptNegotiates) {
     EXPECT_NE(refused.body.find("image/avif"), std::string::npos);
 }
 
+// A frame sheet is one image like any other: every format holds it.
+TEST_F(Formats, FrameSheetsComeInEveryFormat) {
+    std::ifstream in(std::string(DOT3_SOURCE_DIR) + "/examples/animated/bending_cylinder.glb",
+                     std::ios::binary);
+    const std::string glb{std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+    ASSERT_FALSE(glb.empty());
+    for (const char *format : {"png", "jpeg", "webp"}) {
+        const auto r =
+            http_request(server->port(), "POST",
+                         std::string("/v1/render?size=32&frames=4&columns=2&format=") + format, glb,
+                         "model/gltf-binary");
+        ASSERT_EQ(r.status, 200) << format << r.body.substr(0, 300);
+        EXPECT_EQ(r.headers.at("content-type"), std::string("image/") + format);
+        // Decoded by libwebp for WebP (decode_image reads PNG and JPEG).
+        int w = 0, h = 0;
+        if (std::string(format) == "webp") {
+            ASSERT_TRUE(WebPGetInfo(bytes_of(r).data(), bytes_of(r).size(), &w, &h));
+        } else {
+            auto image = dot3::decode_image(bytes_of(r));
+            ASSERT_TRUE(image) << image.error().message;
+            w = image->width;
+            h = image->height;
+        }
+        EXPECT_EQ(w, 64) << format;
+        EXPECT_EQ(h, 64) << format;
+    }
+}
+
 TEST_F(Formats, BadValuesAre400) {
     for (const char *q : {"?format=gif", "?quality=0", "?quality=101", "?bit_depth=12",
                           "?bit_depth=16&format=jpeg", "?bit_depth=16&format=webp"}) {
@@ -157,6 +189,17 @@ TEST_F(Formats, Png16AndJobResultsKeepTheirType) {
     ASSERT_EQ(result.status, 200);
     EXPECT_EQ(result.headers.at("content-type"), "image/webp");
     EXPECT_EQ(result.body, render("?format=webp").body);
+    // Accept decides the result, so an Idempotency-Key reused with another Accept is another
+    // request.
+    const auto first =
+        http_request(server->port(), "POST", "/v1/jobs", scene_document(), "application/json",
+                     {{"Accept", "image/webp"}, {"Idempotency-Key", "thumb-1"}});
+    ASSERT_EQ(first.status, 202) << first.body;
+    const auto other =
+        http_request(server->port(), "POST", "/v1/jobs", scene_document(), "application/json",
+                     {{"Accept", "image/jpeg"}, {"Idempotency-Key", "thumb-1"}});
+    EXPECT_EQ(other.status, 422);
+    EXPECT_EQ(error_code(other), "idempotency_conflict");
 }
 
 } // namespace
