@@ -23,3 +23,7 @@ target_link_libraries(http_load PRIVATE dot3 dot3_bench_support Boost::headers n
 add_executable(animation_bench animation_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/gltf_builder.cpp)
 target_include_directories(animation_bench PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
 target_link_libraries(animation_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark nlohmann_json::nlohmann_json)
+
+# A warm re-render by stored asset id over HTTP against the in-process prepared render.
+add_executable(asset_render_bench asset_render_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/gltf_builder.cpp)
+target_link_libraries(asset_render_bench PRIVATE dot3 dot3_bench_support Boost::headers nlohmann_json::nlohmann_json Threads::Threads)

@@ -164,7 +164,7 @@ Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context,
 
 Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
                                                     const JobInput &job) {
-    auto reply = post_job(server, "/v1/render", job);
+    auto reply = post_job_by_asset(server, "/v1/render", job);
     if (!reply) {
         return reply.error();
     }
@@ -422,7 +422,7 @@ int cmd_tangents(const std::vector<std::string> &raw) {
     std::vector<std::uint8_t> glb;
     if (!server.empty()) {
         job->params["basis"] = basis;
-        auto reply = post_job(server, "/v1/tangents", *job);
+        auto reply = post_job_by_asset(server, "/v1/tangents", *job);
         if (!reply) {
             return fail(reply.error(), kExitServer);
         }

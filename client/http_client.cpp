@@ -1,9 +1,12 @@
 #include "http_client.hpp"
 
+#include "asset_id.hpp"
+
 #include <boost/asio/connect.hpp>
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <nlohmann/json.hpp>
 
 #include <chrono>
 #include <cstdlib>
@@ -62,56 +65,70 @@ std::string url_encode(const std::string &s) {
 
 } // namespace
 
-Result<HttpReply> post_job(const std::string &server, const std::string &path, const JobInput &job,
-                           int attempts) {
+namespace {
+
+// The job's model as a request body: a JSON document, a GLB, a glTF, or multipart for a glTF
+// with files or a separate scene document. Returns the Content-Type.
+std::string encode_model(const JobInput &job, std::string &body) {
+    const bool multipart =
+        job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty());
+    if (!multipart) {
+        body.assign(job.body.begin(), job.body.end());
+        return job.kind == JobInput::Kind::glb         ? "model/gltf-binary"
+               : job.kind == JobInput::Kind::gltf_json ? "model/gltf+json"
+                                                       : "application/json";
+    }
+    const std::string boundary = "dot3-boundary-7f3a9c1e5b2d";
+    const auto part = [&](const std::string &name, const std::string &filename,
+                          const std::string &type, const std::string &data) {
+        body += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + name + "\"";
+        if (!filename.empty()) {
+            body += "; filename=\"" + filename + "\"";
+        }
+        body += "\r\nContent-Type: " + type + "\r\n\r\n" + data + "\r\n";
+    };
+    if (job.scene) {
+        part("scene", "", "application/json", *job.scene);
+    }
+    part("model", job.kind == JobInput::Kind::glb ? "model.glb" : "model.gltf",
+         job.kind == JobInput::Kind::glb ? "model/gltf-binary" : "model/gltf+json",
+         std::string(job.body.begin(), job.body.end()));
+    for (const auto &[name, data] : job.files) {
+        part("file", name, "application/octet-stream", std::string(data.begin(), data.end()));
+    }
+    body += "--" + boundary + "--\r\n";
+    return "multipart/form-data; boundary=" + boundary;
+}
+
+// The job's params as a query string, after `first` ('?' or '&').
+std::string query_of(const JobInput &job, char first) {
+    std::string q;
+    char sep = first;
+    for (const auto &[k, v] : job.params) {
+        q += sep + url_encode(k) + "=" + url_encode(v);
+        sep = '&';
+    }
+    return q;
+}
+
+// One request (target under the server's prefix), retrying 429 and 503 as Retry-After says and
+// a failed connection after a pause, up to `attempts` times.
+Result<HttpReply> send(const std::string &server, http::verb verb, const std::string &target,
+                       const std::string &content_type, std::string body, int attempts) {
     auto url = parse_url(server);
     if (!url) {
         return url.error();
     }
-    std::string target = url->prefix + path;
-    char sep = '?';
-    for (const auto &[k, v] : job.params) {
-        target += sep + url_encode(k) + "=" + url_encode(v);
-        sep = '&';
-    }
-    http::request<http::string_body> req{http::verb::post, target, 11};
+    http::request<http::string_body> req{verb, url->prefix + target, 11};
     req.set(http::field::host, url->host + ":" + url->port);
     req.set(http::field::user_agent, "dot3-cli");
     if (const char *token = std::getenv("DOT3_TOKEN"); token != nullptr && *token) {
         req.set(http::field::authorization, std::string("Bearer ") + token);
     }
-    const bool multipart =
-        job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty());
-    if (multipart) {
-        const std::string boundary = "dot3-boundary-7f3a9c1e5b2d";
-        std::string body;
-        const auto part = [&](const std::string &name, const std::string &filename,
-                              const std::string &type, const std::string &data) {
-            body += "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + name + "\"";
-            if (!filename.empty()) {
-                body += "; filename=\"" + filename + "\"";
-            }
-            body += "\r\nContent-Type: " + type + "\r\n\r\n" + data + "\r\n";
-        };
-        if (job.scene) {
-            part("scene", "", "application/json", *job.scene);
-        }
-        part("model", job.kind == JobInput::Kind::glb ? "model.glb" : "model.gltf",
-             job.kind == JobInput::Kind::glb ? "model/gltf-binary" : "model/gltf+json",
-             std::string(job.body.begin(), job.body.end()));
-        for (const auto &[name, data] : job.files) {
-            part("file", name, "application/octet-stream", std::string(data.begin(), data.end()));
-        }
-        body += "--" + boundary + "--\r\n";
-        req.set(http::field::content_type, "multipart/form-data; boundary=" + boundary);
-        req.body() = std::move(body);
-    } else {
-        req.set(http::field::content_type, job.kind == JobInput::Kind::glb ? "model/gltf-binary"
-                                           : job.kind == JobInput::Kind::gltf_json
-                                               ? "model/gltf+json"
-                                               : "application/json");
-        req.body() = std::string(job.body.begin(), job.body.end());
+    if (!content_type.empty()) {
+        req.set(http::field::content_type, content_type);
     }
+    req.body() = std::move(body);
     req.prepare_payload();
 
     std::mt19937 rng(std::random_device{}());
@@ -127,6 +144,7 @@ Result<HttpReply> post_job(const std::string &server, const std::string &path, c
             beast::flat_buffer buffer;
             http::response_parser<http::string_body> parser;
             parser.body_limit(std::uint64_t(1) << 31);
+            parser.skip(verb == http::verb::head);
             http::read(stream, buffer, parser);
             auto res = parser.release();
             beast::error_code ec;
@@ -158,6 +176,70 @@ Result<HttpReply> post_job(const std::string &server, const std::string &path, c
         }
     }
     return Error{ErrorCode::io_failed, "cannot reach dot3d at " + server + ": " + last_error};
+}
+
+// Whether a reply is dot3d's 404 asset_unknown.
+bool asset_unknown(const HttpReply &reply) {
+    if (reply.status != 404) {
+        return false;
+    }
+    auto j = nlohmann::json::parse(reply.body, nullptr, false);
+    return !j.is_discarded() && j.contains("error") && j["error"].is_object() &&
+           j["error"].value("code", "") == "asset_unknown";
+}
+
+} // namespace
+
+Result<HttpReply> post_job(const std::string &server, const std::string &path, const JobInput &job,
+                           int attempts) {
+    std::string body;
+    const std::string type = encode_model(job, body);
+    return send(server, http::verb::post, path + query_of(job, '?'), type, std::move(body),
+                attempts);
+}
+
+Result<HttpReply> post_job_by_asset(const std::string &server, const std::string &path,
+                                    const JobInput &job, StoredAssetTrace *trace, int attempts) {
+    if (job.kind == JobInput::Kind::scene_document && (job.scene || !job.files.empty())) {
+        // post_job sends a scene document alone: its id would not be this job's.
+        return post_job(server, path, job, attempts);
+    }
+    const std::string id = server::asset_id(job);
+    const auto upload = [&]() -> Result<HttpReply> {
+        std::string body;
+        const std::string type = encode_model(job, body);
+        if (trace != nullptr) {
+            ++trace->uploads;
+        }
+        return send(server, http::verb::put, "/v1/assets/" + id, type, std::move(body), attempts);
+    };
+    const auto render = [&] {
+        return send(server, http::verb::post, path + "?asset=" + id + query_of(job, '&'), "", "",
+                    attempts);
+    };
+    auto held = send(server, http::verb::head, "/v1/assets/" + id, "", "", attempts);
+    if (!held) {
+        return held.error();
+    }
+    if (held->status == 404) {
+        auto put = upload();
+        if (!put || (put->status != 200 && put->status != 201)) {
+            return put;
+        }
+    } else if (held->status != 200) {
+        // A dot3d without the asset store (or refusing this client): send the model itself.
+        return post_job(server, path, job, attempts);
+    }
+    auto reply = render();
+    if (reply && asset_unknown(*reply)) {
+        // The replica lost it (evicted, restarted, or another replica answered): once more.
+        auto put = upload();
+        if (!put || (put->status != 200 && put->status != 201)) {
+            return put;
+        }
+        reply = render();
+    }
+    return reply;
 }
 
 } // namespace dot3::client

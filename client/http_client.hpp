@@ -20,4 +20,18 @@ struct HttpReply {
 Result<HttpReply> post_job(const std::string &server, const std::string &path, const JobInput &job,
                            int attempts = 5);
 
+/// What post_job_by_asset() did, for its tests and callers that report it.
+struct StoredAssetTrace {
+    int uploads = 0; ///< times the model was sent (PUT /v1/assets/{id})
+};
+
+/// The job through dot3d's asset store (docs/http-api.md, "Stored assets"): asks whether the
+/// server holds the model's id (HEAD /v1/assets/{id}), uploads it once when not (PUT), then
+/// POSTs SERVER/PATH?asset=ID with the params and no body; on 404 asset_unknown (the replica
+/// lost it) uploads once more and retries. A server that answers the HEAD with something other
+/// than 200 or 404 (one without the store) gets the model in the POST, as post_job() sends it.
+Result<HttpReply> post_job_by_asset(const std::string &server, const std::string &path,
+                                    const JobInput &job, StoredAssetTrace *trace = nullptr,
+                                    int attempts = 5);
+
 } // namespace dot3::client

@@ -11,14 +11,20 @@ add_custom_command(
   DEPENDS ${DOT3_WEB_FILES} ${PROJECT_SOURCE_DIR}/cmake/embed_files.cmake
   COMMENT "Embedding the preview page"
   VERBATIM)
+# Stored assets' ids (SHA-256 of the canonical upload): dot3d's asset store and the CLI, which
+# asks dot3d for an asset by id before sending it, name assets with the same code.
+add_library(dot3_asset_id STATIC asset_id.cpp sha256.cpp)
+target_include_directories(dot3_asset_id PUBLIC .)
+target_link_libraries(dot3_asset_id PUBLIC dot3)
+
 add_library(dot3d_lib STATIC
+  asset_store.cpp
   body.cpp
   config.cpp
   errors.cpp
   async_jobs.cpp
   job_store.cpp
   random_id.cpp
-  sha256.cpp
   metrics.cpp
   openapi.cpp
   request_checks.cpp
@@ -32,8 +38,10 @@ add_library(dot3d_lib STATIC
   ${CMAKE_CURRENT_BINARY_DIR}/web_assets.cpp
 )
 target_include_directories(dot3d_lib PUBLIC .)
+# Stored assets' render ETags name dot3's version: an upgrade may render other pixels.
+target_compile_definitions(dot3d_lib PRIVATE DOT3_VERSION="${PROJECT_VERSION}")
 pkg_check_modules(HIREDIS REQUIRED IMPORTED_TARGET hiredis)
-target_link_libraries(dot3d_lib PUBLIC dot3 Boost::headers nlohmann_json::nlohmann_json Threads::Threads
+target_link_libraries(dot3d_lib PUBLIC dot3 dot3_asset_id Boost::headers nlohmann_json::nlohmann_json Threads::Threads
                       PkgConfig::HIREDIS)
 
 add_executable(dot3d main.cpp)

@@ -51,6 +51,21 @@ constexpr std::uint8_t kGlbMagic[4] = {'g', 'l', 'T', 'F'};
 
 } // namespace
 
+AssetQuery split_asset(std::string_view query) {
+    AssetQuery out;
+    while (!query.empty()) {
+        const std::size_t end = std::min(query.find('&'), query.size());
+        const std::string_view pair = query.substr(0, end);
+        query = end == query.size() ? std::string_view() : query.substr(end + 1);
+        if (pair.substr(0, pair.find('=')) == "asset") {
+            out.asset = std::string(pair.size() > 6 ? pair.substr(6) : std::string_view());
+        } else if (!pair.empty()) {
+            out.rest += (out.rest.empty() ? "" : "&") + std::string(pair);
+        }
+    }
+    return out;
+}
+
 Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query) {
     std::map<std::string, std::string, std::less<>> out;
     std::size_t start = 0;

@@ -5,6 +5,7 @@
 #include "dot3/render.hpp"
 
 #include <map>
+#include <optional>
 #include <string>
 #include <string_view>
 
@@ -13,6 +14,14 @@ namespace dot3::server {
 /// Parses a query string ("a=1&b=2", percent-decoded). Names other than the query parameters
 /// of dot3/parameters.hpp are invalid_argument naming them; values are checked when applied.
 Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query);
+
+/// A query split into its `asset` parameter (a stored asset's id, /v1/assets; not a render
+/// parameter, so not in dot3/parameters.hpp) and the rest, which parse_query() reads.
+struct AssetQuery {
+    std::optional<std::string> asset; ///< the last asset=VALUE, as sent
+    std::string rest;                 ///< the other name=value pairs, in their order
+};
+AssetQuery split_asset(std::string_view query);
 
 /// Whether decode_body() takes a body of this Content-Type (its whole header value, parameters
 /// included): unsupported_format (415) for another type, malformed (400) for multipart/form-data

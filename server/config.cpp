@@ -165,6 +165,20 @@ const std::vector<Option> &options() {
          "memory for loaded scenes and their bases kept between requests for one asset; 0 disables "
          "(default 256)",
          integer(&Config::scene_cache_mb, 0, 1 << 20, "scene-cache-mb")},
+        {"asset-store-mb", "DOT3_ASSET_STORE_MB", "MB",
+         "stored assets (/v1/assets) this replica holds, least recently used out first; a larger "
+         "upload gets 413 too_large (default 256)",
+         integer(&Config::asset_store_mb, 0, 1 << 20, "asset-store-mb")},
+        {"asset-store-entries", "DOT3_ASSET_STORE_ENTRIES", "N",
+         "stored assets held at most, least recently used out first (default 1000)",
+         integer(&Config::asset_store_entries, 0, 1000000, "asset-store-entries")},
+        {"asset-store-dir", "DOT3_ASSET_STORE_DIR", "DIR",
+         "keep stored assets as files in DIR, read back at start, instead of in memory "
+         "(default: memory)",
+         [](Config &c, const std::string &v) -> Status {
+             c.asset_store_dir = v;
+             return Ok{};
+         }},
         {"request-memory-mb", "DOT3_REQUEST_MEMORY_MB", "MB",
          "memory one request may use: its geometry, images, GPU buffers, framebuffers and answer, "
          "estimated from "

@@ -30,7 +30,10 @@ struct Config {
     std::size_t max_job_bytes =
         256u
         << 20; ///< bytes of in-process job results held at most (oldest finished dropped first)
-    int scene_cache_mb = 256; ///< loaded scenes and geometry kept between requests (0: none)
+    int scene_cache_mb = 256;       ///< loaded scenes and geometry kept between requests (0: none)
+    int asset_store_mb = 256;       ///< bytes of stored assets (/v1/assets) held at most, in MB
+    int asset_store_entries = 1000; ///< stored assets held at most
+    std::string asset_store_dir;    ///< "" keeps stored assets in memory; else files in this dir
     int request_memory_mb =
         256; ///< one request's memory budget (dot3::Budget), estimated before it is spent
     std::string

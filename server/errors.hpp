@@ -35,8 +35,12 @@ using Response = http::response<http::string_body>;
       "An Origin that is neither dot3d's own nor in --allowed-origins.")                           \
     X(forbidden_host, 403, 0,                                                                      \
       "On a loopback listener, a Host not localhost, an IP or in --allowed-hosts.")                \
+    X(asset_id_mismatch, 400, 0,                                                                   \
+      "PUT /v1/assets/{id} with a body whose canonical SHA-256 is not the id.")                    \
     X(not_found, 404, 0,                                                                           \
       "No such endpoint, static file or sample.")                                                  \
+    X(asset_unknown, 404, 0,                                                                       \
+      "No such stored asset in this scope: never uploaded, evicted, or on another replica.")       \
     X(job_not_found, 404, 0,                                                                       \
       "No such job: never submitted, expired (--job-keep) or dropped for room.")                   \
     X(method_not_allowed, 405, 0,                                                                  \

@@ -47,6 +47,10 @@ static int run(int argc, char **argv) {
     // return once the acceptor closes at shutdown, and answers posted after that would be lost.
     auto work_guard = boost::asio::make_work_guard(ioc);
     Service service(config);
+    if (auto s = service.open_assets(); !s) {
+        std::cerr << "dot3d: " << s.error().message << "\n";
+        return 2;
+    }
     HttpServer server(ioc, service);
     if (auto s = server.start(); !s) {
         std::cerr << "dot3d: " << s.error().message << "\n";

@@ -41,6 +41,25 @@ nlohmann::json model_body() {
                    "one part per file the glTF names, matched by filename"}}}}}}}}}}}};
 }
 
+/// The body of a work route: a model, or none with asset=ID (a stored asset).
+nlohmann::json work_body() {
+    nlohmann::json body = model_body();
+    body["required"] = false;
+    body["description"] = "the model; none (or empty) with asset=ID";
+    return body;
+}
+
+/// The asset=ID query parameter of the work routes.
+nlohmann::json asset_parameter() {
+    return {{"name", "asset"},
+            {"in", "query"},
+            {"required", false},
+            {"description",
+             "a stored asset's id (POST /v1/assets): render it without sending the model; 404 "
+             "asset_unknown when this replica does not hold it (upload again and retry)"},
+            {"schema", {{"type", "string"}, {"pattern", "^[0-9a-f]{64}$"}}}};
+}
+
 /// A number as JSON: an integer where it is whole (1, not 1.0).
 nlohmann::json json_number(double v) {
     return v == std::floor(v) && std::fabs(v) < 1e15 ? nlohmann::json(static_cast<long long>(v))
@@ -159,6 +178,11 @@ nlohmann::json scene_document_schema() {
             {"properties", properties}};
 }
 
+nlohmann::json with_asset(nlohmann::json params) {
+    params.push_back(asset_parameter());
+    return params;
+}
+
 // `responses` with the errors every /v1/ work route may answer.
 nlohmann::json with_errors(nlohmann::json responses) {
     responses["400"] =
@@ -229,8 +253,8 @@ void add_work_paths(nlohmann::json &paths) {
     paths["/v1/render"]["post"] = {
         {"summary", "Render a model or scene document to PNG"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
-        {"parameters", render_parameters()},
-        {"requestBody", model_body()},
+        {"parameters", with_asset(render_parameters())},
+        {"requestBody", work_body()},
         {"responses", with_errors({{"200", png_response()},
                                    {"304", {{"description", "If-None-Match matched"}}}})}};
     paths["/v1/tangents"]["post"] = {
@@ -239,8 +263,9 @@ void add_work_paths(nlohmann::json &paths) {
         {"parameters",
          {{{"name", "basis"},
            {"in", "query"},
-           {"schema", {{"type", "string"}, {"enum", {"mikktspace", "seed"}}}}}}},
-        {"requestBody", model_body()},
+           {"schema", {{"type", "string"}, {"enum", {"mikktspace", "seed"}}}}},
+          asset_parameter()}},
+        {"requestBody", work_body()},
         {"responses",
          with_errors({{"200",
                        {{"description", "GLB"},
@@ -250,7 +275,8 @@ void add_work_paths(nlohmann::json &paths) {
     paths["/v1/lint"]["post"] = {
         {"summary", "Lint report of the asset's texture mapping and tangents"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
-        {"requestBody", model_body()},
+        {"parameters", {asset_parameter()}},
+        {"requestBody", work_body()},
         {"responses",
          with_errors({{"200",
                        {{"description", "report"},
@@ -259,9 +285,92 @@ void add_work_paths(nlohmann::json &paths) {
                            {{"schema", {{"$ref", "#/components/schemas/LintReport"}}}}}}}}}})}};
 }
 
+// The asset store: uploads, metadata, removal and the cacheable render.
+void add_asset_paths(nlohmann::json &paths) {
+    const nlohmann::json bearer = {{{"bearer", nlohmann::json::array()}}};
+    const nlohmann::json id_param = {
+        {"name", "id"},
+        {"in", "path"},
+        {"required", true},
+        {"description", "SHA-256 of the canonical upload"},
+        {"schema", {{"type", "string"}, {"pattern", "^[0-9a-f]{64}$"}}}};
+    const nlohmann::json stored = {
+        {"type", "object"},
+        {"properties", {{"id", {{"type", "string"}, {"pattern", "^[0-9a-f]{64}$"}}}}},
+        {"required", {"id"}}};
+    const auto stored_response = [&](const char *description) {
+        return nlohmann::json{{"description", description},
+                              {"headers", {{"Location", {{"schema", {{"type", "string"}}}}}}},
+                              {"content", {{"application/json", {{"schema", stored}}}}}};
+    };
+    const auto upload_responses = [&] {
+        nlohmann::json r = with_errors(
+            {{"201", stored_response("stored")}, {"200", stored_response("already stored")}});
+        r["413"] = error_ref("body over --body-limit, or too_large: the asset alone is over the "
+                             "store's budget (--asset-store-mb), named in the message");
+        return r;
+    };
+    paths["/v1/assets"]["post"] = {
+        {"summary", "Store a model (any body /v1/render takes); its id is the SHA-256 of the "
+                    "canonical upload: the file itself when sent alone"},
+        {"security", bearer},
+        {"requestBody", model_body()},
+        {"responses", upload_responses()}};
+    nlohmann::json put_responses = upload_responses();
+    put_responses["400"] = error_ref(
+        "asset_id_mismatch: the body's canonical SHA-256 is not the id; or a malformed request");
+    paths["/v1/assets/{id}"]["put"] = {{"summary", "Store a model under its id"},
+                                       {"security", bearer},
+                                       {"parameters", {id_param}},
+                                       {"requestBody", model_body()},
+                                       {"responses", put_responses}};
+    const nlohmann::json unknown =
+        error_ref("asset_unknown: this replica holds no such asset for this client");
+    paths["/v1/assets/{id}"]["get"] = {
+        {"summary", "A stored asset's metadata (HEAD: whether it is stored)"},
+        {"security", bearer},
+        {"parameters", {id_param}},
+        {"responses",
+         {{"200",
+           {{"description", "metadata"},
+            {"content",
+             {{"application/json",
+               {{"schema",
+                 {{"type", "object"},
+                  {"properties",
+                   {{"id", {{"type", "string"}}},
+                    {"kind", {{"type", "string"}, {"enum", {"glb", "gltf", "scene", "multipart"}}}},
+                    {"bytes", {{"type", "integer"}}},
+                    {"stored", {{"type", "string"}, {"format", "date-time"}}},
+                    {"triangles", {{"type", {"integer", "null"}}}},
+                    {"render", {{"type", "string"}}}}}}}}}}}}},
+          {"404", unknown}}}};
+    paths["/v1/assets/{id}"]["delete"] = {
+        {"summary", "Remove a stored asset"},
+        {"security", bearer},
+        {"parameters", {id_param}},
+        {"responses", {{"204", {{"description", "removed"}}}, {"404", unknown}}}};
+    nlohmann::json render_params = render_parameters();
+    render_params.push_back(id_param);
+    nlohmann::json image = png_response();
+    image["headers"]["Cache-Control"] = {{"schema", {{"type", "string"}}},
+                                         {"description", "public, max-age=31536000, immutable"}};
+    nlohmann::json rendered =
+        with_errors({{"200", image},
+                     {"304",
+                      {{"description", "If-None-Match matched the ETag (of the id, the "
+                                       "parameters and dot3's version)"}}}});
+    rendered["404"] = unknown;
+    paths["/v1/assets/{id}/render"]["get"] = {
+        {"summary", "Render a stored asset: a cacheable URL (ETag, Cache-Control immutable)"},
+        {"security", bearer},
+        {"parameters", render_params},
+        {"responses", rendered}};
+}
+
 // POST /v1/jobs, and each job's status, cancellation and result.
 void add_job_paths(nlohmann::json &paths) {
-    nlohmann::json job_parameters = render_parameters();
+    nlohmann::json job_parameters = with_asset(render_parameters());
     job_parameters.push_back(
         {{"name", "Idempotency-Key"},
          {"in", "header"},
@@ -285,7 +394,7 @@ void add_job_paths(nlohmann::json &paths) {
     paths["/v1/jobs"]["post"] = {{"summary", "Queue an asynchronous render"},
                                  {"security", {{{"bearer", nlohmann::json::array()}}}},
                                  {"parameters", job_parameters},
-                                 {"requestBody", model_body()},
+                                 {"requestBody", work_body()},
                                  {"responses", submitted}};
     const nlohmann::json id_param = {
         {{"name", "id"}, {"in", "path"}, {"required", true}, {"schema", {{"type", "string"}}}}};
@@ -373,6 +482,7 @@ nlohmann::json build() {
     auto &paths = doc["paths"];
     add_work_paths(paths);
     add_job_paths(paths);
+    add_asset_paths(paths);
     add_service_paths(paths);
     return doc;
 }

@@ -175,6 +175,51 @@ std::optional<Response> check_origin(const RequestHeader &header, const Config &
                                ") nor listed in --allowed-origins"});
 }
 
+namespace {
+
+// Whether the request has a body that is not empty (chunked counts: its length is unknown).
+bool has_body(const RequestHeader &header) {
+    if (header.find(http::field::transfer_encoding) != header.end()) {
+        return true;
+    }
+    const std::string_view length = trim(field(header, http::field::content_length));
+    return !length.empty() && length.find_first_not_of('0') != std::string_view::npos;
+}
+
+// /v1/assets (POST an upload), /v1/assets/{id} (GET, HEAD, PUT, DELETE) and
+// /v1/assets/{id}/render (GET): the token, the method and an upload's Content-Type.
+std::optional<Response> check_asset_route(const RequestHeader &header, const Config &config) {
+    if (!bearer_authorized(header, config.token)) {
+        return unauthorized(header.version(), keep_alive(header));
+    }
+    const std::string_view path = path_of(header);
+    const http::verb m = header.method();
+    const bool upload = path == "/v1/assets" || m == http::verb::put;
+    if (path == "/v1/assets" && m != http::verb::post) {
+        return method_not_allowed(http::verb::post, path, header.version(), keep_alive(header));
+    }
+    if (route_label(path) == "/v1/assets/{id}/render" && m != http::verb::get &&
+        m != http::verb::head) {
+        return method_not_allowed(http::verb::get, path, header.version(), keep_alive(header));
+    }
+    if (route_label(path) == "/v1/assets/{id}" && m != http::verb::get && m != http::verb::head &&
+        m != http::verb::put && m != http::verb::delete_) {
+        Response res = error_response(
+            {ServerCode::method_not_allowed, "use GET, PUT or DELETE for " + std::string(path)},
+            header.version(), keep_alive(header));
+        res.set(http::field::allow, "GET, HEAD, PUT, DELETE");
+        return res;
+    }
+    if (upload) {
+        if (auto type = check_content_type(field(header, http::field::content_type)); !type) {
+            return error_response(type.error(), header.version(), keep_alive(header));
+        }
+    }
+    return std::nullopt;
+}
+
+} // namespace
+
 std::optional<Response> check_route(const RequestHeader &header, const Config &config) {
     const std::string_view path = path_of(header);
     const bool v1 = path.rfind("/v1/", 0) == 0;
@@ -186,6 +231,9 @@ std::optional<Response> check_route(const RequestHeader &header, const Config &c
     }
     const bool body_route =
         path == "/v1/render" || path == "/v1/tangents" || path == "/v1/lint" || path == "/v1/jobs";
+    if (path.rfind("/v1/assets", 0) == 0) {
+        return check_asset_route(header, config);
+    }
     if (!body_route) {
         return std::nullopt;
     }
@@ -194,6 +242,17 @@ std::optional<Response> check_route(const RequestHeader &header, const Config &c
     }
     if (header.method() != http::verb::post) {
         return method_not_allowed(http::verb::post, path, header.version(), keep_alive(header));
+    }
+    const std::string_view target(header.target().data(), header.target().size());
+    const auto q = target.find('?');
+    if (q != std::string_view::npos && split_asset(target.substr(q + 1)).asset) {
+        // The stored asset is the model: a body would be a second one.
+        if (has_body(header)) {
+            return refuse(header, {ErrorCode::invalid_argument,
+                                   "asset=ID names a stored model: send no body with it (or "
+                                   "drop asset= to send the model)"});
+        }
+        return std::nullopt;
     }
     if (auto type = check_content_type(field(header, http::field::content_type)); !type) {
         return error_response(type.error(), header.version(), keep_alive(header));
@@ -260,9 +319,18 @@ std::string route_label(std::string_view path) {
     if (path.rfind("/v1/samples/", 0) == 0) {
         return "/v1/samples/{name}";
     }
+    if (path.rfind("/v1/assets/", 0) == 0 && path.size() > 11) {
+        const std::string_view rest = path.substr(11);
+        const auto slash = rest.find('/');
+        if (slash == std::string_view::npos) {
+            return "/v1/assets/{id}";
+        }
+        return rest.substr(slash) == "/render" ? "/v1/assets/{id}/render" : "other";
+    }
     static const char *known[] = {
         "/healthz",     "/readyz",  "/metrics", "/openapi.json", "/v1/render",
-        "/v1/tangents", "/v1/lint", "/v1/jobs", "/v1/samples",   "/"};
+        "/v1/tangents", "/v1/lint", "/v1/jobs", "/v1/samples",   "/",
+        "/v1/assets"};
     for (const char *k : known) {
         if (path == k) {
             return k;

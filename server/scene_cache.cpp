@@ -57,19 +57,26 @@ std::uint64_t job_hash(const JobInput &job) {
     return h;
 }
 
+std::shared_ptr<SceneCache::Entry>
+SceneCache::lookup(std::uint64_t hash, const std::function<bool(const Entry &)> &same) {
+    std::lock_guard lock(mutex_);
+    for (auto it = lru_.begin(); it != lru_.end(); ++it) {
+        if (it->first == hash && same(*it->second)) {
+            lru_.splice(lru_.begin(), lru_, it);
+            ++hits_;
+            return lru_.front().second;
+        }
+    }
+    ++misses_;
+    return nullptr;
+}
+
 Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job,
                                                              const LoadLimits &limits) {
     const std::uint64_t hash = job_hash(job);
-    {
-        std::lock_guard lock(mutex_);
-        for (auto it = lru_.begin(); it != lru_.end(); ++it) {
-            if (it->first == hash && same_identity(it->second->key, job)) {
-                lru_.splice(lru_.begin(), lru_, it);
-                ++hits_;
-                return lru_.front().second;
-            }
-        }
-        ++misses_;
+    if (auto hit = lookup(
+            hash, [&](const Entry &e) { return e.asset.empty() && same_identity(e.key, job); })) {
+        return hit;
     }
     auto doc = load_job_scene(job, limits);
     if (!doc) {
@@ -80,6 +87,31 @@ Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job
     entry->key.body = job.body;
     entry->key.scene = job.scene;
     entry->key.files = job.files;
+    entry->document = std::move(doc.value());
+    entry->bytes = scene_bytes(entry->document, entry->key);
+    std::lock_guard lock(mutex_);
+    insert_locked(hash, entry);
+    return entry;
+}
+
+Result<std::shared_ptr<SceneCache::Entry>>
+SceneCache::asset_scene(const std::string &id,
+                        const std::function<std::shared_ptr<const JobInput>()> &input,
+                        const LoadLimits &limits) {
+    const std::uint64_t hash = mix_bytes(0xa55e7ull, id.data(), id.size());
+    if (auto hit = lookup(hash, [&](const Entry &e) { return e.asset == id; })) {
+        return hit;
+    }
+    const std::shared_ptr<const JobInput> job = input();
+    if (!job) {
+        return Error{ErrorCode::invalid_argument, "the asset is no longer stored"};
+    }
+    auto doc = load_job_scene(*job, limits);
+    if (!doc) {
+        return doc.error();
+    }
+    auto entry = std::make_shared<Entry>();
+    entry->asset = id;
     entry->document = std::move(doc.value());
     entry->bytes = scene_bytes(entry->document, entry->key);
     std::lock_guard lock(mutex_);

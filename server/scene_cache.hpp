@@ -7,6 +7,7 @@
 
 #include "dot3/render.hpp"
 
+#include <functional>
 #include <list>
 #include <map>
 #include <memory>
@@ -18,6 +19,7 @@ class SceneCache {
   public:
     struct Entry {
         JobInput key;           ///< everything but params, compared in full on a hit
+        std::string asset;      ///< a stored asset's id (key empty): found by this alone
         SceneDocument document; ///< the scene and the document's options (no overrides)
         std::size_t bytes = 0;
         bool in_cache = false; ///< guarded by the cache's mutex
@@ -31,6 +33,14 @@ class SceneCache {
     /// The job's scene, loaded now (within `limits`, its budget and deadline) or earlier. With
     /// max_bytes 0 nothing is kept; failures are never kept.
     Result<std::shared_ptr<Entry>> scene(const JobInput &job, const LoadLimits &limits);
+    /// The scene of stored asset `id` (asset_store.hpp), found by its id alone: a warm render by
+    /// id neither reads nor hashes the model. On a miss `input` gives the model (nullptr: the
+    /// asset is gone, nothing is returned and nothing kept) and its scene is loaded as scene()
+    /// does. The id is a hash of the content, so entries may serve every scope holding it.
+    Result<std::shared_ptr<Entry>>
+    asset_scene(const std::string &id,
+                const std::function<std::shared_ptr<const JobInput>()> &input,
+                const LoadLimits &limits);
     /// The entry's geometry for a basis choice, computed once (stopping at budget.deadline).
     Result<std::shared_ptr<const PreparedGeometry>>
     geometry(Entry &entry, BasisChoice basis, bool anisotropic, const Budget &budget);
@@ -39,6 +49,10 @@ class SceneCache {
     std::size_t misses() const { return misses_; }
 
   private:
+    /// The cached entry with this hash that `same` accepts, moved to the front; counts the hit
+    /// or miss.
+    std::shared_ptr<Entry> lookup(std::uint64_t hash,
+                                  const std::function<bool(const Entry &)> &same);
     void insert_locked(std::uint64_t hash, const std::shared_ptr<Entry> &entry);
     void evict_locked();
     std::size_t max_entries_, max_bytes_;

@@ -9,10 +9,12 @@
 #include "web_assets.hpp"
 
 #include "dot3/lint.hpp"
+#include "dot3/parameters.hpp"
 #include "dot3/tangents.hpp"
 
 #include <nlohmann/json.hpp>
 
+#include <charconv>
 #include <chrono>
 #include <cstdio>
 #include <ctime>
@@ -24,6 +26,9 @@ namespace dot3::server {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// GET /v1/assets/{id}/render: the same URL is the same image for as long as dot3's version is.
+constexpr const char *kImmutable = "public, max-age=31536000, immutable";
 
 double seconds_since(Clock::time_point t) {
     return std::chrono::duration<double>(Clock::now() - t).count();
@@ -112,8 +117,51 @@ std::string request_fingerprint(const Request &request) {
     return h.hex_digest();
 }
 
-// A hash of everything that decides a response: route, body, parts, parameters.
-std::string etag_of(std::string_view route, const JobInput &job) {
+// Stored assets are scoped as Idempotency-Keys are: an id names an asset only for the
+// Authorization header that uploaded it ("public" without one). Ids are content hashes, which
+// anyone holding the file can compute, so the scope is what keeps one client's uploads from
+// another.
+std::string asset_scope(const Request &request) {
+    auto it = request.find(http::field::authorization);
+    if (it == request.end()) {
+        return "public";
+    }
+    return sha256_hex("dot3 asset scope\n" + std::string(it->value())).substr(0, 32);
+}
+
+HttpError asset_unknown(std::string_view id) {
+    return {ServerCode::asset_unknown,
+            "no stored asset '" + std::string(id) +
+                "' here (never uploaded, deleted, evicted, or stored on another replica): upload "
+                "it again (POST /v1/assets) and retry"};
+}
+
+// The ETag of GET /v1/assets/{id}/render: the id, dot3's version and the parameters, numbers
+// written one way (yaw=30 and yaw=30.0 are one image), so that one render is one URL's one tag.
+std::string asset_render_etag(std::string_view id,
+                              const std::map<std::string, std::string, std::less<>> &params) {
+    std::string text = "dot3 " DOT3_VERSION "\n" + std::string(id) + "\n";
+    for (const auto &[name, value] : params) {
+        std::string normal = value;
+        const Parameter *p = find_parameter(name);
+        if (p != nullptr &&
+            (p->type == ParameterType::integer || p->type == ParameterType::number)) {
+            double v = 0;
+            const auto [end, ec] = std::from_chars(value.data(), value.data() + value.size(), v);
+            char buf[32];
+            if (ec == std::errc() && end == value.data() + value.size()) {
+                const auto out = std::to_chars(buf, buf + sizeof buf, v);
+                normal.assign(buf, out.ptr);
+            }
+        }
+        text += name + "=" + normal + "\n";
+    }
+    return "\"" + sha256_hex(text).substr(0, 32) + "\"";
+}
+
+// A hash of everything that decides a response: route, body, parts, parameters (and the stored
+// asset's id when the model is one).
+std::string etag_of(std::string_view route, const JobInput &job, std::string_view asset = {}) {
     std::uint64_t h = job_hash(job);
     const auto mix = [&](std::string_view s) {
         for (unsigned char c : s) {
@@ -122,6 +170,7 @@ std::string etag_of(std::string_view route, const JobInput &job) {
         h = (h ^ 0xff) * 1099511628211ull; // separator
     };
     mix(route);
+    mix(asset);
     for (const auto &[k, v] : job.params) {
         mix(k);
         mix(v);
@@ -180,6 +229,8 @@ nlohmann::json job_status(const JobRecord &job, const std::string &id) {
 Service::Service(const Config &config)
     : config_(config), pool_(config.workers, config.queue, ContextOptions::from_environment()),
       scenes_(32, std::size_t(config.scene_cache_mb) << 20),
+      assets_({std::size_t(config.asset_store_mb) << 20, std::size_t(config.asset_store_entries),
+               config.asset_store_dir}),
       jobs_(make_async_jobs(config, pool_, [this](const JobInput &job, RenderContext &context) {
           return render_job(job, context);
       })) {}
@@ -277,6 +328,10 @@ void Service::route(const Request &request, Responder &respond) {
     }
     if (x.path.rfind("/v1/jobs/", 0) == 0) {
         serve_job(x);
+        return;
+    }
+    if (x.path == "/v1/assets" || x.path.rfind("/v1/assets/", 0) == 0) {
+        serve_assets(x);
         return;
     }
     serve_work(x);
@@ -425,7 +480,8 @@ void Service::serve_work(const Exchange &x) {
     if (!x.need(http::verb::post)) {
         return;
     }
-    std::optional<JobInput> job = read_job(x);
+    std::shared_ptr<StoredModel> stored;
+    std::optional<JobInput> job = read_job(x, stored);
     if (!job) {
         return;
     }
@@ -433,7 +489,7 @@ void Service::serve_work(const Exchange &x) {
         submit_async(std::move(*job), x.request, x.respond);
         return;
     }
-    const std::string etag = etag_of(x.path, *job);
+    const std::string etag = etag_of(x.path, *job, stored ? stored->id : std::string());
     if (auto it = x.request.find(http::field::if_none_match);
         it != x.request.end() && it->value() == etag) {
         Response res{http::status::not_modified, x.version};
@@ -446,23 +502,50 @@ void Service::serve_work(const Exchange &x) {
     submit(render_route           ? Work::render
            : x.path == "/v1/lint" ? Work::lint
                                   : Work::tangents,
-           std::move(*job), x.request, x.respond, etag);
+           std::move(*job), x.request, x.respond, etag, stored);
 }
 
-std::optional<JobInput> Service::read_job(const Exchange &x) {
-    auto params = parse_query(query_of(x.request));
+std::optional<JobInput> Service::read_job(const Exchange &x, std::shared_ptr<StoredModel> &stored) {
+    const AssetQuery query = split_asset(query_of(x.request));
+    auto params = parse_query(query.rest);
     if (!params) {
         x.error(params.error());
         return std::nullopt;
     }
-    std::string content_type;
-    if (auto it = x.request.find(http::field::content_type); it != x.request.end()) {
-        content_type = std::string(it->value());
-    }
-    auto job = decode_body(content_type, x.request.body());
-    if (!job) {
-        x.error(job.error());
-        return std::nullopt;
+    Result<JobInput> job = JobInput{};
+    if (query.asset) {
+        if (!x.request.body().empty()) {
+            x.error({ErrorCode::invalid_argument,
+                     "asset=ID names a stored model: send no body with it (or drop asset= to send "
+                     "the model)"});
+            return std::nullopt;
+        }
+        const std::string scope = asset_scope(x.request);
+        if (!assets_.find(scope, *query.asset)) {
+            x.error(asset_unknown(*query.asset));
+            return std::nullopt;
+        }
+        if (x.path == "/v1/jobs") {
+            // An async job carries its model (a Redis job store hands it to any replica).
+            auto input = assets_.input(scope, *query.asset);
+            if (!input) {
+                x.error(asset_unknown(*query.asset));
+                return std::nullopt;
+            }
+            job = *input;
+        } else {
+            stored = std::make_shared<StoredModel>(StoredModel{scope, *query.asset});
+        }
+    } else {
+        std::string content_type;
+        if (auto it = x.request.find(http::field::content_type); it != x.request.end()) {
+            content_type = std::string(it->value());
+        }
+        job = decode_body(content_type, x.request.body());
+        if (!job) {
+            x.error(job.error());
+            return std::nullopt;
+        }
     }
     job->params = std::move(params.value());
     if (x.path == "/v1/tangents") {
@@ -486,14 +569,14 @@ LoadLimits Service::limits_for(Clock::time_point deadline) const {
 }
 
 Result<Artifact> Service::run(Work work, const JobInput &job, RenderContext &context,
-                              Clock::time_point deadline) {
+                              Clock::time_point deadline, StoredModel *stored) {
     const LoadLimits limits = limits_for(deadline);
     // The last catch of a job: a surprise is an internal error (500), never a dead worker.
     try {
         switch (work) {
-        case Work::tangents: return run_tangents(job, limits);
-        case Work::lint: return run_lint(job, limits);
-        case Work::render: return run_render(job, context, limits);
+        case Work::tangents: return run_tangents(job, limits, stored);
+        case Work::lint: return run_lint(job, limits, stored);
+        case Work::render: return run_render(job, context, limits, stored);
         }
     } catch (const std::exception &e) {
         return Error{ErrorCode::internal, e.what()};
@@ -501,10 +584,37 @@ Result<Artifact> Service::run(Work work, const JobInput &job, RenderContext &con
     return Error{ErrorCode::internal, "unknown work"};
 }
 
-Result<Artifact> Service::run_tangents(const JobInput &job, const LoadLimits &limits) {
+Result<std::shared_ptr<SceneCache::Entry>>
+Service::scene_of(const JobInput &job, const LoadLimits &limits, StoredModel *stored) {
+    if (stored == nullptr) {
+        return scenes_.scene(job, limits);
+    }
+    auto entry = scenes_.asset_scene(
+        stored->id,
+        [&] {
+            auto input = assets_.input(stored->scope, stored->id);
+            stored->gone = input == nullptr;
+            return input;
+        },
+        limits);
+    return entry;
+}
+
+Result<Artifact> Service::run_tangents(const JobInput &request_job, const LoadLimits &limits,
+                                       StoredModel *stored) {
     const auto t0 = Clock::now();
+    std::shared_ptr<const JobInput> model;
+    if (stored != nullptr) {
+        model = assets_.input(stored->scope, stored->id);
+        if (!model) {
+            stored->gone = true;
+            return Error{ErrorCode::internal, "the asset is no longer stored"};
+        }
+    }
+    const JobInput &job = model ? *model : request_job;
+    const auto &params = request_job.params;
     std::string basis = "mikktspace";
-    if (auto it = job.params.find("basis"); it != job.params.end()) {
+    if (auto it = params.find("basis"); it != params.end()) {
         basis = it->second;
     }
     if (basis != "mikktspace" && basis != "seed") {
@@ -522,9 +632,10 @@ Result<Artifact> Service::run_tangents(const JobInput &job, const LoadLimits &li
     return Artifact{"model/gltf-binary", std::string(glb->begin(), glb->end())};
 }
 
-Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits) {
+Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits,
+                                   StoredModel *stored) {
     const auto t0 = Clock::now();
-    auto entry = scenes_.scene(job, limits);
+    auto entry = scene_of(job, limits, stored);
     metrics_.stage("decode", seconds_since(t0));
     // A model the loader refuses as unusable is a lint finding, not a failure.
     if (!entry && entry.error().code != ErrorCode::unusable) {
@@ -536,9 +647,9 @@ Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits
 }
 
 Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context,
-                                     const LoadLimits &limits) {
+                                     const LoadLimits &limits, StoredModel *stored) {
     auto t0 = Clock::now();
-    auto entry = scenes_.scene(job, limits);
+    auto entry = scene_of(job, limits, stored);
     metrics_.stage("decode", seconds_since(t0));
     if (!entry) {
         return entry.error();
@@ -594,15 +705,15 @@ JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
 }
 
 void Service::submit(Work work, JobInput job, const Request &request, const Responder &respond,
-                     const std::string &etag) {
+                     const std::string &etag, std::shared_ptr<StoredModel> stored, bool immutable) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     const auto deadline = Clock::now() + config_.render_deadline;
     auto shared_job = std::make_shared<JobInput>(std::move(job));
     auto shared_respond = std::make_shared<Responder>(respond);
     const auto result = pool_.submit(
-        [this, work, shared_job, shared_respond, version, keep_alive, etag,
-         deadline](RenderContext *context) {
+        [this, work, shared_job, shared_respond, version, keep_alive, etag, deadline, stored,
+         immutable](RenderContext *context) {
             if (context == nullptr) {
                 (*shared_respond)(
                     error_response({ErrorCode::render_deadline,
@@ -610,16 +721,27 @@ void Service::submit(Work work, JobInput job, const Request &request, const Resp
                                    version, keep_alive));
                 return;
             }
-            Result<Artifact> artifact = run(work, *shared_job, *context, deadline);
+            Result<Artifact> artifact = run(work, *shared_job, *context, deadline, stored.get());
+            if (stored && stored->gone) {
+                (*shared_respond)(error_response(asset_unknown(stored->id), version, keep_alive));
+                return;
+            }
             // Work that finished late is refused too; a stop part-way keeps its message (the
             // stage).
             const bool stopped = !artifact && artifact.error().code == ErrorCode::render_deadline;
             if (Clock::now() > deadline && !stopped) {
                 artifact = Error{ErrorCode::render_deadline, "the render ran past its deadline"};
             }
-            (*shared_respond)(
-                artifact ? artifact_response(std::move(artifact).value(), etag, version, keep_alive)
-                         : error_response(artifact.error(), version, keep_alive));
+            if (!artifact) {
+                (*shared_respond)(error_response(artifact.error(), version, keep_alive));
+                return;
+            }
+            Response res =
+                artifact_response(std::move(artifact).value(), etag, version, keep_alive);
+            if (immutable) {
+                res.set(http::field::cache_control, kImmutable);
+            }
+            (*shared_respond)(std::move(res));
         },
         deadline);
     if (result == RenderPool::Submit::queue_full) {
@@ -683,6 +805,191 @@ void Service::submit_async(JobInput job, const Request &request, Responder &resp
         return;
     }
     accepted(claim->id, claim->outcome == JobClaim::Outcome::replayed);
+}
+
+// /v1/assets: POST an upload; /v1/assets/{id}: GET (HEAD) its metadata, PUT an upload under its
+// id, DELETE it; /v1/assets/{id}/render: GET a cacheable render. check_route() has checked the
+// token, the method and an upload's Content-Type.
+void Service::serve_assets(const Exchange &x) {
+    if (x.path == "/v1/assets") {
+        upload_asset(x, "");
+        return;
+    }
+    std::string id(x.path.substr(11));
+    if (id.size() > 7 && id.substr(id.size() - 7) == "/render") {
+        render_asset(x, id.substr(0, id.size() - 7));
+        return;
+    }
+    if (x.method == http::verb::put) {
+        upload_asset(x, id);
+        return;
+    }
+    const std::string scope = asset_scope(x.request);
+    if (x.method == http::verb::delete_) {
+        if (!assets_.erase(scope, id)) {
+            x.error(asset_unknown(id));
+            return;
+        }
+        Response res{http::status::no_content, x.version};
+        res.keep_alive(x.keep_alive);
+        res.prepare_payload();
+        x.respond(std::move(res));
+        return;
+    }
+    if (!x.need(http::verb::get)) {
+        return;
+    }
+    const std::optional<AssetInfo> info = assets_.find(scope, id);
+    if (!info) {
+        x.error(asset_unknown(id));
+        return;
+    }
+    nlohmann::json body = {{"id", info->id},
+                           {"kind", info->kind},
+                           {"bytes", info->bytes},
+                           {"stored", info->stored},
+                           {"render", "/v1/assets/" + info->id + "/render"}};
+    body["triangles"] = info->triangles ? nlohmann::json(*info->triangles) : nlohmann::json();
+    x.respond(json_response(x.version, x.keep_alive, http::status::ok, body));
+}
+
+// POST /v1/assets (put_id empty) and PUT /v1/assets/{put_id}: decode the body as /v1/render
+// would, hash its canonical form, load its scene on a render worker (which checks it and warms
+// the scene cache) and store it: 201, or 200 when this scope holds it already.
+void Service::upload_asset(const Exchange &x, const std::string &put_id) {
+    if (!put_id.empty() && !is_asset_id(put_id)) {
+        x.error({ErrorCode::invalid_argument,
+                 "'" + put_id +
+                     "' is not an asset id: 64 lowercase hex digits, the SHA-256 of "
+                     "the canonical upload"});
+        return;
+    }
+    if (!query_of(x.request).empty()) {
+        x.error({ErrorCode::invalid_argument, "an upload takes no query parameters"});
+        return;
+    }
+    std::string content_type;
+    if (auto it = x.request.find(http::field::content_type); it != x.request.end()) {
+        content_type = std::string(it->value());
+    }
+    auto decoded = decode_body(content_type, x.request.body());
+    if (!decoded) {
+        x.error(decoded.error());
+        return;
+    }
+    auto input = std::make_shared<const JobInput>(std::move(decoded).value());
+    AssetInfo info;
+    info.id = asset_id(*input);
+    info.kind = asset_kind(*input);
+    info.bytes = info.kind == "multipart" ? asset_canonical(*input).size() : input->body.size();
+    if (!put_id.empty() && put_id != info.id) {
+        x.error({ServerCode::asset_id_mismatch, "the body's canonical SHA-256 is " + info.id +
+                                                    ", not " + put_id +
+                                                    " (docs/http-api.md says what is hashed)"});
+        return;
+    }
+    const std::string scope = asset_scope(x.request);
+    const unsigned version = x.version;
+    const bool keep_alive = x.keep_alive;
+    const auto stored_answer = [version, keep_alive](const std::string &id, http::status status) {
+        Response res = json_response(version, keep_alive, status, {{"id", id}});
+        res.set(http::field::location, "/v1/assets/" + id);
+        return res;
+    };
+    if (assets_.find(scope, info.id)) {
+        x.respond(stored_answer(info.id, http::status::ok));
+        return;
+    }
+    if (auto fits = assets_.check_fits(info.bytes); !fits) {
+        x.error(fits.error());
+        return;
+    }
+    const auto deadline = Clock::now() + config_.render_deadline;
+    auto respond = std::make_shared<Responder>(x.respond);
+    const auto result = pool_.submit(
+        [this, input, info, scope, respond, deadline, stored_answer, version,
+         keep_alive](RenderContext *context) mutable {
+            if (context == nullptr) {
+                (*respond)(error_response(
+                    {ErrorCode::render_deadline,
+                     "the upload waited past its deadline (or dot3d is shutting down)"},
+                    version, keep_alive));
+                return;
+            }
+            const LoadLimits limits = limits_for(deadline);
+            Result<std::shared_ptr<SceneCache::Entry>> entry = Error{ErrorCode::internal, ""};
+            try {
+                entry = scenes_.asset_scene(
+                    info.id, [&] { return input; }, limits);
+            } catch (const std::exception &e) {
+                entry = Error{ErrorCode::internal, e.what()};
+            }
+            // An unusable model is kept (its lint says why); anything else is refused.
+            if (!entry && entry.error().code != ErrorCode::unusable) {
+                (*respond)(error_response(entry.error(), version, keep_alive));
+                return;
+            }
+            if (entry) {
+                std::size_t triangles = 0;
+                for (const auto &p : (*entry)->document.scene.primitives) {
+                    triangles += p.indices.size() / 3;
+                }
+                info.triangles = triangles;
+            }
+            info.stored = timestamp();
+            const std::string id = info.id;
+            if (auto put = assets_.put(scope, std::move(info), input); !put) {
+                (*respond)(error_response(put.error(), version, keep_alive));
+                return;
+            }
+            (*respond)(stored_answer(id, http::status::created));
+        },
+        deadline);
+    if (result == RenderPool::Submit::queue_full) {
+        x.error({ServerCode::queue_full,
+                 "all render workers are busy and the queue is full; retry later"});
+    } else if (result == RenderPool::Submit::shutting_down) {
+        x.error({ServerCode::shutting_down, "dot3d is shutting down"});
+    } else if (result != RenderPool::Submit::accepted) {
+        x.error({ServerCode::not_ready, pool_.not_ready_reason()});
+    }
+}
+
+// GET /v1/assets/{id}/render?...: the stored asset rendered with the query's parameters. The
+// ETag is the id's and the parameters' (asset_render_etag), so If-None-Match is answered 304
+// before the asset is even looked up: a client's cached copy stays valid on any replica.
+void Service::render_asset(const Exchange &x, const std::string &id) {
+    const AssetQuery query = split_asset(query_of(x.request));
+    if (query.asset) {
+        x.error(
+            {ErrorCode::invalid_argument, "the path names the asset: drop asset= from the query"});
+        return;
+    }
+    auto params = parse_query(query.rest);
+    if (!params) {
+        x.error(params.error());
+        return;
+    }
+    const std::string etag = asset_render_etag(id, *params);
+    if (auto it = x.request.find(http::field::if_none_match);
+        it != x.request.end() && it->value() == etag) {
+        Response res{http::status::not_modified, x.version};
+        res.set(http::field::etag, etag);
+        res.set(http::field::cache_control, kImmutable);
+        res.keep_alive(x.keep_alive);
+        res.prepare_payload();
+        x.respond(std::move(res));
+        return;
+    }
+    const std::string scope = asset_scope(x.request);
+    if (!assets_.find(scope, id)) {
+        x.error(asset_unknown(id));
+        return;
+    }
+    JobInput job;
+    job.params = std::move(params.value());
+    submit(Work::render, std::move(job), x.request, x.respond, etag,
+           std::make_shared<StoredModel>(StoredModel{scope, id}), true);
 }
 
 } // namespace dot3::server

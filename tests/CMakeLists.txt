@@ -151,6 +151,12 @@ dot3_test(jobs_test LABEL service server/jobs_test.cpp)
 target_link_libraries(jobs_test PRIVATE dot3_jobs_test_support)
 add_dependencies(jobs_test dot3d)
 
+# The asset store (/v1/assets) over HTTP: uploads and ids, asset= on every work route, the
+# cacheable render, LRU bounds, scoping, the disk store across a restart, the CLI's protocol.
+dot3_test(asset_store_test LABEL service server/asset_store_test.cpp)
+target_link_libraries(asset_store_test PRIVATE dot3_asset_id)
+add_dependencies(asset_store_test dot3d dot3_cli)
+
 # The request vocabulary: the query parser, apply_overrides, the document keys, OpenAPI and the
 # CLI's flags and --help take exactly the parameters of dot3/parameters.hpp.
 dot3_test(parameters_test LABEL service renderer/parameters_test.cpp)

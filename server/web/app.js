@@ -1,6 +1,8 @@
-// dot3's preview page: sends the model as it came (a GLB, a glTF with its files as multipart, a
-// scene document) to /v1/render with the controls as query parameters, so the curl and CLI
-// commands it shows reproduce exactly what is on screen. No dependencies, no build step.
+// dot3's preview page: uploads the model once as it came (a GLB, a glTF with its files as
+// multipart, a scene document) to dot3d's asset store, then renders it by id with the controls as
+// query parameters (GET /v1/assets/{id}/render?...), so a slider move sends only parameters; the
+// curl and CLI commands it shows reproduce exactly what is on screen. No dependencies, no build
+// step.
 'use strict';
 
 const $ = (id) => document.getElementById(id);
@@ -8,7 +10,7 @@ const controls = ['light-color', 'intensity', 'yaw', 'pitch', 'size', 'backgroun
   'time', 'frames', 'animate'];
 
 const state = {
-  model: null,      // { kind: 'glb' | 'gltf' | 'scene', name, main: Blob, files: File[], sample }
+  model: null,      // { kind: 'glb' | 'gltf' | 'scene', name, main: Blob, files: File[], sample, stored }
   light: [-0.35, 0.45], // where the light comes from, on the screen's hemisphere (x right, y up)
   renders: 0,
   controller: null,
@@ -82,6 +84,38 @@ function body() {
   return { body: m.main, type: m.kind === 'glb' ? 'model/gltf-binary' : 'application/json' };
 }
 
+// The model's id in dot3d's asset store: uploaded once (POST /v1/assets), the same promise for
+// every render and lint of this model. `again` re-uploads under the known id (PUT, which a load
+// balancer routes by id) when dot3d answered asset_unknown: the replica lost it.
+function storedId(again) {
+  const m = state.model;
+  if (m.stored && !again) return m.stored;
+  const { body: b, type } = body();
+  const upload = async () => {
+    const known = again ? await m.stored : null;
+    const response = await fetch(known ? '/v1/assets/' + known : '/v1/assets', {
+      method: known ? 'PUT' : 'POST', body: b, headers: headers(type ? { 'Content-Type': type } : {}),
+    });
+    if (!response.ok) throw new Error((response.status === 401 ? 'This dot3d needs a bearer token. ' : '') + await errorText(response));
+    return (await response.json()).id;
+  };
+  const promise = upload();
+  m.stored = promise;
+  promise.catch(() => { if (m.stored === promise) m.stored = null; });
+  return promise;
+}
+
+// A request naming the stored model: `request(id)` is retried once after a re-upload when dot3d
+// answers 404 asset_unknown.
+async function byStoredId(request) {
+  let response = await request(await storedId(false));
+  if (response.status === 404) {
+    const code = await response.clone().json().then((j) => j.error && j.error.code, () => null);
+    if (code === 'asset_unknown') response = await request(await storedId(true));
+  }
+  return response;
+}
+
 async function errorText(response) {
   try {
     const j = await response.json();
@@ -102,13 +136,12 @@ async function renderNow() {
   const controller = new AbortController();
   state.controller = controller;
   const p = params();
-  const { body: b, type } = body();
   setStatus('Rendering…');
   updateCommands(p);
   try {
-    const response = await fetch('/v1/render?' + query(p), {
-      method: 'POST', body: b, headers: headers(type ? { 'Content-Type': type } : {}), signal: controller.signal,
-    });
+    const response = await byStoredId((id) => fetch('/v1/assets/' + id + '/render?' + query(p), {
+      headers: headers(), signal: controller.signal,
+    }));
     if (!response.ok) {
       setStatus((response.status === 401 ? 'This dot3d needs a bearer token. ' : '') + await errorText(response), true);
       return;
@@ -135,11 +168,16 @@ function describe() {
 
 async function lint() {
   if (!state.model) return;
-  const { body: b, type } = body();
   const list = $('lint-list');
   list.textContent = '';
   $('lint-summary').textContent = 'Linting…';
-  const response = await fetch('/v1/lint', { method: 'POST', body: b, headers: headers(type ? { 'Content-Type': type } : {}) });
+  let response;
+  try {
+    response = await byStoredId((id) => fetch('/v1/lint?asset=' + id, { method: 'POST', headers: headers() }));
+  } catch (e) {
+    $('lint-summary').textContent = e.message;
+    return;
+  }
   if (!response.ok) {
     $('lint-summary').textContent = await errorText(response);
     return;

@@ -231,7 +231,9 @@ TEST(Parameters, OpenApiListsEveryQueryParameter) {
                 EXPECT_FALSE(param["description"].get<std::string>().empty()) << param.dump();
             }
         }
-        EXPECT_EQ(documented, query_names());
+        std::set<std::string> expected = query_names();
+        expected.insert("asset"); // the stored model's id: dot3d's, not a render parameter
+        EXPECT_EQ(documented, expected);
     }
     const json &scene = doc["components"]["schemas"]["SceneDocument"]["properties"];
     for (const Parameter &p : dot3::parameters()) {

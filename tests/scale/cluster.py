@@ -61,7 +61,8 @@ def nginx_http_block(upstreams, listen):
     return template.replace("  server dot3d:8080 max_fails=1 fail_timeout=2s resolve;", servers) \
                    .replace("listen 8080;", "listen %s;" % listen) \
                    .replace("  resolver 127.0.0.11 valid=5s ipv6=off;\n", "") \
-                   .replace("  zone dot3d 64k;\n", "")
+                   .replace("  zone dot3d 64k;\n", "") \
+                   .replace("  zone dot3d_assets 64k;\n", "")
 
 
 class Cluster:

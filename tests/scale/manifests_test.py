@@ -59,5 +59,7 @@ limit = re.search(r"body_limit = (\d+)u << 20", config_cpp)
 check(body and limit and body.group(1) == limit.group(1), "nginx: client_max_body_size matches dot3d's body limit")
 check("non_idempotent" in conf.split("location /")[0] + conf.split("location ~")[1].split("}")[0],
       "nginx: renders are retried on another replica")
+check("hash $asset consistent;" in conf and "$arg_asset" in conf and "/v1/assets/" in conf,
+      "nginx: stored assets route by id (hash $asset consistent, from asset= or the path)")
 print("%d failures" % len(failures))
 sys.exit(1 if failures else 0)

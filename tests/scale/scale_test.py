@@ -3,6 +3,7 @@ async jobs through Redis, nginx in front (docker/nginx/dot3d.conf).
    python3 scale_test.py DOT3D
 Exits 77 (skipped) only when redis-server or nginx is not installed (scripts/test installs them)."""
 import concurrent.futures
+import hashlib
 import json
 import shutil
 import signal
@@ -63,6 +64,30 @@ def main():
         check(same, "12 renders through nginx equal direct renders byte for byte")
         served = [cluster.metric(i, "dot3_requests_total", 'route="/v1/render",status="200"') for i in range(3)]
         check(served[1] > 0 and served[2] > 0, "nginx spread the renders over the replicas %s" % served)
+
+        # 1b. Stored assets: PUT through nginx by id, rendered through nginx on every later request
+        # (nginx hashes the id to one replica); the replica holding it restarts empty and answers
+        # 404 asset_unknown; the client uploads again and renders by id again.
+        asset_doc = json.dumps(doc_for(base, 5, 32)).encode()
+        aid = hashlib.sha256(asset_doc).hexdigest()
+        status, _, body = http("PUT", cluster.url + "/v1/assets/" + aid, asset_doc, "application/json")
+        check(status == 201 and json.loads(body).get("id") == aid, "an asset PUT through nginx is stored (%d)" % status)
+        renders = [http("POST", cluster.url + "/v1/render?size=24&yaw=%d&asset=%s" % (i, aid)) for i in range(9)]
+        renders += [http("GET", cluster.url + "/v1/assets/%s/render?size=24&yaw=%d" % (aid, i)) for i in range(3)]
+        check(all(r[0] == 200 and r[2][:4] == b"\x89PNG" for r in renders),
+              "12 renders by id through nginx all found it %s" % [r[0] for r in renders])
+        holders = [i for i in range(3) if http("GET", cluster.replica_url(i) + "/v1/assets/" + aid)[0] == 200]
+        check(len(holders) == 1, "exactly one replica holds it %s" % holders)
+        if holders:
+            cluster.start_replica(holders[0])  # killed and started again: its store is empty
+            status, _, body = http("POST", cluster.url + "/v1/render?size=24&asset=" + aid)
+            code = json.loads(body).get("error", {}).get("code") if status == 404 else None
+            check(status == 404 and code == "asset_unknown",
+                  "after its replica restarted, a render by id is 404 asset_unknown (%d %s)" % (status, code))
+            status = http("PUT", cluster.url + "/v1/assets/" + aid, asset_doc, "application/json")[0]
+            check(status == 201, "the client uploads it again (%d)" % status)
+            again = http("POST", cluster.url + "/v1/render?size=24&yaw=0&asset=" + aid)
+            check(again[0] == 200 and again[2] == renders[0][2], "and renders it by id again, the same bytes")
 
         # 2. 200 async jobs through nginx; one replica is killed while it renders.
         # (384x384 with MSAA: tens of milliseconds a job, so the queue lasts while r1 is killed.)

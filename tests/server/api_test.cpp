@@ -276,7 +276,12 @@ TEST_F(Api, OpenApiListsExactlyTheRoutes) {
                                           "get /",
                                           "get /static/{file}",
                                           "get /v1/samples",
-                                          "get /v1/samples/{name}"};
+                                          "get /v1/samples/{name}",
+                                          "post /v1/assets",
+                                          "get /v1/assets/{id}",
+                                          "put /v1/assets/{id}",
+                                          "delete /v1/assets/{id}",
+                                          "get /v1/assets/{id}/render"};
     EXPECT_EQ(documented, served);
     // And every documented route answers something other than 404 for its method.
     for (const auto &route : served) {

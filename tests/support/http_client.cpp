@@ -48,6 +48,7 @@ HttpResult http_request(unsigned short port, const std::string &method, const st
         beast::flat_buffer buffer;
         http::response_parser<http::string_body> parser;
         parser.body_limit(1u << 30);
+        parser.skip(method == "HEAD"); // a HEAD answer's Content-Length has no body after it
         http::read(stream, buffer, parser);
         auto res = parser.release();
         out.status = res.result_int();

@@ -1,8 +1,10 @@
 // The preview page end to end in headless Chromium (Debian's, driven by playwright-core): load
 // the page from a real dot3d with auth on, give it the token, upload a GLB, change the light,
 // switch to the handedness view, follow a lint finding, change the size, pick a sample; each step
-// must produce a new image of the right size. Screenshots go to the artifacts folder.
+// must produce a new image of the right size, and after the upload a control's change sends only
+// parameters (the model is stored once, /v1/assets). Screenshots go to the artifacts folder.
 //   node preview_test.mjs URL TOKEN GLB ARTIFACTS ANIMATED_GLB
+import crypto from 'node:crypto';
 import fs from 'node:fs';
 import { createRequire } from 'node:module';
 import path from 'node:path';
@@ -31,6 +33,15 @@ try {
   page.on('request', (r) => { if (!r.url().startsWith(origin) && !r.url().startsWith('blob:') && !r.url().startsWith('data:')) foreign.push(r.url()); });
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
+  // Every request to dot3d's /v1/ routes: method, path and how many body bytes it carried.
+  const sent = [];
+  page.on('request', (r) => {
+    const u = new URL(r.url());
+    if (u.origin === origin && u.pathname.startsWith('/v1/')) {
+      const data = r.postDataBuffer();
+      sent.push({ method: r.method(), path: u.pathname, query: u.search, bytes: data ? data.length : 0 });
+    }
+  });
 
   const renders = async () => Number(await page.getAttribute('#render', 'data-renders'));
   const nextImage = async (before, step) => {
@@ -69,6 +80,14 @@ try {
   check(findings.includes('uv_mirrored'), 'the lint list shows the asset\'s uv_mirrored finding (' + findings + ')');
   check((await page.textContent('#lint-summary')).includes('warnings'), 'the lint summary counts');
 
+  // Playwright does not show a File body's bytes: the id the page renders by must be the GLB's SHA-256.
+  const id = crypto.createHash('sha256').update(fs.readFileSync(glb)).digest('hex');
+  const uploads = sent.filter((r) => r.path === '/v1/assets' || r.path === '/v1/render');
+  check(uploads.length === 1 && uploads[0].method === 'POST' && uploads[0].path === '/v1/assets' &&
+        sent.some((r) => r.path === '/v1/assets/' + id + '/render'),
+        'the GLB was uploaded once, to /v1/assets, and rendered by its id (' + JSON.stringify(uploads) + ')');
+  const since = sent.length;
+
   // Change the light by dragging on the image.
   const before = await page.getAttribute('#render', 'src');
   n = await renders();
@@ -92,6 +111,12 @@ try {
   await page.keyboard.press('ArrowLeft');
   size = await nextImage(n, '4-keyboard-light');
   check(size[0] === 256, 'the arrow keys move the light too');
+  const moves = sent.slice(since).filter((r) => r.path.endsWith('/render'));
+  const uploadsSince = sent.slice(since).filter((r) => r.path === '/v1/assets' || r.path === '/v1/render' || r.bytes > 0);
+  check(moves.length >= 3 && uploadsSince.length === 0 &&
+        moves.every((r) => r.method === 'GET' && r.path === '/v1/assets/' + id + '/render' && r.bytes === 0 && r.query.includes('light=')),
+        'the light moves sent only parameters: ' + moves.length + ' GET /v1/assets/{id}/render, no model (' +
+        JSON.stringify(uploadsSince.slice(0, 3)) + ')');
 
   // The handedness view: both of its colours (the asset is half mirrored).
   n = await renders();
