@@ -101,7 +101,7 @@ double median(std::vector<double> v) {
 bool wait_listening(unsigned short port) {
     for (int i = 0; i < 200; ++i) {
         try {
-            if (request(port, http::verb::get, "/healthz").status == 200) {
+            if (request(port, http::verb::get, "/readyz").status == 200) {
                 return true;
             }
         } catch (const std::exception &) {

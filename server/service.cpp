@@ -705,7 +705,8 @@ JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
 }
 
 void Service::submit(Work work, JobInput job, const Request &request, const Responder &respond,
-                     const std::string &etag, std::shared_ptr<StoredModel> stored, bool immutable) {
+                     const std::string &etag, const std::shared_ptr<StoredModel> &stored,
+                     bool immutable) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     const auto deadline = Clock::now() + config_.render_deadline;

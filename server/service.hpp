@@ -94,7 +94,7 @@ class Service {
     /// it is the asset's model).
     std::optional<JobInput> read_job(const Exchange &x, std::shared_ptr<StoredModel> &stored);
     void submit(Work work, JobInput job, const Request &request, const Responder &respond,
-                const std::string &etag, std::shared_ptr<StoredModel> stored = nullptr,
+                const std::string &etag, const std::shared_ptr<StoredModel> &stored = nullptr,
                 bool immutable = false);
     void submit_async(JobInput job, const Request &request, Responder &respond);
     /// Runs a job on a worker; every stage stops at `deadline` (503 render_deadline) and stays

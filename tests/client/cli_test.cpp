@@ -396,7 +396,8 @@ TEST_F(Cli, NetworkFailureIsExit3) {
 }
 
 TEST_F(Cli, RetriesWhenTheServerAnswers429First) {
-    // A loopback server that answers 429 (Retry-After: 0) twice, then a PNG.
+    // A loopback server that answers the render 429 (Retry-After: 0) twice, then a PNG. The
+    // asset store's steps before it (HEAD: not stored, PUT: stored) are answered as dot3d would.
     namespace asio = boost::asio;
     namespace http = boost::beast::http;
     asio::io_context ioc;
@@ -405,12 +406,23 @@ TEST_F(Cli, RetriesWhenTheServerAnswers429First) {
     const auto png = *dot3::encode_png(gradient(5));
     int requests = 0;
     std::thread fake([&] {
-        for (int i = 0; i < 3; ++i) {
+        for (int i = 0; i < 3;) {
             asio::ip::tcp::socket s(ioc);
             acceptor.accept(s);
             boost::beast::flat_buffer buffer;
             http::request<http::string_body> req;
             http::read(s, buffer, req);
+            if (req.method() != http::verb::post) {
+                const bool head = req.method() == http::verb::head;
+                http::response<http::string_body> res{
+                    head ? http::status::not_found : http::status::created, 11};
+                res.set(http::field::content_type, "application/json");
+                res.body() =
+                    head ? R"({"error":{"code":"asset_unknown","message":"no"}})" : R"({"id":"x"})";
+                res.prepare_payload();
+                http::write(s, res);
+                continue;
+            }
             ++requests;
             http::response<http::string_body> res{
                 i < 2 ? http::status::too_many_requests : http::status::ok, 11};
@@ -424,6 +436,7 @@ TEST_F(Cli, RetriesWhenTheServerAnswers429First) {
             }
             res.prepare_payload();
             http::write(s, res);
+            ++i;
         }
     });
     write("a.glb", clean_asset().glb());

@@ -358,12 +358,12 @@ TEST(AssetStore, EvictsTheLeastRecentlyUsedByEntries) {
 TEST(AssetStore, EvictsByBytesAndRefusesAnUploadOverTheBudget) {
     ServerProcess server({"--asset-store-mb", "1"});
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
-    const std::size_t kPart = 450'000; // two fit in 1 MiB, three do not
-    const std::string a = upload(server.port(), scene_document(kPart), "application/json");
-    const std::string b = upload(server.port(), scene_document(kPart + 1), "application/json");
+    const std::size_t part_bytes = 450'000; // two fit in 1 MiB, three do not
+    const std::string a = upload(server.port(), scene_document(part_bytes), "application/json");
+    const std::string b = upload(server.port(), scene_document(part_bytes + 1), "application/json");
     EXPECT_EQ(http_request(server.port(), "GET", "/v1/assets/" + a).status, 200);
     EXPECT_EQ(http_request(server.port(), "GET", "/v1/assets/" + b).status, 200);
-    const std::string c = upload(server.port(), scene_document(kPart + 2), "application/json");
+    const std::string c = upload(server.port(), scene_document(part_bytes + 2), "application/json");
     EXPECT_EQ(http_request(server.port(), "GET", "/v1/assets/" + a).status, 404) << "a was oldest";
     EXPECT_EQ(http_request(server.port(), "GET", "/v1/assets/" + b).status, 200);
     EXPECT_EQ(http_request(server.port(), "GET", "/v1/assets/" + c).status, 200);
