@@ -24,6 +24,7 @@ add_library(dot3_core STATIC
   src/prepare/prepare.cpp
   src/prepare/animation.cpp
   src/prepare/mipmap.cpp
+  src/prepare/environment.cpp
   src/output/png.cpp
   src/lint.cpp
   src/tangents.cpp

@@ -88,6 +88,9 @@ std::string dump(const dot3::RenderOptions &o) {
     s << o.camera_given << " " << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic
       << " " << int(o.animate) << " " << o.animation.value_or("-") << " " << o.time.value_or(-1)
       << " " << o.frames << " " << o.columns;
+    s << " " << int(o.shading) << " " << int(o.environment) << " " << o.environment_intensity << " "
+      << o.environment_rotation << " " << (o.tone_mapping ? int(*o.tone_mapping) : -1) << " "
+      << o.exposure;
     return s.str();
 }
 

@@ -26,6 +26,27 @@ enum class BasisChoice { automatic, provided, mikktspace, seed };
 /// The basis methods' names, indexed by BasisChoice ("auto" is BasisChoice::automatic).
 inline constexpr std::string_view kBasisChoiceNames[] = {"auto", "provided", "mikktspace", "seed"};
 
+/// shading: the deck's Blinn-Phong DOT3 equation, or glTF 2.0's metallic-roughness BRDF
+/// (docs/shading.md).
+enum class Shading { dot3, pbr };
+/// The shading models' names, indexed by Shading.
+inline constexpr std::string_view kShadingNames[] = {"dot3", "pbr"};
+/// environment: the light that surrounds a pbr-shaded model (image-based lighting).
+enum class EnvironmentChoice { neutral, none };
+/// The environments' names, indexed by EnvironmentChoice.
+inline constexpr std::string_view kEnvironmentNames[] = {"neutral", "none"};
+/// tone_mapping: how linear radiance becomes displayable colour (docs/shading.md).
+enum class ToneMapping { neutral, aces, none };
+/// The tone mappers' names, indexed by ToneMapping.
+inline constexpr std::string_view kToneMappingNames[] = {"neutral", "aces", "none"};
+
+/// An equirectangular environment (longitude along x from -Z through +X, latitude down y from
+/// +Y), linear RGB radiance, 3 floats a texel, top row first.
+struct EnvironmentImage {
+    int width = 0, height = 0;
+    std::vector<float> rgb;
+};
+
 struct RenderOptions {
     int width = 512, height = 512;               ///< 1..4096
     std::array<float, 4> background{0, 0, 0, 0}; ///< linear RGB + alpha; alpha 0: transparent
@@ -49,6 +70,17 @@ struct RenderOptions {
     std::optional<float> time;            ///< seconds; none (and no frames): the rest pose
     int frames = 0;                       ///< > 0: a frame sheet of this many frames (1..256)
     int columns = 0;                      ///< the sheet's columns; 0: ceil(sqrt(frames))
+    // PBR shading, image-based lighting and tone mapping (docs/shading.md).
+    Shading shading = Shading::dot3;
+    EnvironmentChoice environment = EnvironmentChoice::neutral; ///< pbr: the surrounding light
+    /// pbr: replaces the built-in environment when set (environment none still turns it off).
+    std::shared_ptr<const EnvironmentImage> environment_image;
+    float environment_intensity = 1; ///< scales the environment's radiance
+    float environment_rotation = 0;  ///< degrees about +Y, counter-clockwise seen from above
+    /// None: neutral for pbr; dot3 shading is not tone mapped unless this or exposure is given.
+    std::optional<ToneMapping> tone_mapping;
+    float exposure = 0; ///< stops: linear radiance is scaled by 2^exposure before tone mapping
+    bool exposure_given = false;
     /// The request's memory and time budget (not a request parameter: the server's and the
     /// CLI's configuration set it).
     Budget budget;

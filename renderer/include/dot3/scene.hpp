@@ -43,9 +43,17 @@ struct Material {
     bool normal_y_down = false;    ///< DirectX-style map: green flipped
     Vec3f specular{0.5f, 0.5f, 0.5f};
     float shininess = 32;
-    TextureRef gloss_texture; ///< gloss map, linear, read from red (or 1 - green of glTF's
-                              ///< metallicRoughness)
-    bool gloss_from_roughness = false;
+    TextureRef gloss_texture;          ///< gloss map, linear, read from red (or 1 - green of glTF's
+                                       ///< metallicRoughness)
+    bool gloss_from_roughness = false; ///< gloss_texture is glTF's metallicRoughness texture
+    // glTF metallic-roughness (shading pbr): base_color above, metalness from gloss_texture's
+    // blue and roughness from its green where gloss_from_roughness, each times its factor.
+    float metallic = 0;  ///< glTF metallicFactor (a glTF material without one has 1, as glTF)
+    float roughness = 1; ///< glTF roughnessFactor (perceptual: alpha = roughness^2)
+    TextureRef occlusion_texture; ///< linear, red; darkens indirect (environment) light only
+    float occlusion_strength = 1;
+    Vec3f emissive{0, 0, 0};     ///< linear radiance, times KHR_materials_emissive_strength
+    TextureRef emissive_texture; ///< sRGB-encoded
     bool double_sided = false;
     AlphaMode alpha_mode = AlphaMode::opaque;
     float alpha_cutoff = 0.5f;

@@ -18,6 +18,10 @@ struct RenderContext::Impl {
     GLuint pattern_program = 0; ///< the self-test triangle's program, made on first use
     GLuint empty_vao = 0;       ///< core profile needs a bound VAO even for attribute-less draws
     std::map<std::string, GLuint> programs; ///< scene programs by their #define set
+    /// Prefiltered environments' textures by environment_key (prepare/environment.hpp), at most
+    /// a few, and the DFG table's: made on first use by shading pbr.
+    std::map<std::uint64_t, GLuint> environments;
+    GLuint dfg_texture = 0;
 
     ~Impl();
 };

@@ -89,6 +89,12 @@ RenderContext::Impl::~Impl() {
         for (auto &[key, program] : programs) {
             glDeleteProgram(program);
         }
+        for (auto &[key, texture] : environments) {
+            glDeleteTextures(1, &texture);
+        }
+        if (dfg_texture != 0) {
+            glDeleteTextures(1, &dfg_texture);
+        }
         eglMakeCurrent(display.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(display.display, context);
         eglReleaseThread();

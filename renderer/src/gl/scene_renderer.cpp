@@ -4,12 +4,15 @@
 #include "dot3/render.hpp"
 
 #include "gl/context_impl.hpp"
+#include "gl/pbr_shaders.hpp"
 #include "gl/shaders.hpp"
+#include "prepare/environment.hpp"
 #include "prepare/mipmap.hpp"
 #include "prepare/prepare.hpp"
 
 #include <algorithm>
 #include <chrono>
+#include <cmath>
 #include <map>
 
 namespace dot3 {
@@ -34,12 +37,17 @@ int view_id(View v) {
     return 0;
 }
 
+// The program of a #define set: shading pbr's fragment program where PBR is defined, else the
+// DOT3 one (the vertex stage is the same).
 Result<GLuint> program_for(RenderContext::Impl &ctx, const std::string &defines) {
     if (auto it = ctx.programs.find(defines); it != ctx.programs.end()) {
         return it->second;
     }
     const std::string header = "#version 330 core\n" + defines;
-    auto p = gl::make_program(header + gl::kSceneVertex, header + gl::kSceneFragment);
+    const bool pbr = defines.find("#define PBR ") != std::string::npos;
+    auto p =
+        gl::make_program(header + gl::kSceneVertex,
+                         header + gl::kToneMapping + (pbr ? gl::kPbrFragment : gl::kSceneFragment));
     if (!p) {
         return p.error();
     }
@@ -143,11 +151,66 @@ void set_color(GLint location, const std::uint8_t *c) {
     glUniform3f(location, c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f);
 }
 
+// A float texture of RGB or RG texels, linear, clamped or wrapping across.
+void float_texture(GLint level, GLenum internal, GLenum format, int w, int h, const float *data) {
+    glTexImage2D(GL_TEXTURE_2D, level, GLint(internal), w, h, 0, format, GL_FLOAT, data);
+}
+
+// The prefiltered environment's texture on this context, made once per environment (a few
+// kept): the specular chain as one equirectangular texture whose mip i is level i.
+GLuint environment_texture(RenderContext::Impl &ctx, std::uint64_t key,
+                           const detail::PrefilteredEnvironment &env) {
+    if (auto it = ctx.environments.find(key); it != ctx.environments.end()) {
+        return it->second;
+    }
+    constexpr std::size_t kKept = 5; // the neutral studio and the CPU cache's user images
+    if (ctx.environments.size() >= kKept) {
+        for (auto it = ctx.environments.begin(); it != ctx.environments.end(); ++it) {
+            if (it->first != 0) {
+                glDeleteTextures(1, &it->second);
+                ctx.environments.erase(it);
+                break;
+            }
+        }
+    }
+    GLuint t = 0;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+    for (std::size_t i = 0; i < env.specular.size(); ++i) {
+        const EnvironmentImage &l = env.specular[i];
+        float_texture(GLint(i), GL_RGB16F, GL_RGB, l.width, l.height, l.rgb.data());
+    }
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, GLint(env.specular.size()) - 1);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR_MIPMAP_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_REPEAT);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    ctx.environments.emplace(key, t);
+    return t;
+}
+
+GLuint dfg_texture(RenderContext::Impl &ctx) {
+    if (ctx.dfg_texture == 0) {
+        glGenTextures(1, &ctx.dfg_texture);
+        glBindTexture(GL_TEXTURE_2D, ctx.dfg_texture);
+        glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
+        float_texture(0, GL_RG32F, GL_RG, detail::kDfgSize, detail::kDfgSize,
+                      detail::dfg_table().data());
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    }
+    return ctx.dfg_texture;
+}
+
 struct Draw {
     GLuint vao = 0, lint_texture = 0, morph_texture = 0, joint_buffer = 0, joint_texture = 0;
     GLsizei count = 0, vertex_count = 0;
     const Material *material = nullptr;
-    GLuint normal_map = 0, base_map = 0, gloss_map = 0;
+    GLuint normal_map = 0, base_map = 0, gloss_map = 0, occlusion_map = 0, emissive_map = 0;
 };
 
 // One render on the context's thread, step by step: targets, uploads, each frame's draws, then
@@ -161,6 +224,9 @@ struct SceneDraw {
     Resources res;
     int cell_w = 0, cell_h = 0, w = 0, h = 0, samples = 1;
     bool shaded = true;
+    bool pbr = false; ///< shading pbr (shaded view only: debug views stay raw)
+    std::shared_ptr<const detail::PrefilteredEnvironment> environment; ///< pbr, unless none
+    GLuint environment_map = 0;
     GLenum color_format = GL_RGBA8;
     GLuint resolve_fbo = 0, draw_fbo = 0;
     GLint max_texels = 0;
@@ -177,6 +243,19 @@ struct SceneDraw {
         shaded = options.view == View::shaded;
         samples = std::min(options.msaa, std::max(1, ctx.info.max_samples));
         color_format = shaded ? GL_SRGB8_ALPHA8 : GL_RGBA8;
+        pbr = shaded && options.shading == Shading::pbr;
+    }
+
+    // Shading pbr's environment: prefiltered on the CPU once (cached_environment), uploaded
+    // once per context.
+    void make_environment() {
+        if (!pbr || options.environment == EnvironmentChoice::none) {
+            return;
+        }
+        environment = detail::cached_environment(options.environment_image);
+        environment_map = environment_texture(
+            ctx, detail::environment_key(options.environment_image.get()), *environment);
+        dfg_texture(ctx);
     }
 
     // Targets: multisampled colour + depth, resolved into a single-sample colour buffer.
@@ -315,6 +394,10 @@ struct SceneDraw {
         d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
         d.base_map = texture_of(m.base_color_texture.texture, true);
         d.gloss_map = texture_of(m.gloss_texture.texture, false);
+        if (pbr) {
+            d.occlusion_map = texture_of(m.occlusion_texture.texture, false);
+            d.emissive_map = texture_of(m.emissive_texture.texture, true);
+        }
         if (auto s = options.budget.check_deadline("uploading textures"); !s) {
             return s.error(); // an upload stopped part-way (its texture is 0)
         }
@@ -403,6 +486,27 @@ struct SceneDraw {
             defines += "#define ALPHA_MASK 1\n";
         if (deform)
             defines += "#define DEFORM 1\n";
+        if (pbr) {
+            defines += "#define PBR 1\n";
+            if (d.gloss_map && m.gloss_from_roughness)
+                defines += "#define HAS_METALLIC_ROUGHNESS_MAP 1\n";
+            if (d.occlusion_map)
+                defines += "#define HAS_OCCLUSION_MAP 1\n";
+            if (d.emissive_map)
+                defines += "#define HAS_EMISSIVE_MAP 1\n";
+            if (environment)
+                defines += "#define ENVIRONMENT 1\n";
+        }
+        // dot3 shading is tone mapped only when asked, so its output stays as it was.
+        if (shaded && (pbr || options.tone_mapping || options.exposure_given)) {
+            const ToneMapping t =
+                options.tone_mapping.value_or(pbr ? ToneMapping::neutral : ToneMapping::none);
+            defines += "#define TONE_MAPPING " +
+                       std::to_string(t == ToneMapping::neutral ? 1
+                                      : t == ToneMapping::aces  ? 2
+                                                                : 0) +
+                       "\n";
+        }
         return defines;
     }
 
@@ -437,6 +541,35 @@ struct SceneDraw {
         glUniform3fv(loc("u_attenuation"), light_count, attenuation.data());
     }
 
+    // Shading pbr's material, environment and their textures (units 6 to 9).
+    void set_pbr_uniforms(GLuint prog, const Draw &d) const {
+        const Material &m = *d.material;
+        const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
+        glUniform1f(loc("u_metallic"), m.metallic);
+        glUniform1f(loc("u_roughness"), m.roughness);
+        glUniform1f(loc("u_occlusion_strength"), m.occlusion_strength);
+        glUniform3fv(loc("u_emissive"), 1, m.emissive.data());
+        if (environment) {
+            std::vector<float> sh;
+            for (const Vec3f &c : environment->sh) {
+                sh.insert(sh.end(), c.begin(), c.end());
+            }
+            glUniform3fv(loc("u_sh"), 9, sh.data());
+            glUniform1f(loc("u_environment_intensity"), options.environment_intensity);
+            const double r = double(options.environment_rotation) * 3.14159265358979 / 180;
+            glUniform2f(loc("u_environment_turn"), float(std::cos(r)), float(std::sin(r)));
+            glUniform1f(loc("u_environment_levels"), float(environment->specular.size()));
+        }
+        const GLuint units[4] = {d.occlusion_map, d.emissive_map, environment_map,
+                                 environment ? ctx.dfg_texture : 0};
+        const char *names[4] = {"u_occlusion_map", "u_emissive_map", "u_environment", "u_dfg"};
+        for (int u = 0; u < 4; ++u) {
+            glActiveTexture(GLenum(GL_TEXTURE0 + 6 + u));
+            glBindTexture(GL_TEXTURE_2D, units[u]);
+            glUniform1i(loc(names[u]), 6 + u);
+        }
+    }
+
     // One primitive: its program, uniforms, textures and state, then the draw.
     Status draw_primitive(const Draw &d, const detail::FramePrimitive *fp, bool blend) {
         const Material &m = *d.material;
@@ -463,6 +596,10 @@ struct SceneDraw {
                                               kLintStretched, kLintSkewed};
         for (int i = 0; i < 5; ++i) {
             set_color(loc(("u_lint_colors[" + std::to_string(i) + "]").c_str()), lint_colors[i]);
+        }
+        glUniform1f(loc("u_exposure"), std::exp2(options.exposure));
+        if (pbr) {
+            set_pbr_uniforms(prog, d);
         }
         set_color(loc("u_handedness_colors[0]"), kHandednessPositive);
         set_color(loc("u_handedness_colors[1]"), kHandednessNegative);
@@ -550,6 +687,7 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     if (auto s = draw.make_targets(); !s) {
         return s.error();
     }
+    draw.make_environment();
     // The geometry every frame shares (all but recomputed frames), uploaded once.
     std::vector<Draw> shared_draws;
     const PreparedGeometry *shared_geometry = nullptr;

@@ -3,7 +3,8 @@
 // into the texture-space basis (T, B = cross(N, T) * w, N) "with a vertex program"; per pixel they
 // are renormalized (the deck's cube-map normalization) and dotted with the normal map.
 // Variants are compiled per #define set: LIGHTS, VIEW, HAS_NORMAL_MAP, HAS_BASE_MAP,
-// HAS_GLOSS_MAP, GLOSS_FROM_ROUGHNESS, ALPHA_MASK, DEFORM.
+// HAS_GLOSS_MAP, GLOSS_FROM_ROUGHNESS, ALPHA_MASK, DEFORM, TONE_MAPPING (only when asked), and
+// PBR, where the vertex stage also feeds pbr_shaders.hpp's fragment program.
 //
 // DEFORM (the deck's animated bases): morph targets add their deltas to position, N, T and the
 // anisotropic magnitudes (T lerped, then normalized; the magnitudes lerped: "lerp, normalize,
@@ -51,6 +52,12 @@ out vec3 v_world;
 #if VIEW == 0
 out vec3 v_L[LIGHTS];
 out vec3 v_H[LIGHTS];
+#ifdef PBR
+out vec3 v_V;    // texture space: the punctual lights' BRDF (pbr_shaders.hpp)
+out vec3 v_T;    // world space: the per-pixel basis for image-based light
+out vec3 v_N;
+out float v_w;
+#endif
 #else
 out vec3 v_T;
 out vec3 v_B;
@@ -100,6 +107,14 @@ void main() {
     v_world = position;
 #if VIEW == 0
     vec3 V = normalize(u_eye - position);
+#ifdef PBR
+    // The BRDF's dot products need an orthonormal frame: no anisotropic rescale.
+    aniso = vec2(1.0);
+    v_V = vec3(dot(T, V), dot(B, V), dot(N, V));
+    v_T = T;
+    v_N = N;
+    v_w = a_tangent.w;
+#endif
     for (int i = 0; i < LIGHTS; ++i) {
         vec3 Ld = u_light[i].w > 0.5 ? normalize(u_light[i].xyz - position) : -u_light[i].xyz;
         vec3 H = normalize(Ld + V);
@@ -148,6 +163,7 @@ uniform vec3 u_light_position[LIGHTS];
 uniform vec3 u_attenuation[LIGHTS];    // constant, linear, quadratic
 uniform vec3 u_lint_colors[5];
 uniform vec3 u_handedness_colors[2];
+uniform float u_exposure; // 2^exposure
 
 out vec4 frag;
 
@@ -198,6 +214,9 @@ void main() {
             color += u_light_color[i].rgb * attenuation * (base.rgb * ndl + u_specular * gloss * pow(ndh, u_shininess));
         }
     }
+#ifdef TONE_MAPPING
+    color = tone_map(color * u_exposure); // only when a request asks: today's output otherwise
+#endif
     frag = vec4(color, base.a);
 #elif VIEW == 1
     vec3 world = normalize(v_T * n.x + v_B * n.y + v_N * n.z) * side;

@@ -100,6 +100,25 @@ Material convert_material(const tinygltf::Model &model, const tinygltf::Material
         texture_ref(model, pbr.metallicRoughnessTexture.index,
                     pbr.metallicRoughnessTexture.texCoord, pbr.metallicRoughnessTexture.extensions);
     out.gloss_from_roughness = out.gloss_texture.texture >= 0;
+    // The same factors as they are, for shading pbr.
+    out.metallic = std::clamp(metallic, 0.0f, 1.0f);
+    out.roughness = std::clamp(float(pbr.roughnessFactor), 0.0f, 1.0f);
+    out.occlusion_texture = texture_ref(model, m.occlusionTexture.index,
+                                        m.occlusionTexture.texCoord, m.occlusionTexture.extensions);
+    out.occlusion_strength = std::clamp(float(m.occlusionTexture.strength), 0.0f, 1.0f);
+    out.emissive_texture = texture_ref(model, m.emissiveTexture.index, m.emissiveTexture.texCoord,
+                                       m.emissiveTexture.extensions);
+    float emissive_strength = 1;
+    if (auto e = m.extensions.find("KHR_materials_emissive_strength");
+        e != m.extensions.end() && e->second.Has("emissiveStrength") &&
+        e->second.Get("emissiveStrength").IsNumber()) {
+        emissive_strength =
+            std::clamp(float(e->second.Get("emissiveStrength").GetNumberAsDouble()), 0.0f, 1e6f);
+    }
+    for (int i = 0; i < 3 && std::size_t(i) < m.emissiveFactor.size(); ++i) {
+        out.emissive[std::size_t(i)] =
+            std::clamp(float(m.emissiveFactor[std::size_t(i)]), 0.0f, 1.0f) * emissive_strength;
+    }
     out.double_sided = m.doubleSided;
     out.alpha_mode = m.alphaMode == "MASK"    ? AlphaMode::mask
                      : m.alphaMode == "BLEND" ? AlphaMode::blend
@@ -599,6 +618,8 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
         remap(m.base_color_texture);
         remap(m.normal_texture);
         remap(m.gloss_texture);
+        remap(m.occlusion_texture);
+        remap(m.emissive_texture);
     }
     return Ok{};
 }

@@ -47,6 +47,9 @@ constexpr std::string_view kMsaa[] = {"1", "2", "4"};
 
 static_assert(std::size(kViewNames) == std::size_t(View::lint) + 1);
 static_assert(std::size(kBasisChoiceNames) == std::size_t(BasisChoice::seed) + 1);
+static_assert(std::size(kShadingNames) == std::size_t(Shading::pbr) + 1);
+static_assert(std::size(kEnvironmentNames) == std::size_t(EnvironmentChoice::none) + 1);
+static_assert(std::size(kToneMappingNames) == std::size_t(ToneMapping::none) + 1);
 static_assert(std::size(kAnimate) == std::size_t(RenderOptions::Animate::recompute) + 1);
 
 // Rows with a document key come in the order the document has always been read (ambient, the
@@ -170,6 +173,33 @@ constexpr Row kRows[] = {
     {{.name = "view", .flag = "--view", .document = "output.view", .type = T::choice, .values = kViewNames,
       .metavar = "V", .fallback = "shaded", .example = "handedness", .help = "the shaded image or a debug view"},
      [](const Value &v, RenderOptions &o) { o.view = View(v.index); }},
+    // PBR shading, the environment and tone mapping (docs/shading.md).
+    {{.name = "shading", .flag = "--shading", .document = "shading", .type = T::choice, .values = kShadingNames,
+      .metavar = "S", .fallback = "dot3", .example = "pbr",
+      .help = "the deck's Blinn-Phong DOT3 equation, or glTF's metallic-roughness BRDF with image-based light"},
+     [](const Value &v, RenderOptions &o) { o.shading = Shading(v.index); }},
+    {{.name = "environment", .flag = "--environment", .document = "environment", .type = T::choice,
+      .values = kEnvironmentNames, .metavar = "E", .fallback = "neutral", .example = "none",
+      .help = "pbr: the light around the model, dot3's built-in studio or none"},
+     [](const Value &v, RenderOptions &o) { o.environment = EnvironmentChoice(v.index); }},
+    {{.name = "environment_intensity", .flag = "--environment-intensity", .document = "environment_intensity",
+      .type = T::number, .min = 0, .max = 1e4, .metavar = "I", .fallback = "1", .example = "0.5",
+      .help = "pbr: scales the environment's radiance"},
+     [](const Value &v, RenderOptions &o) { o.environment_intensity = float(v.number); }},
+    {{.name = "environment_rotation", .flag = "--environment-rotation", .document = "environment_rotation",
+      .type = T::number, .min = -36000, .max = 36000, .metavar = "D", .fallback = "0", .example = "90",
+      .help = "pbr: turns the environment about +Y, degrees"},
+     [](const Value &v, RenderOptions &o) { o.environment_rotation = float(v.number); }},
+    {{.name = "tone_mapping", .flag = "--tone-mapping", .document = "tone_mapping", .type = T::choice,
+      .values = kToneMappingNames, .metavar = "T", .fallback = "neutral for pbr, none for dot3", .example = "aces",
+      .help = "linear radiance to display colour: Khronos PBR Neutral, ACES (Hill's fit) or a clamp"},
+     [](const Value &v, RenderOptions &o) { o.tone_mapping = ToneMapping(v.index); }},
+    {{.name = "exposure", .flag = "--exposure", .document = "exposure", .type = T::number, .min = -32, .max = 32,
+      .metavar = "EV", .fallback = "0", .example = "1", .help = "scales linear radiance by 2^EV before tone mapping"},
+     [](const Value &v, RenderOptions &o) {
+         o.exposure = float(v.number);
+         o.exposure_given = true;
+     }},
 };
 // clang-format on
 

@@ -243,7 +243,8 @@ Status read_textures(const json &t, const LoadLimits &limits, Scene &scene) {
 /// $.material: each key given replaces that property on every material.
 Status read_material(const json &mj, Scene &scene) {
     if (auto s = only_keys(mj, "$.material",
-                           {"base_color", "specular", "shininess", "normal_scale", "normal_y"});
+                           {"base_color", "specular", "shininess", "normal_scale", "normal_y",
+                            "metallic", "roughness", "emissive"});
         !s) {
         return s;
     }
@@ -268,6 +269,19 @@ Status read_material(const json &mj, Scene &scene) {
         DOT3_TRY(v, read_normal_y_down(mj["normal_y"], "$.material.normal_y"));
         given.normal_y_down = *v;
     }
+    // Shading pbr's metallic-roughness fields.
+    if (mj.contains("metallic")) {
+        DOT3_TRY(v, number(mj["metallic"], "$.material.metallic", 0, 1));
+        given.metallic = *v;
+    }
+    if (mj.contains("roughness")) {
+        DOT3_TRY(v, number(mj["roughness"], "$.material.roughness", 0, 1));
+        given.roughness = *v;
+    }
+    if (mj.contains("emissive")) {
+        DOT3_TRY(v, vec<3>(mj["emissive"], "$.material.emissive", 0, 1e4));
+        given.emissive = *v;
+    }
     for (auto &m : scene.materials) {
         if (mj.contains("base_color"))
             m.base_color = given.base_color;
@@ -279,6 +293,12 @@ Status read_material(const json &mj, Scene &scene) {
             m.normal_scale = given.normal_scale;
         if (mj.contains("normal_y"))
             m.normal_y_down = given.normal_y_down;
+        if (mj.contains("metallic"))
+            m.metallic = given.metallic;
+        if (mj.contains("roughness"))
+            m.roughness = given.roughness;
+        if (mj.contains("emissive"))
+            m.emissive = given.emissive;
     }
     return Ok{};
 }

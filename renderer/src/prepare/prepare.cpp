@@ -240,6 +240,10 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
         use(m.base_color_texture, true);
         use(m.normal_texture, false);
         use(m.gloss_texture, false);
+        if (o.shading == Shading::pbr) {
+            use(m.occlusion_texture, false);
+            use(m.emissive_texture, true);
+        }
     }
     std::size_t texture_bytes = 0, largest_mips = 0;
     for (const auto &[index, srgb] : uploads) {
@@ -421,8 +425,12 @@ Result<Basis> primitive_basis(const Primitive &p, const std::vector<float> &uvn,
 void interleave(const Primitive &p, const Basis &basis, const std::vector<float> &uvn,
                 const Material &m, PreparedPrimitive &pp, Box &box) {
     const bool has_normal_uvs = !uvn.empty();
-    const TextureRef &mref =
-        m.base_color_texture.texture >= 0 ? m.base_color_texture : m.gloss_texture;
+    // One UV set (and transform) for every material texture: the base colour's, else the first
+    // other one the material has.
+    const TextureRef &mref = m.base_color_texture.texture >= 0  ? m.base_color_texture
+                             : m.gloss_texture.texture >= 0     ? m.gloss_texture
+                             : m.occlusion_texture.texture >= 0 ? m.occlusion_texture
+                                                                : m.emissive_texture;
     const int material_set = mref.texcoord;
     const bool has_material_uvs = material_set >= 0 && std::size_t(material_set) < p.uvs.size();
     const std::size_t total = basis.source_vertex.size();
@@ -955,14 +963,17 @@ Result<CameraFrame> place_camera(const Scene &scene, const RenderOptions &o, Pre
     return CameraFrame{eye, target, up};
 }
 
-// The lights: the request's, else the asset's, else a key light over the camera's left shoulder;
-// the request's colour and intensity over each; at most 8.
+// The lights: the request's, else the asset's, else a key light over the camera's left shoulder
+// (shading pbr: only without an environment, and with intensity pi, so a white matte surface
+// facing it is as bright as under dot3); the request's colour and intensity over each; at most 8.
 void choose_lights(const Scene &scene, const RenderOptions &o, const CameraFrame &v,
                    PreparedScene &out, RenderStats *stats) {
     if (o.lights_given) {
         out.lights = o.lights;
     } else if (!scene.lights.empty()) {
         out.lights = scene.lights;
+    } else if (o.shading == Shading::pbr && o.environment != EnvironmentChoice::none) {
+        out.lights.clear(); // the environment lights it, as glTF viewers do
     } else {
         Light key;
         const Vec3f f = normalizef(sub(v.target, v.eye));
@@ -972,6 +983,9 @@ void choose_lights(const Scene &scene, const RenderOptions &o, const CameraFrame
         key.direction =
             normalizef({0.35f * s[0] - 0.45f * u[0] + f[0], 0.35f * s[1] - 0.45f * u[1] + f[1],
                         0.35f * s[2] - 0.45f * u[2] + f[2]});
+        if (o.shading == Shading::pbr) {
+            key.intensity = 3.14159265358979f;
+        }
         out.lights = {key};
     }
     for (Light &l : out.lights) {

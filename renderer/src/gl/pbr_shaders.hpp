@@ -1,0 +1,233 @@
+#pragma once
+// Shading "pbr" (GLSL 3.30 core): glTF 2.0's metallic-roughness BRDF (the specification's
+// Appendix B: Trowbridge-Reitz/GGX D, Smith height-correlated V, Schlick F), lit by the punctual
+// lights the deck's way and by the prefiltered environment, then tone mapped.
+//
+// Punctual lights: the vertex stage (shaders.hpp's kSceneVertex with PBR defined) moves L, H and
+// V into the texture-space basis per vertex; here they are renormalized and dotted with the
+// normal map's vector, as the DOT3 equation does. Image-based light needs world directions, so
+// the perturbed normal is also rebuilt in world space per pixel as MikkTSpace does: bitangent =
+// w * cross(N, T) from the unnormalized interpolated N and T, the map's vector combined, then
+// normalized. Environment: specular from the GGX-prefiltered equirectangular chain (level =
+// roughness * (levels - 1)) times the split-sum DFG table, diffuse from spherical harmonics,
+// with Fdez-Aguera's multiple-scattering compensation ("A Multiple-Scattering Microfacet Model
+// for Real-Time Image-based Lighting", 2019) so a white furnace comes back white.
+//
+// Variants: LIGHTS, HAS_NORMAL_MAP, HAS_BASE_MAP, HAS_METALLIC_ROUGHNESS_MAP,
+// HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING.
+
+namespace dot3::gl {
+
+/// tone_map(): TONE_MAPPING 1 is Khronos PBR Neutral (the reference GLSL of the Khronos 3D
+/// Commerce "PBR Neutral" specification), 2 is ACES as Stephen Hill's fit (BakingLab's
+/// ACES.hlsl: sRGB to ACES input matrix, RRT + ODT rational fit, output matrix), 0 clamps.
+/// Prepended to both fragment programs; nothing of it is compiled without TONE_MAPPING.
+inline constexpr const char *kToneMapping = R"(
+#ifdef TONE_MAPPING
+vec3 tone_map(vec3 c) {
+#if TONE_MAPPING == 1
+    const float start_compression = 0.8 - 0.04;
+    const float desaturation = 0.15;
+    float x = min(c.r, min(c.g, c.b));
+    float offset = x < 0.08 ? x - 6.25 * x * x : 0.04;
+    c -= offset;
+    float peak = max(c.r, max(c.g, c.b));
+    if (peak < start_compression) return c;
+    const float d = 1.0 - start_compression;
+    float new_peak = 1.0 - d * d / (peak + d - start_compression);
+    c *= new_peak / peak;
+    float g = 1.0 - 1.0 / (desaturation * (peak - new_peak) + 1.0);
+    return mix(c, vec3(new_peak), g);
+#elif TONE_MAPPING == 2
+    const mat3 to_aces = mat3(0.59719, 0.07600, 0.02840,
+                              0.35458, 0.90834, 0.13383,
+                              0.04823, 0.01566, 0.83777);
+    const mat3 from_aces = mat3(1.60475, -0.10208, -0.00327,
+                                -0.53108, 1.10813, -0.07276,
+                                -0.07367, -0.00605, 1.07602);
+    c = to_aces * c;
+    c = (c * (c + 0.0245786) - 0.000090537) / (c * (0.983729 * c + 0.4329510) + 0.238081);
+    return clamp(from_aces * c, 0.0, 1.0);
+#else
+    return clamp(c, 0.0, 1.0);
+#endif
+}
+#endif
+)";
+
+inline constexpr const char *kPbrFragment = R"(
+in vec2 v_uv_normal;
+in vec2 v_uv_material;
+in vec3 v_world;
+in vec3 v_L[LIGHTS];
+in vec3 v_H[LIGHTS];
+in vec3 v_V;
+in vec3 v_T;
+in vec3 v_N;
+in float v_w;
+
+uniform sampler2D u_normal_map;
+uniform sampler2D u_base_map;
+uniform sampler2D u_gloss_map;     // glTF metallicRoughness: B metalness, G roughness
+uniform sampler2D u_occlusion_map; // R
+uniform sampler2D u_emissive_map;  // sRGB
+uniform sampler2D u_environment;   // equirectangular, mip i prefiltered for roughness i / (levels - 1)
+uniform sampler2D u_dfg;           // (N.V, roughness) -> (A, B)
+uniform vec4 u_base_color;
+uniform float u_metallic;
+uniform float u_roughness;
+uniform float u_occlusion_strength;
+uniform vec3 u_emissive;
+uniform float u_normal_scale;
+uniform float u_normal_y;
+uniform float u_alpha_cutoff;
+uniform bool u_double_sided;
+uniform vec3 u_eye;
+uniform vec4 u_light_color[LIGHTS];
+uniform vec3 u_light_position[LIGHTS];
+uniform vec3 u_attenuation[LIGHTS];
+uniform vec3 u_sh[9];            // irradiance / pi
+uniform float u_environment_intensity;
+uniform vec2 u_environment_turn; // cos, sin of the environment's rotation about +Y
+uniform float u_environment_levels;
+uniform float u_exposure;        // 2^exposure
+
+out vec4 frag;
+
+const float PI = 3.14159265358979;
+
+vec3 texture_normal() {
+    vec3 n = vec3(0.0, 0.0, 1.0);
+#ifdef HAS_NORMAL_MAP
+    n = texture(u_normal_map, v_uv_normal).xyz * 2.0 - 1.0;
+    n.y *= u_normal_y;
+    n.xy *= u_normal_scale;
+    n = normalize(n);
+#endif
+    return n;
+}
+
+// glTF 2.0 Appendix B.3.2: D (Trowbridge-Reitz) and V (Smith height-correlated).
+float distribution(float n_dot_h, float alpha) {
+    float a2 = alpha * alpha;
+    float f = n_dot_h * n_dot_h * (a2 - 1.0) + 1.0;
+    return a2 / (PI * f * f);
+}
+
+float visibility(float n_dot_l, float n_dot_v, float alpha) {
+    float a2 = alpha * alpha;
+    float gv = n_dot_l * sqrt(n_dot_v * n_dot_v * (1.0 - a2) + a2);
+    float gl = n_dot_v * sqrt(n_dot_l * n_dot_l * (1.0 - a2) + a2);
+    return 0.5 / max(gv + gl, 1e-7);
+}
+
+// glTF 2.0 Appendix B.3.5: metal_brdf and dielectric_brdf mixed by metalness.
+vec3 brdf(vec3 base, float metallic, float alpha, float n_dot_l, float n_dot_v, float n_dot_h,
+          float v_dot_h) {
+    float specular = visibility(n_dot_l, n_dot_v, alpha) * distribution(n_dot_h, alpha);
+    float schlick = pow(1.0 - v_dot_h, 5.0);
+    vec3 metal = specular * (base + (1.0 - base) * schlick);
+    float f = 0.04 + 0.96 * schlick;
+    vec3 dielectric = mix(base / PI, vec3(specular), f);
+    return mix(dielectric, metal, metallic);
+}
+
+// The environment turned by its rotation: the world direction d reads the image at R_y(-r) d.
+vec3 environment_direction(vec3 d) {
+    vec2 t = u_environment_turn;
+    return vec3(t.x * d.x - t.y * d.z, d.y, t.y * d.x + t.x * d.z);
+}
+
+vec3 environment_specular(vec3 r, float roughness) {
+    vec3 d = environment_direction(r);
+    vec2 uv = vec2(0.5 + atan(d.z, d.x) / (2.0 * PI), acos(clamp(d.y, -1.0, 1.0)) / PI);
+    return textureLod(u_environment, uv, roughness * (u_environment_levels - 1.0)).rgb;
+}
+
+vec3 environment_irradiance(vec3 n) {
+    vec3 d = environment_direction(n);
+    vec3 e = u_sh[0] * 0.282095
+           + u_sh[1] * 0.488603 * d.y + u_sh[2] * 0.488603 * d.z + u_sh[3] * 0.488603 * d.x
+           + u_sh[4] * 1.092548 * d.x * d.y + u_sh[5] * 1.092548 * d.y * d.z
+           + u_sh[6] * 0.315392 * (3.0 * d.z * d.z - 1.0) + u_sh[7] * 1.092548 * d.x * d.z
+           + u_sh[8] * 0.546274 * (d.x * d.x - d.y * d.y);
+    return max(e, vec3(0.0));
+}
+
+void main() {
+    vec4 base = u_base_color;
+#ifdef HAS_BASE_MAP
+    base *= texture(u_base_map, v_uv_material); // sRGB texture: decoded to linear by the sampler
+#endif
+#ifdef ALPHA_MASK
+    if (base.a < u_alpha_cutoff) discard;
+    base.a = 1.0;
+#endif
+    float metallic = u_metallic;
+    float roughness = u_roughness;
+#ifdef HAS_METALLIC_ROUGHNESS_MAP
+    vec4 mr = texture(u_gloss_map, v_uv_material);
+    roughness *= mr.g;
+    metallic *= mr.b;
+#endif
+    metallic = clamp(metallic, 0.0, 1.0);
+    roughness = clamp(roughness, 0.0, 1.0);
+    // A floor on alpha keeps a mirror's highlight from vanishing between samples.
+    float alpha = max(roughness * roughness, 0.002);
+    vec3 n = texture_normal();
+    float side = (gl_FrontFacing || !u_double_sided) ? 1.0 : -1.0;
+    vec3 color = vec3(0.0);
+
+    // Punctual lights, in texture space.
+    vec3 V = normalize(v_V);
+    vec3 nt = n * side;
+    float n_dot_v = max(dot(nt, V), 1e-4);
+    for (int i = 0; i < LIGHTS; ++i) {
+        vec3 L = normalize(v_L[i]);
+        vec3 H = normalize(v_H[i]);
+        float n_dot_l = dot(nt, L);
+        if (n_dot_l > 0.0) {
+            float attenuation = 1.0;
+            if (u_light_color[i].w > 0.5) {
+                float d = length(u_light_position[i] - v_world);
+                attenuation = 1.0 / max(u_attenuation[i].x + u_attenuation[i].y * d + u_attenuation[i].z * d * d, 1e-6);
+            }
+            vec3 f = brdf(base.rgb, metallic, alpha, n_dot_l, n_dot_v, max(dot(nt, H), 0.0),
+                          max(dot(L, H), 0.0));
+            color += u_light_color[i].rgb * attenuation * f * n_dot_l;
+        }
+    }
+
+#ifdef ENVIRONMENT
+    // MikkTSpace's per-pixel reconstruction, in world space.
+    vec3 bitangent = (v_w < 0.0 ? -1.0 : 1.0) * cross(v_N, v_T);
+    vec3 nw = normalize(v_T * n.x + bitangent * n.y + v_N * n.z) * side;
+    vec3 Vw = normalize(u_eye - v_world);
+    float ndv = clamp(dot(nw, Vw), 1e-4, 1.0);
+    vec2 dfg = texture(u_dfg, vec2(ndv, roughness)).rg;
+    vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
+    vec3 diffuse_color = base.rgb * (1.0 - metallic);
+    vec3 fss_ess = f0 * dfg.x + dfg.y;
+    float ems = 1.0 - (dfg.x + dfg.y);
+    vec3 f_avg = f0 + (1.0 - f0) / 21.0;
+    vec3 fms_ems = ems * fss_ess * f_avg / (1.0 - f_avg * ems);
+    vec3 kd = diffuse_color * (1.0 - fss_ess - fms_ems);
+    vec3 radiance = environment_specular(reflect(-Vw, nw), roughness) * u_environment_intensity;
+    vec3 irradiance = environment_irradiance(nw) * u_environment_intensity;
+    float occlusion = 1.0;
+#ifdef HAS_OCCLUSION_MAP
+    occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, v_uv_material).r - 1.0);
+#endif
+    color += occlusion * (fss_ess * radiance + (fms_ems + kd) * irradiance);
+#endif
+
+    vec3 emissive = u_emissive;
+#ifdef HAS_EMISSIVE_MAP
+    emissive *= texture(u_emissive_map, v_uv_material).rgb;
+#endif
+    color += emissive;
+    frag = vec4(tone_map(color * u_exposure), base.a);
+}
+)";
+
+} // namespace dot3::gl

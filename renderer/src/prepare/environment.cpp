@@ -1,0 +1,433 @@
+// Image-based lighting on the CPU (environment.hpp): the neutral studio, the prefiltered
+// specular chain, spherical-harmonic irradiance and the DFG table.
+
+#include "prepare/environment.hpp"
+
+#include "math.hpp"
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <mutex>
+#include <thread>
+
+namespace dot3::detail {
+
+namespace {
+
+constexpr float kPi = 3.14159265358979f;
+
+// Direction of an equirectangular position (u, v in [0, 1]), three.js's layout.
+Vec3f direction_of(float u, float v) {
+    const float phi = 2 * kPi * (u - 0.5f), theta = kPi * v;
+    return {std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi)};
+}
+
+float smoothstep(float e0, float e1, float x) {
+    const float t = std::clamp((x - e0) / (e1 - e0), 0.0f, 1.0f);
+    return t * t * (3 - 2 * t);
+}
+
+// A soft-edged rectangular area light of the neutral studio, seen from the model: its centre
+// direction, angular half-extents (radians) across and up, and radiance.
+struct Panel {
+    Vec3f centre;
+    float half_across, half_up, radiance;
+};
+
+float panel_light(const Panel &p, const Vec3f &d) {
+    const Vec3f c = normalizef(p.centre);
+    const float along = dotf(d, c);
+    if (along <= 0) {
+        return 0;
+    }
+    const Vec3f across = normalizef(crossf({0, 1, 0}, c));
+    const Vec3f up = crossf(c, across);
+    const float a = std::abs(std::atan2(dotf(d, across), along));
+    const float b = std::abs(std::atan2(dotf(d, up), along));
+    constexpr float kSoft = 0.06f; // radians of the edge's falloff, either side
+    return p.radiance * (1 - smoothstep(p.half_across - kSoft, p.half_across + kSoft, a)) *
+           (1 - smoothstep(p.half_up - kSoft, p.half_up + kSoft, b));
+}
+
+// A box-filtered mip chain of an equirectangular image, level 0 the image itself.
+struct Chain {
+    std::vector<EnvironmentImage> levels;
+
+    explicit Chain(const EnvironmentImage &image) {
+        levels.push_back(image);
+        while (levels.back().height > 1) {
+            const EnvironmentImage &a = levels.back();
+            EnvironmentImage b;
+            b.width = std::max(1, a.width / 2);
+            b.height = std::max(1, a.height / 2);
+            b.rgb.resize(std::size_t(b.width) * std::size_t(b.height) * 3);
+            for (int y = 0; y < b.height; ++y) {
+                for (int x = 0; x < b.width; ++x) {
+                    for (int c = 0; c < 3; ++c) {
+                        float sum = 0;
+                        for (int k = 0; k < 4; ++k) {
+                            const int sx = std::min(a.width - 1, x * 2 + (k & 1));
+                            const int sy = std::min(a.height - 1, y * 2 + (k >> 1));
+                            sum += a.rgb[(std::size_t(sy) * std::size_t(a.width) +
+                                          std::size_t(sx)) *
+                                             3 +
+                                         std::size_t(c)];
+                        }
+                        b.rgb[(std::size_t(y) * std::size_t(b.width) + std::size_t(x)) * 3 +
+                              std::size_t(c)] = sum / 4;
+                    }
+                }
+            }
+            levels.push_back(std::move(b));
+        }
+    }
+
+    // Bilinear in one level: u wraps, v clamps.
+    static Vec3f bilinear(const EnvironmentImage &l, float u, float v) {
+        const float x = u * float(l.width) - 0.5f, y = v * float(l.height) - 0.5f;
+        const float fx = std::floor(x), fy = std::floor(y);
+        const float tx = x - fx, ty = y - fy;
+        Vec3f out{0, 0, 0};
+        for (int k = 0; k < 4; ++k) {
+            int ix = int(fx) + (k & 1), iy = int(fy) + (k >> 1);
+            ix = ((ix % l.width) + l.width) % l.width;
+            iy = std::clamp(iy, 0, l.height - 1);
+            const float w = ((k & 1) ? tx : 1 - tx) * ((k >> 1) ? ty : 1 - ty);
+            const float *p =
+                &l.rgb[(std::size_t(iy) * std::size_t(l.width) + std::size_t(ix)) * 3];
+            out = {out[0] + w * p[0], out[1] + w * p[1], out[2] + w * p[2]};
+        }
+        return out;
+    }
+
+    // Trilinear at direction d and fractional level lod.
+    Vec3f sample(const Vec3f &d, float lod) const {
+        const float u = 0.5f + std::atan2(d[2], d[0]) / (2 * kPi);
+        const float v = std::acos(std::clamp(d[1], -1.0f, 1.0f)) / kPi;
+        lod = std::clamp(lod, 0.0f, float(levels.size() - 1));
+        const auto l0 = std::size_t(lod);
+        const std::size_t l1 = std::min(l0 + 1, levels.size() - 1);
+        const float t = lod - float(l0);
+        const Vec3f a = bilinear(levels[l0], u, v);
+        if (t == 0 || l1 == l0) {
+            return a;
+        }
+        const Vec3f b = bilinear(levels[l1], u, v);
+        return {a[0] + (b[0] - a[0]) * t, a[1] + (b[1] - a[1]) * t, a[2] + (b[2] - a[2]) * t};
+    }
+};
+
+// Van der Corput radical inverse in base 2: the Hammersley set's second coordinate.
+float radical_inverse(std::uint32_t bits) {
+    bits = (bits << 16u) | (bits >> 16u);
+    bits = ((bits & 0x55555555u) << 1u) | ((bits & 0xAAAAAAAAu) >> 1u);
+    bits = ((bits & 0x33333333u) << 2u) | ((bits & 0xCCCCCCCCu) >> 2u);
+    bits = ((bits & 0x0F0F0F0Fu) << 4u) | ((bits & 0xF0F0F0F0u) >> 4u);
+    bits = ((bits & 0x00FF00FFu) << 8u) | ((bits & 0xFF00FF00u) >> 8u);
+    return float(bits) * 2.3283064365386963e-10f;
+}
+
+// A GGX-distributed half vector about +Z (Walter et al. 2007, eq. 35-36) for alpha = roughness^2.
+Vec3f ggx_half_vector(std::uint32_t i, std::uint32_t n, float alpha) {
+    const float e1 = (float(i) + 0.5f) / float(n), e2 = radical_inverse(i);
+    const float cos_theta = std::sqrt((1 - e1) / (1 + (alpha * alpha - 1) * e1));
+    const float sin_theta = std::sqrt(std::max(0.0f, 1 - cos_theta * cos_theta));
+    const float phi = 2 * kPi * e2;
+    return {sin_theta * std::cos(phi), sin_theta * std::sin(phi), cos_theta};
+}
+
+float ggx_d(float n_dot_h, float alpha) {
+    const float a2 = alpha * alpha;
+    const float f = n_dot_h * n_dot_h * (a2 - 1) + 1;
+    return a2 / (kPi * f * f);
+}
+
+// One sample of a prefiltering lobe, in the frame whose +Z is the lobe's axis.
+struct LobeSample {
+    Vec3f l;
+    float weight, lod;
+};
+
+// The lobe of `roughness` (N = V = R: its shape is the same about every direction), with the
+// source level each sample reads (Colbert & Krivanek: half log2 of the sample's solid angle over
+// a source texel's, plus one).
+std::vector<LobeSample> lobe(float roughness, std::uint32_t count, float texel_solid_angle) {
+    const float alpha = std::max(roughness * roughness, 1e-4f);
+    std::vector<LobeSample> out;
+    for (std::uint32_t i = 0; i < count; ++i) {
+        const Vec3f h = ggx_half_vector(i, count, alpha);
+        const Vec3f l{2 * h[2] * h[0], 2 * h[2] * h[1], 2 * h[2] * h[2] - 1};
+        if (l[2] <= 0) {
+            continue;
+        }
+        const float pdf = ggx_d(h[2], alpha) / 4; // pdf_L = D(h) (N.H) / (4 V.H), N = V
+        const float solid_angle = 1 / (float(count) * pdf);
+        const float lod = std::max(0.0f, 0.5f * std::log2(solid_angle / texel_solid_angle) + 1);
+        out.push_back({l, l[2], lod});
+    }
+    return out;
+}
+
+// Runs body(row) for rows [0, rows) on up to `threads` threads.
+template <class F> void parallel_rows(int rows, int threads, const F &body) {
+    threads = std::clamp(threads, 1, 16);
+    std::vector<std::thread> pool;
+    for (int t = 1; t < threads; ++t) {
+        pool.emplace_back([&, t] {
+            for (int y = t; y < rows; y += threads) {
+                body(y);
+            }
+        });
+    }
+    for (int y = 0; y < rows; y += threads) {
+        body(y);
+    }
+    for (auto &th : pool) {
+        th.join();
+    }
+}
+
+EnvironmentImage prefilter_level(const Chain &chain, int level, int threads) {
+    EnvironmentImage out;
+    out.width = std::max(1, kSpecularWidth >> level);
+    out.height = std::max(1, out.width / 2);
+    out.rgb.resize(std::size_t(out.width) * std::size_t(out.height) * 3);
+    const EnvironmentImage &source = chain.levels[0];
+    const float roughness = float(level) / float(kSpecularLevels - 1);
+    const float texel = 4 * kPi / (float(source.width) * float(source.height));
+    // A mirror reads the source filtered to the output's texel size.
+    const float mirror_lod = std::max(0.0f, std::log2(float(source.width) / float(out.width)));
+    const std::vector<LobeSample> samples =
+        level == 0 ? std::vector<LobeSample>{} : lobe(roughness, 128, texel);
+    parallel_rows(out.height, threads, [&](int y) {
+        for (int x = 0; x < out.width; ++x) {
+            const Vec3f r = direction_of((float(x) + 0.5f) / float(out.width),
+                                         (float(y) + 0.5f) / float(out.height));
+            Vec3f sum{0, 0, 0};
+            if (samples.empty()) {
+                sum = chain.sample(r, mirror_lod);
+            } else {
+                const Vec3f up = std::abs(r[1]) < 0.999f ? Vec3f{0, 1, 0} : Vec3f{1, 0, 0};
+                const Vec3f tx = normalizef(crossf(up, r));
+                const Vec3f ty = crossf(r, tx);
+                float weight = 0;
+                for (const LobeSample &s : samples) {
+                    const Vec3f d{tx[0] * s.l[0] + ty[0] * s.l[1] + r[0] * s.l[2],
+                                  tx[1] * s.l[0] + ty[1] * s.l[1] + r[1] * s.l[2],
+                                  tx[2] * s.l[0] + ty[2] * s.l[1] + r[2] * s.l[2]};
+                    const Vec3f c = chain.sample(d, s.lod);
+                    sum = {sum[0] + c[0] * s.weight, sum[1] + c[1] * s.weight,
+                           sum[2] + c[2] * s.weight};
+                    weight += s.weight;
+                }
+                sum = {sum[0] / weight, sum[1] / weight, sum[2] / weight};
+            }
+            std::copy_n(sum.data(), 3,
+                        &out.rgb[(std::size_t(y) * std::size_t(out.width) + std::size_t(x)) * 3]);
+        }
+    });
+    return out;
+}
+
+// Projects the radiance onto the nine harmonics (each texel weighted by its solid angle) and
+// convolves with the clamped cosine: A0 = pi, A1 = 2 pi / 3, A2 = pi / 4 (Ramamoorthi &
+// Hanrahan 2001, eq. 8), over pi.
+std::array<Vec3f, 9> irradiance_sh(const EnvironmentImage &image) {
+    std::array<double, 27> sum{};
+    const double dphi = 2 * double(kPi) / image.width, dtheta = double(kPi) / image.height;
+    for (int y = 0; y < image.height; ++y) {
+        const float v = (float(y) + 0.5f) / float(image.height);
+        const double solid_angle = dphi * dtheta * std::sin(double(kPi) * v);
+        for (int x = 0; x < image.width; ++x) {
+            const Vec3f d = direction_of((float(x) + 0.5f) / float(image.width), v);
+            const auto basis = sh_basis(d);
+            const float *p =
+                &image.rgb[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * 3];
+            for (std::size_t i = 0; i < 9; ++i) {
+                for (std::size_t c = 0; c < 3; ++c) {
+                    sum[i * 3 + c] += double(p[c]) * basis[i] * solid_angle;
+                }
+            }
+        }
+    }
+    constexpr double kBand[9] = {1, 2.0 / 3, 2.0 / 3, 2.0 / 3, 0.25, 0.25, 0.25, 0.25, 0.25};
+    std::array<Vec3f, 9> out{};
+    for (std::size_t i = 0; i < 9; ++i) {
+        for (std::size_t c = 0; c < 3; ++c) {
+            out[i][c] = float(sum[i * 3 + c] * kBand[i]); // A_l / pi
+        }
+    }
+    return out;
+}
+
+// Smith height-correlated visibility V = G / (4 N.L N.V) (Heitz 2014, eq. 99; glTF 2.0
+// Appendix B).
+float visibility(float n_dot_v, float n_dot_l, float alpha) {
+    const float a2 = alpha * alpha;
+    const float gv = n_dot_l * std::sqrt(n_dot_v * n_dot_v * (1 - a2) + a2);
+    const float gl = n_dot_v * std::sqrt(n_dot_l * n_dot_l * (1 - a2) + a2);
+    return 0.5f / (gv + gl);
+}
+
+std::vector<float> make_dfg_table() {
+    std::vector<float> out(std::size_t(kDfgSize) * kDfgSize * 2);
+    constexpr std::uint32_t kSamples = 512;
+    for (int y = 0; y < kDfgSize; ++y) {
+        const float roughness = (float(y) + 0.5f) / kDfgSize;
+        const float alpha = roughness * roughness;
+        for (int x = 0; x < kDfgSize; ++x) {
+            const float n_dot_v = (float(x) + 0.5f) / kDfgSize;
+            const Vec3f v{std::sqrt(1 - n_dot_v * n_dot_v), 0, n_dot_v};
+            double a = 0, b = 0;
+            for (std::uint32_t i = 0; i < kSamples; ++i) {
+                const Vec3f h = ggx_half_vector(i, kSamples, alpha);
+                const float v_dot_h = dotf(v, h);
+                const Vec3f l{2 * v_dot_h * h[0] - v[0], 2 * v_dot_h * h[1] - v[1],
+                              2 * v_dot_h * h[2] - v[2]};
+                if (l[2] <= 0 || v_dot_h <= 0) {
+                    continue;
+                }
+                // f N.L / pdf with pdf_L = D N.H / (4 V.H): V F 4 N.L V.H / N.H.
+                const float g = visibility(n_dot_v, l[2], alpha) * 4 * l[2] * v_dot_h / h[2];
+                const float fc = std::pow(1 - v_dot_h, 5.0f);
+                a += double((1 - fc) * g);
+                b += double(fc * g);
+            }
+            const std::size_t at = (std::size_t(y) * kDfgSize + std::size_t(x)) * 2;
+            out[at] = float(a / kSamples);
+            out[at + 1] = float(b / kSamples);
+        }
+    }
+    return out;
+}
+
+} // namespace
+
+std::size_t PrefilteredEnvironment::bytes() const {
+    std::size_t n = sizeof(*this);
+    for (const auto &l : specular) {
+        n += l.rgb.size() * sizeof(float);
+    }
+    return n;
+}
+
+EnvironmentImage neutral_environment(int width) {
+    // A grey room, brighter overhead and darker underfoot, with a large softbox above and in
+    // front, tall strips at the left and right, and a smaller panel above and behind.
+    static const Panel kPanels[] = {
+        {{0.0f, 0.85f, 0.55f}, 0.55f, 0.30f, 6.0f},
+        {{-1.0f, 0.25f, 0.45f}, 0.14f, 0.55f, 5.0f},
+        {{1.0f, 0.30f, -0.10f}, 0.16f, 0.50f, 3.5f},
+        {{0.3f, 0.65f, -1.0f}, 0.35f, 0.20f, 3.0f},
+    };
+    EnvironmentImage image;
+    image.width = std::max(2, width);
+    image.height = image.width / 2;
+    image.rgb.resize(std::size_t(image.width) * std::size_t(image.height) * 3);
+    for (int y = 0; y < image.height; ++y) {
+        for (int x = 0; x < image.width; ++x) {
+            const Vec3f d = direction_of((float(x) + 0.5f) / float(image.width),
+                                         (float(y) + 0.5f) / float(image.height));
+            float radiance = d[1] >= 0 ? 0.35f + 0.25f * d[1]
+                                       : 0.35f - 0.22f * smoothstep(0.0f, 0.35f, -d[1]);
+            for (const Panel &p : kPanels) {
+                radiance += panel_light(p, d);
+            }
+            float *out =
+                &image.rgb[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * 3];
+            out[0] = out[1] = out[2] = radiance;
+        }
+    }
+    return image;
+}
+
+std::array<float, 9> sh_basis(const Vec3f &d) {
+    const float x = d[0], y = d[1], z = d[2];
+    return {0.282095f,
+            0.488603f * y,
+            0.488603f * z,
+            0.488603f * x,
+            1.092548f * x * y,
+            1.092548f * y * z,
+            0.315392f * (3 * z * z - 1),
+            1.092548f * x * z,
+            0.546274f * (x * x - y * y)};
+}
+
+PrefilteredEnvironment prefilter_environment(const EnvironmentImage &source, int threads) {
+    const Chain chain(source);
+    PrefilteredEnvironment out;
+    for (int level = 0; level < kSpecularLevels; ++level) {
+        out.specular.push_back(prefilter_level(chain, level, threads));
+    }
+    // The irradiance needs no more detail than a small level of the chain holds.
+    std::size_t l = 0;
+    while (l + 1 < chain.levels.size() && chain.levels[l].width > 128) {
+        ++l;
+    }
+    out.sh = irradiance_sh(chain.levels[l]);
+    return out;
+}
+
+const std::vector<float> &dfg_table() {
+    static const std::vector<float> table = make_dfg_table();
+    return table;
+}
+
+std::uint64_t environment_key(const EnvironmentImage *image) {
+    if (image == nullptr) {
+        return 0; // the built-in neutral studio
+    }
+    // FNV-1a over the size and the texels' bytes.
+    std::uint64_t h = 1469598103934665603ull;
+    const auto mix = [&](const void *data, std::size_t n) {
+        const auto *p = static_cast<const unsigned char *>(data);
+        for (std::size_t i = 0; i < n; ++i) {
+            h = (h ^ p[i]) * 1099511628211ull;
+        }
+    };
+    mix(&image->width, sizeof image->width);
+    mix(&image->height, sizeof image->height);
+    mix(image->rgb.data(), image->rgb.size() * sizeof(float));
+    return h == 0 ? 1 : h;
+}
+
+std::shared_ptr<const PrefilteredEnvironment>
+cached_environment(const std::shared_ptr<const EnvironmentImage> &image) {
+    static std::mutex mutex;
+    static std::vector<std::pair<std::uint64_t, std::shared_ptr<const PrefilteredEnvironment>>>
+        cache; // most recently used last; the neutral studio stays once made
+    constexpr std::size_t kMaxUserImages = 4;
+    const std::uint64_t key = environment_key(image.get());
+    {
+        const std::lock_guard<std::mutex> lock(mutex);
+        for (std::size_t i = 0; i < cache.size(); ++i) {
+            if (cache[i].first == key) {
+                auto found = cache[i].second;
+                std::rotate(cache.begin() + std::ptrdiff_t(i), cache.begin() + std::ptrdiff_t(i) + 1,
+                            cache.end());
+                return found;
+            }
+        }
+    }
+    // Prefiltered outside the lock: two workers may both make it once; either result is equal.
+    auto made = std::make_shared<const PrefilteredEnvironment>(
+        prefilter_environment(image ? *image : neutral_environment(), 2));
+    const std::lock_guard<std::mutex> lock(mutex);
+    cache.emplace_back(key, made);
+    std::size_t users = 0;
+    for (const auto &entry : cache) {
+        users += entry.first != 0 ? 1 : 0;
+    }
+    for (std::size_t i = 0; i < cache.size() && users > kMaxUserImages; ++i) {
+        if (cache[i].first != 0) {
+            cache.erase(cache.begin() + std::ptrdiff_t(i));
+            --users;
+            break;
+        }
+    }
+    return made;
+}
+
+} // namespace dot3::detail

@@ -1,0 +1,66 @@
+#pragma once
+// Image-based lighting on the CPU, once per environment: the built-in neutral studio, the GGX
+// prefiltered specular chain, the irradiance as spherical harmonics and the split-sum DFG table
+// (Karis, "Real Shading in Unreal Engine 4", 2013). No GL: the renderer uploads the results.
+//
+// Directions and the equirectangular layout are three.js's (what model-viewer reads an .hdr
+// with): texel (u, v), u and v in [0, 1] across and down the image, looks along
+// (sin(theta) cos(phi), cos(theta), sin(theta) sin(phi)) with phi = 2 pi (u - 0.5) and
+// theta = pi v, so the top row is +Y, the centre column +X and u = 0.75 is +Z.
+
+#include "dot3/render.hpp"
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <vector>
+
+namespace dot3::detail {
+
+/// Specular levels: level i is prefiltered for perceptual roughness i / (kSpecularLevels - 1).
+inline constexpr int kSpecularLevels = 6;
+/// Level 0's width (its height is half); each level halves both.
+inline constexpr int kSpecularWidth = 512;
+/// The DFG table's size: kDfgSize x kDfgSize, x = N.V, y = roughness (texel centres).
+inline constexpr int kDfgSize = 32;
+
+struct PrefilteredEnvironment {
+    /// kSpecularLevels equirectangular images, kSpecularWidth >> i wide.
+    std::vector<EnvironmentImage> specular;
+    /// Irradiance over pi as 9 RGB spherical-harmonic coefficients (bands 0..2, real basis of
+    /// Ramamoorthi & Hanrahan 2001, cosine lobe already convolved): a white Lambertian surface
+    /// facing n reflects sum_i sh[i] * Y_i(n).
+    std::array<Vec3f, 9> sh{};
+    std::size_t bytes() const;
+};
+
+/// The built-in neutral studio (`environment=neutral`): a soft grey room, darker below the
+/// horizon, lit by four soft-edged rectangular area lights above and to the sides. `width` x
+/// width / 2 texels.
+EnvironmentImage neutral_environment(int width = 1024);
+
+/// The nine real spherical harmonics Y_0..Y_8 at unit direction d.
+std::array<float, 9> sh_basis(const Vec3f &d);
+
+/// Prefilters an equirectangular environment (width >= 2, height >= 1, finite non-negative
+/// radiance): per output texel the GGX lobe about the texel's direction (N = V = R) is
+/// importance-sampled, each sample read from the source's box-filtered mip chain at the level its
+/// solid angle covers (Krivanek & Colbert, "Real-time Shading with Filtered Importance Sampling",
+/// 2008); the irradiance is projected onto spherical harmonics and convolved with the cosine.
+/// Uses up to `threads` threads.
+PrefilteredEnvironment prefilter_environment(const EnvironmentImage &source, int threads = 2);
+
+/// The split-sum DFG table for Smith height-correlated GGX: per texel (N.V, roughness) the pair
+/// (A, B) with specular reflectance F0 * A + B under a uniform white environment. RG, row by row
+/// (roughness rows), kDfgSize x kDfgSize.
+const std::vector<float> &dfg_table();
+
+/// The prefiltered built-in neutral environment, or `image` prefiltered; computed once and kept
+/// (a small cache keyed by content, at most four user images).
+std::shared_ptr<const PrefilteredEnvironment>
+cached_environment(const std::shared_ptr<const EnvironmentImage> &image);
+
+/// A 64-bit hash of an environment's size and texels (the cache key, and the GL cache's).
+std::uint64_t environment_key(const EnvironmentImage *image);
+
+} // namespace dot3::detail

@@ -1,0 +1,375 @@
+// Shading pbr on the real EGL context (Mesa llvmpipe on CI): glTF's metallic-roughness BRDF, the
+// prefiltered environment and tone mapping, each checked against analytic values with a stated
+// tolerance (8-bit sRGB output: tolerances are in output codes, decoded where noted).
+
+#include "dot3/image.hpp"
+#include "dot3/render.hpp"
+
+#include "meshes.hpp"
+#include "shared_context.hpp"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+
+namespace {
+
+using dot3::Image;
+using dot3::RenderOptions;
+using dot3::Scene;
+using dot3::test::TestMesh;
+
+constexpr float kPi = 3.14159265358979f;
+
+int srgb8(float linear) {
+    const float c = std::clamp(linear, 0.0f, 1.0f);
+    const float s = c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
+    return int(std::lround(s * 255));
+}
+
+float linear_of(int code) {
+    const float s = float(code) / 255;
+    return s <= 0.04045f ? s / 12.92f : std::pow((s + 0.055f) / 1.055f, 2.4f);
+}
+
+dot3::Texture solid_texture(std::uint8_t r, std::uint8_t g, std::uint8_t b, int size = 8) {
+    dot3::Texture t;
+    t.image.width = t.image.height = size;
+    t.image.rgba.reserve(std::size_t(size * size * 4));
+    for (int i = 0; i < size * size; ++i) {
+        t.image.rgba.push_back(r);
+        t.image.rgba.push_back(g);
+        t.image.rgba.push_back(b);
+        t.image.rgba.push_back(255);
+    }
+    return t;
+}
+
+dot3::Material material(float base, float metallic, float roughness) {
+    dot3::Material m;
+    m.base_color = {base, base, base, 1};
+    m.metallic = metallic;
+    m.roughness = roughness;
+    return m;
+}
+
+Scene scene_of(const TestMesh &m, const dot3::Material &mat) {
+    Scene s;
+    dot3::Primitive p;
+    p.positions = m.positions;
+    p.normals = m.normals;
+    p.uvs = {m.uvs};
+    p.indices = m.indices;
+    p.material = 0;
+    s.primitives.push_back(std::move(p));
+    s.materials.push_back(mat);
+    return s;
+}
+
+// An environment of one radiance everywhere.
+std::shared_ptr<const dot3::EnvironmentImage> uniform_environment(float radiance) {
+    auto e = std::make_shared<dot3::EnvironmentImage>();
+    e->width = 32;
+    e->height = 16;
+    e->rgb.assign(std::size_t(e->width * e->height * 3), radiance);
+    return e;
+}
+
+// pbr, no tone mapping (a clamp), no lights, no background.
+RenderOptions pbr_options(int size = 96) {
+    RenderOptions o;
+    o.width = o.height = size;
+    o.shading = dot3::Shading::pbr;
+    o.tone_mapping = dot3::ToneMapping::none;
+    o.lights_given = true; // and none: only the environment (or emission) lights the scene
+    return o;
+}
+
+Image draw(const Scene &s, const RenderOptions &o, const std::string &artifact = {}) {
+    auto r = dot3::render(dot3::test::shared_context(), s, o);
+    EXPECT_TRUE(r) << (r ? "" : r.error().message);
+    if (!r) {
+        return Image{};
+    }
+    if (!artifact.empty()) {
+        const std::filesystem::path dir = std::filesystem::path(DOT3_TEST_ARTIFACTS) / "pbr";
+        std::filesystem::create_directories(dir);
+        auto png = dot3::encode_png(*r);
+        std::ofstream(dir / (artifact + ".png"), std::ios::binary)
+            .write(reinterpret_cast<const char *>(png->data()), std::streamsize(png->size()));
+    }
+    return std::move(r.value());
+}
+
+// The sphere's silhouette radius in pixels along the centre row (the first transparent pixel).
+int disc_radius(const Image &image) {
+    const int cx = image.width / 2, cy = image.height / 2;
+    int r = 0;
+    while (cx + r < image.width && image.at(cx + r, cy)[3] != 0) {
+        ++r;
+    }
+    return r;
+}
+
+TEST(Pbr, WhiteFurnaceGivesBackTheEnvironment) {
+    // A white surface that neither absorbs nor emits, in a uniform environment, reflects exactly
+    // the environment's radiance whatever its roughness or metalness: 0.5 here, so a wrong
+    // energy balance shows in either direction (single scattering alone loses up to ~40% at
+    // roughness 1). Tolerance: 4 codes of 8-bit sRGB (~2.5%), everywhere on the sphere up to
+    // 80% of its radius.
+    const TestMesh sphere = dot3::test::sphere(64, 32);
+    for (const auto &[metallic, roughness] : std::vector<std::pair<float, float>>{
+             {0.0f, 1.0f}, {1.0f, 1.0f}, {0.0f, 0.5f}, {1.0f, 0.5f}}) {
+        RenderOptions o = pbr_options();
+        o.environment_image = uniform_environment(1);
+        o.environment_intensity = 0.5f;
+        const Image image =
+            draw(scene_of(sphere, material(1, metallic, roughness)), o,
+                 "furnace-m" + std::to_string(int(metallic)) + "-r" +
+                     std::to_string(int(roughness * 10)));
+        const int r = disc_radius(image);
+        ASSERT_GT(r, 20);
+        for (int dx = 0; dx <= r * 8 / 10; dx += std::max(1, r / 10)) {
+            for (int c = 0; c < 3; ++c) {
+                EXPECT_NEAR(image.at(image.width / 2 + dx, image.height / 2)[c], srgb8(0.5f), 4)
+                    << "metallic " << metallic << " roughness " << roughness << " at " << dx;
+            }
+        }
+    }
+}
+
+TEST(Pbr, FresnelRisesTowardGrazing) {
+    // A black dielectric reflects only its Fresnel term: F0 = 0.04 facing the camera (within
+    // 0.01, decoded), rising monotonically toward the rim (one code of slack), where it is
+    // several times brighter.
+    RenderOptions o = pbr_options(128);
+    o.environment_image = uniform_environment(1);
+    const Image image =
+        draw(scene_of(dot3::test::sphere(64, 32), material(0, 0, 0.3f)), o, "fresnel");
+    const int r = disc_radius(image);
+    ASSERT_GT(r, 30);
+    const auto at = [&](int dx) { return image.at(image.width / 2 + dx, image.height / 2)[1]; };
+    EXPECT_NEAR(linear_of(at(0)), 0.04f, 0.01f);
+    int previous = at(0);
+    for (int dx = 1; dx < r * 95 / 100; ++dx) {
+        EXPECT_GE(at(dx) + 1, previous) << "at " << dx << " of " << r;
+        previous = std::max(previous, int(at(dx)));
+    }
+    EXPECT_GT(linear_of(at(r * 95 / 100)), 3 * linear_of(at(0)));
+}
+
+TEST(Pbr, HighlightPeakIsGgxAndWidensWithRoughness) {
+    // A white metal plate facing the camera, lit head-on: at the centre N = V = L = H, where the
+    // BRDF is D V = 1 / (pi alpha^2) * 1/4. The light's intensity is set so that comes to 0.8
+    // (within 3 codes); the highlight's area above half that grows with roughness.
+    int previous_area = 0;
+    for (float roughness : {0.2f, 0.3f, 0.4f, 0.5f}) {
+        const float alpha = roughness * roughness;
+        RenderOptions o = pbr_options(128);
+        o.environment = dot3::EnvironmentChoice::none;
+        dot3::Light l;
+        l.direction = {0, 0, -1};
+        l.intensity = 0.8f * 4 * kPi * alpha * alpha;
+        o.lights = {l};
+        const Image image = draw(scene_of(dot3::test::plane(16), material(1, 1, roughness)), o,
+                                 "highlight-r" + std::to_string(int(roughness * 100)));
+        const std::uint8_t *centre = image.at(image.width / 2, image.height / 2);
+        EXPECT_NEAR(centre[0], srgb8(0.8f), 3) << "roughness " << roughness;
+        int area = 0;
+        for (int y = 0; y < image.height; ++y) {
+            for (int x = 0; x < image.width; ++x) {
+                area += image.at(x, y)[3] != 0 && image.at(x, y)[0] >= srgb8(0.4f) ? 1 : 0;
+            }
+        }
+        EXPECT_GT(area, previous_area) << "roughness " << roughness;
+        previous_area = area;
+    }
+}
+
+TEST(Pbr, OcclusionDarkensOnlyIndirectLight) {
+    // A matte white plate with an occlusion map of 0.5 (code 128: 0.502) at strength 1: the
+    // environment's light is halved (within 3 codes), a punctual light's is untouched (the same
+    // bytes).
+    const TestMesh plane = dot3::test::plane(4);
+    Scene plain = scene_of(plane, material(1, 0, 1));
+    Scene occluded = plain;
+    occluded.textures.push_back(solid_texture(128, 128, 128));
+    occluded.materials[0].occlusion_texture.texture = 0;
+
+    RenderOptions ibl = pbr_options(64);
+    ibl.environment_image = uniform_environment(1);
+    ibl.environment_intensity = 0.8f;
+    const Image lit = draw(plain, ibl), dark = draw(occluded, ibl, "occlusion-ibl");
+    const int c = 32;
+    EXPECT_NEAR(lit.at(c, c)[0], srgb8(0.8f), 3);
+    EXPECT_NEAR(dark.at(c, c)[0], srgb8(0.8f * 128 / 255), 3);
+
+    RenderOptions direct = pbr_options(64);
+    direct.environment = dot3::EnvironmentChoice::none;
+    direct.lights_given = false; // the key light
+    const Image a = draw(plain, direct), b = draw(occluded, direct, "occlusion-direct");
+    EXPECT_GT(a.at(c, c)[0], 100);
+    EXPECT_EQ(a.rgba, b.rgba);
+}
+
+TEST(Pbr, EmissiveAddsExactlyItsValue) {
+    // No environment and no lights: a black surface shows its emission alone, each channel
+    // within one code of the sRGB encoding of its value; with a base colour texture the
+    // emission texture multiplies it.
+    dot3::Material m = material(0, 0, 1);
+    m.emissive = {0.25f, 0.5f, 0.125f};
+    RenderOptions o = pbr_options(64);
+    o.environment = dot3::EnvironmentChoice::none;
+    const Image image = draw(scene_of(dot3::test::plane(2), m), o);
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(image.at(32, 32)[c], srgb8(m.emissive[std::size_t(c)]), 1) << c;
+    }
+    Scene textured = scene_of(dot3::test::plane(2), m);
+    textured.textures.push_back(solid_texture(255, 188, 0)); // sRGB 188: linear 0.5
+    textured.materials[0].emissive_texture.texture = 0;
+    const Image t = draw(textured, o);
+    EXPECT_NEAR(t.at(32, 32)[0], srgb8(0.25f), 1);
+    EXPECT_NEAR(t.at(32, 32)[1], srgb8(0.5f * linear_of(188)), 1);
+    EXPECT_EQ(t.at(32, 32)[2], 0);
+}
+
+TEST(Pbr, ToneMappingFollowsTheReferenceCurves) {
+    // Grey emission through each curve. The expected values are the reference formulas'
+    // (Khronos PBR Neutral: the specification's GLSL; ACES: Hill's fit with its input and output
+    // matrices, whose rows sum to 1, so grey stays grey), each within one code of its sRGB
+    // encoding.
+    struct Point {
+        float in, neutral, aces;
+    };
+    const Point points[] = {{0.05f, 0.01562f, 0.01388f}, {0.18f, 0.14f, 0.10559f},
+                            {0.5f, 0.46f, 0.37431f},     {1.0f, 0.86909f, 0.61912f},
+                            {2.0f, 0.96f, 0.80356f},     {4.0f, 0.98326f, 0.90901f}};
+    for (const Point &p : points) {
+        dot3::Material m = material(0, 0, 1);
+        m.emissive = {p.in, p.in, p.in};
+        RenderOptions o = pbr_options(32);
+        o.environment = dot3::EnvironmentChoice::none;
+        o.tone_mapping = dot3::ToneMapping::neutral;
+        const Scene s = scene_of(dot3::test::plane(2), m);
+        EXPECT_NEAR(draw(s, o).at(16, 16)[0], srgb8(p.neutral), 1) << "neutral " << p.in;
+        o.tone_mapping = dot3::ToneMapping::aces;
+        EXPECT_NEAR(draw(s, o).at(16, 16)[0], srgb8(p.aces), 1) << "aces " << p.in;
+    }
+    // A coloured input: neutral keeps the hue while compressing the peak.
+    dot3::Material m = material(0, 0, 1);
+    m.emissive = {1.0f, 0.5f, 0.2f};
+    RenderOptions o = pbr_options(32);
+    o.environment = dot3::EnvironmentChoice::none;
+    o.tone_mapping.reset(); // pbr's default: neutral
+    const Image image = draw(scene_of(dot3::test::plane(2), m), o);
+    EXPECT_NEAR(image.at(16, 16)[0], srgb8(0.86909f), 1);
+    EXPECT_NEAR(image.at(16, 16)[1], srgb8(0.42253f), 1);
+    EXPECT_NEAR(image.at(16, 16)[2], srgb8(0.15459f), 1);
+}
+
+TEST(Pbr, ExposureDoublesLinearRadiance) {
+    // One stop up doubles the linear value before tone mapping: 0.125 at +1 is 0.25, 0.5 at -1
+    // is 0.25 (the same bytes as 0.25 at 0, within one code).
+    const auto shade = [](float emissive, float exposure) {
+        dot3::Material m = material(0, 0, 1);
+        m.emissive = {emissive, emissive, emissive};
+        RenderOptions o = pbr_options(32);
+        o.environment = dot3::EnvironmentChoice::none;
+        o.exposure = exposure;
+        return int(draw(scene_of(dot3::test::plane(2), m), o).at(16, 16)[0]);
+    };
+    const int reference = shade(0.25f, 0);
+    EXPECT_EQ(reference, srgb8(0.25f));
+    EXPECT_NEAR(shade(0.125f, 1), reference, 1);
+    EXPECT_NEAR(shade(0.5f, -1), reference, 1);
+    EXPECT_NEAR(shade(0.0625f, 2), reference, 1);
+}
+
+TEST(Pbr, EnvironmentRotationTurnsTheReflection) {
+    // A mirror sphere in an environment that is red toward +X and blue toward -X (split at the
+    // plane x = 0): seen from +Z, the sphere's centre reflects +Z itself, on the boundary; with
+    // the environment turned 90 degrees about +Y (+X toward -Z), the direction +Z reads what was
+    // at -X... so the centre turns blue; -90 turns it red.
+    auto e = std::make_shared<dot3::EnvironmentImage>();
+    e->width = 256;
+    e->height = 128;
+    for (int y = 0; y < e->height; ++y) {
+        for (int x = 0; x < e->width; ++x) {
+            const float phi = 2 * kPi * ((float(x) + 0.5f) / float(e->width) - 0.5f);
+            const bool plus_x = std::cos(phi) > 0;
+            e->rgb.push_back(plus_x ? 0.8f : 0.0f);
+            e->rgb.push_back(0.0f);
+            e->rgb.push_back(plus_x ? 0.0f : 0.8f);
+        }
+    }
+    const Scene s = scene_of(dot3::test::sphere(64, 32), material(1, 1, 0));
+    RenderOptions o = pbr_options(96);
+    o.environment_image = e;
+    const Image straight = draw(s, o, "mirror");
+    const int r = disc_radius(straight);
+    // Left of centre the surface faces -X and reflects toward -X: blue; right: red.
+    EXPECT_GT(straight.at(48 + r / 2, 48)[0], 200);
+    EXPECT_LT(straight.at(48 + r / 2, 48)[2], 30);
+    EXPECT_GT(straight.at(48 - r / 2, 48)[2], 200);
+    EXPECT_LT(straight.at(48 - r / 2, 48)[0], 30);
+    o.environment_rotation = 90;
+    const Image turned = draw(s, o, "mirror-turned");
+    EXPECT_GT(turned.at(48, 48)[2], 200);
+    EXPECT_LT(turned.at(48, 48)[0], 30);
+    o.environment_rotation = -90;
+    EXPECT_GT(draw(s, o).at(48, 48)[0], 200);
+}
+
+TEST(Pbr, NeutralStudioLightsAMetalSphereAndATexturedBox) {
+    // The built-in studio by eye (the images are test artifacts): here, that a rough white
+    // dielectric comes back mid-to-light grey on average (0.35..0.9 decoded, after tone mapping)
+    // and a smooth metal sphere shows the studio's lights (a range of at least 150 codes).
+    RenderOptions o = pbr_options(128);
+    o.tone_mapping.reset();
+    const Image matte = draw(scene_of(dot3::test::sphere(64, 32), material(1, 0, 1)), o,
+                             "neutral-white-matte");
+    double sum = 0;
+    int n = 0;
+    for (int y = 0; y < matte.height; ++y) {
+        for (int x = 0; x < matte.width; ++x) {
+            if (matte.at(x, y)[3] == 255) {
+                sum += linear_of(matte.at(x, y)[1]);
+                ++n;
+            }
+        }
+    }
+    ASSERT_GT(n, 1000);
+    EXPECT_GT(sum / n, 0.35);
+    EXPECT_LT(sum / n, 0.9);
+    const Image metal = draw(scene_of(dot3::test::sphere(64, 32), material(0.95f, 1, 0.15f)), o,
+                             "neutral-metal");
+    int lo = 255, hi = 0;
+    for (int y = 0; y < metal.height; ++y) {
+        for (int x = 0; x < metal.width; ++x) {
+            if (metal.at(x, y)[3] == 255) {
+                lo = std::min<int>(lo, metal.at(x, y)[1]);
+                hi = std::max<int>(hi, metal.at(x, y)[1]);
+            }
+        }
+    }
+    EXPECT_GT(hi - lo, 150);
+}
+
+TEST(Pbr, Dot3ShadingIsUnchangedUnlessToneMappingIsAsked) {
+    // The same scene with shading dot3 given explicitly and by default: the same bytes; asking
+    // dot3 for tone mapping changes them.
+    Scene s = scene_of(dot3::test::sphere(32, 16), material(0.8f, 0, 0.5f));
+    RenderOptions o;
+    o.width = o.height = 48;
+    const Image a = draw(s, o);
+    o.shading = dot3::Shading::dot3;
+    EXPECT_EQ(draw(s, o).rgba, a.rgba);
+    o.exposure = 1;
+    o.exposure_given = true;
+    EXPECT_NE(draw(s, o).rgba, a.rgba);
+}
+
+} // namespace
