@@ -23,3 +23,7 @@ target_link_libraries(http_load PRIVATE dot3 dot3_bench_support Boost::headers n
 add_executable(animation_bench animation_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/gltf_builder.cpp)
 target_include_directories(animation_bench PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
 target_link_libraries(animation_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark nlohmann_json::nlohmann_json)
+
+add_executable(environment_bench environment_bench.cpp)
+target_include_directories(environment_bench PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
+target_link_libraries(environment_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark)

@@ -42,7 +42,8 @@ TEST(Environment, UniformRadianceStaysUniformAtEveryRoughness) {
             ASSERT_NEAR(v, 2, 2e-3);
         }
     }
-    for (const Vec3f &n : {Vec3f{0, 1, 0}, Vec3f{1, 0, 0}, Vec3f{0, 0, -1}, Vec3f{0.6f, -0.8f, 0}}) {
+    for (const Vec3f &n :
+         {Vec3f{0, 1, 0}, Vec3f{1, 0, 0}, Vec3f{0, 0, -1}, Vec3f{0.6f, -0.8f, 0}}) {
         EXPECT_NEAR(irradiance(env, n), 2, 2e-3);
     }
 }

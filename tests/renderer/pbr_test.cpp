@@ -126,10 +126,9 @@ TEST(Pbr, WhiteFurnaceGivesBackTheEnvironment) {
         RenderOptions o = pbr_options();
         o.environment_image = uniform_environment(1);
         o.environment_intensity = 0.5f;
-        const Image image =
-            draw(scene_of(sphere, material(1, metallic, roughness)), o,
-                 "furnace-m" + std::to_string(int(metallic)) + "-r" +
-                     std::to_string(int(roughness * 10)));
+        const Image image = draw(scene_of(sphere, material(1, metallic, roughness)), o,
+                                 "furnace-m" + std::to_string(int(metallic)) + "-r" +
+                                     std::to_string(int(roughness * 10)));
         const int r = disc_radius(image);
         ASSERT_GT(r, 20);
         for (int dx = 0; dx <= r * 8 / 10; dx += std::max(1, r / 10)) {
@@ -329,8 +328,8 @@ TEST(Pbr, NeutralStudioLightsAMetalSphereAndATexturedBox) {
     // and a smooth metal sphere shows the studio's lights (a range of at least 150 codes).
     RenderOptions o = pbr_options(128);
     o.tone_mapping.reset();
-    const Image matte = draw(scene_of(dot3::test::sphere(64, 32), material(1, 0, 1)), o,
-                             "neutral-white-matte");
+    const Image matte =
+        draw(scene_of(dot3::test::sphere(64, 32), material(1, 0, 1)), o, "neutral-white-matte");
     double sum = 0;
     int n = 0;
     for (int y = 0; y < matte.height; ++y) {
@@ -344,8 +343,8 @@ TEST(Pbr, NeutralStudioLightsAMetalSphereAndATexturedBox) {
     ASSERT_GT(n, 1000);
     EXPECT_GT(sum / n, 0.35);
     EXPECT_LT(sum / n, 0.9);
-    const Image metal = draw(scene_of(dot3::test::sphere(64, 32), material(0.95f, 1, 0.15f)), o,
-                             "neutral-metal");
+    const Image metal =
+        draw(scene_of(dot3::test::sphere(64, 32), material(0.95f, 1, 0.15f)), o, "neutral-metal");
     int lo = 255, hi = 0;
     for (int y = 0; y < metal.height; ++y) {
         for (int x = 0; x < metal.width; ++x) {

@@ -69,10 +69,10 @@ struct Chain {
                         for (int k = 0; k < 4; ++k) {
                             const int sx = std::min(a.width - 1, x * 2 + (k & 1));
                             const int sy = std::min(a.height - 1, y * 2 + (k >> 1));
-                            sum += a.rgb[(std::size_t(sy) * std::size_t(a.width) +
-                                          std::size_t(sx)) *
-                                             3 +
-                                         std::size_t(c)];
+                            sum +=
+                                a.rgb[(std::size_t(sy) * std::size_t(a.width) + std::size_t(sx)) *
+                                          3 +
+                                      std::size_t(c)];
                         }
                         b.rgb[(std::size_t(y) * std::size_t(b.width) + std::size_t(x)) * 3 +
                               std::size_t(c)] = sum / 4;
@@ -94,8 +94,7 @@ struct Chain {
             ix = ((ix % l.width) + l.width) % l.width;
             iy = std::clamp(iy, 0, l.height - 1);
             const float w = ((k & 1) ? tx : 1 - tx) * ((k >> 1) ? ty : 1 - ty);
-            const float *p =
-                &l.rgb[(std::size_t(iy) * std::size_t(l.width) + std::size_t(ix)) * 3];
+            const float *p = &l.rgb[(std::size_t(iy) * std::size_t(l.width) + std::size_t(ix)) * 3];
             out = {out[0] + w * p[0], out[1] + w * p[1], out[2] + w * p[2]};
         }
         return out;
@@ -198,8 +197,11 @@ EnvironmentImage prefilter_level(const Chain &chain, int level, int threads) {
     const float texel = 4 * kPi / (float(source.width) * float(source.height));
     // A mirror reads the source filtered to the output's texel size.
     const float mirror_lod = std::max(0.0f, std::log2(float(source.width) / float(out.width)));
+    // Filtered importance sampling needs few samples for a narrow lobe read from a fine level,
+    // more as the lobe widens: the large levels cost the most, so they get the fewest.
+    constexpr std::uint32_t kSamples[kSpecularLevels] = {0, 24, 40, 64, 96, 128};
     const std::vector<LobeSample> samples =
-        level == 0 ? std::vector<LobeSample>{} : lobe(roughness, 128, texel);
+        level == 0 ? std::vector<LobeSample>{} : lobe(roughness, kSamples[level], texel);
     parallel_rows(out.height, threads, [&](int y) {
         for (int x = 0; x < out.width; ++x) {
             const Vec3f r = direction_of((float(x) + 0.5f) / float(out.width),
@@ -316,10 +318,10 @@ EnvironmentImage neutral_environment(int width) {
     // A grey room, brighter overhead and darker underfoot, with a large softbox above and in
     // front, tall strips at the left and right, and a smaller panel above and behind.
     static const Panel kPanels[] = {
-        {{0.0f, 0.85f, 0.55f}, 0.55f, 0.30f, 6.0f},
-        {{-1.0f, 0.25f, 0.45f}, 0.14f, 0.55f, 5.0f},
-        {{1.0f, 0.30f, -0.10f}, 0.16f, 0.50f, 3.5f},
-        {{0.3f, 0.65f, -1.0f}, 0.35f, 0.20f, 3.0f},
+        {{0.0f, 0.85f, 0.55f}, 0.55f, 0.30f, 3.2f},
+        {{-1.0f, 0.25f, 0.45f}, 0.14f, 0.55f, 4.0f},
+        {{1.0f, 0.30f, -0.10f}, 0.16f, 0.50f, 3.0f},
+        {{0.3f, 0.65f, -1.0f}, 0.35f, 0.20f, 2.5f},
     };
     EnvironmentImage image;
     image.width = std::max(2, width);
@@ -329,8 +331,8 @@ EnvironmentImage neutral_environment(int width) {
         for (int x = 0; x < image.width; ++x) {
             const Vec3f d = direction_of((float(x) + 0.5f) / float(image.width),
                                          (float(y) + 0.5f) / float(image.height));
-            float radiance = d[1] >= 0 ? 0.35f + 0.25f * d[1]
-                                       : 0.35f - 0.22f * smoothstep(0.0f, 0.35f, -d[1]);
+            float radiance =
+                d[1] >= 0 ? 0.3f + 0.15f * d[1] : 0.3f - 0.18f * smoothstep(0.0f, 0.35f, -d[1]);
             for (const Panel &p : kPanels) {
                 radiance += panel_light(p, d);
             }
@@ -405,8 +407,8 @@ cached_environment(const std::shared_ptr<const EnvironmentImage> &image) {
         for (std::size_t i = 0; i < cache.size(); ++i) {
             if (cache[i].first == key) {
                 auto found = cache[i].second;
-                std::rotate(cache.begin() + std::ptrdiff_t(i), cache.begin() + std::ptrdiff_t(i) + 1,
-                            cache.end());
+                std::rotate(cache.begin() + std::ptrdiff_t(i),
+                            cache.begin() + std::ptrdiff_t(i) + 1, cache.end());
                 return found;
             }
         }

@@ -37,7 +37,7 @@ struct PrefilteredEnvironment {
 /// The built-in neutral studio (`environment=neutral`): a soft grey room, darker below the
 /// horizon, lit by four soft-edged rectangular area lights above and to the sides. `width` x
 /// width / 2 texels.
-EnvironmentImage neutral_environment(int width = 1024);
+EnvironmentImage neutral_environment(int width = kSpecularWidth);
 
 /// The nine real spherical harmonics Y_0..Y_8 at unit direction d.
 std::array<float, 9> sh_basis(const Vec3f &d);

@@ -1,0 +1,79 @@
+// Image-based lighting: the cold prefilter of an environment on the CPU (the built-in neutral
+// studio, generated at 512 x 256, the size of the chain's first level, and a 1k user image), and a warm thumbnail with shading pbr
+// against the same with shading dot3 (the environment cached, as every render after the
+// first one finds it).
+//   build/bin/environment_bench [--benchmark_repetitions=5]
+
+#include "dot3/render.hpp"
+
+#include "meshes.hpp"
+#include "prepare/environment.hpp"
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <memory>
+
+namespace {
+
+dot3::RenderContext &context() {
+    static std::unique_ptr<dot3::RenderContext> c =
+        std::move(dot3::RenderContext::create().value());
+    return *c;
+}
+
+void BM_PrefilterNeutralStudio(benchmark::State &state) {
+    for (auto _ : state) {
+        auto env = dot3::detail::prefilter_environment(dot3::detail::neutral_environment(),
+                                                       int(state.range(0)));
+        benchmark::DoNotOptimize(env.sh);
+    }
+}
+BENCHMARK(BM_PrefilterNeutralStudio)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond);
+
+void BM_Prefilter1kImage(benchmark::State &state) {
+    dot3::EnvironmentImage image;
+    image.width = 1024;
+    image.height = 512;
+    image.rgb.resize(std::size_t(image.width) * std::size_t(image.height) * 3);
+    for (std::size_t i = 0; i < image.rgb.size(); ++i) {
+        image.rgb[i] = float(0.5 + 0.5 * std::sin(double(i) * 0.37)) * 4;
+    }
+    for (auto _ : state) {
+        auto env = dot3::detail::prefilter_environment(image, 2);
+        benchmark::DoNotOptimize(env.sh);
+    }
+}
+BENCHMARK(BM_Prefilter1kImage)->Unit(benchmark::kMillisecond);
+
+// A 256 x 256 thumbnail of a 20k-triangle sphere, shading dot3 (0) or pbr with the neutral
+// studio (1).
+void BM_Thumbnail(benchmark::State &state) {
+    const auto m = dot3::test::sphere(128, 80);
+    dot3::Scene s;
+    dot3::Primitive p;
+    p.positions = m.positions;
+    p.normals = m.normals;
+    p.uvs = {m.uvs};
+    p.indices = m.indices;
+    p.material = 0;
+    s.primitives.push_back(std::move(p));
+    dot3::Material mat;
+    mat.metallic = 1;
+    mat.roughness = 0.3f;
+    s.materials.push_back(mat);
+    dot3::RenderOptions o;
+    o.width = o.height = 256;
+    o.shading = state.range(0) == 1 ? dot3::Shading::pbr : dot3::Shading::dot3;
+    auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
+    (void)dot3::render(context(), s, o, nullptr, geometry.get()); // programs, environment
+    for (auto _ : state) {
+        auto image = dot3::render(context(), s, o, nullptr, geometry.get());
+        benchmark::DoNotOptimize(image);
+    }
+}
+BENCHMARK(BM_Thumbnail)->Arg(0)->Arg(1)->ArgName("pbr")->Unit(benchmark::kMillisecond);
+
+} // namespace
+
+BENCHMARK_MAIN();
