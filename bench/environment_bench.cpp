@@ -1,7 +1,7 @@
 // Image-based lighting: the cold prefilter of an environment on the CPU (the built-in neutral
-// studio, generated at 512 x 256, the size of the chain's first level, and a 1k user image), and a warm thumbnail with shading pbr
-// against the same with shading dot3 (the environment cached, as every render after the
-// first one finds it).
+// studio, generated at 512 x 256, the size of the chain's first level, and a 1k user image), and a
+// warm thumbnail with shading pbr against the same with shading dot3 (the environment cached, as
+// every render after the first one finds it).
 //   build/bin/environment_bench [--benchmark_repetitions=5]
 
 #include "dot3/render.hpp"
@@ -23,13 +23,17 @@ dot3::RenderContext &context() {
 }
 
 void BM_PrefilterNeutralStudio(benchmark::State &state) {
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto env = dot3::detail::prefilter_environment(dot3::detail::neutral_environment(),
                                                        int(state.range(0)));
         benchmark::DoNotOptimize(env.sh);
     }
 }
-BENCHMARK(BM_PrefilterNeutralStudio)->Arg(1)->Arg(2)->ArgName("threads")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_PrefilterNeutralStudio)
+    ->Arg(1)
+    ->Arg(2)
+    ->ArgName("threads")
+    ->Unit(benchmark::kMillisecond);
 
 void BM_Prefilter1kImage(benchmark::State &state) {
     dot3::EnvironmentImage image;
@@ -39,7 +43,7 @@ void BM_Prefilter1kImage(benchmark::State &state) {
     for (std::size_t i = 0; i < image.rgb.size(); ++i) {
         image.rgb[i] = float(0.5 + 0.5 * std::sin(double(i) * 0.37)) * 4;
     }
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto env = dot3::detail::prefilter_environment(image, 2);
         benchmark::DoNotOptimize(env.sh);
     }
@@ -67,7 +71,7 @@ void BM_Thumbnail(benchmark::State &state) {
     o.shading = state.range(0) == 1 ? dot3::Shading::pbr : dot3::Shading::dot3;
     auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
     (void)dot3::render(context(), s, o, nullptr, geometry.get()); // programs, environment
-    for (auto _ : state) {
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto image = dot3::render(context(), s, o, nullptr, geometry.get());
         benchmark::DoNotOptimize(image);
     }

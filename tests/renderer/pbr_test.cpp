@@ -131,9 +131,10 @@ TEST(Pbr, WhiteFurnaceGivesBackTheEnvironment) {
                                      std::to_string(int(roughness * 10)));
         const int r = disc_radius(image);
         ASSERT_GT(r, 20);
+        const int cx = image.width / 2, cy = image.height / 2;
         for (int dx = 0; dx <= r * 8 / 10; dx += std::max(1, r / 10)) {
             for (int c = 0; c < 3; ++c) {
-                EXPECT_NEAR(image.at(image.width / 2 + dx, image.height / 2)[c], srgb8(0.5f), 4)
+                EXPECT_NEAR(image.at(cx + dx, cy)[c], srgb8(0.5f), 4)
                     << "metallic " << metallic << " roughness " << roughness << " at " << dx;
             }
         }

@@ -59,6 +59,14 @@ struct Material {
     float alpha_cutoff = 0.5f;
 };
 
+/// What a glTF primitive without a material is drawn with: glTF's default material (white, fully
+/// metallic, fully rough; the dot3 fields as Material's defaults).
+inline Material gltf_default_material() {
+    Material m;
+    m.metallic = 1;
+    return m;
+}
+
 /// A decoded texture: 8-bit RGBA, top row first.
 struct Texture {
     Image image;

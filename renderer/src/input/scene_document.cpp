@@ -158,7 +158,7 @@ Result<Scene> read_gltf(const json &j, const std::span<const std::uint8_t> *mode
     DOT3_TRY(loaded, load_gltf(bytes, files, limits));
     Scene scene = std::move(loaded.value());
     if (scene.materials.empty()) {
-        scene.materials.push_back(Material{});
+        scene.materials.push_back(gltf_default_material());
         for (auto &p : scene.primitives) {
             p.material = 0;
         }

@@ -373,8 +373,8 @@ PrefilteredEnvironment prefilter_environment(const EnvironmentImage &source, int
 }
 
 const std::vector<float> &dfg_table() {
-    static const std::vector<float> table = make_dfg_table();
-    return table;
+    static const std::vector<float> kTable = make_dfg_table();
+    return kTable;
 }
 
 std::uint64_t environment_key(const EnvironmentImage *image) {

@@ -378,7 +378,7 @@ Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uv
 }
 
 const Material &material_of(const Scene &scene, const Primitive &p) {
-    static const Material kDefaultMaterial;
+    static const Material kDefaultMaterial = gltf_default_material();
     return p.material >= 0 && std::size_t(p.material) < scene.materials.size()
                ? scene.materials[std::size_t(p.material)]
                : kDefaultMaterial;
