@@ -45,10 +45,13 @@ find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(PNG 1.6 REQUIRED)
 find_package(JPEG REQUIRED)
 find_package(PkgConfig REQUIRED)
+# WebP output (renderer/src/output/webp.cpp): Debian's libwebp-dev.
+pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebp)
 
 add_subdirectory(renderer)
 add_subdirectory(server)
 add_subdirectory(client)
+add_subdirectory(packaging)
 
 if(DOT3_BUILD_TESTS)
   enable_testing()

@@ -10,19 +10,21 @@ DOT3_BUILD_PACKAGES=(
   ccache              # compiler cache: CMakeLists.txt uses it when it is installed
   libboost-dev nlohmann-json3-dev libtinygltf-dev
   libpng-dev libjpeg62-turbo-dev  # image decoding and PNG encoding
+  libwebp-dev         # WebP output (format=webp)
   libopenimageio-dev  # the tests only: the oracle that image_test checks the codecs against
   libegl-dev libgl-dev libglvnd-dev
   libgtest-dev libbenchmark-dev
   libhiredis-dev      # dot3d's Redis job store (--jobs-redis)
 )
 DOT3_RUNTIME_PACKAGES=(
-  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libhiredis0.14 curl
+  libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libwebp7 libhiredis0.14 curl
 )
 DOT3_TEST_PACKAGES=(
   curl python3 clang libclang-rt-14-dev clang-format clang-tidy
   assimp-testmodels   # real-world glTF files (Khronos samples and broken cases) for the loader tests
   chromium fonts-dejavu-core  # the preview page's end-to-end test (headless, driven by playwright-core)
   redis-server nginx-light python3-yaml  # the scale-out tests: replicas behind nginx, jobs in Redis
+  debootstrap dpkg-dev file  # the package test: cpack's dpkg-shlibdeps, a fresh Debian 12 root
 )
 
 # Node.js and npm run the test suite's reference tools. Many machines have them from elsewhere

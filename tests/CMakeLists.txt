@@ -90,11 +90,17 @@ dot3_test(scene_input_test LABEL unit renderer/scene_input_test.cpp)
 target_link_libraries(scene_input_test PRIVATE PkgConfig::OIIO)
 dot3_test(image_test LABEL unit renderer/image_test.cpp)
 target_link_libraries(image_test PRIVATE PkgConfig::OIIO PNG::PNG JPEG::JPEG)
+dot3_test(encode_test LABEL unit renderer/encode_test.cpp)
+target_link_libraries(encode_test PRIVATE PkgConfig::OIIO PkgConfig::WEBP)
+dot3_test(compare_test LABEL unit renderer/compare_test.cpp)
 dot3_test(render_test LABEL render renderer/render_test.cpp)
 dot3_test(pbr_test LABEL render renderer/pbr_test.cpp)
 dot3_test(environment_test LABEL unit renderer/environment_test.cpp)
 dot3_test(api_test LABEL service server/api_test.cpp)
 add_dependencies(api_test dot3d dot3_cli)
+dot3_test(formats_test LABEL service server/formats_test.cpp)
+target_link_libraries(formats_test PRIVATE PkgConfig::WEBP)
+add_dependencies(formats_test dot3d)
 dot3_test(http_server_test LABEL service server/http_server_test.cpp)
 add_dependencies(http_server_test dot3d)
 dot3_test(config_test LABEL service server/config_test.cpp)
@@ -102,6 +108,8 @@ add_dependencies(config_test dot3d)
 dot3_test(tangents_test LABEL unit renderer/tangents_test.cpp)
 dot3_test(cli_test LABEL service client/cli_test.cpp)
 add_dependencies(cli_test dot3d dot3_cli)
+dot3_test(cli_formats_test LABEL service client/cli_formats_test.cpp)
+add_dependencies(cli_formats_test dot3d dot3_cli)
 dot3_test(real_assets_test LABEL render renderer/real_assets_test.cpp)
 dot3_test(animation_test LABEL render renderer/animation_test.cpp)
 
@@ -115,6 +123,15 @@ add_test(NAME Readme.CurlExamplesAnswer2xx
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/server/readme_examples_test.sh $<TARGET_FILE:dot3d>
                  $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR})
 set_tests_properties(Readme.CurlExamplesAnswer2xx PROPERTIES TIMEOUT 300 LABELS e2e)
+
+# The Debian package (cpack -G DEB) installed with apt into a fresh Debian 12 root (debootstrap)
+# and run there. Once, on the release build: the sanitizer build's binaries are not what ships.
+if(NOT DOT3_SANITIZE)
+  add_test(NAME Package.DebInstallsIntoFreshDebianRoot
+           COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/package/deb_test.sh ${CMAKE_BINARY_DIR} ${PROJECT_SOURCE_DIR})
+  set_tests_properties(Package.DebInstallsIntoFreshDebianRoot PROPERTIES TIMEOUT 1500 SKIP_RETURN_CODE 77
+                       COST 900 LABELS e2e)
+endif()
 
 # The preview page in headless Chromium (playwright-core); screenshots in test-artifacts/preview.
 add_test(NAME PreviewPage.EndToEndInChromium
