@@ -89,6 +89,9 @@ std::string dump(const dot3::RenderOptions &o) {
       << " " << int(o.animate) << " " << o.animation.value_or("-") << " " << o.time.value_or(-1)
       << " " << o.frames << " " << o.columns;
     s << " " << (o.format ? int(*o.format) : -1) << " " << o.quality << " " << o.bit_depth;
+    s << " " << int(o.shading) << " " << int(o.environment) << " " << o.environment_intensity << " "
+      << o.environment_rotation << " " << (o.tone_mapping ? int(*o.tone_mapping) : -1) << " "
+      << o.exposure;
     return s.str();
 }
 
