@@ -45,6 +45,10 @@ find_package(OpenGL REQUIRED COMPONENTS OpenGL EGL)
 find_package(PNG 1.6 REQUIRED)
 find_package(JPEG REQUIRED)
 find_package(PkgConfig REQUIRED)
+# Compressed glTF: Draco meshes, meshopt buffer views, WebP textures (README "glTF extensions").
+pkg_check_modules(DRACO REQUIRED IMPORTED_TARGET draco)
+find_package(meshoptimizer REQUIRED)
+pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebp)
 
 add_subdirectory(renderer)
 add_subdirectory(server)

@@ -14,6 +14,8 @@ add_library(dot3_core STATIC
   src/input/image.cpp
   src/input/png_decoder.cpp
   src/input/jpeg_decoder.cpp
+  src/input/webp_decoder.cpp
+  src/input/gltf_decompress.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp
   src/input/json_values.cpp
@@ -32,6 +34,7 @@ target_include_directories(dot3_core PUBLIC include PRIVATE src)
 target_link_libraries(dot3_core
   PUBLIC dot3_options
   PRIVATE PNG::PNG JPEG::JPEG TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
+target_link_libraries(dot3_core PRIVATE PkgConfig::DRACO meshoptimizer::meshoptimizer PkgConfig::WEBP)
 
 add_library(dot3 STATIC
   src/gl/scene_renderer.cpp

@@ -14,9 +14,11 @@ DOT3_BUILD_PACKAGES=(
   libegl-dev libgl-dev libglvnd-dev
   libgtest-dev libbenchmark-dev
   libhiredis-dev      # dot3d's Redis job store (--jobs-redis)
+  libdraco-dev libmeshoptimizer-dev libwebp-dev  # compressed glTF: Draco, meshopt, WebP textures
 )
 DOT3_RUNTIME_PACKAGES=(
   libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libhiredis0.14 curl
+  libdraco7 libmeshoptimizer2d libwebp7  # compressed glTF: Draco, meshopt, WebP textures
 )
 DOT3_TEST_PACKAGES=(
   curl python3 clang libclang-rt-14-dev clang-format clang-tidy

@@ -21,8 +21,15 @@ std::uint64_t mix_bytes(std::uint64_t h, const void *data, std::size_t n) {
     return h ^ (h >> 29);
 }
 
+// The variant parameter: it chooses the scene's materials when the scene loads.
+std::string_view variant_param(const JobInput &job) {
+    auto it = job.params.find("variant");
+    return it == job.params.end() ? std::string_view("\n") : std::string_view(it->second);
+}
+
 bool same_identity(const JobInput &a, const JobInput &b) {
-    return a.kind == b.kind && a.body == b.body && a.scene == b.scene && a.files == b.files;
+    return a.kind == b.kind && a.body == b.body && a.scene == b.scene && a.files == b.files &&
+           variant_param(a) == variant_param(b);
 }
 
 std::size_t scene_bytes(const SceneDocument &d, const JobInput &key) {
@@ -47,6 +54,8 @@ std::size_t scene_bytes(const SceneDocument &d, const JobInput &key) {
 std::uint64_t job_hash(const JobInput &job) {
     std::uint64_t h = 0xcbf29ce484222325ull ^ std::uint64_t(job.kind);
     h = mix_bytes(h, job.body.data(), job.body.size());
+    const std::string_view variant = variant_param(job);
+    h = mix_bytes(h ^ 0x7a, reinterpret_cast<const std::uint8_t *>(variant.data()), variant.size());
     if (job.scene) {
         h = mix_bytes(h ^ 0x5c, job.scene->data(), job.scene->size());
     }
@@ -80,6 +89,9 @@ Result<std::shared_ptr<SceneCache::Entry>> SceneCache::scene(const JobInput &job
     entry->key.body = job.body;
     entry->key.scene = job.scene;
     entry->key.files = job.files;
+    if (auto v = job.params.find("variant"); v != job.params.end()) {
+        entry->key.params.insert(*v);
+    }
     entry->document = std::move(doc.value());
     entry->bytes = scene_bytes(entry->document, entry->key);
     std::lock_guard lock(mutex_);

@@ -102,6 +102,10 @@ dot3_test(cli_test LABEL service client/cli_test.cpp)
 add_dependencies(cli_test dot3d dot3_cli)
 dot3_test(real_assets_test LABEL render renderer/real_assets_test.cpp)
 dot3_test(animation_test LABEL render renderer/animation_test.cpp)
+dot3_test(compressed_test LABEL render renderer/compressed_test.cpp)
+# WebP textures and meshopt filters are encoded in the test
+target_link_libraries(compressed_test PRIVATE PkgConfig::WEBP meshoptimizer::meshoptimizer)
+set_tests_properties(compressed_test PROPERTIES FIXTURES_REQUIRED npm_tools)
 
 # The example asset repository's CI recipe, end to end with the real CLI.
 add_test(NAME AssetCi.ExampleRepositoryEndToEnd

@@ -1,4 +1,5 @@
-// libFuzzer target: the glTF/GLB loader and the tangents writer on arbitrary bytes. Any crash,
+// libFuzzer target: the glTF/GLB loader (with its Draco, meshopt, WebP, instancing and variant
+// paths: corpus/gltf has a seed for each) and the tangents writer on arbitrary bytes. Any crash,
 // hang, sanitizer report or leak is a bug; errors are expected.
 
 #include "dot3/scene.hpp"
@@ -18,6 +19,9 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
     dot3::FileMap files{
         {"a.bin", std::vector<std::uint8_t>(data, data + std::min<std::size_t>(size, 256))}};
     auto scene = dot3::load_gltf(bytes, files, limits);
+    if (scene && !scene->variants.empty()) {
+        (void)dot3::select_variant(*scene, scene->variants.back());
+    }
     if (scene && !scene->primitives.empty()) {
         (void)dot3::add_tangents(bytes, files, dot3::BasisMethod::mikktspace, limits);
     }

@@ -56,7 +56,8 @@ TEST_F(RealAssets, SamplesLoad) {
                              "textureTransform/TextureTransformTest.gltf",
                              "cameras/Cameras.gltf",
                              "glTF-Sample-Models/AnimatedMorphCube-glTF/AnimatedMorphCube.gltf",
-                             "simple_skin/simple_skin.gltf"};
+                             "simple_skin/simple_skin.gltf",
+                             "draco/2CylinderEngine.gltf"}; // KHR_draco_mesh_compression
     for (const char *s : samples) {
         auto r = load(kRoot / s);
         ASSERT_TRUE(r) << s << ": " << r.error().message;
@@ -106,7 +107,6 @@ TEST_F(RealAssets, BrokenSamplesGetTypedErrors) {
         {"RecursiveNodes/RecursiveNodes.gltf", dot3::ErrorCode::unusable, "reached twice"},
         {"BoxWithInfinites-glTF-Binary/BoxWithInfinites.glb", dot3::ErrorCode::unusable,
          "nonfinite"},
-        {"draco/2CylinderEngine.gltf", dot3::ErrorCode::unusable, "KHR_draco_mesh_compression"},
     };
     for (const Case &c : cases) {
         auto r = load(kRoot / c.path);

@@ -46,9 +46,14 @@ for (const [name, pin] of Object.entries(pins)) {
       tooOld = true;
     }
   }
-  // Load it in a child under this node: a tool's own guard (playwright-core's) exits there.
-  const load = spawnSync(process.execPath, ['-e', `require(${JSON.stringify(path.join(__dirname, 'node_modules', name))})`],
-                         { encoding: 'utf8', timeout: 60000 });
+  // Load it in a child under this node: a tool's own guard (playwright-core's) exits there. An
+  // ES module command-line tool (@gltf-transform/cli) is run with --version instead.
+  const bin = pkg.type === 'module' && pkg.bin && Object.values(pkg.bin)[0];
+  const load = bin
+    ? spawnSync(process.execPath, [path.join(__dirname, 'node_modules', name, bin), '--version'],
+                { encoding: 'utf8', timeout: 60000 })
+    : spawnSync(process.execPath, ['-e', `require(${JSON.stringify(path.join(__dirname, 'node_modules', name))})`],
+                { encoding: 'utf8', timeout: 60000 });
   if (load.status !== 0) {
     const guard = /requires Node\.js (\d+)/i.exec(String(load.stderr));
     if (guard) {

@@ -49,6 +49,7 @@ struct RenderOptions {
     std::optional<float> time;            ///< seconds; none (and no frames): the rest pose
     int frames = 0;                       ///< > 0: a frame sheet of this many frames (1..256)
     int columns = 0;                      ///< the sheet's columns; 0: ceil(sqrt(frames))
+    std::optional<std::string> variant;   ///< KHR_materials_variants: by name or index
     /// The request's memory and time budget (not a request parameter: the server's and the
     /// CLI's configuration set it).
     Budget budget;

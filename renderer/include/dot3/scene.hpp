@@ -122,8 +122,10 @@ struct Primitive {
     std::vector<std::vector<float>> uvs; ///< UV sets, 2 floats a vertex each
     std::vector<std::uint32_t> indices;  ///< 3 a triangle
     int material = -1;                   ///< index into Scene::materials, -1: default
-    int mesh = 0;                        ///< glTF mesh index (0 for a scene document mesh)
-    int primitive = 0;                   ///< index within the mesh
+    /// KHR_materials_variants: (variant index, material) for each variant that changes it.
+    std::vector<std::pair<int, int>> variant_materials;
+    int mesh = 0;      ///< glTF mesh index (0 for a scene document mesh)
+    int primitive = 0; ///< index within the mesh
     std::string name;
     // Animation (set only when the scene has a Rig). A skinned primitive keeps its attributes in
     // the mesh's own space (glTF ignores a skinned mesh node's transform); any other primitive is
@@ -166,7 +168,13 @@ struct Scene {
     std::vector<std::string>
         notes;              ///< things skipped, e.g. "meshes[2].primitives[0]: points skipped"
     std::optional<Rig> rig; ///< skins, morph targets, animations (glTF only)
+    std::vector<std::string> variants; ///< KHR_materials_variants' names, in the file's order
 };
+
+/// Gives each primitive its material in the KHR_materials_variants variant called `name` (or
+/// given by its index), keeping the default material where the variant maps none. An unknown
+/// name is unusable, listing the scene's variants.
+Status select_variant(Scene &scene, std::string_view name);
 
 /// Limits applied before allocation (defaults from the scene-input contract).
 struct LoadLimits {

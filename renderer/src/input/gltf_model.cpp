@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -45,8 +46,8 @@ Result<std::string> check_uri(const std::string &uri, const FileMap &files,
     if (decoded.empty()) {
         return forbidden("is empty");
     }
-    if (decoded.front() == '/' || decoded.front() == '\\' ||
-        (decoded.size() > 1 && decoded[1] == ':')) {
+    const char first = decoded[0];
+    if (first == '/' || first == '\\' || (decoded.size() > 1 && decoded[1] == ':')) {
         return forbidden("is an absolute path");
     }
     const auto colon = decoded.find(':');
@@ -106,11 +107,23 @@ std::uint64_t get_u64(const nlohmann::json &o, const char *key, std::uint64_t fa
     return it != o.end() && is_uint(*it) ? it->get<std::uint64_t>() : fallback;
 }
 
+// An EXT_meshopt_compression fallback buffer: its bytes exist only once its views decode.
+bool is_meshopt_fallback(const nlohmann::json &buffer) {
+    const auto e = buffer.find("extensions");
+    if (e == buffer.end() || !e->is_object()) {
+        return false;
+    }
+    const auto m = e->find("EXT_meshopt_compression");
+    return m != e->end() && m->is_object() && m->value("fallback", false) == true;
+}
+
 // Every extension the asset requires is one dot3 honours.
 Status check_required_extensions(const nlohmann::json &root) {
-    static const char *const kSupported[] = {"KHR_mesh_quantization", "KHR_texture_transform",
-                                             "KHR_lights_punctual",
-                                             "KHR_materials_emissive_strength"};
+    static const char *const kSupported[] = {
+        "KHR_mesh_quantization",           "KHR_texture_transform",      "KHR_lights_punctual",
+        "KHR_materials_emissive_strength", "KHR_draco_mesh_compression", "EXT_meshopt_compression",
+        "EXT_mesh_gpu_instancing",         "EXT_texture_webp",           "KHR_texture_basisu",
+        "KHR_materials_variants"};
     if (auto it = root.find("extensionsRequired"); it != root.end() && it->is_array()) {
         for (const auto &e : *it) {
             const std::string name = e.is_string() ? e.get<std::string>() : "?";
@@ -161,6 +174,8 @@ Status check_buffers(const nlohmann::json &root, std::uint64_t bin_size, bool ha
                                          : files.find(*key)->second.size();
             } else if (i == 0 && has_bin) {
                 available = bin_size;
+            } else if (is_meshopt_fallback(b)) {
+                available = length; // decoded into (zeroed, then filled by its views)
             } else {
                 return Error{ErrorCode::malformed,
                              what + " has no uri and is not the GLB's BIN chunk"};
@@ -278,10 +293,63 @@ Status prevalidate(const nlohmann::json &root, std::uint64_t bin_size, bool has_
     return check_images(root, files);
 }
 
+// A fallback buffer without a uri gets one with this prefix (a scheme, which check_uri refuses
+// from the file, so it names no supplied file): tinygltf reads it as that many zero bytes.
+constexpr std::string_view kFallbackUri = "dot3-meshopt-fallback:";
+
 struct Callbacks {
     const FileMap *files;
     std::map<int, std::vector<unsigned char>> *data_uri_images;
+    std::map<std::string, std::size_t> fallbacks; // synthetic uri -> byteLength
 };
+
+// What tinygltf 2.7 would refuse in a compressed file, made parseable: every uri-less meshopt
+// fallback buffer (but a GLB's first, which is its BIN chunk) gets a synthetic uri, and a Draco
+// primitive's index accessor without a bufferView (the data is in the Draco stream) is taken out
+// of the primitive, to be put back (draco_indices) once parsed. True when anything changed.
+bool prepare_for_tinygltf(nlohmann::json &root, bool has_bin, Callbacks &callbacks,
+                          std::vector<std::array<int, 3>> &draco_indices) {
+    bool changed = false;
+    if (auto meshes = root.find("meshes"); meshes != root.end() && meshes->is_array()) {
+        const auto accessors = root.find("accessors");
+        for (std::size_t mi = 0; mi < meshes->size(); ++mi) {
+            auto &mesh = (*meshes)[mi];
+            if (!mesh.is_object() || !mesh.contains("primitives") ||
+                !mesh["primitives"].is_array()) {
+                continue;
+            }
+            for (std::size_t pi = 0; pi < mesh["primitives"].size(); ++pi) {
+                auto &p = mesh["primitives"][pi];
+                if (!p.is_object() || !p.contains("indices") || !is_uint(p["indices"]) ||
+                    !p.contains("extensions") || !p["extensions"].is_object() ||
+                    !p["extensions"].contains("KHR_draco_mesh_compression") ||
+                    accessors == root.end() || !accessors->is_array()) {
+                    continue;
+                }
+                const std::uint64_t a = p["indices"].get<std::uint64_t>();
+                if (a < accessors->size() && (*accessors)[a].is_object() &&
+                    !(*accessors)[a].contains("bufferView")) {
+                    draco_indices.push_back({int(mi), int(pi), int(a)});
+                    p.erase("indices");
+                    changed = true;
+                }
+            }
+        }
+    }
+    if (auto it = root.find("buffers"); it != root.end() && it->is_array()) {
+        for (std::size_t i = 0; i < it->size(); ++i) {
+            auto &b = (*it)[i];
+            if (b.contains("uri") || (i == 0 && has_bin) || !is_meshopt_fallback(b)) {
+                continue;
+            }
+            const std::string uri = std::string(kFallbackUri) + std::to_string(i);
+            b["uri"] = uri;
+            callbacks.fallbacks[uri] = std::size_t(b["byteLength"].get<std::uint64_t>());
+            changed = true;
+        }
+    }
+    return changed;
+}
 
 const std::vector<std::uint8_t> *find_file(const std::string &path, void *user) {
     const auto *c = static_cast<Callbacks *>(user);
@@ -294,13 +362,19 @@ const std::vector<std::uint8_t> *find_file(const std::string &path, void *user) 
 }
 
 bool file_exists(const std::string &path, void *user) {
-    return find_file(path, user) != nullptr;
+    return find_file(path, user) != nullptr ||
+           static_cast<Callbacks *>(user)->fallbacks.count(path) != 0;
 }
 std::string expand_path(const std::string &path, void *) {
     return path;
 }
 bool read_whole_file(std::vector<unsigned char> *out, std::string *err, const std::string &path,
                      void *user) {
+    if (auto fb = static_cast<Callbacks *>(user)->fallbacks.find(path);
+        fb != static_cast<Callbacks *>(user)->fallbacks.end()) {
+        out->assign(fb->second, 0);
+        return true;
+    }
     const auto *f = find_file(path, user);
     if (f == nullptr) {
         if (err) {
@@ -477,7 +551,35 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
 
     tinygltf::TinyGLTF loader;
     out.files = &files;
-    Callbacks callbacks{&files, &out.data_uri_images};
+    Callbacks callbacks{&files, &out.data_uri_images, {}};
+    // Meshopt fallback buffers without a uri: the JSON tinygltf parses names them (a GLB is
+    // rebuilt around the new JSON chunk, its BIN chunk copied).
+    std::string rewritten;
+    std::vector<std::uint8_t> rebuilt;
+    std::vector<std::array<int, 3>> draco_indices;
+    if (prepare_for_tinygltf(root, has_bin, callbacks, draco_indices)) {
+        rewritten = root.dump();
+        if (out.binary) {
+            rewritten.resize((rewritten.size() + 3) / 4 * 4, ' ');
+            const std::uint64_t old_next = 20 + ((json.size() + 3) & ~std::uint64_t(3));
+            const std::size_t tail = bytes.size() - std::size_t(old_next);
+            rebuilt.resize(20 + rewritten.size() + tail);
+            const auto put32 = [&](std::size_t at, std::uint64_t v) {
+                for (int k = 0; k < 4; ++k) {
+                    rebuilt[at + std::size_t(k)] = std::uint8_t(v >> (8 * k));
+                }
+            };
+            put32(0, kGlbMagic);
+            put32(4, 2);
+            put32(8, rebuilt.size());
+            put32(12, rewritten.size());
+            put32(16, kChunkJson);
+            std::memcpy(rebuilt.data() + 20, rewritten.data(), rewritten.size());
+            std::memcpy(rebuilt.data() + 20 + rewritten.size(), bytes.data() + old_next, tail);
+            bytes = rebuilt;
+        }
+        json = rewritten;
+    }
     tinygltf::FsCallbacks fs{&file_exists, &expand_path, &read_whole_file, &write_whole_file,
                              &callbacks};
     loader.SetFsCallbacks(fs);
@@ -494,7 +596,15 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
         }
         return Error{ErrorCode::malformed, "the glTF is invalid: " + err};
     }
-    return Ok{};
+    for (auto &b : out.model.buffers) {
+        if (b.uri.rfind(kFallbackUri, 0) == 0) {
+            b.uri.clear();
+        }
+    }
+    for (const auto &[mesh, primitive, accessor] : draco_indices) {
+        out.model.meshes[std::size_t(mesh)].primitives[std::size_t(primitive)].indices = accessor;
+    }
+    return decompress(out.model, limits);
 }
 
 Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int components,
@@ -793,6 +903,26 @@ std::size_t primitive_bytes(const tinygltf::Model &m, const tinygltf::Primitive 
     return saturating_mul_add(prepared, 2, scene);
 }
 
+// A node's copies of its mesh: EXT_mesh_gpu_instancing's declared count (its largest attribute
+// accessor's), else 1.
+std::size_t gpu_instances(const tinygltf::Model &m, const tinygltf::Node &node) {
+    auto e = node.extensions.find("EXT_mesh_gpu_instancing");
+    if (e == node.extensions.end() || !e->second.Has("attributes") ||
+        !e->second.Get("attributes").IsObject()) {
+        return 1;
+    }
+    std::size_t most = 0;
+    bool any = false;
+    for (const char *name : {"TRANSLATION", "ROTATION", "SCALE"}) {
+        const auto &attributes = e->second.Get("attributes");
+        if (attributes.Has(name) && attributes.Get(name).IsInt()) {
+            most = std::max(most, declared_count(m, attributes.Get(name).GetNumberAsInt()));
+            any = true;
+        }
+    }
+    return any ? most : 1;
+}
+
 } // namespace
 
 Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits) {
@@ -819,7 +949,8 @@ Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits) {
         seen[std::size_t(n)] = 1;
         const auto &node = m.nodes[std::size_t(n)];
         if (node.mesh >= 0 && std::size_t(node.mesh) < m.meshes.size()) {
-            ++instances[std::size_t(node.mesh)];
+            instances[std::size_t(node.mesh)] =
+                saturating_mul_add(1, instances[std::size_t(node.mesh)], gpu_instances(m, node));
         }
         stack.insert(stack.end(), node.children.begin(), node.children.end());
     }
@@ -841,7 +972,8 @@ Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits) {
     std::size_t images = 0;
     std::vector<const unsigned char *> counted;
     for (const auto &t : m.textures) {
-        const auto bytes = loaded.image_data(t.source);
+        const int source = texture_image(t);
+        const auto bytes = loaded.image_data(source);
         if (bytes.empty() ||
             std::find(counted.begin(), counted.end(), bytes.data()) != counted.end()) {
             continue; // no data: the loader names it; or already counted
@@ -850,7 +982,7 @@ Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits) {
         auto size = read_image_size(bytes, limits.image);
         if (!size) {
             return Error{size.error().code,
-                         "images[" + std::to_string(t.source) + "]: " + size.error().message};
+                         "images[" + std::to_string(source) + "]: " + size.error().message};
         }
         images = saturating_mul_add(
             1, images, texture_bytes(std::size_t(size->width), std::size_t(size->height)));

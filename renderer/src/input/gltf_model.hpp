@@ -46,6 +46,18 @@ std::size_t texture_bytes(std::size_t width, std::size_t height);
 Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
                   const LoadLimits &limits, LoadedModel &out);
 
+/// Decodes a parsed model's compressed data in place (load_model calls it): each
+/// EXT_meshopt_compression buffer view into the bytes the view names (libmeshoptimizer, with its
+/// filters), each KHR_draco_mesh_compression primitive into a new buffer that its accessors then
+/// point at (libdraco). The decoded counts must be the declared ones (unusable, naming the view or
+/// primitive, otherwise); both extensions are then removed, so that what reads or writes the model
+/// afterwards sees plain glTF. A KHR_texture_basisu texture without a fallback source is unusable.
+Status decompress(tinygltf::Model &model, const LoadLimits &limits);
+
+/// The image a texture shows: EXT_texture_webp's source when it has one, else its source (the
+/// fallback of KHR_texture_basisu and EXT_texture_webp); -1 when none.
+int texture_image(const tinygltf::Texture &texture);
+
 /// Reads an accessor as floats (normalized integers converted as glTF says), `components` per
 /// element; checks every range in 64-bit arithmetic and that floats are finite.
 Result<std::vector<float>> read_floats(const tinygltf::Model &model, int accessor, int components,

@@ -530,7 +530,7 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
     int empty_slot = -1;
     std::size_t decoded_bytes = 0;
     for (std::size_t t = 0; t < model.textures.size(); ++t) {
-        const int source = model.textures[t].source;
+        const int source = gltf::texture_image(model.textures[t]);
         if (source < 0 || std::size_t(source) >= model.images.size()) {
             if (empty_slot < 0) {
                 empty_slot = int(scene.textures.size());
@@ -576,7 +576,7 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
         int source = -1;
         for (std::size_t t = 0; t < slot.size() && source < 0; ++t) {
             if (slot[t] == index) {
-                source = model.textures[t].source;
+                source = gltf::texture_image(model.textures[t]);
             }
         }
         ImageLimits image_limits = limits.image;
@@ -651,6 +651,57 @@ void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, c
     }
 }
 
+// KHR_materials_variants: the variants' names from the file's extension.
+void read_variants(const tinygltf::Model &model, Scene &scene) {
+    auto e = model.extensions.find("KHR_materials_variants");
+    if (e == model.extensions.end() || !e->second.Has("variants") ||
+        !e->second.Get("variants").IsArray()) {
+        return;
+    }
+    const auto &variants = e->second.Get("variants");
+    for (std::size_t i = 0; i < variants.ArrayLen(); ++i) {
+        const auto &v = variants.Get(int(i));
+        scene.variants.push_back(v.Has("name") && v.Get("name").IsString()
+                                     ? v.Get("name").Get<std::string>()
+                                     : std::to_string(i));
+    }
+}
+
+// A primitive's KHR_materials_variants mappings: a mapping naming a material or a variant that
+// does not exist is dropped with a note.
+void read_variant_mappings(const tinygltf::Primitive &p, const std::string &where, Scene &scene,
+                           Primitive &out) {
+    auto e = p.extensions.find("KHR_materials_variants");
+    if (e == p.extensions.end() || !e->second.Has("mappings") ||
+        !e->second.Get("mappings").IsArray()) {
+        return;
+    }
+    const auto &mappings = e->second.Get("mappings");
+    for (std::size_t i = 0; i < mappings.ArrayLen(); ++i) {
+        const auto &m = mappings.Get(int(i));
+        const int material = m.Has("material") && m.Get("material").IsInt()
+                                 ? m.Get("material").GetNumberAsInt()
+                                 : -1;
+        if (material < 0 || std::size_t(material) >= scene.materials.size() || !m.Has("variants") ||
+            !m.Get("variants").IsArray()) {
+            scene.notes.push_back(where + ": KHR_materials_variants mappings[" + std::to_string(i) +
+                                  "] names no material, dropped");
+            continue;
+        }
+        const auto &variants = m.Get("variants");
+        for (std::size_t k = 0; k < variants.ArrayLen(); ++k) {
+            const int v = variants.Get(int(k)).IsInt() ? variants.Get(int(k)).GetNumberAsInt() : -1;
+            if (v < 0 || std::size_t(v) >= scene.variants.size()) {
+                scene.notes.push_back(where + ": KHR_materials_variants mappings[" +
+                                      std::to_string(i) + "] names variant " + std::to_string(v) +
+                                      ", which does not exist; dropped");
+                continue;
+            }
+            out.variant_materials.emplace_back(v, material);
+        }
+    }
+}
+
 // One triangle primitive's attributes, indices and deformation, in its mesh's own space.
 Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
                       const tinygltf::Primitive &p, std::size_t pi, const std::string &where,
@@ -663,6 +714,7 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
     out.name = mesh.name;
     out.material =
         p.material >= 0 && std::size_t(p.material) < scene.materials.size() ? p.material : -1;
+    read_variant_mappings(p, where, scene, out);
     auto positions = gltf::read_floats(model, pos_it->second, 3, limits, where + " POSITION");
     if (!positions) {
         return positions.error();
@@ -814,6 +866,64 @@ Status add_node_mesh(const tinygltf::Model &model, const tinygltf::Node &node, i
     return Ok{};
 }
 
+// EXT_mesh_gpu_instancing: each instance's matrix (TRANSLATION, ROTATION, SCALE, each optional,
+// all of one count), or nullopt for a node without the extension.
+Result<std::optional<std::vector<Mat4>>> read_instances(const tinygltf::Model &model,
+                                                        const tinygltf::Node &node, int node_index,
+                                                        const LoadLimits &limits) {
+    std::vector<Mat4> out;
+    auto e = node.extensions.find("EXT_mesh_gpu_instancing");
+    if (e == node.extensions.end() || !e->second.Has("attributes") ||
+        !e->second.Get("attributes").IsObject()) {
+        return std::optional<std::vector<Mat4>>();
+    }
+    const std::string where = "nodes[" + std::to_string(node_index) + "] EXT_mesh_gpu_instancing";
+    const auto &attributes = e->second.Get("attributes");
+    std::vector<float> trs[3];
+    const char *names[3] = {"TRANSLATION", "ROTATION", "SCALE"};
+    const int widths[3] = {3, 4, 3};
+    std::size_t count = 0;
+    bool any = false;
+    for (int k = 0; k < 3; ++k) {
+        if (!attributes.Has(names[k])) {
+            continue;
+        }
+        const auto &a = attributes.Get(names[k]);
+        auto r = gltf::read_floats(model, a.IsInt() ? a.GetNumberAsInt() : -1, widths[k], limits,
+                                   where + " " + names[k]);
+        if (!r) {
+            return r.error();
+        }
+        const std::size_t n = r->size() / std::size_t(widths[k]);
+        if (any && n != count) {
+            return Error{ErrorCode::unusable,
+                         where + ": TRANSLATION, ROTATION and SCALE have different counts"};
+        }
+        count = n;
+        any = true;
+        trs[k] = std::move(r.value());
+    }
+    out.reserve(count);
+    for (std::size_t i = 0; i < count; ++i) {
+        std::array<double, 3> t{0, 0, 0}, sc{1, 1, 1};
+        std::array<double, 4> q{0, 0, 0, 1};
+        for (std::size_t c = 0; c < 3; ++c) {
+            if (!trs[0].empty())
+                t[c] = trs[0][i * 3 + c];
+            if (!trs[2].empty())
+                sc[c] = trs[2][i * 3 + c];
+        }
+        for (std::size_t c = 0; c < 4 && !trs[1].empty(); ++c) {
+            q[c] = trs[1][i * 4 + c];
+        }
+        out.push_back(detail::trs(t, q, sc));
+    }
+    if (!any) {
+        out.push_back(identity()); // an extension with no attributes: one instance, unmoved
+    }
+    return std::optional(std::move(out));
+}
+
 } // namespace
 
 Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files,
@@ -832,6 +942,7 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
     for (const auto &m : model.materials) {
         scene.materials.push_back(convert_material(model, m));
     }
+    read_variants(model, scene);
     if (auto s = load_textures(loaded, limits, scene); !s) {
         return s.error();
     }
@@ -886,12 +997,63 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
         if (node.mesh < 0) {
             continue;
         }
-        if (auto s = add_node_mesh(model, node, node_index, world, limits, total_vertices, scene);
-            !s) {
-            return s.error();
+        // EXT_mesh_gpu_instancing: drawn expanded, one baked copy of the mesh an instance (the
+        // scene is baked to world space throughout; a skinned mesh ignores it, as glTF says).
+        auto instances = read_instances(model, node, node_index, limits);
+        if (!instances) {
+            return instances.error();
+        }
+        if (!instances->has_value() || (scene.rig && node.skin >= 0)) {
+            if (auto s =
+                    add_node_mesh(model, node, node_index, world, limits, total_vertices, scene);
+                !s) {
+                return s.error();
+            }
+            continue;
+        }
+        for (const Mat4 &instance : **instances) {
+            if (auto s = add_node_mesh(model, node, node_index, multiply(world, instance), limits,
+                                       total_vertices, scene);
+                !s) {
+                return s.error();
+            }
         }
     }
     return scene;
+}
+
+Status select_variant(Scene &scene, std::string_view name) {
+    int chosen = -1;
+    for (std::size_t i = 0; i < scene.variants.size() && chosen < 0; ++i) {
+        if (scene.variants[i] == name) {
+            chosen = int(i);
+        }
+    }
+    if (chosen < 0 && !name.empty() &&
+        std::all_of(name.begin(), name.end(), [](char c) { return c >= '0' && c <= '9'; }) &&
+        name.size() < 10 && std::size_t(std::stoi(std::string(name))) < scene.variants.size()) {
+        chosen = std::stoi(std::string(name));
+    }
+    if (chosen < 0) {
+        std::string available;
+        for (const auto &v : scene.variants) {
+            available += (available.empty() ? "'" : ", '") + v + "'";
+        }
+        return Error{ErrorCode::unusable,
+                     "variant: '" + std::string(name) + "' is not one of the asset's " +
+                         (scene.variants.empty()
+                              ? std::string("KHR_materials_variants (it has none)")
+                              : "variants: " + available)};
+    }
+    for (auto &p : scene.primitives) {
+        for (const auto &[variant, material] : p.variant_materials) {
+            if (variant == chosen) {
+                p.material = material;
+            }
+        }
+    }
+    scene.notes.push_back("variant '" + scene.variants[std::size_t(chosen)] + "'");
+    return Ok{};
 }
 
 } // namespace dot3

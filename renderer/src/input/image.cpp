@@ -24,6 +24,10 @@ const char *sniff(std::span<const std::uint8_t> b) {
         std::memcmp(b.data(), kJpegMagic, sizeof kJpegMagic) == 0) {
         return "jpeg";
     }
+    if (b.size() >= 12 && std::memcmp(b.data(), "RIFF", 4) == 0 &&
+        std::memcmp(b.data() + 8, "WEBP", 4) == 0) {
+        return "webp";
+    }
     return nullptr;
 }
 
@@ -143,9 +147,12 @@ Status check_decode_deadline(const ImageLimits &limits) {
 Result<ImageSize> read_image_size(std::span<const std::uint8_t> bytes, const ImageLimits &limits) {
     const char *format = sniff(bytes);
     if (format == nullptr) {
-        return Error{ErrorCode::unsupported_format, "the image is neither PNG nor JPEG"};
+        return Error{ErrorCode::unsupported_format, "the image is neither PNG, JPEG nor WebP"};
     }
     std::uint32_t w = 0, h = 0;
+    if (std::strcmp(format, "webp") == 0) {
+        return detail::read_webp_size(bytes, limits);
+    }
     if (std::strcmp(format, "png") == 0) {
         if (!png_header_size(bytes, w, h)) {
             return Error{ErrorCode::malformed, "the PNG has no IHDR header"};
@@ -175,8 +182,12 @@ Result<Image> decode_image(std::span<const std::uint8_t> bytes, const ImageLimit
     if (auto size = read_image_size(bytes, limits); !size) {
         return size.error();
     }
-    return std::strcmp(sniff(bytes), "png") == 0 ? detail::decode_png(bytes, limits)
-                                                 : detail::decode_jpeg(bytes, limits);
+    const char *format = sniff(bytes);
+    if (std::strcmp(format, "webp") == 0) {
+        return detail::decode_webp(bytes, limits);
+    }
+    return std::strcmp(format, "png") == 0 ? detail::decode_png(bytes, limits)
+                                           : detail::decode_jpeg(bytes, limits);
 }
 
 } // namespace dot3

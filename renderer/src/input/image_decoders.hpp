@@ -1,7 +1,7 @@
 #pragma once
-// Private: the PNG (libpng) and JPEG (libjpeg-turbo) decoders behind decode_image, and what they
-// share. decode_image (image.cpp) has sniffed the format and checked the header's size against
-// the limits before either is called.
+// Private: the PNG (libpng), JPEG (libjpeg-turbo) and WebP (libwebp) decoders behind decode_image,
+// and what they share. decode_image (image.cpp) has sniffed the format and checked the header's
+// size against the limits before either is called.
 
 #include "dot3/image.hpp"
 
@@ -35,5 +35,13 @@ Result<Image> decode_png(std::span<const std::uint8_t> bytes, const ImageLimits 
 /// and RGB as RGB, CMYK and YCCK as R = C * K, G = M * K, B = Y * K. Errors: malformed,
 /// unsupported_format, too_large, render_deadline.
 Result<Image> decode_jpeg(std::span<const std::uint8_t> bytes, const ImageLimits &limits);
+
+/// A WebP's size from its header (libwebp's WebPGetFeatures: no pixels decoded), checked
+/// against `limits`; an animated WebP is unsupported_format.
+Result<ImageSize> read_webp_size(std::span<const std::uint8_t> bytes, const ImageLimits &limits);
+
+/// Decodes a still WebP (lossy or lossless, with or without alpha) with libwebp into RGBA, alpha
+/// unassociated. Errors: malformed, unsupported_format, too_large, render_deadline.
+Result<Image> decode_webp(std::span<const std::uint8_t> bytes, const ImageLimits &limits);
 
 } // namespace dot3::detail

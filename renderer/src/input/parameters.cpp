@@ -148,6 +148,11 @@ constexpr Row kRows[] = {
       .metavar = "C", .fallback = "ceil(sqrt(frames))", .example = "2",
       .help = "the frame sheet's columns, filled row by row"},
      [](const Value &v, RenderOptions &o) { o.columns = int(v.number); }},
+    // Materials.
+    {{.name = "variant", .flag = "--variant", .document = "variant", .type = T::name, .metavar = "NAME",
+      .fallback = "the default materials", .example = "0",
+      .help = "KHR_materials_variants: the material variant, by name or index"},
+     [](const Value &v, RenderOptions &o) { o.variant = v.text; }},
     // The image.
     {{.name = "width", .flag = "--width", .document = "output.width", .type = T::integer, .min = 1, .max = 4096,
       .metavar = "W", .fallback = "512", .example = "64", .help = "image width in pixels"},

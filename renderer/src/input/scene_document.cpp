@@ -468,6 +468,18 @@ Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &li
     } else {
         doc = parse_scene_document_for_model("{}", input.body, input.files, limits);
     }
+    // The variant changes the scene itself (each primitive's material), so it is chosen here,
+    // before a server caches the scene (its cache key holds the variant parameter).
+    if (doc) {
+        auto variant = input.params.find("variant");
+        const std::optional<std::string> name =
+            variant != input.params.end() ? std::optional(variant->second) : doc->options.variant;
+        if (name) {
+            if (auto s = select_variant(doc->scene, *name); !s) {
+                return s.error();
+            }
+        }
+    }
     return doc;
 }
 
