@@ -93,8 +93,9 @@ dot3::RenderOptions options() {
     return o;
 }
 
-dot3::Result<dot3::Image> render_bytes(const std::vector<std::uint8_t> &bytes,
-                                       const std::map<std::string, std::string, std::less<>> &params = {}) {
+dot3::Result<dot3::Image>
+render_bytes(const std::vector<std::uint8_t> &bytes,
+             const std::map<std::string, std::string, std::less<>> &params = {}) {
     dot3::JobInput job;
     job.kind = dot3::JobInput::Kind::glb;
     job.body = bytes;
@@ -225,10 +226,11 @@ TEST_F(Compressed, GpuInstancesAreDrawnAndFramed) {
     a.json["scenes"][0]["nodes"] = json::array();
     for (int i = 0; i < 6; ++i) {
         const double angle = i * 0.6;
-        a.json["nodes"][std::size_t(i)] = {{"mesh", 0},
-                                           {"translation", {i * 1.0 - 2.5, 0.3 * i, 0}},
-                                           {"rotation", {0, std::sin(angle / 2), 0, std::cos(angle / 2)}},
-                                           {"scale", {1, 1 + 0.2 * i, 1}}};
+        a.json["nodes"][std::size_t(i)] = {
+            {"mesh", 0},
+            {"translation", {i * 1.0 - 2.5, 0.3 * i, 0}},
+            {"rotation", {0, std::sin(angle / 2), 0, std::cos(angle / 2)}},
+            {"scale", {1, 1 + 0.2 * i, 1}}};
         a.json["scenes"][0]["nodes"].push_back(i);
     }
     write(kWork / "six.glb", a.glb());
@@ -236,8 +238,8 @@ TEST_F(Compressed, GpuInstancesAreDrawnAndFramed) {
     ASSERT_TRUE(plain) << plain.error().message;
     save(*plain, "six-nodes");
     ASSERT_TRUE(transform("instance", kWork / "six.glb", kWork / "six-instanced.glb", "--min 2"));
-    ASSERT_TRUE(transform("meshopt", kWork / "six-instanced.glb", kWork / "six-instanced-meshopt.glb",
-                          "--level high"));
+    ASSERT_TRUE(transform("meshopt", kWork / "six-instanced.glb",
+                          kWork / "six-instanced-meshopt.glb", "--level high"));
     for (const char *name : {"six-instanced.glb", "six-instanced-meshopt.glb"}) {
         const auto bytes = read(kWork / name);
         ASSERT_NE(std::string(bytes.begin(), bytes.end()).find("EXT_mesh_gpu_instancing"),
@@ -298,19 +300,21 @@ TEST_F(Compressed, MeshoptQuaternionExponentialAndIndexSequence) {
             return out;
         };
         std::vector<unsigned char> seq(meshopt_encodeIndexSequenceBound(index_count, 1u << 16));
-        seq.resize(meshopt_encodeIndexSequence(seq.data(), seq.size(), indices.data(), index_count));
+        seq.resize(
+            meshopt_encodeIndexSequence(seq.data(), seq.size(), indices.data(), index_count));
         const auto te = encode_vertices(exp.data(), 5, 12), qe = encode_vertices(quat.data(), 5, 8);
         const std::size_t t_at = 0, q_at = 60, i_at = 100, fallback = i_at + index_count * 4;
         const auto compressed_view = [&](const std::vector<unsigned char> &bytes, std::size_t at,
                                          std::size_t length, std::size_t stride, std::size_t count,
                                          const char *mode, const char *filter) {
             const int source = a.add_view(bytes.data(), bytes.size());
-            json e = {{"buffer", 0},
-                      {"byteOffset", a.json["bufferViews"][std::size_t(source)].value("byteOffset", 0)},
-                      {"byteLength", bytes.size()},
-                      {"byteStride", stride},
-                      {"count", count},
-                      {"mode", mode}};
+            json e = {
+                {"buffer", 0},
+                {"byteOffset", a.json["bufferViews"][std::size_t(source)].value("byteOffset", 0)},
+                {"byteLength", bytes.size()},
+                {"byteStride", stride},
+                {"count", count},
+                {"mode", mode}};
             if (filter != nullptr) {
                 e["filter"] = filter;
             }
@@ -322,7 +326,8 @@ TEST_F(Compressed, MeshoptQuaternionExponentialAndIndexSequence) {
         };
         const auto tv = compressed_view(te, t_at, 60, 12, 5, "ATTRIBUTES", "EXPONENTIAL");
         const auto qv = compressed_view(qe, q_at, 40, 8, 5, "ATTRIBUTES", "QUATERNION");
-        const auto iv = compressed_view(seq, i_at, index_count * 4, 4, index_count, "INDICES", nullptr);
+        const auto iv =
+            compressed_view(seq, i_at, index_count * 4, 4, index_count, "INDICES", nullptr);
         a.json["bufferViews"][tv]["byteStride"] = 12;
         a.json["bufferViews"][qv]["byteStride"] = 8;
         a.json["accessors"][index_accessor]["bufferView"] = iv;
@@ -338,7 +343,8 @@ TEST_F(Compressed, MeshoptQuaternionExponentialAndIndexSequence) {
             {"ROTATION", a.json["accessors"].size() - 1}};
         a.finish();
         a.json["buffers"].push_back(
-            {{"byteLength", fallback}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
+            {{"byteLength", fallback},
+             {"extensions", {{"EXT_meshopt_compression", {{"fallback", true}}}}}});
         a.json["extensionsUsed"] = {"EXT_mesh_gpu_instancing", "EXT_meshopt_compression",
                                     "KHR_mesh_quantization"};
         a.json["extensionsRequired"] = {"EXT_meshopt_compression", "KHR_mesh_quantization"};
@@ -363,8 +369,8 @@ TEST_F(Compressed, MeshoptQuaternionExponentialAndIndexSequence) {
 
 std::vector<std::uint8_t> webp_of(const dot3::Image &image) {
     std::uint8_t *out = nullptr;
-    const std::size_t n = WebPEncodeLosslessRGBA(image.rgba.data(), image.width, image.height,
-                                                 image.width * 4, &out);
+    const std::size_t n =
+        WebPEncodeLosslessRGBA(image.rgba.data(), image.width, image.height, image.width * 4, &out);
     std::vector<std::uint8_t> bytes(out, out + n);
     WebPFree(out);
     return bytes;
@@ -391,9 +397,8 @@ TEST_F(Compressed, WebpTexturesDecodeAndBasisuFallsBack) {
 
     const auto add_image = [](Glb &glb, const std::vector<std::uint8_t> &bytes, const char *mime) {
         glb.bin.resize((glb.bin.size() + 3) / 4 * 4);
-        glb.gltf["bufferViews"].push_back({{"buffer", 0},
-                                           {"byteOffset", glb.bin.size()},
-                                           {"byteLength", bytes.size()}});
+        glb.gltf["bufferViews"].push_back(
+            {{"buffer", 0}, {"byteOffset", glb.bin.size()}, {"byteLength", bytes.size()}});
         glb.bin.insert(glb.bin.end(), bytes.begin(), bytes.end());
         glb.gltf["buffers"][0]["byteLength"] = glb.bin.size();
         glb.gltf["images"].push_back(
@@ -412,8 +417,8 @@ TEST_F(Compressed, WebpTexturesDecodeAndBasisuFallsBack) {
     EXPECT_LT(rmse(*original, *image), 0.01);
 
     // KTX2 bytes dot3 cannot transcode, with the PNG as fallback source: the PNG is shown.
-    const std::vector<std::uint8_t> ktx2 = {0xAB, 'K', 'T', 'X', ' ', '2', '0', 0xBB, '\r', '\n',
-                                            0x1A, '\n'};
+    const std::vector<std::uint8_t> ktx2 = {0xAB, 'K',  'T',  'X',  ' ',  '2',
+                                            '0',  0xBB, '\r', '\n', 0x1A, '\n'};
     Glb k = g;
     const int ki = add_image(k, ktx2, "image/ktx2");
     k.gltf["textures"][0]["extensions"]["KHR_texture_basisu"] = {{"source", ki}};
@@ -498,8 +503,12 @@ TEST_F(Compressed, TangentsAndLintOnCompressedInput) {
         auto glb = dot3::add_tangents(read(out));
         ASSERT_TRUE(glb) << command << ": " << glb.error().message;
         const Glb parts = split(*glb);
-        const std::string text = parts.gltf.dump(); // KHR_mesh_quantization may stay
-        EXPECT_TRUE(parts.gltf.contains("asset")) << text;
+        EXPECT_NE(parts.gltf["asset"]["extras"].value("dot3_decoded", "").find("decoded by dot3"),
+                  std::string::npos)
+            << parts.gltf.dump();
+        json rest = parts.gltf; // everything but the note names no compression extension
+        rest["asset"].erase("extras");
+        const std::string text = rest.dump(); // KHR_mesh_quantization may stay
         EXPECT_EQ(text.find("KHR_draco_mesh_compression"), std::string::npos);
         EXPECT_EQ(text.find("EXT_meshopt_compression"), std::string::npos);
         const json report = validate(*glb);
@@ -547,14 +556,16 @@ TEST_F(Compressed, HostileStreamsAreRefusedQuickly) {
         for (std::size_t i = 16; i < 48; ++i) {
             g.bin[at + i] ^= 0x5a;
         }
-        cases.push_back({"draco corrupt", g, dot3::ErrorCode::unusable, "KHR_draco_mesh_compression"});
+        cases.push_back(
+            {"draco corrupt", g, dot3::ErrorCode::unusable, "KHR_draco_mesh_compression"});
     }
     {
         Glb g = draco; // declares fewer vertices than the stream holds
         for (const auto &[name, accessor] : dp["attributes"].items()) {
             g.gltf["accessors"][accessor.get<std::size_t>()]["count"] = 3;
         }
-        cases.push_back({"draco lying count", g, dot3::ErrorCode::unusable, "decodes to 24 vertices"});
+        cases.push_back(
+            {"draco lying count", g, dot3::ErrorCode::unusable, "decodes to 24 vertices"});
     }
     {
         Glb g = draco; // declares fewer faces: refused from the stream's header, before decoding
@@ -581,14 +592,15 @@ TEST_F(Compressed, HostileStreamsAreRefusedQuickly) {
         Glb g = meshopt; // the compressed bytes cut short
         auto &e = g.gltf["bufferViews"][meshopt_view]["extensions"]["EXT_meshopt_compression"];
         e["byteLength"] = e["byteLength"].get<std::size_t>() / 2;
-        cases.push_back({"meshopt truncated", g, dot3::ErrorCode::unusable,
-                         "EXT_meshopt_compression: the"});
+        cases.push_back(
+            {"meshopt truncated", g, dot3::ErrorCode::unusable, "EXT_meshopt_compression: the"});
     }
     {
         Glb g = meshopt; // more elements than the view holds
         auto &e = g.gltf["bufferViews"][meshopt_view]["extensions"]["EXT_meshopt_compression"];
         e["count"] = e["count"].get<std::size_t>() * 64;
-        cases.push_back({"meshopt lying count", g, dot3::ErrorCode::unusable, "do not fit the view"});
+        cases.push_back(
+            {"meshopt lying count", g, dot3::ErrorCode::unusable, "do not fit the view"});
     }
     {
         Glb g = meshopt; // a fallback buffer of a terabyte

@@ -73,7 +73,8 @@ Status decode_meshopt_view(tinygltf::Model &m, std::size_t vi, const tinygltf::V
         count == std::uint64_t(-1) || stride == 0) {
         return bad(where, "buffer, byteLength, byteStride and count must be unsigned integers");
     }
-    const std::string mode = member_string(e, "mode", ""), filter = member_string(e, "filter", "NONE");
+    const std::string mode = member_string(e, "mode", ""),
+                      filter = member_string(e, "filter", "NONE");
     if (buffer >= m.buffers.size()) {
         return bad(where, "buffer " + std::to_string(buffer) + " does not exist");
     }
@@ -99,10 +100,9 @@ Status decode_meshopt_view(tinygltf::Model &m, std::size_t vi, const tinygltf::V
         return bad(where, "mode '" + mode + "' is not ATTRIBUTES, TRIANGLES or INDICES");
     }
     const bool filter_ok =
-        filter == "NONE" ||
-        (mode == "ATTRIBUTES" && ((filter == "OCTAHEDRAL" && (stride == 4 || stride == 8)) ||
-                                  (filter == "QUATERNION" && stride == 8) ||
-                                  filter == "EXPONENTIAL"));
+        filter == "NONE" || (mode == "ATTRIBUTES" &&
+                             ((filter == "OCTAHEDRAL" && (stride == 4 || stride == 8)) ||
+                              (filter == "QUATERNION" && stride == 8) || filter == "EXPONENTIAL"));
     if (!filter_ok) {
         return bad(where, "filter '" + filter + "' does not fit mode " + mode + " and byteStride " +
                               std::to_string(stride));
@@ -131,8 +131,9 @@ Status decode_meshopt_view(tinygltf::Model &m, std::size_t vi, const tinygltf::V
         rc = meshopt_decodeIndexSequence(decoded.data(), n, size, src, std::size_t(length));
     }
     if (rc != 0) {
-        return bad(where, "the " + mode + " stream does not decode (truncated or corrupt: meshopt " +
-                              "error " + std::to_string(rc) + ")");
+        return bad(where, "the " + mode +
+                              " stream does not decode (truncated or corrupt: meshopt " + "error " +
+                              std::to_string(rc) + ")");
     }
     if (filter == "OCTAHEDRAL") {
         meshopt_decodeFilterOct(decoded.data(), n, size);
@@ -350,8 +351,7 @@ Status decode_draco_primitive(tinygltf::Model &m, std::size_t mi, std::size_t pi
         if (att == nullptr) {
             return bad(where, "the Draco stream has no attribute " + std::to_string(id));
         }
-        if (components < 1 || components > 4 || csize == 0 ||
-            att->num_components() < components) {
+        if (components < 1 || components > 4 || csize == 0 || att->num_components() < components) {
             return bad(where, "accessors[" + std::to_string(accessor) + "] of " +
                                   std::to_string(components) +
                                   " components cannot take Draco attribute " + std::to_string(id) +
@@ -364,8 +364,8 @@ Status decode_draco_primitive(tinygltf::Model &m, std::size_t mi, std::size_t pi
             const auto at = att->mapped_index(draco::PointIndex(std::uint32_t(i)));
             if (at.value() >= att->size() ||
                 !convert_point(*att, at, a.componentType, components, out + i * element)) {
-                return bad(where, "Draco attribute " + std::to_string(id) + " has no value for vertex " +
-                                      std::to_string(i));
+                return bad(where, "Draco attribute " + std::to_string(id) +
+                                      " has no value for vertex " + std::to_string(i));
             }
         }
         a.bufferView = v;
@@ -449,7 +449,8 @@ Status decompress(tinygltf::Model &m, const LoadLimits &limits) {
         return s;
     }
     for (std::size_t vi = 0; vi < m.bufferViews.size(); ++vi) {
-        if (const auto *e = find_extension(m.bufferViews[vi].extensions, "EXT_meshopt_compression")) {
+        if (const auto *e =
+                find_extension(m.bufferViews[vi].extensions, "EXT_meshopt_compression")) {
             if (auto s = limits.budget.check_deadline("decoding meshopt views"); !s) {
                 return s;
             }
@@ -476,9 +477,24 @@ Status decompress(tinygltf::Model &m, const LoadLimits &limits) {
             }
         }
     }
-    for (const char *name : {"EXT_meshopt_compression", "KHR_draco_mesh_compression"}) {
+    // What was decoded, said where a written copy (dot3 tangents) keeps it: asset.extras.
+    std::string decoded;
+    for (const char *name : {"KHR_draco_mesh_compression", "EXT_meshopt_compression"}) {
+        if (std::find(m.extensionsUsed.begin(), m.extensionsUsed.end(), name) !=
+            m.extensionsUsed.end()) {
+            decoded += (decoded.empty() ? "" : ", ") + std::string(name);
+        }
         erase_extension_name(m.extensionsUsed, name);
         erase_extension_name(m.extensionsRequired, name);
+    }
+    if (!decoded.empty() &&
+        (m.asset.extras.IsObject() || m.asset.extras.Type() == tinygltf::NULL_TYPE)) {
+        tinygltf::Value::Object extras = m.asset.extras.IsObject()
+                                             ? m.asset.extras.Get<tinygltf::Value::Object>()
+                                             : tinygltf::Value::Object();
+        extras["dot3_decoded"] = tinygltf::Value(decoded + " decoded by dot3: this copy is "
+                                                           "uncompressed");
+        m.asset.extras = tinygltf::Value(std::move(extras));
     }
     // A KHR_texture_basisu texture without a fallback source would render untextured: refuse it.
     for (std::size_t t = 0; t < m.textures.size(); ++t) {
