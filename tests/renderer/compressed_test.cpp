@@ -52,6 +52,7 @@ bool transform(const std::string &command, const fs::path &in, const fs::path &o
     return std::system(line.c_str()) == 0 && fs::exists(out);
 }
 
+// NOLINTNEXTLINE(bugprone-exception-escape): nlohmann::json members, moved only in tests
 struct Glb {
     json gltf;
     std::vector<std::uint8_t> bin;

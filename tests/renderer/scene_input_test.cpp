@@ -205,9 +205,9 @@ TEST(SceneInput, NanPositionsAreNonfinite) {
 
 TEST(SceneInput, UnsupportedRequiredExtension) {
     GltfAsset a = quad();
-    a.json["extensionsRequired"] = {"KHR_draco_mesh_compression"};
-    a.json["extensionsUsed"] = {"KHR_draco_mesh_compression"};
-    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "KHR_draco_mesh_compression");
+    a.json["extensionsRequired"] = {"EXT_lights_image_based"}; // Draco is decoded now
+    a.json["extensionsUsed"] = {"EXT_lights_image_based"};
+    expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "EXT_lights_image_based");
 }
 
 TEST(SceneInput, NotJsonAtAll) {
