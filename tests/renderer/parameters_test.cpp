@@ -87,7 +87,7 @@ std::string dump(const dot3::RenderOptions &o) {
     list(o.camera.up);
     s << o.camera_given << " " << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic
       << " " << int(o.animate) << " " << o.animation.value_or("-") << " " << o.time.value_or(-1)
-      << " " << o.frames << " " << o.columns;
+      << " " << o.frames << " " << o.columns << " " << o.variant.value_or("-");
     return s.str();
 }
 

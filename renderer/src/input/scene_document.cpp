@@ -472,6 +472,12 @@ Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &li
     // before a server caches the scene (its cache key holds the variant parameter).
     if (doc) {
         auto variant = input.params.find("variant");
+        if (variant != input.params.end()) {
+            RenderOptions checked; // the parameter table's own check first (invalid_argument)
+            if (auto s = apply_overrides(checked, {{variant->first, variant->second}}); !s) {
+                return s.error();
+            }
+        }
         const std::optional<std::string> name =
             variant != input.params.end() ? std::optional(variant->second) : doc->options.variant;
         if (name) {
