@@ -60,7 +60,10 @@ AssetQuery split_asset(std::string_view query) {
         if (pair.substr(0, pair.find('=')) == "asset") {
             out.asset = std::string(pair.size() > 6 ? pair.substr(6) : std::string_view());
         } else if (!pair.empty()) {
-            out.rest += (out.rest.empty() ? "" : "&") + std::string(pair);
+            if (!out.rest.empty()) {
+                out.rest += '&';
+            }
+            out.rest.append(pair);
         }
     }
     return out;
