@@ -37,6 +37,13 @@ g["bufferViews"].append({"buffer": 0, "byteOffset": img_off, "byteLength": len(n
 g["images"] = [{"bufferView": 4, "mimeType": "image/png"}]
 j = json.dumps(g).encode(); j += b' ' * ((4 - len(j) % 4) % 4)
 open('model.glb', 'wb').write(struct.pack('<III', 0x46546C67, 2, 12 + 8 + len(j) + 8 + len(glb_bin)) + struct.pack('<II', len(j), 0x4E4F534A) + j + struct.pack('<II', len(glb_bin), 0x004E4942) + glb_bin)
+# sofa.glb: the same GLB with a second material chosen by the variant "leather brown".
+g["materials"].append({"normalTexture": {"index": 0}, "pbrMetallicRoughness": {"baseColorFactor": [0.4, 0.25, 0.1, 1]}})
+g["extensionsUsed"] = ["KHR_materials_variants"]
+g["extensions"] = {"KHR_materials_variants": {"variants": [{"name": "leather brown"}]}}
+g["meshes"][0]["primitives"][0]["extensions"] = {"KHR_materials_variants": {"mappings": [{"material": 1, "variants": [0]}]}}
+j = json.dumps(g).encode(); j += b' ' * ((4 - len(j) % 4) % 4)
+open('sofa.glb', 'wb').write(struct.pack('<III', 0x46546C67, 2, 12 + 8 + len(j) + 8 + len(glb_bin)) + struct.pack('<II', len(j), 0x4E4F534A) + j + struct.pack('<II', len(glb_bin), 0x004E4942) + glb_bin)
 open('scene.json', 'w').write(json.dumps({"mesh": {"positions": P, "normals": N, "uvs": U, "indices": I},
     "textures": {"normal": "data:image/png;base64," + base64.b64encode(normal).decode()}, "output": {"width": 64, "height": 64}}))
 open('options.json', 'w').write(json.dumps({"output": {"width": 64, "height": 64}, "lights": [{"direction": [0, 0, -1]}]}))

@@ -86,7 +86,7 @@ struct RenderOptions {
     std::optional<ToneMapping> tone_mapping;
     float exposure = 0; ///< stops: linear radiance is scaled by 2^exposure before tone mapping
     bool exposure_given = false;
-    std::optional<std::string> variant;   ///< KHR_materials_variants: by name or index
+    std::optional<std::string> variant; ///< KHR_materials_variants: by name or index
     /// The request's memory and time budget (not a request parameter: the server's and the
     /// CLI's configuration set it).
     Budget budget;
