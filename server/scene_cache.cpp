@@ -16,7 +16,9 @@ std::uint64_t mix_bytes(std::uint64_t h, const void *data, std::size_t n) {
         h ^= h >> 32;
     }
     std::uint64_t tail = 0;
-    std::memcpy(&tail, p + i, n - i);
+    if (n > i) { // an empty body (a stored asset's request) may have no data pointer at all
+        std::memcpy(&tail, p + i, n - i);
+    }
     h = (h ^ tail ^ (std::uint64_t(n) << 56)) * 0x9E3779B97F4A7C15ull;
     return h ^ (h >> 29);
 }
