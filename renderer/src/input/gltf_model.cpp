@@ -602,6 +602,13 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
         }
     }
     for (const auto &[mesh, primitive, accessor] : draco_indices) {
+        // Recorded from the raw JSON: tinygltf may have parsed fewer meshes or primitives.
+        if (mesh < 0 || std::size_t(mesh) >= out.model.meshes.size() || primitive < 0 ||
+            std::size_t(primitive) >= out.model.meshes[std::size_t(mesh)].primitives.size()) {
+            return Error{ErrorCode::malformed,
+                         "the glTF is invalid: meshes[" + std::to_string(mesh) + "].primitives[" +
+                             std::to_string(primitive) + "] (a Draco primitive) did not parse"};
+        }
         out.model.meshes[std::size_t(mesh)].primitives[std::size_t(primitive)].indices = accessor;
     }
     return decompress(out.model, limits);
