@@ -10,8 +10,7 @@
 
 #include "input/image_decoders.hpp"
 
-#include <cstdio> // jpeglib.h needs FILE and size_t first
-#include <jpeglib.h>
+#include "libjpeg_errors.hpp"
 
 #include <algorithm>
 #include <csetjmp>
@@ -21,21 +20,6 @@
 namespace dot3::detail {
 
 namespace {
-
-struct JpegErrors {
-    jpeg_error_mgr manager; // first: libjpeg's err pointer is cast back to JpegErrors
-    std::jmp_buf jump;
-    char message[JMSG_LENGTH_MAX];
-};
-
-void on_jpeg_error(j_common_ptr cinfo) {
-    auto *errors = reinterpret_cast<JpegErrors *>(cinfo->err);
-    (*cinfo->err->format_message)(cinfo, errors->message);
-    std::longjmp(errors->jump, 1);
-}
-
-// Warnings are not printed (libjpeg's default writes them to stderr).
-void on_jpeg_message(j_common_ptr) {}
 
 // A decompressor that is destroyed however decoding ended.
 struct JpegDecompress {
