@@ -150,6 +150,13 @@ add_test(NAME ScaleOut.ReplicasBehindNginxWithJobsInRedis
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/scale_test.py $<TARGET_FILE:dot3d>)
 set_tests_properties(ScaleOut.ReplicasBehindNginxWithJobsInRedis PROPERTIES TIMEOUT 400 SKIP_RETURN_CODE 77
                      RUN_SERIAL TRUE LABELS e2e)
+# The CLI's stored-asset protocol across replicas: nginx sends HEAD to the replica holding the
+# asset and the render to one that lost it; the CLI uploads again and renders by id.
+add_test(NAME ScaleOut.CliUploadsAgainWhenTheReplicaLostTheAsset
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/cli_reupload_test.py $<TARGET_FILE:dot3d>
+                 $<TARGET_FILE:dot3_cli>)
+set_tests_properties(ScaleOut.CliUploadsAgainWhenTheReplicaLostTheAsset PROPERTIES TIMEOUT 200
+                     SKIP_RETURN_CODE 77 LABELS e2e)
 add_test(NAME ScaleOut.DeploymentFilesAgreeWithDot3d
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/manifests_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(ScaleOut.DeploymentFilesAgreeWithDot3d PROPERTIES LABELS unit)

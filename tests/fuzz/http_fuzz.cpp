@@ -78,8 +78,19 @@ std::size_t one_request(std::string_view in, bool loopback) {
     if (!parser.chunked() && !parser.content_length() && !parser.get().body().empty())
         __builtin_trap();
     const std::string_view path = dot3::server::path_of(header);
-    if (path == "/v1/render" || path == "/v1/lint" || path == "/v1/tangents" ||
-        path == "/v1/jobs") {
+    const std::string_view target(header.target().data(), header.target().size());
+    const auto q = target.find('?');
+    const std::string_view query = q == std::string_view::npos ? "" : target.substr(q + 1);
+    const bool model_route =
+        path == "/v1/render" || path == "/v1/lint" || path == "/v1/tangents" || path == "/v1/jobs";
+    const bool upload = (path == "/v1/assets" && header.method() == http::verb::post) ||
+                        (dot3::server::route_label(path) == "/v1/assets/{id}" &&
+                         header.method() == http::verb::put);
+    if (model_route && dot3::server::split_asset(query).asset) {
+        // asset=ID names a stored model: check_route() refused any body, and none is decoded.
+        if (!parser.get().body().empty())
+            __builtin_trap();
+    } else if (model_route || upload) {
         const auto type = header.find(http::field::content_type);
         // check_route() passed the Content-Type: decode_body() must not call it unsupported.
         auto job = dot3::server::decode_body(
@@ -88,9 +99,7 @@ std::size_t one_request(std::string_view in, bool loopback) {
             parser.get().body());
         if (!job && job.error().code == dot3::ErrorCode::unsupported_format)
             __builtin_trap();
-        const std::string_view target(header.target().data(), header.target().size());
-        const auto q = target.find('?');
-        (void)dot3::server::parse_query(q == std::string_view::npos ? "" : target.substr(q + 1));
+        (void)dot3::server::parse_query(query);
     }
     return parser.get().keep_alive() ? used : 0;
 }
