@@ -1,6 +1,8 @@
 // The DOT3 renderer on the real EGL context (Mesa llvmpipe on CI), checked against analytic
 // values, invariances, the debug views' documented colours and reference images.
 
+#include "dot3/encode.hpp"
+#include "dot3/image.hpp"
 #include "dot3/render.hpp"
 
 #include "meshes.hpp"
@@ -121,6 +123,31 @@ TEST(Render, TransparentBackgroundHasZeroAlpha) {
     const Image red = draw(s, o);
     EXPECT_EQ(red.at(0, 0)[0], 255);
     EXPECT_EQ(red.at(0, 0)[3], 255);
+}
+
+// A translucent background keeps its colour: the read-back is premultiplied (sRGB colour times
+// alpha) and the PNG holds the colour as given. ff880080: sRGB (255, 136, 0), alpha 128. The clear
+// had been straight, so the encoder's division by alpha saturated green to 255.
+TEST(Render, TranslucentBackgroundKeepsItsColourInThePng) {
+    Scene s = scene_of(dot3::test::plane(1), matte(0.5f));
+    RenderOptions o = options();
+    const auto lin = [](float c) { return std::pow((c + 0.055f) / 1.055f, 2.4f); };
+    o.background = {1.0f, lin(136.0f / 255.0f), 0.0f, 128.0f / 255.0f};
+    const Image image = draw(s, o);
+    const std::uint8_t *corner = image.at(0, 0);
+    EXPECT_NEAR(corner[0], 128, 1); // 255 * 128 / 255
+    EXPECT_NEAR(corner[1], 68, 1);  // 136 * 128 / 255 = 68.3
+    EXPECT_EQ(corner[2], 0);
+    EXPECT_EQ(corner[3], 128);
+    const auto png = dot3::encode_image(image, dot3::EncodeOptions{});
+    ASSERT_TRUE(png);
+    const auto back = dot3::decode_image(*png);
+    ASSERT_TRUE(back);
+    const std::uint8_t *t = back->at(0, 0);
+    EXPECT_NEAR(t[0], 255, 2);
+    EXPECT_NEAR(t[1], 136, 2);
+    EXPECT_EQ(t[2], 0);
+    EXPECT_EQ(t[3], 128);
 }
 
 TEST(Render, TiltedTexelOnRotatedUvsLeansTheRightWay) {

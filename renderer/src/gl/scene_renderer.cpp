@@ -9,8 +9,10 @@
 #include "prepare/environment.hpp"
 #include "prepare/mipmap.hpp"
 #include "prepare/prepare.hpp"
+#include "srgb.hpp"
 
 #include <algorithm>
+#include <array>
 #include <chrono>
 #include <cmath>
 #include <map>
@@ -35,6 +37,21 @@ int view_id(View v) {
     case View::lint: return 6;
     }
     return 0;
+}
+
+// The clear colour for a background (linear, straight alpha) in the framebuffer's terms: the
+// read-back is taken as premultiplied and the encoders divide its 8-bit sRGB colour by alpha, so a
+// translucent background is stored as its sRGB colour times alpha (written back to linear for the
+// sRGB framebuffer). Opaque and fully transparent backgrounds are cleared as given.
+std::array<float, 4> premultiplied_clear(const std::array<float, 4> &bg) {
+    if (bg[3] <= 0 || bg[3] >= 1) {
+        return bg;
+    }
+    std::array<float, 4> out = bg;
+    for (std::size_t c = 0; c < 3; ++c) {
+        out[c] = detail::srgb_to_linear(detail::linear_to_srgb(bg[c]) * bg[3]);
+    }
+    return out;
 }
 
 // The program of a #define set: shading pbr's fragment program where PBR is defined, else the
@@ -409,8 +426,8 @@ struct SceneDraw {
         glViewport(0, 0, w, h);
         if (shaded) {
             glEnable(GL_FRAMEBUFFER_SRGB);
-            glClearColor(options.background[0], options.background[1], options.background[2],
-                         options.background[3]);
+            const auto bg = premultiplied_clear(options.background);
+            glClearColor(bg[0], bg[1], bg[2], bg[3]);
         } else {
             glDisable(GL_FRAMEBUFFER_SRGB);
             glClearColor(0, 0, 0, 0);

@@ -8,6 +8,7 @@
 #include "input/json_values.hpp"
 #include "input/parameters_internal.hpp"
 #include "math.hpp"
+#include "srgb.hpp"
 
 #include <algorithm>
 #include <array>
@@ -314,10 +315,6 @@ Result<std::vector<float>> text_numbers(const Parameter &p, std::string_view tex
     return out;
 }
 
-float srgb_to_linear(float c) {
-    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
-
 /// Hex RRGGBB (or RRGGBBAA with 4 channels), '#' optional, sRGB: linear channels, alpha 1 unless
 /// given.
 Result<std::vector<float>> text_colour(const Parameter &p, std::string_view text) {
@@ -335,7 +332,7 @@ Result<std::vector<float>> text_colour(const Parameter &p, std::string_view text
     }
     // Hex colours are sRGB, as on the web; alpha is linear.
     for (std::size_t i = 0; i < 3; ++i) {
-        c[i] = srgb_to_linear(c[i]);
+        c[i] = detail::srgb_to_linear(c[i]);
     }
     return c;
 }

@@ -4,6 +4,8 @@
 
 #include "dot3/compare.hpp"
 
+#include "srgb.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -79,10 +81,6 @@ using Vec3 = std::array<float, 3>;
 
 // D65 white in XYZ, sRGB's.
 constexpr Vec3 kWhite = {0.950428545f, 1.0f, 1.088900371f};
-
-float srgb_to_linear(float c) {
-    return c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
-}
 
 Vec3 linear_rgb_to_xyz(const Vec3 &c) {
     return {0.4124564f * c[0] + 0.3575761f * c[1] + 0.1804375f * c[2],
@@ -207,7 +205,7 @@ FlipInput flip_input(const Image &image, double ppd) {
     for (std::size_t p = 0; p < pixels; ++p) {
         Vec3 rgb;
         for (int c = 0; c < 3; ++c) {
-            rgb[std::size_t(c)] = srgb_to_linear(over_black(image, p, c) / 255.0f);
+            rgb[std::size_t(c)] = detail::srgb_to_linear(over_black(image, p, c) / 255.0f);
         }
         const Vec3 o = xyz_to_ycxcz(linear_rgb_to_xyz(rgb));
         for (std::size_t c = 0; c < 3; ++c) {

@@ -5,6 +5,7 @@
 
 #include "dot3/render.hpp"
 #include "output/encoders.hpp"
+#include "srgb.hpp"
 
 #include <algorithm>
 #include <cctype>
@@ -23,8 +24,7 @@ static_assert(std::size(kImageFormatNames) == std::size_t(ImageFormat::webp) + 1
 
 std::uint8_t linear_to_srgb8(float linear) {
     const float c = std::clamp(linear, 0.0f, 1.0f);
-    const float s = c <= 0.0031308f ? c * 12.92f : 1.055f * std::pow(c, 1 / 2.4f) - 0.055f;
-    return std::uint8_t(std::lround(s * 255));
+    return std::uint8_t(std::lround(detail::linear_to_srgb(c) * 255));
 }
 
 // The image over an opaque matte, as JPEG needs it: RGB = colour + (1 - alpha) * matte, the

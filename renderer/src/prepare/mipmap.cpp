@@ -1,5 +1,7 @@
 #include "prepare/mipmap.hpp"
 
+#include "srgb.hpp"
+
 #include <algorithm>
 #include <array>
 #include <cmath>
@@ -14,12 +16,11 @@ struct SrgbTables {
     SrgbTables() {
         for (int i = 0; i < 256; ++i) {
             const float c = float(i) / 255.0f;
-            to_linear[std::size_t(i)] =
-                c <= 0.04045f ? c / 12.92f : std::pow((c + 0.055f) / 1.055f, 2.4f);
+            to_linear[std::size_t(i)] = srgb_to_linear(c);
         }
         for (int i = 0; i < 4096; ++i) {
             const float l = float(i) / 4095.0f;
-            const float s = l <= 0.0031308f ? l * 12.92f : 1.055f * std::pow(l, 1 / 2.4f) - 0.055f;
+            const float s = linear_to_srgb(l);
             to_srgb[std::size_t(i)] =
                 std::uint8_t(std::clamp(int(std::lround(s * 255.0f)), 0, 255));
         }
