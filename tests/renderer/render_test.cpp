@@ -150,6 +150,30 @@ TEST(Render, TranslucentBackgroundKeepsItsColourInThePng) {
     EXPECT_EQ(t[3], 128);
 }
 
+// The budget counts the encoded answer as it will be made: a 16-bit PNG holds twice the 8-bit
+// bytes, WebP a straight copy and its encoder's ARGB besides. 1024x1024 at msaa 1: 16 bytes a
+// pixel for 8-bit PNG, 20 for 16-bit, 24 for WebP; the plane itself is a few hundred bytes.
+TEST(Render, BudgetCountsTheAnswersFormat) {
+    const Scene s = scene_of(dot3::test::plane(1), matte(0.5f));
+    RenderOptions o = options();
+    o.width = o.height = 1024;
+    o.msaa = 1;
+    const std::size_t pixels = 1024 * 1024;
+    o.budget.max_bytes = pixels * 16 + (1u << 20);
+    EXPECT_TRUE(dot3::check_render_budget(s, o));
+    o.bit_depth = 16;
+    auto r = dot3::check_render_budget(s, o);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, dot3::ErrorCode::too_large);
+    o.bit_depth = 8;
+    o.format = dot3::ImageFormat::webp;
+    r = dot3::check_render_budget(s, o);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, dot3::ErrorCode::too_large);
+    o.budget.max_bytes = pixels * 24 + (1u << 20);
+    EXPECT_TRUE(dot3::check_render_budget(s, o));
+}
+
 TEST(Render, TiltedTexelOnRotatedUvsLeansTheRightWay) {
     // The texel leans toward +u (n = (0.5, 0, 0.87)); u runs down the plane, so the world normal
     // leans toward -Y: in the normal view green is below the middle and red stays in the middle.

@@ -269,10 +269,13 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
     const std::size_t pixels = saturating_mul_add(std::size_t(std::max(o.width, 1)) * columns,
                                                   std::size_t(std::max(o.height, 1)) * rows);
     // Multisampled colour and depth (4 bytes each a sample), the resolved colour, the read-back
-    // RGBA and the PNG (at most about as large again).
+    // RGBA and the encoded answer with its working copies: an 8-bit PNG at most about as large as
+    // the RGBA, a 16-bit one twice that, WebP a straight-alpha copy and the encoder's own ARGB
+    // besides its output.
     const std::size_t samples = std::size_t(std::max(o.msaa, 1));
+    const std::size_t answer_bytes = o.bit_depth == 16 ? 8 : o.format == ImageFormat::webp ? 12 : 4;
     const std::size_t target_bytes =
-        saturating_mul_add(pixels, (samples > 1 ? samples * 8 : 4) + 4 + 4 + 4);
+        saturating_mul_add(pixels, (samples > 1 ? samples * 8 : 4) + 4 + 4 + answer_bytes);
     const std::size_t total =
         saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes),
                            saturating_mul_add(1, texture_bytes, target_bytes));
