@@ -31,3 +31,7 @@ target_link_libraries(asset_render_bench PRIVATE dot3 dot3_bench_support Boost::
 add_executable(environment_bench environment_bench.cpp)
 target_include_directories(environment_bench PRIVATE ${PROJECT_SOURCE_DIR}/renderer/src)
 target_link_libraries(environment_bench PRIVATE dot3 dot3_bench_support benchmark::benchmark)
+
+# `dot3 tangents` as a whole process (wall time, peak RSS) against the npm reference's kernel.
+add_executable(tangents_process_bench tangents_process_bench.cpp ${PROJECT_SOURCE_DIR}/tests/support/gltf_builder.cpp)
+target_link_libraries(tangents_process_bench PRIVATE dot3 dot3_bench_support nlohmann_json::nlohmann_json)

@@ -1,0 +1,148 @@
+// `dot3 tangents` as a whole process against the npm MikkTSpace reference's generateTangents:
+//   build/bin/tangents_process_bench [DOT3 [RUNS [TRIANGLES [KEEP.glb]]]]
+//       (defaults: build/bin/dot3, 7 runs, 1000000 triangles; KEEP.glb: also write the input there)
+// Writes a normal-mapped torus GLB (one primitive: POSITION, NORMAL, TEXCOORD_0, 32-bit indices,
+// a 256x256 PNG normal map) to a scratch folder, runs `DOT3 tangents IN -o OUT --basis B` RUNS
+// times for each basis, alternating, and prints the median wall time and the largest peak RSS
+// (the child's ru_maxrss, which is its VmHWM), next to the reference's median kernel time (timed
+// inside node around generateTangents alone, 3 runs) and the ratios issue #16 asks for.
+
+#include "gltf_builder.hpp"
+#include "meshes.hpp"
+#include "oracle.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <string>
+#include <sys/resource.h>
+#include <sys/wait.h>
+#include <unistd.h>
+#include <vector>
+
+namespace {
+
+struct Sample {
+    double seconds = 0;
+    long max_rss_kb = 0;
+    int status = -1;
+};
+
+// One child process, its wall time from fork to reap and its peak resident set.
+Sample run_process(const std::vector<std::string> &argv) {
+    std::vector<char *> args;
+    for (const auto &a : argv) {
+        args.push_back(const_cast<char *>(a.c_str()));
+    }
+    args.push_back(nullptr);
+    Sample s;
+    const auto t0 = std::chrono::steady_clock::now();
+    const pid_t pid = fork();
+    if (pid == 0) {
+        execv(args[0], args.data());
+        _exit(127);
+    }
+    rusage usage{};
+    int status = 0;
+    wait4(pid, &status, 0, &usage);
+    s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+    s.max_rss_kb = usage.ru_maxrss;
+    s.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+    return s;
+}
+
+double median(std::vector<double> v) {
+    std::sort(v.begin(), v.end());
+    return v[v.size() / 2];
+}
+
+std::string load_average() {
+    std::ifstream in("/proc/loadavg");
+    std::string one, five, fifteen;
+    in >> one >> five >> fifteen;
+    return one + " " + five + " " + fifteen;
+}
+
+} // namespace
+
+int main(int argc, char **argv) {
+    const std::string dot3 = argc > 1 ? argv[1] : "build/bin/dot3";
+    const int runs = argc > 2 ? std::max(1, std::atoi(argv[2])) : 7;
+    const int triangles = argc > 3 ? std::atoi(argv[3]) : 1000000;
+    int segments = 1;
+    while (segments * (segments / 2) * 2 < triangles) {
+        ++segments;
+    }
+    const auto mesh = dot3::test::torus(segments, segments / 2);
+    auto asset = dot3::test::asset_from_mesh(mesh);
+    const int normal = asset.add_texture(dot3::test::striped_normal_png(256));
+    asset.json["materials"] = {{{"normalTexture", {{"index", normal}}}}};
+    asset.json["meshes"][0]["primitives"][0]["material"] = 0;
+    const auto glb = asset.glb();
+
+    char scratch[] = "/tmp/dot3-tangents-bench-XXXXXX";
+    if (!mkdtemp(scratch)) {
+        std::perror("mkdtemp");
+        return 1;
+    }
+    const std::string in = std::string(scratch) + "/torus.glb";
+    const std::string out = std::string(scratch) + "/out.glb";
+    std::ofstream(in, std::ios::binary)
+        .write(reinterpret_cast<const char *>(glb.data()), std::streamsize(glb.size()));
+    std::printf("asset: torus, %zu triangles, %zu-byte GLB (%.1f MB); load average %s\n",
+                mesh.triangle_count(), glb.size(), double(glb.size()) / 1e6,
+                load_average().c_str());
+    if (argc > 4) {
+        std::ofstream(argv[4], std::ios::binary)
+            .write(reinterpret_cast<const char *>(glb.data()), std::streamsize(glb.size()));
+    }
+
+    std::vector<double> reference_ms;
+    for (int i = 0; i < 3; ++i) {
+        std::string error;
+        double ms = 0;
+        if (dot3::test::reference_mikktspace(mesh, error, &ms).empty()) {
+            std::fprintf(stderr, "reference failed: %s\n", error.c_str());
+            return 1;
+        }
+        reference_ms.push_back(ms);
+    }
+    const double reference = median(reference_ms) / 1000;
+    std::printf("npm mikktspace generateTangents alone: median %.3f s (of 3)\n", reference);
+
+    const char *bases[] = {"mikktspace", "seed"};
+    std::vector<double> wall[2];
+    long peak[2] = {0, 0};
+    run_process({dot3, "tangents", in, "-o", out}); // page cache and binary warm
+    for (int r = 0; r < runs; ++r) {
+        for (int b = 0; b < 2; ++b) {
+            const auto s = run_process({dot3, "tangents", in, "-o", out, "--basis", bases[b]});
+            if (s.status != 0) {
+                std::fprintf(stderr, "%s tangents --basis %s exited %d\n", dot3.c_str(), bases[b],
+                             s.status);
+                return 1;
+            }
+            wall[b].push_back(s.seconds);
+            peak[b] = std::max(peak[b], s.max_rss_kb);
+        }
+    }
+    const double targets[] = {10, 30};
+    for (int b = 0; b < 2; ++b) {
+        const double w = median(wall[b]);
+        const double rss = double(peak[b]) * 1024;
+        std::printf("dot3 tangents --basis %-10s median %.3f s (of %d), peak RSS %.1f MB "
+                    "(%.2fx the file); %.1fx faster than the reference kernel (target %.0fx: "
+                    "<= %.3f s) %s\n",
+                    bases[b], w, runs, rss / 1e6, rss / double(glb.size()), reference / w,
+                    targets[b], reference / targets[b],
+                    w <= reference / targets[b] && rss <= 3.0 * double(glb.size()) ? "met"
+                                                                                   : "NOT met");
+    }
+    std::printf("load average after: %s\n", load_average().c_str());
+    std::remove(in.c_str());
+    std::remove(out.c_str());
+    rmdir(scratch);
+    return 0;
+}
