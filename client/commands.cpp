@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <cctype>
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
@@ -443,18 +444,41 @@ int cmd_tangents(const std::vector<std::string> &raw) {
         return fail({ErrorCode::invalid_argument,
                      "tangents takes one INPUT and -o OUT.glb (see dot3 tangents --help)"});
     }
-    auto job = read_input(a->positional[0], "");
+    const std::string basis = a->values.count("--basis") ? a->values.at("--basis") : "mikktspace";
+    if (basis != "mikktspace" && basis != "seed") {
+        return fail({ErrorCode::invalid_argument, "--basis must be mikktspace or seed"});
+    }
+    const BasisMethod method = basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace;
+    const std::string &input = a->positional[0];
+    const std::string &output = a->values.at("-o");
+    const std::string server = server_of(*a);
+    // Alone in its process, the CLI gives the bases every core (the bytes are the same for any
+    // count); dot3d keeps one thread a job.
+    const int threads = int(std::clamp(std::thread::hardware_concurrency(), 1u, 8u));
+    std::string ext = std::filesystem::path(input).extension().string();
+    std::transform(ext.begin(), ext.end(), ext.begin(),
+                   [](unsigned char c) { return char(std::tolower(c)); });
+    if (server.empty() && ext == ".glb" && !same_file(input, output)) {
+        // A GLB in-process: read where the page cache holds it, written in one pass, never held
+        // whole (the output is written before the mapping of its input goes).
+        auto mapped = MappedFile::open(input);
+        if (!mapped) {
+            return fail(mapped.error());
+        }
+        const auto write = [&output](GlbPieces pieces) { return write_pieces(output, pieces); };
+        if (auto s = write_tangents(mapped->bytes(), write, {}, method, local_limits(), threads);
+            !s) {
+            return fail(s.error());
+        }
+        return kExitOk;
+    }
+    auto job = read_input(input, "");
     if (!job) {
         return fail(job.error());
     }
     if (job->kind == JobInput::Kind::scene_document) {
         return fail({ErrorCode::invalid_argument, "tangents needs a .glb or .gltf"});
     }
-    const std::string basis = a->values.count("--basis") ? a->values.at("--basis") : "mikktspace";
-    if (basis != "mikktspace" && basis != "seed") {
-        return fail({ErrorCode::invalid_argument, "--basis must be mikktspace or seed"});
-    }
-    const std::string server = server_of(*a);
     std::vector<std::uint8_t> glb;
     if (!server.empty()) {
         job->params["basis"] = basis;
@@ -468,15 +492,13 @@ int cmd_tangents(const std::vector<std::string> &raw) {
         }
         glb.assign(reply->body.begin(), reply->body.end());
     } else {
-        auto r = add_tangents(job->body, job->files,
-                              basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace,
-                              local_limits());
+        auto r = add_tangents(job->body, job->files, method, local_limits(), threads);
         if (!r) {
             return fail(r.error());
         }
         glb = std::move(r.value());
     }
-    if (auto s = write_file(a->values.at("-o"), glb); !s) {
+    if (auto s = write_file(output, glb); !s) {
         return fail(s.error());
     }
     return kExitOk;

@@ -3,7 +3,9 @@
 // same JobInput the server builds from a request.
 
 #include "dot3/render.hpp"
+#include "dot3/tangents.hpp"
 
+#include <span>
 #include <string>
 
 namespace dot3::client {
@@ -17,5 +19,30 @@ Result<std::vector<std::uint8_t>> read_file(const std::string &path);
 
 /// Writes a whole file (io_failed naming it).
 Status write_file(const std::string &path, const std::vector<std::uint8_t> &bytes);
+
+/// Writes `pieces` back to back as the whole file, in one pass (writev), replacing it.
+Status write_pieces(const std::string &path, GlbPieces pieces);
+
+/// A file mapped read-only for as long as this lives, so a large input is read where the page
+/// cache holds it instead of copied. Move-only.
+class MappedFile {
+  public:
+    /// Maps `path` (io_failed naming it; too_large past 2 GiB, as read_file).
+    static Result<MappedFile> open(const std::string &path);
+    MappedFile(MappedFile &&other) noexcept;
+    MappedFile &operator=(MappedFile &&other) noexcept;
+    MappedFile(const MappedFile &) = delete;
+    MappedFile &operator=(const MappedFile &) = delete;
+    ~MappedFile();
+    std::span<const std::uint8_t> bytes() const { return {data_, size_}; }
+
+  private:
+    MappedFile() = default;
+    const std::uint8_t *data_ = nullptr;
+    std::size_t size_ = 0;
+};
+
+/// Whether two paths name one existing file (the same device and inode).
+bool same_file(const std::string &a, const std::string &b);
 
 } // namespace dot3::client

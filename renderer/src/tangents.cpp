@@ -3,6 +3,8 @@
 #include "bases/basis_math.hpp"
 #include "input/gltf_model.hpp"
 
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cstring>
 #include <ostream>
@@ -12,9 +14,7 @@ namespace dot3 {
 
 namespace {
 
-// All buffers merged into one (GLB holds one BIN chunk), keeping every view's bytes.
-// An output stream straight into a byte vector reserved for the whole GLB, so the answer is
-// held once (an ostringstream would grow by doubling and then be copied out).
+// An output stream straight into a byte vector (the few kB of tinygltf's JSON).
 class VectorSink : public std::streambuf {
   public:
     explicit VectorSink(std::vector<std::uint8_t> &out) : out_(out) {}
@@ -36,10 +36,21 @@ class VectorSink : public std::streambuf {
     std::vector<std::uint8_t> &out_;
 };
 
-// One buffer for the whole model, with room for `extra` bytes of appended views.
-void merge_buffers(tinygltf::Model &m, std::size_t extra) {
+// Bytes appended after buffer 0 (new accessors, embedded images): the input's buffer stays where
+// tinygltf put it and is written out once, followed by these, so it is never copied to grow.
+struct Appendix {
+    std::size_t base = 0; ///< buffer 0's size rounded up to 4: where the appended bytes begin
+    std::vector<std::uint8_t> bytes;
+};
+
+// One buffer for the whole model when it has none or several (a GLB holds one BIN chunk); a
+// model with one buffer keeps it as it is.
+void merge_buffers(tinygltf::Model &m) {
+    if (m.buffers.size() == 1) {
+        return;
+    }
     std::vector<unsigned char> merged;
-    std::size_t total = extra;
+    std::size_t total = 0;
     for (const auto &b : m.buffers) {
         total += b.data.size() + 3;
     }
@@ -62,25 +73,28 @@ void merge_buffers(tinygltf::Model &m, std::size_t extra) {
     m.buffers.push_back(std::move(one));
 }
 
-int append_view(tinygltf::Model &m, const void *data, std::size_t bytes, int target) {
-    auto &buf = m.buffers[0].data;
-    while (buf.size() % 4 != 0) {
-        buf.push_back(0);
+// A new view of buffer 0 over `bytes` appended (4-aligned, as accessors need). Nothing reads an
+// appended view back: the model's own checks (gltf::read_floats) see only buffer 0's data.
+int append_view(tinygltf::Model &m, Appendix &extra, const void *data, std::size_t bytes,
+                int target) {
+    while (extra.bytes.size() % 4 != 0) {
+        extra.bytes.push_back(0);
     }
     tinygltf::BufferView v;
     v.buffer = 0;
-    v.byteOffset = buf.size();
+    v.byteOffset = extra.base + extra.bytes.size();
     v.byteLength = bytes;
     v.target = target;
-    buf.resize(buf.size() + bytes);
-    std::memcpy(buf.data() + v.byteOffset, data, bytes);
+    const auto *p = static_cast<const std::uint8_t *>(data);
+    extra.bytes.insert(extra.bytes.end(), p, p + bytes);
     m.bufferViews.push_back(v);
     return int(m.bufferViews.size()) - 1;
 }
 
-int append_floats(tinygltf::Model &m, const std::vector<float> &data, int components,
-                  bool min_max = false) {
-    const int view = append_view(m, data.data(), data.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
+int append_floats(tinygltf::Model &m, Appendix &extra, const std::vector<float> &data,
+                  int components, bool min_max = false) {
+    const int view =
+        append_view(m, extra, data.data(), data.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
     tinygltf::Accessor a;
     a.bufferView = view;
     a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
@@ -154,7 +168,7 @@ Result<std::size_t> check_tangents_budget(const tinygltf::Model &m, const LoadLi
 }
 
 // Images travel as the bytes they came in, in buffer views of the one buffer.
-Status embed_images(gltf::LoadedModel &loaded) {
+Status embed_images(gltf::LoadedModel &loaded, Appendix &extra) {
     tinygltf::Model &m = loaded.model;
     for (std::size_t i = 0; i < m.images.size(); ++i) {
         auto &image = m.images[i];
@@ -166,7 +180,7 @@ Status embed_images(gltf::LoadedModel &loaded) {
             return Error{ErrorCode::missing_file, "images[" + std::to_string(i) + "] has no data"};
         }
         const bool png = encoded.size() > 4 && encoded[1] == 'P';
-        image.bufferView = append_view(m, encoded.data(), encoded.size(), 0);
+        image.bufferView = append_view(m, extra, encoded.data(), encoded.size(), 0);
         image.mimeType = png ? "image/png" : "image/jpeg";
         image.uri.clear();
         image.image.clear();
@@ -216,7 +230,8 @@ Status read_basis_arrays(const tinygltf::Model &m, const tinygltf::Primitive &p,
 
 // An attribute re-indexed through the basis's source_vertex, as a new accessor (joint indices
 // stay unsigned integers, as glTF requires; POSITION keeps its bounds).
-Result<int> remap_attribute(tinygltf::Model &m, int accessor, const std::string &what,
+Result<int> remap_attribute(tinygltf::Model &m, Appendix &extra, int accessor,
+                            const std::string &what,
                             const std::vector<std::uint32_t> &source_vertex,
                             const LoadLimits &limits) {
     const int comps = components_of(m.accessors[std::size_t(accessor)]);
@@ -236,24 +251,25 @@ Result<int> remap_attribute(tinygltf::Model &m, int accessor, const std::string 
         }
         tinygltf::Accessor a;
         a.bufferView =
-            append_view(m, joints.data(), joints.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER);
+            append_view(m, extra, joints.data(), joints.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER);
         a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
         a.count = source_vertex.size();
         a.type = TINYGLTF_TYPE_VEC4;
         m.accessors.push_back(a);
         return int(m.accessors.size()) - 1;
     }
-    return append_floats(m, out, comps, what.find("POSITION") != std::string::npos);
+    return append_floats(m, extra, out, comps, what.find("POSITION") != std::string::npos);
 }
 
 // Every attribute but TANGENT, and every morph target's, re-indexed through source_vertex.
-Status remap_attributes(tinygltf::Model &m, tinygltf::Primitive &p, const std::string &where,
-                        const std::vector<std::uint32_t> &source_vertex, const LoadLimits &limits) {
+Status remap_attributes(tinygltf::Model &m, Appendix &extra, tinygltf::Primitive &p,
+                        const std::string &where, const std::vector<std::uint32_t> &source_vertex,
+                        const LoadLimits &limits) {
     for (auto &[name, accessor] : p.attributes) {
         if (name == "TANGENT") {
             continue;
         }
-        auto r = remap_attribute(m, accessor, where + " " + name, source_vertex, limits);
+        auto r = remap_attribute(m, extra, accessor, where + " " + name, source_vertex, limits);
         if (!r) {
             return r.error();
         }
@@ -261,9 +277,9 @@ Status remap_attributes(tinygltf::Model &m, tinygltf::Primitive &p, const std::s
     }
     for (std::size_t t = 0; t < p.targets.size(); ++t) {
         for (auto &[name, accessor] : p.targets[t]) {
-            auto r =
-                remap_attribute(m, accessor, where + " targets[" + std::to_string(t) + "] " + name,
-                                source_vertex, limits);
+            auto r = remap_attribute(m, extra, accessor,
+                                     where + " targets[" + std::to_string(t) + "] " + name,
+                                     source_vertex, limits);
             if (!r) {
                 return r.error();
             }
@@ -275,8 +291,9 @@ Status remap_attributes(tinygltf::Model &m, tinygltf::Primitive &p, const std::s
 
 // One triangle primitive with UVs: its bases computed, its attributes re-indexed where the
 // basis split vertices (or made flat normals), then TANGENT (and flat NORMAL) added.
-Status add_primitive_tangents(tinygltf::Model &m, tinygltf::Primitive &p, const std::string &where,
-                              BasisMethod method, const LoadLimits &limits) {
+Status add_primitive_tangents(tinygltf::Model &m, Appendix &extra, tinygltf::Primitive &p,
+                              const std::string &where, BasisMethod method, int threads,
+                              const LoadLimits &limits) {
     int set = 0;
     if (p.material >= 0 && std::size_t(p.material) < m.materials.size() &&
         m.materials[std::size_t(p.material)].normalTexture.index >= 0) {
@@ -295,18 +312,20 @@ Status add_primitive_tangents(tinygltf::Model &m, tinygltf::Primitive &p, const 
         p.mode == TINYGLTF_MODE_TRIANGLE_STRIP || p.mode == TINYGLTF_MODE_TRIANGLE_FAN;
     BasisOptions o;
     o.method = method;
+    o.triangle_facts = false; // lint's, not read here
+    o.threads = threads;
     auto basis = compute_basis({in.positions, in.normals, in.uvs, in.indices}, o);
     if (!basis) {
         return Error{basis.error().code, where + ": " + basis.error().message};
     }
     const bool identity = basis->source_vertex.size() == n && !basis->flat_normals;
     if (!identity) {
-        if (auto s = remap_attributes(m, p, where, basis->source_vertex, limits); !s) {
+        if (auto s = remap_attributes(m, extra, p, where, basis->source_vertex, limits); !s) {
             return s;
         }
     }
     if (!identity || converted || p.indices < 0) {
-        const int view = append_view(m, basis->indices.data(), basis->indices.size() * 4,
+        const int view = append_view(m, extra, basis->indices.data(), basis->indices.size() * 4,
                                      TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
         tinygltf::Accessor a;
         a.bufferView = view;
@@ -318,29 +337,83 @@ Status add_primitive_tangents(tinygltf::Model &m, tinygltf::Primitive &p, const 
         p.mode = TINYGLTF_MODE_TRIANGLES;
     }
     if (basis->flat_normals) {
-        p.attributes["NORMAL"] = append_floats(m, basis->normals, 3);
+        p.attributes["NORMAL"] = append_floats(m, extra, basis->normals, 3);
     }
-    p.attributes["TANGENT"] = append_floats(m, basis->tangents, 4);
+    p.attributes["TANGENT"] = append_floats(m, extra, basis->tangents, 4);
     return Ok{};
+}
+
+// The GLB's header and JSON chunk, and the BIN chunk's header, for `m` whose buffer 0 will be
+// `bin_length` bytes. tinygltf writes the JSON with buffer 0 emptied (it would otherwise copy the
+// buffer into the stream), and its byteLength is then set to what the BIN chunk will hold.
+Result<std::string> glb_head(tinygltf::Model &m, std::size_t bin_length) {
+    std::vector<unsigned char> held = std::move(m.buffers[0].data);
+    m.buffers[0].data.clear();
+    m.buffers[0].uri.clear();
+    std::vector<std::uint8_t> json_only;
+    VectorSink sink(json_only);
+    std::ostream stream(&sink);
+    tinygltf::TinyGLTF writer;
+    const bool written = writer.WriteGltfSceneToStream(&m, stream, false, true);
+    m.buffers[0].data = std::move(held);
+    if (!written || json_only.size() < 20) {
+        return Error{ErrorCode::internal, "writing the GLB's JSON failed"};
+    }
+    const auto *text = reinterpret_cast<const char *>(json_only.data());
+    nlohmann::json root = nlohmann::json::parse(text + 20, text + json_only.size(), nullptr, false);
+    if (root.is_discarded() || !root.contains("buffers") || !root["buffers"].is_array() ||
+        root["buffers"].empty()) {
+        return Error{ErrorCode::internal, "the GLB's JSON has no buffer"};
+    }
+    root["buffers"][0]["byteLength"] = bin_length;
+    std::string json = root.dump();
+    json.resize((json.size() + 3) / 4 * 4, ' ');
+    const std::size_t bin_chunk = (bin_length + 3) / 4 * 4;
+    const std::uint64_t total = 12 + 8 + json.size() + (bin_length > 0 ? 8 + bin_chunk : 0);
+    if (total > UINT32_MAX) {
+        return Error{ErrorCode::too_large, "the GLB would be over 4 GiB"};
+    }
+    std::string head(20, '\0');
+    const auto put32 = [](std::string &to, std::size_t at, std::uint64_t v) {
+        for (int k = 0; k < 4; ++k) {
+            to[at + std::size_t(k)] = char(std::uint8_t(v >> (8 * k)));
+        }
+    };
+    put32(head, 0, 0x46546C67); // "glTF"
+    put32(head, 4, 2);
+    put32(head, 8, total);
+    put32(head, 12, json.size());
+    put32(head, 16, 0x4E4F534A); // "JSON"
+    head += json;
+    if (bin_length > 0) {
+        const std::size_t at = head.size();
+        head.resize(at + 8);
+        put32(head, at, bin_chunk);
+        put32(head, at + 4, 0x004E4942); // "BIN\0"
+    }
+    return head;
 }
 
 } // namespace
 
-Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes,
-                                               const FileMap &files, BasisMethod method,
-                                               const LoadLimits &limits) {
+Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &write,
+                      const FileMap &files, BasisMethod method, const LoadLimits &limits,
+                      int threads) {
     gltf::LoadedModel loaded;
     if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
-        return s.error();
+        return s;
     }
     tinygltf::Model &m = loaded.model;
     auto written = check_tangents_budget(m, limits);
     if (!written) {
         return written.error();
     }
-    merge_buffers(m, *written);
-    if (auto s = embed_images(loaded); !s) {
-        return s.error();
+    merge_buffers(m);
+    Appendix extra;
+    extra.base = (m.buffers[0].data.size() + 3) / 4 * 4;
+    extra.bytes.reserve(*written);
+    if (auto s = embed_images(loaded, extra); !s) {
+        return s;
     }
     for (std::size_t mi = 0; mi < m.meshes.size(); ++mi) {
         for (std::size_t pi = 0; pi < m.meshes[mi].primitives.size(); ++pi) {
@@ -348,26 +421,56 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
             const std::string where =
                 "meshes[" + std::to_string(mi) + "].primitives[" + std::to_string(pi) + "]";
             if (auto s = limits.budget.check_deadline("tangents of " + where); !s) {
-                return s.error();
+                return s;
             }
             if (p.mode != -1 && p.mode != TINYGLTF_MODE_TRIANGLES &&
                 p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 continue;
             }
-            if (auto s = add_primitive_tangents(m, p, where, method, limits); !s) {
-                return s.error();
+            if (auto s = add_primitive_tangents(m, extra, p, where, method, threads, limits); !s) {
+                return s;
             }
         }
     }
-    m.buffers[0].uri.clear();
-    tinygltf::TinyGLTF writer;
+    const std::size_t bin_length =
+        extra.bytes.empty() ? m.buffers[0].data.size() : extra.base + extra.bytes.size();
+    auto head = glb_head(m, bin_length);
+    if (!head) {
+        return head.error();
+    }
+    // The pieces in file order: header and JSON, buffer 0 where it lies, the appended views, and
+    // zeros padding each part to 4.
+    static constexpr std::uint8_t kZeros[4] = {0, 0, 0, 0};
+    const auto &bin = m.buffers[0].data;
+    const std::size_t bin_pad = extra.bytes.empty() ? 0 : extra.base - bin.size();
+    const std::size_t tail_pad = (4 - bin_length % 4) % 4;
+    const std::span<const std::uint8_t> pieces[] = {
+        {reinterpret_cast<const std::uint8_t *>(head->data()), head->size()},
+        {bin.data(), bin.size()},
+        {kZeros, bin_pad},
+        {extra.bytes.data(), extra.bytes.size()},
+        {kZeros, tail_pad},
+    };
+    return write(pieces);
+}
+
+Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes,
+                                               const FileMap &files, BasisMethod method,
+                                               const LoadLimits &limits, int threads) {
     std::vector<std::uint8_t> glb;
-    glb.reserve(m.buffers[0].data.size() + (1u << 20) +
-                m.buffers[0].data.size() / 16); // BIN chunk, JSON
-    VectorSink sink(glb);
-    std::ostream out(&sink);
-    if (!writer.WriteGltfSceneToStream(&m, out, false, true)) {
-        return Error{ErrorCode::internal, "writing the GLB failed"};
+    const auto gather = [&glb](GlbPieces pieces) -> Status {
+        std::size_t total = 0;
+        for (const auto &piece : pieces) {
+            total += piece.size();
+        }
+        glb.reserve(total);
+        for (const auto &piece : pieces) {
+            glb.insert(glb.end(), piece.begin(), piece.end());
+        }
+        return Ok{};
+    };
+    if (auto s = write_tangents(bytes, gather, files, method, limits, threads); !s) {
+        return s.error();
     }
     return glb;
 }

@@ -3,6 +3,7 @@
 #include "http_client.hpp"
 
 #include "dot3/image.hpp"
+#include "dot3/tangents.hpp"
 
 #include "gltf_builder.hpp"
 #include "meshes.hpp"
@@ -165,6 +166,17 @@ TEST_F(Cli, TangentsWritesAGlb) {
     auto bytes = read("t.glb");
     ASSERT_GT(bytes.size(), 12u);
     EXPECT_EQ(std::string(bytes.begin(), bytes.begin() + 4), "glTF");
+    // The mapped, one-pass write is the library's GLB.
+    auto library = dot3::add_tangents(mirrored_asset().glb());
+    ASSERT_TRUE(library);
+    EXPECT_TRUE(bytes == *library);
+    // Written over its own input (read whole first, never mapped while truncated): the same.
+    write("same.glb", mirrored_asset().glb());
+    ASSERT_EQ(dot3("tangents " + path("same.glb") + " -o " + path("same.glb")).code, 0);
+    EXPECT_TRUE(read("same.glb") == bytes);
+    const CliRun missing = dot3("tangents " + path("missing.glb") + " -o " + path("t3.glb"));
+    EXPECT_EQ(missing.code, 2);
+    EXPECT_NE(missing.out.find("cannot read"), std::string::npos) << missing.out;
     EXPECT_EQ(dot3("tangents " + path("m.glb") + " -o " + path("t2.glb") + " --basis seed").code,
               0);
     EXPECT_EQ(dot3("tangents " + path("m.glb")).code, 2);

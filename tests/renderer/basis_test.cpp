@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstring>
 
 namespace {
 
@@ -298,3 +299,69 @@ TEST(Basis, TriangleFactsOfASingleTriangle) {
 }
 
 } // namespace
+
+namespace {
+
+// A torus large enough that every parallel pass splits (more triangles, vertices and MikkTSpace
+// groups than basis_detail::kParallelMinimum), with u mirrored past 0.5 so seams split vertices.
+dot3::test::TestMesh large_mirrored_torus() {
+    auto m = dot3::test::torus(300, 150);
+    for (std::size_t v = 0; v < m.uvs.size() / 2; ++v) {
+        if (m.uvs[v * 2] > 0.5f) {
+            m.uvs[v * 2] = 1.0f - m.uvs[v * 2];
+        }
+    }
+    return m;
+}
+
+template <class T> bool same_bits(const std::vector<T> &a, const std::vector<T> &b) {
+    return a.size() == b.size() &&
+           (a.empty() || std::memcmp(a.data(), b.data(), a.size() * sizeof(T)) == 0);
+}
+
+} // namespace
+
+TEST_P(BothMethods, ThreadsGiveBitIdenticalBases) {
+    const auto m = large_mirrored_torus();
+    BasisOptions one;
+    one.method = GetParam();
+    auto a = compute_basis({m.positions, m.normals, m.uvs, m.indices}, one);
+    ASSERT_TRUE(a) << a.error().message;
+    ASSERT_GT(a->split_vertices, 0u); // the seam split vertices
+    for (int threads : {2, 3}) {
+        BasisOptions o = one;
+        o.threads = threads;
+        auto b = compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+        ASSERT_TRUE(b) << b.error().message;
+        EXPECT_TRUE(same_bits(a->tangents, b->tangents)) << threads << " threads";
+        EXPECT_TRUE(same_bits(a->normals, b->normals)) << threads << " threads";
+        EXPECT_EQ(a->indices, b->indices) << threads << " threads";
+        EXPECT_EQ(a->source_vertex, b->source_vertex) << threads << " threads";
+        EXPECT_EQ(a->fallback, b->fallback) << threads << " threads";
+        EXPECT_EQ(a->fallback_vertices, b->fallback_vertices);
+        ASSERT_EQ(a->triangles.size(), b->triangles.size());
+        for (std::size_t t = 0; t < a->triangles.size(); ++t) {
+            const auto &x = a->triangles[t], &y = b->triangles[t];
+            ASSERT_TRUE(x.handedness == y.handedness && x.stretch == y.stretch &&
+                        x.skew_degrees == y.skew_degrees && x.geometric_area == y.geometric_area &&
+                        x.uv_area == y.uv_area && x.uv_degenerate == y.uv_degenerate &&
+                        x.geometry_degenerate == y.geometry_degenerate)
+                << "triangle " << t << ", " << threads << " threads";
+        }
+    }
+}
+
+TEST_P(BothMethods, WithoutTriangleFactsTheBasesAreTheSame) {
+    const auto m = large_mirrored_torus();
+    BasisOptions o;
+    o.method = GetParam();
+    auto a = compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+    o.triangle_facts = false;
+    auto b = compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+    ASSERT_TRUE(a && b);
+    EXPECT_EQ(a->triangles.size(), m.indices.size() / 3);
+    EXPECT_TRUE(b->triangles.empty());
+    EXPECT_TRUE(same_bits(a->tangents, b->tangents));
+    EXPECT_EQ(a->indices, b->indices);
+    EXPECT_EQ(a->source_vertex, b->source_vertex);
+}

@@ -145,3 +145,53 @@ TEST(Tangents, SkinnedAssetKeepsIntegerJointsAndItsAnimation) {
 }
 
 } // namespace
+
+// The CLI computes bases on every core: the GLB must be the bytes one thread writes, and
+// write_tangents's pieces, concatenated, the GLB add_tangents returns.
+TEST(Tangents, ThreadsAndPiecesGiveTheSameBytes) {
+    auto mesh = dot3::test::torus(300, 150); // passes split at this size (kParallelMinimum)
+    for (std::size_t v = 0; v < mesh.uvs.size() / 2; ++v) {
+        if (mesh.uvs[v * 2] > 0.5f) {
+            mesh.uvs[v * 2] = 1.0f - mesh.uvs[v * 2]; // a mirror seam: vertices split
+        }
+    }
+    auto asset = dot3::test::asset_from_mesh(mesh);
+    const int tex = asset.add_texture(dot3::test::solid_png(4, 4, 128, 128, 255));
+    asset.json["materials"] = {{{"normalTexture", {{"index", tex}}}}};
+    asset.json["meshes"][0]["primitives"][0]["material"] = 0;
+    const auto glb = asset.glb();
+    for (dot3::BasisMethod method : {dot3::BasisMethod::mikktspace, dot3::BasisMethod::seed}) {
+        auto one = dot3::add_tangents(glb, {}, method, {}, 1);
+        auto two = dot3::add_tangents(glb, {}, method, {}, 2);
+        ASSERT_TRUE(one && two);
+        EXPECT_GT(one->size(), glb.size());
+        EXPECT_TRUE(*one == *two) << "2 threads wrote other bytes";
+        std::vector<std::uint8_t> joined;
+        int calls = 0;
+        auto s = dot3::write_tangents(
+            glb,
+            [&](dot3::GlbPieces pieces) -> dot3::Status {
+                ++calls;
+                for (const auto &p : pieces) {
+                    joined.insert(joined.end(), p.begin(), p.end());
+                }
+                return dot3::Ok{};
+            },
+            {}, method, {}, 2);
+        ASSERT_TRUE(s) << s.error().message;
+        EXPECT_EQ(calls, 1);
+        EXPECT_TRUE(joined == *one) << "the pieces are not add_tangents's GLB";
+        const json report = validate(joined);
+        ASSERT_FALSE(report.is_discarded()) << "validator did not run";
+        EXPECT_EQ(report["numErrors"], 0) << report.dump(2);
+    }
+}
+
+// A writer's failure is write_tangents's answer.
+TEST(Tangents, WriterErrorIsReturned) {
+    auto s = dot3::write_tangents(mirrored_asset().glb(), [](dot3::GlbPieces) -> dot3::Status {
+        return dot3::Error{dot3::ErrorCode::io_failed, "disk full"};
+    });
+    ASSERT_FALSE(s);
+    EXPECT_EQ(s.error().code, dot3::ErrorCode::io_failed);
+}

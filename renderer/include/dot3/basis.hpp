@@ -38,6 +38,13 @@ struct BasisOptions {
     /// Seed method: also keep, per vertex, the average original magnitudes of S and T (the deck's
     /// rescale for stretched mappings), in Basis::magnitudes.
     bool anisotropic = false;
+    /// Fill Basis::triangles (lint's facts). When false it is left empty and the facts only lint
+    /// reads (areas, stretch, skew) are not computed; the bases are the same either way.
+    bool triangle_facts = true;
+    /// Threads for the passes that are independent per triangle, per vertex or per MikkTSpace
+    /// group, on meshes large enough to gain (smaller ones use one). The result is bit-identical
+    /// for any value; the calling thread is one of them. dot3d keeps 1 (a thread per job).
+    int threads = 1;
 };
 
 /// What lint needs to know about one input triangle.
@@ -64,7 +71,7 @@ struct Basis {
     std::vector<float> normals;           ///< 3 a vertex, unit (input normals, or flat ones)
     std::vector<float> tangents;          ///< 4 a vertex: unit xyz, w = +1 or -1
     std::vector<float> magnitudes;        ///< 2 a vertex: mean |S|, |T| (anisotropic seed only)
-    std::vector<TriangleFacts> triangles; ///< one per input triangle
+    std::vector<TriangleFacts> triangles; ///< one per input triangle (if triangle_facts)
     std::vector<std::uint8_t> fallback;   ///< per vertex: 1 if its frame came from the normal
     std::size_t fallback_vertices =
         0;                          ///< vertices with no valid contribution: frame from the normal

@@ -4,20 +4,35 @@
 #include "dot3/basis.hpp"
 #include "dot3/scene.hpp"
 
+#include <functional>
 #include <span>
 #include <vector>
 
 namespace dot3 {
+
+/// A GLB as pieces in file order: their concatenation is the file.
+using GlbPieces = std::span<const std::span<const std::uint8_t>>;
+/// Receives a GLB's pieces once; its status is write_tangents's.
+using GlbWriter = std::function<Status(GlbPieces)>;
 
 /// Loads a GLB or glTF (checked as load_gltf does), computes TANGENT with `method` on every
 /// triangle primitive that has UVs (the normal texture's set, else TEXCOORD_0), and writes a
 /// self-contained GLB: one buffer, images embedded as they were (never re-encoded), everything
 /// else unchanged. Where a vertex needs two frames (a mirror seam, or MikkTSpace's split), the
 /// primitive's attributes are re-indexed; a primitive without NORMAL also gets the flat normals
-/// its tangents were computed against (glTF ignores TANGENT without NORMAL).
+/// its tangents were computed against (glTF ignores TANGENT without NORMAL). `threads` (1 or more)
+/// is handed to compute_basis (BasisOptions::threads): the output is the same bytes for any value.
 Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> model,
                                                const FileMap &files = {},
                                                BasisMethod method = BasisMethod::mikktspace,
-                                               const LoadLimits &limits = {});
+                                               const LoadLimits &limits = {}, int threads = 1);
+
+/// As add_tangents, but hands the GLB to `write` as pieces (add_tangents concatenates them): the
+/// input's buffer bytes are passed where they lie, after the header and JSON and before the new
+/// accessors' bytes, so a caller can write a file in one pass without holding the GLB whole.
+/// The pieces are valid during the call only. Returns the first error, or `write`'s status.
+Status write_tangents(std::span<const std::uint8_t> model, const GlbWriter &write,
+                      const FileMap &files = {}, BasisMethod method = BasisMethod::mikktspace,
+                      const LoadLimits &limits = {}, int threads = 1);
 
 } // namespace dot3

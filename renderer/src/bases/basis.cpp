@@ -49,7 +49,7 @@ inline float approx_acos(float x) {
     return x >= 0 ? r : 3.14159265358979f - r;
 }
 
-Status prepare(const BasisInput &in, Prepared &m) {
+Status prepare(const BasisInput &in, int threads, Prepared &m) {
     if (in.positions.size() % 3 != 0 || in.indices.size() % 3 != 0) {
         return Error{ErrorCode::invalid_argument,
                      "positions must hold 3 floats a vertex and indices 3 a triangle"};
@@ -80,14 +80,16 @@ Status prepare(const BasisInput &in, Prepared &m) {
         m.indices = in.indices;
         m.given_normals = in.normals;
         m.normals.resize(n * 3);
-        for (std::size_t v = 0; v < n; ++v) {
-            Vec3 nv = load3(&in.normals[v * 3]);
-            const float len = length(nv);
-            nv = len > 0 && std::isfinite(len) ? (1.0f / len) * nv : Vec3{0, 0, 1};
-            m.normals[v * 3] = nv.x;
-            m.normals[v * 3 + 1] = nv.y;
-            m.normals[v * 3 + 2] = nv.z;
-        }
+        parallel_for(n, threads, [&](std::size_t begin, std::size_t end) {
+            for (std::size_t v = begin; v < end; ++v) {
+                Vec3 nv = load3(&in.normals[v * 3]);
+                const float len = length(nv);
+                nv = len > 0 && std::isfinite(len) ? (1.0f / len) * nv : Vec3{0, 0, 1};
+                m.normals[v * 3] = nv.x;
+                m.normals[v * 3 + 1] = nv.y;
+                m.normals[v * 3 + 2] = nv.z;
+            }
+        });
         return Ok{};
     }
     // No normals: flat normals from the geometry, so every corner is its own vertex (glTF spec:
@@ -131,8 +133,10 @@ inline Gradients gradients(Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0, const fl
     return g;
 }
 
+// The facts of one triangle; with `lint` false only the degeneracy flags and the handedness
+// (what the bases need), not the stretch and skew only lint reads.
 inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const float *uv0,
-                       const float *uv1, const float *uv2, TriangleFacts &f) {
+                       const float *uv1, const float *uv2, bool lint, TriangleFacts &f) {
     const Vec3 e1 = p1 - p0, e2 = p2 - p0, e3 = p2 - p1;
     const float area2 = length(g.face);
     const float longest = std::max({dot(e1, e1), dot(e2, e2), dot(e3, e3)});
@@ -152,15 +156,17 @@ inline void fill_facts(const Gradients &g, Vec3 p0, Vec3 p1, Vec3 p2, const floa
         return;
     }
     f.handedness = g.det > 0 ? 1 : -1;
+    if (!lint) {
+        return;
+    }
     const float ls = length(g.s), lt = length(g.t);
     f.stretch = ls / lt;
     const float c = std::clamp(dot(g.s, g.t) / (ls * lt), -1.0f, 1.0f);
     f.skew_degrees = approx_acos(c) * (180.0f / 3.14159265358979f);
 }
 
-// Triangle t of the prepared mesh: its gradients, and its facts into f (whatever the method:
-// lint reads them).
-Gradients triangle_gradients(const Prepared &m, std::size_t t, TriangleFacts &f) {
+// Triangle t of the prepared mesh: its gradients, and its facts into f (all of them when `lint`).
+Gradients triangle_gradients(const Prepared &m, std::size_t t, bool lint, TriangleFacts &f) {
     const float *pos = m.positions.data();
     const float *uv = m.uvs.data();
     const float *nrm = m.normals.data();
@@ -168,7 +174,7 @@ Gradients triangle_gradients(const Prepared &m, std::size_t t, TriangleFacts &f)
     const Vec3 p0 = load3(pos + i0 * 3), p1 = load3(pos + i1 * 3), p2 = load3(pos + i2 * 3);
     const Vec3 reference = load3(nrm + i0 * 3) + load3(nrm + i1 * 3) + load3(nrm + i2 * 3);
     const Gradients g = gradients(p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, &reference);
-    fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, f);
+    fill_facts(g, p0, p1, p2, uv + i0 * 2, uv + i1 * 2, uv + i2 * 2, lint, f);
     return g;
 }
 
@@ -183,14 +189,21 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
 
     struct Face {
         Vec3 s, t;
+        std::int8_t handedness;
     };
     std::vector<Face> faces(nt);
+    const bool lint = options.triangle_facts;
+    parallel_for(nt, options.threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t t = begin; t < end; ++t) {
+            TriangleFacts local;
+            TriangleFacts &f = lint ? out.triangles[t] : local;
+            const Gradients g = triangle_gradients(m, t, lint, f);
+            faces[t] = {g.s, g.t, f.handedness};
+        }
+    });
     std::vector<std::uint8_t> sides(nv, 0); // bit 0: a +1 face uses it, bit 1: a -1 face does
     for (std::size_t t = 0; t < nt; ++t) {
-        TriangleFacts &f = out.triangles[t];
-        const Gradients g = triangle_gradients(m, t, f);
-        faces[t] = {g.s, g.t};
-        const std::uint8_t bit = f.handedness > 0 ? 1 : f.handedness < 0 ? 2 : 0;
+        const std::uint8_t bit = faces[t].handedness > 0 ? 1 : faces[t].handedness < 0 ? 2 : 0;
         sides[idx[t * 3]] |= bit;
         sides[idx[t * 3 + 1]] |= bit;
         sides[idx[t * 3 + 2]] |= bit;
@@ -211,12 +224,12 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
     std::vector<Sum> sums(total);
     out.indices.assign(m.indices.begin(), m.indices.end());
     for (std::size_t t = 0; t < nt; ++t) {
+        const Face &f = faces[t];
         // NOLINTNEXTLINE(bugprone-signed-char-misuse): handedness is -1, 0 or +1, signed on purpose
-        const int h = out.triangles[t].handedness;
+        const int h = f.handedness;
         if (h == 0) {
             continue; // degenerate: contributes nothing
         }
-        const Face &f = faces[t];
         const float ls = options.anisotropic ? length(f.s) : 0,
                     lt = options.anisotropic ? length(f.t) : 0;
         for (int c = 0; c < 3; ++c) {
@@ -244,30 +257,33 @@ void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
             out.source_vertex[mirrored_copy[v]] = std::uint32_t(v);
         }
     }
-    for (std::size_t o = 0; o < total; ++o) {
-        const std::uint32_t v = out.source_vertex[o];
-        const float w = (o >= nv || sides[v] == 2) ? -1.0f : 1.0f;
-        const Vec3 n = load3(nrm + v * 3);
-        const Sum &sum = sums[o];
-        Vec3 tangent;
-        if (sum.count == 0 || !orthonormalize(sum.s, n, tangent)) {
-            tangent = fallback_tangent(n);
-            out.fallback[o] = 1;
-            ++out.fallback_vertices;
+    // Each output vertex's frame from its sum alone.
+    parallel_for(total, options.threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t o = begin; o < end; ++o) {
+            const std::uint32_t v = out.source_vertex[o];
+            const float w = (o >= nv || sides[v] == 2) ? -1.0f : 1.0f;
+            const Vec3 n = load3(nrm + v * 3);
+            const Sum &sum = sums[o];
+            Vec3 tangent;
+            if (sum.count == 0 || !orthonormalize(sum.s, n, tangent)) {
+                tangent = fallback_tangent(n);
+                out.fallback[o] = 1;
+            }
+            out.normals[o * 3] = n.x;
+            out.normals[o * 3 + 1] = n.y;
+            out.normals[o * 3 + 2] = n.z;
+            out.tangents[o * 4] = tangent.x;
+            out.tangents[o * 4 + 1] = tangent.y;
+            out.tangents[o * 4 + 2] = tangent.z;
+            out.tangents[o * 4 + 3] = w;
+            if (options.anisotropic) {
+                const float k = sum.count > 0 ? 1.0f / float(sum.count) : 0.0f;
+                out.magnitudes[o * 2] = sum.count > 0 ? sum.mag_s * k : 1.0f;
+                out.magnitudes[o * 2 + 1] = sum.count > 0 ? sum.mag_t * k : 1.0f;
+            }
         }
-        out.normals[o * 3] = n.x;
-        out.normals[o * 3 + 1] = n.y;
-        out.normals[o * 3 + 2] = n.z;
-        out.tangents[o * 4] = tangent.x;
-        out.tangents[o * 4 + 1] = tangent.y;
-        out.tangents[o * 4 + 2] = tangent.z;
-        out.tangents[o * 4 + 3] = w;
-        if (options.anisotropic) {
-            const float k = sum.count > 0 ? 1.0f / float(sum.count) : 0.0f;
-            out.magnitudes[o * 2] = sum.count > 0 ? sum.mag_s * k : 1.0f;
-            out.magnitudes[o * 2 + 1] = sum.count > 0 ? sum.mag_t * k : 1.0f;
-        }
-    }
+    });
+    out.fallback_vertices = std::size_t(std::count(out.fallback.begin(), out.fallback.end(), 1));
     out.split_vertices = total - nv;
 }
 
@@ -283,25 +299,32 @@ TriangleFacts triangle_facts(const float *p0, const float *p1, const float *p2, 
     const Gradients g =
         gradients(a, b, c, uv0, uv1, uv2, reference_normal != nullptr ? &ref : nullptr);
     TriangleFacts f;
-    fill_facts(g, a, b, c, uv0, uv1, uv2, f);
+    fill_facts(g, a, b, c, uv0, uv1, uv2, true, f);
     return f;
 }
 
 Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options) {
     Prepared m;
-    if (auto s = prepare(input, m); !s) {
+    if (auto s = prepare(input, options.threads, m); !s) {
         return s.error();
     }
     Basis out;
     out.flat_normals = m.flat;
-    out.triangles.resize(m.indices.size() / 3);
+    if (options.triangle_facts) {
+        out.triangles.resize(m.indices.size() / 3);
+    }
     if (options.method == BasisMethod::seed) {
         seed(m, options, out);
     } else {
-        for (std::size_t t = 0; t < out.triangles.size(); ++t) {
-            triangle_gradients(m, t, out.triangles[t]);
+        if (options.triangle_facts) {
+            parallel_for(out.triangles.size(), options.threads,
+                         [&](std::size_t begin, std::size_t end) {
+                             for (std::size_t t = begin; t < end; ++t) {
+                                 triangle_gradients(m, t, true, out.triangles[t]);
+                             }
+                         });
         }
-        mikktspace(m, out);
+        mikktspace(m, options.threads, out);
     }
     if (m.flat) {
         // Map the expanded corners back to the caller's vertices.

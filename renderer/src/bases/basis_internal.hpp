@@ -4,7 +4,10 @@
 #include "bases/basis_math.hpp"
 #include "dot3/basis.hpp"
 
+#include <algorithm>
 #include <cstdint>
+#include <system_error>
+#include <thread>
 #include <vector>
 
 namespace dot3::basis_detail {
@@ -25,8 +28,31 @@ struct Prepared {
     std::size_t vertex_count() const { return positions.size() / 3; }
 };
 
+/// Below this many items a pass runs on one thread: starting one costs more than it saves.
+constexpr std::size_t kParallelMinimum = std::size_t(1) << 15;
+
+/// Runs body(begin, end) over [0, n) split into `threads` contiguous ranges, the first on the
+/// calling thread (a thread that cannot be started runs its range there too). Each range must
+/// write only its own items, so the result is the one a single body(0, n) gives.
+template <class Body> void parallel_for(std::size_t n, int threads, const Body &body) {
+    const std::size_t parts = n < kParallelMinimum ? 1 : std::size_t(std::clamp(threads, 1, 64));
+    std::vector<std::thread> helpers;
+    for (std::size_t i = 1; i < parts; ++i) {
+        const std::size_t begin = n * i / parts, end = n * (i + 1) / parts;
+        try {
+            helpers.emplace_back([&body, begin, end] { body(begin, end); });
+        } catch (const std::system_error &) {
+            body(begin, end);
+        }
+    }
+    body(std::size_t(0), n / parts);
+    for (auto &t : helpers) {
+        t.join();
+    }
+}
+
 /// MikkTSpace: writes the basis's tangents and vertex mapping (its indices hold the input mesh's
-/// triangles over output vertices).
-void mikktspace(const Prepared &mesh, Basis &out);
+/// triangles over output vertices). `threads` as BasisOptions::threads.
+void mikktspace(const Prepared &mesh, int threads, Basis &out);
 
 } // namespace dot3::basis_detail

@@ -128,9 +128,9 @@ HugeVector<std::uint32_t> weld(const Prepared &m) {
 // left in the members (Morten S. Mikkelsen, "Simulation of Bump Mapping on the GPU", 2008, and the
 // reference implementation's mikktspace.c).
 struct MikkTSpace {
-    MikkTSpace(const Prepared &mesh, Basis &result)
-        : m(mesh), out(result), nv(mesh.vertex_count()), nt_all(mesh.indices.size() / 3),
-          given_n(working_normals(mesh)), rep(weld(mesh)) {}
+    MikkTSpace(const Prepared &mesh, int thread_count, Basis &result)
+        : m(mesh), out(result), threads(thread_count), nv(mesh.vertex_count()),
+          nt_all(mesh.indices.size() / 3), given_n(working_normals(mesh)), rep(weld(mesh)) {}
 
     void run() {
         classify_triangles();
@@ -177,10 +177,13 @@ struct MikkTSpace {
         info.resize(nt);
     }
 
-    /// First-order derivatives per triangle.
+    /// First-order derivatives per triangle (each from its own corners: in parallel).
     void derivatives() {
-        // First-order derivatives per triangle.
-        for (std::size_t f = 0; f < nt; ++f) {
+        parallel_for(nt, threads,
+                     [this](std::size_t begin, std::size_t end) { derivatives(begin, end); });
+    }
+    void derivatives(std::size_t first, std::size_t last) {
+        for (std::size_t f = first; f < last; ++f) {
             const std::uint32_t i0 = tri[f * 3], i1 = tri[f * 3 + 1], i2 = tri[f * 3 + 2];
             const Vec3 v1 = pos(i0), v2 = pos(i1), v3 = pos(i2);
             const auto [s1, t1] = st(i0);
@@ -355,7 +358,13 @@ struct MikkTSpace {
         // plane and weighted by the corner angle. The reference splits a group into subgroups of
         // faces whose projected derivatives are not exactly opposite (its 180 degree threshold: cos
         // > -1); faces are summed in ascending order, as the reference sorts them.
+        // Each group reads the triangles' derivatives and writes only its own corners (a corner
+        // is in one group), so groups are independent: in parallel.
         corner.resize(nt_all * 3);
+        parallel_for(groups.size(), threads,
+                     [this](std::size_t begin, std::size_t end) { group_spaces(begin, end); });
+    }
+    void group_spaces(std::size_t first, std::size_t last) {
         std::vector<std::uint32_t> members, sorted;
         std::vector<std::uint32_t> subgroup_faces;  // all subgroups of the group, back to back
         std::vector<std::uint32_t> subgroup_offset; // start of each subgroup in subgroup_faces
@@ -407,7 +416,8 @@ struct MikkTSpace {
             out_space.orient = orient;
             out_space.assigned = true;
         };
-        for (const Group &g : groups) {
+        for (std::size_t gi = first; gi < last; ++gi) {
+            const Group &g = groups[gi];
             const Vec3 n = nrm(g.vertex);
             sorted.assign(group_faces.begin() + g.offset, group_faces.begin() + g.offset + g.count);
             std::sort(sorted.begin(), sorted.end());
@@ -570,6 +580,7 @@ struct MikkTSpace {
 
     const Prepared &m;
     Basis &out;
+    const int threads;
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
     const HugeVector<std::uint32_t> rep;
@@ -585,8 +596,8 @@ struct MikkTSpace {
 
 } // namespace
 
-void mikktspace(const Prepared &m, Basis &out) {
-    MikkTSpace(m, out).run();
+void mikktspace(const Prepared &m, int threads, Basis &out) {
+    MikkTSpace(m, threads, out).run();
 }
 
 } // namespace dot3::basis_detail
