@@ -33,6 +33,7 @@ struct Sample {
 // One child process, its wall time from fork to reap and its peak resident set.
 Sample run_process(const std::vector<std::string> &argv) {
     std::vector<char *> args;
+    args.reserve(argv.size() + 1);
     for (const auto &a : argv) {
         args.push_back(const_cast<char *>(a.c_str()));
     }
