@@ -3,9 +3,9 @@
 //       (defaults: build/bin/dot3, 7 runs, 1000000 triangles; KEEP.glb: also write the input there)
 // Writes a normal-mapped torus GLB (one primitive: POSITION, NORMAL, TEXCOORD_0, 32-bit indices,
 // a 256x256 PNG normal map) to a scratch folder, runs `DOT3 tangents IN -o OUT --basis B` RUNS
-// times for each basis, alternating, and prints the median wall time and the largest peak RSS
-// (the child's ru_maxrss, which is its VmHWM), next to the reference's median kernel time (timed
-// inside node around generateTangents alone, 3 runs) and the ratios issue #16 asks for.
+// times for each basis, alternating, and prints the median wall and CPU times and the largest peak
+// RSS (the child's ru_maxrss, which is its VmHWM), next to the reference's median kernel time
+// (timed inside node around generateTangents alone, 3 runs) and the ratios issue #16 asks for.
 
 #include "gltf_builder.hpp"
 #include "meshes.hpp"
@@ -26,6 +26,7 @@ namespace {
 
 struct Sample {
     double seconds = 0;
+    double cpu_seconds = 0; // user + system, all threads
     long max_rss_kb = 0;
     int status = -1;
 };
@@ -50,6 +51,8 @@ Sample run_process(const std::vector<std::string> &argv) {
     wait4(pid, &status, 0, &usage);
     s.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     s.max_rss_kb = usage.ru_maxrss;
+    const auto secs = [](timeval t) { return double(t.tv_sec) + double(t.tv_usec) / 1e6; };
+    s.cpu_seconds = secs(usage.ru_utime) + secs(usage.ru_stime);
     s.status = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
     return s;
 }
@@ -114,7 +117,7 @@ int main(int argc, char **argv) {
     std::printf("npm mikktspace generateTangents alone: median %.3f s (of 3)\n", reference);
 
     const char *bases[] = {"mikktspace", "seed"};
-    std::vector<double> wall[2];
+    std::vector<double> wall[2], cpu[2];
     long peak[2] = {0, 0};
     run_process({dot3, "tangents", in, "-o", out}); // page cache and binary warm
     for (int r = 0; r < runs; ++r) {
@@ -126,6 +129,7 @@ int main(int argc, char **argv) {
                 return 1;
             }
             wall[b].push_back(s.seconds);
+            cpu[b].push_back(s.cpu_seconds);
             peak[b] = std::max(peak[b], s.max_rss_kb);
         }
     }
@@ -133,11 +137,12 @@ int main(int argc, char **argv) {
     for (int b = 0; b < 2; ++b) {
         const double w = median(wall[b]);
         const double rss = double(peak[b]) * 1024;
-        std::printf("dot3 tangents --basis %-10s median %.3f s (of %d), peak RSS %.1f MB "
+        std::printf("dot3 tangents --basis %-10s median %.3f s wall, %.3f s CPU (of %d), "
+                    "peak RSS %.1f MB "
                     "(%.2fx the file); %.1fx faster than the reference kernel (target %.0fx: "
                     "<= %.3f s) %s\n",
-                    bases[b], w, runs, rss / 1e6, rss / double(glb.size()), reference / w,
-                    targets[b], reference / targets[b],
+                    bases[b], w, median(cpu[b]), runs, rss / 1e6, rss / double(glb.size()),
+                    reference / w, targets[b], reference / targets[b],
                     w <= reference / targets[b] && rss <= 3.0 * double(glb.size()) ? "met"
                                                                                    : "NOT met");
     }
