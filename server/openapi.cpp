@@ -116,6 +116,11 @@ nlohmann::json schema(const Parameter &p, bool in_document) {
         break;
     case T::boolean: s = {{"type", "boolean"}}; break;
     }
+    if (!p.word.empty() && !in_document) {
+        // camera=asset or asset:N besides the numbers.
+        s = {{"oneOf",
+              {s, {{"type", "string"}, {"pattern", "^" + std::string(p.word) + "(:[0-9]+)?$"}}}}};
+    }
     s["description"] = describe(p);
     return s;
 }
@@ -134,15 +139,19 @@ nlohmann::json render_parameters() {
                                 {"description", describe(p)},
                                 {"schema", schema(p, false)}};
         param["schema"].erase("description");
-        const bool list = param["schema"]["type"] == "array";
+        // A schema with alternatives (camera: numbers or asset[:N]) is written as its first.
+        const nlohmann::json &schema_of = param["schema"];
+        const std::string type =
+            (schema_of.contains("oneOf") ? schema_of["oneOf"][0] : schema_of).value("type", "");
+        const bool list = type == "array";
         if (list) {
             param["style"] = "form";
             param["explode"] = false;
         }
         const std::string example(p.example);
-        param["example"] = list ? nlohmann::json::parse("[" + example + "]")
-                           : param["schema"]["type"] == "string" ? nlohmann::json(example)
-                                                                 : nlohmann::json::parse(example);
+        param["example"] = list               ? nlohmann::json::parse("[" + example + "]")
+                           : type == "string" ? nlohmann::json(example)
+                                              : nlohmann::json::parse(example);
         params.push_back(param);
     }
     return params;

@@ -132,6 +132,29 @@ TEST_F(Cli, RenderGlbGltfAndSceneDocument) {
     EXPECT_EQ(dot3::decode_image(read("c.png"))->width, 24);
 }
 
+TEST_F(Cli, AssetCameraOnlyWhenAskedAndPastItsCamerasIsExit2) {
+    // A quad with one camera node, 3 units in front of it and 1 to its right.
+    auto a = clean_asset();
+    a.json["cameras"] = {
+        {{"type", "perspective"}, {"perspective", {{"yfov", 0.6}, {"znear", 0.1}}}}};
+    a.json["nodes"].push_back({{"camera", 0}, {"translation", {1, 0, 3}}});
+    a.json["scenes"][0]["nodes"].push_back(a.json["nodes"].size() - 1);
+    write("cam.glb", a.glb());
+    const std::string render = "render " + path("cam.glb") + " --size 32 -o ";
+    ASSERT_EQ(dot3(render + path("framed.png")).code, 0);
+    CliRun asked = dot3(render + path("asset.png") + " --camera asset");
+    ASSERT_EQ(asked.code, 0) << asked.out;
+    ASSERT_EQ(dot3(render + path("asset0.png") + " --camera asset:0").code, 0);
+    EXPECT_EQ(read("asset.png"), read("asset0.png"));
+    EXPECT_NE(read("asset.png"), read("framed.png"));
+    CliRun past = dot3(render + path("x.png") + " --camera asset:1");
+    EXPECT_EQ(past.code, 2);
+    EXPECT_NE(past.out.find("camera=asset:1: the asset has 1 camera"), std::string::npos)
+        << past.out;
+    EXPECT_EQ(dot3(render + path("x.png") + " --camera assets").code, 2);
+    EXPECT_EQ(dot3(render + path("x.png") + " --camera asset:-1").code, 2);
+}
+
 TEST_F(Cli, BadInputIsExit2WithOneLine) {
     write("bad.json", R"({"mesh": {"positions": [0,0,0]}, "nope": 1})");
     CliRun r = dot3("render " + path("bad.json"));

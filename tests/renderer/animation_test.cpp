@@ -78,7 +78,6 @@ RenderOptions options(int size = 96) {
     o.width = o.height = size;
     o.camera.position = dot3::Vec3f{0, 0.5f, 7};
     o.camera.target = dot3::Vec3f{0, 0.5f, 0};
-    o.camera_given = true;
     return o;
 }
 

@@ -90,7 +90,6 @@ dot3::RenderOptions options() {
     o.width = o.height = 256;
     o.camera.yaw = 30;
     o.camera.pitch = 20;
-    o.camera_given = true;
     return o;
 }
 

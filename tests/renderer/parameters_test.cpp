@@ -85,7 +85,7 @@ std::string dump(const dot3::RenderOptions &o) {
     if (o.camera.target)
         list(*o.camera.target);
     list(o.camera.up);
-    s << o.camera_given << " " << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic
+    s << o.asset_camera << " " << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic
       << " " << int(o.animate) << " " << o.animation.value_or("-") << " " << o.time.value_or(-1)
       << " " << o.frames << " " << o.columns;
     s << " " << (o.format ? int(*o.format) : -1) << " " << o.quality << " " << o.bit_depth;
@@ -209,8 +209,6 @@ TEST(Parameters, DocumentKeysAndQueryOverridesSetTheSame) {
             << "the example must change something";
         if (!p.name.empty()) {
             dot3::RenderOptions from_query = bare->options;
-            from_query.camera_given =
-                from_document->options.camera_given; // an object's presence alone sets it
             ASSERT_TRUE(dot3::apply_overrides(from_query, Params{{std::string(p.name), example}}));
             EXPECT_EQ(dump(from_query), dump(from_document->options));
         }

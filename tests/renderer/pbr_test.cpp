@@ -169,6 +169,7 @@ TEST(Pbr, HighlightPeakIsGgxAndWidensWithRoughness) {
     for (float roughness : {0.2f, 0.3f, 0.4f, 0.5f}) {
         const float alpha = roughness * roughness;
         RenderOptions o = pbr_options(128);
+        o.camera.pitch = 0; // viewed head-on, from +Z: at the centre V = N
         o.environment = dot3::EnvironmentChoice::none;
         dot3::Light l;
         l.direction = {0, 0, -1};

@@ -2,6 +2,7 @@
 // Debian's assimp-testmodels package ships (scripts/test installs it).
 
 #include "dot3/basis.hpp"
+#include "dot3/image.hpp"
 #include "dot3/render.hpp"
 #include "dot3/scene.hpp"
 #include "dot3/tangents.hpp"
@@ -12,6 +13,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -70,7 +72,7 @@ TEST_F(RealAssets, SamplesLoad) {
     }
     EXPECT_GT(triangles, 100000u);
     auto cameras = load(kRoot / "cameras/Cameras.gltf");
-    EXPECT_TRUE(cameras->camera.has_value());
+    EXPECT_FALSE(cameras->cameras.empty());
 }
 
 TEST_F(RealAssets, PrimitiveModesFromTheAssetGenerator) {
@@ -194,7 +196,6 @@ TEST_F(RealAssets, RenderAndTangentsOnRealAssets) {
         o.width = o.height = 128;
         o.camera.yaw = 30;
         o.camera.pitch = 20;
-        o.camera_given = true;
         auto image = dot3::render(**context, *scene, o);
         ASSERT_TRUE(image) << s << ": " << image.error().message;
         // The framed model covers a good part of the frame, and not all of it.
@@ -233,6 +234,9 @@ TEST_F(RealAssets, AnimatedSamplesMoveOverTime) {
         EXPECT_GT(a.end, a.start) << s;
         dot3::RenderOptions o;
         o.width = o.height = 64;
+        // From the side: the framed camera follows each pose, so AnimatedMorphCube's face that
+        // moves straight away from the default view would not show.
+        o.camera.yaw = 30;
         o.time = a.start;
         auto first = dot3::render(**context, *scene, o);
         o.time = a.start + (a.end - a.start) / 4; // simple_skin is back at rest half way
@@ -256,3 +260,113 @@ TEST_F(RealAssets, AnimatedSamplesMoveOverTime) {
 }
 
 } // namespace
+
+namespace {
+
+// The covered pixels' bounding box of a PNG, against a transparent background: its width and
+// height as fractions of the image's, and whether it keeps off every edge.
+struct Coverage {
+    double width = 0, height = 0;
+    bool off_the_edges = false;
+};
+
+Coverage coverage_of_png(const std::vector<std::uint8_t> &png) {
+    auto image = dot3::decode_image(png);
+    EXPECT_TRUE(image) << (image ? "" : image.error().message);
+    if (!image) {
+        return {};
+    }
+    int x0 = image->width, y0 = image->height, x1 = -1, y1 = -1;
+    for (int y = 0; y < image->height; ++y) {
+        for (int x = 0; x < image->width; ++x) {
+            if (image->at(x, y)[3] > 0) {
+                x0 = std::min(x0, x);
+                x1 = std::max(x1, x);
+                y0 = std::min(y0, y);
+                y1 = std::max(y1, y);
+            }
+        }
+    }
+    if (x1 < 0) {
+        return {};
+    }
+    return {double(x1 - x0 + 1) / image->width, double(y1 - y0 + 1) / image->height,
+            x0 > 0 && y0 > 0 && x1 < image->width - 1 && y1 < image->height - 1};
+}
+
+} // namespace
+
+TEST_F(RealAssets, FramingFills2CylinderEngineAlongItsLongerSide) {
+    // Tight framing (docs/scene-document.md, "Framing"): the model's projection fills 95% of the
+    // frame along the axis that limits it, whatever the view and the aspect ratio. The sphere
+    // fit it replaced filled 79% of a square frame at yaw 30, pitch 20. Measured on the PNG, with
+    // a tolerance of 5% of the frame for the rim pixels that coverage rounds either way.
+    auto context = dot3::RenderContext::create();
+    ASSERT_TRUE(context) << context.error().message;
+    auto engine = load(kRoot / "2CylinderEngine-glTF-Binary/2CylinderEngine.glb");
+    ASSERT_TRUE(engine) << engine.error().message;
+    const std::pair<int, int> sizes[] = {{160, 160}, {240, 120}};
+    const std::pair<float, float> views[] = {{0, 15},   {30, 20},   {90, 0},
+                                             {-60, 45}, {180, -30}, {0, 90}};
+    for (const auto &[width, height] : sizes) {
+        for (const auto &[yaw, pitch] : views) {
+            const std::string at = std::to_string(width) + "x" + std::to_string(height) + " yaw " +
+                                   std::to_string(yaw) + " pitch " + std::to_string(pitch);
+            dot3::RenderOptions o;
+            o.width = width;
+            o.height = height;
+            o.camera.yaw = yaw;
+            o.camera.pitch = pitch;
+            auto image = dot3::render(**context, *engine, o);
+            ASSERT_TRUE(image) << at << ": " << image.error().message;
+            auto png = dot3::encode_png(*image);
+            ASSERT_TRUE(png) << at;
+            const Coverage c = coverage_of_png(*png);
+            EXPECT_GE(std::max(c.width, c.height), 0.90) << at;
+            EXPECT_LE(std::max(c.width, c.height), 0.97) << at << ": the margin is kept";
+            EXPECT_TRUE(c.off_the_edges) << at;
+        }
+    }
+}
+
+TEST_F(RealAssets, AssetCameraOnlyWhenAsked) {
+    // 2CylinderEngine's camera (node 81: a close-up, yfov 0.3143 rad) is used only with
+    // camera=asset, and then exactly as the file places it; camera=asset:1 is past its one camera.
+    auto context = dot3::RenderContext::create();
+    ASSERT_TRUE(context) << context.error().message;
+    auto engine = load(kRoot / "2CylinderEngine-glTF-Binary/2CylinderEngine.glb");
+    ASSERT_TRUE(engine) << engine.error().message;
+    ASSERT_EQ(engine->cameras.size(), 1u);
+    dot3::RenderOptions framed;
+    framed.width = framed.height = 96;
+    dot3::RenderOptions asked = framed;
+    asked.asset_camera = 0;
+    // The node's matrix: eye its translation, looking down its -Z, up its +Y.
+    dot3::RenderOptions by_hand = framed;
+    by_hand.camera.position = dot3::Vec3f{1005.9874f, 766.31708f, 953.34558f};
+    by_hand.camera.target =
+        dot3::Vec3f{1005.9874f - 0.62469518f, 766.31708f - 0.46852115f, 953.34558f - 0.624695f};
+    by_hand.camera.up = {-0.33129436f, 0.88345230f, -0.33129460f};
+    by_hand.camera.yfov_degrees = float(0.3143463730812073 * 180 / M_PI);
+    auto a = dot3::render(**context, *engine, framed);
+    auto b = dot3::render(**context, *engine, asked);
+    auto c = dot3::render(**context, *engine, by_hand);
+    ASSERT_TRUE(a && b && c);
+    EXPECT_NE(a->rgba, b->rgba) << "the default is the framed orbit camera";
+    std::size_t differing = 0;
+    for (std::size_t i = 0; i < b->rgba.size(); ++i) {
+        differing += std::abs(int(b->rgba[i]) - int(c->rgba[i])) > 2;
+    }
+    EXPECT_LE(differing, b->rgba.size() / 1000) << "camera=asset is the file's camera";
+    // The close-up crops the model: it touches the frame's edges.
+    auto png = dot3::encode_png(*b);
+    ASSERT_TRUE(png);
+    EXPECT_FALSE(coverage_of_png(*png).off_the_edges);
+    asked.asset_camera = 1;
+    auto past = dot3::render(**context, *engine, asked);
+    ASSERT_FALSE(past);
+    EXPECT_EQ(past.error().code, dot3::ErrorCode::unusable);
+    EXPECT_NE(past.error().message.find("camera=asset:1: the asset has 1 camera"),
+              std::string::npos)
+        << past.error().message;
+}

@@ -205,6 +205,7 @@ TEST(Render, SpecularPeakUnderHeadOnLight) {
     m.shininess = 32;
     Scene s = scene_of(dot3::test::plane(8), m);
     RenderOptions o = options(65);
+    o.camera.pitch = 0; // viewed head-on, from +Z: at the centre V = N
     o.lights = {directional(0, 0, -1)};
     o.lights_given = true;
     const Image image = draw(s, o);
@@ -284,7 +285,6 @@ TEST(Render, RotatingModelAndLightsTogetherGivesTheSameImage) {
     RenderOptions b = a;
     b.lights = {directional(-1, -0.3f, -0.4f)};
     b.camera.yaw = 90;
-    b.camera_given = true;
     const Image ia = draw(s, a), ib = draw(sr, b);
     double sum = 0;
     for (std::size_t i = 0; i < ia.rgba.size(); ++i) {
@@ -402,7 +402,6 @@ TEST(Render, ReferenceBumpySphereShaded) {
     o.background = {0.05f, 0.05f, 0.08f, 1};
     o.camera.yaw = 30;
     o.camera.pitch = 15;
-    o.camera_given = true;
     compare_reference(draw(bumpy_sphere(), o), "bumpy_sphere_shaded", 1.0);
 }
 

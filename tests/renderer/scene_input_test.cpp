@@ -487,9 +487,9 @@ TEST(SceneInput, MaterialsLightsCameraAndTextureTransform) {
     EXPECT_FLOAT_EQ(r->lights[0].intensity, 3.0f);
     // -Z rotated -90 degrees about X points down: the light travels along -Y.
     EXPECT_NEAR(r->lights[0].direction[1], -1.0f, 1e-5f);
-    ASSERT_TRUE(r->camera.has_value());
-    EXPECT_NEAR(r->camera->yfov_degrees, 0.5f * 180 / float(M_PI), 1e-3f);
-    EXPECT_FLOAT_EQ((*r->camera->position)[2], 4.0f);
+    ASSERT_EQ(r->cameras.size(), 1u);
+    EXPECT_NEAR(r->cameras[0].yfov_degrees, 0.5f * 180 / float(M_PI), 1e-3f);
+    EXPECT_FLOAT_EQ((*r->cameras[0].position)[2], 4.0f);
 }
 
 TEST(SceneInput, SeveralUvSets) {

@@ -385,6 +385,25 @@ TEST_F(Api, HostileInputsGetTheir4xxAndTheServerStaysHealthy) {
                16, 16);
 }
 
+TEST_F(Api, AssetCameraPastTheAssetsCamerasIs422Unusable) {
+    // A model with no camera: camera=asset (query) and "camera": "asset:2" (document) name none.
+    const std::string glb = as_string(dot3::test::asset_from_mesh(dot3::test::plane(1)).glb());
+    auto r =
+        http_request(port(), "POST", "/v1/render?size=16&camera=asset", glb, "model/gltf-binary");
+    EXPECT_EQ(r.status, 422) << r.body;
+    EXPECT_EQ(error_code(r), "unusable");
+    EXPECT_NE(r.body.find("the asset has 0 cameras"), std::string::npos) << r.body;
+    const json doc = {{"mesh", {{"positions", {0, 0, 0, 1, 0, 0, 0, 1, 0}}}},
+                      {"camera", "asset:2"}};
+    r = http_request(port(), "POST", "/v1/render?size=16", doc.dump(), "application/json");
+    EXPECT_EQ(r.status, 422) << r.body;
+    EXPECT_EQ(error_code(r), "unusable");
+    // Not a camera at all: 400.
+    r = http_request(port(), "POST", "/v1/render?size=16&camera=asset:x", glb, "model/gltf-binary");
+    EXPECT_EQ(r.status, 400) << r.body;
+    EXPECT_EQ(error_code(r), "invalid_argument");
+}
+
 TEST_F(Api, UnknownRoutesAndMethods) {
     EXPECT_EQ(http_request(port(), "GET", "/v1/render").status, 405);
     EXPECT_EQ(http_request(port(), "GET", "/v1/nothing").status, 404);

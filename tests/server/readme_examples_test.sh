@@ -35,6 +35,9 @@ g = json.loads(json.dumps(gltf))
 g["buffers"] = [{"byteLength": len(glb_bin)}]
 g["bufferViews"].append({"buffer": 0, "byteOffset": img_off, "byteLength": len(normal)})
 g["images"] = [{"bufferView": 4, "mimeType": "image/png"}]
+# A camera node, for the README's camera=asset example.
+g["cameras"] = [{"type": "perspective", "perspective": {"yfov": 0.8, "znear": 0.1}}]
+g["nodes"].append({"camera": 0, "translation": [0.5, 0.5, 2]}); g["scenes"][0]["nodes"] = [0, 1]
 j = json.dumps(g).encode(); j += b' ' * ((4 - len(j) % 4) % 4)
 open('model.glb', 'wb').write(struct.pack('<III', 0x46546C67, 2, 12 + 8 + len(j) + 8 + len(glb_bin)) + struct.pack('<II', len(j), 0x4E4F534A) + j + struct.pack('<II', len(glb_bin), 0x004E4942) + glb_bin)
 # sofa.glb: the same GLB with a second material chosen by the variant "leather brown".

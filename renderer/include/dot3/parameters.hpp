@@ -47,6 +47,8 @@ struct Parameter {
     std::string_view example = {};  ///< a valid value, as text
     std::string_view help = {};     ///< what it does, a phrase
     std::string_view needs = {};    ///< document: another key path that must be given beside it
+    /// Text: this word, alone or with ":N" (N an index), is taken too (camera=asset, asset:1).
+    std::string_view word = {};
 };
 
 /// Every parameter. Rows with a document key come in the order the scene document reads them

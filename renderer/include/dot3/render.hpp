@@ -53,8 +53,13 @@ struct RenderOptions {
     std::array<float, 4> background{0, 0, 0, 0}; ///< linear RGB + alpha; alpha 0: transparent
     int msaa = 4;                                ///< 1, 2 or 4
     View view = View::shaded;
-    Camera camera;             ///< yaw/pitch/fov, or an exact look-at camera
-    bool camera_given = false; ///< false: the asset's camera if it has one
+    /// The orbit camera (yaw/pitch/fov, framed to fit: docs/scene-document.md), or an exact
+    /// look-at camera (position).
+    Camera camera;
+    /// camera=asset (0) or asset:N: render through the asset's N-th camera node
+    /// (Scene::cameras; unusable when it has fewer); -1: `camera` above. The asset's cameras are
+    /// used only when asked.
+    int asset_camera = -1;
     std::vector<Light> lights; ///< empty and !lights_given: the asset's, else a key light
     bool lights_given = false;
     std::optional<Vec3f> light_color;     ///< replaces every used light's colour (linear)

@@ -172,15 +172,17 @@ struct Camera {
     float xmag = 1, ymag = 1; ///< orthographic half-extents
     std::optional<Vec3f> position, target;
     Vec3f up{0, 1, 0};
-    float yaw = 0, pitch = 0; ///< degrees, orbiting the model's centre
+    float yaw = 0, pitch = 15; ///< degrees, orbiting the model (about +Y; up from +Z)
 };
 
 struct Scene {
     std::vector<Primitive> primitives;
     std::vector<Material> materials;
     std::vector<Texture> textures;
-    std::vector<Light> lights;    ///< from KHR_lights_punctual
-    std::optional<Camera> camera; ///< the first glTF camera in the scene, if any
+    std::vector<Light> lights; ///< from KHR_lights_punctual
+    /// The glTF scene's camera nodes in the node walk's order (depth first, children in order),
+    /// each placed by its node's world matrix; `camera=asset:N` renders through the N-th.
+    std::vector<Camera> cameras;
     std::vector<std::string>
         notes;              ///< things skipped, e.g. "meshes[2].primitives[0]: points skipped"
     std::optional<Rig> rig; ///< skins, morph targets, animations (glTF only)

@@ -654,10 +654,10 @@ void add_node_light(const tinygltf::Model &model, const tinygltf::Node &node, in
     }
 }
 
-// The first camera the walk meets, placed by its node's world matrix.
+// A camera node, placed by its world matrix, in the walk's order.
 void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, const Mat4 &world,
                      Scene &scene) {
-    if (node.camera >= 0 && std::size_t(node.camera) < model.cameras.size() && !scene.camera) {
+    if (node.camera >= 0 && std::size_t(node.camera) < model.cameras.size()) {
         const auto &c = model.cameras[std::size_t(node.camera)];
         Camera cam;
         cam.orthographic = c.type == "orthographic";
@@ -668,7 +668,7 @@ void add_node_camera(const tinygltf::Model &model, const tinygltf::Node &node, c
         cam.target = Vec3f{float(world[12] - world[8]), float(world[13] - world[9]),
                            float(world[14] - world[10])};
         cam.up = {float(world[4]), float(world[5]), float(world[6])};
-        scene.camera = cam;
+        scene.cameras.push_back(cam);
     }
 }
 

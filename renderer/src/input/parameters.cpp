@@ -67,19 +67,16 @@ constexpr Row kRows[] = {
       .help = "orbit the camera about +Y around the model's centre, degrees"},
      [](const Value &v, RenderOptions &o) {
          o.camera.yaw = float(v.number);
-         o.camera_given = true;
      }},
     {{.name = "pitch", .flag = "--pitch", .document = "camera.pitch", .type = T::number, .min = -90, .max = 90,
-      .metavar = "D", .fallback = "0", .example = "15", .help = "raise the orbiting camera, degrees"},
+      .metavar = "D", .fallback = "15", .example = "30", .help = "raise the orbiting camera, degrees"},
      [](const Value &v, RenderOptions &o) {
          o.camera.pitch = float(v.number);
-         o.camera_given = true;
      }},
     {{.name = "fov", .flag = "--fov", .document = "camera.fov", .type = T::number, .min = 1, .max = 179,
       .metavar = "D", .fallback = "45", .example = "40", .help = "vertical field of view, degrees"},
      [](const Value &v, RenderOptions &o) {
          o.camera.yfov_degrees = float(v.number);
-         o.camera_given = true;
      }},
     {{.document = "camera.projection", .type = T::choice, .values = kProjections, .fallback = "perspective",
       .example = "orthographic", .help = "the camera's projection"},
@@ -95,11 +92,17 @@ constexpr Row kRows[] = {
       .example = "0,0,1", .help = "the look-at camera's up"},
      [](const Value &v, RenderOptions &o) { o.camera.up = vec3(v); }},
     {{.name = "camera", .flag = "--camera", .type = T::numbers, .count = 6, .metavar = "PX,PY,PZ,TX,TY,TZ",
-      .example = "0,0,3,0,0,0", .help = "an exact look-at camera: eye position, then target"},
+      .fallback = "the orbit camera", .example = "0,0,3,0,0,0",
+      .help = "an exact look-at camera: eye position, then target; or asset (the asset's first camera), asset:N (its N-th)",
+      .word = "asset"},
      [](const Value &v, RenderOptions &o) {
+         if (v.numbers.empty()) {
+             o.asset_camera = int(v.index);
+             return;
+         }
          o.camera.position = Vec3f{v.numbers[0], v.numbers[1], v.numbers[2]};
          o.camera.target = Vec3f{v.numbers[3], v.numbers[4], v.numbers[5]};
-         o.camera_given = true;
+         o.asset_camera = -1;
      }},
     // Lights (the document's come as a list: scene_document.cpp reads them).
     {{.name = "light", .flag = "--light", .type = T::direction, .metavar = "X,Y,Z", .example = "0,0,-1",
@@ -369,6 +372,16 @@ Result<Value> text_scalar(const Parameter &p, std::string_view text) {
 
 Result<Value> read_text(const Parameter &p, std::string_view text) {
     Value v;
+    if (!p.word.empty() && text.substr(0, p.word.size()) == p.word) {
+        const std::optional<int> index = read_word_index(p.word, text);
+        if (!index) {
+            return text_error(p, "must be " + std::string(p.word) + ", " + std::string(p.word) +
+                                     ":N (N from 0) or " + std::to_string(p.count) +
+                                     " comma-separated numbers, not '" + std::string(text) + "'");
+        }
+        v.index = std::size_t(*index);
+        return v;
+    }
     switch (p.type) {
     case T::integer:
     case T::number: return text_scalar(p, text);
@@ -562,6 +575,19 @@ Status read_document_options(const json &document, RenderOptions &o) {
         row.set(*v, o);
     }
     return Ok{};
+}
+
+std::optional<int> read_word_index(std::string_view word, std::string_view text) {
+    const std::string_view rest = text.substr(std::min(word.size(), text.size()));
+    int index = 0;
+    if (text.substr(0, word.size()) == word && (rest.empty() || rest[0] == ':')) {
+        const char *begin = rest.data() + (rest.empty() ? 0 : 1), *end = rest.data() + rest.size();
+        const auto [ptr, ec] = std::from_chars(begin, end, index);
+        if (rest.empty() || (begin != end && ec == std::errc() && ptr == end && index >= 0)) {
+            return index;
+        }
+    }
+    return std::nullopt;
 }
 
 Result<bool> read_normal_y_down(const json &value, const std::string &path) {

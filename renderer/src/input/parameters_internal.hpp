@@ -6,6 +6,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include <optional>
+
 #include <string>
 #include <string_view>
 #include <vector>
@@ -20,6 +22,9 @@ std::vector<std::string_view> document_keys(std::string_view section);
 /// the table's order, each object's keys checked as it is reached: invalid_scene naming the
 /// path ("$.output.width: must be from 1 to 4096").
 Status read_document_options(const nlohmann::json &document, RenderOptions &options);
+
+/// `word` or `word:N` (N a non-negative integer): 0 or N; nullopt otherwise (camera=asset).
+std::optional<int> read_word_index(std::string_view word, std::string_view text);
 
 /// $.material.normal_y, with the normal_y parameter's values: true for "down".
 Result<bool> read_normal_y_down(const nlohmann::json &value, const std::string &path);

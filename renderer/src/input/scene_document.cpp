@@ -363,7 +363,7 @@ Result<SceneDocument> parse_document(std::string_view text, const FileMap &files
                                      const LoadLimits &limits,
                                      const std::span<const std::uint8_t> *model) {
     DOT3_TRY(parsed, parse_json(text, limits));
-    const json &j = *parsed;
+    json &j = *parsed;
     if (auto s = check_top_level(j, model != nullptr); !s) {
         return s.error();
     }
@@ -386,11 +386,17 @@ Result<SceneDocument> parse_document(std::string_view text, const FileMap &files
             return s.error();
         }
     }
+    if (const auto camera = j.find("camera"); camera != j.end() && camera->is_string()) {
+        // "camera": "asset" or "asset:N", as the query's camera=asset: the asset's own camera.
+        const auto index = read_word_index("asset", camera->get<std::string>());
+        if (!index) {
+            return bad("$.camera", "must be an object, \"asset\" or \"asset:N\" (N from 0)");
+        }
+        doc.options.asset_camera = *index;
+        j.erase(camera);
+    }
     if (auto s = read_document_options(j, doc.options); !s) {
         return s.error();
-    }
-    if (j.contains("camera")) {
-        doc.options.camera_given = true; // even an empty camera: the asset's is not used
     }
     return doc;
 }

@@ -8,6 +8,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <optional>
 
 namespace dot3::detail {
 
@@ -112,6 +113,20 @@ float framed_radius(float radius) {
 }
 
 } // namespace
+
+FramingSupport::FramingSupport(const std::array<Vec3f, 6> &d) : directions(d) {
+    extent.fill(std::numeric_limits<float>::lowest());
+}
+
+void FramingSupport::add(const std::vector<float> &points, std::size_t stride) {
+    for (std::size_t v = 0; v + 2 < points.size(); v += stride) {
+        const Vec3f p{points[v], points[v + 1], points[v + 2]};
+        for (std::size_t k = 0; k < directions.size(); ++k) {
+            extent[k] = std::max(extent[k], dotf(directions[k], p));
+        }
+        empty = false;
+    }
+}
 
 std::uint8_t lint_class(const TriangleFacts &f) {
     if (f.geometry_degenerate || f.uv_degenerate) {
@@ -752,7 +767,8 @@ Result<int> chosen_animation(const Rig &rig, const RenderOptions &o, RenderStats
 // A frame deformed on the CPU with its bases computed again (animate=recompute: the "obvious
 // approach"), its own geometry.
 Status recomputed_frame(const Scene &scene, const RenderOptions &o,
-                        const std::vector<PrimitivePose> &poses, Frame &frame, Sphere &sphere) {
+                        const std::vector<PrimitivePose> &poses, Frame &frame, Sphere &sphere,
+                        FramingSupport *support) {
     std::vector<Primitive> deformed;
     deformed.reserve(scene.primitives.size());
     for (std::size_t i = 0; i < scene.primitives.size(); ++i) {
@@ -765,8 +781,12 @@ Status recomputed_frame(const Scene &scene, const RenderOptions &o,
     frame.geometry = frame.owned.get();
     std::vector<const std::vector<float> *> ps;
     ps.reserve(deformed.size());
-    for (const auto &d : deformed)
+    for (const auto &d : deformed) {
         ps.push_back(&d.positions);
+        if (support) {
+            support->add(d.positions, 3);
+        }
+    }
     sphere = sphere_of(ps);
     return Ok{};
 }
@@ -798,7 +818,8 @@ FramePrimitive frame_primitive(const PreparedPrimitive &pp, const PrimitivePose 
 // A frame that draws the shared geometry, deformed by the vertex shader (animate=skin); its
 // sphere from the positions the CPU deforms the same way.
 void skinned_frame(const Scene &scene, const PreparedGeometry &geometry,
-                   const std::vector<PrimitivePose> &poses, Frame &frame, Sphere &sphere) {
+                   const std::vector<PrimitivePose> &poses, Frame &frame, Sphere &sphere,
+                   FramingSupport *support) {
     frame.geometry = &geometry;
     std::vector<std::vector<float>> posed(geometry.primitives.size());
     std::vector<const std::vector<float> *> ps;
@@ -808,6 +829,9 @@ void skinned_frame(const Scene &scene, const PreparedGeometry &geometry,
         frame.primitives.push_back(frame_primitive(pp, pr));
         deform_positions(scene.primitives[pp.source], pr, posed[i]);
         ps.push_back(&posed[i]);
+        if (support) {
+            support->add(posed[i], 3);
+        }
     }
     sphere = sphere_of(ps);
 }
@@ -815,7 +839,7 @@ void skinned_frame(const Scene &scene, const PreparedGeometry &geometry,
 } // namespace
 
 Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGeometry &geometry,
-                    PreparedScene &out, RenderStats *stats) {
+                    PreparedScene &out, RenderStats *stats, FramingSupport *support) {
     const int count = std::max(o.frames, 1);
     if (auto s = sheet_layout(o, count, out); !s) {
         return s;
@@ -832,6 +856,11 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
         out.frames.assign(std::size_t(count), Frame{nullptr, &geometry, {}});
         out.centre = geometry.centre;
         out.radius = geometry.radius;
+        for (const PreparedPrimitive &pp : geometry.primitives) {
+            if (support) {
+                support->add(pp.vertices, kVertexFloats);
+            }
+        }
         if (stats && (o.time || o.animation)) {
             stats->notes.push_back("the asset has no animation: its static pose is rendered");
         }
@@ -866,12 +895,12 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
         Sphere sphere{};
         if (o.animate == RenderOptions::Animate::recompute) {
             const auto r0 = Clock::now();
-            if (auto s = recomputed_frame(scene, o, poses, frame, sphere); !s) {
+            if (auto s = recomputed_frame(scene, o, poses, frame, sphere, support); !s) {
                 return s;
             }
             recompute_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
         } else {
-            skinned_frame(scene, geometry, poses, frame, sphere);
+            skinned_frame(scene, geometry, poses, frame, sphere, support);
         }
         box.add(sphere.box);
         spheres.push_back(sphere);
@@ -903,45 +932,149 @@ struct CameraFrame {
     Vec3f eye, target, up;
 };
 
-// The camera: the model framed to fit its bounding sphere (out.centre, out.radius), or the exact
-// camera given; out.view_projection and out.eye. Inputs that would draw nothing are errors, not
-// blank images.
-Result<CameraFrame> place_camera(const Scene &scene, const RenderOptions &o, PreparedScene &out) {
+// The camera a render looks through: the asset's N-th when camera=asset:N asks for it (and only
+// then), else the request's: the orbit camera, or an exact look-at camera.
+Result<Camera> chosen_camera(const Scene &scene, const RenderOptions &o) {
+    if (o.asset_camera < 0) {
+        return o.camera;
+    }
+    if (std::size_t(o.asset_camera) < scene.cameras.size()) {
+        return scene.cameras[std::size_t(o.asset_camera)];
+    }
+    const std::string asked =
+        o.asset_camera == 0 ? "asset" : "asset:" + std::to_string(o.asset_camera);
+    return Error{ErrorCode::unusable,
+                 "camera=" + asked + ": the asset has " + std::to_string(scene.cameras.size()) +
+                     (scene.cameras.size() == 1 ? " camera" : " cameras") +
+                     (scene.cameras.empty() ? ""
+                                            : " (asset:0 to asset:" +
+                                                  std::to_string(scene.cameras.size() - 1) + ")")};
+}
+
+// The orbit camera's axes: it looks at the model from yaw degrees about +Y and pitch degrees up
+// from the +Z view; right and up as look_at makes them.
+struct Orbit {
+    Vec3f forward, right, up, look_up;
+};
+
+Orbit orbit_of(const Camera &cam) {
+    const float yaw = cam.yaw * kPi / 180, pitch = cam.pitch * kPi / 180;
+    Orbit o;
+    o.forward = {-std::cos(pitch) * std::sin(yaw), -std::sin(pitch),
+                 -std::cos(pitch) * std::cos(yaw)};
+    o.look_up = {0, 1, 0};
+    if (std::fabs(std::cos(pitch)) < 1e-4f) {
+        o.look_up = {-std::sin(yaw) * (pitch > 0 ? 1.0f : -1.0f), 0,
+                     -std::cos(yaw) * (pitch > 0 ? 1.0f : -1.0f)};
+    }
+    const Vec3f f = normalizef(o.forward);
+    Vec3f s = crossf(f, o.look_up);
+    if (dotf(s, s) < 1e-12f) {
+        s = crossf(f, std::fabs(f[1]) < 0.9f ? Vec3f{0, 1, 0} : Vec3f{0, 0, 1});
+    }
+    o.forward = f;
+    o.right = normalizef(s);
+    o.up = crossf(o.right, f);
+    return o;
+}
+
+Vec3f along(Vec3f a, float x, Vec3f b, float y) {
+    return {a[0] * x + b[0] * y, a[1] * x + b[1] * y, a[2] * x + b[2] * y};
+}
+
+// The orbit camera's half-extents of the frame the model may fill: tangents of the half fields
+// of view (perspective) or 1 (orthographic, scaled later), less the margin.
+std::array<float, 2> fill_tangents(const Camera &cam, float aspect) {
+    const float fovy = std::clamp(cam.yfov_degrees, 1.0f, 179.0f) * kPi / 180;
+    const float t = cam.orthographic ? 1.0f : std::tan(fovy / 2);
+    return {t * aspect * (1 - kFramingMargin), t * (1 - kFramingMargin)};
+}
+
+// The directions the fit needs (FramingSupport): the frame's right, left, top and bottom side
+// planes' outward normals, then forward and backward.
+std::array<Vec3f, 6> framing_directions(const Camera &cam, float aspect) {
+    const Orbit v = orbit_of(cam);
+    const auto [tx, ty] =
+        cam.orthographic ? std::array<float, 2>{0, 0} : fill_tangents(cam, aspect);
+    const Vec3f back{-v.forward[0], -v.forward[1], -v.forward[2]};
+    return {along(v.right, 1, v.forward, -tx),
+            along(v.right, -1, v.forward, -tx),
+            along(v.up, 1, v.forward, -ty),
+            along(v.up, -1, v.forward, -ty),
+            v.forward,
+            back};
+}
+
+// The fitted orbit camera (docs/scene-document.md, "Framing"): looking along the orbit's forward,
+// placed so that every drawn point lies inside the frame less the margin, touching it on both
+// sides of the axis that limits the fit and centred on the other, so the model's projected
+// extent, not its box's centre, is centred. For the perspective frustum's side planes
+// (right - tx forward) . (p - eye) <= 0 and so on, the tightest eye is, in the camera's axes,
+//   e_right = (R - L) / 2, e_up = (T - B) / 2,
+//   e_forward = min(-(R + L) / (2 tx), -(T + B) / (2 ty)),
+// with R, L, T, B the support of the points along the four planes' normals. Orthographic: the
+// box of the points' camera coordinates, centred, its larger side (for the aspect) fitted.
+struct Fit {
+    Vec3f eye, target;
+    float near, far, half_h;
+};
+
+Fit fit_orbit(const Camera &cam, float aspect, const FramingSupport &support) {
+    const Orbit v = orbit_of(cam);
+    const auto &e = support.extent;
+    const auto [tx, ty] = fill_tangents(cam, aspect);
+    Fit fit{};
+    float er = 0, eu = 0, ef = 0;
+    if (cam.orthographic) {
+        const float half_w = (e[0] + e[1]) / 2 / (1 - kFramingMargin);
+        fit.half_h = std::max({(e[2] + e[3]) / 2 / (1 - kFramingMargin), half_w / aspect, 1e-6f});
+        er = (e[0] - e[1]) / 2;
+        eu = (e[2] - e[3]) / 2;
+        ef = -e[5] - std::max(e[4] + e[5], fit.half_h); // stand back by the depth, at least
+    } else {
+        er = (e[0] - e[1]) / 2;
+        eu = (e[2] - e[3]) / 2;
+        ef = std::min(-(e[0] + e[1]) / (2 * tx), -(e[2] + e[3]) / (2 * ty));
+    }
+    // A model with no extent (one point): stand a little way off rather than on it.
+    const float floor_depth = 1e-6f * std::max(1.0f, std::fabs(e[4]) + std::fabs(e[5]));
+    ef = std::min(ef, -e[5] - floor_depth);
+    const float z_near = -e[5] - ef, z_far = e[4] - ef;
+    fit.eye = along(along(v.right, er, v.up, eu), 1, v.forward, ef);
+    fit.target = along(fit.eye, 1, v.forward, (z_near + z_far) / 2);
+    fit.near = std::max(z_near * 0.9f, z_far * 1e-5f);
+    fit.far = z_far * 1.1f + floor_depth;
+    return fit;
+}
+
+// The camera: the orbit camera fitted to `support` (the points drawn), or the exact camera given;
+// out.view_projection and out.eye. Inputs that would draw nothing are errors, not blank images.
+Result<CameraFrame> place_camera(const Camera &cam, const RenderOptions &o,
+                                 const FramingSupport *support, PreparedScene &out) {
     const Vec3f centre = out.centre;
     const float radius = out.radius;
-    const Camera cam = o.camera_given || !scene.camera ? o.camera : *scene.camera;
     const float aspect = float(o.width) / float(o.height);
     const float fovy = std::clamp(cam.yfov_degrees, 1.0f, 179.0f) * kPi / 180;
     Vec3f eye, target = centre, up = cam.up;
-    float distance;
-    if (cam.position) {
-        eye = *cam.position;
+    float near = 0, far = 0, half_h = cam.ymag;
+    if (cam.position || support == nullptr || support->empty) {
+        eye = cam.position.value_or(Vec3f{centre[0], centre[1], centre[2] + radius * 3});
         target = cam.target ? *cam.target : centre;
-        distance = std::sqrt(dotf(sub(centre, eye), sub(centre, eye)));
+        const float distance = std::sqrt(dotf(sub(centre, eye), sub(centre, eye)));
+        near = std::max({distance - radius * 1.05f, distance * 1e-3f, 1e-4f});
+        far = distance + radius * 1.05f;
     } else {
-        // Fit the sphere in the narrower of the two fields of view.
-        const float fov_fit = std::min(fovy, 2 * std::atan(std::tan(fovy / 2) * aspect));
-        distance = cam.orthographic ? radius * 3 : radius / std::sin(fov_fit / 2);
-        const float yaw = cam.yaw * kPi / 180, pitch = cam.pitch * kPi / 180;
-        eye = {centre[0] + distance * std::cos(pitch) * std::sin(yaw),
-               centre[1] + distance * std::sin(pitch),
-               centre[2] + distance * std::cos(pitch) * std::cos(yaw)};
-        up = {0, 1, 0};
-        if (std::fabs(std::cos(pitch)) < 1e-4f) {
-            up = {-std::sin(yaw) * (pitch > 0 ? 1.0f : -1.0f), 0,
-                  -std::cos(yaw) * (pitch > 0 ? 1.0f : -1.0f)};
-        }
+        const Fit fit = fit_orbit(cam, aspect, *support);
+        eye = fit.eye;
+        target = fit.target;
+        up = orbit_of(cam).look_up;
+        near = fit.near;
+        far = fit.far;
+        half_h = fit.half_h;
     }
-    const float near = std::max({distance - radius * 1.05f, distance * 1e-3f, 1e-4f});
-    const float far = distance + radius * 1.05f;
     const Mat4 view = look_at(eye, target, up);
-    Mat4 projection;
-    if (cam.orthographic) {
-        const float half_h = cam.position ? cam.ymag : radius * (aspect < 1 ? 1 / aspect : 1);
-        projection = orthographic(half_h * aspect, half_h, near, far);
-    } else {
-        projection = perspective(fovy, aspect, near, far);
-    }
+    const Mat4 projection = cam.orthographic ? orthographic(half_h * aspect, half_h, near, far)
+                                             : perspective(fovy, aspect, near, far);
     out.view_projection = multiply(projection, view);
     out.eye = eye;
     if (cam.position && dotf(sub(target, eye), sub(target, eye)) == 0) {
@@ -1009,6 +1142,15 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
     if (o.width < 1 || o.width > 4096 || o.height < 1 || o.height > 4096) {
         return Error{ErrorCode::invalid_argument, "width and height must be 1..4096"};
     }
+    const auto camera = chosen_camera(scene, o);
+    if (!camera) {
+        return camera.error();
+    }
+    // The orbit camera is fitted to every point drawn, gathered while the frames are built.
+    std::optional<FramingSupport> support;
+    if (!camera->position) {
+        support.emplace(framing_directions(*camera, float(o.width) / float(o.height)));
+    }
     PreparedScene out;
     if (geometry == nullptr) {
         auto g = prepare_geometry(scene, o.basis, o.anisotropic, stats, o.budget);
@@ -1022,10 +1164,11 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         stats->fallback_vertices += geometry->fallback_vertices;
     }
     out.geometry = geometry;
-    if (auto st = build_frames(scene, o, *geometry, out, stats); !st) {
+    if (auto st = build_frames(scene, o, *geometry, out, stats, support ? &*support : nullptr);
+        !st) {
         return st.error();
     }
-    auto view = place_camera(scene, o, out);
+    auto view = place_camera(*camera, o, support ? &*support : nullptr, out);
     if (!view) {
         return view.error();
     }

@@ -90,9 +90,27 @@ inline constexpr std::size_t kMaxRecomputedTriangles = 16u << 20;
 /// too_large when `frames` frames of `triangles` are over those bounds.
 Status check_triangle_work(std::size_t triangles, std::size_t frames, bool recomputing);
 
+/// The framing margin: a fitted camera leaves this fraction of the frame's width or height free,
+/// half on each side, along the axis that limits the fit (docs/scene-document.md, "Framing").
+inline constexpr float kFramingMargin = 0.05f;
+
+/// The largest dot(direction, p) over the points a render draws (every vertex of every frame),
+/// along the directions a fitted camera needs: its frame's four side planes, then its axis
+/// forwards and backwards. Empty (no point added): every extent is the lowest float.
+struct FramingSupport {
+    std::array<Vec3f, 6> directions{};
+    std::array<float, 6> extent{};
+    bool empty = true;
+    explicit FramingSupport(const std::array<Vec3f, 6> &d);
+    /// Adds the positions at the start of every `stride` floats of `points`.
+    void add(const std::vector<float> &points, std::size_t stride);
+};
+
 /// The frames of a render: poses at the requested times (a rigged scene), one camera for all.
+/// `support`, when given, is grown by every drawn position of every frame.
 Status build_frames(const Scene &scene, const RenderOptions &options,
-                    const PreparedGeometry &geometry, PreparedScene &out, RenderStats *stats);
+                    const PreparedGeometry &geometry, PreparedScene &out, RenderStats *stats,
+                    FramingSupport *support = nullptr);
 
 Result<std::shared_ptr<const PreparedGeometry>>
 build_geometry(const Scene &scene, const std::vector<Primitive> &primitives, BasisChoice basis,
