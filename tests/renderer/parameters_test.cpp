@@ -85,9 +85,10 @@ std::string dump(const dot3::RenderOptions &o) {
     if (o.camera.target)
         list(*o.camera.target);
     list(o.camera.up);
-    s << o.asset_camera << " " << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic
-      << " " << int(o.animate) << " " << o.animation.value_or("-") << " " << o.time.value_or(-1)
-      << " " << o.frames << " " << o.columns;
+    s << o.asset_camera << " " << (o.view_preset ? int(*o.view_preset) : -1) << " "
+      << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic << " " << int(o.animate)
+      << " " << o.animation.value_or("-") << " " << o.time.value_or(-1) << " " << o.frames << " "
+      << o.columns;
     s << " " << (o.format ? int(*o.format) : -1) << " " << o.quality << " " << o.bit_depth;
     s << " " << int(o.shading) << " " << int(o.environment) << " " << o.environment_intensity << " "
       << o.environment_rotation << " " << (o.tone_mapping ? int(*o.tone_mapping) : -1) << " "

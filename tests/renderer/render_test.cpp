@@ -411,6 +411,46 @@ TEST(Render, ReferenceBumpySphereNormalView) {
     compare_reference(draw(bumpy_sphere(), o), "bumpy_sphere_normal", 1.0);
 }
 
+TEST(Render, ViewPresetsLookAlongTheirAxes) {
+    // The normal view of a plain sphere (raw n * 0.5 + 0.5, no sRGB): at the image's centre the
+    // surface faces the camera, so its normal is the preset's direction towards the eye; a few
+    // pixels above the centre it leans towards the image's up. Within 4 codes (the sphere is
+    // 64 x 32 facets).
+    struct Case {
+        const char *preset;
+        dot3::Vec3f towards_eye, screen_up;
+    };
+    const float d = 1 / std::sqrt(3.0f);
+    const Case cases[] = {{"front", {0, 0, 1}, {0, 1, 0}},
+                          {"back", {0, 0, -1}, {0, 1, 0}},
+                          {"left", {-1, 0, 0}, {0, 1, 0}},
+                          {"right", {1, 0, 0}, {0, 1, 0}},
+                          {"top", {0, 1, 0}, {0, 0, -1}},
+                          {"bottom", {0, -1, 0}, {0, 0, 1}},
+                          {"iso", {d, d, d}, {-0.4082f, 0.8165f, -0.4082f}}};
+    const Scene s = scene_of(dot3::test::sphere(64, 32));
+    for (const Case &c : cases) {
+        SCOPED_TRACE(c.preset);
+        RenderOptions o = options(65);
+        o.camera.yaw = 123; // the preset replaces yaw and pitch
+        o.camera.pitch = -40;
+        ASSERT_TRUE(dot3::apply_overrides(o, {{"view_preset", c.preset}, {"view", "normal"}}));
+        const Image image = draw(s, o);
+        for (std::size_t k = 0; k < 3; ++k) {
+            EXPECT_NEAR(centre(image)[k], std::lround((c.towards_eye[k] * 0.5f + 0.5f) * 255), 4)
+                << "channel " << k;
+        }
+        // 20 pixels up (of a 31-pixel radius): the normal has turned towards screen up (by about
+        // 0.47 in perspective; a wrong up would give 0 or less).
+        const std::uint8_t *above = image.at(image.width / 2, image.height / 2 - 20);
+        float lean = 0;
+        for (std::size_t k = 0; k < 3; ++k) {
+            lean += (float(above[k]) / 255 * 2 - 1) * c.screen_up[k];
+        }
+        EXPECT_GT(lean, 0.3f);
+    }
+}
+
 TEST(Render, SameInputGivesTheSameBytes) {
     RenderOptions o = options(96);
     auto a = dot3::encode_png(draw(bumpy_sphere(), o));

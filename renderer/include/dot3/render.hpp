@@ -17,6 +17,18 @@ namespace dot3 {
 
 /// output.view: the shaded image or a debug view (docs/scene-document.md).
 enum class View { shaded, normal, tangent, bitangent, handedness, uv, lint };
+
+/// Named views of the orbit camera (view_preset), each a yaw and pitch (kViewPresetAngles):
+/// front from +Z, back from -Z, left from -X, right from +X, top from +Y (front at the image's
+/// bottom), bottom from -Y (front at the top), iso from yaw 45, pitch 35.264 (atan(1/sqrt 2): the
+/// cube's diagonal).
+enum class ViewPreset { front, back, left, right, top, bottom, iso };
+/// The presets' names, indexed by ViewPreset.
+inline constexpr std::string_view kViewPresetNames[] = {"front", "back",   "left", "right",
+                                                        "top",   "bottom", "iso"};
+/// The presets' yaw and pitch in degrees, indexed by ViewPreset.
+inline constexpr float kViewPresetAngles[][2] = {{0, 0},  {180, 0}, {-90, 0},       {90, 0},
+                                                 {0, 90}, {0, -90}, {45, 35.26439f}};
 /// The views' stable names, indexed by View: the one list the parameters, the scene document,
 /// the CLI and the OpenAPI document take them from.
 inline constexpr std::string_view kViewNames[] = {"shaded",     "normal", "tangent", "bitangent",
@@ -60,6 +72,8 @@ struct RenderOptions {
     /// (Scene::cameras; unusable when it has fewer); -1: `camera` above. The asset's cameras are
     /// used only when asked.
     int asset_camera = -1;
+    /// view_preset: replaces camera.yaw and camera.pitch (the orbit camera only).
+    std::optional<ViewPreset> view_preset;
     std::vector<Light> lights; ///< empty and !lights_given: the asset's, else a key light
     bool lights_given = false;
     std::optional<Vec3f> light_color;     ///< replaces every used light's colour (linear)

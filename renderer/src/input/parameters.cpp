@@ -47,6 +47,8 @@ constexpr std::string_view kMsaa[] = {"1", "2", "4"};
 constexpr std::string_view kBitDepths[] = {"8", "16"};
 
 static_assert(std::size(kViewNames) == std::size_t(View::lint) + 1);
+static_assert(std::size(kViewPresetNames) == std::size_t(ViewPreset::iso) + 1);
+static_assert(std::size(kViewPresetAngles) == std::size(kViewPresetNames));
 static_assert(std::size(kBasisChoiceNames) == std::size_t(BasisChoice::seed) + 1);
 static_assert(std::size(kShadingNames) == std::size_t(Shading::pbr) + 1);
 static_assert(std::size(kEnvironmentNames) == std::size_t(EnvironmentChoice::none) + 1);
@@ -73,6 +75,10 @@ constexpr Row kRows[] = {
      [](const Value &v, RenderOptions &o) {
          o.camera.pitch = float(v.number);
      }},
+    {{.name = "view_preset", .flag = "--view-preset", .document = "camera.view_preset", .type = T::choice,
+      .values = kViewPresetNames, .metavar = "P", .fallback = "yaw and pitch", .example = "iso",
+      .help = "a named view of the orbit camera in place of yaw and pitch: front (+Z), back, left (-X), right, top (+Y), bottom, iso (yaw 45, pitch 35.264)"},
+     [](const Value &v, RenderOptions &o) { o.view_preset = ViewPreset(v.index); }},
     {{.name = "fov", .flag = "--fov", .document = "camera.fov", .type = T::number, .min = 1, .max = 179,
       .metavar = "D", .fallback = "45", .example = "40", .help = "vertical field of view, degrees"},
      [](const Value &v, RenderOptions &o) {

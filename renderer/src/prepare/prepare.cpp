@@ -936,7 +936,12 @@ struct CameraFrame {
 // then), else the request's: the orbit camera, or an exact look-at camera.
 Result<Camera> chosen_camera(const Scene &scene, const RenderOptions &o) {
     if (o.asset_camera < 0) {
-        return o.camera;
+        Camera camera = o.camera;
+        if (o.view_preset) {
+            camera.yaw = kViewPresetAngles[std::size_t(*o.view_preset)][0];
+            camera.pitch = kViewPresetAngles[std::size_t(*o.view_preset)][1];
+        }
+        return camera;
     }
     if (std::size_t(o.asset_camera) < scene.cameras.size()) {
         return scene.cameras[std::size_t(o.asset_camera)];
