@@ -85,9 +85,10 @@ std::string dump(const dot3::RenderOptions &o) {
     if (o.camera.target)
         list(*o.camera.target);
     list(o.camera.up);
-    s << o.camera_given << " " << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic
-      << " " << int(o.animate) << " " << o.animation.value_or("-") << " " << o.time.value_or(-1)
-      << " " << o.frames << " " << o.columns;
+    s << o.asset_camera << " " << (o.view_preset ? int(*o.view_preset) : -1) << " "
+      << o.lights.size() << " " << int(o.basis) << " " << o.anisotropic << " " << int(o.animate)
+      << " " << o.animation.value_or("-") << " " << o.time.value_or(-1) << " " << o.frames << " "
+      << o.columns;
     s << " " << (o.format ? int(*o.format) : -1) << " " << o.quality << " " << o.bit_depth;
     s << " " << int(o.shading) << " " << int(o.environment) << " " << o.environment_intensity << " "
       << o.environment_rotation << " " << (o.tone_mapping ? int(*o.tone_mapping) : -1) << " "
@@ -209,8 +210,6 @@ TEST(Parameters, DocumentKeysAndQueryOverridesSetTheSame) {
             << "the example must change something";
         if (!p.name.empty()) {
             dot3::RenderOptions from_query = bare->options;
-            from_query.camera_given =
-                from_document->options.camera_given; // an object's presence alone sets it
             ASSERT_TRUE(dot3::apply_overrides(from_query, Params{{std::string(p.name), example}}));
             EXPECT_EQ(dump(from_query), dump(from_document->options));
         }
