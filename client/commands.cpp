@@ -497,9 +497,10 @@ std::string xml_escape(const std::string &s) {
 }
 
 constexpr const char *kLintCodes[] = {
-    "uv_mirrored", "uv_degenerate",   "geometry_degenerate", "uv_stretched",
-    "uv_skewed",   "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
-    "uv_missing",  "normal_missing",  "nonfinite",           "index_out_of_range"};
+    "uv_mirrored",  "uv_degenerate",   "geometry_degenerate", "uv_stretched",
+    "uv_skewed",    "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
+    "uv_missing",   "normal_missing",  "nonfinite",           "index_out_of_range",
+    "gltf_invalid", "unsupported"};
 
 constexpr const char *kLintHelp =
     R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
@@ -507,7 +508,8 @@ constexpr const char *kLintHelp =
 
 Checks assets against the authoring rules of texture-space bump mapping: mirrored, degenerate,
 stretched and skewed UV mappings, missing or invalid tangents and normals, non-finite values and
-indices out of range. Exit 1 when a finding is at or above --fail-on (default error).
+indices out of range; a glTF or GLB is also validated as glTF 2.0 (gltf_invalid, each finding with
+a JSON pointer). Exit 1 when a finding is at or above --fail-on (default error).
 
   --format text|json|junit   text (default), the JSON report of POST /v1/lint, or JUnit XML
                              (one testcase per asset and check) for CI systems
@@ -557,6 +559,9 @@ void write_lint_text(std::ostream &out, const std::string &input, const LintRepo
         out << "  " << to_string(i.severity) << " " << i.code;
         if (i.mesh >= 0) {
             out << " mesh " << i.mesh << " primitive " << i.primitive;
+        }
+        if (!i.pointer.empty()) {
+            out << " at " << i.pointer;
         }
         out << " (" << i.count << "): " << i.message;
         if (!i.triangles.empty()) {
@@ -664,8 +669,11 @@ int cmd_lint(const std::vector<std::string> &raw) {
             return fail(job.error());
         }
         auto doc = load_job(*job, local_limits());
-        const LintReport report =
+        LintReport report =
             doc ? lint_scene(doc->scene, *thresholds) : lint_load_error(doc.error());
+        if (job->kind != JobInput::Kind::scene_document) {
+            add_gltf_validation(report, validate_gltf(job->body, job->files, local_limits()), !doc);
+        }
         for (const auto &i : report.issues) {
             failed = failed || fails_under(i, fail_on);
         }

@@ -18,6 +18,7 @@ add_library(dot3_core STATIC
   src/input/gltf_decompress.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp
+  src/input/gltf_validate.cpp
   src/input/json_values.cpp
   src/input/parameters.cpp
   src/input/scene_document.cpp

@@ -682,8 +682,17 @@ Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits
     if (!entry && entry.error().code != ErrorCode::unusable) {
         return entry.error();
     }
-    const LintReport report =
+    LintReport report =
         entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
+    // glTF validation reads the model itself (a stored asset's, when the request names one).
+    std::shared_ptr<const JobInput> model;
+    if (stored != nullptr) {
+        model = assets_.input(stored->scope, stored->id);
+    }
+    const JobInput *input = stored != nullptr ? model.get() : &job;
+    if (input != nullptr && input->kind != JobInput::Kind::scene_document) {
+        add_gltf_validation(report, validate_gltf(input->body, input->files, limits), !entry);
+    }
     return Artifact{"application/json", lint_json(report) + "\n"};
 }
 

@@ -161,6 +161,15 @@ add_test(NAME ScaleOut.DeploymentFilesAgreeWithDot3d
          COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/scale/manifests_test.py ${PROJECT_SOURCE_DIR})
 set_tests_properties(ScaleOut.DeploymentFilesAgreeWithDot3d PROPERTIES LABELS unit)
 dot3_test(lint_test LABEL unit renderer/lint_test.cpp)
+dot3_test(gltf_validate_test LABEL unit renderer/gltf_validate_test.cpp)
+# dot3 lint's gltf_invalid against the Khronos glTF-Validator on a corpus (assimp-testmodels'
+# glTF 2.0 files, the repository's models, mutations of a valid one): lists every file where one
+# reports an error and the other does not.
+add_test(NAME GltfValidator.LintAgreesWithKhronosValidator
+         COMMAND python3 ${CMAKE_CURRENT_SOURCE_DIR}/tools/gltf_validation_compare.py
+                 $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR} ${CMAKE_BINARY_DIR}/test-artifacts/gltf-validation)
+set_tests_properties(GltfValidator.LintAgreesWithKhronosValidator PROPERTIES TIMEOUT 600 SKIP_RETURN_CODE 77
+                     FIXTURES_REQUIRED npm_tools LABELS service)
 
 # The request budget and deadline over HTTP: amplifying inputs refused before the memory is spent
 # (peak memory read from the spawned dot3d), shared data decoded once, deadlines stopping work.

@@ -4,6 +4,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <map>
@@ -200,16 +201,34 @@ LintReport lint_load_error(const Error &e) {
     return r;
 }
 
+void add_gltf_validation(LintReport &report, std::vector<LintIssue> validation, bool load_failed) {
+    const bool valid = std::none_of(validation.begin(), validation.end(), [](const LintIssue &i) {
+        return i.severity == Severity::error;
+    });
+    if (load_failed && valid) {
+        for (auto &i : report.issues) {
+            i.message = "dot3 cannot load this valid glTF: " + i.message;
+            i.code = "unsupported";
+            i.severity = Severity::warning;
+        }
+    }
+    for (auto &i : validation) {
+        report.issues.push_back(std::move(i));
+    }
+    tally(report);
+}
+
 std::string lint_json(const LintReport &r) {
     nlohmann::json issues = nlohmann::json::array();
     for (const auto &i : r.issues) {
-        issues.push_back({{"code", i.code},
-                          {"severity", to_string(i.severity)},
-                          {"mesh", i.mesh},
-                          {"primitive", i.primitive},
-                          {"count", i.count},
-                          {"triangles", i.triangles},
-                          {"message", i.message}});
+        nlohmann::json issue = {{"code", i.code},      {"severity", to_string(i.severity)},
+                                {"mesh", i.mesh},      {"primitive", i.primitive},
+                                {"count", i.count},    {"triangles", i.triangles},
+                                {"message", i.message}};
+        if (!i.pointer.empty()) {
+            issue["pointer"] = i.pointer;
+        }
+        issues.push_back(std::move(issue));
     }
     nlohmann::json j = {
         {"ok", r.ok()},

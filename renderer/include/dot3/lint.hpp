@@ -4,6 +4,7 @@
 
 #include "dot3/scene.hpp"
 
+#include <span>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,8 @@ struct LintIssue {
     std::size_t count = 0;              ///< triangles (or vertices) affected
     std::vector<std::size_t> triangles; ///< the first few
     std::string message;                ///< for an artist
+    std::string
+        pointer; ///< a JSON pointer into the glTF ("/materials/0/normalTexture/scale"), or empty
 };
 
 struct LintReport {
@@ -41,6 +44,22 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &thresholds = {})
 /// Lints a model or document whose loading failed: the load error becomes one error finding
 /// (nonfinite, index_out_of_range, uv_missing, or `invalid` for anything else).
 LintReport lint_load_error(const Error &error);
+
+/// Validates a GLB or glTF JSON (told apart by the GLB magic) as glTF 2.0 without loading it:
+/// JSON types, required properties and enum values, index references, buffer views inside their
+/// buffers, accessors inside their views, accessor min/max against the data, non-finite floats,
+/// indices below the vertex count, node loops, and the texture coordinates and tangent space the
+/// materials need (renderer/src/input/gltf_validate.cpp lists them). Each finding is a
+/// `gltf_invalid` error with `pointer` set. External URIs are looked up in `files`; the JSON is
+/// checked against `limits` (depth, string and array sizes) before it is parsed.
+std::vector<LintIssue> validate_gltf(std::span<const std::uint8_t> model, const FileMap &files = {},
+                                     const LoadLimits &limits = {});
+
+/// Adds validate_gltf's findings to a report and recounts its summary. `load_failed`: the report
+/// is lint_load_error's. When the validation found no error, that load error is a limit of
+/// dot3's (an extension it does not honour, a value its parser is stricter on than glTF), not an
+/// error in the asset, and becomes `unsupported` (a warning).
+void add_gltf_validation(LintReport &report, std::vector<LintIssue> validation, bool load_failed);
 
 /// The report as JSON (docs/http-api.md, the lint report).
 std::string lint_json(const LintReport &report);
