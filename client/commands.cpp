@@ -500,11 +500,11 @@ constexpr const char *kLintCodes[] = {
     "uv_mirrored",  "uv_degenerate",   "geometry_degenerate", "uv_stretched",
     "uv_skewed",    "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
     "uv_missing",   "normal_missing",  "nonfinite",           "index_out_of_range",
-    "gltf_invalid", "unsupported"};
+    "gltf_invalid", "unsupported",     "seam_visible"};
 
 constexpr const char *kLintHelp =
     R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
-          [--max-stretch X] [--max-skew DEGREES]
+          [--max-stretch X] [--max-skew DEGREES] [--max-seam DEGREES]
 
 Checks assets against the authoring rules of texture-space bump mapping: mirrored, degenerate,
 stretched and skewed UV mappings, missing or invalid tangents and normals, non-finite values and
@@ -518,6 +518,8 @@ a JSON pointer). Exit 1 when a finding is at or above --fail-on (default error).
 
   --max-stretch X            uv_stretched past |S|/|T| of X or 1/X (default 2)
   --max-skew DEGREES         uv_skewed past this many degrees from perpendicular (default 30)
+  --max-seam DEGREES         seam_visible past this many degrees between the world-space normals
+                             on the two sides of a smooth UV seam (default 10)
 
 tangent_invalid is reported past 0.01 from unit length.
 
@@ -536,7 +538,8 @@ Result<LintThresholds> lint_thresholds(const Args &a) {
     LintThresholds thresholds;
     for (const auto &[flag, field, lo, hi] :
          {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
-          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f}}) {
+          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f},
+          std::tuple{"--max-seam", &thresholds.seam_degrees, 0.0f, 180.0f}}) {
         if (auto it = a.values.find(flag); it != a.values.end()) {
             char *end = nullptr;
             const float v = std::strtof(it->second.c_str(), &end);
@@ -635,7 +638,8 @@ class LintJunit {
 };
 
 int cmd_lint(const std::vector<std::string> &raw) {
-    auto a = parse_args(raw, {"--format", "-o", "--fail-on", "--max-stretch", "--max-skew"});
+    auto a = parse_args(
+        raw, {"--format", "-o", "--fail-on", "--max-stretch", "--max-skew", "--max-seam"});
     if (!a) {
         return fail(a.error());
     }

@@ -34,6 +34,7 @@ add_library(dot3_core STATIC
   src/output/encode.cpp
   src/output/compare.cpp
   src/lint.cpp
+  src/lint_seams.cpp
   src/tangents.cpp
 )
 target_include_directories(dot3_core PUBLIC include PRIVATE src)

@@ -1,6 +1,7 @@
 #include "dot3/lint.hpp"
 
 #include "dot3/basis.hpp"
+#include "lint_seams.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -181,6 +182,10 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &th) {
         std::snprintf(detail, sizeof detail, " (more than %.3g degrees from perpendicular)",
                       double(th.skew_degrees));
         add(r, kSkewed, p.mesh, p.primitive, skewed, th.max_listed, detail);
+        if (m.normal_texture.texture >= 0 &&
+            std::size_t(m.normal_texture.texture) < scene.textures.size()) {
+            lint_seams(p, m, scene.textures[std::size_t(m.normal_texture.texture)].image, th, r);
+        }
     }
     tally(r);
     return r;

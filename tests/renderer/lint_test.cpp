@@ -7,6 +7,7 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -156,6 +157,103 @@ TEST(Lint, MissingUvsAndNormals) {
     const auto *nm = find(normal_report, "normal_missing");
     ASSERT_NE(nm, nullptr);
     EXPECT_EQ(nm->severity, Severity::warning);
+}
+
+// Two quads side by side sharing the edge x = 0 (two vertices each there), flat, normals +Z,
+// TANGENT (1, 0, 0, 1): a smooth UV seam. The left quad maps to u 0..0.4, the right to 0.6..1 of
+// a 32x32 normal map whose left half holds `left` and right half `right` (tangent space).
+dot3::Scene seam_scene(std::array<float, 3> left, std::array<float, 3> right,
+                       bool provided_tangents = true) {
+    dot3::Scene s;
+    dot3::Primitive p;
+    std::vector<float> uv;
+    for (int side = 0; side < 2; ++side) {
+        const float x0 = side == 0 ? -1.0f : 0.0f, u0 = side == 0 ? 0.0f : 0.6f;
+        for (auto [x, y] : {std::pair{0.0f, -1.0f}, {1.0f, -1.0f}, {1.0f, 1.0f}, {0.0f, 1.0f}}) {
+            p.positions.insert(p.positions.end(), {x0 + x, y, 0});
+            p.normals.insert(p.normals.end(), {0, 0, 1});
+            if (provided_tangents) {
+                p.tangents.insert(p.tangents.end(), {1, 0, 0, 1});
+            }
+            uv.insert(uv.end(), {u0 + x * 0.4f, (1 - y) / 2});
+        }
+        const std::uint32_t b = std::uint32_t(side * 4);
+        p.indices.insert(p.indices.end(), {b, b + 1, b + 2, b, b + 2, b + 3});
+    }
+    p.uvs = {uv};
+    p.material = 0;
+    s.primitives.push_back(p);
+    dot3::Material mat;
+    mat.normal_texture.texture = 0;
+    s.materials.push_back(mat);
+    dot3::Texture t;
+    t.image.width = t.image.height = 32;
+    for (int y = 0; y < 32; ++y) {
+        for (int x = 0; x < 32; ++x) {
+            const auto &n = x < 16 ? left : right;
+            for (float c : n) {
+                t.image.rgba.push_back(std::uint8_t(std::lround((c * 0.5f + 0.5f) * 255)));
+            }
+            t.image.rgba.push_back(255);
+        }
+    }
+    s.textures.push_back(t);
+    return s;
+}
+
+constexpr std::array<float, 3> kTilted{0.3f, 0.3f, 0.906f};
+constexpr std::array<float, 3> kTiltedGreenFlipped{0.3f, -0.3f, 0.906f};
+
+TEST(LintSeams, GreenFlippedOnOneSideIsVisible) {
+    const auto r = dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped));
+    const auto *seam = find(r, "seam_visible");
+    ASSERT_NE(seam, nullptr);
+    EXPECT_EQ(seam->severity, Severity::warning);
+    // The seam edge x = 0 is shared by triangle 0 (the left quad's corners 0, 1, 2) and 3 (the
+    // right quad's 4, 6, 7).
+    EXPECT_EQ(seam->triangles, (std::vector<std::size_t>{0, 3}));
+    EXPECT_EQ(seam->count, 2u);
+    // (0.3, 0.3, 0.906) against (0.3, -0.3, 0.906), as 8-bit texels (0.302, +-0.302, 0.906):
+    // 35.1 degrees apart.
+    EXPECT_NE(seam->message.find("35.1 degrees"), std::string::npos) << seam->message;
+    EXPECT_NE(seam->message.find("1 UV seam edges"), std::string::npos) << seam->message;
+}
+
+TEST(LintSeams, MatchingBakeIsNotReported) {
+    EXPECT_EQ(find(dot3::lint_scene(seam_scene(kTilted, kTilted)), "seam_visible"), nullptr);
+    // The same with MikkTSpace tangents instead of provided ones.
+    EXPECT_EQ(find(dot3::lint_scene(seam_scene(kTilted, kTilted, false)), "seam_visible"), nullptr);
+}
+
+TEST(LintSeams, ComputedTangentsSeeTheMismatchToo) {
+    EXPECT_NE(
+        find(dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped, false)), "seam_visible"),
+        nullptr);
+}
+
+TEST(LintSeams, ThresholdIsMaxSeam) {
+    dot3::LintThresholds th;
+    th.seam_degrees = 40;
+    EXPECT_EQ(find(dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped), th), "seam_visible"),
+              nullptr);
+    th.seam_degrees = 30;
+    EXPECT_NE(find(dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped), th), "seam_visible"),
+              nullptr);
+}
+
+TEST(LintSeams, AHardEdgeIsNotASeamToReport) {
+    // Fold the right quad up to face +X: its normals differ, so the lighting is meant to jump.
+    auto s = seam_scene(kTilted, kTiltedGreenFlipped);
+    auto &p = s.primitives[0];
+    for (std::size_t v = 4; v < 8; ++v) {
+        p.positions[v * 3 + 2] = -p.positions[v * 3];
+        p.positions[v * 3] = 0;
+        p.normals[v * 3] = 1;
+        p.normals[v * 3 + 2] = 0;
+        p.tangents[v * 4] = 0;
+        p.tangents[v * 4 + 2] = -1;
+    }
+    EXPECT_EQ(find(dot3::lint_scene(s), "seam_visible"), nullptr);
 }
 
 TEST(Lint, LoadErrorsBecomeFindings) {

@@ -15,7 +15,10 @@ struct LintThresholds {
     float stretch = 2.0f;            ///< uv_stretched when |S|/|T| > stretch or < 1/stretch
     float skew_degrees = 30.0f;      ///< uv_skewed when the S-T angle is more than this from 90
     float tangent_tolerance = 0.01f; ///< tangent_invalid when | |xyz| - 1 | exceeds it
-    std::size_t max_listed = 10;     ///< triangles listed per finding
+    /// seam_visible when the world-space normals on the two sides of a smooth UV seam differ by
+    /// more than this many degrees
+    float seam_degrees = 10.0f;
+    std::size_t max_listed = 10; ///< triangles listed per finding
 };
 
 enum class Severity { info, warning, error };
