@@ -88,19 +88,23 @@ struct Side {
         c; ///< frame vertices: the edge's ends (a at the lower position id), the third
 };
 
-} // namespace
+struct Seams {
+    std::set<std::size_t> triangles;
+    std::size_t edges = 0;
+    double worst = 0;
+};
 
-void lint_seams(const Primitive &p, const Material &m, const Image &map, const LintThresholds &th,
-                LintReport &report) {
+Seams find_seams(const Primitive &p, const Material &m, const Image &map, double max_degrees) {
+    Seams out;
     const int set = m.normal_texture.texcoord;
     if (set < 0 || std::size_t(set) >= p.uvs.size() || map.width <= 0 || map.height <= 0 ||
         map.rgba.size() != std::size_t(map.width) * std::size_t(map.height) * 4) {
-        return;
+        return out;
     }
     const std::vector<float> &uv = p.uvs[std::size_t(set)];
     Frames f;
     if (!frames_of(p, uv, f)) {
-        return;
+        return out;
     }
     const auto position = [&](std::uint32_t v) {
         const float *q = &p.positions[std::size_t(f.source[v]) * 3];
@@ -136,9 +140,6 @@ void lint_seams(const Primitive &p, const Material &m, const Image &map, const L
     }
     constexpr double kSmoothDegrees = 1.0; // vertex normals this close: no hard edge
     constexpr double kSamples[] = {0.25, 0.5, 0.75};
-    std::set<std::size_t> triangles;
-    std::size_t seam_edges = 0;
-    double worst = 0;
     for (const auto &[key, sides] : edges) {
         if (sides.size() != 2) {
             continue;
@@ -180,14 +181,28 @@ void lint_seams(const Primitive &p, const Material &m, const Image &map, const L
             }
             edge_worst = std::max(edge_worst, degrees_between(world[0], world[1]));
         }
-        if (edge_worst > th.seam_degrees) {
-            ++seam_edges;
-            worst = std::max(worst, edge_worst);
-            triangles.insert(s0.triangle);
-            triangles.insert(s1.triangle);
+        if (edge_worst > max_degrees) {
+            ++out.edges;
+            out.worst = std::max(out.worst, edge_worst);
+            out.triangles.insert(s0.triangle);
+            out.triangles.insert(s1.triangle);
         }
     }
-    if (seam_edges == 0) {
+    return out;
+}
+
+} // namespace
+
+std::vector<std::size_t> visible_seam_triangles(const Primitive &p, const Material &m,
+                                                const Image &map, float max_degrees) {
+    const Seams seams = find_seams(p, m, map, max_degrees);
+    return {seams.triangles.begin(), seams.triangles.end()};
+}
+
+void lint_seams(const Primitive &p, const Material &m, const Image &map, const LintThresholds &th,
+                LintReport &report) {
+    const Seams seams = find_seams(p, m, map, th.seam_degrees);
+    if (seams.edges == 0) {
         return;
     }
     LintIssue i;
@@ -195,8 +210,8 @@ void lint_seams(const Primitive &p, const Material &m, const Image &map, const L
     i.severity = Severity::warning;
     i.mesh = p.mesh;
     i.primitive = p.primitive;
-    i.count = triangles.size();
-    for (std::size_t t : triangles) {
+    i.count = seams.triangles.size();
+    for (std::size_t t : seams.triangles) {
         if (i.triangles.size() < th.max_listed) {
             i.triangles.push_back(t);
         }
@@ -206,7 +221,7 @@ void lint_seams(const Primitive &p, const Material &m, const Image &map, const L
                   "the lighting jumps across %zu UV seam edges: the normal map's two sides "
                   "differ by up to %.1f degrees in world space (more than %.3g): one side was "
                   "baked in another tangent space or with green flipped",
-                  seam_edges, worst, double(th.seam_degrees));
+                  seams.edges, seams.worst, double(th.seam_degrees));
     i.message = text;
     report.issues.push_back(std::move(i));
 }

@@ -14,4 +14,10 @@ namespace dot3 {
 void lint_seams(const Primitive &primitive, const Material &material, const Image &normal_map,
                 const LintThresholds &thresholds, LintReport &report);
 
+/// The triangles (indices into the primitive's triangle list, ascending) on both sides of the
+/// seam edges lint_seams reports past `max_degrees`, for the lint view.
+std::vector<std::size_t> visible_seam_triangles(const Primitive &primitive,
+                                                const Material &material, const Image &normal_map,
+                                                float max_degrees);
+
 } // namespace dot3

@@ -295,6 +295,35 @@ TEST(Render, RotatingModelAndLightsTogetherGivesTheSameImage) {
     EXPECT_LT(rmse, 1.5) << "RMSE in 8-bit levels";
 }
 
+// The lint view marks the triangles beside a seam_visible seam: the left quad's lower-right
+// triangle and the right quad's upper-left one of dot3::test::seam_scene.
+TEST(Render, LintViewShowsVisibleSeams) {
+    RenderOptions o = options(64);
+    o.view = dot3::View::lint;
+    o.camera.pitch = 0;
+    const auto count = [](const Image &image, const std::uint8_t *colour) {
+        std::size_t n = 0;
+        for (std::size_t i = 0; i + 3 < image.rgba.size(); i += 4) {
+            n += image.rgba[i] == colour[0] && image.rgba[i + 1] == colour[1] &&
+                 image.rgba[i + 2] == colour[2];
+        }
+        return n;
+    };
+    const Image mismatched =
+        draw(dot3::test::seam_scene(dot3::test::kTilted, dot3::test::kTiltedGreenFlipped), o);
+    const Image matching =
+        draw(dot3::test::seam_scene(dot3::test::kTilted, dot3::test::kTilted), o);
+    const std::size_t seam = count(mismatched, dot3::kLintSeam),
+                      clean = count(mismatched, dot3::kLintClean);
+    // Half the drawn area each (two of the four triangles), to a few pixels along the diagonals.
+    EXPECT_GT(seam, 300u);
+    EXPECT_NEAR(double(seam), double(clean), 0.1 * double(seam + clean));
+    EXPECT_EQ(count(matching, dot3::kLintSeam), 0u);
+    // MSAA blends the two colours along the diagonals, so those pixels are neither.
+    EXPECT_NEAR(double(count(matching, dot3::kLintClean)), double(seam + clean),
+                0.1 * double(seam + clean));
+}
+
 TEST(Render, DebugViewsGiveTheirDocumentedColours) {
     const TestMesh seam = dot3::test::plane(4, [](float x, float y, float &u, float &v) {
         u = std::fabs(x) / 2;

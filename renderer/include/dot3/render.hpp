@@ -206,5 +206,6 @@ inline constexpr std::uint8_t kLintDegenerate[3] = {255, 0, 255}; ///< zero geom
 inline constexpr std::uint8_t kLintMirrored[3] = {255, 96, 32};   ///< w = -1
 inline constexpr std::uint8_t kLintStretched[3] = {255, 224, 0};  ///< |S| / |T| past the threshold
 inline constexpr std::uint8_t kLintSkewed[3] = {0, 224, 224};     ///< S and T far from orthogonal
+inline constexpr std::uint8_t kLintSeam[3] = {64, 96, 255}; ///< beside a seam_visible UV seam edge
 
 } // namespace dot3

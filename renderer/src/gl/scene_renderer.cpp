@@ -6,6 +6,7 @@
 #include "gl/context_impl.hpp"
 #include "gl/pbr_shaders.hpp"
 #include "gl/shaders.hpp"
+#include "lint_seams.hpp"
 #include "prepare/environment.hpp"
 #include "prepare/mipmap.hpp"
 #include "prepare/prepare.hpp"
@@ -233,6 +234,25 @@ struct SceneDraw {
     std::map<std::pair<int, bool>, GLuint>
         uploaded; ///< textures, each uploaded once a colour space
 
+    // The lint view's class per triangle: the prepared ones, with the triangles beside a
+    // seam_visible seam (lint's default threshold) marked 5. Computed only for this view.
+    std::vector<std::uint8_t> lint_classes(const detail::PreparedPrimitive &p) const {
+        std::vector<std::uint8_t> classes = p.lint;
+        const Material &m = *p.material;
+        const int texture = m.normal_texture.texture;
+        if (p.has_uvs && p.source < scene.primitives.size() && texture >= 0 &&
+            std::size_t(texture) < scene.textures.size()) {
+            for (std::size_t t : visible_seam_triangles(scene.primitives[p.source], m,
+                                                        scene.textures[std::size_t(texture)].image,
+                                                        LintThresholds{}.seam_degrees)) {
+                if (t < classes.size()) {
+                    classes[t] = 5;
+                }
+            }
+        }
+        return classes;
+    }
+
     SceneDraw(RenderContext::Impl &c, const Scene &s, const RenderOptions &o,
               const detail::PreparedScene &p, RenderStats &stats)
         : ctx(c), scene(s), options(o), prepared(p), st(stats) {
@@ -388,7 +408,8 @@ struct SceneDraw {
             d.joint_texture = texture_buffer(r, nullptr, 64, GL_RGBA32F, &d.joint_buffer);
         }
         if (options.view == View::lint) {
-            d.lint_texture = texture_buffer(r, p.lint.data(), p.lint.size(), GL_R8UI, nullptr);
+            const std::vector<std::uint8_t> classes = lint_classes(p);
+            d.lint_texture = texture_buffer(r, classes.data(), classes.size(), GL_R8UI, nullptr);
         }
         const Material &m = *p.material;
         d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
@@ -592,9 +613,9 @@ struct SceneDraw {
                     options.normal_y_down.value_or(m.normal_y_down) ? -1.0f : 1.0f);
         glUniform1f(loc("u_alpha_cutoff"), m.alpha_cutoff);
         glUniform1i(loc("u_double_sided"), m.double_sided ? 1 : 0);
-        const std::uint8_t *lint_colors[5] = {kLintClean, kLintDegenerate, kLintMirrored,
-                                              kLintStretched, kLintSkewed};
-        for (int i = 0; i < 5; ++i) {
+        const std::uint8_t *lint_colors[6] = {kLintClean,     kLintDegenerate, kLintMirrored,
+                                              kLintStretched, kLintSkewed,     kLintSeam};
+        for (int i = 0; i < 6; ++i) {
             set_color(loc(("u_lint_colors[" + std::to_string(i) + "]").c_str()), lint_colors[i]);
         }
         glUniform1f(loc("u_exposure"), std::exp2(options.exposure));

@@ -161,7 +161,7 @@ uniform vec3 u_ambient;
 uniform vec4 u_light_color[LIGHTS];    // rgb * intensity; w = 1 for point lights
 uniform vec3 u_light_position[LIGHTS];
 uniform vec3 u_attenuation[LIGHTS];    // constant, linear, quadratic
-uniform vec3 u_lint_colors[5];
+uniform vec3 u_lint_colors[6];
 uniform vec3 u_handedness_colors[2];
 uniform float u_exposure; // 2^exposure
 
