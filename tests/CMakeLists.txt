@@ -6,7 +6,8 @@ include(GoogleTest)
 pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 
 # What every test may use without GL: generated meshes, the glTF builder, the npm oracles.
-add_library(dot3_test_core STATIC support/meshes.cpp support/oracle.cpp support/gltf_builder.cpp)
+add_library(dot3_test_core STATIC support/meshes.cpp support/oracle.cpp support/gltf_builder.cpp
+                                  support/seam_scene.cpp)
 target_include_directories(dot3_test_core PUBLIC support)
 target_link_libraries(dot3_test_core PUBLIC dot3_core dot3_options Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(dot3_test_core PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -1,7 +1,9 @@
 // libFuzzer target: the glTF/GLB loader (with its Draco, meshopt, WebP, instancing and variant
-// paths: corpus/gltf has a seed for each) and the tangents writer on arbitrary bytes. Any crash,
+// paths: corpus/gltf has a seed for each), lint's glTF validation and checks, and the tangents
+// writer on arbitrary bytes. Any crash,
 // hang, sanitizer report or leak is a bug; errors are expected.
 
+#include "dot3/lint.hpp"
 #include "dot3/scene.hpp"
 #include "dot3/tangents.hpp"
 
@@ -18,7 +20,11 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t *data, std::size_t size
     std::span<const std::uint8_t> bytes(data, size);
     dot3::FileMap files{
         {"a.bin", std::vector<std::uint8_t>(data, data + std::min<std::size_t>(size, 256))}};
+    (void)dot3::validate_gltf(bytes, files, limits);
     auto scene = dot3::load_gltf(bytes, files, limits);
+    if (scene) {
+        (void)dot3::lint_scene(*scene);
+    }
     if (scene && !scene->variants.empty()) {
         (void)dot3::select_variant(*scene, scene->variants.back());
     }

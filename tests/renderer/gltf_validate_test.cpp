@@ -151,6 +151,23 @@ TEST(GltfValidate, NodeLoopAndNonRootSceneNode) {
     EXPECT_EQ(pointers(validate_json(g)), (Pointers{"/nodes/0", "/nodes/1", "/scenes/0/nodes/0"}));
 }
 
+TEST(GltfValidate, ALongChainWithALoopAtItsTopIsFoundQuickly) {
+    // 200000 nodes, each the parent of the one before, and the top two each other's child: one
+    // loop of two under which hangs a deep chain. Linear in the node count, not quadratic.
+    auto g = triangle();
+    const std::size_t n = 200000;
+    g.erase("scene");
+    g.erase("scenes");
+    g["nodes"] = nlohmann::json::array();
+    for (std::size_t i = 0; i < n; ++i) {
+        g["nodes"].push_back(i == 0 ? nlohmann::json{{"mesh", 0}}
+                                    : nlohmann::json{{"children", {i - 1}}});
+    }
+    g["nodes"][n - 2]["children"] = {n - 3, n - 1};
+    EXPECT_EQ(pointers(validate_json(g)),
+              (Pointers{"/nodes/" + std::to_string(n - 2), "/nodes/" + std::to_string(n - 1)}));
+}
+
 TEST(GltfValidate, TextureNeedsItsTexcoordSet) {
     auto g = triangle();
     g["textures"] = nlohmann::json::array({nlohmann::json::object()});

@@ -3,6 +3,7 @@
 #include "dot3/lint.hpp"
 
 #include "meshes.hpp"
+#include "seam_scene.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>

@@ -4,6 +4,7 @@
 #include "dot3/render.hpp"
 
 #include "meshes.hpp"
+#include "seam_scene.hpp"
 #include "shared_context.hpp"
 
 #include <gtest/gtest.h>

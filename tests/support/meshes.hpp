@@ -1,9 +1,6 @@
 #pragma once
 // Procedural test meshes (glTF conventions: +Y up, UV origin top-left, CCW front faces).
 
-#include "dot3/scene.hpp"
-
-#include <array>
 #include <cstdint>
 #include <functional>
 #include <vector>
@@ -34,14 +31,5 @@ TestMesh torus(int segments = 32, int sides = 16, float major = 1, float minor =
 /// Applies a rotation (axis, angle in radians) and a non-uniform scale to positions and normals.
 void transform(TestMesh &mesh, float ax, float ay, float az, float angle, float sx, float sy,
                float sz);
-
-/// Two quads side by side sharing the edge x = 0 (two vertices each there), flat, normals +Z,
-/// TANGENT (1, 0, 0, 1) unless `provided_tangents` is false: a smooth UV seam. The left quad maps
-/// to u 0..0.4, the right to 0.6..1 of a 32x32 normal map whose left half holds the tangent-space
-/// normal `left` and right half `right`; material 0 uses it.
-dot3::Scene seam_scene(std::array<float, 3> left, std::array<float, 3> right,
-                       bool provided_tangents = true);
-inline constexpr std::array<float, 3> kTilted{0.3f, 0.3f, 0.906f};
-inline constexpr std::array<float, 3> kTiltedGreenFlipped{0.3f, -0.3f, 0.906f};
 
 } // namespace dot3::test

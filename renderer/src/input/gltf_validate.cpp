@@ -1136,15 +1136,28 @@ class Validator {
                 }
             }
         }
-        // A loop: walking up the parents from a node comes back to it.
+        // A loop: walking up the parents from a node comes back to a node of the same walk.
+        // Each node has at most one parent here, so every node is walked once (linear in the
+        // node count, whatever the hierarchy's depth).
+        std::vector<std::size_t> walk(n, 0); // 0: not walked, else the walk (i + 1) that did
+        std::vector<bool> in_loop(n, false);
         for (std::size_t i = 0; i < n; ++i) {
-            std::int64_t at = parent[i];
-            for (std::size_t steps = 0; at >= 0 && steps <= n; ++steps) {
-                if (at == std::int64_t(i)) {
-                    error(child("/nodes", i), "the node is part of a loop of children");
-                    break;
-                }
+            std::int64_t at = std::int64_t(i);
+            while (at >= 0 && walk[std::size_t(at)] == 0) {
+                walk[std::size_t(at)] = i + 1;
                 at = parent[std::size_t(at)];
+            }
+            if (at >= 0 && walk[std::size_t(at)] == i + 1) { // came back within this walk
+                std::int64_t k = at;
+                do {
+                    in_loop[std::size_t(k)] = true;
+                    k = parent[std::size_t(k)];
+                } while (k != at);
+            }
+        }
+        for (std::size_t i = 0; i < n; ++i) {
+            if (in_loop[i]) {
+                error(child("/nodes", i), "the node is part of a loop of children");
             }
         }
         for (std::size_t s = 0; s < collection_size("scenes"); ++s) {
