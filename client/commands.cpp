@@ -519,17 +519,19 @@ std::string xml_escape(const std::string &s) {
 }
 
 constexpr const char *kLintCodes[] = {
-    "uv_mirrored", "uv_degenerate",   "geometry_degenerate", "uv_stretched",
-    "uv_skewed",   "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
-    "uv_missing",  "normal_missing",  "nonfinite",           "index_out_of_range"};
+    "uv_mirrored",  "uv_degenerate",   "geometry_degenerate", "uv_stretched",
+    "uv_skewed",    "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
+    "uv_missing",   "normal_missing",  "nonfinite",           "index_out_of_range",
+    "gltf_invalid", "unsupported",     "seam_visible"};
 
 constexpr const char *kLintHelp =
     R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
-          [--max-stretch X] [--max-skew DEGREES]
+          [--max-stretch X] [--max-skew DEGREES] [--max-seam DEGREES]
 
 Checks assets against the authoring rules of texture-space bump mapping: mirrored, degenerate,
 stretched and skewed UV mappings, missing or invalid tangents and normals, non-finite values and
-indices out of range. Exit 1 when a finding is at or above --fail-on (default error).
+indices out of range; a glTF or GLB is also validated as glTF 2.0 (gltf_invalid, each finding with
+a JSON pointer). Exit 1 when a finding is at or above --fail-on (default error).
 
   --format text|json|junit   text (default), the JSON report of POST /v1/lint, or JUnit XML
                              (one testcase per asset and check) for CI systems
@@ -538,6 +540,8 @@ indices out of range. Exit 1 when a finding is at or above --fail-on (default er
 
   --max-stretch X            uv_stretched past |S|/|T| of X or 1/X (default 2)
   --max-skew DEGREES         uv_skewed past this many degrees from perpendicular (default 30)
+  --max-seam DEGREES         seam_visible past this many degrees between the world-space normals
+                             on the two sides of a smooth UV seam (default 10)
 
 tangent_invalid is reported past 0.01 from unit length.
 
@@ -556,7 +560,8 @@ Result<LintThresholds> lint_thresholds(const Args &a) {
     LintThresholds thresholds;
     for (const auto &[flag, field, lo, hi] :
          {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
-          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f}}) {
+          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f},
+          std::tuple{"--max-seam", &thresholds.seam_degrees, 0.0f, 180.0f}}) {
         if (auto it = a.values.find(flag); it != a.values.end()) {
             char *end = nullptr;
             const float v = std::strtof(it->second.c_str(), &end);
@@ -579,6 +584,9 @@ void write_lint_text(std::ostream &out, const std::string &input, const LintRepo
         out << "  " << to_string(i.severity) << " " << i.code;
         if (i.mesh >= 0) {
             out << " mesh " << i.mesh << " primitive " << i.primitive;
+        }
+        if (!i.pointer.empty()) {
+            out << " at " << i.pointer;
         }
         out << " (" << i.count << "): " << i.message;
         if (!i.triangles.empty()) {
@@ -652,7 +660,8 @@ class LintJunit {
 };
 
 int cmd_lint(const std::vector<std::string> &raw) {
-    auto a = parse_args(raw, {"--format", "-o", "--fail-on", "--max-stretch", "--max-skew"});
+    auto a = parse_args(
+        raw, {"--format", "-o", "--fail-on", "--max-stretch", "--max-skew", "--max-seam"});
     if (!a) {
         return fail(a.error());
     }
@@ -686,8 +695,11 @@ int cmd_lint(const std::vector<std::string> &raw) {
             return fail(job.error());
         }
         auto doc = load_job(*job, local_limits());
-        const LintReport report =
+        LintReport report =
             doc ? lint_scene(doc->scene, *thresholds) : lint_load_error(doc.error());
+        if (job->kind != JobInput::Kind::scene_document) {
+            add_gltf_validation(report, validate_gltf(job->body, job->files, local_limits()), !doc);
+        }
         for (const auto &i : report.issues) {
             failed = failed || fails_under(i, fail_on);
         }

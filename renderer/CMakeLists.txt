@@ -18,6 +18,7 @@ add_library(dot3_core STATIC
   src/input/gltf_decompress.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp
+  src/input/gltf_validate.cpp
   src/input/json_values.cpp
   src/input/parameters.cpp
   src/input/scene_document.cpp
@@ -33,6 +34,7 @@ add_library(dot3_core STATIC
   src/output/encode.cpp
   src/output/compare.cpp
   src/lint.cpp
+  src/lint_seams.cpp
   src/tangents.cpp
 )
 target_include_directories(dot3_core PUBLIC include PRIVATE src)

@@ -3,10 +3,12 @@
 #include "dot3/lint.hpp"
 
 #include "meshes.hpp"
+#include "seam_scene.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cmath>
 #include <limits>
 
@@ -156,6 +158,62 @@ TEST(Lint, MissingUvsAndNormals) {
     const auto *nm = find(normal_report, "normal_missing");
     ASSERT_NE(nm, nullptr);
     EXPECT_EQ(nm->severity, Severity::warning);
+}
+
+using dot3::test::kTilted;
+using dot3::test::kTiltedGreenFlipped;
+using dot3::test::seam_scene;
+
+TEST(LintSeams, GreenFlippedOnOneSideIsVisible) {
+    const auto r = dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped));
+    const auto *seam = find(r, "seam_visible");
+    ASSERT_NE(seam, nullptr);
+    EXPECT_EQ(seam->severity, Severity::warning);
+    // The seam edge x = 0 is shared by triangle 0 (the left quad's corners 0, 1, 2) and 3 (the
+    // right quad's 4, 6, 7).
+    EXPECT_EQ(seam->triangles, (std::vector<std::size_t>{0, 3}));
+    EXPECT_EQ(seam->count, 2u);
+    // (0.3, 0.3, 0.906) against (0.3, -0.3, 0.906), as 8-bit texels (0.302, +-0.302, 0.906):
+    // 35.1 degrees apart.
+    EXPECT_NE(seam->message.find("35.1 degrees"), std::string::npos) << seam->message;
+    EXPECT_NE(seam->message.find("1 UV seam edges"), std::string::npos) << seam->message;
+}
+
+TEST(LintSeams, MatchingBakeIsNotReported) {
+    EXPECT_EQ(find(dot3::lint_scene(seam_scene(kTilted, kTilted)), "seam_visible"), nullptr);
+    // The same with MikkTSpace tangents instead of provided ones.
+    EXPECT_EQ(find(dot3::lint_scene(seam_scene(kTilted, kTilted, false)), "seam_visible"), nullptr);
+}
+
+TEST(LintSeams, ComputedTangentsSeeTheMismatchToo) {
+    EXPECT_NE(
+        find(dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped, false)), "seam_visible"),
+        nullptr);
+}
+
+TEST(LintSeams, ThresholdIsMaxSeam) {
+    dot3::LintThresholds th;
+    th.seam_degrees = 40;
+    EXPECT_EQ(find(dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped), th), "seam_visible"),
+              nullptr);
+    th.seam_degrees = 30;
+    EXPECT_NE(find(dot3::lint_scene(seam_scene(kTilted, kTiltedGreenFlipped), th), "seam_visible"),
+              nullptr);
+}
+
+TEST(LintSeams, AHardEdgeIsNotASeamToReport) {
+    // Fold the right quad up to face +X: its normals differ, so the lighting is meant to jump.
+    auto s = seam_scene(kTilted, kTiltedGreenFlipped);
+    auto &p = s.primitives[0];
+    for (std::size_t v = 4; v < 8; ++v) {
+        p.positions[v * 3 + 2] = -p.positions[v * 3];
+        p.positions[v * 3] = 0;
+        p.normals[v * 3] = 1;
+        p.normals[v * 3 + 2] = 0;
+        p.tangents[v * 4] = 0;
+        p.tangents[v * 4 + 2] = -1;
+    }
+    EXPECT_EQ(find(dot3::lint_scene(s), "seam_visible"), nullptr);
 }
 
 TEST(Lint, LoadErrorsBecomeFindings) {
