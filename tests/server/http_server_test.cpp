@@ -12,7 +12,9 @@
 
 #include <algorithm>
 #include <csignal>
+#include <cstdlib>
 #include <functional>
+#include <string_view>
 #include <thread>
 
 namespace {
@@ -404,9 +406,12 @@ TEST(HttpHost, OnLoopbackOnlyLocalNamesAndAddressesAreServed) {
         200);
 }
 
-// Eight concurrent 3 MB uploads and SIGTERM at `moment`: every one is answered with its PNG and
-// Connection: close, the idle kept-alive connection is closed, and dot3d exits 0.
-void sigterm_during_uploads(const std::function<void(ServerProcess &)> &moment,
+// Eight concurrent 3 MB uploads and SIGTERM at `moment`: every one is answered with its PNG, the
+// idle kept-alive connection is closed, and dot3d exits 0. `moment` returns how many requests were
+// certainly not answered yet when it returned (still uploading or queued): at least those answers
+// carry Connection: close. One answered before the signal was kept alive, as it should be, and was
+// closed by the drain.
+void sigterm_during_uploads(const std::function<int(ServerProcess &)> &moment,
                             std::chrono::milliseconds pause) {
     ServerProcess server({"--workers", "1", "--queue", "16"});
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
@@ -428,20 +433,22 @@ void sigterm_during_uploads(const std::function<void(ServerProcess &)> &moment,
             answers[i] = c.read_to_close(60s);
         });
     }
-    moment(server);
+    const int pending = moment(server);
     server.signal(SIGTERM);
     idle.read_to_close(3s);
     EXPECT_TRUE(idle.closed()) << "an idle kept-alive connection stays open while draining";
     for (auto &t : clients) {
         t.join();
     }
+    int closed = 0;
     for (const std::string &bytes : answers) {
         const RawResponse r = parse_response(bytes);
         EXPECT_EQ(r.status, 200) << bytes.substr(0, 300);
         EXPECT_EQ(r.header("content-type"), "image/png");
-        EXPECT_EQ(r.header("connection"), "close");
+        closed += r.header("connection") == "close" ? 1 : 0;
         EXPECT_EQ(r.body.rfind("\x89PNG", 0), 0u);
     }
+    EXPECT_GE(closed, pending) << "answers after the signal must say Connection: close";
     EXPECT_EQ(server.wait_exit(60s), 0) << server.log();
     if (::testing::Test::HasFailure()) {
         std::printf("%s\n", server.log().c_str());
@@ -449,22 +456,34 @@ void sigterm_during_uploads(const std::function<void(ServerProcess &)> &moment,
 }
 
 TEST(HttpShutdown, SigtermWhileBodiesAreArrivingAnswersEveryUpload) {
-    sigterm_during_uploads([](ServerProcess &) { std::this_thread::sleep_for(300ms); }, 1500ms);
+    // Every body is still half sent when the signal comes.
+    sigterm_during_uploads(
+        [](ServerProcess &) {
+            std::this_thread::sleep_for(300ms);
+            return 8;
+        },
+        1500ms);
 }
 
 TEST(HttpShutdown, SigtermWhileUploadsAreQueuedAndRenderingAnswersEveryOne) {
     sigterm_during_uploads(
         [](ServerProcess &server) {
-            // Wait until one renders and others wait for the worker.
+            // Wait until one renders and others wait for the worker: those queued then are
+            // answered after the signal (the one rendering may just finish before it).
             for (int i = 0; i < 400; ++i) {
                 const std::string m = http_request(server.port(), "GET", "/metrics").body;
-                if (m.find("dot3_in_flight 1") != std::string::npos &&
-                    m.find("dot3_queue_depth 0") == std::string::npos) {
-                    return;
+                constexpr std::string_view kDepth = "\ndot3_queue_depth ";
+                const auto depth = m.find(kDepth);
+                if (m.find("dot3_in_flight 1") != std::string::npos && depth != std::string::npos) {
+                    const int queued = std::atoi(m.c_str() + depth + kDepth.size());
+                    if (queued > 0) {
+                        return queued;
+                    }
                 }
                 std::this_thread::sleep_for(5ms);
             }
             ADD_FAILURE() << "the renders never queued";
+            return 0;
         },
         0ms);
 }
