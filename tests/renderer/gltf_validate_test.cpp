@@ -168,6 +168,23 @@ TEST(GltfValidate, ALongChainWithALoopAtItsTopIsFoundQuickly) {
               (Pointers{"/nodes/" + std::to_string(n - 2), "/nodes/" + std::to_string(n - 1)}));
 }
 
+TEST(GltfValidate, TheReportListsTheFirstThousandFindingsAndCountsTheRest) {
+    // 3000 nodes, each naming a mesh that does not exist: 1000 listed, one finding for the rest.
+    auto g = triangle();
+    g["nodes"] = nlohmann::json::array();
+    for (int i = 0; i < 3000; ++i) {
+        g["nodes"].push_back({{"mesh", 7}});
+    }
+    g["scenes"][0]["nodes"] = {0};
+    const auto issues = validate_json(g);
+    ASSERT_EQ(issues.size(), 1001u);
+    EXPECT_EQ(issues[0].pointer, "/nodes/0/mesh");
+    EXPECT_EQ(issues.back().pointer, "/");
+    EXPECT_EQ(issues.back().severity, Severity::error);
+    EXPECT_NE(issues.back().message.find("2000 more findings"), std::string::npos)
+        << issues.back().message;
+}
+
 TEST(GltfValidate, TextureNeedsItsTexcoordSet) {
     auto g = triangle();
     g["textures"] = nlohmann::json::array({nlohmann::json::object()});

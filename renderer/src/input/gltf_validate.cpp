@@ -424,12 +424,27 @@ class Validator {
         check_animations();
         check_images();
         check_cameras();
+        if (dropped_errors_ + dropped_others_ > 0) {
+            // One finding stands for the rest, an error when any of them was.
+            issues_.push_back(finding("/",
+                                      std::to_string(dropped_errors_ + dropped_others_) +
+                                          " more findings are not listed (the first " +
+                                          std::to_string(kMaxFindings) + " are)",
+                                      dropped_errors_ > 0 ? Severity::error : Severity::warning));
+        }
         return std::move(issues_);
     }
 
   private:
+    // A hostile file can break one rule per element; the report lists the first findings only.
+    static constexpr std::size_t kMaxFindings = 1000;
+
     void error(const std::string &pointer, std::string message,
                Severity severity = Severity::error) {
+        if (issues_.size() >= kMaxFindings) {
+            ++(severity == Severity::error ? dropped_errors_ : dropped_others_);
+            return;
+        }
         issues_.push_back(
             finding(pointer.empty() ? std::string("/") : pointer, std::move(message), severity));
     }
@@ -1239,6 +1254,7 @@ class Validator {
     const FileMap &files_;
     std::vector<std::optional<std::vector<std::uint8_t>>> data_;
     std::vector<LintIssue> issues_;
+    std::size_t dropped_errors_ = 0, dropped_others_ = 0;
 };
 
 std::uint32_t le32(const std::uint8_t *p) {
