@@ -347,8 +347,12 @@ struct SceneDraw {
                                  GLuint *buffer) {
         const GLuint tbo = r.buffer();
         glBindBuffer(GL_TEXTURE_BUFFER, tbo);
-        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(bytes, 16)), data,
+        // At least 16 bytes (one texel of any format); the data fills only what it has.
+        glBufferData(GL_TEXTURE_BUFFER, GLsizeiptr(std::max<std::size_t>(bytes, 16)), nullptr,
                      GL_STATIC_DRAW);
+        if (data != nullptr && bytes > 0) {
+            glBufferSubData(GL_TEXTURE_BUFFER, 0, GLsizeiptr(bytes), data);
+        }
         const GLuint t = r.texture();
         glBindTexture(GL_TEXTURE_BUFFER, t);
         glTexBuffer(GL_TEXTURE_BUFFER, format, tbo);
