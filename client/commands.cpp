@@ -157,22 +157,32 @@ LoadLimits local_limits() {
     return limits;
 }
 
+// What the render or tangents run said of the input (dot3d's X-Dot3-Notes): one stderr line each.
+void print_notes(const std::string &input, const std::vector<std::string> &notes) {
+    for (const auto &note : notes) {
+        std::cerr << "dot3: note: " << input << ": " << note << "\n";
+    }
+}
+
 // Renders a loaded job in-process: the same library calls as dot3d's render worker.
 Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context,
-                                                    const SceneDocument &doc) {
+                                                    const SceneDocument &doc,
+                                                    std::vector<std::string> &notes) {
     const auto encoding = encode_options(doc.options);
     if (!encoding) {
         return encoding.error();
     }
-    auto image = render(context, doc.scene, doc.options);
+    RenderStats stats;
+    auto image = render(context, doc.scene, doc.options, &stats);
+    notes = std::move(stats.notes);
     if (!image) {
         return image.error();
     }
     return encode_image(*image, *encoding);
 }
 
-Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
-                                                    const JobInput &job) {
+Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, const JobInput &job,
+                                                    std::vector<std::string> &notes) {
     auto reply = post_job_by_asset(server, "/v1/render", job);
     if (!reply) {
         return reply.error();
@@ -186,6 +196,7 @@ Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,
         return Error{code_for_answer(reply->status),
                      "dot3d answered " + std::to_string(reply->status) + ": " + message};
     }
+    notes = std::move(reply->notes);
     return std::vector<std::uint8_t>(reply->body.begin(), reply->body.end());
 }
 
@@ -250,8 +261,9 @@ std::optional<AssetFailure> render_asset(const Args &a, const std::string &serve
         }
     }
     Result<std::vector<std::uint8_t>> png = Error{ErrorCode::internal, ""};
+    std::vector<std::string> notes;
     if (!server.empty()) {
-        png = render_via_server(server, *job);
+        png = render_via_server(server, *job, notes);
     } else {
         // Loaded (parsed and checked) before the context is asked for: a bad input is reported
         // without first paying for EGL.
@@ -263,8 +275,9 @@ std::optional<AssetFailure> render_asset(const Args &a, const std::string &serve
         if (!c) {
             return AssetFailure{c.error(), kExitServer};
         }
-        png = render_in_process(**c, *doc);
+        png = render_in_process(**c, *doc, notes);
     }
+    print_notes(input, notes);
     if (!png) {
         return AssetFailure{png.error(), exit_for(png.error())};
     }
@@ -466,10 +479,13 @@ int cmd_tangents(const std::vector<std::string> &raw) {
             return fail(mapped.error());
         }
         const auto write = [&output](GlbPieces pieces) { return write_pieces(output, pieces); };
-        if (auto s = write_tangents(mapped->bytes(), write, {}, method, local_limits(), threads);
+        std::vector<std::string> notes;
+        if (auto s =
+                write_tangents(mapped->bytes(), write, {}, method, local_limits(), threads, &notes);
             !s) {
             return fail(s.error());
         }
+        print_notes(input, notes);
         return kExitOk;
     }
     auto job = read_input(input, "");
@@ -491,12 +507,15 @@ int cmd_tangents(const std::vector<std::string> &raw) {
             return exit_for({code_for_answer(reply->status), ""});
         }
         glb.assign(reply->body.begin(), reply->body.end());
+        print_notes(input, reply->notes);
     } else {
-        auto r = add_tangents(job->body, job->files, method, local_limits(), threads);
+        std::vector<std::string> notes;
+        auto r = add_tangents(job->body, job->files, method, local_limits(), threads, &notes);
         if (!r) {
             return fail(r.error());
         }
         glb = std::move(r.value());
+        print_notes(input, notes);
     }
     if (auto s = write_file(output, glb); !s) {
         return fail(s.error());
@@ -558,19 +577,13 @@ bool fails_under(const LintIssue &issue, const std::string &fail_on) {
 // --max-stretch and --max-skew, each within its range, over the defaults.
 Result<LintThresholds> lint_thresholds(const Args &a) {
     LintThresholds thresholds;
-    for (const auto &[flag, field, lo, hi] :
-         {std::tuple{"--max-stretch", &thresholds.stretch, 1.0f, 1000.0f},
-          std::tuple{"--max-skew", &thresholds.skew_degrees, 0.0f, 90.0f},
-          std::tuple{"--max-seam", &thresholds.seam_degrees, 0.0f, 180.0f}}) {
+    for (const auto &[flag, name] :
+         {std::pair{"--max-stretch", "max_stretch"}, std::pair{"--max-skew", "max_skew"},
+          std::pair{"--max-seam", "max_seam"}}) {
         if (auto it = a.values.find(flag); it != a.values.end()) {
-            char *end = nullptr;
-            const float v = std::strtof(it->second.c_str(), &end);
-            if (end == it->second.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
-                return Error{ErrorCode::invalid_argument,
-                             std::string(flag) + " must be a number from " +
-                                 std::to_string(int(lo)) + " to " + std::to_string(int(hi))};
+            if (auto s = set_lint_threshold(thresholds, name, it->second, flag); !s) {
+                return s.error();
             }
-            *field = v;
         }
     }
     return thresholds;

@@ -167,6 +167,14 @@ Result<HttpReply> send(const std::string &server, http::verb verb, const std::st
             if (auto it = res.find(http::field::content_type); it != res.end()) {
                 reply.content_type = std::string(it->value());
             }
+            if (auto it = res.find("X-Dot3-Notes"); it != res.end()) {
+                const auto notes = nlohmann::json::parse(std::string(it->value()), nullptr, false);
+                for (const auto &n : notes.is_array() ? notes : nlohmann::json::array()) {
+                    if (n.is_string()) {
+                        reply.notes.push_back(n.get<std::string>());
+                    }
+                }
+            }
             return reply;
         } catch (const std::exception &e) {
             last_error = e.what();

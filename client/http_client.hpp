@@ -5,6 +5,7 @@
 #include "dot3/render.hpp"
 
 #include <string>
+#include <vector>
 
 namespace dot3::client {
 
@@ -12,6 +13,7 @@ struct HttpReply {
     int status = 0;
     std::string body;
     std::string content_type;
+    std::vector<std::string> notes; ///< the X-Dot3-Notes header's strings
 };
 
 /// POSTs the job to SERVER/PATH (e.g. "/v1/render") with its params as the query: a JSON body,

@@ -26,6 +26,7 @@ add_library(dot3d_lib STATIC
   job_store.cpp
   random_id.cpp
   metrics.cpp
+  notes.cpp
   openapi.cpp
   request_checks.cpp
   http_server.cpp

@@ -15,6 +15,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace dot3::server {
 
@@ -25,6 +26,9 @@ struct JobRecord {
     /// PNG bytes once done, shared (never copied) with whoever fetched them; null in a status-only
     /// read.
     std::shared_ptr<const std::string> result;
+    /// What the render said of the asset once done (X-Dot3-Notes: what was skipped or read
+    /// leniently), in the status too.
+    std::vector<std::string> notes;
     /// What the Redis store counts of a job's deliveries to replicas (the in-process store has
     /// none to count, and leaves this empty).
     struct Deliveries {
@@ -36,9 +40,15 @@ struct JobRecord {
     std::chrono::steady_clock::time_point finished;
 };
 
-/// What rendering an async job gave: its PNG, or how it failed (the job's status and result
+/// What rendering an async job made: the image and the render's notes.
+struct JobResult {
+    std::string bytes;
+    std::vector<std::string> notes;
+};
+
+/// What rendering an async job gave: its image, or how it failed (the job's status and result
 /// answer with that HttpError).
-using JobOutcome = Result<std::string, HttpError>;
+using JobOutcome = Result<JobResult, HttpError>;
 
 /// What submitting a job did.
 struct JobClaim {

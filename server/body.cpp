@@ -69,7 +69,8 @@ AssetQuery split_asset(std::string_view query) {
     return out;
 }
 
-Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query) {
+Result<std::map<std::string, std::string, std::less<>>>
+parse_query(std::string_view query, std::span<const std::string_view> also) {
     std::map<std::string, std::string, std::less<>> out;
     std::size_t start = 0;
     while (start < query.size()) {
@@ -95,7 +96,8 @@ Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_
         }
         const std::string &key = key_text.value();
         const std::string &value = value_text.value();
-        if (find_parameter(key) == nullptr) {
+        if (find_parameter(key) == nullptr &&
+            std::find(also.begin(), also.end(), key) == also.end()) {
             return Error{ErrorCode::invalid_argument, "unknown query parameter '" + key + "'"};
         }
         out[key] = value;

@@ -6,6 +6,7 @@
 
 #include <map>
 #include <optional>
+#include <span>
 #include <string>
 #include <string_view>
 
@@ -13,7 +14,9 @@ namespace dot3::server {
 
 /// Parses a query string ("a=1&b=2", percent-decoded). Names other than the query parameters
 /// of dot3/parameters.hpp are invalid_argument naming them; values are checked when applied.
-Result<std::map<std::string, std::string, std::less<>>> parse_query(std::string_view query);
+/// `also`: names a route takes besides the render parameters (/v1/lint's thresholds).
+Result<std::map<std::string, std::string, std::less<>>>
+parse_query(std::string_view query, std::span<const std::string_view> also = {});
 
 /// A query split into its `asset` parameter (a stored asset's id, /v1/assets; not a render
 /// parameter, so not in dot3/parameters.hpp) and the rest, which parse_query() reads.

@@ -73,7 +73,7 @@ bool JobStore::start(const std::string &id) {
     return true;
 }
 
-void JobStore::finish(const std::string &id, std::string png) {
+void JobStore::finish(const std::string &id, std::string png, std::vector<std::string> notes) {
     assert(png.size() <= max_bytes_);
     // The shared copy is made outside the lock; a status poll never waits on it.
     auto result = std::make_shared<const std::string>(std::move(png));
@@ -84,6 +84,7 @@ void JobStore::finish(const std::string &id, std::string png) {
     }
     it->second.status = "done";
     it->second.result = std::move(result);
+    it->second.notes = std::move(notes);
     it->second.finished = std::chrono::steady_clock::now();
     bytes_ += it->second.result->size();
     // Over the byte budget: drop the oldest finished results first. The newest one fits alone
@@ -137,6 +138,7 @@ std::optional<JobRecord> JobStore::get(const std::string &id, bool with_result) 
     out.status = r.status;
     out.error = r.error;
     out.finished = r.finished;
+    out.notes = r.notes;
     if (with_result) {
         out.result = r.result;
     }
@@ -230,7 +232,7 @@ RenderPool::Submit InProcessJobs::queue(const std::string &id, JobInput job) {
             }
             JobOutcome png = render_(*shared_job, *context);
             if (png) {
-                store_.finish(id, std::move(png).value());
+                store_.finish(id, std::move(png->bytes), std::move(png->notes));
             } else {
                 store_.fail(id, png.error());
             }

@@ -44,7 +44,7 @@ class JobStore {
     /// Stores a finished job's PNG and drops the oldest finished jobs until the results fit the
     /// byte budget again. Precondition: png.size() <= max_bytes() (a larger result is failed
     /// before it gets here: check_result_size).
-    void finish(const std::string &id, std::string png);
+    void finish(const std::string &id, std::string png, std::vector<std::string> notes = {});
     /// Records how a queued or running job failed (GET /v1/jobs/{id}/result answers with it).
     void fail(const std::string &id, HttpError error);
     /// Cancels a queued or running job (its result is dropped), or deletes a finished one.

@@ -216,12 +216,21 @@ nlohmann::json with_errors(nlohmann::json responses) {
 }
 
 // The 200 of a render and of a job's result: PNG, JPEG or WebP as `format` (or Accept) chose.
+// X-Dot3-Notes (server/notes.hpp): what the work skipped, decoded or read leniently.
+nlohmann::json notes_header() {
+    return {{"description",
+             "present when there is something to say: a JSON array of strings (ASCII), at most 32, "
+             "e.g. a bad optional glTF field ignored, points skipped, Draco data decoded"},
+            {"schema", {{"type", "string"}}}};
+}
+
 nlohmann::json image_response() {
     const nlohmann::json binary = {{"schema", {{"type", "string"}, {"format", "binary"}}}};
     return {{"description", "the rendered image, in the format `format` or Accept chose"},
             {"headers",
              {{"ETag", {{"schema", {{"type", "string"}}}}},
-              {"Vary", {{"schema", {{"type", "string"}, {"enum", {"Accept"}}}}}}}},
+              {"Vary", {{"schema", {{"type", "string"}, {"enum", {"Accept"}}}}}},
+              {"X-Dot3-Notes", notes_header()}}},
             {"content", {{"image/png", binary}, {"image/jpeg", binary}, {"image/webp", binary}}}};
 }
 
@@ -270,7 +279,11 @@ nlohmann::json components() {
           {"status",
            {{"type", "string"}, {"enum", {"queued", "running", "done", "failed", "cancelled"}}}},
           {"error", {{"$ref", "#/components/schemas/Error"}}},
-          {"result", {{"type", "string"}}}}}};
+          {"result", {{"type", "string"}}},
+          {"notes",
+           {{"type", "array"},
+            {"items", {{"type", "string"}}},
+            {"description", "once done: the render's notes, as its X-Dot3-Notes header"}}}}}};
     return c;
 }
 
@@ -298,13 +311,27 @@ void add_work_paths(nlohmann::json &paths) {
         {"responses",
          with_errors({{"200",
                        {{"description", "GLB"},
+                        {"headers", {{"X-Dot3-Notes", notes_header()}}},
                         {"content",
                          {{"model/gltf-binary",
                            {{"schema", {{"type", "string"}, {"format", "binary"}}}}}}}}}})}};
     paths["/v1/lint"]["post"] = {
         {"summary", "Lint report of the asset's texture mapping and tangents"},
         {"security", {{{"bearer", nlohmann::json::array()}}}},
-        {"parameters", {asset_parameter()}},
+        {"parameters",
+         {{{"name", "max_stretch"},
+           {"in", "query"},
+           {"description", "uv_stretched past this ratio of the texture gradients (default 2)"},
+           {"schema", {{"type", "number"}, {"minimum", 1}, {"maximum", 1000}}}},
+          {{"name", "max_skew"},
+           {"in", "query"},
+           {"description", "uv_skewed past this many degrees from orthogonal (default 30)"},
+           {"schema", {{"type", "number"}, {"minimum", 0}, {"maximum", 90}}}},
+          {{"name", "max_seam"},
+           {"in", "query"},
+           {"description", "seam_visible past this many degrees across a UV seam (default 10)"},
+           {"schema", {{"type", "number"}, {"minimum", 0}, {"maximum", 180}}}},
+          asset_parameter()}},
         {"requestBody", work_body()},
         {"responses",
          with_errors({{"200",

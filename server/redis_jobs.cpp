@@ -1,5 +1,6 @@
 #include "redis_jobs.hpp"
 
+#include "notes.hpp"
 #include "random_id.hpp"
 
 #include <chrono>
@@ -53,7 +54,7 @@ return 'new:' .. ARGV[1]
 
 // The first finish of a job wins; later ones (a replica that was thought dead) change nothing.
 // KEYS: job, result, input, stream. ARGV: status, png, keep, error status, code, message, replica,
-// stream message id, group.
+// stream message id, group, notes (a JSON array).
 const char *const kFinish = R"(
 local s = redis.call('HGET', KEYS[1], 'status')
 redis.call('XACK', KEYS[4], ARGV[9], ARGV[8])
@@ -61,7 +62,7 @@ redis.call('XDEL', KEYS[4], ARGV[8])
 if s == false or s == 'done' or s == 'failed' or s == 'cancelled' then return 0 end
 if ARGV[1] == 'done' then redis.call('SET', KEYS[2], ARGV[2], 'EX', ARGV[3]) end
 redis.call('HSET', KEYS[1], 'status', ARGV[1], 'error_status', ARGV[4], 'error_code', ARGV[5],
-           'error_message', ARGV[6], 'replica', ARGV[7])
+           'error_message', ARGV[6], 'replica', ARGV[7], 'notes', ARGV[10])
 redis.call('HINCRBY', KEYS[1], 'completions', 1)
 redis.call('EXPIRE', KEYS[1], ARGV[3])
 redis.call('DEL', KEYS[3])
@@ -287,7 +288,7 @@ Result<std::optional<JobRecord>, HttpError> RedisJobs::get(const std::string &id
     // Only the fields a status needs; the result is its own key, read only for /result.
     static const char *const kFields[] = {"status",       "error_code", "error_message",
                                           "error_status", "attempts",   "completions",
-                                          "replica"};
+                                          "replica",      "notes"};
     std::vector<std::string> args = {"HMGET", job_key(id)};
     args.insert(args.end(), std::begin(kFields), std::end(kFields));
     auto r = request(args);
@@ -307,6 +308,7 @@ Result<std::optional<JobRecord>, HttpError> RedisJobs::get(const std::string &id
     rec.error.status = http::status(std::atoi(value(3).c_str()));
     rec.deliveries =
         JobRecord::Deliveries{std::atoi(value(4).c_str()), std::atoi(value(5).c_str()), value(6)};
+    rec.notes = notes_from_json(value(7));
     if (with_result && rec.status == "done") {
         auto png = request({"GET", result_key(id)});
         if (!png)
@@ -393,11 +395,12 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
 void RedisJobs::finish(const std::string &id, const std::string &message, const JobOutcome &o) {
     RedisConnection c(address_, std::chrono::milliseconds(2000));
     const bool done = o.ok();
-    auto r = c.command(
-        {"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream,
-         done ? "done" : "failed", done ? o.value() : "", std::to_string(config_.job_keep_seconds),
-         done ? "0" : std::to_string(unsigned(o.error().status)), done ? "" : o.error().code,
-         done ? "" : o.error().message, consumer_, message, kGroup});
+    auto r = c.command({"EVAL", kFinish, "4", job_key(id), result_key(id), input_key(id), kStream,
+                        done ? "done" : "failed", done ? o.value().bytes : "",
+                        std::to_string(config_.job_keep_seconds),
+                        done ? "0" : std::to_string(unsigned(o.error().status)),
+                        done ? "" : o.error().code, done ? "" : o.error().message, consumer_,
+                        message, kGroup, done ? notes_json(o.value().notes) : "[]"});
     if (r && r->type == RedisReply::Type::integer && r->integer == 1 && done) {
         ++rendered_;
     }

@@ -2,6 +2,7 @@
 
 #include "body.hpp"
 #include "job_store.hpp"
+#include "notes.hpp"
 #include "random_id.hpp"
 #include "request_checks.hpp"
 #include "samples.hpp"
@@ -58,6 +59,13 @@ Response body_response(unsigned version, bool keep_alive, const char *content_ty
 }
 
 // The 200 of a route's work (run()); with its ETag unless `etag` is empty.
+void set_notes(Response &res, const std::vector<std::string> &notes) {
+    if (!notes.empty()) {
+        res.set(boost::beast::string_view(kNotesHeader.data(), kNotesHeader.size()),
+                notes_json(notes));
+    }
+}
+
 Response artifact_response(Artifact artifact, const std::string &etag, unsigned version,
                            bool keep_alive) {
     Response res{http::status::ok, version};
@@ -67,6 +75,7 @@ Response artifact_response(Artifact artifact, const std::string &etag, unsigned 
         res.set(http::field::vary, "Accept"); // the format follows Accept (negotiate)
     }
     res.body() = std::move(artifact.bytes);
+    set_notes(res, artifact.notes);
     if (!etag.empty()) {
         res.set(http::field::etag, etag);
     }
@@ -228,6 +237,7 @@ nlohmann::json job_status(const JobRecord &job, const std::string &id) {
     }
     if (job.status == "done") {
         body["result"] = "/v1/jobs/" + id + "/result";
+        body["notes"] = job.notes;
     }
     return body;
 }
@@ -500,8 +510,10 @@ void Service::serve_job(const Exchange &x) {
         const auto &bytes = *job->result;
         const auto format = sniff_format(
             std::span(reinterpret_cast<const std::uint8_t *>(bytes.data()), bytes.size()));
-        x.respond(body_response(x.version, x.keep_alive,
-                                media_type(format.value_or(ImageFormat::png)).data(), bytes));
+        Response res = body_response(x.version, x.keep_alive,
+                                     media_type(format.value_or(ImageFormat::png)).data(), bytes);
+        set_notes(res, job->notes);
+        x.respond(std::move(res));
     }
 }
 
@@ -542,7 +554,10 @@ void Service::serve_work(const Exchange &x) {
 
 std::optional<JobInput> Service::read_job(const Exchange &x, std::shared_ptr<StoredModel> &stored) {
     const AssetQuery query = split_asset(query_of(x.request));
-    auto params = parse_query(query.rest);
+    static constexpr std::string_view kLintParameters[] = {"max_stretch", "max_skew", "max_seam"};
+    auto params = parse_query(query.rest, x.path == "/v1/lint"
+                                              ? std::span<const std::string_view>(kLintParameters)
+                                              : std::span<const std::string_view>());
     if (!params) {
         x.error(params.error());
         return std::nullopt;
@@ -587,6 +602,16 @@ std::optional<JobInput> Service::read_job(const Exchange &x, std::shared_ptr<Sto
         if (auto s = negotiate(x.request, job->params); !s) {
             x.error(s.error());
             return std::nullopt;
+        }
+    }
+    if (x.path == "/v1/lint") {
+        // Only the thresholds apply (max_stretch, max_skew, max_seam), each checked here.
+        LintThresholds thresholds;
+        for (const auto &[k, v] : job->params) {
+            if (auto s = set_lint_threshold(thresholds, k, v, k); !s) {
+                x.error(s.error());
+                return std::nullopt;
+            }
         }
     }
     if (x.path == "/v1/tangents") {
@@ -664,13 +689,16 @@ Result<Artifact> Service::run_tangents(const JobInput &request_job, const LoadLi
     if (job.kind == JobInput::Kind::scene_document) {
         return Error{ErrorCode::unsupported_format, "/v1/tangents takes a GLB or glTF model"};
     }
+    std::vector<std::string> notes;
     auto glb = add_tangents(job.body, job.files,
-                            basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits);
+                            basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits,
+                            1, &notes);
     metrics_.stage("basis", seconds_since(t0));
     if (!glb) {
         return glb.error();
     }
-    return Artifact{"model/gltf-binary", std::string(glb->begin(), glb->end())};
+    return Artifact{"model/gltf-binary", std::string(glb->begin(), glb->end()),
+                    cap_notes(std::move(notes))};
 }
 
 Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits,
@@ -682,8 +710,14 @@ Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits
     if (!entry && entry.error().code != ErrorCode::unusable) {
         return entry.error();
     }
+    LintThresholds thresholds;
+    for (const auto &[k, v] : job.params) {
+        if (auto s = set_lint_threshold(thresholds, k, v, k); !s) {
+            return s.error();
+        }
+    }
     LintReport report =
-        entry ? lint_scene((*entry)->document.scene) : lint_load_error(entry.error());
+        entry ? lint_scene((*entry)->document.scene, thresholds) : lint_load_error(entry.error());
     // glTF validation reads the model itself (a stored asset's, when the request names one).
     std::shared_ptr<const JobInput> model;
     if (stored != nullptr) {
@@ -693,7 +727,7 @@ Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits
     if (input != nullptr && input->kind != JobInput::Kind::scene_document) {
         add_gltf_validation(report, validate_gltf(input->body, input->files, limits), !entry);
     }
-    return Artifact{"application/json", lint_json(report) + "\n"};
+    return Artifact{"application/json", lint_json(report) + "\n", {}};
 }
 
 Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context,
@@ -745,7 +779,8 @@ Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context
         return encoded.error();
     }
     return Artifact{media_type(encoding->format).data(),
-                    std::string(encoded->begin(), encoded->end())};
+                    std::string(encoded->begin(), encoded->end()),
+                    cap_notes(std::move(stats.notes))};
 }
 
 JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
@@ -756,7 +791,7 @@ JobOutcome Service::render_job(const JobInput &job, RenderContext &context) {
     if (auto fits = check_result_size(png->bytes.size(), config_.max_job_bytes); !fits) {
         return HttpError(fits.error());
     }
-    return std::move(png->bytes);
+    return JobResult{std::move(png->bytes), std::move(png->notes)};
 }
 
 void Service::submit(Work work, JobInput job, const Request &request, const Responder &respond,

@@ -25,6 +25,7 @@ namespace dot3::server {
 struct Artifact {
     const char *content_type = "application/octet-stream";
     std::string bytes;
+    std::vector<std::string> notes; ///< the X-Dot3-Notes header (notes.hpp); none when empty
 };
 
 class Service {

@@ -8,7 +8,9 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <map>
+#include <tuple>
 
 namespace dot3 {
 
@@ -204,6 +206,31 @@ LintReport lint_load_error(const Error &e) {
     r.issues.back().code = code;
     tally(r);
     return r;
+}
+
+Status set_lint_threshold(LintThresholds &thresholds, std::string_view name, std::string_view value,
+                          std::string_view shown) {
+    for (const auto &[key, field, lo, hi] :
+         {std::tuple{"max_stretch", &thresholds.stretch, 1.0f, 1000.0f},
+          std::tuple{"max_skew", &thresholds.skew_degrees, 0.0f, 90.0f},
+          std::tuple{"max_seam", &thresholds.seam_degrees, 0.0f, 180.0f}}) {
+        if (name != key) {
+            continue;
+        }
+        const std::string text(value);
+        char *end = nullptr;
+        const float v = std::strtof(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !(v >= lo && v <= hi)) {
+            return Error{ErrorCode::invalid_argument,
+                         std::string(shown) + " must be a number from " + std::to_string(int(lo)) +
+                             " to " + std::to_string(int(hi))};
+        }
+        *field = v;
+        return Ok{};
+    }
+    return Error{ErrorCode::invalid_argument,
+                 std::string(shown) +
+                     " is not a lint parameter (max_stretch, max_skew and max_seam are)"};
 }
 
 void add_gltf_validation(LintReport &report, std::vector<LintIssue> validation, bool load_failed) {

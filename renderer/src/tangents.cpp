@@ -398,12 +398,17 @@ Result<std::string> glb_head(tinygltf::Model &m, std::size_t bin_length) {
 
 Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &write,
                       const FileMap &files, BasisMethod method, const LoadLimits &limits,
-                      int threads) {
+                      int threads, std::vector<std::string> *notes) {
     gltf::LoadedModel loaded;
     if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
         return s;
     }
     tinygltf::Model &m = loaded.model;
+    if (notes && !loaded.decoded.empty()) {
+        notes->push_back(loaded.decoded +
+                         " decoded: the GLB is written uncompressed (asset.extras.dot3_decoded "
+                         "says so too)");
+    }
     auto written = check_tangents_budget(m, limits);
     if (!written) {
         return written.error();
@@ -456,7 +461,8 @@ Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &writ
 
 Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> bytes,
                                                const FileMap &files, BasisMethod method,
-                                               const LoadLimits &limits, int threads) {
+                                               const LoadLimits &limits, int threads,
+                                               std::vector<std::string> *notes) {
     std::vector<std::uint8_t> glb;
     const auto gather = [&glb](GlbPieces pieces) -> Status {
         std::size_t total = 0;
@@ -469,7 +475,7 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> byt
         }
         return Ok{};
     };
-    if (auto s = write_tangents(bytes, gather, files, method, limits, threads); !s) {
+    if (auto s = write_tangents(bytes, gather, files, method, limits, threads, notes); !s) {
         return s.error();
     }
     return glb;

@@ -527,4 +527,46 @@ TEST_F(Cli, AnimatedFrameSheetAndTimeInProcessAndOverHttpAreByteIdentical) {
               2);
 }
 
+// What a run reads leniently or decodes is said on stderr, one "dot3: note:" line each, the same
+// in-process and through dot3d (its X-Dot3-Notes header).
+TEST_F(Cli, NotesSayWhatWasIgnoredOrDecoded) {
+    dot3::test::ServerProcess server;
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    const std::string url = "http://127.0.0.1:" + std::to_string(server.port());
+    auto g = clean_asset();
+    json j = json::parse(g.gltf_with_data_uri());
+    j["scenes"] = {{{"nodes", {0}}, {"name", 42}}};
+    j["scene"] = 0;
+    write("bad.gltf", j.dump());
+    const std::string note =
+        "dot3: note: " + path("bad.gltf") + ": error /scenes/0/name: name must be a string, not 42";
+    for (const std::string &server_flag : std::vector<std::string>{"", " --server " + url}) {
+        CliRun r = dot3("render " + path("bad.gltf") + " -o " + path("bad.png") + " --size 32" +
+                        server_flag);
+        EXPECT_EQ(r.code, 0) << r.out;
+        EXPECT_NE(r.out.find(note), std::string::npos) << server_flag << "\n" << r.out;
+    }
+    write("a.glb", clean_asset().glb());
+    CliRun quiet = dot3("render " + path("a.glb") + " -o " + path("a.png") + " --size 32");
+    EXPECT_EQ(quiet.code, 0);
+    EXPECT_EQ(quiet.out.find("note:"), std::string::npos) << quiet.out;
+    // Tangents on Draco input: written uncompressed, and said so.
+    const fs::path draco = "/usr/share/assimp/models/glTF2/draco";
+    ASSERT_TRUE(fs::exists(draco / "2CylinderEngine.gltf"))
+        << "scripts/test installs assimp-testmodels";
+    fs::copy_file(draco / "2CylinderEngine.gltf", path("engine.gltf"));
+    fs::copy_file(draco / "2CylinderEngine.bin", path("2CylinderEngine.bin"));
+    for (const std::string &server_flag : std::vector<std::string>{"", " --server " + url}) {
+        CliRun r =
+            dot3("tangents " + path("engine.gltf") + " -o " + path("engine.glb") + server_flag);
+        EXPECT_EQ(r.code, 0) << r.out;
+        EXPECT_NE(
+            r.out.find("dot3: note: " + path("engine.gltf") +
+                       ": KHR_draco_mesh_compression decoded: the GLB is written uncompressed"),
+            std::string::npos)
+            << server_flag << "\n"
+            << r.out;
+    }
+}
+
 } // namespace

@@ -3,6 +3,7 @@
 // variants of a valid file; nothing on valid files.
 
 #include "dot3/lint.hpp"
+#include "dot3/scene.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -252,6 +253,46 @@ TEST(GltfValidate, ALoadErrorOnAnInvalidGltfStaysAnError) {
     EXPECT_EQ(r.issues[0].code, "invalid");
     EXPECT_EQ(r.issues[0].severity, Severity::error);
     EXPECT_EQ(r.errors, 2u);
+}
+
+// Render is lenient where viewers are: a file the validator faults still loads, and its notes
+// name each finding by pointer (the answer's X-Dot3-Notes); a valid file gets none.
+TEST(GltfValidate, LoadingReadsWrongTypesLenientlyAndNotesEachFinding) {
+    const fs::path path = kWrongTypes / "badNumber.gltf";
+    ASSERT_TRUE(fs::exists(path)) << path << " is missing: scripts/test installs assimp-testmodels";
+    dot3::FileMap files;
+    for (const char *beside : {"BoxTextured0.bin", "CesiumLogoFlat.png"}) {
+        files[beside] = read(kWrongTypes / beside);
+    }
+    auto scene = dot3::load_gltf(read(path), files);
+    ASSERT_TRUE(scene) << scene.error().message;
+    const std::vector<std::string> expected = {
+        "the file is not valid glTF 2.0 (2 errors, 0 warnings): rendered leniently, as viewers "
+        "do, ignoring what the findings below name; dot3 lint reports them",
+        "error /materials/0/normalTexture: the required property 'index' is missing",
+        "error /materials/0/normalTexture/scale: scale must be a number, not string"};
+    EXPECT_EQ(scene->notes, expected);
+    const std::string valid = triangle().dump();
+    auto clean = dot3::load_gltf(std::vector<std::uint8_t>(valid.begin(), valid.end()));
+    ASSERT_TRUE(clean) << clean.error().message;
+    EXPECT_TRUE(clean->notes.empty()) << clean->notes.front();
+}
+
+// A file breaking a rule on many elements: the first 8 findings, then one note counting the rest.
+TEST(GltfValidate, LoadingNotesAtMostEightFindingsAndCountsTheRest) {
+    auto g = triangle();
+    g["scenes"][0]["nodes"] = {0};
+    for (int i = 0; i < 20; ++i) {
+        g["materials"].push_back({{"name", i}});
+    }
+    const std::string text = g.dump();
+    auto scene = dot3::load_gltf(std::vector<std::uint8_t>(text.begin(), text.end()));
+    ASSERT_TRUE(scene) << scene.error().message;
+    ASSERT_EQ(scene->notes.size(), 10u);
+    EXPECT_NE(scene->notes[0].find("(20 errors, 0 warnings)"), std::string::npos)
+        << scene->notes[0];
+    EXPECT_EQ(scene->notes[1], "error /materials/0/name: name must be a string, not 0");
+    EXPECT_EQ(scene->notes[9], "... and 12 more findings");
 }
 
 } // namespace

@@ -28,6 +28,19 @@ def doc_for(base, i, size):
     return d
 
 
+# One triangle whose scene name is a number: invalid glTF that viewers (and dot3) render anyway.
+LENIENT_GLTF = json.dumps({
+    "asset": {"version": "2.0"}, "scene": 0, "scenes": [{"nodes": [0], "name": 42}],
+    "nodes": [{"mesh": 0}],
+    "meshes": [{"primitives": [{"attributes": {"POSITION": 0}, "indices": 1}]}],
+    "accessors": [
+        {"bufferView": 0, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0], "max": [1, 1, 0]},
+        {"bufferView": 1, "componentType": 5123, "count": 3, "type": "SCALAR"}],
+    "bufferViews": [{"buffer": 0, "byteLength": 36}, {"buffer": 0, "byteOffset": 36, "byteLength": 6}],
+    "buffers": [{"byteLength": 42, "uri": "data:application/octet-stream;base64,"
+                 "AAAAAAAAAAAAAAAAAACAPwAAAAAAAAAAAAAAAAAAgD8AAAAAAAABAAIA"}]})
+
+
 def wait_all(cluster, ids, timeout):
     deadline = time.time() + timeout
     states = {}
@@ -142,6 +155,16 @@ def main():
         check(all(states.get(i, {}).get("status") == "done" for i in more), "24 more jobs done after r1 rejoined")
         check(cluster.metric(1, "dot3_jobs_rendered_total") > 0, "the restarted r1 rendered some of them (%d)" %
               cluster.metric(1, "dot3_jobs_rendered_total"))
+        # A job's notes (what the render ignored) travel through Redis: in its status and on its result.
+        status, _, body = http("POST", cluster.url + "/v1/jobs?size=32", LENIENT_GLTF.encode(), "model/gltf+json")
+        check(status == 202, "a glTF with a scene name of 42 is accepted as a job (%d)" % status)
+        noted = json.loads(body)["id"] if status == 202 else ""
+        state = wait_all(cluster, [noted], 60).get(noted, {})
+        note = "error /scenes/0/name: name must be a string, not 42"
+        check(state.get("status") == "done" and note in state.get("notes", []),
+              "its status lists the note %r (%s)" % (note, state.get("notes")))
+        _, headers, _ = http("GET", cluster.url + "/v1/jobs/" + noted + "/result")
+        check(note in json.loads(headers.get("X-Dot3-Notes", "[]")), "its result's X-Dot3-Notes has it too")
 
         # 4. Redis restarts: the replicas say not ready, then recover on their own.
         cluster.stop_redis()

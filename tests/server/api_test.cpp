@@ -707,4 +707,93 @@ TEST_F(Api, IdempotencyKeyGivesARetriedSubmissionTheSameJob) {
     EXPECT_NE(bad.body.find("Idempotency-Key"), std::string::npos);
 }
 
+// A glTF with a field of the wrong type that viewers ignore (a scene name of 42): rendered, and
+// the answer says what was ignored, by JSON pointer.
+std::string lenient_gltf() {
+    auto a = textured_asset();
+    json j = json::parse(a.gltf_with_data_uri());
+    j["scenes"] = {{{"nodes", {0}}, {"name", 42}}};
+    j["scene"] = 0;
+    return j.dump();
+}
+
+std::vector<std::string> notes_of(const HttpResult &r) {
+    auto it = r.headers.find("x-dot3-notes");
+    if (it == r.headers.end()) {
+        return {};
+    }
+    return json::parse(it->second).get<std::vector<std::string>>();
+}
+
+bool has_note(const std::vector<std::string> &notes, const std::string &part) {
+    return std::any_of(notes.begin(), notes.end(),
+                       [&](const std::string &n) { return n.find(part) != std::string::npos; });
+}
+
+TEST_F(Api, RenderDropsABadOptionalFieldAndSaysSoInItsNotes) {
+    const std::string bad = lenient_gltf();
+    auto r = http_request(port(), "POST", "/v1/render?size=48", bad, "model/gltf+json");
+    expect_png(r, 48, 48);
+    const auto notes = notes_of(r);
+    EXPECT_TRUE(has_note(notes, "not valid glTF 2.0 (1 error, 0 warnings)"))
+        << r.headers["x-dot3-notes"];
+    EXPECT_TRUE(has_note(notes, "error /scenes/0/name: name must be a string, not 42"))
+        << r.headers["x-dot3-notes"];
+    // What was ignored changes nothing drawn: the same pixels as the file without it.
+    json clean = json::parse(bad);
+    clean["scenes"][0].erase("name");
+    auto c = http_request(port(), "POST", "/v1/render?size=48", clean.dump(), "model/gltf+json");
+    ASSERT_EQ(c.status, 200);
+    EXPECT_EQ(c.body, r.body);
+    EXPECT_EQ(c.headers.count("x-dot3-notes"), 0u) << c.headers["x-dot3-notes"];
+    // Lint calls the same field an error, so CI catches it.
+    auto lint = http_request(port(), "POST", "/v1/lint", bad, "model/gltf+json");
+    ASSERT_EQ(lint.status, 200) << lint.body;
+    auto report = json::parse(lint.body);
+    EXPECT_FALSE(report["ok"].get<bool>());
+    const auto &issues = report["issues"];
+    EXPECT_TRUE(std::any_of(issues.begin(), issues.end(), [](const json &i) {
+        return i["code"] == "gltf_invalid" && i["severity"] == "error" &&
+               i.value("pointer", "") == "/scenes/0/name";
+    })) << lint.body;
+    // An async job keeps the notes: in its status and on its result.
+    auto job = http_request(port(), "POST", "/v1/jobs?size=48", bad, "model/gltf+json");
+    ASSERT_EQ(job.status, 202) << job.body;
+    const std::string id = json::parse(job.body)["id"];
+    json status = json::object();
+    for (int i = 0; i < 400 && status.value("status", "") != "done"; ++i) {
+        status = json::parse(http_request(port(), "GET", "/v1/jobs/" + id).body);
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    ASSERT_EQ(status["status"], "done") << status.dump();
+    EXPECT_EQ(status["notes"].get<std::vector<std::string>>(), notes) << status.dump();
+    auto result = http_request(port(), "GET", "/v1/jobs/" + id + "/result");
+    EXPECT_EQ(result.body, r.body);
+    EXPECT_EQ(notes_of(result), notes);
+}
+
+TEST_F(Api, LintTakesItsThresholdsAsQueryParameters) {
+    // u runs four times faster than v across the plane: uv_stretched at the default ratio of 2.
+    auto a =
+        dot3::test::asset_from_mesh(dot3::test::plane(2, [](float x, float y, float &u, float &v) {
+            u = (x + 1) * 2;
+            v = (1 - y) / 4;
+        }));
+    const std::string glb = as_string(a.glb());
+    const auto stretched = [&](const std::string &query) {
+        auto r = http_request(port(), "POST", "/v1/lint" + query, glb, "model/gltf-binary");
+        EXPECT_EQ(r.status, 200) << r.body;
+        return r.body.find("uv_stretched") != std::string::npos;
+    };
+    EXPECT_TRUE(stretched(""));
+    EXPECT_FALSE(stretched("?max_stretch=20"));
+    EXPECT_FALSE(stretched("?max_stretch=20&max_skew=5&max_seam=1"));
+    for (const char *query : {"?max_stretch=0.5", "?max_seam=181", "?max_skew=x", "?basis=seed"}) {
+        auto r =
+            http_request(port(), "POST", std::string("/v1/lint") + query, glb, "model/gltf-binary");
+        EXPECT_EQ(r.status, 400) << query;
+        EXPECT_EQ(error_code(r), "invalid_argument") << query << r.body;
+    }
+}
+
 } // namespace

@@ -6,6 +6,7 @@
 
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace dot3 {
@@ -20,6 +21,13 @@ struct LintThresholds {
     float seam_degrees = 10.0f;
     std::size_t max_listed = 10; ///< triangles listed per finding
 };
+
+/// Sets one threshold from its name as a query parameter has it (`max_stretch` 1..1000,
+/// `max_skew` 0..90 degrees, `max_seam` 0..180 degrees; the CLI's `--max-stretch`, ...). An
+/// unknown name, or a value that is not a number in range, is invalid_argument naming `shown`
+/// (the flag or parameter as the user wrote it).
+Status set_lint_threshold(LintThresholds &thresholds, std::string_view name, std::string_view value,
+                          std::string_view shown);
 
 enum class Severity { info, warning, error };
 std::string_view to_string(Severity s);

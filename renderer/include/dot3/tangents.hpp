@@ -6,6 +6,7 @@
 
 #include <functional>
 #include <span>
+#include <string>
 #include <vector>
 
 namespace dot3 {
@@ -22,10 +23,13 @@ using GlbWriter = std::function<Status(GlbPieces)>;
 /// primitive's attributes are re-indexed; a primitive without NORMAL also gets the flat normals
 /// its tangents were computed against (glTF ignores TANGENT without NORMAL). `threads` (1 or more)
 /// is handed to compute_basis (BasisOptions::threads): the output is the same bytes for any value.
+/// `notes`, when given, receives what the answer should tell its user, e.g. that Draco or meshopt
+/// data was decoded and the copy is written uncompressed.
 Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> model,
                                                const FileMap &files = {},
                                                BasisMethod method = BasisMethod::mikktspace,
-                                               const LoadLimits &limits = {}, int threads = 1);
+                                               const LoadLimits &limits = {}, int threads = 1,
+                                               std::vector<std::string> *notes = nullptr);
 
 /// As add_tangents, but hands the GLB to `write` as pieces (add_tangents concatenates them): the
 /// input's buffer bytes are passed where they lie, after the header and JSON and before the new
@@ -33,6 +37,7 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> mod
 /// The pieces are valid during the call only. Returns the first error, or `write`'s status.
 Status write_tangents(std::span<const std::uint8_t> model, const GlbWriter &write,
                       const FileMap &files = {}, BasisMethod method = BasisMethod::mikktspace,
-                      const LoadLimits &limits = {}, int threads = 1);
+                      const LoadLimits &limits = {}, int threads = 1,
+                      std::vector<std::string> *notes = nullptr);
 
 } // namespace dot3

@@ -444,7 +444,7 @@ Status check_decode_budget(const tinygltf::Model &m, const LoadLimits &limits) {
 
 } // namespace
 
-Status decompress(tinygltf::Model &m, const LoadLimits &limits) {
+Status decompress(tinygltf::Model &m, const LoadLimits &limits, std::string *decoded_names) {
     if (auto s = check_decode_budget(m, limits); !s) {
         return s;
     }
@@ -495,6 +495,9 @@ Status decompress(tinygltf::Model &m, const LoadLimits &limits) {
         extras["dot3_decoded"] = tinygltf::Value(decoded + " decoded by dot3: this copy is "
                                                            "uncompressed");
         m.asset.extras = tinygltf::Value(std::move(extras));
+    }
+    if (decoded_names) {
+        *decoded_names = decoded;
     }
     // A KHR_texture_basisu texture without a fallback source would render untextured: refuse it.
     for (std::size_t t = 0; t < m.textures.size(); ++t) {

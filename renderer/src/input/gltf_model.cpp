@@ -39,7 +39,7 @@ Result<std::string> check_uri(const std::string &uri, const FileMap &files,
     if (!unescaped) {
         return unescaped.error();
     }
-    const std::string decoded = std::move(unescaped.value());
+    const std::string &decoded = unescaped.value();
     const auto forbidden = [&](const std::string &why) {
         return Error{ErrorCode::forbidden_uri, what + ": URI '" + uri + "' " + why};
     };
@@ -611,7 +611,7 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
         }
         out.model.meshes[std::size_t(mesh)].primitives[std::size_t(primitive)].indices = accessor;
     }
-    return decompress(out.model, limits);
+    return decompress(out.model, limits, &out.decoded);
 }
 
 Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int components,

@@ -6,6 +6,7 @@
 #include <tiny_gltf.h>
 
 #include <map>
+#include <string>
 #include <vector>
 
 namespace dot3::gltf {
@@ -19,6 +20,9 @@ struct LoadedModel {
     std::map<int, std::vector<unsigned char>> data_uri_images;
     const FileMap *files = nullptr; ///< the files the model was loaded with (outlive the model)
     bool binary = false;
+    /// The compression extensions decompress() decoded, e.g. "KHR_draco_mesh_compression"
+    /// (comma separated); empty when none.
+    std::string decoded;
 
     /// An image's encoded bytes wherever they lie (a bufferView, a supplied file, a data: URI);
     /// empty when it has none. Two images naming the same bytes get the same span.
@@ -52,7 +56,8 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
 /// point at (libdraco). The decoded counts must be the declared ones (unusable, naming the view or
 /// primitive, otherwise); both extensions are then removed, so that what reads or writes the model
 /// afterwards sees plain glTF. A KHR_texture_basisu texture without a fallback source is unusable.
-Status decompress(tinygltf::Model &model, const LoadLimits &limits);
+/// `decoded`, when given, receives the names of the extensions decoded.
+Status decompress(tinygltf::Model &model, const LoadLimits &limits, std::string *decoded = nullptr);
 
 /// The image a texture shows: EXT_texture_webp's source when it has one, else its source (the
 /// fallback of KHR_texture_basisu and EXT_texture_webp); -1 when none.

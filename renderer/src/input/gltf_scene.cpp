@@ -2,6 +2,7 @@
 // transforms baked into world space, materials mapped onto the DOT3 shading model, referenced
 // images decoded by dot3 with limits.
 
+#include "dot3/lint.hpp"
 #include "dot3/scene.hpp"
 
 #include "input/gltf_model.hpp"
@@ -945,6 +946,42 @@ Result<std::optional<std::vector<Mat4>>> read_instances(const tinygltf::Model &m
     return std::optional(std::move(out));
 }
 
+// Render is lenient where glTF viewers are: what the validator finds in a file that still loads
+// (a bad optional field, a broken reference in an unused part) was dropped or read as viewers
+// read it. The answer says so in its notes, the first few findings by pointer, and `dot3 lint`
+// reports each as an error so CI catches it.
+void add_validation_notes(const std::vector<LintIssue> &findings, Scene &scene) {
+    constexpr std::size_t kShown = 8;
+    std::size_t errors = 0, warnings = 0;
+    for (const auto &f : findings) {
+        errors += f.severity == Severity::error ? 1 : 0;
+        warnings += f.severity == Severity::warning ? 1 : 0;
+    }
+    if (errors + warnings == 0) {
+        return;
+    }
+    const auto counted = [](std::size_t n, const char *what) {
+        return std::to_string(n) + " " + what + (n == 1 ? "" : "s");
+    };
+    scene.notes.push_back("the file is not valid glTF 2.0 (" + counted(errors, "error") + ", " +
+                          counted(warnings, "warning") +
+                          "): rendered leniently, as viewers do, ignoring what the findings "
+                          "below name; dot3 lint reports them");
+    std::size_t shown = 0;
+    for (const auto &f : findings) {
+        if (f.severity == Severity::info) {
+            continue;
+        }
+        if (shown++ == kShown) {
+            scene.notes.push_back("... and " + std::to_string(errors + warnings - kShown) +
+                                  " more findings");
+            break;
+        }
+        scene.notes.push_back(std::string(f.severity == Severity::error ? "error " : "warning ") +
+                              (f.pointer.empty() ? "/" : f.pointer) + ": " + f.message);
+    }
+}
+
 } // namespace
 
 Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files,
@@ -1040,6 +1077,7 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
             }
         }
     }
+    add_validation_notes(validate_gltf(bytes, files, limits), scene);
     return scene;
 }
 

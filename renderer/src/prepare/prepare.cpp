@@ -554,7 +554,14 @@ detail::build_geometry(const Scene &scene, const std::vector<Primitive> &primiti
         }
     }
     if (out.primitives.empty()) {
-        return Error{ErrorCode::unusable, "the scene has no triangles to draw"};
+        // What loading skipped or found invalid is most often why (points only, a primitives
+        // field of the wrong type): say it.
+        std::string why;
+        for (std::size_t i = 0; i < scene.notes.size() && i < 4; ++i) {
+            why += (i == 0 ? " (" : "; ") + scene.notes[i];
+        }
+        return Error{ErrorCode::unusable,
+                     "the scene has no triangles to draw" + why + (why.empty() ? "" : ")")};
     }
     // The sphere about the box's centre that holds every vertex (tighter than the box's half
     // diagonal, so a sphere fills the frame).
@@ -1160,6 +1167,10 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
         support.emplace(framing_directions(*camera, float(o.width) / float(o.height)));
     }
     PreparedScene out;
+    if (stats) {
+        // What loading skipped or read leniently comes first in the answer's notes.
+        stats->notes.insert(stats->notes.begin(), scene.notes.begin(), scene.notes.end());
+    }
     if (geometry == nullptr) {
         auto g = prepare_geometry(scene, o.basis, o.anisotropic, stats, o.budget);
         if (!g) {
@@ -1170,6 +1181,7 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &o, Render
     } else if (stats) {
         stats->triangles += geometry->triangles;
         stats->fallback_vertices += geometry->fallback_vertices;
+        stats->notes.insert(stats->notes.end(), geometry->notes.begin(), geometry->notes.end());
     }
     out.geometry = geometry;
     if (auto st = build_frames(scene, o, *geometry, out, stats, support ? &*support : nullptr);
