@@ -710,9 +710,7 @@ int cmd_lint(const std::vector<std::string> &raw) {
         auto doc = load_job(*job, local_limits());
         LintReport report =
             doc ? lint_scene(doc->scene, *thresholds) : lint_load_error(doc.error());
-        if (job->kind != JobInput::Kind::scene_document) {
-            add_gltf_validation(report, validate_gltf(job->body, job->files, local_limits()), !doc);
-        }
+        add_gltf_validation(report, validate_job_gltf(*job, local_limits()), !doc);
         for (const auto &i : report.issues) {
             failed = failed || fails_under(i, fail_on);
         }

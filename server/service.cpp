@@ -724,8 +724,8 @@ Result<Artifact> Service::run_lint(const JobInput &job, const LoadLimits &limits
         model = assets_.input(stored->scope, stored->id);
     }
     const JobInput *input = stored != nullptr ? model.get() : &job;
-    if (input != nullptr && input->kind != JobInput::Kind::scene_document) {
-        add_gltf_validation(report, validate_gltf(input->body, input->files, limits), !entry);
+    if (input != nullptr) {
+        add_gltf_validation(report, validate_job_gltf(*input, limits), !entry);
     }
     return Artifact{"application/json", lint_json(report) + "\n", {}};
 }

@@ -233,6 +233,43 @@ Status set_lint_threshold(LintThresholds &thresholds, std::string_view name, std
                      " is not a lint parameter (max_stretch, max_skew and max_seam are)"};
 }
 
+std::vector<LintIssue> validate_job_gltf(const JobInput &job, const LoadLimits &limits) {
+    if (job.kind != JobInput::Kind::scene_document) {
+        return validate_gltf(job.body, job.files, limits);
+    }
+    // Untrusted JSON: its shape is checked before a tree is built (as the loader does); the glTF
+    // in it is checked again by validate_gltf.
+    const std::string_view text(reinterpret_cast<const char *>(job.body.data()), job.body.size());
+    if (!check_json_shape(text, limits)) {
+        return {};
+    }
+    const auto doc = nlohmann::json::parse(text, nullptr, false);
+    if (!doc.is_object() || !doc.contains("gltf")) {
+        return {};
+    }
+    const auto &g = doc["gltf"];
+    std::vector<LintIssue> found;
+    if (g.is_object()) {
+        const std::string gltf = g.dump();
+        found = validate_gltf(
+            std::span(reinterpret_cast<const std::uint8_t *>(gltf.data()), gltf.size()), job.files,
+            limits);
+        for (auto &f : found) {
+            f.pointer = "/gltf" + (f.pointer == "/" ? std::string() : f.pointer);
+        }
+    } else if (g.is_string()) {
+        const auto bytes = decode_data_uri(g.get<std::string>());
+        if (!bytes) {
+            return {};
+        }
+        found = validate_gltf(*bytes, job.files, limits);
+        for (auto &f : found) {
+            f.message = "in the glTF of $.gltf's data: URI: " + f.message;
+        }
+    }
+    return found;
+}
+
 void add_gltf_validation(LintReport &report, std::vector<LintIssue> validation, bool load_failed) {
     const bool valid = std::none_of(validation.begin(), validation.end(), [](const LintIssue &i) {
         return i.severity == Severity::error;

@@ -67,16 +67,30 @@ bool frames_of(const Primitive &p, std::span<const float> uvs, Frames &f) {
     return true;
 }
 
-// The tangent-space normal a texel holds (glTF: rgb * 2 - 1, x and y scaled by normal_scale;
-// green flipped for a DirectX-style map), nearest texel, UVs wrapping (glTF's default sampler).
+// The tangent-space normal the map holds at (u, v) (glTF: rgb * 2 - 1, x and y scaled by
+// normal_scale; green flipped for a DirectX-style map), filtered bilinearly between texel centres
+// as the renderer's sampler reads the base level, UVs wrapping (glTF's default sampler).
 V3 sample(const Image &map, const Material &m, double u, double v) {
+    const double fx = (u - std::floor(u)) * map.width - 0.5,
+                 fy = (v - std::floor(v)) * map.height - 0.5;
+    const double x0 = std::floor(fx), y0 = std::floor(fy);
+    const double ax = fx - x0, ay = fy - y0;
     const auto wrap = [](double t, int size) {
-        const double f = t - std::floor(t);
-        return std::clamp(int(f * size), 0, size - 1);
+        const int i = int(t) % size;
+        return i < 0 ? i + size : i;
     };
-    const std::uint8_t *px = map.at(wrap(u, map.width), wrap(v, map.height));
-    double x = px[0] / 255.0 * 2 - 1, y = px[1] / 255.0 * 2 - 1;
-    const double z = px[2] / 255.0 * 2 - 1;
+    double rgb[3] = {0, 0, 0};
+    for (int dy = 0; dy < 2; ++dy) {
+        for (int dx = 0; dx < 2; ++dx) {
+            const double weight = (dx ? ax : 1 - ax) * (dy ? ay : 1 - ay);
+            const std::uint8_t *px = map.at(wrap(x0 + dx, map.width), wrap(y0 + dy, map.height));
+            for (int c = 0; c < 3; ++c) {
+                rgb[c] += weight * px[c];
+            }
+        }
+    }
+    double x = rgb[0] / 255.0 * 2 - 1, y = rgb[1] / 255.0 * 2 - 1;
+    const double z = rgb[2] / 255.0 * 2 - 1;
     x *= m.normal_scale;
     y *= m.normal_scale * (m.normal_y_down ? -1 : 1);
     return normalize({x, y, z});
@@ -101,7 +115,16 @@ Seams find_seams(const Primitive &p, const Material &m, const Image &map, double
         map.rgba.size() != std::size_t(map.width) * std::size_t(map.height) * 4) {
         return out;
     }
-    const std::vector<float> &uv = p.uvs[std::size_t(set)];
+    // The UVs as the normal map reads them (KHR_texture_transform), which the bases follow too,
+    // as the renderer's do.
+    std::vector<float> uv = p.uvs[std::size_t(set)];
+    if (m.normal_texture.has_transform()) {
+        for (std::size_t v = 0; v + 1 < uv.size(); v += 2) {
+            const auto t = m.normal_texture.transformed(uv[v], uv[v + 1]);
+            uv[v] = t[0];
+            uv[v + 1] = t[1];
+        }
+    }
     Frames f;
     if (!frames_of(p, uv, f)) {
         return out;

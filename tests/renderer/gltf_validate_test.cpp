@@ -5,6 +5,8 @@
 #include "dot3/lint.hpp"
 #include "dot3/scene.hpp"
 
+#include "gltf_builder.hpp"
+
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
@@ -293,6 +295,33 @@ TEST(GltfValidate, LoadingNotesAtMostEightFindingsAndCountsTheRest) {
         << scene->notes[0];
     EXPECT_EQ(scene->notes[1], "error /materials/0/name: name must be a string, not 0");
     EXPECT_EQ(scene->notes[9], "... and 12 more findings");
+}
+
+// A scene document's glTF is validated too: inline (pointers from /gltf) or as a data: URI.
+TEST(GltfValidate, ASceneDocumentsGltfIsValidatedInlineOrAsADataUri) {
+    auto g = triangle();
+    g["scenes"][0]["name"] = 42;
+    dot3::JobInput job;
+    job.kind = dot3::JobInput::Kind::scene_document;
+    const auto set_body = [&](const nlohmann::json &doc) {
+        const std::string text = doc.dump();
+        job.body.assign(text.begin(), text.end());
+    };
+    set_body({{"gltf", g}});
+    auto inline_issues = dot3::validate_job_gltf(job);
+    EXPECT_EQ(pointers(inline_issues), (Pointers{"/gltf/scenes/0/name"}));
+    const std::string text = g.dump();
+    set_body({{"gltf",
+               "data:model/gltf+json;base64," + dot3::test::base64({text.begin(), text.end()})}});
+    auto uri_issues = dot3::validate_job_gltf(job);
+    ASSERT_EQ(pointers(uri_issues), (Pointers{"/scenes/0/name"}));
+    EXPECT_EQ(uri_issues[0].message.rfind("in the glTF of $.gltf's data: URI: ", 0), 0u)
+        << uri_issues[0].message;
+    // A document with its own mesh has no glTF to validate; neither has one that is not JSON.
+    set_body({{"mesh", {{"positions", {0, 0, 0}}}}});
+    EXPECT_TRUE(dot3::validate_job_gltf(job).empty());
+    job.body = {'{', '['};
+    EXPECT_TRUE(dot3::validate_job_gltf(job).empty());
 }
 
 } // namespace

@@ -201,6 +201,18 @@ TEST(LintSeams, ThresholdIsMaxSeam) {
               nullptr);
 }
 
+TEST(LintSeams, TheNormalMapIsSampledThroughItsTextureTransform) {
+    // KHR_texture_transform scale 0.5 along u: the left quad reads u 0..0.2 and the right 0.3..0.5,
+    // both in the map's left half, so both sides show the same bake. Read without the transform,
+    // the right side would sample the green-flipped half and be reported.
+    for (const bool provided : {true, false}) {
+        auto s = seam_scene(kTilted, kTiltedGreenFlipped, provided);
+        ASSERT_NE(find(dot3::lint_scene(s), "seam_visible"), nullptr);
+        s.materials[0].normal_texture.scale = {0.5f, 1.0f};
+        EXPECT_EQ(find(dot3::lint_scene(s), "seam_visible"), nullptr) << provided;
+    }
+}
+
 TEST(LintSeams, AHardEdgeIsNotASeamToReport) {
     // Fold the right quad up to face +X: its normals differ, so the lighting is meant to jump.
     auto s = seam_scene(kTilted, kTiltedGreenFlipped);

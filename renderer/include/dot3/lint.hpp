@@ -2,6 +2,7 @@
 // The deck's authoring rules made machine-checkable ("How to Author for Texture Space": no
 // mirroring, no degenerate or stretched projections), plus the checks on the data itself.
 
+#include "dot3/render.hpp"
 #include "dot3/scene.hpp"
 
 #include <span>
@@ -65,6 +66,11 @@ LintReport lint_load_error(const Error &error);
 /// checked against `limits` (depth, string and array sizes) before it is parsed.
 std::vector<LintIssue> validate_gltf(std::span<const std::uint8_t> model, const FileMap &files = {},
                                      const LoadLimits &limits = {});
+
+/// validate_gltf on the glTF a job carries: a GLB or glTF body, or a scene document's `gltf` (an
+/// inline object, whose pointers then start at /gltf, or a data: URI, whose findings say so). A
+/// scene document with a `mesh`, or one that is not JSON, has none to validate.
+std::vector<LintIssue> validate_job_gltf(const JobInput &job, const LoadLimits &limits = {});
 
 /// Adds validate_gltf's findings to a report and recounts its summary. `load_failed`: the report
 /// is lint_load_error's. When the validation found no error, that load error is a limit of

@@ -8,6 +8,7 @@
 #include "dot3/result.hpp"
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <optional>
@@ -29,6 +30,12 @@ struct TextureRef {
     std::array<float, 2> scale{1, 1};
     bool has_transform() const {
         return offset[0] != 0 || offset[1] != 0 || rotation != 0 || scale[0] != 1 || scale[1] != 1;
+    }
+    /// (u, v) as this reference reads the texture: uv' = T R S uv.
+    std::array<float, 2> transformed(float u, float v) const {
+        const float su = u * scale[0], sv = v * scale[1];
+        const float c = std::cos(rotation), s = std::sin(rotation);
+        return {c * su + s * sv + offset[0], -s * su + c * sv + offset[1]};
     }
 };
 

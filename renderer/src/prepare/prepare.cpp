@@ -67,13 +67,6 @@ Mat4 orthographic(float half_w, float half_h, float near, float far) {
             1};
 }
 
-// KHR_texture_transform: uv' = T * R * S * uv, R rotating counter-clockwise in UV space.
-std::array<float, 2> transform_uv(const TextureRef &t, float u, float v) {
-    const float su = u * t.scale[0], sv = v * t.scale[1];
-    const float c = std::cos(t.rotation), s = std::sin(t.rotation);
-    return {c * su + s * sv + t.offset[0], -s * su + c * sv + t.offset[1]};
-}
-
 // Framing: a render's camera fits a sphere about the centre of its positions' bounding box that
 // holds every position (tighter than the box's half diagonal, so a sphere fills the frame).
 
@@ -316,7 +309,6 @@ using detail::lint_class;
 using detail::normalizef;
 using detail::PreparedPrimitive;
 using detail::sub;
-using detail::transform_uv;
 
 // The kept bases normalize by division (normalizef), as they always have: the bases' own
 // reciprocal rounding (basis_math.hpp) would move their rendered bytes by an ulp.
@@ -408,7 +400,7 @@ std::vector<float> normal_map_uvs(const Primitive &p, const TextureRef &ref, int
     std::vector<float> uvn = p.uvs[std::size_t(set)];
     if (ref.has_transform()) {
         for (std::size_t v = 0; v < p.vertex_count(); ++v) {
-            const auto t = transform_uv(ref, uvn[v * 2], uvn[v * 2 + 1]);
+            const auto t = ref.transformed(uvn[v * 2], uvn[v * 2 + 1]);
             uvn[v * 2] = t[0];
             uvn[v * 2 + 1] = t[1];
         }
@@ -464,8 +456,8 @@ void interleave(const Primitive &p, const Basis &basis, const std::vector<float>
             dst[11] = uvn[s * 2 + 1];
         }
         if (has_material_uvs) {
-            const auto t = transform_uv(mref, p.uvs[std::size_t(material_set)][s * 2],
-                                        p.uvs[std::size_t(material_set)][s * 2 + 1]);
+            const auto t = mref.transformed(p.uvs[std::size_t(material_set)][s * 2],
+                                            p.uvs[std::size_t(material_set)][s * 2 + 1]);
             dst[12] = t[0];
             dst[13] = t[1];
         }
