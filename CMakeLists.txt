@@ -50,6 +50,10 @@ find_package(PkgConfig REQUIRED)
 pkg_check_modules(DRACO REQUIRED IMPORTED_TARGET draco)
 find_package(meshoptimizer REQUIRED)
 pkg_check_modules(WEBP REQUIRED IMPORTED_TARGET libwebp)
+# Animated WebP output (renderer/src/output/animation.cpp: WebPAnimEncoder) and the tests'
+# decoder of it (WebPAnimDecoder): libwebp-dev's libwebpmux and libwebpdemux.
+pkg_check_modules(WEBPMUX REQUIRED IMPORTED_TARGET libwebpmux)
+pkg_check_modules(WEBPDEMUX REQUIRED IMPORTED_TARGET libwebpdemux)
 
 add_subdirectory(renderer)
 add_subdirectory(server)

@@ -10,6 +10,7 @@
 #include "dot3/parameters.hpp"
 #include "dot3/render.hpp"
 #include "dot3/render_context.hpp"
+#include "dot3/sheet.hpp"
 #include "dot3/tangents.hpp"
 
 #include <nlohmann/json.hpp>
@@ -164,11 +165,7 @@ Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context,
     if (!encoding) {
         return encoding.error();
     }
-    auto image = render(context, doc.scene, doc.options);
-    if (!image) {
-        return image.error();
-    }
-    return encode_image(*image, *encoding);
+    return render_answer(context, doc.scene, doc.options, *encoding);
 }
 
 Result<std::vector<std::uint8_t>> render_via_server(const std::string &server,

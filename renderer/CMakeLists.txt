@@ -28,10 +28,12 @@ add_library(dot3_core STATIC
   src/prepare/animation.cpp
   src/prepare/mipmap.cpp
   src/prepare/environment.cpp
+  src/prepare/sheet_layout.cpp
   src/output/png.cpp
   src/output/jpeg.cpp
   src/output/webp.cpp
   src/output/encode.cpp
+  src/output/animation.cpp
   src/output/compare.cpp
   src/lint.cpp
   src/lint_seams.cpp
@@ -40,10 +42,11 @@ add_library(dot3_core STATIC
 target_include_directories(dot3_core PUBLIC include PRIVATE src)
 target_link_libraries(dot3_core
   PUBLIC dot3_options
-  PRIVATE PNG::PNG JPEG::JPEG PkgConfig::WEBP TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
+  PRIVATE PNG::PNG JPEG::JPEG PkgConfig::WEBP PkgConfig::WEBPMUX ZLIB::ZLIB TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
 target_link_libraries(dot3_core PRIVATE PkgConfig::DRACO meshoptimizer::meshoptimizer)
 
 add_library(dot3 STATIC
+  src/sheet.cpp
   src/gl/scene_renderer.cpp
   src/gl/gl.cpp
   src/gl/egl.cpp

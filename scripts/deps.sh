@@ -20,6 +20,7 @@ DOT3_BUILD_PACKAGES=(
 DOT3_RUNTIME_PACKAGES=(
   libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libhiredis0.14 curl
   libdraco7 libmeshoptimizer2d libwebp7  # compressed glTF (Draco, meshopt), WebP textures and output
+  libwebpmux3         # animated WebP output (WebPAnimEncoder); libwebp-dev brings it and libwebpdemux
 )
 DOT3_TEST_PACKAGES=(
   curl python3 clang libclang-rt-14-dev clang-format clang-tidy

@@ -108,6 +108,22 @@ nlohmann::json schema(const Parameter &p, bool in_document) {
             s["enum"].push_back(std::string(v));
         }
         break;
+    case T::choices: {
+        nlohmann::json item = {{"type", "string"}};
+        std::string alternatives;
+        for (std::string_view v : p.values) {
+            item["enum"].push_back(std::string(v));
+            alternatives += (alternatives.empty() ? "" : "|") + std::string(v);
+        }
+        s = in_document
+                ? nlohmann::json{{"type", "array"},
+                                 {"items", item},
+                                 {"minItems", 1},
+                                 {"maxItems", p.count}}
+                : nlohmann::json{{"type", "string"},
+                                 {"pattern", "^(" + alternatives + ")(,(" + alternatives + "))*$"}};
+        break;
+    }
     case T::name:
         s = in_document ? nlohmann::json{{"oneOf",
                                           {{{"type", "string"}, {"minLength", 1}},
@@ -218,7 +234,10 @@ nlohmann::json with_errors(nlohmann::json responses) {
 // The 200 of a render and of a job's result: PNG, JPEG or WebP as `format` (or Accept) chose.
 nlohmann::json image_response() {
     const nlohmann::json binary = {{"schema", {{"type", "string"}, {"format", "binary"}}}};
-    return {{"description", "the rendered image, in the format `format` or Accept chose"},
+    return {{"description",
+             "the rendered image, in the format `format` or Accept chose: one render, a sheet "
+             "(frames, views, turntable), or with animated=1 an animated WebP (image/webp) or "
+             "APNG (image/png)"},
             {"headers",
              {{"ETag", {{"schema", {{"type", "string"}}}}},
               {"Vary", {{"schema", {{"type", "string"}, {"enum", {"Accept"}}}}}}}},

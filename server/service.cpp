@@ -10,6 +10,7 @@
 
 #include "dot3/lint.hpp"
 #include "dot3/parameters.hpp"
+#include "dot3/sheet.hpp"
 #include "dot3/tangents.hpp"
 
 #include <nlohmann/json.hpp>
@@ -730,17 +731,13 @@ Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context
         return geometry.error();
     }
     RenderStats stats;
-    auto image = render(context, doc.scene, options, &stats, geometry->get());
+    double encode_ms = -1;
+    auto encoded =
+        render_answer(context, doc.scene, options, *encoding, &stats, geometry->get(), &encode_ms);
     metrics_.stage("render", (stats.upload_ms + stats.draw_ms) / 1000);
-    if (!image) {
-        return image.error();
+    if (encode_ms >= 0) {
+        metrics_.stage("encode", encode_ms / 1000);
     }
-    if (auto s = limits.budget.check_deadline("encoding"); !s) {
-        return s.error();
-    }
-    t0 = Clock::now();
-    auto encoded = encode_image(*image, *encoding);
-    metrics_.stage("encode", seconds_since(t0));
     if (!encoded) {
         return encoded.error();
     }

@@ -115,6 +115,32 @@ TEST_F(CliFormats, EveryFormatIsByteIdenticalInProcessAndOverHttp) {
     }
 }
 
+// --views, --turntable and --animated: the CLI writes what dot3d answers, byte for byte; a bad
+// preset is exit 2 naming it.
+TEST_F(CliFormats, SheetsAndAnimationsAreTheSameInProcessAndOverHttp) {
+    dot3::test::ServerProcess server;
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    const std::string url = "http://127.0.0.1:" + std::to_string(server.port());
+    for (const std::string &args :
+         {std::string("--views front,top,iso --gap 2 -o "), std::string("--turntable 6 -o "),
+          std::string("--turntable 4 --animated 1 --fps 5 -o ")}) {
+        const std::string name = args.find("animated") != std::string::npos ? "x.webp" : "x.png";
+        const CliRun local = dot3("render " + path("a.glb") + " --size 32 " + args + path(name));
+        ASSERT_EQ(local.code, 0) << local.out;
+        const std::vector<std::uint8_t> bytes = read(name);
+        const CliRun remote = dot3("render " + path("a.glb") + " --size 32 " + args + path(name) +
+                                   " --server " + url);
+        ASSERT_EQ(remote.code, 0) << remote.out;
+        EXPECT_EQ(read(name), bytes) << args;
+        EXPECT_GT(bytes.size(), 100u) << args;
+    }
+    const CliRun bad =
+        dot3("render " + path("a.glb") + " --views front,upside -o " + path("y.png"));
+    EXPECT_EQ(bad.code, 2);
+    EXPECT_NE(bad.out.find("'upside'"), std::string::npos) << bad.out;
+    EXPECT_FALSE(fs::exists(path("y.png")));
+}
+
 TEST_F(CliFormats, BatchWritesEachAssetInTheFormat) {
     fs::create_directories(path("in"));
     write("in/one.glb", asset());

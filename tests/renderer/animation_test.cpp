@@ -301,13 +301,14 @@ TEST(SkinnedRender, AtTimeZeroEqualsTheStaticRender) {
     EXPECT_LE(max_difference(still, at_zero), 1);
     o.time.reset();
     EXPECT_LE(max_difference(still, draw(rigged, o)), 1) << "no time: the rest pose";
-    // Without an exact camera the framing is the same too.
+    // Without an exact camera the rest pose is framed as the static asset is; a time on the
+    // animation is framed over the whole motion (as its frame sheet is: sheet_test), wider.
     RenderOptions framed = dot3::default_options();
     framed.width = framed.height = 64;
+    const Image framed_plain = draw(plain, framed);
+    EXPECT_LE(max_difference(framed_plain, draw(rigged, framed)), 1);
     framed.time = 0;
-    const Image framed_rigged = draw(rigged, framed);
-    framed.time.reset();
-    EXPECT_LE(max_difference(draw(plain, framed), framed_rigged), 1);
+    EXPECT_GT(max_difference(framed_plain, draw(rigged, framed)), 32);
     save(at_zero, "animation_bend_t0");
 }
 
@@ -509,13 +510,13 @@ TEST(FrameSheet, FramesRowByRowEachEqualToItsSingleRender) {
     ASSERT_TRUE(square);
     EXPECT_EQ(square->width, 120);
     EXPECT_EQ(square->height, 60);
-    // A sheet past 4096 pixels a side is refused, naming the size.
+    // A sheet past 4096 pixels a side is too large, naming the size.
     o.width = o.height = 2048;
     o.frames = 4;
     o.columns = 4;
     auto big = dot3::render(context(), scene, o);
     ASSERT_FALSE(big);
-    EXPECT_EQ(big.error().code, dot3::ErrorCode::invalid_argument);
+    EXPECT_EQ(big.error().code, dot3::ErrorCode::too_large);
     EXPECT_NE(big.error().message.find("8192x2048"), std::string::npos) << big.error().message;
 }
 

@@ -93,6 +93,11 @@ std::string dump(const dot3::RenderOptions &o) {
     s << " " << int(o.shading) << " " << int(o.environment) << " " << o.environment_intensity << " "
       << o.environment_rotation << " " << (o.tone_mapping ? int(*o.tone_mapping) : -1) << " "
       << o.exposure << " " << o.variant.value_or("-");
+    for (dot3::ViewPreset v : o.views) {
+        s << " view" << int(v);
+    }
+    s << " " << o.turntable << " " << int(o.light_follows) << " " << o.gap << " " << o.labels << " "
+      << o.animated << " " << o.fps;
     return s.str();
 }
 
@@ -194,7 +199,13 @@ TEST(Parameters, DocumentKeysAndQueryOverridesSetTheSame) {
         json value = p.type == ParameterType::numbers ? json::parse("[" + example + "]")
                      : p.type == ParameterType::choice || p.type == ParameterType::name
                          ? json(example)
-                         : json::parse(example);
+                     : p.type == ParameterType::choices ? json::array()
+                                                        : json::parse(example);
+        for (std::size_t at = 0; p.type == ParameterType::choices && at <= example.size();) {
+            const std::size_t comma = std::min(example.find(',', at), example.size());
+            value.push_back(example.substr(at, comma - at));
+            at = comma + 1;
+        }
         json doc = {{"mesh", mesh}};
         const auto dot = p.document.find('.');
         json &holder =

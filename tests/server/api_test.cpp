@@ -661,7 +661,7 @@ TEST_F(Api, AnimatedRendersTakeTimeFramesColumnsAndAnimation) {
     EXPECT_EQ(http_request(port(), "POST", "/v1/render?size=2048&frames=4&columns=4", glb,
                            "model/gltf-binary")
                   .status,
-              400);
+              413);
     EXPECT_EQ(http_request(port(), "POST", "/v1/render?time=x", glb, "model/gltf-binary").status,
               400);
     auto bad_doc =

@@ -13,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include <webp/decode.h>
+#include <webp/demux.h>
 
 #include <chrono>
 #include <fstream>
@@ -153,6 +154,72 @@ TEST_F(Formats, FrameSheetsComeInEveryFormat) {
         EXPECT_EQ(w, 64) << format;
         EXPECT_EQ(h, 64) << format;
     }
+}
+
+// Contact sheets, turntables and animated output over HTTP: the sizes the layout gives, the
+// query and the document alike, animated WebP and APNG, and the errors that name the problem.
+TEST_F(Formats, ViewsTurntablesAndAnimationsOverHttp) {
+    const std::string doc = scene_document();
+    const auto render = [&](const std::string &query, const std::string &body) {
+        return http_request(server->port(), "POST", "/v1/render" + query, body, "application/json");
+    };
+    // 3 views of 48x32: 2 columns, a 4-pixel gap, 11-pixel captions.
+    const auto views = render("?views=front,top,iso", doc);
+    ASSERT_EQ(views.status, 200) << views.body.substr(0, 300);
+    auto sheet = dot3::decode_image(bytes_of(views));
+    ASSERT_TRUE(sheet) << sheet.error().message;
+    EXPECT_EQ(sheet->width, 2 * 48 + 4);
+    EXPECT_EQ(sheet->height, 2 * (32 + 11) + 4);
+    json with_views = json::parse(doc);
+    with_views["views"] = {"front", "top", "iso"};
+    const auto from_document = render("", with_views.dump());
+    ASSERT_EQ(from_document.status, 200);
+    EXPECT_EQ(from_document.body, views.body) << "the document key is the query parameter";
+    EXPECT_EQ(render("?views=front,top,iso", doc).body, views.body) << "the same bytes again";
+    const auto bare = render("?views=front,top,iso&labels=0&gap=0&columns=3", doc);
+    auto strip = dot3::decode_image(bytes_of(bare));
+    ASSERT_TRUE(strip);
+    EXPECT_EQ(strip->width, 144);
+    EXPECT_EQ(strip->height, 32);
+    // Errors: an unknown view names itself; a sheet past 4096 a side is too large.
+    const auto unknown = render("?views=front,sideways", doc);
+    EXPECT_EQ(unknown.status, 400);
+    EXPECT_NE(unknown.body.find("sideways"), std::string::npos) << unknown.body;
+    const auto wide =
+        render("?views=front,back,left,right,top,bottom,iso&columns=7&size=1024", doc);
+    EXPECT_EQ(wide.status, 413) << wide.body;
+    EXPECT_EQ(error_code(wide), "too_large");
+    EXPECT_EQ(render("?views=front&turntable=4", doc).status, 400);
+    EXPECT_EQ(render("?animated=1", doc).status, 400) << "nothing to animate";
+    EXPECT_EQ(render("?turntable=4&animated=1&format=jpeg", doc).status, 400);
+    // A turntable sheet, and the same as an animated WebP with 6 frames, 25 a second.
+    const auto table = render("?turntable=6&light_follows=world", doc);
+    ASSERT_EQ(table.status, 200) << table.body.substr(0, 300);
+    auto table_image = dot3::decode_image(bytes_of(table));
+    ASSERT_TRUE(table_image);
+    EXPECT_EQ(table_image->width, 3 * 48);
+    EXPECT_EQ(table_image->height, 2 * 32);
+    const auto animated = render("?turntable=6&animated=1&format=webp&fps=25", doc);
+    ASSERT_EQ(animated.status, 200) << animated.body.substr(0, 300);
+    EXPECT_EQ(animated.headers.at("content-type"), "image/webp");
+    WebPData data{bytes_of(animated).data(), animated.body.size()};
+    WebPAnimDecoderOptions options;
+    ASSERT_TRUE(WebPAnimDecoderOptionsInit(&options));
+    WebPAnimDecoder *decoder = WebPAnimDecoderNew(&data, &options);
+    ASSERT_NE(decoder, nullptr);
+    WebPAnimInfo info;
+    ASSERT_TRUE(WebPAnimDecoderGetInfo(decoder, &info));
+    EXPECT_EQ(info.frame_count, 6u);
+    EXPECT_EQ(info.canvas_width, 48u);
+    EXPECT_EQ(info.canvas_height, 32u);
+    WebPAnimDecoderDelete(decoder);
+    // APNG: a PNG whose acTL says 6 frames.
+    const auto apng = render("?turntable=6&animated=1&format=png", doc);
+    ASSERT_EQ(apng.status, 200);
+    EXPECT_EQ(apng.headers.at("content-type"), "image/png");
+    const auto actl = apng.body.find("acTL");
+    ASSERT_NE(actl, std::string::npos);
+    EXPECT_EQ(std::uint8_t(apng.body[actl + 7]), 6);
 }
 
 TEST_F(Formats, BadValuesAre400) {

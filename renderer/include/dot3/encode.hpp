@@ -7,6 +7,7 @@
 #include <array>
 #include <optional>
 #include <string_view>
+#include <vector>
 
 namespace dot3 {
 
@@ -39,6 +40,15 @@ struct EncodeOptions {
 /// pixels disagree, quality outside 0..100, bit_depth not 8 or 16, or 16 with another format,
 /// WebP over 16383 pixels a side), internal (the encoder failed).
 Result<std::vector<std::uint8_t>> encode_image(const Image &image, const EncodeOptions &options);
+
+/// Encodes frames (each as render() returns it, all one size) as one animation that loops
+/// forever, each frame shown 1/fps seconds: webp as an animated WebP (libwebp's WebPAnimEncoder,
+/// every frame at `quality` as encode_image takes it, 100 lossless and exact), png as an APNG
+/// (acTL, and per frame an fcTL and encode_png's compressed rows: IDAT for the first, fdAT after;
+/// every frame whole, replacing the last). Deterministic. Errors: invalid_argument (no frames,
+/// frames of different sizes, fps outside 1..1000, jpeg, bit_depth 16), internal.
+Result<std::vector<std::uint8_t>> encode_animation(const std::vector<Image> &frames,
+                                                   const EncodeOptions &options, int fps);
 
 /// The media type of a format, e.g. "image/webp".
 std::string_view media_type(ImageFormat format);

@@ -21,6 +21,7 @@ enum class ParameterType {
     numbers,   ///< `count` finite numbers, each in [min, max]; text "x,y,z", JSON [x, y, z]
     direction, ///< 3 numbers as `numbers`, not all zero, read as the unit vector along them
     choice,    ///< one of `values`; JSON: a string
+    choices,   ///< 1..`count` of `values`, repeats allowed; text "a,b,c", JSON ["a", "b", "c"]
     colour,    ///< `count` channels (3: RGB, 4: RGBA). Text: hex RRGGBB (or RRGGBBAA where count
                ///< is 4), sRGB, '#' optional, alpha 1 when left out. JSON: `count` linear numbers
                ///< in [min, max]. Either way the value is linear.

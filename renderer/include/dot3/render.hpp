@@ -89,7 +89,17 @@ struct RenderOptions {
     std::optional<std::string> animation; ///< index or name; default the first
     std::optional<float> time;            ///< seconds; none (and no frames): the rest pose
     int frames = 0;                       ///< > 0: a frame sheet of this many frames (1..256)
-    int columns = 0;                      ///< the sheet's columns; 0: ceil(sqrt(frames))
+    int columns = 0;                      ///< the sheet's columns; 0: ceil(sqrt(cells))
+    // Sheets of several cameras (dot3/sheet.hpp): one single render a cell.
+    std::vector<ViewPreset> views; ///< non-empty: a contact sheet, one cell a view (1..64)
+    int turntable = 0;             ///< > 0: N frames about +Y, yaw steps of 360/N (1..256)
+    /// turntable: the lights turn with the camera (every frame lit as the first) or stay put.
+    enum class LightFollows { camera, world };
+    LightFollows light_follows = LightFollows::camera;
+    int gap = -1;          ///< pixels between a sheet's cells; -1: 4 for views, else 0
+    int labels = -1;       ///< a caption under each cell: 1 or 0; -1: 1 for views, else 0
+    bool animated = false; ///< frames or turntable as an animated WebP or APNG, not a sheet
+    int fps = 10;          ///< the animation's frames a second (1..60)
     // The answer's encoding (dot3/encode.hpp).
     std::optional<ImageFormat> format; ///< none: PNG (dot3d sets it from Accept)
     int quality = 0;                   ///< 1..100; 0: default_quality(format)

@@ -25,10 +25,11 @@ using T = ParameterType;
 
 /// A parameter's value once read, whichever way it came.
 struct Value {
-    double number = 0;          ///< integer, number
-    std::vector<float> numbers; ///< numbers, direction (unit), colour (linear, alpha last)
-    std::size_t index = 0;      ///< choice: the index into values; boolean: 1 for true
-    std::string text;           ///< name
+    double number = 0;                ///< integer, number
+    std::vector<float> numbers;       ///< numbers, direction (unit), colour (linear, alpha last)
+    std::size_t index = 0;            ///< choice: the index into values; boolean: 1 for true
+    std::vector<std::size_t> indices; ///< choices: indices into values
+    std::string text;                 ///< name
 };
 
 Vec3f vec3(const Value &v) {
@@ -46,6 +47,8 @@ constexpr std::string_view kNormalY[] = {"up", "down"};
 constexpr std::string_view kAnimate[] = {"skin", "recompute"}; // indexed by RenderOptions::Animate
 constexpr std::string_view kMsaa[] = {"1", "2", "4"};
 constexpr std::string_view kBitDepths[] = {"8", "16"};
+constexpr std::string_view kOffOn[] = {"0", "1"};
+constexpr std::string_view kLightFollows[] = {"camera", "world"}; // by RenderOptions::LightFollows
 
 static_assert(std::size(kViewNames) == std::size_t(View::lint) + 1);
 static_assert(std::size(kViewPresetNames) == std::size_t(ViewPreset::iso) + 1);
@@ -160,8 +163,33 @@ constexpr Row kRows[] = {
      [](const Value &v, RenderOptions &o) { o.frames = int(v.number); }},
     {{.name = "columns", .flag = "--columns", .document = "columns", .type = T::integer, .min = 1, .max = 256,
       .metavar = "C", .fallback = "ceil(sqrt(frames))", .example = "2",
-      .help = "the frame sheet's columns, filled row by row"},
+      .help = "a sheet's columns (frames, views, turntable), filled row by row"},
      [](const Value &v, RenderOptions &o) { o.columns = int(v.number); }},
+    // Sheets of several cameras (dot3/sheet.hpp).
+    {{.name = "views", .flag = "--views", .document = "views", .type = T::choices, .count = 64,
+      .values = kViewPresetNames, .metavar = "P,P,...", .example = "front,iso",
+      .help = "a contact sheet: one cell a view preset, each framed as its single render"},
+     [](const Value &v, RenderOptions &o) {
+         o.views.clear();
+         for (std::size_t i : v.indices) {
+             o.views.push_back(ViewPreset(i));
+         }
+     }},
+    {{.name = "turntable", .flag = "--turntable", .document = "turntable", .type = T::integer, .min = 1,
+      .max = 256, .metavar = "N", .example = "8",
+      .help = "N frames about +Y from the request's yaw, 360/N degrees apart, as a sheet or an animation"},
+     [](const Value &v, RenderOptions &o) { o.turntable = int(v.number); }},
+    {{.name = "light_follows", .flag = "--light-follows", .document = "light_follows", .type = T::choice,
+      .values = kLightFollows, .metavar = "L", .fallback = "camera", .example = "world",
+      .help = "turntable: the lights turn with the camera (each frame lit as the first) or stay fixed to the world"},
+     [](const Value &v, RenderOptions &o) { o.light_follows = RenderOptions::LightFollows(v.index); }},
+    {{.name = "gap", .flag = "--gap", .document = "gap", .type = T::integer, .min = 0, .max = 256, .metavar = "PX",
+      .fallback = "4 for views, else 0", .example = "2", .help = "pixels between a sheet's cells"},
+     [](const Value &v, RenderOptions &o) { o.gap = int(v.number); }},
+    {{.name = "labels", .flag = "--labels", .document = "labels", .type = T::integer, .min = 0, .max = 1,
+      .values = kOffOn, .metavar = "0|1", .fallback = "1 for views, else 0", .example = "0",
+      .help = "a caption under each sheet cell (its view, yaw or frame), in a 5x7 pixel font"},
+     [](const Value &v, RenderOptions &o) { o.labels = int(v.number); }},
     // Materials.
     {{.name = "variant", .flag = "--variant", .document = "variant", .type = T::name, .metavar = "NAME",
       .fallback = "the default materials", .example = "0",
@@ -202,6 +230,13 @@ constexpr Row kRows[] = {
       .max = 16, .values = kBitDepths, .metavar = "B", .fallback = "8", .example = "16",
       .help = "png only: bits a channel; 16 holds the 8-bit read-back's levels v as v * 257"},
      [](const Value &v, RenderOptions &o) { o.bit_depth = int(v.number); }},
+    {{.name = "animated", .flag = "--animated", .document = "output.animated", .type = T::integer, .min = 0,
+      .max = 1, .values = kOffOn, .metavar = "0|1", .fallback = "0", .example = "1",
+      .help = "frames, turntable or views as one animated image, a cell a frame: webp (animated WebP) or png (APNG)"},
+     [](const Value &v, RenderOptions &o) { o.animated = v.number == 1; }},
+    {{.name = "fps", .flag = "--fps", .document = "output.fps", .type = T::integer, .min = 1, .max = 60,
+      .metavar = "N", .fallback = "10", .example = "24", .help = "animated: frames a second"},
+     [](const Value &v, RenderOptions &o) { o.fps = int(v.number); }},
     // PBR shading, the environment and tone mapping (docs/shading.md).
     {{.name = "shading", .flag = "--shading", .document = "shading", .type = T::choice, .values = kShadingNames,
       .metavar = "S", .fallback = "dot3", .example = "pbr",
@@ -278,7 +313,8 @@ std::string domain(const Parameter &p) {
     case T::number:
     case T::numbers: return bounded ? format(p.min) + ".." + format(p.max) : "";
     case T::direction: return "not all zero";
-    case T::choice: {
+    case T::choice:
+    case T::choices: {
         std::string out;
         for (std::string_view v : p.values) {
             out += (out.empty() ? "" : " | ") + std::string(v);
@@ -407,6 +443,24 @@ Result<Value> read_text(const Parameter &p, std::string_view text) {
             return text_error(p, "must be " + or_list(p.values));
         }
         return v;
+    case T::choices: {
+        std::size_t start = 0;
+        while (start <= text.size()) {
+            const std::size_t comma = std::min(text.find(',', start), text.size());
+            const std::string_view item = text.substr(start, comma - start);
+            const std::size_t i = index_of(p.values, item);
+            if (i == p.values.size()) {
+                return text_error(p,
+                                  "'" + std::string(item) + "' is not one of " + or_list(p.values));
+            }
+            if (v.indices.size() == std::size_t(p.count)) {
+                return text_error(p, "takes at most " + std::to_string(p.count) + " items");
+            }
+            v.indices.push_back(i);
+            start = comma + 1;
+        }
+        return v;
+    }
     case T::colour: {
         DOT3_TRY(c, text_colour(p, text));
         v.numbers = std::move(c.value());
@@ -460,6 +514,17 @@ Result<Value> read_json(const Parameter &p, const json &j, const std::string &pa
     case T::choice: {
         DOT3_TRY(s, string(j, path, p.values));
         v.index = index_of(p.values, *s);
+        return v;
+    }
+    case T::choices: {
+        if (!j.is_array() || j.empty() || j.size() > std::size_t(p.count)) {
+            return bad(path, "must be an array of 1 to " + std::to_string(p.count) + " of " +
+                                 or_list(p.values));
+        }
+        for (std::size_t k = 0; k < j.size(); ++k) {
+            DOT3_TRY(s, string(j[k], path + "[" + std::to_string(k) + "]", p.values));
+            v.indices.push_back(index_of(p.values, *s));
+        }
         return v;
     }
     case T::name:

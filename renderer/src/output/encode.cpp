@@ -270,4 +270,47 @@ Result<std::vector<std::uint8_t>> encode_image(const Image &image, const EncodeO
     return Error{ErrorCode::internal, "unknown format"};
 }
 
+Result<std::vector<std::uint8_t>> encode_animation(const std::vector<Image> &frames,
+                                                   const EncodeOptions &o, int fps) {
+    if (frames.empty()) {
+        return Error{ErrorCode::invalid_argument, "an animation needs at least one frame"};
+    }
+    for (const Image &f : frames) {
+        if (f.width != frames[0].width || f.height != frames[0].height ||
+            f.rgba.size() != std::size_t(f.width) * std::size_t(f.height) * 4 || f.width <= 0 ||
+            f.height <= 0) {
+            return Error{ErrorCode::invalid_argument,
+                         "encode_animation: frames must all have one size and their pixels"};
+        }
+    }
+    if (fps < 1 || fps > 1000) {
+        return Error{ErrorCode::invalid_argument, "fps must be from 1 to 1000"};
+    }
+    if (o.quality < 0 || o.quality > 100) {
+        return Error{ErrorCode::invalid_argument, "quality must be from 1 to 100"};
+    }
+    if (o.bit_depth != 8) {
+        return Error{ErrorCode::invalid_argument, "an animation has 8 bits a channel"};
+    }
+    switch (o.format) {
+    case ImageFormat::png: return detail::encode_apng(frames, fps);
+    case ImageFormat::webp: {
+        if (frames[0].width > detail::kWebpMaxSide || frames[0].height > detail::kWebpMaxSide) {
+            return Error{ErrorCode::invalid_argument, "WebP stores at most " +
+                                                          std::to_string(detail::kWebpMaxSide) +
+                                                          " pixels a side"};
+        }
+        std::vector<Image> straight;
+        straight.reserve(frames.size());
+        for (const Image &f : frames) {
+            straight.push_back(unpremultiplied(f));
+        }
+        return detail::encode_animated_webp(
+            straight, o.quality == 0 ? default_quality(o.format) : o.quality, fps);
+    }
+    case ImageFormat::jpeg: break;
+    }
+    return Error{ErrorCode::invalid_argument, "jpeg cannot hold an animation (format webp or png)"};
+}
+
 } // namespace dot3

@@ -26,4 +26,13 @@ constexpr int kWebpMaxSide = 16383;
 /// encode_png does) written as v * 257, big-endian.
 Result<std::vector<std::uint8_t>> encode_png16(const Image &image);
 
+/// Straight RGBA frames of one size as an animated WebP looping forever, frame i starting at
+/// round(1000 i / fps) milliseconds, each at `quality` as encode_webp takes it.
+Result<std::vector<std::uint8_t>> encode_animated_webp(const std::vector<Image> &straight,
+                                                       int quality, int fps);
+
+/// Frames of one size (premultiplied, as encode_png takes them) as an APNG looping forever, a
+/// frame every 1/fps seconds.
+Result<std::vector<std::uint8_t>> encode_apng(const std::vector<Image> &frames, int fps);
+
 } // namespace dot3::detail

@@ -1,4 +1,5 @@
 #include "prepare/prepare.hpp"
+#include "dot3/sheet.hpp"
 
 #include "bases/basis_math.hpp"
 #include "dot3/animation.hpp"
@@ -224,7 +225,14 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
     for (const Primitive &p : scene.primitives) {
         triangles += p.indices.size() / 3;
     }
-    if (auto s = detail::check_triangle_work(triangles, std::size_t(std::max(o.frames, 1)),
+    if (o.width < 1 || o.height < 1 || o.width > kMaxSheetSide || o.height > kMaxSheetSide) {
+        return Ok{}; // out of range: prepare() answers invalid_argument naming the size
+    }
+    auto layout = sheet_layout(o);
+    if (!layout) {
+        return layout.error();
+    }
+    if (auto s = detail::check_triangle_work(triangles, std::size_t(layout->cells),
                                              deformable &&
                                                  o.animate == RenderOptions::Animate::recompute);
         !s) {
@@ -272,25 +280,29 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
         scene_bytes = saturating_mul_add(std::size_t(t.image.width) * std::size_t(t.image.height),
                                          4, scene_bytes);
     }
-    const std::size_t columns =
-        o.frames > 0 ? (o.columns > 0 ? std::min<std::size_t>(std::size_t(o.columns), count)
-                                      : std::size_t(std::ceil(std::sqrt(double(count)) - 1e-9)))
-                     : 1;
-    const std::size_t rows = (count + columns - 1) / columns;
-    if (o.width < 1 || o.height < 1 || std::size_t(o.width) * columns > 4096 ||
-        std::size_t(o.height) * rows > 4096) {
-        return Ok{}; // out of range: prepare() answers invalid_argument naming the size
-    }
-    const std::size_t pixels = saturating_mul_add(std::size_t(std::max(o.width, 1)) * columns,
-                                                  std::size_t(std::max(o.height, 1)) * rows);
     // Multisampled colour and depth (4 bytes each a sample), the resolved colour, the read-back
     // RGBA and the encoded answer with its working copies: an 8-bit PNG at most about as large as
     // the RGBA, a 16-bit one twice that, WebP a straight-alpha copy and the encoder's own ARGB
     // besides its output.
     const std::size_t samples = std::size_t(std::max(o.msaa, 1));
     const std::size_t answer_bytes = o.bit_depth == 16 ? 8 : o.format == ImageFormat::webp ? 12 : 4;
-    const std::size_t target_bytes =
-        saturating_mul_add(pixels, (samples > 1 ? samples * 8 : 4) + 4 + 4 + answer_bytes);
+    const std::size_t drawn_per_pixel = (samples > 1 ? samples * 8 : 4) + 4 + 4;
+    const std::size_t cell_pixels = std::size_t(o.width) * std::size_t(o.height);
+    const std::size_t cells_pixels = saturating_mul_add(cell_pixels, std::size_t(layout->cells));
+    std::size_t pixels = 0, target_bytes = 0;
+    if (layout->single_pass()) {
+        pixels = std::size_t(layout->width) * std::size_t(layout->height);
+        target_bytes = saturating_mul_add(pixels, drawn_per_pixel + answer_bytes);
+    } else {
+        // Cells drawn one at a time (a frame sheet at once), every cell kept, then the sheet and
+        // its encoding, or the animation's encoding of every cell.
+        pixels = layout->animated ? cells_pixels
+                                  : std::size_t(layout->width) * std::size_t(layout->height);
+        const std::size_t drawn = layout->kind == SheetKind::frames ? cells_pixels : cell_pixels;
+        target_bytes = saturating_mul_add(
+            drawn, drawn_per_pixel,
+            saturating_mul_add(cells_pixels, 4, saturating_mul_add(pixels, 4 + answer_bytes)));
+    }
     const std::size_t total =
         saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes),
                            saturating_mul_add(1, texture_bytes, target_bytes));
@@ -302,9 +314,10 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
         "the render (geometry " + std::to_string(geometry_bytes) + " bytes" +
             (recomputing ? " for " + std::to_string(count) + " re-based frames" : std::string()) +
             ", textures " + std::to_string(texture_bytes) + " bytes, " +
-            std::to_string(columns * std::size_t(o.width)) + "x" +
-            std::to_string(rows * std::size_t(o.height)) + " pixels at msaa " +
-            std::to_string(samples) + ": " + std::to_string(target_bytes) + " bytes)");
+            (layout->animated ? std::to_string(layout->cells) + " frames of " : std::string()) +
+            std::to_string(layout->width) + "x" + std::to_string(layout->height) +
+            " pixels at msaa " + std::to_string(samples) + ": " + std::to_string(target_bytes) +
+            " bytes)");
 }
 
 namespace {
@@ -746,11 +759,11 @@ Status sheet_layout(const RenderOptions &o, int count, PreparedScene &out) {
                                                 : int(std::ceil(std::sqrt(double(count)) - 1e-9)))
                                : 1;
     out.rows = (count + out.columns - 1) / out.columns;
-    if (long(o.width) * out.columns > 4096 || long(o.height) * out.rows > 4096) {
-        return Error{ErrorCode::invalid_argument,
+    if (long(o.width) * out.columns > kMaxSheetSide || long(o.height) * out.rows > kMaxSheetSide) {
+        return Error{ErrorCode::too_large,
                      "the frame sheet would be " + std::to_string(o.width * out.columns) + "x" +
-                         std::to_string(o.height * out.rows) +
-                         " pixels; at most 4096 a side (lower the size or the columns)"};
+                         std::to_string(o.height * out.rows) + " pixels; at most " +
+                         std::to_string(kMaxSheetSide) + " a side (lower the size or the columns)"};
     }
     return Ok{};
 }
@@ -839,6 +852,48 @@ void skinned_frame(const Scene &scene, const PreparedGeometry &geometry,
     sphere = sphere_of(ps);
 }
 
+// The times the orbit camera of an animation is fitted over (every render of it, one time or a
+// sheet, shares that camera): kFramingSamples evenly spaced from start to end and every
+// keyframe time (where linear motion turns), at most kMaxFramingTimes in all.
+constexpr int kFramingSamples = 33;
+constexpr std::size_t kMaxFramingTimes = 256;
+
+std::vector<float> framing_times(const Animation &a) {
+    std::vector<float> keys;
+    for (const AnimationSampler &sampler : a.samplers) {
+        keys.insert(keys.end(), sampler.times.begin(), sampler.times.end());
+    }
+    std::sort(keys.begin(), keys.end());
+    keys.erase(std::unique(keys.begin(), keys.end()), keys.end());
+    const std::size_t room = kMaxFramingTimes - std::size_t(kFramingSamples);
+    std::vector<float> times = frame_times(a, kFramingSamples);
+    for (std::size_t k = 0; k < room && k < keys.size(); ++k) {
+        // Evenly thinned where there are more keys than room.
+        times.push_back(keys[keys.size() <= room ? k : k * keys.size() / room]);
+    }
+    std::sort(times.begin(), times.end());
+    times.erase(std::unique(times.begin(), times.end()), times.end());
+    return times;
+}
+
+// Grows `support` by every position of the animation at its framing times (the CPU's skinning
+// and morphing, as the vertex shader does them).
+Status frame_over_motion(const Scene &scene, const Rig &rig, int animation, const Pose &rest,
+                         FramingSupport &support, const Budget &budget) {
+    std::vector<float> posed;
+    for (float t : framing_times(rig.animations[std::size_t(animation)])) {
+        if (auto s = budget.check_deadline("framing the animation"); !s) {
+            return s;
+        }
+        const Pose pose = evaluate_pose(rig, animation, t);
+        for (const Primitive &p : scene.primitives) {
+            deform_positions(p, primitive_pose(rig, pose, rest, p), posed);
+            support.add(posed, 3);
+        }
+    }
+    return Ok{};
+}
+
 } // namespace
 
 Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGeometry &geometry,
@@ -896,18 +951,25 @@ Status build_frames(const Scene &scene, const RenderOptions &o, const PreparedGe
         }
         Frame frame;
         Sphere sphere{};
+        // An animation's camera is fitted to the whole motion below, not to the frames drawn.
+        FramingSupport *drawn = animation >= 0 ? nullptr : support;
         if (o.animate == RenderOptions::Animate::recompute) {
             const auto r0 = Clock::now();
-            if (auto s = recomputed_frame(scene, o, poses, frame, sphere, support); !s) {
+            if (auto s = recomputed_frame(scene, o, poses, frame, sphere, drawn); !s) {
                 return s;
             }
             recompute_ms += std::chrono::duration<double, std::milli>(Clock::now() - r0).count();
         } else {
-            skinned_frame(scene, geometry, poses, frame, sphere, support);
+            skinned_frame(scene, geometry, poses, frame, sphere, drawn);
         }
         box.add(sphere.box);
         spheres.push_back(sphere);
         out.frames.push_back(std::move(frame));
+    }
+    if (support && animation >= 0) {
+        if (auto s = frame_over_motion(scene, rig, animation, rest, *support, o.budget); !s) {
+            return s;
+        }
     }
     // One camera for the whole sheet: the sphere about the union's box centre that holds every
     // frame's sphere (for one frame, exactly the static framing).
@@ -1104,6 +1166,35 @@ Result<CameraFrame> place_camera(const Camera &cam, const RenderOptions &o,
     return CameraFrame{eye, target, up};
 }
 
+} // namespace
+
+Light key_light(Vec3f forward, Vec3f up, Shading shading) {
+    Light key;
+    const Vec3f f = forward;
+    const Vec3f s = normalizef(crossf(f, up));
+    const Vec3f u = crossf(s, f);
+    // Travelling right, down and forward in the camera's frame.
+    key.direction =
+        normalizef({0.35f * s[0] - 0.45f * u[0] + f[0], 0.35f * s[1] - 0.45f * u[1] + f[1],
+                    0.35f * s[2] - 0.45f * u[2] + f[2]});
+    if (shading == Shading::pbr) {
+        key.intensity = 3.14159265358979f;
+    }
+    return key;
+}
+
+Light orbit_key_light(const Camera &camera, Shading shading) {
+    const Orbit v = orbit_of(camera);
+    return key_light(v.forward, v.look_up, shading);
+}
+
+bool uses_key_light(const Scene &scene, const RenderOptions &o) {
+    return !o.lights_given && scene.lights.empty() &&
+           !(o.shading == Shading::pbr && o.environment != EnvironmentChoice::none);
+}
+
+namespace {
+
 // The lights: the request's, else the asset's, else a key light over the camera's left shoulder
 // (shading pbr: only without an environment, and with intensity pi, so a white matte surface
 // facing it is as bright as under dot3); the request's colour and intensity over each; at most 8.
@@ -1116,18 +1207,7 @@ void choose_lights(const Scene &scene, const RenderOptions &o, const CameraFrame
     } else if (o.shading == Shading::pbr && o.environment != EnvironmentChoice::none) {
         out.lights.clear(); // the environment lights it, as glTF viewers do
     } else {
-        Light key;
-        const Vec3f f = normalizef(sub(v.target, v.eye));
-        const Vec3f s = normalizef(crossf(f, v.up));
-        const Vec3f u = crossf(s, f);
-        // Travelling right, down and forward in the camera's frame.
-        key.direction =
-            normalizef({0.35f * s[0] - 0.45f * u[0] + f[0], 0.35f * s[1] - 0.45f * u[1] + f[1],
-                        0.35f * s[2] - 0.45f * u[2] + f[2]});
-        if (o.shading == Shading::pbr) {
-            key.intensity = 3.14159265358979f;
-        }
-        out.lights = {key};
+        out.lights = {key_light(normalizef(sub(v.target, v.eye)), v.up, o.shading)};
     }
     for (Light &l : out.lights) {
         if (o.light_color)

@@ -124,6 +124,15 @@ build_geometry(const Scene &scene, const std::vector<Primitive> &primitives, Bas
 std::size_t estimate_geometry_bytes(const std::vector<Primitive> &primitives,
                                     bool with_deformation);
 
+/// The key light a render without lights gets: travelling right, down and forward in the
+/// frame of a camera looking along `forward` with `up` (intensity pi for pbr).
+Light key_light(Vec3f forward, Vec3f up, Shading shading);
+/// The same for the orbit camera `camera` (its yaw and pitch), as prepare() lights it.
+Light orbit_key_light(const Camera &camera, Shading shading);
+/// Whether a render of `scene` with `options` is lit by that key light (no lights given, none in
+/// the asset, and not pbr in an environment).
+bool uses_key_light(const Scene &scene, const RenderOptions &options);
+
 /// Lint finding shown for a triangle by the lint view: 0 none, 1 degenerate, 2 mirrored,
 /// 3 stretched, 4 skewed.
 std::uint8_t lint_class(const TriangleFacts &facts);
