@@ -239,6 +239,40 @@ TEST(Turntable, FramesAreSingleRendersAtEachYawWithTheLightOnTheCamera) {
     EXPECT_GT(max_difference(keyed, sheet), 32);
 }
 
+TEST(Turntable, ThePbrEnvironmentTurnsWithTheCameraOrStaysWithTheWorld) {
+    // A mirror-like sphere (its tessellation maps onto itself every quarter turn): the
+    // environment turning with the camera, every frame reflects the same; fixed to the world,
+    // each quarter turn reflects another part of it.
+    const dot3::test::TestMesh m = dot3::test::sphere(32, 16);
+    Scene s;
+    dot3::Primitive p;
+    p.positions = m.positions;
+    p.normals = m.normals;
+    p.indices = m.indices;
+    s.primitives.push_back(std::move(p));
+    dot3::Material mirror;
+    mirror.metallic = 1;
+    mirror.roughness = 0.2f;
+    s.materials.push_back(mirror);
+    RenderOptions o = options(48);
+    o.shading = dot3::Shading::pbr;
+    o.turntable = 4;
+    o.columns = 4;
+    const Image follows = sheet_of(s, o);
+    o.light_follows = RenderOptions::LightFollows::world;
+    const Image world = sheet_of(s, o);
+    for (int i = 1; i < 4; ++i) {
+        Image first;
+        first.width = first.height = 48;
+        for (int y = 0; y < 48; ++y) {
+            const std::uint8_t *row = follows.at(0, y);
+            first.rgba.insert(first.rgba.end(), row, row + 48 * 4);
+        }
+        EXPECT_LE(cell_difference(follows, i * 48, 0, first), 2) << "camera frame " << i;
+        EXPECT_GT(cell_difference(world, i * 48, 0, first), 8) << "world frame " << i;
+    }
+}
+
 // WebPAnimDecoder's frames of an animated WebP, straight RGBA, and their timestamps.
 struct Decoded {
     std::vector<Image> frames;
