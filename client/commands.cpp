@@ -10,6 +10,7 @@
 #include "dot3/parameters.hpp"
 #include "dot3/render.hpp"
 #include "dot3/render_context.hpp"
+#include "dot3/sheet.hpp"
 #include "dot3/tangents.hpp"
 
 #include <nlohmann/json.hpp>
@@ -159,7 +160,11 @@ LoadLimits local_limits() {
 
 // What the render or tangents run said of the input (dot3d's X-Dot3-Notes): one stderr line each.
 void print_notes(const std::string &input, const std::vector<std::string> &notes) {
+    std::set<std::string_view> said; // a sheet's cells each say what their render said
     for (const auto &note : notes) {
+        if (!said.insert(note).second) {
+            continue;
+        }
         std::cerr << "dot3: note: " << input << ": " << note << "\n";
     }
 }
@@ -173,12 +178,9 @@ Result<std::vector<std::uint8_t>> render_in_process(RenderContext &context,
         return encoding.error();
     }
     RenderStats stats;
-    auto image = render(context, doc.scene, doc.options, &stats);
+    auto answer = render_answer(context, doc.scene, doc.options, *encoding, &stats);
     notes = std::move(stats.notes);
-    if (!image) {
-        return image.error();
-    }
-    return encode_image(*image, *encoding);
+    return answer;
 }
 
 Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, const JobInput &job,

@@ -2,10 +2,20 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
+
 namespace dot3::server {
 
 std::vector<std::string> cap_notes(std::vector<std::string> notes) {
     constexpr std::size_t kMaxNotes = 32, kMaxLength = 300;
+    // A sheet's cells each say what their render said: once is enough.
+    std::vector<std::string> unique;
+    for (auto &n : notes) {
+        if (std::find(unique.begin(), unique.end(), n) == unique.end()) {
+            unique.push_back(std::move(n));
+        }
+    }
+    notes = std::move(unique);
     if (notes.size() > kMaxNotes) {
         const std::size_t rest = notes.size() - (kMaxNotes - 1);
         notes.resize(kMaxNotes - 1);

@@ -11,7 +11,7 @@ namespace dot3::server {
 
 inline constexpr std::string_view kNotesHeader = "X-Dot3-Notes";
 
-/// At most 32 notes, each at most 300 characters; past that one last note counts the rest, so a
+/// Each note once, at most 32 notes, each at most 300 characters; past that one last note counts the rest, so a
 /// file with a note per primitive cannot make an unbounded header.
 std::vector<std::string> cap_notes(std::vector<std::string> notes);
 
