@@ -1,7 +1,9 @@
 #include "commands.hpp"
 
+#include "batch_names.hpp"
 #include "http_client.hpp"
 #include "inputs.hpp"
+#include "sha256.hpp"
 
 #include "dot3/compare.hpp"
 #include "dot3/encode.hpp"
@@ -26,6 +28,7 @@
 #include <mutex>
 #include <optional>
 #include <set>
+#include <span>
 #include <sstream>
 #include <thread>
 #include <tuple>
@@ -890,15 +893,33 @@ int cmd_diff(const std::vector<std::string> &raw) {
     return over ? kExitCheckFailed : kExitOk;
 }
 
-constexpr const char *kBatchHelp = R"(dot3 batch DIR --out DIR [-j N] [render options]
+constexpr const char *kBatchHelp =
+    R"(dot3 batch DIR --out DIR [-j N] [--name TEMPLATE] [--view-presets P,...] [--formats F,...]
+           [--manifest FILE] [render options]
 
-Renders every .glb, .gltf and .json in DIR (not recursive) to OUT/NAME.png (.jpg or .webp with
---format jpeg|webp) with N workers
-(default 1), in-process or with --server URL. Shows a progress bar on a terminal; prints a
-summary (rendered, failed, time). Exit 1 if any asset failed.
+Renders every .glb, .gltf and .json in DIR (not recursive) into OUT with N workers (default 1),
+in-process or with --server URL: one image per asset, or one per view and format with
+--view-presets and --formats. Shows a progress bar on a terminal; prints a summary (rendered,
+failed, files, time) and writes a JSON manifest of every input, every file written and every
+failure. A failed asset is reported and the others are still rendered; exit 1 if any failed.
 
-Example:
+  --name TEMPLATE      each file's name inside OUT (default {name}.{ext}, or {name}_{view}.{ext}
+                       with several views); placeholders: {name} the input's stem, {index} its
+                       position in DIR (from 1), {view} the preset or yaw<Y>_pitch<P>, {format}
+                       png|jpeg|webp, {ext} png|jpg|webp, {size} WxH of the image written. A '/'
+                       makes subfolders. Unknown placeholders, names escaping OUT, names that do
+                       not end in their format's extension and two outputs with one name are
+                       refused (exit 2) before anything is rendered
+  --view-presets LIST  render each asset from each of these views: front, back, left, right, top,
+                       bottom, iso (in place of --view-preset)
+  --formats LIST       write each view in each of these formats: png, jpeg, webp (in place of
+                       --format; --quality and --bit-depth apply to each)
+  --manifest FILE      where the manifest goes (default OUT/manifest.json)
+
+Examples:
   dot3 batch assets --out thumbs -j 2 --size 256
+  dot3 batch assets --out thumbs --view-presets front,iso --formats png,webp \
+      --name '{view}/{name}.{ext}'
 )";
 
 // The assets `dot3 batch` renders: DIR's .glb, .gltf and .json files (any case), sorted.
@@ -920,9 +941,245 @@ Result<std::vector<fs::path>> batch_inputs(const std::string &dir) {
     return inputs;
 }
 
+// A comma-separated list of `flag` whose items are each one of `allowed`, none twice.
+Result<std::vector<std::string>> choice_list(const std::string &flag, const std::string &text,
+                                             std::span<const std::string_view> allowed) {
+    std::vector<std::string> out;
+    std::string names;
+    for (std::string_view a : allowed) {
+        names += (names.empty() ? "" : ", ") + std::string(a);
+    }
+    std::istringstream items(text);
+    for (std::string item; std::getline(items, item, ',');) {
+        if (std::find(allowed.begin(), allowed.end(), item) == allowed.end()) {
+            return Error{ErrorCode::invalid_argument,
+                         flag + ": '" + item + "' is not one of " + names};
+        }
+        if (std::find(out.begin(), out.end(), item) != out.end()) {
+            return Error{ErrorCode::invalid_argument, flag + ": '" + item + "' is given twice"};
+        }
+        out.push_back(item);
+    }
+    if (out.empty() || text.back() == ',') {
+        return Error{ErrorCode::invalid_argument,
+                     flag + " needs a comma-separated list of " + names};
+    }
+    return out;
+}
+
+// One file a batch writes: an input's view in a format, the render flags that ask for it, and
+// the name its template gives it before rendering ({size} unexpanded).
+struct BatchOutput {
+    Args args; // the batch's render flags, with this output's --view-preset and --format
+    ImageFormat format = ImageFormat::png;
+    NameFields fields;
+};
+
+// Everything one batch writes, decided and checked before anything is rendered.
+struct BatchPlan {
+    NameTemplate names;
+    std::vector<std::string> views, formats;
+    std::vector<std::vector<BatchOutput>> outputs; // for each input, each view and format
+};
+
+// {view} when no --view-presets are given: the --view-preset, "camera" for --camera, else the
+// orbit's yaw and pitch as given (yaw0_pitch15 by default).
+std::string view_label(const Args &a) {
+    if (auto it = a.values.find("--view-preset"); it != a.values.end()) {
+        return it->second;
+    }
+    if (a.values.count("--camera")) {
+        return "camera";
+    }
+    const auto value = [&](const char *flag, const char *fallback) {
+        auto it = a.values.find(flag);
+        return it == a.values.end() ? std::string(fallback) : it->second;
+    };
+    return "yaw" + value("--yaw", "0") + "_pitch" + value("--pitch", "15");
+}
+
+// The batch's views, formats and names for `inputs`: bad lists, render flags the parameter table
+// refuses (for any view and format), names escaping OUT, names whose extension is not their
+// format's and two outputs with one name are errors, before anything is rendered.
+Result<BatchPlan> plan_batch(const Args &a, const std::vector<fs::path> &inputs) {
+    BatchPlan plan;
+    for (const auto &[list, single] :
+         {std::pair{"--view-presets", "--view-preset"}, std::pair{"--formats", "--format"}}) {
+        if (a.values.count(list) && a.values.count(single)) {
+            return Error{ErrorCode::invalid_argument,
+                         std::string(list) + " and " + single + " cannot both be given"};
+        }
+    }
+    if (auto it = a.values.find("--view-presets"); it != a.values.end()) {
+        auto views = choice_list("--view-presets", it->second, kViewPresetNames);
+        if (!views) {
+            return views.error();
+        }
+        plan.views = std::move(views.value());
+    }
+    if (auto it = a.values.find("--formats"); it != a.values.end()) {
+        auto formats = choice_list("--formats", it->second, kImageFormatNames);
+        if (!formats) {
+            return formats.error();
+        }
+        plan.formats = std::move(formats.value());
+    }
+    const auto name = a.values.find("--name");
+    auto names = NameTemplate::parse(name != a.values.end()  ? name->second
+                                     : plan.views.size() > 1 ? "{name}_{view}.{ext}"
+                                                             : "{name}.{ext}");
+    if (!names) {
+        return names.error();
+    }
+    plan.names = std::move(names.value());
+    // One output per view and format, each with the flags that ask for it, checked once here.
+    std::vector<BatchOutput> kinds;
+    for (std::size_t v = 0; v < std::max<std::size_t>(plan.views.size(), 1); ++v) {
+        for (std::size_t f = 0; f < std::max<std::size_t>(plan.formats.size(), 1); ++f) {
+            BatchOutput o{a, ImageFormat::png, {}};
+            o.args.values.erase("--view-presets");
+            o.args.values.erase("--formats");
+            if (!plan.views.empty()) {
+                o.args.values["--view-preset"] = plan.views[v];
+            }
+            if (!plan.formats.empty()) {
+                o.args.values["--format"] = plan.formats[f];
+            }
+            JobInput probe;
+            RenderOptions options = default_options();
+            (void)render_params(o.args, probe);
+            if (auto s = apply_overrides(options, probe.params); !s) {
+                return s.error();
+            }
+            const auto encoding = encode_options(options);
+            if (!encoding) {
+                return encoding.error();
+            }
+            o.format = encoding->format;
+            o.fields.view = view_label(o.args);
+            o.fields.format = kImageFormatNames[std::size_t(encoding->format)];
+            o.fields.ext = std::string(file_extension(encoding->format)).substr(1);
+            kinds.push_back(std::move(o));
+        }
+    }
+    std::map<std::string, std::string> first_for; // a name, lexically normal: who has it
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+        std::vector<BatchOutput> &mine = plan.outputs.emplace_back(kinds);
+        for (BatchOutput &o : mine) {
+            o.fields.name = inputs[i].stem().string();
+            o.fields.index = i + 1;
+            const std::string out = plan.names.expand(o.fields);
+            if (auto s = check_inside_out(out); !s) {
+                return s.error();
+            }
+            if (format_of_path(out) != o.format) {
+                return Error{ErrorCode::invalid_argument,
+                             "--name '" + plan.names.text() + "' names the " + o.fields.format +
+                                 " output '" + out + "'; end it with ." + o.fields.ext +
+                                 " (or {ext})"};
+            }
+            const std::string who =
+                inputs[i].filename().string() + " (" + o.fields.view + ", " + o.fields.format + ")";
+            if (auto [it, added] =
+                    first_for.emplace(fs::path(out).lexically_normal().string(), who);
+                !added) {
+                return Error{ErrorCode::invalid_argument, "--name '" + plan.names.text() +
+                                                              "': " + it->second + " and " + who +
+                                                              " would both write '" + out + "'"};
+            }
+        }
+    }
+    return plan;
+}
+
+// What a batch did with one input: each file written (as the manifest lists it) and each
+// output that failed.
+struct BatchResult {
+    nlohmann::json outputs = nlohmann::json::array();
+    nlohmann::json failures = nlohmann::json::array();
+    std::size_t skipped = 0; // outputs not tried after the failure
+};
+
+// Renders one output of an input to a hidden file in OUT, then, its size known, moves it to its
+// name (so an interrupted batch leaves no half-written image under an output's name).
+std::optional<AssetFailure> write_output(const std::string &server, LazyContext &context,
+                                         const fs::path &input, const fs::path &out_dir,
+                                         const NameTemplate &names, BatchOutput &o, std::size_t k,
+                                         BatchResult &result) {
+    const fs::path partial =
+        out_dir / (".dot3-batch-" + std::to_string(::getpid()) + "-" +
+                   std::to_string(o.fields.index) + "-" + std::to_string(k) + "." + o.fields.ext);
+    if (auto failure =
+            render_asset(o.args, server, context, input.string(), "", partial.string())) {
+        return failure;
+    }
+    auto bytes = read_file(partial.string());
+    const auto size = bytes ? read_image_size(*bytes) : Result<ImageSize>(bytes.error());
+    if (!size) {
+        std::error_code ec;
+        fs::remove(partial, ec);
+        return AssetFailure{size.error(), kExitServer};
+    }
+    o.fields.size = std::to_string(size->width) + "x" + std::to_string(size->height);
+    const std::string name = names.expand(o.fields);
+    std::error_code ec;
+    fs::create_directories((out_dir / name).parent_path(), ec);
+    fs::rename(partial, out_dir / name, ec);
+    if (ec) {
+        fs::remove(partial, ec);
+        return AssetFailure{{ErrorCode::io_failed,
+                             "cannot write '" + (out_dir / name).string() + "': " + ec.message()},
+                            kExitUsage};
+    }
+    result.outputs.push_back(
+        {{"path", name},
+         {"view", o.fields.view},
+         {"format", o.fields.format},
+         {"width", size->width},
+         {"height", size->height},
+         {"bytes", bytes->size()},
+         {"sha256", server::sha256_hex(std::string_view(
+                        reinterpret_cast<const char *>(bytes->data()), bytes->size()))}});
+    return std::nullopt;
+}
+
+// The manifest: the batch's options, then each input in DIR's order with what it wrote and why
+// anything failed.
+nlohmann::json batch_manifest(const Args &a, const BatchPlan &plan,
+                              const std::vector<fs::path> &inputs,
+                              const std::vector<BatchResult> &results) {
+    nlohmann::json items = nlohmann::json::array();
+    std::size_t written = 0, failed = 0;
+    for (std::size_t i = 0; i < inputs.size(); ++i) {
+        written += results[i].outputs.size();
+        failed += results[i].failures.empty() ? 0 : 1;
+        items.push_back({{"input", inputs[i].string()},
+                         {"name", inputs[i].stem().string()},
+                         {"index", i + 1},
+                         {"ok", results[i].failures.empty()},
+                         {"outputs", results[i].outputs},
+                         {"failures", results[i].failures},
+                         {"skipped", results[i].skipped}});
+    }
+    const auto &kind = plan.outputs.empty() ? std::vector<BatchOutput>{} : plan.outputs[0];
+    nlohmann::json views = nlohmann::json::array(), formats = nlohmann::json::array();
+    for (const BatchOutput &o : kind) {
+        if (std::find(views.begin(), views.end(), o.fields.view) == views.end()) {
+            views.push_back(o.fields.view);
+        }
+        if (std::find(formats.begin(), formats.end(), o.fields.format) == formats.end()) {
+            formats.push_back(o.fields.format);
+        }
+    }
+    return {
+        {"dir", a.positional[0]},  {"out", a.values.at("--out")}, {"name", plan.names.text()},
+        {"views", views},          {"formats", formats},          {"inputs_total", inputs.size()},
+        {"inputs_failed", failed}, {"files_written", written},    {"inputs", items}};
+}
+
 int cmd_batch(const std::vector<std::string> &raw) {
     std::set<std::string> flags = render_flags();
-    flags.insert({"--out", "-j"});
+    flags.insert({"--out", "-j", "--name", "--view-presets", "--formats", "--manifest"});
     flags.erase("-o");
     flags.erase("--scene");
     auto a = parse_args(raw, flags);
@@ -949,12 +1206,23 @@ int cmd_batch(const std::vector<std::string> &raw) {
         return fail(found.error());
     }
     const std::vector<fs::path> &inputs = *found;
+    auto plan = plan_batch(*a, inputs);
+    if (!plan) {
+        return fail(plan.error());
+    }
     const fs::path out_dir = a->values.at("--out");
+    const std::string manifest_path = a->values.count("--manifest")
+                                          ? a->values.at("--manifest")
+                                          : (out_dir / "manifest.json").string();
     std::error_code ec;
     fs::create_directories(out_dir, ec);
+    if (!fs::is_directory(out_dir, ec)) {
+        return fail({ErrorCode::invalid_argument,
+                     "--out '" + out_dir.string() + "' is not a directory and cannot be made"});
+    }
     const std::string server = server_of(*a);
-    const std::string ext(output_extension(*a));
     const bool tty = isatty(2) != 0;
+    std::vector<BatchResult> results(inputs.size());
     std::atomic<std::size_t> next{0}, done{0}, failed{0};
     std::mutex print;
     const auto t0 = std::chrono::steady_clock::now();
@@ -962,16 +1230,33 @@ int cmd_batch(const std::vector<std::string> &raw) {
         LazyContext context;
         for (std::size_t i; (i = next.fetch_add(1)) < inputs.size();) {
             const fs::path &in = inputs[i];
-            const auto failure =
-                render_asset(*a, server, context, in.string(), "",
-                             (out_dir / in.filename()).replace_extension(ext).string());
+            std::vector<BatchOutput> &outputs = plan->outputs[i];
+            // An asset's first failure ends its outputs: the others would fail alike (a broken
+            // file, a server that is down), and are counted as skipped.
+            for (std::size_t k = 0; k < outputs.size(); ++k) {
+                BatchOutput &o = outputs[k];
+                const auto failure =
+                    write_output(server, context, in, out_dir, plan->names, o, k, results[i]);
+                if (!failure) {
+                    continue;
+                }
+                results[i].skipped = outputs.size() - k - 1;
+                results[i].failures.push_back({{"view", o.fields.view},
+                                               {"format", o.fields.format},
+                                               {"code", to_string(failure->error.code)},
+                                               {"message", failure->error.message},
+                                               {"exit_code", failure->exit_code}});
+                std::lock_guard lock(print);
+                std::cerr << (tty ? "\r\033[K" : "") << "dot3: " << in.filename().string()
+                          << (outputs.size() > 1
+                                  ? " (" + o.fields.view + ", " + o.fields.format + ")"
+                                  : "")
+                          << ": " << failure->error.message << "\n";
+                break;
+            }
             std::lock_guard lock(print);
             ++done;
-            if (failure) {
-                ++failed;
-                std::cerr << (tty ? "\r\033[K" : "") << "dot3: " << in.filename().string() << ": "
-                          << failure->error.message << "\n";
-            }
+            failed += results[i].failures.empty() ? 0 : 1;
             if (tty) {
                 const std::size_t width = 30,
                                   filled = width * done / std::max<std::size_t>(inputs.size(), 1);
@@ -993,8 +1278,14 @@ int cmd_batch(const std::vector<std::string> &raw) {
     if (tty) {
         std::cerr << "\n";
     }
-    std::printf("rendered %zu, failed %zu, %.2f s\n", done.load() - failed.load(), failed.load(),
-                seconds);
+    const nlohmann::json manifest = batch_manifest(*a, *plan, inputs, results);
+    const std::string text = manifest.dump(2) + "\n";
+    if (auto s = write_file(manifest_path, std::vector<std::uint8_t>(text.begin(), text.end()));
+        !s) {
+        return fail(s.error());
+    }
+    std::printf("rendered %zu, failed %zu, %zu files, %.2f s\n", done.load() - failed.load(),
+                failed.load(), manifest["files_written"].get<std::size_t>(), seconds);
     return failed.load() > 0 ? kExitCheckFailed : kExitOk;
 }
 
@@ -1025,7 +1316,7 @@ Usage:
   dot3 tangents INPUT -o OUT.glb [--basis M]      write the asset with TANGENT added
   dot3 lint INPUT... [--format text|json|junit]   check assets against the authoring rules
   dot3 diff A B [--metric rmse|ssim|flip]        compare two renders
-  dot3 batch DIR --out DIR [-j N]                 render every asset in a folder
+  dot3 batch DIR --out DIR [-j N] [--name T]      render every asset in a folder
   dot3 info                                       the render context dot3 gets here
 
 `dot3 COMMAND --help` shows each command's options and examples. With --server URL (or

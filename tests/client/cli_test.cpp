@@ -307,6 +307,135 @@ TEST_F(Cli, BatchWithOneBrokenAsset) {
     EXPECT_FALSE(fs::exists(dir_ / "out" / "broken.png"));
 }
 
+// `sha256sum FILE`'s digest, to check the manifest against a tool that is not dot3's.
+std::string sha256sum(const fs::path &file) {
+    std::string out;
+    if (FILE *p = popen(("sha256sum '" + file.string() + "'").c_str(), "r")) {
+        char buf[256];
+        while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
+            out.append(buf, n);
+        }
+        pclose(p);
+    }
+    return out.substr(0, out.find(' '));
+}
+
+TEST_F(Cli, BatchViewsFormatsNameTemplateAndManifest) {
+    fs::create_directories(dir_ / "in");
+    write("in/one.glb", clean_asset().glb());
+    write("in/two.glb", mirrored_asset().glb());
+    write("in/broken.json", "{not json");
+    CliRun r = dot3("batch " + path("in") + " --out " + path("out") +
+                    " -j 2 --size 32 --view-presets front,iso --formats png,webp"
+                    " --name '{view}/{name}-{size}.{ext}'");
+    EXPECT_EQ(r.code, 1) << r.out; // a failed asset: 1, the others still written
+    EXPECT_NE(r.out.find("rendered 2, failed 1, 8 files"), std::string::npos) << r.out;
+    EXPECT_NE(r.out.find("dot3: broken.json (front, png): invalid JSON"), std::string::npos)
+        << r.out;
+    for (const char *view : {"front", "iso"}) {
+        for (const char *name : {"one", "two"}) {
+            const std::string stem = std::string(view) + "/" + name + "-32x32";
+            auto png = dot3::decode_image(read("out/" + stem + ".png"));
+            auto webp = dot3::decode_image(read("out/" + stem + ".webp"));
+            ASSERT_TRUE(png) << stem;
+            ASSERT_TRUE(webp) << stem;
+            EXPECT_EQ(png->width, 32);
+            EXPECT_EQ(webp->height, 32);
+        }
+    }
+    // Each file is the render `dot3 render` gives for its view and format alone.
+    ASSERT_EQ(dot3("render " + path("in/two.glb") +
+                   " --size 32 --view-preset iso --format webp -o " + path("iso.webp"))
+                  .code,
+              0);
+    EXPECT_EQ(read("out/iso/two-32x32.webp"), read("iso.webp"));
+    EXPECT_NE(read("out/iso/two-32x32.png"), read("out/front/two-32x32.png"));
+    // Nothing else in OUT: no hidden partial files, nothing for the broken asset.
+    std::size_t files = 0;
+    for (const auto &entry : fs::recursive_directory_iterator(dir_ / "out")) {
+        files += entry.is_regular_file() ? 1 : 0;
+    }
+    EXPECT_EQ(files, 9u); // 8 images and the manifest
+
+    const json m =
+        json::parse(std::string(reinterpret_cast<const char *>(read("out/manifest.json").data()),
+                                read("out/manifest.json").size()));
+    EXPECT_EQ(m["name"], "{view}/{name}-{size}.{ext}");
+    EXPECT_EQ(m["views"], json({"front", "iso"}));
+    EXPECT_EQ(m["formats"], json({"png", "webp"}));
+    EXPECT_EQ(m["inputs_total"], 3);
+    EXPECT_EQ(m["inputs_failed"], 1);
+    EXPECT_EQ(m["files_written"], 8);
+    ASSERT_EQ(m["inputs"].size(), 3u); // DIR's order, whatever the workers' order
+    const json &broken = m["inputs"][0];
+    EXPECT_EQ(broken["input"], path("in/broken.json"));
+    EXPECT_EQ(broken["ok"], false);
+    EXPECT_TRUE(broken["outputs"].empty());
+    ASSERT_EQ(broken["failures"].size(), 1u); // its first failure ends it
+    EXPECT_EQ(broken["failures"][0]["code"], "malformed");
+    EXPECT_EQ(broken["failures"][0]["exit_code"], 2);
+    EXPECT_NE(broken["failures"][0]["message"].get<std::string>().find("invalid JSON"),
+              std::string::npos);
+    EXPECT_EQ(broken["skipped"], 3);
+    const json &two = m["inputs"][2];
+    EXPECT_EQ(two["name"], "two");
+    EXPECT_EQ(two["index"], 3);
+    EXPECT_EQ(two["ok"], true);
+    ASSERT_EQ(two["outputs"].size(), 4u);
+    const char *paths[] = {"front/two-32x32.png", "front/two-32x32.webp", "iso/two-32x32.png",
+                           "iso/two-32x32.webp"};
+    for (std::size_t k = 0; k < 4; ++k) {
+        const json &o = two["outputs"][k];
+        EXPECT_EQ(o["path"], paths[k]);
+        EXPECT_EQ(o["view"], k < 2 ? "front" : "iso");
+        EXPECT_EQ(o["format"], k % 2 == 0 ? "png" : "webp");
+        EXPECT_EQ(o["width"], 32);
+        EXPECT_EQ(o["height"], 32);
+        EXPECT_EQ(o["bytes"], fs::file_size(dir_ / "out" / paths[k]));
+        EXPECT_EQ(o["sha256"], sha256sum(dir_ / "out" / paths[k]));
+    }
+}
+
+TEST_F(Cli, BatchWithoutFailuresExitsZeroAndWritesTheManifestWhereAsked) {
+    fs::create_directories(dir_ / "in");
+    write("in/one.glb", clean_asset().glb());
+    CliRun r = dot3("batch " + path("in") + " --out " + path("out") + " --size 16 --yaw 30" +
+                    " --name '{index}_{name}_{view}.{format}.{ext}' --manifest " + path("m.json"));
+    ASSERT_EQ(r.code, 0) << r.out;
+    EXPECT_TRUE(fs::exists(dir_ / "out" / "1_one_yaw30_pitch15.png.png"));
+    EXPECT_FALSE(fs::exists(dir_ / "out" / "manifest.json"));
+    const auto bytes = read("m.json");
+    const json m = json::parse(std::string(bytes.begin(), bytes.end()));
+    EXPECT_EQ(m["inputs"][0]["outputs"][0]["path"], "1_one_yaw30_pitch15.png.png");
+    EXPECT_EQ(m["inputs_failed"], 0);
+}
+
+TEST_F(Cli, BatchRefusesBadNamesListsAndFlagsBeforeRendering) {
+    fs::create_directories(dir_ / "in");
+    write("in/one.glb", clean_asset().glb());
+    write("in/two.glb", clean_asset().glb());
+    const std::pair<std::string, std::string> refused[] = {
+        {"--name '{name}_{colour}.{ext}'", "unknown placeholder '{colour}'"},
+        {"--name '{name'", "no closing brace"},
+        {"--name '../{name}.{ext}'", "escapes --out"},
+        {"--name '/tmp/{name}.{ext}'", "not a relative path inside --out"},
+        {"--name 'thumb.{ext}'", "would both write 'thumb.png'"},
+        {"--view-presets front,iso --name '{name}.{ext}'", "would both write 'one.png'"},
+        {"--formats png,webp --name '{name}.png'", "end it with .webp"},
+        {"--view-presets front,sideways", "'sideways' is not one of front, back"},
+        {"--view-presets front,front", "'front' is given twice"},
+        {"--formats png --format webp", "cannot both be given"},
+        {"--formats png,webp --bit-depth 16", "bit_depth 16 needs format png"},
+        {"--size 0", "size"},
+    };
+    for (const auto &[args, message] : refused) {
+        const CliRun r = dot3("batch " + path("in") + " --out " + path("out") + " " + args);
+        EXPECT_EQ(r.code, 2) << args << ": " << r.out;
+        EXPECT_NE(r.out.find(message), std::string::npos) << args << ": " << r.out;
+        EXPECT_FALSE(fs::exists(dir_ / "out")) << args; // nothing rendered, nothing made
+    }
+}
+
 TEST_F(Cli, RenderSeveralInputsToADirectoryIsByteIdenticalToSingleRenders) {
     write("a.glb", clean_asset().glb());
     auto g = clean_asset();
