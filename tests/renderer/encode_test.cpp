@@ -228,6 +228,33 @@ TEST(Encode, Png16HoldsEachLevelTimes257) {
     }
 }
 
+// A 16-bit read-back (Image::rgba16) is written as it is, straight: opaque and transparent
+// texels unchanged, a half-transparent one's colour c * 65535 / alpha; the 8-bit copy is unused.
+TEST(Encode, Png16WritesASixteenBitReadBackAsIs) {
+    dot3::Image image{3, 1, Bytes{7, 7, 7, 255, 7, 7, 7, 255, 7, 7, 7, 255}};
+    image.rgba16 = {1234, 40000, 65535, 65535, 0, 0, 0, 0, 16000, 8000, 1, 32768};
+    dot3::EncodeOptions o;
+    o.bit_depth = 16;
+    const auto bytes = dot3::encode_image(image, o);
+    ASSERT_TRUE(bytes);
+    const auto d = oiio_decode(*bytes, "png", OIIO::TypeDesc::UINT16);
+    ASSERT_TRUE(d);
+    const std::vector<unsigned> straight = {1234, 40000, 65535, 65535, 0, 0,
+                                            0,    0,     31999, 15999, 1, 32768};
+    EXPECT_EQ(d->samples, straight);
+    // At 8 bits the 8-bit copy is what is written.
+    o.bit_depth = 8;
+    const auto eight = oiio_decode(*dot3::encode_image(image, o), "png");
+    ASSERT_TRUE(eight);
+    EXPECT_EQ(eight->samples[0], 7u);
+    // A 16-bit buffer of another size is refused.
+    image.rgba16.pop_back();
+    o.bit_depth = 16;
+    const auto r = dot3::encode_image(image, o);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, dot3::ErrorCode::invalid_argument);
+}
+
 TEST(Encode, RefusesWhatAFormatCannotHold) {
     const dot3::Image image = gradient(4, 4);
     dot3::EncodeOptions o;

@@ -9,9 +9,13 @@
 #include "seam_scene.hpp"
 #include "shared_context.hpp"
 
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <memory>
@@ -173,6 +177,125 @@ TEST(Render, BudgetCountsTheAnswersFormat) {
     EXPECT_EQ(r.error().code, dot3::ErrorCode::too_large);
     o.budget.max_bytes = pixels * 24 + (1u << 20);
     EXPECT_TRUE(dot3::check_render_budget(s, o));
+}
+
+// A raw view at bit_depth 16 draws into a 16-bit colour buffer and reads back 16 bits besides
+// the 8-bit copy: 4 (depth) + 8 (colour) + 12 (read-back) + 8 (answer) = 32 bytes a pixel at
+// msaa 1, against the shaded view's 20.
+TEST(Render, BudgetCountsTheSixteenBitFramebufferOfRawViews) {
+    const Scene s = scene_of(dot3::test::plane(1), matte(0.5f));
+    RenderOptions o = options();
+    o.width = o.height = 1024;
+    o.msaa = 1;
+    o.bit_depth = 16;
+    const std::size_t pixels = 1024 * 1024;
+    o.budget.max_bytes = pixels * 20 + (1u << 20);
+    EXPECT_TRUE(dot3::check_render_budget(s, o)); // shaded: 8-bit read-back, widened
+    o.view = dot3::View::normal;
+    auto r = dot3::check_render_budget(s, o);
+    ASSERT_FALSE(r);
+    EXPECT_EQ(r.error().code, dot3::ErrorCode::too_large);
+    o.budget.max_bytes = pixels * 32 + (1u << 20);
+    EXPECT_TRUE(dot3::check_render_budget(s, o));
+}
+
+// A square pyramid, apex toward the camera, each face with its own exact normal: (0, -+0.6,
+// 0.8) and (-+0.6, 0, 0.8). Their encodings n * 0.5 + 0.5 hold 0.5 and 0.9, each half-way
+// between two 8-bit levels, so an 8-bit read-back is off by 1/510 in those channels wherever the
+// face is; read back at 16 bits they are within 1/131070.
+Scene pyramid() {
+    TestMesh m;
+    const float corners[4][2] = {{-1, -1}, {1, -1}, {1, 1}, {-1, 1}};
+    for (int f = 0; f < 4; ++f) {
+        const float *a = corners[f], *b = corners[(f + 1) % 4];
+        const float nx = 0.6f * (a[1] == b[1] ? 0 : a[0]), ny = 0.6f * (a[0] == b[0] ? 0 : a[1]);
+        for (const float *p : {a, b}) {
+            m.positions.insert(m.positions.end(), {p[0], p[1], 0});
+        }
+        m.positions.insert(m.positions.end(), {0, 0, 0.75f});
+        for (int v = 0; v < 3; ++v) {
+            m.normals.insert(m.normals.end(), {nx, ny, 0.8f});
+            m.uvs.insert(m.uvs.end(),
+                         {m.positions[m.positions.size() - 9 + std::size_t(v) * 3] * 0.5f + 0.5f,
+                          0.5f - m.positions[m.positions.size() - 8 + std::size_t(v) * 3] * 0.5f});
+            m.indices.push_back(std::uint32_t(f * 3 + v));
+        }
+    }
+    return scene_of(m, matte(0.5f));
+}
+
+// The largest difference, over the covered pixels of a 16-bit PNG of the pyramid's normal view,
+// between a channel (as a fraction of 65535) and the nearest face's encoding; and how many
+// pixels each face covers.
+std::pair<double, std::array<int, 4>> pyramid_normal_error(const std::vector<std::uint8_t> &png) {
+    OIIO::Filesystem::IOMemReader proxy(const_cast<std::uint8_t *>(png.data()), png.size());
+    auto reader = OIIO::ImageInput::create("png", false, nullptr, &proxy);
+    OIIO::ImageSpec opened;
+    EXPECT_TRUE(reader && reader->set_ioproxy(&proxy) && reader->open("in.png", opened));
+    if (!reader) {
+        return {1.0, {}};
+    }
+    const OIIO::ImageSpec &spec = reader->spec();
+    EXPECT_EQ(spec.format, OIIO::TypeDesc::UINT16);
+    EXPECT_EQ(spec.nchannels, 4);
+    std::vector<std::uint16_t> samples(std::size_t(spec.width) * spec.height * 4);
+    EXPECT_TRUE(reader->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT16, samples.data()));
+    const double faces[4][3] = {{0.5, 0.2, 0.9}, {0.8, 0.5, 0.9}, {0.5, 0.8, 0.9}, {0.2, 0.5, 0.9}};
+    double worst = 0;
+    std::array<int, 4> covered{};
+    for (std::size_t p = 0; p < samples.size(); p += 4) {
+        if (samples[p + 3] != 65535) {
+            continue; // the background
+        }
+        double best = 1;
+        int face = 0;
+        for (int f = 0; f < 4; ++f) {
+            double e = 0;
+            for (int c = 0; c < 3; ++c) {
+                e = std::max(e, std::fabs(samples[p + std::size_t(c)] / 65535.0 - faces[f][c]));
+            }
+            if (e < best) {
+                best = e;
+                face = f;
+            }
+        }
+        worst = std::max(worst, best);
+        ++covered[std::size_t(face)];
+    }
+    return {worst, covered};
+}
+
+TEST(Render, NormalViewAtSixteenBitsHoldsTheNormalsWithoutEightBitSteps) {
+    const Scene s = pyramid();
+    RenderOptions o = options(96);
+    o.view = dot3::View::normal;
+    o.msaa = 1; // every covered pixel one face's normal, no edge blends
+    o.camera.pitch = 0;
+    o.bit_depth = 16;
+    auto image = dot3::render(context(), s, o);
+    ASSERT_TRUE(image) << image.error().message;
+    ASSERT_EQ(image->rgba16.size(), image->rgba.size()); // read back at 16 bits
+    dot3::EncodeOptions e;
+    e.bit_depth = 16;
+    const auto png16 = dot3::encode_image(*image, e);
+    ASSERT_TRUE(png16);
+    const auto [error16, covered] = pyramid_normal_error(*png16);
+    for (int n : covered) {
+        EXPECT_GT(n, 500); // each face fills a good part of the 96 x 96 frame
+    }
+    EXPECT_LT(error16, 1.0 / 1024) << "16-bit read-back, max error " << error16;
+    EXPECT_LT(error16, 2.0 / 65535); // the 16-bit rounding, and a float normal's last bits
+    // The 8-bit read-back widened to 16 bits misses by half an 8-bit step.
+    o.bit_depth = 8;
+    auto image8 = dot3::render(context(), s, o);
+    ASSERT_TRUE(image8);
+    EXPECT_TRUE(image8->rgba16.empty());
+    const auto png8 = dot3::encode_image(*image8, e);
+    ASSERT_TRUE(png8);
+    const double error8 = pyramid_normal_error(*png8).first;
+    EXPECT_GT(error8, 1.0 / 1024) << "8-bit read-back, max error " << error8;
+    std::printf("pyramid normals: max error %.3g with the 16-bit read-back, %.3g with 8 bits\n",
+                error16, error8);
 }
 
 TEST(Render, TiltedTexelOnRotatedUvsLeansTheRightWay) {

@@ -9,11 +9,14 @@
 
 #include "meshes.hpp"
 
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <webp/decode.h>
 
+#include <algorithm>
 #include <chrono>
 #include <fstream>
 #include <iterator>
@@ -25,6 +28,23 @@ using dot3::test::http_request;
 using dot3::test::HttpResult;
 using dot3::test::ServerProcess;
 using nlohmann::json;
+
+// A 16-bit PNG's samples, read by OpenImageIO (dot3's decode_image rounds to 8 bits).
+std::vector<unsigned> png16_samples(std::span<const std::uint8_t> png) {
+    OIIO::Filesystem::IOMemReader proxy(const_cast<std::uint8_t *>(png.data()), png.size());
+    auto reader = OIIO::ImageInput::create("png", false, nullptr, &proxy);
+    OIIO::ImageSpec opened, config;
+    config.attribute("oiio:UnassociatedAlpha", 1);
+    if (!reader || !reader->set_ioproxy(&proxy) || !reader->open("in.png", opened, config)) {
+        return {};
+    }
+    const OIIO::ImageSpec &spec = reader->spec();
+    std::vector<std::uint16_t> samples(std::size_t(spec.width) * spec.height * spec.nchannels);
+    if (!reader->read_image(0, 0, 0, spec.nchannels, OIIO::TypeDesc::UINT16, samples.data())) {
+        return {};
+    }
+    return {samples.begin(), samples.end()};
+}
 
 std::string scene_document(const json &output = json::object()) {
     const auto m = dot3::test::sphere(16, 8);
@@ -171,9 +191,27 @@ TEST_F(Formats, Png16AndJobResultsKeepTheirType) {
     const auto png16 = render("?bit_depth=16&view=normal");
     expect_format(png16, dot3::ImageFormat::png);
     EXPECT_EQ(std::uint8_t(png16.body.at(24)), 16); // IHDR bit depth
-    // Each 16-bit sample is the 8-bit render's level * 257: decode_image rounds it back exactly.
+    // The raw view is read back at 16 bits: not the 8-bit levels times 257, yet each opaque
+    // pixel within one 8-bit level of the 8-bit render once decode_image rounds it.
     const auto png8 = render("?view=normal");
-    EXPECT_EQ(dot3::decode_image(bytes_of(png16))->rgba, dot3::decode_image(bytes_of(png8))->rgba);
+    const auto rounded = dot3::decode_image(bytes_of(png16)),
+               eight = dot3::decode_image(bytes_of(png8));
+    ASSERT_TRUE(rounded && eight);
+    ASSERT_EQ(rounded->rgba.size(), eight->rgba.size());
+    std::size_t opaque = 0;
+    for (std::size_t p = 0; p < eight->rgba.size(); p += 4) {
+        if (eight->rgba[p + 3] == 255 && rounded->rgba[p + 3] == 255) {
+            ++opaque;
+            for (std::size_t c = 0; c < 3; ++c) {
+                EXPECT_NEAR(rounded->rgba[p + c], eight->rgba[p + c], 1) << p;
+            }
+        }
+    }
+    EXPECT_GT(opaque, 200u);
+    const std::vector<unsigned> samples = png16_samples(bytes_of(png16));
+    ASSERT_EQ(samples.size(), eight->rgba.size());
+    EXPECT_TRUE(
+        std::any_of(samples.begin(), samples.end(), [](unsigned v) { return v % 257 != 0; }));
 
     auto r = http_request(server->port(), "POST", "/v1/jobs", scene_document(), "application/json",
                           {{"Accept", "image/webp"}});

@@ -24,8 +24,9 @@ struct EncodeOptions {
     /// 1..100; 0: default_quality(format). JPEG: libjpeg's quality (4:2:0 chroma below 90, 4:4:4
     /// from 90). WebP: lossy quality, 100 meaning lossless (exact RGBA). PNG: ignored.
     int quality = 0;
-    /// 8 or 16, PNG only: 16 writes each 8-bit level v as v * 257 (the exact 16-bit value of the
-    /// same fraction), since the renderer reads back 8 bits a channel.
+    /// 8 or 16, PNG only: 16 writes Image::rgba16 where the render read back 16 bits a channel
+    /// (the raw debug views: RenderOptions::bit_depth), else each 8-bit level v as v * 257 (the
+    /// exact 16-bit value of the same fraction: the shaded view reads back 8 bits).
     int bit_depth = 8;
     /// The request's background, linear RGB + alpha. JPEG has no alpha: the image is composited
     /// over this colour's RGB, over white when its alpha is 0 (transparent, the default).

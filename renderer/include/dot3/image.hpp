@@ -15,6 +15,10 @@ struct Image {
     int width = 0;
     int height = 0;
     std::vector<std::uint8_t> rgba; ///< width * height * 4 bytes
+    /// Empty, or the same pixels at 16 bits a channel (width * height * 4 values, 0..65535, same
+    /// order and premultiplication as rgba), when the render read back 16 bits (the raw debug
+    /// views at bit_depth 16): rgba then holds them rounded to 8 bits, v8 = round(v16 / 257).
+    std::vector<std::uint16_t> rgba16 = {};
 
     /// Pointer to pixel (x, y); x < width, y < height (asserted by the caller).
     const std::uint8_t *at(int x, int y) const {

@@ -57,6 +57,26 @@ Image read_pixels(int width, int height) {
     return image;
 }
 
+Image read_pixels16(int width, int height) {
+    Image image;
+    image.width = width;
+    image.height = height;
+    const std::size_t row = std::size_t(width) * 4;
+    image.rgba16.resize(row * std::size_t(height));
+    glPixelStorei(GL_PACK_ALIGNMENT, 2);
+    glReadPixels(0, 0, width, height, GL_RGBA, GL_UNSIGNED_SHORT, image.rgba16.data());
+    for (int y = 0; y < height / 2; ++y) {
+        std::swap_ranges(image.rgba16.begin() + std::ptrdiff_t(y * row),
+                         image.rgba16.begin() + std::ptrdiff_t((y + 1) * row),
+                         image.rgba16.begin() + std::ptrdiff_t((height - 1 - y) * row));
+    }
+    image.rgba.resize(image.rgba16.size());
+    std::transform(
+        image.rgba16.begin(), image.rgba16.end(), image.rgba.begin(),
+        [](std::uint16_t v) { return std::uint8_t((unsigned(v) * 255u + 32767u) / 65535u); });
+    return image;
+}
+
 Status check(const char *what) {
     GLenum first = glGetError();
     if (first == GL_NO_ERROR) {

@@ -19,6 +19,10 @@ Status check(const char *what);
 /// (GL's run bottom to top).
 Image read_pixels(int width, int height);
 
+/// The same from a 16-bit (GL_RGBA16) read framebuffer: Image::rgba16 as read, and rgba from it
+/// rounded to 8 bits.
+Image read_pixels16(int width, int height);
+
 /// Compiles and links a program from GLSL sources; gl_failed carries the info log.
 Result<GLuint> make_program(const std::string &vertex_source, const std::string &fragment_source);
 

@@ -279,7 +279,9 @@ struct SceneDraw {
         h = cell_h * prepared.rows;
         shaded = options.view == View::shaded;
         samples = std::min(options.msaa, std::max(1, ctx.info.max_samples));
-        color_format = shaded ? GL_SRGB8_ALPHA8 : GL_RGBA8;
+        // The raw debug views at bit_depth 16 draw into and read back 16 bits a channel, so a
+        // normal is written to 1/65535 instead of 1/255; the shaded view stays sRGB 8-bit.
+        color_format = shaded ? GL_SRGB8_ALPHA8 : options.bit_depth == 16 ? GL_RGBA16 : GL_RGBA8;
         pbr = shaded && options.shading == Shading::pbr;
     }
 
@@ -694,7 +696,7 @@ struct SceneDraw {
             glBlitFramebuffer(0, 0, w, h, 0, 0, w, h, GL_COLOR_BUFFER_BIT, GL_NEAREST);
         }
         glBindFramebuffer(GL_READ_FRAMEBUFFER, resolve_fbo);
-        Image image = gl::read_pixels(w, h);
+        Image image = color_format == GL_RGBA16 ? gl::read_pixels16(w, h) : gl::read_pixels(w, h);
         glDisable(GL_FRAMEBUFFER_SRGB);
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
         glBindVertexArray(0);

@@ -200,7 +200,7 @@ constexpr Row kRows[] = {
      [](const Value &v, RenderOptions &o) { o.quality = int(v.number); }},
     {{.name = "bit_depth", .flag = "--bit-depth", .document = "output.bit_depth", .type = T::integer, .min = 8,
       .max = 16, .values = kBitDepths, .metavar = "B", .fallback = "8", .example = "16",
-      .help = "png only: bits a channel; 16 holds the 8-bit read-back's levels v as v * 257"},
+      .help = "png only: bits a channel; 16 reads the raw views (normal, tangent, ...) back at 16 bits, the shaded view's 8-bit levels v as v * 257"},
      [](const Value &v, RenderOptions &o) { o.bit_depth = int(v.number); }},
     // PBR shading, the environment and tone mapping (docs/shading.md).
     {{.name = "shading", .flag = "--shading", .document = "shading", .type = T::choice, .values = kShadingNames,

@@ -22,8 +22,9 @@ Result<std::vector<std::uint8_t>> encode_webp(const Image &straight, int quality
 /// The side past which WebP cannot store an image (the format's 14-bit sizes).
 constexpr int kWebpMaxSide = 16383;
 
-/// encode_png's PNG with 16 bits a channel: each 8-bit level v (after unpremultiplying, as
-/// encode_png does) written as v * 257, big-endian.
+/// encode_png's PNG with 16 bits a channel, big-endian: Image::rgba16 where the render read back
+/// 16 bits (unpremultiplied as encode_png does, at 16 bits), else each 8-bit level v (after
+/// unpremultiplying) as v * 257.
 Result<std::vector<std::uint8_t>> encode_png16(const Image &image);
 
 } // namespace dot3::detail

@@ -118,12 +118,33 @@ void widen_to_16(std::vector<std::uint8_t> &row, int width) {
     }
 }
 
+// A row of 16-bit premultiplied samples as straight big-endian 16-bit PNG samples: each colour
+// channel of a texel whose alpha is not 0 becomes min(65535, c * 65535 / alpha), in integers
+// (unpremultiply's rule at 16 bits). `row` holds width * 8 bytes.
+void straight_16(const std::uint16_t *samples, std::uint8_t *row, int width) {
+    for (int x = 0; x < width; ++x) {
+        const std::uint16_t *t = samples + std::size_t(x) * 4;
+        const std::uint32_t alpha = t[3];
+        for (int c = 0; c < 4; ++c) {
+            std::uint32_t v = t[c];
+            if (c < 3 && alpha != 0 && alpha != 65535) {
+                v = std::min<std::uint32_t>(65535u, v * 65535u / alpha);
+            }
+            row[std::size_t(x) * 8 + std::size_t(c) * 2] = std::uint8_t(v >> 8);
+            row[std::size_t(x) * 8 + std::size_t(c) * 2 + 1] = std::uint8_t(v & 0xff);
+        }
+    }
+}
+
 Result<std::vector<std::uint8_t>> encode_png_depth(const Image &image, int level, int filter,
                                                    int bit_depth) {
-    if (image.width <= 0 || image.height <= 0 ||
-        image.rgba.size() != std::size_t(image.width) * image.height * 4) {
+    const std::size_t samples = std::size_t(image.width) * std::size_t(image.height) * 4;
+    if (image.width <= 0 || image.height <= 0 || image.rgba.size() != samples ||
+        (!image.rgba16.empty() && image.rgba16.size() != samples)) {
         return Error{ErrorCode::invalid_argument, "encode_png: image size and pixel data disagree"};
     }
+    // 16 bits read back are written as they are; otherwise 16 bits widen the 8-bit levels.
+    const bool read_16 = bit_depth == 16 && !image.rgba16.empty();
     std::vector<std::uint8_t> out;
     out.reserve(image.rgba.size() / 2);
     PngSink sink{&out, {}};
@@ -143,6 +164,13 @@ Result<std::vector<std::uint8_t>> encode_png_depth(const Image &image, int level
     const std::size_t row_bytes = std::size_t(image.width) * 4;
     std::vector<std::uint8_t> row(row_bytes * (bit_depth == 16 ? 2 : 1));
     for (int y = 0; y < image.height; ++y) {
+        if (read_16) {
+            straight_16(image.rgba16.data() + std::size_t(y) * row_bytes, row.data(), image.width);
+            if (!png_row(write.png, row.data())) {
+                return failed(sink);
+            }
+            continue;
+        }
         std::memcpy(row.data(), image.rgba.data() + std::size_t(y) * row_bytes, row_bytes);
         unpremultiply(row.data(), image.width);
         if (bit_depth == 16) {

@@ -286,11 +286,16 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
     // Multisampled colour and depth (4 bytes each a sample), the resolved colour, the read-back
     // RGBA and the encoded answer with its working copies: an 8-bit PNG at most about as large as
     // the RGBA, a 16-bit one twice that, WebP a straight-alpha copy and the encoder's own ARGB
-    // besides its output.
+    // besides its output. A raw view at bit_depth 16 draws into a 16-bit colour buffer (8 bytes
+    // a sample) and reads back 16 bits besides the 8-bit copy (8 + 4 bytes).
     const std::size_t samples = std::size_t(std::max(o.msaa, 1));
+    const bool read_16 = o.bit_depth == 16 && o.view != View::shaded;
+    const std::size_t color_bytes = read_16 ? 8 : 4;
+    const std::size_t read_back_bytes = read_16 ? 12 : 4;
     const std::size_t answer_bytes = o.bit_depth == 16 ? 8 : o.format == ImageFormat::webp ? 12 : 4;
     const std::size_t target_bytes =
-        saturating_mul_add(pixels, (samples > 1 ? samples * 8 : 4) + 4 + 4 + answer_bytes);
+        saturating_mul_add(pixels, (samples > 1 ? samples * (color_bytes + 4) : 4) + color_bytes +
+                                       read_back_bytes + answer_bytes);
     const std::size_t total =
         saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes),
                            saturating_mul_add(1, texture_bytes, target_bytes));
