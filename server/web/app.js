@@ -6,8 +6,11 @@
 'use strict';
 
 const $ = (id) => document.getElementById(id);
-const controls = ['light-color', 'intensity', 'yaw', 'pitch', 'size', 'background', 'transparent', 'basis', 'normal-y', 'view',
-  'time', 'frames', 'animate'];
+const controls = ['light-color', 'intensity', 'view-preset', 'yaw', 'pitch', 'size', 'background', 'transparent', 'format', 'quality',
+  'bit-depth', 'basis', 'normal-y', 'view', 'time', 'frames', 'animate'];
+// view_preset's yaw and pitch (dot3/render.hpp, kViewPresetAngles), for the light's direction.
+const presets = { front: [0, 0], back: [180, 0], left: [-90, 0], right: [90, 0], top: [0, 90], bottom: [0, -90], iso: [45, 35.26439] };
+const extensions = { png: 'png', jpeg: 'jpg', webp: 'webp' };
 
 const state = {
   model: null,      // { kind: 'glb' | 'gltf' | 'scene', name, main: Blob, files: File[], sample, stored }
@@ -37,7 +40,8 @@ function setStatus(text, error) {
 function lightDirection() {
   const [x, y] = state.light;
   const z = Math.sqrt(Math.max(0, 1 - x * x - y * y));
-  const yaw = (+$('yaw').value) * Math.PI / 180, pitch = (+$('pitch').value) * Math.PI / 180;
+  const [yawDegrees, pitchDegrees] = presets[$('view-preset').value] || [+$('yaw').value, +$('pitch').value];
+  const yaw = yawDegrees * Math.PI / 180, pitch = pitchDegrees * Math.PI / 180;
   const back = [Math.cos(pitch) * Math.sin(yaw), Math.sin(pitch), Math.cos(pitch) * Math.cos(yaw)]; // toward the camera
   const right = [Math.cos(yaw), 0, -Math.sin(yaw)];
   const up = [back[1] * right[2] - back[2] * right[1], back[2] * right[0] - back[0] * right[2], back[0] * right[1] - back[1] * right[0]];
@@ -50,8 +54,12 @@ function fmt(v) { return (Math.round(v * 1000) / 1000).toString(); }
 function params() {
   const p = new URLSearchParams();
   p.set('size', $('size').value);
-  p.set('yaw', $('yaw').value);
-  p.set('pitch', $('pitch').value);
+  if ($('view-preset').value) {
+    p.set('view_preset', $('view-preset').value); // in place of yaw and pitch
+  } else {
+    p.set('yaw', $('yaw').value);
+    p.set('pitch', $('pitch').value);
+  }
   p.set('light', lightDirection().map(fmt).join(','));
   p.set('light_color', $('light-color').value.slice(1));
   p.set('intensity', $('intensity').value);
@@ -67,6 +75,13 @@ function params() {
     p.set('time', $('time').value);
   }
   if ($('animate').value !== 'skin') p.set('animate', $('animate').value);
+  // The encoding: PNG (8 or 16 bits) unless asked; quality only for JPEG and WebP, when set.
+  if ($('format').value !== 'png') {
+    p.set('format', $('format').value);
+    if (+$('quality').value > 0) p.set('quality', $('quality').value);
+  } else if ($('bit-depth').value === '16') {
+    p.set('bit_depth', '16');
+  }
   return p;
 }
 
@@ -149,6 +164,16 @@ async function renderNow() {
     const blob = await response.blob();
     const url = URL.createObjectURL(blob);
     const img = $('render');
+    img.dataset.type = blob.type;
+    img.dataset.bytes = String(blob.size);
+    // A PNG's bits a channel, from its IHDR (byte 24): 16 for bit_depth=16.
+    let encoding = blob.type;
+    if (blob.type === 'image/png') {
+      img.dataset.bitDepth = String(new Uint8Array(await blob.slice(24, 25).arrayBuffer())[0]);
+      encoding += ', ' + img.dataset.bitDepth + ' bits a channel';
+    } else {
+      delete img.dataset.bitDepth;
+    }
     await new Promise((resolve) => { img.onload = resolve; img.onerror = resolve; img.src = url; });
     if (state.lastUrl && state.lastUrl !== $('pinned-image').src) URL.revokeObjectURL(state.lastUrl);
     state.lastUrl = url;
@@ -156,14 +181,27 @@ async function renderNow() {
     img.dataset.renders = String(state.renders);
     img.alt = 'render of ' + state.model.name + ': ' + $('view').value + ' view, ' + img.naturalWidth + 'x' + img.naturalHeight;
     $('render-caption').textContent = describe();
-    setStatus('Rendered ' + img.naturalWidth + '×' + img.naturalHeight + ' (' + state.model.name + ', ' + $('view').value + ').');
+    setStatus('Rendered ' + img.naturalWidth + '×' + img.naturalHeight + ' (' + state.model.name + ', ' + $('view').value + ', ' +
+      encoding + ', ' + blob.size + ' bytes).');
   } catch (e) {
     if (e.name !== 'AbortError') setStatus('Request failed: ' + e.message, true);
   }
 }
 
 function describe() {
-  return $('view').value + ', basis ' + $('basis').value + ', yaw ' + $('yaw').value + '°, pitch ' + $('pitch').value + '°';
+  const camera = $('view-preset').value ? 'view ' + $('view-preset').value : 'yaw ' + $('yaw').value + '°, pitch ' + $('pitch').value + '°';
+  return $('view').value + ', basis ' + $('basis').value + ', ' + camera + ', ' + $('format').value;
+}
+
+// The controls that mean nothing in the current state are disabled: yaw and pitch under a named
+// view, quality for PNG, 16 bits for JPEG and WebP.
+function syncControls() {
+  const preset = !!$('view-preset').value, png = $('format').value === 'png';
+  $('yaw').disabled = preset;
+  $('pitch').disabled = preset;
+  $('quality').disabled = png;
+  $('bit-depth').disabled = !png;
+  $('quality-value').textContent = +$('quality').value > 0 ? $('quality').value : 'default';
 }
 
 async function lint() {
@@ -211,11 +249,12 @@ function updateCommands(p) {
   } else {
     curl = 'curl' + auth + ' --data-binary ' + shellQuote('@' + m.name) + " -H 'Content-Type: " + (m.kind === 'glb' ? 'model/gltf-binary' : 'application/json') + "'";
   }
-  curl += ' \\\n  ' + shellQuote(origin + '/v1/render?' + query(p)) + ' -o render.png';
+  const out = 'render.' + extensions[$('format').value];
+  curl += ' \\\n  ' + shellQuote(origin + '/v1/render?' + query(p)) + ' -o ' + out;
   if (m.sample) curl = 'curl' + auth + ' -s ' + origin + '/v1/samples/' + m.sample + ' -o ' + m.name + '\n' + curl;
   const flags = [];
-  for (const [k, v] of p) flags.push('--' + k.replace('_', '-') + ' ' + v);
-  let cli = 'dot3 render ' + m.name + ' -o render.png \\\n  ' + flags.join(' ');
+  for (const [k, v] of p) flags.push('--' + k.replace(/_/g, '-') + ' ' + v);
+  let cli = 'dot3 render ' + m.name + ' -o ' + out + ' \\\n  ' + flags.join(' ');
   cli += '\n# or through this server: add --server ' + origin + (token() ? ' (and DOT3_TOKEN)' : '');
   $('curl').value = curl;
   $('cli').value = cli;
@@ -289,6 +328,7 @@ function init() {
   for (const id of controls) {
     $(id).addEventListener('input', () => {
       for (const o of ['intensity', 'yaw', 'pitch']) $(o + '-value').textContent = $(o).value;
+      syncControls();
       $('light-value').textContent = lightDirection().map(fmt).join(', ');
       render();
     });
@@ -332,6 +372,7 @@ function init() {
     });
   }
   $('light-value').textContent = lightDirection().map(fmt).join(', ');
+  syncControls();
   loadSampleList();
 }
 

@@ -1,7 +1,8 @@
 // The preview page end to end in headless Chromium (Debian's, driven by playwright-core): load
 // the page from a real dot3d with auth on, give it the token, upload a GLB, change the light,
-// switch to the handedness view, follow a lint finding, change the size, pick a sample; each step
-// must produce a new image of the right size, and after the upload a control's change sends only
+// switch to the handedness view, follow a lint finding, change the size, pick a sample, a named
+// view, WebP at two qualities and a 16-bit PNG; each step must produce a new image of the right
+// size, and after the upload a control's change sends only
 // parameters (the model is stored once, /v1/assets). Screenshots go to the artifacts folder.
 //   node preview_test.mjs URL TOKEN GLB ARTIFACTS ANIMATED_GLB
 import crypto from 'node:crypto';
@@ -151,19 +152,82 @@ try {
   check(size[0] === 128, 'the bumpy-sphere sample renders');
   check((await page.inputValue('#curl')).includes('/v1/samples/bumpy-sphere'), 'the curl command fetches the sample first');
 
+  // A named view in place of yaw and pitch: the request asks for view_preset=top and no yaw, and
+  // the pixels change.
+  const lastRender = () => sent.filter((r) => r.path.endsWith('/render')).at(-1).query;
+  const digest = () => page.evaluate(() => {
+    const img = document.getElementById('render');
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    let h = 0;
+    for (const v of g.getImageData(0, 0, c.width, c.height).data) h = (h * 31 + v) >>> 0;
+    return h;
+  });
+  const orbit = await digest();
+  n = await renders();
+  await page.selectOption('#view-preset', 'top');
+  size = await nextImage(n, '9-view-preset-top');
+  check(lastRender().includes('view_preset=top') && !lastRender().includes('yaw='),
+        'the view control asks for view_preset=top in place of yaw and pitch (' + lastRender() + ')');
+  check(size[0] === 128 && (await digest()) !== orbit, 'the top view is a new image (other pixels)');
+  check(await page.isDisabled('#yaw'), 'yaw is disabled under a named view');
+  check((await page.inputValue('#cli')).includes('--view-preset top'), 'the CLI command carries --view-preset top');
+
+  // The format and quality: WebP at 95 then 10 is WebP, and smaller at 10.
+  const setRange = (selector, value) => page.$eval(selector, (e, v) => { e.value = v; e.dispatchEvent(new Event('input')); }, value);
+  n = await renders();
+  await page.selectOption('#format', 'webp');
+  await nextImage(n, '10-webp');
+  check((await page.getAttribute('#render', 'data-type')) === 'image/webp' && lastRender().includes('format=webp'),
+        'the format control gives image/webp (' + (await page.getAttribute('#render', 'data-type')) + ')');
+  check(!(await page.isDisabled('#quality')) && (await page.isDisabled('#bit-depth')), 'quality on and 16 bits off for WebP');
+  n = await renders();
+  await setRange('#quality', '95');
+  await nextImage(n, '11-webp-quality-95');
+  const fine = Number(await page.getAttribute('#render', 'data-bytes'));
+  n = await renders();
+  await setRange('#quality', '10');
+  await nextImage(n, '12-webp-quality-10');
+  const coarse = Number(await page.getAttribute('#render', 'data-bytes'));
+  check(lastRender().includes('quality=10') && coarse < fine, 'quality 10 is smaller than 95 (' + coarse + ' < ' + fine + ' bytes)');
+  check((await page.inputValue('#cli')).includes('--format webp --quality 10') && (await page.inputValue('#cli')).includes('-o render.webp') &&
+        (await page.inputValue('#curl')).includes('-o render.webp'), 'the commands carry the format and write .webp');
+
+  // 16 bits a channel: the normal view as a 16-bit PNG (IHDR's bit depth, byte 24).
+  n = await renders();
+  await page.selectOption('#format', 'png');
+  await page.selectOption('#view', 'normal');
+  await nextImage(n, '13-normal-8-bit');
+  check((await page.getAttribute('#render', 'data-bit-depth')) === '8', 'the normal view comes as an 8-bit PNG by default');
+  n = await renders();
+  await page.selectOption('#bit-depth', '16');
+  await nextImage(n, '14-normal-16-bit');
+  check((await page.getAttribute('#render', 'data-bit-depth')) === '16' && (await page.getAttribute('#render', 'data-type')) === 'image/png' &&
+        lastRender().includes('bit_depth=16') && !lastRender().includes('quality='),
+        'the bit depth control gets a 16-bit PNG of the normal view (IHDR bit depth ' +
+        (await page.getAttribute('#render', 'data-bit-depth')) + ', ' + lastRender() + ')');
+  check((await page.textContent('#status')).includes('16 bits a channel'), 'the status line says 16 bits a channel');
+  n = await renders();
+  await page.selectOption('#bit-depth', '8');
+  await page.selectOption('#view', 'shaded');
+  await page.selectOption('#view-preset', '');
+  await nextImage(n, '15-reset');
+
   // An animated GLB: a time, then a 4-frame sheet (4 columns of 128).
   n = await renders();
   await page.setInputFiles('#file', animated);
-  await nextImage(n, '9-animated');
+  await nextImage(n, '16-animated');
   const rest = await page.getAttribute('#render', 'src');
   n = await renders();
   await page.fill('#time', '0.8');
-  size = await nextImage(n, '10-animated-time');
+  size = await nextImage(n, '17-animated-time');
   check(size[0] === 128 && (await page.inputValue('#curl')).includes('time=0.8'), 'the time control renders the pose at 0.8 s');
   check((await page.getAttribute('#render', 'src')) !== rest, 'a new image for the new time');
   n = await renders();
   await page.selectOption('#frames', '4');
-  size = await nextImage(n, '11-frame-sheet');
+  size = await nextImage(n, '18-frame-sheet');
   check(size[0] === 512 && size[1] === 128, 'a 4-frame sheet is 512x128 (got ' + size + ')');
   check((await page.inputValue('#cli')).includes('--frames 4'), 'the CLI command carries the sheet');
 
