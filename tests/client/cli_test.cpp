@@ -511,6 +511,38 @@ TEST_F(Cli, RenderSeveralInputsWithOneBadRendersTheOthers) {
     EXPECT_EQ(r.code, 3) << r.out;
 }
 
+TEST_F(Cli, BatchThroughDot3dWritesTheSameFilesAndManifestAsInProcess) {
+    dot3::test::ServerProcess server;
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    fs::create_directories(dir_ / "in");
+    write("in/one.glb", clean_asset().glb());
+    write("in/bad.json", R"({"mesh": {"positions": [0,0,0]}, "nope": 1})");
+    const std::string options =
+        " --size 24 --view-presets left,top --formats jpeg,png --name '{name}.{view}.{ext}'";
+    const CliRun local = dot3("batch " + path("in") + " --out " + path("local") + options);
+    const CliRun remote =
+        dot3("batch " + path("in") + " --out " + path("remote") + options + " -j 2 --server " +
+             "http://127.0.0.1:" + std::to_string(server.port()));
+    EXPECT_EQ(local.code, 1) << local.out;
+    EXPECT_EQ(remote.code, 1) << remote.out;
+    for (const char *name : {"one.left.jpg", "one.left.png", "one.top.jpg", "one.top.png"}) {
+        EXPECT_FALSE(read(std::string("local/") + name).empty()) << name;
+        EXPECT_EQ(read(std::string("local/") + name), read(std::string("remote/") + name)) << name;
+    }
+    const auto manifest = [&](const std::string &dir) {
+        const auto bytes = read(dir + "/manifest.json");
+        return json::parse(std::string(bytes.begin(), bytes.end()));
+    };
+    const json l = manifest("local"), r = manifest("remote");
+    EXPECT_EQ(l["inputs"][1]["outputs"], r["inputs"][1]["outputs"]); // sizes, bytes and digests
+    EXPECT_EQ(l["inputs"][1]["outputs"][0]["format"], "jpeg");
+    // The bad document fails either way: invalid_scene in-process, dot3d's 400 through it.
+    EXPECT_EQ(l["inputs"][0]["failures"][0]["code"], "invalid_scene");
+    EXPECT_EQ(r["inputs"][0]["failures"][0]["code"], "invalid_argument");
+    EXPECT_NE(r["inputs"][0]["failures"][0]["message"].get<std::string>().find("invalid_scene"),
+              std::string::npos);
+}
+
 TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
     dot3::test::ServerProcess server;
     ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();

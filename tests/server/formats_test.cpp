@@ -22,6 +22,13 @@
 #include <iterator>
 #include <thread>
 
+// As image_test: OpenImageIO's process-lifetime allocations need the slow unwinder to match
+// tests/lsan.supp.
+// NOLINTNEXTLINE(bugprone-reserved-identifier,readability-identifier-naming): the sanitizer's hook
+extern "C" const char *__asan_default_options() {
+    return "fast_unwind_on_malloc=0";
+}
+
 namespace {
 
 using dot3::test::http_request;
