@@ -228,7 +228,7 @@ constexpr Row kRows[] = {
      [](const Value &v, RenderOptions &o) { o.quality = int(v.number); }},
     {{.name = "bit_depth", .flag = "--bit-depth", .document = "output.bit_depth", .type = T::integer, .min = 8,
       .max = 16, .values = kBitDepths, .metavar = "B", .fallback = "8", .example = "16",
-      .help = "png only: bits a channel; 16 holds the 8-bit read-back's levels v as v * 257"},
+      .help = "png only: bits a channel; 16 reads the raw views (normal, tangent, ...) back at 16 bits, the shaded view's 8-bit levels v as v * 257"},
      [](const Value &v, RenderOptions &o) { o.bit_depth = int(v.number); }},
     {{.name = "animated", .flag = "--animated", .document = "output.animated", .type = T::integer, .min = 0,
       .max = 1, .values = kOffOn, .metavar = "0|1", .fallback = "0", .example = "1",

@@ -276,10 +276,15 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
     // Multisampled colour and depth (4 bytes each a sample), the resolved colour, the read-back
     // RGBA and the encoded answer with its working copies: an 8-bit PNG at most about as large as
     // the RGBA, a 16-bit one twice that, WebP a straight-alpha copy and the encoder's own ARGB
-    // besides its output.
+    // besides its output. A raw view at bit_depth 16 draws into a 16-bit colour buffer (8 bytes
+    // a sample) and reads back 16 bits besides the 8-bit copy (8 + 4 bytes).
     const std::size_t samples = std::size_t(std::max(o.msaa, 1));
+    const bool read_16 = o.bit_depth == 16 && o.view != View::shaded;
+    const std::size_t color_bytes = read_16 ? 8 : 4;
+    const std::size_t read_back_bytes = read_16 ? 12 : 4;
     const std::size_t answer_bytes = o.bit_depth == 16 ? 8 : o.format == ImageFormat::webp ? 12 : 4;
-    const std::size_t drawn_per_pixel = (samples > 1 ? samples * 8 : 4) + 4 + 4;
+    const std::size_t drawn_per_pixel =
+        (samples > 1 ? samples * (color_bytes + 4) : 4) + color_bytes + read_back_bytes;
     const std::size_t cell_pixels = std::size_t(o.width) * std::size_t(o.height);
     const std::size_t cells_pixels = saturating_mul_add(cell_pixels, std::size_t(layout->cells));
     std::size_t pixels = 0, target_bytes = 0;
@@ -292,9 +297,10 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
         pixels = layout->animated ? cells_pixels
                                   : std::size_t(layout->width) * std::size_t(layout->height);
         const std::size_t drawn = layout->kind == SheetKind::frames ? cells_pixels : cell_pixels;
-        target_bytes = saturating_mul_add(
-            drawn, drawn_per_pixel,
-            saturating_mul_add(cells_pixels, 4, saturating_mul_add(pixels, 4 + answer_bytes)));
+        target_bytes =
+            saturating_mul_add(drawn, drawn_per_pixel,
+                               saturating_mul_add(cells_pixels, read_back_bytes,
+                                                  saturating_mul_add(pixels, 4 + answer_bytes)));
     }
     const std::size_t total =
         saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes),
