@@ -416,22 +416,9 @@ class Harness {
         compared_ += d.compared;
         skipped_ += d.reference_default + d.reference_zero;
         max_ = std::max(max_, d.max_degrees);
-        last_run_cases_ += d.last_run_only > 0 ? 1 : 0;
-        last_run_max_ = std::max(last_run_max_, d.last_run_max_degrees);
         if (!d.error.empty()) {
             ADD_FAILURE() << what << " (seed " << seed << "): " << d.error;
             return;
-        }
-        if (d.last_run_only > 0 && last_run_cases_ <= kWrittenLastRun) {
-            // Not a failure (README: the reference's unsorted last edge run), but kept to look at.
-            const std::string path = std::string(DOT3_TEST_ARTIFACTS) + "/mikktspace-diff/" +
-                                     name_ + "-seed" + std::to_string(seed) + "-last-run.glb";
-            const TestMesh small = dot3::test::minimize_disagreement(m, reference_);
-            dot3::test::write_mesh_glb(small, path);
-            std::printf("%s (seed %u): the reference's unsorted last edge run only: %s\n  %s (%zu "
-                        "triangles)\n",
-                        what.c_str(), seed, dot3::test::describe(d).c_str(), path.c_str(),
-                        small.triangle_count());
         }
         if (d.agrees()) {
             return;
@@ -455,18 +442,16 @@ class Harness {
 
     ~Harness() {
         std::printf("%s: %zu cases, %zu corners compared, %zu skipped (reference default), max "
-                    "%.5f deg, %zu disagreeing cases; %zu cases differ only in the reference's "
-                    "unsorted last edge run (max %.5f deg there)\n",
-                    name_, cases_, compared_, skipped_, max_, failures_, last_run_cases_,
-                    last_run_max_);
+                    "%.5f deg, %zu disagreeing cases\n",
+                    name_, cases_, compared_, skipped_, max_, failures_);
     }
 
   private:
-    static constexpr std::size_t kWrittenFailures = 8, kWrittenLastRun = 2;
+    static constexpr std::size_t kWrittenFailures = 8;
     const char *name_;
     dot3::test::ReferenceServer reference_;
-    std::size_t cases_ = 0, compared_ = 0, skipped_ = 0, failures_ = 0, last_run_cases_ = 0;
-    double max_ = 0, last_run_max_ = 0;
+    std::size_t cases_ = 0, compared_ = 0, skipped_ = 0, failures_ = 0;
+    double max_ = 0;
 };
 
 // Runs `one(seed)` for at least `minimum` seeds, then more until the time is up.

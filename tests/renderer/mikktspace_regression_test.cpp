@@ -9,8 +9,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 namespace {
 
@@ -66,19 +69,72 @@ TEST(MikktspaceRegression, TwoVThatRoundToOneTAreOneVertex) {
     EXPECT_EQ(d.compared, 6u);
 }
 
-// The one place dot3 and the reference part on purpose besides the default (1,0,0) corners: the
-// reference sorts its edges but never sorts their last run (the edges at the vertex it numbers
-// last), so shared edges there can go unpaired and groups split (163 degrees here). dot3 pairs
-// every shared edge, which is what the reference gives once that run is sorted (README,
-// "Texture-space bases").
-TEST(MikktspaceRegression, UnsortedLastEdgeRunIsTheOnlyDifference) {
+// Whether the reference's unsorted last run of edges changes its tangents on this mesh: some
+// corner where it produces a tangent differs from the one it gives once the run is sorted (a far
+// triangle appended takes the last run). Then the case exercises that run.
+bool last_run_matters(const dot3::test::TestMesh &m, dot3::test::ReferenceServer &reference) {
+    std::string error;
+    const std::vector<float> as_is = reference.tangents(m, error);
+    const std::vector<float> sorted = reference.tangents(dot3::test::with_far_triangle(m), error);
+    if (!error.empty()) {
+        ADD_FAILURE() << error;
+        return false;
+    }
+    for (std::size_t k = 0; k < m.indices.size(); ++k) {
+        const float *a = &as_is[k * 4], *b = &sorted[k * 4];
+        const double cx = double(a[1]) * b[2] - double(a[2]) * b[1];
+        const double cy = double(a[2]) * b[0] - double(a[0]) * b[2];
+        const double cz = double(a[0]) * b[1] - double(a[1]) * b[0];
+        const double dot = double(a[0]) * b[0] + double(a[1]) * b[1] + double(a[2]) * b[2];
+        const double degrees = std::atan2(std::sqrt(cx * cx + cy * cy + cz * cz), dot) * 180 / M_PI;
+        if (a[3] != b[3] || !(degrees <= dot3::test::kMikkMaxDegrees)) {
+            return true;
+        }
+    }
+    return false;
+}
+
+void expect_agrees_where_last_run_matters(const dot3::test::TestMesh &m) {
+    dot3::test::ReferenceServer reference;
+    EXPECT_TRUE(last_run_matters(m, reference))
+        << "the reference's last edge run no longer matters here: the case tests nothing";
+    const dot3::test::MikkDiff d = dot3::test::diff_mikktspace(m, reference);
+    EXPECT_TRUE(d.agrees()) << dot3::test::describe(d) << "\n"
+                            << dot3::test::disagreeing_corners(m, reference);
+    EXPECT_GT(d.compared, 0u);
+}
+
+// The reference sorts its edges to pair the shared ones, but never sorts the last run of them (the
+// edges from the vertex it numbers last): a shared edge there pairs only where its quicksort left
+// the two halves side by side, and a group of faces splits where they are not (163 degrees on
+// this case from the harness). dot3 reproduces the reference's numbering and that quicksort's
+// order for the run.
+TEST(MikktspaceRegression, UnsortedLastEdgeRunPairsAsTheReferenceDoes) {
     const dot3::test::TestMesh m =
         dot3::test::read_mesh_glb((kCases / "last_edge_run_unsorted.glb").string());
     ASSERT_FALSE(m.indices.empty());
+    expect_agrees_where_last_run_matters(m);
+}
+
+// The same on a UV sphere of 46 segments (the only sphere or torus of 4 to 159 segments where it
+// shows by more than 0.01 degrees): the vertex the reference numbers last, beside the pole, has
+// edges to two vertices numbered above it, and its quicksort puts one's edge between the other's
+// two halves.
+TEST(MikktspaceRegression, UnsortedLastEdgeRunOnASphere) {
+    expect_agrees_where_last_run_matters(dot3::test::sphere(46, 23));
+}
+
+// A mesh whose last triangle reuses its first vertices: more than 4096 vertices could then be the
+// one the reference numbers last, and dot3 numbers every vertex as the reference's weld does to
+// find it (a path the harness's shuffled meshes take too).
+TEST(MikktspaceRegression, EveryVertexNumberedWhenTheLastTriangleReusesTheFirstVertices) {
+    dot3::test::TestMesh m = dot3::test::torus(100, 50);
+    std::rotate(m.indices.begin(), m.indices.begin() + 3, m.indices.end());
     dot3::test::ReferenceServer reference;
     const dot3::test::MikkDiff d = dot3::test::diff_mikktspace(m, reference);
-    EXPECT_TRUE(d.agrees()) << dot3::test::describe(d);
-    EXPECT_GT(d.last_run_only, 0u) << "the reference no longer differs here: drop the README note";
+    EXPECT_TRUE(d.agrees()) << dot3::test::describe(d) << "\n"
+                            << dot3::test::disagreeing_corners(m, reference);
+    EXPECT_GT(d.compared, 0u);
 }
 
 TEST(MikktspaceRegression, EveryFoundCaseAgrees) {

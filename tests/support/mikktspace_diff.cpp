@@ -84,9 +84,6 @@ std::vector<std::uint32_t> triangles_touching(const TestMesh &m,
 
 } // namespace
 
-// The mesh with one more triangle, far from the rest and sharing nothing: the reference then
-// numbers that triangle's corners last, so its last run of sorted edges is that triangle's own
-// and every run of the real mesh is sorted (see MikkDiff::last_run_only).
 TestMesh with_far_triangle(const TestMesh &m) {
     TestMesh out = m;
     float far = 1;
@@ -124,7 +121,6 @@ MikkDiff diff_mikktspace(const TestMesh &m, ReferenceServer &reference) {
     const auto agrees = [&](std::size_t k, const float *theirs) {
         return degrees_between(mine(k), theirs) <= kMikkMaxDegrees && mine(k)[3] == theirs[3];
     };
-    std::vector<std::size_t> disagreeing;
     double worst = -1;
     for (std::size_t k = 0; k < m.indices.size(); ++k) {
         const float *theirs = &ref[k * 4];
@@ -145,7 +141,7 @@ MikkDiff diff_mikktspace(const TestMesh &m, ReferenceServer &reference) {
         // disagreement: an output vertex is shared by corners with equal frames, and the flag
         // is the vertex's.
         if (!agrees(k, theirs)) {
-            disagreeing.push_back(k);
+            ++d.disagreements;
         }
         // The worst corner: a w mismatch outranks any angle.
         const double score = (w_differs || !std::isfinite(angle)) ? 1000 : angle;
@@ -153,27 +149,7 @@ MikkDiff diff_mikktspace(const TestMesh &m, ReferenceServer &reference) {
             worst = score;
             d.worst_corner = k;
         }
-        if (agrees(k, theirs)) {
-            d.max_degrees = std::max(d.max_degrees, angle);
-        }
-    }
-    if (!disagreeing.empty()) {
-        // Which of them only the reference's unsorted last run of edges explains.
-        std::string error;
-        const std::vector<float> sorted = reference.tangents(with_far_triangle(m), error);
-        for (std::size_t k : disagreeing) {
-            // With the run sorted, the reference agrees, or has no tangent of its own there.
-            const float *t = error.empty() ? &sorted[k * 4] : nullptr;
-            if (t != nullptr && (agrees(k, t) || no_tangent(t))) {
-                ++d.last_run_only;
-                d.last_run_max_degrees =
-                    std::max(d.last_run_max_degrees, degrees_between(mine(k), &ref[k * 4]));
-            } else {
-                ++d.disagreements;
-                const double angle = degrees_between(mine(k), &ref[k * 4]);
-                d.max_degrees = std::max(d.max_degrees, std::isfinite(angle) ? angle : 180.0);
-            }
-        }
+        d.max_degrees = std::max(d.max_degrees, std::isfinite(angle) ? angle : 180.0);
     }
     return d;
 }
@@ -185,7 +161,7 @@ TestMesh minimize_disagreement(const TestMesh &mesh, ReferenceServer &reference,
         }
         --budget;
         const MikkDiff d = diff_mikktspace(m, reference);
-        return d.error.empty() && d.disagreements + d.last_run_only > 0;
+        return d.error.empty() && d.disagreements > 0;
     };
     const MikkDiff first = diff_mikktspace(mesh, reference);
     std::vector<std::uint32_t> kept(mesh.triangle_count());
@@ -291,10 +267,9 @@ std::string describe(const MikkDiff &d) {
     char text[300];
     std::snprintf(text, sizeof text,
                   "corners %zu compared %zu default %zu max %.5f deg (corner %zu) disagree %zu w "
-                  "%zu fallback %zu; last-run-only %zu (max %.5f deg)",
+                  "%zu fallback %zu",
                   d.corners, d.compared, d.reference_default, d.max_degrees, d.worst_corner,
-                  d.disagreements, d.w_mismatches, d.dot3_fallbacks, d.last_run_only,
-                  d.last_run_max_degrees);
+                  d.disagreements, d.w_mismatches, d.dot3_fallbacks);
     return text;
 }
 

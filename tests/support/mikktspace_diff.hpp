@@ -26,17 +26,10 @@ struct MikkDiff {
     /// Compared corners on an output vertex dot3 marked as filled from the normal (they count as
     /// disagreements only through their angle or w).
     std::size_t dot3_fallbacks = 0;
-    /// Corners that disagree with the reference only because of the order of its edge sort:
-    /// the reference never sorts the last run of its sorted edges (the edges at the vertex it
-    /// numbers last), so shared edges there can go unpaired and groups split. They agree with the
-    /// reference once a far, unconnected triangle is appended (the run is then that triangle's).
-    /// dot3 pairs every shared edge; README ("Texture-space bases") documents the difference.
-    std::size_t last_run_only = 0;
-    double last_run_max_degrees = 0;
-    double max_degrees = 0;       ///< over the compared corners but the last-run-only ones
+    double max_degrees = 0;       ///< over the compared corners
     std::size_t worst_corner = 0; ///< index into the mesh's indices
     std::string error;            ///< the reference or dot3 failed (then nothing was compared)
-    /// No disagreement beyond the documented last-run one.
+    /// No disagreement.
     bool agrees() const { return error.empty() && disagreements == 0; }
 };
 
@@ -56,8 +49,14 @@ bool write_mesh_glb(const TestMesh &mesh, const std::string &path);
 /// BIN chunk). Empty mesh if the file cannot be read so.
 TestMesh read_mesh_glb(const std::string &path);
 
+/// The mesh with one more triangle, far from the rest and sharing nothing: the reference then
+/// numbers that triangle's corners last, so its unsorted last run of sorted edges is that
+/// triangle's own and every run of the mesh's edges is sorted.
+TestMesh with_far_triangle(const TestMesh &mesh);
+
 /// One line for each corner where dot3 and the reference differ (default corners included):
-/// dot3's tangent, the reference's, and the reference's with its last edge run sorted.
+/// dot3's tangent, the reference's, and the reference's with its last edge run sorted (on
+/// with_far_triangle, which tells a difference in that run from any other).
 std::string disagreeing_corners(const TestMesh &mesh, ReferenceServer &reference);
 
 /// "corners N compared N default N max D deg (corner K) disagree N w N fallback N".

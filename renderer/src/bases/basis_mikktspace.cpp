@@ -4,10 +4,12 @@
 // magnitudes and an orientation flag, vertex groups grown over shared edges among triangles of
 // one orientation, derivatives projected onto each vertex's normal plane and weighted by the
 // corner angle. The output matches the reference per corner; results do not depend on how the
-// input is indexed, because vertices are welded by value first. The one deliberate difference:
-// the reference never sorts the last run of its sorted edges, so shared edges at the vertex it
-// numbers last can go unpaired there; here every shared edge pairs (README, "Texture-space
-// bases"; tests/renderer/mikktspace_regression_test.cpp).
+// input is indexed, because vertices are welded by value first (they depend, as the reference's
+// do, on the order of the triangles). That includes the reference's one quirk in pairing shared
+// edges: it never sorts the last run of its sorted edges, so shared edges at the vertex it
+// numbers last pair only where its quicksort left their halves side by side; that order is
+// reproduced where it matters (pair_last_run; README, "Texture-space bases";
+// tests/renderer/mikktspace_regression_test.cpp).
 //
 // Texture coordinates enter as (s, t) = (u, 1 - v): MikkTSpace's orientation flag is then +1
 // exactly for glTF's standard mapping. Normals enter exactly as given, as the reference takes
@@ -17,10 +19,12 @@
 #include "bases/huge_buffer.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <span>
 #include <unordered_map>
 
 namespace dot3::basis_detail {
@@ -40,6 +44,8 @@ inline Vec3 normalized_if_nonzero(Vec3 v) {
 // Triangle flags.
 constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
 constexpr std::uint8_t kGroupWithAny = 2;     // zero UV area (or zero derivative): joins any group
+// A neighbour slot the reference leaves empty although a matching edge exists (its last run).
+constexpr int kUnpaired = -2;
 
 struct TriInfo {
     int neighbor[3] = {-1, -1, -1}; // across edge i (corner i to corner i+1)
@@ -124,6 +130,293 @@ HugeVector<std::uint32_t> weld(const Prepared &m) {
     return rep;
 }
 
+// ---- The reference's numbering and edge order --------------------------------------------------
+//
+// The reference finds shared edges by sorting all edges (lower vertex, upper vertex, face) and
+// pairing neighbours in sorted order, but its sort leaves the last run of equal lower vertices (the
+// edges at the vertex it numbers last) in the order its quicksort on the lower vertex left them:
+// neither sorted on the upper vertex nor on the face. A shared edge there pairs only when its two
+// halves happen to be next to each other. Matching it needs the reference's vertex numbers (its
+// weld keeps, for each welded vertex, the corner that comes first in its spatial partition's
+// order; the number is that corner's face * 4 + corner) and the order of its quicksort, both
+// reproduced here from the reference's algorithm (mikktspace.c: GenerateSharedVerticesIndexList,
+// MergeVertsFast, QuickSortEdges, BuildNeighborsFast).
+
+// The reference's number for corner k of the input (face k / 3, corner k % 3).
+inline std::uint32_t reference_code(std::size_t k) {
+    return std::uint32_t((k / 3) << 2 | (k % 3));
+}
+
+constexpr std::uint32_t kNoCode = UINT32_MAX;
+constexpr std::size_t kReferenceCells = 2048; // the reference's grid along the longest axis
+
+// The reference's weld numbering: for each welded vertex (dot3's weld class, which is the
+// reference's: equal position, normal and (s, t)), the number of the corner the reference keeps.
+class ReferenceWeld {
+  public:
+    ReferenceWeld(const float *positions, std::span<const std::uint32_t> indices,
+                  const HugeVector<std::uint32_t> &rep, Vec3 lo, Vec3 hi)
+        : positions_(positions), indices_(indices), rep_(rep), number_(rep.size(), kNoCode) {
+        // The grid's axis: the bounding box's longest, x on ties, as the reference chooses.
+        const Vec3 d = hi - lo;
+        axis_ = d.y > d.x && d.y > d.z ? 1 : d.z > d.x ? 2 : 0;
+        lo_ = axis_ == 0 ? lo.x : axis_ == 1 ? lo.y : lo.z;
+        hi_ = axis_ == 0 ? hi.x : axis_ == 1 ? hi.y : hi.z;
+    }
+
+    /// The reference's grid cell of a coordinate on the grid's axis (FindGridCell).
+    std::size_t cell_of(float x) const {
+        const float f = float(kReferenceCells) * ((x - lo_) / (hi_ - lo_));
+        if (!(f >= 0)) {
+            return 0; // negative, or NaN (which the reference's cast makes 0)
+        }
+        return f < float(kReferenceCells) ? std::size_t(f) : kReferenceCells - 1;
+    }
+    float coordinate(std::size_t k) const { return positions_[indices_[k] * 3 + axis_]; }
+    std::size_t cell_of_vertex(std::uint32_t v) const { return cell_of(positions_[v * 3 + axis_]); }
+
+    /// Numbers the welded vertices of the given cells (each listed once).
+    void number_cells(const std::vector<std::size_t> &cells) {
+        std::vector<std::uint8_t> wanted(kReferenceCells, 0);
+        for (std::size_t c : cells) {
+            wanted[c] = 1;
+        }
+        // Only coordinates near the wanted cells need their cell computed: cells are monotonic
+        // in the coordinate, and a cell spans (hi - lo) / 2048.
+        const float width = (hi_ - lo_) / float(kReferenceCells);
+        float from = hi_, to = lo_;
+        for (std::size_t c : cells) {
+            from = std::min(from, lo_ + (float(c) - 2) * width);
+            to = std::max(to, lo_ + (float(c) + 3) * width);
+        }
+        const bool filter = std::isfinite(width) && width > 0;
+        std::vector<std::vector<std::uint32_t>> table(kReferenceCells);
+        for (std::size_t k = 0; k < indices_.size(); ++k) {
+            const float x = coordinate(k);
+            if (filter && !(x >= from && x <= to)) {
+                continue;
+            }
+            const std::size_t c = cell_of(x);
+            if (wanted[c]) {
+                table[c].push_back(std::uint32_t(k));
+            }
+        }
+        for (std::size_t c : cells) {
+            load(table[c].data(), table[c].size());
+            merge();
+        }
+    }
+    /// Numbers every welded vertex.
+    void number_all() {
+        HugeVector<std::uint32_t> vertex_cell(rep_.size());
+        for (std::size_t v = 0; v < vertex_cell.size(); ++v) {
+            vertex_cell[v] = std::uint32_t(cell_of_vertex(std::uint32_t(v)));
+        }
+        std::vector<std::uint32_t> count(kReferenceCells + 1, 0);
+        for (const std::uint32_t v : indices_) {
+            ++count[vertex_cell[v] + 1];
+        }
+        for (std::size_t c = 0; c < kReferenceCells; ++c) {
+            count[c + 1] += count[c];
+        }
+        HugeVector<std::uint32_t> order(indices_.size());
+        std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
+        for (std::size_t k = 0; k < indices_.size(); ++k) {
+            order[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
+        }
+        for (std::size_t c = 0; c < kReferenceCells; ++c) {
+            load(order.data() + count[c], count[c + 1] - count[c]);
+            merge();
+        }
+    }
+    /// The number of a welded vertex (dot3's class representative) once its cell is numbered.
+    std::uint32_t number(std::uint32_t rep_vertex) const { return number_[rep_vertex]; }
+
+  private:
+    // One cell's corners, in the reference's order (ascending), as columns.
+    void load(const std::uint32_t *corners, std::size_t count) {
+        for (auto &column : p_) {
+            column.resize(count);
+        }
+        k_.resize(count);
+        welded_.resize(count);
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::uint32_t v = indices_[corners[i]];
+            for (int c = 0; c < 3; ++c) {
+                p_[std::size_t(c)][i] = positions_[v * 3 + std::size_t(c)];
+            }
+            k_[i] = corners[i];
+            welded_[i] = rep_[v];
+        }
+    }
+    void keep(std::size_t i) {
+        std::uint32_t &n = number_[welded_[i]];
+        n = n == kNoCode ? reference_code(k_[i]) : n;
+    }
+
+    // MergeVertsFast on the loaded cell: splits its corners at the middle of their bounding box's
+    // longest axis (the reference's in-place partition, whose order decides which corner comes
+    // first) until a part cannot be split; there the first corner of each welded vertex is the
+    // one kept. A welded vertex's corners share a position, so they end in one part, and a corner
+    // alone in a part is a welded vertex of its own.
+    void merge() {
+        const int count = int(k_.size());
+        parts_.clear();
+        if (count > 0) {
+            parts_.emplace_back(0, count - 1);
+        }
+        while (!parts_.empty()) {
+            const auto [left, right] = parts_.back();
+            parts_.pop_back();
+            if (left == right) {
+                keep(std::size_t(left));
+                continue;
+            }
+            float mn[3], mx[3];
+            for (std::size_t c = 0; c < 3; ++c) {
+                // The bounds in four independent lanes (the same bounds: min and max of finite
+                // coordinates do not depend on the order they are taken in).
+                const float *col = p_[c].data();
+                float lo[4], hi[4];
+                std::fill(lo, lo + 4, col[left]);
+                std::fill(hi, hi + 4, col[left]);
+                int l = left + 1;
+                for (; l + 3 <= right; l += 4) {
+                    for (int j = 0; j < 4; ++j) {
+                        lo[j] = std::min(lo[j], col[l + j]);
+                        hi[j] = std::max(hi[j], col[l + j]);
+                    }
+                }
+                for (; l <= right; ++l) {
+                    lo[0] = std::min(lo[0], col[l]);
+                    hi[0] = std::max(hi[0], col[l]);
+                }
+                mn[c] = std::min(std::min(lo[0], lo[1]), std::min(lo[2], lo[3]));
+                mx[c] = std::max(std::max(hi[0], hi[1]), std::max(hi[2], hi[3]));
+            }
+            const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
+            const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
+            const float sep = 0.5f * (mx[ch] + mn[ch]);
+            if (sep >= mx[ch] || sep <= mn[ch]) {
+                for (int l = left; l <= right; ++l) {
+                    keep(std::size_t(l));
+                }
+                continue;
+            }
+            const float *col = p_[ch].data();
+            const auto swap = [&](int a, int b) {
+                for (auto &column : p_) {
+                    std::swap(column[std::size_t(a)], column[std::size_t(b)]);
+                }
+                std::swap(k_[std::size_t(a)], k_[std::size_t(b)]);
+                std::swap(welded_[std::size_t(a)], welded_[std::size_t(b)]);
+            };
+            int il = left, ir = right;
+            while (il < ir) {
+                while (il < ir && col[il] < sep) {
+                    ++il;
+                }
+                while (il < ir && !(col[ir] < sep)) {
+                    --ir;
+                }
+                if (il < ir) {
+                    swap(il, ir);
+                    ++il;
+                    --ir;
+                }
+            }
+            if (il == ir) {
+                if (col[ir] < sep) {
+                    ++il;
+                } else {
+                    --ir;
+                }
+            }
+            if (left <= ir) {
+                parts_.emplace_back(left, ir);
+            }
+            if (il <= right) {
+                parts_.emplace_back(il, right);
+            }
+        }
+    }
+
+    const float *positions_;
+    std::span<const std::uint32_t> indices_;
+    const HugeVector<std::uint32_t> &rep_;
+    HugeVector<std::uint32_t> number_;      // by dot3's representative vertex
+    std::array<std::vector<float>, 3> p_;   // the loaded cell's positions
+    std::vector<std::uint32_t> k_, welded_; // its corners and their welded vertices
+    std::vector<std::pair<int, int>> parts_;
+    int axis_ = 0;
+    float lo_ = 0, hi_ = 0;
+};
+
+// An edge as the reference sorts it: its ends' numbers and dot3's index of it (face * 3 + corner).
+struct RefEdge {
+    std::uint32_t lower, upper, edge;
+};
+
+// The reference's quicksort of its edges on the lower end (QuickSortEdges, channel 0), as far as it
+// decides where the edges with the highest lower end, `top`, go: each part is split as the
+// reference splits it (the pivot drawn from a seed that each split passes on to its parts), but
+// only parts holding such edges are split further. They end as the array's last edges, in the
+// reference's order.
+void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std::uint32_t top) {
+    struct Part {
+        int left, right;
+        std::uint32_t seed;
+    };
+    const auto holds_top = [&](int left, int right) {
+        for (int i = left; i <= right; ++i) {
+            if (edges[i].lower == top) {
+                return true;
+            }
+        }
+        return false;
+    };
+    std::vector<Part> parts{{0, count - 1, seed}};
+    while (!parts.empty()) {
+        const Part p = parts.back();
+        parts.pop_back();
+        const int n = p.right - p.left + 1;
+        if (n < 2) {
+            continue;
+        }
+        if (n == 2) {
+            if (edges[p.left].lower > edges[p.right].lower) {
+                std::swap(edges[p.left], edges[p.right]);
+            }
+            continue;
+        }
+        const std::uint32_t t = p.seed & 31;
+        const std::uint32_t rotated = t == 0 ? p.seed : (p.seed << t) | (p.seed >> (32 - t));
+        const std::uint32_t s = p.seed + rotated + 3;
+        const std::uint32_t mid = edges[p.left + int(s % std::uint32_t(n))].lower;
+        int il = p.left, ir = p.right;
+        do {
+            while (edges[il].lower < mid) {
+                ++il;
+            }
+            while (edges[ir].lower > mid) {
+                --ir;
+            }
+            if (il <= ir) {
+                std::swap(edges[il], edges[ir]);
+                ++il;
+                --ir;
+            }
+        } while (il <= ir);
+        // Below a pivot under `top` the left part holds none of them.
+        if (p.left < ir && mid == top && holds_top(p.left, ir)) {
+            parts.push_back({p.left, ir, s});
+        }
+        if (il < p.right && (mid < top || holds_top(il, p.right))) {
+            parts.push_back({il, p.right, s});
+        }
+    }
+}
+
 // The reference's passes over one mesh, in its order; each pass reads what the ones before it
 // left in the members (Morten S. Mikkelsen, "Simulation of Bump Mapping on the GPU", 2008, and the
 // reference implementation's mikktspace.c).
@@ -135,7 +428,18 @@ struct MikkTSpace {
     void run() {
         classify_triangles();
         derivatives();
+        // The reference's unsorted last run of edges first, where its order matters; then every
+        // other shared edge.
+        std::uint32_t last_run = 0;
+        if (reference_last_run_differs(last_run)) {
+            pair_last_run(last_run);
+        }
         pair_neighbours();
+        for (TriInfo &ti : info) {
+            for (int &n : ti.neighbor) {
+                n = n == kUnpaired ? -1 : n;
+            }
+        }
         build_groups();
         group_spaces();
         degenerate_corners();
@@ -159,10 +463,30 @@ struct MikkTSpace {
         // in the groups; the good ones keep their order, as in the reference.
         tri.reserve(nt_all * 3);
         good.reserve(nt_all);
+        // For the reference's numbering (reference_last_run_differs): each welded vertex's first
+        // and last corner, and the bounding box of all corners.
+        first_code.assign(nv, kNoCode);
+        last_code.resize(nv);
+        if (nt_all > 0) {
+            box_lo = box_hi = pos(rep[m.indices[0]]);
+        }
         for (std::size_t t = 0; t < nt_all; ++t) {
             const std::uint32_t a = rep[m.indices[t * 3]], b = rep[m.indices[t * 3 + 1]],
                                 c = rep[m.indices[t * 3 + 2]];
             const Vec3 pa = pos(a), pb = pos(b), pc = pos(c);
+            const std::uint32_t code = std::uint32_t(t << 2);
+            first_code[a] = std::min(first_code[a], code);
+            first_code[b] = std::min(first_code[b], code + 1);
+            first_code[c] = std::min(first_code[c], code + 2);
+            last_code[a] = code;
+            last_code[b] = code + 1;
+            last_code[c] = code + 2;
+            for (const Vec3 &p : {pa, pb, pc}) {
+                box_lo = {std::min(box_lo.x, p.x), std::min(box_lo.y, p.y),
+                          std::min(box_lo.z, p.z)};
+                box_hi = {std::max(box_hi.x, p.x), std::max(box_hi.y, p.y),
+                          std::max(box_hi.z, p.z)};
+            }
             const auto same = [](Vec3 x, Vec3 y) { return x.x == y.x && x.y == y.y && x.z == y.z; };
             if (a == b || a == c || b == c || same(pa, pb) || same(pa, pc) || same(pb, pc)) {
                 degenerate.push_back(std::uint32_t(t));
@@ -250,6 +574,9 @@ struct MikkTSpace {
                     waiting.clear();
                     for (std::uint32_t j = start[v]; j < start[v + 1]; ++j) {
                         const std::uint32_t eb = edges[j];
+                        if (info[eb / 3].neighbor[eb % 3] != -1) {
+                            continue; // the reference's last run, paired already
+                        }
                         const std::uint32_t b0 = tri[eb], b1 = tri[eb % 3 == 2 ? eb - 2 : eb + 1];
                         auto it = waiting.find(directed(b1, b0));
                         if (it != waiting.end() && !it->second.empty()) {
@@ -282,6 +609,156 @@ struct MikkTSpace {
                     }
                 }
             }
+        }
+    }
+
+    /// Whether the reference's unsorted last run of edges can pair them otherwise than sorted
+    /// edges do (pair_neighbours). That run holds the edges from the welded vertex with the
+    /// highest number among lower ends of edges to vertices numbered higher; its order matters
+    /// only when one of those vertices shares more than two of its edges, or it shares two and
+    /// the run holds edges to another vertex too (they may lie between). The reference numbers a
+    /// welded vertex with one of its corners, so only vertices with a late corner can be that
+    /// one: only their cells of the reference's weld are numbered here.
+    bool reference_last_run_differs(std::uint32_t &last_run) {
+        if (nt == 0 || nt_all >= (std::size_t(1) << 29)) {
+            return false; // the reference's numbers are int: meshes that large it cannot take
+        }
+        // Every edge's lower end is numbered at least its earliest corner: a lower bound for the
+        // run's vertex, from the last triangles' edges.
+        std::uint32_t bound = 0;
+        for (std::size_t f = nt; f-- > 0 && f + 16 >= nt;) {
+            for (std::size_t c = 0; c < 3; ++c) {
+                const std::uint32_t a = tri[f * 3 + c], b = tri[f * 3 + (c + 1) % 3];
+                bound = std::max(bound, std::min(first_code[a], first_code[b]));
+            }
+        }
+        // The welded vertices that can be numbered at or above it: those with a corner there.
+        std::vector<std::uint8_t> late(nv, 0);
+        std::vector<std::uint32_t> late_vertices;
+        for (std::size_t k = std::size_t(bound >> 2) * 3 + (bound & 3); k < nt_all * 3; ++k) {
+            const std::uint32_t v = rep[m.indices[k]];
+            if (!late[v]) {
+                late[v] = 1;
+                late_vertices.push_back(v);
+            }
+        }
+        constexpr std::size_t kMostLate = 4096;
+        if (late_vertices.size() > kMostLate) {
+            return last_run_of_all(last_run); // not worth narrowing: number every vertex
+        }
+        ReferenceWeld numbers(m.positions.data(), m.indices, rep, box_lo, box_hi);
+        std::vector<std::size_t> cells;
+        cells.reserve(late_vertices.size());
+        for (const std::uint32_t v : late_vertices) {
+            cells.push_back(numbers.cell_of_vertex(v));
+        }
+        std::sort(cells.begin(), cells.end());
+        cells.erase(std::unique(cells.begin(), cells.end()), cells.end());
+        numbers.number_cells(cells);
+        // The edges between late vertices, as (lower number, upper number); the run is those with
+        // the highest lower number.
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> run;
+        std::uint32_t last = 0;
+        for (std::size_t e = 0; e < nt * 3; ++e) {
+            const std::uint32_t a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
+            if (late[a] && late[b]) {
+                const std::uint32_t na = numbers.number(a), nb = numbers.number(b);
+                const std::uint32_t lower = std::min(na, nb);
+                if (run.empty() || lower > last) {
+                    run.clear();
+                    last = lower;
+                }
+                if (lower == last) {
+                    run.emplace_back(lower, std::max(na, nb));
+                }
+            }
+        }
+        std::sort(run.begin(), run.end());
+        std::size_t most = 0;
+        for (std::size_t i = 0; i < run.size();) {
+            std::size_t j = i;
+            while (j < run.size() && run[j] == run[i]) {
+                ++j;
+            }
+            most = std::max(most, j - i);
+            i = j;
+        }
+        const bool several = !run.empty() && run.front().second != run.back().second;
+        last_run = last;
+        return most > 2 || (most == 2 && several);
+    }
+
+    /// The number of the last run's vertex when every vertex is numbered (a mesh whose last
+    /// corners belong to many welded vertices); true, as the run is then not looked at further.
+    bool last_run_of_all(std::uint32_t &last_run) {
+        ReferenceWeld numbers(m.positions.data(), m.indices, rep, box_lo, box_hi);
+        numbers.number_all();
+        last_run = 0;
+        for (std::size_t e = 0; e < nt * 3; ++e) {
+            const std::uint32_t a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
+            last_run = std::max(last_run, std::min(numbers.number(a), numbers.number(b)));
+        }
+        return true;
+    }
+
+    /// Pairs the edges of the reference's last run (lower vertex numbered `last_run`) as the
+    /// reference does: in the order its quicksort on the lower vertex leaves them, each run of one
+    /// edge then sorted on the face but the last, each edge paired with the first unpaired one
+    /// running the other way that follows it in that run. The run's edges left unpaired are
+    /// marked kUnpaired, so that pair_neighbours leaves them so.
+    void pair_last_run(std::uint32_t last_run) {
+        ReferenceWeld numbers(m.positions.data(), m.indices, rep, box_lo, box_hi);
+        numbers.number_all();
+        const std::size_t n = nt * 3;
+        HugeVector<RefEdge> edges(n);
+        for (std::size_t e = 0; e < n; ++e) {
+            const std::uint32_t a = numbers.number(tri[e]);
+            const std::uint32_t b = numbers.number(tri[e % 3 == 2 ? e - 2 : e + 1]);
+            edges[e] = {std::min(a, b), std::max(a, b), std::uint32_t(e)};
+        }
+        constexpr std::uint32_t kSeed = 39871946; // the reference's INTERNAL_RND_SORT_SEED
+        reference_quicksort_top(edges.data(), int(n), kSeed, last_run);
+        // The run is at the end, as in the reference's array; its runs of one edge but the last
+        // sorted on the face (the edge's index, face * 3 + corner, sorts as the face).
+        std::size_t first = n;
+        while (first > 0 && edges[first - 1].lower == last_run) {
+            --first;
+        }
+        for (std::size_t i = first; i < n;) {
+            std::size_t j = i;
+            while (j < n && edges[j].upper == edges[i].upper) {
+                ++j;
+            }
+            if (j < n) {
+                std::sort(edges.begin() + std::ptrdiff_t(i), edges.begin() + std::ptrdiff_t(j),
+                          [](const RefEdge &x, const RefEdge &y) { return x.edge < y.edge; });
+            }
+            i = j;
+        }
+        const auto ends = [&](std::uint32_t e) {
+            return std::pair{tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]};
+        };
+        for (std::size_t i = first; i < n; ++i) {
+            const std::uint32_t ea = edges[i].edge;
+            int &na = info[ea / 3].neighbor[ea % 3];
+            if (na != -1) {
+                continue;
+            }
+            const auto [a0, a1] = ends(ea);
+            for (std::size_t j = i + 1; j < n && edges[j].upper == edges[i].upper; ++j) {
+                const std::uint32_t eb = edges[j].edge;
+                int &nb = info[eb / 3].neighbor[eb % 3];
+                const auto [b0, b1] = ends(eb);
+                if (b0 == a1 && b1 == a0 && nb == -1) {
+                    na = int(eb / 3);
+                    nb = int(ea / 3);
+                    break;
+                }
+            }
+        }
+        for (std::size_t i = first; i < n; ++i) {
+            int &ni = info[edges[i].edge / 3].neighbor[edges[i].edge % 3];
+            ni = ni == -1 ? kUnpaired : ni;
         }
     }
 
@@ -584,6 +1061,8 @@ struct MikkTSpace {
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
     const HugeVector<std::uint32_t> rep;
+    HugeVector<std::uint32_t> first_code, last_code; // by welded vertex: its corners' numbers
+    Vec3 box_lo, box_hi;                             // of all corners
     HugeVector<std::uint32_t> tri;  // welded corner vertices of good triangles, 3 each
     HugeVector<std::uint32_t> good; // original triangle of each good triangle
     std::vector<std::uint32_t> degenerate;
