@@ -431,14 +431,14 @@ struct MikkTSpace {
         // The reference's unsorted last run of edges first, where its order matters; then every
         // other shared edge.
         std::uint32_t last_run = 0;
+        std::vector<std::uint32_t> run_edges;
         if (reference_last_run_differs(last_run)) {
-            pair_last_run(last_run);
+            run_edges = pair_last_run(last_run);
         }
         pair_neighbours();
-        for (TriInfo &ti : info) {
-            for (int &n : ti.neighbor) {
-                n = n == kUnpaired ? -1 : n;
-            }
+        for (const std::uint32_t e : run_edges) {
+            int &n = info[e / 3].neighbor[e % 3];
+            n = n == kUnpaired ? -1 : n;
         }
         build_groups();
         group_spaces();
@@ -705,8 +705,8 @@ struct MikkTSpace {
     /// reference does: in the order its quicksort on the lower vertex leaves them, each run of one
     /// edge then sorted on the face but the last, each edge paired with the first unpaired one
     /// running the other way that follows it in that run. The run's edges left unpaired are
-    /// marked kUnpaired, so that pair_neighbours leaves them so.
-    void pair_last_run(std::uint32_t last_run) {
+    /// marked kUnpaired, so that pair_neighbours leaves them so. Returns the run's edges.
+    std::vector<std::uint32_t> pair_last_run(std::uint32_t last_run) {
         ReferenceWeld numbers(m.positions.data(), m.indices, rep, box_lo, box_hi);
         numbers.number_all();
         const std::size_t n = nt * 3;
@@ -756,10 +756,13 @@ struct MikkTSpace {
                 }
             }
         }
+        std::vector<std::uint32_t> run(n - first);
         for (std::size_t i = first; i < n; ++i) {
             int &ni = info[edges[i].edge / 3].neighbor[edges[i].edge % 3];
             ni = ni == -1 ? kUnpaired : ni;
+            run[i - first] = edges[i].edge;
         }
+        return run;
     }
 
     /// Groups of faces around each vertex.
