@@ -24,6 +24,7 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <optional>
 #include <span>
 #include <unordered_map>
 
@@ -156,7 +157,8 @@ class ReferenceWeld {
   public:
     ReferenceWeld(const float *positions, std::span<const std::uint32_t> indices,
                   const HugeVector<std::uint32_t> &rep, Vec3 lo, Vec3 hi)
-        : positions_(positions), indices_(indices), rep_(rep), number_(rep.size(), kNoCode) {
+        : positions_(positions), indices_(indices), rep_(rep), number_(rep.size(), kNoCode),
+          corners_of_(rep.size(), 0) {
         // The grid's axis: the bounding box's longest, x on ties, as the reference chooses.
         const Vec3 d = hi - lo;
         axis_ = d.y > d.x && d.y > d.z ? 1 : d.z > d.x ? 2 : 0;
@@ -233,42 +235,45 @@ class ReferenceWeld {
     std::uint32_t number(std::uint32_t rep_vertex) const { return number_[rep_vertex]; }
 
   private:
-    // One cell's corners, in the reference's order (ascending), as columns.
+    // A loaded corner: its position, its index in the input and its welded vertex.
+    struct Corner {
+        float p[3];
+        std::uint32_t k, welded;
+    };
+
+    // One cell's corners, in the reference's order (ascending), and how many of them each welded
+    // vertex has.
     void load(const std::uint32_t *corners, std::size_t count) {
-        for (auto &column : p_) {
-            column.resize(count);
-        }
-        k_.resize(count);
-        welded_.resize(count);
+        corners_.resize(count);
         for (std::size_t i = 0; i < count; ++i) {
             const std::uint32_t v = indices_[corners[i]];
-            for (int c = 0; c < 3; ++c) {
-                p_[std::size_t(c)][i] = positions_[v * 3 + std::size_t(c)];
-            }
-            k_[i] = corners[i];
-            welded_[i] = rep_[v];
+            const float *p = positions_ + std::size_t(v) * 3;
+            corners_[i] = {{p[0], p[1], p[2]}, corners[i], rep_[v]};
+            ++corners_of_[rep_[v]];
         }
     }
     void keep(std::size_t i) {
-        std::uint32_t &n = number_[welded_[i]];
-        n = n == kNoCode ? reference_code(k_[i]) : n;
+        std::uint32_t &n = number_[corners_[i].welded];
+        n = n == kNoCode ? reference_code(corners_[i].k) : n;
     }
 
     // MergeVertsFast on the loaded cell: splits its corners at the middle of their bounding box's
     // longest axis (the reference's in-place partition, whose order decides which corner comes
     // first) until a part cannot be split; there the first corner of each welded vertex is the
-    // one kept. A welded vertex's corners share a position, so they end in one part, and a corner
-    // alone in a part is a welded vertex of its own.
+    // one kept. A welded vertex's corners share a position, so they end in one part, and a part
+    // holding only one welded vertex's corners (a corner alone, say) keeps its first corner: the
+    // reference splits it no further.
     void merge() {
-        const int count = int(k_.size());
+        const int count = int(corners_.size());
         parts_.clear();
         if (count > 0) {
             parts_.emplace_back(0, count - 1);
         }
+        Corner *const cs = corners_.data();
         while (!parts_.empty()) {
             const auto [left, right] = parts_.back();
             parts_.pop_back();
-            if (left == right) {
+            if (std::uint32_t(right - left + 1) == corners_of_[cs[left].welded]) {
                 keep(std::size_t(left));
                 continue;
             }
@@ -276,20 +281,19 @@ class ReferenceWeld {
             for (std::size_t c = 0; c < 3; ++c) {
                 // The bounds in four independent lanes (the same bounds: min and max of finite
                 // coordinates do not depend on the order they are taken in).
-                const float *col = p_[c].data();
                 float lo[4], hi[4];
-                std::fill(lo, lo + 4, col[left]);
-                std::fill(hi, hi + 4, col[left]);
+                std::fill(lo, lo + 4, cs[left].p[c]);
+                std::fill(hi, hi + 4, cs[left].p[c]);
                 int l = left + 1;
                 for (; l + 3 <= right; l += 4) {
                     for (int j = 0; j < 4; ++j) {
-                        lo[j] = std::min(lo[j], col[l + j]);
-                        hi[j] = std::max(hi[j], col[l + j]);
+                        lo[j] = std::min(lo[j], cs[l + j].p[c]);
+                        hi[j] = std::max(hi[j], cs[l + j].p[c]);
                     }
                 }
                 for (; l <= right; ++l) {
-                    lo[0] = std::min(lo[0], col[l]);
-                    hi[0] = std::max(hi[0], col[l]);
+                    lo[0] = std::min(lo[0], cs[l].p[c]);
+                    hi[0] = std::max(hi[0], cs[l].p[c]);
                 }
                 mn[c] = std::min(std::min(lo[0], lo[1]), std::min(lo[2], lo[3]));
                 mx[c] = std::max(std::max(hi[0], hi[1]), std::max(hi[2], hi[3]));
@@ -303,30 +307,22 @@ class ReferenceWeld {
                 }
                 continue;
             }
-            const float *col = p_[ch].data();
-            const auto swap = [&](int a, int b) {
-                for (auto &column : p_) {
-                    std::swap(column[std::size_t(a)], column[std::size_t(b)]);
-                }
-                std::swap(k_[std::size_t(a)], k_[std::size_t(b)]);
-                std::swap(welded_[std::size_t(a)], welded_[std::size_t(b)]);
-            };
             int il = left, ir = right;
             while (il < ir) {
-                while (il < ir && col[il] < sep) {
+                while (il < ir && cs[il].p[ch] < sep) {
                     ++il;
                 }
-                while (il < ir && !(col[ir] < sep)) {
+                while (il < ir && !(cs[ir].p[ch] < sep)) {
                     --ir;
                 }
                 if (il < ir) {
-                    swap(il, ir);
+                    std::swap(cs[il], cs[ir]);
                     ++il;
                     --ir;
                 }
             }
             if (il == ir) {
-                if (col[ir] < sep) {
+                if (cs[ir].p[ch] < sep) {
                     ++il;
                 } else {
                     --ir;
@@ -339,14 +335,17 @@ class ReferenceWeld {
                 parts_.emplace_back(il, right);
             }
         }
+        for (const Corner &c : corners_) {
+            corners_of_[c.welded] = 0;
+        }
     }
 
     const float *positions_;
     std::span<const std::uint32_t> indices_;
     const HugeVector<std::uint32_t> &rep_;
-    HugeVector<std::uint32_t> number_;      // by dot3's representative vertex
-    std::array<std::vector<float>, 3> p_;   // the loaded cell's positions
-    std::vector<std::uint32_t> k_, welded_; // its corners and their welded vertices
+    HugeVector<std::uint32_t> number_;     // by dot3's representative vertex
+    HugeVector<std::uint32_t> corners_of_; // by it: its corners in the loaded cell
+    std::vector<Corner> corners_;          // the loaded cell's
     std::vector<std::pair<int, int>> parts_;
     int axis_ = 0;
     float lo_ = 0, hi_ = 0;
@@ -688,11 +687,20 @@ struct MikkTSpace {
         return most > 2 || (most == 2 && several);
     }
 
+    /// The reference's numbers of every welded vertex, computed once (last_run_of_all and
+    /// pair_last_run both need them).
+    const ReferenceWeld &all_numbers() {
+        if (!all_numbered) {
+            all_numbered.emplace(m.positions.data(), m.indices, rep, box_lo, box_hi);
+            all_numbered->number_all();
+        }
+        return *all_numbered;
+    }
+
     /// The number of the last run's vertex when every vertex is numbered (a mesh whose last
     /// corners belong to many welded vertices); true, as the run is then not looked at further.
     bool last_run_of_all(std::uint32_t &last_run) {
-        ReferenceWeld numbers(m.positions.data(), m.indices, rep, box_lo, box_hi);
-        numbers.number_all();
+        const ReferenceWeld &numbers = all_numbers();
         last_run = 0;
         for (std::size_t e = 0; e < nt * 3; ++e) {
             const std::uint32_t a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
@@ -707,8 +715,7 @@ struct MikkTSpace {
     /// running the other way that follows it in that run. The run's edges left unpaired are
     /// marked kUnpaired, so that pair_neighbours leaves them so. Returns the run's edges.
     std::vector<std::uint32_t> pair_last_run(std::uint32_t last_run) {
-        ReferenceWeld numbers(m.positions.data(), m.indices, rep, box_lo, box_hi);
-        numbers.number_all();
+        const ReferenceWeld &numbers = all_numbers();
         const std::size_t n = nt * 3;
         HugeVector<RefEdge> edges(n);
         for (std::size_t e = 0; e < n; ++e) {
@@ -1066,6 +1073,7 @@ struct MikkTSpace {
     const HugeVector<std::uint32_t> rep;
     HugeVector<std::uint32_t> first_code, last_code; // by welded vertex: its corners' numbers
     Vec3 box_lo, box_hi;                             // of all corners
+    std::optional<ReferenceWeld> all_numbered;       // all_numbers()
     HugeVector<std::uint32_t> tri;  // welded corner vertices of good triangles, 3 each
     HugeVector<std::uint32_t> good; // original triangle of each good triangle
     std::vector<std::uint32_t> degenerate;
