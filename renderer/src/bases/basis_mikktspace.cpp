@@ -277,26 +277,14 @@ class ReferenceWeld {
                 keep(std::size_t(left));
                 continue;
             }
-            float mn[3], mx[3];
-            for (std::size_t c = 0; c < 3; ++c) {
-                // The bounds in four independent lanes (the same bounds: min and max of finite
-                // coordinates do not depend on the order they are taken in).
-                float lo[4], hi[4];
-                std::fill(lo, lo + 4, cs[left].p[c]);
-                std::fill(hi, hi + 4, cs[left].p[c]);
-                int l = left + 1;
-                for (; l + 3 <= right; l += 4) {
-                    for (int j = 0; j < 4; ++j) {
-                        lo[j] = std::min(lo[j], cs[l + j].p[c]);
-                        hi[j] = std::max(hi[j], cs[l + j].p[c]);
-                    }
+            // The bounds, in one pass over the part, in the reference's order.
+            float mn[3] = {cs[left].p[0], cs[left].p[1], cs[left].p[2]};
+            float mx[3] = {mn[0], mn[1], mn[2]};
+            for (int l = left + 1; l <= right; ++l) {
+                for (std::size_t c = 0; c < 3; ++c) {
+                    mn[c] = std::min(mn[c], cs[l].p[c]);
+                    mx[c] = std::max(mx[c], cs[l].p[c]);
                 }
-                for (; l <= right; ++l) {
-                    lo[0] = std::min(lo[0], cs[l].p[c]);
-                    hi[0] = std::max(hi[0], cs[l].p[c]);
-                }
-                mn[c] = std::min(std::min(lo[0], lo[1]), std::min(lo[2], lo[3]));
-                mx[c] = std::max(std::max(hi[0], hi[1]), std::max(hi[2], hi[3]));
             }
             const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
             const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
