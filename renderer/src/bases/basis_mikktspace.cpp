@@ -451,9 +451,8 @@ struct MikkTSpace {
         tri.reserve(nt_all * 3);
         good.reserve(nt_all);
         // For the reference's numbering (reference_last_run_differs): each welded vertex's first
-        // and last corner, and the bounding box of all corners.
+        // corner, and the bounding box of all corners.
         first_code.assign(nv, kNoCode);
-        last_code.resize(nv);
         if (nt_all > 0) {
             box_lo = box_hi = pos(rep[m.indices[0]]);
         }
@@ -465,9 +464,6 @@ struct MikkTSpace {
             first_code[a] = std::min(first_code[a], code);
             first_code[b] = std::min(first_code[b], code + 1);
             first_code[c] = std::min(first_code[c], code + 2);
-            last_code[a] = code;
-            last_code[b] = code + 1;
-            last_code[c] = code + 2;
             for (const Vec3 &p : {pa, pb, pc}) {
                 box_lo = {std::min(box_lo.x, p.x), std::min(box_lo.y, p.y),
                           std::min(box_lo.z, p.z)};
@@ -1059,11 +1055,11 @@ struct MikkTSpace {
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
     const HugeVector<std::uint32_t> rep;
-    HugeVector<std::uint32_t> first_code, last_code; // by welded vertex: its corners' numbers
-    Vec3 box_lo, box_hi;                             // of all corners
-    std::optional<ReferenceWeld> all_numbered;       // all_numbers()
-    HugeVector<std::uint32_t> tri;  // welded corner vertices of good triangles, 3 each
-    HugeVector<std::uint32_t> good; // original triangle of each good triangle
+    HugeVector<std::uint32_t> first_code;      // by welded vertex: its first corner's number
+    Vec3 box_lo, box_hi;                       // of all corners
+    std::optional<ReferenceWeld> all_numbered; // all_numbers()
+    HugeVector<std::uint32_t> tri;             // welded corner vertices of good triangles, 3 each
+    HugeVector<std::uint32_t> good;            // original triangle of each good triangle
     std::vector<std::uint32_t> degenerate;
     std::size_t nt = 0;
     HugeVector<TriInfo> info;
