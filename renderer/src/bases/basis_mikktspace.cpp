@@ -715,6 +715,13 @@ struct MikkTSpace {
         while (first > 0 && edges[first - 1].lower == last_run) {
             --first;
         }
+        // Pairing a run is quadratic in its edges to one vertex, as the reference's is: a run
+        // longer than any real mesh's (a hostile one, every triangle on the same few vertices)
+        // keeps the sorted pairing instead.
+        constexpr std::size_t kLongestRun = 4096;
+        if (n - first > kLongestRun) {
+            return {};
+        }
         for (std::size_t i = first; i < n;) {
             std::size_t j = i;
             while (j < n && edges[j].upper == edges[i].upper) {
