@@ -11,8 +11,8 @@ namespace dot3::server {
 
 inline constexpr std::string_view kNotesHeader = "X-Dot3-Notes";
 
-/// Each note once, at most 32 notes, each at most 300 characters; past that one last note counts the rest, so a
-/// file with a note per primitive cannot make an unbounded header.
+/// Each note once, at most 32 notes, each at most 300 characters; past that one last note counts
+/// the rest, so a file with a note per primitive cannot make an unbounded header.
 std::vector<std::string> cap_notes(std::vector<std::string> notes);
 
 /// The notes as a JSON array of ASCII (non-ASCII escaped, invalid UTF-8 replaced), fit for a
