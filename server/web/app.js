@@ -7,7 +7,7 @@
 
 const $ = (id) => document.getElementById(id);
 const controls = ['light-color', 'intensity', 'view-preset', 'yaw', 'pitch', 'size', 'background', 'transparent', 'format', 'quality',
-  'bit-depth', 'basis', 'normal-y', 'view', 'time', 'frames', 'animate'];
+  'bit-depth', 'sheet', 'basis', 'normal-y', 'view', 'time', 'frames', 'animate'];
 // view_preset's yaw and pitch (dot3/render.hpp, kViewPresetAngles), for the light's direction.
 const presets = { front: [0, 0], back: [180, 0], left: [-90, 0], right: [90, 0], top: [0, 90], bottom: [0, -90], iso: [45, 35.26439] };
 const extensions = { png: 'png', jpeg: 'jpg', webp: 'webp' };
@@ -54,7 +54,10 @@ function fmt(v) { return (Math.round(v * 1000) / 1000).toString(); }
 function params() {
   const p = new URLSearchParams();
   p.set('size', $('size').value);
-  if ($('view-preset').value) {
+  const sheet = $('sheet').value;
+  if (sheet === 'views') {
+    p.set('views', 'front,right,top,iso'); // a cell a view: in place of yaw, pitch and a named view
+  } else if ($('view-preset').value) {
     p.set('view_preset', $('view-preset').value); // in place of yaw and pitch
   } else {
     p.set('yaw', $('yaw').value);
@@ -67,8 +70,14 @@ function params() {
   p.set('normal_y', $('normal-y').value);
   p.set('view', $('view').value);
   if (!$('transparent').checked) p.set('background', $('background').value.slice(1));
-  // Animation: a time, or a sheet of frames (4 a row), only when asked for.
-  if ($('frames').value) {
+  // A turntable from the view's yaw: a sheet of 8 frames, 4 a row, or one animated image.
+  if (sheet.startsWith('turntable')) {
+    p.set('turntable', '8');
+    if (sheet === 'turntable-animated') p.set('animated', '1');
+    else p.set('columns', '4');
+  }
+  // Animation: a time, or a sheet of frames (4 a row, not with another sheet), when asked for.
+  if ($('frames').value && !sheet) {
     p.set('frames', $('frames').value);
     p.set('columns', '4');
   } else if ($('time').value !== '' && Number.isFinite(+$('time').value)) {
@@ -79,7 +88,7 @@ function params() {
   if ($('format').value !== 'png') {
     p.set('format', $('format').value);
     if (+$('quality').value > 0) p.set('quality', $('quality').value);
-  } else if ($('bit-depth').value === '16') {
+  } else if ($('bit-depth').value === '16' && sheet !== 'turntable-animated') {
     p.set('bit_depth', '16');
   }
   return p;
@@ -189,18 +198,27 @@ async function renderNow() {
 }
 
 function describe() {
-  const camera = $('view-preset').value ? 'view ' + $('view-preset').value : 'yaw ' + $('yaw').value + '°, pitch ' + $('pitch').value + '°';
-  return $('view').value + ', basis ' + $('basis').value + ', ' + camera + ', ' + $('format').value;
+  const camera = $('sheet').value === 'views' ? 'views front, right, top, iso'
+    : $('view-preset').value ? 'view ' + $('view-preset').value : 'yaw ' + $('yaw').value + '°, pitch ' + $('pitch').value + '°';
+  const sheets = { views: 'contact sheet', turntable: 'turntable sheet', 'turntable-animated': 'animated turntable' };
+  return $('view').value + ', basis ' + $('basis').value + ', ' + camera + ', ' + $('format').value +
+    ($('sheet').value ? ', ' + sheets[$('sheet').value] : '');
 }
 
 // The controls that mean nothing in the current state are disabled: yaw and pitch under a named
-// view, quality for PNG, 16 bits for JPEG and WebP.
+// view, all three under a contact sheet, frames under any sheet, quality for PNG, 16 bits for
+// JPEG and WebP, and JPEG (no animation) for an animated turntable.
 function syncControls() {
-  const preset = !!$('view-preset').value, png = $('format').value === 'png';
+  const sheet = $('sheet').value, animated = sheet === 'turntable-animated';
+  if (animated && $('format').value === 'jpeg') $('format').value = 'webp';
+  [...$('format').options].find((o) => o.text === 'jpeg').disabled = animated;
+  const preset = !!$('view-preset').value || sheet === 'views', png = $('format').value === 'png';
+  $('view-preset').disabled = sheet === 'views';
+  $('frames').disabled = !!sheet;
+  $('bit-depth').disabled = !png || animated;
   $('yaw').disabled = preset;
   $('pitch').disabled = preset;
   $('quality').disabled = png;
-  $('bit-depth').disabled = !png;
   $('quality-value').textContent = +$('quality').value > 0 ? $('quality').value : 'default';
 }
 

@@ -215,6 +215,34 @@ try {
   await page.selectOption('#view-preset', '');
   await nextImage(n, '15-reset');
 
+  // Sheets: four views in a 2x2 grid of 128 cells (a 4-pixel gap, an 11-pixel caption under
+  // each), then an 8-frame turntable as one animated image, APNG then WebP.
+  n = await renders();
+  await page.selectOption('#sheet', 'views');
+  size = await nextImage(n, '15a-contact-sheet');
+  const asked = () => decodeURIComponent(lastRender());
+  check(asked().includes('views=front,right,top,iso') && !asked().includes('yaw=') && !asked().includes('view_preset='),
+        'the sheet control asks for views=front,right,top,iso in place of yaw and pitch (' + asked() + ')');
+  check(size[0] === 260 && size[1] === 282, 'the contact sheet is 260x282 (got ' + size + ')');
+  check(await page.isDisabled('#yaw') && await page.isDisabled('#view-preset'), 'yaw and the named view are disabled under a contact sheet');
+  check((await page.inputValue('#cli')).includes('--views front,right,top,iso'), 'the CLI command carries --views');
+  n = await renders();
+  await page.selectOption('#sheet', 'turntable-animated');
+  size = await nextImage(n, '15b-turntable-apng');
+  check(asked().includes('turntable=8') && asked().includes('animated=1') && size[0] === 128 &&
+        (await page.getAttribute('#render', 'data-type')) === 'image/png',
+        'the animated turntable is a 128-pixel APNG (' + asked() + ', ' + size + ')');
+  check(await page.isDisabled('#format option:has-text("jpeg")'), 'JPEG cannot be chosen for an animation');
+  n = await renders();
+  await page.selectOption('#format', 'webp');
+  await nextImage(n, '15c-turntable-webp');
+  check((await page.getAttribute('#render', 'data-type')) === 'image/webp' && asked().includes('format=webp'),
+        'and an animated WebP with format webp');
+  n = await renders();
+  await page.selectOption('#format', 'png');
+  await page.selectOption('#sheet', '');
+  await nextImage(n, '15d-reset');
+
   // An animated GLB: a time, then a 4-frame sheet (4 columns of 128).
   n = await renders();
   await page.setInputFiles('#file', animated);
