@@ -9,9 +9,8 @@
 #include "seam_scene.hpp"
 #include "shared_context.hpp"
 
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
+#include <png.h>
 
 #include <array>
 #include <cmath>
@@ -19,13 +18,6 @@
 #include <cstdlib>
 #include <fstream>
 #include <memory>
-
-// As image_test: OpenImageIO's process-lifetime allocations need the slow unwinder to match
-// tests/lsan.supp.
-// NOLINTNEXTLINE(bugprone-reserved-identifier,readability-identifier-naming): the sanitizer's hook
-extern "C" const char *__asan_default_options() {
-    return "fast_unwind_on_malloc=0";
-}
 
 namespace {
 
@@ -234,19 +226,76 @@ Scene pyramid() {
 // The largest difference, over the covered pixels of a 16-bit PNG of the pyramid's normal view,
 // between a channel (as a fraction of 65535) and the nearest face's encoding; and how many
 // pixels each face covers.
+// A 16-bit RGBA PNG's samples in host order, read with libpng's low-level API (no gamma or
+// format conversion); empty when it is not one. Not OpenImageIO: its allocations need ASan's slow
+// unwinder for tests/lsan.supp, which deadlocks against llvmpipe's JIT in this GL test.
+struct PngSource {
+    const std::vector<std::uint8_t> *bytes;
+    std::size_t at;
+};
+
+void read_from_memory(png_structp read, png_bytep out, png_size_t n) {
+    auto *src = static_cast<PngSource *>(png_get_io_ptr(read));
+    if (src->at + n > src->bytes->size()) {
+        png_error(read, "truncated");
+    }
+    std::copy_n(src->bytes->data() + src->at, n, out);
+    src->at += n;
+}
+
+// libpng's header, then its rows into `rows` (width * 4 samples each) once `rows` is given: each
+// in a frame of its own holding nothing with a destructor, as libpng's longjmp on an error needs.
+bool png16_header(png_structp read, png_infop info, png_uint_32 &w, png_uint_32 &h) {
+    if (setjmp(png_jmpbuf(read))) {
+        return false;
+    }
+    png_read_info(read, info);
+    if (png_get_bit_depth(read, info) != 16 ||
+        png_get_color_type(read, info) != PNG_COLOR_TYPE_RGB_ALPHA) {
+        return false;
+    }
+    png_set_swap(read); // big-endian samples to host order
+    png_read_update_info(read, info);
+    w = png_get_image_width(read, info);
+    h = png_get_image_height(read, info);
+    return true;
+}
+
+bool png16_rows(png_structp read, std::uint16_t *rows, png_uint_32 w, png_uint_32 h) {
+    if (setjmp(png_jmpbuf(read))) {
+        return false;
+    }
+    for (png_uint_32 y = 0; y < h; ++y) {
+        png_read_row(read, reinterpret_cast<png_bytep>(rows + std::size_t(y) * w * 4), nullptr);
+    }
+    return true;
+}
+
+std::vector<std::uint16_t> read_png16(const std::vector<std::uint8_t> &png) {
+    png_structp read = png_create_read_struct(PNG_LIBPNG_VER_STRING, nullptr, nullptr, nullptr);
+    png_infop info = read ? png_create_info_struct(read) : nullptr;
+    PngSource source{&png, 0};
+    std::vector<std::uint16_t> samples;
+    png_uint_32 w = 0, h = 0;
+    if (info != nullptr) {
+        png_set_read_fn(read, &source, read_from_memory);
+        if (png16_header(read, info, w, h)) {
+            samples.resize(std::size_t(w) * h * 4);
+            if (!png16_rows(read, samples.data(), w, h)) {
+                samples.clear();
+            }
+        }
+    }
+    png_destroy_read_struct(&read, &info, nullptr);
+    return samples;
+}
+
 std::pair<double, std::array<int, 4>> pyramid_normal_error(const std::vector<std::uint8_t> &png) {
-    OIIO::Filesystem::IOMemReader proxy(const_cast<std::uint8_t *>(png.data()), png.size());
-    auto reader = OIIO::ImageInput::create("png", false, nullptr, &proxy);
-    OIIO::ImageSpec opened;
-    EXPECT_TRUE(reader && reader->set_ioproxy(&proxy) && reader->open("in.png", opened));
-    if (!reader) {
+    const std::vector<std::uint16_t> samples = read_png16(png);
+    EXPECT_FALSE(samples.empty()) << "not a 16-bit RGBA PNG";
+    if (samples.empty()) {
         return {1.0, {}};
     }
-    const OIIO::ImageSpec &spec = reader->spec();
-    EXPECT_EQ(spec.format, OIIO::TypeDesc::UINT16);
-    EXPECT_EQ(spec.nchannels, 4);
-    std::vector<std::uint16_t> samples(std::size_t(spec.width) * spec.height * 4);
-    EXPECT_TRUE(reader->read_image(0, 0, 0, 4, OIIO::TypeDesc::UINT16, samples.data()));
     const double faces[4][3] = {{0.5, 0.2, 0.9}, {0.8, 0.5, 0.9}, {0.5, 0.8, 0.9}, {0.2, 0.5, 0.9}};
     double worst = 0;
     std::array<int, 4> covered{};
