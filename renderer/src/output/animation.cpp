@@ -100,23 +100,11 @@ Result<std::vector<Chunk>> chunks_of(const std::vector<std::uint8_t> &png) {
 
 Result<std::vector<std::uint8_t>> encode_animated_webp(const std::vector<Image> &straight,
                                                        int quality, int fps) {
-    // The settings of encode_webp: lossless and exact at 100, libwebp's method 4, one thread.
-    WebPConfig config;
-    if (!WebPConfigInit(&config)) {
-        return webp_failed("libwebp's version does not match its header");
+    auto made = webp_config(quality); // encode_webp's settings
+    if (!made) {
+        return made.error();
     }
-    if (quality >= 100) {
-        config.lossless = 1;
-        config.exact = 1;
-        config.quality = 75;
-    } else {
-        config.quality = float(quality);
-    }
-    config.method = 4;
-    config.thread_level = 0;
-    if (!WebPValidateConfig(&config)) {
-        return webp_failed("invalid configuration");
-    }
+    const WebPConfig &config = *made;
     WebPAnimEncoderOptions options;
     if (!WebPAnimEncoderOptionsInit(&options)) {
         return webp_failed("libwebpmux's version does not match its header");

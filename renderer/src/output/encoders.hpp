@@ -4,6 +4,8 @@
 
 #include "dot3/image.hpp"
 
+#include <webp/encode.h>
+
 #include <cstdint>
 #include <vector>
 
@@ -18,6 +20,9 @@ Result<std::vector<std::uint8_t>> encode_jpeg(const std::vector<std::uint8_t> &r
 /// Encodes an image whose colour is straight (not premultiplied) RGBA as WebP: lossy at
 /// quality 1..99 (alpha compressed losslessly), lossless with every value exact at 100.
 Result<std::vector<std::uint8_t>> encode_webp(const Image &straight, int quality);
+/// encode_webp's libwebp settings for `quality` (lossless and exact at 100, method 4, one thread),
+/// validated; the animated encoder uses the same.
+Result<WebPConfig> webp_config(int quality);
 
 /// The side past which WebP cannot store an image (the format's 14-bit sizes).
 constexpr int kWebpMaxSide = 16383;

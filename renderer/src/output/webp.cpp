@@ -33,7 +33,7 @@ Error webp_failed(const char *what) {
 
 } // namespace
 
-Result<std::vector<std::uint8_t>> encode_webp(const Image &straight, int quality) {
+Result<WebPConfig> webp_config(int quality) {
     WebPConfig config;
     if (!WebPConfigInit(&config)) {
         return webp_failed("libwebp's version does not match its header");
@@ -52,6 +52,15 @@ Result<std::vector<std::uint8_t>> encode_webp(const Image &straight, int quality
     if (!WebPValidateConfig(&config)) {
         return webp_failed("invalid configuration");
     }
+    return config;
+}
+
+Result<std::vector<std::uint8_t>> encode_webp(const Image &straight, int quality) {
+    auto made = webp_config(quality);
+    if (!made) {
+        return made.error();
+    }
+    const WebPConfig &config = *made;
     WebpPicture p;
     p.picture.use_argb = 1;
     p.picture.width = straight.width;
