@@ -4,6 +4,7 @@
 #include "dot3/encode.hpp"
 #include "dot3/image.hpp"
 #include "dot3/render.hpp"
+#include "dot3/scene.hpp"
 
 #include "meshes.hpp"
 #include "seam_scene.hpp"
@@ -12,12 +13,16 @@
 #include <gtest/gtest.h>
 #include <png.h>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iterator>
 #include <memory>
+#include <string>
+#include <vector>
 
 namespace {
 
@@ -352,6 +357,104 @@ TEST(Render, NormalViewAtSixteenBitsHoldsTheNormalsWithoutEightBitSteps) {
     EXPECT_GT(error8, 1.0 / 1024) << "8-bit read-back, max error " << error8;
     std::printf("pyramid normals: max error %.3g with the 16-bit read-back, %.3g with 8 bits\n",
                 error16, error8);
+}
+
+std::vector<std::uint8_t> read_bytes(const std::string &path) {
+    std::ifstream in(path, std::ios::binary);
+    return {std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>()};
+}
+
+struct AngleStats {
+    double mean = 0, p95 = 0;
+    std::size_t compared = 0, coverage_differs = 0;
+};
+
+// Angles between two 16-bit normal images (RGB = n * 0.5 + 0.5, A = coverage) over the pixels
+// both cover whose four neighbours both cover too: a silhouette pixel's centre may fall on
+// either side of an edge in two rasterizers.
+AngleStats normal_angles(const std::vector<std::uint16_t> &a, const std::vector<std::uint16_t> &b,
+                         int size) {
+    AngleStats stats;
+    const auto covered = [&](int x, int y) {
+        const std::size_t p = (std::size_t(y) * std::size_t(size) + std::size_t(x)) * 4 + 3;
+        return x >= 0 && y >= 0 && x < size && y < size && a[p] > 32767 && b[p] > 32767;
+    };
+    std::vector<double> angles;
+    for (int y = 0; y < size; ++y) {
+        for (int x = 0; x < size; ++x) {
+            const std::size_t p = (std::size_t(y) * std::size_t(size) + std::size_t(x)) * 4;
+            stats.coverage_differs += (a[p + 3] > 32767) != (b[p + 3] > 32767);
+            if (!covered(x, y) || !covered(x - 1, y) || !covered(x + 1, y) || !covered(x, y - 1) ||
+                !covered(x, y + 1)) {
+                continue;
+            }
+            double na[3], nb[3], la = 0, lb = 0, dot = 0;
+            for (std::size_t c = 0; c < 3; ++c) {
+                na[c] = a[p + c] / 65535.0 * 2 - 1;
+                nb[c] = b[p + c] / 65535.0 * 2 - 1;
+                la += na[c] * na[c];
+                lb += nb[c] * nb[c];
+                dot += na[c] * nb[c];
+            }
+            angles.push_back(std::acos(std::clamp(dot / std::sqrt(la * lb), -1.0, 1.0)) * 180 /
+                             3.14159265358979);
+        }
+    }
+    stats.compared = angles.size();
+    if (angles.empty()) {
+        return stats;
+    }
+    for (double d : angles) {
+        stats.mean += d / double(angles.size());
+    }
+    std::sort(angles.begin(), angles.end());
+    stats.p95 = angles[angles.size() * 95 / 100];
+    return stats;
+}
+
+// tests/tools/blender_normals.py made the fixture with Blender 3.4's Cycles: a UV sphere whose
+// normal map Blender baked from a displaced copy in MikkTSpace tangent space, exported without
+// TANGENT (dot3 computes MikkTSpace), and Blender's own world normals of that mesh and map
+// through the exported camera, one sample at each pixel's centre. dot3's normal view must
+// rebuild the same normal: MikkTSpace's per-pixel bitangent, and the map filtered finely enough
+// (at 8 bits llvmpipe's filtering alone cost 0.2 degrees on average).
+void expect_normals_match_blender(const std::string &layout) {
+    const std::string dir = std::string(DOT3_SOURCE_DIR) + "/tests/reference/blender_normals/";
+    const auto glb = read_bytes(dir + layout + ".glb");
+    const auto expected = read_png16(read_bytes(dir + layout + "_normals.png"));
+    ASSERT_FALSE(glb.empty());
+    constexpr int kSize = 256;
+    ASSERT_EQ(expected.size(), std::size_t(kSize) * kSize * 4);
+    auto scene = dot3::load_gltf(glb);
+    ASSERT_TRUE(scene) << scene.error().message;
+    RenderOptions o = options(kSize);
+    o.view = dot3::View::normal;
+    o.asset_camera = 0;
+    o.msaa = 1; // each pixel's centre, as Blender sampled it
+    o.bit_depth = 16;
+    auto image = dot3::render(context(), *scene, o);
+    ASSERT_TRUE(image) << image.error().message;
+    dot3::EncodeOptions e;
+    e.bit_depth = 16;
+    const auto png = dot3::encode_image(*image, e);
+    ASSERT_TRUE(png);
+    const auto got = read_png16(*png);
+    ASSERT_EQ(got.size(), expected.size());
+    const AngleStats stats = normal_angles(got, expected, kSize);
+    EXPECT_GT(stats.compared, 25000u); // the sphere fills a good part of the frame
+    EXPECT_LT(stats.coverage_differs, 8u) << "the cameras differ";
+    EXPECT_LE(stats.mean, 0.3) << layout;
+    EXPECT_LE(stats.p95, 1.0) << layout;
+    std::printf("%s UVs against Blender: %zu pixels, mean %.3f deg, p95 %.3f deg\n", layout.c_str(),
+                stats.compared, stats.mean, stats.p95);
+}
+
+TEST(RenderNormals, MatchBlendersRenderOfItsOwnBake) {
+    expect_normals_match_blender("native");
+}
+
+TEST(RenderNormals, MatchBlendersRenderOfItsOwnBakeOnMirroredUvs) {
+    expect_normals_match_blender("mirrored");
 }
 
 TEST(Render, TiltedTexelOnRotatedUvsLeansTheRightWay) {

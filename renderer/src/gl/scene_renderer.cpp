@@ -122,25 +122,41 @@ struct Resources {
 
 // Uploads one mip level in bands of rows, checking the deadline between bands: an 8192^2 level
 // is 256 MiB, which llvmpipe copies for seconds on a loaded machine. False once it passes.
+// A 16-bit format gets its samples widened here (v * 257, exact): llvmpipe's own conversion
+// from 8-bit texels took twice as long as the upload itself.
 bool upload_level(GLint level, GLenum format, const Image &image, const Budget &budget) {
-    glTexImage2D(GL_TEXTURE_2D, level, GLint(format), image.width, image.height, 0, GL_RGBA,
-                 GL_UNSIGNED_BYTE, nullptr);
+    const bool wide = format == GL_RGBA16;
+    const GLenum type = wide ? GL_UNSIGNED_SHORT : GL_UNSIGNED_BYTE;
+    glTexImage2D(GL_TEXTURE_2D, level, GLint(format), image.width, image.height, 0, GL_RGBA, type,
+                 nullptr);
     constexpr std::size_t kBandBytes = 16u << 20;
-    const int rows = int(std::max<std::size_t>(1, kBandBytes / (std::size_t(image.width) * 4)));
+    const std::size_t row_samples = std::size_t(image.width) * 4;
+    const int rows = int(std::max<std::size_t>(1, kBandBytes / row_samples));
+    std::vector<std::uint16_t> widened;
     for (int y = 0; y < image.height; y += rows) {
         if (!budget.check_deadline("uploading textures")) {
             return false;
         }
         const int n = std::min(rows, image.height - y);
-        glTexSubImage2D(GL_TEXTURE_2D, level, 0, y, image.width, n, GL_RGBA, GL_UNSIGNED_BYTE,
-                        image.at(0, y));
+        const std::uint8_t *band = image.at(0, y);
+        if (!wide) {
+            glTexSubImage2D(GL_TEXTURE_2D, level, 0, y, image.width, n, GL_RGBA, type, band);
+            continue;
+        }
+        widened.resize(row_samples * std::size_t(n));
+        for (std::size_t i = 0; i < widened.size(); ++i) {
+            widened[i] = std::uint16_t(band[i] * 257u);
+        }
+        glTexSubImage2D(GL_TEXTURE_2D, level, 0, y, image.width, n, GL_RGBA, type, widened.data());
     }
     return true;
 }
 
 // Uploads a texture with its mip chain; 0 when `budget`'s deadline passes first (the frame
 // loop's check then answers render_deadline before anything is drawn).
-GLuint upload_texture(Resources &res, const Image &image, bool srgb, const Budget &budget) {
+GLuint upload_texture(Resources &res, const Image &image, detail::TextureUse use,
+                      const Budget &budget) {
+    const bool srgb = use == detail::TextureUse::color;
     const auto levels = detail::build_mip_chain(image, srgb, budget.deadline);
     if (!budget.check_deadline("building mips")) {
         return 0;
@@ -148,7 +164,10 @@ GLuint upload_texture(Resources &res, const Image &image, bool srgb, const Budge
     const GLuint t = res.texture();
     glBindTexture(GL_TEXTURE_2D, t);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    const GLenum format = srgb ? GL_SRGB8_ALPHA8 : GL_RGBA8;
+    // Normal maps at 16 bits a channel (prepare.hpp's detail::TextureUse; the RenderNormals tests).
+    const GLenum format = srgb                                ? GL_SRGB8_ALPHA8
+                          : use == detail::TextureUse::normal ? GL_RGBA16
+                                                              : GL_RGBA8;
     if (!upload_level(0, format, image, budget)) {
         return 0;
     }
@@ -248,8 +267,7 @@ struct SceneDraw {
     GLenum color_format = GL_RGBA8;
     GLuint resolve_fbo = 0, draw_fbo = 0;
     GLint max_texels = 0;
-    std::map<std::pair<int, bool>, GLuint>
-        uploaded; ///< textures, each uploaded once a colour space
+    std::map<std::pair<int, detail::TextureUse>, GLuint> uploaded; ///< each texture once a use
 
     // The lint view's class per triangle: the prepared ones, with the triangles beside a
     // seam_visible seam (lint's default threshold) marked 5. Computed only for this view.
@@ -329,18 +347,18 @@ struct SceneDraw {
         return Ok{};
     }
 
-    // A texture the materials use, uploaded once (colour ones as sRGB); 0 for none.
-    GLuint texture_of(int index, bool srgb) {
+    // A texture the materials use, uploaded once for each way it is read; 0 for none.
+    GLuint texture_of(int index, detail::TextureUse use) {
         if (index < 0 || std::size_t(index) >= scene.textures.size() ||
             scene.textures[std::size_t(index)].image.width == 0) {
             return 0;
         }
-        auto key = std::make_pair(index, srgb);
+        auto key = std::make_pair(index, use);
         if (auto it = uploaded.find(key); it != uploaded.end()) {
             return it->second;
         }
         const GLuint t =
-            upload_texture(res, scene.textures[std::size_t(index)].image, srgb, options.budget);
+            upload_texture(res, scene.textures[std::size_t(index)].image, use, options.budget);
         uploaded.emplace(key, t);
         return t;
     }
@@ -435,12 +453,13 @@ struct SceneDraw {
             d.lint_texture = texture_buffer(r, classes.data(), classes.size(), GL_R8UI, nullptr);
         }
         const Material &m = *p.material;
-        d.normal_map = p.has_uvs ? texture_of(m.normal_texture.texture, false) : 0;
-        d.base_map = texture_of(m.base_color_texture.texture, true);
-        d.gloss_map = texture_of(m.gloss_texture.texture, false);
+        d.normal_map =
+            p.has_uvs ? texture_of(m.normal_texture.texture, detail::TextureUse::normal) : 0;
+        d.base_map = texture_of(m.base_color_texture.texture, detail::TextureUse::color);
+        d.gloss_map = texture_of(m.gloss_texture.texture, detail::TextureUse::data);
         if (pbr) {
-            d.occlusion_map = texture_of(m.occlusion_texture.texture, false);
-            d.emissive_map = texture_of(m.emissive_texture.texture, true);
+            d.occlusion_map = texture_of(m.occlusion_texture.texture, detail::TextureUse::data);
+            d.emissive_map = texture_of(m.emissive_texture.texture, detail::TextureUse::color);
         }
         if (auto s = options.budget.check_deadline("uploading textures"); !s) {
             return s.error(); // an upload stopped part-way (its texture is 0)

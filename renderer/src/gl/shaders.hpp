@@ -219,7 +219,10 @@ void main() {
 #endif
     frag = vec4(color, base.a);
 #elif VIEW == 1
-    vec3 world = normalize(v_T * n.x + v_B * n.y + v_N * n.z) * side;
+    // MikkTSpace's own reconstruction (mikktspace.h): the bitangent is rebuilt per pixel from the
+    // interpolated, unnormalized normal and tangent, and only the combination is normalized.
+    vec3 B = (v_w < 0.0 ? -1.0 : 1.0) * cross(v_N, v_T);
+    vec3 world = normalize(v_T * n.x + B * n.y + v_N * n.z) * side;
     frag = vec4(world * 0.5 + 0.5, 1.0);
 #elif VIEW == 2
     frag = vec4(normalize(v_T) * 0.5 + 0.5, 1.0);

@@ -244,28 +244,29 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
     // Each texture is uploaded once for each way it is read (sRGB as a decal, linear as a normal
     // or gloss map): the GPU holds it with its mips (a third more), and the mips are built on
     // the CPU one upload at a time.
-    std::vector<std::pair<int, bool>> uploads;
-    const auto use = [&](const TextureRef &ref, bool srgb) {
+    std::vector<std::pair<int, detail::TextureUse>> uploads;
+    const auto use = [&](const TextureRef &ref, detail::TextureUse how) {
         if (ref.texture >= 0 && std::size_t(ref.texture) < scene.textures.size() &&
-            std::find(uploads.begin(), uploads.end(), std::make_pair(ref.texture, srgb)) ==
+            std::find(uploads.begin(), uploads.end(), std::make_pair(ref.texture, how)) ==
                 uploads.end()) {
-            uploads.emplace_back(ref.texture, srgb);
+            uploads.emplace_back(ref.texture, how);
         }
     };
     for (const Material &m : scene.materials) {
-        use(m.base_color_texture, true);
-        use(m.normal_texture, false);
-        use(m.gloss_texture, false);
+        use(m.base_color_texture, detail::TextureUse::color);
+        use(m.normal_texture, detail::TextureUse::normal);
+        use(m.gloss_texture, detail::TextureUse::data);
         if (o.shading == Shading::pbr) {
-            use(m.occlusion_texture, false);
-            use(m.emissive_texture, true);
+            use(m.occlusion_texture, detail::TextureUse::data);
+            use(m.emissive_texture, detail::TextureUse::color);
         }
     }
     std::size_t texture_bytes = 0, largest_mips = 0;
-    for (const auto &[index, srgb] : uploads) {
+    for (const auto &[index, how] : uploads) {
         const Image &image = scene.textures[std::size_t(index)].image;
+        // The CPU builds 8-bit mips (a third more) one upload at a time.
         const std::size_t bytes = std::size_t(image.width) * std::size_t(image.height) * 4;
-        texture_bytes = saturating_mul_add(bytes / 3, 4, texture_bytes);
+        texture_bytes = saturating_mul_add(bytes / 3, detail::gpu_texel_bytes(how), texture_bytes);
         largest_mips = std::max(largest_mips, bytes / 3);
     }
     texture_bytes = saturating_mul_add(1, texture_bytes, largest_mips);

@@ -85,6 +85,16 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &options, 
                               const PreparedGeometry *geometry);
 
 /// Work bounds of one render over all its frames (too_large past them).
+/// How the renderer reads a texture, which decides how the GPU holds it: colour textures as
+/// sRGB and other data at 8 bits a channel, normal maps at 16 (llvmpipe filters 8-bit textures
+/// in 8-bit fixed point, which bent a normal map's filtered normals by about 0.2 degrees).
+enum class TextureUse { color, data, normal };
+
+/// Bytes a texel of the level-0 image takes on the GPU (check_render_budget's estimate).
+inline constexpr std::size_t gpu_texel_bytes(TextureUse use) {
+    return use == TextureUse::normal ? 8 : 4;
+}
+
 inline constexpr std::size_t kMaxDrawnTriangles = 64u << 20;
 inline constexpr std::size_t kMaxRecomputedTriangles = 16u << 20;
 /// too_large when `frames` frames of `triangles` are over those bounds.
