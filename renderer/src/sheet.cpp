@@ -149,15 +149,24 @@ Result<std::vector<SheetCell>> render_cells(RenderContext &context, const Scene 
             cell.image.width = o.width;
             cell.image.height = o.height;
             cell.image.rgba.resize(std::size_t(o.width) * std::size_t(o.height) * 4);
+            // A 16-bit read-back (raw views at bit_depth 16) is cut into cells as well.
+            const bool wide = sheet->rgba16.size() == sheet->rgba.size();
+            if (wide) {
+                cell.image.rgba16.resize(cell.image.rgba.size());
+            }
             const int columns = std::max(1, sheet->width / o.width);
             const int x0 = (i % columns) * o.width, y0 = (i / columns) * o.height;
             for (int y = 0; y < o.height; ++y) {
-                const auto from =
-                    sheet->rgba.begin() +
-                    std::ptrdiff_t(
-                        (std::size_t(y0 + y) * std::size_t(sheet->width) + std::size_t(x0)) * 4);
-                std::copy(from, from + std::ptrdiff_t(o.width) * 4,
-                          cell.image.rgba.begin() + std::ptrdiff_t(std::size_t(y) * o.width * 4));
+                const auto from = std::ptrdiff_t(
+                    (std::size_t(y0 + y) * std::size_t(sheet->width) + std::size_t(x0)) * 4);
+                const auto to = std::ptrdiff_t(std::size_t(y) * o.width * 4);
+                const auto n = std::ptrdiff_t(o.width) * 4;
+                std::copy(sheet->rgba.begin() + from, sheet->rgba.begin() + from + n,
+                          cell.image.rgba.begin() + to);
+                if (wide) {
+                    std::copy(sheet->rgba16.begin() + from, sheet->rgba16.begin() + from + n,
+                              cell.image.rgba16.begin() + to);
+                }
             }
             cell.label = std::to_string(i + 1) + "/" + std::to_string(layout->cells);
             cells.push_back(std::move(cell));

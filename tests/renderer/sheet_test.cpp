@@ -134,6 +134,52 @@ TEST(ContactSheet, EachCellIsTheSingleRenderOfItsView) {
     }
 }
 
+TEST(ContactSheet, RawViewsAtSixteenBitsMakeASixteenBitSheet) {
+    const Scene s = lumpy();
+    RenderOptions o = options(40);
+    o.view = dot3::View::normal;
+    o.bit_depth = 16;
+    o.views = {ViewPreset::front, ViewPreset::iso};
+    const Image sheet = sheet_of(s, o);
+    ASSERT_EQ(sheet.rgba16.size(), sheet.rgba.size()) << "the sheet kept the 16-bit read-back";
+    int finer_than_8_bits = 0;
+    for (std::size_t i = 0; i < o.views.size(); ++i) {
+        RenderOptions single = options(40);
+        single.view = dot3::View::normal;
+        single.bit_depth = 16;
+        single.view_preset = o.views[i];
+        const Image cell = draw(s, single);
+        ASSERT_EQ(cell.rgba16.size(), cell.rgba.size());
+        const int x0 = int(i) * (40 + 4);
+        for (int y = 0; y < 40; ++y) {
+            for (int x = 0; x < 40; ++x) {
+                for (std::size_t k = 0; k < 4; ++k) {
+                    const std::uint16_t want =
+                        cell.rgba16[(std::size_t(y) * 40 + std::size_t(x)) * 4 + k];
+                    ASSERT_EQ(sheet.rgba16[(std::size_t(y) * std::size_t(sheet.width) +
+                                            std::size_t(x0 + x)) *
+                                               4 +
+                                           k],
+                              want)
+                        << "view " << i << " at " << x << "," << y;
+                    finer_than_8_bits += want % 257 != 0;
+                }
+            }
+        }
+    }
+    EXPECT_GT(finer_than_8_bits, 1000) << "not an 8-bit image widened";
+    // The caption's ink is in both planes.
+    int ink = 0;
+    for (int y = 40; y < 40 + dot3::kCaptionHeight; ++y) {
+        for (int x = 0; x < 40; ++x) {
+            const std::size_t p = (std::size_t(y) * std::size_t(sheet.width) + std::size_t(x)) * 4;
+            ink += sheet.rgba[p + 3] == 255 && sheet.rgba16[p + 3] == 65535 &&
+                   sheet.rgba16[p] == sheet.rgba[p] * 257;
+        }
+    }
+    EXPECT_GT(ink, 10);
+}
+
 TEST(ContactSheet, BadViewsAndOversizedSheetsAreRefused) {
     RenderOptions o = options(64);
     auto unknown = dot3::apply_overrides(o, {{"views", "front,sideways"}});

@@ -293,15 +293,16 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
         pixels = std::size_t(layout->width) * std::size_t(layout->height);
         target_bytes = saturating_mul_add(pixels, drawn_per_pixel + answer_bytes);
     } else {
-        // Cells drawn one at a time (a frame sheet at once), every cell kept, then the sheet and
-        // its encoding, or the animation's encoding of every cell.
+        // Cells drawn one at a time (a frame sheet at once), every cell kept, then the sheet (16
+        // bits besides 8 when its cells have both) and its encoding, or the animation's encoding
+        // of every cell.
         pixels = layout->animated ? cells_pixels
                                   : std::size_t(layout->width) * std::size_t(layout->height);
         const std::size_t drawn = layout->kind == SheetKind::frames ? cells_pixels : cell_pixels;
-        target_bytes =
-            saturating_mul_add(drawn, drawn_per_pixel,
-                               saturating_mul_add(cells_pixels, read_back_bytes,
-                                                  saturating_mul_add(pixels, 4 + answer_bytes)));
+        target_bytes = saturating_mul_add(
+            drawn, drawn_per_pixel,
+            saturating_mul_add(cells_pixels, read_back_bytes,
+                               saturating_mul_add(pixels, read_back_bytes + answer_bytes)));
     }
     const std::size_t total =
         saturating_mul_add(1, saturating_mul_add(1, scene_bytes, geometry_bytes),

@@ -163,10 +163,11 @@ int draw_label(Image &image, int x, int y, int x_end, std::string_view text,
                     px >= image.width || py < 0 || py >= image.height) {
                     continue;
                 }
-                std::copy(
-                    colour.begin(), colour.end(),
-                    image.rgba.begin() +
-                        std::ptrdiff_t((std::size_t(py) * image.width + std::size_t(px)) * 4));
+                const std::size_t p = (std::size_t(py) * image.width + std::size_t(px)) * 4;
+                std::copy(colour.begin(), colour.end(), image.rgba.begin() + std::ptrdiff_t(p));
+                for (std::size_t c = 0; c < 4 && !image.rgba16.empty(); ++c) {
+                    image.rgba16[p + c] = std::uint16_t(colour[c] * 257);
+                }
             }
         }
     }
@@ -183,6 +184,19 @@ Image compose_sheet(const std::vector<SheetCell> &cells, const SheetLayout &l,
     for (std::size_t p = 0; p < sheet.rgba.size(); p += 4) {
         std::copy(fill.begin(), fill.end(), sheet.rgba.begin() + std::ptrdiff_t(p));
     }
+    // Cells read back at 16 bits (raw views at bit_depth 16) make a 16-bit sheet as well.
+    const std::size_t used = std::min(cells.size(), std::size_t(std::max(l.cells, 0)));
+    const bool wide =
+        used > 0 &&
+        std::all_of(cells.begin(), cells.begin() + std::ptrdiff_t(used), [](const SheetCell &c) {
+            return !c.image.rgba16.empty() && c.image.rgba16.size() == c.image.rgba.size();
+        });
+    if (wide) {
+        sheet.rgba16.resize(sheet.rgba.size());
+        for (std::size_t p = 0; p < sheet.rgba16.size(); ++p) {
+            sheet.rgba16[p] = std::uint16_t(fill[p % 4] * 257);
+        }
+    }
     // Captions: opaque black or white against an opaque background, by its lightness; grey,
     // readable on light and dark pages, over a transparent one.
     std::array<std::uint8_t, 4> ink{128, 128, 128, 255};
@@ -198,10 +212,15 @@ Image compose_sheet(const std::vector<SheetCell> &cells, const SheetLayout &l,
         const int y0 = row * (l.cell_height + l.caption + l.gap);
         const int w = std::min(cell.width, l.cell_width), h = std::min(cell.height, l.cell_height);
         for (int y = 0; y < h; ++y) {
-            const auto from = cell.rgba.begin() + std::ptrdiff_t(std::size_t(y) * cell.width * 4);
-            std::copy(from, from + std::ptrdiff_t(w) * 4,
-                      sheet.rgba.begin() +
-                          std::ptrdiff_t((std::size_t(y0 + y) * l.width + std::size_t(x0)) * 4));
+            const auto from = std::ptrdiff_t(std::size_t(y) * cell.width * 4);
+            const auto to = std::ptrdiff_t((std::size_t(y0 + y) * l.width + std::size_t(x0)) * 4);
+            std::copy(cell.rgba.begin() + from, cell.rgba.begin() + from + std::ptrdiff_t(w) * 4,
+                      sheet.rgba.begin() + to);
+            if (wide) {
+                std::copy(cell.rgba16.begin() + from,
+                          cell.rgba16.begin() + from + std::ptrdiff_t(w) * 4,
+                          sheet.rgba16.begin() + to);
+            }
         }
         if (l.caption > 0) {
             const int text_width = int(cells[i].label.size()) * 6 - 1;
