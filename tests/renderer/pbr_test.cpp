@@ -10,6 +10,7 @@
 
 #include <gtest/gtest.h>
 
+#include <array>
 #include <cmath>
 #include <filesystem>
 #include <fstream>
@@ -159,6 +160,57 @@ TEST(Pbr, FresnelRisesTowardGrazing) {
         previous = std::max(previous, int(at(dx)));
     }
     EXPECT_GT(linear_of(at(r * 95 / 100)), 3 * linear_of(at(0)));
+}
+
+// KHR_materials_ior and KHR_materials_specular: a black dielectric facing the camera in a
+// uniform white environment reflects its F0 (within 0.01 decoded, as above): ((ior - 1) /
+// (ior + 1))^2 * specularColorFactor, times specularFactor.
+TEST(Pbr, IorAndSpecularSetTheDielectricsFresnel) {
+    RenderOptions o = pbr_options(96);
+    o.environment_image = uniform_environment(1);
+    const auto head_on = [&](const dot3::Material &m, const char *name) {
+        const Image image = draw(scene_of(dot3::test::sphere(48, 24), m), o, name);
+        const std::uint8_t *p = image.at(image.width / 2, image.height / 2);
+        return std::array<float, 3>{linear_of(p[0]), linear_of(p[1]), linear_of(p[2])};
+    };
+    dot3::Material m = material(0, 0, 0.3f);
+    EXPECT_NEAR(head_on(m, "ior_default")[1], 0.04f, 0.01f);
+    m.ior = 2.0f; // F0 = 1/9
+    EXPECT_NEAR(head_on(m, "ior_2")[1], 0.111f, 0.015f);
+    m.ior = 1.5f;
+    m.specular_factor = 0; // no specular at all: black
+    EXPECT_LT(head_on(m, "specular_0")[1], 0.004f);
+    m.specular_factor = 1;
+    m.specular_color_factor = {1, 0, 0}; // only red reflects
+    const auto red = head_on(m, "specular_red");
+    EXPECT_NEAR(red[0], 0.04f, 0.01f);
+    EXPECT_LT(red[1], 0.004f);
+    EXPECT_LT(red[2], 0.004f);
+}
+
+// KHR_materials_unlit: the base colour comes back as it is, whatever lights and environment.
+TEST(Pbr, UnlitWritesItsBaseColourWithoutLight) {
+    RenderOptions o = pbr_options(64);
+    o.environment_image = uniform_environment(4);
+    o.lights_given = false; // the key light too
+    dot3::Material m = material(0.25f, 1, 0.2f);
+    m.base_color = {0.5f, 0.25f, 0.125f, 1};
+    m.unlit = true;
+    const Image image = draw(scene_of(dot3::test::sphere(48, 24), m), o, "unlit");
+    int covered = 0;
+    for (int y = 0; y < image.height; ++y) {
+        for (int x = 0; x < image.width; ++x) {
+            const std::uint8_t *p = image.at(x, y);
+            if (p[3] != 255) {
+                continue;
+            }
+            ++covered;
+            ASSERT_NEAR(p[0], srgb8(0.5f), 1) << x << "," << y;
+            ASSERT_NEAR(p[1], srgb8(0.25f), 1) << x << "," << y;
+            ASSERT_NEAR(p[2], srgb8(0.125f), 1) << x << "," << y;
+        }
+    }
+    EXPECT_GT(covered, 1000);
 }
 
 TEST(Pbr, HighlightPeakIsGgxAndWidensWithRoughness) {

@@ -604,4 +604,52 @@ TEST(SceneInput, RealJpegDecodes) {
     EXPECT_GT(r->height, 16);
 }
 
+// --- Material extensions ------------------------------------------------------------------------
+
+TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
+    GltfAsset a = quad();
+    a.finish();
+    a.json["buffers"][0]["uri"] =
+        "data:application/octet-stream;base64," + dot3::test::base64(a.bin);
+    a.json["materials"] = {
+        {{"extensions",
+          {{"KHR_materials_unlit", json::object()},
+           {"KHR_materials_ior", {{"ior", 2.0}}},
+           {"KHR_materials_specular",
+            {{"specularFactor", 0.5},
+             {"specularColorFactor", {1.0, 0.5, 0.25}},
+             {"specularColorTexture", {{"index", 0}}}}}}}},
+        {{"extensions", {{"KHR_materials_clearcoat", {{"clearcoatFactor", 1.0}}}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.json["extensionsUsed"] = {"KHR_materials_unlit", "KHR_materials_ior",
+                                "KHR_materials_specular", "KHR_materials_clearcoat"};
+    a.json["extensionsRequired"] = {"KHR_materials_unlit"}; // one dot3 honours: it loads
+    auto scene = dot3::load_gltf(bytes_of(a.json.dump()));
+    ASSERT_TRUE(scene) << scene.error().message;
+    ASSERT_EQ(scene->materials.size(), 2u);
+    const dot3::Material &m = scene->materials[0];
+    EXPECT_TRUE(m.unlit);
+    EXPECT_FLOAT_EQ(m.ior, 2.0f);
+    EXPECT_FLOAT_EQ(m.specular_factor, 0.5f);
+    EXPECT_FLOAT_EQ(m.specular_color_factor[1], 0.5f);
+    EXPECT_FLOAT_EQ(m.specular_color_factor[2], 0.25f);
+    EXPECT_FALSE(scene->materials[1].unlit);
+    EXPECT_FLOAT_EQ(scene->materials[1].ior, 1.5f); // glTF's default
+    const auto noted = [&](const std::string &text) {
+        for (const auto &n : scene->notes) {
+            if (n.find(text) != std::string::npos) {
+                return true;
+            }
+        }
+        return false;
+    };
+    EXPECT_TRUE(noted("KHR_materials_clearcoat is not supported: rendered without it"));
+    EXPECT_TRUE(noted("KHR_materials_specular's specularColorTexture is not read"));
+    EXPECT_FALSE(noted("KHR_materials_unlit")) << "a supported extension is not noted";
+    // A required extension dot3 does not honour still refuses the file.
+    a.json["extensionsRequired"] = {"KHR_materials_clearcoat"};
+    expect_error(dot3::load_gltf(bytes_of(a.json.dump())), ErrorCode::unusable,
+                 "KHR_materials_clearcoat");
+}
+
 } // namespace

@@ -61,6 +61,12 @@ struct Material {
     float occlusion_strength = 1;
     Vec3f emissive{0, 0, 0};     ///< linear radiance, times KHR_materials_emissive_strength
     TextureRef emissive_texture; ///< sRGB-encoded
+    // glTF material extensions that shading pbr reads (docs/shading.md); dot3 shading ignores
+    // them.
+    bool unlit = false; ///< KHR_materials_unlit: the base colour as it is, no light at all
+    float ior = 1.5f;   ///< KHR_materials_ior (1 or more): a dielectric's F0 = ((ior-1)/(ior+1))^2
+    float specular_factor = 1;            ///< KHR_materials_specular: scales a dielectric's F
+    Vec3f specular_color_factor{1, 1, 1}; ///< KHR_materials_specular: tints a dielectric's F0
     bool double_sided = false;
     AlphaMode alpha_mode = AlphaMode::opaque;
     float alpha_cutoff = 0.5f;

@@ -13,8 +13,14 @@
 // with Fdez-Aguera's multiple-scattering compensation ("A Multiple-Scattering Microfacet Model
 // for Real-Time Image-based Lighting", 2019) so a white furnace comes back white.
 //
+// Material extensions: KHR_materials_ior and KHR_materials_specular set the dielectric's F0
+// (min(((ior - 1) / (ior + 1))^2 * specularColorFactor, 1), computed on the CPU) and its
+// specular weight (specularFactor: the Fresnel term scaled, the diffuse keeping what it leaves),
+// as the extensions' specifications write dielectric_brdf; KHR_materials_unlit (UNLIT) writes
+// the base colour and emission without light.
+//
 // Variants: LIGHTS, HAS_NORMAL_MAP, HAS_BASE_MAP, HAS_METALLIC_ROUGHNESS_MAP,
-// HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING.
+// HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING, UNLIT.
 
 namespace dot3::gl {
 
@@ -76,6 +82,8 @@ uniform sampler2D u_dfg;           // (N.V, roughness) -> (A, B)
 uniform vec4 u_base_color;
 uniform float u_metallic;
 uniform float u_roughness;
+uniform vec3 u_dielectric_f0;     // 0.04 for glTF's default ior 1.5
+uniform float u_specular_weight;  // KHR_materials_specular's specularFactor
 uniform float u_occlusion_strength;
 uniform vec3 u_emissive;
 uniform float u_normal_scale;
@@ -127,7 +135,7 @@ vec3 brdf(vec3 base, float metallic, float alpha, float n_dot_l, float n_dot_v, 
     float specular = visibility(n_dot_l, n_dot_v, alpha) * distribution(n_dot_h, alpha);
     float schlick = pow(1.0 - v_dot_h, 5.0);
     vec3 metal = specular * (base + (1.0 - base) * schlick);
-    float f = 0.04 + 0.96 * schlick;
+    vec3 f = u_specular_weight * (u_dielectric_f0 + (1.0 - u_dielectric_f0) * schlick);
     vec3 dielectric = mix(base / PI, vec3(specular), f);
     return mix(dielectric, metal, metallic);
 }
@@ -162,6 +170,11 @@ void main() {
 #ifdef ALPHA_MASK
     if (base.a < u_alpha_cutoff) discard;
     base.a = 1.0;
+#endif
+#ifdef UNLIT
+    // KHR_materials_unlit: the base colour is the colour; viewers tone map it as any other.
+    frag = vec4(tone_map(base.rgb * u_exposure), base.a);
+    return;
 #endif
     float metallic = u_metallic;
     float roughness = u_roughness;
@@ -205,11 +218,12 @@ void main() {
     vec3 Vw = normalize(u_eye - v_world);
     float ndv = clamp(dot(nw, Vw), 1e-4, 1.0);
     vec2 dfg = texture(u_dfg, vec2(ndv, roughness)).rg;
-    vec3 f0 = mix(vec3(0.04), base.rgb, metallic);
+    vec3 f0 = mix(u_dielectric_f0, base.rgb, metallic);
+    float specular_weight = mix(u_specular_weight, 1.0, metallic); // metals keep all of theirs
     vec3 diffuse_color = base.rgb * (1.0 - metallic);
-    vec3 fss_ess = f0 * dfg.x + dfg.y;
+    vec3 fss_ess = specular_weight * (f0 * dfg.x + dfg.y);
     float ems = 1.0 - (dfg.x + dfg.y);
-    vec3 f_avg = f0 + (1.0 - f0) / 21.0;
+    vec3 f_avg = specular_weight * (f0 + (1.0 - f0) / 21.0);
     vec3 fms_ems = ems * fss_ess * f_avg / (1.0 - f_avg * ems);
     vec3 kd = diffuse_color * (1.0 - fss_ess - fms_ems);
     vec3 radiance = environment_specular(reflect(-Vw, nw), roughness) * u_environment_intensity;

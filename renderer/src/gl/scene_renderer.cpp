@@ -559,6 +559,8 @@ struct SceneDraw {
                 defines += "#define HAS_EMISSIVE_MAP 1\n";
             if (environment)
                 defines += "#define ENVIRONMENT 1\n";
+            if (m.unlit)
+                defines += "#define UNLIT 1\n";
         }
         // dot3 shading is tone mapped only when asked, so its output stays as it was.
         if (shaded && (pbr || options.tone_mapping || options.exposure_given)) {
@@ -610,6 +612,14 @@ struct SceneDraw {
         const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
         glUniform1f(loc("u_metallic"), m.metallic);
         glUniform1f(loc("u_roughness"), m.roughness);
+        // KHR_materials_ior and KHR_materials_specular: the dielectric's F0 and weight.
+        const float ior_ratio = (m.ior - 1) / (m.ior + 1);
+        std::array<float, 3> f0{};
+        for (std::size_t c = 0; c < 3; ++c) {
+            f0[c] = std::min(ior_ratio * ior_ratio * m.specular_color_factor[c], 1.0f);
+        }
+        glUniform3fv(loc("u_dielectric_f0"), 1, f0.data());
+        glUniform1f(loc("u_specular_weight"), m.specular_factor);
         glUniform1f(loc("u_occlusion_strength"), m.occlusion_strength);
         glUniform3fv(loc("u_emissive"), 1, m.emissive.data());
         if (environment) {

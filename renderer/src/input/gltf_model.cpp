@@ -119,18 +119,10 @@ bool is_meshopt_fallback(const nlohmann::json &buffer) {
 
 // Every extension the asset requires is one dot3 honours.
 Status check_required_extensions(const nlohmann::json &root) {
-    static const char *const kSupported[] = {
-        "KHR_mesh_quantization",           "KHR_texture_transform",      "KHR_lights_punctual",
-        "KHR_materials_emissive_strength", "KHR_draco_mesh_compression", "EXT_meshopt_compression",
-        "EXT_mesh_gpu_instancing",         "EXT_texture_webp",           "KHR_texture_basisu",
-        "KHR_materials_variants"};
     if (auto it = root.find("extensionsRequired"); it != root.end() && it->is_array()) {
         for (const auto &e : *it) {
             const std::string name = e.is_string() ? e.get<std::string>() : "?";
-            bool ok = false;
-            for (const char *s : kSupported) {
-                ok = ok || name == s;
-            }
+            const bool ok = supported_extension(name);
             if (!ok) {
                 return Error{ErrorCode::unusable,
                              "extensionsRequired names '" + name + "', which dot3 cannot honour"};

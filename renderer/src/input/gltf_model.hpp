@@ -7,9 +7,30 @@
 
 #include <map>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace dot3::gltf {
+
+/// The glTF extensions dot3 honours: it reads them (or decodes them before loading), so a file
+/// may require them. Any other extension a file uses is ignored with a note, and one it requires
+/// refuses the file.
+inline constexpr std::string_view kSupportedExtensions[] = {
+    "KHR_mesh_quantization",   "KHR_texture_transform",           "KHR_lights_punctual",
+    "KHR_materials_unlit",     "KHR_materials_emissive_strength", "KHR_materials_ior",
+    "KHR_materials_specular",  "KHR_materials_variants",          "KHR_draco_mesh_compression",
+    "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",         "EXT_texture_webp",
+    "KHR_texture_basisu"};
+
+/// Whether `name` is one of kSupportedExtensions.
+inline bool supported_extension(std::string_view name) {
+    for (std::string_view s : kSupportedExtensions) {
+        if (s == name) {
+            return true;
+        }
+    }
+    return false;
+}
 
 /// A model parsed by tinygltf after dot3's checks, with its images' encoded bytes kept aside
 /// (tinygltf never decodes an image).

@@ -74,6 +74,46 @@ TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
     return r;
 }
 
+// A number of an extension object, clamped to [lo, hi]; `fallback` where it is absent or not a
+// number (the validator's findings already say so).
+float extension_number(const tinygltf::Value &e, const char *key, float fallback, float lo,
+                       float hi) {
+    if (!e.IsObject() || !e.Has(key) || !e.Get(key).IsNumber()) {
+        return fallback;
+    }
+    const double v = e.Get(key).GetNumberAsDouble();
+    return std::isfinite(v) ? std::clamp(float(v), lo, hi) : fallback;
+}
+
+// The material extensions shading pbr reads: KHR_materials_unlit, KHR_materials_ior and
+// KHR_materials_specular's factors. Its textures are noted, not read.
+void read_material_extensions(const tinygltf::Material &m, Material &out,
+                              std::vector<std::string> &notes) {
+    out.unlit = m.extensions.count("KHR_materials_unlit") != 0;
+    if (auto e = m.extensions.find("KHR_materials_ior"); e != m.extensions.end()) {
+        // ior 0 is the extension's own value for "as large as it goes": a mirror-like F0 of 1.
+        const float ior = extension_number(e->second, "ior", 1.5f, 0.0f, 1e4f);
+        out.ior = ior == 0 ? 1e4f : std::max(ior, 1.0f);
+    }
+    if (auto e = m.extensions.find("KHR_materials_specular"); e != m.extensions.end()) {
+        out.specular_factor = extension_number(e->second, "specularFactor", 1, 0, 1);
+        if (e->second.Has("specularColorFactor") &&
+            e->second.Get("specularColorFactor").ArrayLen() == 3) {
+            for (int i = 0; i < 3; ++i) {
+                const auto &c = e->second.Get("specularColorFactor").Get(i);
+                out.specular_color_factor[std::size_t(i)] =
+                    c.IsNumber() ? std::clamp(float(c.GetNumberAsDouble()), 0.0f, 1e4f) : 1.0f;
+            }
+        }
+        for (const char *texture : {"specularTexture", "specularColorTexture"}) {
+            if (e->second.Has(texture)) {
+                notes.push_back("material '" + m.name + "': KHR_materials_specular's " + texture +
+                                " is not read; its factors are");
+            }
+        }
+    }
+}
+
 Material convert_material(const tinygltf::Model &model, const tinygltf::Material &m) {
     Material out;
     const auto &pbr = m.pbrMetallicRoughness;
@@ -982,6 +1022,19 @@ void add_validation_notes(const std::vector<LintIssue> &findings, Scene &scene) 
     }
 }
 
+// Every extension the file uses that dot3 does not honour is said to be ignored, once, in the
+// answer's notes.
+void note_unread_extensions(const tinygltf::Model &model, std::vector<std::string> &notes) {
+    for (const std::string &name : model.extensionsUsed) {
+        if (!gltf::supported_extension(name)) {
+            const bool transmission =
+                name == "KHR_materials_transmission" || name == "KHR_materials_volume";
+            notes.push_back(name + " is not supported: rendered without it" +
+                            (transmission ? " (surfaces are drawn opaque)" : ""));
+        }
+    }
+}
+
 } // namespace
 
 Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &files,
@@ -999,7 +1052,9 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
     Scene scene;
     for (const auto &m : model.materials) {
         scene.materials.push_back(convert_material(model, m));
+        read_material_extensions(m, scene.materials.back(), scene.notes);
     }
+    note_unread_extensions(model, scene.notes);
     read_variants(model, scene);
     if (auto s = load_textures(loaded, limits, scene); !s) {
         return s.error();
