@@ -149,6 +149,17 @@ add_test(NAME PreviewPage.EndToEndInChromium
 set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
                      FIXTURES_REQUIRED npm_tools LABELS e2e)
 
+# Fidelity against <model-viewer> (issue #17): 16 assets rendered by @google/model-viewer in Chromium
+# and by dot3 --shading pbr from the same exact camera, scored with RMS-YIQ in dB (lower is
+# closer); side-by-side images and fidelity.tsv in test-artifacts/fidelity. dot3 does not meet the
+# issue's targets yet (every asset <= -17 dB, median <= -22 dB): this asserts that every asset was
+# scored and a regression bound from the measured figures (README, "Fidelity").
+add_test(NAME Fidelity.AgainstModelViewer
+         COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/fidelity_test.sh $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR}
+                 ${CMAKE_BINARY_DIR}/test-artifacts/fidelity --max-worst -8 --max-median -13.5)
+set_tests_properties(Fidelity.AgainstModelViewer PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
+                     FIXTURES_REQUIRED npm_tools LABELS e2e)
+
 # Scale-out: redis-server, three dot3d replicas and nginx on loopback; a replica killed mid-job,
 # restarted; Redis restarted.
 add_test(NAME ScaleOut.ReplicasBehindNginxWithJobsInRedis
