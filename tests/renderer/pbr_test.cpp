@@ -326,8 +326,9 @@ TEST(Pbr, EnvironmentRotationTurnsTheReflection) {
 
 TEST(Pbr, NeutralStudioLightsAMetalSphereAndATexturedBox) {
     // The built-in studio by eye (the images are test artifacts): here, that a rough white
-    // dielectric comes back mid-to-light grey on average (0.35..0.9 decoded, after tone mapping)
-    // and a smooth metal sphere shows the studio's lights (a range of at least 150 codes).
+    // dielectric comes back mid-to-light grey on average (0.35..0.95 decoded, after tone mapping;
+    // model-viewer's own render of a white matte sphere in its neutral room averages 0.91) and a
+    // smooth metal sphere shows the studio's lights (a range of at least 150 codes).
     RenderOptions o = pbr_options(128);
     o.tone_mapping.reset();
     const Image matte =
@@ -344,7 +345,7 @@ TEST(Pbr, NeutralStudioLightsAMetalSphereAndATexturedBox) {
     }
     ASSERT_GT(n, 1000);
     EXPECT_GT(sum / n, 0.35);
-    EXPECT_LT(sum / n, 0.9);
+    EXPECT_LT(sum / n, 0.95);
     const Image metal =
         draw(scene_of(dot3::test::sphere(64, 32), material(0.95f, 1, 0.15f)), o, "neutral-metal");
     int lo = 255, hi = 0;

@@ -6,9 +6,12 @@
 #include "math.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstring>
+#include <iterator>
 #include <mutex>
+#include <optional>
 #include <thread>
 
 namespace dot3::detail {
@@ -21,33 +24,6 @@ constexpr float kPi = 3.14159265358979f;
 Vec3f direction_of(float u, float v) {
     const float phi = 2 * kPi * (u - 0.5f), theta = kPi * v;
     return {std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi)};
-}
-
-float smoothstep(float e0, float e1, float x) {
-    const float t = std::clamp((x - e0) / (e1 - e0), 0.0f, 1.0f);
-    return t * t * (3 - 2 * t);
-}
-
-// A soft-edged rectangular area light of the neutral studio, seen from the model: its centre
-// direction, angular half-extents (radians) across and up, and radiance.
-struct Panel {
-    Vec3f centre;
-    float half_across, half_up, radiance;
-};
-
-float panel_light(const Panel &p, const Vec3f &d) {
-    const Vec3f c = normalizef(p.centre);
-    const float along = dotf(d, c);
-    if (along <= 0) {
-        return 0;
-    }
-    const Vec3f across = normalizef(crossf({0, 1, 0}, c));
-    const Vec3f up = crossf(c, across);
-    const float a = std::abs(std::atan2(dotf(d, across), along));
-    const float b = std::abs(std::atan2(dotf(d, up), along));
-    constexpr float kSoft = 0.06f; // radians of the edge's falloff, either side
-    return p.radiance * (1 - smoothstep(p.half_across - kSoft, p.half_across + kSoft, a)) *
-           (1 - smoothstep(p.half_up - kSoft, p.half_up + kSoft, b));
 }
 
 // A box-filtered mip chain of an equirectangular image, level 0 the image itself.
@@ -315,30 +291,137 @@ std::size_t PrefilteredEnvironment::bytes() const {
 }
 
 EnvironmentImage neutral_environment(int width) {
-    // A grey room, brighter overhead and darker underfoot, with a large softbox above and in
-    // front, tall strips at the left and right, and a smaller panel above and behind.
-    static const Panel kPanels[] = {
-        {{0.0f, 0.85f, 0.55f}, 0.55f, 0.30f, 3.2f},
-        {{-1.0f, 0.25f, 0.45f}, 0.14f, 0.55f, 4.0f},
-        {{1.0f, 0.30f, -0.10f}, 0.16f, 0.50f, 3.0f},
-        {{0.3f, 0.65f, -1.0f}, 0.35f, 0.20f, 2.5f},
+    // A room seen from inside, the way model-viewer builds its "neutral" environment (a scene
+    // rendered into a cube map): a white box 31.5 x 28.5 x 31.5 around the model, its floor 4.55
+    // below it, lit by one point light (400 cd, cut off at 28, inverse square) over the model; a
+    // few white boxes standing on the floor; emissive panels (radiance 80, 23, 16, ...) on the
+    // walls. Every direction from the model is traced to the nearest surface: a panel gives its
+    // radiance, a wall or box the point light's diffuse reflection (white, no shadows). 2 x 2
+    // rays a texel. The whole is scaled by 1.3, the exposure model-viewer adds for it.
+    struct Box {
+        Vec3f centre, half;
+        float turn;     // about +Y, radians (+X toward -Z)
+        float emission; // 0: white diffuse
     };
+    static const Box kBoxes[] = {
+        {{-10.906f, -4.5f, 1.846f}, {1.164f, 3.953f, 2.326f}, -0.195f, 0},
+        {{-5.607f, -4.254f, -0.758f}, {0.985f, 0.767f, 1.978f}, 0.994f, 0},
+        {{6.167f, -3.66f, 7.803f}, {1.964f, 3.143f, 1.844f}, 0.561f, 0},
+        {{-2.017f, -3.482f, 6.124f}, {1.001f, 2.283f, 1.032f}, 0.333f, 0},
+        {{2.291f, -4.256f, -2.621f}, {0.773f, 0.776f, 0.748f}, -0.286f, 0},
+        {{-2.193f, -3.869f, -5.547f}, {1.938f, 1.744f, 1.493f}, 0.516f, 0},
+        {{-14.0f, 6.5f, 8.0f}, {0.05f, 1.25f, 1.25f}, 0, 80},
+        {{-14.0f, 10.5f, -4.0f}, {0.05f, 1.25f, 1.25f}, 0, 80},
+        {{14.0f, 8.5f, 0.0f}, {0.05f, 2.5f, 2.5f}, 0, 23},
+        {{0.0f, 5.5f, 14.0f}, {2.5f, 2.5f, 0.05f}, 0, 16},
+        {{7.0f, 4.5f, -14.0f}, {1.25f, 1.25f, 0.05f}, 0, 80},
+        {{-7.0f, 12.5f, -14.0f}, {1.25f, 1.25f, 0.05f}, 0, 80},
+    };
+    const Vec3f room_centre{0, 9.7f, 0}, room_half{15.75f, 14.25f, 15.75f};
+    const Vec3f lamp{0.5f, 10.5f, 0.5f};
+    constexpr float kLampIntensity = 400, kLampCutoff = 28, kExposure = 1.3f;
+
+    // Slab test in a box's frame (`which`: its index; the room's is kCount): the distance along d
+    // from the model to the face the ray enters (inside the box: leaves) through, and that face's
+    // normal in world space, outward (inside: inward, toward the model).
+    struct Hit {
+        float t;
+        Vec3f normal;
+    };
+    constexpr std::size_t kCount = std::size(kBoxes);
+    std::array<float, kCount + 1> cosines{}, sines{}; // of each box's turn; the room's last
+    for (std::size_t i = 0; i < kCount; ++i) {
+        cosines[i] = std::cos(kBoxes[i].turn);
+        sines[i] = std::sin(kBoxes[i].turn);
+    }
+    cosines[kCount] = 1;
+    const auto local = [&](std::size_t i, const Vec3f &v) {
+        const float c = cosines[i], s = sines[i];
+        return Vec3f{c * v[0] - s * v[2], v[1], s * v[0] + c * v[2]};
+    };
+    const auto world = [&](std::size_t i, const Vec3f &v) {
+        const float c = cosines[i], s = sines[i];
+        return Vec3f{c * v[0] + s * v[2], v[1], -s * v[0] + c * v[2]};
+    };
+    const auto trace = [&](const Box &b, std::size_t which, const Vec3f &d,
+                           bool inside) -> std::optional<Hit> {
+        const Vec3f o = local(which, Vec3f{-b.centre[0], -b.centre[1], -b.centre[2]});
+        const Vec3f dl = local(which, d);
+        float t0 = -1e30f, t1 = 1e30f;
+        int axis0 = 0, axis1 = 0;
+        for (int k = 0; k < 3; ++k) {
+            const auto i = std::size_t(k);
+            if (std::abs(dl[i]) < 1e-12f) {
+                if (std::abs(o[i]) > b.half[i]) {
+                    return std::nullopt;
+                }
+                continue;
+            }
+            float a = (-b.half[i] - o[i]) / dl[i], c = (b.half[i] - o[i]) / dl[i];
+            if (a > c) {
+                std::swap(a, c);
+            }
+            if (a > t0) {
+                t0 = a;
+                axis0 = k;
+            }
+            if (c < t1) {
+                t1 = c;
+                axis1 = k;
+            }
+        }
+        if (t0 > t1 || t1 <= 0 || (!inside && t0 <= 0)) {
+            return std::nullopt;
+        }
+        const float t = inside ? t1 : t0;
+        const int axis = inside ? axis1 : axis0;
+        const auto ai = std::size_t(axis);
+        Vec3f n{0, 0, 0};
+        // Outward at the entry face; inward (toward the model) at the room's far wall.
+        n[ai] = (o[ai] + t * dl[ai] > 0) == inside ? -1.0f : 1.0f;
+        return Hit{t, world(which, n)};
+    };
+    const Box room{room_centre, room_half, 0, 0};
+    const auto radiance_along = [&](const Vec3f &d) {
+        std::optional<Hit> best = trace(room, kCount, d, true);
+        float emission = 0;
+        for (std::size_t i = 0; i < kCount; ++i) {
+            const auto h = trace(kBoxes[i], i, d, false);
+            if (h && (!best || h->t < best->t)) {
+                best = h;
+                emission = kBoxes[i].emission;
+            }
+        }
+        if (!best) {
+            return 0.0f;
+        }
+        if (emission > 0) {
+            return emission;
+        }
+        const Vec3f p{d[0] * best->t, d[1] * best->t, d[2] * best->t};
+        const Vec3f l = sub(lamp, p);
+        const float dist = std::sqrt(dotf(l, l));
+        const float cosine = std::max(0.0f, dotf(best->normal, l) / dist);
+        const float q = dist / kLampCutoff;
+        const float window = std::clamp(1 - q * q * q * q, 0.0f, 1.0f);
+        return kLampIntensity * cosine / std::max(dist * dist, 0.01f) * window * window / kPi;
+    };
+
     EnvironmentImage image;
     image.width = std::max(2, width);
     image.height = image.width / 2;
     image.rgb.resize(std::size_t(image.width) * std::size_t(image.height) * 3);
     for (int y = 0; y < image.height; ++y) {
         for (int x = 0; x < image.width; ++x) {
-            const Vec3f d = direction_of((float(x) + 0.5f) / float(image.width),
-                                         (float(y) + 0.5f) / float(image.height));
-            float radiance =
-                d[1] >= 0 ? 0.3f + 0.15f * d[1] : 0.3f - 0.18f * smoothstep(0.0f, 0.35f, -d[1]);
-            for (const Panel &p : kPanels) {
-                radiance += panel_light(p, d);
+            float radiance = 0;
+            for (int k = 0; k < 4; ++k) {
+                radiance += radiance_along(
+                    direction_of((float(x) + 0.25f + 0.5f * float(k & 1)) / float(image.width),
+                                 (float(y) + 0.25f + 0.5f * float(k >> 1)) / float(image.height)));
             }
             float *out =
                 &image.rgb[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * 3];
-            out[0] = out[1] = out[2] = radiance;
+            out[0] = out[1] = out[2] = kExposure * radiance / 4;
         }
     }
     return image;
