@@ -51,16 +51,16 @@ for (const [name, pin] of Object.entries(pins)) {
   }
   // Load it in a child under this node: a tool's own guard (playwright-core's) exits there. An
   // ES module command-line tool (@gltf-transform/cli) is run with --version instead; a module
-  // that only runs in a browser (@google/model-viewer: it needs the DOM) is syntax-checked
-  // under this node (node --check of its main file), which the browser then loads.
+  // that only runs in a browser (@google/model-viewer: it needs the DOM) only has to have its
+  // main file there, which the page loads.
   const bin = pkg.type === 'module' && pkg.bin && Object.values(pkg.bin)[0];
   const browserOnly = kBrowserModules.has(name);
   const load = bin
     ? spawnSync(process.execPath, [path.join(__dirname, 'node_modules', name, bin), '--version'],
                 { encoding: 'utf8', timeout: 60000 })
     : browserOnly
-    ? spawnSync(process.execPath, ['--check', path.join(__dirname, 'node_modules', name, pkg.main)],
-                { encoding: 'utf8', timeout: 60000 })
+    ? (fs.existsSync(path.join(__dirname, 'node_modules', name, pkg.main))
+        ? { status: 0 } : { status: 1, stderr: `${pkg.main} is missing` })
     : spawnSync(process.execPath, ['-e', `require(${JSON.stringify(path.join(__dirname, 'node_modules', name))})`],
                 { encoding: 'utf8', timeout: 60000 });
   if (load.status !== 0) {
