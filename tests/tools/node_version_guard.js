@@ -25,6 +25,9 @@ const satisfies = (range) => {
   return true;
 };
 
+// Modules that only run in a browser page (the fidelity test serves them to Chromium).
+const kBrowserModules = new Set(['@google/model-viewer']);
+
 const pins = JSON.parse(fs.readFileSync(path.join(__dirname, 'package.json'), 'utf8')).dependencies;
 for (const [name, pin] of Object.entries(pins)) {
   const manifest = path.join(__dirname, 'node_modules', name, 'package.json');
@@ -47,11 +50,17 @@ for (const [name, pin] of Object.entries(pins)) {
     }
   }
   // Load it in a child under this node: a tool's own guard (playwright-core's) exits there. An
-  // ES module command-line tool (@gltf-transform/cli) is run with --version instead.
+  // ES module command-line tool (@gltf-transform/cli) is run with --version instead; a module
+  // that only runs in a browser (@google/model-viewer: it needs the DOM) only has to have its
+  // main file there, which the page loads.
   const bin = pkg.type === 'module' && pkg.bin && Object.values(pkg.bin)[0];
+  const browserOnly = kBrowserModules.has(name);
   const load = bin
     ? spawnSync(process.execPath, [path.join(__dirname, 'node_modules', name, bin), '--version'],
                 { encoding: 'utf8', timeout: 60000 })
+    : browserOnly
+    ? (fs.existsSync(path.join(__dirname, 'node_modules', name, pkg.main))
+        ? { status: 0 } : { status: 1, stderr: `${pkg.main} is missing` })
     : spawnSync(process.execPath, ['-e', `require(${JSON.stringify(path.join(__dirname, 'node_modules', name))})`],
                 { encoding: 'utf8', timeout: 60000 });
   if (load.status !== 0) {
