@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(dot3 VERSION 0.2.0 LANGUAGES CXX)
+project(dot3 VERSION 0.3.0 LANGUAGES CXX)
 
 option(DOT3_WERROR "Treat compiler warnings as errors" OFF)
 set(DOT3_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined")

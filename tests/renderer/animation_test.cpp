@@ -75,6 +75,7 @@ int max_difference(const Image &a, const Image &b) {
 
 RenderOptions options(int size = 96) {
     RenderOptions o = dot3::default_options();
+    o.shading = dot3::Shading::dot3; // the expected values are the DOT3 equation's
     o.width = o.height = size;
     o.camera.position = dot3::Vec3f{0, 0.5f, 7};
     o.camera.target = dot3::Vec3f{0, 0.5f, 0};
@@ -304,6 +305,7 @@ TEST(SkinnedRender, AtTimeZeroEqualsTheStaticRender) {
     // Without an exact camera the rest pose is framed as the static asset is; a time on the
     // animation is framed over the whole motion (as its frame sheet is: sheet_test), wider.
     RenderOptions framed = dot3::default_options();
+    framed.shading = dot3::Shading::dot3;
     framed.width = framed.height = 64;
     const Image framed_plain = draw(plain, framed);
     EXPECT_LE(max_difference(framed_plain, draw(rigged, framed)), 1);

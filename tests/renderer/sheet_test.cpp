@@ -49,6 +49,9 @@ Scene lumpy() {
 
 RenderOptions options(int size) {
     RenderOptions o = dot3::default_options();
+    // The sheets' arithmetic is checked under the DOT3 equation (the key light on the camera);
+    // a pbr turntable also turns the environment (sheet.cpp).
+    o.shading = dot3::Shading::dot3;
     o.width = o.height = size;
     return o;
 }

@@ -143,6 +143,51 @@ TEST_F(Api, RenderMultipartGltfWithItsFiles) {
     EXPECT_EQ(error_code(r), "missing_file");
 }
 
+// glTF input defaults to pbr, the scene document to dot3 (CONTRACT.md), on every way in; an
+// explicit shading wins.
+TEST_F(Api, GltfDefaultsToPbrAndTheSceneDocumentToDot3) {
+    auto a = dot3::test::asset_from_mesh(dot3::test::sphere(24, 12));
+    a.json["materials"] = {{{"pbrMetallicRoughness",
+                             {{"baseColorFactor", {0.5, 0.5, 0.5, 1}},
+                              {"metallicFactor", 1},
+                              {"roughnessFactor", 0.5}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.finish();
+    const std::string glb = as_string(a.glb());
+    const auto render = [&](const std::string &query, const std::string &body,
+                            const std::string &type) {
+        auto r = http_request(port(), "POST", "/v1/render?size=32" + query, body, type);
+        expect_png(r, 32, 32);
+        return r.body;
+    };
+    const std::string bare = render("", glb, "model/gltf-binary");
+    const std::string pbr = render("&shading=pbr", glb, "model/gltf-binary");
+    const std::string dot3 = render("&shading=dot3", glb, "model/gltf-binary");
+    EXPECT_EQ(bare, pbr) << "a bare GLB is shaded pbr";
+    EXPECT_NE(bare, dot3);
+    EXPECT_EQ(render("", a.gltf_with_data_uri(), "model/gltf+json"), pbr) << "a bare glTF JSON";
+    // A scene document, with its glTF inline, stays dot3 unless it says pbr.
+    const std::string uri = "data:model/gltf-binary;base64," + dot3::test::base64(a.glb());
+    EXPECT_EQ(render("", json{{"gltf", uri}}.dump(), "application/json"), dot3);
+    EXPECT_EQ(render("", json{{"gltf", uri}, {"shading", "pbr"}}.dump(), "application/json"), pbr);
+    EXPECT_EQ(render("&shading=pbr", json{{"gltf", uri}}.dump(), "application/json"), pbr);
+    // Multipart: a model alone is a bare model (pbr); with a scene part it is the document's
+    // (dot3), so the document renders the same with its glTF inline or apart.
+    const std::string boundary = "b0undary";
+    const auto part = [&](const std::string &name, const std::string &type,
+                          const std::string &bytes) {
+        return "--" + boundary + "\r\nContent-Disposition: form-data; name=\"" + name +
+               "\"; filename=\"" + name + "\"\r\nContent-Type: " + type + "\r\n\r\n" + bytes +
+               "\r\n";
+    };
+    const std::string multipart = "multipart/form-data; boundary=" + boundary;
+    const std::string model = part("model", "model/gltf-binary", glb);
+    EXPECT_EQ(render("", model + "--" + boundary + "--\r\n", multipart), pbr);
+    const std::string with_scene = part("scene", "application/json", "{}") + model;
+    EXPECT_EQ(render("", with_scene + "--" + boundary + "--\r\n", multipart), dot3);
+    EXPECT_EQ(render("&shading=pbr", with_scene + "--" + boundary + "--\r\n", multipart), pbr);
+}
+
 TEST_F(Api, TangentsReturnsGlbWithTangents) {
     auto r = http_request(port(), "POST", "/v1/tangents", as_string(textured_asset().glb()),
                           "model/gltf-binary");
@@ -635,8 +680,9 @@ TEST_F(Api, AnimatedRendersTakeTimeFramesColumnsAndAnimation) {
     expect_png(http_request(port(), "POST", "/v1/render?size=32&time=1&animate=recompute", glb,
                             "model/gltf-binary"),
                32, 32);
-    // The scene document carries them too.
+    // The scene document carries them too (with the bare GLB's pbr, its own default being dot3).
     const json doc = {{"gltf", "data:model/gltf-binary;base64," + dot3::test::base64(a.glb())},
+                      {"shading", "pbr"},
                       {"time", 1},
                       {"animation", "bend"},
                       {"basis", {{"animate", "skin"}}},

@@ -105,6 +105,7 @@ struct RenderOptions {
     int quality = 0;                   ///< 1..100; 0: default_quality(format)
     int bit_depth = 8;                 ///< 8 or 16 (PNG only)
     // PBR shading, image-based lighting and tone mapping (docs/shading.md).
+    /// dot3 here and in a scene document; a bare glTF/GLB job starts from default_options() (pbr).
     Shading shading = Shading::dot3;
     EnvironmentChoice environment = EnvironmentChoice::neutral; ///< pbr: the surrounding light
     /// pbr: replaces the built-in environment when set (environment none still turns it off).
@@ -159,7 +160,8 @@ Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits =
 /// (a server caches it and applies each request's overrides to a copy of the options).
 Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &limits = {});
 
-/// Default options for a bare model (GLB or glTF without a document).
+/// Default options for a bare model (GLB or glTF without a document): RenderOptions{} with pbr
+/// shading. RenderOptions{} itself (and so the scene document) shades with dot3.
 RenderOptions default_options();
 
 /// Applies request overrides (the HTTP query parameters and CLI flags), each named and checked as

@@ -239,7 +239,7 @@ constexpr Row kRows[] = {
      [](const Value &v, RenderOptions &o) { o.fps = int(v.number); }},
     // PBR shading, the environment and tone mapping (docs/shading.md).
     {{.name = "shading", .flag = "--shading", .document = "shading", .type = T::choice, .values = kShadingNames,
-      .metavar = "S", .fallback = "dot3", .example = "pbr",
+      .metavar = "S", .fallback = "pbr for a glTF/GLB, dot3 for a scene document", .example = "pbr",
       .help = "the deck's Blinn-Phong DOT3 equation, or glTF's metallic-roughness BRDF with image-based light"},
      [](const Value &v, RenderOptions &o) { o.shading = Shading(v.index); }},
     {{.name = "environment", .flag = "--environment", .document = "environment", .type = T::choice,

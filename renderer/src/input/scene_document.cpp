@@ -409,7 +409,9 @@ std::string_view to_string(View view) {
 }
 
 RenderOptions default_options() {
-    return RenderOptions{};
+    RenderOptions options;
+    options.shading = Shading::pbr; // glTF input looks as glTF viewers show it (CONTRACT.md)
+    return options;
 }
 
 Result<std::vector<std::uint8_t>> decode_data_uri(std::string_view uri) {
@@ -492,7 +494,13 @@ Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &li
     } else if (input.scene) {
         doc = parse_scene_document_for_model(*input.scene, input.body, input.files, limits);
     } else {
+        // A bare model: its defaults are default_options()'s (pbr shading). A model that comes
+        // with a scene document (above) keeps the document's defaults, so a document renders the
+        // same whether its glTF is inline ($.gltf) or a part of its own.
         doc = parse_scene_document_for_model("{}", input.body, input.files, limits);
+        if (doc) {
+            doc->options.shading = default_options().shading;
+        }
     }
     // The variant changes the scene itself (each primitive's material), so it is chosen here,
     // before a server caches the scene (its cache key holds the variant parameter).
