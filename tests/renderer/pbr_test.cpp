@@ -373,4 +373,134 @@ TEST(Pbr, Dot3ShadingIsUnchangedUnlessToneMappingIsAsked) {
     EXPECT_NE(draw(s, o).rgba, a.rgba);
 }
 
+// A 64 x 64 texture: colour a where u < 0.5, b where u >= 0.5.
+dot3::Texture halves(std::array<std::uint8_t, 3> a, std::array<std::uint8_t, 3> b) {
+    dot3::Texture t;
+    t.image.width = t.image.height = 64;
+    for (int y = 0; y < 64; ++y) {
+        for (int x = 0; x < 64; ++x) {
+            const auto &c = x < 32 ? a : b;
+            t.image.rgba.insert(t.image.rgba.end(), {c[0], c[1], c[2], 255});
+        }
+    }
+    return t;
+}
+
+int max_difference(const Image &a, const Image &b) {
+    EXPECT_EQ(a.rgba.size(), b.rgba.size());
+    int d = 0;
+    for (std::size_t i = 0; i < a.rgba.size() && i < b.rgba.size(); ++i) {
+        d = std::max(d, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
+    }
+    return d;
+}
+
+TEST(Pbr, TextureTransformAndTexCoordPlaceTheEmissiveTexture) {
+    // An emissive plate, no light: each pixel is the texel it reads. The texture is red left of
+    // u = 0.5 and green right of it; pixels (16, 32) and (48, 32) read u ~ 0.26 and ~ 0.74, (32,
+    // 20) and (32, 44) v ~ 0.3 and ~ 0.7 (away from the edges, so within 1 code of 255 or 0).
+    dot3::Material m = material(0, 0, 1);
+    m.emissive = {1, 1, 1};
+    m.emissive_texture.texture = 0;
+    Scene s = scene_of(dot3::test::plane(4), m);
+    s.textures.push_back(halves({255, 0, 0}, {0, 255, 0}));
+    RenderOptions o = pbr_options(64);
+    o.environment = dot3::EnvironmentChoice::none;
+    const auto expect = [](const Image &im, int x, int y, int r, int g, const char *what) {
+        EXPECT_NEAR(im.at(x, y)[0], r, 1) << what << " at " << x << "," << y;
+        EXPECT_NEAR(im.at(x, y)[1], g, 1) << what << " at " << x << "," << y;
+    };
+    const Image plain = draw(s, o);
+    expect(plain, 16, 32, 255, 0, "untransformed");
+    expect(plain, 48, 32, 0, 255, "untransformed");
+    Scene offset = s; // u' = u + 0.5, wrapping (REPEAT): the halves swap
+    offset.materials[0].emissive_texture.offset = {0.5f, 0};
+    const Image o1 = draw(offset, o, "transform-offset");
+    expect(o1, 16, 32, 0, 255, "offset");
+    expect(o1, 48, 32, 255, 0, "offset");
+    Scene mirrored = s; // u' = 1 - u
+    mirrored.materials[0].emissive_texture.scale = {-1, 1};
+    mirrored.materials[0].emissive_texture.offset = {1, 0};
+    const Image o2 = draw(mirrored, o);
+    expect(o2, 16, 32, 0, 255, "scale -1, offset 1");
+    expect(o2, 48, 32, 255, 0, "scale -1, offset 1");
+    Scene turned = s; // rotation pi/2: u' = v, so the halves run top (red) to bottom (green)
+    turned.materials[0].emissive_texture.rotation = kPi / 2;
+    const Image o3 = draw(turned, o, "transform-rotation");
+    expect(o3, 32, 20, 255, 0, "rotation");
+    expect(o3, 32, 44, 0, 255, "rotation");
+    Scene second = s; // TEXCOORD_1 carries the mapping, TEXCOORD_0 is all 0.25 (red)
+    second.primitives[0].uvs = {std::vector<float>(s.primitives[0].uvs[0].size(), 0.25f),
+                                s.primitives[0].uvs[0]};
+    second.materials[0].emissive_texture.texcoord = 1;
+    const Image o4 = draw(second, o);
+    expect(o4, 16, 32, 255, 0, "texCoord 1");
+    expect(o4, 48, 32, 0, 255, "texCoord 1");
+    second.materials[0].emissive_texture.texcoord = 0;
+    expect(draw(second, o), 48, 32, 255, 0, "texCoord 0 of 0.25s");
+}
+
+TEST(Pbr, EveryTextureReadsThroughItsOwnTransformAndSet) {
+    // Base colour, metallic-roughness and occlusion in the neutral studio: a texture offset
+    // by its KHR_texture_transform (or read from TEXCOORD_1 that holds the offset UVs) draws what
+    // the same texture draws over UVs offset on the mesh, within 1 code; without the offset the
+    // picture differs by far more (each texture's halves differ strongly).
+    const TestMesh plain = dot3::test::plane(4);
+    const TestMesh shifted =
+        dot3::test::plane(4, [](float, float, float &u, float &) { u += 0.5f; });
+    RenderOptions o = pbr_options(64);
+    struct Slot {
+        const char *name;
+        dot3::TextureRef dot3::Material::*ref;
+        dot3::Texture texture;
+    };
+    const Slot slots[] = {
+        {"base colour", &dot3::Material::base_color_texture, halves({255, 40, 40}, {40, 255, 40})},
+        {"metallic-roughness", &dot3::Material::gloss_texture, halves({0, 255, 0}, {0, 50, 255})},
+        {"occlusion", &dot3::Material::occlusion_texture, halves({255, 255, 255}, {40, 40, 40})},
+    };
+    for (const Slot &slot : slots) {
+        SCOPED_TRACE(slot.name);
+        dot3::Material m = material(0.8f, 0, 1);
+        m.metallic = 1; // the metallic-roughness texture's blue scales it
+        (m.*slot.ref).texture = 0;
+        m.gloss_from_roughness = true;
+        Scene reference = scene_of(shifted, m);
+        reference.textures.push_back(slot.texture);
+        const Image want = draw(reference, o);
+        Scene transformed = scene_of(plain, m);
+        transformed.textures.push_back(slot.texture);
+        (transformed.materials[0].*slot.ref).offset = {0.5f, 0};
+        EXPECT_LE(max_difference(draw(transformed, o), want), 1) << "KHR_texture_transform";
+        Scene second = scene_of(plain, m);
+        second.textures.push_back(slot.texture);
+        second.primitives[0].uvs.push_back(shifted.uvs);
+        (second.materials[0].*slot.ref).texcoord = 1;
+        EXPECT_LE(max_difference(draw(second, o), want), 1) << "texCoord 1";
+        Scene untransformed = scene_of(plain, m);
+        untransformed.textures.push_back(slot.texture);
+        EXPECT_GT(max_difference(draw(untransformed, o), want), 20);
+    }
+}
+
+TEST(Pbr, VertexColourMultipliesTheBaseColour) {
+    // COLOR_0 (1, 0.5, 0.25) on a white material draws what base colour factor (1, 0.5, 0.25)
+    // draws, within 1 code; in a uniform environment, so the whole plate shows it.
+    RenderOptions o = pbr_options(64);
+    o.environment_image = uniform_environment(1);
+    o.environment_intensity = 0.8f;
+    const TestMesh plane = dot3::test::plane(4);
+    dot3::Material tinted = material(1, 0, 1);
+    tinted.base_color = {1, 0.5f, 0.25f, 1};
+    const Image want = draw(scene_of(plane, tinted), o);
+    Scene coloured = scene_of(plane, material(1, 0, 1));
+    for (std::size_t v = 0; v < plane.vertex_count(); ++v) {
+        coloured.primitives[0].colors.insert(coloured.primitives[0].colors.end(),
+                                             {1, 0.5f, 0.25f, 1});
+    }
+    const Image got = draw(coloured, o, "vertex-colour");
+    EXPECT_LE(max_difference(got, want), 1);
+    EXPECT_LT(got.at(32, 32)[2], got.at(32, 32)[0] - 60) << "blue is a quarter of red, linear";
+}
+
 } // namespace

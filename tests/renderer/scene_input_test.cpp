@@ -85,6 +85,35 @@ TEST(SceneInput, BufferViewPastItsBuffer) {
     expect_error(dot3::load_gltf(a.glb()), ErrorCode::unusable, "bufferViews[0]");
 }
 
+TEST(SceneInput, VertexColoursAreReadAsRgba) {
+    // COLOR_0 as VEC3 float (alpha 1) and as VEC4 normalized unsigned bytes (v / 255).
+    GltfAsset a = quad();
+    const int rgb = a.add_accessor({1, 0.5f, 0.25f, 0, 0, 0, 1, 1, 1, 0.2f, 0.4f, 0.6f}, "VEC3", 3);
+    a.json["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] = rgb;
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    const std::vector<float> want = {1, 0.5f, 0.25f, 1, 0,    0,    0,    1,
+                                     1, 1,    1,     1, 0.2f, 0.4f, 0.6f, 1};
+    EXPECT_EQ(r->primitives[0].colors, want);
+    GltfAsset b = quad();
+    const std::uint8_t bytes[16] = {255, 0, 51,  102, 0,   255, 0,   255,
+                                    0,   0, 255, 0,   255, 255, 255, 255};
+    const int view = b.add_view(bytes, sizeof bytes);
+    b.json["accessors"].push_back({{"bufferView", view},
+                                   {"componentType", 5121},
+                                   {"normalized", true},
+                                   {"count", 4},
+                                   {"type", "VEC4"}});
+    b.json["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"] =
+        int(b.json["accessors"].size()) - 1;
+    auto rb = dot3::load_gltf(b.glb());
+    ASSERT_TRUE(rb) << rb.error().message;
+    ASSERT_EQ(rb->primitives[0].colors.size(), 16u);
+    EXPECT_FLOAT_EQ(rb->primitives[0].colors[2], 0.2f);
+    EXPECT_FLOAT_EQ(rb->primitives[0].colors[3], 0.4f);
+    EXPECT_FLOAT_EQ(rb->primitives[0].colors[11], 0.0f);
+}
+
 TEST(SceneInput, HugeByteOffset) {
     GltfAsset a = quad();
     a.json["accessors"][0]["byteOffset"] = std::uint64_t(1) << 40;

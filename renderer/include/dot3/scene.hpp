@@ -143,8 +143,11 @@ struct Primitive {
     std::vector<float> normals;          ///< 3 a vertex, or empty
     std::vector<float> tangents;         ///< 4 a vertex, or empty (glTF TANGENT)
     std::vector<std::vector<float>> uvs; ///< UV sets, 2 floats a vertex each
-    std::vector<std::uint32_t> indices;  ///< 3 a triangle
-    int material = -1;                   ///< index into Scene::materials, -1: default
+    /// COLOR_0 as linear RGBA, 4 floats a vertex (RGB accessors get alpha 1), or empty; shading
+    /// pbr multiplies the base colour by it (glTF 2.0 3.9.2).
+    std::vector<float> colors;
+    std::vector<std::uint32_t> indices; ///< 3 a triangle
+    int material = -1;                  ///< index into Scene::materials, -1: default
     /// KHR_materials_variants: (variant index, material) for each variant that changes it.
     std::vector<std::pair<int, int>> variant_materials;
     int mesh = 0;      ///< glTF mesh index (0 for a scene document mesh)

@@ -57,7 +57,6 @@ vec3 tone_map(vec3 c) {
 
 inline constexpr const char *kPbrFragment = R"(
 in vec2 v_uv_normal;
-in vec2 v_uv_material;
 in vec3 v_world;
 in vec3 v_L[LIGHTS];
 in vec3 v_H[LIGHTS];
@@ -65,6 +64,9 @@ in vec3 v_V;
 in vec3 v_T;
 in vec3 v_N;
 in float v_w;
+in vec2 v_uv0;
+in vec2 v_uv1;
+in vec4 v_color;
 
 uniform sampler2D u_normal_map;
 uniform sampler2D u_base_map;
@@ -91,10 +93,23 @@ uniform float u_environment_intensity;
 uniform vec2 u_environment_turn; // cos, sin of the environment's rotation about +Y
 uniform float u_environment_levels;
 uniform float u_exposure;        // 2^exposure
+// Each texture's UV set (0 or 1) and KHR_texture_transform (uv' = T R S uv as a matrix).
+uniform int u_base_set;
+uniform mat3 u_base_transform;
+uniform int u_metallic_roughness_set;
+uniform mat3 u_metallic_roughness_transform;
+uniform int u_occlusion_set;
+uniform mat3 u_occlusion_transform;
+uniform int u_emissive_set;
+uniform mat3 u_emissive_transform;
 
 out vec4 frag;
 
 const float PI = 3.14159265358979;
+
+vec2 texture_uv(int set, mat3 transform) {
+    return (transform * vec3(set == 1 ? v_uv1 : v_uv0, 1.0)).xy;
+}
 
 vec3 texture_normal() {
     vec3 n = vec3(0.0, 0.0, 1.0);
@@ -155,9 +170,10 @@ vec3 environment_irradiance(vec3 n) {
 }
 
 void main() {
-    vec4 base = u_base_color;
+    vec4 base = u_base_color * v_color; // glTF 2.0 3.9.2: COLOR_0 multiplies the base colour
 #ifdef HAS_BASE_MAP
-    base *= texture(u_base_map, v_uv_material); // sRGB texture: decoded to linear by the sampler
+    // sRGB texture: decoded to linear by the sampler.
+    base *= texture(u_base_map, texture_uv(u_base_set, u_base_transform));
 #endif
 #ifdef ALPHA_MASK
     if (base.a < u_alpha_cutoff) discard;
@@ -166,7 +182,7 @@ void main() {
     float metallic = u_metallic;
     float roughness = u_roughness;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
-    vec4 mr = texture(u_gloss_map, v_uv_material);
+    vec4 mr = texture(u_gloss_map, texture_uv(u_metallic_roughness_set, u_metallic_roughness_transform));
     roughness *= mr.g;
     metallic *= mr.b;
 #endif
@@ -216,14 +232,14 @@ void main() {
     vec3 irradiance = environment_irradiance(nw) * u_environment_intensity;
     float occlusion = 1.0;
 #ifdef HAS_OCCLUSION_MAP
-    occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, v_uv_material).r - 1.0);
+    occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, texture_uv(u_occlusion_set, u_occlusion_transform)).r - 1.0);
 #endif
     color += occlusion * (fss_ess * radiance + (fms_ems + kd) * irradiance);
 #endif
 
     vec3 emissive = u_emissive;
 #ifdef HAS_EMISSIVE_MAP
-    emissive *= texture(u_emissive_map, v_uv_material).rgb;
+    emissive *= texture(u_emissive_map, texture_uv(u_emissive_set, u_emissive_transform)).rgb;
 #endif
     color += emissive;
     frag = vec4(tone_map(color * u_exposure), base.a);

@@ -392,14 +392,16 @@ struct SceneDraw {
         glBufferData(GL_ELEMENT_ARRAY_BUFFER, GLsizeiptr(p.indices.size() * 4), p.indices.data(),
                      GL_STATIC_DRAW);
         const GLsizei stride = detail::kVertexFloats * sizeof(float);
-        const int sizes[6] = {3, 3, 4, 2, 2, 2};
+        // Locations 0-5, then 8-10 (pbr's UV sets and COLOR_0); 6 and 7 are the skin's.
+        const GLuint locations[9] = {0, 1, 2, 3, 4, 5, 8, 9, 10};
+        const int sizes[9] = {3, 3, 4, 2, 2, 2, 2, 2, 4};
         std::size_t offset = 0;
-        for (GLuint a = 0; a < 6; ++a) {
-            glEnableVertexAttribArray(a);
-            glVertexAttribPointer(a, sizes[a], GL_FLOAT, GL_FALSE, stride,
+        for (std::size_t i = 0; i < 9; ++i) {
+            glEnableVertexAttribArray(locations[i]);
+            glVertexAttribPointer(locations[i], sizes[i], GL_FLOAT, GL_FALSE, stride,
                                   // NOLINTNEXTLINE(performance-no-int-to-ptr): GL takes offsets so
                                   reinterpret_cast<const void *>(offset * sizeof(float)));
-            offset += std::size_t(sizes[a]);
+            offset += std::size_t(sizes[i]);
         }
         d.count = GLsizei(p.indices.size());
         d.vertex_count = GLsizei(p.vertex_count());
@@ -585,10 +587,27 @@ struct SceneDraw {
         glUniform3fv(loc("u_attenuation"), light_count, attenuation.data());
     }
 
+    // A texture reference's UV set and KHR_texture_transform, uv' = T R S uv, as the pbr
+    // fragment program reads them (u_<name>_set, u_<name>_transform: a column-major mat3).
+    static void set_texture_transform(GLuint prog, const std::string &name, const TextureRef &ref) {
+        const float c = std::cos(ref.rotation), s = std::sin(ref.rotation);
+        const float sx = ref.scale[0], sy = ref.scale[1];
+        const float matrix[9] = {c * sx,        -s * sx,       0, s * sy, c * sy, 0,
+                                 ref.offset[0], ref.offset[1], 1};
+        glUniform1i(glGetUniformLocation(prog, ("u_" + name + "_set").c_str()),
+                    ref.texcoord == 1 ? 1 : 0);
+        glUniformMatrix3fv(glGetUniformLocation(prog, ("u_" + name + "_transform").c_str()), 1,
+                           GL_FALSE, matrix);
+    }
+
     // Shading pbr's material, environment and their textures (units 6 to 9).
     void set_pbr_uniforms(GLuint prog, const Draw &d) const {
         const Material &m = *d.material;
         const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
+        set_texture_transform(prog, "base", m.base_color_texture);
+        set_texture_transform(prog, "metallic_roughness", m.gloss_texture);
+        set_texture_transform(prog, "occlusion", m.occlusion_texture);
+        set_texture_transform(prog, "emissive", m.emissive_texture);
         glUniform1f(loc("u_metallic"), m.metallic);
         glUniform1f(loc("u_roughness"), m.roughness);
         glUniform1f(loc("u_occlusion_strength"), m.occlusion_strength);

@@ -53,6 +53,12 @@ out vec3 v_world;
 out vec3 v_L[LIGHTS];
 out vec3 v_H[LIGHTS];
 #ifdef PBR
+layout(location = 8) in vec2 a_uv0; // TEXCOORD_0, TEXCOORD_1, untransformed: each texture's
+layout(location = 9) in vec2 a_uv1; // own set and KHR_texture_transform are applied per pixel
+layout(location = 10) in vec4 a_color; // COLOR_0
+out vec2 v_uv0;
+out vec2 v_uv1;
+out vec4 v_color;
 out vec3 v_V;    // texture space: the punctual lights' BRDF (pbr_shaders.hpp)
 out vec3 v_T;    // world space: the per-pixel basis for image-based light
 out vec3 v_N;
@@ -111,6 +117,9 @@ void main() {
     // The BRDF's dot products need an orthonormal frame: no anisotropic rescale.
     aniso = vec2(1.0);
     v_V = vec3(dot(T, V), dot(B, V), dot(N, V));
+    v_uv0 = a_uv0;
+    v_uv1 = a_uv1;
+    v_color = a_color;
     v_T = T;
     v_N = N;
     v_w = a_tangent.w;

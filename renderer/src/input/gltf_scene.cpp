@@ -785,6 +785,18 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
         }
         out.uvs.push_back(std::move(uv));
     }
+    if (auto it = p.attributes.find("COLOR_0"); it != p.attributes.end()) {
+        const bool rgb = it->second >= 0 && std::size_t(it->second) < model.accessors.size() &&
+                         model.accessors[std::size_t(it->second)].type == TINYGLTF_TYPE_VEC3;
+        std::vector<float> colors;
+        if (auto s = read_attribute("COLOR_0", rgb ? 3 : 4, colors); !s) {
+            return s.error();
+        }
+        out.colors.assign(n * 4, 1.0f);
+        for (std::size_t v = 0; v < n; ++v) {
+            std::copy_n(&colors[v * (rgb ? 3 : 4)], rgb ? 3 : 4, &out.colors[v * 4]);
+        }
+    }
     auto indices = gltf::read_triangles(model, p, n, limits);
     if (!indices) {
         return indices.error();

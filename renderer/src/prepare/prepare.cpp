@@ -493,6 +493,18 @@ void interleave(const Primitive &p, const Basis &basis, const std::vector<float>
         }
         dst[14] = ms;
         dst[15] = mt;
+        // Shading pbr reads every texture through its own set and transform (applied per pixel):
+        // TEXCOORD_0 and TEXCOORD_1 as they are, and COLOR_0 (white without one).
+        for (std::size_t set = 0; set < 2; ++set) {
+            if (set < p.uvs.size()) {
+                std::copy_n(&p.uvs[set][s * 2], 2, dst + 16 + set * 2);
+            }
+        }
+        if (p.colors.empty()) {
+            std::fill_n(dst + 20, 4, 1.0f);
+        } else {
+            std::copy_n(&p.colors[s * 4], 4, dst + 20);
+        }
         box.add(dst);
     }
 }

@@ -12,8 +12,9 @@ namespace dot3::detail {
 using Mat4 = std::array<float, 16>; // column-major
 
 /// Interleaved vertex: position 3, normal 3, tangent 4, normal-map uv 2, material uv 2,
-/// anisotropic scale 2.
-inline constexpr int kVertexFloats = 16;
+/// anisotropic scale 2, then for shading pbr TEXCOORD_0 2, TEXCOORD_1 2 (untransformed; zero
+/// where the primitive has no such set) and COLOR_0 4 (white without one).
+inline constexpr int kVertexFloats = 24;
 
 struct PreparedPrimitive {
     std::vector<float> vertices; ///< kVertexFloats a vertex
