@@ -130,6 +130,20 @@ std::set<std::string> render_flags() {
 // Render flags become the same parameters as the HTTP query.
 Status render_params(const Args &a, JobInput &job) {
     for (const auto &[flag, value] : a.values) {
+        if (flag == "--environment" &&
+            std::find(std::begin(kEnvironmentNames), std::end(kEnvironmentNames), value) ==
+                std::end(kEnvironmentNames)) {
+            // --environment FILE: a user environment (.hdr), sent as the multipart part
+            // `environment` with --server and decoded by load_job without.
+            auto bytes = read_file(value);
+            if (!bytes) {
+                return Error{bytes.error().code,
+                             "environment must be neutral, none or an .hdr file: " +
+                                 bytes.error().message};
+            }
+            job.environment = std::move(*bytes);
+            continue;
+        }
         for (const Parameter &p : parameters()) {
             if (!p.flag.empty() && p.flag == flag) {
                 job.params[std::string(p.name)] = value;

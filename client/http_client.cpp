@@ -71,7 +71,8 @@ namespace {
 // with files or a separate scene document. Returns the Content-Type.
 std::string encode_model(const JobInput &job, std::string &body) {
     const bool multipart =
-        job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty());
+        !job.environment.empty() ||
+        (job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty()));
     if (!multipart) {
         body.assign(job.body.begin(), job.body.end());
         return job.kind == JobInput::Kind::glb         ? "model/gltf-binary"
@@ -87,6 +88,16 @@ std::string encode_model(const JobInput &job, std::string &body) {
         }
         body += "\r\nContent-Type: " + type + "\r\n\r\n" + data + "\r\n";
     };
+    if (!job.environment.empty()) {
+        part("environment", "environment.hdr", "image/vnd.radiance",
+             std::string(job.environment.begin(), job.environment.end()));
+    }
+    if (job.kind == JobInput::Kind::scene_document) {
+        // A scene document with an environment: the document as the scene part, alone.
+        part("scene", "", "application/json", std::string(job.body.begin(), job.body.end()));
+        body += "--" + boundary + "--\r\n";
+        return "multipart/form-data; boundary=" + boundary;
+    }
     if (job.scene) {
         part("scene", "", "application/json", *job.scene);
     }

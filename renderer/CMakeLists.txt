@@ -15,6 +15,7 @@ add_library(dot3_core STATIC
   src/input/png_decoder.cpp
   src/input/jpeg_decoder.cpp
   src/input/webp_decoder.cpp
+  src/input/hdr_decoder.cpp
   src/input/gltf_decompress.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp

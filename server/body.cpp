@@ -197,11 +197,15 @@ Result<JobInput> decode_body(std::string_view content_type_header, std::string b
             const bool glb = data.size() >= 4 && std::equal(kGlbMagic, kGlbMagic + 4, data.begin());
             job.kind = glb ? JobInput::Kind::glb : JobInput::Kind::gltf_json;
             job.body.assign(data.begin(), data.end());
+        } else if (name == "environment") {
+            // A user environment (an .hdr), decoded with the request's limits when it renders.
+            job.environment.assign(data.begin(), data.end());
         } else if (!filename.empty()) {
             job.files[filename].assign(data.begin(), data.end());
         } else {
             return Error{ErrorCode::malformed,
-                         "multipart: part '" + name + "' is neither scene, model nor a named file"};
+                         "multipart: part '" + name +
+                             "' is neither scene, model, environment nor a named file"};
         }
     }
     if (!have_model) {

@@ -170,6 +170,9 @@ std::string encode_job(const JobInput &job) {
         put_bytes(out, k);
         put_bytes(out, v);
     }
+    // Last, so a job written before environments existed still reads.
+    put_bytes(out, std::string_view(reinterpret_cast<const char *>(job.environment.data()),
+                                    job.environment.size()));
     return out;
 }
 
@@ -198,6 +201,10 @@ std::optional<JobInput> decode_job(std::string_view bytes) {
     for (std::uint64_t n = r.u64(), i = 0; r.ok && i < n; ++i) {
         std::string k = r.bytes(), v = r.bytes();
         job.params.emplace(std::move(k), std::move(v));
+    }
+    if (r.ok && !r.in.empty()) {
+        const std::string environment = r.bytes();
+        job.environment.assign(environment.begin(), environment.end());
     }
     if (!r.ok)
         return std::nullopt;

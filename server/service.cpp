@@ -189,6 +189,8 @@ std::string etag_of(std::string_view route, const JobInput &job, std::string_vie
     };
     mix(route);
     mix(asset);
+    mix(std::string_view(reinterpret_cast<const char *>(job.environment.data()),
+                         job.environment.size()));
     for (const auto &[k, v] : job.params) {
         mix(k);
         mix(v);
@@ -742,6 +744,9 @@ Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context
     const SceneDocument &doc = (*entry)->document;
     RenderOptions options = doc.options;
     if (auto s = apply_overrides(options, job.params); !s) {
+        return s.error();
+    }
+    if (auto s = apply_job_environment(options, job, limits); !s) {
         return s.error();
     }
     options.budget = limits.budget;

@@ -5,6 +5,7 @@
 #include "dot3/image.hpp"
 #include "dot3/render.hpp"
 
+#include "hdr_writer.hpp"
 #include "meshes.hpp"
 #include "shared_context.hpp"
 
@@ -322,6 +323,34 @@ TEST(Pbr, EnvironmentRotationTurnsTheReflection) {
     EXPECT_LT(turned.at(48, 48)[0], 30);
     o.environment_rotation = -90;
     EXPECT_GT(draw(s, o).at(48, 48)[0], 200);
+}
+
+TEST(Pbr, AUserHdrEnvironmentLightsAMirrorSphere) {
+    // A mirror sphere lit only by a decoded .hdr whose upper half (+Y) is red and lower half
+    // blue, seen level from +Z: above the centre the surface reflects upward (red), below it
+    // downward (blue); the centre row reflects the horizon. Through the whole path: the RLE
+    // bytes, decode_environment, the content-keyed prefilter cache, the GL upload.
+    const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
+    auto decoded = dot3::decode_environment(dot3::test::two_tone_hdr(256, red, blue));
+    ASSERT_TRUE(decoded) << decoded.error().message;
+    const Scene s = scene_of(dot3::test::sphere(64, 32), material(1, 1, 0));
+    RenderOptions o = pbr_options(96);
+    o.camera.pitch = 0;
+    o.environment_image = std::make_shared<const dot3::EnvironmentImage>(std::move(*decoded));
+    const Image image = draw(s, o, "user-hdr-mirror");
+    const int r = disc_radius(image);
+    ASSERT_GT(r, 20);
+    // 0.8 linear is sRGB code 231; within 25 codes (the prefilter's lowest level and 8 bits).
+    for (const int dy : {-r / 2, -r / 4}) {
+        const std::uint8_t *top = image.at(48, 48 + dy), *bottom = image.at(48, 48 - dy);
+        EXPECT_NEAR(top[0], srgb8(0.8f), 25) << dy;
+        EXPECT_LT(top[2], 30) << dy;
+        EXPECT_NEAR(bottom[2], srgb8(0.8f), 25) << dy;
+        EXPECT_LT(bottom[0], 30) << dy;
+    }
+    // The intensity scales it: a quarter of 0.8 is 0.2 linear (code 124).
+    o.environment_intensity = 0.25f;
+    EXPECT_NEAR(draw(s, o).at(48, 48 - r / 2)[0], srgb8(0.2f), 25);
 }
 
 TEST(Pbr, NeutralStudioLightsAMetalSphereAndATexturedBox) {

@@ -149,6 +149,9 @@ struct JobInput {
     std::optional<std::string> scene; ///< a separate scene document (multipart, --scene)
     FileMap files;                    ///< files the glTF names
     std::map<std::string, std::string, std::less<>> params; ///< overrides (query / flags)
+    /// A user environment, an equirectangular Radiance .hdr (the multipart part `environment`,
+    /// `--environment FILE`); empty: none given. It replaces the document's environment image.
+    std::vector<std::uint8_t> environment;
 };
 
 /// Loads a job: the scene and the options with the overrides applied, and limits.budget as the
@@ -158,6 +161,23 @@ Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits =
 /// The same without applying input.params: what stays equal between requests for one asset
 /// (a server caches it and applies each request's overrides to a copy of the options).
 Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &limits = {});
+
+/// Decodes an equirectangular environment image, a Radiance .hdr (RGBE, FORMAT=32-bit_rle_rgbe,
+/// flat or new-style run-length scanlines, the -Y H +X W orientation), into linear RGB radiance
+/// (the mantissas times 2^(exponent - 136), as Radiance's rgbe.c). Checked from the header before
+/// a pixel is decoded: each side against limits.image.max_side, width * height against
+/// limits.image.max_pixels, the floats against limits.max_decoded_image_bytes and
+/// limits.budget. Errors: unsupported_format (not an .hdr, another FORMAT or orientation; OpenEXR
+/// is not read), too_large, malformed (a broken header, a run past its scanline, a file that ends
+/// early), unusable (narrower than 2), render_deadline (limits.image.deadline).
+Result<EnvironmentImage> decode_environment(std::span<const std::uint8_t> bytes,
+                                            const LoadLimits &limits = {});
+
+/// Sets options.environment_image from input.environment (decode_environment) when it is not
+/// empty; its errors otherwise. load_job calls it after the overrides; a server that applies the
+/// overrides itself calls it after them too.
+Status apply_job_environment(RenderOptions &options, const JobInput &input,
+                             const LoadLimits &limits = {});
 
 /// Default options for a bare model (GLB or glTF without a document).
 RenderOptions default_options();

@@ -395,6 +395,19 @@ Result<SceneDocument> parse_document(std::string_view text, const FileMap &files
         doc.options.asset_camera = *index;
         j.erase(camera);
     }
+    if (const auto environment = j.find("environment");
+        environment != j.end() && environment->is_string() &&
+        environment->get_ref<const std::string &>().starts_with("data:")) {
+        // "environment": "data:...": a user environment (an .hdr), decoded with the request's
+        // limits; the names (neutral, none) are the parameter table's.
+        DOT3_TRY(bytes, decode_data_uri(environment->get_ref<const std::string &>()));
+        auto image = decode_environment(*bytes, limits);
+        if (!image) {
+            return Error{image.error().code, "$.environment: " + image.error().message};
+        }
+        doc.options.environment_image = std::make_shared<const EnvironmentImage>(std::move(*image));
+        j.erase(environment);
+    }
     if (auto s = read_document_options(j, doc.options); !s) {
         return s.error();
     }
@@ -473,6 +486,9 @@ Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits) 
         return doc;
     }
     if (auto s = apply_overrides(doc->options, input.params); !s) {
+        return s.error();
+    }
+    if (auto s = apply_job_environment(doc->options, input, limits); !s) {
         return s.error();
     }
     doc->options.budget = limits.budget; // the render keeps to the budget the load did
