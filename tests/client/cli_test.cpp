@@ -6,6 +6,7 @@
 #include "dot3/tangents.hpp"
 
 #include "gltf_builder.hpp"
+#include "hdr_writer.hpp"
 #include "meshes.hpp"
 
 #include <gtest/gtest.h>
@@ -580,6 +581,40 @@ TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
     ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t2.glb") + " --server " + url).code,
               0);
     EXPECT_EQ(read("t1.glb"), read("t2.glb"));
+}
+
+TEST_F(Cli, EnvironmentFileInProcessAndThroughTheServer) {
+    // A mirror sphere lit only by an .hdr that is red above and blue below: in-process and
+    // through dot3d (the file sent as the multipart part environment) the same bytes, red on top.
+    const auto m = dot3::test::sphere(48, 24);
+    json doc = {
+        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
+        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
+        {"lights", json::array()}};
+    write("sphere.json", doc.dump());
+    const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
+    write("sky.hdr", dot3::test::two_tone_hdr(128, red, blue));
+    const std::string flags =
+        " --size 64 --pitch 0 --shading pbr --tone-mapping none --environment " + path("sky.hdr");
+    CliRun local = dot3("render " + path("sphere.json") + " -o " + path("local.png") + flags);
+    ASSERT_EQ(local.code, 0) << local.out;
+    auto image = dot3::decode_image(read("local.png"));
+    ASSERT_TRUE(image);
+    EXPECT_NEAR(image->at(32, 18)[0], 231, 30);
+    EXPECT_LT(image->at(32, 18)[2], 30);
+    EXPECT_NEAR(image->at(32, 46)[2], 231, 30);
+    dot3::test::ServerProcess server;
+    ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
+    CliRun remote = dot3("render " + path("sphere.json") + " -o " + path("remote.png") + flags +
+                         " --server http://127.0.0.1:" + std::to_string(server.port()));
+    ASSERT_EQ(remote.code, 0) << remote.out;
+    EXPECT_EQ(read("local.png"), read("remote.png"));
+    // A file that is not an .hdr: exit 2, one line naming it.
+    write("not.hdr", std::string("P6 1 1 255\n"));
+    CliRun bad = dot3("render " + path("sphere.json") + " -o " + path("bad.png") +
+                      " --shading pbr --environment " + path("not.hdr"));
+    EXPECT_EQ(bad.code, 2) << bad.out;
+    EXPECT_NE(bad.out.find("not a Radiance .hdr"), std::string::npos) << bad.out;
 }
 
 TEST_F(Cli, NetworkFailureIsExit3) {

@@ -6,6 +6,7 @@
 
 #include "dot3/render.hpp"
 
+#include "gltf_builder.hpp"
 #include "hdr_writer.hpp"
 
 #include <gtest/gtest.h>
@@ -16,6 +17,7 @@
 namespace {
 
 using dot3::ErrorCode;
+using dot3::test::base64;
 using dot3::test::rgbe_of;
 using dot3::test::write_hdr;
 
@@ -144,22 +146,6 @@ TEST(HdrDecoder, OtherFormatsAndOrientationsAreUnsupported) {
         ASSERT_FALSE(r);
         EXPECT_EQ(r.error().code, ErrorCode::unsupported_format) << r.error().message;
     }
-}
-
-std::string base64(const std::vector<std::uint8_t> &bytes) {
-    static constexpr char kAlphabet[] =
-        "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
-    std::string out;
-    for (std::size_t i = 0; i < bytes.size(); i += 3) {
-        const std::uint32_t n = std::uint32_t(bytes[i]) << 16 |
-                                (i + 1 < bytes.size() ? std::uint32_t(bytes[i + 1]) << 8 : 0) |
-                                (i + 2 < bytes.size() ? bytes[i + 2] : 0);
-        out += kAlphabet[n >> 18];
-        out += kAlphabet[(n >> 12) & 63];
-        out += i + 1 < bytes.size() ? kAlphabet[(n >> 6) & 63] : '=';
-        out += i + 2 < bytes.size() ? kAlphabet[n & 63] : '=';
-    }
-    return out;
 }
 
 const std::string kTriangle =

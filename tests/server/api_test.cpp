@@ -6,6 +6,7 @@
 #include "dot3/image.hpp"
 
 #include "gltf_builder.hpp"
+#include "hdr_writer.hpp"
 #include "meshes.hpp"
 
 #include <gtest/gtest.h>
@@ -141,6 +142,81 @@ TEST_F(Api, RenderMultipartGltfWithItsFiles) {
                           "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 422);
     EXPECT_EQ(error_code(r), "missing_file");
+}
+
+// A level-camera mirror sphere under pbr, lit only by the environment (no lights).
+std::string mirror_sphere_document() {
+    const auto m = dot3::test::sphere(48, 24);
+    json doc = {
+        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
+        {"shading", "pbr"},
+        {"tone_mapping", "none"},
+        {"lights", json::array()},
+        {"camera", {{"pitch", 0}}},
+        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
+        {"output", {{"width", 64}, {"height", 64}}}};
+    return doc.dump();
+}
+
+std::string multipart_with_environment(const std::string &boundary, const std::string &scene,
+                                       const std::vector<std::uint8_t> &hdr) {
+    return "--" + boundary +
+           "\r\nContent-Disposition: form-data; name=\"scene\"\r\nContent-Type: "
+           "application/json\r\n\r\n" +
+           scene + "\r\n--" + boundary +
+           "\r\nContent-Disposition: form-data; name=\"environment\"; "
+           "filename=\"e.hdr\"\r\nContent-Type: image/vnd.radiance\r\n\r\n" +
+           as_string(hdr) + "\r\n--" + boundary + "--\r\n";
+}
+
+TEST_F(Api, RenderMultipartWithAnEnvironmentPart) {
+    const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
+    const std::string boundary = "EnV42";
+    for (const bool red_above : {true, false}) {
+        const auto hdr = red_above ? dot3::test::two_tone_hdr(128, red, blue)
+                                   : dot3::test::two_tone_hdr(128, blue, red);
+        auto r = http_request(port(), "POST", "/v1/render",
+                              multipart_with_environment(boundary, mirror_sphere_document(), hdr),
+                              "multipart/form-data; boundary=" + boundary);
+        ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+        auto image = dot3::decode_image(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
+        ASSERT_TRUE(image) << image.error().message;
+        // The sphere's upper quarter reflects the upper half, its lower quarter the lower half
+        // (0.8 linear is sRGB 231, within 30 codes).
+        const std::uint8_t *top = image->at(32, 18), *bottom = image->at(32, 46);
+        const int up = red_above ? 0 : 2, down = red_above ? 2 : 0;
+        EXPECT_NEAR(top[up], 231, 30) << red_above;
+        EXPECT_LT(top[down], 30) << red_above;
+        EXPECT_NEAR(bottom[down], 231, 30) << red_above;
+        EXPECT_LT(bottom[up], 30) << red_above;
+    }
+    // A truncated .hdr is 400 malformed, an oversized one 413 too_large, both naming it.
+    auto hdr = dot3::test::two_tone_hdr(128, red, blue);
+    hdr.resize(hdr.size() - 20);
+    auto r = http_request(port(), "POST", "/v1/render",
+                          multipart_with_environment(boundary, mirror_sphere_document(), hdr),
+                          "multipart/form-data; boundary=" + boundary);
+    EXPECT_EQ(r.status, 400);
+    EXPECT_EQ(error_code(r), "malformed");
+    EXPECT_NE(r.body.find("environment"), std::string::npos) << r.body;
+    const std::string huge = "#?RADIANCE\n\n-Y 20000 +X 40000\n";
+    r = http_request(
+        port(), "POST", "/v1/render",
+        multipart_with_environment(boundary, mirror_sphere_document(),
+                                   std::vector<std::uint8_t>(huge.begin(), huge.end())),
+        "multipart/form-data; boundary=" + boundary);
+    EXPECT_EQ(r.status, 413);
+    EXPECT_EQ(error_code(r), "too_large");
+    // The same environment in the document, as a data URI.
+    json doc = json::parse(mirror_sphere_document());
+    doc["environment"] = "data:image/vnd.radiance;base64," +
+                         dot3::test::base64(dot3::test::two_tone_hdr(128, blue, red));
+    r = http_request(port(), "POST", "/v1/render", doc.dump(), "application/json");
+    ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+    auto image = dot3::decode_image(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
+    ASSERT_TRUE(image);
+    EXPECT_NEAR(image->at(32, 18)[2], 231, 30);
+    EXPECT_NEAR(image->at(32, 46)[0], 231, 30);
 }
 
 TEST_F(Api, TangentsReturnsGlbWithTangents) {
