@@ -34,6 +34,11 @@ nlohmann::json model_body() {
                {{"scene",
                  {{"type", "string"}, {"description", "the scene document without mesh or gltf"}}},
                 {"model", {{"type", "string"}, {"format", "binary"}}},
+                {"environment",
+                 {{"type", "string"},
+                  {"format", "binary"},
+                  {"description", "shading=pbr: an equirectangular Radiance .hdr that replaces "
+                                  "the built-in environment"}}},
                 {"file",
                  {{"type", "string"},
                   {"format", "binary"},
@@ -196,6 +201,13 @@ nlohmann::json scene_document_schema() {
         object["additionalProperties"] = false;
         object["properties"][std::string(p.document.substr(dot + 1))] = schema(p, true);
     }
+    // "environment" also takes an image (docs/shading.md), read by the document parser.
+    nlohmann::json &environment = properties["environment"];
+    environment = {{"anyOf",
+                    {environment,
+                     {{"type", "string"},
+                      {"pattern", "^data:"},
+                      {"description", "an equirectangular Radiance .hdr as a data: URI"}}}}};
     return {{"type", "object"},
             {"description", "dot3's scene document (docs/scene-document.md in the repository): "
                             "mesh or gltf, and what the properties say"},

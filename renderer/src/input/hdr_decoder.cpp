@@ -206,9 +206,14 @@ Result<EnvironmentImage> decode_environment(std::span<const std::uint8_t> bytes,
     image.rgb.resize(std::size_t(width) * std::size_t(height) * 3);
     std::vector<std::uint8_t> rgbe(std::size_t(width) * 4);
     for (int y = 0; y < height; ++y) {
-        if ((y & 255) == 0 && std::chrono::steady_clock::now() > limits.image.deadline) {
-            return Error{ErrorCode::render_deadline,
-                         "the deadline passed decoding the environment"};
+        if ((y & 255) == 0) {
+            if (std::chrono::steady_clock::now() > limits.image.deadline) {
+                return Error{ErrorCode::render_deadline,
+                             "the deadline passed decoding the environment"};
+            }
+            if (auto s = limits.budget.check_deadline("decoding the environment"); !s) {
+                return s.error();
+            }
         }
         // New-style run-length scanlines start 2, 2, then the width (high byte < 128); widths
         // outside 8..32767 are always flat.
