@@ -1,13 +1,18 @@
 // dot3's preview page: uploads the model once as it came (a GLB, a glTF with its files as
 // multipart, a scene document) to dot3d's asset store, then renders it by id with the controls as
 // query parameters (GET /v1/assets/{id}/render?...), so a slider move sends only parameters; the
-// curl and CLI commands it shows reproduce exactly what is on screen. No dependencies, no build
+// curl and CLI commands it shows reproduce exactly what is on screen. An uploaded environment
+// (.hdr) belongs to the render, not to the stored model: with one, each render is a POST
+// /v1/render carrying the model and the environment as multipart parts. No dependencies, no build
 // step.
 'use strict';
 
 const $ = (id) => document.getElementById(id);
 const controls = ['light-color', 'intensity', 'view-preset', 'yaw', 'pitch', 'size', 'background', 'transparent', 'format', 'quality',
-  'bit-depth', 'sheet', 'basis', 'normal-y', 'view', 'time', 'frames', 'animate'];
+  'bit-depth', 'sheet', 'basis', 'normal-y', 'view', 'time', 'frames', 'animate', 'shading', 'environment', 'environment-intensity',
+  'environment-rotation', 'tone-mapping', 'exposure'];
+// The range controls that show their value beside their label.
+const shown = ['intensity', 'yaw', 'pitch', 'environment-intensity', 'environment-rotation', 'exposure'];
 // view_preset's yaw and pitch (dot3/render.hpp, kViewPresetAngles), for the light's direction.
 const presets = { front: [0, 0], back: [180, 0], left: [-90, 0], right: [90, 0], top: [0, 90], bottom: [0, -90], iso: [45, 35.26439] };
 const extensions = { png: 'png', jpeg: 'jpg', webp: 'webp' };
@@ -19,7 +24,13 @@ const state = {
   controller: null,
   timer: 0,
   lastUrl: null,
+  environment: null, // the uploaded .hdr (a File), used while environment is "file"
 };
+
+// The uploaded environment when it applies: pbr shading with "your .hdr" chosen and a file given.
+function userEnvironment() {
+  return $('shading').value === 'pbr' && $('environment').value === 'file' ? state.environment : null;
+}
 
 function token() { return $('token').value.trim(); }
 
@@ -84,6 +95,15 @@ function params() {
     p.set('time', $('time').value);
   }
   if ($('animate').value !== 'skin') p.set('animate', $('animate').value);
+  // Shading: pbr's environment controls only under pbr; tone mapping and exposure under either.
+  if ($('shading').value === 'pbr') {
+    p.set('shading', 'pbr');
+    if ($('environment').value === 'none') p.set('environment', 'none');
+    if (+$('environment-intensity').value !== 1) p.set('environment_intensity', $('environment-intensity').value);
+    if (+$('environment-rotation').value !== 0) p.set('environment_rotation', $('environment-rotation').value);
+  }
+  if ($('tone-mapping').value) p.set('tone_mapping', $('tone-mapping').value);
+  if (+$('exposure').value !== 0) p.set('exposure', $('exposure').value);
   // The encoding: PNG (8 or 16 bits) unless asked; quality only for JPEG and WebP, when set.
   if ($('format').value !== 'png') {
     p.set('format', $('format').value);
@@ -106,6 +126,20 @@ function body() {
     return { body: form, type: null };
   }
   return { body: m.main, type: m.kind === 'glb' ? 'model/gltf-binary' : 'application/json' };
+}
+
+// The model with `environment` as multipart (a scene document goes as the scene part, alone).
+function bodyWithEnvironment(environment) {
+  const m = state.model;
+  const form = new FormData();
+  if (m.kind === 'scene') {
+    form.append('scene', m.main, m.name);
+  } else {
+    form.append('model', new Blob([m.main], { type: m.kind === 'glb' ? 'model/gltf-binary' : 'model/gltf+json' }), m.name);
+    for (const f of m.files) form.append('file', f, f.name);
+  }
+  form.append('environment', environment, environment.name);
+  return form;
 }
 
 // The model's id in dot3d's asset store: uploaded once (POST /v1/assets), the same promise for
@@ -163,9 +197,14 @@ async function renderNow() {
   setStatus('Rendering…');
   updateCommands(p);
   try {
-    const response = await byStoredId((id) => fetch('/v1/assets/' + id + '/render?' + query(p), {
-      headers: headers(), signal: controller.signal,
-    }));
+    const environment = userEnvironment();
+    const response = environment
+      ? await fetch('/v1/render?' + query(p), {
+        method: 'POST', body: bodyWithEnvironment(environment), headers: headers(), signal: controller.signal,
+      })
+      : await byStoredId((id) => fetch('/v1/assets/' + id + '/render?' + query(p), {
+        headers: headers(), signal: controller.signal,
+      }));
     if (!response.ok) {
       setStatus((response.status === 401 ? 'This dot3d needs a bearer token. ' : '') + await errorText(response), true);
       return;
@@ -188,6 +227,7 @@ async function renderNow() {
     state.lastUrl = url;
     state.renders += 1;
     img.dataset.renders = String(state.renders);
+    img.dataset.environment = environment ? environment.name : '';
     img.alt = 'render of ' + state.model.name + ': ' + $('view').value + ' view, ' + img.naturalWidth + 'x' + img.naturalHeight;
     $('render-caption').textContent = describe();
     setStatus('Rendered ' + img.naturalWidth + '×' + img.naturalHeight + ' (' + state.model.name + ', ' + $('view').value + ', ' +
@@ -219,6 +259,10 @@ function syncControls() {
   $('yaw').disabled = preset;
   $('pitch').disabled = preset;
   $('quality').disabled = png;
+  const pbr = $('shading').value === 'pbr', file = $('environment').value === 'file';
+  for (const id of ['environment', 'environment-intensity', 'environment-rotation']) $(id).disabled = !pbr;
+  $('environment-file').hidden = !file;
+  $('environment-file').disabled = !pbr;
   $('quality-value').textContent = +$('quality').value > 0 ? $('quality').value : 'default';
 }
 
@@ -267,11 +311,19 @@ function updateCommands(p) {
   } else {
     curl = 'curl' + auth + ' --data-binary ' + shellQuote('@' + m.name) + " -H 'Content-Type: " + (m.kind === 'glb' ? 'model/gltf-binary' : 'application/json') + "'";
   }
+  const environment = userEnvironment();
+  if (environment) {
+    // The environment part makes the body multipart: a GLB or scene document becomes a part too.
+    if (m.kind === 'glb') curl = 'curl' + auth + ' -F ' + shellQuote('model=@' + m.name + ';type=model/gltf-binary');
+    if (m.kind === 'scene') curl = 'curl' + auth + ' -F ' + shellQuote('scene=@' + m.name + ';type=application/json');
+    curl += ' -F ' + shellQuote('environment=@' + environment.name);
+  }
   const out = 'render.' + extensions[$('format').value];
   curl += ' \\\n  ' + shellQuote(origin + '/v1/render?' + query(p)) + ' -o ' + out;
   if (m.sample) curl = 'curl' + auth + ' -s ' + origin + '/v1/samples/' + m.sample + ' -o ' + m.name + '\n' + curl;
   const flags = [];
   for (const [k, v] of p) flags.push('--' + k.replace(/_/g, '-') + ' ' + v);
+  if (environment) flags.push('--environment ' + environment.name);
   let cli = 'dot3 render ' + m.name + ' -o ' + out + ' \\\n  ' + flags.join(' ');
   cli += '\n# or through this server: add --server ' + origin + (token() ? ' (and DOT3_TOKEN)' : '');
   $('curl').value = curl;
@@ -343,9 +395,15 @@ function init() {
   drop.addEventListener('drop', (e) => { e.preventDefault(); drop.classList.remove('over'); loadFiles(e.dataTransfer.files); });
   $('file').addEventListener('change', (e) => loadFiles(e.target.files));
   $('sample').addEventListener('change', (e) => loadSample(e.target.value));
+  $('environment-file').addEventListener('change', (e) => {
+    state.environment = e.target.files[0] || null;
+    $('environment-name').hidden = !state.environment;
+    $('environment-name').textContent = state.environment ? 'Environment: ' + state.environment.name : '';
+    render();
+  });
   for (const id of controls) {
     $(id).addEventListener('input', () => {
-      for (const o of ['intensity', 'yaw', 'pitch']) $(o + '-value').textContent = $(o).value;
+      for (const o of shown) $(o + '-value').textContent = $(o).value;
       syncControls();
       $('light-value').textContent = lightDirection().map(fmt).join(', ');
       render();

@@ -4,7 +4,8 @@
 // view, WebP at two qualities and a 16-bit PNG; each step must produce a new image of the right
 // size, and after the upload a control's change sends only
 // parameters (the model is stored once, /v1/assets). Screenshots go to the artifacts folder.
-//   node preview_test.mjs URL TOKEN GLB ARTIFACTS ANIMATED_GLB
+// Then pbr shading, and an uploaded .hdr environment (the pixels change, bluer under the sky).
+//   node preview_test.mjs URL TOKEN GLB ARTIFACTS ANIMATED_GLB SKY_HDR
 import crypto from 'node:crypto';
 import fs from 'node:fs';
 import { createRequire } from 'node:module';
@@ -13,7 +14,7 @@ import path from 'node:path';
 // playwright-core is installed in tests/tools (the working directory), pinned in its package.json.
 const { chromium } = createRequire(path.join(process.cwd(), 'package.json'))('playwright-core');
 
-const [url, token, glb, artifacts, animated] = process.argv.slice(2);
+const [url, token, glb, artifacts, animated, sky] = process.argv.slice(2);
 fs.mkdirSync(artifacts, { recursive: true });
 let failures = 0;
 const check = (ok, what) => {
@@ -242,6 +243,46 @@ try {
   await page.selectOption('#format', 'png');
   await page.selectOption('#sheet', '');
   await nextImage(n, '15d-reset');
+
+  // Shading: pbr in the built-in studio, then an uploaded .hdr (blue sky above, grey ground), sent
+  // with the model as multipart to POST /v1/render; each a new image, decoded and compared.
+  const blueness = () => page.evaluate(() => {
+    const img = document.getElementById('render');
+    const c = document.createElement('canvas');
+    c.width = img.naturalWidth; c.height = img.naturalHeight;
+    const g = c.getContext('2d');
+    g.drawImage(img, 0, 0);
+    const d = g.getImageData(0, 0, c.width, c.height).data;
+    let sum = 0, count = 0;
+    for (let i = 0; i < d.length; i += 4) if (d[i + 3] === 255) { sum += d[i + 2] - d[i]; count += 1; }
+    return count ? sum / count : 0;
+  });
+  const dot3Digest = await digest();
+  n = await renders();
+  await page.selectOption('#shading', 'pbr');
+  await nextImage(n, '19-pbr-neutral');
+  const pbrDigest = await digest(), pbrBlue = await blueness();
+  check(lastRender().includes('shading=pbr') && pbrDigest !== dot3Digest,
+        'the shading control renders pbr, a new image (' + lastRender() + ')');
+  check(!(await page.isDisabled('#environment-intensity')), 'the environment controls are enabled under pbr');
+  const posts = sent.filter((r) => r.method === 'POST' && r.path === '/v1/render').length;
+  await page.selectOption('#environment', 'file');
+  await page.setInputFiles('#environment-file', sky);
+  await page.waitForFunction(() => document.getElementById('render').dataset.environment === 'sky.hdr', null, { timeout: 60000 });
+  await page.screenshot({ path: path.join(artifacts, '20-pbr-sky.png') });
+  const skyPosts = sent.filter((r) => r.method === 'POST' && r.path === '/v1/render');
+  // (Chromium does not hand playwright a multipart body with files, so its size is not checked.)
+  check(skyPosts.length > posts && skyPosts.at(-1).query.includes('shading=pbr'),
+        'the uploaded environment goes with the model to POST /v1/render (' + skyPosts.length + ' posts)');
+  const skyBlue = await blueness();
+  check((await digest()) !== pbrDigest && skyBlue > pbrBlue + 2,
+        'the sky environment gives a new, bluer image (blue - red ' + pbrBlue.toFixed(1) + ' -> ' + skyBlue.toFixed(1) + ')');
+  check((await page.inputValue('#curl')).includes("environment=@sky.hdr") && (await page.inputValue('#cli')).includes('--environment sky.hdr'),
+        'the curl and CLI commands carry the environment');
+  n = await renders();
+  await page.selectOption('#shading', 'dot3');
+  await nextImage(n, '21-dot3-again');
+  check((await page.isDisabled('#environment')) && !lastRender().includes('shading='), 'back to dot3: the environment controls are disabled');
 
   // An animated GLB: a time, then a 4-frame sheet (4 columns of 128).
   n = await renders();

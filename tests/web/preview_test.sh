@@ -61,7 +61,7 @@ DOT3_TOKEN=$token "$dot3d" --listen 127.0.0.1:$port 2>"$work/server.log" & serve
 for i in $(seq 100); do curl -sf localhost:$port/readyz >/dev/null && break; sleep 0.1; done
 cd "$src/tests/tools"
 timeout 240 node "$src/tests/web/preview_test.mjs" "http://127.0.0.1:$port/" "$token" "$work/mirrored.glb" "$artifacts" \
-  "$src/examples/animated/bending_cylinder.glb"
+  "$src/examples/animated/bending_cylinder.glb" "$src/examples/sky.hdr"
 rc=$?
 [ $rc -ne 0 ] && tail -20 "$work/server.log"
 exit $rc
