@@ -60,9 +60,9 @@ std::vector<std::uint8_t> write_hdr(int width, int height, const std::vector<std
         }
         out.insert(out.end(), {2, 2, std::uint8_t(width >> 8), std::uint8_t(width & 255)});
         for (int c = 0; c < 4; ++c) {
-            std::vector<std::uint8_t> channel;
+            std::vector<std::uint8_t> channel(static_cast<std::size_t>(width));
             for (int x = 0; x < width; ++x) {
-                channel.push_back(row[std::ptrdiff_t(x) * 4 + c]);
+                channel[std::size_t(x)] = row[std::ptrdiff_t(x) * 4 + c];
             }
             encode_channel(channel, out);
         }
