@@ -2,10 +2,13 @@
 // real redis-server per test binary). Job and request ids, Idempotency-Key scoping, and the byte
 // bound on results held.
 
+#include "hdr_writer.hpp"
 #include "http_client.hpp"
 #include "meshes.hpp"
 #include "mt19937_check.hpp"
 #include "redis_server.hpp"
+
+#include "dot3/image.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -289,6 +292,44 @@ TEST_P(Jobs, AResultLargerThanMaxJobBytesFailsTheJobWith413) {
     auto result = http_request(server->port(), "GET", "/v1/jobs/" + job_id(r) + "/result");
     EXPECT_EQ(result.status, 413);
     EXPECT_EQ(error_code(result), "too_large");
+}
+
+TEST_P(Jobs, AnEnvironmentPartTravelsWithTheJob) {
+    // A mirror sphere under an .hdr red above and blue below, as an async job: the environment
+    // reaches the worker (through Redis too) and the result's top is red, its bottom blue.
+    auto server = start();
+    ASSERT_TRUE(server->started()) << server->log();
+    const auto m = dot3::test::sphere(48, 24);
+    const json doc = {
+        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
+        {"shading", "pbr"},
+        {"tone_mapping", "none"},
+        {"lights", json::array()},
+        {"camera", {{"pitch", 0}}},
+        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
+        {"output", {{"width", 64}, {"height", 64}}}};
+    const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
+    const auto hdr = dot3::test::two_tone_hdr(128, red, blue);
+    const std::string b = "JoB7";
+    const std::string body = "--" + b +
+                             "\r\nContent-Disposition: form-data; name=\"scene\"\r\n\r\n" +
+                             doc.dump() + "\r\n--" + b +
+                             "\r\nContent-Disposition: form-data; name=\"environment\"; "
+                             "filename=\"e.hdr\"\r\n\r\n" +
+                             std::string(hdr.begin(), hdr.end()) + "\r\n--" + b + "--\r\n";
+    auto r = http_request(server->port(), "POST", "/v1/jobs", body,
+                          "multipart/form-data; boundary=" + b);
+    ASSERT_EQ(r.status, 202) << r.body;
+    EXPECT_EQ(wait_finished(server->port(), job_id(r))["status"], "done");
+    auto result = http_request(server->port(), "GET", "/v1/jobs/" + job_id(r) + "/result");
+    ASSERT_EQ(result.status, 200) << result.body.substr(0, 200);
+    auto image =
+        dot3::decode_image(std::vector<std::uint8_t>(result.body.begin(), result.body.end()));
+    ASSERT_TRUE(image) << image.error().message;
+    EXPECT_NEAR(image->at(32, 18)[0], 231, 30);
+    EXPECT_LT(image->at(32, 18)[2], 30);
+    EXPECT_NEAR(image->at(32, 46)[2], 231, 30);
+    EXPECT_LT(image->at(32, 46)[0], 30);
 }
 
 INSTANTIATE_TEST_SUITE_P(Stores, Jobs, ::testing::Values("memory", "redis"),
