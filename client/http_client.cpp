@@ -71,7 +71,8 @@ namespace {
 // with files or a separate scene document. Returns the Content-Type.
 std::string encode_model(const JobInput &job, std::string &body) {
     const bool multipart =
-        job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty());
+        !job.environment.empty() ||
+        (job.kind != JobInput::Kind::scene_document && (job.scene || !job.files.empty()));
     if (!multipart) {
         body.assign(job.body.begin(), job.body.end());
         return job.kind == JobInput::Kind::glb         ? "model/gltf-binary"
@@ -87,6 +88,16 @@ std::string encode_model(const JobInput &job, std::string &body) {
         }
         body += "\r\nContent-Type: " + type + "\r\n\r\n" + data + "\r\n";
     };
+    if (!job.environment.empty()) {
+        part("environment", "environment.hdr", "image/vnd.radiance",
+             std::string(job.environment.begin(), job.environment.end()));
+    }
+    if (job.kind == JobInput::Kind::scene_document) {
+        // A scene document with an environment: the document as the scene part, alone.
+        part("scene", "", "application/json", std::string(job.body.begin(), job.body.end()));
+        body += "--" + boundary + "--\r\n";
+        return "multipart/form-data; boundary=" + boundary;
+    }
     if (job.scene) {
         part("scene", "", "application/json", *job.scene);
     }
@@ -208,8 +219,10 @@ Result<HttpReply> post_job(const std::string &server, const std::string &path, c
 
 Result<HttpReply> post_job_by_asset(const std::string &server, const std::string &path,
                                     const JobInput &job, StoredAssetTrace *trace, int attempts) {
-    if (job.kind == JobInput::Kind::scene_document && (job.scene || !job.files.empty())) {
-        // post_job sends a scene document alone: its id would not be this job's.
+    if ((job.kind == JobInput::Kind::scene_document && (job.scene || !job.files.empty())) ||
+        !job.environment.empty()) {
+        // post_job sends a scene document alone: its id would not be this job's. An environment
+        // belongs to the render, not to the stored asset: it goes with the model in one request.
         return post_job(server, path, job, attempts);
     }
     const std::string id = server::asset_id(job);

@@ -189,6 +189,8 @@ std::string etag_of(std::string_view route, const JobInput &job, std::string_vie
     };
     mix(route);
     mix(asset);
+    mix(std::string_view(reinterpret_cast<const char *>(job.environment.data()),
+                         job.environment.size()));
     for (const auto &[k, v] : job.params) {
         mix(k);
         mix(v);
@@ -744,6 +746,9 @@ Result<Artifact> Service::run_render(const JobInput &job, RenderContext &context
     if (auto s = apply_overrides(options, job.params); !s) {
         return s.error();
     }
+    if (auto s = apply_job_environment(options, job, limits); !s) {
+        return s.error();
+    }
     options.budget = limits.budget;
     const auto encoding = encode_options(options);
     if (!encoding) {
@@ -963,6 +968,13 @@ void Service::upload_asset(const Exchange &x, const std::string &put_id) {
     auto decoded = decode_body(content_type, x.request.body());
     if (!decoded) {
         x.error(decoded.error());
+        return;
+    }
+    if (!decoded->environment.empty()) {
+        // The store keeps models; an environment would be dropped without a word.
+        x.error({ErrorCode::invalid_argument,
+                 "an environment part belongs to a render (POST /v1/render with the model), not "
+                 "to a stored asset"});
         return;
     }
     auto input = std::make_shared<const JobInput>(std::move(decoded).value());
