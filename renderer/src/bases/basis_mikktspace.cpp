@@ -174,7 +174,6 @@ class ReferenceWeld {
         }
         return f < float(kReferenceCells) ? std::size_t(f) : kReferenceCells - 1;
     }
-    float coordinate(std::size_t k) const { return positions_[indices_[k] * 3 + axis_]; }
     std::size_t cell_of_vertex(std::uint32_t v) const { return cell_of(positions_[v * 3 + axis_]); }
 
     /// Numbers the welded vertices of the given cells (each listed once).
@@ -192,15 +191,18 @@ class ReferenceWeld {
             to = std::max(to, lo_ + (float(c) + 3) * width);
         }
         const bool filter = std::isfinite(width) && width > 0;
+        // The vertices in the wanted cells, then their corners (in order), without reading a
+        // position for each corner.
+        HugeVector<std::uint8_t> in_cell(rep_.size());
+        for (std::size_t v = 0; v < in_cell.size(); ++v) {
+            const float x = positions_[v * 3 + std::size_t(axis_)];
+            in_cell[v] = std::uint8_t((!filter || (x >= from && x <= to)) && wanted[cell_of(x)]);
+        }
         std::vector<std::vector<std::uint32_t>> table(kReferenceCells);
         for (std::size_t k = 0; k < indices_.size(); ++k) {
-            const float x = coordinate(k);
-            if (filter && !(x >= from && x <= to)) {
-                continue;
-            }
-            const std::size_t c = cell_of(x);
-            if (wanted[c]) {
-                table[c].push_back(std::uint32_t(k));
+            const std::uint32_t v = indices_[k];
+            if (in_cell[v]) {
+                table[cell_of_vertex(v)].push_back(std::uint32_t(k));
             }
         }
         for (std::size_t c : cells) {
@@ -607,13 +609,13 @@ struct MikkTSpace {
             return false; // the reference's numbers are int: meshes that large it cannot take
         }
         // Every edge's lower end is numbered at least its earliest corner: a lower bound for the
-        // run's vertex, from the last triangles' edges.
+        // run's vertex, the highest over all edges (over the last triangles only, it can lie a
+        // whole row of a grid lower, and every vertex of that row is then numbered).
         std::uint32_t bound = 0;
-        for (std::size_t f = nt; f-- > 0 && f + 16 >= nt;) {
-            for (std::size_t c = 0; c < 3; ++c) {
-                const std::uint32_t a = tri[f * 3 + c], b = tri[f * 3 + (c + 1) % 3];
-                bound = std::max(bound, std::min(first_code[a], first_code[b]));
-            }
+        for (std::size_t f = 0; f < nt; ++f) {
+            const std::uint32_t a = first_code[tri[f * 3]], b = first_code[tri[f * 3 + 1]],
+                                c = first_code[tri[f * 3 + 2]];
+            bound = std::max({bound, std::min(a, b), std::min(b, c), std::min(c, a)});
         }
         // The welded vertices that can be numbered at or above it: those with a corner there.
         std::vector<std::uint8_t> late(nv, 0);
