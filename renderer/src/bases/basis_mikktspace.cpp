@@ -856,8 +856,10 @@ struct MikkTSpace {
         // cheaper; one ulp per weight only shows where the weighted derivatives nearly cancel
         // (fans of near-opposite faces), so such a sum is taken again with the reference's acos.
         constexpr float kCancellation = 1.0f / 64;
-        const auto weighted_sum = [&](const std::uint32_t *faces, std::size_t count,
-                                      std::uint32_t vertex, Vec3 n, bool exact, float &weight) {
+        // `projected`, where given, holds each face's derivative already projected as here.
+        const auto weighted_sum = [&](const std::uint32_t *faces, const Vec3 *projected,
+                                      std::size_t count, std::uint32_t vertex, Vec3 n, bool exact,
+                                      float &weight) {
             Vec3 sum;
             weight = 0;
             for (std::size_t i = 0; i < count; ++i) {
@@ -867,7 +869,9 @@ struct MikkTSpace {
                     continue; // only valid triangles contribute
                 }
                 const int c = corner_of(t, vertex);
-                const Vec3 os = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
+                const Vec3 os = projected != nullptr
+                                    ? projected[i]
+                                    : normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
                 const Vec3 p0 = pos(tri[t * 3 + std::size_t(c > 0 ? c - 1 : 2)]);
                 const Vec3 p1 = pos(tri[t * 3 + std::size_t(c)]);
                 const Vec3 p2 = pos(tri[t * 3 + std::size_t(c < 2 ? c + 1 : 0)]);
@@ -881,12 +885,12 @@ struct MikkTSpace {
             }
             return sum;
         };
-        const auto evaluate = [&](const std::uint32_t *faces, std::size_t count,
-                                  std::uint32_t vertex, Vec3 n) {
+        const auto evaluate = [&](const std::uint32_t *faces, const Vec3 *projected,
+                                  std::size_t count, std::uint32_t vertex, Vec3 n) {
             float weight;
-            Vec3 sum = weighted_sum(faces, count, vertex, n, false, weight);
+            Vec3 sum = weighted_sum(faces, projected, count, vertex, n, false, weight);
             if (!(length(sum) > kCancellation * weight)) {
-                sum = weighted_sum(faces, count, vertex, n, true, weight);
+                sum = weighted_sum(faces, projected, count, vertex, n, true, weight);
             }
             return normalized_if_nonzero(sum);
         };
@@ -921,7 +925,7 @@ struct MikkTSpace {
                     dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
             }
             if (one_subgroup) {
-                const Vec3 os = evaluate(sorted.data(), k, g.vertex, n);
+                const Vec3 os = evaluate(sorted.data(), proj_s.data(), k, g.vertex, n);
                 for (std::uint32_t f : sorted) {
                     write(f, g.vertex, os, g.orient);
                 }
@@ -956,7 +960,8 @@ struct MikkTSpace {
                 if (l == subgroup_offset.size()) {
                     subgroup_offset.push_back(std::uint32_t(subgroup_faces.size()));
                     subgroup_faces.insert(subgroup_faces.end(), members.begin(), members.end());
-                    subgroup_os.push_back(evaluate(members.data(), members.size(), g.vertex, n));
+                    subgroup_os.push_back(
+                        evaluate(members.data(), nullptr, members.size(), g.vertex, n));
                 }
                 write(f, g.vertex, subgroup_os[l], g.orient);
             }
