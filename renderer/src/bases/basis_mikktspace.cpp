@@ -644,8 +644,7 @@ struct MikkTSpace {
         // the highest lower number.
         std::vector<std::pair<std::uint32_t, std::uint32_t>> run;
         std::uint32_t last = 0;
-        for (std::size_t e = 0; e < nt * 3; ++e) {
-            const std::uint32_t a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
+        const auto add = [&](std::uint32_t a, std::uint32_t b) {
             if (late[a] && late[b]) {
                 const std::uint32_t na = numbers.number(a), nb = numbers.number(b);
                 const std::uint32_t lower = std::min(na, nb);
@@ -657,6 +656,16 @@ struct MikkTSpace {
                     run.emplace_back(lower, std::max(na, nb));
                 }
             }
+        };
+        // A triangle at a time (its edges in order), skipping those with at most one late corner.
+        for (std::size_t f = 0; f < nt; ++f) {
+            const std::uint32_t a = tri[f * 3], b = tri[f * 3 + 1], c = tri[f * 3 + 2];
+            if (late[a] + late[b] + late[c] < 2) {
+                continue;
+            }
+            add(a, b);
+            add(b, c);
+            add(c, a);
         }
         std::sort(run.begin(), run.end());
         std::size_t most = 0;
