@@ -174,7 +174,6 @@ class ReferenceWeld {
         }
         return f < float(kReferenceCells) ? std::size_t(f) : kReferenceCells - 1;
     }
-    float coordinate(std::size_t k) const { return positions_[indices_[k] * 3 + axis_]; }
     std::size_t cell_of_vertex(std::uint32_t v) const { return cell_of(positions_[v * 3 + axis_]); }
 
     /// Numbers the welded vertices of the given cells (each listed once).
@@ -192,15 +191,18 @@ class ReferenceWeld {
             to = std::max(to, lo_ + (float(c) + 3) * width);
         }
         const bool filter = std::isfinite(width) && width > 0;
+        // The vertices in the wanted cells, then their corners (in order), without reading a
+        // position for each corner.
+        HugeVector<std::uint8_t> in_cell(rep_.size());
+        for (std::size_t v = 0; v < in_cell.size(); ++v) {
+            const float x = positions_[v * 3 + std::size_t(axis_)];
+            in_cell[v] = std::uint8_t((!filter || (x >= from && x <= to)) && wanted[cell_of(x)]);
+        }
         std::vector<std::vector<std::uint32_t>> table(kReferenceCells);
         for (std::size_t k = 0; k < indices_.size(); ++k) {
-            const float x = coordinate(k);
-            if (filter && !(x >= from && x <= to)) {
-                continue;
-            }
-            const std::size_t c = cell_of(x);
-            if (wanted[c]) {
-                table[c].push_back(std::uint32_t(k));
+            const std::uint32_t v = indices_[k];
+            if (in_cell[v]) {
+                table[cell_of_vertex(v)].push_back(std::uint32_t(k));
             }
         }
         for (std::size_t c : cells) {
@@ -607,13 +609,13 @@ struct MikkTSpace {
             return false; // the reference's numbers are int: meshes that large it cannot take
         }
         // Every edge's lower end is numbered at least its earliest corner: a lower bound for the
-        // run's vertex, from the last triangles' edges.
+        // run's vertex, the highest over all edges (over the last triangles only, it can lie a
+        // whole row of a grid lower, and every vertex of that row is then numbered).
         std::uint32_t bound = 0;
-        for (std::size_t f = nt; f-- > 0 && f + 16 >= nt;) {
-            for (std::size_t c = 0; c < 3; ++c) {
-                const std::uint32_t a = tri[f * 3 + c], b = tri[f * 3 + (c + 1) % 3];
-                bound = std::max(bound, std::min(first_code[a], first_code[b]));
-            }
+        for (std::size_t f = 0; f < nt; ++f) {
+            const std::uint32_t a = first_code[tri[f * 3]], b = first_code[tri[f * 3 + 1]],
+                                c = first_code[tri[f * 3 + 2]];
+            bound = std::max({bound, std::min(a, b), std::min(b, c), std::min(c, a)});
         }
         // The welded vertices that can be numbered at or above it: those with a corner there.
         std::vector<std::uint8_t> late(nv, 0);
@@ -642,8 +644,7 @@ struct MikkTSpace {
         // the highest lower number.
         std::vector<std::pair<std::uint32_t, std::uint32_t>> run;
         std::uint32_t last = 0;
-        for (std::size_t e = 0; e < nt * 3; ++e) {
-            const std::uint32_t a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
+        const auto add = [&](std::uint32_t a, std::uint32_t b) {
             if (late[a] && late[b]) {
                 const std::uint32_t na = numbers.number(a), nb = numbers.number(b);
                 const std::uint32_t lower = std::min(na, nb);
@@ -655,6 +656,16 @@ struct MikkTSpace {
                     run.emplace_back(lower, std::max(na, nb));
                 }
             }
+        };
+        // A triangle at a time (its edges in order), skipping those with at most one late corner.
+        for (std::size_t f = 0; f < nt; ++f) {
+            const std::uint32_t a = tri[f * 3], b = tri[f * 3 + 1], c = tri[f * 3 + 2];
+            if (late[a] + late[b] + late[c] < 2) {
+                continue;
+            }
+            add(a, b);
+            add(b, c);
+            add(c, a);
         }
         std::sort(run.begin(), run.end());
         std::size_t most = 0;
@@ -854,8 +865,10 @@ struct MikkTSpace {
         // cheaper; one ulp per weight only shows where the weighted derivatives nearly cancel
         // (fans of near-opposite faces), so such a sum is taken again with the reference's acos.
         constexpr float kCancellation = 1.0f / 64;
-        const auto weighted_sum = [&](const std::uint32_t *faces, std::size_t count,
-                                      std::uint32_t vertex, Vec3 n, bool exact, float &weight) {
+        // `projected`, where given, holds each face's derivative already projected as here.
+        const auto weighted_sum = [&](const std::uint32_t *faces, const Vec3 *projected,
+                                      std::size_t count, std::uint32_t vertex, Vec3 n, bool exact,
+                                      float &weight) {
             Vec3 sum;
             weight = 0;
             for (std::size_t i = 0; i < count; ++i) {
@@ -865,7 +878,9 @@ struct MikkTSpace {
                     continue; // only valid triangles contribute
                 }
                 const int c = corner_of(t, vertex);
-                const Vec3 os = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
+                const Vec3 os = projected != nullptr
+                                    ? projected[i]
+                                    : normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
                 const Vec3 p0 = pos(tri[t * 3 + std::size_t(c > 0 ? c - 1 : 2)]);
                 const Vec3 p1 = pos(tri[t * 3 + std::size_t(c)]);
                 const Vec3 p2 = pos(tri[t * 3 + std::size_t(c < 2 ? c + 1 : 0)]);
@@ -879,12 +894,12 @@ struct MikkTSpace {
             }
             return sum;
         };
-        const auto evaluate = [&](const std::uint32_t *faces, std::size_t count,
-                                  std::uint32_t vertex, Vec3 n) {
+        const auto evaluate = [&](const std::uint32_t *faces, const Vec3 *projected,
+                                  std::size_t count, std::uint32_t vertex, Vec3 n) {
             float weight;
-            Vec3 sum = weighted_sum(faces, count, vertex, n, false, weight);
+            Vec3 sum = weighted_sum(faces, projected, count, vertex, n, false, weight);
             if (!(length(sum) > kCancellation * weight)) {
-                sum = weighted_sum(faces, count, vertex, n, true, weight);
+                sum = weighted_sum(faces, projected, count, vertex, n, true, weight);
             }
             return normalized_if_nonzero(sum);
         };
@@ -919,7 +934,7 @@ struct MikkTSpace {
                     dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
             }
             if (one_subgroup) {
-                const Vec3 os = evaluate(sorted.data(), k, g.vertex, n);
+                const Vec3 os = evaluate(sorted.data(), proj_s.data(), k, g.vertex, n);
                 for (std::uint32_t f : sorted) {
                     write(f, g.vertex, os, g.orient);
                 }
@@ -954,7 +969,8 @@ struct MikkTSpace {
                 if (l == subgroup_offset.size()) {
                     subgroup_offset.push_back(std::uint32_t(subgroup_faces.size()));
                     subgroup_faces.insert(subgroup_faces.end(), members.begin(), members.end());
-                    subgroup_os.push_back(evaluate(members.data(), members.size(), g.vertex, n));
+                    subgroup_os.push_back(
+                        evaluate(members.data(), nullptr, members.size(), g.vertex, n));
                 }
                 write(f, g.vertex, subgroup_os[l], g.orient);
             }
