@@ -164,7 +164,7 @@ GLuint upload_texture(Resources &res, const Image &image, detail::TextureUse use
     const GLuint t = res.texture();
     glBindTexture(GL_TEXTURE_2D, t);
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
-    // Normal maps at 16 bits a channel (prepare.hpp's detail::TextureUse; the RenderNormals tests).
+    // Normal maps for the normal view at 16 bits a channel (prepare.hpp's TextureUse).
     const GLenum format = srgb                                ? GL_SRGB8_ALPHA8
                           : use == detail::TextureUse::normal ? GL_RGBA16
                                                               : GL_RGBA8;
@@ -456,7 +456,8 @@ struct SceneDraw {
         }
         const Material &m = *p.material;
         d.normal_map =
-            p.has_uvs ? texture_of(m.normal_texture.texture, detail::TextureUse::normal) : 0;
+            p.has_uvs ? texture_of(m.normal_texture.texture, detail::normal_map_use(options.view))
+                      : 0;
         d.base_map = texture_of(m.base_color_texture.texture, detail::TextureUse::color);
         d.gloss_map = texture_of(m.gloss_texture.texture, detail::TextureUse::data);
         if (pbr) {

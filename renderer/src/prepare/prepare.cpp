@@ -254,7 +254,7 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
     };
     for (const Material &m : scene.materials) {
         use(m.base_color_texture, detail::TextureUse::color);
-        use(m.normal_texture, detail::TextureUse::normal);
+        use(m.normal_texture, detail::normal_map_use(o.view));
         use(m.gloss_texture, detail::TextureUse::data);
         if (o.shading == Shading::pbr) {
             use(m.occlusion_texture, detail::TextureUse::data);

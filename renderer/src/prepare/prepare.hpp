@@ -87,11 +87,18 @@ Result<PreparedScene> prepare(const Scene &scene, const RenderOptions &options, 
 
 /// Work bounds of one render over all its frames (too_large past them).
 /// How the renderer reads a texture, which decides how the GPU holds it: colour textures as
-/// sRGB and other data at 8 bits a channel, normal maps at 16 (llvmpipe filters 8-bit textures
-/// in 8-bit fixed point, which bent a normal map's filtered normals by about 0.2 degrees).
+/// sRGB and other data at 8 bits a channel; `normal`, a normal map read at 16 bits (llvmpipe
+/// filters 8-bit textures in 8-bit fixed point, which bent the filtered normals by about 0.2
+/// degrees on average: the RenderNormals tests).
 enum class TextureUse { color, data, normal };
 
-/// Bytes a texel of the level-0 image takes on the GPU (check_render_budget's estimate).
+/// How a render reads its normal maps: at 16 bits for the normal view, whose output is a
+/// measurement; as other data for the rest, where a shaded pixel does not show the difference
+/// and a 4096^2 map would take twice the memory.
+inline constexpr TextureUse normal_map_use(View view) {
+    return view == View::normal ? TextureUse::normal : TextureUse::data;
+}
+
 inline constexpr std::size_t gpu_texel_bytes(TextureUse use) {
     return use == TextureUse::normal ? 8 : 4;
 }
