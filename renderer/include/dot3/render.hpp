@@ -180,7 +180,6 @@ Result<EnvironmentImage> decode_environment(std::span<const std::uint8_t> bytes,
 Status apply_job_environment(RenderOptions &options, const JobInput &input,
                              const LoadLimits &limits = {});
 
-
 /// Default options for a bare model (GLB or glTF without a document): RenderOptions{} with pbr
 /// shading. RenderOptions{} itself (and so the scene document) shades with dot3.
 RenderOptions default_options();
