@@ -402,7 +402,9 @@ TEST(Pbr, AUserHdrEnvironmentLightsAMirrorSphere) {
     }
     // The intensity scales it: a quarter of 0.8 is 0.2 linear (code 124).
     o.environment_intensity = 0.25f;
-    EXPECT_NEAR(draw(s, o).at(48, 48 - r / 2)[0], srgb8(0.2f), 25);
+    const int red_row = 48 - r / 2;
+    const int quarter = draw(s, o).at(48, red_row)[0];
+    EXPECT_NEAR(quarter, srgb8(0.2f), 25);
 }
 
 TEST(Pbr, NeutralStudioLightsAMetalSphereAndATexturedBox) {
