@@ -481,6 +481,49 @@ TEST(Render, TiltedTexelOnRotatedUvsLeansTheRightWay) {
     EXPECT_GT(centre(draw(s, below))[0], centre(draw(s, above))[0] + 40);
 }
 
+// A glTF sampler's wrap modes: u runs 0..2 across the plane over a texture red on its left half
+// and blue on its right. Sampled at u = 0.37, 0.79, 1.21 and 1.63, REPEAT reads red, blue, red,
+// blue; CLAMP_TO_EDGE keeps the last column (blue) past 1; MIRRORED_REPEAT reads 1.21 as 0.79
+// and 1.63 as 0.37.
+TEST(Render, SamplerWrapModesRepeatClampAndMirror) {
+    TestMesh m = dot3::test::plane(8, [](float x, float, float &u, float &v) {
+        u = 1 + x;
+        v = 0.5f;
+    });
+    Scene s = scene_of(m, matte(1));
+    dot3::Texture t;
+    t.image.width = 8;
+    t.image.height = 8;
+    for (int y = 0; y < 8; ++y) {
+        for (int x = 0; x < 8; ++x) {
+            t.image.rgba.insert(t.image.rgba.end(), {std::uint8_t(x < 4 ? 255 : 0), 0,
+                                                     std::uint8_t(x < 4 ? 0 : 255), 255});
+        }
+    }
+    s.textures.push_back(t);
+    s.materials[0].base_color_texture.texture = 0;
+    RenderOptions o = options(128);
+    o.ambient = {1, 1, 1};
+    o.lights_given = true; // none: the ambient term alone, the texture as it is
+    o.camera.pitch = 0;
+    const struct {
+        int mode;
+        const char *reads; // r or b at the four samples
+    } cases[] = {{10497, "rbrb"}, {33071, "rbbb"}, {33648, "rbbr"}};
+    for (const auto &c : cases) {
+        s.materials[0].base_color_texture.wrap_s = c.mode;
+        const Image image = draw(s, o);
+        for (int i = 0; i < 4; ++i) {
+            // x = -0.63, -0.21, 0.21, 0.63 across the framed plane.
+            const int px = int(std::lround((0.5 + (-0.63 + 0.42 * i) * 0.475) * 128));
+            const std::uint8_t *p = image.at(px, 64);
+            const bool red = c.reads[i] == 'r';
+            EXPECT_EQ(p[0] > 200 && p[2] < 50, red) << "wrap " << c.mode << " sample " << i;
+            EXPECT_EQ(p[2] > 200 && p[0] < 50, !red) << "wrap " << c.mode << " sample " << i;
+        }
+    }
+}
+
 TEST(Render, MirroredUvsKeepGreenPointingImageUp) {
     // Green up (n = (0, 0.5, 0.87)) means toward decreasing v, which is world +Y here whether or
     // not u is mirrored.

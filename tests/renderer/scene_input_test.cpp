@@ -635,6 +635,28 @@ TEST(SceneInput, RealJpegDecodes) {
 
 // --- Material extensions ------------------------------------------------------------------------
 
+TEST(SceneInput, SamplerWrapModesReachEveryTextureReference) {
+    GltfAsset a = quad();
+    const int t = a.add_texture(dot3::test::solid_png(4, 4, 200, 100, 50));
+    a.json["samplers"] = {{{"wrapS", 33071}, {"wrapT", 33648}}};
+    a.json["textures"][std::size_t(t)]["sampler"] = 0;
+    a.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", t}}}}},
+                            {"emissiveTexture", {{"index", t}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.finish();
+    auto scene = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(scene) << scene.error().message;
+    const dot3::Material &m = scene->materials[0];
+    EXPECT_EQ(m.base_color_texture.wrap_s, 33071); // CLAMP_TO_EDGE
+    EXPECT_EQ(m.base_color_texture.wrap_t, 33648); // MIRRORED_REPEAT
+    EXPECT_EQ(m.emissive_texture.wrap_s, 33071);
+    // A value glTF does not define reads as REPEAT (the validator's finding says why).
+    a.json["samplers"][0]["wrapS"] = 12345;
+    scene = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(scene) << scene.error().message;
+    EXPECT_EQ(scene->materials[0].base_color_texture.wrap_s, 10497);
+}
+
 TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
     GltfAsset a = quad();
     a.finish();
@@ -663,6 +685,7 @@ TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
     EXPECT_FLOAT_EQ(m.specular_color_factor[1], 0.5f);
     EXPECT_FLOAT_EQ(m.specular_color_factor[2], 0.25f);
     EXPECT_FALSE(scene->materials[1].unlit);
+    EXPECT_EQ(m.base_color_texture.wrap_s, 10497);  // no texture: glTF's default, REPEAT
     EXPECT_FLOAT_EQ(scene->materials[1].ior, 1.5f); // glTF's default
     const auto noted = [&](const std::string &text) {
         for (const auto &n : scene->notes) {

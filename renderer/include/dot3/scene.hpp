@@ -28,6 +28,9 @@ struct TextureRef {
     std::array<float, 2> offset{0, 0};
     float rotation = 0; ///< radians, counter-clockwise in UV space as glTF defines it
     std::array<float, 2> scale{1, 1};
+    /// The glTF sampler's wrap modes along u and v: 10497 REPEAT (the default), 33071
+    /// CLAMP_TO_EDGE or 33648 MIRRORED_REPEAT (glTF's numbers, which are OpenGL's).
+    int wrap_s = 10497, wrap_t = 10497;
     bool has_transform() const {
         return offset[0] != 0 || offset[1] != 0 || rotation != 0 || scale[0] != 1 || scale[1] != 1;
     }

@@ -184,6 +184,16 @@ GLuint upload_texture(Resources &res, const Image &image, detail::TextureUse use
     return t;
 }
 
+// The bound 2D texture's wrap modes from the reference that reads it: glTF's sampler numbers
+// are GL's own. One texture read through references with other samplers gets each one's modes
+// as it is bound for a draw.
+void set_wrap(GLuint texture, const TextureRef &ref) {
+    if (texture != 0) {
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GLint(ref.wrap_s));
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GLint(ref.wrap_t));
+    }
+}
+
 void set_color(GLint location, const std::uint8_t *c) {
     glUniform3f(location, c[0] / 255.0f, c[1] / 255.0f, c[2] / 255.0f);
 }
@@ -656,9 +666,13 @@ struct SceneDraw {
         const GLuint units[4] = {d.occlusion_map, d.emissive_map, environment_map,
                                  environment ? ctx.dfg_texture : 0};
         const char *names[4] = {"u_occlusion_map", "u_emissive_map", "u_environment", "u_dfg"};
+        const TextureRef *refs[2] = {&m.occlusion_texture, &m.emissive_texture};
         for (int u = 0; u < 4; ++u) {
             glActiveTexture(GLenum(GL_TEXTURE0 + 6 + u));
             glBindTexture(GL_TEXTURE_2D, units[u]);
+            if (u < 2) {
+                set_wrap(units[u], *refs[u]);
+            }
             glUniform1i(loc(names[u]), 6 + u);
         }
     }
@@ -700,9 +714,13 @@ struct SceneDraw {
                                  d.lint_texture, d.joint_texture, d.morph_texture};
         const char *names[6] = {"u_normal_map", "u_base_map",       "u_gloss_map",
                                 "u_lint",       "u_joint_matrices", "u_morph"};
+        const TextureRef *refs[3] = {&m.normal_texture, &m.base_color_texture, &m.gloss_texture};
         for (int u = 0; u < 6; ++u) {
             glActiveTexture(GLenum(GL_TEXTURE0 + u));
             glBindTexture(u >= 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
+            if (u < 3) {
+                set_wrap(units[u], *refs[u]);
+            }
             glUniform1i(loc(names[u]), u);
         }
         if (fp != nullptr) {

@@ -46,6 +46,12 @@ Mat4 local_matrix(const tinygltf::Node &n) {
     return detail::trs(t, q, s);
 }
 
+// A sampler's wrap mode as dot3 keeps it: one of glTF's three, else REPEAT (the validator's
+// findings name a bad one).
+int wrap_mode(int mode) {
+    return mode == 33071 || mode == 33648 ? mode : 10497;
+}
+
 TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
                        const tinygltf::ExtensionMap &ext) {
     TextureRef r;
@@ -54,6 +60,11 @@ TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
     }
     r.texture = index;
     r.texcoord = texcoord;
+    if (const int sampler = model.textures[std::size_t(index)].sampler;
+        sampler >= 0 && std::size_t(sampler) < model.samplers.size()) {
+        r.wrap_s = wrap_mode(model.samplers[std::size_t(sampler)].wrapS);
+        r.wrap_t = wrap_mode(model.samplers[std::size_t(sampler)].wrapT);
+    }
     if (auto it = ext.find("KHR_texture_transform"); it != ext.end() && it->second.IsObject()) {
         const auto &t = it->second;
         if (t.Has("offset") && t.Get("offset").ArrayLen() == 2) {
