@@ -424,8 +424,11 @@ TEST(RequestDeadline, StopsRunningWorkAndFreesTheWorker) {
     });
     std::this_thread::sleep_for(std::chrono::milliseconds(1000));
     const auto t1 = Clock::now();
-    const HttpResult second =
-        http_request(server.port(), "POST", "/v1/render?size=64", tiny, "model/gltf-binary");
+    // dot3 shading: the first pbr render of a process prefilters the neutral environment, which
+    // under the sanitizers alone can take longer than this deadline; this test is about the
+    // worker being free again.
+    const HttpResult second = http_request(server.port(), "POST", "/v1/render?size=64&shading=dot3",
+                                           tiny, "model/gltf-binary");
     const double second_seconds = std::chrono::duration<double>(Clock::now() - t1).count();
     const auto [r, first_seconds] = first.get();
     if (r.status == 200 && first_seconds < 1.5) {
