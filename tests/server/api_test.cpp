@@ -144,7 +144,7 @@ TEST_F(Api, RenderMultipartGltfWithItsFiles) {
     EXPECT_EQ(error_code(r), "missing_file");
 }
 
-// glTF input defaults to pbr, the scene document to dot3 (CONTRACT.md), on every way in; an
+// glTF input defaults to pbr, the scene document to dot3 (docs/shading.md), on every way in; an
 // explicit shading wins.
 TEST_F(Api, GltfDefaultsToPbrAndTheSceneDocumentToDot3) {
     auto a = dot3::test::asset_from_mesh(dot3::test::sphere(24, 12));

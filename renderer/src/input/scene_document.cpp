@@ -423,7 +423,7 @@ std::string_view to_string(View view) {
 
 RenderOptions default_options() {
     RenderOptions options;
-    options.shading = Shading::pbr; // glTF input looks as glTF viewers show it (CONTRACT.md)
+    options.shading = Shading::pbr; // glTF input looks as glTF viewers show it (docs/shading.md)
     return options;
 }
 
