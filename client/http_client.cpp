@@ -219,10 +219,9 @@ Result<HttpReply> post_job(const std::string &server, const std::string &path, c
 
 Result<HttpReply> post_job_by_asset(const std::string &server, const std::string &path,
                                     const JobInput &job, StoredAssetTrace *trace, int attempts) {
-    if ((job.kind == JobInput::Kind::scene_document && (job.scene || !job.files.empty())) ||
-        !job.environment.empty()) {
+    if (job.kind == JobInput::Kind::scene_document && (job.scene || !job.files.empty())) {
         // post_job sends a scene document alone: its id would not be this job's. An environment
-        // belongs to the render, not to the stored asset: it goes with the model in one request.
+        // is stored with the model (it is part of the asset's id), so it goes up once too.
         return post_job(server, path, job, attempts);
     }
     const std::string id = server::asset_id(job);

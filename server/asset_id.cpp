@@ -23,12 +23,17 @@ std::vector<std::pair<std::string, std::string_view>> canonical_parts(const JobI
     if (input.scene) {
         parts.emplace_back("scene", *input.scene);
     }
+    if (!input.environment.empty()) {
+        parts.emplace_back("environment", std::string_view(reinterpret_cast<const char *>(
+                                                               input.environment.data()),
+                                                           input.environment.size()));
+    }
     std::sort(parts.begin(), parts.end());
     return parts;
 }
 
 bool single_part(const JobInput &input) {
-    return !input.scene && input.files.empty();
+    return !input.scene && input.files.empty() && input.environment.empty();
 }
 
 } // namespace

@@ -12,11 +12,11 @@ namespace dot3::server {
 
 /// The canonical form of an upload, whose SHA-256 is its id. A model or document alone (a GLB,
 /// a glTF JSON, a scene document, or multipart with only a model part) is its own bytes, so the
-/// id of `model.glb` is what `sha256sum model.glb` prints. With a scene part or files beside
-/// the model it is "dot3 asset\n" followed, for each part in bytewise order of its canonical
-/// name ("files/" + filename for each file, "model", "scene"), by the name, "\n", the part's
-/// length in decimal, "\n", its bytes and "\n": the same files give the same id in whatever
-/// order a multipart body sent them.
+/// id of `model.glb` is what `sha256sum model.glb` prints. With a scene part, files or an
+/// environment beside the model, it is "dot3 asset\n" followed, for each part in bytewise order
+/// of its canonical name ("environment", "files/" + filename for each file, "model", "scene"),
+/// by the name, "\n", the part's length in decimal, "\n", its bytes and "\n": the same files
+/// give the same id in whatever order a multipart body sent them.
 std::string asset_canonical(const JobInput &input);
 
 /// The id of an upload: SHA-256 of asset_canonical(input), 64 lowercase hex digits.

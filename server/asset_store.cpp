@@ -41,6 +41,11 @@ std::string encode_file(const AssetInfo &info, const JobInput &input) {
         add("files/" + name,
             std::string_view(reinterpret_cast<const char *>(data.data()), data.size()));
     }
+    if (!input.environment.empty()) {
+        add("environment",
+            std::string_view(reinterpret_cast<const char *>(input.environment.data()),
+                             input.environment.size()));
+    }
     nlohmann::json head = {{"id", info.id},
                            {"kind", info.kind},
                            {"bytes", info.bytes},
@@ -108,6 +113,8 @@ std::shared_ptr<const JobInput> read_file(const fs::path &path) {
                 input->scene = std::move(data);
             } else if (name.rfind("files/", 0) == 0) {
                 input->files[name.substr(6)].assign(data.begin(), data.end());
+            } else if (name == "environment") {
+                input->environment.assign(data.begin(), data.end());
             } else {
                 return nullptr;
             }

@@ -42,6 +42,9 @@ std::size_t scene_bytes(const SceneDocument &d, const JobInput &key) {
     for (const auto &t : d.scene.textures) {
         n += t.image.rgba.size();
     }
+    if (d.options.environment_image) {
+        n += d.options.environment_image->rgb.size() * sizeof(float);
+    }
     for (const auto &p : d.scene.primitives) {
         n += (p.positions.size() + p.normals.size() + p.tangents.size()) * 4 + p.indices.size() * 4;
         for (const auto &uv : p.uvs) {
@@ -123,6 +126,11 @@ SceneCache::asset_scene(const std::string &id,
     auto doc = load_job_scene(*job, limits);
     if (!doc) {
         return doc.error();
+    }
+    // An environment stored with the model is part of the asset (and of its id): decoded once,
+    // it lights every render of it unless a request sends its own.
+    if (auto s = apply_job_environment(doc->options, *job, limits); !s) {
+        return s.error();
     }
     auto entry = std::make_shared<Entry>();
     entry->asset = id;

@@ -970,13 +970,6 @@ void Service::upload_asset(const Exchange &x, const std::string &put_id) {
         x.error(decoded.error());
         return;
     }
-    if (!decoded->environment.empty()) {
-        // The store keeps models; an environment would be dropped without a word.
-        x.error({ErrorCode::invalid_argument,
-                 "an environment part belongs to a render (POST /v1/render with the model), not "
-                 "to a stored asset"});
-        return;
-    }
     auto input = std::make_shared<const JobInput>(std::move(decoded).value());
     AssetInfo info;
     info.id = asset_id(*input);

@@ -2,9 +2,8 @@
 // multipart, a scene document) to dot3d's asset store, then renders it by id with the controls as
 // query parameters (GET /v1/assets/{id}/render?...), so a slider move sends only parameters; the
 // curl and CLI commands it shows reproduce exactly what is on screen. An uploaded environment
-// (.hdr) belongs to the render, not to the stored model: with one, each render is a POST
-// /v1/render carrying the model and the environment as multipart parts. No dependencies, no build
-// step.
+// (.hdr) is stored with the model as one more asset (the model and the environment as multipart
+// parts), so under it too a slider move sends only parameters. No dependencies, no build step.
 'use strict';
 
 const $ = (id) => document.getElementById(id);
@@ -18,7 +17,7 @@ const presets = { front: [0, 0], back: [180, 0], left: [-90, 0], right: [90, 0],
 const extensions = { png: 'png', jpeg: 'jpg', webp: 'webp' };
 
 const state = {
-  model: null,      // { kind: 'glb' | 'gltf' | 'scene', name, main: Blob, files: File[], sample, stored }
+  model: null,      // { kind: 'glb' | 'gltf' | 'scene', name, main: Blob, files: File[], sample, stored: Map }
   light: [-0.35, 0.45], // where the light comes from, on the screen's hemisphere (x right, y up)
   renders: 0,
   controller: null,
@@ -142,15 +141,17 @@ function bodyWithEnvironment(environment) {
   return form;
 }
 
-// The model's id in dot3d's asset store: uploaded once (POST /v1/assets), the same promise for
-// every render and lint of this model. `again` re-uploads under the known id (PUT, which a load
-// balancer routes by id) when dot3d answered asset_unknown: the replica lost it.
-function storedId(again) {
+// The model's id in dot3d's asset store, with `environment` (an .hdr File) stored beside it or
+// null: uploaded once (POST /v1/assets), the same promise for every render and lint of this model
+// under that environment. `again` re-uploads under the known id (PUT, which a load balancer routes
+// by id) when dot3d answered asset_unknown: the replica lost it.
+function storedId(again, environment) {
   const m = state.model;
-  if (m.stored && !again) return m.stored;
-  const { body: b, type } = body();
+  const held = m.stored.get(environment);
+  if (held && !again) return held;
+  const { body: b, type } = environment ? { body: bodyWithEnvironment(environment), type: null } : body();
   const upload = async () => {
-    const known = again ? await m.stored : null;
+    const known = again && held ? await held : null;
     const response = await fetch(known ? '/v1/assets/' + known : '/v1/assets', {
       method: known ? 'PUT' : 'POST', body: b, headers: headers(type ? { 'Content-Type': type } : {}),
     });
@@ -158,18 +159,18 @@ function storedId(again) {
     return (await response.json()).id;
   };
   const promise = upload();
-  m.stored = promise;
-  promise.catch(() => { if (m.stored === promise) m.stored = null; });
+  m.stored.set(environment, promise);
+  promise.catch(() => { if (m.stored.get(environment) === promise) m.stored.delete(environment); });
   return promise;
 }
 
 // A request naming the stored model: `request(id)` is retried once after a re-upload when dot3d
 // answers 404 asset_unknown.
-async function byStoredId(request) {
-  let response = await request(await storedId(false));
+async function byStoredId(request, environment) {
+  let response = await request(await storedId(false, environment || null));
   if (response.status === 404) {
     const code = await response.clone().json().then((j) => j.error && j.error.code, () => null);
-    if (code === 'asset_unknown') response = await request(await storedId(true));
+    if (code === 'asset_unknown') response = await request(await storedId(true, environment || null));
   }
   return response;
 }
@@ -198,13 +199,9 @@ async function renderNow() {
   updateCommands(p);
   try {
     const environment = userEnvironment();
-    const response = environment
-      ? await fetch('/v1/render?' + query(p), {
-        method: 'POST', body: bodyWithEnvironment(environment), headers: headers(), signal: controller.signal,
-      })
-      : await byStoredId((id) => fetch('/v1/assets/' + id + '/render?' + query(p), {
-        headers: headers(), signal: controller.signal,
-      }));
+    const response = await byStoredId((id) => fetch('/v1/assets/' + id + '/render?' + query(p), {
+      headers: headers(), signal: controller.signal,
+    }), environment);
     if (!response.ok) {
       setStatus((response.status === 401 ? 'This dot3d needs a bearer token. ' : '') + await errorText(response), true);
       return;
@@ -331,6 +328,7 @@ function updateCommands(p) {
 }
 
 function useModel(model) {
+  model.stored = new Map(); // environment (File or null) -> the promise of its asset id
   state.model = model;
   $('model-name').textContent = 'Model: ' + model.name + (model.files.length ? ' with ' + model.files.map((f) => f.name).join(', ') : '');
   lint();

@@ -609,6 +609,18 @@ TEST_F(Cli, EnvironmentFileInProcessAndThroughTheServer) {
                          " --server http://127.0.0.1:" + std::to_string(server.port()));
     ASSERT_EQ(remote.code, 0) << remote.out;
     EXPECT_EQ(read("local.png"), read("remote.png"));
+    // The environment is stored with the model: a second render uploads nothing.
+    CliRun again = dot3("render " + path("sphere.json") + " -o " + path("again.png") + flags +
+                        " --server http://127.0.0.1:" + std::to_string(server.port()));
+    ASSERT_EQ(again.code, 0) << again.out;
+    EXPECT_EQ(read("local.png"), read("again.png"));
+    const std::string log = server.log();
+    std::size_t puts = 0;
+    for (std::size_t at = log.find("\"method\":\"PUT\""); at != std::string::npos;
+         at = log.find("\"method\":\"PUT\"", at + 1)) {
+        ++puts;
+    }
+    EXPECT_EQ(puts, 1u) << "the model and its environment went up once:\n" << log;
     // A file that is not an .hdr: exit 2, one line naming it.
     write("not.hdr", std::string("P6 1 1 255\n"));
     CliRun bad = dot3("render " + path("sphere.json") + " -o " + path("bad.png") +

@@ -252,12 +252,6 @@ TEST_F(Api, RenderMultipartWithAnEnvironmentPart) {
         "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 413);
     EXPECT_EQ(error_code(r), "too_large");
-    // The asset store keeps models only: an upload with an environment part is refused.
-    r = http_request(port(), "POST", "/v1/assets",
-                     multipart_with_environment(boundary, scene_document(), hdr),
-                     "multipart/form-data; boundary=" + boundary);
-    EXPECT_EQ(r.status, 400);
-    EXPECT_EQ(error_code(r), "invalid_argument");
     // The same environment in the document, as a data URI.
     json doc = json::parse(mirror_sphere_document());
     doc["environment"] = "data:image/vnd.radiance;base64," +

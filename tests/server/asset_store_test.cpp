@@ -9,6 +9,7 @@
 #include "dot3/image.hpp"
 
 #include "gltf_builder.hpp"
+#include "hdr_writer.hpp"
 #include "meshes.hpp"
 
 #include <gtest/gtest.h>
@@ -265,6 +266,66 @@ TEST_F(Assets, MultipartIdIsTheCanonicalPartsWhateverTheirOrder) {
     EXPECT_EQ(id_of(alone), dot3::server::sha256_hex(glb));
 }
 
+// A level-camera mirror sphere under pbr lit only by its environment: its upper quarter shows
+// the environment's upper half, its lower quarter the lower half.
+std::string mirror_sphere_document() {
+    const auto m = dot3::test::sphere(48, 24);
+    return json{
+        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
+        {"shading", "pbr"},
+        {"tone_mapping", "none"},
+        {"lights", json::array()},
+        {"camera", {{"pitch", 0}}},
+        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
+        {"output", {{"width", 64}, {"height", 64}}}}
+        .dump();
+}
+
+TEST_F(Assets, AnEnvironmentIsStoredWithTheModelAndLightsEveryRender) {
+    const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
+    const std::string hdr = as_string(dot3::test::two_tone_hdr(128, red, blue));
+    const std::string scene = mirror_sphere_document();
+    const std::string body = multipart({{"environment", "sky.hdr", hdr}, {"scene", "", scene}});
+    const std::string id = upload(port(), body, kMultipart);
+    // docs/http-api.md's canonical form: a scene part alone is the model; the environment is a
+    // part of its own.
+    const auto part = [](const std::string &name, const std::string &data) {
+        return name + "\n" + std::to_string(data.size()) + "\n" + data + "\n";
+    };
+    EXPECT_EQ(id, dot3::server::sha256_hex("dot3 asset\n" + part("environment", hdr) +
+                                           part("model", scene)));
+    EXPECT_NE(id, dot3::server::sha256_hex(scene)) << "the environment is part of the asset";
+    // Every way of rendering it by id is the render of the body with its environment part.
+    auto direct = http_request(port(), "POST", "/v1/render", body, kMultipart);
+    ASSERT_EQ(direct.status, 200) << direct.body.substr(0, 300);
+    auto by_id = http_request(port(), "GET", "/v1/assets/" + id + "/render");
+    ASSERT_EQ(by_id.status, 200) << by_id.body.substr(0, 300);
+    EXPECT_EQ(by_id.body, direct.body);
+    EXPECT_EQ(http_request(port(), "POST", "/v1/render?asset=" + id).body, direct.body);
+    auto image =
+        dot3::decode_image(std::vector<std::uint8_t>(by_id.body.begin(), by_id.body.end()));
+    ASSERT_TRUE(image) << image.error().message;
+    EXPECT_NEAR(image->at(32, 18)[0], 231, 30) << "red above (0.8 linear is sRGB 231)";
+    EXPECT_LT(image->at(32, 18)[2], 30);
+    EXPECT_NEAR(image->at(32, 46)[2], 231, 30) << "blue below";
+    // The query's parameters still apply to it; environment=none turns it off.
+    auto rotated =
+        http_request(port(), "GET", "/v1/assets/" + id + "/render?environment_rotation=90");
+    EXPECT_EQ(rotated.status, 200);
+    auto none = http_request(port(), "GET", "/v1/assets/" + id + "/render?environment=none");
+    ASSERT_EQ(none.status, 200);
+    auto dark = dot3::decode_image(std::vector<std::uint8_t>(none.body.begin(), none.body.end()));
+    ASSERT_TRUE(dark);
+    EXPECT_LT(dark->at(32, 18)[0], 30) << "environment=none: the stored sky is off";
+    // A broken environment is refused at upload, as /v1/render refuses it, and not stored.
+    const std::string cut = hdr.substr(0, hdr.size() - 20);
+    auto bad = http_request(port(), "POST", "/v1/assets",
+                            multipart({{"environment", "sky.hdr", cut}, {"scene", "", scene}}),
+                            kMultipart);
+    EXPECT_EQ(bad.status, 400) << bad.body;
+    EXPECT_EQ(error_code(bad), "malformed");
+}
+
 TEST_F(Assets, DeleteAnswers204ThenTheIdIsUnknown) {
     const std::string id = upload(port(), scene_document(5), "application/json");
     auto del = http_request(port(), "DELETE", "/v1/assets/" + id);
@@ -457,7 +518,7 @@ TEST(AssetStore, TheDiskStoreSurvivesARestart) {
     const fs::path dir = fs::temp_directory_path() / ("dot3-asset-dir-" + std::to_string(getpid()));
     fs::remove_all(dir);
     const std::string glb = as_string(sphere_asset().glb());
-    std::string id, png;
+    std::string id, png, lit, lit_png;
     {
         ServerProcess server({"--asset-store-dir", dir.string()});
         ASSERT_TRUE(server.started() && server.wait_ready()) << server.log();
@@ -466,6 +527,13 @@ TEST(AssetStore, TheDiskStoreSurvivesARestart) {
         ASSERT_EQ(r.status, 200);
         png = r.body;
         const std::string evicted = upload(server.port(), scene_document(9), "application/json");
+        const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
+        lit = upload(
+            server.port(),
+            multipart({{"environment", "e.hdr", as_string(dot3::test::two_tone_hdr(64, red, blue))},
+                       {"scene", "", mirror_sphere_document()}}),
+            kMultipart);
+        lit_png = http_request(server.port(), "GET", "/v1/assets/" + lit + "/render").body;
         EXPECT_EQ(http_request(server.port(), "DELETE", "/v1/assets/" + evicted).status, 204);
         server.signal(SIGTERM);
         EXPECT_EQ(server.wait_exit(), 0) << server.log();
@@ -478,6 +546,8 @@ TEST(AssetStore, TheDiskStoreSurvivesARestart) {
     auto r = http_request(restarted.port(), "POST", "/v1/render?size=24&asset=" + id);
     ASSERT_EQ(r.status, 200) << r.body;
     EXPECT_EQ(r.body, png);
+    EXPECT_EQ(http_request(restarted.port(), "GET", "/v1/assets/" + lit + "/render").body, lit_png)
+        << "the stored environment came back with its model";
     EXPECT_EQ(http_request(restarted.port(), "GET",
                            "/v1/assets/" + dot3::server::sha256_hex(scene_document(9)))
                   .status,

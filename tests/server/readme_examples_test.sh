@@ -73,7 +73,7 @@ for i in $(seq 100); do curl -sf localhost:$port/readyz >/dev/null && break; sle
 spot=$(python3 -c 'import socket; s=socket.socket(); s.bind(("127.0.0.1",0)); print(s.getsockname()[1])')
 DOT3_TOKEN=s3cret "$dot3d" --listen 127.0.0.1:$spot 2>secure.log & secure=$!
 for i in $(seq 100); do curl -sf localhost:$spot/readyz >/dev/null && break; sleep 0.1; done
-passed=0 failed=0 job=""
+passed=0 failed=0 job="" asset=""
 while IFS= read -r example; do
   [ -z "$example" ] && continue
   case "$example" in DOT3_TOKEN=*) continue ;; esac # starts a server: the secure one stands in
@@ -84,7 +84,15 @@ while IFS= read -r example; do
     for i in $(seq 100); do curl -s localhost:$port/v1/jobs/$job | grep -q '"done"' && break; sleep 0.1; done
     cmd=${cmd//5f0c.../$job}
   fi
+  if [[ "$cmd" == *"<id>"* ]]; then
+    # The id the last upload to /v1/assets answered.
+    [ -n "$asset" ] || { echo "FAIL no asset id for: $example"; failed=$((failed + 1)); continue; }
+    cmd=${cmd//<id>/$asset}
+  fi
   code=$(bash -c "${cmd/curl /curl -s -o body.out -w '%{http_code}' }" 2>&1 | tail -c 3)
+  if [[ "$cmd" == *"/v1/assets" ]] && [[ "$code" == 2?? ]]; then
+    asset=$(python3 -c 'import json,sys; print(json.load(open("body.out"))["id"])' 2>/dev/null)
+  fi
   if [[ "$cmd" == *"/v1/jobs "* ]] || [[ "$cmd" == *"/v1/jobs" ]]; then
     job=$(bash -c "${cmd/curl /curl -s }" | python3 -c 'import json,sys; print(json.loads(sys.stdin.read().split("\r\n\r\n")[-1])["id"])' 2>/dev/null)
   fi

@@ -244,8 +244,9 @@ try {
   await page.selectOption('#sheet', '');
   await nextImage(n, '15d-reset');
 
-  // Shading: pbr in the built-in studio, then an uploaded .hdr (blue sky above, grey ground), sent
-  // with the model as multipart to POST /v1/render; each a new image, decoded and compared.
+  // Shading: pbr in the built-in studio, then an uploaded .hdr (blue sky above, grey ground),
+  // stored with the model as multipart (POST /v1/assets) and rendered by the new id; each a new
+  // image, decoded and compared.
   const blueness = () => page.evaluate(() => {
     const img = document.getElementById('render');
     const c = document.createElement('canvas');
@@ -265,20 +266,29 @@ try {
   check(lastRender().includes('shading=pbr') && pbrDigest !== dot3Digest,
         'the shading control renders pbr, a new image (' + lastRender() + ')');
   check(!(await page.isDisabled('#environment-intensity')), 'the environment controls are enabled under pbr');
-  const posts = sent.filter((r) => r.method === 'POST' && r.path === '/v1/render').length;
+  const posts = sent.filter((r) => r.method === 'POST' && r.path === '/v1/assets').length;
   await page.selectOption('#environment', 'file');
   await page.setInputFiles('#environment-file', sky);
   await page.waitForFunction(() => document.getElementById('render').dataset.environment === 'sky.hdr', null, { timeout: 60000 });
   await page.screenshot({ path: path.join(artifacts, '20-pbr-sky.png') });
-  const skyPosts = sent.filter((r) => r.method === 'POST' && r.path === '/v1/render');
+  const skyPosts = sent.filter((r) => r.method === 'POST' && r.path === '/v1/assets');
+  const skyRender = sent.filter((r) => r.method === 'GET' && r.path.endsWith('/render')).at(-1);
   // (Chromium does not hand playwright a multipart body with files, so its size is not checked.)
-  check(skyPosts.length > posts && skyPosts.at(-1).query.includes('shading=pbr'),
-        'the uploaded environment goes with the model to POST /v1/render (' + skyPosts.length + ' posts)');
+  check(skyPosts.length === posts + 1 && skyRender.query.includes('shading=pbr'),
+        'the uploaded environment is stored with the model once (POST /v1/assets) and rendered by id (' +
+        skyPosts.length + ' uploads, last render ' + skyRender.path + ')');
   const skyBlue = await blueness();
   check((await digest()) !== pbrDigest && skyBlue > pbrBlue + 2,
         'the sky environment gives a new, bluer image (blue - red ' + pbrBlue.toFixed(1) + ' -> ' + skyBlue.toFixed(1) + ')');
   check((await page.inputValue('#curl')).includes("environment=@sky.hdr") && (await page.inputValue('#cli')).includes('--environment sky.hdr'),
         'the curl and CLI commands carry the environment');
+  const sentBeforeTurn = sent.length;
+  n = await renders();
+  await setRange('#environment-rotation', '90');
+  await nextImage(n, '20b-pbr-sky-turned');
+  const turn = sent.slice(sentBeforeTurn);
+  check(turn.length > 0 && turn.every((r) => r.method === 'GET' && r.bytes === 0 && r.query.includes('environment_rotation=90')),
+        'under the uploaded sky a slider move sends only parameters (' + JSON.stringify(turn.map((r) => r.method + ' ' + r.path)) + ')');
   n = await renders();
   await page.selectOption('#shading', 'dot3');
   await nextImage(n, '21-dot3-again');
