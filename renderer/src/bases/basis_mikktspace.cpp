@@ -24,6 +24,7 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <limits>
 #include <optional>
 #include <span>
 #include <unordered_map>
@@ -237,26 +238,54 @@ class ReferenceWeld {
     std::uint32_t number(std::uint32_t rep_vertex) const { return number_[rep_vertex]; }
 
   private:
-    // A loaded corner: its position, its index in the input and its welded vertex.
-    struct Corner {
+    // A loaded corner: its position and its slot in the loaded cell (code_, welded_), in 16 bytes,
+    // so that a swap moves one vector and the bounds take one vector minimum and maximum (the
+    // fourth lane, the slot's bits, is carried along and never read).
+    struct alignas(16) Corner {
         float p[3];
-        std::uint32_t k, welded;
+        std::uint32_t slot;
+    };
+    using Lanes = float __attribute__((vector_size(16)));
+    static Lanes lanes(const Corner &c) {
+        Lanes v;
+        std::memcpy(&v, &c, sizeof v);
+        return v;
+    }
+    // Bounds of some corners: per lane the least and the greatest, as std::min and std::max (and
+    // the reference's comparisons) keep them.
+    struct Bounds {
+        static constexpr float kInf = std::numeric_limits<float>::infinity();
+        Lanes mn = {kInf, kInf, kInf, kInf};
+        Lanes mx = {-kInf, -kInf, -kInf, -kInf};
+        void add(Lanes v) {
+            mn = v < mn ? v : mn;
+            mx = mx < v ? v : mx;
+        }
+    };
+    struct Part {
+        int left, right;
+        Bounds bounds;
     };
 
     // One cell's corners, in the reference's order (ascending), and how many of them each welded
     // vertex has.
     void load(const std::uint32_t *corners, std::size_t count) {
         corners_.resize(count);
+        code_.resize(count);
+        welded_.resize(count);
         for (std::size_t i = 0; i < count; ++i) {
             const std::uint32_t v = indices_[corners[i]];
             const float *p = positions_ + std::size_t(v) * 3;
-            corners_[i] = {{p[0], p[1], p[2]}, corners[i], rep_[v]};
+            corners_[i] = {{p[0], p[1], p[2]}, std::uint32_t(i)};
+            code_[i] = reference_code(corners[i]);
+            welded_[i] = rep_[v];
             ++corners_of_[rep_[v]];
         }
     }
     void keep(std::size_t i) {
-        std::uint32_t &n = number_[corners_[i].welded];
-        n = n == kNoCode ? reference_code(corners_[i].k) : n;
+        const std::uint32_t slot = corners_[i].slot;
+        std::uint32_t &n = number_[welded_[slot]];
+        n = n == kNoCode ? code_[slot] : n;
     }
 
     // MergeVertsFast on the loaded cell: splits its corners at the middle of their bounding box's
@@ -264,69 +293,78 @@ class ReferenceWeld {
     // first) until a part cannot be split; there the first corner of each welded vertex is the
     // one kept. A welded vertex's corners share a position, so they end in one part, and a part
     // holding only one welded vertex's corners (a corner alone, say) keeps its first corner: the
-    // reference splits it no further.
+    // reference splits it no further. The reference takes a part's bounds in a pass of its own;
+    // here each side's bounds are gathered as the partition sorts a corner to it (the same bounds:
+    // the least and greatest of finite values do not depend on the order they come in).
     void merge() {
         const int count = int(corners_.size());
         parts_.clear();
-        if (count > 0) {
-            parts_.emplace_back(0, count - 1);
-        }
         Corner *const cs = corners_.data();
+        if (count > 0) {
+            Bounds all;
+            for (int l = 0; l < count; ++l) {
+                all.add(lanes(cs[l]));
+            }
+            parts_.push_back({0, count - 1, all});
+        }
         while (!parts_.empty()) {
-            const auto [left, right] = parts_.back();
+            const Part part = parts_.back();
             parts_.pop_back();
-            if (std::uint32_t(right - left + 1) == corners_of_[cs[left].welded]) {
+            const int left = part.left, right = part.right;
+            if (std::uint32_t(right - left + 1) == corners_of_[welded_[cs[left].slot]]) {
                 keep(std::size_t(left));
                 continue;
             }
-            // The bounds, in one pass over the part, in the reference's order.
-            float mn[3] = {cs[left].p[0], cs[left].p[1], cs[left].p[2]};
-            float mx[3] = {mn[0], mn[1], mn[2]};
-            for (int l = left + 1; l <= right; ++l) {
-                for (std::size_t c = 0; c < 3; ++c) {
-                    mn[c] = std::min(mn[c], cs[l].p[c]);
-                    mx[c] = std::max(mx[c], cs[l].p[c]);
-                }
-            }
+            const Lanes mn = part.bounds.mn, mx = part.bounds.mx;
             const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
             const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
             const float sep = 0.5f * (mx[ch] + mn[ch]);
-            if (sep >= mx[ch] || sep <= mn[ch]) {
+            // A part that cannot be split: its middle is not strictly inside its bounds. Written so
+            // that a NaN middle (infinite positions of both signs) ends the split too, as the
+            // reference's isfinite check does; any other split leaves each side smaller.
+            if (!(sep < mx[ch] && sep > mn[ch])) {
                 for (int l = left; l <= right; ++l) {
                     keep(std::size_t(l));
                 }
                 continue;
             }
+            Bounds below, above; // of the corners sorted left (< sep) and right
             int il = left, ir = right;
             while (il < ir) {
                 while (il < ir && cs[il].p[ch] < sep) {
+                    below.add(lanes(cs[il]));
                     ++il;
                 }
                 while (il < ir && !(cs[ir].p[ch] < sep)) {
+                    above.add(lanes(cs[ir]));
                     --ir;
                 }
                 if (il < ir) {
                     std::swap(cs[il], cs[ir]);
+                    below.add(lanes(cs[il]));
+                    above.add(lanes(cs[ir]));
                     ++il;
                     --ir;
                 }
             }
             if (il == ir) {
                 if (cs[ir].p[ch] < sep) {
+                    below.add(lanes(cs[il]));
                     ++il;
                 } else {
+                    above.add(lanes(cs[ir]));
                     --ir;
                 }
             }
             if (left <= ir) {
-                parts_.emplace_back(left, ir);
+                parts_.push_back({left, ir, below});
             }
             if (il <= right) {
-                parts_.emplace_back(il, right);
+                parts_.push_back({il, right, above});
             }
         }
-        for (const Corner &c : corners_) {
-            corners_of_[c.welded] = 0;
+        for (std::size_t i = 0; i < corners_.size(); ++i) {
+            corners_of_[welded_[i]] = 0;
         }
     }
 
@@ -336,7 +374,9 @@ class ReferenceWeld {
     HugeVector<std::uint32_t> number_;     // by dot3's representative vertex
     HugeVector<std::uint32_t> corners_of_; // by it: its corners in the loaded cell
     std::vector<Corner> corners_;          // the loaded cell's
-    std::vector<std::pair<int, int>> parts_;
+    std::vector<std::uint32_t> code_;      // by slot: the corner's reference number
+    std::vector<std::uint32_t> welded_;    // by slot: its welded vertex
+    std::vector<Part> parts_;
     int axis_ = 0;
     float lo_ = 0, hi_ = 0;
 };
