@@ -7,11 +7,14 @@
 #include "mikktspace_diff.hpp"
 #include "oracle.hpp"
 
+#include "dot3/basis.hpp"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -150,3 +153,31 @@ TEST(MikktspaceRegression, EveryFoundCaseAgrees) {
 }
 
 } // namespace
+
+// Not from the harness (a file's positions are finite; a direct compute_basis caller's need not
+// be): the reference's weld splits its cells at the middle of their bounds, and a NaN position
+// first in a cell made that middle NaN, which dot3 split forever. The call must return, with a
+// finite frame on every vertex. The torus's last triangle reuses its first vertices, so dot3
+// numbers every vertex as the reference's weld does; the NaN vertex is its first corner's.
+TEST(MikktspaceRegression, NonFinitePositionsEndTheWeldsSplit) {
+    dot3::test::TestMesh m = dot3::test::torus(100, 50);
+    std::rotate(m.indices.begin(), m.indices.begin() + 3, m.indices.end());
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    const float inf = std::numeric_limits<float>::infinity();
+    const std::uint32_t v0 = m.indices[0], v1 = m.indices[4], v2 = m.indices[8];
+    std::fill_n(m.positions.begin() + std::ptrdiff_t(v0) * 3, 3, nan);
+    m.positions[std::size_t(v1) * 3] = inf; // and infinities of both signs on one axis
+    m.positions[std::size_t(v2) * 3] = -inf;
+    dot3::BasisOptions o;
+    o.method = dot3::BasisMethod::mikktspace;
+    const auto r = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+    ASSERT_TRUE(r.ok());
+    const std::vector<float> &t = r.value().tangents;
+    ASSERT_EQ(t.size(), r.value().source_vertex.size() * 4);
+    for (std::size_t v = 0; v < t.size() / 4; ++v) {
+        const float len = std::sqrt(t[v * 4] * t[v * 4] + t[v * 4 + 1] * t[v * 4 + 1] +
+                                    t[v * 4 + 2] * t[v * 4 + 2]);
+        ASSERT_NEAR(len, 1.0f, 1e-4f) << "vertex " << v;
+        ASSERT_EQ(std::fabs(t[v * 4 + 3]), 1.0f) << "vertex " << v;
+    }
+}
