@@ -28,6 +28,7 @@
 #include <optional>
 #include <span>
 #include <unordered_map>
+#include <utility>
 
 namespace dot3::basis_detail {
 
@@ -42,6 +43,21 @@ inline bool not_zero(Vec3 v) {
 inline Vec3 normalized_if_nonzero(Vec3 v) {
     return not_zero(v) ? (1.0f / length(v)) * v : v;
 }
+
+// The scratch arrays every element of which is written before it is read: HugeVector's memory,
+// left as the allocator gives it instead of zeroed first.
+template <typename T> struct ScratchAllocator : HugeAllocator<T> {
+    template <typename U> struct rebind { using other = ScratchAllocator<U>; };
+    ScratchAllocator() = default;
+    template <typename U> ScratchAllocator(const ScratchAllocator<U> &) noexcept {}
+    template <typename U> void construct(U *p) noexcept {
+        ::new (static_cast<void *>(p)) U; // default-initialized: indeterminate until written
+    }
+    template <typename U, typename... Args> void construct(U *p, Args &&...args) {
+        ::new (static_cast<void *>(p)) U(std::forward<Args>(args)...);
+    }
+};
+template <typename T> using ScratchVector = std::vector<T, ScratchAllocator<T>>;
 
 // Triangle flags.
 constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
@@ -77,7 +93,7 @@ const float *working_normals(const Prepared &m) {
 // Welds vertices by exact value of position, normal as given and (s, t) = (u, 1 - v), as the
 // reference does: its output is the same however the mesh was indexed, and two v that round to
 // one t are one vertex to it. Returns, per input vertex, its representative.
-HugeVector<std::uint32_t> weld(const Prepared &m) {
+ScratchVector<std::uint32_t> weld(const Prepared &m) {
     const std::size_t n = m.vertex_count();
     struct Key {
         float f[8];
@@ -100,8 +116,8 @@ HugeVector<std::uint32_t> weld(const Prepared &m) {
         cap <<= 1;
     }
     HugeVector<std::uint32_t> table(cap, UINT32_MAX);
-    HugeVector<Key> keys(n);
-    HugeVector<std::uint32_t> rep(n);
+    ScratchVector<Key> keys(n);
+    ScratchVector<std::uint32_t> rep(n);
     for (std::size_t v = 0; v < n; ++v) {
         keys[v] = key_of(v);
         std::uint64_t h = 1469598103934665603ull;
@@ -157,7 +173,7 @@ constexpr std::size_t kReferenceCells = 2048; // the reference's grid along the 
 class ReferenceWeld {
   public:
     ReferenceWeld(const float *positions, std::span<const std::uint32_t> indices,
-                  const HugeVector<std::uint32_t> &rep, Vec3 lo, Vec3 hi)
+                  const ScratchVector<std::uint32_t> &rep, Vec3 lo, Vec3 hi)
         : positions_(positions), indices_(indices), rep_(rep), number_(rep.size(), kNoCode),
           corners_of_(rep.size(), 0) {
         // The grid's axis: the bounding box's longest, x on ties, as the reference chooses.
@@ -213,7 +229,7 @@ class ReferenceWeld {
     }
     /// Numbers every welded vertex.
     void number_all() {
-        HugeVector<std::uint32_t> vertex_cell(rep_.size());
+        ScratchVector<std::uint32_t> vertex_cell(rep_.size());
         for (std::size_t v = 0; v < vertex_cell.size(); ++v) {
             vertex_cell[v] = std::uint32_t(cell_of_vertex(std::uint32_t(v)));
         }
@@ -224,7 +240,7 @@ class ReferenceWeld {
         for (std::size_t c = 0; c < kReferenceCells; ++c) {
             count[c + 1] += count[c];
         }
-        HugeVector<std::uint32_t> order(indices_.size());
+        ScratchVector<std::uint32_t> order(indices_.size());
         std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
         for (std::size_t k = 0; k < indices_.size(); ++k) {
             order[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
@@ -370,7 +386,7 @@ class ReferenceWeld {
 
     const float *positions_;
     std::span<const std::uint32_t> indices_;
-    const HugeVector<std::uint32_t> &rep_;
+    const ScratchVector<std::uint32_t> &rep_;
     HugeVector<std::uint32_t> number_;     // by dot3's representative vertex
     HugeVector<std::uint32_t> corners_of_; // by it: its corners in the loaded cell
     std::vector<Corner> corners_;          // the loaded cell's
@@ -580,7 +596,7 @@ struct MikkTSpace {
                 start[v + 1] += start[v];
             }
             HugeVector<std::uint32_t> fill(start.begin(), start.end() - 1);
-            HugeVector<std::uint32_t> edges(nt * 3);
+            ScratchVector<std::uint32_t> edges(nt * 3);
             for (std::size_t e = 0; e < nt * 3; ++e) {
                 const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
                 edges[fill[std::min(a, b)]++] = std::uint32_t(e);
@@ -752,7 +768,7 @@ struct MikkTSpace {
     std::vector<std::uint32_t> pair_last_run(std::uint32_t last_run) {
         const ReferenceWeld &numbers = all_numbers();
         const std::size_t n = nt * 3;
-        HugeVector<RefEdge> edges(n);
+        ScratchVector<RefEdge> edges(n);
         for (std::size_t e = 0; e < n; ++e) {
             const std::uint32_t a = numbers.number(tri[e]);
             const std::uint32_t b = numbers.number(tri[e % 3 == 2 ? e - 2 : e + 1]);
@@ -1117,7 +1133,7 @@ struct MikkTSpace {
     const int threads;
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
-    const HugeVector<std::uint32_t> rep;
+    const ScratchVector<std::uint32_t> rep;
     HugeVector<std::uint32_t> first_code;      // by welded vertex: its first corner's number
     Vec3 box_lo, box_hi;                       // of all corners
     std::optional<ReferenceWeld> all_numbered; // all_numbers()
