@@ -47,7 +47,6 @@ inline Vec3 normalized_if_nonzero(Vec3 v) {
 // The scratch arrays every element of which is written before it is read: HugeVector's memory,
 // left as the allocator gives it instead of zeroed first.
 template <typename T> struct ScratchAllocator : HugeAllocator<T> {
-    template <typename U> struct rebind { using other = ScratchAllocator<U>; };
     ScratchAllocator() = default;
     template <typename U> ScratchAllocator(const ScratchAllocator<U> &) noexcept {}
     template <typename U> void construct(U *p) noexcept {
