@@ -24,9 +24,11 @@
 #include <cmath>
 #include <cstring>
 #include <deque>
+#include <limits>
 #include <optional>
 #include <span>
 #include <unordered_map>
+#include <utility>
 
 namespace dot3::basis_detail {
 
@@ -41,6 +43,20 @@ inline bool not_zero(Vec3 v) {
 inline Vec3 normalized_if_nonzero(Vec3 v) {
     return not_zero(v) ? (1.0f / length(v)) * v : v;
 }
+
+// The scratch arrays every element of which is written before it is read: HugeVector's memory,
+// left as the allocator gives it instead of zeroed first.
+template <typename T> struct ScratchAllocator : HugeAllocator<T> {
+    ScratchAllocator() = default;
+    template <typename U> ScratchAllocator(const ScratchAllocator<U> &) noexcept {}
+    template <typename U> void construct(U *p) noexcept {
+        ::new (static_cast<void *>(p)) U; // default-initialized: indeterminate until written
+    }
+    template <typename U, typename... Args> void construct(U *p, Args &&...args) {
+        ::new (static_cast<void *>(p)) U(std::forward<Args>(args)...);
+    }
+};
+template <typename T> using ScratchVector = std::vector<T, ScratchAllocator<T>>;
 
 // Triangle flags.
 constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
@@ -76,7 +92,7 @@ const float *working_normals(const Prepared &m) {
 // Welds vertices by exact value of position, normal as given and (s, t) = (u, 1 - v), as the
 // reference does: its output is the same however the mesh was indexed, and two v that round to
 // one t are one vertex to it. Returns, per input vertex, its representative.
-HugeVector<std::uint32_t> weld(const Prepared &m) {
+ScratchVector<std::uint32_t> weld(const Prepared &m) {
     const std::size_t n = m.vertex_count();
     struct Key {
         float f[8];
@@ -99,8 +115,8 @@ HugeVector<std::uint32_t> weld(const Prepared &m) {
         cap <<= 1;
     }
     HugeVector<std::uint32_t> table(cap, UINT32_MAX);
-    HugeVector<Key> keys(n);
-    HugeVector<std::uint32_t> rep(n);
+    ScratchVector<Key> keys(n);
+    ScratchVector<std::uint32_t> rep(n);
     for (std::size_t v = 0; v < n; ++v) {
         keys[v] = key_of(v);
         std::uint64_t h = 1469598103934665603ull;
@@ -156,7 +172,7 @@ constexpr std::size_t kReferenceCells = 2048; // the reference's grid along the 
 class ReferenceWeld {
   public:
     ReferenceWeld(const float *positions, std::span<const std::uint32_t> indices,
-                  const HugeVector<std::uint32_t> &rep, Vec3 lo, Vec3 hi)
+                  const ScratchVector<std::uint32_t> &rep, Vec3 lo, Vec3 hi)
         : positions_(positions), indices_(indices), rep_(rep), number_(rep.size(), kNoCode),
           corners_of_(rep.size(), 0) {
         // The grid's axis: the bounding box's longest, x on ties, as the reference chooses.
@@ -212,7 +228,7 @@ class ReferenceWeld {
     }
     /// Numbers every welded vertex.
     void number_all() {
-        HugeVector<std::uint32_t> vertex_cell(rep_.size());
+        ScratchVector<std::uint32_t> vertex_cell(rep_.size());
         for (std::size_t v = 0; v < vertex_cell.size(); ++v) {
             vertex_cell[v] = std::uint32_t(cell_of_vertex(std::uint32_t(v)));
         }
@@ -223,7 +239,7 @@ class ReferenceWeld {
         for (std::size_t c = 0; c < kReferenceCells; ++c) {
             count[c + 1] += count[c];
         }
-        HugeVector<std::uint32_t> order(indices_.size());
+        ScratchVector<std::uint32_t> order(indices_.size());
         std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
         for (std::size_t k = 0; k < indices_.size(); ++k) {
             order[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
@@ -237,26 +253,54 @@ class ReferenceWeld {
     std::uint32_t number(std::uint32_t rep_vertex) const { return number_[rep_vertex]; }
 
   private:
-    // A loaded corner: its position, its index in the input and its welded vertex.
-    struct Corner {
+    // A loaded corner: its position and its slot in the loaded cell (code_, welded_), in 16 bytes,
+    // so that a swap moves one vector and the bounds take one vector minimum and maximum (the
+    // fourth lane, the slot's bits, is carried along and never read).
+    struct alignas(16) Corner {
         float p[3];
-        std::uint32_t k, welded;
+        std::uint32_t slot;
+    };
+    using Lanes = float __attribute__((vector_size(16)));
+    static Lanes lanes(const Corner &c) {
+        Lanes v;
+        std::memcpy(&v, &c, sizeof v);
+        return v;
+    }
+    // Bounds of some corners: per lane the least and the greatest, as std::min and std::max (and
+    // the reference's comparisons) keep them.
+    struct Bounds {
+        static constexpr float kInf = std::numeric_limits<float>::infinity();
+        Lanes mn = {kInf, kInf, kInf, kInf};
+        Lanes mx = {-kInf, -kInf, -kInf, -kInf};
+        void add(Lanes v) {
+            mn = v < mn ? v : mn;
+            mx = mx < v ? v : mx;
+        }
+    };
+    struct Part {
+        int left, right;
+        Bounds bounds;
     };
 
     // One cell's corners, in the reference's order (ascending), and how many of them each welded
     // vertex has.
     void load(const std::uint32_t *corners, std::size_t count) {
         corners_.resize(count);
+        code_.resize(count);
+        welded_.resize(count);
         for (std::size_t i = 0; i < count; ++i) {
             const std::uint32_t v = indices_[corners[i]];
             const float *p = positions_ + std::size_t(v) * 3;
-            corners_[i] = {{p[0], p[1], p[2]}, corners[i], rep_[v]};
+            corners_[i] = {{p[0], p[1], p[2]}, std::uint32_t(i)};
+            code_[i] = reference_code(corners[i]);
+            welded_[i] = rep_[v];
             ++corners_of_[rep_[v]];
         }
     }
     void keep(std::size_t i) {
-        std::uint32_t &n = number_[corners_[i].welded];
-        n = n == kNoCode ? reference_code(corners_[i].k) : n;
+        const std::uint32_t slot = corners_[i].slot;
+        std::uint32_t &n = number_[welded_[slot]];
+        n = n == kNoCode ? code_[slot] : n;
     }
 
     // MergeVertsFast on the loaded cell: splits its corners at the middle of their bounding box's
@@ -264,79 +308,90 @@ class ReferenceWeld {
     // first) until a part cannot be split; there the first corner of each welded vertex is the
     // one kept. A welded vertex's corners share a position, so they end in one part, and a part
     // holding only one welded vertex's corners (a corner alone, say) keeps its first corner: the
-    // reference splits it no further.
+    // reference splits it no further. The reference takes a part's bounds in a pass of its own;
+    // here each side's bounds are gathered as the partition sorts a corner to it (the same bounds:
+    // the least and greatest of finite values do not depend on the order they come in).
     void merge() {
         const int count = int(corners_.size());
         parts_.clear();
-        if (count > 0) {
-            parts_.emplace_back(0, count - 1);
-        }
         Corner *const cs = corners_.data();
+        if (count > 0) {
+            Bounds all;
+            for (int l = 0; l < count; ++l) {
+                all.add(lanes(cs[l]));
+            }
+            parts_.push_back({0, count - 1, all});
+        }
         while (!parts_.empty()) {
-            const auto [left, right] = parts_.back();
+            const Part part = parts_.back();
             parts_.pop_back();
-            if (std::uint32_t(right - left + 1) == corners_of_[cs[left].welded]) {
+            const int left = part.left, right = part.right;
+            if (std::uint32_t(right - left + 1) == corners_of_[welded_[cs[left].slot]]) {
                 keep(std::size_t(left));
                 continue;
             }
-            // The bounds, in one pass over the part, in the reference's order.
-            float mn[3] = {cs[left].p[0], cs[left].p[1], cs[left].p[2]};
-            float mx[3] = {mn[0], mn[1], mn[2]};
-            for (int l = left + 1; l <= right; ++l) {
-                for (std::size_t c = 0; c < 3; ++c) {
-                    mn[c] = std::min(mn[c], cs[l].p[c]);
-                    mx[c] = std::max(mx[c], cs[l].p[c]);
-                }
-            }
+            const Lanes mn = part.bounds.mn, mx = part.bounds.mx;
             const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
             const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
             const float sep = 0.5f * (mx[ch] + mn[ch]);
-            if (sep >= mx[ch] || sep <= mn[ch]) {
+            // A part that cannot be split: its middle is not strictly inside its bounds. Written so
+            // that a NaN middle (infinite positions of both signs) ends the split too, as the
+            // reference's isfinite check does; any other split leaves each side smaller.
+            if (!(sep < mx[ch] && sep > mn[ch])) {
                 for (int l = left; l <= right; ++l) {
                     keep(std::size_t(l));
                 }
                 continue;
             }
+            Bounds below, above; // of the corners sorted left (< sep) and right
             int il = left, ir = right;
             while (il < ir) {
                 while (il < ir && cs[il].p[ch] < sep) {
+                    below.add(lanes(cs[il]));
                     ++il;
                 }
                 while (il < ir && !(cs[ir].p[ch] < sep)) {
+                    above.add(lanes(cs[ir]));
                     --ir;
                 }
                 if (il < ir) {
                     std::swap(cs[il], cs[ir]);
+                    below.add(lanes(cs[il]));
+                    above.add(lanes(cs[ir]));
                     ++il;
                     --ir;
                 }
             }
             if (il == ir) {
                 if (cs[ir].p[ch] < sep) {
+                    below.add(lanes(cs[il]));
                     ++il;
                 } else {
+                    above.add(lanes(cs[ir]));
                     --ir;
                 }
             }
             if (left <= ir) {
-                parts_.emplace_back(left, ir);
+                parts_.push_back({left, ir, below});
             }
             if (il <= right) {
-                parts_.emplace_back(il, right);
+                parts_.push_back({il, right, above});
             }
         }
-        for (const Corner &c : corners_) {
-            corners_of_[c.welded] = 0;
+        for (std::size_t i = 0; i < corners_.size(); ++i) {
+            corners_of_[welded_[i]] = 0;
         }
     }
 
     const float *positions_;
     std::span<const std::uint32_t> indices_;
-    const HugeVector<std::uint32_t> &rep_;
+    const ScratchVector<std::uint32_t> &rep_;
     HugeVector<std::uint32_t> number_;     // by dot3's representative vertex
     HugeVector<std::uint32_t> corners_of_; // by it: its corners in the loaded cell
     std::vector<Corner> corners_;          // the loaded cell's
-    std::vector<std::pair<int, int>> parts_;
+    std::vector<std::uint32_t> code_;      // by slot: the corner's reference number
+    std::vector<std::uint32_t> welded_;    // by slot: its welded vertex
+    std::vector<Part> parts_;
     int axis_ = 0;
     float lo_ = 0, hi_ = 0;
 };
@@ -540,7 +595,7 @@ struct MikkTSpace {
                 start[v + 1] += start[v];
             }
             HugeVector<std::uint32_t> fill(start.begin(), start.end() - 1);
-            HugeVector<std::uint32_t> edges(nt * 3);
+            ScratchVector<std::uint32_t> edges(nt * 3);
             for (std::size_t e = 0; e < nt * 3; ++e) {
                 const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
                 edges[fill[std::min(a, b)]++] = std::uint32_t(e);
@@ -712,7 +767,7 @@ struct MikkTSpace {
     std::vector<std::uint32_t> pair_last_run(std::uint32_t last_run) {
         const ReferenceWeld &numbers = all_numbers();
         const std::size_t n = nt * 3;
-        HugeVector<RefEdge> edges(n);
+        ScratchVector<RefEdge> edges(n);
         for (std::size_t e = 0; e < n; ++e) {
             const std::uint32_t a = numbers.number(tri[e]);
             const std::uint32_t b = numbers.number(tri[e % 3 == 2 ? e - 2 : e + 1]);
@@ -1077,7 +1132,7 @@ struct MikkTSpace {
     const int threads;
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
-    const HugeVector<std::uint32_t> rep;
+    const ScratchVector<std::uint32_t> rep;
     HugeVector<std::uint32_t> first_code;      // by welded vertex: its first corner's number
     Vec3 box_lo, box_hi;                       // of all corners
     std::optional<ReferenceWeld> all_numbered; // all_numbers()
