@@ -587,4 +587,171 @@ TEST(Pbr, VertexColourMultipliesTheBaseColour) {
     EXPECT_LT(got.at(32, 32)[2], got.at(32, 32)[0] - 60) << "blue is a quarter of red, linear";
 }
 
+// --- KHR_materials_clearcoat, KHR_materials_specular's textures, KHR_materials_transmission ---
+
+// An equirectangular environment: `front` toward +Z (z > 0), `back` toward -Z.
+std::shared_ptr<const dot3::EnvironmentImage> front_back_environment(std::array<float, 3> front,
+                                                                     std::array<float, 3> back) {
+    auto e = std::make_shared<dot3::EnvironmentImage>();
+    e->width = 256;
+    e->height = 128;
+    for (int y = 0; y < e->height; ++y) {
+        for (int x = 0; x < e->width; ++x) {
+            // three.js's layout: the centre column +X, three quarters across +Z.
+            const float phi = 2 * kPi * ((float(x) + 0.5f) / float(e->width) - 0.5f);
+            const auto &c = std::sin(phi) > 0 ? front : back;
+            e->rgb.insert(e->rgb.end(), c.begin(), c.end());
+        }
+    }
+    return e;
+}
+
+dot3::Texture rgba_texture(std::uint8_t r, std::uint8_t g, std::uint8_t b, std::uint8_t a) {
+    dot3::Texture t = solid_texture(r, g, b);
+    for (std::size_t i = 3; i < t.image.rgba.size(); i += 4) {
+        t.image.rgba[i] = a;
+    }
+    return t;
+}
+
+std::array<float, 3> decoded_at(const Image &image, int x, int y) {
+    const std::uint8_t *p = image.at(x, y);
+    return {linear_of(p[0]), linear_of(p[1]), linear_of(p[2])};
+}
+
+TEST(Pbr, ClearcoatZeroRendersAsWithoutTheExtension) {
+    // clearcoatFactor 0 (with a coat roughness and a coat normal map) leaves every byte as the
+    // same material without the extension: in the environment and under a light.
+    const TestMesh sphere = dot3::test::sphere(48, 24);
+    RenderOptions o = pbr_options(96);
+    o.environment_image = uniform_environment(1);
+    o.environment_intensity = 0.6f;
+    o.lights_given = false; // the key light as well
+    const dot3::Material plain = material(0.6f, 0.3f, 0.4f);
+    dot3::Material coated = plain;
+    coated.has_clearcoat = true;
+    coated.clearcoat = 0;
+    coated.clearcoat_roughness = 0.1f;
+    Scene s = scene_of(sphere, coated);
+    s.textures.push_back(solid_texture(180, 128, 230));
+    s.materials[0].clearcoat_normal_texture.texture = 0;
+    const Image want = draw(scene_of(sphere, plain), o), got = draw(s, o, "clearcoat-0");
+    EXPECT_EQ(max_difference(got, want), 0);
+}
+
+TEST(Pbr, ClearcoatAddsItsFresnelWeightedReflection) {
+    // A rough black dielectric under a uniform white environment, coated (clearcoat 1, coat
+    // roughness 0.2): facing the camera the coat reflects Fc = 0.04 and leaves the base 0.96 of
+    // its light, so the coated sphere is base x 0.96 + what an uncoated black dielectric of the
+    // coat's roughness (F0 0.04, the same DFG table) reflects, within 0.006 decoded (about two
+    // codes there); toward the rim the coat's Fresnel makes it brighter than the base alone.
+    RenderOptions o = pbr_options(128);
+    o.camera.pitch = 0;
+    o.environment_image = uniform_environment(1);
+    const TestMesh sphere = dot3::test::sphere(64, 32);
+    const Image base = draw(scene_of(sphere, material(0, 0, 1)), o, "clearcoat-base");
+    const Image layer = draw(scene_of(sphere, material(0, 0, 0.2f)), o);
+    dot3::Material m = material(0, 0, 1);
+    m.has_clearcoat = true;
+    m.clearcoat = 1;
+    m.clearcoat_roughness = 0.2f;
+    const Image coated = draw(scene_of(sphere, m), o, "clearcoat-1");
+    const int r = disc_radius(coated), c = coated.width / 2;
+    ASSERT_GT(r, 30);
+    const float want = decoded_at(base, c, c)[1] * 0.96f + decoded_at(layer, c, c)[1];
+    EXPECT_NEAR(decoded_at(coated, c, c)[1], want, 0.006f);
+    EXPECT_GT(decoded_at(coated, c, c)[1], decoded_at(base, c, c)[1] + 0.02f);
+    const int rim = c + r * 9 / 10;
+    EXPECT_GT(decoded_at(coated, rim, c)[1], decoded_at(base, rim, c)[1] + 0.05f);
+    EXPECT_GT(decoded_at(coated, rim, c)[1], 2 * decoded_at(coated, c, c)[1]);
+}
+
+TEST(Pbr, ClearcoatNormalMapMovesOnlyTheCoatsHighlight) {
+    // A plate facing the camera, lit head-on, a rough black base under a coat of roughness 0.3:
+    // at the centre N = V = L = H, so the coat's lobe is 0.04 D V = 0.04 / (4 pi alpha^2) and
+    // the base's 0.04 / (4 pi), the base weighted by 1 - 0.04. The light is set so the sum is
+    // 0.8 (within 3 codes). A coat normal map tilted by 15 degrees takes the coat's highlight
+    // away from the centre (below 0.05) and leaves the uncoated plate's bytes as they were.
+    const float alpha = 0.3f * 0.3f;
+    RenderOptions o = pbr_options(128);
+    o.camera.pitch = 0;
+    o.environment = dot3::EnvironmentChoice::none;
+    dot3::Light l;
+    l.direction = {0, 0, -1};
+    l.intensity = 0.8f * 4 * kPi / (0.04f * (1 / (alpha * alpha) + 0.96f));
+    o.lights = {l};
+    const TestMesh plane = dot3::test::plane(16);
+    dot3::Material m = material(0, 0, 1);
+    m.has_clearcoat = true;
+    m.clearcoat = 1;
+    m.clearcoat_roughness = 0.3f;
+    const Image flat = draw(scene_of(plane, m), o, "clearcoat-highlight");
+    EXPECT_NEAR(flat.at(64, 64)[0], srgb8(0.8f), 3);
+    Scene tilted = scene_of(plane, m);
+    // (160, 128, 245): x 0.255, z 0.92, about 15 degrees off the geometry's normal.
+    tilted.textures.push_back(solid_texture(160, 128, 245));
+    tilted.materials[0].clearcoat_normal_texture.texture = 0;
+    const Image moved = draw(tilted, o, "clearcoat-highlight-tilted");
+    EXPECT_LT(decoded_at(moved, 64, 64)[0], 0.05f);
+    // Without a coat the same map changes nothing: it is the coat's alone.
+    tilted.materials[0].clearcoat = 0;
+    Scene bare = scene_of(plane, m);
+    bare.materials[0].clearcoat = 0;
+    EXPECT_EQ(max_difference(draw(tilted, o), draw(bare, o)), 0);
+}
+
+TEST(Pbr, SpecularTexturesEqualTheSameFactorsAsConstants) {
+    // KHR_materials_specular: specularTexture's alpha 128 (0.502) and a specularColorTexture of
+    // sRGB (255, 188, 137) (linear 1, 0.503, 0.250) with factors 1 draw what specularFactor 0.5
+    // and specularColorFactor (1, 0.5, 0.25) draw, within 1 code everywhere; without the
+    // textures the sphere differs by more than 5 codes.
+    RenderOptions o = pbr_options(96);
+    o.environment_image = uniform_environment(1);
+    const TestMesh sphere = dot3::test::sphere(48, 24);
+    dot3::Material factors = material(0.5f, 0, 0.3f);
+    factors.ior = 3; // F0 0.25: the specular shows
+    factors.specular_factor = 0.5f;
+    factors.specular_color_factor = {1, 0.5f, 0.25f};
+    const Image want = draw(scene_of(sphere, factors), o, "specular-factors");
+    dot3::Material textured = material(0.5f, 0, 0.3f);
+    textured.ior = 3;
+    Scene s = scene_of(sphere, textured);
+    const Image untextured = draw(s, o);
+    s.textures.push_back(rgba_texture(0, 0, 0, 128));
+    s.textures.push_back(rgba_texture(255, 188, 137, 255));
+    s.materials[0].specular_texture.texture = 0;
+    s.materials[0].specular_color_texture.texture = 1;
+    EXPECT_LE(max_difference(draw(s, o, "specular-textures"), want), 1);
+    EXPECT_GT(max_difference(untextured, want), 5);
+}
+
+TEST(Pbr, TransmissionShowsTheEnvironmentBehindTheSphere) {
+    // A smooth white dielectric sphere, seen from +Z in an environment green behind it (-Z) and
+    // red in front (+Z). Transmission 1: the sphere shows the green behind it (0.96 of 0.8, less
+    // the coat-free Fresnel, within 0.05 decoded at the centre; above code 150 to half its
+    // radius) with only its Fresnel reflection of red; transmission 0: its diffuse lobe shows the
+    // red it faces.
+    RenderOptions o = pbr_options(96);
+    o.camera.pitch = 0;
+    o.environment_image = front_back_environment({0.8f, 0, 0}, {0, 0.8f, 0});
+    const TestMesh sphere = dot3::test::sphere(64, 32);
+    dot3::Material m = material(1, 0, 0);
+    m.transmission = 1;
+    const Image through = draw(scene_of(sphere, m), o, "transmission-1");
+    const int r = disc_radius(through), c = through.width / 2;
+    ASSERT_GT(r, 20);
+    EXPECT_NEAR(decoded_at(through, c, c)[1], 0.96f * 0.8f, 0.05f);
+    EXPECT_LT(decoded_at(through, c, c)[0], 0.06f);
+    for (const int d : {-r / 2, -r / 4, r / 4, r / 2}) {
+        EXPECT_GT(through.at(c + d, c)[1], 150) << d;
+        EXPECT_GT(through.at(c, c + d)[1], 150) << d;
+        EXPECT_LT(through.at(c + d, c)[0], 80) << d;
+    }
+    m.transmission = 0;
+    const Image opaque = draw(scene_of(sphere, m), o, "transmission-0");
+    EXPECT_GT(opaque.at(c, c)[0], opaque.at(c, c)[1] + 100);
+    EXPECT_EQ(opaque.at(c, c)[3], 255);
+    EXPECT_EQ(through.at(c, c)[3], 255) << "drawn opaque";
+}
+
 } // namespace

@@ -659,9 +659,13 @@ TEST(SceneInput, SamplerWrapModesReachEveryTextureReference) {
 
 TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
     GltfAsset a = quad();
+    const int t = a.add_texture(dot3::test::solid_png(4, 4, 200, 100, 50));
+    a.json["samplers"] = {{{"wrapS", 33071}}};
+    a.json["textures"][std::size_t(t)]["sampler"] = 0;
     a.finish();
     a.json["buffers"][0]["uri"] =
         "data:application/octet-stream;base64," + dot3::test::base64(a.bin);
+    const json transform = {{"KHR_texture_transform", {{"offset", {0.5, 0.0}}, {"texCoord", 1}}}};
     a.json["materials"] = {
         {{"extensions",
           {{"KHR_materials_unlit", json::object()},
@@ -669,12 +673,25 @@ TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
            {"KHR_materials_specular",
             {{"specularFactor", 0.5},
              {"specularColorFactor", {1.0, 0.5, 0.25}},
-             {"specularColorTexture", {{"index", 0}}}}}}}},
-        {{"extensions", {{"KHR_materials_clearcoat", {{"clearcoatFactor", 1.0}}}}}}};
+             {"specularTexture", {{"index", t}, {"texCoord", 1}}},
+             {"specularColorTexture", {{"index", t}, {"extensions", transform}}}}}}}},
+        {{"extensions",
+          {{"KHR_materials_clearcoat",
+            {{"clearcoatFactor", 0.75},
+             {"clearcoatTexture", {{"index", t}}},
+             {"clearcoatRoughnessFactor", 0.25},
+             {"clearcoatRoughnessTexture", {{"index", t}}},
+             {"clearcoatNormalTexture", {{"index", t}, {"scale", 0.5}}}}},
+           {"KHR_materials_transmission",
+            {{"transmissionFactor", 0.8}, {"transmissionTexture", {{"index", t}}}}},
+           {"KHR_materials_sheen", {{"sheenColorFactor", {1.0, 1.0, 1.0}}}}}}}};
     a.json["meshes"][0]["primitives"][0]["material"] = 0;
-    a.json["extensionsUsed"] = {"KHR_materials_unlit", "KHR_materials_ior",
-                                "KHR_materials_specular", "KHR_materials_clearcoat"};
-    a.json["extensionsRequired"] = {"KHR_materials_unlit"}; // one dot3 honours: it loads
+    a.json["extensionsUsed"] = {"KHR_materials_unlit",        "KHR_materials_ior",
+                                "KHR_materials_specular",     "KHR_materials_clearcoat",
+                                "KHR_materials_transmission", "KHR_materials_sheen"};
+    // Ones dot3 honours: it loads.
+    a.json["extensionsRequired"] = {"KHR_materials_unlit", "KHR_materials_clearcoat",
+                                    "KHR_materials_transmission"};
     auto scene = dot3::load_gltf(bytes_of(a.json.dump()));
     ASSERT_TRUE(scene) << scene.error().message;
     ASSERT_EQ(scene->materials.size(), 2u);
@@ -684,9 +701,27 @@ TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
     EXPECT_FLOAT_EQ(m.specular_factor, 0.5f);
     EXPECT_FLOAT_EQ(m.specular_color_factor[1], 0.5f);
     EXPECT_FLOAT_EQ(m.specular_color_factor[2], 0.25f);
-    EXPECT_FALSE(scene->materials[1].unlit);
-    EXPECT_EQ(m.base_color_texture.wrap_s, 10497);  // no texture: glTF's default, REPEAT
-    EXPECT_FLOAT_EQ(scene->materials[1].ior, 1.5f); // glTF's default
+    // Each extension texture with its own texCoord, transform and sampler.
+    EXPECT_GE(m.specular_texture.texture, 0);
+    EXPECT_EQ(m.specular_texture.texcoord, 1);
+    EXPECT_EQ(m.specular_texture.wrap_s, 33071);
+    EXPECT_EQ(m.specular_color_texture.texture, m.specular_texture.texture); // one image, once
+    EXPECT_EQ(m.specular_color_texture.texcoord, 1); // the transform's override
+    EXPECT_FLOAT_EQ(m.specular_color_texture.offset[0], 0.5f);
+    EXPECT_FALSE(m.has_clearcoat);
+    const dot3::Material &c = scene->materials[1];
+    EXPECT_FALSE(c.unlit);
+    EXPECT_EQ(m.base_color_texture.wrap_s, 10497); // no texture: glTF's default, REPEAT
+    EXPECT_FLOAT_EQ(c.ior, 1.5f);                  // glTF's default
+    EXPECT_TRUE(c.has_clearcoat);
+    EXPECT_FLOAT_EQ(c.clearcoat, 0.75f);
+    EXPECT_FLOAT_EQ(c.clearcoat_roughness, 0.25f);
+    EXPECT_GE(c.clearcoat_texture.texture, 0);
+    EXPECT_GE(c.clearcoat_roughness_texture.texture, 0);
+    EXPECT_GE(c.clearcoat_normal_texture.texture, 0);
+    EXPECT_FLOAT_EQ(c.clearcoat_normal_scale, 0.5f);
+    EXPECT_FLOAT_EQ(c.transmission, 0.8f);
+    EXPECT_GE(c.transmission_texture.texture, 0);
     const auto noted = [&](const std::string &text) {
         for (const auto &n : scene->notes) {
             if (n.find(text) != std::string::npos) {
@@ -695,13 +730,15 @@ TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
         }
         return false;
     };
-    EXPECT_TRUE(noted("KHR_materials_clearcoat is not supported: rendered without it"));
-    EXPECT_TRUE(noted("KHR_materials_specular's specularColorTexture is not read"));
-    EXPECT_FALSE(noted("KHR_materials_unlit")) << "a supported extension is not noted";
+    EXPECT_TRUE(noted("KHR_materials_sheen is not supported: rendered without it"));
+    EXPECT_TRUE(noted("transmission approximated: environment only"));
+    EXPECT_FALSE(noted("KHR_materials_clearcoat")) << "a supported extension is not noted";
+    EXPECT_FALSE(noted("KHR_materials_specular"));
+    EXPECT_FALSE(noted("KHR_materials_unlit"));
     // A required extension dot3 does not honour still refuses the file.
-    a.json["extensionsRequired"] = {"KHR_materials_clearcoat"};
+    a.json["extensionsRequired"] = {"KHR_materials_sheen"};
     expect_error(dot3::load_gltf(bytes_of(a.json.dump())), ErrorCode::unusable,
-                 "KHR_materials_clearcoat");
+                 "KHR_materials_sheen");
 }
 
 } // namespace

@@ -70,6 +70,22 @@ struct Material {
     float ior = 1.5f;   ///< KHR_materials_ior (1 or more): a dielectric's F0 = ((ior-1)/(ior+1))^2
     float specular_factor = 1;            ///< KHR_materials_specular: scales a dielectric's F
     Vec3f specular_color_factor{1, 1, 1}; ///< KHR_materials_specular: tints a dielectric's F0
+    TextureRef specular_texture;          ///< KHR_materials_specular: alpha x specular_factor
+    TextureRef specular_color_texture; ///< KHR_materials_specular: sRGB RGB x specular_color_factor
+    /// KHR_materials_clearcoat: a second GGX lobe (F0 0.04) over the base, which it attenuates by
+    /// 1 - clearcoat x Fresnel. `has_clearcoat` is whether the material has the extension.
+    bool has_clearcoat = false;
+    float clearcoat = 0;                    ///< clearcoatFactor, times clearcoat_texture's red
+    TextureRef clearcoat_texture;           ///< linear, red
+    float clearcoat_roughness = 0;          ///< clearcoatRoughnessFactor (perceptual), times green
+    TextureRef clearcoat_roughness_texture; ///< linear, green
+    TextureRef clearcoat_normal_texture;    ///< the coat's own normal map (none: the geometry's)
+    float clearcoat_normal_scale = 1;       ///< scales that map's x and y
+    /// KHR_materials_transmission (approximated: the environment seen straight through the
+    /// surface, which is still drawn opaque): the share of the dielectric's diffuse lobe replaced
+    /// by transmitted light.
+    float transmission = 0;
+    TextureRef transmission_texture; ///< linear, red, times transmission
     bool double_sided = false;
     AlphaMode alpha_mode = AlphaMode::opaque;
     float alpha_cutoff = 0.5f;

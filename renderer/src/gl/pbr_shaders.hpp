@@ -16,11 +16,28 @@
 // Material extensions: KHR_materials_ior and KHR_materials_specular set the dielectric's F0
 // (min(((ior - 1) / (ior + 1))^2 * specularColorFactor, 1), computed on the CPU) and its
 // specular weight (specularFactor: the Fresnel term scaled, the diffuse keeping what it leaves),
-// as the extensions' specifications write dielectric_brdf; KHR_materials_unlit (UNLIT) writes
+// as the extensions' specifications write dielectric_brdf, its textures (specularTexture's
+// alpha, specularColorTexture's sRGB colour) per pixel; KHR_materials_unlit (UNLIT) writes
 // the base colour and emission without light.
 //
+// KHR_materials_clearcoat (CLEARCOAT), as its specification layers it: a second GGX lobe with
+// F0 0.04 and its own roughness over the whole base material, which is attenuated by
+// 1 - clearcoat * Fc, Fc = Schlick(0.04, N_c.V) with the coat's normal N_c (its own normal map,
+// read in the same texture-space basis as the base map, or the geometry's normal). Punctual
+// lights reach the coat through the same texture-space L, V and H as the base lobe; the
+// environment through its own reflection about N_c, rebuilt in world space as the base normal
+// is, times the same DFG table at the coat's roughness.
+//
+// KHR_materials_transmission (TRANSMISSION), approximated: the dielectric's diffuse lobe is
+// replaced by transmission times the environment seen straight through the surface (along the
+// view ray, prefiltered at the surface's roughness, tinted by the base colour), as the
+// extension's mix(diffuse, specular_btdf, transmission) writes it; no refraction, no other
+// objects, punctual lights only lose that share of the diffuse, and the surface stays opaque.
+//
 // Variants: LIGHTS, HAS_NORMAL_MAP, HAS_BASE_MAP, HAS_METALLIC_ROUGHNESS_MAP,
-// HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING, UNLIT.
+// HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, HAS_SPECULAR_MAP, HAS_SPECULAR_COLOR_MAP, CLEARCOAT,
+// HAS_CLEARCOAT_MAP, HAS_CLEARCOAT_ROUGHNESS_MAP, HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION,
+// HAS_TRANSMISSION_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING, UNLIT.
 
 namespace dot3::gl {
 
@@ -84,8 +101,18 @@ uniform sampler2D u_dfg;           // (N.V, roughness) -> (A, B)
 uniform vec4 u_base_color;
 uniform float u_metallic;
 uniform float u_roughness;
-uniform vec3 u_dielectric_f0;     // 0.04 for glTF's default ior 1.5
+uniform vec3 u_dielectric_f0;     // 0.04 for glTF's default ior 1.5, times specularColorFactor
 uniform float u_specular_weight;  // KHR_materials_specular's specularFactor
+uniform sampler2D u_specular_map;       // A: times specularFactor
+uniform sampler2D u_specular_color_map; // sRGB: times specularColorFactor
+uniform float u_clearcoat;
+uniform float u_clearcoat_roughness;
+uniform float u_clearcoat_normal_scale;
+uniform sampler2D u_clearcoat_map;           // R
+uniform sampler2D u_clearcoat_roughness_map; // G
+uniform sampler2D u_clearcoat_normal_map;
+uniform float u_transmission;
+uniform sampler2D u_transmission_map;        // R
 uniform float u_occlusion_strength;
 uniform vec3 u_emissive;
 uniform float u_normal_scale;
@@ -110,6 +137,18 @@ uniform int u_occlusion_set;
 uniform mat3 u_occlusion_transform;
 uniform int u_emissive_set;
 uniform mat3 u_emissive_transform;
+uniform int u_specular_set;
+uniform mat3 u_specular_transform;
+uniform int u_specular_color_set;
+uniform mat3 u_specular_color_transform;
+uniform int u_clearcoat_set;
+uniform mat3 u_clearcoat_transform;
+uniform int u_clearcoat_roughness_set;
+uniform mat3 u_clearcoat_roughness_transform;
+uniform int u_clearcoat_normal_set;
+uniform mat3 u_clearcoat_normal_transform;
+uniform int u_transmission_set;
+uniform mat3 u_transmission_transform;
 
 out vec4 frag;
 
@@ -130,6 +169,19 @@ vec3 texture_normal() {
     return n;
 }
 
+// The clear coat's normal in the texture-space basis: its own map (with its scale), else the
+// geometry's normal, as KHR_materials_clearcoat says.
+vec3 clearcoat_normal() {
+    vec3 n = vec3(0.0, 0.0, 1.0);
+#ifdef HAS_CLEARCOAT_NORMAL_MAP
+    n = texture(u_clearcoat_normal_map, texture_uv(u_clearcoat_normal_set, u_clearcoat_normal_transform)).xyz * 2.0 - 1.0;
+    n.y *= u_normal_y;
+    n.xy *= u_clearcoat_normal_scale;
+    n = normalize(n);
+#endif
+    return n;
+}
+
 // glTF 2.0 Appendix B.3.2: D (Trowbridge-Reitz) and V (Smith height-correlated).
 float distribution(float n_dot_h, float alpha) {
     float a2 = alpha * alpha;
@@ -145,14 +197,22 @@ float visibility(float n_dot_l, float n_dot_v, float alpha) {
 }
 
 // glTF 2.0 Appendix B.3.5: metal_brdf and dielectric_brdf mixed by metalness.
-vec3 brdf(vec3 base, float metallic, float alpha, float n_dot_l, float n_dot_v, float n_dot_h,
-          float v_dot_h) {
+// `f0` and `weight` are the dielectric's (KHR_materials_ior and _specular); `transmission`
+// takes that share of its diffuse lobe away (the light it lets through is not drawn).
+vec3 brdf(vec3 base, float metallic, float alpha, vec3 f0, float weight, float transmission,
+          float n_dot_l, float n_dot_v, float n_dot_h, float v_dot_h) {
     float specular = visibility(n_dot_l, n_dot_v, alpha) * distribution(n_dot_h, alpha);
     float schlick = pow(1.0 - v_dot_h, 5.0);
     vec3 metal = specular * (base + (1.0 - base) * schlick);
-    vec3 f = u_specular_weight * (u_dielectric_f0 + (1.0 - u_dielectric_f0) * schlick);
-    vec3 dielectric = mix(base / PI, vec3(specular), f);
+    vec3 f = weight * (f0 + (1.0 - f0) * schlick);
+    vec3 dielectric = mix(base / PI * (1.0 - transmission), vec3(specular), f);
     return mix(dielectric, metal, metallic);
+}
+
+// KHR_materials_clearcoat's layer for one light: GGX with F0 0.04 (ior 1.5) and the coat's alpha.
+float clearcoat_brdf(float alpha, float n_dot_l, float n_dot_v, float n_dot_h, float v_dot_h) {
+    float f = 0.04 + 0.96 * pow(1.0 - v_dot_h, 5.0);
+    return f * visibility(n_dot_l, n_dot_v, alpha) * distribution(n_dot_h, alpha);
 }
 
 // The environment turned by its rotation: the world direction d reads the image at R_y(-r) d.
@@ -203,28 +263,72 @@ void main() {
     roughness = clamp(roughness, 0.0, 1.0);
     // A floor on alpha keeps a mirror's highlight from vanishing between samples.
     float alpha = max(roughness * roughness, 0.002);
+    // KHR_materials_specular: F0 = min(F0(ior) * colour factor * colour texture, 1), and the
+    // weight times the specular texture's alpha.
+    vec3 dielectric_f0 = u_dielectric_f0;
+#ifdef HAS_SPECULAR_COLOR_MAP
+    dielectric_f0 *= texture(u_specular_color_map, texture_uv(u_specular_color_set, u_specular_color_transform)).rgb;
+#endif
+    dielectric_f0 = min(dielectric_f0, vec3(1.0));
+    float dielectric_weight = u_specular_weight;
+#ifdef HAS_SPECULAR_MAP
+    dielectric_weight *= texture(u_specular_map, texture_uv(u_specular_set, u_specular_transform)).a;
+#endif
+    float transmission = 0.0;
+#ifdef TRANSMISSION
+    transmission = u_transmission;
+#ifdef HAS_TRANSMISSION_MAP
+    transmission *= texture(u_transmission_map, texture_uv(u_transmission_set, u_transmission_transform)).r;
+#endif
+#endif
     vec3 n = texture_normal();
     float side = (gl_FrontFacing || !u_double_sided) ? 1.0 : -1.0;
     vec3 color = vec3(0.0);
+#ifdef CLEARCOAT
+    float clearcoat = u_clearcoat;
+#ifdef HAS_CLEARCOAT_MAP
+    clearcoat *= texture(u_clearcoat_map, texture_uv(u_clearcoat_set, u_clearcoat_transform)).r;
+#endif
+    float clearcoat_roughness = u_clearcoat_roughness;
+#ifdef HAS_CLEARCOAT_ROUGHNESS_MAP
+    clearcoat_roughness *= texture(u_clearcoat_roughness_map, texture_uv(u_clearcoat_roughness_set, u_clearcoat_roughness_transform)).g;
+#endif
+    clearcoat = clamp(clearcoat, 0.0, 1.0);
+    clearcoat_roughness = clamp(clearcoat_roughness, 0.0, 1.0);
+    float clearcoat_alpha = max(clearcoat_roughness * clearcoat_roughness, 0.002);
+    vec3 nc = clearcoat_normal() * side;
+    vec3 coat = vec3(0.0); // the coat layer's own light, before its weight
+#endif
 
     // Punctual lights, in texture space.
     vec3 V = normalize(v_V);
     vec3 nt = n * side;
     float n_dot_v = max(dot(nt, V), 1e-4);
+#ifdef CLEARCOAT
+    float nc_dot_v = max(dot(nc, V), 1e-4);
+#endif
     for (int i = 0; i < LIGHTS; ++i) {
         vec3 L = normalize(v_L[i]);
         vec3 H = normalize(v_H[i]);
         float n_dot_l = dot(nt, L);
+        float attenuation = 1.0;
+        if (u_light_color[i].w > 0.5) {
+            float d = length(u_light_position[i] - v_world);
+            attenuation = 1.0 / max(u_attenuation[i].x + u_attenuation[i].y * d + u_attenuation[i].z * d * d, 1e-6);
+        }
         if (n_dot_l > 0.0) {
-            float attenuation = 1.0;
-            if (u_light_color[i].w > 0.5) {
-                float d = length(u_light_position[i] - v_world);
-                attenuation = 1.0 / max(u_attenuation[i].x + u_attenuation[i].y * d + u_attenuation[i].z * d * d, 1e-6);
-            }
-            vec3 f = brdf(base.rgb, metallic, alpha, n_dot_l, n_dot_v, max(dot(nt, H), 0.0),
-                          max(dot(L, H), 0.0));
+            vec3 f = brdf(base.rgb, metallic, alpha, dielectric_f0, dielectric_weight, transmission,
+                          n_dot_l, n_dot_v, max(dot(nt, H), 0.0), max(dot(L, H), 0.0));
             color += u_light_color[i].rgb * attenuation * f * n_dot_l;
         }
+#ifdef CLEARCOAT
+        float nc_dot_l = dot(nc, L);
+        if (nc_dot_l > 0.0) {
+            coat += u_light_color[i].rgb * attenuation * nc_dot_l *
+                    clearcoat_brdf(clearcoat_alpha, nc_dot_l, nc_dot_v, max(dot(nc, H), 0.0),
+                                   max(dot(L, H), 0.0));
+        }
+#endif
     }
 
 #ifdef ENVIRONMENT
@@ -234,8 +338,8 @@ void main() {
     vec3 Vw = normalize(u_eye - v_world);
     float ndv = clamp(dot(nw, Vw), 1e-4, 1.0);
     vec2 dfg = texture(u_dfg, vec2(ndv, roughness)).rg;
-    vec3 f0 = mix(u_dielectric_f0, base.rgb, metallic);
-    float specular_weight = mix(u_specular_weight, 1.0, metallic); // metals keep all of theirs
+    vec3 f0 = mix(dielectric_f0, base.rgb, metallic);
+    float specular_weight = mix(dielectric_weight, 1.0, metallic); // metals keep all of theirs
     vec3 diffuse_color = base.rgb * (1.0 - metallic);
     vec3 fss_ess = specular_weight * (f0 * dfg.x + dfg.y);
     float ems = 1.0 - (dfg.x + dfg.y);
@@ -248,7 +352,22 @@ void main() {
 #ifdef HAS_OCCLUSION_MAP
     occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, texture_uv(u_occlusion_set, u_occlusion_transform)).r - 1.0);
 #endif
+    // KHR_materials_transmission, approximated: the dielectric's diffuse share mixed with the
+    // environment seen through it, as mix(diffuse, specular_btdf, transmission).
+#ifdef TRANSMISSION
+    vec3 through = environment_specular(-Vw, roughness) * u_environment_intensity;
+    color += occlusion * (fss_ess * radiance + fms_ems * irradiance +
+                          kd * mix(irradiance, through, transmission));
+#else
     color += occlusion * (fss_ess * radiance + (fms_ems + kd) * irradiance);
+#endif
+#ifdef CLEARCOAT
+    vec3 ncw = normalize(v_T * nc.x + bitangent * nc.y + v_N * nc.z);
+    float ncw_dot_v = clamp(dot(ncw, Vw), 1e-4, 1.0);
+    vec2 coat_dfg = texture(u_dfg, vec2(ncw_dot_v, clearcoat_roughness)).rg;
+    coat += occlusion * (0.04 * coat_dfg.x + coat_dfg.y) *
+            environment_specular(reflect(-Vw, ncw), clearcoat_roughness) * u_environment_intensity;
+#endif
 #endif
 
     vec3 emissive = u_emissive;
@@ -256,6 +375,12 @@ void main() {
     emissive *= texture(u_emissive_map, texture_uv(u_emissive_set, u_emissive_transform)).rgb;
 #endif
     color += emissive;
+#ifdef CLEARCOAT
+    // KHR_materials_clearcoat: the base under the coat, its emission included, loses what the
+    // coat reflects.
+    float coat_fresnel = 0.04 + 0.96 * pow(1.0 - nc_dot_v, 5.0);
+    color = color * (1.0 - clearcoat * coat_fresnel) + clearcoat * coat;
+#endif
     frag = vec4(tone_map(color * u_exposure), base.a);
 }
 )";

@@ -253,11 +253,37 @@ GLuint dfg_texture(RenderContext::Impl &ctx) {
     return ctx.dfg_texture;
 }
 
+// The material-extension textures shading pbr reads (KHR_materials_specular, clearcoat,
+// transmission): each one's sampler and transform names in the pbr fragment program (u_<name>_map,
+// u_<name>_set, u_<name>_transform), its variant's #define, how it is uploaded, and its
+// reference in the material. Bound to texture units 10 onward, in this order.
+struct ExtensionMap {
+    const char *name;
+    const char *define;
+    detail::TextureUse use;
+    TextureRef Material::*ref;
+};
+constexpr ExtensionMap kExtensionMaps[] = {
+    {"specular", "HAS_SPECULAR_MAP", detail::TextureUse::data, &Material::specular_texture},
+    {"specular_color", "HAS_SPECULAR_COLOR_MAP", detail::TextureUse::color,
+     &Material::specular_color_texture},
+    {"clearcoat", "HAS_CLEARCOAT_MAP", detail::TextureUse::data, &Material::clearcoat_texture},
+    {"clearcoat_roughness", "HAS_CLEARCOAT_ROUGHNESS_MAP", detail::TextureUse::data,
+     &Material::clearcoat_roughness_texture},
+    {"clearcoat_normal", "HAS_CLEARCOAT_NORMAL_MAP", detail::TextureUse::data,
+     &Material::clearcoat_normal_texture},
+    {"transmission", "HAS_TRANSMISSION_MAP", detail::TextureUse::data,
+     &Material::transmission_texture},
+};
+constexpr std::size_t kExtensionMapCount = std::size(kExtensionMaps);
+constexpr int kFirstExtensionUnit = 10;
+
 struct Draw {
     GLuint vao = 0, lint_texture = 0, morph_texture = 0, joint_buffer = 0, joint_texture = 0;
     GLsizei count = 0, vertex_count = 0;
     const Material *material = nullptr;
     GLuint normal_map = 0, base_map = 0, gloss_map = 0, occlusion_map = 0, emissive_map = 0;
+    std::array<GLuint, kExtensionMapCount> extension_maps{}; ///< kExtensionMaps' order, 0: none
 };
 
 // One render on the context's thread, step by step: targets, uploads, each frame's draws, then
@@ -473,6 +499,10 @@ struct SceneDraw {
         if (pbr) {
             d.occlusion_map = texture_of(m.occlusion_texture.texture, detail::TextureUse::data);
             d.emissive_map = texture_of(m.emissive_texture.texture, detail::TextureUse::color);
+            for (std::size_t i = 0; i < kExtensionMapCount; ++i) {
+                d.extension_maps[i] =
+                    texture_of((m.*kExtensionMaps[i].ref).texture, kExtensionMaps[i].use);
+            }
         }
         if (auto s = options.budget.check_deadline("uploading textures"); !s) {
             return s.error(); // an upload stopped part-way (its texture is 0)
@@ -574,6 +604,14 @@ struct SceneDraw {
                 defines += "#define ENVIRONMENT 1\n";
             if (m.unlit)
                 defines += "#define UNLIT 1\n";
+            for (std::size_t i = 0; i < kExtensionMapCount; ++i) {
+                if (d.extension_maps[i])
+                    defines += std::string("#define ") + kExtensionMaps[i].define + " 1\n";
+            }
+            if (m.has_clearcoat)
+                defines += "#define CLEARCOAT 1\n";
+            if (m.transmission > 0)
+                defines += "#define TRANSMISSION 1\n";
         }
         // dot3 shading is tone mapped only when asked, so its output stays as it was.
         if (shaded && (pbr || options.tone_mapping || options.exposure_given)) {
@@ -632,7 +670,8 @@ struct SceneDraw {
                            GL_FALSE, matrix);
     }
 
-    // Shading pbr's material, environment and their textures (units 6 to 9).
+    // Shading pbr's material, environment and their textures (units 6 to 9, and from 10 the
+    // material extensions' maps).
     void set_pbr_uniforms(GLuint prog, const Draw &d) const {
         const Material &m = *d.material;
         const auto loc = [&](const char *name) { return glGetUniformLocation(prog, name); };
@@ -642,14 +681,29 @@ struct SceneDraw {
         set_texture_transform(prog, "emissive", m.emissive_texture);
         glUniform1f(loc("u_metallic"), m.metallic);
         glUniform1f(loc("u_roughness"), m.roughness);
-        // KHR_materials_ior and KHR_materials_specular: the dielectric's F0 and weight.
+        // KHR_materials_ior and KHR_materials_specular: the dielectric's F0 before its colour
+        // texture and the clamp to 1 (both in the shader), and its weight.
         const float ior_ratio = (m.ior - 1) / (m.ior + 1);
         std::array<float, 3> f0{};
         for (std::size_t c = 0; c < 3; ++c) {
-            f0[c] = std::min(ior_ratio * ior_ratio * m.specular_color_factor[c], 1.0f);
+            f0[c] = ior_ratio * ior_ratio * m.specular_color_factor[c];
         }
         glUniform3fv(loc("u_dielectric_f0"), 1, f0.data());
         glUniform1f(loc("u_specular_weight"), m.specular_factor);
+        glUniform1f(loc("u_clearcoat"), m.clearcoat);
+        glUniform1f(loc("u_clearcoat_roughness"), m.clearcoat_roughness);
+        glUniform1f(loc("u_clearcoat_normal_scale"), m.clearcoat_normal_scale);
+        glUniform1f(loc("u_transmission"), m.transmission);
+        for (std::size_t i = 0; i < kExtensionMapCount; ++i) {
+            const ExtensionMap &e = kExtensionMaps[i];
+            set_texture_transform(prog, e.name, m.*e.ref);
+            const GLint unit = kFirstExtensionUnit + GLint(i);
+            glActiveTexture(GLenum(GL_TEXTURE0 + unit));
+            glBindTexture(GL_TEXTURE_2D, d.extension_maps[i]);
+            set_wrap(d.extension_maps[i], m.*e.ref);
+            glUniform1i(glGetUniformLocation(prog, ("u_" + std::string(e.name) + "_map").c_str()),
+                        unit);
+        }
         glUniform1f(loc("u_occlusion_strength"), m.occlusion_strength);
         glUniform3fv(loc("u_emissive"), 1, m.emissive.data());
         if (environment) {

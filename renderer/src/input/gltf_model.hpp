@@ -20,7 +20,7 @@ inline constexpr std::string_view kSupportedExtensions[] = {
     "KHR_materials_unlit",     "KHR_materials_emissive_strength", "KHR_materials_ior",
     "KHR_materials_specular",  "KHR_materials_variants",          "KHR_draco_mesh_compression",
     "EXT_meshopt_compression", "EXT_mesh_gpu_instancing",         "EXT_texture_webp",
-    "KHR_texture_basisu"};
+    "KHR_texture_basisu",      "KHR_materials_clearcoat",         "KHR_materials_transmission"};
 
 /// Whether `name` is one of kSupportedExtensions.
 inline bool supported_extension(std::string_view name) {

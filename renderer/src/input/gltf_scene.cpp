@@ -96,10 +96,39 @@ float extension_number(const tinygltf::Value &e, const char *key, float fallback
     return std::isfinite(v) ? std::clamp(float(v), lo, hi) : fallback;
 }
 
-// The material extensions shading pbr reads: KHR_materials_unlit, KHR_materials_ior and
-// KHR_materials_specular's factors. Its textures are noted, not read.
-void read_material_extensions(const tinygltf::Material &m, Material &out,
-                              std::vector<std::string> &notes) {
+// A textureInfo inside a material extension (tinygltf keeps those as JSON values): its index,
+// texCoord and own KHR_texture_transform, as texture_ref reads a core one. `scale`, when given,
+// receives a normalTextureInfo's scale.
+TextureRef extension_texture(const tinygltf::Model &model, const tinygltf::Value &e,
+                             const char *key, float *scale = nullptr) {
+    if (!e.IsObject() || !e.Has(key) || !e.Get(key).IsObject()) {
+        return {};
+    }
+    const tinygltf::Value &info = e.Get(key);
+    if (!info.Has("index") || !info.Get("index").IsNumber()) {
+        return {};
+    }
+    const int texcoord = info.Has("texCoord") && info.Get("texCoord").IsNumber()
+                             ? info.Get("texCoord").GetNumberAsInt()
+                             : 0;
+    tinygltf::ExtensionMap extensions;
+    if (info.Has("extensions") && info.Get("extensions").IsObject()) {
+        const tinygltf::Value &x = info.Get("extensions");
+        for (const std::string &name : x.Keys()) {
+            extensions.emplace(name, x.Get(name));
+        }
+    }
+    if (scale != nullptr && info.Has("scale") && info.Get("scale").IsNumber() &&
+        std::isfinite(info.Get("scale").GetNumberAsDouble())) {
+        *scale = float(info.Get("scale").GetNumberAsDouble());
+    }
+    return texture_ref(model, info.Get("index").GetNumberAsInt(), texcoord, extensions);
+}
+
+// The material extensions shading pbr reads: KHR_materials_unlit, KHR_materials_ior,
+// KHR_materials_specular, KHR_materials_clearcoat and KHR_materials_transmission.
+void read_material_extensions(const tinygltf::Model &model, const tinygltf::Material &m,
+                              Material &out) {
     out.unlit = m.extensions.count("KHR_materials_unlit") != 0;
     if (auto e = m.extensions.find("KHR_materials_ior"); e != m.extensions.end()) {
         // ior 0 is the extension's own value for "as large as it goes": a mirror-like F0 of 1.
@@ -116,12 +145,22 @@ void read_material_extensions(const tinygltf::Material &m, Material &out,
                     c.IsNumber() ? std::clamp(float(c.GetNumberAsDouble()), 0.0f, 1e4f) : 1.0f;
             }
         }
-        for (const char *texture : {"specularTexture", "specularColorTexture"}) {
-            if (e->second.Has(texture)) {
-                notes.push_back("material '" + m.name + "': KHR_materials_specular's " + texture +
-                                " is not read; its factors are");
-            }
-        }
+        out.specular_texture = extension_texture(model, e->second, "specularTexture");
+        out.specular_color_texture = extension_texture(model, e->second, "specularColorTexture");
+    }
+    if (auto e = m.extensions.find("KHR_materials_clearcoat"); e != m.extensions.end()) {
+        out.has_clearcoat = true;
+        out.clearcoat = extension_number(e->second, "clearcoatFactor", 0, 0, 1);
+        out.clearcoat_texture = extension_texture(model, e->second, "clearcoatTexture");
+        out.clearcoat_roughness = extension_number(e->second, "clearcoatRoughnessFactor", 0, 0, 1);
+        out.clearcoat_roughness_texture =
+            extension_texture(model, e->second, "clearcoatRoughnessTexture");
+        out.clearcoat_normal_texture = extension_texture(model, e->second, "clearcoatNormalTexture",
+                                                         &out.clearcoat_normal_scale);
+    }
+    if (auto e = m.extensions.find("KHR_materials_transmission"); e != m.extensions.end()) {
+        out.transmission = extension_number(e->second, "transmissionFactor", 0, 0, 1);
+        out.transmission_texture = extension_texture(model, e->second, "transmissionTexture");
     }
 }
 
@@ -672,6 +711,12 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
         remap(m.gloss_texture);
         remap(m.occlusion_texture);
         remap(m.emissive_texture);
+        remap(m.specular_texture);
+        remap(m.specular_color_texture);
+        remap(m.clearcoat_texture);
+        remap(m.clearcoat_roughness_texture);
+        remap(m.clearcoat_normal_texture);
+        remap(m.transmission_texture);
     }
     return Ok{};
 }
@@ -1050,10 +1095,12 @@ void add_validation_notes(const std::vector<LintIssue> &findings, Scene &scene) 
 void note_unread_extensions(const tinygltf::Model &model, std::vector<std::string> &notes) {
     for (const std::string &name : model.extensionsUsed) {
         if (!gltf::supported_extension(name)) {
-            const bool transmission =
-                name == "KHR_materials_transmission" || name == "KHR_materials_volume";
             notes.push_back(name + " is not supported: rendered without it" +
-                            (transmission ? " (surfaces are drawn opaque)" : ""));
+                            (name == "KHR_materials_volume" ? " (surfaces are drawn opaque)" : ""));
+        } else if (name == "KHR_materials_transmission") {
+            // docs/shading.md: the approximation, said in every answer that uses it.
+            notes.push_back("KHR_materials_transmission approximated: environment only (seen "
+                            "straight through, no refraction, no other objects; drawn opaque)");
         }
     }
 }
@@ -1075,7 +1122,7 @@ Result<Scene> load_gltf(std::span<const std::uint8_t> bytes, const FileMap &file
     Scene scene;
     for (const auto &m : model.materials) {
         scene.materials.push_back(convert_material(model, m));
-        read_material_extensions(m, scene.materials.back(), scene.notes);
+        read_material_extensions(model, m, scene.materials.back());
     }
     note_unread_extensions(model, scene.notes);
     read_variants(model, scene);

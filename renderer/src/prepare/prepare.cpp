@@ -259,6 +259,12 @@ Status check_render_budget(const Scene &scene, const RenderOptions &o,
         if (o.shading == Shading::pbr) {
             use(m.occlusion_texture, detail::TextureUse::data);
             use(m.emissive_texture, detail::TextureUse::color);
+            use(m.specular_texture, detail::TextureUse::data);
+            use(m.specular_color_texture, detail::TextureUse::color);
+            use(m.clearcoat_texture, detail::TextureUse::data);
+            use(m.clearcoat_roughness_texture, detail::TextureUse::data);
+            use(m.clearcoat_normal_texture, detail::TextureUse::data);
+            use(m.transmission_texture, detail::TextureUse::data);
         }
     }
     std::size_t texture_bytes = 0, largest_mips = 0;
