@@ -754,4 +754,44 @@ TEST(Pbr, TransmissionShowsTheEnvironmentBehindTheSphere) {
     EXPECT_EQ(through.at(c, c)[3], 255) << "drawn opaque";
 }
 
+// The smallest budget (bytes) check_render_budget lets `s` render within, by bisection.
+std::size_t smallest_budget(const Scene &s, RenderOptions o) {
+    std::size_t lo = 0, hi = std::size_t(1) << 34;
+    while (hi - lo > 1) {
+        o.budget.max_bytes = lo + (hi - lo) / 2;
+        (dot3::check_render_budget(s, o) ? hi : lo) = o.budget.max_bytes;
+    }
+    return hi;
+}
+
+TEST(Pbr, BudgetCountsEveryExtensionTexture) {
+    // One 1024^2 texture, in the scene either way (its decoded pixels are counted alike): named
+    // by one extension reference, shading pbr uploads it with its mips (4 bytes a texel, a third
+    // more, and the CPU's mips besides: 4 MiB x (4/3 + 1/3), 6.99 MB); under dot3 shading it is not
+    // read and costs nothing more.
+    dot3::TextureRef dot3::Material::*const refs[] = {
+        &dot3::Material::specular_texture,         &dot3::Material::specular_color_texture,
+        &dot3::Material::clearcoat_texture,        &dot3::Material::clearcoat_roughness_texture,
+        &dot3::Material::clearcoat_normal_texture, &dot3::Material::transmission_texture};
+    Scene plain = scene_of(dot3::test::plane(1), material(0.5f, 0, 0.5f));
+    plain.textures.push_back(solid_texture(200, 100, 50, 1024));
+    RenderOptions o = pbr_options(64);
+    const std::size_t without = smallest_budget(plain, o);
+    RenderOptions deck = o;
+    deck.shading = dot3::Shading::dot3;
+    const std::size_t deck_without = smallest_budget(plain, deck);
+    for (const auto ref : refs) {
+        Scene s = plain;
+        s.materials[0].has_clearcoat = true;
+        s.materials[0].transmission = 1;
+        dot3::TextureRef r;
+        r.texture = 0;
+        s.materials[0].*ref = r;
+        const std::size_t with = smallest_budget(s, o);
+        EXPECT_GE(with, without + 6900000);
+        EXPECT_LE(with, without + 7100000);
+        EXPECT_EQ(smallest_budget(s, deck), deck_without);
+    }
+}
+
 } // namespace
