@@ -181,108 +181,129 @@ Gradients triangle_gradients(const Prepared &m, std::size_t t, bool lint, Triang
 // Seed method: per vertex, sum S and T over the faces that share it, split by handedness so a
 // mirror seam does not cancel them (the deck's sum would), normalize; the tangent is the summed
 // S made perpendicular to the vertex normal, w the handedness of the vertex's side.
-void seed(const Prepared &m, const BasisOptions &options, Basis &out) {
+//
+// Memory: per triangle only S and the handedness are kept (T only for the anisotropic rescale),
+// scratch that is written before it is read is never zeroed, and the sums of S accumulate in the
+// output tangents' xyz, which the last pass turns into the tangents in place. The sums are added
+// in triangle and corner order on one thread, so the result is the same for any thread count.
+void seed(Prepared &m, const BasisOptions &options, Basis &out) {
     const std::size_t nv = m.vertex_count();
     const std::size_t nt = m.indices.size() / 3;
     const float *nrm = m.normals.data();
     const std::uint32_t *idx = m.indices.data();
-
-    struct Face {
-        Vec3 s, t;
-        std::int8_t handedness;
-    };
-    std::vector<Face> faces(nt);
     const bool lint = options.triangle_facts;
+    const bool anisotropic = options.anisotropic;
+
+    ScratchVector<float> face_s(nt * 3), face_t(anisotropic ? nt * 3 : 0);
+    ScratchVector<std::int8_t> handedness(nt);
     parallel_for(nt, options.threads, [&](std::size_t begin, std::size_t end) {
         for (std::size_t t = begin; t < end; ++t) {
             TriangleFacts local;
             TriangleFacts &f = lint ? out.triangles[t] : local;
             const Gradients g = triangle_gradients(m, t, lint, f);
-            faces[t] = {g.s, g.t, f.handedness};
+            face_s[t * 3] = g.s.x;
+            face_s[t * 3 + 1] = g.s.y;
+            face_s[t * 3 + 2] = g.s.z;
+            if (anisotropic) {
+                face_t[t * 3] = g.t.x;
+                face_t[t * 3 + 1] = g.t.y;
+                face_t[t * 3 + 2] = g.t.z;
+            }
+            handedness[t] = f.handedness;
         }
     });
     std::vector<std::uint8_t> sides(nv, 0); // bit 0: a +1 face uses it, bit 1: a -1 face does
     for (std::size_t t = 0; t < nt; ++t) {
-        const std::uint8_t bit = faces[t].handedness > 0 ? 1 : faces[t].handedness < 0 ? 2 : 0;
+        const std::uint8_t bit = handedness[t] > 0 ? 1 : handedness[t] < 0 ? 2 : 0;
         sides[idx[t * 3]] |= bit;
         sides[idx[t * 3 + 1]] |= bit;
         sides[idx[t * 3 + 2]] |= bit;
     }
     // Vertices used from both sides get a second copy for their mirrored faces.
-    std::vector<std::uint32_t> mirrored_copy(nv, 0);
-    std::size_t total = nv;
-    for (std::size_t v = 0; v < nv; ++v) {
+    const std::size_t mirrored = std::size_t(std::count(sides.begin(), sides.end(), 3));
+    std::vector<std::uint32_t> mirrored_copy(mirrored > 0 ? nv : 0);
+    const std::size_t total = nv + mirrored;
+    out.source_vertex.resize(total);
+    for (std::size_t v = 0, next = nv; v < nv; ++v) {
+        out.source_vertex[v] = std::uint32_t(v);
         if (sides[v] == 3) {
-            mirrored_copy[v] = std::uint32_t(total++);
+            mirrored_copy[v] = std::uint32_t(next);
+            out.source_vertex[next++] = std::uint32_t(v);
         }
     }
-    struct Sum {
-        Vec3 s, t;
-        float mag_s = 0, mag_t = 0;
-        std::uint32_t count = 0;
-    };
-    std::vector<Sum> sums(total);
+    // Zeroed: the sums of S (xyz of each tangent) start at 0.
+    out.tangents.assign(total * 4, 0.0f);
+    std::vector<std::uint32_t> counts(anisotropic ? total : 0, 0);
+    if (anisotropic) {
+        out.magnitudes.assign(total * 2, 0.0f);
+    }
     out.indices.assign(m.indices.begin(), m.indices.end());
     for (std::size_t t = 0; t < nt; ++t) {
-        const Face &f = faces[t];
         // NOLINTNEXTLINE(bugprone-signed-char-misuse): handedness is -1, 0 or +1, signed on purpose
-        const int h = f.handedness;
+        const int h = handedness[t];
         if (h == 0) {
             continue; // degenerate: contributes nothing
         }
-        const float ls = options.anisotropic ? length(f.s) : 0,
-                    lt = options.anisotropic ? length(f.t) : 0;
+        const Vec3 s = load3(&face_s[t * 3]);
+        const float ls = anisotropic ? length(s) : 0,
+                    lt = anisotropic ? length(load3(&face_t[t * 3])) : 0;
         for (int c = 0; c < 3; ++c) {
             const std::uint32_t v = idx[t * 3 + c];
             const std::uint32_t o = (h < 0 && sides[v] == 3) ? mirrored_copy[v] : v;
             out.indices[t * 3 + c] = o;
-            Sum &sum = sums[o];
-            sum.s += f.s;
-            sum.t += f.t;
-            sum.mag_s += ls;
-            sum.mag_t += lt;
-            ++sum.count;
+            float *sum = &out.tangents[std::size_t(o) * 4];
+            sum[0] += s.x;
+            sum[1] += s.y;
+            sum[2] += s.z;
+            if (anisotropic) {
+                out.magnitudes[std::size_t(o) * 2] += ls;
+                out.magnitudes[std::size_t(o) * 2 + 1] += lt;
+                ++counts[o];
+            }
         }
     }
-    out.source_vertex.resize(total);
-    out.normals.resize(total * 3);
-    out.tangents.resize(total * 4);
-    out.fallback.assign(total, 0);
-    if (options.anisotropic) {
-        out.magnitudes.resize(total * 2);
+    // A vertex no face contributed to: a copy always has one (its mirrored faces); an input
+    // vertex has one exactly when a non-degenerate face uses it (whichever side its faces are).
+    const auto contributed = [&](std::size_t o) { return o >= nv || sides[o] != 0; };
+    const bool own_normals = total != nv; // else the output's normals are the prepared ones
+    if (own_normals) {
+        out.normals.resize(total * 3);
     }
-    for (std::size_t v = 0; v < nv; ++v) {
-        out.source_vertex[v] = std::uint32_t(v);
-        if (sides[v] == 3) {
-            out.source_vertex[mirrored_copy[v]] = std::uint32_t(v);
-        }
-    }
+    out.fallback.resize(total);
     // Each output vertex's frame from its sum alone.
     parallel_for(total, options.threads, [&](std::size_t begin, std::size_t end) {
         for (std::size_t o = begin; o < end; ++o) {
             const std::uint32_t v = out.source_vertex[o];
             const float w = (o >= nv || sides[v] == 2) ? -1.0f : 1.0f;
             const Vec3 n = load3(nrm + v * 3);
-            const Sum &sum = sums[o];
+            float *frame = &out.tangents[o * 4];
             Vec3 tangent;
-            if (sum.count == 0 || !orthonormalize(sum.s, n, tangent)) {
+            out.fallback[o] = 0;
+            if (!contributed(o) || !orthonormalize(load3(frame), n, tangent)) {
                 tangent = fallback_tangent(n);
                 out.fallback[o] = 1;
             }
-            out.normals[o * 3] = n.x;
-            out.normals[o * 3 + 1] = n.y;
-            out.normals[o * 3 + 2] = n.z;
-            out.tangents[o * 4] = tangent.x;
-            out.tangents[o * 4 + 1] = tangent.y;
-            out.tangents[o * 4 + 2] = tangent.z;
-            out.tangents[o * 4 + 3] = w;
-            if (options.anisotropic) {
-                const float k = sum.count > 0 ? 1.0f / float(sum.count) : 0.0f;
-                out.magnitudes[o * 2] = sum.count > 0 ? sum.mag_s * k : 1.0f;
-                out.magnitudes[o * 2 + 1] = sum.count > 0 ? sum.mag_t * k : 1.0f;
+            if (own_normals) {
+                out.normals[o * 3] = n.x;
+                out.normals[o * 3 + 1] = n.y;
+                out.normals[o * 3 + 2] = n.z;
+            }
+            frame[0] = tangent.x;
+            frame[1] = tangent.y;
+            frame[2] = tangent.z;
+            frame[3] = w;
+            if (anisotropic) {
+                const std::uint32_t count = counts[o];
+                const float k = count > 0 ? 1.0f / float(count) : 0.0f;
+                float *mag = &out.magnitudes[o * 2];
+                mag[0] = count > 0 ? mag[0] * k : 1.0f;
+                mag[1] = count > 0 ? mag[1] * k : 1.0f;
             }
         }
     });
+    if (!own_normals) {
+        out.normals = std::move(m.normals);
+    }
     out.fallback_vertices = std::size_t(std::count(out.fallback.begin(), out.fallback.end(), 1));
     out.split_vertices = total - nv;
 }

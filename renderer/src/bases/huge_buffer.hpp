@@ -9,6 +9,7 @@
 #include <cstddef>
 #include <cstdint>
 #include <new>
+#include <utility>
 #include <vector>
 
 namespace dot3 {
@@ -58,5 +59,26 @@ template <typename T> struct HugeAllocator {
 
 /// A std::vector whose large buffers get transparent huge pages.
 template <typename T> using HugeVector = std::vector<T, HugeAllocator<T>>;
+
+/// HugeAllocator whose resize() leaves new elements default-initialized, i.e. unwritten for
+/// plain numbers: for scratch every element of which is written before it is read, so the
+/// memory is touched once (by its writer) instead of zeroed first.
+template <typename T> struct HugeUninitializedAllocator : HugeAllocator<T> {
+    HugeUninitializedAllocator() = default;
+    template <typename U>
+    HugeUninitializedAllocator(const HugeUninitializedAllocator<U> &) noexcept {}
+    template <typename U> void construct(U *p) noexcept(noexcept(U())) {
+        ::new (static_cast<void *>(p)) U;
+    }
+    template <typename U, typename... Args> void construct(U *p, Args &&...args) {
+        ::new (static_cast<void *>(p)) U(std::forward<Args>(args)...);
+    }
+    template <typename U> bool operator==(const HugeUninitializedAllocator<U> &) const noexcept {
+        return true;
+    }
+};
+
+/// A HugeVector whose elements start unwritten (see HugeUninitializedAllocator).
+template <typename T> using ScratchVector = std::vector<T, HugeUninitializedAllocator<T>>;
 
 } // namespace dot3
