@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <memory>
 #include <ostream>
 #include <streambuf>
 
@@ -36,11 +37,25 @@ class VectorSink : public std::streambuf {
     std::vector<std::uint8_t> &out_;
 };
 
-// Bytes appended after buffer 0 (new accessors, embedded images): the input's buffer stays where
-// tinygltf put it and is written out once, followed by these, so it is never copied to grow.
+constexpr std::uint8_t kZeros[4] = {0, 0, 0, 0};
+
+// Bytes appended after buffer 0 (new accessors, embedded images), as pieces that lie where they
+// were made: the input's buffer stays where tinygltf put it, images where they were loaded, the
+// computed arrays (TANGENT above all) where the basis wrote them, and each is written out once
+// from there, never gathered into one block.
 struct Appendix {
     std::size_t base = 0; ///< buffer 0's size rounded up to 4: where the appended bytes begin
-    std::vector<std::uint8_t> bytes;
+    std::size_t size = 0; ///< bytes appended so far, padding included
+    std::vector<std::span<const std::uint8_t>> pieces; ///< in file order
+    std::vector<std::shared_ptr<void>> kept;           ///< the arrays pieces point into
+
+    /// Keeps `data` until the GLB is written and returns its bytes (a moved vector keeps its
+    /// storage, so the span stays valid).
+    template <typename T> std::span<const std::uint8_t> keep(std::vector<T> &&data) {
+        auto held = std::make_shared<std::vector<T>>(std::move(data));
+        kept.push_back(held);
+        return {reinterpret_cast<const std::uint8_t *>(held->data()), held->size() * sizeof(T)};
+    }
 };
 
 // One buffer for the whole model when it has none or several (a GLB holds one BIN chunk); a
@@ -73,32 +88,33 @@ void merge_buffers(tinygltf::Model &m) {
     m.buffers.push_back(std::move(one));
 }
 
-// A new view of buffer 0 over `bytes` appended (4-aligned, as accessors need). Nothing reads an
-// appended view back: the model's own checks (gltf::read_floats) see only buffer 0's data.
-int append_view(tinygltf::Model &m, Appendix &extra, const void *data, std::size_t bytes,
+// A new view of buffer 0 over `bytes` appended (4-aligned, as accessors need); `bytes` must stay
+// valid until the GLB is written (Appendix::keep). Nothing reads an appended view back: the
+// model's own checks (gltf::read_floats) see only buffer 0's data.
+int append_view(tinygltf::Model &m, Appendix &extra, std::span<const std::uint8_t> bytes,
                 int target) {
-    while (extra.bytes.size() % 4 != 0) {
-        extra.bytes.push_back(0);
+    if (const std::size_t pad = (4 - extra.size % 4) % 4; pad > 0) {
+        extra.pieces.emplace_back(kZeros, pad);
+        extra.size += pad;
     }
     tinygltf::BufferView v;
     v.buffer = 0;
-    v.byteOffset = extra.base + extra.bytes.size();
-    v.byteLength = bytes;
+    v.byteOffset = extra.base + extra.size;
+    v.byteLength = bytes.size();
     v.target = target;
-    const auto *p = static_cast<const std::uint8_t *>(data);
-    extra.bytes.insert(extra.bytes.end(), p, p + bytes);
+    extra.pieces.push_back(bytes);
+    extra.size += bytes.size();
     m.bufferViews.push_back(v);
     return int(m.bufferViews.size()) - 1;
 }
 
-int append_floats(tinygltf::Model &m, Appendix &extra, const std::vector<float> &data,
-                  int components, bool min_max = false) {
-    const int view =
-        append_view(m, extra, data.data(), data.size() * 4, TINYGLTF_TARGET_ARRAY_BUFFER);
+int append_floats(tinygltf::Model &m, Appendix &extra, std::vector<float> &&floats, int components,
+                  bool min_max = false) {
+    const auto &data = floats;
+    const std::size_t count = data.size() / std::size_t(components);
     tinygltf::Accessor a;
-    a.bufferView = view;
     a.componentType = TINYGLTF_COMPONENT_TYPE_FLOAT;
-    a.count = data.size() / std::size_t(components);
+    a.count = count;
     a.type = components == 2   ? TINYGLTF_TYPE_VEC2
              : components == 3 ? TINYGLTF_TYPE_VEC3
              : components == 4 ? TINYGLTF_TYPE_VEC4
@@ -112,6 +128,8 @@ int append_floats(tinygltf::Model &m, Appendix &extra, const std::vector<float> 
             a.maxValues[c] = std::max(a.maxValues[c], double(data[i]));
         }
     }
+    a.bufferView =
+        append_view(m, extra, extra.keep(std::move(floats)), TINYGLTF_TARGET_ARRAY_BUFFER);
     m.accessors.push_back(a);
     return int(m.accessors.size()) - 1;
 }
@@ -180,7 +198,7 @@ Status embed_images(gltf::LoadedModel &loaded, Appendix &extra) {
             return Error{ErrorCode::missing_file, "images[" + std::to_string(i) + "] has no data"};
         }
         const bool png = encoded.size() > 4 && encoded[1] == 'P';
-        image.bufferView = append_view(m, extra, encoded.data(), encoded.size(), 0);
+        image.bufferView = append_view(m, extra, encoded, 0); // lives as long as `loaded`
         image.mimeType = png ? "image/png" : "image/jpeg";
         image.uri.clear();
         image.image.clear();
@@ -189,39 +207,61 @@ Status embed_images(gltf::LoadedModel &loaded, Appendix &extra) {
     return Ok{};
 }
 
-// What a primitive's bases are computed from, read from its accessors (indices as triangles).
+// What a primitive's bases are computed from: its accessors where they lie when they are
+// tightly packed floats and 32-bit triangles (gltf::packed_floats), else read into the vectors.
 struct BasisArrays {
-    std::vector<float> positions, uvs, normals;
-    std::vector<std::uint32_t> indices;
+    std::span<const float> positions, uvs, normals;
+    std::span<const std::uint32_t> indices;
+    std::vector<float> own_positions, own_uvs, own_normals;
+    std::vector<std::uint32_t> own_indices;
 };
+
+Status read_basis_floats(const tinygltf::Model &m, int accessor, int components,
+                         const LoadLimits &limits, const std::string &what,
+                         std::span<const float> &out, std::vector<float> &own) {
+    out = gltf::packed_floats(m, accessor, components, limits);
+    if (!out.empty()) {
+        return Ok{};
+    }
+    auto r = gltf::read_floats(m, accessor, components, limits, what);
+    if (!r) {
+        return r.error();
+    }
+    own = std::move(r.value());
+    out = own;
+    return Ok{};
+}
 
 Status read_basis_arrays(const tinygltf::Model &m, const tinygltf::Primitive &p,
                          const std::string &uv_name, const std::string &where,
                          const LoadLimits &limits, BasisArrays &out) {
-    auto positions =
-        gltf::read_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION");
-    if (!positions) {
-        return positions.error();
+    if (auto s = read_basis_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION",
+                                   out.positions, out.own_positions);
+        !s) {
+        return s;
     }
-    out.positions = std::move(positions.value());
     const std::size_t n = out.positions.size() / 3;
-    auto uvs = gltf::read_floats(m, p.attributes.at(uv_name), 2, limits, where + " " + uv_name);
-    if (!uvs) {
-        return uvs.error();
+    if (auto s = read_basis_floats(m, p.attributes.at(uv_name), 2, limits, where + " " + uv_name,
+                                   out.uvs, out.own_uvs);
+        !s) {
+        return s;
     }
-    out.uvs = std::move(uvs.value());
     if (p.attributes.count("NORMAL")) {
-        auto r = gltf::read_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL");
-        if (!r) {
-            return r.error();
+        if (auto s = read_basis_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL",
+                                       out.normals, out.own_normals);
+            !s) {
+            return s;
         }
-        out.normals = std::move(r.value());
     }
-    auto indices = gltf::read_triangles(m, p, n, limits);
-    if (!indices) {
-        return indices.error();
+    out.indices = gltf::packed_triangles(m, p, n, limits);
+    if (out.indices.empty()) {
+        auto indices = gltf::read_triangles(m, p, n, limits);
+        if (!indices) {
+            return indices.error();
+        }
+        out.own_indices = std::move(indices.value());
+        out.indices = out.own_indices;
     }
-    out.indices = std::move(indices.value());
     if (out.uvs.size() != n * 2 || (!out.normals.empty() && out.normals.size() != n * 3)) {
         return Error{ErrorCode::unusable, where + ": attributes differ in count"};
     }
@@ -235,13 +275,14 @@ Result<int> remap_attribute(tinygltf::Model &m, Appendix &extra, int accessor,
                             const std::vector<std::uint32_t> &source_vertex,
                             const LoadLimits &limits) {
     const int comps = components_of(m.accessors[std::size_t(accessor)]);
-    auto data = gltf::read_floats(m, accessor, comps, limits, what);
-    if (!data) {
-        return data.error();
+    std::span<const float> data;
+    std::vector<float> own;
+    if (auto s = read_basis_floats(m, accessor, comps, limits, what, data, own); !s) {
+        return s.error();
     }
     std::vector<float> out(source_vertex.size() * std::size_t(comps));
     for (std::size_t v = 0; v < source_vertex.size(); ++v) {
-        std::memcpy(&out[v * std::size_t(comps)], &(*data)[source_vertex[v] * std::size_t(comps)],
+        std::memcpy(&out[v * std::size_t(comps)], &data[source_vertex[v] * std::size_t(comps)],
                     std::size_t(comps) * 4);
     }
     if (what.find(" JOINTS_") != std::string::npos) {
@@ -251,14 +292,15 @@ Result<int> remap_attribute(tinygltf::Model &m, Appendix &extra, int accessor,
         }
         tinygltf::Accessor a;
         a.bufferView =
-            append_view(m, extra, joints.data(), joints.size() * 2, TINYGLTF_TARGET_ARRAY_BUFFER);
+            append_view(m, extra, extra.keep(std::move(joints)), TINYGLTF_TARGET_ARRAY_BUFFER);
         a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_SHORT;
         a.count = source_vertex.size();
         a.type = TINYGLTF_TYPE_VEC4;
         m.accessors.push_back(a);
         return int(m.accessors.size()) - 1;
     }
-    return append_floats(m, extra, out, comps, what.find("POSITION") != std::string::npos);
+    return append_floats(m, extra, std::move(out), comps,
+                         what.find("POSITION") != std::string::npos);
 }
 
 // Every attribute but TANGENT, and every morph target's, re-indexed through source_vertex.
@@ -325,21 +367,21 @@ Status add_primitive_tangents(tinygltf::Model &m, Appendix &extra, tinygltf::Pri
         }
     }
     if (!identity || converted || p.indices < 0) {
-        const int view = append_view(m, extra, basis->indices.data(), basis->indices.size() * 4,
-                                     TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
         tinygltf::Accessor a;
-        a.bufferView = view;
-        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
         a.count = basis->indices.size();
+        a.bufferView = append_view(m, extra, extra.keep(std::move(basis->indices)),
+                                   TINYGLTF_TARGET_ELEMENT_ARRAY_BUFFER);
+        a.componentType = TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT;
         a.type = TINYGLTF_TYPE_SCALAR;
         m.accessors.push_back(a);
         p.indices = int(m.accessors.size()) - 1;
         p.mode = TINYGLTF_MODE_TRIANGLES;
     }
     if (basis->flat_normals) {
-        p.attributes["NORMAL"] = append_floats(m, extra, basis->normals, 3);
+        p.attributes["NORMAL"] = append_floats(m, extra, std::move(basis->normals), 3);
     }
-    p.attributes["TANGENT"] = append_floats(m, extra, basis->tangents, 4);
+    // Written out from where the basis computed it.
+    p.attributes["TANGENT"] = append_floats(m, extra, std::move(basis->tangents), 4);
     return Ok{};
 }
 
@@ -416,7 +458,6 @@ Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &writ
     merge_buffers(m);
     Appendix extra;
     extra.base = (m.buffers[0].data.size() + 3) / 4 * 4;
-    extra.bytes.reserve(*written);
     if (auto s = embed_images(loaded, extra); !s) {
         return s;
     }
@@ -438,24 +479,23 @@ Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &writ
         }
     }
     const std::size_t bin_length =
-        extra.bytes.empty() ? m.buffers[0].data.size() : extra.base + extra.bytes.size();
+        extra.size == 0 ? m.buffers[0].data.size() : extra.base + extra.size;
     auto head = glb_head(m, bin_length);
     if (!head) {
         return head.error();
     }
     // The pieces in file order: header and JSON, buffer 0 where it lies, the appended views, and
     // zeros padding each part to 4.
-    static constexpr std::uint8_t kZeros[4] = {0, 0, 0, 0};
     const auto &bin = m.buffers[0].data;
-    const std::size_t bin_pad = extra.bytes.empty() ? 0 : extra.base - bin.size();
+    const std::size_t bin_pad = extra.size == 0 ? 0 : extra.base - bin.size();
     const std::size_t tail_pad = (4 - bin_length % 4) % 4;
-    const std::span<const std::uint8_t> pieces[] = {
+    std::vector<std::span<const std::uint8_t>> pieces = {
         {reinterpret_cast<const std::uint8_t *>(head->data()), head->size()},
         {bin.data(), bin.size()},
         {kZeros, bin_pad},
-        {extra.bytes.data(), extra.bytes.size()},
-        {kZeros, tail_pad},
     };
+    pieces.insert(pieces.end(), extra.pieces.begin(), extra.pieces.end());
+    pieces.emplace_back(kZeros, tail_pad);
     return write(pieces);
 }
 

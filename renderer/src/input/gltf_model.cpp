@@ -696,6 +696,81 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int 
     return out;
 }
 
+namespace {
+
+// The bytes of `count` tightly packed elements of `element` bytes that `a` names, when they lie
+// inside its view and buffer and start 4-byte aligned; null otherwise.
+const unsigned char *packed_bytes(const tinygltf::Model &m, const tinygltf::Accessor &a,
+                                  std::uint64_t element) {
+    if (a.bufferView < 0 || std::size_t(a.bufferView) >= m.bufferViews.size() ||
+        a.sparse.isSparse || a.count == 0) {
+        return nullptr;
+    }
+    const auto &v = m.bufferViews[std::size_t(a.bufferView)];
+    if (v.byteStride != 0 && std::uint64_t(v.byteStride) != element) {
+        return nullptr;
+    }
+    auto base = view_range(m, a.bufferView, a.byteOffset, a.count, element, element, "");
+    if (!base || reinterpret_cast<std::uintptr_t>(*base) % 4 != 0) {
+        return nullptr;
+    }
+    return *base;
+}
+
+} // namespace
+
+std::span<const float> packed_floats(const tinygltf::Model &m, int index, int components,
+                                     const LoadLimits &limits) {
+    if (index < 0 || std::size_t(index) >= m.accessors.size()) {
+        return {};
+    }
+    const auto &a = m.accessors[std::size_t(index)];
+    if (a.componentType != TINYGLTF_COMPONENT_TYPE_FLOAT || a.normalized ||
+        tinygltf::GetNumComponentsInType(static_cast<std::uint32_t>(a.type)) != components ||
+        a.count > limits.max_vertices) {
+        return {};
+    }
+    const unsigned char *bytes = packed_bytes(m, a, 4 * std::uint64_t(components));
+    if (bytes == nullptr) {
+        return {};
+    }
+    const std::span<const float> out(reinterpret_cast<const float *>(bytes),
+                                     a.count * std::size_t(components));
+    for (const float f : out) {
+        if (!std::isfinite(f)) {
+            return {};
+        }
+    }
+    return out;
+}
+
+std::span<const std::uint32_t> packed_triangles(const tinygltf::Model &m,
+                                                const tinygltf::Primitive &p,
+                                                std::size_t vertex_count,
+                                                const LoadLimits &limits) {
+    if ((p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != -1) || p.indices < 0 ||
+        std::size_t(p.indices) >= m.accessors.size()) {
+        return {};
+    }
+    const auto &a = m.accessors[std::size_t(p.indices)];
+    if (a.type != TINYGLTF_TYPE_SCALAR || a.componentType != TINYGLTF_COMPONENT_TYPE_UNSIGNED_INT ||
+        a.count > limits.max_indices) {
+        return {};
+    }
+    const unsigned char *bytes = packed_bytes(m, a, 4);
+    if (bytes == nullptr) {
+        return {};
+    }
+    const std::span<const std::uint32_t> all(reinterpret_cast<const std::uint32_t *>(bytes),
+                                             a.count);
+    for (const std::uint32_t i : all) {
+        if (i >= vertex_count) {
+            return {};
+        }
+    }
+    return all.first(a.count / 3 * 3);
+}
+
 Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int index,
                                                 std::size_t vertex_count,
                                                 const LoadLimits &limits) {

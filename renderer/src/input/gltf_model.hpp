@@ -89,6 +89,22 @@ int texture_image(const tinygltf::Texture &texture);
 Result<std::vector<float>> read_floats(const tinygltf::Model &model, int accessor, int components,
                                        const LoadLimits &limits, const std::string &what);
 
+/// An accessor's floats where they lie, when read_floats would give exactly them: FLOAT
+/// components, not normalized, not sparse, `components` an element, tightly packed (no stride
+/// gap), 4-byte aligned, inside its view and buffer, within limits.max_vertices and all finite.
+/// Empty otherwise (then read_floats reads or reports it). The span lives as long as the model's
+/// buffers.
+std::span<const float> packed_floats(const tinygltf::Model &model, int accessor, int components,
+                                     const LoadLimits &limits);
+
+/// A primitive's triangle list where it lies, when read_triangles would give exactly it: mode
+/// TRIANGLES, an UNSIGNED_INT index accessor, tightly packed, aligned, not sparse, within
+/// limits.max_indices and every index below vertex_count (a trailing partial triangle is left
+/// out, as to_triangles does). Empty otherwise (then read_triangles reads or reports it).
+std::span<const std::uint32_t> packed_triangles(const tinygltf::Model &model,
+                                                const tinygltf::Primitive &p,
+                                                std::size_t vertex_count, const LoadLimits &limits);
+
 /// Reads an index accessor; every index must be below vertex_count.
 Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &model, int accessor,
                                                 std::size_t vertex_count, const LoadLimits &limits);
