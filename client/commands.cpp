@@ -492,15 +492,16 @@ int cmd_tangents(const std::vector<std::string> &raw) {
                    [](unsigned char c) { return char(std::tolower(c)); });
     if (server.empty() && ext == ".glb" && !same_file(input, output)) {
         // A GLB in-process: read where the page cache holds it, written in one pass, never held
-        // whole (the output is written before the mapping of its input goes).
+        // whole (the output is written before the mapping of its input goes). Once parsed, the
+        // mapping's pages are dropped: the model holds its own copy of the BIN chunk.
         auto mapped = MappedFile::open(input);
         if (!mapped) {
             return fail(mapped.error());
         }
         const auto write = [&output](GlbPieces pieces) { return write_pieces(output, pieces); };
         std::vector<std::string> notes;
-        if (auto s =
-                write_tangents(mapped->bytes(), write, {}, method, local_limits(), threads, &notes);
+        if (auto s = write_tangents(mapped->bytes(), write, {}, method, local_limits(), threads,
+                                    &notes, [&mapped] { mapped->release_pages(); });
             !s) {
             return fail(s.error());
         }

@@ -118,6 +118,13 @@ Result<MappedFile> MappedFile::open(const std::string &path) {
     return f;
 }
 
+void MappedFile::release_pages() const {
+    if (data_ != nullptr) {
+        // A read-only private mapping of an unchanged file: its pages come back from the file.
+        ::madvise(const_cast<std::uint8_t *>(data_), size_, MADV_DONTNEED);
+    }
+}
+
 MappedFile::MappedFile(MappedFile &&other) noexcept
     : data_(std::exchange(other.data_, nullptr)), size_(std::exchange(other.size_, 0)) {}
 

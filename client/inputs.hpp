@@ -35,6 +35,9 @@ class MappedFile {
     MappedFile &operator=(const MappedFile &) = delete;
     ~MappedFile();
     std::span<const std::uint8_t> bytes() const { return {data_, size_}; }
+    /// Drops the mapped pages from this process's memory (the page cache keeps the file); a
+    /// later read of bytes() maps them in again from the file.
+    void release_pages() const;
 
   private:
     MappedFile() = default;

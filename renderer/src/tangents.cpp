@@ -440,10 +440,14 @@ Result<std::string> glb_head(tinygltf::Model &m, std::size_t bin_length) {
 
 Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &write,
                       const FileMap &files, BasisMethod method, const LoadLimits &limits,
-                      int threads, std::vector<std::string> *notes) {
+                      int threads, std::vector<std::string> *notes,
+                      const std::function<void()> &parsed) {
     gltf::LoadedModel loaded;
     if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
         return s;
+    }
+    if (parsed) {
+        parsed();
     }
     tinygltf::Model &m = loaded.model;
     if (notes && !loaded.decoded.empty()) {

@@ -187,6 +187,34 @@ TEST(Tangents, ThreadsAndPiecesGiveTheSameBytes) {
     }
 }
 
+// Once write_tangents says the input is parsed, it never reads it again: scribbling over the
+// input there leaves the GLB add_tangents writes (so the CLI may drop its mapping's pages).
+TEST(Tangents, InputIsNotReadOnceParsed) {
+    const auto glb = mirrored_asset().glb();
+    for (dot3::BasisMethod method : {dot3::BasisMethod::mikktspace, dot3::BasisMethod::seed}) {
+        auto expected = dot3::add_tangents(glb, {}, method);
+        ASSERT_TRUE(expected) << expected.error().message;
+        std::vector<std::uint8_t> input = glb, joined;
+        int parsed = 0;
+        auto s = dot3::write_tangents(
+            input,
+            [&](dot3::GlbPieces pieces) -> dot3::Status {
+                for (const auto &p : pieces) {
+                    joined.insert(joined.end(), p.begin(), p.end());
+                }
+                return dot3::Ok{};
+            },
+            {}, method, {}, 1, nullptr,
+            [&] {
+                ++parsed;
+                std::fill(input.begin(), input.end(), std::uint8_t(0xA5));
+            });
+        ASSERT_TRUE(s) << s.error().message;
+        EXPECT_EQ(parsed, 1);
+        EXPECT_TRUE(joined == *expected) << "the output read the input after it was parsed";
+    }
+}
+
 // A writer's failure is write_tangents's answer.
 TEST(Tangents, WriterErrorIsReturned) {
     auto s = dot3::write_tangents(mirrored_asset().glb(), [](dot3::GlbPieces) -> dot3::Status {
