@@ -6,6 +6,9 @@
 // times for each basis, alternating, and prints the median wall and CPU times and the largest peak
 // RSS (the child's ru_maxrss, which is its VmHWM), next to the reference's median kernel time
 // (timed inside node around generateTangents alone, 3 runs) and the ratios issue #16 asks for.
+// A forked child starts with its parent's resident pages counted in its high-water mark, so the
+// mesh and the GLB are freed before any child is timed, and the bench's own resident size at
+// that point (a floor under every peak it reports) is printed.
 
 #include "gltf_builder.hpp"
 #include "meshes.hpp"
@@ -16,6 +19,7 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <malloc.h>
 #include <string>
 #include <sys/resource.h>
 #include <sys/wait.h>
@@ -62,6 +66,18 @@ double median(std::vector<double> v) {
     return v[v.size() / 2];
 }
 
+// This process's resident set in kB (VmRSS).
+long own_rss_kb() {
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.rfind("VmRSS:", 0) == 0) {
+            return std::atol(line.c_str() + 6);
+        }
+    }
+    return 0;
+}
+
 std::string load_average() {
     std::ifstream in("/proc/loadavg");
     std::string one, five, fifteen;
@@ -79,12 +95,12 @@ int main(int argc, char **argv) {
     while (segments * (segments / 2) * 2 < triangles) {
         ++segments;
     }
-    const auto mesh = dot3::test::torus(segments, segments / 2);
+    auto mesh = dot3::test::torus(segments, segments / 2);
     auto asset = dot3::test::asset_from_mesh(mesh);
     const int normal = asset.add_texture(dot3::test::striped_normal_png(256));
     asset.json["materials"] = {{{"normalTexture", {{"index", normal}}}}};
     asset.json["meshes"][0]["primitives"][0]["material"] = 0;
-    const auto glb = asset.glb();
+    auto glb = asset.glb();
 
     char scratch[] = "/tmp/dot3-tangents-bench-XXXXXX";
     if (!mkdtemp(scratch)) {
@@ -115,6 +131,12 @@ int main(int argc, char **argv) {
     }
     const double reference = median(reference_ms) / 1000;
     std::printf("npm mikktspace generateTangents alone: median %.3f s (of 3)\n", reference);
+    const std::size_t file_size = glb.size();
+    mesh = {};
+    asset = {};
+    std::vector<std::uint8_t>().swap(glb);
+    malloc_trim(0); // hand the freed heap back, so no child starts with it
+    std::printf("bench's own RSS before timing: %.1f MB\n", double(own_rss_kb()) * 1024 / 1e6);
 
     const char *bases[] = {"mikktspace", "seed"};
     std::vector<double> wall[2], cpu[2];
@@ -141,10 +163,10 @@ int main(int argc, char **argv) {
                     "peak RSS %.1f MB "
                     "(%.2fx the file); %.1fx faster than the reference kernel (target %.0fx: "
                     "<= %.3f s) %s\n",
-                    bases[b], w, median(cpu[b]), runs, rss / 1e6, rss / double(glb.size()),
+                    bases[b], w, median(cpu[b]), runs, rss / 1e6, rss / double(file_size),
                     reference / w, targets[b], reference / targets[b],
-                    w <= reference / targets[b] && rss <= 3.0 * double(glb.size()) ? "met"
-                                                                                   : "NOT met");
+                    w <= reference / targets[b] && rss <= 3.0 * double(file_size) ? "met"
+                                                                                  : "NOT met");
     }
     std::printf("load average after: %s\n", load_average().c_str());
     std::remove(in.c_str());
