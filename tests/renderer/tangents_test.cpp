@@ -12,6 +12,7 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <unistd.h>
 
@@ -212,6 +213,79 @@ TEST(Tangents, InputIsNotReadOnceParsed) {
         ASSERT_TRUE(s) << s.error().message;
         EXPECT_EQ(parsed, 1);
         EXPECT_TRUE(joined == *expected) << "the output read the input after it was parsed";
+    }
+}
+
+// The TANGENT bytes of a GLB's first primitive (the GLB as write_tangents makes it: JSON, BIN).
+std::vector<std::uint8_t> tangent_bytes(const std::vector<std::uint8_t> &glb) {
+    const auto u32 = [&](std::size_t at) {
+        return std::uint32_t(glb[at]) | std::uint32_t(glb[at + 1]) << 8 |
+               std::uint32_t(glb[at + 2]) << 16 | std::uint32_t(glb[at + 3]) << 24;
+    };
+    const std::size_t json_length = u32(12);
+    const json root = json::parse(glb.begin() + 20, glb.begin() + 20 + long(json_length));
+    const std::size_t bin = 20 + json_length + 8;
+    const int accessor = root["meshes"][0]["primitives"][0]["attributes"]["TANGENT"];
+    const auto &a = root["accessors"][accessor];
+    const auto &view = root["bufferViews"][int(a["bufferView"])];
+    const std::size_t at = bin + view.value("byteOffset", 0u) + a.value("byteOffset", 0u);
+    const std::size_t bytes = std::size_t(a["count"]) * 16;
+    return {glb.begin() + long(at), glb.begin() + long(at + bytes)};
+}
+
+// Accessors read where they lie (tightly packed floats, 32-bit indices) and accessors read through
+// the general path (strided floats, 16-bit indices) give the same tangents to the bit.
+TEST(Tangents, PackedAndStridedAccessorsGiveTheSameTangents) {
+    const auto packed = mirrored_asset();
+    auto strided = mirrored_asset();
+    auto &attributes = strided.json["meshes"][0]["primitives"][0]["attributes"];
+    for (const char *name : {"POSITION", "NORMAL", "TEXCOORD_0"}) {
+        const int old = attributes[name];
+        const auto &a = strided.json["accessors"][old];
+        const int components = a["type"] == "VEC2" ? 2 : 3;
+        const std::size_t count = a["count"];
+        const auto &view = strided.json["bufferViews"][int(a["bufferView"])];
+        const std::size_t from = view.value("byteOffset", 0u);
+        // Each element followed by 4 unused bytes.
+        const std::size_t stride = std::size_t(components) * 4 + 4;
+        std::vector<std::uint8_t> bytes(count * stride, 0xEE);
+        for (std::size_t i = 0; i < count; ++i) {
+            std::memcpy(&bytes[i * stride], &strided.bin[from + i * std::size_t(components) * 4],
+                        std::size_t(components) * 4);
+        }
+        json copy = a;
+        copy["bufferView"] = strided.add_view(bytes.data(), bytes.size(), int(stride));
+        strided.json["accessors"].push_back(copy);
+        attributes[name] = int(strided.json["accessors"].size()) - 1;
+    }
+    auto &primitive = strided.json["meshes"][0]["primitives"][0];
+    {
+        const auto &a = strided.json["accessors"][int(primitive["indices"])];
+        const std::size_t count = a["count"];
+        const auto &view = strided.json["bufferViews"][int(a["bufferView"])];
+        const std::size_t from = view.value("byteOffset", 0u);
+        std::vector<std::uint16_t> shorts(count);
+        for (std::size_t i = 0; i < count; ++i) {
+            std::uint32_t v = 0;
+            std::memcpy(&v, &strided.bin[from + i * 4], 4);
+            shorts[i] = std::uint16_t(v);
+        }
+        json copy = a;
+        copy["componentType"] = 5123;
+        copy["bufferView"] = strided.add_view(shorts.data(), shorts.size() * 2);
+        strided.json["accessors"].push_back(copy);
+        primitive["indices"] = int(strided.json["accessors"].size()) - 1;
+    }
+    auto packed_glb = packed;
+    auto strided_glb = strided;
+    for (dot3::BasisMethod method : {dot3::BasisMethod::mikktspace, dot3::BasisMethod::seed}) {
+        auto one = dot3::add_tangents(packed_glb.glb(), {}, method);
+        auto two = dot3::add_tangents(strided_glb.glb(), {}, method);
+        ASSERT_TRUE(one) << one.error().message;
+        ASSERT_TRUE(two) << two.error().message;
+        const auto a = tangent_bytes(*one), b = tangent_bytes(*two);
+        EXPECT_FALSE(a.empty());
+        EXPECT_TRUE(a == b) << "strided accessors gave other tangents";
     }
 }
 
