@@ -15,7 +15,9 @@ add_library(dot3_core STATIC
   src/input/png_decoder.cpp
   src/input/jpeg_decoder.cpp
   src/input/webp_decoder.cpp
+  src/input/environment_decoder.cpp
   src/input/hdr_decoder.cpp
+  src/input/exr_decoder.cpp
   src/input/gltf_decompress.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp
@@ -45,6 +47,10 @@ target_link_libraries(dot3_core
   PUBLIC dot3_options
   PRIVATE PNG::PNG JPEG::JPEG PkgConfig::WEBP PkgConfig::WEBPMUX ZLIB::ZLIB TinyGLTF::TinyGLTF nlohmann_json::nlohmann_json Threads::Threads)
 target_link_libraries(dot3_core PRIVATE PkgConfig::DRACO meshoptimizer::meshoptimizer)
+# OpenEXR environments (src/input/exr_decoder.cpp), linked directly: it adds ~3 ms to a process
+# start (bench/startup_bench.py), where OpenImageIO behind a dlopen cost ~0.4 s on the first EXR.
+find_package(OpenEXR 3.1 REQUIRED CONFIG)
+target_link_libraries(dot3_core PRIVATE OpenEXR::OpenEXR)
 
 add_library(dot3 STATIC
   src/sheet.cpp

@@ -11,6 +11,7 @@ DOT3_BUILD_PACKAGES=(
   libboost-dev nlohmann-json3-dev libtinygltf-dev
   libpng-dev libjpeg62-turbo-dev  # image decoding and PNG encoding
   libwebp-dev         # WebP output (format=webp) and WebP textures (EXT_texture_webp)
+  libopenexr-dev      # OpenEXR user environments (--environment FILE.exr, the environment part)
   libopenimageio-dev  # the tests only: the oracle that image_test checks the codecs against
   libegl-dev libgl-dev libglvnd-dev
   libgtest-dev libbenchmark-dev
@@ -20,6 +21,7 @@ DOT3_BUILD_PACKAGES=(
 DOT3_RUNTIME_PACKAGES=(
   libegl1 libopengl0 libegl-mesa0 libgl1-mesa-dri libtinygltf2d libpng16-16 libjpeg62-turbo libhiredis0.14 curl
   libdraco7 libmeshoptimizer2d libwebp7  # compressed glTF (Draco, meshopt), WebP textures and output
+  libopenexr-3-1-30   # OpenEXR user environments (it brings libimath-3-1-29)
   libwebpmux3         # animated WebP output (WebPAnimEncoder); libwebp-dev brings it and libwebpdemux
 )
 DOT3_TEST_PACKAGES=(

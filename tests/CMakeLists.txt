@@ -8,8 +8,11 @@ pkg_check_modules(OIIO REQUIRED IMPORTED_TARGET OpenImageIO)
 # What every test may use without GL: generated meshes, the glTF builder, the npm oracles.
 add_library(dot3_test_core STATIC support/meshes.cpp support/oracle.cpp support/gltf_builder.cpp
                                   support/seam_scene.cpp
-                                  support/hdr_writer.cpp)
+                                  support/hdr_writer.cpp support/exr_writer.cpp)
 target_include_directories(dot3_test_core PUBLIC support)
+# OpenEXR's writer makes the EXR environments the decoder is tested on (support/exr_writer.cpp).
+find_package(OpenEXR 3.1 REQUIRED CONFIG)
+target_link_libraries(dot3_test_core PRIVATE OpenEXR::OpenEXR)
 target_link_libraries(dot3_test_core PUBLIC dot3_core dot3_options Threads::Threads nlohmann_json::nlohmann_json)
 target_compile_definitions(dot3_test_core PRIVATE DOT3_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 # Plus the EGL context tests share, the HTTP client and spawned servers.
@@ -101,6 +104,8 @@ target_link_libraries(render_test PRIVATE PNG::PNG)
 dot3_test(pbr_test LABEL render renderer/pbr_test.cpp)
 dot3_test(environment_test LABEL unit renderer/environment_test.cpp)
 dot3_test(hdr_decoder_test LABEL unit renderer/hdr_decoder_test.cpp)
+dot3_test(exr_decoder_test LABEL unit renderer/exr_decoder_test.cpp)
+target_link_libraries(exr_decoder_test PRIVATE OpenEXR::OpenEXR) # half, for the expected values
 dot3_test(api_test LABEL service server/api_test.cpp)
 add_dependencies(api_test dot3d dot3_cli)
 dot3_test(formats_test LABEL service server/formats_test.cpp)

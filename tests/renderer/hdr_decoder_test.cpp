@@ -139,7 +139,7 @@ TEST(HdrDecoder, OversizedHeadersAreTooLargeBeforeAnyPixel) {
 
 TEST(HdrDecoder, OtherFormatsAndOrientationsAreUnsupported) {
     for (const std::string &file :
-         {std::string("\x76\x2f\x31\x01\x02\x00\x00\x00", 8), std::string("\x89PNG\r\n\x1a\n"),
+         {std::string("\x89PNG\r\n\x1a\n"),
           std::string("#?RADIANCE\nFORMAT=32-bit_rle_xyze\n\n-Y 1 +X 2\n"),
           std::string("#?RADIANCE\n\n+Y 1 +X 2\n12345678")}) {
         auto r = dot3::decode_environment(text_file(file));

@@ -150,7 +150,7 @@ struct JobInput {
     std::optional<std::string> scene; ///< a separate scene document (multipart, --scene)
     FileMap files;                    ///< files the glTF names
     std::map<std::string, std::string, std::less<>> params; ///< overrides (query / flags)
-    /// A user environment, an equirectangular Radiance .hdr (the multipart part `environment`,
+    /// A user environment, an equirectangular .hdr or .exr (the multipart part `environment`,
     /// `--environment FILE`); empty: none given. It replaces the document's environment image.
     std::vector<std::uint8_t> environment;
 };
@@ -163,14 +163,20 @@ Result<SceneDocument> load_job(const JobInput &input, const LoadLimits &limits =
 /// (a server caches it and applies each request's overrides to a copy of the options).
 Result<SceneDocument> load_job_scene(const JobInput &input, const LoadLimits &limits = {});
 
-/// Decodes an equirectangular environment image, a Radiance .hdr (RGBE, FORMAT=32-bit_rle_rgbe,
-/// flat or new-style run-length scanlines, the -Y H +X W orientation), into linear RGB radiance
-/// (the mantissas times 2^(exponent - 136), as Radiance's rgbe.c). Checked from the header before
-/// a pixel is decoded: each side against limits.image.max_side, width * height against
-/// limits.image.max_pixels, the floats against limits.max_decoded_image_bytes and
-/// limits.budget. Errors: unsupported_format (not an .hdr, another FORMAT or orientation; OpenEXR
-/// is not read), too_large, malformed (a broken header, a run past its scanline, a file that ends
-/// early), unusable (narrower than 2), render_deadline (limits.image.deadline).
+/// Decodes an equirectangular environment image into linear RGB radiance, by its first bytes:
+/// - a Radiance .hdr (RGBE, FORMAT=32-bit_rle_rgbe, flat or new-style run-length scanlines, the
+///   -Y H +X W orientation): the mantissas times 2^(exponent - 136), as Radiance's rgbe.c;
+/// - a single-part OpenEXR image (OpenEXR 3.1, decoded from memory): R, G and B channels, HALF,
+///   FLOAT or UINT, scanline or tiled (level 0 of a mipmap), any of the format's compressions;
+///   other channels (A included) are ignored; negative and NaN values read as 0, infinities as
+///   the largest float.
+/// Checked from the header before a pixel is decoded: each side against limits.image.max_side,
+/// width * height against limits.image.max_pixels, the floats against
+/// limits.max_decoded_image_bytes and, with what the decoder allocates beside them,
+/// limits.budget. Errors: unsupported_format (neither format; another .hdr FORMAT or
+/// orientation; a multi-part, deep or subsampled EXR, or one without R, G and B), too_large,
+/// malformed (a broken header, a run past its scanline, a file that ends early, anything OpenEXR
+/// refuses), unusable (narrower than 2), render_deadline (limits.image.deadline).
 Result<EnvironmentImage> decode_environment(std::span<const std::uint8_t> bytes,
                                             const LoadLimits &limits = {});
 

@@ -1,4 +1,5 @@
-// The Radiance .hdr (RGBE) decoder for user environments (dot3/render.hpp, decode_environment).
+// The Radiance .hdr (RGBE) decoder for user environments (dot3/render.hpp, decode_environment;
+// environment_decoder.cpp sends it the files that start #?RADIANCE or #?RGBE).
 // The format is Greg Ward's ("Real Pixels", Graphics Gems II, 1991; the Radiance file format
 // notes): a text header ending in an empty line, a resolution line, then scanlines of 4-byte
 // RGBE pixels, each scanline either flat or, in the "new-style" encoding, the four channels one
@@ -6,7 +7,7 @@
 // literals (a count byte of 1..128: that many bytes). Every read is bounds-checked: the input is
 // an untrusted request body.
 
-#include "dot3/render.hpp"
+#include "input/environment_decoders.hpp"
 
 #include <cmath>
 #include <cstddef>
@@ -85,8 +86,7 @@ Result<ImageSize> read_header(std::span<const std::uint8_t> bytes, std::size_t &
     std::string_view line;
     if (!read_line(bytes, at, line) || (line != "#?RADIANCE" && line != "#?RGBE")) {
         return Error{ErrorCode::unsupported_format,
-                     "environment: not a Radiance .hdr (it must start with #?RADIANCE; OpenEXR is "
-                     "not read yet)"};
+                     "environment: not a Radiance .hdr (it must start with #?RADIANCE)"};
     }
     for (;;) {
         if (!read_line(bytes, at, line)) {
@@ -163,34 +163,17 @@ void rgbe_to_float(const std::uint8_t *rgbe, int width, float *rgb) {
 
 } // namespace
 
-Result<EnvironmentImage> decode_environment(std::span<const std::uint8_t> bytes,
-                                            const LoadLimits &limits) {
+namespace detail {
+
+Result<EnvironmentImage> decode_hdr(std::span<const std::uint8_t> bytes, const LoadLimits &limits) {
     std::size_t at = 0;
     auto size = read_header(bytes, at);
     if (!size) {
         return size.error();
     }
     const int width = size->width, height = size->height;
-    if (width > limits.image.max_side || height > limits.image.max_side ||
-        std::int64_t(width) * height > limits.image.max_pixels) {
-        return Error{ErrorCode::too_large,
-                     "environment (.hdr): " + std::to_string(width) + " x " +
-                         std::to_string(height) + " is over the image limits (" +
-                         std::to_string(limits.image.max_side) + " a side, " +
-                         std::to_string(limits.image.max_pixels) + " pixels)"};
-    }
-    if (width < 2) {
-        return Error{ErrorCode::unusable, "environment (.hdr): an environment is at least 2 wide"};
-    }
-    // The floats, and a scanline of RGBE, before they are allocated.
-    const std::size_t floats = std::size_t(width) * std::size_t(height) * 3 * sizeof(float);
-    if (floats > limits.max_decoded_image_bytes) {
-        return Error{ErrorCode::too_large,
-                     "environment (.hdr): " + std::to_string(floats) +
-                         " bytes decoded is over the limit on decoded images (" +
-                         std::to_string(limits.max_decoded_image_bytes) + ")"};
-    }
-    if (auto s = limits.budget.check_bytes(floats + std::size_t(width) * 4, "the environment");
+    // The floats and a scanline of RGBE, before they are allocated.
+    if (auto s = check_environment_size(".hdr", width, height, std::size_t(width) * 4, limits);
         !s) {
         return s.error();
     }
@@ -241,17 +224,6 @@ Result<EnvironmentImage> decode_environment(std::span<const std::uint8_t> bytes,
     return image;
 }
 
-Status apply_job_environment(RenderOptions &options, const JobInput &input,
-                             const LoadLimits &limits) {
-    if (input.environment.empty()) {
-        return Ok{};
-    }
-    auto image = decode_environment(input.environment, limits);
-    if (!image) {
-        return image.error();
-    }
-    options.environment_image = std::make_shared<const EnvironmentImage>(std::move(*image));
-    return Ok{};
-}
+} // namespace detail
 
 } // namespace dot3
