@@ -133,12 +133,12 @@ Status render_params(const Args &a, JobInput &job) {
         if (flag == "--environment" &&
             std::find(std::begin(kEnvironmentNames), std::end(kEnvironmentNames), value) ==
                 std::end(kEnvironmentNames)) {
-            // --environment FILE: a user environment (.hdr), sent as the multipart part
+            // --environment FILE: a user environment (.hdr or .exr), sent as the multipart part
             // `environment` with --server and decoded by load_job without.
             auto bytes = read_file(value);
             if (!bytes) {
                 return Error{bytes.error().code,
-                             "environment must be neutral, none or an .hdr file: " +
+                             "environment must be neutral, none or an .hdr or .exr file: " +
                                  bytes.error().message};
             }
             job.environment = std::move(*bytes);

@@ -37,8 +37,8 @@ nlohmann::json model_body() {
                 {"environment",
                  {{"type", "string"},
                   {"format", "binary"},
-                  {"description", "shading=pbr: an equirectangular Radiance .hdr that replaces "
-                                  "the built-in environment"}}},
+                  {"description", "shading=pbr: an equirectangular Radiance .hdr or OpenEXR "
+                                  ".exr that replaces the built-in environment"}}},
                 {"file",
                  {{"type", "string"},
                   {"format", "binary"},
@@ -203,11 +203,12 @@ nlohmann::json scene_document_schema() {
     }
     // "environment" also takes an image (docs/shading.md), read by the document parser.
     nlohmann::json &environment = properties["environment"];
-    environment = {{"anyOf",
-                    {environment,
-                     {{"type", "string"},
-                      {"pattern", "^data:"},
-                      {"description", "an equirectangular Radiance .hdr as a data: URI"}}}}};
+    environment = {
+        {"anyOf",
+         {environment,
+          {{"type", "string"},
+           {"pattern", "^data:"},
+           {"description", "an equirectangular Radiance .hdr or OpenEXR .exr as a data: URI"}}}}};
     return {{"type", "object"},
             {"description", "dot3's scene document (docs/scene-document.md in the repository): "
                             "mesh or gltf, and what the properties say"},

@@ -36,7 +36,9 @@ std::vector<float> random_rgb(int width, int height, unsigned seed) {
 }
 
 /// What a HALF channel holds of `v`.
-float as_half(float v) { return float(half(v)); }
+float as_half(float v) {
+    return float(half(v));
+}
 
 TEST(ExrDecoder, LosslessLayoutsDecodeToExactlyTheWrittenFloats) {
     const int width = 37, height = 21; // not a multiple of the tiles or of any chunk
@@ -52,8 +54,8 @@ TEST(ExrDecoder, LosslessLayoutsDecodeToExactlyTheWrittenFloats) {
                 const std::string what = std::string(compression) +
                                          (half_channels ? " half" : " float") +
                                          (tiled ? " tiled" : " scanline");
-                auto image = dot3::decode_environment(dot3::test::write_exr(width, height, rgb,
-                                                                            layout));
+                auto image =
+                    dot3::decode_environment(dot3::test::write_exr(width, height, rgb, layout));
                 ASSERT_TRUE(image) << what << ": " << image.error().message;
                 ASSERT_EQ(image->width, width) << what;
                 ASSERT_EQ(image->height, height) << what;
@@ -135,8 +137,8 @@ TEST(ExrDecoder, TheSameEnvironmentAsHdrAndExrDecodesAlike) {
     ASSERT_TRUE(hdr) << hdr.error().message;
     ExrLayout layout;
     layout.half = false;
-    auto exr = dot3::decode_environment(
-        dot3::test::write_exr(hdr->width, hdr->height, hdr->rgb, layout));
+    auto exr =
+        dot3::decode_environment(dot3::test::write_exr(hdr->width, hdr->height, hdr->rgb, layout));
     ASSERT_TRUE(exr) << exr.error().message;
     EXPECT_EQ(exr->width, hdr->width);
     EXPECT_EQ(exr->height, hdr->height);
@@ -170,8 +172,8 @@ TEST(ExrDecoder, TruncatedFilesAreMalformed) {
 std::vector<std::uint8_t> with_data_window(std::vector<std::uint8_t> exr, int x0, int y0, int x1,
                                            int y1) {
     static const char kAttribute[] = "dataWindow\0box2i\0\x10\0\0\0";
-    const auto at = std::search(exr.begin(), exr.end(), kAttribute,
-                                kAttribute + sizeof(kAttribute) - 1);
+    const auto at =
+        std::search(exr.begin(), exr.end(), kAttribute, kAttribute + sizeof(kAttribute) - 1);
     EXPECT_NE(at, exr.end());
     const int box[4] = {x0, y0, x1, y1}; // little-endian, as OpenEXR stores it on x86
     std::memcpy(&*(at + std::ptrdiff_t(sizeof(kAttribute) - 1)), box, sizeof(box));
@@ -182,9 +184,8 @@ TEST(ExrDecoder, OversizedDataWindowsAreTooLargeBeforeAnyPixel) {
     const auto small = dot3::test::write_exr(8, 4, random_rgb(8, 4, 2));
     // A side over the limit, a pixel count over it, and the widest window there is: refused from
     // the header (these would need terabytes).
-    for (const auto &box : std::vector<std::vector<int>>{{0, 0, 99999, 9},
-                                                         {0, 0, 8000, 8000},
-                                                         {-2147483647 - 1, 0, 2147483647, 3}}) {
+    for (const auto &box : std::vector<std::vector<int>>{
+             {0, 0, 99999, 9}, {0, 0, 8000, 8000}, {-2147483647 - 1, 0, 2147483647, 3}}) {
         auto image =
             dot3::decode_environment(with_data_window(small, box[0], box[1], box[2], box[3]));
         ASSERT_FALSE(image);
@@ -197,8 +198,8 @@ TEST(ExrDecoder, OversizedDataWindowsAreTooLargeBeforeAnyPixel) {
     // Within the image limits but over the request's budget: too_large too.
     dot3::LoadLimits limits;
     limits.budget.max_bytes = 1u << 20;
-    image = dot3::decode_environment(dot3::test::write_exr(256, 128, random_rgb(256, 128, 4)),
-                                     limits);
+    image =
+        dot3::decode_environment(dot3::test::write_exr(256, 128, random_rgb(256, 128, 4)), limits);
     ASSERT_FALSE(image);
     EXPECT_EQ(image.error().code, ErrorCode::too_large) << image.error().message;
     // Many channels raise what the line buffers need: counted in the budget too.

@@ -5,6 +5,7 @@
 
 #include "dot3/image.hpp"
 
+#include "exr_writer.hpp"
 #include "gltf_builder.hpp"
 #include "hdr_writer.hpp"
 #include "meshes.hpp"
@@ -268,6 +269,53 @@ TEST_F(Api, RenderMultipartWithAnEnvironmentPart) {
     ASSERT_TRUE(image);
     EXPECT_NEAR(image->at(32, 18)[2], 231, 30);
     EXPECT_NEAR(image->at(32, 46)[0], 231, 30);
+}
+
+TEST_F(Api, RenderMultipartWithAnExrEnvironmentPart) {
+    // The same two-tone environment as .hdr and as .exr (HALF: 0.8 is 0.7998 there, RGBE's
+    // 0.7969, 0.4% apart) gives the same mirror sphere: within half a code a channel on average
+    // and 6 codes at worst (where the two prefiltered colours meet).
+    const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
+    const std::string boundary = "ExR42";
+    std::vector<dot3::Image> images;
+    for (const auto &file :
+         {dot3::test::two_tone_hdr(128, red, blue), dot3::test::two_tone_exr(128, red, blue)}) {
+        auto r = http_request(port(), "POST", "/v1/render",
+                              multipart_with_environment(boundary, mirror_sphere_document(), file),
+                              "multipart/form-data; boundary=" + boundary);
+        ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
+        auto image = dot3::decode_image(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
+        ASSERT_TRUE(image) << image.error().message;
+        images.push_back(std::move(*image));
+    }
+    ASSERT_EQ(images[0].rgba.size(), images[1].rgba.size());
+    int worst = 0;
+    double sum = 0;
+    for (std::size_t i = 0; i < images[0].rgba.size(); ++i) {
+        const int d = std::abs(int(images[0].rgba[i]) - int(images[1].rgba[i]));
+        worst = std::max(worst, d);
+        sum += d;
+    }
+    EXPECT_LE(sum / double(images[0].rgba.size()), 0.5);
+    EXPECT_LE(worst, 6);
+    EXPECT_NEAR(images[1].at(32, 18)[0], 231, 30); // red above, as the .hdr
+    EXPECT_NEAR(images[1].at(32, 46)[2], 231, 30);
+    // A truncated .exr is 400 malformed, a deep one 415 unsupported_format, both naming it.
+    auto exr = dot3::test::two_tone_exr(128, red, blue);
+    exr.resize(exr.size() - 20);
+    auto r = http_request(port(), "POST", "/v1/render",
+                          multipart_with_environment(boundary, mirror_sphere_document(), exr),
+                          "multipart/form-data; boundary=" + boundary);
+    EXPECT_EQ(r.status, 400);
+    EXPECT_EQ(error_code(r), "malformed");
+    EXPECT_NE(r.body.find("environment (.exr)"), std::string::npos) << r.body;
+    r = http_request(port(), "POST", "/v1/render",
+                     multipart_with_environment(boundary, mirror_sphere_document(),
+                                                dot3::test::write_deep_exr()),
+                     "multipart/form-data; boundary=" + boundary);
+    EXPECT_EQ(r.status, 415);
+    EXPECT_EQ(error_code(r), "unsupported_format");
+    EXPECT_NE(r.body.find("deep"), std::string::npos) << r.body;
 }
 
 TEST_F(Api, TangentsReturnsGlbWithTangents) {

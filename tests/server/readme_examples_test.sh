@@ -8,7 +8,7 @@ work=$(mktemp -d)
 trap 'kill $server 2>/dev/null; kill $secure 2>/dev/null; rm -rf "$work"' EXIT
 cd "$work"
 mkdir -p examples/animated && cp "$src/examples/animated/bending_cylinder.glb" examples/animated/
-cp "$src/examples/sky.hdr" examples/
+cp "$src/examples/sky.hdr" "$src/examples/sky.exr" examples/
 python3 - "$src" <<'PY'
 import base64, json, math, struct, sys, zlib
 def png(w, h, rgba):

@@ -103,8 +103,8 @@ std::vector<std::uint8_t> write_luminance_exr(int width, int height) {
     header.channels().insert("Y", Imf::Channel(Imf::FLOAT));
     std::vector<float> ones(std::size_t(width) * std::size_t(height), 1.0f);
     Imf::FrameBuffer frame;
-    frame.insert("Y", Imf::Slice::Make(Imf::FLOAT, ones.data(), header.dataWindow(),
-                                       sizeof(float), sizeof(float) * std::size_t(width)));
+    frame.insert("Y", Imf::Slice::Make(Imf::FLOAT, ones.data(), header.dataWindow(), sizeof(float),
+                                       sizeof(float) * std::size_t(width)));
     Imf::StdOSStream stream;
     {
         Imf::OutputFile file(stream, header, 0);

@@ -10,11 +10,11 @@ namespace dot3::test {
 
 /// How write_exr lays the file out.
 struct ExrLayout {
-    bool half = true;                 ///< HALF channels; false: FLOAT
-    bool alpha = false;               ///< an A channel of 0.5 besides R, G and B
-    bool tiled = false;               ///< 16 x 16 tiles, one level; false: scanlines
-    std::string compression = "zip";  ///< none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab
-    std::vector<std::string> extra;   ///< further FLOAT channels (of 0), e.g. {"Z"}
+    bool half = true;                ///< HALF channels; false: FLOAT
+    bool alpha = false;              ///< an A channel of 0.5 besides R, G and B
+    bool tiled = false;              ///< 16 x 16 tiles, one level; false: scanlines
+    std::string compression = "zip"; ///< none, rle, zips, zip, piz, pxr24, b44, b44a, dwaa, dwab
+    std::vector<std::string> extra;  ///< further FLOAT channels (of 0), e.g. {"Z"}
 };
 
 /// An EXR of `width` x `height` from linear RGB (3 floats a pixel, top row first), its

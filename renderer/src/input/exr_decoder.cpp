@@ -96,8 +96,8 @@ Status check_version(std::span<const std::uint8_t> bytes) {
     if (bytes.size() < 8) {
         return malformed("the file ends inside its version field");
     }
-    const int version = int(bytes[4]) | int(bytes[5]) << 8 | int(bytes[6]) << 16 |
-                        int(bytes[7]) << 24;
+    const int version =
+        int(bytes[4]) | int(bytes[5]) << 8 | int(bytes[6]) << 16 | int(bytes[7]) << 24;
     if (Imf::getVersion(version) != 2 || !Imf::supportsFlags(Imf::getFlags(version))) {
         return unsupported("only version 2 of the format is read (the version field is " +
                            std::to_string(version) + ")");
@@ -213,8 +213,8 @@ Result<ImageSize> check_header(const Imf::Header &header, const LoadLimits &limi
         return malformed("the dataWindow is empty");
     }
     if (auto s = detail::check_environment_size(
-            ".exr", width, height,
-            working_bytes(header, std::size_t(width), std::size_t(height)), limits);
+            ".exr", width, height, working_bytes(header, std::size_t(width), std::size_t(height)),
+            limits);
         !s) {
         return s.error();
     }
@@ -284,8 +284,8 @@ Result<EnvironmentImage> decode_exr(std::span<const std::uint8_t> bytes, const L
         MemoryStream stream(bytes);
         stream.seekg(8); // past the magic number and the version field, checked above
         Imf::Header header;
-        int version = int(bytes[4]) | int(bytes[5]) << 8 | int(bytes[6]) << 16 |
-                      int(bytes[7]) << 24;
+        int version =
+            int(bytes[4]) | int(bytes[5]) << 8 | int(bytes[6]) << 16 | int(bytes[7]) << 24;
         header.readFrom(stream, version);
         // The size first: OpenEXR's own check calls a window wider than INT_MAX invalid.
         if (auto size = check_header(header, limits); !size) {
