@@ -6,6 +6,7 @@
 #include "dot3/render.hpp"
 
 #include "exr_writer.hpp"
+#include "gltf_builder.hpp"
 #include "hdr_writer.hpp"
 
 #include <gtest/gtest.h>
@@ -264,6 +265,16 @@ TEST(ExrDecoder, AJobsEnvironmentPartMayBeAnExr) {
     EXPECT_EQ(loaded->options.environment_image->width, 16);
     EXPECT_EQ(loaded->options.environment_image->rgb[2], 1.0f);
     EXPECT_EQ(loaded->options.environment_image->rgb[0], 0.0f);
+
+    // A scene document's data URI may hold one too (its media type is not read).
+    const std::string with_uri = doc.substr(0, doc.rfind('}')) + R"(, "environment": )" +
+                                 "\"data:image/x-exr;base64," +
+                                 dot3::test::base64(dot3::test::two_tone_exr(8, red, blue)) + "\"}";
+    auto parsed = dot3::parse_scene_document(with_uri);
+    ASSERT_TRUE(parsed) << parsed.error().message;
+    ASSERT_TRUE(parsed->options.environment_image);
+    EXPECT_EQ(parsed->options.environment_image->width, 8);
+    EXPECT_EQ(parsed->options.environment_image->rgb[0], 1.0f);
 }
 
 } // namespace
