@@ -89,8 +89,12 @@ std::string encode_model(const JobInput &job, std::string &body) {
         body += "\r\nContent-Type: " + type + "\r\n\r\n" + data + "\r\n";
     };
     if (!job.environment.empty()) {
-        part("environment", "environment.hdr", "image/vnd.radiance",
-             std::string(job.environment.begin(), job.environment.end()));
+        // Labelled as what it is (dot3d itself tells the formats apart by their first bytes).
+        const auto &e = job.environment;
+        const bool exr =
+            e.size() >= 4 && e[0] == 0x76 && e[1] == 0x2f && e[2] == 0x31 && e[3] == 0x01;
+        part("environment", exr ? "environment.exr" : "environment.hdr",
+             exr ? "image/x-exr" : "image/vnd.radiance", std::string(e.begin(), e.end()));
     }
     if (job.kind == JobInput::Kind::scene_document) {
         // A scene document with an environment: the document as the scene part, alone.
