@@ -5,6 +5,7 @@
 #include "service.hpp"
 
 #include "dot3/process.hpp"
+#include "dot3/render.hpp"
 
 #include <boost/asio/executor_work_guard.hpp>
 #include <boost/asio/io_context.hpp>
@@ -41,6 +42,10 @@ static int run(int argc, char **argv) {
         return 0;
     }
     const Config config = parsed->config;
+    // Shading pbr's default light, prefiltered in the background while dot3d opens its assets
+    // and starts listening, so that the first pbr render does not pay for it (one that comes
+    // sooner waits for this same computation).
+    dot3::warm_neutral_environment();
 
     boost::asio::io_context ioc{config.io_threads};
     // Sessions waiting for a worker's answer have no pending I/O: without this guard, run() would

@@ -99,6 +99,7 @@ dot3_test(render_test LABEL render renderer/render_test.cpp)
 # 16-bit PNGs are decoded by a reader that is not dot3's (which rounds to 8 bits)
 target_link_libraries(render_test PRIVATE PNG::PNG)
 dot3_test(pbr_test LABEL render renderer/pbr_test.cpp)
+dot3_test(texture_filtering_test LABEL render renderer/texture_filtering_test.cpp)
 dot3_test(environment_test LABEL unit renderer/environment_test.cpp)
 dot3_test(hdr_decoder_test LABEL unit renderer/hdr_decoder_test.cpp)
 dot3_test(api_test LABEL service server/api_test.cpp)
@@ -156,10 +157,10 @@ set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_
 # closer); side-by-side images and fidelity.tsv in test-artifacts/fidelity. dot3 does not meet the
 # issue's targets on every asset yet (every asset <= -17 dB; the median <= -22 dB is met): this
 # asserts that every asset was scored and a regression bound from the measured figures (worst
-# -12.0, median -28.0 dB; README, "Fidelity against model-viewer").
+# -15.6, median -28.7 dB; README, "Fidelity against model-viewer").
 add_test(NAME Fidelity.AgainstModelViewer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/fidelity_test.sh $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR}
-                 ${CMAKE_BINARY_DIR}/test-artifacts/fidelity --max-worst -11 --max-median -26)
+                 ${CMAKE_BINARY_DIR}/test-artifacts/fidelity --max-worst -13 --max-median -27)
 set_tests_properties(Fidelity.AgainstModelViewer PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
                      FIXTURES_REQUIRED npm_tools LABELS e2e)
 

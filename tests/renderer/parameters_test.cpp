@@ -92,7 +92,7 @@ std::string dump(const dot3::RenderOptions &o) {
     s << " " << (o.format ? int(*o.format) : -1) << " " << o.quality << " " << o.bit_depth;
     s << " " << int(o.shading) << " " << int(o.environment) << " " << o.environment_intensity << " "
       << o.environment_rotation << " " << (o.tone_mapping ? int(*o.tone_mapping) : -1) << " "
-      << o.exposure << " " << o.variant.value_or("-");
+      << o.exposure << " " << o.variant.value_or("-") << " " << o.anisotropy;
     for (dot3::ViewPreset v : o.views) {
         s << " view" << int(v);
     }

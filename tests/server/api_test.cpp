@@ -918,4 +918,55 @@ TEST_F(Api, LintTakesItsThresholdsAsQueryParameters) {
     }
 }
 
+TEST(ApiWarmUp, RendersDuringTheEnvironmentsWarmUpGetTheSameBytes) {
+    // dot3d prefilters the neutral studio in the background from start-up: renders sent the
+    // moment it is ready (the prefilter is likely still running: it takes about 100 ms of CPU)
+    // wait for that one computation and answer what a render long after it, and the CLI's
+    // in-process render, answer.
+    ServerProcess server;
+    ASSERT_TRUE(server.started()) << server.log();
+    ASSERT_TRUE(server.wait_ready()) << server.log();
+    auto a = dot3::test::asset_from_mesh(dot3::test::sphere(24, 12));
+    a.json["materials"] = {{{"pbrMetallicRoughness",
+                             {{"baseColorFactor", {0.8, 0.8, 0.8, 1}},
+                              {"metallicFactor", 1},
+                              {"roughnessFactor", 0.3}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.finish();
+    const std::string glb = as_string(a.glb());
+    std::vector<HttpResult> early(4);
+    std::vector<std::thread> threads;
+    for (std::size_t i = 0; i < early.size(); ++i) {
+        threads.emplace_back([&, i] {
+            early[i] =
+                http_request(server.port(), "POST", "/v1/render?size=48", glb, "model/gltf-binary");
+        });
+    }
+    for (auto &t : threads) {
+        t.join();
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    const HttpResult late =
+        http_request(server.port(), "POST", "/v1/render?size=48", glb, "model/gltf-binary");
+    expect_png(late, 48, 48);
+    for (const auto &r : early) {
+        ASSERT_EQ(r.status, 200) << r.body << r.error;
+        EXPECT_EQ(r.body, late.body);
+    }
+    char path[] = "/tmp/dot3-warm-XXXXXX";
+    close(mkstemp(path));
+    const std::string glb_path = std::string(path) + ".glb", png_path = std::string(path) + ".png";
+    std::ofstream(glb_path, std::ios::binary) << glb;
+    ASSERT_EQ(
+        std::system(
+            (std::string(DOT3_BIN) + " render " + glb_path + " --size 48 -o " + png_path).c_str()),
+        0);
+    std::ifstream in(png_path, std::ios::binary);
+    const std::string cli((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    EXPECT_EQ(cli, late.body);
+    std::remove(glb_path.c_str());
+    std::remove(png_path.c_str());
+    std::remove(path);
+}
+
 } // namespace

@@ -117,6 +117,10 @@ struct RenderOptions {
     float exposure = 0; ///< stops: linear radiance is scaled by 2^exposure before tone mapping
     bool exposure_given = false;
     std::optional<std::string> variant; ///< KHR_materials_variants: by name or index
+    /// Texture anisotropic filtering (GL_EXT_texture_filter_anisotropic; not the basis's
+    /// `anisotropic` above): 1..16 samples along a pixel's footprint; 0: 16 under shading pbr,
+    /// 1 (plain trilinear) under dot3. Clamped to what the GL offers.
+    int anisotropy = 0;
     /// The request's memory and time budget (not a request parameter: the server's and the
     /// CLI's configuration set it).
     Budget budget;
@@ -247,6 +251,12 @@ std::size_t geometry_bytes(const PreparedGeometry &geometry);
 /// primitives and frames), gl_failed.
 Result<Image> render(RenderContext &context, const Scene &scene, const RenderOptions &options,
                      RenderStats *stats = nullptr, const PreparedGeometry *geometry = nullptr);
+
+/// Starts prefiltering the built-in neutral environment (shading pbr's default light) on a
+/// thread of its own, where it is not made or under way yet, and returns at once: a server calls
+/// it at start-up so that its first pbr render does not pay for it. A render that needs it
+/// sooner waits for that one computation (up to its deadline); it is never made twice.
+void warm_neutral_environment();
 
 /// Colours of the handedness view (raw RGB, not sRGB-encoded): w = +1 and w = -1.
 inline constexpr std::uint8_t kHandednessPositive[3] = {64, 160, 255};

@@ -50,6 +50,8 @@ struct ContextInfo {
     int gl_minor = 0;
     int max_samples = 1;      ///< GL_MAX_SAMPLES
     int max_texture_size = 0; ///< GL_MAX_TEXTURE_SIZE
+    /// GL_MAX_TEXTURE_MAX_ANISOTROPY (GL_EXT_texture_filter_anisotropic or GL 4.6); 1 without.
+    float max_anisotropy = 1;
 };
 
 /// A headless OpenGL core context (4.x where available, 3.3 at least) with no surface: it

@@ -6,6 +6,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <string>
+#include <string_view>
 
 namespace dot3 {
 
@@ -142,6 +143,20 @@ Result<std::unique_ptr<RenderContext>> RenderContext::create(const ContextOption
     glGetIntegerv(GL_MINOR_VERSION, &info.gl_minor);
     glGetIntegerv(GL_MAX_SAMPLES, &info.max_samples);
     glGetIntegerv(GL_MAX_TEXTURE_SIZE, &info.max_texture_size);
+    // Anisotropic filtering: core in 4.6, else the extension (llvmpipe offers it); asking for
+    // the limit without either is an error, so look first.
+    bool anisotropic = info.gl_major > 4 || (info.gl_major == 4 && info.gl_minor >= 6);
+    GLint extensions = 0;
+    glGetIntegerv(GL_NUM_EXTENSIONS, &extensions);
+    for (GLint i = 0; i < extensions && !anisotropic; ++i) {
+        const auto *name = reinterpret_cast<const char *>(glGetStringi(GL_EXTENSIONS, GLuint(i)));
+        anisotropic =
+            name != nullptr && (std::string_view(name) == "GL_EXT_texture_filter_anisotropic" ||
+                                std::string_view(name) == "GL_ARB_texture_filter_anisotropic");
+    }
+    if (anisotropic) {
+        glGetFloatv(GL_MAX_TEXTURE_MAX_ANISOTROPY, &info.max_anisotropy);
+    }
     (void)major;
     (void)minor;
     if (auto s = gl::check("querying the context"); !s) {

@@ -184,13 +184,17 @@ GLuint upload_texture(Resources &res, const Image &image, detail::TextureUse use
     return t;
 }
 
-// The bound 2D texture's wrap modes from the reference that reads it: glTF's sampler numbers
-// are GL's own. One texture read through references with other samplers gets each one's modes
-// as it is bound for a draw.
-void set_wrap(GLuint texture, const TextureRef &ref) {
+// The bound 2D texture's sampler state for one draw: the wrap modes from the reference that
+// reads it (glTF's sampler numbers are GL's own) and the request's anisotropy. One texture read
+// through references with other samplers, or by requests with other anisotropy, gets each one's
+// state as it is bound for a draw.
+void set_wrap(GLuint texture, const TextureRef &ref, float anisotropy) {
     if (texture != 0) {
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GLint(ref.wrap_s));
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GLint(ref.wrap_t));
+        if (anisotropy > 0) {
+            glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY, anisotropy);
+        }
     }
 }
 
@@ -303,6 +307,8 @@ struct SceneDraw {
     GLenum color_format = GL_RGBA8;
     GLuint resolve_fbo = 0, draw_fbo = 0;
     GLint max_texels = 0;
+    /// Texture anisotropy for every material texture this request binds; 0 where the GL has none.
+    float anisotropy = 0;
     std::map<std::pair<int, detail::TextureUse>, GLuint> uploaded; ///< each texture once a use
 
     // The lint view's class per triangle: the prepared ones, with the triangles beside a
@@ -337,18 +343,33 @@ struct SceneDraw {
         // normal is written to 1/65535 instead of 1/255; the shaded view stays sRGB 8-bit.
         color_format = shaded ? GL_SRGB8_ALPHA8 : options.bit_depth == 16 ? GL_RGBA16 : GL_RGBA8;
         pbr = shaded && options.shading == Shading::pbr;
+        // 16x under pbr (oblique faces keep their texture), plain trilinear under dot3 so its
+        // pixels stay what they were; the request's anisotropy overrides either.
+        const int asked = options.anisotropy > 0            ? options.anisotropy
+                          : options.shading == Shading::pbr ? 16
+                                                            : 1;
+        if (ctx.info.max_anisotropy > 1) {
+            anisotropy = std::min(float(asked), ctx.info.max_anisotropy);
+        }
     }
 
     // Shading pbr's environment: prefiltered on the CPU once (cached_environment), uploaded
-    // once per context.
-    void make_environment() {
+    // once per context. A render that finds it still being made (dot3d warms the neutral one at
+    // start-up) waits for it, up to the request's deadline.
+    Status make_environment() {
         if (!pbr || options.environment == EnvironmentChoice::none) {
-            return;
+            return Ok{};
         }
-        environment = detail::cached_environment(options.environment_image);
+        environment =
+            detail::cached_environment(options.environment_image, options.budget.deadline);
+        if (!environment) {
+            return Error{ErrorCode::render_deadline,
+                         "the deadline passed prefiltering the environment"};
+        }
         environment_map = environment_texture(
             ctx, detail::environment_key(options.environment_image.get()), *environment);
         dfg_texture(ctx);
+        return Ok{};
     }
 
     // Targets: multisampled colour + depth, resolved into a single-sample colour buffer.
@@ -700,7 +721,7 @@ struct SceneDraw {
             const GLint unit = kFirstExtensionUnit + GLint(i);
             glActiveTexture(GLenum(GL_TEXTURE0 + unit));
             glBindTexture(GL_TEXTURE_2D, d.extension_maps[i]);
-            set_wrap(d.extension_maps[i], m.*e.ref);
+            set_wrap(d.extension_maps[i], m.*e.ref, anisotropy);
             glUniform1i(glGetUniformLocation(prog, ("u_" + std::string(e.name) + "_map").c_str()),
                         unit);
         }
@@ -725,7 +746,7 @@ struct SceneDraw {
             glActiveTexture(GLenum(GL_TEXTURE0 + 6 + u));
             glBindTexture(GL_TEXTURE_2D, units[u]);
             if (u < 2) {
-                set_wrap(units[u], *refs[u]);
+                set_wrap(units[u], *refs[u], anisotropy);
             }
             glUniform1i(loc(names[u]), 6 + u);
         }
@@ -773,7 +794,7 @@ struct SceneDraw {
             glActiveTexture(GLenum(GL_TEXTURE0 + u));
             glBindTexture(u >= 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
             if (u < 3) {
-                set_wrap(units[u], *refs[u]);
+                set_wrap(units[u], *refs[u], anisotropy);
             }
             glUniform1i(loc(names[u]), u);
         }
@@ -852,7 +873,9 @@ Result<Image> render(RenderContext &context, const Scene &scene, const RenderOpt
     if (auto s = draw.make_targets(); !s) {
         return s.error();
     }
-    draw.make_environment();
+    if (auto s = draw.make_environment(); !s) {
+        return s.error();
+    }
     // The geometry every frame shares (all but recomputed frames), uploaded once.
     std::vector<Draw> shared_draws;
     const PreparedGeometry *shared_geometry = nullptr;

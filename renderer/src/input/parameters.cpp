@@ -258,6 +258,10 @@ constexpr Row kRows[] = {
       .values = kToneMappingNames, .metavar = "T", .fallback = "neutral for pbr, none for dot3", .example = "aces",
       .help = "linear radiance to display colour: Khronos PBR Neutral, ACES (Hill's fit) or a clamp"},
      [](const Value &v, RenderOptions &o) { o.tone_mapping = ToneMapping(v.index); }},
+    {{.name = "anisotropy", .flag = "--anisotropy", .document = "anisotropy", .type = T::integer, .min = 1,
+      .max = 16, .metavar = "N", .fallback = "16 for pbr, 1 for dot3", .example = "4",
+      .help = "texture anisotropic filtering: up to N samples along an oblique pixel's footprint (1: trilinear)"},
+     [](const Value &v, RenderOptions &o) { o.anisotropy = int(v.number); }},
     {{.name = "exposure", .flag = "--exposure", .document = "exposure", .type = T::number, .min = -32, .max = 32,
       .metavar = "EV", .fallback = "0", .example = "1", .help = "scales linear radiance by 2^EV before tone mapping"},
      [](const Value &v, RenderOptions &o) {

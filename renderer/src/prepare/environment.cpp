@@ -7,8 +7,10 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <cstring>
+#include <future>
 #include <iterator>
 #include <mutex>
 #include <optional>
@@ -24,6 +26,27 @@ constexpr float kPi = 3.14159265358979f;
 Vec3f direction_of(float u, float v) {
     const float phi = 2 * kPi * (u - 0.5f), theta = kPi * v;
     return {std::sin(theta) * std::cos(phi), std::cos(theta), std::sin(theta) * std::sin(phi)};
+}
+
+// atan2(y, x) in [-pi, pi] to within 1.2e-5 radians (a hundredth of a 1k image's texel), several
+// times cheaper than std::atan2: the prefilter reads a million directions. atan on [0, 1] is
+// Abramowitz & Stegun's polynomial 4.4.49 (|error| <= 1.2e-5), then the octant.
+float fast_atan2(float y, float x) {
+    const float ax = std::abs(x), ay = std::abs(y);
+    const float hi = std::max(ax, ay), lo = std::min(ax, ay);
+    if (hi == 0) {
+        return 0;
+    }
+    const float a = lo / hi, s = a * a;
+    float r = a * (0.9998660f +
+                   s * (-0.3302995f + s * (0.1801410f + s * (-0.0851330f + s * 0.0208351f))));
+    if (ay > ax) {
+        r = kPi / 2 - r;
+    }
+    if (x < 0) {
+        r = kPi - r;
+    }
+    return y < 0 ? -r : r;
 }
 
 // A box-filtered mip chain of an equirectangular image, level 0 the image itself.
@@ -64,22 +87,38 @@ struct Chain {
         const float x = u * float(l.width) - 0.5f, y = v * float(l.height) - 0.5f;
         const float fx = std::floor(x), fy = std::floor(y);
         const float tx = x - fx, ty = y - fy;
-        Vec3f out{0, 0, 0};
-        for (int k = 0; k < 4; ++k) {
-            int ix = int(fx) + (k & 1), iy = int(fy) + (k >> 1);
-            ix = ((ix % l.width) + l.width) % l.width;
-            iy = std::clamp(iy, 0, l.height - 1);
-            const float w = ((k & 1) ? tx : 1 - tx) * ((k >> 1) ? ty : 1 - ty);
-            const float *p = &l.rgb[(std::size_t(iy) * std::size_t(l.width) + std::size_t(ix)) * 3];
-            out = {out[0] + w * p[0], out[1] + w * p[1], out[2] + w * p[2]};
-        }
-        return out;
+        // u is in [0, 1], so x0 is in [-1, width - 1]: one step wraps it (no division).
+        int x0 = int(fx);
+        x0 = x0 < 0 ? x0 + l.width : x0 >= l.width ? x0 - l.width : x0;
+        const int x1 = x0 + 1 == l.width ? 0 : x0 + 1;
+        const int y0 = std::clamp(int(fy), 0, l.height - 1);
+        const int y1 = std::min(int(fy) + 1, l.height - 1);
+        const float *r0 = &l.rgb[std::size_t(y0) * std::size_t(l.width) * 3];
+        const float *r1 = &l.rgb[std::size_t(std::max(y1, 0)) * std::size_t(l.width) * 3];
+        const float *p00 = r0 + std::size_t(x0) * 3, *p01 = r0 + std::size_t(x1) * 3;
+        const float *p10 = r1 + std::size_t(x0) * 3, *p11 = r1 + std::size_t(x1) * 3;
+        const float w00 = (1 - tx) * (1 - ty), w01 = tx * (1 - ty), w10 = (1 - tx) * ty,
+                    w11 = tx * ty;
+        return {w00 * p00[0] + w01 * p01[0] + w10 * p10[0] + w11 * p11[0],
+                w00 * p00[1] + w01 * p01[1] + w10 * p10[1] + w11 * p11[1],
+                w00 * p00[2] + w01 * p01[2] + w10 * p10[2] + w11 * p11[2]};
     }
 
-    // Trilinear at direction d and fractional level lod.
+    // The equirectangular position (u in [0, 1], v in [0, 1]) of unit direction d.
+    static std::array<float, 2> uv_of(const Vec3f &d) {
+        const float y = std::clamp(d[1], -1.0f, 1.0f);
+        return {0.5f + fast_atan2(d[2], d[0]) / (2 * kPi),
+                fast_atan2(std::sqrt(std::max(0.0f, 1 - y * y)), y) / kPi}; // acos(y)
+    }
+
+    // Trilinear at direction d (unit length) and fractional level lod.
     Vec3f sample(const Vec3f &d, float lod) const {
-        const float u = 0.5f + std::atan2(d[2], d[0]) / (2 * kPi);
-        const float v = std::acos(std::clamp(d[1], -1.0f, 1.0f)) / kPi;
+        const auto uv = uv_of(d);
+        return sample(uv[0], uv[1], lod);
+    }
+
+    // Trilinear at (u, v), u in [0, 1], and fractional level lod.
+    Vec3f sample(float u, float v, float lod) const {
         lod = std::clamp(lod, 0.0f, float(levels.size() - 1));
         const auto l0 = std::size_t(lod);
         const std::size_t l1 = std::min(l0 + 1, levels.size() - 1);
@@ -126,7 +165,8 @@ struct LobeSample {
 
 // The lobe of `roughness` (N = V = R: its shape is the same about every direction), with the
 // source level each sample reads (Colbert & Krivanek: half log2 of the sample's solid angle over
-// a source texel's, plus one).
+// a source texel's; their +1 bias blurs a narrow lobe past what model-viewer shows, so it is
+// left out).
 std::vector<LobeSample> lobe(float roughness, std::uint32_t count, float texel_solid_angle) {
     const float alpha = std::max(roughness * roughness, 1e-4f);
     std::vector<LobeSample> out;
@@ -138,7 +178,7 @@ std::vector<LobeSample> lobe(float roughness, std::uint32_t count, float texel_s
         }
         const float pdf = ggx_d(h[2], alpha) / 4; // pdf_L = D(h) (N.H) / (4 V.H), N = V
         const float solid_angle = 1 / (float(count) * pdf);
-        const float lod = std::max(0.0f, 0.5f * std::log2(solid_angle / texel_solid_angle) + 1);
+        const float lod = std::max(0.0f, 0.5f * std::log2(solid_angle / texel_solid_angle));
         out.push_back({l, l[2], lod});
     }
     return out;
@@ -169,40 +209,72 @@ EnvironmentImage prefilter_level(const Chain &chain, int level, int threads) {
     out.height = std::max(1, out.width / 2);
     out.rgb.resize(std::size_t(out.width) * std::size_t(out.height) * 3);
     const EnvironmentImage &source = chain.levels[0];
-    const float roughness = float(level) / float(kSpecularLevels - 1);
+    const float roughness = kLevelRoughness * float(level) / float(kSpecularLevels - 1);
     const float texel = 4 * kPi / (float(source.width) * float(source.height));
-    // A mirror reads the source filtered to the output's texel size.
+    // A mirror reads the source filtered to the output's texel size: where a level of the chain
+    // has the output's size, its texel centres are the output's, and it is the answer.
     const float mirror_lod = std::max(0.0f, std::log2(float(source.width) / float(out.width)));
+    if (level == 0) {
+        for (const EnvironmentImage &l : chain.levels) {
+            if (l.width == out.width && l.height == out.height) {
+                out.rgb = l.rgb;
+                return out;
+            }
+        }
+    }
     // Filtered importance sampling needs few samples for a narrow lobe read from a fine level,
     // more as the lobe widens: the large levels cost the most, so they get the fewest.
     constexpr std::uint32_t kSamples[kSpecularLevels] = {0, 24, 40, 64, 96, 128};
     const std::vector<LobeSample> samples =
         level == 0 ? std::vector<LobeSample>{} : lobe(roughness, kSamples[level], texel);
+    float weight = 0;
+    for (const LobeSample &s : samples) {
+        weight += s.weight;
+    }
     parallel_rows(out.height, threads, [&](int y) {
+        const float v = (float(y) + 0.5f) / float(out.height);
+        float *row = &out.rgb[std::size_t(y) * std::size_t(out.width) * 3];
+        if (samples.empty()) {
+            for (int x = 0; x < out.width; ++x) {
+                const Vec3f c =
+                    chain.sample(direction_of((float(x) + 0.5f) / float(out.width), v), mirror_lod);
+                std::copy_n(c.data(), 3, row + std::size_t(x) * 3);
+            }
+            return;
+        }
+        // The lobe about the row's first texel, in the source's (u, v): turning about +Y only
+        // moves u, so texel x reads the same positions moved by x / width across (the frame
+        // below turns with the texel). Near a pole the frame's up changes; there each texel
+        // places its own lobe.
+        const Vec3f r0 = direction_of(0.5f / float(out.width), v);
+        const bool turns = std::abs(r0[1]) < 0.999f;
+        std::vector<std::array<float, 2>> at(samples.size());
         for (int x = 0; x < out.width; ++x) {
-            const Vec3f r = direction_of((float(x) + 0.5f) / float(out.width),
-                                         (float(y) + 0.5f) / float(out.height));
-            Vec3f sum{0, 0, 0};
-            if (samples.empty()) {
-                sum = chain.sample(r, mirror_lod);
-            } else {
+            if (x == 0 || !turns) {
+                const Vec3f r = direction_of((float(x) + 0.5f) / float(out.width), v);
                 const Vec3f up = std::abs(r[1]) < 0.999f ? Vec3f{0, 1, 0} : Vec3f{1, 0, 0};
                 const Vec3f tx = normalizef(crossf(up, r));
                 const Vec3f ty = crossf(r, tx);
-                float weight = 0;
-                for (const LobeSample &s : samples) {
-                    const Vec3f d{tx[0] * s.l[0] + ty[0] * s.l[1] + r[0] * s.l[2],
-                                  tx[1] * s.l[0] + ty[1] * s.l[1] + r[1] * s.l[2],
-                                  tx[2] * s.l[0] + ty[2] * s.l[1] + r[2] * s.l[2]};
-                    const Vec3f c = chain.sample(d, s.lod);
-                    sum = {sum[0] + c[0] * s.weight, sum[1] + c[1] * s.weight,
-                           sum[2] + c[2] * s.weight};
-                    weight += s.weight;
+                for (std::size_t k = 0; k < samples.size(); ++k) {
+                    const Vec3f &l = samples[k].l;
+                    const Vec3f d{tx[0] * l[0] + ty[0] * l[1] + r[0] * l[2],
+                                  tx[1] * l[0] + ty[1] * l[1] + r[1] * l[2],
+                                  tx[2] * l[0] + ty[2] * l[1] + r[2] * l[2]};
+                    at[k] = Chain::uv_of(d);
                 }
-                sum = {sum[0] / weight, sum[1] / weight, sum[2] / weight};
             }
-            std::copy_n(sum.data(), 3,
-                        &out.rgb[(std::size_t(y) * std::size_t(out.width) + std::size_t(x)) * 3]);
+            const float shift = turns ? float(x) / float(out.width) : 0;
+            Vec3f sum{0, 0, 0};
+            for (std::size_t k = 0; k < samples.size(); ++k) {
+                float u = at[k][0] + shift;
+                u = u >= 1 ? u - 1 : u;
+                const Vec3f c = chain.sample(u, at[k][1], samples[k].lod);
+                const float w = samples[k].weight;
+                sum = {sum[0] + c[0] * w, sum[1] + c[1] * w, sum[2] + c[2] * w};
+            }
+            row[std::size_t(x) * 3] = sum[0] / weight;
+            row[std::size_t(x) * 3 + 1] = sum[1] / weight;
+            row[std::size_t(x) * 3 + 2] = sum[2] / weight;
         }
     });
     return out;
@@ -411,7 +483,8 @@ EnvironmentImage neutral_environment(int width) {
     image.width = std::max(2, width);
     image.height = image.width / 2;
     image.rgb.resize(std::size_t(image.width) * std::size_t(image.height) * 3);
-    for (int y = 0; y < image.height; ++y) {
+    // Two threads, as the prefilter that follows: the tracing is most of a cold neutral start.
+    parallel_rows(image.height, 2, [&](int y) {
         for (int x = 0; x < image.width; ++x) {
             float radiance = 0;
             for (int k = 0; k < 4; ++k) {
@@ -423,7 +496,7 @@ EnvironmentImage neutral_environment(int width) {
                 &image.rgb[(std::size_t(y) * std::size_t(image.width) + std::size_t(x)) * 3];
             out[0] = out[1] = out[2] = kExposure * radiance / 4;
         }
-    }
+    });
     return image;
 }
 
@@ -478,41 +551,81 @@ std::uint64_t environment_key(const EnvironmentImage *image) {
     return h == 0 ? 1 : h;
 }
 
-std::shared_ptr<const PrefilteredEnvironment>
-cached_environment(const std::shared_ptr<const EnvironmentImage> &image) {
-    static std::mutex mutex;
-    static std::vector<std::pair<std::uint64_t, std::shared_ptr<const PrefilteredEnvironment>>>
-        cache; // most recently used last; the neutral studio stays once made
+namespace {
+
+using Prefiltered = std::shared_ptr<const PrefilteredEnvironment>;
+
+// The cache: each environment's prefilter as a future, most recently used last. The built-in
+// studio (key 0) stays once made; at most kMaxUserImages user images are kept.
+struct EnvironmentCache {
+    std::mutex mutex;
+    std::vector<std::pair<std::uint64_t, std::shared_future<Prefiltered>>> entries;
+};
+
+EnvironmentCache &environment_cache() {
+    static EnvironmentCache cache;
+    return cache;
+}
+
+// The entry for `image`, started on its own thread where there is none yet: one computation per
+// environment however many requests ask at once, and a request that stops waiting at its
+// deadline leaves it running for the next one. The image is copied into the thread only when it
+// is a user's (its shared_ptr keeps it alive).
+std::shared_future<Prefiltered>
+environment_entry(const std::shared_ptr<const EnvironmentImage> &image) {
     constexpr std::size_t kMaxUserImages = 4;
+    EnvironmentCache &cache = environment_cache();
     const std::uint64_t key = environment_key(image.get());
-    {
-        const std::lock_guard<std::mutex> lock(mutex);
-        for (std::size_t i = 0; i < cache.size(); ++i) {
-            if (cache[i].first == key) {
-                auto found = cache[i].second;
-                std::rotate(cache.begin() + std::ptrdiff_t(i),
-                            cache.begin() + std::ptrdiff_t(i) + 1, cache.end());
-                return found;
-            }
+    const std::lock_guard<std::mutex> lock(cache.mutex);
+    auto &entries = cache.entries;
+    for (std::size_t i = 0; i < entries.size(); ++i) {
+        if (entries[i].first == key) {
+            auto found = entries[i].second;
+            std::rotate(entries.begin() + std::ptrdiff_t(i),
+                        entries.begin() + std::ptrdiff_t(i) + 1, entries.end());
+            return found;
         }
     }
-    // Prefiltered outside the lock: two workers may both make it once; either result is equal.
-    auto made = std::make_shared<const PrefilteredEnvironment>(
-        prefilter_environment(image ? *image : neutral_environment(), 2));
-    const std::lock_guard<std::mutex> lock(mutex);
-    cache.emplace_back(key, made);
+    std::shared_future<Prefiltered> made =
+        std::async(std::launch::async, [image] {
+            return Prefiltered(std::make_shared<const PrefilteredEnvironment>(
+                prefilter_environment(image ? *image : neutral_environment(), 2)));
+        }).share();
+    entries.emplace_back(key, made);
+    // Evict the least recently used finished user image: one still being made is waited on by
+    // someone, and dropping the last reference to it here would wait for it under the lock.
     std::size_t users = 0;
-    for (const auto &entry : cache) {
+    for (const auto &entry : entries) {
         users += entry.first != 0 ? 1 : 0;
     }
-    for (std::size_t i = 0; i < cache.size() && users > kMaxUserImages; ++i) {
-        if (cache[i].first != 0) {
-            cache.erase(cache.begin() + std::ptrdiff_t(i));
-            --users;
+    for (std::size_t i = 0; i < entries.size() && users > kMaxUserImages; ++i) {
+        if (entries[i].first != 0 &&
+            entries[i].second.wait_for(std::chrono::seconds(0)) == std::future_status::ready) {
+            entries.erase(entries.begin() + std::ptrdiff_t(i));
             break;
         }
     }
     return made;
 }
 
+} // namespace
+
+std::shared_ptr<const PrefilteredEnvironment>
+cached_environment(const std::shared_ptr<const EnvironmentImage> &image,
+                   std::chrono::steady_clock::time_point deadline) {
+    const std::shared_future<Prefiltered> entry = environment_entry(image);
+    if (entry.wait_until(deadline) != std::future_status::ready) {
+        return nullptr;
+    }
+    return entry.get();
+}
+
 } // namespace dot3::detail
+
+namespace dot3 {
+
+void warm_neutral_environment() {
+    (void)detail::environment_entry(nullptr);
+}
+
+} // namespace dot3

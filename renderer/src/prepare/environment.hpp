@@ -11,14 +11,19 @@
 #include "dot3/render.hpp"
 
 #include <array>
+#include <chrono>
 #include <cstdint>
 #include <memory>
 #include <vector>
 
 namespace dot3::detail {
 
-/// Specular levels: level i is prefiltered for perceptual roughness i / (kSpecularLevels - 1).
+/// Specular levels: level i is read for perceptual roughness i / (kSpecularLevels - 1).
 inline constexpr int kSpecularLevels = 6;
+/// Level i is prefiltered for kLevelRoughness times the roughness it is read for: the narrower
+/// lobe comes closer to model-viewer's (three.js's PMREM blurs less than the split sum's GGX lobe
+/// at N = V = R; README, "Fidelity against model-viewer", has the measurements).
+inline constexpr float kLevelRoughness = 0.75f;
 /// Level 0's width (its height is half); each level halves both.
 inline constexpr int kSpecularWidth = 512;
 /// The DFG table's size: kDfgSize x kDfgSize, x = N.V, y = roughness (texel centres).
@@ -36,7 +41,7 @@ struct PrefilteredEnvironment {
 
 /// The built-in neutral studio (`environment=neutral`): a soft grey room, darker below the
 /// horizon, lit by four soft-edged rectangular area lights above and to the sides. `width` x
-/// width / 2 texels.
+/// width / 2 texels, traced on two threads.
 EnvironmentImage neutral_environment(int width = kSpecularWidth);
 
 /// The nine real spherical harmonics Y_0..Y_8 at unit direction d.
@@ -55,10 +60,15 @@ PrefilteredEnvironment prefilter_environment(const EnvironmentImage &source, int
 /// (roughness rows), kDfgSize x kDfgSize.
 const std::vector<float> &dfg_table();
 
-/// The prefiltered built-in neutral environment, or `image` prefiltered; computed once and kept
-/// (a small cache keyed by content, at most four user images).
-std::shared_ptr<const PrefilteredEnvironment>
-cached_environment(const std::shared_ptr<const EnvironmentImage> &image);
+/// The prefiltered built-in neutral environment (`image` null), or `image` prefiltered; computed
+/// once on a thread of its own and kept (a small cache keyed by content, at most four user
+/// images). Callers asking while it is being made wait for that one computation, up to
+/// `deadline`: past it, nullptr (the computation goes on, for the next caller).
+std::shared_ptr<const PrefilteredEnvironment> cached_environment(
+    const std::shared_ptr<const EnvironmentImage> &image,
+    std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
+
+/// (dot3::warm_neutral_environment, declared in dot3/render.hpp, is defined with these.)
 
 /// A 64-bit hash of an environment's size and texels (the cache key, and the GL cache's).
 std::uint64_t environment_key(const EnvironmentImage *image);
