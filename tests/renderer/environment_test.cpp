@@ -7,6 +7,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <thread>
+#include <vector>
 
 namespace {
 
@@ -115,6 +117,33 @@ TEST(Environment, CacheGivesTheSameResultOnce) {
     EXPECT_EQ(dot3::detail::cached_environment(u1).get(),
               dot3::detail::cached_environment(u2).get());
     EXPECT_NE(dot3::detail::environment_key(u1.get()), dot3::detail::environment_key(nullptr));
+}
+
+TEST(Environment, ConcurrentAsksShareOneComputationAndADeadlineStopsOnlyTheWaiting) {
+    // A 1k user image not cached yet: an ask whose deadline has passed gets nothing and leaves
+    // the computation running; eight threads asking meanwhile all get that one result, the
+    // same object, equal to a prefilter made directly.
+    dot3::EnvironmentImage image = uniform(0.5f, 1024);
+    image.rgb[3 * 700] = 50; // one bright texel, so the image is unlike the other tests'
+    const auto shared = std::make_shared<const EnvironmentImage>(image);
+    EXPECT_EQ(dot3::detail::cached_environment(shared, std::chrono::steady_clock::now()), nullptr);
+    std::vector<std::shared_ptr<const dot3::detail::PrefilteredEnvironment>> got(8);
+    std::vector<std::thread> threads;
+    for (std::size_t i = 0; i < got.size(); ++i) {
+        threads.emplace_back([&, i] { got[i] = dot3::detail::cached_environment(shared); });
+    }
+    for (auto &t : threads) {
+        t.join();
+    }
+    ASSERT_NE(got[0], nullptr);
+    for (const auto &g : got) {
+        EXPECT_EQ(g.get(), got[0].get());
+    }
+    const auto direct = dot3::detail::prefilter_environment(image);
+    ASSERT_EQ(direct.specular.size(), got[0]->specular.size());
+    for (std::size_t l = 0; l < direct.specular.size(); ++l) {
+        EXPECT_EQ(direct.specular[l].rgb, got[0]->specular[l].rgb) << "level " << l;
+    }
 }
 
 } // namespace
