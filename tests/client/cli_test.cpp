@@ -626,7 +626,7 @@ TEST_F(Cli, EnvironmentFileInProcessAndThroughTheServer) {
     CliRun bad = dot3("render " + path("sphere.json") + " -o " + path("bad.png") +
                       " --shading pbr --environment " + path("not.hdr"));
     EXPECT_EQ(bad.code, 2) << bad.out;
-    EXPECT_NE(bad.out.find("not a Radiance .hdr"), std::string::npos) << bad.out;
+    EXPECT_NE(bad.out.find("neither a Radiance .hdr"), std::string::npos) << bad.out;
 }
 
 TEST_F(Cli, NetworkFailureIsExit3) {
