@@ -39,8 +39,9 @@ struct PrefilteredEnvironment {
     std::size_t bytes() const;
 };
 
-/// The built-in neutral studio (`environment=neutral`): a soft grey room, darker below the
-/// horizon, lit by four soft-edged rectangular area lights above and to the sides. `width` x
+/// The built-in neutral studio (`environment=neutral`): a white room laid out as model-viewer's
+/// "neutral" environment, lit by one point light above the model, with six white boxes on the
+/// floor and six emissive wall panels (docs/shading.md, "The environment"). `width` x
 /// width / 2 texels, traced on two threads.
 EnvironmentImage neutral_environment(int width = kSpecularWidth);
 
