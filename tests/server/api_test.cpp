@@ -190,20 +190,6 @@ TEST_F(Api, GltfDefaultsToPbrAndTheSceneDocumentToDot3) {
     EXPECT_EQ(render("&shading=pbr", with_scene + "--" + boundary + "--\r\n", multipart), pbr);
 }
 
-// A level-camera mirror sphere under pbr, lit only by the environment (no lights).
-std::string mirror_sphere_document() {
-    const auto m = dot3::test::sphere(48, 24);
-    json doc = {
-        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
-        {"shading", "pbr"},
-        {"tone_mapping", "none"},
-        {"lights", json::array()},
-        {"camera", {{"pitch", 0}}},
-        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
-        {"output", {{"width", 64}, {"height", 64}}}};
-    return doc.dump();
-}
-
 std::string multipart_with_environment(const std::string &boundary, const std::string &scene,
                                        const std::vector<std::uint8_t> &hdr) {
     return "--" + boundary +
@@ -221,9 +207,10 @@ TEST_F(Api, RenderMultipartWithAnEnvironmentPart) {
     for (const bool red_above : {true, false}) {
         const auto hdr = red_above ? dot3::test::two_tone_hdr(128, red, blue)
                                    : dot3::test::two_tone_hdr(128, blue, red);
-        auto r = http_request(port(), "POST", "/v1/render",
-                              multipart_with_environment(boundary, mirror_sphere_document(), hdr),
-                              "multipart/form-data; boundary=" + boundary);
+        auto r = http_request(
+            port(), "POST", "/v1/render",
+            multipart_with_environment(boundary, dot3::test::mirror_sphere_document(), hdr),
+            "multipart/form-data; boundary=" + boundary);
         ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
         auto image = dot3::decode_image(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
         ASSERT_TRUE(image) << image.error().message;
@@ -239,22 +226,23 @@ TEST_F(Api, RenderMultipartWithAnEnvironmentPart) {
     // A truncated .hdr is 400 malformed, an oversized one 413 too_large, both naming it.
     auto hdr = dot3::test::two_tone_hdr(128, red, blue);
     hdr.resize(hdr.size() - 20);
-    auto r = http_request(port(), "POST", "/v1/render",
-                          multipart_with_environment(boundary, mirror_sphere_document(), hdr),
-                          "multipart/form-data; boundary=" + boundary);
+    auto r = http_request(
+        port(), "POST", "/v1/render",
+        multipart_with_environment(boundary, dot3::test::mirror_sphere_document(), hdr),
+        "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 400);
     EXPECT_EQ(error_code(r), "malformed");
     EXPECT_NE(r.body.find("environment"), std::string::npos) << r.body;
     const std::string huge = "#?RADIANCE\n\n-Y 20000 +X 40000\n";
     r = http_request(
         port(), "POST", "/v1/render",
-        multipart_with_environment(boundary, mirror_sphere_document(),
+        multipart_with_environment(boundary, dot3::test::mirror_sphere_document(),
                                    std::vector<std::uint8_t>(huge.begin(), huge.end())),
         "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 413);
     EXPECT_EQ(error_code(r), "too_large");
     // The same environment in the document, as a data URI.
-    json doc = json::parse(mirror_sphere_document());
+    json doc = json::parse(dot3::test::mirror_sphere_document());
     doc["environment"] = "data:image/vnd.radiance;base64," +
                          dot3::test::base64(dot3::test::two_tone_hdr(128, blue, red));
     r = http_request(port(), "POST", "/v1/render", doc.dump(), "application/json");
@@ -274,9 +262,10 @@ TEST_F(Api, RenderMultipartWithAnExrEnvironmentPart) {
     std::vector<dot3::Image> images;
     for (const auto &file :
          {dot3::test::two_tone_hdr(128, red, blue), dot3::test::two_tone_exr(128, red, blue)}) {
-        auto r = http_request(port(), "POST", "/v1/render",
-                              multipart_with_environment(boundary, mirror_sphere_document(), file),
-                              "multipart/form-data; boundary=" + boundary);
+        auto r = http_request(
+            port(), "POST", "/v1/render",
+            multipart_with_environment(boundary, dot3::test::mirror_sphere_document(), file),
+            "multipart/form-data; boundary=" + boundary);
         ASSERT_EQ(r.status, 200) << r.body.substr(0, 300);
         auto image = dot3::decode_image(std::vector<std::uint8_t>(r.body.begin(), r.body.end()));
         ASSERT_TRUE(image) << image.error().message;
@@ -297,14 +286,15 @@ TEST_F(Api, RenderMultipartWithAnExrEnvironmentPart) {
     // A truncated .exr is 400 malformed, a deep one 415 unsupported_format, both naming it.
     auto exr = dot3::test::two_tone_exr(128, red, blue);
     exr.resize(exr.size() - 20);
-    auto r = http_request(port(), "POST", "/v1/render",
-                          multipart_with_environment(boundary, mirror_sphere_document(), exr),
-                          "multipart/form-data; boundary=" + boundary);
+    auto r = http_request(
+        port(), "POST", "/v1/render",
+        multipart_with_environment(boundary, dot3::test::mirror_sphere_document(), exr),
+        "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 400);
     EXPECT_EQ(error_code(r), "malformed");
     EXPECT_NE(r.body.find("environment (.exr)"), std::string::npos) << r.body;
     r = http_request(port(), "POST", "/v1/render",
-                     multipart_with_environment(boundary, mirror_sphere_document(),
+                     multipart_with_environment(boundary, dot3::test::mirror_sphere_document(),
                                                 dot3::test::write_deep_exr()),
                      "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 415);

@@ -266,25 +266,10 @@ TEST_F(Assets, MultipartIdIsTheCanonicalPartsWhateverTheirOrder) {
     EXPECT_EQ(id_of(alone), dot3::server::sha256_hex(glb));
 }
 
-// A level-camera mirror sphere under pbr lit only by its environment: its upper quarter shows
-// the environment's upper half, its lower quarter the lower half.
-std::string mirror_sphere_document() {
-    const auto m = dot3::test::sphere(48, 24);
-    return json{
-        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
-        {"shading", "pbr"},
-        {"tone_mapping", "none"},
-        {"lights", json::array()},
-        {"camera", {{"pitch", 0}}},
-        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
-        {"output", {{"width", 64}, {"height", 64}}}}
-        .dump();
-}
-
 TEST_F(Assets, AnEnvironmentIsStoredWithTheModelAndLightsEveryRender) {
     const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
     const std::string hdr = as_string(dot3::test::two_tone_hdr(128, red, blue));
-    const std::string scene = mirror_sphere_document();
+    const std::string scene = dot3::test::mirror_sphere_document();
     const std::string body = multipart({{"environment", "sky.hdr", hdr}, {"scene", "", scene}});
     const std::string id = upload(port(), body, kMultipart);
     // docs/http-api.md's canonical form: a scene part alone is the model; the environment is a
@@ -531,7 +516,7 @@ TEST(AssetStore, TheDiskStoreSurvivesARestart) {
         lit = upload(
             server.port(),
             multipart({{"environment", "e.hdr", as_string(dot3::test::two_tone_hdr(64, red, blue))},
-                       {"scene", "", mirror_sphere_document()}}),
+                       {"scene", "", dot3::test::mirror_sphere_document()}}),
             kMultipart);
         lit_png = http_request(server.port(), "GET", "/v1/assets/" + lit + "/render").body;
         EXPECT_EQ(http_request(server.port(), "DELETE", "/v1/assets/" + evicted).status, 204);

@@ -299,21 +299,13 @@ TEST_P(Jobs, AnEnvironmentPartTravelsWithTheJob) {
     // reaches the worker (through Redis too) and the result's top is red, its bottom blue.
     auto server = start();
     ASSERT_TRUE(server->started()) << server->log();
-    const auto m = dot3::test::sphere(48, 24);
-    const json doc = {
-        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
-        {"shading", "pbr"},
-        {"tone_mapping", "none"},
-        {"lights", json::array()},
-        {"camera", {{"pitch", 0}}},
-        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
-        {"output", {{"width", 64}, {"height", 64}}}};
+    const std::string doc = dot3::test::mirror_sphere_document();
     const float red[3] = {0.8f, 0, 0}, blue[3] = {0, 0, 0.8f};
     const auto hdr = dot3::test::two_tone_hdr(128, red, blue);
     const std::string b = "JoB7";
     const std::string body = "--" + b +
-                             "\r\nContent-Disposition: form-data; name=\"scene\"\r\n\r\n" +
-                             doc.dump() + "\r\n--" + b +
+                             "\r\nContent-Disposition: form-data; name=\"scene\"\r\n\r\n" + doc +
+                             "\r\n--" + b +
                              "\r\nContent-Disposition: form-data; name=\"environment\"; "
                              "filename=\"e.hdr\"\r\n\r\n" +
                              std::string(hdr.begin(), hdr.end()) + "\r\n--" + b + "--\r\n";

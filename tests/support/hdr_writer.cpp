@@ -2,6 +2,10 @@
 
 #include "hdr_writer.hpp"
 
+#include "meshes.hpp"
+
+#include <nlohmann/json.hpp>
+
 #include <algorithm>
 #include <cmath>
 #include <string>
@@ -81,6 +85,20 @@ std::vector<std::uint8_t> two_tone_hdr(int width, const float top[3], const floa
         }
     }
     return write_hdr(width, height, rgbe, true);
+}
+
+std::string mirror_sphere_document() {
+    const auto m = sphere(48, 24);
+    using nlohmann::json;
+    return json{
+        {"mesh", {{"positions", m.positions}, {"normals", m.normals}, {"indices", m.indices}}},
+        {"shading", "pbr"},
+        {"tone_mapping", "none"},
+        {"lights", json::array()},
+        {"camera", {{"pitch", 0}}},
+        {"material", {{"base_color", {1, 1, 1}}, {"metallic", 1}, {"roughness", 0}}},
+        {"output", {{"width", 64}, {"height", 64}}}}
+        .dump();
 }
 
 } // namespace dot3::test
