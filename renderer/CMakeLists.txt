@@ -31,6 +31,7 @@ add_library(dot3_core STATIC
   src/prepare/animation.cpp
   src/prepare/mipmap.cpp
   src/prepare/environment.cpp
+  src/prepare/environment_cache.cpp
   src/prepare/sheet_layout.cpp
   src/output/png.cpp
   src/output/jpeg.cpp

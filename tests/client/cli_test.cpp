@@ -34,9 +34,11 @@ struct CliRun {
     std::string out; // stdout and stderr together
 };
 
-CliRun dot3(const std::string &args) {
+// dot3 with `args`, its environment this one's plus `env` (NAME=VALUE ..., through env(1)).
+CliRun dot3(const std::string &args, const std::string &env = "") {
     CliRun r;
-    const std::string command = std::string(DOT3_BIN) + " " + args + " 2>&1";
+    const std::string command =
+        (env.empty() ? "" : "env " + env + " ") + std::string(DOT3_BIN) + " " + args + " 2>&1";
     if (FILE *p = popen(command.c_str(), "r")) {
         char buf[4096];
         while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
@@ -627,6 +629,37 @@ TEST_F(Cli, EnvironmentFileInProcessAndThroughTheServer) {
                       " --shading pbr --environment " + path("not.hdr"));
     EXPECT_EQ(bad.code, 2) << bad.out;
     EXPECT_NE(bad.out.find("neither a Radiance .hdr"), std::string::npos) << bad.out;
+}
+
+TEST_F(Cli, EnvironmentCacheColdWarmCorruptAndDisabledRenderTheSameBytes) {
+    // A glTF renders under pbr with the built-in studio, prefiltered once and kept in
+    // DOT3_CACHE_DIR: with the cache empty (which fills it), full, holding a damaged file (which
+    // is ignored and rewritten) and disabled, the image is the same bytes.
+    write("a.glb", clean_asset().glb());
+    const std::string cache = path("cache");
+    const std::string flags = " --size 64 --shading pbr --environment neutral";
+    const auto render = [&](const std::string &env, const std::string &out) {
+        CliRun r = dot3("render " + path("a.glb") + " -o " + path(out) + flags, env);
+        EXPECT_EQ(r.code, 0) << r.out;
+        return read(out);
+    };
+    const auto cold = render("DOT3_CACHE_DIR=" + cache, "cold.png");
+    ASSERT_FALSE(cold.empty());
+    fs::path file;
+    for (const auto &entry : fs::directory_iterator(cache)) {
+        if (entry.path().filename().string().rfind("environment-", 0) == 0) {
+            file = entry.path();
+        }
+    }
+    ASSERT_FALSE(file.empty()) << "no environment file in " << cache;
+    const auto size = fs::file_size(file);
+    EXPECT_EQ(render("DOT3_CACHE_DIR=" + cache, "warm.png"), cold);
+    std::ofstream(file, std::ios::binary | std::ios::trunc) << std::string(size / 2, 'x');
+    EXPECT_EQ(render("DOT3_CACHE_DIR=" + cache, "corrupt.png"), cold);
+    EXPECT_EQ(fs::file_size(file), size) << "the damaged file is written again";
+    EXPECT_EQ(render("DOT3_CACHE_DIR=" + path("unused") + " DOT3_CACHE_DISABLE=1", "off.png"),
+              cold);
+    EXPECT_FALSE(fs::exists(path("unused")));
 }
 
 TEST_F(Cli, NetworkFailureIsExit3) {

@@ -1,12 +1,22 @@
 // Image-based lighting's CPU half (renderer/src/prepare/environment.cpp): the prefiltered chain,
-// the spherical-harmonic irradiance and the DFG table, against analytic values.
+// the spherical-harmonic irradiance and the DFG table, against analytic values; and their disk
+// cache (renderer/src/prepare/environment_cache.cpp).
 
 #include "prepare/environment.hpp"
+#include "prepare/environment_cache.hpp"
 
 #include <gtest/gtest.h>
 
+#include <sys/stat.h>
+#include <unistd.h>
+
 #include <chrono>
 #include <cmath>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <string>
 #include <thread>
 #include <vector>
 
@@ -22,6 +32,57 @@ EnvironmentImage uniform(float radiance, int width = 64) {
     e.width = width;
     e.height = width / 2;
     e.rgb.assign(std::size_t(e.width * e.height * 3), radiance);
+    return e;
+}
+
+namespace fs = std::filesystem;
+
+// Sets (or with nullptr unsets) an environment variable for a scope, restoring it after.
+class ScopedEnv {
+  public:
+    ScopedEnv(const char *name, const char *value) : name_(name) {
+        if (const char *old = std::getenv(name)) {
+            old_ = old;
+        }
+        value ? ::setenv(name, value, 1) : ::unsetenv(name);
+    }
+    ~ScopedEnv() { old_ ? ::setenv(name_, old_->c_str(), 1) : ::unsetenv(name_); }
+    ScopedEnv(const ScopedEnv &) = delete;
+    ScopedEnv &operator=(const ScopedEnv &) = delete;
+
+  private:
+    const char *name_;
+    std::optional<std::string> old_;
+};
+
+// A fresh directory under the system's temporary one, removed at the end of the scope.
+struct ScratchDir {
+    fs::path path;
+    explicit ScratchDir(const std::string &name)
+        : path(fs::temp_directory_path() /
+               ("dot3-envcache-" + std::to_string(::getpid()) + "-" + name)) {
+        fs::remove_all(path);
+        fs::create_directories(path);
+        fs::permissions(path, fs::perms::owner_all, fs::perm_options::replace);
+    }
+    ~ScratchDir() { fs::remove_all(path); }
+};
+
+void expect_same(const dot3::detail::PrefilteredEnvironment &a,
+                 const dot3::detail::PrefilteredEnvironment &b) {
+    ASSERT_EQ(a.specular.size(), b.specular.size());
+    for (std::size_t l = 0; l < a.specular.size(); ++l) {
+        EXPECT_EQ(a.specular[l].width, b.specular[l].width);
+        EXPECT_EQ(a.specular[l].height, b.specular[l].height);
+        EXPECT_EQ(a.specular[l].rgb, b.specular[l].rgb) << "level " << l;
+    }
+    EXPECT_EQ(a.sh, b.sh);
+}
+
+// A small user image unlike the other tests' (one bright texel).
+EnvironmentImage small_user_image() {
+    EnvironmentImage e = uniform(0.25f, 64);
+    e.rgb[3 * 100 + 1] = 40;
     return e;
 }
 
@@ -122,7 +183,9 @@ TEST(Environment, CacheGivesTheSameResultOnce) {
 TEST(Environment, ConcurrentAsksShareOneComputationAndADeadlineStopsOnlyTheWaiting) {
     // A 1k user image not cached yet: an ask whose deadline has passed gets nothing and leaves
     // the computation running; eight threads asking meanwhile all get that one result, the
-    // same object, equal to a prefilter made directly.
+    // same object, equal to a prefilter made directly. (No disk cache: a file left by an
+    // earlier run could finish the computation before the deadline is looked at.)
+    const ScopedEnv disable("DOT3_CACHE_DISABLE", "1");
     dot3::EnvironmentImage image = uniform(0.5f, 1024);
     image.rgb[3 * 700] = 50; // one bright texel, so the image is unlike the other tests'
     const auto shared = std::make_shared<const EnvironmentImage>(image);
@@ -144,6 +207,136 @@ TEST(Environment, ConcurrentAsksShareOneComputationAndADeadlineStopsOnlyTheWaiti
     for (std::size_t l = 0; l < direct.specular.size(); ++l) {
         EXPECT_EQ(direct.specular[l].rgb, got[0]->specular[l].rgb) << "level " << l;
     }
+}
+
+TEST(EnvironmentCache, ColdAndWarmCacheGiveTheSameBitsAsNoCache) {
+    // The built-in studio and a user image, each prefiltered with the cache empty (which writes
+    // it), again with it full (which reads it) and without a cache: identical floats.
+    const ScratchDir dir("coldwarm");
+    const EnvironmentImage user = small_user_image();
+    for (const EnvironmentImage *image : {static_cast<const EnvironmentImage *>(nullptr), &user}) {
+        const auto key = dot3::detail::environment_key(image);
+        const fs::path file = dot3::detail::cached_file(dir.path, "environment", key);
+        EXPECT_FALSE(fs::exists(file));
+        const auto cold = dot3::detail::prefilter_through_cache(image, dir.path);
+        ASSERT_TRUE(fs::exists(file));
+        const auto warm = dot3::detail::prefilter_through_cache(image, dir.path);
+        const auto none = dot3::detail::prefilter_through_cache(image, std::nullopt);
+        expect_same(cold, none);
+        expect_same(warm, none);
+    }
+    // Only the cache's own files are left: no temporary files, nothing readable by others.
+    for (const auto &entry : fs::directory_iterator(dir.path)) {
+        EXPECT_EQ(entry.path().extension(), ".bin") << entry.path();
+        EXPECT_EQ(entry.status().permissions() & (fs::perms::group_all | fs::perms::others_all),
+                  fs::perms::none)
+            << entry.path();
+    }
+    EXPECT_NE(dot3::detail::build_identity(), 0u) << "no build id: the cache is never used";
+}
+
+TEST(EnvironmentCache, CorruptTruncatedOrPlantedFilesAreIgnoredAndReplaced) {
+    const ScratchDir dir("corrupt");
+    const EnvironmentImage user = small_user_image();
+    const auto key = dot3::detail::environment_key(&user);
+    const fs::path file = dot3::detail::cached_file(dir.path, "environment", key);
+    const auto reference = dot3::detail::prefilter_through_cache(&user, std::nullopt);
+    const auto count = [&] {
+        std::size_t n = 27;
+        for (const auto &l : reference.specular) {
+            n += l.rgb.size();
+        }
+        return n;
+    }();
+    (void)dot3::detail::prefilter_through_cache(&user, dir.path);
+    ASSERT_TRUE(dot3::detail::read_cached_floats(dir.path, "environment", key, count));
+    const auto size = fs::file_size(file);
+    // Another count, another key: not this file.
+    EXPECT_FALSE(dot3::detail::read_cached_floats(dir.path, "environment", key, count - 1));
+    EXPECT_FALSE(dot3::detail::read_cached_floats(dir.path, "environment", key + 1, count));
+
+    const auto damage = [&](const char *what, const auto &how) {
+        SCOPED_TRACE(what);
+        how();
+        EXPECT_FALSE(dot3::detail::read_cached_floats(dir.path, "environment", key, count));
+        // Read through the cache, it is recomputed (the same bits) and the file made whole.
+        expect_same(dot3::detail::prefilter_through_cache(&user, dir.path), reference);
+        EXPECT_TRUE(dot3::detail::read_cached_floats(dir.path, "environment", key, count));
+        EXPECT_EQ(fs::file_size(file), size);
+    };
+    damage("one byte of the texels flipped", [&] {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(std::streamoff(size / 2));
+        f.put(char(0x5a));
+    });
+    damage("a byte of the header flipped", [&] {
+        std::fstream f(file, std::ios::in | std::ios::out | std::ios::binary);
+        f.seekp(3);
+        f.put('x');
+    });
+    damage("truncated", [&] { fs::resize_file(file, size - 100); });
+    damage("empty", [&] { fs::resize_file(file, 0); });
+    damage("zeros of the right size", [&] {
+        std::ofstream(file, std::ios::binary | std::ios::trunc) << std::string(size, '\0');
+    });
+    // A link planted where the file goes is not followed on reading, and writing replaces the
+    // link itself, never the file it points to.
+    const fs::path target = dir.path / "target";
+    std::ofstream(target) << "keep";
+    fs::remove(file);
+    fs::create_symlink(target, file);
+    EXPECT_FALSE(dot3::detail::read_cached_floats(dir.path, "environment", key, count));
+    expect_same(dot3::detail::prefilter_through_cache(&user, dir.path), reference);
+    EXPECT_FALSE(fs::is_symlink(file));
+    EXPECT_EQ(fs::file_size(target), 4u);
+}
+
+TEST(EnvironmentCache, DirectoryFollowsTheVariablesAndRefusesSharedOnes) {
+    const ScratchDir dir("variables");
+    const ScopedEnv no_disable("DOT3_CACHE_DISABLE", nullptr);
+    {
+        // DOT3_CACHE_DIR first, made 0700 where missing.
+        const ScopedEnv at("DOT3_CACHE_DIR", (dir.path / "own").c_str());
+        EXPECT_EQ(dot3::detail::cache_directory(), dir.path / "own");
+        EXPECT_EQ(fs::status(dir.path / "own").permissions(), fs::perms::owner_all);
+        const ScopedEnv off("DOT3_CACHE_DISABLE", "1");
+        EXPECT_EQ(dot3::detail::cache_directory(), std::nullopt);
+    }
+    {
+        // Else XDG_CACHE_HOME/dot3, else HOME/.cache/dot3 (parents made); relative ones ignored.
+        const ScopedEnv relative("DOT3_CACHE_DIR", "relative/dir");
+        const ScopedEnv xdg("XDG_CACHE_HOME", (dir.path / "xdg").c_str());
+        EXPECT_EQ(dot3::detail::cache_directory(), dir.path / "xdg" / "dot3");
+        const ScopedEnv no_xdg("XDG_CACHE_HOME", nullptr);
+        const ScopedEnv home("HOME", (dir.path / "home").c_str());
+        EXPECT_EQ(dot3::detail::cache_directory(), dir.path / "home" / ".cache" / "dot3");
+        const ScopedEnv no_home("HOME", "");
+        EXPECT_EQ(dot3::detail::cache_directory(), std::nullopt);
+    }
+    {
+        // A directory others may write to is not trusted (nor one that is a file).
+        fs::create_directories(dir.path / "shared");
+        fs::permissions(dir.path / "shared", fs::perms::all, fs::perm_options::replace);
+        const ScopedEnv at("DOT3_CACHE_DIR", (dir.path / "shared").c_str());
+        EXPECT_EQ(dot3::detail::cache_directory(), std::nullopt);
+        std::ofstream(dir.path / "file") << "x";
+        const ScopedEnv file("DOT3_CACHE_DIR", (dir.path / "file").c_str());
+        EXPECT_EQ(dot3::detail::cache_directory(), std::nullopt);
+    }
+}
+
+TEST(EnvironmentCache, KeepsAtMostSixteenFiles) {
+    const ScratchDir dir("prune");
+    const std::vector<float> values(16, 1.0f);
+    for (std::uint64_t key = 1; key <= 20; ++key) {
+        ASSERT_TRUE(dot3::detail::write_cached_floats(dir.path, "test", key, values));
+    }
+    std::size_t files = 0;
+    for ([[maybe_unused]] const auto &entry : fs::directory_iterator(dir.path)) {
+        ++files;
+    }
+    EXPECT_EQ(files, 16u);
+    EXPECT_TRUE(dot3::detail::read_cached_floats(dir.path, "test", 20, values.size()));
 }
 
 } // namespace

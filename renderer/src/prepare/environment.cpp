@@ -4,6 +4,7 @@
 #include "prepare/environment.hpp"
 
 #include "math.hpp"
+#include "prepare/environment_cache.hpp"
 
 #include <algorithm>
 #include <array>
@@ -14,6 +15,7 @@
 #include <iterator>
 #include <mutex>
 #include <optional>
+#include <string_view>
 #include <thread>
 
 namespace dot3::detail {
@@ -528,8 +530,84 @@ PrefilteredEnvironment prefilter_environment(const EnvironmentImage &source, int
     return out;
 }
 
+namespace {
+
+// The specular levels' sizes, which every prefiltered environment has, whatever its source's.
+std::size_t packed_floats() {
+    std::size_t n = 27;
+    for (int level = 0; level < kSpecularLevels; ++level) {
+        const int w = std::max(1, kSpecularWidth >> level), h = std::max(1, w / 2);
+        n += std::size_t(w) * std::size_t(h) * 3;
+    }
+    return n;
+}
+
+// A prefiltered environment as the disk cache holds it: the harmonics, then each level's texels.
+std::vector<float> pack(const PrefilteredEnvironment &env) {
+    std::vector<float> out;
+    out.reserve(packed_floats());
+    for (const Vec3f &c : env.sh) {
+        out.insert(out.end(), c.begin(), c.end());
+    }
+    for (const EnvironmentImage &level : env.specular) {
+        out.insert(out.end(), level.rgb.begin(), level.rgb.end());
+    }
+    return out;
+}
+
+PrefilteredEnvironment unpack(const std::vector<float> &values) {
+    PrefilteredEnvironment out;
+    auto at = values.begin();
+    for (Vec3f &c : out.sh) {
+        std::copy_n(at, 3, c.begin());
+        at += 3;
+    }
+    for (int level = 0; level < kSpecularLevels; ++level) {
+        EnvironmentImage l;
+        l.width = std::max(1, kSpecularWidth >> level);
+        l.height = std::max(1, l.width / 2);
+        const auto n = std::ptrdiff_t(l.width) * l.height * 3;
+        l.rgb.assign(at, at + n);
+        at += n;
+        out.specular.push_back(std::move(l));
+    }
+    return out;
+}
+
+} // namespace
+
+PrefilteredEnvironment prefilter_through_cache(const EnvironmentImage *image,
+                                               const std::optional<std::filesystem::path> &dir) {
+    constexpr std::string_view kName = "environment";
+    const std::uint64_t key = environment_key(image);
+    if (dir) {
+        if (auto values = read_cached_floats(*dir, kName, key, packed_floats())) {
+            return unpack(*values);
+        }
+    }
+    PrefilteredEnvironment out = prefilter_environment(image ? *image : neutral_environment(), 2);
+    if (dir) {
+        (void)write_cached_floats(*dir, kName, key, pack(out));
+    }
+    return out;
+}
+
 const std::vector<float> &dfg_table() {
-    static const std::vector<float> kTable = make_dfg_table();
+    static const std::vector<float> kTable = [] {
+        constexpr std::string_view kName = "dfg";
+        const std::size_t count = std::size_t(kDfgSize) * kDfgSize * 2;
+        const auto dir = cache_directory();
+        if (dir) {
+            if (auto values = read_cached_floats(*dir, kName, 0, count)) {
+                return std::move(*values);
+            }
+        }
+        std::vector<float> table = make_dfg_table();
+        if (dir) {
+            (void)write_cached_floats(*dir, kName, 0, table);
+        }
+        return table;
+    }();
     return kTable;
 }
 
@@ -589,7 +667,7 @@ environment_entry(const std::shared_ptr<const EnvironmentImage> &image) {
     std::shared_future<Prefiltered> made =
         std::async(std::launch::async, [image] {
             return Prefiltered(std::make_shared<const PrefilteredEnvironment>(
-                prefilter_environment(image ? *image : neutral_environment(), 2)));
+                prefilter_through_cache(image.get(), cache_directory())));
         }).share();
     entries.emplace_back(key, made);
     // Evict the least recently used finished user image: one still being made is waited on by

@@ -13,7 +13,9 @@
 #include <array>
 #include <chrono>
 #include <cstdint>
+#include <filesystem>
 #include <memory>
+#include <optional>
 #include <vector>
 
 namespace dot3::detail {
@@ -56,15 +58,22 @@ std::array<float, 9> sh_basis(const Vec3f &d);
 /// Uses up to `threads` threads.
 PrefilteredEnvironment prefilter_environment(const EnvironmentImage &source, int threads = 2);
 
+/// `image` prefiltered (the built-in neutral studio where null), as prefilter_environment makes
+/// it with two threads: read from the disk cache in `dir` where that holds it for this build
+/// (environment_cache.hpp), else computed and stored there. `dir` nullopt: always computed.
+PrefilteredEnvironment prefilter_through_cache(const EnvironmentImage *image,
+                                               const std::optional<std::filesystem::path> &dir);
+
 /// The split-sum DFG table for Smith height-correlated GGX: per texel (N.V, roughness) the pair
 /// (A, B) with specular reflectance F0 * A + B under a uniform white environment. RG, row by row
-/// (roughness rows), kDfgSize x kDfgSize.
+/// (roughness rows), kDfgSize x kDfgSize. Made once a process, through the disk cache.
 const std::vector<float> &dfg_table();
 
 /// The prefiltered built-in neutral environment (`image` null), or `image` prefiltered; computed
-/// once on a thread of its own and kept (a small cache keyed by content, at most four user
-/// images). Callers asking while it is being made wait for that one computation, up to
-/// `deadline`: past it, nullptr (the computation goes on, for the next caller).
+/// once on a thread of its own (prefilter_through_cache: from the disk cache where it holds it)
+/// and kept (a small cache keyed by content, at most four user images). Callers asking while it is
+/// being made wait for that one computation, up to `deadline`: past it, nullptr (the computation
+/// goes on, for the next caller).
 std::shared_ptr<const PrefilteredEnvironment> cached_environment(
     const std::shared_ptr<const EnvironmentImage> &image,
     std::chrono::steady_clock::time_point deadline = std::chrono::steady_clock::time_point::max());
