@@ -7,7 +7,12 @@ Each run starts a fresh process for each renderer, alternately, so both see the 
 load: `dot3 render FILE --size S -o out.png` and `blender -b --factory-startup` importing the GLB
 with Blender's own glTF importer and rendering it once with the Workbench engine (textured solid
 shading, a camera on +Z) at S x S to a PNG. Prints the medians of wall-clock time and CPU time
-(user + system, the process and its children) and the ratio Blender / dot3.
+(user + system, the process and its children), the ratios Blender / dot3 and the load average
+before and after (the figures mean little without it on a shared machine).
+
+"Cold" is a new process, not an empty machine: one untimed run of each comes first, so both start
+with the files they read in the page cache and their own disk caches filled as they leave them
+(Mesa's shader cache and dot3's prefiltered environments for dot3; Blender keeps none).
 
 Needs Debian's `blender` (3.4) and `python3-numpy`, which Blender's glTF importer uses. Debian 12's
 NumPy (1.24) no longer has `numpy.bool`, which the importer of Blender 3.4 still names, so the
@@ -97,9 +102,13 @@ def main():
                    args.glb, blender_png, str(args.size)]
         blender_env = system_python_env()
         results = {"dot3": [], "blender": []}
+        load_before = os.getloadavg()
+        timed(dot3)
+        timed(blender, blender_env)
         for _ in range(args.runs):
             results["dot3"].append(timed(dot3))
             results["blender"].append(timed(blender, blender_env))
+        load_after = os.getloadavg()
         for path in (dot3_png, blender_png):
             if not os.path.getsize(path):
                 sys.exit(f"{path} is empty")
@@ -112,9 +121,12 @@ def main():
     for name, runs in results.items():
         wall = statistics.median(w for w, _ in runs)
         cpu = statistics.median(c for _, c in runs)
-        medians[name] = wall
+        medians[name] = (wall, cpu)
         print(f"  {name:8s} {wall * 1000:8.1f} ms / {cpu * 1000:8.1f} ms")
-    print(f"  Blender Workbench / dot3 (wall): {medians['blender'] / medians['dot3']:.1f}x")
+    ratio = [b / d for b, d in zip(medians["blender"], medians["dot3"])]
+    print(f"  Blender Workbench / dot3: {ratio[0]:.1f}x wall, {ratio[1]:.1f}x CPU")
+    print("  load average (1, 5, 15 min) before: {:.2f} {:.2f} {:.2f}, after: {:.2f} {:.2f} {:.2f}"
+          .format(*load_before, *load_after))
 
 
 if __name__ == "__main__":

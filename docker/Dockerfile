@@ -17,9 +17,11 @@ RUN bash -c 'source /tmp/deps.sh && dot3_install "${DOT3_RUNTIME_PACKAGES[@]}"' 
 COPY --from=build /src/build/bin/dot3d /src/build/bin/dot3 /usr/local/bin/
 USER dot3
 ENV DOT3_LISTEN=0.0.0.0:8080
-# The dot3 user has no home, where Mesa keeps compiled shaders by default: keep them in /tmp (an
-# emptyDir in docker/k8s, which survives a container restart in its pod).
+# The dot3 user has no home, where Mesa keeps compiled shaders and dot3 its prefiltered
+# environments by default: keep them in /tmp (an emptyDir in docker/k8s, which survives a
+# container restart in its pod).
 ENV MESA_SHADER_CACHE_DIR=/tmp/mesa_shader_cache
+ENV DOT3_CACHE_DIR=/tmp/dot3_cache
 EXPOSE 8080
 HEALTHCHECK --interval=10s --timeout=3s --start-period=10s --retries=3 \
   CMD curl -fsS http://127.0.0.1:8080/healthz || exit 1
