@@ -1,8 +1,10 @@
 // Image-based lighting: the cold prefilter of an environment on the CPU (the built-in neutral
 // studio, generated at 512 x 256, the size of the chain's first level, and a 1k user image), and a
 // warm thumbnail with shading pbr against the same with shading dot3 (the environment cached, as
-// every render after the first one finds it).
+// every render after the first one finds it), with and without MSAA.
 //   build/bin/environment_bench [--benchmark_repetitions=5]
+//   build/bin/environment_bench --benchmark_filter=Thumbnail --benchmark_repetitions=7
+//       --benchmark_enable_random_interleaving=true   (one command line: the pair alternated)
 
 #include "dot3/render.hpp"
 
@@ -10,6 +12,8 @@
 #include "prepare/environment.hpp"
 
 #include <benchmark/benchmark.h>
+
+#include <sys/resource.h>
 
 #include <cmath>
 #include <memory>
@@ -20,6 +24,14 @@ dot3::RenderContext &context() {
     static std::unique_ptr<dot3::RenderContext> c =
         std::move(dot3::RenderContext::create().value());
     return *c;
+}
+
+// User + system CPU time of the whole process (llvmpipe's rasterizer threads included), in ms.
+double process_cpu_ms() {
+    rusage u{};
+    getrusage(RUSAGE_SELF, &u);
+    const auto ms = [](const timeval &t) { return double(t.tv_sec) * 1e3 + t.tv_usec / 1e3; };
+    return ms(u.ru_utime) + ms(u.ru_stime);
 }
 
 void BM_PrefilterNeutralStudio(benchmark::State &state) {
@@ -51,7 +63,9 @@ void BM_Prefilter1kImage(benchmark::State &state) {
 BENCHMARK(BM_Prefilter1kImage)->Unit(benchmark::kMillisecond);
 
 // A 256 x 256 thumbnail of a 20k-triangle sphere, shading dot3 (0) or pbr with the neutral
-// studio (1).
+// studio (1), 4x MSAA (the default) or none. process_cpu_ms is the whole process's CPU time per
+// thumbnail: llvmpipe shades on threads of its own, which the benchmark's CPU column does not
+// see (and real time sets the iteration count, which that column's ~1 ms would inflate).
 void BM_Thumbnail(benchmark::State &state) {
     const auto m = dot3::test::sphere(128, 80);
     dot3::Scene s;
@@ -68,15 +82,22 @@ void BM_Thumbnail(benchmark::State &state) {
     s.materials.push_back(mat);
     dot3::RenderOptions o;
     o.width = o.height = 256;
+    o.msaa = int(state.range(1));
     o.shading = state.range(0) == 1 ? dot3::Shading::pbr : dot3::Shading::dot3;
     auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
     (void)dot3::render(context(), s, o, nullptr, geometry.get()); // programs, environment
+    const double cpu = process_cpu_ms();
     for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto image = dot3::render(context(), s, o, nullptr, geometry.get());
         benchmark::DoNotOptimize(image);
     }
+    state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu) / double(state.iterations());
 }
-BENCHMARK(BM_Thumbnail)->Arg(0)->Arg(1)->ArgName("pbr")->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_Thumbnail)
+    ->ArgsProduct({{0, 1}, {4, 1}})
+    ->ArgNames({"pbr", "msaa"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
 
 } // namespace
 
