@@ -226,33 +226,54 @@ class ReferenceWeld {
             merge();
         }
     }
-    /// Numbers every welded vertex.
-    void number_all() {
+    /// Sorts the corners by cell (once), so that cells can be numbered one at a time.
+    void index_cells() {
+        if (!cell_start_.empty()) {
+            return;
+        }
         ScratchVector<std::uint32_t> vertex_cell(rep_.size());
         for (std::size_t v = 0; v < vertex_cell.size(); ++v) {
             vertex_cell[v] = std::uint32_t(cell_of_vertex(std::uint32_t(v)));
         }
-        std::vector<std::uint32_t> count(kReferenceCells + 1, 0);
+        cell_start_.assign(kReferenceCells + 1, 0);
         for (const std::uint32_t v : indices_) {
-            ++count[vertex_cell[v] + 1];
+            ++cell_start_[vertex_cell[v] + 1];
         }
         for (std::size_t c = 0; c < kReferenceCells; ++c) {
-            count[c + 1] += count[c];
+            cell_start_[c + 1] += cell_start_[c];
         }
-        ScratchVector<std::uint32_t> order(indices_.size());
-        std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
+        cell_order_.resize(indices_.size());
+        std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
         for (std::size_t k = 0; k < indices_.size(); ++k) {
-            order[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
+            cell_order_[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
         }
+        cell_numbered_.assign(kReferenceCells, 0);
+    }
+    /// Numbers every welded vertex.
+    void number_all() {
+        index_cells();
         for (std::size_t c = 0; c < kReferenceCells; ++c) {
-            load(order.data() + count[c], count[c + 1] - count[c]);
-            merge();
+            number_cell(c);
         }
+    }
+    /// The number of a welded vertex (dot3's class representative), its cell numbered first if
+    /// it is not yet (index_cells must have run).
+    std::uint32_t number_lazily(std::uint32_t rep_vertex) {
+        number_cell(cell_of_vertex(rep_vertex));
+        return number_[rep_vertex];
     }
     /// The number of a welded vertex (dot3's class representative) once its cell is numbered.
     std::uint32_t number(std::uint32_t rep_vertex) const { return number_[rep_vertex]; }
 
   private:
+    void number_cell(std::size_t c) {
+        if (!cell_numbered_[c]) {
+            cell_numbered_[c] = 1;
+            load(cell_order_.data() + cell_start_[c], cell_start_[c + 1] - cell_start_[c]);
+            merge();
+        }
+    }
+
     // A loaded corner: its position and its slot in the loaded cell (code_, welded_), in 16 bytes,
     // so that a swap moves one vector and the bounds take one vector minimum and maximum (the
     // fourth lane, the slot's bits, is carried along and never read).
@@ -392,32 +413,64 @@ class ReferenceWeld {
     std::vector<std::uint32_t> code_;      // by slot: the corner's reference number
     std::vector<std::uint32_t> welded_;    // by slot: its welded vertex
     std::vector<Part> parts_;
+    // index_cells(): the corners in cell order, where each cell's start, which cells are numbered.
+    ScratchVector<std::uint32_t> cell_order_;
+    std::vector<std::uint32_t> cell_start_;
+    std::vector<std::uint8_t> cell_numbered_;
     int axis_ = 0;
     float lo_ = 0, hi_ = 0;
 };
 
-// An edge as the reference sorts it: its ends' numbers and dot3's index of it (face * 3 + corner).
+// An edge as the reference sorts it on its lower end's number: the range that number lies in
+// (lo == hi once it is known exactly) and dot3's index of the edge (face * 3 + corner). A welded
+// vertex's number is one of its corners' numbers, so it lies between its first and its last; most
+// of the sort's comparisons are decided by those bounds alone, and only the edges whose range
+// holds a pivot need their ends numbered (their cells of the reference's weld partitioned).
 struct RefEdge {
-    std::uint32_t lower, upper, edge;
+    std::uint32_t lo, hi, edge;
 };
 
 // The reference's quicksort of its edges on the lower end (QuickSortEdges, channel 0), as far as it
 // decides where the edges with the highest lower end, `top`, go: each part is split as the
 // reference splits it (the pivot drawn from a seed that each split passes on to its parts), but
 // only parts holding such edges are split further. They end as the array's last edges, in the
-// reference's order.
-void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std::uint32_t top) {
+// reference's order. `exact(e)` makes an edge's range its number (lo = hi); a comparison the
+// ranges decide is the one the numbers would give.
+template <class Exact>
+void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std::uint32_t top,
+                             const Exact &exact) {
     struct Part {
         int left, right;
         std::uint32_t seed;
     };
+    const auto is_top = [&](RefEdge &e) {
+        if (e.lo > top || e.hi < top) {
+            return false;
+        }
+        exact(e);
+        return e.lo == top;
+    };
     const auto holds_top = [&](int left, int right) {
         for (int i = left; i <= right; ++i) {
-            if (edges[i].lower == top) {
+            if (is_top(edges[i])) {
                 return true;
             }
         }
         return false;
+    };
+    const auto less = [&](RefEdge &e, std::uint32_t mid) {
+        if (e.hi < mid || e.lo >= mid) {
+            return e.hi < mid;
+        }
+        exact(e);
+        return e.lo < mid;
+    };
+    const auto greater = [&](RefEdge &e, std::uint32_t mid) {
+        if (e.lo > mid || e.hi <= mid) {
+            return e.lo > mid;
+        }
+        exact(e);
+        return e.lo > mid;
     };
     std::vector<Part> parts{{0, count - 1, seed}};
     while (!parts.empty()) {
@@ -428,7 +481,12 @@ void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std:
             continue;
         }
         if (n == 2) {
-            if (edges[p.left].lower > edges[p.right].lower) {
+            RefEdge &l = edges[p.left];
+            if (l.lo <= edges[p.right].hi) {
+                exact(l);
+                exact(edges[p.right]);
+            }
+            if (l.lo > edges[p.right].lo) {
                 std::swap(edges[p.left], edges[p.right]);
             }
             continue;
@@ -436,13 +494,15 @@ void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std:
         const std::uint32_t t = p.seed & 31;
         const std::uint32_t rotated = t == 0 ? p.seed : (p.seed << t) | (p.seed >> (32 - t));
         const std::uint32_t s = p.seed + rotated + 3;
-        const std::uint32_t mid = edges[p.left + int(s % std::uint32_t(n))].lower;
+        RefEdge &pivot = edges[p.left + int(s % std::uint32_t(n))];
+        exact(pivot);
+        const std::uint32_t mid = pivot.lo;
         int il = p.left, ir = p.right;
         do {
-            while (edges[il].lower < mid) {
+            while (less(edges[il], mid)) {
                 ++il;
             }
-            while (edges[ir].lower > mid) {
+            while (greater(edges[ir], mid)) {
                 --ir;
             }
             if (il <= ir) {
@@ -507,9 +567,10 @@ struct MikkTSpace {
         // in the groups; the good ones keep their order, as in the reference.
         tri.reserve(nt_all * 3);
         good.reserve(nt_all);
-        // For the reference's numbering (reference_last_run_differs): each welded vertex's first
-        // corner, and the bounding box of all corners.
+        // For the reference's numbering (reference_last_run_differs, pair_last_run): each welded
+        // vertex's first and last corner, and the bounding box of all corners.
         first_code.assign(nv, kNoCode);
+        last_code.resize(nv);
         if (nt_all > 0) {
             box_lo = box_hi = pos(rep[m.indices[0]]);
         }
@@ -521,6 +582,9 @@ struct MikkTSpace {
             first_code[a] = std::min(first_code[a], code);
             first_code[b] = std::min(first_code[b], code + 1);
             first_code[c] = std::min(first_code[c], code + 2);
+            last_code[a] = code; // triangles come in order: the last written is the last
+            last_code[b] = code + 1;
+            last_code[c] = code + 2;
             for (const Vec3 &p : {pa, pb, pc}) {
                 box_lo = {std::min(box_lo.x, p.x), std::min(box_lo.y, p.y),
                           std::min(box_lo.z, p.z)};
@@ -737,14 +801,20 @@ struct MikkTSpace {
         return most > 2 || (most == 2 && several);
     }
 
-    /// The reference's numbers of every welded vertex, computed once (last_run_of_all and
-    /// pair_last_run both need them).
-    const ReferenceWeld &all_numbers() {
-        if (!all_numbered) {
-            all_numbered.emplace(m.positions.data(), m.indices, rep, box_lo, box_hi);
-            all_numbered->number_all();
+    /// The reference's numbering of the welded vertices, made once for the mesh and numbering
+    /// each cell of its weld when a vertex there is first asked for (pair_last_run), or all of
+    /// them (last_run_of_all).
+    ReferenceWeld &lazy_numbers() {
+        if (!numbering) {
+            numbering.emplace(m.positions.data(), m.indices, rep, box_lo, box_hi);
+            numbering->index_cells();
         }
-        return *all_numbered;
+        return *numbering;
+    }
+    const ReferenceWeld &all_numbers() {
+        ReferenceWeld &numbers = lazy_numbers();
+        numbers.number_all();
+        return numbers;
     }
 
     /// The number of the last run's vertex when every vertex is numbered (a mesh whose last
@@ -765,20 +835,35 @@ struct MikkTSpace {
     /// running the other way that follows it in that run. The run's edges left unpaired are
     /// marked kUnpaired, so that pair_neighbours leaves them so. Returns the run's edges.
     std::vector<std::uint32_t> pair_last_run(std::uint32_t last_run) {
-        const ReferenceWeld &numbers = all_numbers();
+        ReferenceWeld &numbers = lazy_numbers();
         const std::size_t n = nt * 3;
+        const auto ends = [&](std::uint32_t e) {
+            return std::pair{tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]};
+        };
+        // Each edge's lower number lies between the lesser of its ends' first corners and the
+        // lesser of their last ones.
         ScratchVector<RefEdge> edges(n);
         for (std::size_t e = 0; e < n; ++e) {
-            const std::uint32_t a = numbers.number(tri[e]);
-            const std::uint32_t b = numbers.number(tri[e % 3 == 2 ? e - 2 : e + 1]);
-            edges[e] = {std::min(a, b), std::max(a, b), std::uint32_t(e)};
+            const auto [a, b] = ends(std::uint32_t(e));
+            edges[e] = {std::min(first_code[a], first_code[b]),
+                        std::min(last_code[a], last_code[b]), std::uint32_t(e)};
         }
+        const auto exact = [&](RefEdge &r) {
+            if (r.lo != r.hi) {
+                const auto [a, b] = ends(r.edge);
+                r.lo = r.hi = std::min(numbers.number_lazily(a), numbers.number_lazily(b));
+            }
+        };
         constexpr std::uint32_t kSeed = 39871946; // the reference's INTERNAL_RND_SORT_SEED
-        reference_quicksort_top(edges.data(), int(n), kSeed, last_run);
+        reference_quicksort_top(edges.data(), int(n), kSeed, last_run, exact);
         // The run is at the end, as in the reference's array; its runs of one edge but the last
         // sorted on the face (the edge's index, face * 3 + corner, sorts as the face).
         std::size_t first = n;
-        while (first > 0 && edges[first - 1].lower == last_run) {
+        while (first > 0) {
+            exact(edges[first - 1]);
+            if (edges[first - 1].lo != last_run) {
+                break;
+            }
             --first;
         }
         // Pairing a run is quadratic in its edges to one vertex, as the reference's is: a run
@@ -788,29 +873,37 @@ struct MikkTSpace {
         if (n - first > kLongestRun) {
             return {};
         }
-        for (std::size_t i = first; i < n;) {
+        // The run's edges in its order, with their upper ends' numbers.
+        struct RunEdge {
+            std::uint32_t upper, edge;
+        };
+        std::vector<RunEdge> run(n - first);
+        for (std::size_t i = first; i < n; ++i) {
+            const auto [a, b] = ends(edges[i].edge);
+            run[i - first] = {std::max(numbers.number_lazily(a), numbers.number_lazily(b)),
+                              edges[i].edge};
+        }
+        const std::size_t count = run.size();
+        for (std::size_t i = 0; i < count;) {
             std::size_t j = i;
-            while (j < n && edges[j].upper == edges[i].upper) {
+            while (j < count && run[j].upper == run[i].upper) {
                 ++j;
             }
-            if (j < n) {
-                std::sort(edges.begin() + std::ptrdiff_t(i), edges.begin() + std::ptrdiff_t(j),
-                          [](const RefEdge &x, const RefEdge &y) { return x.edge < y.edge; });
+            if (j < count) {
+                std::sort(run.begin() + std::ptrdiff_t(i), run.begin() + std::ptrdiff_t(j),
+                          [](const RunEdge &x, const RunEdge &y) { return x.edge < y.edge; });
             }
             i = j;
         }
-        const auto ends = [&](std::uint32_t e) {
-            return std::pair{tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]};
-        };
-        for (std::size_t i = first; i < n; ++i) {
-            const std::uint32_t ea = edges[i].edge;
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::uint32_t ea = run[i].edge;
             int &na = info[ea / 3].neighbor[ea % 3];
             if (na != -1) {
                 continue;
             }
             const auto [a0, a1] = ends(ea);
-            for (std::size_t j = i + 1; j < n && edges[j].upper == edges[i].upper; ++j) {
-                const std::uint32_t eb = edges[j].edge;
+            for (std::size_t j = i + 1; j < count && run[j].upper == run[i].upper; ++j) {
+                const std::uint32_t eb = run[j].edge;
                 int &nb = info[eb / 3].neighbor[eb % 3];
                 const auto [b0, b1] = ends(eb);
                 if (b0 == a1 && b1 == a0 && nb == -1) {
@@ -820,13 +913,13 @@ struct MikkTSpace {
                 }
             }
         }
-        std::vector<std::uint32_t> run(n - first);
-        for (std::size_t i = first; i < n; ++i) {
-            int &ni = info[edges[i].edge / 3].neighbor[edges[i].edge % 3];
+        std::vector<std::uint32_t> run_edges(count);
+        for (std::size_t i = 0; i < count; ++i) {
+            int &ni = info[run[i].edge / 3].neighbor[run[i].edge % 3];
             ni = ni == -1 ? kUnpaired : ni;
-            run[i - first] = edges[i].edge;
+            run_edges[i] = run[i].edge;
         }
-        return run;
+        return run_edges;
     }
 
     /// Groups of faces around each vertex.
@@ -1133,11 +1226,12 @@ struct MikkTSpace {
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
     const ScratchVector<std::uint32_t> rep;
-    HugeVector<std::uint32_t> first_code;      // by welded vertex: its first corner's number
-    Vec3 box_lo, box_hi;                       // of all corners
-    std::optional<ReferenceWeld> all_numbered; // all_numbers()
-    HugeVector<std::uint32_t> tri;             // welded corner vertices of good triangles, 3 each
-    HugeVector<std::uint32_t> good;            // original triangle of each good triangle
+    HugeVector<std::uint32_t> first_code;   // by welded vertex: its first corner's number
+    ScratchVector<std::uint32_t> last_code; // and its last (set where it has corners)
+    Vec3 box_lo, box_hi;                    // of all corners
+    std::optional<ReferenceWeld> numbering; // lazy_numbers()
+    HugeVector<std::uint32_t> tri;          // welded corner vertices of good triangles, 3 each
+    HugeVector<std::uint32_t> good;         // original triangle of each good triangle
     std::vector<std::uint32_t> degenerate;
     std::size_t nt = 0;
     HugeVector<TriInfo> info;
