@@ -226,7 +226,8 @@ class ReferenceWeld {
             merge();
         }
     }
-    /// Sorts the corners by cell (once), so that cells can be numbered one at a time.
+    /// Sorts the corners by cell (once), so that vertices can be numbered one at a time
+    /// (number_lazily).
     void index_cells() {
         if (!cell_start_.empty()) {
             return;
@@ -247,33 +248,32 @@ class ReferenceWeld {
         for (std::size_t k = 0; k < indices_.size(); ++k) {
             cell_order_[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
         }
-        cell_numbered_.assign(kReferenceCells, 0);
+        // Each cell's corners are loaded in place when one of its vertices is first asked for.
+        corners_.resize(indices_.size());
+        code_.resize(indices_.size());
+        welded_.resize(indices_.size());
+        cell_root_.assign(kReferenceCells, -1);
     }
-    /// Numbers every welded vertex.
+    /// Numbers every welded vertex (index_cells must have run).
     void number_all() {
-        index_cells();
-        for (std::size_t c = 0; c < kReferenceCells; ++c) {
-            number_cell(c);
+        for (const std::uint32_t v : indices_) {
+            number_lazily(rep_[v]);
         }
     }
-    /// The number of a welded vertex (dot3's class representative), its cell numbered first if
-    /// it is not yet (index_cells must have run).
+    /// The number of a welded vertex (dot3's class representative): the parts of its cell that
+    /// hold its corners are split as the reference splits them, the first time it is asked for
+    /// (index_cells must have run). The other parts of the cell wait until one of their vertices
+    /// is asked for: a part's split does not depend on the parts beside it.
     std::uint32_t number_lazily(std::uint32_t rep_vertex) {
-        number_cell(cell_of_vertex(rep_vertex));
+        if (number_[rep_vertex] == kNoCode) {
+            number_by_descent(rep_vertex);
+        }
         return number_[rep_vertex];
     }
     /// The number of a welded vertex (dot3's class representative) once its cell is numbered.
     std::uint32_t number(std::uint32_t rep_vertex) const { return number_[rep_vertex]; }
 
   private:
-    void number_cell(std::size_t c) {
-        if (!cell_numbered_[c]) {
-            cell_numbered_[c] = 1;
-            load(cell_order_.data() + cell_start_[c], cell_start_[c + 1] - cell_start_[c]);
-            merge();
-        }
-    }
-
     // A loaded corner: its position and its slot in the loaded cell (code_, welded_), in 16 bytes,
     // so that a swap moves one vector and the bounds take one vector minimum and maximum (the
     // fourth lane, the slot's bits, is carried along and never read).
@@ -335,72 +335,147 @@ class ReferenceWeld {
     void merge() {
         const int count = int(corners_.size());
         parts_.clear();
-        Corner *const cs = corners_.data();
         if (count > 0) {
-            Bounds all;
-            for (int l = 0; l < count; ++l) {
-                all.add(lanes(cs[l]));
-            }
-            parts_.push_back({0, count - 1, all});
+            parts_.push_back(part_of(0, count - 1));
         }
         while (!parts_.empty()) {
             const Part part = parts_.back();
             parts_.pop_back();
-            const int left = part.left, right = part.right;
-            if (std::uint32_t(right - left + 1) == corners_of_[welded_[cs[left].slot]]) {
-                keep(std::size_t(left));
-                continue;
-            }
-            const Lanes mn = part.bounds.mn, mx = part.bounds.mx;
-            const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
-            const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
-            const float sep = 0.5f * (mx[ch] + mn[ch]);
-            // A part that cannot be split: its middle is not strictly inside its bounds. Written so
-            // that a NaN middle (infinite positions of both signs) ends the split too, as the
-            // reference's isfinite check does; any other split leaves each side smaller.
-            if (!(sep < mx[ch] && sep > mn[ch])) {
-                for (int l = left; l <= right; ++l) {
-                    keep(std::size_t(l));
+            Split sides;
+            if (split(part, sides)) {
+                if (sides.below.left <= sides.below.right) {
+                    parts_.push_back(sides.below);
                 }
-                continue;
-            }
-            Bounds below, above; // of the corners sorted left (< sep) and right
-            int il = left, ir = right;
-            while (il < ir) {
-                while (il < ir && cs[il].p[ch] < sep) {
-                    below.add(lanes(cs[il]));
-                    ++il;
+                if (sides.above.left <= sides.above.right) {
+                    parts_.push_back(sides.above);
                 }
-                while (il < ir && !(cs[ir].p[ch] < sep)) {
-                    above.add(lanes(cs[ir]));
-                    --ir;
-                }
-                if (il < ir) {
-                    std::swap(cs[il], cs[ir]);
-                    below.add(lanes(cs[il]));
-                    above.add(lanes(cs[ir]));
-                    ++il;
-                    --ir;
-                }
-            }
-            if (il == ir) {
-                if (cs[ir].p[ch] < sep) {
-                    below.add(lanes(cs[il]));
-                    ++il;
-                } else {
-                    above.add(lanes(cs[ir]));
-                    --ir;
-                }
-            }
-            if (left <= ir) {
-                parts_.push_back({left, ir, below});
-            }
-            if (il <= right) {
-                parts_.push_back({il, right, above});
             }
         }
         for (std::size_t i = 0; i < corners_.size(); ++i) {
             corners_of_[welded_[i]] = 0;
+        }
+    }
+    // The corners [left, right] with their bounds.
+    Part part_of(int left, int right) const {
+        Part part{left, right, {}};
+        for (int l = left; l <= right; ++l) {
+            part.bounds.add(lanes(corners_[std::size_t(l)]));
+        }
+        return part;
+    }
+    // How a part was split: the channel and the middle, and its sides (either may be empty).
+    struct Split {
+        std::size_t ch = 0;
+        float sep = 0;
+        Part below, above;
+    };
+    // One step of MergeVertsFast on a part: false when the part is not split further (its
+    // corners' welded vertices are then numbered), else its sides.
+    bool split(const Part &part, Split &out) {
+        Corner *const cs = corners_.data();
+        const int left = part.left, right = part.right;
+        if (left > right) {
+            return false;
+        }
+        if (std::uint32_t(right - left + 1) == corners_of_[welded_[cs[left].slot]]) {
+            keep(std::size_t(left));
+            return false;
+        }
+        const Lanes mn = part.bounds.mn, mx = part.bounds.mx;
+        const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
+        const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
+        const float sep = 0.5f * (mx[ch] + mn[ch]);
+        // A part that cannot be split: its middle is not strictly inside its bounds. Written so
+        // that a NaN middle (infinite positions of both signs) ends the split too, as the
+        // reference's isfinite check does; any other split leaves each side smaller.
+        if (!(sep < mx[ch] && sep > mn[ch])) {
+            for (int l = left; l <= right; ++l) {
+                keep(std::size_t(l));
+            }
+            return false;
+        }
+        Bounds below, above; // of the corners sorted left (< sep) and right
+        int il = left, ir = right;
+        while (il < ir) {
+            while (il < ir && cs[il].p[ch] < sep) {
+                below.add(lanes(cs[il]));
+                ++il;
+            }
+            while (il < ir && !(cs[ir].p[ch] < sep)) {
+                above.add(lanes(cs[ir]));
+                --ir;
+            }
+            if (il < ir) {
+                std::swap(cs[il], cs[ir]);
+                below.add(lanes(cs[il]));
+                above.add(lanes(cs[ir]));
+                ++il;
+                --ir;
+            }
+        }
+        if (il == ir) {
+            if (cs[ir].p[ch] < sep) {
+                below.add(lanes(cs[il]));
+                ++il;
+            } else {
+                above.add(lanes(cs[ir]));
+                --ir;
+            }
+        }
+        out.ch = ch;
+        out.sep = sep;
+        out.below = {left, ir, below};
+        out.above = {il, right, above};
+        return true;
+    }
+
+    // The lazy numbering's record of the reference's partition of each cell: a part, and once it
+    // is split, where its sides are (`below`, and `below` + 1 above).
+    struct Node {
+        Part part;
+        std::size_t ch = 0;
+        float sep = 0;
+        int below = kPending;
+    };
+    static constexpr int kPending = -1; // not split yet
+    static constexpr int kLeaf = -2;    // not split further: its vertices numbered
+
+    // Numbers `v` by splitting only the parts that hold its corners, from its cell's whole.
+    void number_by_descent(std::uint32_t v) {
+        const std::size_t c = cell_of_vertex(v);
+        if (cell_root_[c] < 0) {
+            const std::uint32_t begin = cell_start_[c], end = cell_start_[c + 1];
+            for (std::uint32_t i = begin; i < end; ++i) {
+                const std::uint32_t w = indices_[cell_order_[i]];
+                const float *p = positions_ + std::size_t(w) * 3;
+                corners_[i] = {{p[0], p[1], p[2]}, i};
+                code_[i] = reference_code(cell_order_[i]);
+                welded_[i] = rep_[w];
+                ++corners_of_[rep_[w]];
+            }
+            cell_root_[c] = int(nodes_.size());
+            nodes_.push_back({part_of(int(begin), int(end) - 1)});
+        }
+        const float *p = positions_ + std::size_t(v) * 3;
+        for (int i = cell_root_[c]; number_[v] == kNoCode;) {
+            if (nodes_[std::size_t(i)].below == kPending) {
+                Split sides;
+                if (!split(nodes_[std::size_t(i)].part, sides)) {
+                    nodes_[std::size_t(i)].below = kLeaf;
+                    break;
+                }
+                Node &node = nodes_[std::size_t(i)];
+                node.ch = sides.ch;
+                node.sep = sides.sep;
+                node.below = int(nodes_.size());
+                nodes_.push_back({sides.below});
+                nodes_.push_back({sides.above});
+            }
+            const Node &node = nodes_[std::size_t(i)];
+            if (node.below == kLeaf) {
+                break;
+            }
+            i = node.below + (p[node.ch] < node.sep ? 0 : 1);
         }
     }
 
@@ -409,14 +484,16 @@ class ReferenceWeld {
     const ScratchVector<std::uint32_t> &rep_;
     HugeVector<std::uint32_t> number_;     // by dot3's representative vertex
     HugeVector<std::uint32_t> corners_of_; // by it: its corners in the loaded cell
-    std::vector<Corner> corners_;          // the loaded cell's
-    std::vector<std::uint32_t> code_;      // by slot: the corner's reference number
-    std::vector<std::uint32_t> welded_;    // by slot: its welded vertex
+    ScratchVector<Corner> corners_;        // the loaded cell's (index_cells: every cell's)
+    ScratchVector<std::uint32_t> code_;    // by slot: the corner's reference number
+    ScratchVector<std::uint32_t> welded_;  // by slot: its welded vertex
     std::vector<Part> parts_;
-    // index_cells(): the corners in cell order, where each cell's start, which cells are numbered.
+    // index_cells(): the corners in cell order, each cell's start, and its partition's root in
+    // nodes_ (-1 until its corners are loaded).
     ScratchVector<std::uint32_t> cell_order_;
     std::vector<std::uint32_t> cell_start_;
-    std::vector<std::uint8_t> cell_numbered_;
+    std::vector<int> cell_root_;
+    std::vector<Node> nodes_;
     int axis_ = 0;
     float lo_ = 0, hi_ = 0;
 };
