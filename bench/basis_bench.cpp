@@ -1,4 +1,6 @@
 // Texture-space basis speed: both methods on 100k- and 1M-triangle tori, one thread.
+// BM_Mikktspace computes the bases alone, as dot3 tangents does; BM_MikktspaceWithFacts also
+// fills lint's per-triangle facts (BasisOptions::triangle_facts), as earlier BM_Mikktspace did.
 //   build/bin/basis_bench [--benchmark_repetitions=5]
 
 #include "dot3/basis.hpp"
@@ -26,11 +28,13 @@ const dot3::test::TestMesh &mesh(int triangles) {
     return it->second;
 }
 
-void run(benchmark::State &state, dot3::BasisMethod method, bool anisotropic) {
+void run(benchmark::State &state, dot3::BasisMethod method, bool anisotropic,
+         bool triangle_facts = true) {
     const auto &m = mesh(int(state.range(0)));
     dot3::BasisOptions o;
     o.method = method;
     o.anisotropic = anisotropic;
+    o.triangle_facts = triangle_facts;
     for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
         auto r = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
         benchmark::DoNotOptimize(r);
@@ -46,12 +50,16 @@ void BM_SeedAnisotropic(benchmark::State &s) {
     run(s, dot3::BasisMethod::seed, true);
 }
 void BM_Mikktspace(benchmark::State &s) {
-    run(s, dot3::BasisMethod::mikktspace, false);
+    run(s, dot3::BasisMethod::mikktspace, false, false);
+}
+void BM_MikktspaceWithFacts(benchmark::State &s) {
+    run(s, dot3::BasisMethod::mikktspace, false, true);
 }
 
 BENCHMARK(BM_Seed)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_SeedAnisotropic)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
 BENCHMARK(BM_Mikktspace)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
+BENCHMARK(BM_MikktspaceWithFacts)->Arg(100000)->Arg(1000000)->Unit(benchmark::kMillisecond);
 
 } // namespace
 
