@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
@@ -74,7 +75,7 @@ struct TriInfo {
 struct Group {
     std::uint32_t vertex; // welded vertex the group is around
     bool orient;
-    std::uint32_t offset = 0, count = 0; // faces in group_faces
+    std::uint32_t offset = 0, count = 0; // its corners in group_faces
 };
 
 struct Space {
@@ -1005,6 +1006,9 @@ struct MikkTSpace {
         // in orientation. A zero-area triangle takes the orientation of the first group that
         // reaches it (the reference's one order dependency, reproduced by visiting in the same
         // depth-first order).
+        // A group lists its faces by their corner on its vertex, face << 2 | corner: faces below
+        // 2^30 (32-bit indices, 3 a triangle, and every caller budgets far below that).
+        assert(nt < (std::size_t(1) << 30));
         groups.reserve(nt * 3 / 2 + 1);
         group_faces.reserve(nt * 3);
         std::vector<std::uint32_t> stack;
@@ -1028,7 +1032,7 @@ struct MikkTSpace {
                 if (bool(ti.flags & kOrientPreserving) != g.orient) {
                     continue;
                 }
-                group_faces.push_back(f);
+                group_faces.push_back(f << 2 | std::uint32_t(c));
                 ++g.count;
                 ti.group[c] = gi;
                 const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
@@ -1053,7 +1057,7 @@ struct MikkTSpace {
                                        std::uint32_t(group_faces.size()), 0});
                 Group &g = groups.back();
                 ti.group[c] = gi;
-                group_faces.push_back(std::uint32_t(f));
+                group_faces.push_back(std::uint32_t(f << 2 | std::size_t(c)));
                 ++g.count;
                 const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
                 if (left >= 0) {
@@ -1091,18 +1095,18 @@ struct MikkTSpace {
         // (fans of near-opposite faces), so such a sum is taken again with the reference's acos.
         constexpr float kCancellation = 1.0f / 64;
         // `projected`, where given, holds each face's derivative already projected as here.
+        // The faces are given by their corners on the group's vertex (face << 2 | corner).
         const auto weighted_sum = [&](const std::uint32_t *faces, const Vec3 *projected,
-                                      std::size_t count, std::uint32_t vertex, Vec3 n, bool exact,
-                                      float &weight) {
+                                      std::size_t count, Vec3 n, bool exact, float &weight) {
             Vec3 sum;
             weight = 0;
             for (std::size_t i = 0; i < count; ++i) {
-                const std::uint32_t t = faces[i];
+                const std::uint32_t t = faces[i] >> 2;
                 const TriInfo &ti = info[t];
                 if (ti.flags & kGroupWithAny) {
                     continue; // only valid triangles contribute
                 }
-                const int c = corner_of(t, vertex);
+                const std::uint32_t c = faces[i] & 3;
                 const Vec3 os = projected != nullptr
                                     ? projected[i]
                                     : normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
@@ -1120,16 +1124,16 @@ struct MikkTSpace {
             return sum;
         };
         const auto evaluate = [&](const std::uint32_t *faces, const Vec3 *projected,
-                                  std::size_t count, std::uint32_t vertex, Vec3 n) {
+                                  std::size_t count, Vec3 n) {
             float weight;
-            Vec3 sum = weighted_sum(faces, projected, count, vertex, n, false, weight);
+            Vec3 sum = weighted_sum(faces, projected, count, n, false, weight);
             if (!(length(sum) > kCancellation * weight)) {
-                sum = weighted_sum(faces, projected, count, vertex, n, true, weight);
+                sum = weighted_sum(faces, projected, count, n, true, weight);
             }
             return normalized_if_nonzero(sum);
         };
-        const auto write = [&](std::uint32_t f, std::uint32_t vertex, Vec3 os, bool orient) {
-            Space &out_space = corner[good[f] * 3 + std::size_t(corner_of(f, vertex))];
+        const auto write = [&](std::uint32_t face_corner, Vec3 os, bool orient) {
+            Space &out_space = corner[good[face_corner >> 2] * 3 + (face_corner & 3)];
             out_space.os = os;
             out_space.orient = orient;
             out_space.assigned = true;
@@ -1144,7 +1148,7 @@ struct MikkTSpace {
             proj_t.resize(k);
             Vec3 mean_s, mean_t;
             for (std::size_t i = 0; i < k; ++i) {
-                const TriInfo &ti = info[sorted[i]];
+                const TriInfo &ti = info[sorted[i] >> 2];
                 proj_s[i] = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
                 proj_t[i] = normalized_if_nonzero(ti.ot - dot(n, ti.ot) * n);
                 mean_s += proj_s[i];
@@ -1159,9 +1163,9 @@ struct MikkTSpace {
                     dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
             }
             if (one_subgroup) {
-                const Vec3 os = evaluate(sorted.data(), proj_s.data(), k, g.vertex, n);
+                const Vec3 os = evaluate(sorted.data(), proj_s.data(), k, n);
                 for (std::uint32_t f : sorted) {
-                    write(f, g.vertex, os, g.orient);
+                    write(f, os, g.orient);
                 }
                 continue;
             }
@@ -1173,7 +1177,8 @@ struct MikkTSpace {
                 members.clear();
                 for (std::size_t j = 0; j < k; ++j) {
                     const std::uint32_t t = sorted[j];
-                    const bool any = ((info[f].flags | info[t].flags) & kGroupWithAny) != 0;
+                    const bool any =
+                        ((info[f >> 2].flags | info[t >> 2].flags) & kGroupWithAny) != 0;
                     if (any || f == t ||
                         (dot(proj_s[i], proj_s[j]) > kThresholdCos &&
                          dot(proj_t[i], proj_t[j]) > kThresholdCos)) {
@@ -1194,10 +1199,9 @@ struct MikkTSpace {
                 if (l == subgroup_offset.size()) {
                     subgroup_offset.push_back(std::uint32_t(subgroup_faces.size()));
                     subgroup_faces.insert(subgroup_faces.end(), members.begin(), members.end());
-                    subgroup_os.push_back(
-                        evaluate(members.data(), nullptr, members.size(), g.vertex, n));
+                    subgroup_os.push_back(evaluate(members.data(), nullptr, members.size(), n));
                 }
-                write(f, g.vertex, subgroup_os[l], g.orient);
+                write(f, subgroup_os[l], g.orient);
             }
         }
     }
