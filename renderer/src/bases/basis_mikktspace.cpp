@@ -62,12 +62,13 @@ template <typename T> using ScratchVector = std::vector<T, ScratchAllocator<T>>;
 // Triangle flags.
 constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
 constexpr std::uint8_t kGroupWithAny = 2;     // zero UV area (or zero derivative): joins any group
+constexpr std::uint8_t kGrouped = 4;          // << corner: the corner is in a group (bits 2 to 4)
+constexpr std::uint8_t kAnyGrouped = kGrouped * 7;
 // A neighbour slot the reference leaves empty although a matching edge exists (its last run).
 constexpr int kUnpaired = -2;
 
 struct TriInfo {
     int neighbor[3] = {-1, -1, -1}; // across edge i (corner i to corner i+1)
-    int group[3] = {-1, -1, -1};    // group of corner i
     Vec3 os, ot;                    // unit derivatives, signed by orientation
     std::uint8_t flags = kGroupWithAny;
 };
@@ -1021,11 +1022,10 @@ struct MikkTSpace {
                 stack.pop_back();
                 TriInfo &ti = info[f];
                 const int c = corner_of(f, g.vertex);
-                if (ti.group[c] != -1) {
+                if (ti.flags & (kGrouped << c)) {
                     continue; // already in this group, or in another
                 }
-                if ((ti.flags & kGroupWithAny) && ti.group[0] == -1 && ti.group[1] == -1 &&
-                    ti.group[2] == -1) {
+                if ((ti.flags & kGroupWithAny) && !(ti.flags & kAnyGrouped)) {
                     ti.flags = std::uint8_t((ti.flags & ~kOrientPreserving) |
                                             (g.orient ? kOrientPreserving : 0));
                 }
@@ -1034,7 +1034,7 @@ struct MikkTSpace {
                 }
                 group_faces.push_back(f << 2 | std::uint32_t(c));
                 ++g.count;
-                ti.group[c] = gi;
+                ti.flags = std::uint8_t(ti.flags | kGrouped << c);
                 const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
                 // Depth first, left before right, as the reference's recursion.
                 if (right >= 0) {
@@ -1048,7 +1048,7 @@ struct MikkTSpace {
         for (std::size_t f = 0; f < nt; ++f) {
             for (int c = 0; c < 3; ++c) {
                 TriInfo &ti = info[f];
-                if ((ti.flags & kGroupWithAny) || ti.group[c] != -1) {
+                if (ti.flags & (kGroupWithAny | kGrouped << c)) {
                     continue;
                 }
                 const int gi = int(groups.size());
@@ -1056,7 +1056,7 @@ struct MikkTSpace {
                                        bool(ti.flags & kOrientPreserving),
                                        std::uint32_t(group_faces.size()), 0});
                 Group &g = groups.back();
-                ti.group[c] = gi;
+                ti.flags = std::uint8_t(ti.flags | kGrouped << c);
                 group_faces.push_back(std::uint32_t(f << 2 | std::size_t(c)));
                 ++g.count;
                 const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
