@@ -618,6 +618,7 @@ struct MikkTSpace {
         if (reference_last_run_differs(last_run)) {
             run_edges = pair_last_run(last_run);
         }
+        numbering.reset(); // its cells' corners: not read again
         pair_neighbours();
         for (const std::uint32_t e : run_edges) {
             int &n = info[e / 3].neighbor[e % 3];
@@ -626,8 +627,19 @@ struct MikkTSpace {
         build_groups();
         group_spaces();
         degenerate_corners();
+        // The per-triangle scratch is not read once every corner has its space: freed before
+        // the output is made, so that the two are never held at once.
+        release(info);
+        release(groups);
+        release(group_faces);
+        release(tri);
+        release(good);
+        release(first_code);
+        release(last_code);
+        release(degenerate);
         emit_vertices();
     }
+    template <class V> static void release(V &v) { V().swap(v); }
 
     Vec3 pos(std::uint32_t v) const { return load3(&m.positions[v * 3]); }
     /// The normal the reference projects with (as given); unit_normal for dot3's own frames.
