@@ -79,11 +79,10 @@ struct Group {
     std::uint32_t offset = 0, count = 0; // its corners in group_faces
 };
 
-struct Space {
-    Vec3 os{1, 0, 0};
-    bool orient = false;
-    bool assigned = false;
-};
+// A corner's space: its tangent (corner_os) and these bits (corner_state), kept apart so that a
+// corner takes 13 bytes, not 16.
+constexpr std::uint8_t kAssigned = 1; // the corner has a space (else it falls back)
+constexpr std::uint8_t kOrient = 2;   // orientation preserving: w = +1
 
 // The normals MikkTSpace works with: the caller's as given (the reference neither normalizes
 // them nor replaces a zero one), or the flat ones made for a mesh without normals.
@@ -1090,7 +1089,8 @@ struct MikkTSpace {
         // > -1); faces are summed in ascending order, as the reference sorts them.
         // Each group reads the triangles' derivatives and writes only its own corners (a corner
         // is in one group), so groups are independent: in parallel.
-        corner.resize(nt_all * 3);
+        corner_os.resize(nt_all * 3);
+        corner_state.assign(nt_all * 3, 0);
         parallel_for(groups.size(), threads,
                      [this](std::size_t begin, std::size_t end) { group_spaces(begin, end); });
     }
@@ -1145,10 +1145,9 @@ struct MikkTSpace {
             return normalized_if_nonzero(sum);
         };
         const auto write = [&](std::uint32_t face_corner, Vec3 os, bool orient) {
-            Space &out_space = corner[good[face_corner >> 2] * 3 + (face_corner & 3)];
-            out_space.os = os;
-            out_space.orient = orient;
-            out_space.assigned = true;
+            const std::size_t k = good[face_corner >> 2] * 3 + (face_corner & 3);
+            corner_os[k] = os;
+            corner_state[k] = std::uint8_t(kAssigned | (orient ? kOrient : 0));
         };
         for (std::size_t gi = first; gi < last; ++gi) {
             const Group &g = groups[gi];
@@ -1231,7 +1230,8 @@ struct MikkTSpace {
                 for (int c = 0; c < 3; ++c) {
                     const std::uint32_t w = rep[m.indices[t * 3 + std::size_t(c)]];
                     if (first[w] != UINT32_MAX) {
-                        corner[t * 3 + std::size_t(c)] = corner[first[w]];
+                        corner_os[t * 3 + std::size_t(c)] = corner_os[first[w]];
+                        corner_state[t * 3 + std::size_t(c)] = corner_state[first[w]];
                     }
                 }
             }
@@ -1254,11 +1254,10 @@ struct MikkTSpace {
         }
         for (std::size_t k = 0; k < nt_all * 3; ++k) {
             const std::uint32_t v = m.indices[k];
-            const Space &s = corner[k];
             const Vec3 n = unit_normal(v);
-            Vec3 t = s.os;
-            float w = s.orient ? 1.0f : -1.0f;
-            const bool fallback = !s.assigned || !not_zero(t) || !finite(t);
+            Vec3 t = corner_os[k];
+            float w = (corner_state[k] & kOrient) ? 1.0f : -1.0f;
+            const bool fallback = !(corner_state[k] & kAssigned) || !not_zero(t) || !finite(t);
             if (fallback) {
                 // The reference leaves such corners at its default (1, 0, 0); dot3 gives them a
                 // frame from the normal instead, and counts them.
@@ -1330,7 +1329,8 @@ struct MikkTSpace {
     HugeVector<TriInfo> info;
     HugeVector<Group> groups;
     HugeVector<std::uint32_t> group_faces;
-    HugeVector<Space> corner;
+    HugeVector<Vec3> corner_os;            // by corner of the input: its tangent
+    HugeVector<std::uint8_t> corner_state; // and kAssigned, kOrient
 };
 
 } // namespace
