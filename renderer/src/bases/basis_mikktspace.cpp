@@ -20,6 +20,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cassert>
 #include <cfloat>
 #include <cmath>
 #include <cstring>
@@ -61,12 +62,13 @@ template <typename T> using ScratchVector = std::vector<T, ScratchAllocator<T>>;
 // Triangle flags.
 constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
 constexpr std::uint8_t kGroupWithAny = 2;     // zero UV area (or zero derivative): joins any group
+constexpr std::uint8_t kGrouped = 4;          // << corner: the corner is in a group (bits 2 to 4)
+constexpr std::uint8_t kAnyGrouped = kGrouped * 7;
 // A neighbour slot the reference leaves empty although a matching edge exists (its last run).
 constexpr int kUnpaired = -2;
 
 struct TriInfo {
     int neighbor[3] = {-1, -1, -1}; // across edge i (corner i to corner i+1)
-    int group[3] = {-1, -1, -1};    // group of corner i
     Vec3 os, ot;                    // unit derivatives, signed by orientation
     std::uint8_t flags = kGroupWithAny;
 };
@@ -74,14 +76,13 @@ struct TriInfo {
 struct Group {
     std::uint32_t vertex; // welded vertex the group is around
     bool orient;
-    std::uint32_t offset = 0, count = 0; // faces in group_faces
+    std::uint32_t offset = 0, count = 0; // its corners in group_faces
 };
 
-struct Space {
-    Vec3 os{1, 0, 0};
-    bool orient = false;
-    bool assigned = false;
-};
+// A corner's space: its tangent (corner_os) and these bits (corner_state), kept apart so that a
+// corner takes 13 bytes, not 16.
+constexpr std::uint8_t kAssigned = 1; // the corner has a space (else it falls back)
+constexpr std::uint8_t kOrient = 2;   // orientation preserving: w = +1
 
 // The normals MikkTSpace works with: the caller's as given (the reference neither normalizes
 // them nor replaces a zero one), or the flat ones made for a mesh without normals.
@@ -226,28 +227,49 @@ class ReferenceWeld {
             merge();
         }
     }
-    /// Numbers every welded vertex.
-    void number_all() {
+    /// Sorts the corners by cell (once), so that vertices can be numbered one at a time
+    /// (number_lazily).
+    void index_cells() {
+        if (!cell_start_.empty()) {
+            return;
+        }
         ScratchVector<std::uint32_t> vertex_cell(rep_.size());
         for (std::size_t v = 0; v < vertex_cell.size(); ++v) {
             vertex_cell[v] = std::uint32_t(cell_of_vertex(std::uint32_t(v)));
         }
-        std::vector<std::uint32_t> count(kReferenceCells + 1, 0);
+        cell_start_.assign(kReferenceCells + 1, 0);
         for (const std::uint32_t v : indices_) {
-            ++count[vertex_cell[v] + 1];
+            ++cell_start_[vertex_cell[v] + 1];
         }
         for (std::size_t c = 0; c < kReferenceCells; ++c) {
-            count[c + 1] += count[c];
+            cell_start_[c + 1] += cell_start_[c];
         }
-        ScratchVector<std::uint32_t> order(indices_.size());
-        std::vector<std::uint32_t> fill(count.begin(), count.end() - 1);
+        cell_order_.resize(indices_.size());
+        std::vector<std::uint32_t> fill(cell_start_.begin(), cell_start_.end() - 1);
         for (std::size_t k = 0; k < indices_.size(); ++k) {
-            order[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
+            cell_order_[fill[vertex_cell[indices_[k]]]++] = std::uint32_t(k);
         }
-        for (std::size_t c = 0; c < kReferenceCells; ++c) {
-            load(order.data() + count[c], count[c + 1] - count[c]);
-            merge();
+        // Each cell's corners are loaded in place when one of its vertices is first asked for.
+        corners_.resize(indices_.size());
+        code_.resize(indices_.size());
+        welded_.resize(indices_.size());
+        cell_root_.assign(kReferenceCells, -1);
+    }
+    /// Numbers every welded vertex (index_cells must have run).
+    void number_all() {
+        for (const std::uint32_t v : indices_) {
+            number_lazily(rep_[v]);
         }
+    }
+    /// The number of a welded vertex (dot3's class representative): the parts of its cell that
+    /// hold its corners are split as the reference splits them, the first time it is asked for
+    /// (index_cells must have run). The other parts of the cell wait until one of their vertices
+    /// is asked for: a part's split does not depend on the parts beside it.
+    std::uint32_t number_lazily(std::uint32_t rep_vertex) {
+        if (number_[rep_vertex] == kNoCode) {
+            number_by_descent(rep_vertex);
+        }
+        return number_[rep_vertex];
     }
     /// The number of a welded vertex (dot3's class representative) once its cell is numbered.
     std::uint32_t number(std::uint32_t rep_vertex) const { return number_[rep_vertex]; }
@@ -314,72 +336,147 @@ class ReferenceWeld {
     void merge() {
         const int count = int(corners_.size());
         parts_.clear();
-        Corner *const cs = corners_.data();
         if (count > 0) {
-            Bounds all;
-            for (int l = 0; l < count; ++l) {
-                all.add(lanes(cs[l]));
-            }
-            parts_.push_back({0, count - 1, all});
+            parts_.push_back(part_of(0, count - 1));
         }
         while (!parts_.empty()) {
             const Part part = parts_.back();
             parts_.pop_back();
-            const int left = part.left, right = part.right;
-            if (std::uint32_t(right - left + 1) == corners_of_[welded_[cs[left].slot]]) {
-                keep(std::size_t(left));
-                continue;
-            }
-            const Lanes mn = part.bounds.mn, mx = part.bounds.mx;
-            const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
-            const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
-            const float sep = 0.5f * (mx[ch] + mn[ch]);
-            // A part that cannot be split: its middle is not strictly inside its bounds. Written so
-            // that a NaN middle (infinite positions of both signs) ends the split too, as the
-            // reference's isfinite check does; any other split leaves each side smaller.
-            if (!(sep < mx[ch] && sep > mn[ch])) {
-                for (int l = left; l <= right; ++l) {
-                    keep(std::size_t(l));
+            Split sides;
+            if (split(part, sides)) {
+                if (sides.below.left <= sides.below.right) {
+                    parts_.push_back(sides.below);
                 }
-                continue;
-            }
-            Bounds below, above; // of the corners sorted left (< sep) and right
-            int il = left, ir = right;
-            while (il < ir) {
-                while (il < ir && cs[il].p[ch] < sep) {
-                    below.add(lanes(cs[il]));
-                    ++il;
+                if (sides.above.left <= sides.above.right) {
+                    parts_.push_back(sides.above);
                 }
-                while (il < ir && !(cs[ir].p[ch] < sep)) {
-                    above.add(lanes(cs[ir]));
-                    --ir;
-                }
-                if (il < ir) {
-                    std::swap(cs[il], cs[ir]);
-                    below.add(lanes(cs[il]));
-                    above.add(lanes(cs[ir]));
-                    ++il;
-                    --ir;
-                }
-            }
-            if (il == ir) {
-                if (cs[ir].p[ch] < sep) {
-                    below.add(lanes(cs[il]));
-                    ++il;
-                } else {
-                    above.add(lanes(cs[ir]));
-                    --ir;
-                }
-            }
-            if (left <= ir) {
-                parts_.push_back({left, ir, below});
-            }
-            if (il <= right) {
-                parts_.push_back({il, right, above});
             }
         }
         for (std::size_t i = 0; i < corners_.size(); ++i) {
             corners_of_[welded_[i]] = 0;
+        }
+    }
+    // The corners [left, right] with their bounds.
+    Part part_of(int left, int right) const {
+        Part part{left, right, {}};
+        for (int l = left; l <= right; ++l) {
+            part.bounds.add(lanes(corners_[std::size_t(l)]));
+        }
+        return part;
+    }
+    // How a part was split: the channel and the middle, and its sides (either may be empty).
+    struct Split {
+        std::size_t ch = 0;
+        float sep = 0;
+        Part below, above;
+    };
+    // One step of MergeVertsFast on a part: false when the part is not split further (its
+    // corners' welded vertices are then numbered), else its sides.
+    bool split(const Part &part, Split &out) {
+        Corner *const cs = corners_.data();
+        const int left = part.left, right = part.right;
+        if (left > right) {
+            return false;
+        }
+        if (std::uint32_t(right - left + 1) == corners_of_[welded_[cs[left].slot]]) {
+            keep(std::size_t(left));
+            return false;
+        }
+        const Lanes mn = part.bounds.mn, mx = part.bounds.mx;
+        const float dx = mx[0] - mn[0], dy = mx[1] - mn[1], dz = mx[2] - mn[2];
+        const std::size_t ch = dy > dx && dy > dz ? 1 : dz > dx ? 2 : 0;
+        const float sep = 0.5f * (mx[ch] + mn[ch]);
+        // A part that cannot be split: its middle is not strictly inside its bounds. Written so
+        // that a NaN middle (infinite positions of both signs) ends the split too, as the
+        // reference's isfinite check does; any other split leaves each side smaller.
+        if (!(sep < mx[ch] && sep > mn[ch])) {
+            for (int l = left; l <= right; ++l) {
+                keep(std::size_t(l));
+            }
+            return false;
+        }
+        Bounds below, above; // of the corners sorted left (< sep) and right
+        int il = left, ir = right;
+        while (il < ir) {
+            while (il < ir && cs[il].p[ch] < sep) {
+                below.add(lanes(cs[il]));
+                ++il;
+            }
+            while (il < ir && !(cs[ir].p[ch] < sep)) {
+                above.add(lanes(cs[ir]));
+                --ir;
+            }
+            if (il < ir) {
+                std::swap(cs[il], cs[ir]);
+                below.add(lanes(cs[il]));
+                above.add(lanes(cs[ir]));
+                ++il;
+                --ir;
+            }
+        }
+        if (il == ir) {
+            if (cs[ir].p[ch] < sep) {
+                below.add(lanes(cs[il]));
+                ++il;
+            } else {
+                above.add(lanes(cs[ir]));
+                --ir;
+            }
+        }
+        out.ch = ch;
+        out.sep = sep;
+        out.below = {left, ir, below};
+        out.above = {il, right, above};
+        return true;
+    }
+
+    // The lazy numbering's record of the reference's partition of each cell: a part, and once it
+    // is split, where its sides are (`below`, and `below` + 1 above).
+    struct Node {
+        Part part;
+        std::size_t ch = 0;
+        float sep = 0;
+        int below = kPending;
+    };
+    static constexpr int kPending = -1; // not split yet
+    static constexpr int kLeaf = -2;    // not split further: its vertices numbered
+
+    // Numbers `v` by splitting only the parts that hold its corners, from its cell's whole.
+    void number_by_descent(std::uint32_t v) {
+        const std::size_t c = cell_of_vertex(v);
+        if (cell_root_[c] < 0) {
+            const std::uint32_t begin = cell_start_[c], end = cell_start_[c + 1];
+            for (std::uint32_t i = begin; i < end; ++i) {
+                const std::uint32_t w = indices_[cell_order_[i]];
+                const float *p = positions_ + std::size_t(w) * 3;
+                corners_[i] = {{p[0], p[1], p[2]}, i};
+                code_[i] = reference_code(cell_order_[i]);
+                welded_[i] = rep_[w];
+                ++corners_of_[rep_[w]];
+            }
+            cell_root_[c] = int(nodes_.size());
+            nodes_.push_back({part_of(int(begin), int(end) - 1)});
+        }
+        const float *p = positions_ + std::size_t(v) * 3;
+        for (int i = cell_root_[c]; number_[v] == kNoCode;) {
+            if (nodes_[std::size_t(i)].below == kPending) {
+                Split sides;
+                if (!split(nodes_[std::size_t(i)].part, sides)) {
+                    nodes_[std::size_t(i)].below = kLeaf;
+                    break;
+                }
+                Node &node = nodes_[std::size_t(i)];
+                node.ch = sides.ch;
+                node.sep = sides.sep;
+                node.below = int(nodes_.size());
+                nodes_.push_back({sides.below});
+                nodes_.push_back({sides.above});
+            }
+            const Node &node = nodes_[std::size_t(i)];
+            if (node.below == kLeaf) {
+                break;
+            }
+            i = node.below + (p[node.ch] < node.sep ? 0 : 1);
         }
     }
 
@@ -388,36 +485,70 @@ class ReferenceWeld {
     const ScratchVector<std::uint32_t> &rep_;
     HugeVector<std::uint32_t> number_;     // by dot3's representative vertex
     HugeVector<std::uint32_t> corners_of_; // by it: its corners in the loaded cell
-    std::vector<Corner> corners_;          // the loaded cell's
-    std::vector<std::uint32_t> code_;      // by slot: the corner's reference number
-    std::vector<std::uint32_t> welded_;    // by slot: its welded vertex
+    ScratchVector<Corner> corners_;        // the loaded cell's (index_cells: every cell's)
+    ScratchVector<std::uint32_t> code_;    // by slot: the corner's reference number
+    ScratchVector<std::uint32_t> welded_;  // by slot: its welded vertex
     std::vector<Part> parts_;
+    // index_cells(): the corners in cell order, each cell's start, and its partition's root in
+    // nodes_ (-1 until its corners are loaded).
+    ScratchVector<std::uint32_t> cell_order_;
+    std::vector<std::uint32_t> cell_start_;
+    std::vector<int> cell_root_;
+    std::vector<Node> nodes_;
     int axis_ = 0;
     float lo_ = 0, hi_ = 0;
 };
 
-// An edge as the reference sorts it: its ends' numbers and dot3's index of it (face * 3 + corner).
+// An edge as the reference sorts it on its lower end's number: the range that number lies in
+// (lo == hi once it is known exactly) and dot3's index of the edge (face * 3 + corner). A welded
+// vertex's number is one of its corners' numbers, so it lies between its first and its last; most
+// of the sort's comparisons are decided by those bounds alone, and only the edges whose range
+// holds a pivot need their ends numbered (their cells of the reference's weld partitioned).
 struct RefEdge {
-    std::uint32_t lower, upper, edge;
+    std::uint32_t lo, hi, edge;
 };
 
 // The reference's quicksort of its edges on the lower end (QuickSortEdges, channel 0), as far as it
 // decides where the edges with the highest lower end, `top`, go: each part is split as the
 // reference splits it (the pivot drawn from a seed that each split passes on to its parts), but
 // only parts holding such edges are split further. They end as the array's last edges, in the
-// reference's order.
-void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std::uint32_t top) {
+// reference's order. `exact(e)` makes an edge's range its number (lo = hi); a comparison the
+// ranges decide is the one the numbers would give.
+template <class Exact>
+void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std::uint32_t top,
+                             const Exact &exact) {
     struct Part {
         int left, right;
         std::uint32_t seed;
     };
+    const auto is_top = [&](RefEdge &e) {
+        if (e.lo > top || e.hi < top) {
+            return false;
+        }
+        exact(e);
+        return e.lo == top;
+    };
     const auto holds_top = [&](int left, int right) {
         for (int i = left; i <= right; ++i) {
-            if (edges[i].lower == top) {
+            if (is_top(edges[i])) {
                 return true;
             }
         }
         return false;
+    };
+    const auto less = [&](RefEdge &e, std::uint32_t mid) {
+        if (e.hi < mid || e.lo >= mid) {
+            return e.hi < mid;
+        }
+        exact(e);
+        return e.lo < mid;
+    };
+    const auto greater = [&](RefEdge &e, std::uint32_t mid) {
+        if (e.lo > mid || e.hi <= mid) {
+            return e.lo > mid;
+        }
+        exact(e);
+        return e.lo > mid;
     };
     std::vector<Part> parts{{0, count - 1, seed}};
     while (!parts.empty()) {
@@ -428,7 +559,12 @@ void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std:
             continue;
         }
         if (n == 2) {
-            if (edges[p.left].lower > edges[p.right].lower) {
+            RefEdge &l = edges[p.left];
+            if (l.lo <= edges[p.right].hi) {
+                exact(l);
+                exact(edges[p.right]);
+            }
+            if (l.lo > edges[p.right].lo) {
                 std::swap(edges[p.left], edges[p.right]);
             }
             continue;
@@ -436,13 +572,15 @@ void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std:
         const std::uint32_t t = p.seed & 31;
         const std::uint32_t rotated = t == 0 ? p.seed : (p.seed << t) | (p.seed >> (32 - t));
         const std::uint32_t s = p.seed + rotated + 3;
-        const std::uint32_t mid = edges[p.left + int(s % std::uint32_t(n))].lower;
+        RefEdge &pivot = edges[p.left + int(s % std::uint32_t(n))];
+        exact(pivot);
+        const std::uint32_t mid = pivot.lo;
         int il = p.left, ir = p.right;
         do {
-            while (edges[il].lower < mid) {
+            while (less(edges[il], mid)) {
                 ++il;
             }
-            while (edges[ir].lower > mid) {
+            while (greater(edges[ir], mid)) {
                 --ir;
             }
             if (il <= ir) {
@@ -479,6 +617,7 @@ struct MikkTSpace {
         if (reference_last_run_differs(last_run)) {
             run_edges = pair_last_run(last_run);
         }
+        numbering.reset(); // its cells' corners: not read again
         pair_neighbours();
         for (const std::uint32_t e : run_edges) {
             int &n = info[e / 3].neighbor[e % 3];
@@ -487,8 +626,19 @@ struct MikkTSpace {
         build_groups();
         group_spaces();
         degenerate_corners();
+        // The per-triangle scratch is not read once every corner has its space: freed before
+        // the output is made, so that the two are never held at once.
+        release(info);
+        release(groups);
+        release(group_faces);
+        release(tri);
+        release(good);
+        release(first_code);
+        release(last_code);
+        release(degenerate);
         emit_vertices();
     }
+    template <class V> static void release(V &v) { V().swap(v); }
 
     Vec3 pos(std::uint32_t v) const { return load3(&m.positions[v * 3]); }
     /// The normal the reference projects with (as given); unit_normal for dot3's own frames.
@@ -507,9 +657,10 @@ struct MikkTSpace {
         // in the groups; the good ones keep their order, as in the reference.
         tri.reserve(nt_all * 3);
         good.reserve(nt_all);
-        // For the reference's numbering (reference_last_run_differs): each welded vertex's first
-        // corner, and the bounding box of all corners.
+        // For the reference's numbering (reference_last_run_differs, pair_last_run): each welded
+        // vertex's first and last corner, and the bounding box of all corners.
         first_code.assign(nv, kNoCode);
+        last_code.resize(nv);
         if (nt_all > 0) {
             box_lo = box_hi = pos(rep[m.indices[0]]);
         }
@@ -521,6 +672,9 @@ struct MikkTSpace {
             first_code[a] = std::min(first_code[a], code);
             first_code[b] = std::min(first_code[b], code + 1);
             first_code[c] = std::min(first_code[c], code + 2);
+            last_code[a] = code; // triangles come in order: the last written is the last
+            last_code[b] = code + 1;
+            last_code[c] = code + 2;
             for (const Vec3 &p : {pa, pb, pc}) {
                 box_lo = {std::min(box_lo.x, p.x), std::min(box_lo.y, p.y),
                           std::min(box_lo.z, p.z)};
@@ -737,14 +891,20 @@ struct MikkTSpace {
         return most > 2 || (most == 2 && several);
     }
 
-    /// The reference's numbers of every welded vertex, computed once (last_run_of_all and
-    /// pair_last_run both need them).
-    const ReferenceWeld &all_numbers() {
-        if (!all_numbered) {
-            all_numbered.emplace(m.positions.data(), m.indices, rep, box_lo, box_hi);
-            all_numbered->number_all();
+    /// The reference's numbering of the welded vertices, made once for the mesh and numbering
+    /// each cell of its weld when a vertex there is first asked for (pair_last_run), or all of
+    /// them (last_run_of_all).
+    ReferenceWeld &lazy_numbers() {
+        if (!numbering) {
+            numbering.emplace(m.positions.data(), m.indices, rep, box_lo, box_hi);
+            numbering->index_cells();
         }
-        return *all_numbered;
+        return *numbering;
+    }
+    const ReferenceWeld &all_numbers() {
+        ReferenceWeld &numbers = lazy_numbers();
+        numbers.number_all();
+        return numbers;
     }
 
     /// The number of the last run's vertex when every vertex is numbered (a mesh whose last
@@ -765,20 +925,35 @@ struct MikkTSpace {
     /// running the other way that follows it in that run. The run's edges left unpaired are
     /// marked kUnpaired, so that pair_neighbours leaves them so. Returns the run's edges.
     std::vector<std::uint32_t> pair_last_run(std::uint32_t last_run) {
-        const ReferenceWeld &numbers = all_numbers();
+        ReferenceWeld &numbers = lazy_numbers();
         const std::size_t n = nt * 3;
+        const auto ends = [&](std::uint32_t e) {
+            return std::pair{tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]};
+        };
+        // Each edge's lower number lies between the lesser of its ends' first corners and the
+        // lesser of their last ones.
         ScratchVector<RefEdge> edges(n);
         for (std::size_t e = 0; e < n; ++e) {
-            const std::uint32_t a = numbers.number(tri[e]);
-            const std::uint32_t b = numbers.number(tri[e % 3 == 2 ? e - 2 : e + 1]);
-            edges[e] = {std::min(a, b), std::max(a, b), std::uint32_t(e)};
+            const auto [a, b] = ends(std::uint32_t(e));
+            edges[e] = {std::min(first_code[a], first_code[b]),
+                        std::min(last_code[a], last_code[b]), std::uint32_t(e)};
         }
+        const auto exact = [&](RefEdge &r) {
+            if (r.lo != r.hi) {
+                const auto [a, b] = ends(r.edge);
+                r.lo = r.hi = std::min(numbers.number_lazily(a), numbers.number_lazily(b));
+            }
+        };
         constexpr std::uint32_t kSeed = 39871946; // the reference's INTERNAL_RND_SORT_SEED
-        reference_quicksort_top(edges.data(), int(n), kSeed, last_run);
+        reference_quicksort_top(edges.data(), int(n), kSeed, last_run, exact);
         // The run is at the end, as in the reference's array; its runs of one edge but the last
         // sorted on the face (the edge's index, face * 3 + corner, sorts as the face).
         std::size_t first = n;
-        while (first > 0 && edges[first - 1].lower == last_run) {
+        while (first > 0) {
+            exact(edges[first - 1]);
+            if (edges[first - 1].lo != last_run) {
+                break;
+            }
             --first;
         }
         // Pairing a run is quadratic in its edges to one vertex, as the reference's is: a run
@@ -788,29 +963,37 @@ struct MikkTSpace {
         if (n - first > kLongestRun) {
             return {};
         }
-        for (std::size_t i = first; i < n;) {
+        // The run's edges in its order, with their upper ends' numbers.
+        struct RunEdge {
+            std::uint32_t upper, edge;
+        };
+        std::vector<RunEdge> run(n - first);
+        for (std::size_t i = first; i < n; ++i) {
+            const auto [a, b] = ends(edges[i].edge);
+            run[i - first] = {std::max(numbers.number_lazily(a), numbers.number_lazily(b)),
+                              edges[i].edge};
+        }
+        const std::size_t count = run.size();
+        for (std::size_t i = 0; i < count;) {
             std::size_t j = i;
-            while (j < n && edges[j].upper == edges[i].upper) {
+            while (j < count && run[j].upper == run[i].upper) {
                 ++j;
             }
-            if (j < n) {
-                std::sort(edges.begin() + std::ptrdiff_t(i), edges.begin() + std::ptrdiff_t(j),
-                          [](const RefEdge &x, const RefEdge &y) { return x.edge < y.edge; });
+            if (j < count) {
+                std::sort(run.begin() + std::ptrdiff_t(i), run.begin() + std::ptrdiff_t(j),
+                          [](const RunEdge &x, const RunEdge &y) { return x.edge < y.edge; });
             }
             i = j;
         }
-        const auto ends = [&](std::uint32_t e) {
-            return std::pair{tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]};
-        };
-        for (std::size_t i = first; i < n; ++i) {
-            const std::uint32_t ea = edges[i].edge;
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::uint32_t ea = run[i].edge;
             int &na = info[ea / 3].neighbor[ea % 3];
             if (na != -1) {
                 continue;
             }
             const auto [a0, a1] = ends(ea);
-            for (std::size_t j = i + 1; j < n && edges[j].upper == edges[i].upper; ++j) {
-                const std::uint32_t eb = edges[j].edge;
+            for (std::size_t j = i + 1; j < count && run[j].upper == run[i].upper; ++j) {
+                const std::uint32_t eb = run[j].edge;
                 int &nb = info[eb / 3].neighbor[eb % 3];
                 const auto [b0, b1] = ends(eb);
                 if (b0 == a1 && b1 == a0 && nb == -1) {
@@ -820,13 +1003,13 @@ struct MikkTSpace {
                 }
             }
         }
-        std::vector<std::uint32_t> run(n - first);
-        for (std::size_t i = first; i < n; ++i) {
-            int &ni = info[edges[i].edge / 3].neighbor[edges[i].edge % 3];
+        std::vector<std::uint32_t> run_edges(count);
+        for (std::size_t i = 0; i < count; ++i) {
+            int &ni = info[run[i].edge / 3].neighbor[run[i].edge % 3];
             ni = ni == -1 ? kUnpaired : ni;
-            run[i - first] = edges[i].edge;
+            run_edges[i] = run[i].edge;
         }
-        return run;
+        return run_edges;
     }
 
     /// Groups of faces around each vertex.
@@ -835,6 +1018,9 @@ struct MikkTSpace {
         // in orientation. A zero-area triangle takes the orientation of the first group that
         // reaches it (the reference's one order dependency, reproduced by visiting in the same
         // depth-first order).
+        // A group lists its faces by their corner on its vertex, face << 2 | corner: faces below
+        // 2^30 (32-bit indices, 3 a triangle, and every caller budgets far below that).
+        assert(nt < (std::size_t(1) << 30));
         groups.reserve(nt * 3 / 2 + 1);
         group_faces.reserve(nt * 3);
         std::vector<std::uint32_t> stack;
@@ -847,20 +1033,19 @@ struct MikkTSpace {
                 stack.pop_back();
                 TriInfo &ti = info[f];
                 const int c = corner_of(f, g.vertex);
-                if (ti.group[c] != -1) {
+                if (ti.flags & (kGrouped << c)) {
                     continue; // already in this group, or in another
                 }
-                if ((ti.flags & kGroupWithAny) && ti.group[0] == -1 && ti.group[1] == -1 &&
-                    ti.group[2] == -1) {
+                if ((ti.flags & kGroupWithAny) && !(ti.flags & kAnyGrouped)) {
                     ti.flags = std::uint8_t((ti.flags & ~kOrientPreserving) |
                                             (g.orient ? kOrientPreserving : 0));
                 }
                 if (bool(ti.flags & kOrientPreserving) != g.orient) {
                     continue;
                 }
-                group_faces.push_back(f);
+                group_faces.push_back(f << 2 | std::uint32_t(c));
                 ++g.count;
-                ti.group[c] = gi;
+                ti.flags = std::uint8_t(ti.flags | kGrouped << c);
                 const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
                 // Depth first, left before right, as the reference's recursion.
                 if (right >= 0) {
@@ -874,7 +1059,7 @@ struct MikkTSpace {
         for (std::size_t f = 0; f < nt; ++f) {
             for (int c = 0; c < 3; ++c) {
                 TriInfo &ti = info[f];
-                if ((ti.flags & kGroupWithAny) || ti.group[c] != -1) {
+                if (ti.flags & (kGroupWithAny | kGrouped << c)) {
                     continue;
                 }
                 const int gi = int(groups.size());
@@ -882,8 +1067,8 @@ struct MikkTSpace {
                                        bool(ti.flags & kOrientPreserving),
                                        std::uint32_t(group_faces.size()), 0});
                 Group &g = groups.back();
-                ti.group[c] = gi;
-                group_faces.push_back(std::uint32_t(f));
+                ti.flags = std::uint8_t(ti.flags | kGrouped << c);
+                group_faces.push_back(std::uint32_t(f << 2 | std::size_t(c)));
                 ++g.count;
                 const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
                 if (left >= 0) {
@@ -904,7 +1089,8 @@ struct MikkTSpace {
         // > -1); faces are summed in ascending order, as the reference sorts them.
         // Each group reads the triangles' derivatives and writes only its own corners (a corner
         // is in one group), so groups are independent: in parallel.
-        corner.resize(nt_all * 3);
+        corner_os.resize(nt_all * 3);
+        corner_state.assign(nt_all * 3, 0);
         parallel_for(groups.size(), threads,
                      [this](std::size_t begin, std::size_t end) { group_spaces(begin, end); });
     }
@@ -921,18 +1107,18 @@ struct MikkTSpace {
         // (fans of near-opposite faces), so such a sum is taken again with the reference's acos.
         constexpr float kCancellation = 1.0f / 64;
         // `projected`, where given, holds each face's derivative already projected as here.
+        // The faces are given by their corners on the group's vertex (face << 2 | corner).
         const auto weighted_sum = [&](const std::uint32_t *faces, const Vec3 *projected,
-                                      std::size_t count, std::uint32_t vertex, Vec3 n, bool exact,
-                                      float &weight) {
+                                      std::size_t count, Vec3 n, bool exact, float &weight) {
             Vec3 sum;
             weight = 0;
             for (std::size_t i = 0; i < count; ++i) {
-                const std::uint32_t t = faces[i];
+                const std::uint32_t t = faces[i] >> 2;
                 const TriInfo &ti = info[t];
                 if (ti.flags & kGroupWithAny) {
                     continue; // only valid triangles contribute
                 }
-                const int c = corner_of(t, vertex);
+                const std::uint32_t c = faces[i] & 3;
                 const Vec3 os = projected != nullptr
                                     ? projected[i]
                                     : normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
@@ -950,19 +1136,18 @@ struct MikkTSpace {
             return sum;
         };
         const auto evaluate = [&](const std::uint32_t *faces, const Vec3 *projected,
-                                  std::size_t count, std::uint32_t vertex, Vec3 n) {
+                                  std::size_t count, Vec3 n) {
             float weight;
-            Vec3 sum = weighted_sum(faces, projected, count, vertex, n, false, weight);
+            Vec3 sum = weighted_sum(faces, projected, count, n, false, weight);
             if (!(length(sum) > kCancellation * weight)) {
-                sum = weighted_sum(faces, projected, count, vertex, n, true, weight);
+                sum = weighted_sum(faces, projected, count, n, true, weight);
             }
             return normalized_if_nonzero(sum);
         };
-        const auto write = [&](std::uint32_t f, std::uint32_t vertex, Vec3 os, bool orient) {
-            Space &out_space = corner[good[f] * 3 + std::size_t(corner_of(f, vertex))];
-            out_space.os = os;
-            out_space.orient = orient;
-            out_space.assigned = true;
+        const auto write = [&](std::uint32_t face_corner, Vec3 os, bool orient) {
+            const std::size_t k = good[face_corner >> 2] * 3 + (face_corner & 3);
+            corner_os[k] = os;
+            corner_state[k] = std::uint8_t(kAssigned | (orient ? kOrient : 0));
         };
         for (std::size_t gi = first; gi < last; ++gi) {
             const Group &g = groups[gi];
@@ -974,7 +1159,7 @@ struct MikkTSpace {
             proj_t.resize(k);
             Vec3 mean_s, mean_t;
             for (std::size_t i = 0; i < k; ++i) {
-                const TriInfo &ti = info[sorted[i]];
+                const TriInfo &ti = info[sorted[i] >> 2];
                 proj_s[i] = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
                 proj_t[i] = normalized_if_nonzero(ti.ot - dot(n, ti.ot) * n);
                 mean_s += proj_s[i];
@@ -989,9 +1174,9 @@ struct MikkTSpace {
                     dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
             }
             if (one_subgroup) {
-                const Vec3 os = evaluate(sorted.data(), proj_s.data(), k, g.vertex, n);
+                const Vec3 os = evaluate(sorted.data(), proj_s.data(), k, n);
                 for (std::uint32_t f : sorted) {
-                    write(f, g.vertex, os, g.orient);
+                    write(f, os, g.orient);
                 }
                 continue;
             }
@@ -1003,7 +1188,8 @@ struct MikkTSpace {
                 members.clear();
                 for (std::size_t j = 0; j < k; ++j) {
                     const std::uint32_t t = sorted[j];
-                    const bool any = ((info[f].flags | info[t].flags) & kGroupWithAny) != 0;
+                    const bool any =
+                        ((info[f >> 2].flags | info[t >> 2].flags) & kGroupWithAny) != 0;
                     if (any || f == t ||
                         (dot(proj_s[i], proj_s[j]) > kThresholdCos &&
                          dot(proj_t[i], proj_t[j]) > kThresholdCos)) {
@@ -1024,10 +1210,9 @@ struct MikkTSpace {
                 if (l == subgroup_offset.size()) {
                     subgroup_offset.push_back(std::uint32_t(subgroup_faces.size()));
                     subgroup_faces.insert(subgroup_faces.end(), members.begin(), members.end());
-                    subgroup_os.push_back(
-                        evaluate(members.data(), nullptr, members.size(), g.vertex, n));
+                    subgroup_os.push_back(evaluate(members.data(), nullptr, members.size(), n));
                 }
-                write(f, g.vertex, subgroup_os[l], g.orient);
+                write(f, subgroup_os[l], g.orient);
             }
         }
     }
@@ -1045,7 +1230,8 @@ struct MikkTSpace {
                 for (int c = 0; c < 3; ++c) {
                     const std::uint32_t w = rep[m.indices[t * 3 + std::size_t(c)]];
                     if (first[w] != UINT32_MAX) {
-                        corner[t * 3 + std::size_t(c)] = corner[first[w]];
+                        corner_os[t * 3 + std::size_t(c)] = corner_os[first[w]];
+                        corner_state[t * 3 + std::size_t(c)] = corner_state[first[w]];
                     }
                 }
             }
@@ -1068,11 +1254,10 @@ struct MikkTSpace {
         }
         for (std::size_t k = 0; k < nt_all * 3; ++k) {
             const std::uint32_t v = m.indices[k];
-            const Space &s = corner[k];
             const Vec3 n = unit_normal(v);
-            Vec3 t = s.os;
-            float w = s.orient ? 1.0f : -1.0f;
-            const bool fallback = !s.assigned || !not_zero(t) || !finite(t);
+            Vec3 t = corner_os[k];
+            float w = (corner_state[k] & kOrient) ? 1.0f : -1.0f;
+            const bool fallback = !(corner_state[k] & kAssigned) || !not_zero(t) || !finite(t);
             if (fallback) {
                 // The reference leaves such corners at its default (1, 0, 0); dot3 gives them a
                 // frame from the normal instead, and counts them.
@@ -1133,17 +1318,19 @@ struct MikkTSpace {
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
     const ScratchVector<std::uint32_t> rep;
-    HugeVector<std::uint32_t> first_code;      // by welded vertex: its first corner's number
-    Vec3 box_lo, box_hi;                       // of all corners
-    std::optional<ReferenceWeld> all_numbered; // all_numbers()
-    HugeVector<std::uint32_t> tri;             // welded corner vertices of good triangles, 3 each
-    HugeVector<std::uint32_t> good;            // original triangle of each good triangle
+    HugeVector<std::uint32_t> first_code;   // by welded vertex: its first corner's number
+    ScratchVector<std::uint32_t> last_code; // and its last (set where it has corners)
+    Vec3 box_lo, box_hi;                    // of all corners
+    std::optional<ReferenceWeld> numbering; // lazy_numbers()
+    HugeVector<std::uint32_t> tri;          // welded corner vertices of good triangles, 3 each
+    HugeVector<std::uint32_t> good;         // original triangle of each good triangle
     std::vector<std::uint32_t> degenerate;
     std::size_t nt = 0;
     HugeVector<TriInfo> info;
     HugeVector<Group> groups;
     HugeVector<std::uint32_t> group_faces;
-    HugeVector<Space> corner;
+    HugeVector<Vec3> corner_os;            // by corner of the input: its tangent
+    HugeVector<std::uint8_t> corner_state; // and kAssigned, kOrient
 };
 
 } // namespace
