@@ -657,6 +657,30 @@ TEST(SceneInput, SamplerWrapModesReachEveryTextureReference) {
     EXPECT_EQ(scene->materials[0].base_color_texture.wrap_s, 10497);
 }
 
+TEST(SceneInput, SamplerFiltersAreReadAndUndefinedOnesDropped) {
+    GltfAsset a = quad();
+    const int t = a.add_texture(dot3::test::solid_png(4, 4, 200, 100, 50));
+    a.json["samplers"] = {{{"minFilter", 9729}, {"magFilter", 9728}}};
+    a.json["textures"][std::size_t(t)]["sampler"] = 0;
+    a.json["materials"] = {{{"pbrMetallicRoughness", {{"baseColorTexture", {{"index", t}}}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.finish();
+    auto scene = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(scene) << scene.error().message;
+    EXPECT_EQ(scene->materials[0].base_color_texture.min_filter, 9729); // LINEAR
+    EXPECT_EQ(scene->materials[0].base_color_texture.mag_filter, 9728); // NEAREST
+    // A mipmapped value is a min filter only; one glTF does not define reads as none given.
+    a.json["samplers"][0] = {{"minFilter", 9986}, {"magFilter", 9986}};
+    scene = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(scene) << scene.error().message;
+    EXPECT_EQ(scene->materials[0].base_color_texture.min_filter, 9986);
+    EXPECT_EQ(scene->materials[0].base_color_texture.mag_filter, 0);
+    a.json["samplers"][0] = {{"minFilter", 12345}};
+    scene = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(scene) << scene.error().message;
+    EXPECT_EQ(scene->materials[0].base_color_texture.min_filter, 0);
+}
+
 TEST(SceneInput, MaterialExtensionsAreReadAndTheOthersAreNoted) {
     GltfAsset a = quad();
     const int t = a.add_texture(dot3::test::solid_png(4, 4, 200, 100, 50));

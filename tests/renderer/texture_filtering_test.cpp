@@ -148,4 +148,25 @@ TEST(TextureFiltering, Dot3DefaultsToTrilinear) {
     EXPECT_GT(far_contrast(draw(s, o, "dot3-16x")), 2 * far_contrast(one));
 }
 
+TEST(TextureFiltering, PbrSamplesThroughTheSamplersMinFilter) {
+    // A glTF sampler whose min filter is LINEAR reads level 0 alone and without anisotropy (as
+    // three.js does): the stripes stay near their full 0.5 (aliased, not blurred), where the
+    // default trilinear 16x keeps less and 1x almost none. An explicit LINEAR_MIPMAP_LINEAR
+    // draws the default's bytes, and shading dot3 ignores the sampler's filters.
+    Scene s = striped_top();
+    RenderOptions o = oblique(dot3::Shading::pbr);
+    const Image by_default = draw(s, o, "pbr-sampler-default");
+    s.materials[0].base_color_texture.min_filter = 9987; // LINEAR_MIPMAP_LINEAR
+    EXPECT_EQ(draw(s, o, "pbr-sampler-trilinear").rgba, by_default.rgba);
+    s.materials[0].base_color_texture.min_filter = 9729; // LINEAR
+    const double level_zero = far_contrast(draw(s, o, "pbr-sampler-linear"));
+    EXPECT_GT(level_zero, 0.3);
+    EXPECT_GT(level_zero, far_contrast(by_default) + 0.05);
+    RenderOptions d = oblique(dot3::Shading::dot3);
+    d.tone_mapping.reset();
+    const Image dot3_linear = draw(s, d, "dot3-sampler-linear");
+    s.materials[0].base_color_texture.min_filter = 0;
+    EXPECT_EQ(draw(s, d, "dot3-sampler-none").rgba, dot3_linear.rgba);
+}
+
 } // namespace

@@ -31,6 +31,11 @@ struct TextureRef {
     /// The glTF sampler's wrap modes along u and v: 10497 REPEAT (the default), 33071
     /// CLAMP_TO_EDGE or 33648 MIRRORED_REPEAT (glTF's numbers, which are OpenGL's).
     int wrap_s = 10497, wrap_t = 10497;
+    /// The glTF sampler's filters, OpenGL's numbers as glTF writes them: min one of 9728 NEAREST,
+    /// 9729 LINEAR (neither reads the mip chain), 9984-9987 the mipmapped ones; mag 9728 or 9729.
+    /// 0 where the sampler gives none. Shading pbr samples through them, as glTF viewers do (an
+    /// absent min filter is trilinear); shading dot3 always filters trilinearly.
+    int min_filter = 0, mag_filter = 0;
     bool has_transform() const {
         return offset[0] != 0 || offset[1] != 0 || rotation != 0 || scale[0] != 1 || scale[1] != 1;
     }

@@ -185,16 +185,27 @@ GLuint upload_texture(Resources &res, const Image &image, detail::TextureUse use
 }
 
 // The bound 2D texture's sampler state for one draw: the wrap modes from the reference that
-// reads it (glTF's sampler numbers are GL's own) and the request's anisotropy. One texture read
-// through references with other samplers, or by requests with other anisotropy, gets each one's
-// state as it is bound for a draw.
-void set_wrap(GLuint texture, const TextureRef &ref, float anisotropy) {
-    if (texture != 0) {
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GLint(ref.wrap_s));
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GLint(ref.wrap_t));
-        if (anisotropy > 0) {
-            glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY, anisotropy);
-        }
+// reads it (glTF's sampler numbers are GL's own), its filters when `sampler_filters`, and the
+// request's anisotropy. Under shading pbr a min filter of NEAREST or LINEAR reads level 0 alone
+// and without anisotropy, as three.js and the Khronos viewer sample it (llvmpipe's anisotropic
+// filter blurs even a level-0 read, and the mip chain would pull a clamped edge inward);
+// otherwise trilinear. One texture read through references with other samplers, or by requests
+// with other anisotropy, gets each one's state as it is bound for a draw.
+void set_wrap(GLuint texture, const TextureRef &ref, float anisotropy, bool sampler_filters) {
+    if (texture == 0) {
+        return;
+    }
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GLint(ref.wrap_s));
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GLint(ref.wrap_t));
+    const GLint min_filter =
+        sampler_filters && ref.min_filter != 0 ? GLint(ref.min_filter) : GL_LINEAR_MIPMAP_LINEAR;
+    const GLint mag_filter =
+        sampler_filters && ref.mag_filter != 0 ? GLint(ref.mag_filter) : GL_LINEAR;
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, min_filter);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, mag_filter);
+    if (anisotropy > 0) {
+        const bool level_zero = min_filter == GL_NEAREST || min_filter == GL_LINEAR;
+        glTexParameterf(GL_TEXTURE_2D, GL_TEXTURE_MAX_ANISOTROPY, level_zero ? 1.0f : anisotropy);
     }
 }
 
@@ -721,7 +732,7 @@ struct SceneDraw {
             const GLint unit = kFirstExtensionUnit + GLint(i);
             glActiveTexture(GLenum(GL_TEXTURE0 + unit));
             glBindTexture(GL_TEXTURE_2D, d.extension_maps[i]);
-            set_wrap(d.extension_maps[i], m.*e.ref, anisotropy);
+            set_wrap(d.extension_maps[i], m.*e.ref, anisotropy, pbr);
             glUniform1i(glGetUniformLocation(prog, ("u_" + std::string(e.name) + "_map").c_str()),
                         unit);
         }
@@ -746,7 +757,7 @@ struct SceneDraw {
             glActiveTexture(GLenum(GL_TEXTURE0 + 6 + u));
             glBindTexture(GL_TEXTURE_2D, units[u]);
             if (u < 2) {
-                set_wrap(units[u], *refs[u], anisotropy);
+                set_wrap(units[u], *refs[u], anisotropy, pbr);
             }
             glUniform1i(loc(names[u]), 6 + u);
         }
@@ -794,7 +805,7 @@ struct SceneDraw {
             glActiveTexture(GLenum(GL_TEXTURE0 + u));
             glBindTexture(u >= 3 ? GL_TEXTURE_BUFFER : GL_TEXTURE_2D, units[u]);
             if (u < 3) {
-                set_wrap(units[u], *refs[u], anisotropy);
+                set_wrap(units[u], *refs[u], anisotropy, pbr);
             }
             glUniform1i(loc(names[u]), u);
         }

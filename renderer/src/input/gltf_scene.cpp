@@ -52,6 +52,13 @@ int wrap_mode(int mode) {
     return mode == 33071 || mode == 33648 ? mode : 10497;
 }
 
+// A sampler's filter as dot3 keeps it: glTF's values (NEAREST, LINEAR and, for the min filter, the
+// four mipmapped ones), else 0 (none given; the validator's findings name a bad one).
+int filter_mode(int mode, bool min) {
+    const bool mipmapped = mode >= 9984 && mode <= 9987;
+    return mode == 9728 || mode == 9729 || (min && mipmapped) ? mode : 0;
+}
+
 TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
                        const tinygltf::ExtensionMap &ext) {
     TextureRef r;
@@ -64,6 +71,8 @@ TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
         sampler >= 0 && std::size_t(sampler) < model.samplers.size()) {
         r.wrap_s = wrap_mode(model.samplers[std::size_t(sampler)].wrapS);
         r.wrap_t = wrap_mode(model.samplers[std::size_t(sampler)].wrapT);
+        r.min_filter = filter_mode(model.samplers[std::size_t(sampler)].minFilter, true);
+        r.mag_filter = filter_mode(model.samplers[std::size_t(sampler)].magFilter, false);
     }
     if (auto it = ext.find("KHR_texture_transform"); it != ext.end() && it->second.IsObject()) {
         const auto &t = it->second;
