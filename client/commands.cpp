@@ -492,8 +492,9 @@ int cmd_tangents(const std::vector<std::string> &raw) {
                    [](unsigned char c) { return char(std::tolower(c)); });
     if (server.empty() && ext == ".glb" && !same_file(input, output)) {
         // A GLB in-process: read where the page cache holds it, written in one pass, never held
-        // whole (the output is written before the mapping of its input goes). Once parsed, the
-        // mapping's pages are dropped: the model holds its own copy of the BIN chunk.
+        // whole (the output is written before the mapping of its input goes). The BIN chunk is
+        // read and written from the mapping; only when the model holds a copy of it (compressed
+        // data) are the mapping's pages dropped once parsed.
         auto mapped = MappedFile::open(input);
         if (!mapped) {
             return fail(mapped.error());

@@ -59,15 +59,17 @@ struct Appendix {
 };
 
 // One buffer for the whole model when it has none or several (a GLB holds one BIN chunk); a
-// model with one buffer keeps it as it is.
-void merge_buffers(tinygltf::Model &m) {
+// model with one buffer keeps it as it is (where it lies, when borrowed).
+void merge_buffers(gltf::LoadedModel &loaded) {
+    tinygltf::Model &m = loaded.model;
     if (m.buffers.size() == 1) {
         return;
     }
+    const gltf::ModelData data(loaded);
     std::vector<unsigned char> merged;
     std::size_t total = 0;
-    for (const auto &b : m.buffers) {
-        total += b.data.size() + 3;
+    for (std::size_t b = 0; b < m.buffers.size(); ++b) {
+        total += data.buffer(int(b)).size() + 3;
     }
     merged.reserve(total);
     std::vector<std::size_t> base(m.buffers.size());
@@ -76,7 +78,8 @@ void merge_buffers(tinygltf::Model &m) {
             merged.push_back(0);
         }
         base[b] = merged.size();
-        merged.insert(merged.end(), m.buffers[b].data.begin(), m.buffers[b].data.end());
+        const auto bytes = data.buffer(int(b));
+        merged.insert(merged.end(), bytes.begin(), bytes.end());
     }
     for (auto &v : m.bufferViews) {
         v.byteOffset += base[std::size_t(v.buffer)];
@@ -86,6 +89,7 @@ void merge_buffers(tinygltf::Model &m) {
     one.data = std::move(merged);
     m.buffers.clear();
     m.buffers.push_back(std::move(one));
+    loaded.bin = {}; // buffer 0 is the merged copy now
 }
 
 // A new view of buffer 0 over `bytes` appended (4-aligned, as accessors need); `bytes` must stay
@@ -142,10 +146,12 @@ int components_of(const tinygltf::Accessor &a) {
 // buffers and their merged copy, then per triangle primitive the rewritten attributes (at most
 // 3 vertices a triangle where the basis splits or flat normals are made) with NORMAL, TANGENT
 // and 32-bit indices, held in the merged buffer, the serialized GLB and the answer.
-Result<std::size_t> check_tangents_budget(const tinygltf::Model &m, const LoadLimits &limits) {
+Result<std::size_t> check_tangents_budget(const gltf::LoadedModel &loaded,
+                                          const LoadLimits &limits) {
+    const tinygltf::Model &m = loaded.model;
     std::size_t buffers = 0, written = 0;
-    for (const auto &b : m.buffers) {
-        buffers = saturating_mul_add(1, buffers, b.data.size());
+    for (std::size_t b = 0; b < m.buffers.size(); ++b) {
+        buffers = saturating_mul_add(1, buffers, gltf::ModelData(loaded).buffer(int(b)).size());
     }
     for (const auto &mesh : m.meshes) {
         for (const auto &p : mesh.primitives) {
@@ -216,7 +222,7 @@ struct BasisArrays {
     std::vector<std::uint32_t> own_indices;
 };
 
-Status read_basis_floats(const tinygltf::Model &m, int accessor, int components,
+Status read_basis_floats(const gltf::ModelData &m, int accessor, int components,
                          const LoadLimits &limits, const std::string &what,
                          std::span<const float> &out, std::vector<float> &own) {
     out = gltf::packed_floats(m, accessor, components, limits);
@@ -232,7 +238,7 @@ Status read_basis_floats(const tinygltf::Model &m, int accessor, int components,
     return Ok{};
 }
 
-Status read_basis_arrays(const tinygltf::Model &m, const tinygltf::Primitive &p,
+Status read_basis_arrays(const gltf::ModelData &m, const tinygltf::Primitive &p,
                          const std::string &uv_name, const std::string &where,
                          const LoadLimits &limits, BasisArrays &out) {
     if (auto s = read_basis_floats(m, p.attributes.at("POSITION"), 3, limits, where + " POSITION",
@@ -270,14 +276,15 @@ Status read_basis_arrays(const tinygltf::Model &m, const tinygltf::Primitive &p,
 
 // An attribute re-indexed through the basis's source_vertex, as a new accessor (joint indices
 // stay unsigned integers, as glTF requires; POSITION keeps its bounds).
-Result<int> remap_attribute(tinygltf::Model &m, Appendix &extra, int accessor,
+Result<int> remap_attribute(gltf::LoadedModel &loaded, Appendix &extra, int accessor,
                             const std::string &what,
                             const std::vector<std::uint32_t> &source_vertex,
                             const LoadLimits &limits) {
+    tinygltf::Model &m = loaded.model;
     const int comps = components_of(m.accessors[std::size_t(accessor)]);
     std::span<const float> data;
     std::vector<float> own;
-    if (auto s = read_basis_floats(m, accessor, comps, limits, what, data, own); !s) {
+    if (auto s = read_basis_floats(loaded, accessor, comps, limits, what, data, own); !s) {
         return s.error();
     }
     std::vector<float> out(source_vertex.size() * std::size_t(comps));
@@ -304,7 +311,7 @@ Result<int> remap_attribute(tinygltf::Model &m, Appendix &extra, int accessor,
 }
 
 // Every attribute but TANGENT, and every morph target's, re-indexed through source_vertex.
-Status remap_attributes(tinygltf::Model &m, Appendix &extra, tinygltf::Primitive &p,
+Status remap_attributes(gltf::LoadedModel &m, Appendix &extra, tinygltf::Primitive &p,
                         const std::string &where, const std::vector<std::uint32_t> &source_vertex,
                         const LoadLimits &limits) {
     for (auto &[name, accessor] : p.attributes) {
@@ -333,9 +340,10 @@ Status remap_attributes(tinygltf::Model &m, Appendix &extra, tinygltf::Primitive
 
 // One triangle primitive with UVs: its bases computed, its attributes re-indexed where the
 // basis split vertices (or made flat normals), then TANGENT (and flat NORMAL) added.
-Status add_primitive_tangents(tinygltf::Model &m, Appendix &extra, tinygltf::Primitive &p,
+Status add_primitive_tangents(gltf::LoadedModel &loaded, Appendix &extra, tinygltf::Primitive &p,
                               const std::string &where, BasisMethod method, int threads,
                               const LoadLimits &limits) {
+    tinygltf::Model &m = loaded.model;
     int set = 0;
     if (p.material >= 0 && std::size_t(p.material) < m.materials.size() &&
         m.materials[std::size_t(p.material)].normalTexture.index >= 0) {
@@ -346,7 +354,7 @@ Status add_primitive_tangents(tinygltf::Model &m, Appendix &extra, tinygltf::Pri
         return Ok{};
     }
     BasisArrays in;
-    if (auto s = read_basis_arrays(m, p, uv_name, where, limits, in); !s) {
+    if (auto s = read_basis_arrays(loaded, p, uv_name, where, limits, in); !s) {
         return s;
     }
     const std::size_t n = in.positions.size() / 3;
@@ -362,7 +370,7 @@ Status add_primitive_tangents(tinygltf::Model &m, Appendix &extra, tinygltf::Pri
     }
     const bool identity = basis->source_vertex.size() == n && !basis->flat_normals;
     if (!identity) {
-        if (auto s = remap_attributes(m, extra, p, where, basis->source_vertex, limits); !s) {
+        if (auto s = remap_attributes(loaded, extra, p, where, basis->source_vertex, limits); !s) {
             return s;
         }
     }
@@ -443,10 +451,11 @@ Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &writ
                       int threads, std::vector<std::string> *notes,
                       const std::function<void()> &parsed) {
     gltf::LoadedModel loaded;
-    if (auto s = gltf::load_model(bytes, files, limits, loaded); !s) {
+    // The BIN chunk is read where it lies in `bytes`, never copied (LoadedModel::bin).
+    if (auto s = gltf::load_model(bytes, files, limits, loaded, true); !s) {
         return s;
     }
-    if (parsed) {
+    if (parsed && loaded.bin.empty()) {
         parsed();
     }
     tinygltf::Model &m = loaded.model;
@@ -455,13 +464,14 @@ Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &writ
                          " decoded: the GLB is written uncompressed (asset.extras.dot3_decoded "
                          "says so too)");
     }
-    auto written = check_tangents_budget(m, limits);
+    auto written = check_tangents_budget(loaded, limits);
     if (!written) {
         return written.error();
     }
-    merge_buffers(m);
+    merge_buffers(loaded);
+    const auto bin = gltf::ModelData(loaded).buffer(0);
     Appendix extra;
-    extra.base = (m.buffers[0].data.size() + 3) / 4 * 4;
+    extra.base = (bin.size() + 3) / 4 * 4;
     if (auto s = embed_images(loaded, extra); !s) {
         return s;
     }
@@ -477,20 +487,19 @@ Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &writ
                 p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 continue;
             }
-            if (auto s = add_primitive_tangents(m, extra, p, where, method, threads, limits); !s) {
+            if (auto s = add_primitive_tangents(loaded, extra, p, where, method, threads, limits);
+                !s) {
                 return s;
             }
         }
     }
-    const std::size_t bin_length =
-        extra.size == 0 ? m.buffers[0].data.size() : extra.base + extra.size;
+    const std::size_t bin_length = extra.size == 0 ? bin.size() : extra.base + extra.size;
     auto head = glb_head(m, bin_length);
     if (!head) {
         return head.error();
     }
     // The pieces in file order: header and JSON, buffer 0 where it lies, the appended views, and
     // zeros padding each part to 4.
-    const auto &bin = m.buffers[0].data;
     const std::size_t bin_pad = extra.size == 0 ? 0 : extra.base - bin.size();
     const std::size_t tail_pad = (4 - bin_length % 4) % 4;
     std::vector<std::span<const std::uint8_t>> pieces = {

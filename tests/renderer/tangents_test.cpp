@@ -188,14 +188,44 @@ TEST(Tangents, ThreadsAndPiecesGiveTheSameBytes) {
     }
 }
 
-// Once write_tangents says the input is parsed, it never reads it again: scribbling over the
-// input there leaves the GLB add_tangents writes (so the CLI may drop its mapping's pages).
-TEST(Tangents, InputIsNotReadOnceParsed) {
+// A GLB's BIN chunk is read and written where it lies: the writer's pieces include the input's
+// own bytes (not a copy of them), `parsed` is never called, and the GLB is add_tangents's.
+TEST(Tangents, GlbBinChunkIsWrittenFromTheInput) {
     const auto glb = mirrored_asset().glb();
     for (dot3::BasisMethod method : {dot3::BasisMethod::mikktspace, dot3::BasisMethod::seed}) {
         auto expected = dot3::add_tangents(glb, {}, method);
         ASSERT_TRUE(expected) << expected.error().message;
-        std::vector<std::uint8_t> input = glb, joined;
+        std::vector<std::uint8_t> joined;
+        bool from_input = false;
+        int parsed = 0;
+        auto s = dot3::write_tangents(
+            glb,
+            [&](dot3::GlbPieces pieces) -> dot3::Status {
+                for (const auto &p : pieces) {
+                    from_input = from_input || (p.size() > 64 && p.data() > glb.data() &&
+                                                p.data() + p.size() <= glb.data() + glb.size());
+                    joined.insert(joined.end(), p.begin(), p.end());
+                }
+                return dot3::Ok{};
+            },
+            {}, method, {}, 1, nullptr, [&] { ++parsed; });
+        ASSERT_TRUE(s) << s.error().message;
+        EXPECT_EQ(parsed, 0) << "a GLB's input is read until it is written";
+        EXPECT_TRUE(from_input) << "the BIN chunk was copied";
+        EXPECT_TRUE(joined == *expected);
+    }
+}
+
+// A model that holds its own buffers (a glTF with a data: URI buffer): once write_tangents says
+// the input is parsed, it never reads it again: scribbling over the input there leaves the GLB
+// add_tangents writes (so the CLI may drop its mapping's pages).
+TEST(Tangents, InputIsNotReadOnceParsed) {
+    const std::string gltf = mirrored_asset().gltf_with_data_uri();
+    const std::vector<std::uint8_t> text(gltf.begin(), gltf.end());
+    for (dot3::BasisMethod method : {dot3::BasisMethod::mikktspace, dot3::BasisMethod::seed}) {
+        auto expected = dot3::add_tangents(text, {}, method);
+        ASSERT_TRUE(expected) << expected.error().message;
+        std::vector<std::uint8_t> input = text, joined;
         int parsed = 0;
         auto s = dot3::write_tangents(
             input,

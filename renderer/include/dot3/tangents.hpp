@@ -35,9 +35,10 @@ Result<std::vector<std::uint8_t>> add_tangents(std::span<const std::uint8_t> mod
 /// input's buffer bytes are passed where they lie, after the header and JSON and before the new
 /// accessors' bytes, so a caller can write a file in one pass without holding the GLB whole.
 /// The pieces are valid during the call only. Returns the first error, or `write`'s status.
-/// `parsed`, when given, is called once `model` has been parsed and is no longer read (the parsed
-/// model holds its own copy of every buffer): a caller that maps the file may drop its pages
-/// there, so the input is not held twice while the bases are computed.
+/// A GLB's BIN chunk is read and written where it lies in `model`, never copied. `parsed`, when
+/// given, is called only when the parsed model holds its own copy of every buffer instead (a
+/// model with compressed data, a glTF) and `model` is no longer read: a caller that maps the
+/// file may drop its pages there, so the input is not held twice while the bases are computed.
 Status write_tangents(std::span<const std::uint8_t> model, const GlbWriter &write,
                       const FileMap &files = {}, BasisMethod method = BasisMethod::mikktspace,
                       const LoadLimits &limits = {}, int threads = 1,

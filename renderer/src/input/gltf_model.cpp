@@ -14,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <limits>
+#include <utility>
 
 namespace dot3::gltf {
 
@@ -450,9 +451,10 @@ double read_component(const unsigned char *p, int type, bool normalized) {
 
 // Checks that `count` elements of `element` bytes at `stride` from `offset` in bufferViews[view]
 // lie inside the view and its buffer; returns a pointer to the first.
-Result<const unsigned char *> view_range(const tinygltf::Model &m, int view, std::uint64_t offset,
+Result<const unsigned char *> view_range(const ModelData &data, int view, std::uint64_t offset,
                                          std::uint64_t count, std::uint64_t element,
                                          std::uint64_t stride, const std::string &what) {
+    const tinygltf::Model &m = data.model;
     if (view < 0 || std::size_t(view) >= m.bufferViews.size()) {
         return Error{ErrorCode::unusable,
                      what + ": bufferView " + std::to_string(view) + " does not exist"};
@@ -461,13 +463,13 @@ Result<const unsigned char *> view_range(const tinygltf::Model &m, int view, std
     if (v.buffer < 0 || std::size_t(v.buffer) >= m.buffers.size()) {
         return Error{ErrorCode::unusable, what + ": its buffer does not exist"};
     }
-    const auto &b = m.buffers[std::size_t(v.buffer)];
+    const auto b = data.buffer(v.buffer);
     const std::uint64_t view_offset = v.byteOffset, view_length = v.byteLength;
-    if (view_offset > b.data.size() || view_length > b.data.size() - view_offset) {
+    if (view_offset > b.size() || view_length > b.size() - view_offset) {
         return Error{ErrorCode::unusable, what + ": its bufferView lies outside its buffer"};
     }
     if (count == 0) {
-        return b.data.data() + view_offset;
+        return b.data() + view_offset;
     }
     // offset + (count - 1) * stride + element <= view length, without overflow.
     if (offset > view_length || element > view_length - offset ||
@@ -478,20 +480,90 @@ Result<const unsigned char *> view_range(const tinygltf::Model &m, int view, std
                                               ") overrun bufferViews[" + std::to_string(view) +
                                               "] (" + std::to_string(view_length) + " bytes)"};
     }
-    return b.data.data() + view_offset + offset;
+    return b.data() + view_offset + offset;
+}
+
+// Buffer 0's byteLength when it is a GLB's BIN chunk that can be borrowed (no uri, not empty),
+// else 0. prevalidate has checked it against the chunk.
+std::uint64_t bin_buffer_length(const nlohmann::json &root) {
+    const auto buffers = root.find("buffers");
+    if (buffers == root.end() || !buffers->is_array() || buffers->empty() ||
+        !(*buffers)[0].is_object() || (*buffers)[0].contains("uri")) {
+        return 0;
+    }
+    return get_u64((*buffers)[0], "byteLength", 0);
+}
+
+// The JSON tinygltf parses when the BIN chunk is borrowed: buffer 0 is one byte (tinygltf copies
+// what it is told), and each view an image in buffer 0 lies in starts at 0 (tinygltf hands the
+// image loader a pointer at the view's offset, which must lie in that one byte); their real
+// offsets go into `image_view_offsets`, to be put back once parsed.
+void cut_bin_chunk(nlohmann::json &root,
+                   std::vector<std::pair<std::size_t, std::uint64_t>> &image_view_offsets) {
+    root["buffers"][0]["byteLength"] = 1;
+    const auto images = root.find("images");
+    const auto views = root.find("bufferViews");
+    if (images == root.end() || !images->is_array() || views == root.end() || !views->is_array()) {
+        return;
+    }
+    for (const auto &image : *images) {
+        const auto bv = image.is_object() ? image.find("bufferView") : image.end();
+        if (bv == image.end() || !is_uint(*bv) || bv->get<std::uint64_t>() >= views->size()) {
+            continue;
+        }
+        auto &view = (*views)[std::size_t(bv->get<std::uint64_t>())];
+        if (get_u64(view, "buffer", 1) != 0 || !view.contains("byteOffset")) {
+            continue; // another buffer's (a copy), or already at 0
+        }
+        image_view_offsets.emplace_back(std::size_t(bv->get<std::uint64_t>()),
+                                        get_u64(view, "byteOffset", 0));
+        view.erase("byteOffset");
+    }
+}
+
+// Buffer 0 is `bin` where it lies, tinygltf's one byte dropped and the image views' offsets put
+// back; unless the model has compressed data, which decompress reads and writes in tinygltf's
+// buffers: then buffer 0 is copied after all.
+void borrow_bin_chunk(std::span<const std::uint8_t> bin,
+                      const std::vector<std::pair<std::size_t, std::uint64_t>> &image_view_offsets,
+                      LoadedModel &out) {
+    tinygltf::Model &m = out.model;
+    for (const auto &[view, offset] : image_view_offsets) {
+        if (view < m.bufferViews.size()) {
+            m.bufferViews[view].byteOffset = std::size_t(offset);
+        }
+    }
+    bool compressed = false;
+    for (const auto &v : m.bufferViews) {
+        compressed = compressed || v.extensions.count("EXT_meshopt_compression") != 0;
+    }
+    for (const auto &mesh : m.meshes) {
+        for (const auto &p : mesh.primitives) {
+            compressed = compressed || p.extensions.count("KHR_draco_mesh_compression") != 0;
+        }
+    }
+    if (m.buffers.empty()) {
+        return;
+    }
+    if (compressed) {
+        m.buffers[0].data.assign(bin.begin(), bin.end());
+        return;
+    }
+    m.buffers[0].data = {};
+    out.bin = bin;
 }
 
 } // namespace
 
 Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
-                  const LoadLimits &limits, LoadedModel &out) {
+                  const LoadLimits &limits, LoadedModel &out, bool borrow_bin) {
     if (bytes.size() > limits.max_bytes) {
         return Error{ErrorCode::too_large, "the model is " + std::to_string(bytes.size()) +
                                                " bytes, over the limit of " +
                                                std::to_string(limits.max_bytes)};
     }
     std::string_view json;
-    std::uint64_t bin_size = 0;
+    std::uint64_t bin_size = 0, bin_start = 0;
     bool has_bin = false;
     if (bytes.size() >= 4 && le32(bytes.data()) == kGlbMagic) {
         out.binary = true;
@@ -525,6 +597,7 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
                 }
                 has_bin = true;
                 bin_size = chunk;
+                bin_start = next + 8;
             }
         }
     } else {
@@ -544,18 +617,29 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
     tinygltf::TinyGLTF loader;
     out.files = &files;
     Callbacks callbacks{&files, &out.data_uri_images, {}};
-    // Meshopt fallback buffers without a uri: the JSON tinygltf parses names them (a GLB is
-    // rebuilt around the new JSON chunk, its BIN chunk copied).
+    // Meshopt fallback buffers without a uri: the JSON tinygltf parses names them. A borrowed BIN
+    // chunk: tinygltf parses a one-byte buffer 0 (see cut_bin_chunk). Either way a GLB is rebuilt
+    // around the new JSON chunk, with its BIN chunk copied or cut off.
     std::string rewritten;
     std::vector<std::uint8_t> rebuilt;
     std::vector<std::array<int, 3>> draco_indices;
-    if (prepare_for_tinygltf(root, has_bin, callbacks, draco_indices)) {
+    std::vector<std::pair<std::size_t, std::uint64_t>> image_view_offsets;
+    const std::uint64_t bin_length = borrow_bin && has_bin ? bin_buffer_length(root) : 0;
+    const bool borrowed = bin_length > 0;
+    if (borrowed) {
+        cut_bin_chunk(root, image_view_offsets);
+    }
+    if (prepare_for_tinygltf(root, has_bin, callbacks, draco_indices) || borrowed) {
         rewritten = root.dump();
         if (out.binary) {
             rewritten.resize((rewritten.size() + 3) / 4 * 4, ' ');
             const std::uint64_t old_next = 20 + ((json.size() + 3) & ~std::uint64_t(3));
-            const std::size_t tail = bytes.size() - std::size_t(old_next);
-            rebuilt.resize(20 + rewritten.size() + tail);
+            // What tinygltf reads of a borrowed BIN chunk: one byte of a 4-byte chunk.
+            static constexpr std::uint8_t kCutBin[12] = {4, 0, 0, 0, 'B', 'I', 'N', 0};
+            const std::span<const std::uint8_t> tail = borrowed
+                                                           ? std::span<const std::uint8_t>(kCutBin)
+                                                           : bytes.subspan(std::size_t(old_next));
+            rebuilt.resize(20 + rewritten.size() + tail.size());
             const auto put32 = [&](std::size_t at, std::uint64_t v) {
                 for (int k = 0; k < 4; ++k) {
                     rebuilt[at + std::size_t(k)] = std::uint8_t(v >> (8 * k));
@@ -567,19 +651,20 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
             put32(12, rewritten.size());
             put32(16, kChunkJson);
             std::memcpy(rebuilt.data() + 20, rewritten.data(), rewritten.size());
-            std::memcpy(rebuilt.data() + 20 + rewritten.size(), bytes.data() + old_next, tail);
-            bytes = rebuilt;
+            std::memcpy(rebuilt.data() + 20 + rewritten.size(), tail.data(), tail.size());
         }
         json = rewritten;
     }
+    const std::span<const std::uint8_t> parsed =
+        rebuilt.empty() ? bytes : std::span<const std::uint8_t>(rebuilt);
     tinygltf::FsCallbacks fs{&file_exists, &expand_path, &read_whole_file, &write_whole_file,
                              &callbacks};
     loader.SetFsCallbacks(fs);
     loader.SetImageLoader(&keep_image, &callbacks);
     std::string err, warn;
     const bool ok = out.binary
-                        ? loader.LoadBinaryFromMemory(&out.model, &err, &warn, bytes.data(),
-                                                      static_cast<unsigned int>(bytes.size()), "")
+                        ? loader.LoadBinaryFromMemory(&out.model, &err, &warn, parsed.data(),
+                                                      static_cast<unsigned int>(parsed.size()), "")
                         : loader.LoadASCIIFromString(&out.model, &err, &warn, json.data(),
                                                      static_cast<unsigned int>(json.size()), "");
     if (!ok) {
@@ -603,11 +688,16 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
         }
         out.model.meshes[std::size_t(mesh)].primitives[std::size_t(primitive)].indices = accessor;
     }
+    if (borrowed) {
+        borrow_bin_chunk(bytes.subspan(std::size_t(bin_start), std::size_t(bin_length)),
+                         image_view_offsets, out);
+    }
     return decompress(out.model, limits, &out.decoded);
 }
 
-Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int components,
+Result<std::vector<float>> read_floats(const ModelData &data, int index, int components,
                                        const LoadLimits &limits, const std::string &what) {
+    const tinygltf::Model &m = data.model;
     const std::string name = "accessors[" + std::to_string(index) + "] (" + what + ")";
     if (index < 0 || std::size_t(index) >= m.accessors.size()) {
         return Error{ErrorCode::unusable,
@@ -641,7 +731,7 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int 
             return Error{ErrorCode::unusable, name + ": byteStride " + std::to_string(stride) +
                                                   " is less than an element"};
         }
-        auto base = view_range(m, a.bufferView, a.byteOffset, a.count, element, stride, name);
+        auto base = view_range(data, a.bufferView, a.byteOffset, a.count, element, stride, name);
         if (!base) {
             return base.error();
         }
@@ -662,12 +752,12 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &m, int index, int 
         if (isize == 0 || sp.indices.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT) {
             return Error{ErrorCode::unusable, name + ": sparse indices have a bad componentType"};
         }
-        auto ib = view_range(m, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset),
+        auto ib = view_range(data, sp.indices.bufferView, std::uint64_t(sp.indices.byteOffset),
                              std::uint64_t(sp.count), isize, isize, name + " sparse indices");
         if (!ib) {
             return ib.error();
         }
-        auto vb = view_range(m, sp.values.bufferView, std::uint64_t(sp.values.byteOffset),
+        auto vb = view_range(data, sp.values.bufferView, std::uint64_t(sp.values.byteOffset),
                              std::uint64_t(sp.count), element, element, name + " sparse values");
         if (!vb) {
             return vb.error();
@@ -700,8 +790,9 @@ namespace {
 
 // The bytes of `count` tightly packed elements of `element` bytes that `a` names, when they lie
 // inside its view and buffer and start 4-byte aligned; null otherwise.
-const unsigned char *packed_bytes(const tinygltf::Model &m, const tinygltf::Accessor &a,
+const unsigned char *packed_bytes(const ModelData &data, const tinygltf::Accessor &a,
                                   std::uint64_t element) {
+    const tinygltf::Model &m = data.model;
     if (a.bufferView < 0 || std::size_t(a.bufferView) >= m.bufferViews.size() ||
         a.sparse.isSparse || a.count == 0) {
         return nullptr;
@@ -710,7 +801,7 @@ const unsigned char *packed_bytes(const tinygltf::Model &m, const tinygltf::Acce
     if (v.byteStride != 0 && std::uint64_t(v.byteStride) != element) {
         return nullptr;
     }
-    auto base = view_range(m, a.bufferView, a.byteOffset, a.count, element, element, "");
+    auto base = view_range(data, a.bufferView, a.byteOffset, a.count, element, element, "");
     if (!base || reinterpret_cast<std::uintptr_t>(*base) % 4 != 0) {
         return nullptr;
     }
@@ -719,8 +810,9 @@ const unsigned char *packed_bytes(const tinygltf::Model &m, const tinygltf::Acce
 
 } // namespace
 
-std::span<const float> packed_floats(const tinygltf::Model &m, int index, int components,
+std::span<const float> packed_floats(const ModelData &data, int index, int components,
                                      const LoadLimits &limits) {
+    const tinygltf::Model &m = data.model;
     if (index < 0 || std::size_t(index) >= m.accessors.size()) {
         return {};
     }
@@ -730,7 +822,7 @@ std::span<const float> packed_floats(const tinygltf::Model &m, int index, int co
         a.count > limits.max_vertices) {
         return {};
     }
-    const unsigned char *bytes = packed_bytes(m, a, 4 * std::uint64_t(components));
+    const unsigned char *bytes = packed_bytes(data, a, 4 * std::uint64_t(components));
     if (bytes == nullptr) {
         return {};
     }
@@ -744,10 +836,10 @@ std::span<const float> packed_floats(const tinygltf::Model &m, int index, int co
     return out;
 }
 
-std::span<const std::uint32_t> packed_triangles(const tinygltf::Model &m,
-                                                const tinygltf::Primitive &p,
+std::span<const std::uint32_t> packed_triangles(const ModelData &data, const tinygltf::Primitive &p,
                                                 std::size_t vertex_count,
                                                 const LoadLimits &limits) {
+    const tinygltf::Model &m = data.model;
     if ((p.mode != TINYGLTF_MODE_TRIANGLES && p.mode != -1) || p.indices < 0 ||
         std::size_t(p.indices) >= m.accessors.size()) {
         return {};
@@ -757,7 +849,7 @@ std::span<const std::uint32_t> packed_triangles(const tinygltf::Model &m,
         a.count > limits.max_indices) {
         return {};
     }
-    const unsigned char *bytes = packed_bytes(m, a, 4);
+    const unsigned char *bytes = packed_bytes(data, a, 4);
     if (bytes == nullptr) {
         return {};
     }
@@ -771,9 +863,9 @@ std::span<const std::uint32_t> packed_triangles(const tinygltf::Model &m,
     return all.first(a.count / 3 * 3);
 }
 
-Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int index,
-                                                std::size_t vertex_count,
-                                                const LoadLimits &limits) {
+Result<std::vector<std::uint32_t>>
+read_indices(const ModelData &data, int index, std::size_t vertex_count, const LoadLimits &limits) {
+    const tinygltf::Model &m = data.model;
     const std::string name = "accessors[" + std::to_string(index) + "] (indices)";
     if (index < 0 || std::size_t(index) >= m.accessors.size()) {
         return Error{ErrorCode::unusable,
@@ -803,7 +895,7 @@ Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int in
         }
         const auto &v = m.bufferViews[std::size_t(a.bufferView)];
         const std::uint64_t stride = v.byteStride > 0 ? std::uint64_t(v.byteStride) : csize;
-        auto base = view_range(m, a.bufferView, a.byteOffset, a.count, csize, stride, name);
+        auto base = view_range(data, a.bufferView, a.byteOffset, a.count, csize, stride, name);
         if (!base) {
             return base.error();
         }
@@ -812,7 +904,7 @@ Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &m, int in
         }
     }
     if (a.sparse.isSparse) {
-        auto dense = read_floats(m, index, 1, wide, "indices");
+        auto dense = read_floats(data, index, 1, wide, "indices");
         if (!dense) {
             return dense.error();
         }
@@ -857,7 +949,7 @@ bool to_triangles(int mode, std::vector<std::uint32_t> &idx) {
     return true;
 }
 
-Result<std::vector<std::uint32_t>> read_triangles(const tinygltf::Model &model,
+Result<std::vector<std::uint32_t>> read_triangles(const ModelData &model,
                                                   const tinygltf::Primitive &p,
                                                   std::size_t vertex_count,
                                                   const LoadLimits &limits) {
@@ -878,6 +970,16 @@ Result<std::vector<std::uint32_t>> read_triangles(const tinygltf::Model &model,
     return indices;
 }
 
+std::span<const unsigned char> ModelData::buffer(int index) const {
+    if (index < 0 || std::size_t(index) >= model.buffers.size()) {
+        return {};
+    }
+    if (index == 0 && !borrowed_bin.empty()) {
+        return borrowed_bin;
+    }
+    return model.buffers[std::size_t(index)].data;
+}
+
 std::span<const unsigned char> LoadedModel::image_data(int index) const {
     if (index < 0 || std::size_t(index) >= model.images.size()) {
         return {};
@@ -891,7 +993,7 @@ std::span<const unsigned char> LoadedModel::image_data(int index) const {
         if (v.buffer < 0 || std::size_t(v.buffer) >= model.buffers.size()) {
             return {};
         }
-        const auto &data = model.buffers[std::size_t(v.buffer)].data;
+        const auto data = ModelData(*this).buffer(v.buffer);
         if (v.byteOffset > data.size() || v.byteLength > data.size() - v.byteOffset) {
             return {};
         }
@@ -1062,8 +1164,8 @@ Status check_model_budget(const LoadedModel &loaded, const LoadLimits &limits) {
             1, images, texture_bytes(std::size_t(size->width), std::size_t(size->height)));
     }
     std::size_t buffers = 0;
-    for (const auto &b : m.buffers) {
-        buffers = saturating_mul_add(1, buffers, b.data.size());
+    for (std::size_t b = 0; b < m.buffers.size(); ++b) {
+        buffers = saturating_mul_add(1, buffers, ModelData(loaded).buffer(int(b)).size());
     }
     const std::size_t total =
         saturating_mul_add(1, saturating_mul_add(1, geometry, images), buffers);

@@ -45,9 +45,29 @@ struct LoadedModel {
     /// (comma separated); empty when none.
     std::string decoded;
 
+    /// A GLB's buffer 0 where it lies in the bytes given to load_model, when load_model was
+    /// asked to borrow it (and could): model.buffers[0].data is then empty, these are its
+    /// bytes, and the bytes given to load_model must outlive the model. Empty when every buffer
+    /// is tinygltf's own copy.
+    std::span<const unsigned char> bin;
+
     /// An image's encoded bytes wherever they lie (a bufferView, a supplied file, a data: URI);
     /// empty when it has none. Two images naming the same bytes get the same span.
     std::span<const unsigned char> image_data(int image) const;
+};
+
+/// A parsed model and where its buffers' bytes lie, as the accessor readers below take it: from a
+/// LoadedModel (whose buffer 0 may be borrowed) or from a bare tinygltf model (every buffer its
+/// own copy). Both convert implicitly; the model (and a borrowed buffer) must outlive it.
+struct ModelData {
+    ModelData(const tinygltf::Model &m) : model(m) {}
+    ModelData(const LoadedModel &l) : model(l.model), borrowed_bin(l.bin) {}
+    const tinygltf::Model &model;
+    std::span<const unsigned char> borrowed_bin; ///< buffer 0's bytes when borrowed
+
+    /// buffers[index]'s bytes (borrowed_bin for a borrowed buffer 0); empty when it does not
+    /// exist.
+    std::span<const unsigned char> buffer(int index) const;
 };
 
 /// Estimates, from declared counts and image headers alone, the bytes a scene of this model
@@ -67,9 +87,13 @@ std::size_t declared_floats(const tinygltf::Model &model, int accessor);
 /// GPU copy with its mips.
 std::size_t texture_bytes(std::size_t width, std::size_t height);
 
-/// Validates and parses. See load_gltf for the rules.
+/// Validates and parses. See load_gltf for the rules. With `borrow_bin`, a GLB's BIN chunk is
+/// not copied: tinygltf parses a GLB whose BIN chunk is cut off, LoadedModel::bin is the real
+/// chunk's buffer 0 in `bytes` (every range checked against it, as for a copy), and `bytes` must
+/// then outlive `out`. A model with compressed data (decompress reads and writes buffers) gets its
+/// copy after all, and LoadedModel::bin stays empty.
 Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
-                  const LoadLimits &limits, LoadedModel &out);
+                  const LoadLimits &limits, LoadedModel &out, bool borrow_bin = false);
 
 /// Decodes a parsed model's compressed data in place (load_model calls it): each
 /// EXT_meshopt_compression buffer view into the bytes the view names (libmeshoptimizer, with its
@@ -86,7 +110,7 @@ int texture_image(const tinygltf::Texture &texture);
 
 /// Reads an accessor as floats (normalized integers converted as glTF says), `components` per
 /// element; checks every range in 64-bit arithmetic and that floats are finite.
-Result<std::vector<float>> read_floats(const tinygltf::Model &model, int accessor, int components,
+Result<std::vector<float>> read_floats(const ModelData &model, int accessor, int components,
                                        const LoadLimits &limits, const std::string &what);
 
 /// An accessor's floats where they lie, when read_floats would give exactly them: FLOAT
@@ -94,19 +118,19 @@ Result<std::vector<float>> read_floats(const tinygltf::Model &model, int accesso
 /// gap), 4-byte aligned, inside its view and buffer, within limits.max_vertices and all finite.
 /// Empty otherwise (then read_floats reads or reports it). The span lives as long as the model's
 /// buffers.
-std::span<const float> packed_floats(const tinygltf::Model &model, int accessor, int components,
+std::span<const float> packed_floats(const ModelData &model, int accessor, int components,
                                      const LoadLimits &limits);
 
 /// A primitive's triangle list where it lies, when read_triangles would give exactly it: mode
 /// TRIANGLES, an UNSIGNED_INT index accessor, tightly packed, aligned, not sparse, within
 /// limits.max_indices and every index below vertex_count (a trailing partial triangle is left
 /// out, as to_triangles does). Empty otherwise (then read_triangles reads or reports it).
-std::span<const std::uint32_t> packed_triangles(const tinygltf::Model &model,
+std::span<const std::uint32_t> packed_triangles(const ModelData &model,
                                                 const tinygltf::Primitive &p,
                                                 std::size_t vertex_count, const LoadLimits &limits);
 
 /// Reads an index accessor; every index must be below vertex_count.
-Result<std::vector<std::uint32_t>> read_indices(const tinygltf::Model &model, int accessor,
+Result<std::vector<std::uint32_t>> read_indices(const ModelData &model, int accessor,
                                                 std::size_t vertex_count, const LoadLimits &limits);
 
 /// Turns a primitive's index list (or implicit 0..n-1) in `mode` into a triangle list. Returns
@@ -115,7 +139,7 @@ bool to_triangles(int mode, std::vector<std::uint32_t> &indices);
 
 /// A primitive's triangle list: its index accessor (every index below vertex_count) or the
 /// implicit 0..vertex_count-1, through to_triangles in its mode.
-Result<std::vector<std::uint32_t>> read_triangles(const tinygltf::Model &model,
+Result<std::vector<std::uint32_t>> read_triangles(const ModelData &model,
                                                   const tinygltf::Primitive &p,
                                                   std::size_t vertex_count,
                                                   const LoadLimits &limits);
