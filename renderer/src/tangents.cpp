@@ -364,6 +364,8 @@ Status add_primitive_tangents(gltf::LoadedModel &loaded, Appendix &extra, tinygl
     o.method = method;
     o.triangle_facts = false; // lint's, not read here
     o.threads = threads;
+    // The input's own triangle list stays the output's when nothing splits: not copied then.
+    o.indices_only_when_split = !converted && p.indices >= 0;
     auto basis = compute_basis({in.positions, in.normals, in.uvs, in.indices}, o);
     if (!basis) {
         return Error{basis.error().code, where + ": " + basis.error().message};

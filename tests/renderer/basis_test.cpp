@@ -365,3 +365,30 @@ TEST_P(BothMethods, WithoutTriangleFactsTheBasesAreTheSame) {
     EXPECT_EQ(a->indices, b->indices);
     EXPECT_EQ(a->source_vertex, b->source_vertex);
 }
+
+// indices_only_when_split: the seed leaves Basis::indices empty when no vertex splits (the
+// input's are the output's), fills them at a mirror seam, and the bases are the same either way.
+TEST(Basis, SeedLeavesIndicesEmptyOnlyWhenNothingSplits) {
+    const auto mapped = [](bool mirrored) {
+        return dot3::test::plane(2, [mirrored](float x, float y, float &u, float &v) {
+            u = mirrored ? std::fabs(x) : x + 1;
+            v = (1 - y) / 2;
+        });
+    };
+    for (const bool mirrored : {false, true}) {
+        const TestMesh m = mapped(mirrored);
+        BasisOptions o;
+        o.method = BasisMethod::seed;
+        o.indices_only_when_split = true;
+        auto lean = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+        ASSERT_TRUE(lean) << lean.error().message;
+        const Basis full = compute(m, BasisMethod::seed);
+        EXPECT_EQ(lean->indices.empty(), !mirrored) << "mirrored " << mirrored;
+        EXPECT_EQ(full.indices.size(), m.indices.size());
+        if (mirrored) {
+            EXPECT_EQ(lean->indices, full.indices);
+        }
+        EXPECT_EQ(lean->source_vertex, full.source_vertex);
+        EXPECT_EQ(lean->tangents, full.tangents);
+    }
+}

@@ -45,6 +45,10 @@ struct BasisOptions {
     /// group, on meshes large enough to gain (smaller ones use one). The result is bit-identical
     /// for any value; the calling thread is one of them. dot3d keeps 1 (a thread per job).
     int threads = 1;
+    /// Seed method: where no vertex is split and normals were given (source_vertex is the
+    /// identity), leave Basis::indices empty instead of copying the input's indices, which are
+    /// then the output's. MikkTSpace always fills Basis::indices.
+    bool indices_only_when_split = false;
 };
 
 /// What lint needs to know about one input triangle.
@@ -64,6 +68,7 @@ struct TriangleFacts {
 /// vertex i < input vertex count copies input vertex i, and vertices that had to be split (mirror
 /// seams, corners MikkTSpace gives different frames) are appended after them. Without normals
 /// every corner becomes its own vertex (flat normals). source_vertex is the mapping either way.
+/// indices is empty only where BasisOptions::indices_only_when_split allowed it (the input's).
 struct Basis {
     std::vector<std::uint32_t>
         source_vertex;                    ///< for each output vertex, the input vertex it copies

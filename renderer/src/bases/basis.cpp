@@ -237,7 +237,11 @@ void seed(Prepared &m, const BasisOptions &options, Basis &out) {
     if (anisotropic) {
         out.magnitudes.assign(total * 2, 0.0f);
     }
-    out.indices.assign(m.indices.begin(), m.indices.end());
+    // Without a split every corner keeps its vertex: the caller may already hold these indices.
+    const bool copy_indices = !options.indices_only_when_split || mirrored > 0 || m.flat;
+    if (copy_indices) {
+        out.indices.assign(m.indices.begin(), m.indices.end());
+    }
     for (std::size_t t = 0; t < nt; ++t) {
         // NOLINTNEXTLINE(bugprone-signed-char-misuse): handedness is -1, 0 or +1, signed on purpose
         const int h = handedness[t];
@@ -250,7 +254,9 @@ void seed(Prepared &m, const BasisOptions &options, Basis &out) {
         for (int c = 0; c < 3; ++c) {
             const std::uint32_t v = idx[t * 3 + c];
             const std::uint32_t o = (h < 0 && sides[v] == 3) ? mirrored_copy[v] : v;
-            out.indices[t * 3 + c] = o;
+            if (copy_indices) {
+                out.indices[t * 3 + c] = o;
+            }
             float *sum = &out.tangents[std::size_t(o) * 4];
             sum[0] += s.x;
             sum[1] += s.y;
