@@ -1,6 +1,8 @@
 // `dot3 tangents` as a whole process against the npm MikkTSpace reference's generateTangents:
-//   build/bin/tangents_process_bench [DOT3 [RUNS [TRIANGLES [KEEP.glb]]]]
-//       (defaults: build/bin/dot3, 7 runs, 1000000 triangles; KEEP.glb: also write the input there)
+//   build/bin/tangents_process_bench [DOT3 [RUNS [TRIANGLES [KEEP.glb [BEFORE]]]]]
+//       (defaults: build/bin/dot3, 7 runs, 1000000 triangles; KEEP.glb: also write the input there,
+//       "-" for nowhere; BEFORE: another dot3, e.g. a build of the previous commit, run alternating
+//       with DOT3 in the same loop and printed beside it with the ratio of CPU times)
 // Writes a normal-mapped torus GLB (one primitive: POSITION, NORMAL, TEXCOORD_0, 32-bit indices,
 // a 256x256 PNG normal map) to a scratch folder, runs `DOT3 tangents IN -o OUT --basis B` RUNS
 // times for each basis, alternating, and prints the median wall and CPU times and the largest peak
@@ -114,7 +116,7 @@ int main(int argc, char **argv) {
     std::printf("asset: torus, %zu triangles, %zu-byte GLB (%.1f MB); load average %s\n",
                 mesh.triangle_count(), glb.size(), double(glb.size()) / 1e6,
                 load_average().c_str());
-    if (argc > 4) {
+    if (argc > 4 && std::string(argv[4]) != "-") {
         std::ofstream(argv[4], std::ios::binary)
             .write(reinterpret_cast<const char *>(glb.data()), std::streamsize(glb.size()));
     }
@@ -139,31 +141,48 @@ int main(int argc, char **argv) {
     std::printf("bench's own RSS before timing: %.1f MB\n", double(own_rss_kb()) * 1024 / 1e6);
 
     const char *bases[] = {"mikktspace", "seed"};
-    std::vector<double> wall[2], cpu[2];
-    long peak[2] = {0, 0};
-    run_process({dot3, "tangents", in, "-o", out}); // page cache and binary warm
+    // binaries[0] is DOT3; binaries[1], when given, BEFORE. Each run alternates which goes first.
+    std::vector<std::string> binaries = {dot3};
+    if (argc > 5) {
+        binaries.emplace_back(argv[5]);
+    }
+    std::vector<double> wall[2][2], cpu[2][2];
+    long peak[2][2] = {{0, 0}, {0, 0}};
+    for (const auto &binary : binaries) {
+        run_process({binary, "tangents", in, "-o", out}); // page cache and binary warm
+    }
     for (int r = 0; r < runs; ++r) {
         for (int b = 0; b < 2; ++b) {
-            const auto s = run_process({dot3, "tangents", in, "-o", out, "--basis", bases[b]});
-            if (s.status != 0) {
-                std::fprintf(stderr, "%s tangents --basis %s exited %d\n", dot3.c_str(), bases[b],
-                             s.status);
-                return 1;
+            for (std::size_t k = 0; k < binaries.size(); ++k) {
+                const std::size_t which = r % 2 == 0 ? k : binaries.size() - 1 - k;
+                const auto s =
+                    run_process({binaries[which], "tangents", in, "-o", out, "--basis", bases[b]});
+                if (s.status != 0) {
+                    std::fprintf(stderr, "%s tangents --basis %s exited %d\n",
+                                 binaries[which].c_str(), bases[b], s.status);
+                    return 1;
+                }
+                wall[which][b].push_back(s.seconds);
+                cpu[which][b].push_back(s.cpu_seconds);
+                peak[which][b] = std::max(peak[which][b], s.max_rss_kb);
             }
-            wall[b].push_back(s.seconds);
-            cpu[b].push_back(s.cpu_seconds);
-            peak[b] = std::max(peak[b], s.max_rss_kb);
         }
+    }
+    for (int b = 0; binaries.size() > 1 && b < 2; ++b) {
+        std::printf("before (%s) --basis %-10s median %.3f s wall, %.3f s CPU, peak RSS %.1f MB; "
+                    "now/before CPU %.2f\n",
+                    binaries[1].c_str(), bases[b], median(wall[1][b]), median(cpu[1][b]),
+                    double(peak[1][b]) * 1024 / 1e6, median(cpu[0][b]) / median(cpu[1][b]));
     }
     const double targets[] = {10, 30};
     for (int b = 0; b < 2; ++b) {
-        const double w = median(wall[b]);
-        const double rss = double(peak[b]) * 1024;
+        const double w = median(wall[0][b]);
+        const double rss = double(peak[0][b]) * 1024;
         std::printf("dot3 tangents --basis %-10s median %.3f s wall, %.3f s CPU (of %d), "
                     "peak RSS %.1f MB "
                     "(%.2fx the file); %.1fx faster than the reference kernel (target %.0fx: "
                     "<= %.3f s) %s\n",
-                    bases[b], w, median(cpu[b]), runs, rss / 1e6, rss / double(file_size),
+                    bases[b], w, median(cpu[0][b]), runs, rss / 1e6, rss / double(file_size),
                     reference / w, targets[b], reference / targets[b],
                     w <= reference / targets[b] && rss <= 3.0 * double(file_size) ? "met"
                                                                                   : "NOT met");
