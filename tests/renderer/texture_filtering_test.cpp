@@ -169,4 +169,36 @@ TEST(TextureFiltering, PbrSamplesThroughTheSamplersMinFilter) {
     EXPECT_EQ(draw(s, d, "dot3-sampler-none").rgba, dot3_linear.rgba);
 }
 
+TEST(TextureFiltering, AFootprintWiderThanTheTextureReadsItsMean) {
+    // The stripes repeated 4096 times across the face: every pixel covers many copies of the
+    // texture, so the right read is its coarsest level, the stripes' mean (linear 0.5, sRGB code
+    // 188; the CPU chain averages sRGB textures in linear light). At 16x llvmpipe's elliptical
+    // filter would walk a bounding box of tens of texels a pixel at that level (and, past it, of
+    // any size: a 16-frame sheet of an animated cylinder took 6.7 s of CPU instead of 0.3 s); the
+    // renderer reads the coarsest level itself there, so 16x gives 1x's pixels.
+    Scene s = striped_top();
+    for (float &uv : s.primitives[0].uvs[0]) {
+        uv *= 4096;
+    }
+    RenderOptions o = oblique(dot3::Shading::pbr);
+    const Image sixteen = draw(s, o, "pbr-wide-16x");
+    o.anisotropy = 1;
+    const Image one = draw(s, o, "pbr-wide-1x");
+    int covered = 0;
+    for (int y = 0; y < sixteen.height; ++y) {
+        for (int x = 0; x < sixteen.width; ++x) {
+            if (sixteen.at(x, y)[3] != 255) {
+                continue;
+            }
+            ++covered;
+            for (int c = 0; c < 3; ++c) {
+                ASSERT_NEAR(int(sixteen.at(x, y)[c]), 188, 2) << "at (" << x << ", " << y << ")";
+                ASSERT_NEAR(int(sixteen.at(x, y)[c]), int(one.at(x, y)[c]), 1)
+                    << "at (" << x << ", " << y << ")";
+            }
+        }
+    }
+    EXPECT_GT(covered, 1000);
+}
+
 } // namespace

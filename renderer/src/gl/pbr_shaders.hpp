@@ -37,9 +37,35 @@
 // Variants: LIGHTS, HAS_NORMAL_MAP, HAS_BASE_MAP, HAS_METALLIC_ROUGHNESS_MAP,
 // HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, HAS_SPECULAR_MAP, HAS_SPECULAR_COLOR_MAP, CLEARCOAT,
 // HAS_CLEARCOAT_MAP, HAS_CLEARCOAT_ROUGHNESS_MAP, HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION,
-// HAS_TRANSMISSION_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING, UNLIT.
+// HAS_TRANSMISSION_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING, UNLIT, FOOTPRINT_GUARD (see
+// kMaterialTexture).
 
 namespace dot3::gl {
+
+/// material_texture(): a material texture's filtered read. Under FOOTPRINT_GUARD (defined where
+/// the draw's textures are filtered anisotropically) a pixel whose footprint is wider than the
+/// whole texture reads the coarsest level directly. llvmpipe's anisotropic filter is an
+/// elliptical average that visits every texel of the footprint's bounding box at the level it
+/// picks, and past the coarsest level that box has no bound: a sliver triangle seen edge on
+/// (common under MSAA) made one pixel cost millions of reads and a 16-frame sheet 20x slower.
+/// There the coarsest level (the texture's mean) is what any filter returns, and the filtered
+/// read gets a constant coordinate so its own footprint is empty. Prepended to both fragment
+/// programs; without FOOTPRINT_GUARD it is texture().
+inline constexpr const char *kMaterialTexture = R"(
+vec4 material_texture(sampler2D s, vec2 uv) {
+#ifdef FOOTPRINT_GUARD
+    vec2 w = fwidth(uv);
+    bool wide = !(max(w.x, w.y) <= 2.0); // a derivative over one whole texture: the last level
+    vec4 c = texture(s, wide ? vec2(0.5) : uv);
+    if (wide) {
+        c = textureLod(s, uv, 32.0);
+    }
+    return c;
+#else
+    return texture(s, uv);
+#endif
+}
+)";
 
 /// tone_map(): TONE_MAPPING 1 is Khronos PBR Neutral (the reference GLSL of the Khronos 3D
 /// Commerce "PBR Neutral" specification), 2 is ACES as Stephen Hill's fit (BakingLab's
@@ -161,7 +187,7 @@ vec2 texture_uv(int set, mat3 transform) {
 vec3 texture_normal() {
     vec3 n = vec3(0.0, 0.0, 1.0);
 #ifdef HAS_NORMAL_MAP
-    n = texture(u_normal_map, v_uv_normal).xyz * 2.0 - 1.0;
+    n = material_texture(u_normal_map, v_uv_normal).xyz * 2.0 - 1.0;
     n.y *= u_normal_y;
     n.xy *= u_normal_scale;
     n = normalize(n);
@@ -174,7 +200,7 @@ vec3 texture_normal() {
 vec3 clearcoat_normal() {
     vec3 n = vec3(0.0, 0.0, 1.0);
 #ifdef HAS_CLEARCOAT_NORMAL_MAP
-    n = texture(u_clearcoat_normal_map, texture_uv(u_clearcoat_normal_set, u_clearcoat_normal_transform)).xyz * 2.0 - 1.0;
+    n = material_texture(u_clearcoat_normal_map, texture_uv(u_clearcoat_normal_set, u_clearcoat_normal_transform)).xyz * 2.0 - 1.0;
     n.y *= u_normal_y;
     n.xy *= u_clearcoat_normal_scale;
     n = normalize(n);
@@ -241,7 +267,7 @@ void main() {
     vec4 base = u_base_color * v_color; // glTF 2.0 3.9.2: COLOR_0 multiplies the base colour
 #ifdef HAS_BASE_MAP
     // sRGB texture: decoded to linear by the sampler.
-    base *= texture(u_base_map, texture_uv(u_base_set, u_base_transform));
+    base *= material_texture(u_base_map, texture_uv(u_base_set, u_base_transform));
 #endif
 #ifdef ALPHA_MASK
     if (base.a < u_alpha_cutoff) discard;
@@ -255,7 +281,7 @@ void main() {
     float metallic = u_metallic;
     float roughness = u_roughness;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
-    vec4 mr = texture(u_gloss_map, texture_uv(u_metallic_roughness_set, u_metallic_roughness_transform));
+    vec4 mr = material_texture(u_gloss_map, texture_uv(u_metallic_roughness_set, u_metallic_roughness_transform));
     roughness *= mr.g;
     metallic *= mr.b;
 #endif
@@ -267,18 +293,18 @@ void main() {
     // weight times the specular texture's alpha.
     vec3 dielectric_f0 = u_dielectric_f0;
 #ifdef HAS_SPECULAR_COLOR_MAP
-    dielectric_f0 *= texture(u_specular_color_map, texture_uv(u_specular_color_set, u_specular_color_transform)).rgb;
+    dielectric_f0 *= material_texture(u_specular_color_map, texture_uv(u_specular_color_set, u_specular_color_transform)).rgb;
 #endif
     dielectric_f0 = min(dielectric_f0, vec3(1.0));
     float dielectric_weight = u_specular_weight;
 #ifdef HAS_SPECULAR_MAP
-    dielectric_weight *= texture(u_specular_map, texture_uv(u_specular_set, u_specular_transform)).a;
+    dielectric_weight *= material_texture(u_specular_map, texture_uv(u_specular_set, u_specular_transform)).a;
 #endif
     float transmission = 0.0;
 #ifdef TRANSMISSION
     transmission = u_transmission;
 #ifdef HAS_TRANSMISSION_MAP
-    transmission *= texture(u_transmission_map, texture_uv(u_transmission_set, u_transmission_transform)).r;
+    transmission *= material_texture(u_transmission_map, texture_uv(u_transmission_set, u_transmission_transform)).r;
 #endif
 #endif
     vec3 n = texture_normal();
@@ -287,11 +313,11 @@ void main() {
 #ifdef CLEARCOAT
     float clearcoat = u_clearcoat;
 #ifdef HAS_CLEARCOAT_MAP
-    clearcoat *= texture(u_clearcoat_map, texture_uv(u_clearcoat_set, u_clearcoat_transform)).r;
+    clearcoat *= material_texture(u_clearcoat_map, texture_uv(u_clearcoat_set, u_clearcoat_transform)).r;
 #endif
     float clearcoat_roughness = u_clearcoat_roughness;
 #ifdef HAS_CLEARCOAT_ROUGHNESS_MAP
-    clearcoat_roughness *= texture(u_clearcoat_roughness_map, texture_uv(u_clearcoat_roughness_set, u_clearcoat_roughness_transform)).g;
+    clearcoat_roughness *= material_texture(u_clearcoat_roughness_map, texture_uv(u_clearcoat_roughness_set, u_clearcoat_roughness_transform)).g;
 #endif
     clearcoat = clamp(clearcoat, 0.0, 1.0);
     clearcoat_roughness = clamp(clearcoat_roughness, 0.0, 1.0);
@@ -350,7 +376,7 @@ void main() {
     vec3 irradiance = environment_irradiance(nw) * u_environment_intensity;
     float occlusion = 1.0;
 #ifdef HAS_OCCLUSION_MAP
-    occlusion = 1.0 + u_occlusion_strength * (texture(u_occlusion_map, texture_uv(u_occlusion_set, u_occlusion_transform)).r - 1.0);
+    occlusion = 1.0 + u_occlusion_strength * (material_texture(u_occlusion_map, texture_uv(u_occlusion_set, u_occlusion_transform)).r - 1.0);
 #endif
     // KHR_materials_transmission, approximated: the dielectric's diffuse share mixed with the
     // environment seen through it, as mix(diffuse, specular_btdf, transmission).
@@ -372,7 +398,7 @@ void main() {
 
     vec3 emissive = u_emissive;
 #ifdef HAS_EMISSIVE_MAP
-    emissive *= texture(u_emissive_map, texture_uv(u_emissive_set, u_emissive_transform)).rgb;
+    emissive *= material_texture(u_emissive_map, texture_uv(u_emissive_set, u_emissive_transform)).rgb;
 #endif
     color += emissive;
 #ifdef CLEARCOAT

@@ -63,9 +63,9 @@ Result<GLuint> program_for(RenderContext::Impl &ctx, const std::string &defines)
     }
     const std::string header = "#version 330 core\n" + defines;
     const bool pbr = defines.find("#define PBR ") != std::string::npos;
-    auto p =
-        gl::make_program(header + gl::kSceneVertex,
-                         header + gl::kToneMapping + (pbr ? gl::kPbrFragment : gl::kSceneFragment));
+    auto p = gl::make_program(header + gl::kSceneVertex,
+                              header + gl::kToneMapping + gl::kMaterialTexture +
+                                  (pbr ? gl::kPbrFragment : gl::kSceneFragment));
     if (!p) {
         return p.error();
     }
@@ -624,6 +624,8 @@ struct SceneDraw {
             defines += "#define ALPHA_MASK 1\n";
         if (deform)
             defines += "#define DEFORM 1\n";
+        if (anisotropy > 1)
+            defines += "#define FOOTPRINT_GUARD 1\n";
         if (pbr) {
             defines += "#define PBR 1\n";
             if (d.gloss_map && m.gloss_from_roughness)

@@ -179,7 +179,7 @@ out vec4 frag;
 vec3 texture_normal() {
     vec3 n = vec3(0.0, 0.0, 1.0);
 #ifdef HAS_NORMAL_MAP
-    n = texture(u_normal_map, v_uv_normal).xyz * 2.0 - 1.0;
+    n = material_texture(u_normal_map, v_uv_normal).xyz * 2.0 - 1.0;
     n.y *= u_normal_y;
     n.xy *= u_normal_scale;
     n = normalize(n);
@@ -190,7 +190,7 @@ vec3 texture_normal() {
 void main() {
     vec4 base = u_base_color;
 #ifdef HAS_BASE_MAP
-    base *= texture(u_base_map, v_uv_material); // sRGB texture: decoded to linear by the sampler
+    base *= material_texture(u_base_map, v_uv_material); // sRGB texture: decoded to linear by the sampler
 #endif
 #ifdef ALPHA_MASK
     if (base.a < u_alpha_cutoff) discard;
@@ -203,9 +203,9 @@ void main() {
     float gloss = 1.0;
 #ifdef HAS_GLOSS_MAP
 #ifdef GLOSS_FROM_ROUGHNESS
-    gloss = 1.0 - texture(u_gloss_map, v_uv_material).g;
+    gloss = 1.0 - material_texture(u_gloss_map, v_uv_material).g;
 #else
-    gloss = texture(u_gloss_map, v_uv_material).r;
+    gloss = material_texture(u_gloss_map, v_uv_material).r;
 #endif
 #endif
     vec3 color = u_ambient * base.rgb;
