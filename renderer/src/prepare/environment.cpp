@@ -15,7 +15,6 @@
 #include <iterator>
 #include <mutex>
 #include <optional>
-#include <string_view>
 #include <thread>
 
 namespace dot3::detail {
@@ -578,36 +577,15 @@ PrefilteredEnvironment unpack(const std::vector<float> &values) {
 
 PrefilteredEnvironment prefilter_through_cache(const EnvironmentImage *image,
                                                const std::optional<std::filesystem::path> &dir) {
-    constexpr std::string_view kName = "environment";
-    const std::uint64_t key = environment_key(image);
-    if (dir) {
-        if (auto values = read_cached_floats(*dir, kName, key, packed_floats())) {
-            return unpack(*values);
-        }
-    }
-    PrefilteredEnvironment out = prefilter_environment(image ? *image : neutral_environment(), 2);
-    if (dir) {
-        (void)write_cached_floats(*dir, kName, key, pack(out));
-    }
-    return out;
+    return unpack(cached_floats(dir, "environment", environment_key(image), packed_floats(), [&] {
+        return pack(prefilter_environment(image ? *image : neutral_environment(), 2));
+    }));
 }
 
 const std::vector<float> &dfg_table() {
-    static const std::vector<float> kTable = [] {
-        constexpr std::string_view kName = "dfg";
-        const std::size_t count = std::size_t(kDfgSize) * kDfgSize * 2;
-        const auto dir = cache_directory();
-        if (dir) {
-            if (auto values = read_cached_floats(*dir, kName, 0, count)) {
-                return std::move(*values);
-            }
-        }
-        std::vector<float> table = make_dfg_table();
-        if (dir) {
-            (void)write_cached_floats(*dir, kName, 0, table);
-        }
-        return table;
-    }();
+    static const std::vector<float> kTable =
+        cached_floats(cache_directory(), "dfg", 0, std::size_t(kDfgSize) * kDfgSize * 2,
+                      [] { return make_dfg_table(); });
     return kTable;
 }
 

@@ -40,6 +40,23 @@ std::optional<std::vector<float>> read_cached_floats(const std::filesystem::path
 bool write_cached_floats(const std::filesystem::path &dir, std::string_view name, std::uint64_t key,
                          const std::vector<float> &values);
 
+/// The floats stored under (`name`, `key`) where `dir` holds them (`count` of them), else
+/// `compute()`'s, stored in `dir` for the next process; without `dir`, `compute()`'s alone.
+template <class Compute>
+std::vector<float> cached_floats(const std::optional<std::filesystem::path> &dir,
+                                 std::string_view name, std::uint64_t key, std::size_t count,
+                                 Compute compute) {
+    if (!dir) {
+        return compute();
+    }
+    if (auto values = read_cached_floats(*dir, name, key, count)) {
+        return std::move(*values);
+    }
+    std::vector<float> values = compute();
+    (void)write_cached_floats(*dir, name, key, values);
+    return values;
+}
+
 /// The path (`name`, `key`) is stored at in `dir` (tests corrupt it).
 std::filesystem::path cached_file(const std::filesystem::path &dir, std::string_view name,
                                   std::uint64_t key);
