@@ -209,8 +209,14 @@ Result<std::vector<std::uint8_t>> render_via_server(const std::string &server, c
     if (reply->status != 200) {
         auto j = nlohmann::json::parse(reply->body, nullptr, false);
         std::string message = reply->body;
-        if (!j.is_discarded() && j.contains("error")) {
-            message = j["error"].value("code", "") + ": " + j["error"].value("message", "");
+        if (!j.is_discarded() && j.contains("error") && j["error"].is_object()) {
+            const auto text = [&](const char *key) {
+                const nlohmann::json v = j["error"].value(key, nlohmann::json());
+                return v.is_string() ? v.get<std::string>()
+                       : v.is_null() ? std::string()
+                                     : v.dump();
+            };
+            message = text("code") + ": " + text("message");
         }
         return Error{code_for_answer(reply->status),
                      "dot3d answered " + std::to_string(reply->status) + ": " + message};

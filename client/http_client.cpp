@@ -208,7 +208,7 @@ bool asset_unknown(const HttpReply &reply) {
     }
     auto j = nlohmann::json::parse(reply.body, nullptr, false);
     return !j.is_discarded() && j.contains("error") && j["error"].is_object() &&
-           j["error"].value("code", "") == "asset_unknown";
+           j["error"].value("code", nlohmann::json()) == "asset_unknown";
 }
 
 } // namespace

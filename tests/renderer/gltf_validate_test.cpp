@@ -107,6 +107,24 @@ TEST(GltfValidate, ValidTriangleHasNoFinding) {
     EXPECT_TRUE(validate_json(triangle()).empty());
 }
 
+TEST(GltfValidate, ABooleanOfTheWrongTypeIsAFindingNotACrash) {
+    // The gltf fuzzer's find: "normalized": 1 threw out of the accessor checks.
+    auto gltf = triangle();
+    gltf["accessors"][0]["normalized"] = 1;
+    EXPECT_EQ(pointers(validate_json(gltf)), (Pointers{"/accessors/0/normalized"}));
+    // An EXT_meshopt_compression fallback flag that is not a boolean is no fallback: loading
+    // refuses the buffer without a uri instead of throwing.
+    gltf = triangle();
+    gltf["extensionsUsed"] = {"EXT_meshopt_compression"};
+    gltf["buffers"].push_back(
+        {{"byteLength", 4}, {"extensions", {{"EXT_meshopt_compression", {{"fallback", 1}}}}}});
+    const std::string text = gltf.dump();
+    const auto loaded = dot3::load_gltf(std::vector<std::uint8_t>(text.begin(), text.end()));
+    ASSERT_FALSE(loaded);
+    EXPECT_NE(loaded.error().message.find("buffers[1] has no uri"), std::string::npos)
+        << loaded.error().message;
+}
+
 TEST(GltfValidate, MinMaxAgainstTheData) {
     auto g = triangle();
     g["accessors"][0]["max"] = {1, 2, 0};

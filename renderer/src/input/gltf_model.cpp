@@ -115,7 +115,7 @@ bool is_meshopt_fallback(const nlohmann::json &buffer) {
         return false;
     }
     const auto m = e->find("EXT_meshopt_compression");
-    return m != e->end() && m->is_object() && m->value("fallback", false) == true;
+    return m != e->end() && m->is_object() && m->value("fallback", nlohmann::json()) == true;
 }
 
 // Every extension the asset requires is one dot3 honours.

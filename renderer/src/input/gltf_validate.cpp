@@ -748,7 +748,8 @@ class Validator {
         }
         Shape s{u64(*a, "count"), u64(*a, "componentType"),
                 components((*a)["type"].get<std::string>()),
-                component_size(u64(*a, "componentType")), a->value("normalized", false) == true};
+                component_size(u64(*a, "componentType")),
+                a->value("normalized", nlohmann::json()) == true};
         if (s.components == 0 || s.component_bytes == 0) {
             return std::nullopt;
         }
