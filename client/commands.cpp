@@ -754,7 +754,9 @@ int cmd_lint(const std::vector<std::string> &raw) {
     const std::string text =
         format == "text" ? out.str()
         : format == "json"
-            ? (json_reports.size() == 1 ? json_reports[0] : json_reports).dump(2) + "\n"
+            ? (json_reports.size() == 1 ? json_reports[0] : json_reports)
+                      .dump(2, ' ', false, nlohmann::json::error_handler_t::replace) +
+                  "\n"
             : junit.document();
     if (a->values.count("-o")) {
         if (auto s =
@@ -1314,7 +1316,8 @@ int cmd_batch(const std::vector<std::string> &raw) {
         std::cerr << "\n";
     }
     const nlohmann::json manifest = batch_manifest(*a, *plan, inputs, results);
-    const std::string text = manifest.dump(2) + "\n";
+    const std::string text =
+        manifest.dump(2, ' ', false, nlohmann::json::error_handler_t::replace) + "\n";
     if (auto s = write_file(manifest_path, std::vector<std::uint8_t>(text.begin(), text.end()));
         !s) {
         return fail(s.error());

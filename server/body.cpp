@@ -26,6 +26,36 @@ std::string trim(std::string_view s) {
 }
 
 // A header parameter such as boundary=... or name="..." (case-insensitive name).
+// Whether s is well-formed UTF-8 (no overlong forms, surrogates or code points past U+10FFFF): a
+// file name is stored, listed and echoed in JSON, which holds only UTF-8.
+bool is_utf8(std::string_view s) {
+    for (std::size_t i = 0; i < s.size();) {
+        const auto c = static_cast<unsigned char>(s[i]);
+        const std::size_t n = c < 0x80           ? 1
+                              : (c >> 5) == 0x6  ? 2
+                              : (c >> 4) == 0xe  ? 3
+                              : (c >> 3) == 0x1e ? 4
+                                                 : 0;
+        if (n == 0 || i + n > s.size()) {
+            return false;
+        }
+        std::uint32_t cp = n == 1 ? c : c & (0x7f >> n);
+        for (std::size_t k = 1; k < n; ++k) {
+            const auto b = static_cast<unsigned char>(s[i + k]);
+            if ((b & 0xc0) != 0x80) {
+                return false;
+            }
+            cp = (cp << 6) | (b & 0x3f);
+        }
+        const std::uint32_t least[] = {0, 0, 0x80, 0x800, 0x10000};
+        if (cp < least[n] || cp > 0x10ffff || (cp >= 0xd800 && cp <= 0xdfff)) {
+            return false;
+        }
+        i += n;
+    }
+    return true;
+}
+
 std::string header_param(std::string_view header, std::string_view name) {
     const std::string h = lower(header);
     const std::string key = lower(name) + "=";
@@ -201,6 +231,10 @@ Result<JobInput> decode_body(std::string_view content_type_header, std::string b
             // A user environment (an .hdr), decoded with the request's limits when it renders.
             job.environment.assign(data.begin(), data.end());
         } else if (!filename.empty()) {
+            if (!is_utf8(filename)) {
+                return Error{ErrorCode::malformed,
+                             "multipart: part '" + name + "' has a filename that is not UTF-8"};
+            }
             job.files[filename].assign(data.begin(), data.end());
         } else {
             return Error{ErrorCode::malformed,

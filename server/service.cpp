@@ -1031,7 +1031,13 @@ void Service::upload_asset(const Exchange &x, const std::string &put_id) {
             }
             info.stored = timestamp();
             const std::string id = info.id;
-            if (auto put = assets_.put(scope, std::move(info), input); !put) {
+            Status put = Ok{};
+            try {
+                put = assets_.put(scope, std::move(info), input);
+            } catch (const std::exception &e) {
+                put = Error{ErrorCode::internal, e.what()};
+            }
+            if (!put) {
                 (*respond)(error_response(put.error(), version, keep_alive));
                 return;
             }

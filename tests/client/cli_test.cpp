@@ -297,6 +297,31 @@ TEST_F(Cli, DiffEqualSlightlyAndVeryDifferent) {
     EXPECT_EQ(dot3("diff " + path("a.png")).code, 2);
 }
 
+TEST_F(Cli, BatchManifestAndLintJsonCarryANonUtf8NameAsReplacementCharacters) {
+    // "%FF.bin" decodes to a byte that is not UTF-8; the load error quoting it reached the
+    // manifest, whose strict dump threw after every render had run, and no manifest was written.
+    fs::create_directories(dir_ / "in");
+    write("in/one.glb", clean_asset().glb());
+    const json gltf = {{"asset", {{"version", "2.0"}}},
+                       {"buffers", {{{"byteLength", 4}, {"uri", "%FF.bin"}}}}};
+    write("in/latin1.gltf", gltf.dump());
+    CliRun r = dot3("batch " + path("in") + " --out " + path("out") + " --size 32");
+    EXPECT_EQ(r.code, 1) << r.out;
+    const auto bytes = read("out/manifest.json");
+    const json m = json::parse(std::string(bytes.begin(), bytes.end()));
+    ASSERT_EQ(m["inputs"].size(), 2u);
+    // U+FFFD, written as UTF-8 or escaped.
+    const auto replaced = [](const std::string &text) {
+        return text.find("\xEF\xBF\xBD.bin") != std::string::npos ||
+               text.find("\\ufffd.bin") != std::string::npos;
+    };
+    const std::string error = m["inputs"][0].dump();
+    EXPECT_TRUE(replaced(error)) << error;
+    r = dot3("lint --format json " + path("in/latin1.gltf"));
+    EXPECT_EQ(r.code, 1) << r.out;
+    EXPECT_TRUE(replaced(r.out)) << r.out;
+}
+
 TEST_F(Cli, BatchWithOneBrokenAsset) {
     fs::create_directories(dir_ / "in");
     write("in/one.glb", clean_asset().glb());

@@ -521,6 +521,36 @@ TEST(SceneInput, MaterialsLightsCameraAndTextureTransform) {
     EXPECT_FLOAT_EQ((*r->cameras[0].position)[2], 4.0f);
 }
 
+TEST(SceneInput, ExtensionIntegersPastIntsRangeAreIgnoredNotConverted) {
+    // tinygltf converts a real with int(), undefined past int's range: the fuzzer's sanitizer
+    // stops on "light": 1e10. Such an index names nothing and such a texCoord changes nothing.
+    GltfAsset a = asset_from_mesh(dot3::test::plane(1));
+    const int tex = a.add_texture(dot3::test::solid_png(4, 4, 128, 128, 255));
+    a.json["extensionsUsed"] = {"KHR_texture_transform", "KHR_lights_punctual",
+                                "KHR_materials_clearcoat"};
+    a.json["materials"] = {
+        {{"normalTexture",
+          {{"index", tex},
+           {"extensions", {{"KHR_texture_transform", {{"texCoord", 1e10}, {"rotation", 1.0}}}}}}},
+         {"extensions",
+          {{"KHR_materials_clearcoat",
+            {{"clearcoatFactor", 1.0},
+             {"clearcoatTexture", {{"index", 1e10}}},
+             {"clearcoatRoughnessTexture", {{"index", tex}, {"texCoord", -3e9}}}}}}}}};
+    a.json["meshes"][0]["primitives"][0]["material"] = 0;
+    a.json["extensions"] = {
+        {"KHR_lights_punctual", {{"lights", {{{"type", "directional"}, {"intensity", 3}}}}}}};
+    a.json["nodes"].push_back({{"extensions", {{"KHR_lights_punctual", {{"light", 1e10}}}}}});
+    a.json["scenes"][0]["nodes"] = {0, 1};
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    EXPECT_TRUE(r->lights.empty());
+    ASSERT_EQ(r->materials.size(), 1u);
+    EXPECT_EQ(r->materials[0].normal_texture.texture, 0);
+    EXPECT_EQ(r->materials[0].normal_texture.texcoord, 0);
+    EXPECT_NEAR(r->materials[0].normal_texture.rotation, 1.0f, 1e-6f);
+}
+
 TEST(SceneInput, SeveralUvSets) {
     GltfAsset a = quad();
     std::vector<float> uv1 = {0, 0, 0.5f, 0, 0, 0.5f, 0.5f, 0.5f};

@@ -143,6 +143,18 @@ TEST_F(Api, RenderMultipartGltfWithItsFiles) {
                           "multipart/form-data; boundary=" + boundary);
     EXPECT_EQ(r.status, 422);
     EXPECT_EQ(error_code(r), "missing_file");
+    // A file name that is not UTF-8 cannot be stored or named in JSON: 400, on every way in (it
+    // aborted dot3d from the asset store's worker before).
+    std::string latin1 = body;
+    const std::string named = "filename=\"mesh data.bin\"";
+    latin1.replace(latin1.find(named), named.size(), "filename=\"mesh\xff.bin\"");
+    for (const char *target : {"/v1/render", "/v1/assets"}) {
+        r = http_request(port(), "POST", target, latin1,
+                         "multipart/form-data; boundary=" + boundary);
+        EXPECT_EQ(r.status, 400) << target;
+        EXPECT_EQ(error_code(r), "malformed") << target;
+        EXPECT_NE(r.body.find("has a filename that is not UTF-8"), std::string::npos) << r.body;
+    }
 }
 
 // glTF input defaults to pbr, the scene document to dot3 (docs/shading.md), on every way in; an

@@ -59,6 +59,13 @@ int filter_mode(int mode, bool min) {
     return mode == 9728 || mode == 9729 || (min && mipmapped) ? mode : 0;
 }
 
+// An extension's integer property, or `otherwise` when it is absent or not an integer: tinygltf's
+// GetNumberAsInt() converts a real with int(), undefined past int's range ("light": 1e10).
+int int_or(const tinygltf::Value &object, const char *key, int otherwise) {
+    return object.Has(key) && object.Get(key).IsInt() ? object.Get(key).GetNumberAsInt()
+                                                      : otherwise;
+}
+
 TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
                        const tinygltf::ExtensionMap &ext) {
     TextureRef r;
@@ -87,9 +94,7 @@ TextureRef texture_ref(const tinygltf::Model &model, int index, int texcoord,
             r.scale = {float(t.Get("scale").Get(0).GetNumberAsDouble()),
                        float(t.Get("scale").Get(1).GetNumberAsDouble())};
         }
-        if (t.Has("texCoord")) {
-            r.texcoord = t.Get("texCoord").GetNumberAsInt();
-        }
+        r.texcoord = int_or(t, "texCoord", r.texcoord);
     }
     return r;
 }
@@ -114,12 +119,10 @@ TextureRef extension_texture(const tinygltf::Model &model, const tinygltf::Value
         return {};
     }
     const tinygltf::Value &info = e.Get(key);
-    if (!info.Has("index") || !info.Get("index").IsNumber()) {
+    if (!info.Has("index") || !info.Get("index").IsInt()) {
         return {};
     }
-    const int texcoord = info.Has("texCoord") && info.Get("texCoord").IsNumber()
-                             ? info.Get("texCoord").GetNumberAsInt()
-                             : 0;
+    const int texcoord = int_or(info, "texCoord", 0);
     tinygltf::ExtensionMap extensions;
     if (info.Has("extensions") && info.Get("extensions").IsObject()) {
         const tinygltf::Value &x = info.Get("extensions");
@@ -131,7 +134,7 @@ TextureRef extension_texture(const tinygltf::Model &model, const tinygltf::Value
         std::isfinite(info.Get("scale").GetNumberAsDouble())) {
         *scale = float(info.Get("scale").GetNumberAsDouble());
     }
-    return texture_ref(model, info.Get("index").GetNumberAsInt(), texcoord, extensions);
+    return texture_ref(model, int_or(info, "index", -1), texcoord, extensions);
 }
 
 // The material extensions shading pbr reads: KHR_materials_unlit, KHR_materials_ior,
@@ -734,8 +737,8 @@ Status load_textures(const gltf::LoadedModel &loaded, const LoadLimits &limits, 
 void add_node_light(const tinygltf::Model &model, const tinygltf::Node &node, int node_index,
                     const Mat4 &world, Scene &scene) {
     if (auto e = node.extensions.find("KHR_lights_punctual");
-        e != node.extensions.end() && e->second.Has("light")) {
-        const int li = e->second.Get("light").GetNumberAsInt();
+        e != node.extensions.end() && e->second.IsObject()) {
+        const int li = int_or(e->second, "light", -1);
         if (li >= 0 && std::size_t(li) < model.lights.size()) {
             const auto &l = model.lights[std::size_t(li)];
             Light light;
