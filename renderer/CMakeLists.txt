@@ -21,6 +21,7 @@ add_library(dot3_core STATIC
   src/input/gltf_decompress.cpp
   src/input/gltf_model.cpp
   src/input/gltf_scene.cpp
+  src/input/normal_fallback.cpp
   src/input/gltf_validate.cpp
   src/input/json_values.cpp
   src/input/parameters.cpp

@@ -74,6 +74,35 @@ void add_simple(LintReport &r, const char *code, Severity s, int mesh, int primi
     r.issues.push_back(std::move(i));
 }
 
+// normal_invalid: NORMALs of zero length or not finite (the loader replaced them; see
+// input/normal_fallback.hpp). Counted, as the mapping codes are, in triangles (those with such a
+// corner), the first listed; the message gives the NORMALs.
+void lint_invalid_normals(const Primitive &p, const LintThresholds &th, LintReport &r) {
+    std::vector<bool> invalid(p.vertex_count(), false);
+    for (const std::uint32_t v : p.invalid_normals) {
+        invalid[v] = true;
+    }
+    std::vector<std::size_t> tris;
+    for (std::size_t t = 0; t + 2 < p.indices.size(); t += 3) {
+        if (invalid[p.indices[t]] || invalid[p.indices[t + 1]] || invalid[p.indices[t + 2]]) {
+            tris.push_back(t / 3);
+        }
+    }
+    const std::size_t n = p.invalid_normals.size();
+    LintIssue i;
+    i.code = "normal_invalid";
+    i.severity = Severity::warning;
+    i.mesh = p.mesh;
+    i.primitive = p.primitive;
+    i.count = tris.size();
+    i.triangles.assign(tris.begin(),
+                       tris.begin() + std::ptrdiff_t(std::min(tris.size(), th.max_listed)));
+    i.message = std::to_string(n) + (n == 1 ? " NORMAL is" : " NORMALs are") +
+                " of zero length or not finite: each takes the area-weighted normal of its "
+                "triangles";
+    r.issues.push_back(std::move(i));
+}
+
 void tally(LintReport &r) {
     r.errors = r.warnings = r.infos = 0;
     for (const auto &i : r.issues) {
@@ -103,6 +132,9 @@ LintReport lint_scene(const Scene &scene, const LintThresholds &th) {
             add_simple(
                 r, "normal_missing", Severity::warning, p.mesh, p.primitive, p.vertex_count(),
                 "no NORMAL: flat normals are used (and any TANGENT is ignored, as glTF requires)");
+        }
+        if (!p.invalid_normals.empty()) {
+            lint_invalid_normals(p, th, r);
         }
         if (has_uvs && m.normal_texture.texture >= 0 && p.tangents.empty() && !p.normals.empty()) {
             add_simple(r, "tangent_missing", Severity::info, p.mesh, p.primitive, p.vertex_count(),

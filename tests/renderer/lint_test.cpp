@@ -160,6 +160,23 @@ TEST(Lint, MissingUvsAndNormals) {
     EXPECT_EQ(nm->severity, Severity::warning);
 }
 
+TEST(Lint, ZeroLengthNormalsAreNormalInvalid) {
+    dot3::test::TestMesh m = dot3::test::plane(2); // 9 vertices, 8 triangles
+    dot3::Scene s = scene_of(m);
+    // As the loader leaves a primitive whose NORMALs 4 (the centre, on triangles 1 to 6) and 8
+    // (a corner, on triangle 7) were zero.
+    s.primitives[0].invalid_normals = {4, 8};
+    const auto r = dot3::lint_scene(s);
+    const auto *n = find(r, "normal_invalid");
+    ASSERT_NE(n, nullptr);
+    EXPECT_EQ(n->severity, Severity::warning);
+    EXPECT_EQ(n->count, 7u) << "triangles with a corner at vertex 4 or 8";
+    EXPECT_EQ(n->triangles, (std::vector<std::size_t>{1, 2, 3, 4, 5, 6, 7}));
+    EXPECT_EQ(n->message, "2 NORMALs are of zero length or not finite: each takes the "
+                          "area-weighted normal of its triangles");
+    EXPECT_EQ(find(dot3::lint_scene(scene_of(m)), "normal_invalid"), nullptr);
+}
+
 using dot3::test::kTilted;
 using dot3::test::kTiltedGreenFlipped;
 using dot3::test::seam_scene;

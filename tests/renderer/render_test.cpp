@@ -6,6 +6,7 @@
 #include "dot3/render.hpp"
 #include "dot3/scene.hpp"
 
+#include "gltf_builder.hpp"
 #include "meshes.hpp"
 #include "seam_scene.hpp"
 #include "shared_context.hpp"
@@ -120,6 +121,29 @@ TEST(Render, FlatSurfaceGivesAlbedoTimesCosine) {
         }
         EXPECT_EQ(centre(image)[3], 255);
     }
+}
+
+// A glTF whose NORMALs are all of zero length (undefined in glTF; normalized, black) is lit as
+// its face: the loader gives each vertex its triangles' area-weighted normal, here +Z.
+TEST(Render, ZeroLengthNormalsAreLitAsTheFaceNormal) {
+    dot3::test::TestMesh m = dot3::test::plane(4);
+    std::fill(m.normals.begin(), m.normals.end(), 0.0f);
+    auto loaded = dot3::load_gltf(dot3::test::asset_from_mesh(m).glb());
+    ASSERT_TRUE(loaded) << loaded.error().message;
+    Scene s = std::move(loaded.value());
+    s.materials = {matte(0.5f)};
+    s.primitives.at(0).material = 0;
+    const float t = 60 * kPi / 180;
+    RenderOptions o = options();
+    o.lights = {directional(-std::sin(t), 0, -std::cos(t))};
+    o.lights_given = true;
+    const Image image = draw(s, o);
+    ASSERT_EQ(image.width, 64);
+    // albedo * n.L with n = +Z: 0.5 cos 60 = 0.25 linear, to within 2/255 as the flat surface.
+    for (int c = 0; c < 3; ++c) {
+        EXPECT_NEAR(centre(image)[c], srgb8(0.5f * std::cos(t)), 2) << "channel " << c;
+    }
+    EXPECT_EQ(centre(image)[3], 255);
 }
 
 TEST(Render, TransparentBackgroundHasZeroAlpha) {

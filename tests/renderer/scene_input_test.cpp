@@ -8,6 +8,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstring>
@@ -232,6 +233,43 @@ TEST(SceneInput, NanPositionsAreNonfinite) {
     expect_error(dot3::load_gltf(b.glb()), ErrorCode::unusable, "nonfinite");
 }
 
+// glTF leaves a NORMAL of zero length or not finite undefined; dot3 gives the vertex the
+// area-weighted normal of its triangles. An L-shaped fold: vertex 1 is on a triangle of area 1 in
+// the z = 0 plane (+Z) and one of area 3 in the x = 1 plane (+X), so its normal is (3, 0, 1)
+// normalized; vertex 0 (NaN) only on the first, vertex 4 (zero) only on the second.
+TEST(SceneInput, ZeroAndNonFiniteNormalsTakeTheAreaWeightedNormalOfTheirTriangles) {
+    const float nan = std::numeric_limits<float>::quiet_NaN();
+    dot3::test::TestMesh m;
+    m.positions = {-1, 0, 0, 1, 0, 0, 1, 1, 0, /* fold */ 1, 0, -3, 1, 2, 0};
+    m.normals = {nan, 0, 1, 0, 0, 0, 0, 0, 1, 1, 0, 0, 0, 0, 0};
+    m.uvs.assign(10, 0.5f);
+    m.indices = {0, 1, 2, 1, 3, 4};
+    GltfAsset a = asset_from_mesh(m);
+    auto r = dot3::load_gltf(a.glb());
+    ASSERT_TRUE(r) << r.error().message;
+    const auto &p = r->primitives.at(0);
+    EXPECT_EQ(p.invalid_normals, (std::vector<std::uint32_t>{0, 1, 4}));
+    const float s = 1 / std::sqrt(10.0f);
+    const float want[5][3] = {{0, 0, 1}, {3 * s, 0, s}, {0, 0, 1}, {1, 0, 0}, {1, 0, 0}};
+    for (std::size_t v = 0; v < 5; ++v) {
+        for (std::size_t k = 0; k < 3; ++k) {
+            EXPECT_NEAR(p.normals[v * 3 + k], want[v][k], 1e-6) << "vertex " << v << " axis " << k;
+        }
+    }
+    // Among the notes (the others are glTF validation's: NaN and non-unit NORMALs are invalid).
+    const std::string note = "meshes[0].primitives[0]: 3 NORMALs are of zero length or not "
+                             "finite; each takes the area-weighted normal of its triangles";
+    EXPECT_NE(std::find(r->notes.begin(), r->notes.end(), note), r->notes.end());
+    // Non-zero normals of another length are only normalized later, as before: not replaced.
+    m.normals = {0, 0, 2, 0, 0, 0.5f, 0, 0, 1, 1, 0, 0, 1, 0, 0};
+    auto unnormalized = dot3::load_gltf(asset_from_mesh(m).glb());
+    ASSERT_TRUE(unnormalized) << unnormalized.error().message;
+    EXPECT_TRUE(unnormalized->primitives.at(0).invalid_normals.empty());
+    for (const std::string &n : unnormalized->notes) {
+        EXPECT_EQ(n.find("NORMALs are of zero length"), std::string::npos) << n;
+    }
+}
+
 TEST(SceneInput, UnsupportedRequiredExtension) {
     GltfAsset a = quad();
     a.json["extensionsRequired"] = {"EXT_lights_image_based"}; // Draco is decoded now
@@ -256,6 +294,18 @@ TEST(SceneDocument, MinimalMeshParses) {
     EXPECT_EQ(r->scene.primitives[0].indices, (std::vector<std::uint32_t>{0, 1, 2}));
     EXPECT_EQ(r->options.width, 512);
     EXPECT_EQ(r->options.msaa, 4);
+}
+
+TEST(SceneDocument, ZeroNormalsTakeTheirTrianglesNormal) {
+    auto r = dot3::parse_scene_document(
+        R"({"mesh": {"positions": [0,0,0, 1,0,0, 0,1,0], "normals": [0,0,0, 0,0,1, 0,0,0]}})");
+    ASSERT_TRUE(r) << r.error().message;
+    const auto &p = r->scene.primitives.at(0);
+    EXPECT_EQ(p.invalid_normals, (std::vector<std::uint32_t>{0, 2}));
+    EXPECT_EQ(p.normals, (std::vector<float>{0, 0, 1, 0, 0, 1, 0, 0, 1}));
+    ASSERT_EQ(r->scene.notes.size(), 1u);
+    EXPECT_EQ(r->scene.notes[0], "$.mesh.normals: 2 NORMALs are of zero length or not finite; "
+                                 "each takes the area-weighted normal of its triangles");
 }
 
 struct BadDocument {

@@ -13,6 +13,9 @@
 // number the Khronos glTF Render Fidelity project reports (it takes the candidate's coverage;
 // this takes the union of both, so geometry one renderer misses counts against it).
 //
+// Where glTF leaves an asset's look undefined (BoxBadNormals' zero-length NORMALs) model-viewer
+// renders a copy with dot3's definition written in (glbWithDefinedNormals), dot3 the asset.
+//
 // Runs: `defaults` gives model-viewer no lighting attributes (its "neutral" room, Khronos PBR
 // Neutral tone mapping) and dot3 only --shading pbr; `hdr` gives both one generated
 // equirectangular .hdr (model-viewer's environment-image, dot3's --environment FILE), recorded
@@ -245,6 +248,62 @@ function writeHdr(file, w = 128, h = 64) {
   fs.writeFileSync(file, Buffer.concat([Buffer.from(`#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y ${h} +X ${w}\n`, 'latin1'), ...rows]));
 }
 
+// A GLB's NORMALs of zero length or not finite, which glTF leaves undefined (model-viewer's
+// SwiftShader draws them dark red, llvmpipe black), replaced as dot3 defines them: the
+// area-weighted normal of the triangles that use the vertex, the sum of their unnormalized
+// cross(p1 - p0, p2 - p0). Written to `file` for model-viewer, so that it is scored against what
+// the asset is and not against either renderer's undefined behaviour. Handles what the assets
+// here hold: FLOAT VEC3 NORMAL and POSITION, no sparse, indices of any unsigned type or none.
+function glbWithDefinedNormals(source, file) {
+  const glb = fs.readFileSync(source);
+  const jsonLength = glb.readUInt32LE(12);
+  const gltf = JSON.parse(glb.toString('utf8', 20, 20 + jsonLength));
+  const bin = Buffer.from(glb.subarray(20 + jsonLength + 8));
+  const view = (index, components, bytes) => {
+    const a = gltf.accessors[index], v = gltf.bufferViews[a.bufferView];
+    const stride = v.byteStride || components * bytes;
+    const at = (i, c) => (v.byteOffset || 0) + (a.byteOffset || 0) + i * stride + c * bytes;
+    return { count: a.count, at, type: a.componentType };
+  };
+  let replaced = 0;
+  for (const mesh of gltf.meshes) {
+    for (const prim of mesh.primitives) {
+      if (prim.attributes.NORMAL === undefined || (prim.mode ?? 4) !== 4) continue;
+      const pos = view(prim.attributes.POSITION, 3, 4), nor = view(prim.attributes.NORMAL, 3, 4);
+      const p = (i) => [0, 1, 2].map((c) => bin.readFloatLE(pos.at(i, c)));
+      const bad = [];
+      for (let i = 0; i < nor.count; i += 1) {
+        const n = [0, 1, 2].map((c) => bin.readFloatLE(nor.at(i, c)));
+        if (!n.every(Number.isFinite) || n.every((x) => x === 0)) bad.push(i);
+      }
+      if (!bad.length) continue;
+      let indices = Array.from({ length: pos.count }, (_, i) => i);
+      if (prim.indices !== undefined) {
+        const t = gltf.accessors[prim.indices].componentType, bytes = t === 5125 ? 4 : t === 5123 ? 2 : 1;
+        const iv = view(prim.indices, 1, bytes);
+        const read = bytes === 4 ? 'readUInt32LE' : bytes === 2 ? 'readUInt16LE' : 'readUInt8';
+        indices = Array.from({ length: iv.count }, (_, i) => bin[read](iv.at(i, 0)));
+      }
+      const sum = new Map(bad.map((i) => [i, [0, 0, 0]]));
+      for (let t = 0; t + 2 < indices.length; t += 3) {
+        const [a, b, c] = [indices[t], indices[t + 1], indices[t + 2]];
+        if (!sum.has(a) && !sum.has(b) && !sum.has(c)) continue;
+        const p0 = p(a), e1 = p(b).map((x, k) => x - p0[k]), e2 = p(c).map((x, k) => x - p0[k]);
+        const f = [e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]];
+        for (const v of [a, b, c]) if (sum.has(v)) sum.get(v).forEach((_, k, s) => { s[k] += f[k]; });
+      }
+      for (const [i, n] of sum) {
+        const l = Math.hypot(...n);
+        const u = l > 0 ? n.map((x) => x / l) : [0, 0, 1];
+        u.forEach((x, c) => bin.writeFloatLE(x, nor.at(i, c)));
+        replaced += 1;
+      }
+    }
+  }
+  fs.writeFileSync(file, Buffer.concat([glb.subarray(0, 20 + jsonLength + 8), bin]));
+  return replaced;
+}
+
 // ---------------------------------------------------------------------------------------------
 const assimp = '/usr/share/assimp/models/glTF2';
 const src = path.resolve(path.dirname(new URL(import.meta.url).pathname), '../..');
@@ -278,6 +337,21 @@ if (missing.length) {
   console.error(`missing assets (scripts/test installs assimp-testmodels): ${missing.map(([, f]) => f).join(', ')}`);
   process.exit(1);
 }
+// What model-viewer is given: the asset itself, except where glTF leaves its look undefined.
+// BoxBadNormals' top face has four NORMALs of zero length: model-viewer gets a copy with them
+// replaced by dot3's defined normal (glbWithDefinedNormals), dot3 the asset as it is.
+const referenceFile = new Map();
+{
+  const [, bad] = assets.find(([n]) => n === 'box_bad_normals');
+  const fixed = path.join(work, 'reference', 'BoxBadNormals.glb');
+  fs.mkdirSync(path.dirname(fixed), { recursive: true });
+  if (glbWithDefinedNormals(bad, fixed) !== 4) {
+    console.error('BoxBadNormals: expected 4 zero-length NORMALs to replace');
+    process.exit(1);
+  }
+  referenceFile.set('box_bad_normals', fixed);
+}
+const mvFile = (name, file) => referenceFile.get(name) ?? file;
 const chosen = only ? assets.filter(([n]) => only.split(',').includes(n)) : assets;
 const hdr = path.join(work, 'studio.hdr');
 writeHdr(hdr);
@@ -300,7 +374,7 @@ const server = http.createServer((req, res) => {
   else {
     const m = /^\/asset\/(\d+)\/(.+)$/.exec(url);
     if (m && assets[Number(m[1])]) {
-      const dir = path.dirname(assets[Number(m[1])][1]);
+      const dir = path.dirname(mvFile(...assets[Number(m[1])]));
       const f = path.resolve(dir, m[2]);
       if (f.startsWith(dir + path.sep)) file = f;
     }
@@ -387,7 +461,7 @@ try {
         // The canvas as model-viewer draws it, alpha kept (the page shows it over nothing).
         const png = mv.toDataURL('image/png');
         return { theta: o.theta, phi: o.phi, radius: o.radius, target: [t.x, t.y, t.z], fov, png };
-      }, { url: `/asset/${index}/${path.basename(file)}`, attrs: setup.mv, size });
+      }, { url: `/asset/${index}/${path.basename(mvFile(name, file))}`, attrs: setup.mv, size });
       const mvPng = Buffer.from(cam.png.split(',')[1], 'base64');
       fs.writeFileSync(path.join(work, `${run}-${name}-mv.png`), mvPng);
       // 2. dot3 from the same eye, target and vertical fov (three.js's spherical coordinates).

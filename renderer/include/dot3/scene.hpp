@@ -169,8 +169,11 @@ struct Rig {
 /// One triangle list, already in world space (node transforms applied; a mirroring transform
 /// reverses the winding so front faces stay counter-clockwise).
 struct Primitive {
-    std::vector<float> positions;        ///< 3 a vertex
-    std::vector<float> normals;          ///< 3 a vertex, or empty
+    std::vector<float> positions; ///< 3 a vertex
+    std::vector<float> normals;   ///< 3 a vertex, or empty
+    /// The vertices whose NORMAL was of zero length or not finite, ascending: the loader gave
+    /// each the area-weighted normal of its triangles (lint's normal_invalid).
+    std::vector<std::uint32_t> invalid_normals;
     std::vector<float> tangents;         ///< 4 a vertex, or empty (glTF TANGENT)
     std::vector<std::vector<float>> uvs; ///< UV sets, 2 floats a vertex each
     /// COLOR_0 as linear RGBA, 4 floats a vertex (RGB accessors get alpha 1), or empty; shading

@@ -696,7 +696,8 @@ Status load_model(std::span<const std::uint8_t> bytes, const FileMap &files,
 }
 
 Result<std::vector<float>> read_floats(const ModelData &data, int index, int components,
-                                       const LoadLimits &limits, const std::string &what) {
+                                       const LoadLimits &limits, const std::string &what,
+                                       Nonfinite nonfinite) {
     const tinygltf::Model &m = data.model;
     const std::string name = "accessors[" + std::to_string(index) + "] (" + what + ")";
     if (index < 0 || std::size_t(index) >= m.accessors.size()) {
@@ -776,7 +777,7 @@ Result<std::vector<float>> read_floats(const ModelData &data, int index, int com
             }
         }
     }
-    for (std::size_t i = 0; i < out.size(); ++i) {
+    for (std::size_t i = 0; nonfinite == Nonfinite::error && i < out.size(); ++i) {
         if (!std::isfinite(out[i])) {
             return Error{ErrorCode::unusable, "nonfinite: " + name + " element " +
                                                   std::to_string(i / std::size_t(components)) +

@@ -108,10 +108,16 @@ Status decompress(tinygltf::Model &model, const LoadLimits &limits, std::string 
 /// fallback of KHR_texture_basisu and EXT_texture_webp); -1 when none.
 int texture_image(const tinygltf::Texture &texture);
 
+/// What read_floats does with a NaN or infinite float: fail with `nonfinite`, or keep it (NORMAL,
+/// whose non-finite values the loader replaces).
+enum class Nonfinite { error, keep };
+
 /// Reads an accessor as floats (normalized integers converted as glTF says), `components` per
-/// element; checks every range in 64-bit arithmetic and that floats are finite.
+/// element; checks every range in 64-bit arithmetic and, unless `nonfinite` keeps them, that
+/// floats are finite.
 Result<std::vector<float>> read_floats(const ModelData &model, int accessor, int components,
-                                       const LoadLimits &limits, const std::string &what);
+                                       const LoadLimits &limits, const std::string &what,
+                                       Nonfinite nonfinite = Nonfinite::error);
 
 /// An accessor's floats where they lie, when read_floats would give exactly them: FLOAT
 /// components, not normalized, not sparse, `components` an element, tightly packed (no stride

@@ -6,6 +6,7 @@
 #include "dot3/scene.hpp"
 
 #include "input/gltf_model.hpp"
+#include "input/normal_fallback.hpp"
 #include "math.hpp"
 
 #include <algorithm>
@@ -854,13 +855,14 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
                                                std::to_string(limits.max_total_vertices) +
                                                " vertices"};
     }
-    const auto read_attribute = [&](const char *name, int components,
-                                    std::vector<float> &dst) -> Status {
+    const auto read_attribute = [&](const char *name, int components, std::vector<float> &dst,
+                                    gltf::Nonfinite nonfinite = gltf::Nonfinite::error) -> Status {
         auto it = p.attributes.find(name);
         if (it == p.attributes.end()) {
             return Ok{};
         }
-        auto r = gltf::read_floats(model, it->second, components, limits, where + " " + name);
+        auto r =
+            gltf::read_floats(model, it->second, components, limits, where + " " + name, nonfinite);
         if (!r) {
             return r.error();
         }
@@ -871,7 +873,8 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
         dst = std::move(r.value());
         return Ok{};
     };
-    if (auto s = read_attribute("NORMAL", 3, out.normals); !s) {
+    // A NaN or infinite NORMAL is replaced below, as a zero-length one is.
+    if (auto s = read_attribute("NORMAL", 3, out.normals, gltf::Nonfinite::keep); !s) {
         return s.error();
     }
     if (!out.normals.empty()) {
@@ -907,6 +910,10 @@ Status read_primitive(const tinygltf::Model &model, const tinygltf::Node &node, 
         return indices.error();
     }
     out.indices = std::move(indices.value());
+    out.invalid_normals = replace_invalid_normals(out.positions, out.indices, out.normals);
+    if (!out.invalid_normals.empty()) {
+        scene.notes.push_back(invalid_normals_note(where, out.invalid_normals.size()));
+    }
     if (scene.rig) {
         if (auto st =
                 read_deformation(model, node, node_index, p, where, limits, scene.rig->skins, out);

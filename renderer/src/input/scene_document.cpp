@@ -6,6 +6,7 @@
 #include "dot3/render.hpp"
 
 #include "input/json_values.hpp"
+#include "input/normal_fallback.hpp"
 #include "input/parameters_internal.hpp"
 
 #include <nlohmann/json.hpp>
@@ -134,6 +135,10 @@ Result<Scene> read_mesh(const json &m, const LoadLimits &limits) {
     }
     p.material = 0;
     Scene scene;
+    p.invalid_normals = replace_invalid_normals(p.positions, p.indices, p.normals);
+    if (!p.invalid_normals.empty()) {
+        scene.notes.push_back(invalid_normals_note("$.mesh.normals", p.invalid_normals.size()));
+    }
     scene.primitives.push_back(std::move(p));
     scene.materials.push_back(Material{});
     return scene;
