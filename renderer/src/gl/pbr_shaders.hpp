@@ -320,7 +320,12 @@ void main() {
     clearcoat_roughness *= material_texture(u_clearcoat_roughness_map, texture_uv(u_clearcoat_roughness_set, u_clearcoat_roughness_transform)).g;
 #endif
     clearcoat = clamp(clearcoat, 0.0, 1.0);
-    clearcoat_roughness = clamp(clearcoat_roughness, 0.0, 1.0);
+    // As three.js (model-viewer) widens a coat: roughness at least 0.0525, plus the geometry's
+    // normal change across the pixel, so a near-mirror coat on a small curved face is not
+    // point-sampled into streaks.
+    vec3 coat_dn = max(abs(dFdx(normalize(v_N))), abs(dFdy(normalize(v_N))));
+    clearcoat_roughness = min(max(clearcoat_roughness, 0.0525) +
+                              max(max(coat_dn.x, coat_dn.y), coat_dn.z), 1.0);
     float clearcoat_alpha = max(clearcoat_roughness * clearcoat_roughness, 0.002);
     vec3 nc = clearcoat_normal() * side;
     vec3 coat = vec3(0.0); // the coat layer's own light, before its weight
