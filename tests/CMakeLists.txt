@@ -162,7 +162,7 @@ set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_
 # closer); side-by-side images and fidelity.tsv in test-artifacts/fidelity. dot3 does not meet the
 # issue's targets on every asset yet (every asset <= -17 dB; the median <= -22 dB is met): this
 # asserts that every asset was scored and a regression bound from the measured figures (worst
-# -15.9, median -29.3 dB; README, "Fidelity against model-viewer").
+# -16.0, median -29.3 dB; README, "Fidelity against model-viewer").
 add_test(NAME Fidelity.AgainstModelViewer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/fidelity_test.sh $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR}
                  ${CMAKE_BINARY_DIR}/test-artifacts/fidelity --max-worst -14.5 --max-median -28)
