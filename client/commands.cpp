@@ -565,10 +565,10 @@ std::string xml_escape(const std::string &s) {
 }
 
 constexpr const char *kLintCodes[] = {
-    "uv_mirrored",  "uv_degenerate",   "geometry_degenerate", "uv_stretched",
-    "uv_skewed",    "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
-    "uv_missing",   "normal_missing",  "nonfinite",           "index_out_of_range",
-    "gltf_invalid", "unsupported",     "seam_visible"};
+    "uv_mirrored",        "uv_degenerate",   "geometry_degenerate", "uv_stretched",
+    "uv_skewed",          "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
+    "uv_missing",         "normal_missing",  "normal_invalid",      "nonfinite",
+    "index_out_of_range", "gltf_invalid",    "unsupported",         "seam_visible"};
 
 constexpr const char *kLintHelp =
     R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]

@@ -247,7 +247,7 @@ TEST_F(Cli, LintJunitStructure) {
     const auto xml = read("lint.xml");
     const std::string text(xml.begin(), xml.end());
     EXPECT_EQ(text.rfind("<?xml", 0), 0u);
-    EXPECT_NE(text.find("<testsuites name=\"dot3 lint\" tests=\"30\" failures=\"1\">"),
+    EXPECT_NE(text.find("<testsuites name=\"dot3 lint\" tests=\"32\" failures=\"1\">"),
               std::string::npos)
         << text;
     const auto count = [&](const std::string &s) {
@@ -257,7 +257,7 @@ TEST_F(Cli, LintJunitStructure) {
         return n;
     };
     EXPECT_EQ(count("<testsuite "), 2u);
-    EXPECT_EQ(count("<testcase "), 30u); // 15 checks for each asset
+    EXPECT_EQ(count("<testcase "), 32u); // 16 checks for each asset
     EXPECT_EQ(count("<failure "), 1u);
     EXPECT_NE(text.find("<failure type=\"uv_mirrored\" message=\"warning: the texture is mirrored"),
               std::string::npos);
