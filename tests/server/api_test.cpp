@@ -932,6 +932,37 @@ TEST_F(Api, RenderDropsABadOptionalFieldAndSaysSoInItsNotes) {
     EXPECT_EQ(notes_of(result), notes);
 }
 
+TEST_F(Api, ZeroLengthNormalsAreNotedAndLintedAsNormalInvalid) {
+    // A scene document whose three normals are zero: rendered lit (the face's normal), the answer
+    // says so in its notes, word for word.
+    const std::string doc =
+        R"({"mesh": {"positions": [-1,-1,0, 1,-1,0, 0,1,0], "normals": [0,0,0, 0,0,0, 0,0,0]}})";
+    auto r = http_request(port(), "POST", "/v1/render?size=32", doc, "application/json");
+    expect_png(r, 32, 32);
+    EXPECT_EQ(notes_of(r), (std::vector<std::string>{
+                               "$.mesh.normals: 3 NORMALs are of zero length or not finite; each "
+                               "takes the area-weighted normal of its triangles"}))
+        << r.headers["x-dot3-notes"];
+    // A GLB whose plane has 4 of its 9 NORMALs zero (the left column and the centre): lint
+    // counts the triangles using one.
+    dot3::test::TestMesh m = dot3::test::plane(2);
+    for (const std::size_t v : {0u, 3u, 4u, 6u}) {
+        std::fill_n(m.normals.begin() + std::ptrdiff_t(v * 3), 3, 0.0f);
+    }
+    auto lint = http_request(port(), "POST", "/v1/lint",
+                             as_string(dot3::test::asset_from_mesh(m).glb()), "model/gltf-binary");
+    ASSERT_EQ(lint.status, 200) << lint.body;
+    const auto issues = json::parse(lint.body)["issues"];
+    const auto it = std::find_if(issues.begin(), issues.end(),
+                                 [](const json &i) { return i["code"] == "normal_invalid"; });
+    ASSERT_NE(it, issues.end()) << lint.body;
+    EXPECT_EQ((*it)["severity"], "warning");
+    EXPECT_EQ((*it)["count"], 7) << "triangles 0 to 6 have a corner at 0, 3, 4 or 6";
+    EXPECT_EQ((*it)["triangles"], json({0, 1, 2, 3, 4, 5, 6}));
+    EXPECT_EQ((*it)["message"], "4 NORMALs are of zero length or not finite: each takes the "
+                                "area-weighted normal of its triangles");
+}
+
 TEST_F(Api, LintTakesItsThresholdsAsQueryParameters) {
     // u runs four times faster than v across the plane: uv_stretched at the default ratio of 2.
     auto a =
