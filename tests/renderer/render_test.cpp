@@ -744,6 +744,68 @@ TEST(Render, DebugViewsGiveTheirDocumentedColours) {
     EXPECT_GT(q[1], 128);
 }
 
+// The lint view's classes are computed when that view asks (from the prepared vertices), not
+// with every render's bases: each mapping still shows its class, whether the bases are
+// MikkTSpace, seed or a TANGENT kept as given (with NORMALs of length 3, which the facts take
+// unit), and whether the geometry was prepared for it or shared from an earlier render.
+TEST(Render, LintViewClassesAreComputedForThatViewAlone) {
+    struct Mapping {
+        const char *name;
+        void (*uv)(float x, float y, float &u, float &v);
+        const std::uint8_t *colour;
+    };
+    const Mapping mappings[] = {
+        {"standard", [](float x, float y, float &u, float &v) { u = (x + 1) / 2, v = (1 - y) / 2; },
+         dot3::kLintClean},
+        {"mirrored", [](float x, float y, float &u, float &v) { u = (1 - x) / 2, v = (1 - y) / 2; },
+         dot3::kLintMirrored},
+        {"stretched",
+         [](float x, float y, float &u, float &v) { u = 2 * (x + 1), v = (1 - y) / 2; },
+         dot3::kLintStretched},
+        // S = (2, 0), T = (-2, 2): 135 degrees apart, |S| / |T| = 0.71.
+        {"skewed", [](float x, float y, float &u, float &v) { u = (x + y) / 2, v = (1 - y) / 2; },
+         dot3::kLintSkewed},
+        {"degenerate", [](float, float, float &u, float &v) { u = 0.5f, v = 0.5f; },
+         dot3::kLintDegenerate},
+    };
+    for (const Mapping &m : mappings) {
+        Scene s = scene_of(dot3::test::plane(1, m.uv), matte(0.5f));
+        Scene kept = s;
+        dot3::Primitive &p = kept.primitives[0];
+        for (float &n : p.normals) {
+            n *= 3;
+        }
+        for (std::size_t v = 0; v < p.vertex_count(); ++v) {
+            p.tangents.insert(p.tangents.end(), {1, 0, 0, 1});
+        }
+        RenderOptions o = options(64);
+        o.msaa = 1;
+        for (const auto basis : {dot3::BasisChoice::mikktspace, dot3::BasisChoice::seed,
+                                 dot3::BasisChoice::provided}) {
+            const Scene &scene = basis == dot3::BasisChoice::provided ? kept : s;
+            o.basis = basis;
+            o.view = dot3::View::lint;
+            const Image lint = draw(scene, o);
+            const std::uint8_t *c = lint.at(24, 40);
+            for (int k = 0; k < 3; ++k) {
+                EXPECT_EQ(c[k], m.colour[k])
+                    << m.name << " basis " << int(basis) << " channel " << k;
+            }
+            // The same geometry, prepared once and shared with a shaded render first.
+            auto geometry = dot3::prepare_geometry(scene, basis, false);
+            ASSERT_TRUE(geometry);
+            o.view = dot3::View::shaded;
+            auto shaded = dot3::render(context(), scene, o, nullptr, geometry->get());
+            ASSERT_TRUE(shaded);
+            EXPECT_EQ(shaded->rgba, draw(scene, o).rgba) << m.name;
+            o.view = dot3::View::lint;
+            auto shared = dot3::render(context(), scene, o, nullptr, geometry->get());
+            ASSERT_TRUE(shared);
+            EXPECT_EQ(shared->rgba, lint.rgba) << m.name;
+        }
+    }
+}
+
 // Reference images: regenerated only on purpose, with DOT3_UPDATE_REFERENCES=1.
 void compare_reference(const Image &image, const std::string &name, double max_rmse) {
     const std::string path = std::string(DOT3_SOURCE_DIR) + "/tests/reference/" + name + ".png";

@@ -49,7 +49,9 @@ inline float approx_acos(float x) {
     return x >= 0 ? r : 3.14159265358979f - r;
 }
 
-Status prepare(const BasisInput &in, int threads, Prepared &m) {
+} // namespace
+
+Status basis_detail::check_input(const BasisInput &in) {
     if (in.positions.size() % 3 != 0 || in.indices.size() % 3 != 0) {
         return Error{ErrorCode::invalid_argument,
                      "positions must hold 3 floats a vertex and indices 3 a triangle"};
@@ -74,6 +76,16 @@ Status prepare(const BasisInput &in, int threads, Prepared &m) {
                                                   " vertices"};
         }
     }
+    return Ok{};
+}
+
+namespace {
+
+Status prepare(const BasisInput &in, int threads, Prepared &m) {
+    if (auto s = check_input(in); !s) {
+        return s;
+    }
+    const std::size_t n = in.positions.size() / 3;
     if (!in.normals.empty()) {
         m.positions = in.positions;
         m.uvs = in.uvs;
@@ -82,9 +94,7 @@ Status prepare(const BasisInput &in, int threads, Prepared &m) {
         m.normals.resize(n * 3);
         parallel_for(n, threads, [&](std::size_t begin, std::size_t end) {
             for (std::size_t v = begin; v < end; ++v) {
-                Vec3 nv = load3(&in.normals[v * 3]);
-                const float len = length(nv);
-                nv = len > 0 && std::isfinite(len) ? (1.0f / len) * nv : Vec3{0, 0, 1};
+                const Vec3 nv = unit_normal(load3(&in.normals[v * 3]));
                 m.normals[v * 3] = nv.x;
                 m.normals[v * 3 + 1] = nv.y;
                 m.normals[v * 3 + 2] = nv.z;

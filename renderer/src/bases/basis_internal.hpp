@@ -28,6 +28,9 @@ struct Prepared {
     std::size_t vertex_count() const { return positions.size() / 3; }
 };
 
+/// The checks compute_basis makes of its input before anything is computed (its errors).
+Status check_input(const BasisInput &input);
+
 /// Below this many items a pass runs on one thread: starting one costs more than it saves.
 constexpr std::size_t kParallelMinimum = std::size_t(1) << 15;
 

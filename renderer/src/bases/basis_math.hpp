@@ -38,11 +38,16 @@ inline TextureGradients texture_gradients(Vec3 e1, Vec3 e2, const float *uv0, co
     return g;
 }
 
+/// `n` made unit (times the reciprocal of its length), or +Z when it is zero or not finite: how
+/// the bases take a vertex's NORMAL, and a face's normal from its winding's e1 x e2.
+inline Vec3 unit_normal(Vec3 n) {
+    const float len = length(n);
+    return len > 0 && std::isfinite(len) ? (1.0f / len) * n : Vec3{0, 0, 1};
+}
 /// The unit normal of a face along its winding's e1 x e2 (`face`), or +Z when it has no area or
 /// is not finite.
 inline Vec3 unit_face_normal(Vec3 face) {
-    const float len = length(face);
-    return len > 0 && std::isfinite(len) ? (1.0f / len) * face : Vec3{0, 0, 1};
+    return unit_normal(face);
 }
 
 /// Flat normals: for each corner of `indices` (3 a triangle over `positions`, 3 floats a vertex)

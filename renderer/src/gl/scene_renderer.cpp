@@ -325,7 +325,7 @@ struct SceneDraw {
     // The lint view's class per triangle: the prepared ones, with the triangles beside a
     // seam_visible seam (lint's default threshold) marked 5. Computed only for this view.
     std::vector<std::uint8_t> lint_classes(const detail::PreparedPrimitive &p) const {
-        std::vector<std::uint8_t> classes = p.lint;
+        std::vector<std::uint8_t> classes = detail::lint_classes(p);
         const Material &m = *p.material;
         const int texture = m.normal_texture.texture;
         if (p.has_uvs && p.source < scene.primitives.size() && texture >= 0 &&

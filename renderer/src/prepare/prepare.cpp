@@ -1,7 +1,7 @@
 #include "prepare/prepare.hpp"
 #include "dot3/sheet.hpp"
 
-#include "bases/basis_math.hpp"
+#include "bases/basis_internal.hpp"
 #include "dot3/animation.hpp"
 #include "math.hpp"
 
@@ -138,6 +138,30 @@ std::uint8_t lint_class(const TriangleFacts &f) {
     return 0;
 }
 
+std::vector<std::uint8_t> lint_classes(const PreparedPrimitive &p) {
+    std::vector<std::uint8_t> classes(p.indices.size() / 3, 0);
+    if (!p.has_uvs) {
+        return classes;
+    }
+    // The unit normals the bases took, their sum the side that orients each face (as
+    // compute_basis sums them), so that the facts are the bits the bases' would be.
+    const auto normal = [&](std::uint32_t v) {
+        const Vec3 n = load3(&p.vertices[std::size_t(v) * kVertexFloats + 3]);
+        return p.given_normals ? basis_detail::unit_normal(n) : n;
+    };
+    for (std::size_t t = 0; t < classes.size(); ++t) {
+        const std::uint32_t a = p.indices[t * 3], b = p.indices[t * 3 + 1],
+                            c = p.indices[t * 3 + 2];
+        const float *va = &p.vertices[std::size_t(a) * kVertexFloats];
+        const float *vb = &p.vertices[std::size_t(b) * kVertexFloats];
+        const float *vc = &p.vertices[std::size_t(c) * kVertexFloats];
+        const Vec3 sum = normal(a) + normal(b) + normal(c);
+        const float reference[3] = {sum.x, sum.y, sum.z};
+        classes[t] = lint_class(triangle_facts(va, vb, vc, va + 10, vb + 10, vc + 10, reference));
+    }
+    return classes;
+}
+
 } // namespace dot3::detail
 
 namespace dot3 {
@@ -145,8 +169,7 @@ namespace dot3 {
 std::size_t PreparedGeometry::bytes() const {
     std::size_t n = sizeof(*this);
     for (const auto &p : primitives) {
-        n += p.vertices.size() * 4 + p.indices.size() * 4 + p.lint.size() + p.skin.size() * 4 +
-             p.morph.size() * 4;
+        n += p.vertices.size() * 4 + p.indices.size() * 4 + p.skin.size() * 4 + p.morph.size() * 4;
     }
     return n;
 }
@@ -350,20 +373,16 @@ Vec3f perpendicular(Vec3f t, Vec3f n) {
 }
 
 // Provided tangents, or no UVs at all: keep the vertices; frames from TANGENT or from the normal
-// (flat normals, one vertex a corner, where there are none). Facts still come from the UVs when
-// there are some.
+// (flat normals, one vertex a corner, where there are none). The lint view's facts come from the
+// UVs when there are some (lint_classes); the arrays are checked as computed bases check them.
 Result<Basis> kept_vertex_basis(const Primitive &p, const std::vector<float> &uvn,
                                 bool has_normal_uvs, bool provided, const std::string &where) {
     const std::size_t n = p.vertex_count();
     Basis basis;
     if (has_normal_uvs) {
-        auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, {});
-        if (!b) {
-            return Error{b.error().code, where + ": " + b.error().message};
+        if (auto s = basis_detail::check_input({p.positions, p.normals, uvn, p.indices}); !s) {
+            return Error{s.error().code, where + ": " + s.error().message};
         }
-        basis.triangles = std::move(b->triangles);
-    } else {
-        basis.triangles.assign(p.indices.size() / 3, TriangleFacts{});
     }
     if (p.normals.empty()) {
         // Flat normals: one vertex a corner.
@@ -435,12 +454,17 @@ std::vector<float> normal_map_uvs(const Primitive &p, const TextureRef &ref, int
     return uvn;
 }
 
+// Whether a primitive's bases are its TANGENT (with its NORMAL) as given.
+bool keeps_tangents(const Primitive &p, BasisChoice choice) {
+    return !p.tangents.empty() && !p.normals.empty() &&
+           (choice == BasisChoice::automatic || choice == BasisChoice::provided);
+}
+
 // A primitive's bases: provided TANGENT, or computed by the chosen method (seed or MikkTSpace).
 Result<Basis> primitive_basis(const Primitive &p, const std::vector<float> &uvn,
                               bool has_normal_uvs, BasisChoice choice, bool anisotropic,
                               const std::string &where, RenderStats &st) {
-    const bool provided = !p.tangents.empty() && !p.normals.empty() &&
-                          (choice == BasisChoice::automatic || choice == BasisChoice::provided);
+    const bool provided = keeps_tangents(p, choice);
     if (choice == BasisChoice::provided && p.tangents.empty()) {
         st.notes.push_back(where + ": basis 'provided' but no TANGENT: mikktspace used");
     }
@@ -450,6 +474,7 @@ Result<Basis> primitive_basis(const Primitive &p, const std::vector<float> &uvn,
     BasisOptions bo;
     bo.method = choice == BasisChoice::seed ? BasisMethod::seed : BasisMethod::mikktspace;
     bo.anisotropic = anisotropic && bo.method == BasisMethod::seed;
+    bo.triangle_facts = false; // only the lint view reads them: lint_classes makes them there
     auto b = compute_basis({p.positions, p.normals, uvn, p.indices}, bo);
     if (!b) {
         return Error{b.error().code, where + ": " + b.error().message};
@@ -542,16 +567,13 @@ Status prepare_primitive(const Scene &scene, const Primitive &p, std::size_t ind
     PreparedPrimitive pp;
     pp.material = &m;
     pp.has_uvs = has_normal_uvs;
+    pp.given_normals = keeps_tangents(p, choice);
     pp.source = index;
     interleave(p, *basis, uvn, m, pp, box);
     pp.indices = std::move(basis->indices);
     if (with_deformation) {
         detail::add_deformation(p, basis->source_vertex, uvn,
                                 anisotropic && choice == BasisChoice::seed, pp);
-    }
-    pp.lint.resize(basis->triangles.size());
-    for (std::size_t t = 0; t < basis->triangles.size(); ++t) {
-        pp.lint[t] = has_normal_uvs ? lint_class(basis->triangles[t]) : 0;
     }
     out.primitives.push_back(std::move(pp));
     return Ok{};

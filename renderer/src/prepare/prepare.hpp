@@ -19,9 +19,11 @@ inline constexpr int kVertexFloats = 24;
 struct PreparedPrimitive {
     std::vector<float> vertices; ///< kVertexFloats a vertex
     std::vector<std::uint32_t> indices;
-    std::vector<std::uint8_t> lint; ///< per triangle: 0 clean, else 1 + index into lint colours
     const Material *material = nullptr;
     bool has_uvs = false;
+    /// The vertices' normals are the asset's NORMAL as given (kept TANGENT), not the unit ones the
+    /// bases computed with: lint_classes normalizes them as the bases do.
+    bool given_normals = false;
     std::size_t source = 0; ///< index into the scene's primitives
     // Deformation (a rigged scene, animate=skin): per vertex joints 4 + weights 4, and per target
     // and vertex 3 RGBA texels: (dP, dS magnitude), (dN, dT magnitude), (dT, 0).
@@ -154,5 +156,11 @@ bool uses_key_light(const Scene &scene, const RenderOptions &options);
 /// Lint finding shown for a triangle by the lint view: 0 none, 1 degenerate, 2 mirrored,
 /// 3 stretched, 4 skewed.
 std::uint8_t lint_class(const TriangleFacts &facts);
+
+/// The lint view's class of each triangle of a prepared primitive (lint_class of its facts; all 0
+/// without normal-map UVs), from the positions, normals and normal-map UVs its vertices hold:
+/// the facts the bases would have computed, made only when the lint view asks, so that no other
+/// render pays for them.
+std::vector<std::uint8_t> lint_classes(const PreparedPrimitive &primitive);
 
 } // namespace dot3::detail
