@@ -351,8 +351,13 @@ TEST_P(BothMethods, ThreadsGiveBitIdenticalBases) {
     }
 }
 
+// Without the facts MikkTSpace makes the unit normals itself, after its passes: the same bits,
+// from NORMALs of length 2.5 too.
 TEST_P(BothMethods, WithoutTriangleFactsTheBasesAreTheSame) {
-    const auto m = large_mirrored_torus();
+    auto m = large_mirrored_torus();
+    for (float &n : m.normals) {
+        n *= 2.5f;
+    }
     BasisOptions o;
     o.method = GetParam();
     auto a = compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
@@ -362,13 +367,18 @@ TEST_P(BothMethods, WithoutTriangleFactsTheBasesAreTheSame) {
     EXPECT_EQ(a->triangles.size(), m.indices.size() / 3);
     EXPECT_TRUE(b->triangles.empty());
     EXPECT_TRUE(same_bits(a->tangents, b->tangents));
+    EXPECT_TRUE(same_bits(a->normals, b->normals));
     EXPECT_EQ(a->indices, b->indices);
     EXPECT_EQ(a->source_vertex, b->source_vertex);
+    EXPECT_EQ(a->fallback, b->fallback);
+    EXPECT_GT(a->split_vertices, 0u);
+    const float *n = b->normals.data();
+    EXPECT_NEAR(std::sqrt(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]), 1.0, 1e-6);
 }
 
-// indices_only_when_split: the seed leaves Basis::indices empty when no vertex splits (the
-// input's are the output's), fills them at a mirror seam, and the bases are the same either way.
-TEST(Basis, SeedLeavesIndicesEmptyOnlyWhenNothingSplits) {
+// indices_only_when_split: Basis::indices stay empty when no vertex splits (the input's are the
+// output's), are filled at a mirror seam, and the bases are the same either way.
+TEST_P(BothMethods, IndicesStayEmptyOnlyWhenNothingSplits) {
     const auto mapped = [](bool mirrored) {
         return dot3::test::plane(2, [mirrored](float x, float y, float &u, float &v) {
             u = mirrored ? std::fabs(x) : x + 1;
@@ -378,11 +388,11 @@ TEST(Basis, SeedLeavesIndicesEmptyOnlyWhenNothingSplits) {
     for (const bool mirrored : {false, true}) {
         const TestMesh m = mapped(mirrored);
         BasisOptions o;
-        o.method = BasisMethod::seed;
+        o.method = GetParam();
         o.indices_only_when_split = true;
         auto lean = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
         ASSERT_TRUE(lean) << lean.error().message;
-        const Basis full = compute(m, BasisMethod::seed);
+        const Basis full = compute(m, GetParam());
         EXPECT_EQ(lean->indices.empty(), !mirrored) << "mirrored " << mirrored;
         EXPECT_EQ(full.indices.size(), m.indices.size());
         if (mirrored) {

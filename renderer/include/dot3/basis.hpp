@@ -45,9 +45,8 @@ struct BasisOptions {
     /// group, on meshes large enough to gain (smaller ones use one). The result is bit-identical
     /// for any value; the calling thread is one of them. dot3d keeps 1 (a thread per job).
     int threads = 1;
-    /// Seed method: where no vertex is split and normals were given (source_vertex is the
-    /// identity), leave Basis::indices empty instead of copying the input's indices, which are
-    /// then the output's. MikkTSpace always fills Basis::indices.
+    /// Where no vertex is split and normals were given (source_vertex is the identity), leave
+    /// Basis::indices empty instead of copying the input's indices, which are then the output's.
     bool indices_only_when_split = false;
 };
 

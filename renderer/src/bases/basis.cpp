@@ -81,7 +81,9 @@ Status basis_detail::check_input(const BasisInput &in) {
 
 namespace {
 
-Status prepare(const BasisInput &in, int threads, Prepared &m) {
+// With `unit_normals` false, given normals are left for the method to make unit when it needs
+// them (MikkTSpace, whose passes read them as given, makes its output's last).
+Status prepare(const BasisInput &in, int threads, bool unit_normals, Prepared &m) {
     if (auto s = check_input(in); !s) {
         return s;
     }
@@ -91,6 +93,9 @@ Status prepare(const BasisInput &in, int threads, Prepared &m) {
         m.uvs = in.uvs;
         m.indices = in.indices;
         m.given_normals = in.normals;
+        if (!unit_normals) {
+            return Ok{};
+        }
         m.normals.resize(n * 3);
         parallel_for(n, threads, [&](std::size_t begin, std::size_t end) {
             for (std::size_t v = begin; v < end; ++v) {
@@ -342,7 +347,8 @@ TriangleFacts triangle_facts(const float *p0, const float *p1, const float *p2, 
 
 Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options) {
     Prepared m;
-    if (auto s = prepare(input, options.threads, m); !s) {
+    const bool unit_normals = options.method == BasisMethod::seed || options.triangle_facts;
+    if (auto s = prepare(input, options.threads, unit_normals, m); !s) {
         return s.error();
     }
     Basis out;
@@ -361,7 +367,7 @@ Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options
                              }
                          });
         }
-        mikktspace(m, options.threads, out);
+        mikktspace(m, options, out);
     }
     if (m.flat) {
         // Map the expanded corners back to the caller's vertices.

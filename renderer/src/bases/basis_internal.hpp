@@ -17,7 +17,9 @@ struct Prepared {
     std::span<const float> positions;
     std::span<const float> uvs;
     std::span<const std::uint32_t> indices;
-    std::vector<float> normals; ///< 3 a vertex, unit
+    /// 3 a vertex, unit; MikkTSpace without triangle facts gets them empty where normals were
+    /// given, and makes them itself once its passes are done.
+    std::vector<float> normals;
     /// The caller's normals exactly as given (3 a vertex; empty when flat ones were made).
     /// MikkTSpace welds and projects with these, as its reference does, unit or not.
     std::span<const float> given_normals;
@@ -54,8 +56,9 @@ template <class Body> void parallel_for(std::size_t n, int threads, const Body &
     }
 }
 
-/// MikkTSpace: writes the basis's tangents and vertex mapping (its indices hold the input mesh's
-/// triangles over output vertices). `threads` as BasisOptions::threads.
-void mikktspace(const Prepared &mesh, int threads, Basis &out);
+/// MikkTSpace: writes the basis's tangents, normals (the mesh's, moved) and vertex mapping (its
+/// indices hold the input mesh's triangles over output vertices, or stay empty where options
+/// allow it). Threads and indices as `options` say.
+void mikktspace(Prepared &mesh, const BasisOptions &options, Basis &out);
 
 } // namespace dot3::basis_detail

@@ -64,25 +64,9 @@ constexpr std::uint8_t kOrientPreserving = 1; // UV determinant > 0
 constexpr std::uint8_t kGroupWithAny = 2;     // zero UV area (or zero derivative): joins any group
 constexpr std::uint8_t kGrouped = 4;          // << corner: the corner is in a group (bits 2 to 4)
 constexpr std::uint8_t kAnyGrouped = kGrouped * 7;
+constexpr std::uint8_t kDegenerate = 32; // two corners on one welded vertex or one position
 // A neighbour slot the reference leaves empty although a matching edge exists (its last run).
 constexpr int kUnpaired = -2;
-
-struct TriInfo {
-    int neighbor[3] = {-1, -1, -1}; // across edge i (corner i to corner i+1)
-    Vec3 os, ot;                    // unit derivatives, signed by orientation
-    std::uint8_t flags = kGroupWithAny;
-};
-
-struct Group {
-    std::uint32_t vertex; // welded vertex the group is around
-    bool orient;
-    std::uint32_t offset = 0, count = 0; // its corners in group_faces
-};
-
-// A corner's space: its tangent (corner_os) and these bits (corner_state), kept apart so that a
-// corner takes 13 bytes, not 16.
-constexpr std::uint8_t kAssigned = 1; // the corner has a space (else it falls back)
-constexpr std::uint8_t kOrient = 2;   // orientation preserving: w = +1
 
 // The normals MikkTSpace works with: the caller's as given (the reference neither normalizes
 // them nor replaces a zero one), or the flat ones made for a mesh without normals.
@@ -602,9 +586,17 @@ void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std:
 // The reference's passes over one mesh, in its order; each pass reads what the ones before it
 // left in the members (Morten S. Mikkelsen, "Simulation of Bump Mapping on the GPU", 2008, and the
 // reference implementation's mikktspace.c).
+//
+// Memory: triangles keep their input numbers (a degenerate one is flagged, and skipped where the
+// reference has removed it), so a face's welded corners are read through the weld (rep) rather
+// than copied; its derivatives are computed where they are read instead of kept; and one array of
+// a word a corner is, in turn, the edges' neighbours, each corner's space and the output's
+// indices. A corner's space is its group's (a group is one subgroup but in rare cases, whose
+// spaces are kept apart), so the spaces take 12 bytes a group, not a corner.
 struct MikkTSpace {
-    MikkTSpace(const Prepared &mesh, int thread_count, Basis &result)
-        : m(mesh), out(result), threads(thread_count), nv(mesh.vertex_count()),
+    MikkTSpace(Prepared &mesh, const BasisOptions &options, Basis &result)
+        : m(mesh), out(result), threads(options.threads),
+          indices_only_when_split(options.indices_only_when_split), nv(mesh.vertex_count()),
           nt_all(mesh.indices.size() / 3), given_n(working_normals(mesh)), rep(weld(mesh)) {}
 
     void run() {
@@ -618,45 +610,55 @@ struct MikkTSpace {
             run_edges = pair_last_run(last_run);
         }
         numbering.reset(); // its cells' corners: not read again
+        release(first_code);
+        release(last_code);
         pair_neighbours();
         for (const std::uint32_t e : run_edges) {
-            int &n = info[e / 3].neighbor[e % 3];
-            n = n == kUnpaired ? -1 : n;
+            link[e] = link[e] == kUnpairedLink ? kNoLink : link[e];
         }
         build_groups();
         group_spaces();
         degenerate_corners();
-        // The per-triangle scratch is not read once every corner has its space: freed before
-        // the output is made, so that the two are never held at once.
-        release(info);
-        release(groups);
         release(group_faces);
-        release(tri);
-        release(good);
-        release(first_code);
-        release(last_code);
         release(degenerate);
         emit_vertices();
     }
     template <class V> static void release(V &v) { V().swap(v); }
 
+    // A corner's word (link) holds first the neighbour across its edge, then its space:
+    static constexpr std::uint32_t kNoLink = UINT32_MAX;           // no neighbour; no space
+    static constexpr std::uint32_t kUnpairedLink = UINT32_MAX - 1; // kUnpaired
+    static constexpr std::uint32_t kSubgroupSpace = 1u << 31;      // | index into subgroup_spaces
+    int neighbor(std::size_t e) const {
+        return link[e] == kNoLink ? -1 : link[e] == kUnpairedLink ? kUnpaired : int(link[e]);
+    }
+    void set_neighbor(std::size_t e, int f) {
+        link[e] = f == -1 ? kNoLink : f == kUnpaired ? kUnpairedLink : std::uint32_t(f);
+    }
+
     Vec3 pos(std::uint32_t v) const { return load3(&m.positions[v * 3]); }
-    /// The normal the reference projects with (as given); unit_normal for dot3's own frames.
+    /// The normal the reference projects with (as given).
     Vec3 nrm(std::uint32_t v) const { return load3(&given_n[v * 3]); }
-    Vec3 unit_normal(std::uint32_t v) const { return load3(&m.normals[v * 3]); }
     std::pair<float, float> st(std::uint32_t v) const {
         return {m.uvs[v * 2], 1.0f - m.uvs[v * 2 + 1]};
     }
+    /// The welded vertex of corner c of face f.
+    std::uint32_t corner(std::size_t f, std::size_t c) const { return rep[m.indices[f * 3 + c]]; }
+    /// The welded vertices at the ends of edge e (corner e % 3 to the next one).
+    std::pair<std::uint32_t, std::uint32_t> ends(std::size_t e) const {
+        return {rep[m.indices[e]], rep[m.indices[e % 3 == 2 ? e - 2 : e + 1]]};
+    }
+    bool is_degenerate(std::size_t f) const { return flags[f] & kDegenerate; }
     int corner_of(std::uint32_t f, std::uint32_t vertex) const {
-        return tri[f * 3] == vertex ? 0 : tri[f * 3 + 1] == vertex ? 1 : 2;
+        return corner(f, 0) == vertex ? 0 : corner(f, 1) == vertex ? 1 : 2;
     }
 
-    /// Welded corners of the good triangles; degenerate ones set aside.
+    /// Degenerate triangles set aside; the reference's numbering bounds; every face's neighbours
+    /// unknown.
     void classify_triangles() {
         // Degenerate triangles (two corners on one welded vertex, or at one position) take no part
         // in the groups; the good ones keep their order, as in the reference.
-        tri.reserve(nt_all * 3);
-        good.reserve(nt_all);
+        flags.resize(nt_all);
         // For the reference's numbering (reference_last_run_differs, pair_last_run): each welded
         // vertex's first and last corner, and the bounding box of all corners.
         first_code.assign(nv, kNoCode);
@@ -665,8 +667,7 @@ struct MikkTSpace {
             box_lo = box_hi = pos(rep[m.indices[0]]);
         }
         for (std::size_t t = 0; t < nt_all; ++t) {
-            const std::uint32_t a = rep[m.indices[t * 3]], b = rep[m.indices[t * 3 + 1]],
-                                c = rep[m.indices[t * 3 + 2]];
+            const std::uint32_t a = corner(t, 0), b = corner(t, 1), c = corner(t, 2);
             const Vec3 pa = pos(a), pb = pos(b), pc = pos(c);
             const std::uint32_t code = std::uint32_t(t << 2);
             first_code[a] = std::min(first_code[a], code);
@@ -682,56 +683,64 @@ struct MikkTSpace {
                           std::max(box_hi.z, p.z)};
             }
             const auto same = [](Vec3 x, Vec3 y) { return x.x == y.x && x.y == y.y && x.z == y.z; };
+            flags[t] = 0;
             if (a == b || a == c || b == c || same(pa, pb) || same(pa, pc) || same(pb, pc)) {
                 degenerate.push_back(std::uint32_t(t));
-                continue;
+                flags[t] = kDegenerate;
             }
-            good.push_back(std::uint32_t(t));
-            tri.push_back(a);
-            tri.push_back(b);
-            tri.push_back(c);
         }
-        nt = good.size();
-        info.resize(nt);
+        nt = nt_all - degenerate.size();
+        link.assign(nt_all * 3, kNoLink);
     }
 
-    /// First-order derivatives per triangle (each from its own corners: in parallel).
-    void derivatives() {
-        parallel_for(nt, threads,
-                     [this](std::size_t begin, std::size_t end) { derivatives(begin, end); });
-    }
-    void derivatives(std::size_t first, std::size_t last) {
-        for (std::size_t f = first; f < last; ++f) {
-            const std::uint32_t i0 = tri[f * 3], i1 = tri[f * 3 + 1], i2 = tri[f * 3 + 2];
-            const Vec3 v1 = pos(i0), v2 = pos(i1), v3 = pos(i2);
-            const auto [s1, t1] = st(i0);
-            const auto [s2, t2] = st(i1);
-            const auto [s3, t3] = st(i2);
-            const float t21x = s2 - s1, t21y = t2 - t1, t31x = s3 - s1, t31y = t3 - t1;
-            const Vec3 d1 = v2 - v1, d2 = v3 - v1;
-            const float signed_area = t21x * t31y - t21y * t31x;
-            const Vec3 os = t31y * d1 - t21y * d2;
-            const Vec3 ot = -t31x * d1 + t21x * d2;
-            TriInfo &ti = info[f];
-            if (signed_area > 0) {
-                ti.flags |= kOrientPreserving;
+    /// A face's first-order derivatives (unit, signed by its orientation) and its flags.
+    struct Derivatives {
+        Vec3 os, ot;
+        std::uint8_t flags = kGroupWithAny;
+    };
+    Derivatives face_derivatives(std::size_t f) const {
+        const std::uint32_t i0 = corner(f, 0), i1 = corner(f, 1), i2 = corner(f, 2);
+        const Vec3 v1 = pos(i0), v2 = pos(i1), v3 = pos(i2);
+        const auto [s1, t1] = st(i0);
+        const auto [s2, t2] = st(i1);
+        const auto [s3, t3] = st(i2);
+        const float t21x = s2 - s1, t21y = t2 - t1, t31x = s3 - s1, t31y = t3 - t1;
+        const Vec3 d1 = v2 - v1, d2 = v3 - v1;
+        const float signed_area = t21x * t31y - t21y * t31x;
+        const Vec3 os = t31y * d1 - t21y * d2;
+        const Vec3 ot = -t31x * d1 + t21x * d2;
+        Derivatives d;
+        if (signed_area > 0) {
+            d.flags |= kOrientPreserving;
+        }
+        if (not_zero(signed_area)) {
+            const float abs_area = std::fabs(signed_area);
+            const float len_os = length(os), len_ot = length(ot);
+            const float sign = (d.flags & kOrientPreserving) ? 1.0f : -1.0f;
+            if (not_zero(len_os)) {
+                d.os = (sign / len_os) * os;
             }
-            if (not_zero(signed_area)) {
-                const float abs_area = std::fabs(signed_area);
-                const float len_os = length(os), len_ot = length(ot);
-                const float sign = (ti.flags & kOrientPreserving) ? 1.0f : -1.0f;
-                if (not_zero(len_os)) {
-                    ti.os = (sign / len_os) * os;
-                }
-                if (not_zero(len_ot)) {
-                    ti.ot = (sign / len_ot) * ot;
-                }
-                // The derivatives' magnitudes |Os| / area and |Ot| / area must both be non-zero.
-                if (not_zero(len_os / abs_area) && not_zero(len_ot / abs_area)) {
-                    ti.flags &= std::uint8_t(~kGroupWithAny);
-                }
+            if (not_zero(len_ot)) {
+                d.ot = (sign / len_ot) * ot;
+            }
+            // The derivatives' magnitudes |Os| / area and |Ot| / area must both be non-zero.
+            if (not_zero(len_os / abs_area) && not_zero(len_ot / abs_area)) {
+                d.flags &= std::uint8_t(~kGroupWithAny);
             }
         }
+        return d;
+    }
+
+    /// Each face's orientation and whether it joins any group (in parallel: each from its own
+    /// corners).
+    void derivatives() {
+        parallel_for(nt_all, threads, [this](std::size_t begin, std::size_t end) {
+            for (std::size_t f = begin; f < end; ++f) {
+                if (!is_degenerate(f)) {
+                    flags[f] = face_derivatives(f).flags;
+                }
+            }
+        });
     }
 
     /// Neighbours across shared edges.
@@ -739,67 +748,74 @@ struct MikkTSpace {
         // Neighbours across shared edges with opposite direction. Edges are bucketed by their lower
         // vertex in face order, so within a bucket the pairing follows the reference's sort by
         // (lower, upper, face): first unpaired match wins on non-manifold edges.
-        {
-            HugeVector<std::uint32_t> start(nv + 1, 0);
-            for (std::size_t e = 0; e < nt * 3; ++e) {
-                const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
+        HugeVector<std::uint32_t> start(nv + 1, 0);
+        for (std::size_t f = 0; f < nt_all; ++f) {
+            if (is_degenerate(f)) {
+                continue;
+            }
+            for (std::size_t e = f * 3; e < f * 3 + 3; ++e) {
+                const auto [a, b] = ends(e);
                 ++start[std::min(a, b) + 1];
             }
-            for (std::size_t v = 0; v < nv; ++v) {
-                start[v + 1] += start[v];
+        }
+        for (std::size_t v = 0; v < nv; ++v) {
+            start[v + 1] += start[v];
+        }
+        HugeVector<std::uint32_t> fill(start.begin(), start.end() - 1);
+        ScratchVector<std::uint32_t> edges(nt * 3);
+        for (std::size_t f = 0; f < nt_all; ++f) {
+            if (is_degenerate(f)) {
+                continue;
             }
-            HugeVector<std::uint32_t> fill(start.begin(), start.end() - 1);
-            ScratchVector<std::uint32_t> edges(nt * 3);
-            for (std::size_t e = 0; e < nt * 3; ++e) {
-                const std::uint32_t a = tri[e], b = tri[(e % 3 == 2) ? e - 2 : e + 1];
+            for (std::size_t e = f * 3; e < f * 3 + 3; ++e) {
+                const auto [a, b] = ends(e);
                 edges[fill[std::min(a, b)]++] = std::uint32_t(e);
             }
-            // Each edge pairs with the first later unpaired edge of the bucket that runs the other
-            // way. In a large bucket (a vertex that thousands of triangles share) the same matching
-            // comes from one pass that pairs each edge with the earliest earlier unpaired edge
-            // running the other way (a queue per direction), in linear rather than quadratic time.
-            std::unordered_map<std::uint64_t, std::deque<std::uint32_t>> waiting;
-            const auto directed = [](std::uint32_t from, std::uint32_t to) {
-                return std::uint64_t(from) << 32 | to;
-            };
-            constexpr std::uint32_t kSmallBucket = 64;
-            for (std::size_t v = 0; v < nv; ++v) {
-                if (start[v + 1] - start[v] > kSmallBucket) {
-                    waiting.clear();
-                    for (std::uint32_t j = start[v]; j < start[v + 1]; ++j) {
-                        const std::uint32_t eb = edges[j];
-                        if (info[eb / 3].neighbor[eb % 3] != -1) {
-                            continue; // the reference's last run, paired already
-                        }
-                        const std::uint32_t b0 = tri[eb], b1 = tri[eb % 3 == 2 ? eb - 2 : eb + 1];
-                        auto it = waiting.find(directed(b1, b0));
-                        if (it != waiting.end() && !it->second.empty()) {
-                            const std::uint32_t ea = it->second.front();
-                            it->second.pop_front();
-                            info[ea / 3].neighbor[ea % 3] = int(eb / 3);
-                            info[eb / 3].neighbor[eb % 3] = int(ea / 3);
-                        } else {
-                            waiting[directed(b0, b1)].push_back(eb);
-                        }
+        }
+        release(fill);
+        // Each edge pairs with the first later unpaired edge of the bucket that runs the other
+        // way. In a large bucket (a vertex that thousands of triangles share) the same matching
+        // comes from one pass that pairs each edge with the earliest earlier unpaired edge
+        // running the other way (a queue per direction), in linear rather than quadratic time.
+        std::unordered_map<std::uint64_t, std::deque<std::uint32_t>> waiting;
+        const auto directed = [](std::uint32_t from, std::uint32_t to) {
+            return std::uint64_t(from) << 32 | to;
+        };
+        constexpr std::uint32_t kSmallBucket = 64;
+        for (std::size_t v = 0; v < nv; ++v) {
+            if (start[v + 1] - start[v] > kSmallBucket) {
+                waiting.clear();
+                for (std::uint32_t j = start[v]; j < start[v + 1]; ++j) {
+                    const std::uint32_t eb = edges[j];
+                    if (link[eb] != kNoLink) {
+                        continue; // the reference's last run, paired already
                     }
+                    const auto [b0, b1] = ends(eb);
+                    auto it = waiting.find(directed(b1, b0));
+                    if (it != waiting.end() && !it->second.empty()) {
+                        const std::uint32_t ea = it->second.front();
+                        it->second.pop_front();
+                        set_neighbor(ea, int(eb / 3));
+                        set_neighbor(eb, int(ea / 3));
+                    } else {
+                        waiting[directed(b0, b1)].push_back(eb);
+                    }
+                }
+                continue;
+            }
+            for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
+                const std::uint32_t ea = edges[i];
+                if (link[ea] != kNoLink) {
                     continue;
                 }
-                for (std::uint32_t i = start[v]; i < start[v + 1]; ++i) {
-                    const std::uint32_t ea = edges[i];
-                    const std::uint32_t fa = ea / 3, ca = ea % 3;
-                    if (info[fa].neighbor[ca] != -1) {
-                        continue;
-                    }
-                    const std::uint32_t a0 = tri[ea], a1 = tri[ca == 2 ? ea - 2 : ea + 1];
-                    for (std::uint32_t j = i + 1; j < start[v + 1]; ++j) {
-                        const std::uint32_t eb = edges[j];
-                        const std::uint32_t fb = eb / 3, cb = eb % 3;
-                        const std::uint32_t b0 = tri[eb], b1 = tri[cb == 2 ? eb - 2 : eb + 1];
-                        if (b0 == a1 && b1 == a0 && info[fb].neighbor[cb] == -1) {
-                            info[fa].neighbor[ca] = int(fb);
-                            info[fb].neighbor[cb] = int(fa);
-                            break;
-                        }
+                const auto [a0, a1] = ends(ea);
+                for (std::uint32_t j = i + 1; j < start[v + 1]; ++j) {
+                    const std::uint32_t eb = edges[j];
+                    const auto [b0, b1] = ends(eb);
+                    if (b0 == a1 && b1 == a0 && link[eb] == kNoLink) {
+                        set_neighbor(ea, int(eb / 3));
+                        set_neighbor(eb, int(ea / 3));
+                        break;
                     }
                 }
             }
@@ -821,9 +837,12 @@ struct MikkTSpace {
         // run's vertex, the highest over all edges (over the last triangles only, it can lie a
         // whole row of a grid lower, and every vertex of that row is then numbered).
         std::uint32_t bound = 0;
-        for (std::size_t f = 0; f < nt; ++f) {
-            const std::uint32_t a = first_code[tri[f * 3]], b = first_code[tri[f * 3 + 1]],
-                                c = first_code[tri[f * 3 + 2]];
+        for (std::size_t f = 0; f < nt_all; ++f) {
+            if (is_degenerate(f)) {
+                continue;
+            }
+            const std::uint32_t a = first_code[corner(f, 0)], b = first_code[corner(f, 1)],
+                                c = first_code[corner(f, 2)];
             bound = std::max({bound, std::min(a, b), std::min(b, c), std::min(c, a)});
         }
         // The welded vertices that can be numbered at or above it: those with a corner there.
@@ -867,8 +886,11 @@ struct MikkTSpace {
             }
         };
         // A triangle at a time (its edges in order), skipping those with at most one late corner.
-        for (std::size_t f = 0; f < nt; ++f) {
-            const std::uint32_t a = tri[f * 3], b = tri[f * 3 + 1], c = tri[f * 3 + 2];
+        for (std::size_t f = 0; f < nt_all; ++f) {
+            if (is_degenerate(f)) {
+                continue;
+            }
+            const std::uint32_t a = corner(f, 0), b = corner(f, 1), c = corner(f, 2);
             if (late[a] + late[b] + late[c] < 2) {
                 continue;
             }
@@ -912,9 +934,14 @@ struct MikkTSpace {
     bool last_run_of_all(std::uint32_t &last_run) {
         const ReferenceWeld &numbers = all_numbers();
         last_run = 0;
-        for (std::size_t e = 0; e < nt * 3; ++e) {
-            const std::uint32_t a = tri[e], b = tri[e % 3 == 2 ? e - 2 : e + 1];
-            last_run = std::max(last_run, std::min(numbers.number(a), numbers.number(b)));
+        for (std::size_t f = 0; f < nt_all; ++f) {
+            if (is_degenerate(f)) {
+                continue;
+            }
+            for (std::size_t e = f * 3; e < f * 3 + 3; ++e) {
+                const auto [a, b] = ends(e);
+                last_run = std::max(last_run, std::min(numbers.number(a), numbers.number(b)));
+            }
         }
         return true;
     }
@@ -927,16 +954,19 @@ struct MikkTSpace {
     std::vector<std::uint32_t> pair_last_run(std::uint32_t last_run) {
         ReferenceWeld &numbers = lazy_numbers();
         const std::size_t n = nt * 3;
-        const auto ends = [&](std::uint32_t e) {
-            return std::pair{tri[e], tri[e % 3 == 2 ? e - 2 : e + 1]};
-        };
+        // The reference's edge array: the good faces' edges in order (degenerate ones removed).
         // Each edge's lower number lies between the lesser of its ends' first corners and the
         // lesser of their last ones.
         ScratchVector<RefEdge> edges(n);
-        for (std::size_t e = 0; e < n; ++e) {
-            const auto [a, b] = ends(std::uint32_t(e));
-            edges[e] = {std::min(first_code[a], first_code[b]),
-                        std::min(last_code[a], last_code[b]), std::uint32_t(e)};
+        for (std::size_t f = 0, i = 0; f < nt_all; ++f) {
+            if (is_degenerate(f)) {
+                continue;
+            }
+            for (std::size_t e = f * 3; e < f * 3 + 3; ++e, ++i) {
+                const auto [a, b] = ends(e);
+                edges[i] = {std::min(first_code[a], first_code[b]),
+                            std::min(last_code[a], last_code[b]), std::uint32_t(e)};
+            }
         }
         const auto exact = [&](RefEdge &r) {
             if (r.lo != r.hi) {
@@ -987,26 +1017,24 @@ struct MikkTSpace {
         }
         for (std::size_t i = 0; i < count; ++i) {
             const std::uint32_t ea = run[i].edge;
-            int &na = info[ea / 3].neighbor[ea % 3];
-            if (na != -1) {
+            if (link[ea] != kNoLink) {
                 continue;
             }
             const auto [a0, a1] = ends(ea);
             for (std::size_t j = i + 1; j < count && run[j].upper == run[i].upper; ++j) {
                 const std::uint32_t eb = run[j].edge;
-                int &nb = info[eb / 3].neighbor[eb % 3];
                 const auto [b0, b1] = ends(eb);
-                if (b0 == a1 && b1 == a0 && nb == -1) {
-                    na = int(eb / 3);
-                    nb = int(ea / 3);
+                if (b0 == a1 && b1 == a0 && link[eb] == kNoLink) {
+                    set_neighbor(ea, int(eb / 3));
+                    set_neighbor(eb, int(ea / 3));
                     break;
                 }
             }
         }
         std::vector<std::uint32_t> run_edges(count);
         for (std::size_t i = 0; i < count; ++i) {
-            int &ni = info[run[i].edge / 3].neighbor[run[i].edge % 3];
-            ni = ni == -1 ? kUnpaired : ni;
+            std::uint32_t &l = link[run[i].edge];
+            l = l == kNoLink ? kUnpairedLink : l;
             run_edges[i] = run[i].edge;
         }
         return run_edges;
@@ -1020,33 +1048,30 @@ struct MikkTSpace {
         // depth-first order).
         // A group lists its faces by their corner on its vertex, face << 2 | corner: faces below
         // 2^30 (32-bit indices, 3 a triangle, and every caller budgets far below that).
-        assert(nt < (std::size_t(1) << 30));
-        groups.reserve(nt * 3 / 2 + 1);
+        assert(nt_all < (std::size_t(1) << 30));
         group_faces.reserve(nt * 3);
         std::vector<std::uint32_t> stack;
-        const auto grow = [&](int gi, std::uint32_t first) {
-            Group &g = groups[std::size_t(gi)];
+        const auto grow = [&](std::uint32_t vertex, bool orient, std::uint32_t first) {
             stack.clear();
             stack.push_back(first);
             while (!stack.empty()) {
                 const std::uint32_t f = stack.back();
                 stack.pop_back();
-                TriInfo &ti = info[f];
-                const int c = corner_of(f, g.vertex);
-                if (ti.flags & (kGrouped << c)) {
+                std::uint8_t &fl = flags[f];
+                const int c = corner_of(f, vertex);
+                if (fl & (kGrouped << c)) {
                     continue; // already in this group, or in another
                 }
-                if ((ti.flags & kGroupWithAny) && !(ti.flags & kAnyGrouped)) {
-                    ti.flags = std::uint8_t((ti.flags & ~kOrientPreserving) |
-                                            (g.orient ? kOrientPreserving : 0));
+                if ((fl & kGroupWithAny) && !(fl & kAnyGrouped)) {
+                    fl = std::uint8_t((fl & ~kOrientPreserving) | (orient ? kOrientPreserving : 0));
                 }
-                if (bool(ti.flags & kOrientPreserving) != g.orient) {
+                if (bool(fl & kOrientPreserving) != orient) {
                     continue;
                 }
                 group_faces.push_back(f << 2 | std::uint32_t(c));
-                ++g.count;
-                ti.flags = std::uint8_t(ti.flags | kGrouped << c);
-                const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
+                fl = std::uint8_t(fl | kGrouped << c);
+                const int left = neighbor(f * 3 + std::size_t(c));
+                const int right = neighbor(f * 3 + std::size_t(c > 0 ? c - 1 : 2));
                 // Depth first, left before right, as the reference's recursion.
                 if (right >= 0) {
                     stack.push_back(std::uint32_t(right));
@@ -1056,164 +1081,206 @@ struct MikkTSpace {
                 }
             }
         };
-        for (std::size_t f = 0; f < nt; ++f) {
+        for (std::size_t f = 0; f < nt_all; ++f) {
             for (int c = 0; c < 3; ++c) {
-                TriInfo &ti = info[f];
-                if (ti.flags & (kGroupWithAny | kGrouped << c)) {
+                if (flags[f] & (kDegenerate | kGroupWithAny | kGrouped << c)) {
                     continue;
                 }
-                const int gi = int(groups.size());
-                groups.push_back(Group{tri[f * 3 + std::size_t(c)],
-                                       bool(ti.flags & kOrientPreserving),
-                                       std::uint32_t(group_faces.size()), 0});
-                Group &g = groups.back();
-                ti.flags = std::uint8_t(ti.flags | kGrouped << c);
+                const std::uint32_t vertex = corner(f, std::size_t(c));
+                const bool orient = flags[f] & kOrientPreserving;
+                groups.push_back(
+                    Group{vertex | (orient ? kGroupOrient : 0), std::uint32_t(group_faces.size())});
+                flags[f] = std::uint8_t(flags[f] | kGrouped << c);
                 group_faces.push_back(std::uint32_t(f << 2 | std::size_t(c)));
-                ++g.count;
-                const int left = ti.neighbor[c], right = ti.neighbor[c > 0 ? c - 1 : 2];
+                const int left = neighbor(f * 3 + std::size_t(c));
+                const int right = neighbor(f * 3 + std::size_t(c > 0 ? c - 1 : 2));
                 if (left >= 0) {
-                    grow(gi, std::uint32_t(left));
+                    grow(vertex, orient, std::uint32_t(left));
                 }
                 if (right >= 0) {
-                    grow(gi, std::uint32_t(right));
+                    grow(vertex, orient, std::uint32_t(right));
                 }
             }
         }
+        assert(groups.size() < kSubgroupSpace);
+    }
+    std::size_t group_begin(std::size_t g) const { return groups[g].offset; }
+    std::size_t group_end(std::size_t g) const {
+        return g + 1 < groups.size() ? groups[g + 1].offset : group_faces.size();
     }
 
-    /// Tangent spaces per group and subgroup, written per corner.
+    /// Tangent spaces per group and subgroup: each corner's word becomes the space it takes.
     void group_spaces() {
         // Tangent spaces per group: each face's derivatives projected onto the vertex's normal
         // plane and weighted by the corner angle. The reference splits a group into subgroups of
         // faces whose projected derivatives are not exactly opposite (its 180 degree threshold: cos
         // > -1); faces are summed in ascending order, as the reference sorts them.
         // Each group reads the triangles' derivatives and writes only its own corners (a corner
-        // is in one group), so groups are independent: in parallel.
-        corner_os.resize(nt_all * 3);
-        corner_state.assign(nt_all * 3, 0);
-        parallel_for(groups.size(), threads,
-                     [this](std::size_t begin, std::size_t end) { group_spaces(begin, end); });
+        // is in one group), so groups are independent: in parallel. A group of several subgroups
+        // (rare) is left to a second pass on one thread, which numbers their spaces in order.
+        std::fill(link.begin(), link.end(), kNoLink); // the neighbours: not read again
+        spaces.resize(groups.size());
+        HugeVector<std::uint8_t> several(groups.size(), 0);
+        parallel_for(groups.size(), threads, [&](std::size_t begin, std::size_t end) {
+            GroupScratch s;
+            for (std::size_t g = begin; g < end; ++g) {
+                several[g] = !one_subgroup_space(g, s);
+            }
+        });
+        GroupScratch s;
+        for (std::size_t g = 0; g < groups.size(); ++g) {
+            if (several[g]) {
+                subgroup_spaces_of(g, s);
+            }
+        }
     }
-    void group_spaces(std::size_t first, std::size_t last) {
-        std::vector<std::uint32_t> members, sorted;
+
+    struct GroupScratch {
+        std::vector<std::uint32_t> sorted;          // the group's faces (face << 2 | corner)
+        std::vector<Vec3> proj_s, proj_t;           // their projected derivatives
+        std::vector<std::uint32_t> members;         // a subgroup, as indices into sorted
+        std::vector<std::uint32_t> member_faces;    // and its faces
+        std::vector<Vec3> member_s;                 // and their projected derivatives
         std::vector<std::uint32_t> subgroup_faces;  // all subgroups of the group, back to back
         std::vector<std::uint32_t> subgroup_offset; // start of each subgroup in subgroup_faces
-        std::vector<Vec3> subgroup_os;
-        std::vector<Vec3> proj_s, proj_t;
-        constexpr float kThresholdCos = -1.0f;
-        // The reference weights each face by acos of the clamped dot product of its projected
-        // edges, taken in double and rounded to float. acosf is within an ulp of that and
-        // cheaper; one ulp per weight only shows where the weighted derivatives nearly cancel
-        // (fans of near-opposite faces), so such a sum is taken again with the reference's acos.
+        std::vector<std::uint32_t> subgroup_space;  // its index in subgroup_spaces
+    };
+
+    // The group's faces in ascending order with their derivatives projected on its normal's
+    // plane (each face's derivatives computed again here, from its corners).
+    void gather(std::size_t g, Vec3 n, GroupScratch &s) const {
+        s.sorted.assign(group_faces.begin() + std::ptrdiff_t(group_begin(g)),
+                        group_faces.begin() + std::ptrdiff_t(group_end(g)));
+        std::sort(s.sorted.begin(), s.sorted.end());
+        const std::size_t k = s.sorted.size();
+        s.proj_s.resize(k);
+        s.proj_t.resize(k);
+        for (std::size_t i = 0; i < k; ++i) {
+            const Derivatives d = face_derivatives(s.sorted[i] >> 2);
+            s.proj_s[i] = normalized_if_nonzero(d.os - dot(n, d.os) * n);
+            s.proj_t[i] = normalized_if_nonzero(d.ot - dot(n, d.ot) * n);
+        }
+    }
+
+    // The reference weights each face by acos of the clamped dot product of its projected
+    // edges, taken in double and rounded to float. acosf is within an ulp of that and
+    // cheaper; one ulp per weight only shows where the weighted derivatives nearly cancel
+    // (fans of near-opposite faces), so such a sum is taken again with the reference's acos.
+    // The faces are given by their corners on the group's vertex (face << 2 | corner), with
+    // each one's derivative projected.
+    Vec3 weighted_sum(const std::uint32_t *faces, const Vec3 *projected, std::size_t count, Vec3 n,
+                      bool exact, float &weight) const {
+        Vec3 sum;
+        weight = 0;
+        for (std::size_t i = 0; i < count; ++i) {
+            const std::uint32_t t = faces[i] >> 2;
+            if (flags[t] & kGroupWithAny) {
+                continue; // only valid triangles contribute
+            }
+            const std::uint32_t c = faces[i] & 3;
+            const Vec3 os = projected[i];
+            const Vec3 p0 = pos(corner(t, c > 0 ? c - 1 : 2));
+            const Vec3 p1 = pos(corner(t, c));
+            const Vec3 p2 = pos(corner(t, c < 2 ? c + 1 : 0));
+            Vec3 e1 = p0 - p1, e2 = p2 - p1;
+            e1 = normalized_if_nonzero(e1 - dot(n, e1) * n);
+            e2 = normalized_if_nonzero(e2 - dot(n, e2) * n);
+            const float cosine = std::clamp(dot(e1, e2), -1.0f, 1.0f);
+            const float angle = exact ? float(std::acos(double(cosine))) : std::acos(cosine);
+            sum += angle * os;
+            weight += angle;
+        }
+        return sum;
+    }
+    Vec3 evaluate(const std::uint32_t *faces, const Vec3 *projected, std::size_t count,
+                  Vec3 n) const {
         constexpr float kCancellation = 1.0f / 64;
-        // `projected`, where given, holds each face's derivative already projected as here.
-        // The faces are given by their corners on the group's vertex (face << 2 | corner).
-        const auto weighted_sum = [&](const std::uint32_t *faces, const Vec3 *projected,
-                                      std::size_t count, Vec3 n, bool exact, float &weight) {
-            Vec3 sum;
-            weight = 0;
-            for (std::size_t i = 0; i < count; ++i) {
-                const std::uint32_t t = faces[i] >> 2;
-                const TriInfo &ti = info[t];
-                if (ti.flags & kGroupWithAny) {
-                    continue; // only valid triangles contribute
+        float weight;
+        Vec3 sum = weighted_sum(faces, projected, count, n, false, weight);
+        if (!(length(sum) > kCancellation * weight)) {
+            sum = weighted_sum(faces, projected, count, n, true, weight);
+        }
+        return normalized_if_nonzero(sum);
+    }
+    std::size_t corner_index(std::uint32_t face_corner) const {
+        return std::size_t(face_corner >> 2) * 3 + (face_corner & 3);
+    }
+
+    // A group whose faces make one subgroup: its space, for each of its corners. False (nothing
+    // written) when it has several.
+    bool one_subgroup_space(std::size_t g, GroupScratch &s) {
+        const Vec3 n = nrm(groups[g].vertex & ~kGroupOrient);
+        gather(g, n, s);
+        const std::size_t k = s.sorted.size();
+        Vec3 mean_s, mean_t;
+        for (std::size_t i = 0; i < k; ++i) {
+            mean_s += s.proj_s[i];
+            mean_t += s.proj_t[i];
+        }
+        // When every projected derivative lies within 89 degrees of the mean, no two can be
+        // opposite, so the whole group is one subgroup (true of nearly every group).
+        const float ls = length(mean_s), lt = length(mean_t);
+        for (std::size_t i = 0; i < k; ++i) {
+            if (!(dot(s.proj_s[i], mean_s) > 0.02f * ls && dot(s.proj_t[i], mean_t) > 0.02f * lt)) {
+                return false;
+            }
+        }
+        spaces[g] = evaluate(s.sorted.data(), s.proj_s.data(), k, n);
+        for (const std::uint32_t f : s.sorted) {
+            link[corner_index(f)] = std::uint32_t(g);
+        }
+        return true;
+    }
+
+    // A group of several subgroups: each corner takes the space of the faces whose projected
+    // derivatives are not opposite its own (all of them for a face that joins any group).
+    void subgroup_spaces_of(std::size_t g, GroupScratch &s) {
+        constexpr float kThresholdCos = -1.0f;
+        const bool orient = groups[g].vertex & kGroupOrient;
+        const Vec3 n = nrm(groups[g].vertex & ~kGroupOrient);
+        gather(g, n, s);
+        const std::size_t k = s.sorted.size();
+        s.subgroup_faces.clear();
+        s.subgroup_offset.clear();
+        s.subgroup_space.clear();
+        for (std::size_t i = 0; i < k; ++i) {
+            const std::uint32_t f = s.sorted[i];
+            s.members.clear();
+            for (std::size_t j = 0; j < k; ++j) {
+                const std::uint32_t t = s.sorted[j];
+                const bool any = ((flags[f >> 2] | flags[t >> 2]) & kGroupWithAny) != 0;
+                if (any || f == t ||
+                    (dot(s.proj_s[i], s.proj_s[j]) > kThresholdCos &&
+                     dot(s.proj_t[i], s.proj_t[j]) > kThresholdCos)) {
+                    s.members.push_back(std::uint32_t(j)); // ascending, as sorted is
                 }
-                const std::uint32_t c = faces[i] & 3;
-                const Vec3 os = projected != nullptr
-                                    ? projected[i]
-                                    : normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
-                const Vec3 p0 = pos(tri[t * 3 + std::size_t(c > 0 ? c - 1 : 2)]);
-                const Vec3 p1 = pos(tri[t * 3 + std::size_t(c)]);
-                const Vec3 p2 = pos(tri[t * 3 + std::size_t(c < 2 ? c + 1 : 0)]);
-                Vec3 e1 = p0 - p1, e2 = p2 - p1;
-                e1 = normalized_if_nonzero(e1 - dot(n, e1) * n);
-                e2 = normalized_if_nonzero(e2 - dot(n, e2) * n);
-                const float cosine = std::clamp(dot(e1, e2), -1.0f, 1.0f);
-                const float angle = exact ? float(std::acos(double(cosine))) : std::acos(cosine);
-                sum += angle * os;
-                weight += angle;
             }
-            return sum;
-        };
-        const auto evaluate = [&](const std::uint32_t *faces, const Vec3 *projected,
-                                  std::size_t count, Vec3 n) {
-            float weight;
-            Vec3 sum = weighted_sum(faces, projected, count, n, false, weight);
-            if (!(length(sum) > kCancellation * weight)) {
-                sum = weighted_sum(faces, projected, count, n, true, weight);
-            }
-            return normalized_if_nonzero(sum);
-        };
-        const auto write = [&](std::uint32_t face_corner, Vec3 os, bool orient) {
-            const std::size_t k = good[face_corner >> 2] * 3 + (face_corner & 3);
-            corner_os[k] = os;
-            corner_state[k] = std::uint8_t(kAssigned | (orient ? kOrient : 0));
-        };
-        for (std::size_t gi = first; gi < last; ++gi) {
-            const Group &g = groups[gi];
-            const Vec3 n = nrm(g.vertex);
-            sorted.assign(group_faces.begin() + g.offset, group_faces.begin() + g.offset + g.count);
-            std::sort(sorted.begin(), sorted.end());
-            const std::size_t k = sorted.size();
-            proj_s.resize(k);
-            proj_t.resize(k);
-            Vec3 mean_s, mean_t;
-            for (std::size_t i = 0; i < k; ++i) {
-                const TriInfo &ti = info[sorted[i] >> 2];
-                proj_s[i] = normalized_if_nonzero(ti.os - dot(n, ti.os) * n);
-                proj_t[i] = normalized_if_nonzero(ti.ot - dot(n, ti.ot) * n);
-                mean_s += proj_s[i];
-                mean_t += proj_t[i];
-            }
-            // Fast path: when every projected derivative lies within 89 degrees of the mean, no two
-            // can be opposite, so the whole group is one subgroup (true of nearly every group).
-            bool one_subgroup = true;
-            const float ls = length(mean_s), lt = length(mean_t);
-            for (std::size_t i = 0; i < k && one_subgroup; ++i) {
-                one_subgroup =
-                    dot(proj_s[i], mean_s) > 0.02f * ls && dot(proj_t[i], mean_t) > 0.02f * lt;
-            }
-            if (one_subgroup) {
-                const Vec3 os = evaluate(sorted.data(), proj_s.data(), k, n);
-                for (std::uint32_t f : sorted) {
-                    write(f, os, g.orient);
+            std::size_t l = 0;
+            for (; l < s.subgroup_offset.size(); ++l) {
+                const std::size_t begin = s.subgroup_offset[l];
+                const std::size_t end = l + 1 < s.subgroup_offset.size() ? s.subgroup_offset[l + 1]
+                                                                         : s.subgroup_faces.size();
+                if (end - begin == s.members.size() &&
+                    std::equal(s.members.begin(), s.members.end(),
+                               s.subgroup_faces.begin() + std::ptrdiff_t(begin))) {
+                    break;
                 }
-                continue;
             }
-            subgroup_faces.clear();
-            subgroup_offset.clear();
-            subgroup_os.clear();
-            for (std::size_t i = 0; i < k; ++i) {
-                const std::uint32_t f = sorted[i];
-                members.clear();
-                for (std::size_t j = 0; j < k; ++j) {
-                    const std::uint32_t t = sorted[j];
-                    const bool any =
-                        ((info[f >> 2].flags | info[t >> 2].flags) & kGroupWithAny) != 0;
-                    if (any || f == t ||
-                        (dot(proj_s[i], proj_s[j]) > kThresholdCos &&
-                         dot(proj_t[i], proj_t[j]) > kThresholdCos)) {
-                        members.push_back(t); // ascending, as sorted is
-                    }
+            if (l == s.subgroup_offset.size()) {
+                s.subgroup_offset.push_back(std::uint32_t(s.subgroup_faces.size()));
+                s.subgroup_faces.insert(s.subgroup_faces.end(), s.members.begin(), s.members.end());
+                s.member_faces.clear();
+                s.member_s.clear();
+                for (const std::uint32_t j : s.members) {
+                    s.member_faces.push_back(s.sorted[j]);
+                    s.member_s.push_back(s.proj_s[j]);
                 }
-                std::size_t l = 0;
-                for (; l < subgroup_offset.size(); ++l) {
-                    const std::size_t begin = subgroup_offset[l];
-                    const std::size_t end = l + 1 < subgroup_offset.size() ? subgroup_offset[l + 1]
-                                                                           : subgroup_faces.size();
-                    if (end - begin == members.size() &&
-                        std::equal(members.begin(), members.end(),
-                                   subgroup_faces.begin() + std::ptrdiff_t(begin))) {
-                        break;
-                    }
-                }
-                if (l == subgroup_offset.size()) {
-                    subgroup_offset.push_back(std::uint32_t(subgroup_faces.size()));
-                    subgroup_faces.insert(subgroup_faces.end(), members.begin(), members.end());
-                    subgroup_os.push_back(evaluate(members.data(), nullptr, members.size(), n));
-                }
-                write(f, subgroup_os[l], g.orient);
+                s.subgroup_space.push_back(std::uint32_t(subgroup_spaces.size()));
+                subgroup_spaces.push_back(
+                    {evaluate(s.member_faces.data(), s.member_s.data(), s.members.size(), n),
+                     orient});
             }
+            link[corner_index(f)] = kSubgroupSpace | s.subgroup_space[l];
         }
     }
 
@@ -1223,15 +1290,16 @@ struct MikkTSpace {
         // welded vertex.
         if (!degenerate.empty()) {
             HugeVector<std::uint32_t> first(nv, UINT32_MAX);
-            for (std::size_t e = nt * 3; e-- > 0;) {
-                first[tri[e]] = good[e / 3] * 3 + std::uint32_t(e % 3);
+            for (std::size_t e = nt_all * 3; e-- > 0;) {
+                if (!is_degenerate(e / 3)) {
+                    first[rep[m.indices[e]]] = std::uint32_t(e);
+                }
             }
             for (std::uint32_t t : degenerate) {
                 for (int c = 0; c < 3; ++c) {
                     const std::uint32_t w = rep[m.indices[t * 3 + std::size_t(c)]];
                     if (first[w] != UINT32_MAX) {
-                        corner_os[t * 3 + std::size_t(c)] = corner_os[first[w]];
-                        corner_state[t * 3 + std::size_t(c)] = corner_state[first[w]];
+                        link[t * 3 + std::size_t(c)] = link[first[w]];
                     }
                 }
             }
@@ -1241,11 +1309,16 @@ struct MikkTSpace {
     /// Corners into output vertices.
     void emit_vertices() {
         // Corners become output vertices: corners of one input vertex with equal frames share it,
-        // others are appended as copies.
+        // others are appended as copies. Each corner's word turns from its space into its
+        // output vertex: the output's indices. The normals are the prepared ones, moved.
         out.source_vertex.resize(nv);
         out.tangents.assign(nv * 4, 0.0f);
-        out.normals.resize(nv * 3);
-        out.indices.resize(nt_all * 3);
+        // The unit normal of input vertex v: the prepared one, or made as prepare() makes it.
+        const auto unit = [&](std::uint32_t v) {
+            return m.normals.empty() ? unit_normal(load3(&m.given_normals[std::size_t(v) * 3]))
+                                     : load3(&m.normals[std::size_t(v) * 3]);
+        };
+        release(flags);
         HugeVector<std::uint32_t> next_copy(nv, UINT32_MAX);
         HugeVector<std::uint8_t> used(nv, 0);
         std::vector<std::uint8_t> fell_back(nv, 0);
@@ -1254,14 +1327,21 @@ struct MikkTSpace {
         }
         for (std::size_t k = 0; k < nt_all * 3; ++k) {
             const std::uint32_t v = m.indices[k];
-            const Vec3 n = unit_normal(v);
-            Vec3 t = corner_os[k];
-            float w = (corner_state[k] & kOrient) ? 1.0f : -1.0f;
-            const bool fallback = !(corner_state[k] & kAssigned) || !not_zero(t) || !finite(t);
+            const std::uint32_t space = link[k];
+            Vec3 t;
+            float w = -1.0f;
+            if (space != kNoLink) {
+                const bool sub = space & kSubgroupSpace;
+                t = sub ? subgroup_spaces[space & ~kSubgroupSpace].os : spaces[space];
+                const bool orient = sub ? subgroup_spaces[space & ~kSubgroupSpace].orient
+                                        : bool(groups[space].vertex & kGroupOrient);
+                w = orient ? 1.0f : -1.0f;
+            }
+            const bool fallback = space == kNoLink || !not_zero(t) || !finite(t);
             if (fallback) {
                 // The reference leaves such corners at its default (1, 0, 0); dot3 gives them a
                 // frame from the normal instead, and counts them.
-                t = fallback_tangent(n);
+                t = fallback_tangent(unit(v));
                 w = 1.0f;
             }
             std::uint32_t o = v;
@@ -1290,31 +1370,67 @@ struct MikkTSpace {
                 float *dst = &out.tangents[std::size_t(v) * 4];
                 dst[0] = t.x, dst[1] = t.y, dst[2] = t.z, dst[3] = w;
             }
-            out.indices[k] = o;
+            link[k] = o;
             fell_back[o] = fallback ? 1 : fell_back[o];
         }
+        release(spaces);
+        release(subgroup_spaces);
+        release(groups);
         out.fallback_vertices = std::size_t(std::count(fell_back.begin(), fell_back.end(), 1));
         out.fallback = std::move(fell_back);
         const std::size_t total = out.source_vertex.size();
-        out.normals.resize(total * 3);
-        for (std::size_t o = 0; o < total; ++o) {
-            std::memcpy(&out.normals[o * 3], &m.normals[std::size_t(out.source_vertex[o]) * 3], 12);
+        if (m.normals.empty()) {
+            // Given normals made unit here, once the passes that read them as given are done.
+            m.normals.resize(nv * 3);
+            parallel_for(nv, threads, [&](std::size_t begin, std::size_t end) {
+                for (std::size_t v = begin; v < end; ++v) {
+                    const Vec3 n = unit_normal(load3(&m.given_normals[v * 3]));
+                    m.normals[v * 3] = n.x;
+                    m.normals[v * 3 + 1] = n.y;
+                    m.normals[v * 3 + 2] = n.z;
+                }
+            });
         }
+        out.normals = std::move(m.normals);
         // Input vertices no triangle uses get a frame from their normal (not counted: nothing is
         // drawn with them).
         for (std::size_t v = 0; v < nv; ++v) {
             if (!used[v]) {
-                const Vec3 t = fallback_tangent(unit_normal(std::uint32_t(v)));
+                const Vec3 t = fallback_tangent(load3(&out.normals[v * 3]));
                 float *dst = &out.tangents[v * 4];
                 dst[0] = t.x, dst[1] = t.y, dst[2] = t.z, dst[3] = 1.0f;
             }
         }
+        out.normals.resize(total * 3);
+        for (std::size_t o = nv; o < total; ++o) {
+            std::memcpy(&out.normals[o * 3], &out.normals[std::size_t(out.source_vertex[o]) * 3],
+                        12);
+        }
         out.split_vertices = total - nv;
+        // Nothing split and the normals were given: every corner kept its input vertex, so the
+        // indices are the input's, which the caller may keep instead.
+        if (indices_only_when_split && total == nv && !m.flat) {
+            release(link);
+        } else {
+            out.indices = std::move(link);
+        }
     }
 
-    const Prepared &m;
+    // A group: the welded vertex it is around (kGroupOrient set where it preserves orientation)
+    // and where its faces start in group_faces (they end where the next group's start).
+    static constexpr std::uint32_t kGroupOrient = 1u << 31;
+    struct Group {
+        std::uint32_t vertex, offset;
+    };
+    struct SubgroupSpace {
+        Vec3 os;
+        bool orient;
+    };
+
+    Prepared &m;
     Basis &out;
     const int threads;
+    const bool indices_only_when_split;
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
     const ScratchVector<std::uint32_t> rep;
@@ -1322,21 +1438,22 @@ struct MikkTSpace {
     ScratchVector<std::uint32_t> last_code; // and its last (set where it has corners)
     Vec3 box_lo, box_hi;                    // of all corners
     std::optional<ReferenceWeld> numbering; // lazy_numbers()
-    HugeVector<std::uint32_t> tri;          // welded corner vertices of good triangles, 3 each
-    HugeVector<std::uint32_t> good;         // original triangle of each good triangle
-    std::vector<std::uint32_t> degenerate;
-    std::size_t nt = 0;
-    HugeVector<TriInfo> info;
+    std::vector<std::uint32_t> degenerate;  // the degenerate triangles, in order
+    std::size_t nt = 0;                     // good triangles
+    HugeVector<std::uint8_t> flags;         // by triangle
+    // By corner of the input: the neighbour across its edge (build_groups), then its space
+    // (group_spaces: a group, or kSubgroupSpace | a subgroup), then its output vertex.
+    std::vector<std::uint32_t> link;
     HugeVector<Group> groups;
     HugeVector<std::uint32_t> group_faces;
-    HugeVector<Vec3> corner_os;            // by corner of the input: its tangent
-    HugeVector<std::uint8_t> corner_state; // and kAssigned, kOrient
+    ScratchVector<Vec3> spaces;                 // by group of one subgroup: its tangent
+    std::vector<SubgroupSpace> subgroup_spaces; // the others'
 };
 
 } // namespace
 
-void mikktspace(const Prepared &m, int threads, Basis &out) {
-    MikkTSpace(m, threads, out).run();
+void mikktspace(Prepared &m, const BasisOptions &options, Basis &out) {
+    MikkTSpace(m, options, out).run();
 }
 
 } // namespace dot3::basis_detail
