@@ -150,6 +150,23 @@ TEST(MikktspaceOracle, DegenerateAndZeroUvAreaTriangles) {
     expect_agreement(m, "degenerate + zero uv area");
 }
 
+// A mesh of 2^18 triangles or more keeps less scratch: its derivatives are computed again where
+// they are read and freed heap memory is returned. A mirrored torus over that size, with
+// degenerate and zero-UV-area triangles, still agrees with the reference.
+TEST(MikktspaceOracle, LargeMeshWithLeanScratch) {
+    TestMesh m = dot3::test::torus(520, 260); // 270,400 triangles
+    ASSERT_GE(m.triangle_count(), std::size_t(1) << 18);
+    for (std::size_t v = 0; v < m.vertex_count(); ++v) {
+        m.uvs[v * 2] = std::fabs(m.uvs[v * 2] - 0.5f) * 2;
+    }
+    for (std::uint32_t v = 0; v + 1 < 600; v += 6) {
+        m.uvs[v * 2] = m.uvs[(v + 1) * 2];
+        m.uvs[v * 2 + 1] = m.uvs[(v + 1) * 2 + 1];
+        m.indices.insert(m.indices.end(), {v, v, v + 1});
+    }
+    expect_agreement(m, "large mirrored torus");
+}
+
 TEST(MikktspaceOracle, RandomRotationsAndScales) {
     std::mt19937 rng(42);
     std::uniform_real_distribution<float> u(-1, 1), s(0.2f, 3.0f), a(0, 6.283f);

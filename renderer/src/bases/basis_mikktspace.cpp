@@ -26,6 +26,7 @@
 #include <cstring>
 #include <deque>
 #include <limits>
+#include <malloc.h>
 #include <optional>
 #include <span>
 #include <unordered_map>
@@ -589,7 +590,8 @@ void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std:
 //
 // Memory: triangles keep their input numbers (a degenerate one is flagged, and skipped where the
 // reference has removed it), so a face's welded corners are read through the weld (rep) rather
-// than copied; its derivatives are computed where they are read instead of kept; and one array of
+// than copied; on a large mesh its derivatives are computed where they are read (once for each
+// of its three groups) instead of kept, while a small one keeps them; one array of
 // a word a corner is, in turn, the edges' neighbours, each corner's space and the output's
 // indices. A corner's space is its group's (a group is one subgroup but in rare cases, whose
 // spaces are kept apart), so the spaces take 12 bytes a group, not a corner.
@@ -616,14 +618,32 @@ struct MikkTSpace {
         for (const std::uint32_t e : run_edges) {
             link[e] = link[e] == kUnpairedLink ? kNoLink : link[e];
         }
+        return_freed_memory();
         build_groups();
         group_spaces();
         degenerate_corners();
         release(group_faces);
         release(degenerate);
+        release(kept);
         emit_vertices();
     }
     template <class V> static void release(V &v) { V().swap(v); }
+    // The C library keeps freed blocks under its mmap threshold, which grows with each large
+    // block freed, in its heap: on a large mesh the scratch of the passes so far (numbering and
+    // pairing, a few MB a million triangles) would stay in the peak of the group passes after
+    // them. A small mesh keeps them for its next call instead (a fresh page costs microseconds on
+    // these machines).
+    void return_freed_memory() const {
+        if (large()) {
+            malloc_trim(0);
+        }
+    }
+    // A mesh whose scratch is worth keeping small (about 6 MB of derivatives and more): its
+    // derivatives are computed again where they are read, a small one's are kept.
+    bool large() const {
+        constexpr std::size_t kLargeMesh = std::size_t(1) << 18; // triangles
+        return nt_all >= kLargeMesh;
+    }
 
     // A corner's word (link) holds first the neighbour across its edge, then its space:
     static constexpr std::uint32_t kNoLink = UINT32_MAX;           // no neighbour; no space
@@ -734,10 +754,17 @@ struct MikkTSpace {
     /// Each face's orientation and whether it joins any group (in parallel: each from its own
     /// corners).
     void derivatives() {
+        if (!large()) {
+            kept.resize(nt_all);
+        }
         parallel_for(nt_all, threads, [this](std::size_t begin, std::size_t end) {
             for (std::size_t f = begin; f < end; ++f) {
                 if (!is_degenerate(f)) {
-                    flags[f] = face_derivatives(f).flags;
+                    const Derivatives d = face_derivatives(f);
+                    flags[f] = d.flags;
+                    if (!kept.empty()) {
+                        kept[f] = d;
+                    }
                 }
             }
         });
@@ -1156,7 +1183,8 @@ struct MikkTSpace {
         s.proj_s.resize(k);
         s.proj_t.resize(k);
         for (std::size_t i = 0; i < k; ++i) {
-            const Derivatives d = face_derivatives(s.sorted[i] >> 2);
+            const std::uint32_t f = s.sorted[i] >> 2;
+            const Derivatives d = kept.empty() ? face_derivatives(f) : kept[f];
             s.proj_s[i] = normalized_if_nonzero(d.os - dot(n, d.os) * n);
             s.proj_t[i] = normalized_if_nonzero(d.ot - dot(n, d.ot) * n);
         }
@@ -1441,6 +1469,7 @@ struct MikkTSpace {
     std::vector<std::uint32_t> degenerate;  // the degenerate triangles, in order
     std::size_t nt = 0;                     // good triangles
     HugeVector<std::uint8_t> flags;         // by triangle
+    ScratchVector<Derivatives> kept;        // by triangle of a small mesh (else empty)
     // By corner of the input: the neighbour across its edge (build_groups), then its space
     // (group_spaces: a group, or kSubgroupSpace | a subgroup), then its output vertex.
     std::vector<std::uint32_t> link;

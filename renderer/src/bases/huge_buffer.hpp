@@ -17,28 +17,14 @@ namespace dot3 {
 template <typename T> struct HugeAllocator {
     using value_type = T;
     static constexpr std::size_t kHuge = std::size_t(2) << 20;
-    /// Blocks of this size or more are mapped directly (those under kHuge without huge pages):
-    /// freed, they go back to the system at once, where the C library's heap may keep them (its
-    /// mmap threshold grows to the largest block freed), so a pass's scratch does not stay in the
-    /// peak of the passes after it.
-    static constexpr std::size_t kDirect = std::size_t(256) << 10;
-    static constexpr std::size_t kPage = 4096;
 
     HugeAllocator() = default;
     template <typename U> HugeAllocator(const HugeAllocator<U> &) noexcept {}
 
     T *allocate(std::size_t n) {
         const std::size_t bytes = n * sizeof(T);
-        if (bytes < kDirect) {
-            return static_cast<T *>(::operator new(bytes));
-        }
         if (bytes < kHuge) {
-            void *p = mmap(nullptr, (bytes + kPage - 1) / kPage * kPage, PROT_READ | PROT_WRITE,
-                           MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-            if (p == MAP_FAILED) {
-                throw std::bad_alloc();
-            }
-            return static_cast<T *>(p);
+            return static_cast<T *>(::operator new(bytes));
         }
         const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
         // Map 2 MiB more than needed and trim, so the block starts on a huge-page boundary.
@@ -62,10 +48,8 @@ template <typename T> struct HugeAllocator {
     }
     void deallocate(T *p, std::size_t n) noexcept {
         const std::size_t bytes = n * sizeof(T);
-        if (bytes < kDirect) {
+        if (bytes < kHuge) {
             ::operator delete(p);
-        } else if (bytes < kHuge) {
-            munmap(p, (bytes + kPage - 1) / kPage * kPage);
         } else {
             munmap(p, (bytes + kHuge - 1) / kHuge * kHuge);
         }
