@@ -151,8 +151,8 @@ TEST(MikktspaceOracle, DegenerateAndZeroUvAreaTriangles) {
 }
 
 // A mesh of 2^18 triangles or more keeps less scratch: its derivatives are computed again where
-// they are read and freed heap memory is returned. A mirrored torus over that size, with
-// degenerate and zero-UV-area triangles, still agrees with the reference.
+// they are read. A mirrored torus over that size, with degenerate and zero-UV-area triangles,
+// still agrees with the reference.
 TEST(MikktspaceOracle, LargeMeshWithLeanScratch) {
     TestMesh m = dot3::test::torus(520, 260); // 270,400 triangles
     ASSERT_GE(m.triangle_count(), std::size_t(1) << 18);

@@ -26,7 +26,6 @@
 #include <cstring>
 #include <deque>
 #include <limits>
-#include <malloc.h>
 #include <optional>
 #include <span>
 #include <unordered_map>
@@ -618,7 +617,6 @@ struct MikkTSpace {
         for (const std::uint32_t e : run_edges) {
             link[e] = link[e] == kUnpairedLink ? kNoLink : link[e];
         }
-        return_freed_memory();
         build_groups();
         group_spaces();
         degenerate_corners();
@@ -628,16 +626,6 @@ struct MikkTSpace {
         emit_vertices();
     }
     template <class V> static void release(V &v) { V().swap(v); }
-    // The C library keeps freed blocks under its mmap threshold, which grows with each large
-    // block freed, in its heap: on a large mesh the scratch of the passes so far (numbering and
-    // pairing, a few MB a million triangles) would stay in the peak of the group passes after
-    // them. A small mesh keeps them for its next call instead (a fresh page costs microseconds on
-    // these machines).
-    void return_freed_memory() const {
-        if (large()) {
-            malloc_trim(0);
-        }
-    }
     // A mesh whose scratch is worth keeping small (about 6 MB of derivatives and more): its
     // derivatives are computed again where they are read, a small one's are kept.
     bool large() const {

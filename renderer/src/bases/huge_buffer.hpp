@@ -1,5 +1,5 @@
 #pragma once
-// An allocator for the large scratch arrays of the CPU geometry code. Blocks of 2 MiB or more are
+// An allocator for the large scratch arrays of the CPU geometry code. Blocks of 1 MiB or more are
 // mapped directly and marked for transparent huge pages (MADV_HUGEPAGE): on these virtual
 // machines a first touch of a 4 KiB page costs microseconds, and a 1M-triangle basis touches a few
 // hundred megabytes of fresh scratch memory, so huge pages cut its page faults 512-fold.
@@ -17,13 +17,18 @@ namespace dot3 {
 template <typename T> struct HugeAllocator {
     using value_type = T;
     static constexpr std::size_t kHuge = std::size_t(2) << 20;
+    /// Blocks from this size are mapped, in whole huge pages: a block of 1 to 2 MiB takes a huge
+    /// page too (one fault instead of up to 512), and freed it leaves the process at once, where
+    /// the C library's heap would keep it (its mmap threshold grows with each large block freed),
+    /// so that a pass's scratch does not stay in the peak of the passes after it.
+    static constexpr std::size_t kMapped = std::size_t(1) << 20;
 
     HugeAllocator() = default;
     template <typename U> HugeAllocator(const HugeAllocator<U> &) noexcept {}
 
     T *allocate(std::size_t n) {
         const std::size_t bytes = n * sizeof(T);
-        if (bytes < kHuge) {
+        if (bytes < kMapped) {
             return static_cast<T *>(::operator new(bytes));
         }
         const std::size_t rounded = (bytes + kHuge - 1) / kHuge * kHuge;
@@ -48,7 +53,7 @@ template <typename T> struct HugeAllocator {
     }
     void deallocate(T *p, std::size_t n) noexcept {
         const std::size_t bytes = n * sizeof(T);
-        if (bytes < kHuge) {
+        if (bytes < kMapped) {
             ::operator delete(p);
         } else {
             munmap(p, (bytes + kHuge - 1) / kHuge * kHuge);
