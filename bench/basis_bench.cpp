@@ -1,6 +1,7 @@
 // Texture-space basis speed: both methods on 100k- and 1M-triangle tori, one thread.
-// BM_Mikktspace computes the bases alone, as dot3 tangents does; BM_MikktspaceWithFacts also
-// fills lint's per-triangle facts (BasisOptions::triangle_facts), as earlier BM_Mikktspace did.
+// BM_Mikktspace computes the bases alone, as dot3 tangents and renders do;
+// BM_MikktspaceWithFacts also fills lint's per-triangle facts (BasisOptions::triangle_facts), as
+// earlier BM_Mikktspace did.
 //   build/bin/basis_bench [--benchmark_repetitions=5]
 
 #include "dot3/basis.hpp"
