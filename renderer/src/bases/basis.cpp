@@ -49,7 +49,9 @@ inline float approx_acos(float x) {
     return x >= 0 ? r : 3.14159265358979f - r;
 }
 
-Status prepare(const BasisInput &in, int threads, Prepared &m) {
+} // namespace
+
+Status basis_detail::check_input(const BasisInput &in) {
     if (in.positions.size() % 3 != 0 || in.indices.size() % 3 != 0) {
         return Error{ErrorCode::invalid_argument,
                      "positions must hold 3 floats a vertex and indices 3 a triangle"};
@@ -74,17 +76,30 @@ Status prepare(const BasisInput &in, int threads, Prepared &m) {
                                                   " vertices"};
         }
     }
+    return Ok{};
+}
+
+namespace {
+
+// With `unit_normals` false, given normals are left for the method to make unit when it needs
+// them (MikkTSpace, whose passes read them as given, makes its output's last).
+Status prepare(const BasisInput &in, int threads, bool unit_normals, Prepared &m) {
+    if (auto s = check_input(in); !s) {
+        return s;
+    }
+    const std::size_t n = in.positions.size() / 3;
     if (!in.normals.empty()) {
         m.positions = in.positions;
         m.uvs = in.uvs;
         m.indices = in.indices;
         m.given_normals = in.normals;
+        if (!unit_normals) {
+            return Ok{};
+        }
         m.normals.resize(n * 3);
         parallel_for(n, threads, [&](std::size_t begin, std::size_t end) {
             for (std::size_t v = begin; v < end; ++v) {
-                Vec3 nv = load3(&in.normals[v * 3]);
-                const float len = length(nv);
-                nv = len > 0 && std::isfinite(len) ? (1.0f / len) * nv : Vec3{0, 0, 1};
+                const Vec3 nv = unit_normal(load3(&in.normals[v * 3]));
                 m.normals[v * 3] = nv.x;
                 m.normals[v * 3 + 1] = nv.y;
                 m.normals[v * 3 + 2] = nv.z;
@@ -332,7 +347,8 @@ TriangleFacts triangle_facts(const float *p0, const float *p1, const float *p2, 
 
 Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options) {
     Prepared m;
-    if (auto s = prepare(input, options.threads, m); !s) {
+    const bool unit_normals = options.method == BasisMethod::seed || options.triangle_facts;
+    if (auto s = prepare(input, options.threads, unit_normals, m); !s) {
         return s.error();
     }
     Basis out;
@@ -351,7 +367,7 @@ Result<Basis> compute_basis(const BasisInput &input, const BasisOptions &options
                              }
                          });
         }
-        mikktspace(m, options.threads, out);
+        mikktspace(m, options, out);
     }
     if (m.flat) {
         // Map the expanded corners back to the caller's vertices.
