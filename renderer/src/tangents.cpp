@@ -366,6 +366,7 @@ Status add_primitive_tangents(gltf::LoadedModel &loaded, Appendix &extra, tinygl
     o.threads = threads;
     // The input's own triangle list stays the output's when nothing splits: not copied then.
     o.indices_only_when_split = !converted && p.indices >= 0;
+    o.lean_scratch = true; // one mesh's bases, once, in a process whose peak is the file's
     auto basis = compute_basis({in.positions, in.normals, in.uvs, in.indices}, o);
     if (!basis) {
         return Error{basis.error().code, where + ": " + basis.error().message};

@@ -24,7 +24,7 @@ struct Agreement {
     double p99 = 0, max = 0;
 };
 
-Agreement compare(const TestMesh &m) {
+Agreement compare(const TestMesh &m, bool lean_scratch = false) {
     Agreement a;
     std::string error;
     const std::vector<float> ref = dot3::test::reference_mikktspace(m, error);
@@ -34,6 +34,7 @@ Agreement compare(const TestMesh &m) {
     }
     dot3::BasisOptions o;
     o.method = dot3::BasisMethod::mikktspace;
+    o.lean_scratch = lean_scratch;
     auto r = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
     EXPECT_TRUE(r);
     if (!r) {
@@ -74,8 +75,8 @@ Agreement compare(const TestMesh &m) {
     return a;
 }
 
-void expect_agreement(const TestMesh &m, const char *name) {
-    const Agreement a = compare(m);
+void expect_agreement(const TestMesh &m, const char *name, bool lean_scratch = false) {
+    const Agreement a = compare(m, lean_scratch);
     SCOPED_TRACE(name);
     EXPECT_GT(a.compared, 0u);
     EXPECT_EQ(a.sign_mismatches, 0u);
@@ -150,9 +151,10 @@ TEST(MikktspaceOracle, DegenerateAndZeroUvAreaTriangles) {
     expect_agreement(m, "degenerate + zero uv area");
 }
 
-// A mesh of 2^18 triangles or more keeps less scratch: its derivatives are computed again where
-// they are read. A mirrored torus over that size, with degenerate and zero-UV-area triangles,
-// still agrees with the reference.
+// With BasisOptions::lean_scratch (dot3 tangents), a mesh of 2^18 triangles or more keeps less
+// scratch: its derivatives are computed again where they are read. A mirrored torus over that
+// size, with degenerate and zero-UV-area triangles, still agrees with the reference, and its
+// bases are bit-identical to those computed keeping the derivatives.
 TEST(MikktspaceOracle, LargeMeshWithLeanScratch) {
     TestMesh m = dot3::test::torus(520, 260); // 270,400 triangles
     ASSERT_GE(m.triangle_count(), std::size_t(1) << 18);
@@ -164,7 +166,16 @@ TEST(MikktspaceOracle, LargeMeshWithLeanScratch) {
         m.uvs[v * 2 + 1] = m.uvs[(v + 1) * 2 + 1];
         m.indices.insert(m.indices.end(), {v, v, v + 1});
     }
-    expect_agreement(m, "large mirrored torus");
+    expect_agreement(m, "large mirrored torus", true);
+    dot3::BasisOptions o;
+    auto kept = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+    o.lean_scratch = true;
+    auto lean = dot3::compute_basis({m.positions, m.normals, m.uvs, m.indices}, o);
+    ASSERT_TRUE(kept && lean);
+    EXPECT_EQ(kept->tangents, lean->tangents);
+    EXPECT_EQ(kept->normals, lean->normals);
+    EXPECT_EQ(kept->indices, lean->indices);
+    EXPECT_EQ(kept->source_vertex, lean->source_vertex);
 }
 
 TEST(MikktspaceOracle, RandomRotationsAndScales) {

@@ -48,6 +48,11 @@ struct BasisOptions {
     /// Where no vertex is split and normals were given (source_vertex is the identity), leave
     /// Basis::indices empty instead of copying the input's indices, which are then the output's.
     bool indices_only_when_split = false;
+    /// MikkTSpace on a large mesh (2^18 triangles or more): recompute each triangle's texture
+    /// derivatives where they are read instead of keeping them (~24 bytes a triangle less at the
+    /// peak, ~20% more CPU for the bases). For a process that computes one mesh's bases once and
+    /// whose peak matters (dot3 tangents); a server computing many keeps them. Same bases.
+    bool lean_scratch = false;
 };
 
 /// What lint needs to know about one input triangle.

@@ -597,7 +597,8 @@ void reference_quicksort_top(RefEdge *edges, int count, std::uint32_t seed, std:
 struct MikkTSpace {
     MikkTSpace(Prepared &mesh, const BasisOptions &options, Basis &result)
         : m(mesh), out(result), threads(options.threads),
-          indices_only_when_split(options.indices_only_when_split), nv(mesh.vertex_count()),
+          indices_only_when_split(options.indices_only_when_split),
+          lean_scratch(options.lean_scratch), nv(mesh.vertex_count()),
           nt_all(mesh.indices.size() / 3), given_n(working_normals(mesh)), rep(weld(mesh)) {}
 
     void run() {
@@ -626,11 +627,12 @@ struct MikkTSpace {
         emit_vertices();
     }
     template <class V> static void release(V &v) { V().swap(v); }
-    // A mesh whose scratch is worth keeping small (about 6 MB of derivatives and more): its
-    // derivatives are computed again where they are read, a small one's are kept.
+    // A mesh whose scratch is worth keeping small (about 6 MB of derivatives and more) when the
+    // caller asked for lean scratch: its derivatives are computed again where they are read;
+    // otherwise (and for a small mesh) they are kept.
     bool large() const {
         constexpr std::size_t kLargeMesh = std::size_t(1) << 18; // triangles
-        return nt_all >= kLargeMesh;
+        return lean_scratch && nt_all >= kLargeMesh;
     }
 
     // A corner's word (link) holds first the neighbour across its edge, then its space:
@@ -1447,6 +1449,7 @@ struct MikkTSpace {
     Basis &out;
     const int threads;
     const bool indices_only_when_split;
+    const bool lean_scratch;
     const std::size_t nv, nt_all;
     const float *given_n; // 3 a vertex: the normals as given
     const ScratchVector<std::uint32_t> rep;
