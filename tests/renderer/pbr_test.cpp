@@ -13,6 +13,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <memory>
@@ -477,6 +478,39 @@ int max_difference(const Image &a, const Image &b) {
         d = std::max(d, std::abs(int(a.rgba[i]) - int(b.rgba[i])));
     }
     return d;
+}
+
+TEST(Pbr, TheUniformRoughnessShortcutsMatchTheGeneralPath) {
+    // A material with no normal map and one roughness gets its diffuse environment light per
+    // vertex and its reflection from a specular slice (an octahedral resample of the chain at its
+    // roughness); the same material with a white metallic-roughness texture and a normal map of
+    // scale 0 (the same values, read per pixel) goes the general way: per-pixel harmonics, the
+    // chain's trilinear equirectangular read. A 64 x 32 sphere reflects every direction, the
+    // slice's folded borders included. Tolerance: a mean under 0.25 codes over the image, and at
+    // most 8 codes anywhere (a few pixels on the edges of the studio's lights in a smooth metal
+    // differ by 4-6: the resample's bilinear reconstruction), in the neutral studio, tone mapped.
+    RenderOptions o = pbr_options(128);
+    o.tone_mapping.reset();
+    for (const dot3::Material &m :
+         {material(0.95f, 1, 0.2f), material(0.9f, 1, 0.55f), material(0.8f, 0, 0.6f)}) {
+        Scene shortcut = scene_of(dot3::test::sphere(64, 32), m);
+        Scene general = shortcut;
+        general.textures = {solid_texture(255, 255, 255), solid_texture(128, 128, 255)};
+        general.materials[0].gloss_texture.texture = 0;
+        general.materials[0].gloss_from_roughness = true;
+        general.materials[0].normal_texture.texture = 1;
+        general.materials[0].normal_scale = 0;
+        const Image a = draw(shortcut, o), b = draw(general, o);
+        ASSERT_EQ(a.rgba.size(), b.rgba.size());
+        double sum = 0;
+        for (std::size_t i = 0; i < a.rgba.size(); ++i) {
+            sum += std::abs(int(a.rgba[i]) - int(b.rgba[i]));
+        }
+        EXPECT_LE(max_difference(a, b), 8) << "roughness " << m.roughness;
+        EXPECT_LT(sum / double(a.rgba.size()), 0.25) << "roughness " << m.roughness;
+        std::printf("roughness %.2f: max %d, mean %.4f codes\n", double(m.roughness),
+                    max_difference(a, b), sum / double(a.rgba.size()));
+    }
 }
 
 TEST(Pbr, TextureTransformAndTexCoordPlaceTheEmissiveTexture) {

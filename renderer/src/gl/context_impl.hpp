@@ -5,8 +5,10 @@
 #include "gl/egl.hpp"
 #include "gl/gl.hpp"
 
+#include <cstdint>
 #include <map>
 #include <string>
+#include <utility>
 
 namespace dot3 {
 
@@ -22,6 +24,9 @@ struct RenderContext::Impl {
     /// a few, and the DFG table's: made on first use by shading pbr.
     std::map<std::uint64_t, GLuint> environments;
     GLuint dfg_texture = 0;
+    /// Specular slices (pbr_shaders.hpp's kSpecularSlice) by environment_key and chain level, a
+    /// bounded number, made on first use by a draw whose roughness is one value.
+    std::map<std::pair<std::uint64_t, float>, GLuint> specular_slices;
 
     ~Impl();
 };

@@ -34,11 +34,20 @@
 // extension's mix(diffuse, specular_btdf, transmission) writes it; no refraction, no other
 // objects, punctual lights only lose that share of the diffuse, and the surface stays opaque.
 //
-// Variants: LIGHTS, HAS_NORMAL_MAP, HAS_BASE_MAP, HAS_METALLIC_ROUGHNESS_MAP,
-// HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, HAS_SPECULAR_MAP, HAS_SPECULAR_COLOR_MAP, CLEARCOAT,
-// HAS_CLEARCOAT_MAP, HAS_CLEARCOAT_ROUGHNESS_MAP, HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION,
-// HAS_TRANSMISSION_MAP, ALPHA_MASK, ENVIRONMENT, TONE_MAPPING, UNLIT, FOOTPRINT_GUARD (see
-// kMaterialTexture).
+// Cost on llvmpipe, which shades every 4 x 4 block a triangle touches, 8 pixels at a time, and
+// twice at 4x MSAA along every edge, so a per-pixel term costs far more than its pixels
+// (docs/shading.md measures each): where no normal map perturbs the normal, the diffuse
+// environment light (order-2 spherical harmonics, as smooth as light gets) is evaluated at the
+// vertices and interpolated (VERTEX_IRRADIANCE, kPbrVertex), exactly so on flat faces; where the
+// roughness is one value over a draw, the base lobe reads its reflection from a specular slice
+// (SPECULAR_SLICE, kSpecularSliceFragment) in place of the chain.
+//
+// Variants: LIGHTS, POINT_LIGHTS (some light has a position: its attenuation is computed),
+// HAS_COLOR (COLOR_0 is not all white), HAS_NORMAL_MAP, HAS_BASE_MAP,
+// HAS_METALLIC_ROUGHNESS_MAP, HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, HAS_SPECULAR_MAP,
+// HAS_SPECULAR_COLOR_MAP, CLEARCOAT, HAS_CLEARCOAT_MAP, HAS_CLEARCOAT_ROUGHNESS_MAP,
+// HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION, HAS_TRANSMISSION_MAP, ALPHA_MASK, ENVIRONMENT,
+// VERTEX_IRRADIANCE, SPECULAR_SLICE, TONE_MAPPING, UNLIT, FOOTPRINT_GUARD (see kMaterialTexture).
 
 namespace dot3::gl {
 
@@ -104,6 +113,99 @@ vec3 tone_map(vec3 c) {
 #endif
 )";
 
+/// The environment's rotation and its diffuse light as spherical harmonics, split by parity so a
+/// back face (the normal reversed) flips only the odd band: E(n) = even(n) + odd(n), E(-n) =
+/// even(n) - odd(n). u_sh holds irradiance / pi, Ramamoorthi and Hanrahan's order-2 terms.
+/// Prepended to shading pbr's vertex and fragment programs.
+inline constexpr const char *kEnvironmentLight = R"(
+uniform vec3 u_sh[9];            // irradiance / pi
+uniform vec2 u_environment_turn; // cos, sin of the environment's rotation about +Y
+
+// The environment turned by its rotation: the world direction d reads the image at R_y(-r) d.
+vec3 environment_direction(vec3 d) {
+    vec2 t = u_environment_turn;
+    return vec3(t.x * d.x - t.y * d.z, d.y, t.y * d.x + t.x * d.z);
+}
+
+// The equirectangular image's coordinates of the (turned) direction d: u from atan(z, x), v = 0
+// at +Y.
+vec2 equirectangular_uv(vec3 d) {
+    return vec2(0.5 + atan(d.z, d.x) / (2.0 * 3.14159265358979),
+                acos(clamp(d.y, -1.0, 1.0)) / 3.14159265358979);
+}
+
+vec2 sign_not_zero(vec2 v) {
+    return vec2(v.x >= 0.0 ? 1.0 : -1.0, v.y >= 0.0 ? 1.0 : -1.0);
+}
+
+vec3 irradiance_even(vec3 d) {
+    return u_sh[0] * 0.282095
+         + u_sh[4] * 1.092548 * d.x * d.y + u_sh[5] * 1.092548 * d.y * d.z
+         + u_sh[6] * 0.315392 * (3.0 * d.z * d.z - 1.0) + u_sh[7] * 1.092548 * d.x * d.z
+         + u_sh[8] * 0.546274 * (d.x * d.x - d.y * d.y);
+}
+
+vec3 irradiance_odd(vec3 d) {
+    return u_sh[1] * 0.488603 * d.y + u_sh[2] * 0.488603 * d.z + u_sh[3] * 0.488603 * d.x;
+}
+)";
+
+/// pbr_vertex(N): shading pbr's per-vertex terms (VERTEX_IRRADIANCE above) from the vertex's
+/// world-space unit normal. Prepended to the vertex program (kSceneVertex) under PBR, after
+/// kEnvironmentLight.
+inline constexpr const char *kPbrVertex = R"(
+#ifdef VERTEX_IRRADIANCE
+out vec3 v_irradiance_even;
+out vec3 v_irradiance_odd;
+#endif
+
+void pbr_vertex(vec3 N) {
+#ifdef VERTEX_IRRADIANCE
+    vec3 d = environment_direction(N);
+    v_irradiance_even = irradiance_even(d);
+    v_irradiance_odd = irradiance_odd(d);
+#endif
+}
+)";
+
+/// The specular slice (SPECULAR_SLICE): where a draw's roughness is one value, the chain's
+/// trilinear read at that roughness's level, resampled once into an octahedral map (Engelhardt and
+/// Dachsbacher, "Octahedron Environment Maps", 2008; +Y at the centre, -Y at the corners) of
+/// (N + 2)^2 texels with a one-texel border that continues the map across its folded edges, so
+/// that a bilinear read anywhere inside needs no wrap. The pbr program then reads it with one
+/// bilinear fetch and a few adds in place of atan, acos and a trilinear fetch of the chain: the
+/// costliest part of its environment block on llvmpipe. A full-screen triangle, no vertex input;
+/// kEnvironmentLight is prepended to the fragment program.
+inline constexpr const char *kSpecularSliceVertex = R"(
+void main() {
+    gl_Position = vec4(float((gl_VertexID & 1) * 4 - 1), float((gl_VertexID & 2) * 2 - 1), 0.0, 1.0);
+}
+)";
+
+inline constexpr const char *kSpecularSliceFragment = R"(
+uniform sampler2D u_environment;
+uniform float u_lod;   // the chain's level: roughness * (levels - 1)
+uniform float u_inner; // N
+out vec4 frag;
+
+void main() {
+    // The texel's place on the octahedral square, [-1, 1] inside; the border folds back in (the
+    // map's edges are mirrored about their midpoints).
+    vec2 p = (gl_FragCoord.xy - 0.5 * (u_inner + 2.0)) / (0.5 * u_inner);
+    if (abs(p.x) > 1.0) {
+        p = vec2(sign(p.x) * 2.0 - p.x, -p.y);
+    }
+    if (abs(p.y) > 1.0) {
+        p = vec2(-p.x, sign(p.y) * 2.0 - p.y);
+    }
+    vec3 n = vec3(p.x, 1.0 - abs(p.x) - abs(p.y), p.y);
+    if (n.y < 0.0) {
+        n.xz = (1.0 - abs(n.zx)) * sign_not_zero(n.xz);
+    }
+    frag = vec4(textureLod(u_environment, equirectangular_uv(normalize(n)), u_lod).rgb, 1.0);
+}
+)";
+
 inline constexpr const char *kPbrFragment = R"(
 in vec2 v_uv_normal;
 in vec3 v_world;
@@ -116,6 +218,10 @@ in float v_w;
 in vec2 v_uv0;
 in vec2 v_uv1;
 in vec4 v_color;
+#ifdef VERTEX_IRRADIANCE
+in vec3 v_irradiance_even;
+in vec3 v_irradiance_odd;
+#endif
 
 uniform sampler2D u_normal_map;
 uniform sampler2D u_base_map;
@@ -149,10 +255,12 @@ uniform vec3 u_eye;
 uniform vec4 u_light_color[LIGHTS];
 uniform vec3 u_light_position[LIGHTS];
 uniform vec3 u_attenuation[LIGHTS];
-uniform vec3 u_sh[9];            // irradiance / pi
 uniform float u_environment_intensity;
-uniform vec2 u_environment_turn; // cos, sin of the environment's rotation about +Y
 uniform float u_environment_levels;
+#ifdef SPECULAR_SLICE
+uniform sampler2D u_specular_slice; // kSpecularSlice's octahedral map at this draw's roughness
+uniform float u_slice_scale;        // 0.5 * N / (N + 2): the N x N square inside its border
+#endif
 uniform float u_exposure;        // 2^exposure
 // Each texture's UV set (0 or 1) and KHR_texture_transform (uv' = T R S uv as a matrix).
 uniform int u_base_set;
@@ -241,30 +349,40 @@ float clearcoat_brdf(float alpha, float n_dot_l, float n_dot_v, float n_dot_h, f
     return f * visibility(n_dot_l, n_dot_v, alpha) * distribution(n_dot_h, alpha);
 }
 
-// The environment turned by its rotation: the world direction d reads the image at R_y(-r) d.
-vec3 environment_direction(vec3 d) {
-    vec2 t = u_environment_turn;
-    return vec3(t.x * d.x - t.y * d.z, d.y, t.y * d.x + t.x * d.z);
-}
-
 vec3 environment_specular(vec3 r, float roughness) {
-    vec3 d = environment_direction(r);
-    vec2 uv = vec2(0.5 + atan(d.z, d.x) / (2.0 * PI), acos(clamp(d.y, -1.0, 1.0)) / PI);
+    vec2 uv = equirectangular_uv(environment_direction(r));
     return textureLod(u_environment, uv, roughness * (u_environment_levels - 1.0)).rgb;
 }
 
-vec3 environment_irradiance(vec3 n) {
+// The base lobe's reflected light along the world direction r: from the draw's slice (a plain
+// bilinear read, no atan or acos) where SPECULAR_SLICE, else from the chain.
+vec3 reflected_light(vec3 r, float roughness) {
+#ifdef SPECULAR_SLICE
+    vec3 d = environment_direction(r);
+    vec3 n = d / (abs(d.x) + abs(d.y) + abs(d.z));
+    vec2 p = n.y >= 0.0 ? n.xz : (1.0 - abs(n.zx)) * sign_not_zero(n.xz);
+    return textureLod(u_specular_slice, 0.5 + p * u_slice_scale, 0.0).rgb;
+#else
+    return environment_specular(r, roughness);
+#endif
+}
+
+// The diffuse environment light at the world normal n (side: 1, or -1 on a double-sided
+// material's back face), per vertex where VERTEX_IRRADIANCE.
+vec3 environment_irradiance(vec3 n, float side) {
+#ifdef VERTEX_IRRADIANCE
+    return max(v_irradiance_even + side * v_irradiance_odd, vec3(0.0));
+#else
     vec3 d = environment_direction(n);
-    vec3 e = u_sh[0] * 0.282095
-           + u_sh[1] * 0.488603 * d.y + u_sh[2] * 0.488603 * d.z + u_sh[3] * 0.488603 * d.x
-           + u_sh[4] * 1.092548 * d.x * d.y + u_sh[5] * 1.092548 * d.y * d.z
-           + u_sh[6] * 0.315392 * (3.0 * d.z * d.z - 1.0) + u_sh[7] * 1.092548 * d.x * d.z
-           + u_sh[8] * 0.546274 * (d.x * d.x - d.y * d.y);
-    return max(e, vec3(0.0));
+    return max(irradiance_even(d) + irradiance_odd(d), vec3(0.0));
+#endif
 }
 
 void main() {
-    vec4 base = u_base_color * v_color; // glTF 2.0 3.9.2: COLOR_0 multiplies the base colour
+    vec4 base = u_base_color;
+#ifdef HAS_COLOR
+    base *= v_color; // glTF 2.0 3.9.2: COLOR_0 multiplies the base colour
+#endif
 #ifdef HAS_BASE_MAP
     // sRGB texture: decoded to linear by the sampler.
     base *= material_texture(u_base_map, texture_uv(u_base_set, u_base_transform));
@@ -343,10 +461,12 @@ void main() {
         vec3 H = normalize(v_H[i]);
         float n_dot_l = dot(nt, L);
         float attenuation = 1.0;
+#ifdef POINT_LIGHTS
         if (u_light_color[i].w > 0.5) {
             float d = length(u_light_position[i] - v_world);
             attenuation = 1.0 / max(u_attenuation[i].x + u_attenuation[i].y * d + u_attenuation[i].z * d * d, 1e-6);
         }
+#endif
         if (n_dot_l > 0.0) {
             vec3 f = brdf(base.rgb, metallic, alpha, dielectric_f0, dielectric_weight, transmission,
                           n_dot_l, n_dot_v, max(dot(nt, H), 0.0), max(dot(L, H), 0.0));
@@ -377,8 +497,8 @@ void main() {
     vec3 f_avg = specular_weight * (f0 + (1.0 - f0) / 21.0);
     vec3 fms_ems = ems * fss_ess * f_avg / (1.0 - f_avg * ems);
     vec3 kd = diffuse_color * (1.0 - fss_ess - fms_ems);
-    vec3 radiance = environment_specular(reflect(-Vw, nw), roughness) * u_environment_intensity;
-    vec3 irradiance = environment_irradiance(nw) * u_environment_intensity;
+    vec3 radiance = reflected_light(reflect(-Vw, nw), roughness) * u_environment_intensity;
+    vec3 irradiance = environment_irradiance(nw, side) * u_environment_intensity;
     float occlusion = 1.0;
 #ifdef HAS_OCCLUSION_MAP
     occlusion = 1.0 + u_occlusion_strength * (material_texture(u_occlusion_map, texture_uv(u_occlusion_set, u_occlusion_transform)).r - 1.0);

@@ -96,6 +96,9 @@ RenderContext::Impl::~Impl() {
         if (dfg_texture != 0) {
             glDeleteTextures(1, &dfg_texture);
         }
+        for (auto &[key, texture] : specular_slices) {
+            glDeleteTextures(1, &texture);
+        }
         eglMakeCurrent(display.display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
         eglDestroyContext(display.display, context);
         eglReleaseThread();
@@ -176,7 +179,9 @@ Result<Image> RenderContext::render_test_pattern(int width, int height) {
             return program.error();
         }
         s.pattern_program = *program;
-        glGenVertexArrays(1, &s.empty_vao);
+    }
+    if (s.empty_vao == 0) {
+        glGenVertexArrays(1, &s.empty_vao); // shared with the specular slices' pass
     }
     GLuint fbo = 0, color = 0;
     glGenFramebuffers(1, &fbo);

@@ -56,16 +56,19 @@ std::array<float, 4> premultiplied_clear(const std::array<float, 4> &bg) {
 }
 
 // The program of a #define set: shading pbr's fragment program where PBR is defined, else the
-// DOT3 one (the vertex stage is the same).
+// DOT3 one (the vertex stage is the same, with pbr's per-vertex terms before it under PBR).
 Result<GLuint> program_for(RenderContext::Impl &ctx, const std::string &defines) {
     if (auto it = ctx.programs.find(defines); it != ctx.programs.end()) {
         return it->second;
     }
     const std::string header = "#version 330 core\n" + defines;
     const bool pbr = defines.find("#define PBR ") != std::string::npos;
-    auto p = gl::make_program(header + gl::kSceneVertex,
+    const std::string pbr_vertex =
+        pbr ? std::string(gl::kEnvironmentLight) + gl::kPbrVertex : std::string();
+    auto p = gl::make_program(header + pbr_vertex + gl::kSceneVertex,
                               header + gl::kToneMapping + gl::kMaterialTexture +
-                                  (pbr ? gl::kPbrFragment : gl::kSceneFragment));
+                                  (pbr ? std::string(gl::kEnvironmentLight) + gl::kPbrFragment
+                                       : std::string(gl::kSceneFragment)));
     if (!p) {
         return p.error();
     }
@@ -268,6 +271,98 @@ GLuint dfg_texture(RenderContext::Impl &ctx) {
     return ctx.dfg_texture;
 }
 
+// The level of the specular chain a draw of this roughness reads, as the pbr program computes it
+// (roughness * (levels - 1)).
+float chain_level(float roughness, std::size_t levels) {
+    return std::clamp(roughness, 0.0f, 1.0f) * (float(levels) - 1);
+}
+
+// The side of a specular slice's octahedral square: twice the height of the finer level it reads,
+// so its texels are nowhere wider than that level's at its equator (pi / height radians).
+int slice_side(const detail::PrefilteredEnvironment &env, float level) {
+    const std::size_t i = std::min(std::size_t(level), env.specular.size() - 1);
+    return 2 * env.specular[i].height;
+}
+
+constexpr int kSliceUnit = 16; // the texture unit a draw reads its specular slice from
+
+// The specular slice (pbr_shaders.hpp's kSpecularSlice) of the environment `key`, whose chain is
+// the texture `chain`, at chain level `level`: found on the context, else drawn once into an
+// RGBA16F texture of (side + 2)^2 texels. At most kKept are kept; the ones in `keep` (this
+// render's) are never the ones dropped. 0 where the GL cannot draw it (the draw then reads the
+// chain).
+GLuint specular_slice(RenderContext::Impl &ctx, std::uint64_t key, GLuint chain,
+                      const detail::PrefilteredEnvironment &env, float level,
+                      const std::vector<std::pair<std::uint64_t, float>> &keep) {
+    const auto id = std::make_pair(key, level);
+    if (auto it = ctx.specular_slices.find(id); it != ctx.specular_slices.end()) {
+        return it->second;
+    }
+    constexpr std::size_t kKept = 16;
+    for (auto it = ctx.specular_slices.begin();
+         ctx.specular_slices.size() >= kKept && it != ctx.specular_slices.end();) {
+        if (std::find(keep.begin(), keep.end(), it->first) == keep.end()) {
+            glDeleteTextures(1, &it->second);
+            it = ctx.specular_slices.erase(it);
+        } else {
+            ++it;
+        }
+    }
+    const std::string program_key = "specular slice";
+    auto found = ctx.programs.find(program_key);
+    if (found == ctx.programs.end()) {
+        const std::string header = "#version 330 core\n";
+        auto p = gl::make_program(header + gl::kSpecularSliceVertex,
+                                  header + gl::kEnvironmentLight + gl::kSpecularSliceFragment);
+        if (!p) {
+            return 0;
+        }
+        found = ctx.programs.emplace(program_key, *p).first;
+    }
+    const int side = slice_side(env, level), size = side + 2;
+    GLuint t = 0, fbo = 0;
+    glGenTextures(1, &t);
+    glBindTexture(GL_TEXTURE_2D, t);
+    glTexImage2D(GL_TEXTURE_2D, 0, GL_RGBA16F, size, size, 0, GL_RGBA, GL_FLOAT, nullptr);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAX_LEVEL, 0);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+    glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+    glGenFramebuffers(1, &fbo);
+    glBindFramebuffer(GL_FRAMEBUFFER, fbo);
+    glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, t, 0);
+    const bool complete = glCheckFramebufferStatus(GL_FRAMEBUFFER) == GL_FRAMEBUFFER_COMPLETE;
+    if (complete) {
+        glViewport(0, 0, size, size);
+        glDisable(GL_DEPTH_TEST);
+        glDisable(GL_BLEND);
+        glDisable(GL_CULL_FACE);
+        glDisable(GL_FRAMEBUFFER_SRGB);
+        const GLuint prog = found->second;
+        glUseProgram(prog);
+        glActiveTexture(GL_TEXTURE0);
+        glBindTexture(GL_TEXTURE_2D, chain);
+        glUniform1i(glGetUniformLocation(prog, "u_environment"), 0);
+        glUniform1f(glGetUniformLocation(prog, "u_lod"), level);
+        glUniform1f(glGetUniformLocation(prog, "u_inner"), float(side));
+        if (ctx.empty_vao == 0) {
+            glGenVertexArrays(1, &ctx.empty_vao);
+        }
+        glBindVertexArray(ctx.empty_vao);
+        glDrawArrays(GL_TRIANGLES, 0, 3);
+        glBindVertexArray(0);
+    }
+    glBindFramebuffer(GL_FRAMEBUFFER, 0);
+    glDeleteFramebuffers(1, &fbo);
+    if (!complete || !gl::check("drawing a specular slice")) {
+        glDeleteTextures(1, &t);
+        return 0;
+    }
+    ctx.specular_slices.emplace(id, t);
+    return t;
+}
+
 // The material-extension textures shading pbr reads (KHR_materials_specular, clearcoat,
 // transmission): each one's sampler and transform names in the pbr fragment program (u_<name>_map,
 // u_<name>_set, u_<name>_transform), its variant's #define, how it is uploaded, and its
@@ -299,7 +394,21 @@ struct Draw {
     const Material *material = nullptr;
     GLuint normal_map = 0, base_map = 0, gloss_map = 0, occlusion_map = 0, emissive_map = 0;
     std::array<GLuint, kExtensionMapCount> extension_maps{}; ///< kExtensionMaps' order, 0: none
+    bool colored = false; ///< some vertex's COLOR_0 is not white (pbr multiplies by it)
 };
+
+// Whether a prepared primitive's COLOR_0 (prepare.hpp's vertex layout, white where the primitive
+// has none) differs from white anywhere: shading pbr reads it only then.
+bool has_color(const detail::PreparedPrimitive &p) {
+    constexpr std::size_t kColor = 20; // the colour's offset in prepare.hpp's interleaved vertex
+    for (std::size_t v = 0; v < p.vertex_count(); ++v) {
+        const float *c = &p.vertices[v * std::size_t(detail::kVertexFloats) + kColor];
+        if (c[0] != 1 || c[1] != 1 || c[2] != 1 || c[3] != 1) {
+            return true;
+        }
+    }
+    return false;
+}
 
 // One render on the context's thread, step by step: targets, uploads, each frame's draws, then
 // resolve and read back. The GL calls happen in the same order as one straight-line function's.
@@ -315,6 +424,8 @@ struct SceneDraw {
     bool pbr = false; ///< shading pbr (shaded view only: debug views stay raw)
     std::shared_ptr<const detail::PrefilteredEnvironment> environment; ///< pbr, unless none
     GLuint environment_map = 0;
+    /// The specular slices this render's draws read, by chain level: texture and side.
+    std::map<float, std::pair<GLuint, int>> slices;
     GLenum color_format = GL_RGBA8;
     GLuint resolve_fbo = 0, draw_fbo = 0;
     GLint max_texels = 0;
@@ -377,10 +488,57 @@ struct SceneDraw {
             return Error{ErrorCode::render_deadline,
                          "the deadline passed prefiltering the environment"};
         }
-        environment_map = environment_texture(
-            ctx, detail::environment_key(options.environment_image.get()), *environment);
+        const std::uint64_t key = detail::environment_key(options.environment_image.get());
+        environment_map = environment_texture(ctx, key, *environment);
         dfg_texture(ctx);
+        make_slices(key);
         return Ok{};
+    }
+
+    // The specular slices of the materials whose roughness is one value over a draw (no
+    // metallic-roughness texture), at most kPerRender levels (the others read the chain).
+    void make_slices(std::uint64_t key) {
+        GLint units = 0;
+        glGetIntegerv(GL_MAX_TEXTURE_IMAGE_UNITS, &units);
+        if (units <= kSliceUnit) {
+            return;
+        }
+        std::vector<float> levels;
+        for (const detail::Frame &f : prepared.frames) {
+            if (f.geometry == nullptr) {
+                continue;
+            }
+            for (const detail::PreparedPrimitive &p : f.geometry->primitives) {
+                const Material &m = *p.material;
+                if (!m.unlit && !(m.gloss_from_roughness && m.gloss_texture.texture >= 0)) {
+                    levels.push_back(chain_level(m.roughness, environment->specular.size()));
+                }
+            }
+        }
+        std::sort(levels.begin(), levels.end());
+        levels.erase(std::unique(levels.begin(), levels.end()), levels.end());
+        constexpr std::size_t kPerRender = 8;
+        levels.resize(std::min(levels.size(), kPerRender));
+        std::vector<std::pair<std::uint64_t, float>> keep;
+        keep.reserve(levels.size());
+        for (float l : levels) {
+            keep.emplace_back(key, l);
+        }
+        for (float l : levels) {
+            if (GLuint t = specular_slice(ctx, key, environment_map, *environment, l, keep)) {
+                slices.emplace(l, std::make_pair(t, slice_side(*environment, l)));
+            }
+        }
+    }
+
+    // This draw's specular slice: texture and side, or {0, 0} where it reads the chain.
+    std::pair<GLuint, int> slice_for(const Draw &d) const {
+        const Material &m = *d.material;
+        if (!environment || (d.gloss_map && m.gloss_from_roughness)) {
+            return {0, 0};
+        }
+        const auto it = slices.find(chain_level(m.roughness, environment->specular.size()));
+        return it == slices.end() ? std::pair<GLuint, int>{0, 0} : it->second;
     }
 
     // Targets: multisampled colour + depth, resolved into a single-sample colour buffer.
@@ -492,6 +650,7 @@ struct SceneDraw {
         d.count = GLsizei(p.indices.size());
         d.vertex_count = GLsizei(p.vertex_count());
         d.material = p.material;
+        d.colored = pbr && has_color(p);
         if (g.deformable) {
             if (!p.skin.empty()) {
                 const GLuint sbo = r.buffer();
@@ -628,8 +787,21 @@ struct SceneDraw {
             defines += "#define FOOTPRINT_GUARD 1\n";
         if (pbr) {
             defines += "#define PBR 1\n";
-            if (d.gloss_map && m.gloss_from_roughness)
+            const bool roughness_map = d.gloss_map && m.gloss_from_roughness;
+            if (roughness_map)
                 defines += "#define HAS_METALLIC_ROUGHNESS_MAP 1\n";
+            if (d.colored)
+                defines += "#define HAS_COLOR 1\n";
+            if (std::any_of(prepared.lights.begin(), prepared.lights.end(),
+                            [](const Light &l) { return l.type == Light::Type::point; }))
+                defines += "#define POINT_LIGHTS 1\n";
+            // pbr_shaders.hpp: the base lobe's reflection from a specular slice where the
+            // roughness is one value, the diffuse environment light per vertex where no normal
+            // map varies the normal per pixel.
+            if (slice_for(d).first != 0)
+                defines += "#define SPECULAR_SLICE 1\n";
+            if (environment && !d.normal_map)
+                defines += "#define VERTEX_IRRADIANCE 1\n";
             if (d.occlusion_map)
                 defines += "#define HAS_OCCLUSION_MAP 1\n";
             if (d.emissive_map)
@@ -750,6 +922,12 @@ struct SceneDraw {
             const double r = double(options.environment_rotation) * 3.14159265358979 / 180;
             glUniform2f(loc("u_environment_turn"), float(std::cos(r)), float(std::sin(r)));
             glUniform1f(loc("u_environment_levels"), float(environment->specular.size()));
+            if (const auto [slice, side] = slice_for(d); slice != 0) {
+                glActiveTexture(GLenum(GL_TEXTURE0 + kSliceUnit));
+                glBindTexture(GL_TEXTURE_2D, slice);
+                glUniform1i(loc("u_specular_slice"), kSliceUnit);
+                glUniform1f(loc("u_slice_scale"), 0.5f * float(side) / float(side + 2));
+            }
         }
         const GLuint units[4] = {d.occlusion_map, d.emissive_map, environment_map,
                                  environment ? ctx.dfg_texture : 0};

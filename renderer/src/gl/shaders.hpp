@@ -123,6 +123,7 @@ void main() {
     v_T = T;
     v_N = N;
     v_w = a_tangent.w;
+    pbr_vertex(N); // pbr_shaders.hpp's per-vertex environment terms
 #endif
     for (int i = 0; i < LIGHTS; ++i) {
         vec3 Ld = u_light[i].w > 0.5 ? normalize(u_light[i].xyz - position) : -u_light[i].xyz;
