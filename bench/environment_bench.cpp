@@ -99,6 +99,44 @@ BENCHMARK(BM_Thumbnail)
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
+// The pbr thumbnail above with a new roughness every time (40 levels in turn, more than the
+// context keeps): what a draw's first specular slice (pbr_shaders.hpp's kSpecularSlice) adds to a
+// warm thumbnail, at roughness 0 (the largest slice, 514^2 texels) and over 0.3..0.7.
+void BM_ThumbnailNewSlice(benchmark::State &state) {
+    const auto m = dot3::test::sphere(128, 80);
+    dot3::Scene s;
+    dot3::Primitive p;
+    p.positions = m.positions;
+    p.normals = m.normals;
+    p.uvs = {m.uvs};
+    p.indices = m.indices;
+    p.material = 0;
+    s.primitives.push_back(std::move(p));
+    dot3::Material mat;
+    mat.metallic = 1;
+    s.materials.push_back(mat);
+    dot3::RenderOptions o;
+    o.width = o.height = 256;
+    o.shading = dot3::Shading::pbr;
+    auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
+    (void)dot3::render(context(), s, o, nullptr, geometry.get()); // programs, environment
+    const double cpu = process_cpu_ms();
+    int i = 0;
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
+        const float step = state.range(0) == 0 ? 1e-4f : 0.01f;
+        s.materials[0].roughness = (state.range(0) == 0 ? 0.0f : 0.3f) + step * float(i++ % 40);
+        auto image = dot3::render(context(), s, o, nullptr, geometry.get());
+        benchmark::DoNotOptimize(image);
+    }
+    state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu) / double(state.iterations());
+}
+BENCHMARK(BM_ThumbnailNewSlice)
+    ->Arg(0)
+    ->Arg(1)
+    ->ArgName("rough")
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
 } // namespace
 
 BENCHMARK_MAIN();
