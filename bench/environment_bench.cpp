@@ -62,11 +62,8 @@ void BM_Prefilter1kImage(benchmark::State &state) {
 }
 BENCHMARK(BM_Prefilter1kImage)->Unit(benchmark::kMillisecond);
 
-// A 256 x 256 thumbnail of a 20k-triangle sphere, shading dot3 (0) or pbr with the neutral
-// studio (1), 4x MSAA (the default) or none. process_cpu_ms is the whole process's CPU time per
-// thumbnail: llvmpipe shades on threads of its own, which the benchmark's CPU column does not
-// see (and real time sets the iteration count, which that column's ~1 ms would inflate).
-void BM_Thumbnail(benchmark::State &state) {
+// The thumbnails' scene: a 20k-triangle unit sphere of metal at `roughness`.
+dot3::Scene metal_sphere(float roughness) {
     const auto m = dot3::test::sphere(128, 80);
     dot3::Scene s;
     dot3::Primitive p;
@@ -78,8 +75,17 @@ void BM_Thumbnail(benchmark::State &state) {
     s.primitives.push_back(std::move(p));
     dot3::Material mat;
     mat.metallic = 1;
-    mat.roughness = 0.3f;
+    mat.roughness = roughness;
     s.materials.push_back(mat);
+    return s;
+}
+
+// A 256 x 256 thumbnail of a 20k-triangle sphere, shading dot3 (0) or pbr with the neutral
+// studio (1), 4x MSAA (the default) or none. process_cpu_ms is the whole process's CPU time per
+// thumbnail: llvmpipe shades on threads of its own, which the benchmark's CPU column does not
+// see (and real time sets the iteration count, which that column's ~1 ms would inflate).
+void BM_Thumbnail(benchmark::State &state) {
+    dot3::Scene s = metal_sphere(0.3f);
     dot3::RenderOptions o;
     o.width = o.height = 256;
     o.msaa = int(state.range(1));
@@ -103,18 +109,7 @@ BENCHMARK(BM_Thumbnail)
 // context keeps): what a draw's first specular slice (pbr_shaders.hpp's kSpecularSlice) adds to a
 // warm thumbnail, at roughness 0 (the largest slice, 514^2 texels) and over 0.3..0.7.
 void BM_ThumbnailNewSlice(benchmark::State &state) {
-    const auto m = dot3::test::sphere(128, 80);
-    dot3::Scene s;
-    dot3::Primitive p;
-    p.positions = m.positions;
-    p.normals = m.normals;
-    p.uvs = {m.uvs};
-    p.indices = m.indices;
-    p.material = 0;
-    s.primitives.push_back(std::move(p));
-    dot3::Material mat;
-    mat.metallic = 1;
-    s.materials.push_back(mat);
+    dot3::Scene s = metal_sphere(1.0f);
     dot3::RenderOptions o;
     o.width = o.height = 256;
     o.shading = dot3::Shading::pbr;
