@@ -79,6 +79,19 @@ Status basis_detail::check_input(const BasisInput &in) {
     return Ok{};
 }
 
+void basis_detail::make_unit_normals(Prepared &m, int threads) {
+    const std::size_t n = m.vertex_count();
+    m.normals.resize(n * 3);
+    parallel_for(n, threads, [&](std::size_t begin, std::size_t end) {
+        for (std::size_t v = begin; v < end; ++v) {
+            const Vec3 nv = unit_normal(load3(&m.given_normals[v * 3]));
+            m.normals[v * 3] = nv.x;
+            m.normals[v * 3 + 1] = nv.y;
+            m.normals[v * 3 + 2] = nv.z;
+        }
+    });
+}
+
 namespace {
 
 // With `unit_normals` false, given normals are left for the method to make unit when it needs
@@ -87,7 +100,6 @@ Status prepare(const BasisInput &in, int threads, bool unit_normals, Prepared &m
     if (auto s = check_input(in); !s) {
         return s;
     }
-    const std::size_t n = in.positions.size() / 3;
     if (!in.normals.empty()) {
         m.positions = in.positions;
         m.uvs = in.uvs;
@@ -96,15 +108,7 @@ Status prepare(const BasisInput &in, int threads, bool unit_normals, Prepared &m
         if (!unit_normals) {
             return Ok{};
         }
-        m.normals.resize(n * 3);
-        parallel_for(n, threads, [&](std::size_t begin, std::size_t end) {
-            for (std::size_t v = begin; v < end; ++v) {
-                const Vec3 nv = unit_normal(load3(&in.normals[v * 3]));
-                m.normals[v * 3] = nv.x;
-                m.normals[v * 3 + 1] = nv.y;
-                m.normals[v * 3 + 2] = nv.z;
-            }
-        });
+        make_unit_normals(m, threads);
         return Ok{};
     }
     // No normals: flat normals from the geometry, so every corner is its own vertex (glTF spec:

@@ -30,6 +30,9 @@ struct Prepared {
     std::size_t vertex_count() const { return positions.size() / 3; }
 };
 
+/// Fills m.normals with m.given_normals made unit (unit_normal), a vertex per item of parallel_for.
+void make_unit_normals(Prepared &m, int threads);
+
 /// The checks compute_basis makes of its input before anything is computed (its errors).
 Status check_input(const BasisInput &input);
 

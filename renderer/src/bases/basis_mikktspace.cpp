@@ -1399,15 +1399,7 @@ struct MikkTSpace {
         const std::size_t total = out.source_vertex.size();
         if (m.normals.empty()) {
             // Given normals made unit here, once the passes that read them as given are done.
-            m.normals.resize(nv * 3);
-            parallel_for(nv, threads, [&](std::size_t begin, std::size_t end) {
-                for (std::size_t v = begin; v < end; ++v) {
-                    const Vec3 n = unit_normal(load3(&m.given_normals[v * 3]));
-                    m.normals[v * 3] = n.x;
-                    m.normals[v * 3 + 1] = n.y;
-                    m.normals[v * 3 + 2] = n.z;
-                }
-            });
+            make_unit_normals(m, threads);
         }
         out.normals = std::move(m.normals);
         // Input vertices no triangle uses get a frame from their normal (not counted: nothing is
