@@ -2,6 +2,7 @@
 
 #include "bases/basis_math.hpp"
 #include "input/gltf_model.hpp"
+#include "input/normal_fallback.hpp"
 
 #include <nlohmann/json.hpp>
 
@@ -215,21 +216,26 @@ Status embed_images(gltf::LoadedModel &loaded, Appendix &extra) {
 
 // What a primitive's bases are computed from: its accessors where they lie when they are
 // tightly packed floats and 32-bit triangles (gltf::packed_floats), else read into the vectors.
+// A NORMAL of zero length or not finite is replaced as the loader replaces it for a render
+// (input/normal_fallback.hpp), so the tangents are the ones a render computes; `replaced` lists
+// those vertices, whose NORMAL the written GLB then holds too.
 struct BasisArrays {
     std::span<const float> positions, uvs, normals;
     std::span<const std::uint32_t> indices;
     std::vector<float> own_positions, own_uvs, own_normals;
     std::vector<std::uint32_t> own_indices;
+    std::vector<std::uint32_t> replaced;
 };
 
 Status read_basis_floats(const gltf::ModelData &m, int accessor, int components,
                          const LoadLimits &limits, const std::string &what,
-                         std::span<const float> &out, std::vector<float> &own) {
+                         std::span<const float> &out, std::vector<float> &own,
+                         gltf::Nonfinite nonfinite = gltf::Nonfinite::error) {
     out = gltf::packed_floats(m, accessor, components, limits);
     if (!out.empty()) {
         return Ok{};
     }
-    auto r = gltf::read_floats(m, accessor, components, limits, what);
+    auto r = gltf::read_floats(m, accessor, components, limits, what, nonfinite);
     if (!r) {
         return r.error();
     }
@@ -253,8 +259,9 @@ Status read_basis_arrays(const gltf::ModelData &m, const tinygltf::Primitive &p,
         return s;
     }
     if (p.attributes.count("NORMAL")) {
+        // Non-finite NORMALs are kept here and replaced below, as the loader does.
         if (auto s = read_basis_floats(m, p.attributes.at("NORMAL"), 3, limits, where + " NORMAL",
-                                       out.normals, out.own_normals);
+                                       out.normals, out.own_normals, gltf::Nonfinite::keep);
             !s) {
             return s;
         }
@@ -271,21 +278,32 @@ Status read_basis_arrays(const gltf::ModelData &m, const tinygltf::Primitive &p,
     if (out.uvs.size() != n * 2 || (!out.normals.empty() && out.normals.size() != n * 3)) {
         return Error{ErrorCode::unusable, where + ": attributes differ in count"};
     }
+    if (has_invalid_normal(out.normals)) {
+        if (out.own_normals.empty()) {
+            out.own_normals.assign(out.normals.begin(), out.normals.end());
+        }
+        out.replaced = replace_invalid_normals(out.positions, out.indices, out.own_normals);
+        out.normals = out.own_normals;
+    }
     return Ok{};
 }
 
 // An attribute re-indexed through the basis's source_vertex, as a new accessor (joint indices
 // stay unsigned integers, as glTF requires; POSITION keeps its bounds).
+// `replacement`, when not empty, is read instead of the accessor (NORMAL with the loader's
+// replacements).
 Result<int> remap_attribute(gltf::LoadedModel &loaded, Appendix &extra, int accessor,
                             const std::string &what,
                             const std::vector<std::uint32_t> &source_vertex,
-                            const LoadLimits &limits) {
+                            const LoadLimits &limits, std::span<const float> replacement = {}) {
     tinygltf::Model &m = loaded.model;
     const int comps = components_of(m.accessors[std::size_t(accessor)]);
-    std::span<const float> data;
+    std::span<const float> data = replacement;
     std::vector<float> own;
-    if (auto s = read_basis_floats(loaded, accessor, comps, limits, what, data, own); !s) {
-        return s.error();
+    if (data.empty()) {
+        if (auto s = read_basis_floats(loaded, accessor, comps, limits, what, data, own); !s) {
+            return s.error();
+        }
     }
     std::vector<float> out(source_vertex.size() * std::size_t(comps));
     for (std::size_t v = 0; v < source_vertex.size(); ++v) {
@@ -310,15 +328,17 @@ Result<int> remap_attribute(gltf::LoadedModel &loaded, Appendix &extra, int acce
                          what.find("POSITION") != std::string::npos);
 }
 
-// Every attribute but TANGENT, and every morph target's, re-indexed through source_vertex.
+// Every attribute but TANGENT, and every morph target's, re-indexed through source_vertex;
+// NORMAL from `normals` when they replaced some of the accessor's.
 Status remap_attributes(gltf::LoadedModel &m, Appendix &extra, tinygltf::Primitive &p,
                         const std::string &where, const std::vector<std::uint32_t> &source_vertex,
-                        const LoadLimits &limits) {
+                        const LoadLimits &limits, std::span<const float> normals) {
     for (auto &[name, accessor] : p.attributes) {
         if (name == "TANGENT") {
             continue;
         }
-        auto r = remap_attribute(m, extra, accessor, where + " " + name, source_vertex, limits);
+        auto r = remap_attribute(m, extra, accessor, where + " " + name, source_vertex, limits,
+                                 name == "NORMAL" ? normals : std::span<const float>{});
         if (!r) {
             return r.error();
         }
@@ -339,10 +359,10 @@ Status remap_attributes(gltf::LoadedModel &m, Appendix &extra, tinygltf::Primiti
 }
 
 // One triangle primitive with UVs: its bases computed, its attributes re-indexed where the
-// basis split vertices (or made flat normals), then TANGENT (and flat NORMAL) added.
+// basis split vertices (or made flat normals), then TANGENT (and flat or replaced NORMAL) added.
 Status add_primitive_tangents(gltf::LoadedModel &loaded, Appendix &extra, tinygltf::Primitive &p,
                               const std::string &where, BasisMethod method, int threads,
-                              const LoadLimits &limits) {
+                              const LoadLimits &limits, std::vector<std::string> *notes) {
     tinygltf::Model &m = loaded.model;
     int set = 0;
     if (p.material >= 0 && std::size_t(p.material) < m.materials.size() &&
@@ -372,10 +392,20 @@ Status add_primitive_tangents(gltf::LoadedModel &loaded, Appendix &extra, tinygl
         return Error{basis.error().code, where + ": " + basis.error().message};
     }
     const bool identity = basis->source_vertex.size() == n && !basis->flat_normals;
+    const std::span<const float> replaced_normals =
+        in.replaced.empty() ? std::span<const float>{} : in.normals;
     if (!identity) {
-        if (auto s = remap_attributes(loaded, extra, p, where, basis->source_vertex, limits); !s) {
+        if (auto s = remap_attributes(loaded, extra, p, where, basis->source_vertex, limits,
+                                      replaced_normals);
+            !s) {
             return s;
         }
+    } else if (!in.replaced.empty()) {
+        p.attributes["NORMAL"] = append_floats(m, extra, std::move(in.own_normals), 3);
+    }
+    if (!in.replaced.empty() && notes) {
+        notes->push_back(invalid_normals_note(where, in.replaced.size()) +
+                         " (the GLB's NORMAL holds it, and TANGENT is computed against it)");
     }
     if (!identity || converted || p.indices < 0) {
         tinygltf::Accessor a;
@@ -490,7 +520,8 @@ Status write_tangents(std::span<const std::uint8_t> bytes, const GlbWriter &writ
                 p.mode != TINYGLTF_MODE_TRIANGLE_STRIP && p.mode != TINYGLTF_MODE_TRIANGLE_FAN) {
                 continue;
             }
-            if (auto s = add_primitive_tangents(loaded, extra, p, where, method, threads, limits);
+            if (auto s =
+                    add_primitive_tangents(loaded, extra, p, where, method, threads, limits, notes);
                 !s) {
                 return s;
             }

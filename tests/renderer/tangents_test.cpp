@@ -1,6 +1,7 @@
 // dot3 tangents: TANGENT added, everything else unchanged, and the Khronos glTF-Validator
 // (npm gltf-validator) finds no error in the result.
 
+#include "dot3/basis.hpp"
 #include "dot3/scene.hpp"
 #include "dot3/tangents.hpp"
 
@@ -110,6 +111,56 @@ TEST(Tangents, NoNormalsGetsFlatNormalsWithItsTangents) {
     ASSERT_TRUE(scene);
     EXPECT_FALSE(scene->primitives[0].normals.empty());
     EXPECT_FALSE(scene->primitives[0].tangents.empty());
+}
+
+// A NORMAL of zero length or not finite takes the area-weighted normal of its triangles, as a
+// render's does (the loader's rule): the TANGENT written is the one a render's basis computes
+// against that normal, the GLB's NORMAL holds it, and a note says so.
+TEST(Tangents, InvalidNormalsTakeTheRendersFallback) {
+    constexpr int kSegments = 12;
+    dot3::test::TestMesh mesh = dot3::test::sphere(kSegments, 6);
+    // Off the equator and off u = 0, where a tangent against +Z (what a zero normal became) is
+    // far from one against the surface's normal.
+    const std::size_t zero = 2 * (kSegments + 1) + 2, nan = 3 * (kSegments + 1) + 5;
+    std::fill_n(&mesh.normals[zero * 3], 3, 0.0f);
+    mesh.normals[nan * 3 + 1] = std::nanf("");
+    const auto input = dot3::test::asset_from_mesh(mesh).glb();
+    // What a render computes: the loader's normals, then the basis.
+    auto rendered = dot3::load_gltf(input);
+    ASSERT_TRUE(rendered) << rendered.error().message;
+    const auto &rp = rendered->primitives[0];
+    auto basis = dot3::compute_basis({rp.positions, rp.normals, rp.uvs[0], rp.indices});
+    ASSERT_TRUE(basis) << basis.error().message;
+    for (dot3::BasisMethod method : {dot3::BasisMethod::mikktspace, dot3::BasisMethod::seed}) {
+        std::vector<std::string> notes;
+        auto r = dot3::add_tangents(input, {}, method, {}, 1, &notes);
+        ASSERT_TRUE(r) << r.error().message;
+        ASSERT_EQ(notes.size(), 1u);
+        EXPECT_NE(notes[0].find("2 NORMALs are of zero length or not finite"), std::string::npos)
+            << notes[0];
+        // The input's NORMAL accessor stays in the file, unused (as every re-indexed accessor
+        // does), so the validator still finds its NaN; the primitive's NORMAL is a new one.
+        auto out = dot3::load_gltf(*r);
+        ASSERT_TRUE(out) << out.error().message;
+        const auto &p = out->primitives[0];
+        EXPECT_TRUE(p.invalid_normals.empty());
+        ASSERT_EQ(p.tangents.size(), p.vertex_count() * 4);
+        for (const std::size_t v : {zero, nan}) {
+            const float *n = &rp.normals[v * 3];
+            const float *t = &p.tangents[v * 4];
+            for (int k = 0; k < 3; ++k) {
+                EXPECT_NEAR(p.normals[v * 3 + std::size_t(k)], n[k], 1e-6f) << "vertex " << v;
+            }
+            // Orthogonal to the fallback normal within 1e-5 (float rounding of unit vectors).
+            EXPECT_NEAR(t[0] * n[0] + t[1] * n[1] + t[2] * n[2], 0.0f, 1e-5f) << "vertex " << v;
+            if (method == dot3::BasisMethod::mikktspace) {
+                for (int k = 0; k < 4; ++k) {
+                    EXPECT_NEAR(t[k], basis->tangents[v * 4 + std::size_t(k)], 1e-5f)
+                        << "vertex " << v << " component " << k;
+                }
+            }
+        }
+    }
 }
 
 TEST(Tangents, HostileInputIsRefused) {

@@ -15,6 +15,15 @@ bool invalid(const float *n) {
 
 } // namespace
 
+bool has_invalid_normal(std::span<const float> normals) {
+    for (std::size_t v = 0; v + 2 < normals.size(); v += 3) {
+        if (invalid(&normals[v])) {
+            return true;
+        }
+    }
+    return false;
+}
+
 std::vector<std::uint32_t> replace_invalid_normals(std::span<const float> positions,
                                                    std::span<const std::uint32_t> indices,
                                                    std::span<float> normals) {

@@ -12,6 +12,10 @@
 
 namespace dot3 {
 
+/// Whether any normal in `normals` (3 floats a vertex) is of zero length or has a non-finite
+/// component: one replace_invalid_normals would replace.
+bool has_invalid_normal(std::span<const float> normals);
+
 /// Replaces each normal in `normals` (3 floats a vertex, as many vertices as `positions` holds, 3
 /// floats each) whose length is zero or that has a non-finite component by the area-weighted
 /// normal of the triangles in `indices` (3 a triangle, each below the vertex count) that use it:
