@@ -79,6 +79,20 @@ TEST(SceneInput, ExternalFilesComeFromTheSuppliedSetWithPercentDecoding) {
 
 // --- ranges -------------------------------------------------------------------------------------
 
+// A base64 data URI whose padding is longer than its payload holds no bytes (its size was
+// computed below zero, i.e. near 2^64, and passed the check of byteLength against it).
+TEST(SceneInput, DataUriOfPaddingAloneHoldsNoBytes) {
+    for (const char *uri :
+         {"data:;base64,==", "data:;base64,=", "data:application/gltf-buffer;base64,"}) {
+        GltfAsset a = quad();
+        a.finish();
+        a.json["buffers"][0]["uri"] = uri;
+        a.json["buffers"][0]["byteLength"] = 1;
+        expect_error(dot3::load_gltf(bytes_of(a.json.dump())), ErrorCode::malformed,
+                     "byteLength 1 is more than the 0 bytes its data holds");
+    }
+}
+
 TEST(SceneInput, BufferViewPastItsBuffer) {
     GltfAsset a = quad();
     a.finish();

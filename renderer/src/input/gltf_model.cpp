@@ -94,7 +94,9 @@ std::uint64_t data_uri_size(const std::string &uri) {
         for (std::size_t i = uri.size(); i > comma + 1 && uri[i - 1] == '='; --i) {
             ++padding;
         }
-        return n / 4 * 3 - std::min<std::uint64_t>(padding, 2);
+        // Padding longer than its group ("data:;base64,==") holds nothing: never below zero.
+        const std::uint64_t whole = n / 4 * 3;
+        return whole - std::min<std::uint64_t>({padding, 2, whole});
     }
     return n;
 }
