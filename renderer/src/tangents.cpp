@@ -7,7 +7,9 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cmath>
 #include <cstring>
+#include <limits>
 #include <memory>
 #include <ostream>
 #include <streambuf>
@@ -426,6 +428,59 @@ Status add_primitive_tangents(gltf::LoadedModel &loaded, Appendix &extra, tinygl
     return Ok{};
 }
 
+// An integer accessor's min/max as the input gave them, kept from tinygltf's writer: it casts
+// each to int, undefined behaviour for a value outside int's range (an UNSIGNED_INT past 2^31, or
+// any number a hostile file writes). Such bounds are written back from here, as the numbers
+// they were.
+struct HeldBounds {
+    std::size_t accessor = 0;
+    std::vector<double> min, max;
+};
+
+bool fits_int(const std::vector<double> &values) {
+    return std::all_of(values.begin(), values.end(), [](double v) {
+        return v >= double(std::numeric_limits<int>::min()) &&
+               v <= double(std::numeric_limits<int>::max());
+    });
+}
+
+std::vector<HeldBounds> hold_integer_bounds(tinygltf::Model &m) {
+    std::vector<HeldBounds> held;
+    for (std::size_t i = 0; i < m.accessors.size(); ++i) {
+        auto &a = m.accessors[i];
+        const bool floats = a.componentType == TINYGLTF_COMPONENT_TYPE_FLOAT ||
+                            a.componentType == TINYGLTF_COMPONENT_TYPE_DOUBLE;
+        if (!floats && (!fits_int(a.minValues) || !fits_int(a.maxValues))) {
+            held.push_back({i, std::move(a.minValues), std::move(a.maxValues)});
+            a.minValues.clear();
+            a.maxValues.clear();
+        }
+    }
+    return held;
+}
+
+// Writes held bounds into the model's written JSON (integers where they are); the model, which
+// is not written again, keeps them cleared.
+void restore_integer_bounds(const std::vector<HeldBounds> &held, nlohmann::json &root) {
+    const auto number = [](double v) -> nlohmann::json {
+        if (std::trunc(v) == v && std::fabs(v) < 9.0e15) {
+            return std::int64_t(v);
+        }
+        return v;
+    };
+    for (const auto &h : held) {
+        auto &a = root["accessors"][h.accessor];
+        for (const auto &[key, values] : {std::pair{"min", &h.min}, std::pair{"max", &h.max}}) {
+            if (!values->empty()) {
+                auto &out = a[key] = nlohmann::json::array();
+                for (const double v : *values) {
+                    out.push_back(number(v));
+                }
+            }
+        }
+    }
+}
+
 // The GLB's header and JSON chunk, and the BIN chunk's header, for `m` whose buffer 0 will be
 // `bin_length` bytes. tinygltf writes the JSON with buffer 0 emptied (it would otherwise copy the
 // buffer into the stream), and its byteLength is then set to what the BIN chunk will hold.
@@ -433,6 +488,7 @@ Result<std::string> glb_head(tinygltf::Model &m, std::size_t bin_length) {
     std::vector<unsigned char> held = std::move(m.buffers[0].data);
     m.buffers[0].data.clear();
     m.buffers[0].uri.clear();
+    const std::vector<HeldBounds> bounds = hold_integer_bounds(m);
     std::vector<std::uint8_t> json_only;
     VectorSink sink(json_only);
     std::ostream stream(&sink);
@@ -445,9 +501,12 @@ Result<std::string> glb_head(tinygltf::Model &m, std::size_t bin_length) {
     const auto *text = reinterpret_cast<const char *>(json_only.data());
     nlohmann::json root = nlohmann::json::parse(text + 20, text + json_only.size(), nullptr, false);
     if (root.is_discarded() || !root.contains("buffers") || !root["buffers"].is_array() ||
-        root["buffers"].empty()) {
-        return Error{ErrorCode::internal, "the GLB's JSON has no buffer"};
+        root["buffers"].empty() ||
+        (!bounds.empty() && (!root.contains("accessors") || !root["accessors"].is_array() ||
+                             root["accessors"].size() != m.accessors.size()))) {
+        return Error{ErrorCode::internal, "the GLB's JSON has no buffer or lacks accessors"};
     }
+    restore_integer_bounds(bounds, root);
     root["buffers"][0]["byteLength"] = bin_length;
     std::string json = root.dump();
     json.resize((json.size() + 3) / 4 * 4, ' ');

@@ -177,6 +177,31 @@ TEST(Tangents, HostileInputIsRefused) {
 
 namespace {
 
+// An integer accessor's min/max outside int's range are written back as the numbers they were:
+// tinygltf's writer casts them to int (undefined behaviour; on x86 they came out -2147483648).
+TEST(Tangents, IntegerBoundsPastIntAreWrittenAsGiven) {
+    for (const double big : {3.0e9, -1.0e300}) {
+        auto input = mirrored_asset();
+        const int indices = input.json["meshes"][0]["primitives"][0]["indices"];
+        input.json["accessors"][indices]["min"] = {0};
+        input.json["accessors"][indices]["max"] = {big};
+        auto r = dot3::add_tangents(input.glb());
+        ASSERT_TRUE(r) << r.error().message;
+        std::uint32_t json_length = 0;
+        std::memcpy(&json_length, r->data() + 12, 4);
+        const json root =
+            json::parse(r->begin() + 20, r->begin() + 20 + long(json_length), nullptr, false);
+        ASSERT_FALSE(root.is_discarded());
+        const auto &a = root["accessors"][indices];
+        EXPECT_EQ(a["min"], json::array({0})) << a.dump();
+        ASSERT_TRUE(a["max"].is_array()) << a.dump();
+        EXPECT_EQ(a["max"][0].get<double>(), big) << a.dump();
+        if (big == 3.0e9) {
+            EXPECT_TRUE(a["max"][0].is_number_integer()) << a.dump();
+        }
+    }
+}
+
 TEST(Tangents, SkinnedAssetKeepsIntegerJointsAndItsAnimation) {
     // The bending cylinder has a UV seam: vertices are split, so JOINTS_0 and WEIGHTS_0 are
     // re-indexed too, and joints must stay unsigned integers.
