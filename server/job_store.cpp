@@ -237,7 +237,10 @@ RenderPool::Submit InProcessJobs::queue(const std::string &id, JobInput job) {
                 store_.fail(id, png.error());
             }
         },
-        std::chrono::steady_clock::time_point::max());
+        std::chrono::steady_clock::time_point::max(),
+        [this, id](const std::string &what) {
+            store_.fail(id, {ErrorCode::internal, what});
+        });
 }
 
 Result<std::optional<JobRecord>, HttpError> InProcessJobs::get(const std::string &id,

@@ -391,7 +391,15 @@ void RedisJobs::take(RedisConnection &c, const std::string &message, const std::
             }
             --working_;
         },
-        Clock::time_point::max());
+        Clock::time_point::max(),
+        [this, id, message](const std::string &what) {
+            {
+                std::lock_guard lock(mutex_);
+                taken_.erase(message);
+            }
+            --working_;
+            finish(id, message, JobOutcome(HttpError(ErrorCode::internal, what)));
+        });
     if (submitted != RenderPool::Submit::accepted) {
         std::lock_guard lock(mutex_);
         taken_.erase(message);

@@ -1,5 +1,10 @@
 #include "render_pool.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include <exception>
+#include <iostream>
+
 namespace dot3::server {
 
 RenderPool::RenderPool(int workers, int queue_limit, ContextOptions options)
@@ -13,7 +18,7 @@ RenderPool::~RenderPool() {
     shutdown(Clock::now());
 }
 
-RenderPool::Submit RenderPool::submit(Job job, Clock::time_point deadline) {
+RenderPool::Submit RenderPool::submit(Job job, Clock::time_point deadline, Failed failed) {
     std::lock_guard lock(mutex_);
     if (stopping_) {
         return Submit::shutting_down;
@@ -25,7 +30,7 @@ RenderPool::Submit RenderPool::submit(Job job, Clock::time_point deadline) {
         // Idle workers take jobs at once, so they add to what may wait.
         return Submit::queue_full;
     }
-    queue_.push_back(Item{std::move(job), deadline});
+    queue_.push_back(Item{std::move(job), deadline, std::move(failed)});
     wake_.notify_one();
     return Submit::accepted;
 }
@@ -43,6 +48,31 @@ std::string RenderPool::renderer() const {
 int RenderPool::queued() const {
     std::lock_guard lock(mutex_);
     return int(queue_.size());
+}
+
+// The worker's last catch: a job that throws is logged and, when it gave one, its `failed` answers
+// it; the worker goes on to the next job (an exception leaving its thread would std::terminate
+// dot3d, dropping every connection).
+void RenderPool::run_job(Item &item, RenderContext *context) {
+    std::string what;
+    try {
+        item.job(context);
+        return;
+    } catch (const std::exception &e) {
+        what = e.what();
+    } catch (...) {
+        what = "an exception that is not a std::exception";
+    }
+    try {
+        const nlohmann::json line = {{"event", "job_failed"}, {"error", what}};
+        std::cerr << line.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n"
+                  << std::flush;
+        if (item.failed) {
+            item.failed(what);
+        }
+    } catch (...) {
+        // Nothing more can be said; the worker must live.
+    }
 }
 
 void RenderPool::worker_main(int) {
@@ -79,7 +109,7 @@ void RenderPool::worker_main(int) {
         }
         const auto now = Clock::now();
         const bool expired = now > item.deadline || now > drain_deadline_;
-        item.job(expired ? nullptr : context.get());
+        run_job(item, expired ? nullptr : context.get());
         in_flight_.fetch_sub(1);
     }
     ready_workers_.fetch_sub(1);
@@ -108,7 +138,7 @@ void RenderPool::shutdown(Clock::time_point deadline) {
         left.swap(queue_);
     }
     for (Item &item : left) {
-        item.job(nullptr);
+        run_job(item, nullptr);
     }
 }
 

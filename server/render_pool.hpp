@@ -23,6 +23,10 @@ class RenderPool {
     /// A job runs on a worker thread. It gets the worker's context, or nullptr when the job's
     /// deadline passed while it waited (it must then answer 503 without rendering).
     using Job = std::function<void(RenderContext *)>;
+    /// Called on the worker, with the exception's what(), when a job throws instead of answering:
+    /// it answers the job as failed (an internal error). The pool logs the exception either way
+    /// and the worker goes on.
+    using Failed = std::function<void(const std::string &what)>;
 
     enum class Submit { accepted, queue_full, shutting_down, not_ready };
 
@@ -33,7 +37,7 @@ class RenderPool {
     RenderPool &operator=(const RenderPool &) = delete;
 
     /// Queues a job unless the queue is at its limit (jobs being rendered do not count).
-    Submit submit(Job job, Clock::time_point deadline);
+    Submit submit(Job job, Clock::time_point deadline, Failed failed = {});
 
     /// True once at least one worker's context passed its self-test.
     bool ready() const { return ready_workers_.load() > 0; }
@@ -53,8 +57,10 @@ class RenderPool {
     struct Item {
         Job job;
         Clock::time_point deadline;
+        Failed failed;
     };
     void worker_main(int index);
+    void run_job(Item &item, RenderContext *context);
 
     ContextOptions options_;
     int queue_limit_;

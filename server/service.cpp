@@ -836,7 +836,10 @@ void Service::submit(Work work, JobInput job, const Request &request, const Resp
             }
             (*shared_respond)(std::move(res));
         },
-        deadline);
+        deadline,
+        [shared_respond, version, keep_alive](const std::string &what) {
+            (*shared_respond)(error_response({ErrorCode::internal, what}, version, keep_alive));
+        });
     if (result == RenderPool::Submit::queue_full) {
         respond(error_response({ServerCode::queue_full,
                                 "all render workers are busy and the queue is full; retry later"},
@@ -1043,7 +1046,10 @@ void Service::upload_asset(const Exchange &x, const std::string &put_id) {
             }
             (*respond)(stored_answer(id, http::status::created));
         },
-        deadline);
+        deadline,
+        [respond, version, keep_alive](const std::string &what) {
+            (*respond)(error_response({ErrorCode::internal, what}, version, keep_alive));
+        });
     if (result == RenderPool::Submit::queue_full) {
         x.error({ServerCode::queue_full,
                  "all render workers are busy and the queue is full; retry later"});
