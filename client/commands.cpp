@@ -564,12 +564,6 @@ std::string xml_escape(const std::string &s) {
     return out;
 }
 
-constexpr const char *kLintCodes[] = {
-    "uv_mirrored",        "uv_degenerate",   "geometry_degenerate", "uv_stretched",
-    "uv_skewed",          "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
-    "uv_missing",         "normal_missing",  "normal_invalid",      "nonfinite",
-    "index_out_of_range", "gltf_invalid",    "unsupported",         "seam_visible"};
-
 constexpr const char *kLintHelp =
     R"(dot3 lint INPUT... [--format text|json|junit] [-o FILE] [--fail-on error|warning|never]
           [--max-stretch X] [--max-skew DEGREES] [--max-seam DEGREES]
@@ -649,7 +643,7 @@ class LintJunit {
     void add(const std::string &input, const LintReport &report) {
         suites_ << "  <testsuite name=\"" << xml_escape(input) << "\" tests=\""
                 << std::size(kLintCodes) << "\">\n";
-        std::vector<std::string> codes(std::begin(kLintCodes), std::end(kLintCodes));
+        std::vector<std::string> codes(kLintCodes.begin(), kLintCodes.end());
         for (const auto &i : report.issues) {
             if (std::find(codes.begin(), codes.end(), i.code) == codes.end()) {
                 codes.push_back(i.code);

@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include <algorithm>
+#include <cassert>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
@@ -106,6 +107,9 @@ void lint_invalid_normals(const Primitive &p, const LintThresholds &th, LintRepo
 void tally(LintReport &r) {
     r.errors = r.warnings = r.infos = 0;
     for (const auto &i : r.issues) {
+        // A new check's code belongs in kLintCodes (the CLI's JUnit cases come from there).
+        assert(i.code == "invalid" ||
+               std::find(kLintCodes.begin(), kLintCodes.end(), i.code) != kLintCodes.end());
         (i.severity == Severity::error     ? r.errors
          : i.severity == Severity::warning ? r.warnings
                                            : r.infos)++;

@@ -10,7 +10,11 @@
 
 #include <array>
 #include <cmath>
+#include <fstream>
 #include <limits>
+#include <regex>
+#include <set>
+#include <string>
 
 namespace {
 
@@ -54,6 +58,24 @@ void with_tangents(dot3::Scene &s, float w = 1) {
     for (std::size_t v = 0; v < p.vertex_count(); ++v) {
         p.tangents.insert(p.tangents.end(), {1, 0, 0, w});
     }
+}
+
+// kLintCodes (the CLI's JUnit test cases) and the README's table of lint codes name the same
+// codes, so a new check cannot be missing from either.
+TEST(Lint, CodeTableIsTheReadmes) {
+    std::ifstream readme(DOT3_SOURCE_DIR "/README.md");
+    ASSERT_TRUE(readme) << "README.md not found";
+    std::set<std::string> documented;
+    const std::regex row(R"(^\| `([a-z_]+)` \| (error|warning|info)[ |])");
+    for (std::string line; std::getline(readme, line);) {
+        std::smatch m;
+        if (std::regex_search(line, m, row)) {
+            documented.insert(m[1]);
+        }
+    }
+    const std::set<std::string> table(dot3::kLintCodes.begin(), dot3::kLintCodes.end());
+    EXPECT_EQ(table.size(), dot3::kLintCodes.size()) << "a code is listed twice";
+    EXPECT_EQ(documented, table);
 }
 
 TEST(Lint, CleanIsotropicUnmirroredMappingHasNoWarning) {

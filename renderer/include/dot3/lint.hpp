@@ -5,6 +5,7 @@
 #include "dot3/render.hpp"
 #include "dot3/scene.hpp"
 
+#include <array>
 #include <span>
 #include <string>
 #include <string_view>
@@ -29,6 +30,15 @@ struct LintThresholds {
 /// (the flag or parameter as the user wrote it).
 Status set_lint_threshold(LintThresholds &thresholds, std::string_view name, std::string_view value,
                           std::string_view shown);
+
+/// The codes of lint's checks, in the order a JUnit report lists them as test cases (the README's
+/// table of lint codes). Every finding's code is one of these, or `invalid`: lint_load_error's
+/// for a load failure no check names.
+inline constexpr std::array<std::string_view, 16> kLintCodes = {
+    "uv_mirrored",        "uv_degenerate",   "geometry_degenerate", "uv_stretched",
+    "uv_skewed",          "tangent_missing", "tangent_invalid",     "tangent_w_inconsistent",
+    "uv_missing",         "normal_missing",  "normal_invalid",      "nonfinite",
+    "index_out_of_range", "gltf_invalid",    "unsupported",         "seam_visible"};
 
 enum class Severity { info, warning, error };
 std::string_view to_string(Severity s);
