@@ -203,7 +203,9 @@ std::size_t detail::estimate_geometry_bytes(const std::vector<Primitive> &primit
         if (with_deformation) {
             per_vertex += (p.joints.empty() ? 0 : 8 * 4) + p.targets.size() * 12 * 4;
         }
-        total = saturating_mul_add(prepared, per_vertex, saturating_mul_add(corners, 4 + 1, total));
+        // Indices, 4 bytes a corner. The lint view's classes (1 byte a triangle) are not the
+        // geometry's: made while that view uploads and dropped, as PreparedGeometry::bytes says.
+        total = saturating_mul_add(prepared, per_vertex, saturating_mul_add(corners, 4, total));
     }
     return total;
 }

@@ -139,8 +139,9 @@ build_geometry(const Scene &scene, const std::vector<Primitive> &primitives, Bas
 
 /// Estimated bytes of the prepared geometry of `primitives` (see check_render_budget): per
 /// primitive the interleaved vertices (3 a triangle without NORMAL, else one and a half times the
-/// vertex count where bases split at seams), skin and morph data, indices, lint classes, and a
-/// working copy while the bases are computed.
+/// vertex count where bases split at seams), skin and morph data, indices, and a working copy
+/// while the bases are computed: what PreparedGeometry::bytes counts once it is built, plus that
+/// working copy.
 std::size_t estimate_geometry_bytes(const std::vector<Primitive> &primitives,
                                     bool with_deformation);
 
