@@ -168,6 +168,19 @@ void pbr_vertex(vec3 N) {
 }
 )";
 
+/// How far a base lobe's roughness is widened by the geometry (kPbrFragment's WIDENING_FULL and
+/// WIDENING_NONE, defined from these): in full, as three.js (model-viewer) widens it, up to
+/// `full`; fading linearly to none at `none`. A draw of one roughness at or above `none` is
+/// shaded at exactly that roughness, so it may read a specular slice; below it the widening
+/// varies the roughness per pixel and the draw reads the chain. The widening matters near a
+/// mirror: on a curved face at 256 px it adds a few hundredths, the whole lobe of a roughness of
+/// 0.1 (docs/shading.md, "Roughness widening", has what it does to fidelity).
+struct GeometryWidening {
+    float full = 0.1f;
+    float none = 0.2f;
+};
+inline constexpr GeometryWidening kGeometryWidening;
+
 /// The specular slice (SPECULAR_SLICE): where a draw's roughness is one value, the chain's
 /// trilinear read at that roughness's level, resampled once into an octahedral map (Engelhardt and
 /// Dachsbacher, "Octahedron Environment Maps", 2008; +Y at the centre, -Y at the corners) of
@@ -405,6 +418,19 @@ void main() {
 #endif
     metallic = clamp(metallic, 0.0, 1.0);
     roughness = clamp(roughness, 0.0, 1.0);
+#if !defined(SPECULAR_SLICE) || defined(CLEARCOAT)
+    // As three.js (model-viewer) widens a roughness: at least 0.0525, plus the geometry normal's
+    // change across the pixel (max |dFdx|, |dFdy| of the interpolated normal), so a near-mirror on
+    // a curved face is not point-sampled into streaks. The base lobe's in full up to
+    // WIDENING_FULL, fading to none at WIDENING_NONE (kGeometryWidening): a roughness at or above
+    // that is the material's, one value over a draw, which a specular slice can hold.
+    vec3 geometry_dn = max(abs(dFdx(normalize(v_N))), abs(dFdy(normalize(v_N))));
+    float geometry_roughness = max(max(geometry_dn.x, geometry_dn.y), geometry_dn.z);
+#endif
+#ifndef SPECULAR_SLICE
+    float widening = clamp((WIDENING_NONE - roughness) / (WIDENING_NONE - WIDENING_FULL), 0.0, 1.0);
+    roughness = min(max(roughness, 0.0525) + widening * geometry_roughness, 1.0);
+#endif
     // A floor on alpha keeps a mirror's highlight from vanishing between samples.
     float alpha = max(roughness * roughness, 0.002);
     // KHR_materials_specular: F0 = min(F0(ior) * colour factor * colour texture, 1), and the
@@ -438,12 +464,8 @@ void main() {
     clearcoat_roughness *= material_texture(u_clearcoat_roughness_map, texture_uv(u_clearcoat_roughness_set, u_clearcoat_roughness_transform)).g;
 #endif
     clearcoat = clamp(clearcoat, 0.0, 1.0);
-    // As three.js (model-viewer) widens a coat: roughness at least 0.0525, plus the geometry's
-    // normal change across the pixel, so a near-mirror coat on a small curved face is not
-    // point-sampled into streaks.
-    vec3 coat_dn = max(abs(dFdx(normalize(v_N))), abs(dFdy(normalize(v_N))));
-    clearcoat_roughness = min(max(clearcoat_roughness, 0.0525) +
-                              max(max(coat_dn.x, coat_dn.y), coat_dn.z), 1.0);
+    // The coat is widened as three.js widens it, with no cap: it always reads the chain.
+    clearcoat_roughness = min(max(clearcoat_roughness, 0.0525) + geometry_roughness, 1.0);
     float clearcoat_alpha = max(clearcoat_roughness * clearcoat_roughness, 0.002);
     vec3 nc = clearcoat_normal() * side;
     vec3 coat = vec3(0.0); // the coat layer's own light, before its weight

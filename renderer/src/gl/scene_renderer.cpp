@@ -286,6 +286,13 @@ int slice_side(const detail::PrefilteredEnvironment &env, float level) {
 
 constexpr int kSliceUnit = 16; // the texture unit a draw reads its specular slice from
 
+// Whether a draw of this material may read a specular slice: its roughness is one value over
+// the draw (no metallic-roughness texture) and the geometry's widening leaves it so
+// (gl::kGeometryWidening).
+bool slice_roughness(const Material &m, bool gloss_map) {
+    return !(gloss_map && m.gloss_from_roughness) && m.roughness >= gl::kGeometryWidening.none;
+}
+
 // The specular slice (pbr_shaders.hpp's kSpecularSlice) of the environment `key`, whose chain is
 // the texture `chain`, at chain level `level`: found on the context, else drawn once into an
 // RGBA16F texture of (side + 2)^2 texels. At most kKept are kept; the ones in `keep` (this
@@ -510,7 +517,7 @@ struct SceneDraw {
             }
             for (const detail::PreparedPrimitive &p : f.geometry->primitives) {
                 const Material &m = *p.material;
-                if (!m.unlit && !(m.gloss_from_roughness && m.gloss_texture.texture >= 0)) {
+                if (!m.unlit && slice_roughness(m, m.gloss_texture.texture >= 0)) {
                     levels.push_back(chain_level(m.roughness, environment->specular.size()));
                 }
             }
@@ -534,7 +541,7 @@ struct SceneDraw {
     // This draw's specular slice: texture and side, or {0, 0} where it reads the chain.
     std::pair<GLuint, int> slice_for(const Draw &d) const {
         const Material &m = *d.material;
-        if (!environment || (d.gloss_map && m.gloss_from_roughness)) {
+        if (!environment || !slice_roughness(m, d.gloss_map)) {
             return {0, 0};
         }
         const auto it = slices.find(chain_level(m.roughness, environment->specular.size()));
@@ -787,6 +794,9 @@ struct SceneDraw {
             defines += "#define FOOTPRINT_GUARD 1\n";
         if (pbr) {
             defines += "#define PBR 1\n";
+            defines += "#define WIDENING_FULL " + std::to_string(gl::kGeometryWidening.full) +
+                       "\n#define WIDENING_NONE " + std::to_string(gl::kGeometryWidening.none) +
+                       "\n";
             const bool roughness_map = d.gloss_map && m.gloss_from_roughness;
             if (roughness_map)
                 defines += "#define HAS_METALLIC_ROUGHNESS_MAP 1\n";
