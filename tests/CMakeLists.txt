@@ -159,13 +159,13 @@ set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_
 
 # Fidelity against <model-viewer> (issue #17): 16 assets rendered by @google/model-viewer in Chromium
 # and by dot3 --shading pbr from the same exact camera, scored with RMS-YIQ in dB (lower is
-# closer); side-by-side images and fidelity.tsv in test-artifacts/fidelity. dot3 does not meet the
-# issue's targets on every asset yet (every asset <= -17 dB; the median <= -22 dB is met): this
-# asserts that every asset was scored and a regression bound from the measured figures (worst
-# -16.0, median -29.3 dB; README, "Fidelity against model-viewer").
+# closer); side-by-side images and fidelity.tsv in test-artifacts/fidelity. Asserts that every asset
+# was scored, the issue's target for every asset (<= -17 dB; measured worst -17.3, ClearCoatTest)
+# and a regression bound on the median from the measured figures (-29.3 dB, the issue's target is
+# -22; README, "Fidelity against model-viewer").
 add_test(NAME Fidelity.AgainstModelViewer
          COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/web/fidelity_test.sh $<TARGET_FILE:dot3_cli> ${PROJECT_SOURCE_DIR}
-                 ${CMAKE_BINARY_DIR}/test-artifacts/fidelity --max-worst -14.5 --max-median -28)
+                 ${CMAKE_BINARY_DIR}/test-artifacts/fidelity --max-worst -17 --max-median -28)
 set_tests_properties(Fidelity.AgainstModelViewer PROPERTIES TIMEOUT 900 SKIP_RETURN_CODE 77
                      FIXTURES_REQUIRED npm_tools LABELS e2e)
 

@@ -513,6 +513,28 @@ TEST(Pbr, TheUniformRoughnessShortcutsMatchTheGeneralPath) {
     }
 }
 
+TEST(Pbr, GeometryWideningFloorsANearMirrorAndFadesOutIntoTheSlice) {
+    // pbr_shaders.hpp's kGeometryWidening: a roughness is at least 0.0525 plus the geometry
+    // normal's change across the pixel, in full up to 0.1, fading to none at 0.2. So a mirror
+    // (roughness 0) and roughness 0.0525 are shaded alike, byte for byte; roughness 0.199 (the
+    // chain, widened by a thousandth of the normal's change) and 0.2 (its slice, not widened)
+    // differ only as the slice and the chain do (the tolerance of
+    // TheUniformRoughnessShortcutsMatchTheGeneralPath: at most 8 codes, a mean under 0.25).
+    RenderOptions o = pbr_options(128);
+    const auto sphere = [](float roughness) {
+        return scene_of(dot3::test::sphere(64, 32), material(0.95f, 1, roughness));
+    };
+    const Image mirror = draw(sphere(0), o), floor = draw(sphere(0.0525f), o);
+    EXPECT_EQ(mirror.rgba, floor.rgba);
+    const Image below = draw(sphere(0.199f), o), at = draw(sphere(0.2f), o);
+    double sum = 0;
+    for (std::size_t i = 0; i < below.rgba.size() && i < at.rgba.size(); ++i) {
+        sum += std::abs(int(below.rgba[i]) - int(at.rgba[i]));
+    }
+    EXPECT_LE(max_difference(below, at), 8);
+    EXPECT_LT(sum / double(below.rgba.size()), 0.25);
+}
+
 TEST(Pbr, TextureTransformAndTexCoordPlaceTheEmissiveTexture) {
     // An emissive plate, no light: each pixel is the texel it reads. The texture is red left of
     // u = 0.5 and green right of it; pixels (16, 32) and (48, 32) read u ~ 0.26 and ~ 0.74, (32,
