@@ -463,10 +463,13 @@ constexpr const char *kTangentsHelp =
 
 Writes the asset as GLB with TANGENT on every primitive that has UVs (computed with --basis,
 default mikktspace), everything else unchanged. Vertices are split only where a mirror seam or
-MikkTSpace needs two frames at one vertex.
+MikkTSpace needs two frames at one vertex. A scene .json gives its gltf, or its mesh as one
+glTF primitive with its material and base colour and normal textures; lights, camera and the
+other render options are left out (stderr says which).
 
-Example:
+Examples:
   dot3 tangents model.gltf -o model-tangents.glb
+  dot3 tangents scene.json -o scene-mesh.glb
 )";
 
 int cmd_tangents(const std::vector<std::string> &raw) {
@@ -519,9 +522,6 @@ int cmd_tangents(const std::vector<std::string> &raw) {
     if (!job) {
         return fail(job.error());
     }
-    if (job->kind == JobInput::Kind::scene_document) {
-        return fail({ErrorCode::invalid_argument, "tangents needs a .glb or .gltf"});
-    }
     std::vector<std::uint8_t> glb;
     if (!server.empty()) {
         job->params["basis"] = basis;
@@ -537,7 +537,12 @@ int cmd_tangents(const std::vector<std::string> &raw) {
         print_notes(input, reply->notes);
     } else {
         std::vector<std::string> notes;
-        auto r = add_tangents(job->body, job->files, method, local_limits(), threads, &notes);
+        auto r = job->kind == JobInput::Kind::scene_document
+                     ? add_tangents_to_document(
+                           std::string_view(reinterpret_cast<const char *>(job->body.data()),
+                                            job->body.size()),
+                           job->files, method, local_limits(), threads, &notes)
+                     : add_tangents(job->body, job->files, method, local_limits(), threads, &notes);
         if (!r) {
             return fail(r.error());
         }

@@ -43,6 +43,7 @@ add_library(dot3_core STATIC
   src/lint.cpp
   src/lint_seams.cpp
   src/tangents.cpp
+  src/tangents_document.cpp
 )
 target_include_directories(dot3_core PUBLIC include PRIVATE src)
 target_link_libraries(dot3_core

@@ -689,13 +689,14 @@ Result<Artifact> Service::run_tangents(const JobInput &request_job, const LoadLi
     if (basis != "mikktspace" && basis != "seed") {
         return Error{ErrorCode::invalid_argument, "basis must be mikktspace or seed"};
     }
-    if (job.kind == JobInput::Kind::scene_document) {
-        return Error{ErrorCode::unsupported_format, "/v1/tangents takes a GLB or glTF model"};
-    }
+    const BasisMethod method = basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace;
     std::vector<std::string> notes;
-    auto glb = add_tangents(job.body, job.files,
-                            basis == "seed" ? BasisMethod::seed : BasisMethod::mikktspace, limits,
-                            1, &notes);
+    auto glb = job.kind == JobInput::Kind::scene_document
+                   ? add_tangents_to_document(
+                         std::string_view(reinterpret_cast<const char *>(job.body.data()),
+                                          job.body.size()),
+                         job.files, method, limits, 1, &notes)
+                   : add_tangents(job.body, job.files, method, limits, 1, &notes);
     metrics_.stage("basis", seconds_since(t0));
     if (!glb) {
         return glb.error();

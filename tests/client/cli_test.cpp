@@ -608,6 +608,28 @@ TEST_F(Cli, ServerAndInProcessAreByteIdentical) {
     ASSERT_EQ(dot3("tangents " + path("a.glb") + " -o " + path("t2.glb") + " --server " + url).code,
               0);
     EXPECT_EQ(read("t1.glb"), read("t2.glb"));
+    // A scene document's mesh: the same GLB in-process and through dot3d, and stderr says what
+    // the GLB leaves out.
+    const json quad = {{"mesh",
+                        {{"positions", {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}},
+                         {"uvs", {0, 1, 1, 1, 1, 0, 0, 0}},
+                         {"indices", {0, 1, 2, 0, 2, 3}}}},
+                       {"camera", {{"yaw", 10}}}};
+    write("quad.json", quad.dump());
+    const CliRun quad_local = dot3("tangents " + path("quad.json") + " -o " + path("q1.glb"));
+    ASSERT_EQ(quad_local.code, 0) << quad_local.out;
+    EXPECT_NE(quad_local.out.find("$.camera: how to render, not part of the asset; not written"),
+              std::string::npos)
+        << quad_local.out;
+    const CliRun quad_remote =
+        dot3("tangents " + path("quad.json") + " -o " + path("q2.glb") + " --server " + url);
+    ASSERT_EQ(quad_remote.code, 0) << quad_remote.out;
+    EXPECT_NE(quad_remote.out.find("$.camera: how to render"), std::string::npos)
+        << quad_remote.out;
+    EXPECT_EQ(read("q1.glb"), read("q2.glb"));
+    auto library = dot3::add_tangents_to_document(quad.dump());
+    ASSERT_TRUE(library);
+    EXPECT_TRUE(read("q1.glb") == *library);
 }
 
 TEST_F(Cli, EnvironmentFileInProcessAndThroughTheServer) {

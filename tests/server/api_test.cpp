@@ -4,6 +4,7 @@
 #include "http_client.hpp"
 
 #include "dot3/image.hpp"
+#include "dot3/tangents.hpp"
 
 #include "exr_writer.hpp"
 #include "gltf_builder.hpp"
@@ -328,6 +329,26 @@ TEST_F(Api, TangentsReturnsGlbWithTangents) {
     auto bad = http_request(port(), "POST", "/v1/tangents?size=4",
                             as_string(textured_asset().glb()), "model/gltf-binary");
     EXPECT_EQ(bad.status, 400);
+    // A scene document: its mesh as a glTF primitive with TANGENT, the library's bytes, and the
+    // notes say what the GLB leaves out; a bad one is the render's error.
+    const json quad = {{"mesh",
+                        {{"positions", {0, 0, 0, 1, 0, 0, 1, 1, 0, 0, 1, 0}},
+                         {"uvs", {0, 1, 1, 1, 1, 0, 0, 0}},
+                         {"indices", {0, 1, 2, 0, 2, 3}}}},
+                       {"lights", json::array()}};
+    auto doc = http_request(port(), "POST", "/v1/tangents", quad.dump(), "application/json");
+    ASSERT_EQ(doc.status, 200) << doc.body;
+    EXPECT_EQ(doc.headers["content-type"], "model/gltf-binary");
+    auto library = dot3::add_tangents_to_document(quad.dump());
+    ASSERT_TRUE(library);
+    EXPECT_EQ(doc.body, as_string(*library));
+    EXPECT_NE(doc.headers["x-dot3-notes"].find("$.lights: how to render"), std::string::npos)
+        << doc.headers["x-dot3-notes"];
+    json broken = quad;
+    broken["mesh"]["indices"] = {0, 1, 7};
+    auto refused = http_request(port(), "POST", "/v1/tangents", broken.dump(), "application/json");
+    EXPECT_EQ(refused.status, 422);
+    EXPECT_NE(refused.body.find("$.mesh.indices[2]"), std::string::npos) << refused.body;
 }
 
 TEST_F(Api, LintReturnsTheReport) {

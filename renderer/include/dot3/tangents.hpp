@@ -7,6 +7,7 @@
 #include <functional>
 #include <span>
 #include <string>
+#include <string_view>
 #include <vector>
 
 namespace dot3 {
@@ -44,5 +45,18 @@ Status write_tangents(std::span<const std::uint8_t> model, const GlbWriter &writ
                       const LoadLimits &limits = {}, int threads = 1,
                       std::vector<std::string> *notes = nullptr,
                       const std::function<void()> &parsed = {});
+
+/// add_tangents for a scene document (docs/scene-document.md), checked whole as a render checks
+/// it: its `gltf` is written as add_tangents writes a glTF; its `mesh` becomes one primitive
+/// (POSITION, NORMAL and TEXCOORD_0 where given, the indices) with a metallic-roughness material
+/// from its material (base colour, metallic, roughness, emissive, the normal map's scale) and its
+/// base colour and normal textures embedded as given (a `normal_y: "down"` map re-encoded as PNG
+/// with green flipped, as glTF reads green-up). What has no place in a GLB (lights, camera,
+/// output, the dot3-only material fields) is left out, and `notes` says so.
+Result<std::vector<std::uint8_t>>
+add_tangents_to_document(std::string_view document, const FileMap &files = {},
+                         BasisMethod method = BasisMethod::mikktspace,
+                         const LoadLimits &limits = {}, int threads = 1,
+                         std::vector<std::string> *notes = nullptr);
 
 } // namespace dot3
