@@ -11,6 +11,7 @@
 
 #include "gltf_builder.hpp"
 #include "meshes.hpp"
+#include "oracle.hpp"
 
 #include <gtest/gtest.h>
 #include <meshoptimizer.h>
@@ -477,22 +478,6 @@ TEST_F(Compressed, MaterialVariantsChooseTheMaterial) {
         << unknown.error().message;
 }
 
-json validate(const std::vector<std::uint8_t> &glb) {
-    const fs::path path = kWork / "validate.glb";
-    write(path, glb);
-    const std::string command =
-        std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/validate_gltf.js " + path.string();
-    std::string out;
-    if (FILE *p = popen(command.c_str(), "r")) {
-        char buf[4096];
-        while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
-            out.append(buf, n);
-        }
-        pclose(p);
-    }
-    return json::parse(out, nullptr, false);
-}
-
 // dot3 tangents on Draco and meshopt input writes an uncompressed GLB that the Khronos validator
 // passes; lint reads compressed input like any other.
 TEST_F(Compressed, TangentsAndLintOnCompressedInput) {
@@ -511,7 +496,7 @@ TEST_F(Compressed, TangentsAndLintOnCompressedInput) {
         const std::string text = rest.dump(); // KHR_mesh_quantization may stay
         EXPECT_EQ(text.find("KHR_draco_mesh_compression"), std::string::npos);
         EXPECT_EQ(text.find("EXT_meshopt_compression"), std::string::npos);
-        const json report = validate(*glb);
+        const json report = dot3::test::khronos_report(*glb);
         ASSERT_FALSE(report.is_discarded()) << "validator did not run";
         EXPECT_EQ(report["numErrors"], 0) << command << ": " << report.dump(2);
         auto scene = dot3::load_gltf(*glb);

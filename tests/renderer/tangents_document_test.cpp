@@ -8,6 +8,7 @@
 
 #include "gltf_builder.hpp"
 #include "meshes.hpp"
+#include "oracle.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -95,12 +96,13 @@ TEST(TangentsDocument, TheMeshBecomesAGltfPrimitiveWithTangentsMaterialAndTextur
         EXPECT_EQ(base.at(3, 3)[2], 50);
         EXPECT_LT(m.gloss_texture.texture, 0);
 
-        EXPECT_EQ(notes, (std::vector<std::string>{
-                             "$.camera, $.lights: how to render, not part of the asset; not written",
-                             "$.textures.gloss, $.material.shininess: glTF has no such material "
-                             "field; not written to the GLB",
-                             "$.textures.normal: written with its green flipped, since glTF reads "
-                             "normal maps green-up (normal_y \"down\" in the document)"}));
+        EXPECT_EQ(notes,
+                  (std::vector<std::string>{
+                      "$.camera, $.lights: how to render, not part of the asset; not written",
+                      "$.textures.gloss, $.material.shininess: glTF has no such material "
+                      "field; not written to the GLB",
+                      "$.textures.normal: written with its green flipped, since glTF reads "
+                      "normal maps green-up (normal_y \"down\" in the document)"}));
     }
 }
 
@@ -128,8 +130,8 @@ TEST(TangentsDocument, TheGltfOfADocumentIsWrittenAsTheGltfAloneWouldBe) {
     const json as_uri = {{"gltf", "data:model/gltf-binary;base64," + dot3::test::base64(model)},
                          {"output", {{"width", 64}}}};
     std::vector<std::string> notes;
-    auto from_uri = dot3::add_tangents_to_document(as_uri.dump(), {},
-                                                   dot3::BasisMethod::mikktspace, {}, 1, &notes);
+    auto from_uri = dot3::add_tangents_to_document(as_uri.dump(), {}, dot3::BasisMethod::mikktspace,
+                                                   {}, 1, &notes);
     ASSERT_TRUE(from_uri) << from_uri.error().message;
     EXPECT_EQ(*from_uri, *alone);
     EXPECT_EQ(notes, (std::vector<std::string>{

@@ -7,6 +7,7 @@
 
 #include "gltf_builder.hpp"
 #include "meshes.hpp"
+#include "oracle.hpp"
 
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
@@ -20,25 +21,6 @@
 namespace {
 
 using nlohmann::json;
-
-json validate(const std::vector<std::uint8_t> &glb) {
-    char path[] = "/tmp/dot3-validate-XXXXXX";
-    const int fd = mkstemp(path);
-    (void)!write(fd, glb.data(), glb.size());
-    close(fd);
-    const std::string command =
-        std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/validate_gltf.js " + path;
-    std::string out;
-    if (FILE *p = popen(command.c_str(), "r")) {
-        char buf[4096];
-        while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
-            out.append(buf, n);
-        }
-        pclose(p);
-    }
-    std::remove(path);
-    return json::parse(out, nullptr, false);
-}
 
 dot3::test::GltfAsset mirrored_asset() {
     // A mirror seam with shared vertices (needs splitting), a normal texture and a material.
@@ -59,7 +41,7 @@ TEST(Tangents, AddsTangentsAndPassesTheValidator) {
         auto input = mirrored_asset();
         auto r = dot3::add_tangents(input.glb(), {}, method);
         ASSERT_TRUE(r) << r.error().message;
-        const json report = validate(*r);
+        const json report = dot3::test::khronos_report(*r);
         ASSERT_FALSE(report.is_discarded()) << "validator did not run";
         EXPECT_EQ(report["numErrors"], 0) << report.dump(2);
         // Loads back with tangents and everything else in place.
@@ -95,7 +77,7 @@ TEST(Tangents, UnsplitMeshKeepsItsVerticesAndGltfWithFiles) {
     dot3::FileMap files{{"sphere.bin", a.bin}};
     auto r = dot3::add_tangents(std::vector<std::uint8_t>(text.begin(), text.end()), files);
     ASSERT_TRUE(r) << r.error().message;
-    EXPECT_EQ(validate(*r)["numErrors"], 0);
+    EXPECT_EQ(dot3::test::khronos_report(*r)["numErrors"], 0);
     auto scene = dot3::load_gltf(*r);
     ASSERT_TRUE(scene) << scene.error().message;
     EXPECT_FALSE(scene->primitives[0].tangents.empty());
@@ -106,7 +88,7 @@ TEST(Tangents, NoNormalsGetsFlatNormalsWithItsTangents) {
     m.normals.clear();
     auto r = dot3::add_tangents(dot3::test::asset_from_mesh(m).glb());
     ASSERT_TRUE(r) << r.error().message;
-    EXPECT_EQ(validate(*r)["numErrors"], 0);
+    EXPECT_EQ(dot3::test::khronos_report(*r)["numErrors"], 0);
     auto scene = dot3::load_gltf(*r);
     ASSERT_TRUE(scene);
     EXPECT_FALSE(scene->primitives[0].normals.empty());
@@ -209,7 +191,7 @@ TEST(Tangents, SkinnedAssetKeepsIntegerJointsAndItsAnimation) {
     input.finish();
     auto r = dot3::add_tangents(input.glb(), {}, dot3::BasisMethod::mikktspace);
     ASSERT_TRUE(r) << r.error().message;
-    const json report = validate(*r);
+    const json report = dot3::test::khronos_report(*r);
     ASSERT_FALSE(report.is_discarded()) << "validator did not run";
     EXPECT_EQ(report["numErrors"], 0) << report.dump(2);
     auto scene = dot3::load_gltf(*r);
@@ -258,7 +240,7 @@ TEST(Tangents, ThreadsAndPiecesGiveTheSameBytes) {
         ASSERT_TRUE(s) << s.error().message;
         EXPECT_EQ(calls, 1);
         EXPECT_TRUE(joined == *one) << "the pieces are not add_tangents's GLB";
-        const json report = validate(joined);
+        const json report = dot3::test::khronos_report(joined);
         ASSERT_FALSE(report.is_discarded()) << "validator did not run";
         EXPECT_EQ(report["numErrors"], 0) << report.dump(2);
     }

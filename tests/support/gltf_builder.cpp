@@ -4,9 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <cstring>
-#include <unistd.h>
 
 namespace dot3::test {
 
@@ -224,25 +222,6 @@ GltfAsset bending_cylinder(int segments, int rings, float degrees, bool skinned,
          {"samplers", {{{"input", input}, {"output", output}, {"interpolation", "LINEAR"}}}},
          {"channels", {{{"sampler", 0}, {"target", {{"node", 2}, {"path", "rotation"}}}}}}}};
     return a;
-}
-
-nlohmann::json khronos_report(const std::vector<std::uint8_t> &glb) {
-    char path[] = "/tmp/dot3-validate-XXXXXX";
-    const int fd = mkstemp(path);
-    (void)!write(fd, glb.data(), glb.size());
-    close(fd);
-    const std::string command =
-        std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/validate_gltf.js " + path;
-    std::string out;
-    if (FILE *p = popen(command.c_str(), "r")) {
-        char buf[4096];
-        while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
-            out.append(buf, n);
-        }
-        pclose(p);
-    }
-    std::remove(path);
-    return nlohmann::json::parse(out, nullptr, false);
 }
 
 } // namespace dot3::test

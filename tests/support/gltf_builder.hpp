@@ -52,10 +52,6 @@ std::vector<std::uint8_t> make_glb(const std::string &json, const std::vector<st
 
 std::string base64(const std::vector<std::uint8_t> &bytes);
 
-/// The Khronos glTF-Validator's report (npm gltf-validator, tests/tools/validate_gltf.js) on a
-/// GLB; a discarded json where node gave none.
-nlohmann::json khronos_report(const std::vector<std::uint8_t> &glb);
-
 /// A PNG of w x h filled with one RGBA colour (or a function of the pixel).
 std::vector<std::uint8_t> solid_png(int w, int h, std::uint8_t r, std::uint8_t g, std::uint8_t b,
                                     std::uint8_t a = 255);

@@ -163,4 +163,23 @@ std::vector<float> ReferenceServer::tangents(const TestMesh &m, std::string &err
     return tangents;
 }
 
+nlohmann::json khronos_report(const std::vector<std::uint8_t> &glb) {
+    char path[] = "/tmp/dot3-validate-XXXXXX";
+    const int fd = mkstemp(path);
+    (void)!write(fd, glb.data(), glb.size());
+    close(fd);
+    const std::string command =
+        std::string("node ") + DOT3_SOURCE_DIR "/tests/tools/validate_gltf.js " + path;
+    std::string out;
+    if (FILE *p = popen(command.c_str(), "r")) {
+        char buf[4096];
+        while (std::size_t n = fread(buf, 1, sizeof buf, p)) {
+            out.append(buf, n);
+        }
+        pclose(p);
+    }
+    std::remove(path);
+    return nlohmann::json::parse(out, nullptr, false);
+}
+
 } // namespace dot3::test

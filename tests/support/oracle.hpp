@@ -1,8 +1,12 @@
 #pragma once
-// Runs the npm MikkTSpace reference (tests/tools/mikktspace_oracle.js) under node.
+// Runs the npm oracles under node: the MikkTSpace reference (tests/tools/mikktspace_oracle.js)
+// and the Khronos glTF-Validator (tests/tools/validate_gltf.js).
 
 #include "meshes.hpp"
 
+#include <nlohmann/json.hpp>
+
+#include <cstdint>
 #include <string>
 #include <sys/types.h>
 #include <vector>
@@ -34,5 +38,9 @@ class ReferenceServer {
     pid_t pid_ = -1;
     int to_node_ = -1, from_node_ = -1;
 };
+
+/// The Khronos glTF-Validator's report (npm gltf-validator, tests/tools/validate_gltf.js) on a
+/// GLB; a discarded json where node gave none.
+nlohmann::json khronos_report(const std::vector<std::uint8_t> &glb);
 
 } // namespace dot3::test
