@@ -60,8 +60,10 @@ class GlbBuilder {
 
     int indices(const std::vector<std::uint32_t> &values) {
         const int v = view(bytes_of(values), 34963);
-        gltf["accessors"].push_back(
-            {{"bufferView", v}, {"componentType", 5125}, {"count", values.size()}, {"type", "SCALAR"}});
+        gltf["accessors"].push_back({{"bufferView", v},
+                                     {"componentType", 5125},
+                                     {"count", values.size()},
+                                     {"type", "SCALAR"}});
         return int(gltf["accessors"].size()) - 1;
     }
 
@@ -119,8 +121,8 @@ const char *mime_of(std::span<const std::uint8_t> bytes) {
 /// The document's `$.textures.<name>` for the GLB: the image's bytes as given, or, for a
 /// DirectX-style normal map (`normal_y: "down"`), the decoded map with its green flipped and
 /// encoded as PNG, since glTF reads normal maps green-up. -1 where there is none.
-Result<int> document_texture(GlbBuilder &out, const json &doc, const char *name,
-                             const Scene &scene, const TextureRef &ref, bool flip_green) {
+Result<int> document_texture(GlbBuilder &out, const json &doc, const char *name, const Scene &scene,
+                             const TextureRef &ref, bool flip_green) {
     const json *t = doc.contains("textures") ? &doc["textures"] : nullptr;
     if (t == nullptr || !t->contains(name) || ref.texture < 0) {
         return -1;
@@ -156,7 +158,8 @@ Result<std::vector<std::uint8_t>> mesh_glb(const json &doc, const Scene &scene,
     if (!p.uvs.empty()) {
         attributes["TEXCOORD_0"] = out.floats(p.uvs[0], 2);
     }
-    json primitive = {{"attributes", attributes}, {"indices", out.indices(p.indices)}, {"material", 0}};
+    json primitive = {
+        {"attributes", attributes}, {"indices", out.indices(p.indices)}, {"material", 0}};
 
     json pbr = {{"baseColorFactor", m.base_color},
                 {"metallicFactor", m.metallic},
@@ -166,7 +169,8 @@ Result<std::vector<std::uint8_t>> mesh_glb(const json &doc, const Scene &scene,
     if (*base >= 0) {
         material["pbrMetallicRoughness"]["baseColorTexture"] = {{"index", *base}};
     }
-    DOT3_TRY(normal, document_texture(out, doc, "normal", scene, m.normal_texture, m.normal_y_down));
+    DOT3_TRY(normal,
+             document_texture(out, doc, "normal", scene, m.normal_texture, m.normal_y_down));
     if (*normal >= 0) {
         material["normalTexture"] = {{"index", *normal}, {"scale", m.normal_scale}};
     }
@@ -218,8 +222,7 @@ Result<std::vector<std::uint8_t>> mesh_glb(const json &doc, const Scene &scene,
 } // namespace
 
 Result<std::vector<std::uint8_t>> add_tangents_to_document(std::string_view document,
-                                                           const FileMap &files,
-                                                           BasisMethod method,
+                                                           const FileMap &files, BasisMethod method,
                                                            const LoadLimits &limits, int threads,
                                                            std::vector<std::string> *notes) {
     // The whole document is checked as a render checks it, so its errors are the same.
