@@ -257,6 +257,11 @@ uniform vec3 u_light_position[LIGHTS];
 uniform vec3 u_attenuation[LIGHTS];
 uniform float u_environment_intensity;
 uniform float u_environment_levels;
+#ifdef DFG_ROW
+// The DFG table's row at the draw's roughness (DFG_ROW texels, N.V at their centres): each
+// (A, B, and the step to the next texel's A, B).
+uniform vec4 u_dfg_row[DFG_ROW];
+#endif
 #ifdef SPECULAR_SLICE
 uniform sampler2D u_specular_slice; // kSpecularSlice's octahedral map at this draw's roughness
 uniform float u_slice_scale;        // 0.5 * N / (N + 2): the N x N square inside its border
@@ -364,6 +369,22 @@ vec3 reflected_light(vec3 r, float roughness) {
     return textureLod(u_specular_slice, 0.5 + p * u_slice_scale, 0.0).rgb;
 #else
     return environment_specular(r, roughness);
+#endif
+}
+
+// The base lobe's split-sum pair (A, B) at (N.V, roughness). Under DFG_ROW (the draw's roughness
+// is one value) from the table's row at that roughness, held in uniforms: the same bilinear read
+// along N.V, a uniform array's element in place of a texture fetch. The row is made on the CPU for
+// clamp(u_roughness, 0, 1) and does not look at `roughness`: a draw whose base roughness changes
+// per pixel (a texture, or one widened by the geometry) must not define DFG_ROW, and reads the
+// table.
+vec2 base_dfg(float n_dot_v, float roughness) {
+#ifdef DFG_ROW
+    float x = clamp(n_dot_v * float(DFG_ROW) - 0.5, 0.0, float(DFG_ROW - 1));
+    vec4 k = u_dfg_row[int(x)];
+    return k.xy + fract(x) * k.zw;
+#else
+    return texture(u_dfg, vec2(n_dot_v, roughness)).rg;
 #endif
 }
 
@@ -488,7 +509,7 @@ void main() {
     vec3 nw = normalize(v_T * n.x + bitangent * n.y + v_N * n.z) * side;
     vec3 Vw = normalize(u_eye - v_world);
     float ndv = clamp(dot(nw, Vw), 1e-4, 1.0);
-    vec2 dfg = texture(u_dfg, vec2(ndv, roughness)).rg;
+    vec2 dfg = base_dfg(ndv, roughness);
     vec3 f0 = mix(dielectric_f0, base.rgb, metallic);
     float specular_weight = mix(dielectric_weight, 1.0, metallic); // metals keep all of theirs
     vec3 diffuse_color = base.rgb * (1.0 - metallic);

@@ -271,6 +271,32 @@ GLuint dfg_texture(RenderContext::Impl &ctx) {
     return ctx.dfg_texture;
 }
 
+// The DFG table's row at one roughness, as the pbr program's u_dfg_row holds it (base_dfg in
+// pbr_shaders.hpp): the texture's bilinear read at that roughness between its two nearest rows
+// (texel centres, clamped to the edge), at each N.V texel (A, B, then the step to the next
+// texel's).
+std::array<float, 4 * detail::kDfgSize> dfg_row(float roughness) {
+    constexpr int n = detail::kDfgSize;
+    const std::vector<float> &table = detail::dfg_table();
+    const float y =
+        std::clamp(std::clamp(roughness, 0.0f, 1.0f) * float(n) - 0.5f, 0.0f, float(n - 1));
+    const int y0 = int(y), y1 = std::min(y0 + 1, n - 1);
+    const float fy = y - float(y0);
+    const auto at = [&](int x, int c) {
+        const float a = table[std::size_t((y0 * n + x) * 2 + c)];
+        const float b = table[std::size_t((y1 * n + x) * 2 + c)];
+        return a + fy * (b - a);
+    };
+    std::array<float, 4 * n> row{};
+    for (int x = 0; x < n; ++x) {
+        for (int c = 0; c < 2; ++c) {
+            row[std::size_t(x * 4 + c)] = at(x, c);
+            row[std::size_t(x * 4 + 2 + c)] = x + 1 < n ? at(x + 1, c) - at(x, c) : 0.0f;
+        }
+    }
+    return row;
+}
+
 // The level of the specular chain a draw of this roughness reads, as the pbr program computes it
 // (roughness * (levels - 1)).
 float chain_level(float roughness, std::size_t levels) {
@@ -531,10 +557,17 @@ struct SceneDraw {
         }
     }
 
+    // Whether the draw's base roughness changes from pixel to pixel (a metallic-roughness
+    // texture): where it does not, the pbr program takes the specular slice and the DFG row
+    // (pbr_shaders.hpp) made for the one value.
+    static bool roughness_varies(const Draw &d) {
+        return d.gloss_map && d.material->gloss_from_roughness;
+    }
+
     // This draw's specular slice: texture and side, or {0, 0} where it reads the chain.
     std::pair<GLuint, int> slice_for(const Draw &d) const {
         const Material &m = *d.material;
-        if (!environment || (d.gloss_map && m.gloss_from_roughness)) {
+        if (!environment || roughness_varies(d)) {
             return {0, 0};
         }
         const auto it = slices.find(chain_level(m.roughness, environment->specular.size()));
@@ -787,7 +820,7 @@ struct SceneDraw {
             defines += "#define FOOTPRINT_GUARD 1\n";
         if (pbr) {
             defines += "#define PBR 1\n";
-            const bool roughness_map = d.gloss_map && m.gloss_from_roughness;
+            const bool roughness_map = roughness_varies(d);
             if (roughness_map)
                 defines += "#define HAS_METALLIC_ROUGHNESS_MAP 1\n";
             if (d.colored)
@@ -802,6 +835,8 @@ struct SceneDraw {
                 defines += "#define SPECULAR_SLICE 1\n";
             if (environment && !d.normal_map)
                 defines += "#define VERTEX_IRRADIANCE 1\n";
+            if (environment && !roughness_map)
+                defines += "#define DFG_ROW " + std::to_string(detail::kDfgSize) + "\n";
             if (d.occlusion_map)
                 defines += "#define HAS_OCCLUSION_MAP 1\n";
             if (d.emissive_map)
@@ -922,6 +957,10 @@ struct SceneDraw {
             const double r = double(options.environment_rotation) * 3.14159265358979 / 180;
             glUniform2f(loc("u_environment_turn"), float(std::cos(r)), float(std::sin(r)));
             glUniform1f(loc("u_environment_levels"), float(environment->specular.size()));
+            if (!roughness_varies(d)) {
+                const auto row = dfg_row(m.roughness);
+                glUniform4fv(loc("u_dfg_row"), detail::kDfgSize, row.data());
+            }
             if (const auto [slice, side] = slice_for(d); slice != 0) {
                 glActiveTexture(GLenum(GL_TEXTURE0 + kSliceUnit));
                 glBindTexture(GL_TEXTURE_2D, slice);
