@@ -15,7 +15,10 @@
 
 #include <sys/resource.h>
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <cstdint>
 #include <memory>
 
 namespace {
@@ -102,6 +105,72 @@ void BM_Thumbnail(benchmark::State &state) {
 BENCHMARK(BM_Thumbnail)
     ->ArgsProduct({{0, 1}, {4, 1}})
     ->ArgNames({"pbr", "msaa"})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// A 256^2 RGBA8 texture of `texel(x, y)`'s bytes.
+template <class Texel> dot3::Texture generated_texture(const char *name, Texel texel) {
+    dot3::Texture t;
+    t.name = name;
+    t.image.width = t.image.height = 256;
+    t.image.rgba.resize(std::size_t(256) * 256 * 4);
+    for (int y = 0; y < 256; ++y) {
+        for (int x = 0; x < 256; ++x) {
+            const std::array<std::uint8_t, 4> c = texel(x, y);
+            std::copy(c.begin(), c.end(), t.image.rgba.begin() + (std::ptrdiff_t(y) * 256 + x) * 4);
+        }
+    }
+    return t;
+}
+
+// The sphere above, textured as a real asset is: a base colour (sRGB tiles), a metallic-roughness
+// texture (B metal, G roughness: metal and rough dielectric tiles, the roughness varying inside
+// each) and a normal map (bumps), every one 256^2, each at its factor 1.
+dot3::Scene textured_sphere() {
+    dot3::Scene s = metal_sphere(1.0f);
+    dot3::Material &m = s.materials[0];
+    m.base_color_texture.texture = 0;
+    m.gloss_texture.texture = 1;
+    m.gloss_from_roughness = true;
+    m.normal_texture.texture = 2;
+    const auto tile = [](int x, int y) { return ((x / 32) + (y / 32)) % 2; };
+    s.textures.push_back(generated_texture("base", [&](int x, int y) {
+        return tile(x, y) ? std::array<std::uint8_t, 4>{200, 160, 90, 255}
+                          : std::array<std::uint8_t, 4>{60, 90, 150, 255};
+    }));
+    s.textures.push_back(generated_texture("metallic_roughness", [&](int x, int y) {
+        const auto g = std::uint8_t(tile(x, y) ? 50 + (x % 32) * 2 : 140 + (y % 32) * 3);
+        return std::array<std::uint8_t, 4>{255, g, std::uint8_t(tile(x, y) ? 255 : 0), 255};
+    }));
+    s.textures.push_back(generated_texture("normal", [](int x, int y) {
+        return std::array<std::uint8_t, 4>{std::uint8_t(128 + 60 * std::sin(x * 0.2)),
+                                           std::uint8_t(128 + 60 * std::cos(y * 0.2)), 230, 255};
+    }));
+    return s;
+}
+
+// The textured sphere's 256 x 256 thumbnail at 4x MSAA, shading dot3 (0) or pbr with the neutral
+// studio (1), with each one's default anisotropic filtering (dot3 1x, pbr 16x; anisotropy 0) or
+// 1x (anisotropy 1): what an asset with base colour, metallic-roughness and normal maps costs
+// against the same asset shaded dot3.
+void BM_TexturedThumbnail(benchmark::State &state) {
+    dot3::Scene s = textured_sphere();
+    dot3::RenderOptions o;
+    o.width = o.height = 256;
+    o.shading = state.range(0) == 1 ? dot3::Shading::pbr : dot3::Shading::dot3;
+    o.anisotropy = int(state.range(1));
+    auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
+    (void)dot3::render(context(), s, o, nullptr, geometry.get()); // programs, environment
+    const double cpu = process_cpu_ms();
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
+        auto image = dot3::render(context(), s, o, nullptr, geometry.get());
+        benchmark::DoNotOptimize(image);
+    }
+    state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu) / double(state.iterations());
+}
+BENCHMARK(BM_TexturedThumbnail)
+    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgNames({"pbr", "anisotropy"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();
 
