@@ -150,8 +150,8 @@ dot3::Scene textured_sphere() {
 }
 
 // The textured sphere's 256 x 256 thumbnail at 4x MSAA, shading dot3 (0) or pbr with the neutral
-// studio (1), with each one's default anisotropic filtering (dot3 1x, pbr 16x; anisotropy 0) or
-// 1x (anisotropy 1): what an asset with base colour, metallic-roughness and normal maps costs
+// studio (1), with each one's default anisotropic filtering (anisotropy 0: dot3 1x, pbr 16x) or
+// both at 1x or 16x: what an asset with base colour, metallic-roughness and normal maps costs
 // against the same asset shaded dot3.
 void BM_TexturedThumbnail(benchmark::State &state) {
     dot3::Scene s = textured_sphere();
@@ -169,7 +169,7 @@ void BM_TexturedThumbnail(benchmark::State &state) {
     state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu) / double(state.iterations());
 }
 BENCHMARK(BM_TexturedThumbnail)
-    ->ArgsProduct({{0, 1}, {0, 1}})
+    ->ArgsProduct({{0, 1}, {0, 1, 16}})
     ->ArgNames({"pbr", "anisotropy"})
     ->Unit(benchmark::kMillisecond)
     ->UseRealTime();

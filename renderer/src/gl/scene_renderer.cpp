@@ -276,7 +276,7 @@ GLuint dfg_texture(RenderContext::Impl &ctx) {
 // (texel centres, clamped to the edge), at each N.V texel (A, B, then the step to the next
 // texel's).
 std::array<float, 4 * detail::kDfgSize> dfg_row(float roughness) {
-    constexpr int n = detail::kDfgSize;
+    const int n = detail::kDfgSize;
     const std::vector<float> &table = detail::dfg_table();
     const float y =
         std::clamp(std::clamp(roughness, 0.0f, 1.0f) * float(n) - 0.5f, 0.0f, float(n - 1));
@@ -287,7 +287,7 @@ std::array<float, 4 * detail::kDfgSize> dfg_row(float roughness) {
         const float b = table[std::size_t((y1 * n + x) * 2 + c)];
         return a + fy * (b - a);
     };
-    std::array<float, 4 * n> row{};
+    std::array<float, 4 * detail::kDfgSize> row{};
     for (int x = 0; x < n; ++x) {
         for (int c = 0; c < 2; ++c) {
             row[std::size_t(x * 4 + c)] = at(x, c);
