@@ -40,14 +40,17 @@
 // environment light (order-2 spherical harmonics, as smooth as light gets) is evaluated at the
 // vertices and interpolated (VERTEX_IRRADIANCE, kPbrVertex), exactly so on flat faces; where the
 // roughness is one value over a draw, the base lobe reads its reflection from a specular slice
-// (SPECULAR_SLICE, kSpecularSliceFragment) in place of the chain.
+// (SPECULAR_SLICE, kSpecularSliceFragment) in place of the chain and its DFG pair from uniforms
+// (DFG_ROW) in place of the table; a draw of one metalness, 0 or 1, has it as a constant
+// (METALLIC).
 //
 // Variants: LIGHTS, POINT_LIGHTS (some light has a position: its attenuation is computed),
-// HAS_COLOR (COLOR_0 is not all white), HAS_NORMAL_MAP, HAS_BASE_MAP,
-// HAS_METALLIC_ROUGHNESS_MAP, HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, HAS_SPECULAR_MAP,
-// HAS_SPECULAR_COLOR_MAP, CLEARCOAT, HAS_CLEARCOAT_MAP, HAS_CLEARCOAT_ROUGHNESS_MAP,
-// HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION, HAS_TRANSMISSION_MAP, ALPHA_MASK, ENVIRONMENT,
-// VERTEX_IRRADIANCE, SPECULAR_SLICE, TONE_MAPPING, UNLIT, FOOTPRINT_GUARD (see kMaterialTexture).
+// HAS_COLOR (COLOR_0 is not all white), METALLIC (0 or 1: the draw's one metalness),
+// HAS_NORMAL_MAP, HAS_BASE_MAP, HAS_METALLIC_ROUGHNESS_MAP, HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP,
+// HAS_SPECULAR_MAP, HAS_SPECULAR_COLOR_MAP, CLEARCOAT, HAS_CLEARCOAT_MAP,
+// HAS_CLEARCOAT_ROUGHNESS_MAP, HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION, HAS_TRANSMISSION_MAP,
+// ALPHA_MASK, ENVIRONMENT, VERTEX_IRRADIANCE, SPECULAR_SLICE, DFG_ROW (the row's size, see
+// base_dfg), TONE_MAPPING, UNLIT, FOOTPRINT_GUARD (see kMaterialTexture).
 
 namespace dot3::gl {
 
@@ -417,7 +420,13 @@ void main() {
     frag = vec4(tone_map(base.rgb * u_exposure), base.a);
     return;
 #endif
+#ifdef METALLIC
+    // A draw that is all metal or all dielectric: the constant lets the compiler drop the other
+    // half of every mix by metalness.
+    float metallic = float(METALLIC);
+#else
     float metallic = u_metallic;
+#endif
     float roughness = u_roughness;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
     vec4 mr = material_texture(u_gloss_map, texture_uv(u_metallic_roughness_set, u_metallic_roughness_transform));

@@ -835,6 +835,8 @@ struct SceneDraw {
                 defines += "#define SPECULAR_SLICE 1\n";
             if (environment && !d.normal_map)
                 defines += "#define VERTEX_IRRADIANCE 1\n";
+            if (!roughness_map && (m.metallic <= 0 || m.metallic >= 1))
+                defines += m.metallic >= 1 ? "#define METALLIC 1\n" : "#define METALLIC 0\n";
             if (environment && !roughness_map)
                 defines += "#define DFG_ROW " + std::to_string(detail::kDfgSize) + "\n";
             if (d.occlusion_map)
