@@ -61,8 +61,13 @@ namespace dot3::gl {
 /// picks, and past the coarsest level that box has no bound: a sliver triangle seen edge on
 /// (common under MSAA) made one pixel cost millions of reads and a 16-frame sheet 20x slower.
 /// There the coarsest level (the texture's mean) is what any filter returns, and the filtered
-/// read gets a constant coordinate so its own footprint is empty. Prepended to both fragment
-/// programs; without FOOTPRINT_GUARD it is texture().
+/// read gets a constant coordinate so its own footprint is empty. That texel is fetched by its
+/// level's number (GL_ARB_texture_query_levels, which program_for enables with the guard), not
+/// by a filtered textureLod: llvmpipe runs both sides of the branch for every pixel, and a
+/// filtered read per texture cost ~4 ms a textured 256^2 thumbnail (docs/shading.md). Where the
+/// coarsest level is 1 x 1 (dot3's chains are, unless the deadline stopped them early) the two
+/// reads are the same texel. Prepended to both fragment programs; without FOOTPRINT_GUARD it is
+/// texture().
 inline constexpr const char *kMaterialTexture = R"(
 vec4 material_texture(sampler2D s, vec2 uv) {
 #ifdef FOOTPRINT_GUARD
@@ -70,7 +75,7 @@ vec4 material_texture(sampler2D s, vec2 uv) {
     bool wide = !(max(w.x, w.y) <= 2.0); // a derivative over one whole texture: the last level
     vec4 c = texture(s, wide ? vec2(0.5) : uv);
     if (wide) {
-        c = textureLod(s, uv, 32.0);
+        c = texelFetch(s, ivec2(0), textureQueryLevels(s) - 1);
     }
     return c;
 #else

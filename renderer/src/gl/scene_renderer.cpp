@@ -61,7 +61,11 @@ Result<GLuint> program_for(RenderContext::Impl &ctx, const std::string &defines)
     if (auto it = ctx.programs.find(defines); it != ctx.programs.end()) {
         return it->second;
     }
-    const std::string header = "#version 330 core\n" + defines;
+    // kMaterialTexture's footprint guard reads the coarsest level by number.
+    const bool guard = defines.find("#define FOOTPRINT_GUARD ") != std::string::npos;
+    const std::string header = std::string("#version 330 core\n") +
+                               (guard ? "#extension GL_ARB_texture_query_levels : require\n" : "") +
+                               defines;
     const bool pbr = defines.find("#define PBR ") != std::string::npos;
     const std::string pbr_vertex =
         pbr ? std::string(gl::kEnvironmentLight) + gl::kPbrVertex : std::string();
