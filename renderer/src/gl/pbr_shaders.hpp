@@ -40,14 +40,17 @@
 // environment light (order-2 spherical harmonics, as smooth as light gets) is evaluated at the
 // vertices and interpolated (VERTEX_IRRADIANCE, kPbrVertex), exactly so on flat faces; where the
 // roughness is one value over a draw, the base lobe reads its reflection from a specular slice
-// (SPECULAR_SLICE, kSpecularSliceFragment) in place of the chain.
+// (SPECULAR_SLICE, kSpecularSliceFragment) in place of the chain and its DFG pair from uniforms
+// (DFG_ROW) in place of the table; a draw of one metalness, 0 or 1, has it as a constant
+// (METALLIC).
 //
 // Variants: LIGHTS, POINT_LIGHTS (some light has a position: its attenuation is computed),
-// HAS_COLOR (COLOR_0 is not all white), HAS_NORMAL_MAP, HAS_BASE_MAP,
-// HAS_METALLIC_ROUGHNESS_MAP, HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP, HAS_SPECULAR_MAP,
-// HAS_SPECULAR_COLOR_MAP, CLEARCOAT, HAS_CLEARCOAT_MAP, HAS_CLEARCOAT_ROUGHNESS_MAP,
-// HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION, HAS_TRANSMISSION_MAP, ALPHA_MASK, ENVIRONMENT,
-// VERTEX_IRRADIANCE, SPECULAR_SLICE, TONE_MAPPING, UNLIT, FOOTPRINT_GUARD (see kMaterialTexture).
+// HAS_COLOR (COLOR_0 is not all white), METALLIC (0 or 1: the draw's one metalness),
+// HAS_NORMAL_MAP, HAS_BASE_MAP, HAS_METALLIC_ROUGHNESS_MAP, HAS_OCCLUSION_MAP, HAS_EMISSIVE_MAP,
+// HAS_SPECULAR_MAP, HAS_SPECULAR_COLOR_MAP, CLEARCOAT, HAS_CLEARCOAT_MAP,
+// HAS_CLEARCOAT_ROUGHNESS_MAP, HAS_CLEARCOAT_NORMAL_MAP, TRANSMISSION, HAS_TRANSMISSION_MAP,
+// ALPHA_MASK, ENVIRONMENT, VERTEX_IRRADIANCE, SPECULAR_SLICE, DFG_ROW (the row's size, see
+// base_dfg), TONE_MAPPING, UNLIT, FOOTPRINT_GUARD (see kMaterialTexture).
 
 namespace dot3::gl {
 
@@ -58,8 +61,13 @@ namespace dot3::gl {
 /// picks, and past the coarsest level that box has no bound: a sliver triangle seen edge on
 /// (common under MSAA) made one pixel cost millions of reads and a 16-frame sheet 20x slower.
 /// There the coarsest level (the texture's mean) is what any filter returns, and the filtered
-/// read gets a constant coordinate so its own footprint is empty. Prepended to both fragment
-/// programs; without FOOTPRINT_GUARD it is texture().
+/// read gets a constant coordinate so its own footprint is empty. That texel is fetched by its
+/// level's number (GL_ARB_texture_query_levels, which program_for enables with the guard), not
+/// by a filtered textureLod: llvmpipe runs both sides of the branch for every pixel, and a
+/// filtered read per texture cost ~4 ms a textured 256^2 thumbnail (docs/shading.md). Where the
+/// coarsest level is 1 x 1 (dot3's chains are, unless the deadline stopped them early) the two
+/// reads are the same texel. Prepended to both fragment programs; without FOOTPRINT_GUARD it is
+/// texture().
 inline constexpr const char *kMaterialTexture = R"(
 vec4 material_texture(sampler2D s, vec2 uv) {
 #ifdef FOOTPRINT_GUARD
@@ -67,7 +75,7 @@ vec4 material_texture(sampler2D s, vec2 uv) {
     bool wide = !(max(w.x, w.y) <= 2.0); // a derivative over one whole texture: the last level
     vec4 c = texture(s, wide ? vec2(0.5) : uv);
     if (wide) {
-        c = textureLod(s, uv, 32.0);
+        c = texelFetch(s, ivec2(0), textureQueryLevels(s) - 1);
     }
     return c;
 #else
@@ -270,6 +278,11 @@ uniform vec3 u_light_position[LIGHTS];
 uniform vec3 u_attenuation[LIGHTS];
 uniform float u_environment_intensity;
 uniform float u_environment_levels;
+#ifdef DFG_ROW
+// The DFG table's row at the draw's roughness (DFG_ROW texels, N.V at their centres): each
+// (A, B, and the step to the next texel's A, B).
+uniform vec4 u_dfg_row[DFG_ROW];
+#endif
 #ifdef SPECULAR_SLICE
 uniform sampler2D u_specular_slice; // kSpecularSlice's octahedral map at this draw's roughness
 uniform float u_slice_scale;        // 0.5 * N / (N + 2): the N x N square inside its border
@@ -380,6 +393,22 @@ vec3 reflected_light(vec3 r, float roughness) {
 #endif
 }
 
+// The base lobe's split-sum pair (A, B) at (N.V, roughness). Under DFG_ROW (the draw's roughness
+// is one value) from the table's row at that roughness, held in uniforms: the same bilinear read
+// along N.V, a uniform array's element in place of a texture fetch. The row is made on the CPU for
+// clamp(u_roughness, 0, 1) and does not look at `roughness`: a draw whose base roughness changes
+// per pixel (a texture, or one widened by the geometry) must not define DFG_ROW, and reads the
+// table.
+vec2 base_dfg(float n_dot_v, float roughness) {
+#ifdef DFG_ROW
+    float x = clamp(n_dot_v * float(DFG_ROW) - 0.5, 0.0, float(DFG_ROW - 1));
+    vec4 k = u_dfg_row[int(x)];
+    return k.xy + fract(x) * k.zw;
+#else
+    return texture(u_dfg, vec2(n_dot_v, roughness)).rg;
+#endif
+}
+
 // The diffuse environment light at the world normal n (side: 1, or -1 on a double-sided
 // material's back face), per vertex where VERTEX_IRRADIANCE.
 vec3 environment_irradiance(vec3 n, float side) {
@@ -409,7 +438,13 @@ void main() {
     frag = vec4(tone_map(base.rgb * u_exposure), base.a);
     return;
 #endif
+#ifdef METALLIC
+    // A draw that is all metal or all dielectric: the constant lets the compiler drop the other
+    // half of every mix by metalness.
+    float metallic = float(METALLIC);
+#else
     float metallic = u_metallic;
+#endif
     float roughness = u_roughness;
 #ifdef HAS_METALLIC_ROUGHNESS_MAP
     vec4 mr = material_texture(u_gloss_map, texture_uv(u_metallic_roughness_set, u_metallic_roughness_transform));
@@ -510,7 +545,7 @@ void main() {
     vec3 nw = normalize(v_T * n.x + bitangent * n.y + v_N * n.z) * side;
     vec3 Vw = normalize(u_eye - v_world);
     float ndv = clamp(dot(nw, Vw), 1e-4, 1.0);
-    vec2 dfg = texture(u_dfg, vec2(ndv, roughness)).rg;
+    vec2 dfg = base_dfg(ndv, roughness);
     vec3 f0 = mix(dielectric_f0, base.rgb, metallic);
     float specular_weight = mix(dielectric_weight, 1.0, metallic); // metals keep all of theirs
     vec3 diffuse_color = base.rgb * (1.0 - metallic);

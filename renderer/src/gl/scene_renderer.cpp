@@ -61,7 +61,11 @@ Result<GLuint> program_for(RenderContext::Impl &ctx, const std::string &defines)
     if (auto it = ctx.programs.find(defines); it != ctx.programs.end()) {
         return it->second;
     }
-    const std::string header = "#version 330 core\n" + defines;
+    // kMaterialTexture's footprint guard reads the coarsest level by number.
+    const bool guard = defines.find("#define FOOTPRINT_GUARD ") != std::string::npos;
+    const std::string header = std::string("#version 330 core\n") +
+                               (guard ? "#extension GL_ARB_texture_query_levels : require\n" : "") +
+                               defines;
     const bool pbr = defines.find("#define PBR ") != std::string::npos;
     const std::string pbr_vertex =
         pbr ? std::string(gl::kEnvironmentLight) + gl::kPbrVertex : std::string();
@@ -269,6 +273,32 @@ GLuint dfg_texture(RenderContext::Impl &ctx) {
         glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
     }
     return ctx.dfg_texture;
+}
+
+// The DFG table's row at one roughness, as the pbr program's u_dfg_row holds it (base_dfg in
+// pbr_shaders.hpp): the texture's bilinear read at that roughness between its two nearest rows
+// (texel centres, clamped to the edge), at each N.V texel (A, B, then the step to the next
+// texel's).
+std::array<float, 4 * detail::kDfgSize> dfg_row(float roughness) {
+    const int n = detail::kDfgSize;
+    const std::vector<float> &table = detail::dfg_table();
+    const float y =
+        std::clamp(std::clamp(roughness, 0.0f, 1.0f) * float(n) - 0.5f, 0.0f, float(n - 1));
+    const int y0 = int(y), y1 = std::min(y0 + 1, n - 1);
+    const float fy = y - float(y0);
+    const auto at = [&](int x, int c) {
+        const float a = table[std::size_t((y0 * n + x) * 2 + c)];
+        const float b = table[std::size_t((y1 * n + x) * 2 + c)];
+        return a + fy * (b - a);
+    };
+    std::array<float, 4 * detail::kDfgSize> row{};
+    for (int x = 0; x < n; ++x) {
+        for (int c = 0; c < 2; ++c) {
+            row[std::size_t(x * 4 + c)] = at(x, c);
+            row[std::size_t(x * 4 + 2 + c)] = x + 1 < n ? at(x + 1, c) - at(x, c) : 0.0f;
+        }
+    }
+    return row;
 }
 
 // The level of the specular chain a draw of this roughness reads, as the pbr program computes it
@@ -538,10 +568,18 @@ struct SceneDraw {
         }
     }
 
+    // Whether the draw's base roughness changes from pixel to pixel (a metallic-roughness
+    // texture, or the geometry's widening below gl::kGeometryWidening.none): where it does not,
+    // the pbr program takes the specular slice and the DFG row (pbr_shaders.hpp) made for the
+    // one value.
+    static bool roughness_varies(const Draw &d) {
+        return !slice_roughness(*d.material, d.gloss_map);
+    }
+
     // This draw's specular slice: texture and side, or {0, 0} where it reads the chain.
     std::pair<GLuint, int> slice_for(const Draw &d) const {
         const Material &m = *d.material;
-        if (!environment || !slice_roughness(m, d.gloss_map)) {
+        if (!environment || roughness_varies(d)) {
             return {0, 0};
         }
         const auto it = slices.find(chain_level(m.roughness, environment->specular.size()));
@@ -812,6 +850,10 @@ struct SceneDraw {
                 defines += "#define SPECULAR_SLICE 1\n";
             if (environment && !d.normal_map)
                 defines += "#define VERTEX_IRRADIANCE 1\n";
+            if (!roughness_map && (m.metallic <= 0 || m.metallic >= 1))
+                defines += m.metallic >= 1 ? "#define METALLIC 1\n" : "#define METALLIC 0\n";
+            if (environment && !roughness_varies(d))
+                defines += "#define DFG_ROW " + std::to_string(detail::kDfgSize) + "\n";
             if (d.occlusion_map)
                 defines += "#define HAS_OCCLUSION_MAP 1\n";
             if (d.emissive_map)
@@ -932,6 +974,10 @@ struct SceneDraw {
             const double r = double(options.environment_rotation) * 3.14159265358979 / 180;
             glUniform2f(loc("u_environment_turn"), float(std::cos(r)), float(std::sin(r)));
             glUniform1f(loc("u_environment_levels"), float(environment->specular.size()));
+            if (!roughness_varies(d)) {
+                const auto row = dfg_row(m.roughness);
+                glUniform4fv(loc("u_dfg_row"), detail::kDfgSize, row.data());
+            }
             if (const auto [slice, side] = slice_for(d); slice != 0) {
                 glActiveTexture(GLenum(GL_TEXTURE0 + kSliceUnit));
                 glBindTexture(GL_TEXTURE_2D, slice);
