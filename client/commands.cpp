@@ -1326,7 +1326,30 @@ int cmd_batch(const std::vector<std::string> &raw) {
     return failed.load() > 0 ? kExitCheckFailed : kExitOk;
 }
 
-int cmd_info() {
+constexpr const char *kInfoHelp =
+    R"(dot3 info
+
+Opens the render context dot3 renders with here (EGL: the NVIDIA driver or Mesa's llvmpipe) and
+prints its platform, device, vendor, renderer, GL version and most MSAA samples, then runs the
+renderer's self-test (exit 0 when it passes, 3 when no context works). It takes no options.
+
+Example:
+  dot3 info
+)";
+
+int cmd_info(const std::vector<std::string> &raw) {
+    auto a = parse_args(raw, {});
+    if (!a) {
+        return fail(a.error());
+    }
+    if (a->help) {
+        std::cout << kInfoHelp;
+        return kExitOk;
+    }
+    if (!a->positional.empty()) {
+        return fail(
+            {ErrorCode::invalid_argument, "info takes no arguments (see dot3 info --help)"});
+    }
     auto context = make_context();
     if (!context) {
         return fail(context.error(), kExitServer);
@@ -1375,7 +1398,7 @@ int run_command(const std::string &command, const std::vector<std::string> &args
     if (command == "batch")
         return cmd_batch(args);
     if (command == "info")
-        return cmd_info();
+        return cmd_info(args);
     std::cerr << "dot3: unknown command '" << command << "' (see dot3 --help)\n";
     return kExitUsage;
 }

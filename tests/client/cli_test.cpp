@@ -95,11 +95,17 @@ TEST_F(Cli, HelpAndUnknownCommands) {
     EXPECT_EQ(dot3("--help").code, 0);
     EXPECT_EQ(dot3("").code, 2);
     EXPECT_EQ(dot3("frobnicate").code, 2);
-    for (const char *c : {"render", "tangents", "lint", "diff", "batch"}) {
+    for (const char *c : {"render", "tangents", "lint", "diff", "batch", "info"}) {
         const CliRun r = dot3(std::string(c) + " --help");
         EXPECT_EQ(r.code, 0) << c;
         EXPECT_NE(r.out.find("Example"), std::string::npos) << c;
+        // --help prints help and does nothing else: info opens no context for it.
+        EXPECT_EQ(r.out.find("self-test:"), std::string::npos) << c;
     }
+    const CliRun bogus = dot3("info --bogus");
+    EXPECT_EQ(bogus.code, 2);
+    EXPECT_NE(bogus.out.find("unknown option '--bogus'"), std::string::npos) << bogus.out;
+    EXPECT_EQ(dot3("info extra").code, 2);
 }
 
 TEST_F(Cli, RenderGlbGltfAndSceneDocument) {

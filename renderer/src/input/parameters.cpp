@@ -244,7 +244,7 @@ constexpr Row kRows[] = {
      [](const Value &v, RenderOptions &o) { o.shading = Shading(v.index); }},
     {{.name = "environment", .flag = "--environment", .document = "environment", .type = T::choice,
       .values = kEnvironmentNames, .metavar = "E", .fallback = "neutral", .example = "none",
-      .help = "pbr: the light around the model, dot3's built-in studio or none; a user .hdr comes as the multipart part environment (CLI: --environment FILE.hdr)"},
+      .help = "pbr: the light around the model, dot3's built-in studio or none; a user .hdr or .exr comes as the multipart part environment (CLI: --environment FILE.hdr or FILE.exr)"},
      [](const Value &v, RenderOptions &o) { o.environment = EnvironmentChoice(v.index); }},
     {{.name = "environment_intensity", .flag = "--environment-intensity", .document = "environment_intensity",
       .type = T::number, .min = 0, .max = 1e4, .metavar = "I", .fallback = "1", .example = "0.5",
