@@ -3,7 +3,7 @@
 // once in a dot3d it starts (POST /v1/assets), then rendered at 256^2 by id (GET
 // /v1/assets/{id}/render and POST /v1/render?asset=ID, each on a new connection as curl makes
 // them) alternately with the in-process render of the scene and bases loaded once (what dot3d's
-// scene cache holds). Prints the medians and their ratio (issue #16's target: at most 1.10), and
+// scene cache holds). Prints the medians and their ratio (the target: at most 1.10), and
 // for reference the same render sending the model's body every time.
 //   build/bin/asset_render_bench build/bin/dot3d [ROUNDS]
 

@@ -7,7 +7,7 @@
 // a 256x256 PNG normal map) to a scratch folder, runs `DOT3 tangents IN -o OUT --basis B` RUNS
 // times for each basis, alternating, and prints the median wall and CPU times and the largest peak
 // RSS (the child's ru_maxrss, which is its VmHWM), next to the reference's median kernel time
-// (timed inside node around generateTangents alone, 3 runs) and the ratios issue #16 asks for.
+// (timed inside node around generateTangents alone, 3 runs) and the ratios against it.
 // A forked child starts with its parent's resident pages counted in its high-water mark, so the
 // mesh and the GLB are freed before any child is timed, and the bench's own resident size at
 // that point (a floor under every peak it reports) is printed.

@@ -157,7 +157,7 @@ add_test(NAME PreviewPage.EndToEndInChromium
 set_tests_properties(PreviewPage.EndToEndInChromium PROPERTIES TIMEOUT 300 SKIP_RETURN_CODE 77
                      FIXTURES_REQUIRED npm_tools LABELS e2e)
 
-# Fidelity against <model-viewer> (issue #17): 16 assets rendered by @google/model-viewer in Chromium
+# Fidelity against <model-viewer>: 16 assets rendered by @google/model-viewer in Chromium
 # and by dot3 --shading pbr from the same exact camera, scored with RMS-YIQ in dB (lower is
 # closer); side-by-side images and fidelity.tsv in test-artifacts/fidelity. Asserts that every asset
 # was scored, the issue's target for every asset (<= -17 dB; measured worst -17.3, ClearCoatTest)

@@ -95,7 +95,7 @@ class Jobs : public ::testing::TestWithParam<std::string> {
     std::unique_ptr<dot3::test::RedisServer> redis_;
 };
 
-// Issue 14: job ids were two std::mt19937_64 outputs (in-process) or its low bytes (Redis), so
+// Fixed: job ids were two std::mt19937_64 outputs (in-process) or its low bytes (Redis), so
 // ids seen gave the generator's state and every later id. Each checker is first shown to find
 // std::mt19937_64; then it must find nothing in dot3d's ids. (Two dot3d started at once never
 // shared ids even before: std::random_device seeded each; what failed was predictability.)
@@ -167,7 +167,7 @@ TEST(RequestIds, AreSixteenHexDigitsAndFollowNoMt19937) {
     EXPECT_EQ(dot3::test::mt19937_64_windows_followed(words), 0);
 }
 
-// Issue 14: a second client sending the first one's key got the first client's job, read it and
+// Fixed: a second client sending the first one's key got the first client's job, read it and
 // deleted it. A key now names its job to the same request only.
 TEST_P(Jobs, AnIdempotencyKeyReplaysOnlyTheRequestItWasFirstSentWith) {
     auto server = start();
@@ -329,7 +329,7 @@ INSTANTIATE_TEST_SUITE_P(Stores, Jobs, ::testing::Values("memory", "redis"),
                              return store.param;
                          });
 
-// Issue 14: results were bounded in count only (20 finished 4096² jobs took 850 MB). With
+// Fixed: results were bounded in count only (20 finished 4096² jobs took 850 MB). With
 // --max-job-bytes the oldest finished results go first while the count is far under --max-jobs;
 // jobs holding no bytes (a failed one) stay.
 TEST(JobsInProcess, ResultsAreBoundedInBytesOldestFinishedFirst) {

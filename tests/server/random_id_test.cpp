@@ -34,7 +34,7 @@ TEST(RandomId, IsDistinctAndUsesEveryDigit) {
     EXPECT_EQ(digits.size(), 16u);
 }
 
-// The attack of issue 14: 157 ids made from two mt19937_64 outputs each give its state. The
+// The attack this guards against: 157 ids made from two mt19937_64 outputs each give its state. The
 // checker finds a seeded std::mt19937_64 (so it would find one behind random_hex) and finds
 // nothing in random_hex's words.
 TEST(RandomId, OutputsDoNotFollowMt19937) {
