@@ -83,6 +83,21 @@ dot3::Scene metal_sphere(float roughness) {
     return s;
 }
 
+// Times warm renders of `s` with `o`: the bases prepared and one render made first (programs,
+// environment), then the benchmark's renders, with the whole process's CPU per render as
+// process_cpu_ms (llvmpipe's threads included).
+void time_warm_renders(benchmark::State &state, const dot3::Scene &s,
+                       const dot3::RenderOptions &o) {
+    auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
+    (void)dot3::render(context(), s, o, nullptr, geometry.get());
+    const double cpu = process_cpu_ms();
+    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
+        auto image = dot3::render(context(), s, o, nullptr, geometry.get());
+        benchmark::DoNotOptimize(image);
+    }
+    state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu) / double(state.iterations());
+}
+
 // A 256 x 256 thumbnail of a 20k-triangle sphere, shading dot3 (0) or pbr with the neutral
 // studio (1), 4x MSAA (the default) or none. process_cpu_ms is the whole process's CPU time per
 // thumbnail: llvmpipe shades on threads of its own, which the benchmark's CPU column does not
@@ -93,14 +108,7 @@ void BM_Thumbnail(benchmark::State &state) {
     o.width = o.height = 256;
     o.msaa = int(state.range(1));
     o.shading = state.range(0) == 1 ? dot3::Shading::pbr : dot3::Shading::dot3;
-    auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
-    (void)dot3::render(context(), s, o, nullptr, geometry.get()); // programs, environment
-    const double cpu = process_cpu_ms();
-    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
-        auto image = dot3::render(context(), s, o, nullptr, geometry.get());
-        benchmark::DoNotOptimize(image);
-    }
-    state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu) / double(state.iterations());
+    time_warm_renders(state, s, o);
 }
 BENCHMARK(BM_Thumbnail)
     ->ArgsProduct({{0, 1}, {4, 1}})
@@ -159,14 +167,7 @@ void BM_TexturedThumbnail(benchmark::State &state) {
     o.width = o.height = 256;
     o.shading = state.range(0) == 1 ? dot3::Shading::pbr : dot3::Shading::dot3;
     o.anisotropy = int(state.range(1));
-    auto geometry = dot3::prepare_geometry(s, o.basis, o.anisotropic).value();
-    (void)dot3::render(context(), s, o, nullptr, geometry.get()); // programs, environment
-    const double cpu = process_cpu_ms();
-    for (auto _ : state) { // NOLINT(clang-analyzer-deadcode.DeadStores): the benchmark loop
-        auto image = dot3::render(context(), s, o, nullptr, geometry.get());
-        benchmark::DoNotOptimize(image);
-    }
-    state.counters["process_cpu_ms"] = (process_cpu_ms() - cpu) / double(state.iterations());
+    time_warm_renders(state, s, o);
 }
 BENCHMARK(BM_TexturedThumbnail)
     ->ArgsProduct({{0, 1}, {0, 1, 16}})
